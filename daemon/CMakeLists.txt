@@ -1,0 +1,1 @@
+# gantryctl (client) and, later, gantryd (daemon).

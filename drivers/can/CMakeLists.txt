@@ -1,0 +1,1 @@
+# sources of gantry_drivers for can/

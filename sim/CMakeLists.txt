@@ -1,0 +1,1 @@
+# gantry_sim (library) and gantry-sim (program): simulated CiA 402 drives.
