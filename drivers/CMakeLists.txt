@@ -1,5 +1,5 @@
 # gantry_drivers: the CAN medium (can/, socketcan/) and the CANopen protocol logic (canopen/).
-add_library(gantry_drivers STATIC)
+add_library(gantry_drivers STATIC can/frame_text.cpp)
 target_include_directories(gantry_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantry_drivers PUBLIC Threads::Threads)
 gantry_warnings(gantry_drivers)

@@ -1,0 +1,15 @@
+# gantry_core: pure computation (no I/O, no clocks, no threads).
+add_library(gantry_core STATIC
+  src/result.cpp
+  src/method.cpp
+  src/polynomial.cpp
+  src/trajectory.cpp
+  src/extrema.cpp
+  src/metrics.cpp
+  src/sampling.cpp
+  src/interpolation.cpp
+)
+target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(gantry_core PUBLIC Eigen3::Eigen PRIVATE ${LAPACK_LIBRARIES})
+gantry_warnings(gantry_core)
+include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)

@@ -1,0 +1,73 @@
+#pragma once
+// Time-optimal timing (the paper's Eq. 27): choose the segment durations, and the positions of
+// any virtual via points, so that the whole move takes the least time while every axis stays
+// within its velocity, acceleration and jerk limits at every instant (checked exactly, see
+// extrema.hpp). Pure computation: the effort is bounded by an evaluation budget, not by a
+// clock, so the same request always gives the same plan; callers time it themselves.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "gantry/interpolation.hpp"
+#include "gantry/method.hpp"
+#include "gantry/metrics.hpp"
+#include "gantry/result.hpp"
+#include "gantry/trajectory.hpp"
+
+namespace gantry {
+
+// Limits of one axis; asymmetric limits allowed (min < 0 < max).
+struct AxisLimits {
+  double v_min = -225.0, v_max = 225.0;     // [mm/s]
+  double a_min = -2400.0, a_max = 2400.0;   // [mm/s^2]
+  double j_min = -2400.0, j_max = 2400.0;   // [mm/s^3]
+};
+
+struct Limits {
+  std::vector<AxisLimits> axes;
+  // The same symmetric limits on every axis (the paper's Table 2 is symmetric(3, 225, 2400, 2400)).
+  static Limits symmetric(int axes, double v, double a, double j);
+};
+
+// Checks the limits themselves (finite, min < 0 < max, one entry per axis).
+Status validate_limits(const Limits& limits, int axes);
+
+struct PlanOptions {
+  int max_evaluations = 20000;   // interpolations the optimiser may spend, restarts included
+  int extra_virtual_points = 0;  // virtual via points to insert on request (off by default)
+  double feasibility_tolerance = 1e-9;  // relative slack allowed on every limit
+};
+
+struct PlanRequest {
+  Method method = Method::k5455;
+  Eigen::MatrixXd via_points;  // one row per via point, one column per axis [mm]
+  BoundaryState start;         // as for interpolation; empty = rest
+  BoundaryState end;
+  Limits limits;
+  PlanOptions options;
+  // Cyclic jobs: the via-point cycle is run `repetitions` times; every cycle boundary passes
+  // with jerk `cycle_jerk` (one value per axis; empty = 0), the very start and end with zero jerk.
+  int repetitions = 1;
+  std::vector<double> cycle_jerk;
+};
+
+struct Plan {
+  Method method = Method::k5455;
+  Trajectory trajectory;          // the whole move (all cycles of a cyclic job, one after another)
+  Eigen::MatrixXd via_points;     // the via points of the trajectory, virtual ones included
+  std::vector<double> durations;  // one per segment of `trajectory`
+  std::vector<int> virtual_rows;  // rows of `via_points` that are virtual
+  int virtual_points = 0;         // how many virtual via points were inserted (per cycle)
+  int evaluations = 0;            // interpolations spent
+  bool budget_exhausted = false;  // true: the budget ran out; this is the best feasible plan found
+  Metrics metrics;
+};
+
+// Plans the time-optimal trajectory, or says exactly which constraint cannot be met.
+Result<Plan> plan_time_optimal(const PlanRequest& request);
+
+// Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
+// names the axis, the quantity, the peak, the limit and the time of the peak.
+Status check_limits(const Trajectory& traj, const Limits& limits, double relative_tolerance = 1e-9);
+
+}  // namespace gantry

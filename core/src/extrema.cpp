@@ -1,0 +1,48 @@
+#include "gantry/extrema.hpp"
+
+#include <cmath>
+
+namespace gantry {
+
+ValueRange segment_range(const Trajectory& traj, int segment, int axis, Derivative d) {
+  const int order = static_cast<int>(d);
+  const double T = traj.segment_duration(segment);
+  double dc[poly::kCoefficients];
+  const int deg = poly::derivative(traj.coefficients(segment, axis), traj.degree(segment), order, dc);
+  ValueRange out;
+  out.min_time = out.max_time = traj.knot(segment);
+  if (deg < 0) return out;  // the derivative is identically zero
+  const poly::Range r = poly::range_on_unit_interval(dc, deg);
+  // d^r/dt^r = T^-r d^r/dtau^r: scale the values, map tau back to absolute time.
+  const double scale = std::pow(T, -order);
+  out.min = r.min * scale;
+  out.max = r.max * scale;
+  out.min_time = traj.knot(segment) + r.min_at * T;
+  out.max_time = traj.knot(segment) + r.max_at * T;
+  return out;
+}
+
+std::vector<AxisExtrema> extrema(const Trajectory& traj) {
+  std::vector<AxisExtrema> out(traj.axes());
+  for (int axis = 0; axis < traj.axes(); ++axis) {
+    AxisExtrema& e = out[axis];
+    ValueRange* ranges[3] = {&e.velocity, &e.acceleration, &e.jerk};
+    for (int order = 1; order <= 3; ++order) {
+      ValueRange& acc = *ranges[order - 1];
+      for (int k = 0; k < traj.segments(); ++k) {
+        const ValueRange r = segment_range(traj, k, axis, static_cast<Derivative>(order));
+        if (k == 0 || r.min < acc.min) {
+          acc.min = r.min;
+          acc.min_time = r.min_time;
+        }
+        if (k == 0 || r.max > acc.max) {
+          acc.max = r.max;
+          acc.max_time = r.max_time;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace gantry
