@@ -32,6 +32,9 @@ struct BusCounters {
   std::uint64_t dropped = 0;       // frames lost because the user-space queue was full
   std::uint64_t enobufs = 0;       // times the kernel said ENOBUFS (or the medium was full)
   std::uint64_t error_frames = 0;  // error frames / bus events seen
+  // Frames lost on the receive side because the receiver did not keep up: the kernel socket queue
+  // (SO_RXQ_OVFL) or the in-process endpoint's bounded queue.
+  std::uint64_t rx_overflow = 0;
 };
 
 class Bus {
