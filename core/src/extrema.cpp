@@ -8,7 +8,8 @@ ValueRange segment_range(const Trajectory& traj, int segment, int axis, Derivati
   const int order = static_cast<int>(d);
   const double T = traj.segment_duration(segment);
   double dc[poly::kCoefficients];
-  const int deg = poly::derivative(traj.coefficients(segment, axis), traj.degree(segment), order, dc);
+  const int deg =
+      poly::derivative(traj.coefficients(segment, axis), traj.degree(segment), order, dc);
   ValueRange out;
   out.min_time = out.max_time = traj.knot(segment);
   if (deg < 0) return out;  // the derivative is identically zero

@@ -36,8 +36,8 @@ Status check_boundary(const std::vector<double>& values, int axes, const char* e
                       const char* what) {
   if (!values.empty() && static_cast<int>(values.size()) != axes) {
     return {ErrorCode::kDimensionMismatch, std::string(end) + " " + what + " has " +
-                                               std::to_string(values.size()) +
-                                               " values for " + std::to_string(axes) + " axes"};
+                                               std::to_string(values.size()) + " values for " +
+                                               std::to_string(axes) + " axes"};
   }
   for (std::size_t i = 0; i < values.size(); ++i) {
     if (!std::isfinite(values[i])) {
@@ -59,22 +59,22 @@ Status validate_interpolation(Method method, const Eigen::Ref<const Eigen::Matri
   const int axes = static_cast<int>(via_points.cols());
   if (axes < 1) return {ErrorCode::kDimensionMismatch, "via points have no axis"};
   if (points < min_via_points(method)) {
-    return {ErrorCode::kTooFewViaPoints,
-            std::string("method ") + to_string(method) + " needs at least " +
-                std::to_string(min_via_points(method)) + " via points, the job has " +
-                std::to_string(points)};
+    return {ErrorCode::kTooFewViaPoints, std::string("method ") + to_string(method) +
+                                             " needs at least " +
+                                             std::to_string(min_via_points(method)) +
+                                             " via points, the job has " + std::to_string(points)};
   }
   if (static_cast<int>(durations.size()) != points - 1) {
-    return {ErrorCode::kDimensionMismatch,
-            std::to_string(points) + " via points need " + std::to_string(points - 1) +
-                " durations, got " + std::to_string(durations.size())};
+    return {ErrorCode::kDimensionMismatch, std::to_string(points) + " via points need " +
+                                               std::to_string(points - 1) + " durations, got " +
+                                               std::to_string(durations.size())};
   }
   for (std::size_t k = 0; k < durations.size(); ++k) {
     if (!std::isfinite(durations[k]) || !(durations[k] > 0.0)) {
-      return {ErrorCode::kBadDuration,
-              "duration " + std::to_string(k + 1) + " (via point " + std::to_string(k + 1) +
-                  " to " + std::to_string(k + 2) + ") is " + std::to_string(durations[k]) +
-                  "; durations must be finite and positive"};
+      return {ErrorCode::kBadDuration, "duration " + std::to_string(k + 1) + " (via point " +
+                                           std::to_string(k + 1) + " to " + std::to_string(k + 2) +
+                                           ") is " + std::to_string(durations[k]) +
+                                           "; durations must be finite and positive"};
     }
   }
   for (int i = 0; i < points; ++i) {
@@ -129,9 +129,12 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
 
   int row = 0;
   auto add = [&](int col, double value) {
-    entries_[static_cast<std::size_t>(row) * kMaxEntriesPerRow + entry_count_[row]++] = {col, value};
+    entries_[static_cast<std::size_t>(row) * kMaxEntriesPerRow + entry_count_[row]++] = {col,
+                                                                                         value};
   };
-  auto set_rhs = [&](int axis, double value) { rhs_[static_cast<std::size_t>(axis) * N + row] = value; };
+  auto set_rhs = [&](int axis, double value) {
+    rhs_[static_cast<std::size_t>(axis) * N + row] = value;
+  };
 
   // Rows in the order of the unknowns they touch, so that the matrix is banded.
   // Start: position and the imposed derivatives at tau = 0 of segment 0, scaled by T_0^r.
@@ -172,13 +175,14 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     const int k = n - 1;
     for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, falling_factorial(i, r));
     const double Tr = std::pow(durations[k], r);
-    const std::vector<double>& given = r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
+    const std::vector<double>& given =
+        r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
     ++row;
   }
   if (row != N) {
-    return {ErrorCode::kSingularSystem, "internal: " + std::to_string(row) +
-                                            " equations for " + std::to_string(N) + " unknowns"};
+    return {ErrorCode::kSingularSystem, "internal: " + std::to_string(row) + " equations for " +
+                                            std::to_string(N) + " unknowns"};
   }
 
   // Band widths from the assembled rows, then LAPACK band storage.
@@ -202,15 +206,16 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   int info = 0;
   dgbsv_(&N, &kl, &ku, &axes, band_.data(), &ldab, pivots_.data(), rhs_.data(), &N, &info);
   if (info != 0) {
-    return {ErrorCode::kSingularSystem,
-            "the interpolation system is singular (LAPACK dgbsv info " + std::to_string(info) + ")"};
+    return {ErrorCode::kSingularSystem, "the interpolation system is singular (LAPACK dgbsv info " +
+                                            std::to_string(info) + ")"};
   }
 
   out.reset(axes, durations, degrees_);
   for (int k = 0; k < n; ++k) {
     for (int a = 0; a < axes; ++a) {
       double* c = out.coefficients(k, a);
-      for (int i = 0; i <= degrees_[k]; ++i) c[i] = rhs_[static_cast<std::size_t>(a) * N + offsets_[k] + i];
+      for (int i = 0; i <= degrees_[k]; ++i)
+        c[i] = rhs_[static_cast<std::size_t>(a) * N + offsets_[k] + i];
     }
   }
   return {};

@@ -4,10 +4,14 @@ namespace gantry {
 
 const char* to_string(Method m) {
   switch (m) {
-    case Method::k434: return "434";
-    case Method::k445: return "445";
-    case Method::k545: return "545";
-    case Method::k5455: return "5455";
+    case Method::k434:
+      return "434";
+    case Method::k445:
+      return "445";
+    case Method::k545:
+      return "545";
+    case Method::k5455:
+      return "5455";
   }
   return "?";
 }
@@ -21,10 +25,14 @@ std::optional<Method> parse_method(std::string_view s) {
 
 int min_via_points(Method m) {
   switch (m) {
-    case Method::k434: return 3;
-    case Method::k445: return 2;
-    case Method::k545: return 3;
-    case Method::k5455: return 4;
+    case Method::k434:
+      return 3;
+    case Method::k445:
+      return 2;
+    case Method::k545:
+      return 3;
+    case Method::k5455:
+      return 4;
   }
   return 4;
 }

@@ -31,7 +31,8 @@ Metrics compute_metrics(const Trajectory& traj) {
     m.peak_acceleration[axis] =
         std::max(std::fabs(e.acceleration.min), std::fabs(e.acceleration.max));
     m.peak_jerk[axis] = std::max(std::fabs(e.jerk.min), std::fabs(e.jerk.max));
-    for (int k = 0; k < traj.segments(); ++k) m.jerk_integral[axis] += segment_jerk_integral(traj, k, axis);
+    for (int k = 0; k < traj.segments(); ++k)
+      m.jerk_integral[axis] += segment_jerk_integral(traj, k, axis);
     m.jerk_integral_total += m.jerk_integral[axis];
   }
   return m;

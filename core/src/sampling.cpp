@@ -23,7 +23,8 @@ double sample_time(std::size_t i, double duration, double period) {
   return static_cast<double>(i) * period;
 }
 
-std::size_t sample(const Trajectory& traj, double period, std::size_t first, std::span<double> rows) {
+std::size_t sample(const Trajectory& traj, double period, std::size_t first,
+                   std::span<double> rows) {
   const int axes = traj.axes();
   const std::size_t stride = sample_stride(axes);
   const std::size_t total = sample_count(traj.duration(), period);

@@ -26,8 +26,8 @@ struct BoundaryState {
 
 struct InterpolationInput {
   Method method = Method::k5455;
-  Eigen::MatrixXd via_points;      // one row per via point, one column per axis [mm]
-  std::vector<double> durations;   // one per segment (rows - 1) [s]
+  Eigen::MatrixXd via_points;     // one row per via point, one column per axis [mm]
+  std::vector<double> durations;  // one per segment (rows - 1) [s]
   BoundaryState start;
   BoundaryState end;
 };
@@ -56,10 +56,10 @@ class Interpolator {
   static constexpr int kMaxEntriesPerRow = 2 * poly::kCoefficients;
   std::vector<int> degrees_;
   std::vector<int> offsets_;
-  std::vector<Entry> entries_;     // kMaxEntriesPerRow per row
-  std::vector<int> entry_count_;   // per row
-  std::vector<double> band_;       // LAPACK band storage
-  std::vector<double> rhs_;        // unknowns x axes, column-major
+  std::vector<Entry> entries_;    // kMaxEntriesPerRow per row
+  std::vector<int> entry_count_;  // per row
+  std::vector<double> band_;      // LAPACK band storage
+  std::vector<double> rhs_;       // unknowns x axes, column-major
   std::vector<int> pivots_;
 };
 

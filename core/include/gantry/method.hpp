@@ -12,7 +12,7 @@ enum class Method { k434, k445, k545, k5455 };
 
 inline constexpr Method kAllMethods[] = {Method::k434, Method::k445, Method::k545, Method::k5455};
 
-const char* to_string(Method m);                        // "434", "445", "545", "5455"
+const char* to_string(Method m);                         // "434", "445", "545", "5455"
 std::optional<Method> parse_method(std::string_view s);  // inverse of to_string
 
 // Fewest via points the method can interpolate (5455: 4, 545 and 434: 3, 445: 2).

@@ -8,12 +8,12 @@
 namespace gantry {
 
 struct Metrics {
-  double duration = 0.0;                   // total time [s]
-  std::vector<double> peak_velocity;       // max |v| per axis [mm/s]
-  std::vector<double> peak_acceleration;   // max |a| per axis [mm/s^2]
-  std::vector<double> peak_jerk;           // max |j| per axis [mm/s^3]
-  std::vector<double> jerk_integral;       // integral of j(t)^2 dt per axis [mm^2/s^5]
-  double jerk_integral_total = 0.0;        // sum over axes
+  double duration = 0.0;                  // total time [s]
+  std::vector<double> peak_velocity;      // max |v| per axis [mm/s]
+  std::vector<double> peak_acceleration;  // max |a| per axis [mm/s^2]
+  std::vector<double> peak_jerk;          // max |j| per axis [mm/s^3]
+  std::vector<double> jerk_integral;      // integral of j(t)^2 dt per axis [mm^2/s^5]
+  double jerk_integral_total = 0.0;       // sum over axes
 };
 
 Metrics compute_metrics(const Trajectory& traj);

@@ -18,9 +18,9 @@ namespace gantry {
 
 // Limits of one axis; asymmetric limits allowed (min < 0 < max).
 struct AxisLimits {
-  double v_min = -225.0, v_max = 225.0;     // [mm/s]
-  double a_min = -2400.0, a_max = 2400.0;   // [mm/s^2]
-  double j_min = -2400.0, j_max = 2400.0;   // [mm/s^3]
+  double v_min = -225.0, v_max = 225.0;    // [mm/s]
+  double a_min = -2400.0, a_max = 2400.0;  // [mm/s^2]
+  double j_min = -2400.0, j_max = 2400.0;  // [mm/s^3]
 };
 
 struct Limits {
@@ -33,8 +33,8 @@ struct Limits {
 Status validate_limits(const Limits& limits, int axes);
 
 struct PlanOptions {
-  int max_evaluations = 20000;   // interpolations the optimiser may spend, restarts included
-  int extra_virtual_points = 0;  // virtual via points to insert on request (off by default)
+  int max_evaluations = 20000;          // interpolations the optimiser may spend, restarts included
+  int extra_virtual_points = 0;         // virtual via points to insert on request (off by default)
   double feasibility_tolerance = 1e-9;  // relative slack allowed on every limit
 };
 

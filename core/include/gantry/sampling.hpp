@@ -21,6 +21,7 @@ inline std::size_t sample_stride(int axes) { return 1 + 4 * static_cast<std::siz
 // Writes samples first, first+1, ... into `rows` (row-major, sample_stride values per row) until
 // the buffer or the trajectory ends; returns the number of rows written. Never allocates, so the
 // caller can fill a fixed buffer chunk by chunk.
-std::size_t sample(const Trajectory& traj, double period, std::size_t first, std::span<double> rows);
+std::size_t sample(const Trajectory& traj, double period, std::size_t first,
+                   std::span<double> rows);
 
 }  // namespace gantry

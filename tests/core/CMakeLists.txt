@@ -1,0 +1,9 @@
+add_library(gantry_core_testing STATIC dense_oracle.cpp)
+target_include_directories(gantry_core_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gantry_core_testing PUBLIC gantry_core)
+
+gantry_test(interpolation_property_test interpolation_property_test.cpp)
+target_link_libraries(interpolation_property_test PRIVATE gantry_core_testing)
+
+gantry_test(paper_maps_test paper_maps_test.cpp)
+target_link_libraries(paper_maps_test PRIVATE gantry_core_testing)
