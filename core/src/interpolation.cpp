@@ -117,7 +117,7 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   const int R = continuity_order(method);
 
   // Unknowns: the normalised coefficients of every segment, segment after segment.
-  degrees_ = segment_degrees(method, n);
+  fill_segment_degrees(method, n, degrees_);
   offsets_.resize(n + 1);
   offsets_[0] = 0;
   for (int k = 0; k < n; ++k) offsets_[k + 1] = offsets_[k] + degrees_[k] + 1;

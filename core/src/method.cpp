@@ -42,8 +42,14 @@ bool can_impose_end_jerk(Method m) { return m == Method::k5455; }
 bool jerk_continuous(Method m) { return m != Method::k434; }
 
 std::vector<int> segment_degrees(Method m, int segments) {
-  std::vector<int> d(segments > 0 ? segments : 0, 4);
-  if (segments <= 0) return d;
+  std::vector<int> d;
+  fill_segment_degrees(m, segments, d);
+  return d;
+}
+
+void fill_segment_degrees(Method m, int segments, std::vector<int>& d) {
+  d.assign(segments > 0 ? segments : 0, 4);
+  if (segments <= 0) return;
   switch (m) {
     case Method::k434:
       for (int k = 1; k + 1 < segments; ++k) d[k] = 3;
@@ -63,7 +69,6 @@ std::vector<int> segment_degrees(Method m, int segments) {
       if (segments >= 2) d[segments - 2] = 5;
       break;
   }
-  return d;
 }
 
 }  // namespace gantry

@@ -7,3 +7,12 @@ target_link_libraries(interpolation_property_test PRIVATE gantry_core_testing)
 
 gantry_test(paper_maps_test paper_maps_test.cpp)
 target_link_libraries(paper_maps_test PRIVATE gantry_core_testing)
+
+gantry_test(invariance_test invariance_test.cpp)
+target_link_libraries(invariance_test PRIVATE gantry_core)
+gantry_test(interpolation_errors_test interpolation_errors_test.cpp)
+target_link_libraries(interpolation_errors_test PRIVATE gantry_core)
+gantry_test(polynomial_test polynomial_test.cpp)
+target_link_libraries(polynomial_test PRIVATE gantry_core)
+gantry_test(sampling_metrics_test sampling_metrics_test.cpp)
+target_link_libraries(sampling_metrics_test PRIVATE gantry_core)

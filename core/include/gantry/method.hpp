@@ -24,5 +24,7 @@ bool can_impose_end_jerk(Method m);
 bool jerk_continuous(Method m);
 // Polynomial degree of each of the n segments.
 std::vector<int> segment_degrees(Method m, int segments);
+// The same into an existing vector (keeps its capacity: no allocation when re-planning).
+void fill_segment_degrees(Method m, int segments, std::vector<int>& out);
 
 }  // namespace gantry
