@@ -1,1 +1,17 @@
 # gantry_sim (library) and gantry-sim (program): simulated CiA 402 drives.
+# The library is pure logic (frames and a time value in, frames out); the program owns the
+# SocketCAN bus, the monotonic clock and the control channel.
+add_library(gantry_sim STATIC
+  src/axis_model.cpp
+  src/object_dictionary.cpp
+  src/drive.cpp
+  src/network.cpp
+  src/setpoint_record.cpp)
+target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(gantry_sim PUBLIC gantry_drivers)
+gantry_warnings(gantry_sim)
+
+add_executable(gantry-sim src/main.cpp)
+target_link_libraries(gantry-sim PRIVATE gantry_sim gantry_drivers)
+gantry_warnings(gantry-sim)
+install(TARGETS gantry-sim RUNTIME DESTINATION bin)

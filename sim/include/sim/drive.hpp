@@ -1,0 +1,220 @@
+#pragma once
+// One simulated CiA 402 drive node (CiA 301 slave + CiA 402 drive profile, CSP mode) as pure
+// logic, in the manner of lely-core: frames and a time value go in, frames come out through a
+// sink the caller provides. No sockets, no clock, no threads: the caller owns the bus and time.
+//
+// Time is any monotonic nanosecond count; it must not go backwards between calls.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "can/frame.hpp"
+#include "sim/axis_model.hpp"
+#include "sim/object_dictionary.hpp"
+#include "sim/setpoint_record.hpp"
+
+namespace gantry::sim {
+
+// Receives the frames a drive sends.
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;
+  virtual void emit(const can::Frame& frame) = 0;
+};
+
+// A sink that keeps the frames (tests, and the program's per-iteration batch).
+class FrameVector : public FrameSink {
+ public:
+  void emit(const can::Frame& frame) override { frames.push_back(frame); }
+  std::vector<can::Frame> frames;
+};
+
+enum class NmtState : std::uint8_t {
+  kInitialising = 0x00,
+  kStopped = 0x04,
+  kOperational = 0x05,
+  kPreOperational = 0x7F,
+};
+
+enum class Cia402State : std::uint8_t {
+  kNotReadyToSwitchOn,
+  kSwitchOnDisabled,
+  kReadyToSwitchOn,
+  kSwitchedOn,
+  kOperationEnabled,
+  kQuickStopActive,
+  kFaultReactionActive,
+  kFault,
+};
+const char* to_string(Cia402State state);
+const char* to_string(NmtState state);
+
+// EMCY error codes the drive raises by itself.
+namespace emcy {
+constexpr std::uint16_t kNoError = 0x0000;
+constexpr std::uint16_t kHeartbeat = 0x8130;       // life guard / heartbeat error
+constexpr std::uint16_t kPdoLength = 0x8210;       // PDO not processed: length error
+constexpr std::uint16_t kFollowingError = 0x8611;  // following error
+}  // namespace emcy
+
+// Misbehaviour switched on at run time, per drive.
+struct FaultInjection {
+  bool silent = false;               // the drive sends nothing at all (it still listens)
+  bool heartbeat_stopped = false;    // no heartbeat frames, everything else normal
+  bool tpdo_dropped = false;         // TPDOs are sampled but not sent
+  std::int64_t sdo_delay_ns = 0;     // every SDO reply is held back this long
+  std::uint32_t sdo_abort_code = 0;  // non-zero: every SDO request is answered with this abort
+};
+
+struct DriveConfig {
+  std::uint8_t node_id = 1;
+  AxisParams axis;
+  std::string device_name = "gantry-sim CiA 402 drive";
+  std::uint32_t vendor_id = 0x00000000;  // unassigned vendor: this is a simulator
+  std::uint32_t product_code = 0x67530402;
+  std::uint32_t revision = 0x00010000;
+  std::size_t record_capacity = 1u << 20;      // setpoints kept (about 17 min at 1 kHz)
+  std::int64_t fault_reaction_ns = 1'000'000;  // time spent in fault reaction active
+};
+
+class Drive {
+ public:
+  explicit Drive(const DriveConfig& config);
+
+  // Power on: initialisation, boot-up frame, pre-operational. Frames before start() are ignored.
+  void start(std::int64_t now_ns, FrameSink& out);
+
+  // One received frame. Brings the model up to now_ns first, so SYNC samples the state at now.
+  void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+
+  // Integrates the axis to now_ns and runs every timer (heartbeat production, master heartbeat
+  // watch, following error timeout, delayed SDO replies, fault reaction).
+  void advance(std::int64_t now_ns, FrameSink& out);
+
+  // --- fault injection (takes effect at the next frame or advance) ---
+  void set_silent(bool on) { faults_.silent = on; }
+  void set_heartbeat_stopped(bool on) { faults_.heartbeat_stopped = on; }
+  void set_tpdo_dropped(bool on) { faults_.tpdo_dropped = on; }
+  void set_sdo_delay_ms(std::uint32_t ms) { faults_.sdo_delay_ns = std::int64_t{ms} * 1'000'000; }
+  void set_sdo_abort(std::uint32_t code) { faults_.sdo_abort_code = code; }
+  void clear_injected_faults() { faults_ = FaultInjection{}; }
+  // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
+  void inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  const FaultInjection& injected_faults() const { return faults_; }
+
+  // --- observation ---
+  std::uint8_t node_id() const { return config_.node_id; }
+  NmtState nmt_state() const { return nmt_; }
+  Cia402State state() const { return state_; }
+  std::uint16_t statusword() const;
+  std::int32_t actual_position() const;  // counts, as in 0x6064
+  std::int32_t target_position() const;  // counts, 0x607A
+  std::int32_t following_error() const;  // counts, 0x60F4
+  std::uint16_t error_code() const;      // 0x603F
+  std::uint64_t sync_count() const { return sync_count_; }
+  const AxisModel& axis() const { return axis_; }
+  ObjectDictionary& dictionary() { return od_; }
+  const ObjectDictionary& dictionary() const { return od_; }
+  SetpointRecord& record() { return record_; }
+  const SetpointRecord& record() const { return record_; }
+  const DriveConfig& config() const { return config_; }
+
+ private:
+  struct DelayedFrame {
+    std::int64_t due_ns;
+    can::Frame frame;
+  };
+  struct UploadTransfer {
+    bool active = false;
+    std::uint16_t index = 0;
+    std::uint8_t sub = 0;
+    std::string data;
+    std::size_t offset = 0;
+    bool toggle = false;
+  };
+  struct RpdoBuffer {
+    bool pending = false;
+    std::array<std::uint8_t, 8> data{};
+  };
+
+  void build_dictionary();
+  void boot(std::int64_t now_ns, FrameSink& out);
+  void send(const can::Frame& frame, FrameSink& out);
+  void send_emcy(std::uint16_t code, FrameSink& out);
+
+  void on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void on_sdo(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
+  bool on_rpdo(const can::Frame& frame, FrameSink& out);
+
+  // SDO server pieces; each returns the reply.
+  can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
+  can::Frame sdo_upload(const can::Frame& req);
+  can::Frame sdo_upload_segment(const can::Frame& req);
+  can::Frame sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const;
+  void sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& out);
+
+  // Object-specific write rules (PDO parameters, state-dependent objects); 0 or an abort code.
+  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const;
+  std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
+  // Stores a value written from the bus (SDO or RPDO) and runs its side effects.
+  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out);
+
+  void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
+                  FrameSink& out);
+  void send_tpdos(FrameSink& out);
+  bool pdo_enabled(std::uint16_t comm_index) const;
+
+  // CiA 402.
+  void on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out);
+  void enter(Cia402State next, std::int64_t now_ns);
+  void raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  void begin_quick_stop(std::int64_t now_ns);
+  void on_master_lost(std::int64_t now_ns, FrameSink& out);
+  bool following() const;  // operation enabled, CSP, not halted
+  void update_feedback();  // 0x6041, 0x6064, 0x60F4 from the state and the model
+  void substep(std::int64_t t_ns, FrameSink& out);
+  double counts_to_mm(std::int64_t counts) const;
+
+  DriveConfig config_;
+  ObjectDictionary od_;
+  AxisModel axis_;
+  SetpointRecord record_;
+  FaultInjection faults_;
+
+  bool started_ = false;
+  NmtState nmt_ = NmtState::kInitialising;
+  Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
+  std::int64_t state_since_ns_ = 0;
+  std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to
+  std::uint64_t sync_count_ = 0;
+
+  // Heartbeat producer: next absolute deadline.
+  std::int64_t next_heartbeat_ns_ = 0;
+  // Heartbeat consumer (the master): armed by its first heartbeat.
+  bool consumer_armed_ = false;
+  std::int64_t consumer_last_ns_ = 0;
+
+  // Following error supervision.
+  bool fe_outside_ = false;
+  std::int64_t fe_since_ns_ = 0;
+
+  // CSP interpolation of the demand between SYNCs over the interpolation period 0x60C2.
+  double interp_from_mm_ = 0.0;
+  double interp_to_mm_ = 0.0;
+  std::int64_t interp_start_ns_ = 0;
+  bool target_fresh_ = false;  // 0x607A written since the last SYNC
+
+  std::uint16_t last_controlword_ = 0;
+  std::array<RpdoBuffer, 4> rpdo_{};
+  std::array<std::uint8_t, 4> tpdo_sync_counter_{};
+  std::array<std::array<std::uint8_t, 8>, 4> tpdo_last_{};
+  std::array<bool, 4> tpdo_sent_once_{};
+  UploadTransfer upload_;
+  std::vector<DelayedFrame> delayed_;
+};
+
+}  // namespace gantry::sim

@@ -1,0 +1,42 @@
+#pragma once
+// The simulated drives sharing one bus: each received frame goes to every drive, as on CAN. Pure
+// logic like Drive; the program (or a test) owns the bus and the clock.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sim/drive.hpp"
+
+namespace gantry::sim {
+
+class Network {
+ public:
+  explicit Network(const std::vector<DriveConfig>& configs);
+
+  void start(std::int64_t now_ns, FrameSink& out);
+  void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void advance(std::int64_t now_ns, FrameSink& out);
+
+  Drive* find(std::uint8_t node_id);
+  std::vector<std::unique_ptr<Drive>>& drives() { return drives_; }
+  const std::vector<std::unique_ptr<Drive>>& drives() const { return drives_; }
+
+  // The setpoint records of all drives in one list, ordered by time, then node.
+  std::vector<SetpointSample> merged_record() const;
+
+ private:
+  std::vector<std::unique_ptr<Drive>> drives_;
+};
+
+// Parses "1,2,3" into node ids (1..127, no duplicates). Returns false with *error on bad input.
+bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, std::string* error);
+
+// One line of the control channel (see docs/canopen.md, "gantry-sim"), applied to the network.
+// Returns the reply: "ok ..." or "error: ...".
+std::string run_control_command(Network& network, std::string_view line, std::int64_t now_ns,
+                                FrameSink& out);
+
+}  // namespace gantry::sim

@@ -1,0 +1,917 @@
+#include "sim/drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace gantry::sim {
+
+namespace {
+
+using DT = DataType;
+using A = Access;
+
+constexpr std::int64_t kMsNs = 1'000'000;
+constexpr std::uint32_t kCobInvalid = 0x80000000u;
+constexpr std::uint32_t kCobExtended = 0x20000000u;
+
+constexpr std::uint16_t kRpdoComm = 0x1400;
+constexpr std::uint16_t kRpdoMap = 0x1600;
+constexpr std::uint16_t kTpdoComm = 0x1800;
+constexpr std::uint16_t kTpdoMap = 0x1A00;
+
+constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
+
+// Controlword bits and commands (CiA 402 table of device control commands).
+constexpr std::uint16_t kCwFaultReset = 0x0080;
+constexpr std::uint16_t kCwHalt = 0x0100;
+
+constexpr std::int8_t kModeCsp = 8;
+
+bool is_sync_type(std::int64_t type) { return type <= 240; }
+
+// Error register (0x1001) bits for an error code: generic always, communication for 0x81xx/0x82xx,
+// device profile specific for the CiA 402 motion codes 0x86xx.
+std::uint8_t error_register_for(std::uint16_t code) {
+  if (code == 0) return 0;
+  std::uint8_t reg = 0x01;
+  if ((code & 0xFF00) == 0x8100 || (code & 0xFF00) == 0x8200) reg |= 0x10;
+  if ((code & 0xFF00) == 0x8600) reg |= 0x20;
+  return reg;
+}
+
+}  // namespace
+
+const char* to_string(Cia402State state) {
+  switch (state) {
+    case Cia402State::kNotReadyToSwitchOn:
+      return "not ready to switch on";
+    case Cia402State::kSwitchOnDisabled:
+      return "switch on disabled";
+    case Cia402State::kReadyToSwitchOn:
+      return "ready to switch on";
+    case Cia402State::kSwitchedOn:
+      return "switched on";
+    case Cia402State::kOperationEnabled:
+      return "operation enabled";
+    case Cia402State::kQuickStopActive:
+      return "quick stop active";
+    case Cia402State::kFaultReactionActive:
+      return "fault reaction active";
+    case Cia402State::kFault:
+      return "fault";
+  }
+  return "?";
+}
+
+const char* to_string(NmtState state) {
+  switch (state) {
+    case NmtState::kInitialising:
+      return "initialising";
+    case NmtState::kStopped:
+      return "stopped";
+    case NmtState::kOperational:
+      return "operational";
+    case NmtState::kPreOperational:
+      return "pre-operational";
+  }
+  return "?";
+}
+
+Drive::Drive(const DriveConfig& config)
+    : config_(config), axis_(config.axis), record_(config.record_capacity) {
+  build_dictionary();
+  delayed_.reserve(16);
+  update_feedback();
+}
+
+void Drive::build_dictionary() {
+  const std::uint32_t id = config_.node_id;
+  auto& od = od_;
+  // Communication profile (CiA 301).
+  od.add(0x1000, 0, DT::kU32, A::kConst, 0x00020192, 0, kU32Max, kNoPdo, "device type");
+  od.add(0x1001, 0, DT::kU8, A::kReadOnly, 0, 0, 0xFF, kTpdo, "error register");
+  od.add_string(0x1008, 0, config_.device_name, "manufacturer device name");
+  od.add(0x1016, 0, DT::kU8, A::kConst, 1, 0, 0xFF, kNoPdo, "consumer heartbeat: entries");
+  // Bits 24..31 are reserved, hence the range: (node << 16) | ms.
+  od.add(0x1016, 1, DT::kU32, A::kReadWrite, 0, 0, 0x00FFFFFF, kNoPdo, "consumer heartbeat time");
+  od.add(0x1017, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "producer heartbeat time");
+  od.add(0x1018, 0, DT::kU8, A::kConst, 4, 0, 0xFF, kNoPdo, "identity: entries");
+  od.add(0x1018, 1, DT::kU32, A::kConst, config_.vendor_id, 0, kU32Max, kNoPdo, "vendor id");
+  od.add(0x1018, 2, DT::kU32, A::kConst, config_.product_code, 0, kU32Max, kNoPdo, "product");
+  od.add(0x1018, 3, DT::kU32, A::kConst, config_.revision, 0, kU32Max, kNoPdo, "revision");
+  od.add(0x1018, 4, DT::kU32, A::kConst, 0x51A00000u + id, 0, kU32Max, kNoPdo, "serial number");
+  od.add(0x1019, 0, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo, "sync counter overflow");
+
+  // Defaults: RPDO1 = controlword + target, TPDO1 = statusword + actual position, both every
+  // SYNC; the others disabled and empty. A master is expected to map what it needs.
+  for (std::uint16_t n = 0; n < 4; ++n) {
+    const std::int64_t rcob = (n == 0 ? 0 : kCobInvalid) | (0x200u + 0x100u * n + id);
+    const std::int64_t tcob = (n == 0 ? 0 : kCobInvalid) | (0x180u + 0x100u * n + id);
+    od.add(kRpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "RPDO comm: entries");
+    od.add(kRpdoComm + n, 1, DT::kU32, A::kReadWrite, rcob, 0, kU32Max, kNoPdo, "RPDO COB-ID");
+    od.add(kRpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "RPDO transmission");
+    od.add(kTpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "TPDO comm: entries");
+    od.add(kTpdoComm + n, 1, DT::kU32, A::kReadWrite, tcob, 0, kU32Max, kNoPdo, "TPDO COB-ID");
+    od.add(kTpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "TPDO transmission");
+    od.add(kRpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "RPDO map: n");
+    od.add(kTpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "TPDO map: n");
+    for (std::uint8_t s = 1; s <= 8; ++s) {
+      std::int64_t rmap = 0, tmap = 0;
+      if (n == 0 && s == 1) {
+        rmap = 0x60400010;
+        tmap = 0x60410010;
+      } else if (n == 0 && s == 2) {
+        rmap = 0x607A0020;
+        tmap = 0x60640020;
+      }
+      od.add(kRpdoMap + n, s, DT::kU32, A::kReadWrite, rmap, 0, kU32Max, kNoPdo, "RPDO map");
+      od.add(kTpdoMap + n, s, DT::kU32, A::kReadWrite, tmap, 0, kU32Max, kNoPdo, "TPDO map");
+    }
+  }
+
+  // Device profile (CiA 402).
+  od.add(0x603F, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
+  od.add(0x6007, 0, DT::kI16, A::kReadWrite, 1, 0, 3, kNoPdo, "abort connection option code");
+  od.add(0x6040, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kRpdo, "controlword");
+  od.add(0x6041, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "statusword");
+  od.add(0x605A, 0, DT::kI16, A::kReadWrite, 2, 0, 8, kNoPdo, "quick stop option code");
+  od.add(0x6060, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kRpdo, "modes of operation");
+  od.add(0x6061, 0, DT::kI8, A::kReadOnly, 0, -128, 127, kTpdo, "modes of operation display");
+  od.add(0x6064, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo, "position actual");
+  od.add(0x6065, 0, DT::kU32, A::kReadWrite, 10000, 0, kU32Max, kNoPdo, "following error window");
+  od.add(0x6066, 0, DT::kU16, A::kReadWrite, 100, 0, 0xFFFF, kNoPdo, "following error timeout");
+  od.add(0x607A, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kAnyPdo, "target position");
+  od.add(0x60C2, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "interpolation period: entries");
+  od.add(0x60C2, 1, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "interpolation period units");
+  od.add(0x60C2, 2, DT::kI8, A::kReadWrite, -3, -6, 0, kNoPdo, "interpolation period index");
+  od.add(0x60F4, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo, "following error");
+  od.add(0x6502, 0, DT::kU32, A::kConst, 1u << 7, 0, kU32Max, kNoPdo, "supported drive modes");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Entry points
+
+void Drive::start(std::int64_t now_ns, FrameSink& out) {
+  started_ = true;
+  model_time_ns_ = now_ns;
+  state_ = Cia402State::kNotReadyToSwitchOn;
+  boot(now_ns, out);
+}
+
+void Drive::boot(std::int64_t now_ns, FrameSink& out) {
+  nmt_ = NmtState::kInitialising;
+  upload_ = UploadTransfer{};
+  rpdo_ = {};
+  tpdo_sync_counter_ = {};
+  tpdo_sent_once_ = {};
+  delayed_.clear();
+  consumer_armed_ = false;
+  fe_outside_ = false;
+  // The drive's own initialisation ends in switch on disabled (CiA 402 transitions 0 and 1).
+  if (state_ == Cia402State::kNotReadyToSwitchOn) enter(Cia402State::kSwitchOnDisabled, now_ns);
+  last_controlword_ = static_cast<std::uint16_t>(od_.get(0x6040, 0));
+  can::Frame f;
+  f.id = 0x700u + config_.node_id;
+  f.len = 1;
+  f.data[0] = 0x00;
+  send(f, out);
+  nmt_ = NmtState::kPreOperational;
+  const std::int64_t period = od_.get(0x1017, 0) * kMsNs;
+  next_heartbeat_ns_ = now_ns + period;
+  update_feedback();
+}
+
+void Drive::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+  if (!started_ || frame.rtr) return;
+  advance(now_ns, out);
+  const std::uint32_t id = frame.id;
+  if (id == 0x000) {
+    on_nmt(frame, now_ns, out);
+    return;
+  }
+  if (id >= 0x701 && id <= 0x77F) {
+    // Error control works in every NMT state, stopped included.
+    on_heartbeat(static_cast<std::uint8_t>(id - 0x700), now_ns);
+    return;
+  }
+  if (nmt_ == NmtState::kStopped) return;
+  if (id == 0x080) {
+    on_sync(frame, now_ns, out);
+  } else if (id == 0x600u + config_.node_id) {
+    on_sdo(frame, now_ns, out);
+  } else {
+    on_rpdo(frame, out);
+    // Event-driven RPDOs were applied on arrival; let their effects show at once.
+    for (int n = 0; n < 4; ++n) {
+      if (rpdo_[n].pending && !is_sync_type(od_.get(kRpdoComm + n, 2))) {
+        rpdo_[n].pending = false;
+        apply_rpdo(n, rpdo_[n].data, now_ns, out);
+      }
+    }
+  }
+}
+
+void Drive::advance(std::int64_t now_ns, FrameSink& out) {
+  if (!started_) return;
+  const std::int64_t dt = config_.axis.substep_ns;
+  while (model_time_ns_ + dt <= now_ns) {
+    model_time_ns_ += dt;
+    substep(model_time_ns_, out);
+  }
+}
+
+void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
+  advance(now_ns, out);
+  raise_fault(code, now_ns, out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output
+
+void Drive::send(const can::Frame& frame, FrameSink& out) {
+  if (faults_.silent) return;
+  out.emit(frame);
+}
+
+void Drive::send_emcy(std::uint16_t code, FrameSink& out) {
+  // EMCY is an object of pre-operational and operational only.
+  if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
+  can::Frame f;
+  f.id = 0x080u + config_.node_id;
+  f.len = 8;
+  can::put_u16(&f.data[0], code);
+  f.data[2] = static_cast<std::uint8_t>(od_.get(0x1001, 0));
+  send(f, out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// NMT, heartbeat
+
+void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+  if (frame.len < 2) return;
+  const std::uint8_t node = frame.data[1];
+  if (node != 0 && node != config_.node_id) return;
+  switch (frame.data[0]) {
+    case 0x01:
+      if (nmt_ != NmtState::kOperational) {
+        nmt_ = NmtState::kOperational;
+        tpdo_sync_counter_ = {};
+        tpdo_sent_once_ = {};
+      }
+      break;
+    case 0x02:
+      nmt_ = NmtState::kStopped;
+      upload_.active = false;
+      break;
+    case 0x80:
+      nmt_ = NmtState::kPreOperational;
+      break;
+    case 0x81:
+      // Reset node: the application restarts too; the axis itself does not move, so it is held
+      // where it is and the drive comes back in switch on disabled.
+      od_.restore_defaults(0x0000, 0xFFFF);
+      axis_.hold();
+      state_ = Cia402State::kNotReadyToSwitchOn;
+      boot(now_ns, out);
+      break;
+    case 0x82:
+      od_.restore_defaults(0x1000, 0x1FFF);
+      boot(now_ns, out);
+      break;
+    default:
+      break;
+  }
+}
+
+void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
+  const std::int64_t hb = od_.get(0x1016, 1);
+  const std::uint8_t watched = static_cast<std::uint8_t>((hb >> 16) & 0x7F);
+  if (watched == 0 || watched != node || (hb & 0xFFFF) == 0) return;
+  consumer_armed_ = true;
+  consumer_last_ns_ = now_ns;
+}
+
+void Drive::on_master_lost(std::int64_t now_ns, FrameSink& out) {
+  const std::int64_t option = od_.get(0x6007, 0);
+  if (option == 1) {
+    raise_fault(emcy::kHeartbeat, now_ns, out);
+    return;
+  }
+  od_.set(0x1001, 0, od_.get(0x1001, 0) | error_register_for(emcy::kHeartbeat));
+  send_emcy(emcy::kHeartbeat, out);
+  const bool powered =
+      state_ == Cia402State::kReadyToSwitchOn || state_ == Cia402State::kSwitchedOn ||
+      state_ == Cia402State::kOperationEnabled || state_ == Cia402State::kQuickStopActive;
+  if (!powered) return;
+  if (option == 2) {
+    axis_.hold();
+    enter(Cia402State::kSwitchOnDisabled, now_ns);
+  } else if (option == 3) {
+    if (state_ == Cia402State::kOperationEnabled) {
+      begin_quick_stop(now_ns);
+    } else if (state_ != Cia402State::kQuickStopActive) {
+      enter(Cia402State::kSwitchOnDisabled, now_ns);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// SYNC and PDOs
+
+bool Drive::pdo_enabled(std::uint16_t comm_index) const {
+  return (od_.get(comm_index, 1) & kCobInvalid) == 0;
+}
+
+void Drive::on_sync(const can::Frame&, std::int64_t now_ns, FrameSink& out) {
+  ++sync_count_;
+  if (nmt_ != NmtState::kOperational) return;
+  // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
+  // sees the effect of a controlword one cycle later, as with a real drive.
+  update_feedback();
+  send_tpdos(out);
+  const std::int32_t actual_at_sync = actual_position();
+  for (int n = 0; n < 4; ++n) {
+    if (rpdo_[n].pending) {
+      rpdo_[n].pending = false;
+      apply_rpdo(n, rpdo_[n].data, now_ns, out);
+    }
+  }
+  if (following()) {
+    // CSP: the target takes effect now and the demand moves to it over the interpolation period.
+    interp_from_mm_ = axis_.demand();
+    interp_to_mm_ = counts_to_mm(od_.get(0x607A, 0));
+    interp_start_ns_ = now_ns;
+  }
+  if (target_fresh_) {
+    SetpointSample s;
+    s.node = config_.node_id;
+    s.sync_count = sync_count_;
+    s.time_ns = now_ns;
+    s.target = target_position();
+    s.actual = actual_at_sync;
+    s.followed = following();
+    record_.add(s);
+    target_fresh_ = false;
+  }
+  update_feedback();
+}
+
+bool Drive::on_rpdo(const can::Frame& frame, FrameSink& out) {
+  for (int n = 0; n < 4; ++n) {
+    const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
+    if (!pdo_enabled(comm) || (od_.get(comm, 1) & 0x7FF) != frame.id) continue;
+    if (nmt_ != NmtState::kOperational) return true;
+    std::size_t bits = 0;
+    const std::int64_t count = od_.get(kRpdoMap + n, 0);
+    for (std::uint8_t i = 1; i <= count; ++i) bits += od_.get(kRpdoMap + n, i) & 0xFF;
+    if (frame.len * 8u < bits) {
+      // Too short for the mapping: not processed (CiA 301), and reported.
+      send_emcy(emcy::kPdoLength, out);
+      return true;
+    }
+    rpdo_[n].pending = true;
+    rpdo_[n].data = frame.data;
+    return true;
+  }
+  return false;
+}
+
+void Drive::apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
+                       FrameSink& out) {
+  const std::uint16_t map = static_cast<std::uint16_t>(kRpdoMap + n);
+  const std::int64_t count = od_.get(map, 0);
+  std::size_t byte = 0;
+  for (std::uint8_t i = 1; i <= count; ++i) {
+    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
+    const std::size_t bytes = (m & 0xFF) / 8;
+    std::uint32_t raw = 0;
+    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
+      raw |= static_cast<std::uint32_t>(data[byte + b]) << (8 * b);
+    }
+    byte += bytes;
+    Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
+    if (e == nullptr) continue;
+    const std::int64_t value = ObjectDictionary::decode(e->type, raw);
+    // A value a SDO write would refuse is dropped here too (e.g. an unsupported mode).
+    if (value < e->min || value > e->max || validate_write(*e, value) != 0) continue;
+    store(*e, value, now_ns, out);
+  }
+}
+
+void Drive::send_tpdos(FrameSink& out) {
+  for (int n = 0; n < 4; ++n) {
+    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
+    if (!pdo_enabled(comm)) continue;
+    const std::int64_t type = od_.get(comm, 2);
+    if (!is_sync_type(type)) continue;  // event-driven TPDOs are not produced (see docs)
+    can::Frame f;
+    f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & 0x7FF);
+    const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
+    const std::int64_t count = od_.get(map, 0);
+    std::size_t byte = 0;
+    for (std::uint8_t i = 1; i <= count; ++i) {
+      const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
+      const std::size_t bytes = (m & 0xFF) / 8;
+      const Entry* e =
+          od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
+      const std::uint32_t raw = e ? ObjectDictionary::encode(e->type, e->value) : 0;
+      for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
+        f.data[byte + b] = static_cast<std::uint8_t>(raw >> (8 * b));
+      }
+      byte += bytes;
+    }
+    f.len = static_cast<std::uint8_t>(byte);
+    bool due = false;
+    if (type == 0) {
+      // Synchronous acyclic: at a SYNC, but only when the mapped data changed.
+      due = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
+    } else {
+      due = ++tpdo_sync_counter_[n] >= type;
+      if (due) tpdo_sync_counter_[n] = 0;
+    }
+    if (!due) continue;
+    tpdo_last_[n] = f.data;
+    tpdo_sent_once_[n] = true;
+    if (!faults_.tpdo_dropped) send(f, out);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// SDO server
+
+can::Frame Drive::sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const {
+  can::Frame f;
+  f.id = 0x580u + config_.node_id;
+  f.len = 8;
+  f.data[0] = 0x80;
+  can::put_u16(&f.data[1], index);
+  f.data[3] = sub;
+  can::put_u32(&f.data[4], code);
+  return f;
+}
+
+void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& out) {
+  if (faults_.sdo_delay_ns > 0) {
+    delayed_.push_back({now_ns + faults_.sdo_delay_ns, reply});
+  } else {
+    send(reply, out);
+  }
+}
+
+void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+  if (req.len != 8) return;  // not a SDO request; a real server would not answer either
+  const std::uint8_t ccs = req.data[0] >> 5;
+  const std::uint16_t index = can::get_u16(&req.data[1]);
+  const std::uint8_t sub = req.data[3];
+  if (faults_.sdo_abort_code != 0 && ccs != 4) {
+    upload_.active = false;
+    sdo_reply(sdo_abort_frame(index, sub, faults_.sdo_abort_code), now_ns, out);
+    return;
+  }
+  switch (ccs) {
+    case 1:
+      upload_.active = false;
+      sdo_reply(sdo_download(req, now_ns, out), now_ns, out);
+      break;
+    case 2:
+      upload_.active = false;
+      sdo_reply(sdo_upload(req), now_ns, out);
+      break;
+    case 3:
+      sdo_reply(sdo_upload_segment(req), now_ns, out);
+      break;
+    case 4:
+      upload_.active = false;  // the client aborted: no answer
+      break;
+    default:
+      // Segmented download without an initiate, block transfers, reserved specifiers.
+      upload_.active = false;
+      sdo_reply(sdo_abort_frame(index, sub, sdo_abort::kCommandUnknown), now_ns, out);
+      break;
+  }
+}
+
+can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+  const std::uint8_t cmd = req.data[0];
+  const std::uint16_t index = can::get_u16(&req.data[1]);
+  const std::uint8_t sub = req.data[3];
+  const bool expedited = cmd & 0x02;
+  const bool size_indicated = cmd & 0x01;
+  std::size_t size = 0;
+  if (expedited && size_indicated) {
+    size = 4 - ((cmd >> 2) & 0x03);
+  } else if (!expedited && size_indicated) {
+    size = can::get_u32(&req.data[4]);
+  }
+  Entry* e = od_.find(index, sub);
+  const std::int64_t value = e ? ObjectDictionary::decode(e->type, can::get_u32(&req.data[4])) : 0;
+  std::uint32_t code = od_.check_write(index, sub, size, expedited ? value : e ? e->min : 0);
+  if (code == 0 && !expedited) {
+    // Every writable object here fits in 4 bytes; a segmented download is not offered.
+    code = sdo_abort::kUnsupportedAccess;
+  }
+  if (code == 0) code = validate_write(*e, value);
+  if (code != 0) return sdo_abort_frame(index, sub, code);
+  store(*e, value, now_ns, out);
+  can::Frame f;
+  f.id = 0x580u + config_.node_id;
+  f.len = 8;
+  f.data[0] = 0x60;
+  can::put_u16(&f.data[1], index);
+  f.data[3] = sub;
+  return f;
+}
+
+can::Frame Drive::sdo_upload(const can::Frame& req) {
+  const std::uint16_t index = can::get_u16(&req.data[1]);
+  const std::uint8_t sub = req.data[3];
+  if (const std::uint32_t code = od_.check_read(index, sub); code != 0) {
+    return sdo_abort_frame(index, sub, code);
+  }
+  const Entry& e = *od_.find(index, sub);
+  can::Frame f;
+  f.id = 0x580u + config_.node_id;
+  f.len = 8;
+  can::put_u16(&f.data[1], index);
+  f.data[3] = sub;
+  if (e.type == DataType::kString && e.text.size() > 4) {
+    upload_ = UploadTransfer{true, index, sub, e.text, 0, false};
+    f.data[0] = 0x41;
+    can::put_u32(&f.data[4], static_cast<std::uint32_t>(e.text.size()));
+    return f;
+  }
+  const std::size_t n = e.size();
+  f.data[0] = static_cast<std::uint8_t>(0x43 | ((4 - n) << 2));
+  if (e.type == DataType::kString) {
+    std::copy(e.text.begin(), e.text.end(), f.data.begin() + 4);
+  } else {
+    can::put_u32(&f.data[4], ObjectDictionary::encode(e.type, e.value));
+  }
+  return f;
+}
+
+can::Frame Drive::sdo_upload_segment(const can::Frame& req) {
+  if (!upload_.active) return sdo_abort_frame(0, 0, sdo_abort::kCommandUnknown);
+  const bool toggle = req.data[0] & 0x10;
+  if (toggle != upload_.toggle) {
+    upload_.active = false;
+    return sdo_abort_frame(upload_.index, upload_.sub, sdo_abort::kToggleBit);
+  }
+  const std::size_t left = upload_.data.size() - upload_.offset;
+  const std::size_t chunk = std::min<std::size_t>(7, left);
+  const bool last = chunk == left;
+  can::Frame f;
+  f.id = 0x580u + config_.node_id;
+  f.len = 8;
+  f.data[0] =
+      static_cast<std::uint8_t>((toggle ? 0x10 : 0x00) | ((7 - chunk) << 1) | (last ? 1 : 0));
+  std::copy_n(upload_.data.begin() + static_cast<std::ptrdiff_t>(upload_.offset), chunk,
+              f.data.begin() + 1);
+  upload_.offset += chunk;
+  upload_.toggle = !toggle;
+  if (last) upload_.active = false;
+  return f;
+}
+
+std::uint32_t Drive::validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const {
+  if (value == 0) return 0;
+  const std::uint32_t m = static_cast<std::uint32_t>(value);
+  const Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
+  if (e == nullptr || e->type == DataType::kString) return sdo_abort::kCannotMap;
+  const std::uint8_t dir = map_index >= kTpdoMap ? kTpdo : kRpdo;
+  if ((e->pdo & dir) == 0) return sdo_abort::kCannotMap;
+  if ((m & 0xFF) != e->size() * 8) return sdo_abort::kCannotMap;
+  return 0;
+}
+
+std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) const {
+  const std::uint16_t index = entry.index;
+  const bool rpdo_comm = index >= kRpdoComm && index < kRpdoComm + 4;
+  const bool tpdo_comm = index >= kTpdoComm && index < kTpdoComm + 4;
+  const bool rpdo_map = index >= kRpdoMap && index < kRpdoMap + 4;
+  const bool tpdo_map = index >= kTpdoMap && index < kTpdoMap + 4;
+  if ((rpdo_comm || tpdo_comm) && entry.sub == 1) {
+    const std::uint32_t v = static_cast<std::uint32_t>(value);
+    if ((v & kCobExtended) || (v & 0x1FFFF800u) || (v & 0x7FF) == 0) return sdo_abort::kValueRange;
+    const std::uint32_t cur = static_cast<std::uint32_t>(entry.value);
+    // The COB-ID of an existing (valid) PDO may not change; disable it first (CiA 301).
+    if (!(cur & kCobInvalid) && !(v & kCobInvalid) && (cur & 0x7FF) != (v & 0x7FF)) {
+      return sdo_abort::kValueRange;
+    }
+    return 0;
+  }
+  if ((rpdo_comm || tpdo_comm) && entry.sub == 2) {
+    return (value <= 240 || value >= 254) ? 0 : sdo_abort::kValueRange;
+  }
+  if (rpdo_map || tpdo_map) {
+    const std::uint16_t comm = static_cast<std::uint16_t>(index - 0x200);
+    if (nmt_ == NmtState::kOperational || pdo_enabled(comm)) return sdo_abort::kDeviceState;
+    if (entry.sub == 0) {
+      std::int64_t bits = 0;
+      for (std::uint8_t i = 1; i <= value; ++i) {
+        const std::int64_t m = od_.get(index, i);
+        if (m == 0 || validate_mapping_entry(index, m) != 0) return sdo_abort::kCannotMap;
+        bits += m & 0xFF;
+      }
+      return bits > 64 ? sdo_abort::kPdoLength : 0;
+    }
+    // Entries change only while the mapping is deactivated (sub 0 = 0).
+    if (od_.get(index, 0) != 0) return sdo_abort::kDeviceState;
+    return validate_mapping_entry(index, value);
+  }
+  if (index == 0x1019 && value == 1) return sdo_abort::kValueRange;
+  if (index == 0x6060 && value != 0 && value != kModeCsp) return sdo_abort::kValueRange;
+  if (index == 0x605A && value == 4) return sdo_abort::kValueRange;
+  return 0;
+}
+
+void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out) {
+  entry.value = value;
+  switch (entry.index) {
+    case 0x6040:
+      on_controlword(static_cast<std::uint16_t>(value), now_ns, out);
+      break;
+    case 0x6060:
+      od_.set(0x6061, 0, value);
+      break;
+    case 0x607A:
+      target_fresh_ = true;
+      break;
+    case 0x1017:
+      next_heartbeat_ns_ = now_ns + value * kMsNs;
+      break;
+    case 0x1016:
+      consumer_armed_ = false;
+      break;
+    default:
+      if (entry.index >= kTpdoComm && entry.index < kTpdoComm + 4) {
+        const int n = entry.index - kTpdoComm;
+        tpdo_sync_counter_[n] = 0;
+        tpdo_sent_once_[n] = false;
+      }
+      break;
+  }
+  update_feedback();
+}
+
+// ---------------------------------------------------------------------------------------------
+// CiA 402 state machine and the axis
+
+bool Drive::following() const {
+  return state_ == Cia402State::kOperationEnabled && od_.get(0x6061, 0) == kModeCsp &&
+         (od_.get(0x6040, 0) & kCwHalt) == 0;
+}
+
+void Drive::enter(Cia402State next, std::int64_t now_ns) {
+  if (next == Cia402State::kOperationEnabled) {
+    // Start from where the axis is; the first SYNC then moves the demand to 0x607A.
+    axis_.cancel_ramp();
+    interp_from_mm_ = interp_to_mm_ = axis_.demand();
+    interp_start_ns_ = now_ns;
+  } else if (next != Cia402State::kQuickStopActive && next != Cia402State::kFaultReactionActive &&
+             next != Cia402State::kFault) {
+    // Power stage off: the brake holds the axis where it is.
+    if (state_ == Cia402State::kOperationEnabled || state_ == Cia402State::kQuickStopActive) {
+      axis_.hold();
+    }
+  }
+  if (next != Cia402State::kOperationEnabled) fe_outside_ = false;
+  state_ = next;
+  state_since_ns_ = now_ns;
+  update_feedback();
+}
+
+void Drive::begin_quick_stop(std::int64_t now_ns) {
+  const std::int64_t option = od_.get(0x605A, 0);
+  if (option == 0) {
+    // "Disable drive function": no ramp, straight to switch on disabled.
+    axis_.hold();
+    enter(Cia402State::kSwitchOnDisabled, now_ns);
+    return;
+  }
+  enter(Cia402State::kQuickStopActive, now_ns);
+  axis_.start_ramp_stop();
+}
+
+void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
+  if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kFault) return;
+  od_.set(0x603F, 0, code);
+  od_.set(0x1001, 0, od_.get(0x1001, 0) | error_register_for(code));
+  send_emcy(code, out);
+  const bool moving =
+      state_ == Cia402State::kOperationEnabled || state_ == Cia402State::kQuickStopActive;
+  enter(Cia402State::kFaultReactionActive, now_ns);
+  if (moving) axis_.start_ramp_stop();
+}
+
+void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out) {
+  const bool reset_edge = (cw & kCwFaultReset) && !(last_controlword_ & kCwFaultReset);
+  const bool halt_edge = (cw & kCwHalt) != (last_controlword_ & kCwHalt);
+  last_controlword_ = cw;
+  if (state_ == Cia402State::kFault) {
+    if (reset_edge) {
+      od_.set(0x603F, 0, 0);
+      od_.set(0x1001, 0, 0);
+      send_emcy(emcy::kNoError, out);
+      axis_.hold();
+      enter(Cia402State::kSwitchOnDisabled, now_ns);
+    }
+    return;
+  }
+  if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kNotReadyToSwitchOn) {
+    return;
+  }
+  if (cw & kCwFaultReset) return;  // bit 7 outside fault: no command
+  const bool disable_voltage = (cw & 0x02) == 0;
+  const bool quick_stop = (cw & 0x06) == 0x02;
+  const bool shutdown = (cw & 0x07) == 0x06;
+  const bool switch_on = (cw & 0x0F) == 0x07;
+  const bool enable = (cw & 0x0F) == 0x0F;
+  switch (state_) {
+    case Cia402State::kSwitchOnDisabled:
+      if (shutdown) enter(Cia402State::kReadyToSwitchOn, now_ns);
+      break;
+    case Cia402State::kReadyToSwitchOn:
+      if (switch_on) {
+        enter(Cia402State::kSwitchedOn, now_ns);
+      } else if (enable) {
+        // Transitions 3 and 4 at once, as most drives do for 0x0F.
+        enter(Cia402State::kSwitchedOn, now_ns);
+        enter(Cia402State::kOperationEnabled, now_ns);
+      } else if (disable_voltage || quick_stop) {
+        enter(Cia402State::kSwitchOnDisabled, now_ns);
+      }
+      break;
+    case Cia402State::kSwitchedOn:
+      if (enable) {
+        enter(Cia402State::kOperationEnabled, now_ns);
+      } else if (shutdown) {
+        enter(Cia402State::kReadyToSwitchOn, now_ns);
+      } else if (disable_voltage || quick_stop) {
+        enter(Cia402State::kSwitchOnDisabled, now_ns);
+      }
+      break;
+    case Cia402State::kOperationEnabled:
+      if (switch_on) {
+        enter(Cia402State::kSwitchedOn, now_ns);
+      } else if (shutdown) {
+        enter(Cia402State::kReadyToSwitchOn, now_ns);
+      } else if (disable_voltage) {
+        enter(Cia402State::kSwitchOnDisabled, now_ns);
+      } else if (quick_stop) {
+        begin_quick_stop(now_ns);
+      } else if (halt_edge) {
+        if (cw & kCwHalt) {
+          axis_.start_ramp_stop();
+        } else {
+          axis_.cancel_ramp();
+          interp_from_mm_ = interp_to_mm_ = axis_.demand();
+          interp_start_ns_ = now_ns;
+        }
+      }
+      break;
+    case Cia402State::kQuickStopActive:
+      if (disable_voltage) {
+        enter(Cia402State::kSwitchOnDisabled, now_ns);
+      } else if (enable && od_.get(0x605A, 0) >= 5) {
+        enter(Cia402State::kOperationEnabled, now_ns);
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+double Drive::counts_to_mm(std::int64_t counts) const {
+  return static_cast<double>(counts) / config_.axis.counts_per_mm;
+}
+
+std::int32_t Drive::actual_position() const {
+  return static_cast<std::int32_t>(od_.get(0x6064, 0));
+}
+std::int32_t Drive::target_position() const {
+  return static_cast<std::int32_t>(od_.get(0x607A, 0));
+}
+std::int32_t Drive::following_error() const {
+  return static_cast<std::int32_t>(od_.get(0x60F4, 0));
+}
+std::uint16_t Drive::error_code() const { return static_cast<std::uint16_t>(od_.get(0x603F, 0)); }
+
+std::uint16_t Drive::statusword() const {
+  std::uint16_t sw = 0;
+  switch (state_) {
+    case Cia402State::kNotReadyToSwitchOn:
+      sw = 0x0000;
+      break;
+    case Cia402State::kSwitchOnDisabled:
+      sw = 0x0040;
+      break;
+    case Cia402State::kReadyToSwitchOn:
+      sw = 0x0031;
+      break;
+    case Cia402State::kSwitchedOn:
+      sw = 0x0033;
+      break;
+    case Cia402State::kOperationEnabled:
+      sw = 0x0037;
+      break;
+    case Cia402State::kQuickStopActive:
+      sw = 0x0017;
+      break;
+    case Cia402State::kFaultReactionActive:
+      sw = 0x001F;
+      break;
+    case Cia402State::kFault:
+      sw = 0x0008;
+      break;
+  }
+  sw |= 0x0200;  // remote: the drive obeys the controlword
+  if (following()) sw |= 0x1000;
+  if (fe_outside_) sw |= 0x2000;
+  return sw;
+}
+
+void Drive::update_feedback() {
+  const double counts = std::round(axis_.measured_position() * config_.axis.counts_per_mm);
+  const double lim = std::numeric_limits<std::int32_t>::max();
+  const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
+  od_.set(0x6064, 0, actual);
+  const std::int64_t reference =
+      following()
+          ? od_.get(0x607A, 0)
+          : static_cast<std::int64_t>(std::round(axis_.demand() * config_.axis.counts_per_mm));
+  od_.set(0x60F4, 0, std::clamp<std::int64_t>(reference - actual, INT32_MIN, INT32_MAX));
+  od_.set(0x6041, 0, statusword());
+}
+
+void Drive::substep(std::int64_t t_ns, FrameSink& out) {
+  const double dt = static_cast<double>(config_.axis.substep_ns) * 1e-9;
+  if (following() && !axis_.ramping()) {
+    const std::int64_t units = od_.get(0x60C2, 1);
+    const double period = static_cast<double>(units) * std::pow(10.0, od_.get(0x60C2, 2));
+    const double elapsed = static_cast<double>(t_ns - interp_start_ns_) * 1e-9;
+    const double frac = period > 0 ? std::clamp(elapsed / period, 0.0, 1.0) : 1.0;
+    axis_.set_demand(interp_from_mm_ + (interp_to_mm_ - interp_from_mm_) * frac);
+  }
+  axis_.step(dt);
+
+  if (state_ == Cia402State::kQuickStopActive && axis_.at_rest() && od_.get(0x605A, 0) <= 4) {
+    enter(Cia402State::kSwitchOnDisabled, t_ns);
+  }
+  if (state_ == Cia402State::kFaultReactionActive &&
+      t_ns - state_since_ns_ >= config_.fault_reaction_ns) {
+    enter(Cia402State::kFault, t_ns);
+  }
+  update_feedback();
+
+  // Following error supervision (0x6065 = 0xFFFFFFFF switches it off).
+  if (state_ == Cia402State::kOperationEnabled) {
+    const std::int64_t window = od_.get(0x6065, 0);
+    const std::int64_t fe = od_.get(0x60F4, 0);
+    if (window != kU32Max && std::abs(fe) > window) {
+      if (!fe_outside_) {
+        fe_outside_ = true;
+        fe_since_ns_ = t_ns;
+      } else if (t_ns - fe_since_ns_ > od_.get(0x6066, 0) * kMsNs) {
+        raise_fault(emcy::kFollowingError, t_ns, out);
+      }
+    } else {
+      fe_outside_ = false;
+    }
+    update_feedback();
+  }
+
+  // Heartbeat producer, on absolute deadlines from boot.
+  const std::int64_t period = od_.get(0x1017, 0) * kMsNs;
+  if (period > 0 && nmt_ != NmtState::kInitialising && t_ns >= next_heartbeat_ns_) {
+    if (!faults_.heartbeat_stopped) {
+      can::Frame f;
+      f.id = 0x700u + config_.node_id;
+      f.len = 1;
+      f.data[0] = static_cast<std::uint8_t>(nmt_);
+      send(f, out);
+    }
+    next_heartbeat_ns_ += period;
+    if (next_heartbeat_ns_ <= t_ns) next_heartbeat_ns_ = t_ns + period;  // after a stall
+  }
+
+  // Heartbeat consumer: the master.
+  const std::int64_t hb = od_.get(0x1016, 1);
+  if (consumer_armed_ && (hb & 0xFFFF) != 0 && t_ns - consumer_last_ns_ > (hb & 0xFFFF) * kMsNs) {
+    consumer_armed_ = false;  // re-armed by the next heartbeat
+    on_master_lost(t_ns, out);
+    update_feedback();
+  }
+
+  // SDO replies held back by fault injection.
+  if (!delayed_.empty()) {
+    auto due = [t_ns](const DelayedFrame& d) { return d.due_ns <= t_ns; };
+    for (const DelayedFrame& d : delayed_) {
+      if (due(d)) send(d.frame, out);
+    }
+    delayed_.erase(std::remove_if(delayed_.begin(), delayed_.end(), due), delayed_.end());
+  }
+}
+
+}  // namespace gantry::sim

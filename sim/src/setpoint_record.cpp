@@ -1,0 +1,30 @@
+#include "sim/setpoint_record.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace gantry::sim {
+
+bool write_csv(const std::vector<SetpointSample>& samples, const std::string& path,
+               std::string* error) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    *error = "cannot open " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  std::fputs("node,sync,time_ns,target,actual,followed\n", f);
+  for (const SetpointSample& s : samples) {
+    std::fprintf(f, "%u,%llu,%lld,%d,%d,%d\n", unsigned{s.node},
+                 static_cast<unsigned long long>(s.sync_count), static_cast<long long>(s.time_ns),
+                 s.target, s.actual, s.followed ? 1 : 0);
+  }
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) {
+    *error = "cannot write " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace gantry::sim
