@@ -36,6 +36,10 @@ struct PlanOptions {
   int max_evaluations = 20000;          // interpolations the optimiser may spend, restarts included
   int extra_virtual_points = 0;         // virtual via points to insert on request (off by default)
   double feasibility_tolerance = 1e-9;  // relative slack allowed on every limit
+  // Local refinement with gradients (SLSQP) after the segment-equalising first phase, for jobs
+  // with at most this many optimisation variables; larger jobs keep the first phase's result
+  // (its cost per gradient grows with the square of the job size). 0 turns refinement off.
+  int max_refined_variables = 40;
 };
 
 struct PlanRequest {
@@ -49,6 +53,10 @@ struct PlanRequest {
   // with jerk `cycle_jerk` (one value per axis; empty = 0), the very start and end with zero jerk.
   int repetitions = 1;
   std::vector<double> cycle_jerk;
+  // Velocity and acceleration at every cycle boundary (one value per axis; empty = 0). The
+  // default passes the cycle's first via point at rest in v and a, with jerk `cycle_jerk`.
+  std::vector<double> cycle_velocity;
+  std::vector<double> cycle_acceleration;
 };
 
 struct Plan {
@@ -61,6 +69,8 @@ struct Plan {
   int evaluations = 0;            // interpolations spent
   bool budget_exhausted = false;  // true: the budget ran out; this is the best feasible plan found
   Metrics metrics;
+  int cycles = 1;                        // repetitions laid out in `trajectory`
+  std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met.

@@ -1,0 +1,91 @@
+#pragma once
+// The timing problem of one interpolation job as a function of a plain vector of variables, so
+// that any optimiser (the planner's, or the exhaustive search of the quality benchmark) can work
+// on it. Variables: the logarithm of every segment duration (relative to a reference time), then
+// the coordinates of every virtual via point (relative to their initial position, in units of a
+// reference length). Constraints: one per segment, axis, derivative (v, a, j) and direction
+// (towards the max and towards the min limit), written as g = (peak / limit)^(1/r) - 1 <= 0 with
+// r the order of the derivative. The r-th root makes every constraint scale like 1 / lambda when
+// all durations are multiplied by lambda (exactly so for a rest-to-rest job), so the constraints
+// are equally well scaled for the optimiser and the tight scale is simply max(g) + 1.
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "gantry/interpolation.hpp"
+#include "gantry/method.hpp"
+#include "gantry/planner.hpp"
+#include "gantry/result.hpp"
+#include "gantry/trajectory.hpp"
+
+namespace gantry {
+
+class TimingProblem {
+ public:
+  // `via_points` holds the virtual rows already at their initial positions. `durations` is the
+  // initial guess; it also fixes the reference time, so x = 0 means "the initial guess".
+  Status setup(Method method, const Eigen::MatrixXd& via_points, std::vector<int> virtual_rows,
+               const BoundaryState& start, const BoundaryState& end, const Limits& limits,
+               std::span<const double> durations);
+
+  int segments() const { return segments_; }
+  int axes() const { return axes_; }
+  int variables() const { return segments_ + static_cast<int>(virtual_rows_.size()) * axes_; }
+  int constraints() const { return segments_ * axes_ * 6; }
+  // Whether multiplying all durations by lambda is an exact time scaling of the job (rest to
+  // rest: zero velocity and acceleration at both ends, jerk zero or free).
+  bool scalable() const { return scalable_; }
+  double reference_time() const { return t_ref_; }
+  double reference_length() const { return l_ref_; }
+
+  // Variables of the initial guess (all zero) and bounds the optimiser should respect.
+  std::vector<double> initial_variables() const;
+  double lower_bound(int i) const;
+  double upper_bound(int i) const;
+
+  // Durations / via points described by x.
+  void decode(std::span<const double> x, std::vector<double>& durations,
+              Eigen::MatrixXd& via_points) const;
+  double total_time(std::span<const double> x) const;
+
+  // Interpolates at x (one evaluation of the budget) and computes every constraint into g
+  // (constraints() values; may be null). After it, the accessors below describe this point.
+  Status evaluate(std::span<const double> x, double* g);
+
+  // Exact factor by which all durations must be multiplied to make the last evaluated point
+  // tight (only a true time scaling when scalable()).
+  double tight_scale() const { return tight_scale_; }
+  // Largest (peak / limit)^(1/r) on segment k at the last evaluated point.
+  double segment_ratio(int k) const { return segment_ratio_[k]; }
+  // Largest constraint value at the last evaluated point (<= 0: feasible).
+  double max_violation() const { return tight_scale_ - 1.0; }
+  const Trajectory& trajectory() const { return traj_; }
+  const Eigen::MatrixXd& via_points() const { return via_work_; }
+  const std::vector<double>& durations() const { return dur_work_; }
+  int evaluations() const { return evaluations_; }
+
+ private:
+  Method method_ = Method::k5455;
+  int segments_ = 0, axes_ = 0;
+  Eigen::MatrixXd via_init_;
+  std::vector<int> virtual_rows_;
+  BoundaryState start_, end_;
+  Limits limits_;
+  std::vector<double> dur_init_;
+  double t_ref_ = 1.0, l_ref_ = 1.0;
+  bool scalable_ = true;
+
+  Interpolator solver_;
+  Trajectory traj_;
+  Eigen::MatrixXd via_work_;
+  std::vector<double> dur_work_;
+  std::vector<double> segment_ratio_;
+  double tight_scale_ = 1.0;
+  int evaluations_ = 0;
+};
+
+// Signed r-th root: keeps the sign, so a peak on the wrong side of zero gives a negative ratio.
+double signed_root(double x, int r);
+
+}  // namespace gantry

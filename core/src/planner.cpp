@@ -1,0 +1,731 @@
+// Time-optimal timing of the 434 / 445 / 545 / 5455 interpolations (docs/planning.md).
+//
+// Two phases, both counted against PlanOptions::max_evaluations:
+//  1. Segment equalisation: every segment's duration is stretched or shrunk by how tight its own
+//     peaks are compared with the tightest segment, then the whole shape is scaled to be exactly
+//     tight. It is one interpolation per step, so it is affordable for thousands of segments.
+//  2. SLSQP (NLopt) on the log-durations and the virtual via point coordinates, minimising the
+//     total time subject to every per-segment peak constraint, gradients by forward
+//     differences. Only for jobs with few variables: the gradient costs one interpolation per
+//     variable.
+// For rest-to-rest jobs every evaluated point is made feasible by the exact time scaling, so
+// the best plan so far is always feasible. Otherwise feasibility is checked point by point and
+// a one-dimensional search over a common duration factor finds the first feasible plan.
+
+#include "gantry/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <sstream>
+#include <string>
+
+#include "gantry/extrema.hpp"
+#include "gantry/timing.hpp"
+
+namespace gantry {
+
+Limits Limits::symmetric(int axes, double v, double a, double j) {
+  Limits l;
+  l.axes.assign(axes > 0 ? axes : 0, AxisLimits{-v, v, -a, a, -j, j});
+  return l;
+}
+
+namespace {
+
+std::string fmt(double x) {
+  std::ostringstream os;
+  os.precision(10);
+  os << x;
+  return os.str();
+}
+
+const char* quantity_name(int r) {
+  return r == 1 ? "velocity" : (r == 2 ? "acceleration" : "jerk");
+}
+const char* quantity_unit(int r) { return r == 1 ? "mm/s" : (r == 2 ? "mm/s^2" : "mm/s^3"); }
+const char* quantity_symbol(int r) { return r == 1 ? "v" : (r == 2 ? "a" : "j"); }
+
+void limits_of(const AxisLimits& l, int r, double& lo, double& hi) {
+  lo = r == 1 ? l.v_min : (r == 2 ? l.a_min : l.j_min);
+  hi = r == 1 ? l.v_max : (r == 2 ? l.a_max : l.j_max);
+}
+
+double value_or_zero(const std::vector<double>& v, int axis) { return v.empty() ? 0.0 : v[axis]; }
+
+// A boundary value outside its limit can never be met, whatever the timing.
+Status check_boundary_value(const std::vector<double>& values, const Limits& limits, int r,
+                            const std::string& where) {
+  for (std::size_t a = 0; a < values.size(); ++a) {
+    double lo, hi;
+    limits_of(limits.axes[a], r, lo, hi);
+    const double x = values[a];
+    if (x > hi || x < lo) {
+      return {ErrorCode::kInfeasible,
+              where + " " + quantity_name(r) + " of axis " + axis_name(static_cast<int>(a)) +
+                  " is " + fmt(x) + " " + quantity_unit(r) + ", beyond its limit " +
+                  quantity_symbol(r) + (x > hi ? "_max = " : "_min = ") + fmt(x > hi ? hi : lo) +
+                  " " + quantity_unit(r) + "; no timing can meet it"};
+    }
+  }
+  return {};
+}
+
+// A value sitting exactly on its limit while the next derivative pushes it beyond is just as
+// impossible (at the start the next derivative acts forwards in time, at the end backwards).
+Status check_boundary_push(const BoundaryState& s, const Limits& limits, int axes, bool at_start,
+                           const std::string& where) {
+  for (int a = 0; a < axes; ++a) {
+    for (int r = 1; r <= 2; ++r) {
+      const double x = value_or_zero(r == 1 ? s.velocity : s.acceleration, a);
+      const std::vector<double>& next_v = r == 1 ? s.acceleration : s.jerk;
+      if (next_v.empty()) continue;
+      const double next = at_start ? next_v[a] : -next_v[a];
+      double lo, hi;
+      limits_of(limits.axes[a], r, lo, hi);
+      if ((x == hi && next > 0.0) || (x == lo && next < 0.0)) {
+        return {ErrorCode::kInfeasible,
+                where + " " + quantity_name(r) + " of axis " + axis_name(a) + " is at its limit " +
+                    fmt(x) + " " + quantity_unit(r) + " while the " + where + " " +
+                    quantity_name(r + 1) + " " + fmt(next_v[a]) + " drives it beyond " +
+                    quantity_symbol(r) + (x == hi ? "_max" : "_min")};
+      }
+    }
+  }
+  return {};
+}
+
+// Initial durations: per segment, the slowest axis's time for its distance alone under each
+// limit taken by itself. Only the shape matters much; the scale is fixed afterwards.
+std::vector<double> initial_durations(const Eigen::MatrixXd& via, const Limits& limits) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  std::vector<double> T(n, 0.0);
+  double sum = 0.0;
+  int moving = 0;
+  for (int k = 0; k < n; ++k) {
+    for (int a = 0; a < static_cast<int>(via.cols()); ++a) {
+      const AxisLimits& l = limits.axes[a];
+      const double d = std::fabs(via(k + 1, a) - via(k, a));
+      const double v = std::min(l.v_max, -l.v_min), acc = std::min(l.a_max, -l.a_min),
+                   j = std::min(l.j_max, -l.j_min);
+      T[k] = std::max({T[k], d / v, 2.0 * std::sqrt(d / acc), 2.0 * std::cbrt(d / j)});
+    }
+    if (T[k] > 0.0) {
+      sum += T[k];
+      ++moving;
+    }
+  }
+  // A segment that does not move still needs time to turn around in; give it a share.
+  const double fill = moving > 0 ? 0.25 * sum / moving : 1.0;
+  for (double& t : T) t = std::max(t, fill);
+  return T;
+}
+
+// Splits the longest segments of `via` by `count` virtual via points, evenly placed on the
+// chord; returns the new rows that are virtual (`base_virtual` are kept and renumbered).
+Eigen::MatrixXd insert_virtual_points(const Eigen::MatrixXd& via, int count,
+                                      std::vector<int>& virtual_rows) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  std::vector<int> per(n, 0);
+  std::vector<double> chord(n);
+  for (int k = 0; k < n; ++k) chord[k] = (via.row(k + 1) - via.row(k)).norm();
+  for (int i = 0; i < count; ++i) {
+    int best = 0;
+    for (int k = 1; k < n; ++k) {
+      if (chord[k] / (per[k] + 1) > chord[best] / (per[best] + 1)) best = k;
+    }
+    ++per[best];
+  }
+  Eigen::MatrixXd out(via.rows() + count, via.cols());
+  virtual_rows.clear();
+  int row = 0;
+  for (int k = 0; k < n; ++k) {
+    out.row(row++) = via.row(k);
+    for (int i = 1; i <= per[k]; ++i) {
+      const double s = static_cast<double>(i) / (per[k] + 1);
+      virtual_rows.push_back(row);
+      out.row(row++) = (1.0 - s) * via.row(k) + s * via.row(k + 1);
+    }
+  }
+  out.row(row) = via.row(n);
+  return out;
+}
+
+// Best plan found so far, as optimisation variables.
+struct Best {
+  std::vector<double> x;
+  double time = std::numeric_limits<double>::infinity();
+  bool found() const { return !x.empty(); }
+};
+
+// Below this largest constraint value a point counts as feasible for the optimiser: the
+// constraints are r-th roots of peak / limit, so it keeps every peak below limit * (1 + 3e-10),
+// inside the 1e-9 that check_limits allows.
+constexpr double kFeasibleMargin = 1e-10;
+
+class Optimiser {
+ public:
+  Optimiser(TimingProblem& p, const PlanOptions& o, int budget) : p_(p), opt_(o), budget_(budget) {
+    g_.resize(p.constraints());
+    g1_.resize(p.constraints());
+  }
+
+  bool exhausted() const { return exhausted_; }
+  const Status& error() const { return error_; }
+  Best& best() { return best_; }
+
+  bool can_spend(int evals) const { return p_.evaluations() + evals <= budget_; }
+
+  // Evaluates x and records it as a candidate; false if the budget or the solver refused.
+  bool evaluate(const std::vector<double>& x, double* g) {
+    if (!can_spend(1)) {
+      exhausted_ = true;
+      return false;
+    }
+    if (Status s = p_.evaluate(x, g); !s) {
+      error_ = s;
+      return false;
+    }
+    record(x);
+    return true;
+  }
+
+  // Scales a rest-to-rest shape to tightness (exact), or keeps a point that is feasible.
+  void record(const std::vector<double>& x) {
+    const double lambda = p_.tight_scale();
+    if (p_.scalable()) {
+      if (!(lambda > 0.0) || !std::isfinite(lambda)) return;
+      const double t = lambda * p_.total_time(x);
+      if (t < best_.time) {
+        best_.time = t;
+        best_.x = x;
+        for (int k = 0; k < p_.segments(); ++k) best_.x[k] += std::log(lambda);
+      }
+    } else if (lambda - 1.0 <= kFeasibleMargin) {
+      const double t = p_.total_time(x);
+      if (t < best_.time) {
+        best_.time = t;
+        best_.x = x;
+      }
+    }
+  }
+
+  // Phase 1. Returns the last shape (scaled to the tight scale seen last).
+  std::vector<double> equalise(std::vector<double> x, int steps) {
+    const int n = p_.segments();
+    for (int it = 0; it < steps; ++it) {
+      if (!evaluate(x, nullptr)) break;
+      const double lambda = p_.tight_scale();
+      if (!(lambda > 0.0)) break;
+      double largest = 0.0;
+      for (int k = 0; k < n; ++k) {
+        const double rho = p_.segment_ratio(k);
+        // A slack segment is shortened, by at most a factor e^0.5 a step (a segment without
+        // motion has no ratio to go by); the tight ones keep their length.
+        double step = rho > 0.0 ? 0.6 * std::log(rho / lambda) : -0.5;
+        step = std::clamp(step, -0.5, 0.5);
+        largest = std::max(largest, std::fabs(step));
+        x[k] = std::clamp(x[k] + step + std::log(lambda), p_.lower_bound(k), p_.upper_bound(k));
+      }
+      if (largest < 1e-5) break;
+    }
+    return x;
+  }
+
+  // Smallest common shift c of the log-durations making x feasible, found by bracketing and
+  // bisection. Returns false when even very long durations stay infeasible.
+  bool feasible_shift(std::vector<double>& x) {
+    const int n = p_.segments();
+    auto shifted = [&](double c) {
+      std::vector<double> y = x;
+      for (int k = 0; k < n; ++k) y[k] += c;
+      return y;
+    };
+    auto feasible_at = [&](double c, bool& ok) {
+      ok = evaluate(shifted(c), nullptr);
+      return ok && p_.tight_scale() - 1.0 <= kFeasibleMargin;
+    };
+    bool ok = true;
+    // The tight scale is the exact answer for a rest-to-rest job and a good first guess else.
+    if (!evaluate(x, nullptr)) return false;
+    double guess = p_.tight_scale() > 0.0 ? std::log(p_.tight_scale()) : 0.0;
+    double lo = 0.0, hi = 0.0;
+    bool have_lo = false, have_hi = false;
+    if (feasible_at(guess, ok)) {
+      hi = guess;
+      have_hi = true;
+    } else {
+      lo = guess;
+      have_lo = true;
+    }
+    if (!ok) return false;
+    for (double step = 0.01; !(have_lo && have_hi) && step < 40.0; step *= 2.0) {
+      const double c = have_hi ? hi - step : lo + step;
+      if (feasible_at(c, ok)) {
+        hi = c;
+        have_hi = true;
+      } else {
+        lo = c;
+        have_lo = true;
+      }
+      if (!ok) return false;
+    }
+    if (!have_hi) return false;
+    if (have_lo) {
+      while (hi - lo > 1e-9) {
+        const double mid = 0.5 * (lo + hi);
+        if (feasible_at(mid, ok)) {
+          hi = mid;
+        } else {
+          lo = mid;
+        }
+        if (!ok) break;
+      }
+    }
+    x = shifted(hi);
+    return true;
+  }
+
+  // Phase 2: SLSQP from x. The objective is analytic; the constraints cost one evaluation plus
+  // one per variable for the forward-difference Jacobian.
+  std::vector<double> refine(std::vector<double> x) {
+    const int nv = p_.variables();
+    nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(nv));
+    std::vector<double> lb(nv), ub(nv);
+    for (int i = 0; i < nv; ++i) {
+      lb[i] = p_.lower_bound(i);
+      ub[i] = p_.upper_bound(i);
+      x[i] = std::clamp(x[i], lb[i], ub[i]);
+    }
+    opt.set_lower_bounds(lb);
+    opt.set_upper_bounds(ub);
+    time_scale_ = 1.0 / p_.total_time(x);
+    opt.set_min_objective(&Optimiser::objective_cb, this);
+    opt.add_inequality_mconstraint(&Optimiser::constraint_cb, this,
+                                   std::vector<double>(p_.constraints(), 1e-12));
+    opt.set_ftol_rel(1e-12);
+    opt.set_xtol_rel(1e-10);
+    opt.set_maxeval(std::max(1, (budget_ - p_.evaluations()) / (nv + 1) + 1));
+    opt_handle_ = &opt;
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const std::exception&) {
+      // Roundoff-limited or stopped by the budget: x holds the last point; the best point seen
+      // is kept in best_ either way.
+    }
+    opt_handle_ = nullptr;
+    return x;
+  }
+
+ private:
+  static double objective_cb(unsigned n, const double* x, double* grad, void* data) {
+    auto* self = static_cast<Optimiser*>(data);
+    const TimingProblem& p = self->p_;
+    double f = 0.0;
+    for (unsigned i = 0; i < n; ++i) {
+      const double t = static_cast<int>(i) < p.segments()
+                           ? p.reference_time() * std::exp(x[i]) * self->time_scale_
+                           : 0.0;
+      f += t;
+      if (grad != nullptr) grad[i] = t;
+    }
+    return f;
+  }
+
+  static void constraint_cb(unsigned m, double* result, unsigned n, const double* x, double* grad,
+                            void* data) {
+    auto* self = static_cast<Optimiser*>(data);
+    const int need = grad != nullptr ? static_cast<int>(n) + 1 : 1;
+    std::vector<double> xv(x, x + n);
+    if (!self->can_spend(need)) {
+      self->exhausted_ = true;
+      std::fill(result, result + m, 0.0);
+      if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
+      if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
+      return;
+    }
+    if (!self->evaluate(xv, result)) {
+      std::fill(result, result + m, 1.0);
+      if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
+      return;
+    }
+    if (grad == nullptr) return;
+    constexpr double h = 1e-7;
+    for (unsigned j = 0; j < n; ++j) {
+      const double keep = xv[j];
+      const bool backwards = keep + h > self->p_.upper_bound(static_cast<int>(j));
+      xv[j] = backwards ? keep - h : keep + h;
+      if (!self->evaluate(xv, self->g1_.data())) {
+        if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
+        return;
+      }
+      for (unsigned i = 0; i < m; ++i) {
+        const double d = (self->g1_[i] - result[i]) / h;
+        grad[static_cast<std::size_t>(i) * n + j] = backwards ? -d : d;
+      }
+      xv[j] = keep;
+    }
+  }
+
+  TimingProblem& p_;
+  const PlanOptions& opt_;
+  int budget_;
+  Best best_;
+  bool exhausted_ = false;
+  Status error_;
+  std::vector<double> g_, g1_;
+  double time_scale_ = 1.0;
+  nlopt::opt* opt_handle_ = nullptr;
+};
+
+// One interpolation job (one cycle) planned to optimality within `budget` evaluations.
+struct JobPlan {
+  Trajectory trajectory;
+  Eigen::MatrixXd via_points;
+  std::vector<double> durations;
+  int evaluations = 0;
+  bool exhausted = false;
+};
+
+Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
+                         const std::vector<int>& virtual_rows, const BoundaryState& start,
+                         const BoundaryState& end, const Limits& limits, const PlanOptions& options,
+                         int budget) {
+  TimingProblem problem;
+  const std::vector<double> T0 = initial_durations(via, limits);
+  if (Status s = problem.setup(method, via, virtual_rows, start, end, limits, T0); !s) return s;
+  Optimiser opt(problem, options, budget);
+
+  std::vector<double> x = problem.initial_variables();
+  const int n = problem.segments();
+  if (!problem.scalable()) {
+    // Not a pure time scaling: start from a feasible point found along the common scale.
+    if (!opt.feasible_shift(x)) {
+      if (!opt.error().is_ok()) return opt.error();
+      if (opt.exhausted()) {
+        return Error{ErrorCode::kBudgetExhausted, "the evaluation budget (" +
+                                                      std::to_string(options.max_evaluations) +
+                                                      ") ran out before any plan met the limits"};
+      }
+      // Report what stays violated at the longest durations tried.
+      std::vector<double> y = x;
+      for (int k = 0; k < n; ++k) y[k] = problem.upper_bound(k) - 1.0;
+      (void)problem.evaluate(y, nullptr);
+      const Status why = check_limits(problem.trajectory(), limits, 0.0);
+      return Error{ErrorCode::kInfeasible,
+                   "no timing meets the limits with the given boundary states: " +
+                       (why.is_ok() ? std::string("no feasible scale of the durations found")
+                                    : why.message())};
+    }
+  }
+  const int steps = std::clamp(budget / 4, 1, 60);
+  x = opt.equalise(x, steps);
+  if (!problem.scalable() && opt.error().is_ok()) {
+    std::vector<double> y = x;
+    if (opt.feasible_shift(y)) x = y;
+  }
+  if (opt.error().is_ok() && options.max_refined_variables > 0 &&
+      problem.variables() <= options.max_refined_variables && opt.best().found() &&
+      !opt.exhausted()) {
+    std::vector<double> y = opt.refine(opt.best().x);
+    if (!problem.scalable() && opt.error().is_ok()) {
+      // SLSQP may stop a hair outside; the common scale pulls its last point back in.
+      if (opt.feasible_shift(y)) opt.record(y);
+    }
+  }
+  if (!opt.error().is_ok()) return opt.error();
+  if (!opt.best().found()) {
+    return Error{ErrorCode::kBudgetExhausted, "the evaluation budget (" +
+                                                  std::to_string(options.max_evaluations) +
+                                                  ") ran out before any plan met the limits"};
+  }
+
+  // Rebuild the best plan and verify it with the exact extrema. A rest-to-rest plan is scaled
+  // to tightness, so rounding may put a peak a few ulps above its limit: lengthen it by that.
+  std::vector<double> xb = opt.best().x;
+  const int evals_before_final = problem.evaluations();
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    if (Status s = problem.evaluate(xb, nullptr); !s) return s;
+    if (check_limits(problem.trajectory(), limits, 0.25 * options.feasibility_tolerance)) break;
+    for (int k = 0; k < n; ++k) xb[k] += 1e-12 * std::pow(10.0, attempt);
+  }
+  if (Status s = check_limits(problem.trajectory(), limits, options.feasibility_tolerance); !s) {
+    return Error{ErrorCode::kInfeasible,
+                 "internal: the best plan fails its final check: " + s.message()};
+  }
+  (void)evals_before_final;
+  JobPlan out;
+  out.trajectory = problem.trajectory();
+  out.via_points = problem.via_points();
+  out.durations = problem.durations();
+  out.evaluations = problem.evaluations();
+  out.exhausted = opt.exhausted();
+  return out;
+}
+
+Status validate_request(const PlanRequest& r, int axes) {
+  if (axes < 1) return {ErrorCode::kDimensionMismatch, "via points have no axis"};
+  if (r.via_points.rows() < 2) {
+    return {ErrorCode::kTooFewViaPoints,
+            "a job needs at least 2 via points, it has " + std::to_string(r.via_points.rows())};
+  }
+  if (Status s = validate_limits(r.limits, axes); !s) return s;
+  if (r.options.max_evaluations < 1) {
+    return {ErrorCode::kBadInput,
+            "max_evaluations must be at least 1, got " + std::to_string(r.options.max_evaluations)};
+  }
+  if (r.options.extra_virtual_points < 0 || r.options.extra_virtual_points > 64) {
+    return {ErrorCode::kBadInput, "extra_virtual_points must be within 0..64, got " +
+                                      std::to_string(r.options.extra_virtual_points)};
+  }
+  if (!(r.options.feasibility_tolerance >= 0.0) || r.options.feasibility_tolerance > 1e-3) {
+    return {ErrorCode::kBadInput, "feasibility_tolerance must be within 0..1e-3, got " +
+                                      fmt(r.options.feasibility_tolerance)};
+  }
+  if (r.repetitions < 1) {
+    return {ErrorCode::kBadInput,
+            "repetitions must be at least 1, got " + std::to_string(r.repetitions)};
+  }
+  const struct {
+    const std::vector<double>& v;
+    const char* name;
+  } cyc[] = {{r.cycle_jerk, "cycle jerk"},
+             {r.cycle_velocity, "cycle velocity"},
+             {r.cycle_acceleration, "cycle acceleration"}};
+  for (const auto& c : cyc) {
+    if (!c.v.empty() && static_cast<int>(c.v.size()) != axes) {
+      return {ErrorCode::kDimensionMismatch, std::string(c.name) + " has " +
+                                                 std::to_string(c.v.size()) + " values for " +
+                                                 std::to_string(axes) + " axes"};
+    }
+    for (double x : c.v) {
+      if (!std::isfinite(x)) {
+        return {ErrorCode::kBadBoundary, std::string(c.name) + " is not finite"};
+      }
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+Status validate_limits(const Limits& limits, int axes) {
+  if (static_cast<int>(limits.axes.size()) != axes) {
+    return {ErrorCode::kDimensionMismatch, "limits are given for " +
+                                               std::to_string(limits.axes.size()) +
+                                               " axes, the job has " + std::to_string(axes)};
+  }
+  for (int a = 0; a < axes; ++a) {
+    for (int r = 1; r <= 3; ++r) {
+      double lo, hi;
+      limits_of(limits.axes[a], r, lo, hi);
+      if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < 0.0) || !(hi > 0.0)) {
+        return {ErrorCode::kBadLimits, std::string(quantity_name(r)) + " limits of axis " +
+                                           axis_name(a) + " are [" + fmt(lo) + ", " + fmt(hi) +
+                                           "] " + quantity_unit(r) +
+                                           "; they must be finite with min < 0 < max"};
+      }
+    }
+  }
+  return {};
+}
+
+Status check_limits(const Trajectory& traj, const Limits& limits, double relative_tolerance) {
+  if (static_cast<int>(limits.axes.size()) != traj.axes()) {
+    return {ErrorCode::kDimensionMismatch,
+            "limits are given for " + std::to_string(limits.axes.size()) +
+                " axes, the trajectory has " + std::to_string(traj.axes())};
+  }
+  const auto ex = extrema(traj);
+  const double f = 1.0 + relative_tolerance;
+  for (int a = 0; a < traj.axes(); ++a) {
+    const ValueRange* ranges[3] = {&ex[a].velocity, &ex[a].acceleration, &ex[a].jerk};
+    for (int r = 1; r <= 3; ++r) {
+      double lo, hi;
+      limits_of(limits.axes[a], r, lo, hi);
+      const ValueRange& vr = *ranges[r - 1];
+      const bool over = vr.max > hi * f, under = vr.min < lo * f;
+      if (over || under) {
+        return {ErrorCode::kInfeasible,
+                "axis " + axis_name(a) + " " + quantity_name(r) + " peaks at " +
+                    fmt(over ? vr.max : vr.min) + " " + quantity_unit(r) +
+                    " at t = " + fmt(over ? vr.max_time : vr.min_time) + " s, beyond its limit " +
+                    quantity_symbol(r) + (over ? "_max = " : "_min = ") + fmt(over ? hi : lo) +
+                    " " + quantity_unit(r)};
+      }
+    }
+  }
+  return {};
+}
+
+Result<Plan> plan_time_optimal(const PlanRequest& request) {
+  const int axes = static_cast<int>(request.via_points.cols());
+  if (Status s = validate_request(request, axes); !s) return s;
+  const Method m = request.method;
+  const bool cyclic = request.repetitions > 1;
+
+  // Virtual via points: as many as the method needs, plus those asked for.
+  const int points = static_cast<int>(request.via_points.rows());
+  const int needed = std::max(0, min_via_points(m) - points);
+  const int added = needed + request.options.extra_virtual_points;
+  std::vector<int> virtual_rows;
+  const Eigen::MatrixXd via = insert_virtual_points(request.via_points, added, virtual_rows);
+
+  // The boundary states of every cycle kind.
+  BoundaryState first_start = request.start, last_end = request.end;
+  BoundaryState boundary;
+  if (cyclic) {
+    if (!can_impose_start_jerk(m) || !can_impose_end_jerk(m)) {
+      return Error{ErrorCode::kBoundaryNotImposable,
+                   std::string("a cyclic job needs the jerk imposed at both ends of a cycle to "
+                               "keep it continuous across cycle boundaries; method ") +
+                       to_string(m) + " cannot impose it at " +
+                       (can_impose_start_jerk(m) ? "the end" : "the start") + "; use 5455"};
+    }
+    if (!(request.via_points.row(0) - request.via_points.row(points - 1)).isZero(0.0)) {
+      return Error{ErrorCode::kBadInput,
+                   "a cyclic job must end where it starts (its first and last via points "
+                   "differ), so that the next cycle can follow"};
+    }
+    boundary.velocity = request.cycle_velocity;
+    boundary.acceleration = request.cycle_acceleration;
+    boundary.jerk =
+        request.cycle_jerk.empty() ? std::vector<double>(axes, 0.0) : request.cycle_jerk;
+    if (first_start.jerk.empty()) first_start.jerk.assign(axes, 0.0);
+    if (last_end.jerk.empty()) last_end.jerk.assign(axes, 0.0);
+  }
+
+  // Shapes and finiteness of the boundary states, and whether the method can impose them.
+  {
+    const std::vector<double> ones(via.rows() - 1, 1.0);
+    if (Status s = validate_interpolation(m, via, ones, first_start, cyclic ? boundary : last_end);
+        !s) {
+      return s;
+    }
+    if (cyclic) {
+      if (Status s = validate_interpolation(m, via, ones, boundary, last_end); !s) return s;
+    }
+  }
+  // Boundary values the limits exclude.
+  {
+    const struct {
+      const BoundaryState& s;
+      const char* name;
+      bool at_start;
+    } ends[] = {{first_start, "start", true},
+                {last_end, "end", false},
+                {boundary, "cycle boundary", true},
+                {boundary, "cycle boundary", false}};
+    for (const auto& e : ends) {
+      if (!cyclic && std::string(e.name) == "cycle boundary") continue;
+      if (Status s = check_boundary_value(e.s.velocity, request.limits, 1, e.name); !s) return s;
+      if (Status s = check_boundary_value(e.s.acceleration, request.limits, 2, e.name); !s)
+        return s;
+      if (Status s = check_boundary_value(e.s.jerk, request.limits, 3, e.name); !s) return s;
+      if (Status s = check_boundary_push(e.s, request.limits, axes, e.at_start, e.name); !s)
+        return s;
+    }
+  }
+  {
+    bool moves = false;
+    for (int i = 1; i < points && !moves; ++i) {
+      moves = !(request.via_points.row(i) - request.via_points.row(0)).isZero(0.0);
+    }
+    auto nonzero = [](const BoundaryState& s) {
+      for (const auto* v : {&s.velocity, &s.acceleration, &s.jerk}) {
+        for (double x : *v) {
+          if (x != 0.0) return true;
+        }
+      }
+      return false;
+    };
+    if (!moves && !nonzero(first_start) && !nonzero(last_end) && !nonzero(boundary)) {
+      return Error{ErrorCode::kBadInput,
+                   "all via points coincide and the job starts and ends at rest: there is no "
+                   "motion to plan"};
+    }
+  }
+
+  Plan plan;
+  plan.method = m;
+  plan.virtual_points = added;
+  plan.cycles = request.repetitions;
+  const int budget = request.options.max_evaluations;
+
+  if (!cyclic) {
+    auto r = plan_job(m, via, virtual_rows, request.start, request.end, request.limits,
+                      request.options, budget);
+    if (!r) return r.error();
+    JobPlan& j = r.value();
+    plan.trajectory = std::move(j.trajectory);
+    plan.via_points = std::move(j.via_points);
+    plan.durations = std::move(j.durations);
+    plan.virtual_rows = virtual_rows;
+    plan.evaluations = j.evaluations;
+    plan.budget_exhausted = j.exhausted;
+    plan.cycle_first_segment = {0};
+  } else {
+    // First, middle and last cycle differ only in their boundary jerk; plan each kind once.
+    const int R = request.repetitions;
+    const int kinds = R == 2 ? 2 : 3;
+    const int share = std::max(1, budget / kinds);
+    auto first = plan_job(m, via, virtual_rows, first_start, boundary, request.limits,
+                          request.options, share);
+    if (!first) return first.error();
+    Result<JobPlan> middle = first;
+    if (R > 2) {
+      middle = plan_job(m, via, virtual_rows, boundary, boundary, request.limits, request.options,
+                        share);
+      if (!middle) return middle.error();
+    }
+    auto last = plan_job(m, via, virtual_rows, boundary, last_end, request.limits, request.options,
+                         std::max(1, budget - share * (kinds - 1)));
+    if (!last) return last.error();
+
+    std::vector<const JobPlan*> order;
+    order.push_back(&first.value());
+    for (int c = 1; c + 1 < R; ++c) order.push_back(&middle.value());
+    order.push_back(&last.value());
+
+    const int seg = static_cast<int>(via.rows()) - 1;
+    std::vector<double> durations;
+    std::vector<int> degrees;
+    plan.via_points.resize(static_cast<Eigen::Index>(R) * seg + 1, axes);
+    for (int c = 0; c < R; ++c) {
+      const JobPlan& j = *order[c];
+      plan.cycle_first_segment.push_back(c * seg);
+      for (int k = 0; k < seg; ++k) {
+        durations.push_back(j.durations[k]);
+        degrees.push_back(j.trajectory.degree(k));
+      }
+      plan.via_points.block(static_cast<Eigen::Index>(c) * seg, 0, seg + 1, axes) = j.via_points;
+      for (int row : virtual_rows) plan.virtual_rows.push_back(c * seg + row);
+    }
+    plan.trajectory.reset(axes, durations, degrees);
+    for (int c = 0; c < R; ++c) {
+      for (int k = 0; k < seg; ++k) {
+        for (int a = 0; a < axes; ++a) {
+          std::copy_n(order[c]->trajectory.coefficients(k, a), poly::kCoefficients,
+                      plan.trajectory.coefficients(c * seg + k, a));
+        }
+      }
+    }
+    plan.durations = std::move(durations);
+    plan.evaluations = first.value().evaluations + last.value().evaluations +
+                       (R > 2 ? middle.value().evaluations : 0);
+    plan.budget_exhausted =
+        first.value().exhausted || last.value().exhausted || (R > 2 && middle.value().exhausted);
+    if (Status s =
+            check_limits(plan.trajectory, request.limits, request.options.feasibility_tolerance);
+        !s) {
+      return Error{ErrorCode::kInfeasible,
+                   "internal: the cyclic plan fails its final check: " + s.message()};
+    }
+  }
+  plan.metrics = compute_metrics(plan.trajectory);
+  return plan;
+}
+
+}  // namespace gantry

@@ -1,0 +1,131 @@
+#include "gantry/timing.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gantry/extrema.hpp"
+
+namespace gantry {
+
+namespace {
+
+bool all_zero(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return x == 0.0; });
+}
+
+// Below this ratio a constraint is far from active; its r-th root is continued linearly so that
+// the infinite slope of the root at zero never reaches the optimiser's linearisation.
+constexpr double kLinearBelow = 0.05;
+
+double smooth_root(double x, int r) {
+  if (r == 1 || x >= kLinearBelow) return signed_root(x, r);
+  const double h0 = signed_root(kLinearBelow, r);
+  const double slope = h0 / (r * kLinearBelow);
+  return h0 + slope * (x - kLinearBelow);
+}
+
+}  // namespace
+
+double signed_root(double x, int r) {
+  if (r == 1) return x;
+  if (r == 3) return std::cbrt(x);
+  return x >= 0.0 ? std::sqrt(x) : -std::sqrt(-x);
+}
+
+Status TimingProblem::setup(Method method, const Eigen::MatrixXd& via_points,
+                            std::vector<int> virtual_rows, const BoundaryState& start,
+                            const BoundaryState& end, const Limits& limits,
+                            std::span<const double> durations) {
+  method_ = method;
+  via_init_ = via_points;
+  virtual_rows_ = std::move(virtual_rows);
+  start_ = start;
+  end_ = end;
+  limits_ = limits;
+  segments_ = static_cast<int>(via_points.rows()) - 1;
+  axes_ = static_cast<int>(via_points.cols());
+  dur_init_.assign(durations.begin(), durations.end());
+  if (Status s = validate_interpolation(method, via_points, durations, start, end); !s) return s;
+  if (static_cast<int>(limits.axes.size()) != axes_) {
+    return {ErrorCode::kDimensionMismatch,
+            "limits are given for " + std::to_string(limits.axes.size()) +
+                " axes, the via points have " + std::to_string(axes_)};
+  }
+  scalable_ = all_zero(start.velocity) && all_zero(start.acceleration) && all_zero(start.jerk) &&
+              all_zero(end.velocity) && all_zero(end.acceleration) && all_zero(end.jerk);
+  double total = 0.0;
+  for (double T : durations) total += T;
+  t_ref_ = total / segments_;
+  // Reference length: the largest extent of the via points over all axes, so that a unit step
+  // of a virtual coordinate is a move across the whole job.
+  double extent = 0.0;
+  for (int a = 0; a < axes_; ++a) {
+    extent = std::max(extent, via_points.col(a).maxCoeff() - via_points.col(a).minCoeff());
+  }
+  l_ref_ = extent > 0.0 ? extent : 1.0;
+  via_work_ = via_init_;
+  dur_work_ = dur_init_;
+  segment_ratio_.assign(segments_, 0.0);
+  evaluations_ = 0;
+  return {};
+}
+
+std::vector<double> TimingProblem::initial_variables() const {
+  std::vector<double> x(variables(), 0.0);
+  for (int k = 0; k < segments_; ++k) x[k] = std::log(dur_init_[k] / t_ref_);
+  return x;
+}
+
+// Durations may range over twelve orders of magnitude around the reference: wide enough for
+// any sensible optimum, narrow enough to keep the interpolation system well conditioned.
+double TimingProblem::lower_bound(int i) const { return i < segments_ ? std::log(1e-6) : -4.0; }
+double TimingProblem::upper_bound(int i) const { return i < segments_ ? std::log(1e6) : 4.0; }
+
+void TimingProblem::decode(std::span<const double> x, std::vector<double>& durations,
+                           Eigen::MatrixXd& via_points) const {
+  durations.resize(segments_);
+  for (int k = 0; k < segments_; ++k) durations[k] = t_ref_ * std::exp(x[k]);
+  via_points = via_init_;
+  int i = segments_;
+  for (int row : virtual_rows_) {
+    for (int a = 0; a < axes_; ++a) via_points(row, a) += l_ref_ * x[i++];
+  }
+}
+
+double TimingProblem::total_time(std::span<const double> x) const {
+  double total = 0.0;
+  for (int k = 0; k < segments_; ++k) total += t_ref_ * std::exp(x[k]);
+  return total;
+}
+
+Status TimingProblem::evaluate(std::span<const double> x, double* g) {
+  ++evaluations_;
+  decode(x, dur_work_, via_work_);
+  if (Status s = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_); !s) return s;
+  double worst = -1e300;
+  int gi = 0;
+  for (int k = 0; k < segments_; ++k) {
+    double seg_worst = -1e300;
+    for (int a = 0; a < axes_; ++a) {
+      const AxisLimits& L = limits_.axes[a];
+      const double lim_max[3] = {L.v_max, L.a_max, L.j_max};
+      const double lim_min[3] = {L.v_min, L.a_min, L.j_min};
+      for (int r = 1; r <= 3; ++r) {
+        const ValueRange vr = segment_range(traj_, k, a, static_cast<Derivative>(r));
+        const double up = vr.max / lim_max[r - 1];
+        const double down = vr.min / lim_min[r - 1];
+        seg_worst = std::max({seg_worst, signed_root(up, r), signed_root(down, r)});
+        if (g != nullptr) {
+          g[gi++] = smooth_root(up, r) - 1.0;
+          g[gi++] = smooth_root(down, r) - 1.0;
+        }
+      }
+    }
+    segment_ratio_[k] = seg_worst;
+    worst = std::max(worst, seg_worst);
+  }
+  tight_scale_ = worst;
+  return {};
+}
+
+}  // namespace gantry

@@ -1,0 +1,2 @@
+gantry_test(planning_test planner_test.cpp)
+target_link_libraries(planning_test PRIVATE gantry_core)
