@@ -1,0 +1,125 @@
+#pragma once
+// CiA 402 drive state machine, seen from the master: decodes the statusword, chooses the
+// controlword for each cycle so that a requested transition (enable, disable, quick stop, fault
+// reset) happens, and gives up with a reason when the drive does not move on in time. No
+// allocation: it runs in the cyclic path.
+
+#include <array>
+#include <cstdint>
+
+#include "canopen/event.hpp"
+#include "canopen/pdo.hpp"
+
+namespace gantry::canopen {
+
+enum class Cia402State : std::uint8_t {
+  kUnknown,  // no (fresh) statusword
+  kNotReadyToSwitchOn,
+  kSwitchOnDisabled,
+  kReadyToSwitchOn,
+  kSwitchedOn,
+  kOperationEnabled,
+  kQuickStopActive,
+  kFaultReactionActive,
+  kFault,
+};
+
+Cia402State decode_statusword(std::uint16_t statusword);
+const char* to_string(Cia402State state);
+
+namespace controlword {
+inline constexpr std::uint16_t kDisableVoltage = 0x0000;
+inline constexpr std::uint16_t kQuickStop = 0x0002;
+inline constexpr std::uint16_t kShutdown = 0x0006;
+inline constexpr std::uint16_t kSwitchOn = 0x0007;
+inline constexpr std::uint16_t kEnableOperation = 0x000F;
+inline constexpr std::uint16_t kFaultReset = 0x0080;  // acts on the rising edge
+inline constexpr std::uint16_t kHalt = 0x0100;
+}  // namespace controlword
+
+namespace statusword {
+inline constexpr std::uint16_t kWarning = 1u << 7;
+inline constexpr std::uint16_t kRemote = 1u << 9;
+inline constexpr std::uint16_t kFollowsTarget = 1u << 12;  // CSP: drive follows the target
+inline constexpr std::uint16_t kFollowingError = 1u << 13;
+}  // namespace statusword
+
+enum class Cia402Request : std::uint8_t { kNone, kEnable, kDisable, kQuickStop, kFaultReset };
+enum class RequestStatus : std::uint8_t { kIdle, kRunning, kDone, kFailed };
+const char* to_string(Cia402Request request);
+const char* to_string(RequestStatus status);
+
+struct Cia402Config {
+  // Longest time the drive may stay in one state while the master waits for the next one.
+  std::int64_t transition_timeout_ns = 500'000'000;
+  // A quick stop runs a deceleration ramp first, so it gets its own, longer limit.
+  std::int64_t quick_stop_timeout_ns = 3'000'000'000;
+  // How long the drive may stay in fault after the reset edge was released.
+  std::int64_t fault_reset_timeout_ns = 1'000'000'000;
+  // Cycles the fault reset bit is held high; the drive must see it at (at least) one SYNC.
+  int fault_reset_hold_cycles = 2;
+};
+
+class Cia402Drive {
+ public:
+  Cia402Drive(std::uint8_t node_id, const Cia402Config& config);
+
+  // A fresh TPDO1. Reports faults and following errors as edges; while the drive is not in
+  // operation enabled the hold target follows the actual position.
+  void on_feedback(const CspFeedback& feedback, std::int64_t now, EventSink& events);
+  // The feedback went stale (TPDO silence, heartbeat loss, bus-off): forget the cached state.
+  void invalidate_feedback(std::int64_t now, EventSink& events);
+
+  // Starting a request replaces the running one.
+  void request(Cia402Request request, std::int64_t now);
+  void enable(std::int64_t now) { request(Cia402Request::kEnable, now); }
+  void disable(std::int64_t now) { request(Cia402Request::kDisable, now); }
+  void quick_stop(std::int64_t now) { request(Cia402Request::kQuickStop, now); }
+  void fault_reset(std::int64_t now) { request(Cia402Request::kFaultReset, now); }
+
+  // Once per cycle, before the RPDO is built: advances the running request and returns the
+  // controlword for this cycle.
+  std::uint16_t step(std::int64_t now, EventSink& events);
+
+  bool has_feedback() const { return has_feedback_; }
+  Cia402State state() const { return state_; }
+  std::uint16_t statusword() const { return statusword_; }
+  std::int32_t position_actual() const { return position_actual_; }
+  // The target to send while the drive is not following setpoints: its own actual position, so
+  // enabling never makes it jump (a default zero target has made drives run to 0).
+  std::int32_t hold_target() const { return hold_target_; }
+  bool operation_enabled() const { return state_ == Cia402State::kOperationEnabled; }
+  std::uint16_t controlword() const { return controlword_; }
+
+  Cia402Request current_request() const { return request_; }
+  RequestStatus request_status() const { return status_; }
+  // Why the last request failed (empty unless request_status() == kFailed).
+  const char* failure_reason() const { return reason_.data(); }
+  std::uint8_t node_id() const { return node_; }
+
+ private:
+  void fail(std::int64_t now, EventSink& events, const char* what, std::uint16_t sent);
+  void succeed(std::int64_t now, EventSink& events);
+  std::int64_t timeout_for_current() const;
+
+  std::uint8_t node_;
+  Cia402Config config_;
+  bool has_feedback_ = false;
+  Cia402State state_ = Cia402State::kUnknown;
+  std::uint16_t statusword_ = 0;
+  std::int32_t position_actual_ = 0;
+  std::int32_t hold_target_ = 0;
+  std::uint16_t controlword_ = controlword::kDisableVoltage;
+
+  Cia402Request request_ = Cia402Request::kNone;
+  RequestStatus status_ = RequestStatus::kIdle;
+  std::int64_t since_ = 0;  // when the drive entered its current state (or the request started)
+  Cia402State since_state_ = Cia402State::kUnknown;
+  // Fault reset edge: 0 = make sure bit 7 is low first, 1..hold = high, then released.
+  int reset_phase_ = 0;
+  int reset_high_cycles_ = 0;
+  std::int64_t released_at_ = 0;
+  std::array<char, 192> reason_{};
+};
+
+}  // namespace gantry::canopen

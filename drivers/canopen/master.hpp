@@ -1,0 +1,161 @@
+#pragma once
+// The CANopen master for a handful of CSP drives: boots and configures each drive over SDO, then,
+// once per cycle, sends every drive its RPDO1 (controlword + target) followed by one SYNC, and
+// supervises what comes back (TPDO1, heartbeats, EMCY, the CiA 402 state). Pure logic: frames in,
+// frames out, time passed in. cycle(), on_frame() for PDO/heartbeat/EMCY traffic and poll() once
+// boot is over do not allocate.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "can/frame.hpp"
+#include "canopen/cia402.hpp"
+#include "canopen/emcy.hpp"
+#include "canopen/event.hpp"
+#include "canopen/frame_sink.hpp"
+#include "canopen/heartbeat_consumer.hpp"
+#include "canopen/heartbeat_producer.hpp"
+#include "canopen/node_boot.hpp"
+#include "canopen/sdo_client.hpp"
+#include "canopen/sync.hpp"
+
+namespace gantry::canopen {
+
+inline constexpr std::size_t kMaxDrives = 8;
+inline constexpr std::size_t kEventCapacity = 256;
+
+struct MasterConfig {
+  std::uint8_t node_id = 0x7F;              // the master's heartbeat goes out on 0x700 + this
+  std::uint32_t cycle_period_us = 1000;     // SYNC period (0x1006 of the master), 0x60C2 on drives
+  std::uint8_t sync_counter_overflow = 0;   // 0x1019: 0 = no counter, 2..240
+  std::uint16_t heartbeat_period_ms = 100;  // the master's own heartbeat
+  // How long the master tolerates silence from a drive's heartbeat (its consumer time), and how
+  // long it waits for the first one.
+  std::int64_t drive_heartbeat_timeout_ns = 300'000'000;
+  std::int64_t boot_timeout_ns = 10'000'000'000;
+  int max_missed_tpdo = 3;  // cycles without TPDO1 before the drive's feedback counts as lost
+  // Largest change of a drive's target between two cycles; larger steps are refused (the previous
+  // target is sent again and an event is raised). 0 = no check.
+  std::int32_t max_target_step_counts = 0;
+  SdoClientConfig sdo;
+  Cia402Config cia402;
+  // One entry per drive. node_id and the drive-side values are taken from here; cycle_period_us
+  // and master_node_id are overwritten with the master's own so they cannot disagree.
+  std::vector<DriveSetup> drives;
+};
+
+// Empty when the configuration is usable, else what is wrong with it.
+std::string validate(const MasterConfig& config);
+
+struct CycleReport {
+  bool sent = false;                 // RPDOs + SYNC went out
+  std::uint32_t missed_periods = 0;  // SYNC periods skipped because the call came late
+  std::uint8_t rpdos = 0;            // drives that got an RPDO
+};
+
+enum class TargetRejection : std::uint32_t { kStepTooLarge = 1 };
+
+struct DriveStatus {
+  std::uint8_t node = 0;
+  BootPhase boot = BootPhase::kIdle;
+  NmtState nmt = NmtState::kUnknown;
+  HeartbeatStatus heartbeat = HeartbeatStatus::kIdle;
+  Cia402State state = Cia402State::kUnknown;
+  std::uint16_t statusword = 0;
+  std::int32_t position_actual = 0;
+  std::int32_t target = 0;            // last target sent
+  std::uint32_t tpdo_age_cycles = 0;  // SYNCs since the last TPDO1
+  bool feedback_fresh = false;
+  bool lost = false;  // needs a new boot (reboot, bus-off, ...)
+  Cia402Request request = Cia402Request::kNone;
+  RequestStatus request_status = RequestStatus::kIdle;
+};
+
+class Master {
+ public:
+  explicit Master(const MasterConfig& config);
+  Master(const Master&) = delete;
+  Master& operator=(const Master&) = delete;
+
+  std::size_t drive_count() const { return drives_.size(); }
+  const MasterConfig& config() const { return config_; }
+
+  // Starts the master heartbeat, the heartbeat consumers and the boot of every drive.
+  void start(std::int64_t now);
+  // Runs boot again for one drive (after a reboot, heartbeat loss or bus-off). With
+  // reset_communication an NMT reset communication goes first, which some drives need before
+  // they accept a fault reset after a communication loss.
+  void restart_drive(std::size_t drive, std::int64_t now, FrameSink& out, bool reset_communication);
+  // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle and marks
+  // every drive lost; call restart_drive() for each once the bus is back.
+  void on_bus_off(std::int64_t now);
+
+  // Every received frame goes here.
+  void on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out);
+  // Non-cyclic work: boot sequencing, SDO timeouts and retries, heartbeat supervision, the master
+  // heartbeat. Call it often during boot; during the cycle calling it each cycle is fine.
+  void poll(std::int64_t now, FrameSink& out);
+  bool booted() const;  // every drive finished its boot sequence
+  bool boot_failed() const;
+
+  // One cycle: supervision, then RPDO1 for every drive (targets[i] for drive i while it is in
+  // operation enabled, its own actual position otherwise), then SYNC. The first call puts the SYNC
+  // grid origin at `now`. A call before the next deadline sends nothing.
+  CycleReport cycle(std::int64_t now, std::span<const std::int32_t> targets, FrameSink& out);
+  std::int64_t next_cycle_deadline() const { return sync_.next_deadline(); }
+  bool cycle_running() const { return sync_.running(); }
+  void stop_cycle() { sync_.stop(); }
+
+  // CiA 402 requests; they progress inside cycle().
+  void enable(std::int64_t now);
+  void disable(std::int64_t now);
+  void quick_stop(std::int64_t now);
+  void fault_reset(std::int64_t now);
+  bool all_enabled() const;
+
+  DriveStatus status(std::size_t drive) const;
+  Cia402Drive& drive(std::size_t i) { return drives_[i]->cia402; }
+  const Cia402Drive& drive(std::size_t i) const { return drives_[i]->cia402; }
+  const NodeBoot& boot(std::size_t i) const { return drives_[i]->boot; }
+  const HeartbeatConsumer& heartbeat(std::size_t i) const { return drives_[i]->heartbeat; }
+  const EmcyConsumer& emcy(std::size_t i) const { return drives_[i]->emcy; }
+  SdoClient& sdo() { return sdo_; }
+  const SyncProducer& sync() const { return sync_; }
+
+  std::optional<Event> pop_event() { return events_.pop(); }
+  std::uint64_t events_dropped() const { return events_.dropped(); }
+
+ private:
+  struct Drive {
+    Drive(const DriveSetup& setup, const MasterConfig& config);
+    std::uint8_t node;
+    NodeBoot boot;
+    HeartbeatConsumer heartbeat;
+    EmcyConsumer emcy;
+    Cia402Drive cia402;
+    bool pdo_active = false;  // booted and started: TPDO1 is expected every SYNC
+    bool lost = false;
+    bool silent = false;
+    bool boot_reported = false;
+    std::uint32_t syncs_since_tpdo = 0;
+    std::int32_t target = 0;
+    bool target_valid = false;
+  };
+
+  void supervise(Drive& d, std::int64_t now);
+
+  MasterConfig config_;
+  SdoClient sdo_;
+  SyncProducer sync_;
+  HeartbeatProducer heartbeat_;
+  std::vector<std::unique_ptr<Drive>> drives_;
+  std::array<std::int8_t, 128> by_node_{};
+  EventQueue<kEventCapacity> events_;
+};
+
+}  // namespace gantry::canopen
