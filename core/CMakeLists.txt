@@ -8,8 +8,10 @@ add_library(gantry_core STATIC
   src/metrics.cpp
   src/sampling.cpp
   src/interpolation.cpp
+  src/csv.cpp
+  src/job_file.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_core PUBLIC Eigen3::Eigen PRIVATE ${LAPACK_LIBRARIES})
+target_link_libraries(gantry_core PUBLIC Eigen3::Eigen PRIVATE ${LAPACK_LIBRARIES} tomlplusplus::tomlplusplus)
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)

@@ -1,1 +1,2 @@
-# gantryctl (client) and, later, gantryd (daemon).
+# gantryctl (the command-line client) and gantryd (the daemon).
+add_subdirectory(gantryctl)

@@ -1,0 +1,17 @@
+#pragma once
+// `gantryctl plan`: interpolate with given durations, or plan time-optimally under limits.
+
+#include <ostream>
+
+namespace gantry::cli {
+
+// Exit codes of gantryctl, shared by every sub-command.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitRefused = 1,  // the request was understood but cannot be done (infeasible, too few points)
+  kExitUsage = 2,    // bad command line or unreadable / malformed input file
+};
+
+int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+
+}  // namespace gantry::cli

@@ -1,0 +1,35 @@
+#pragma once
+// What `gantryctl plan` writes: the sampled trajectory CSV, the summary JSON, and the human
+// summary or method comparison on standard output.
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "gantry/method.hpp"
+#include "gantry/metrics.hpp"
+#include "gantry/result.hpp"
+#include "gantry/trajectory.hpp"
+
+namespace gantry::cli {
+
+struct PlanReport {
+  Method method = Method::k5455;
+  Trajectory trajectory;
+  std::vector<double> durations;
+  Metrics metrics;
+  double planning_ms = 0.0;  // wall time of the interpolation or optimisation alone
+  bool optimised = false;    // durations chosen by the optimiser (else given by the user)
+  int virtual_points = 0;
+  int evaluations = 0;
+  bool budget_exhausted = false;
+  int via_points = 0;  // as given by the job (virtual ones not counted)
+};
+
+// Rows t, x_p, x_v, x_a, x_j, y_p, ... at t = 0, S, 2S, ... and exactly at the end.
+Status write_trajectory_csv(const Trajectory& traj, double period, const std::string& path);
+Status write_summary_json(const std::vector<PlanReport>& reports, const std::string& path);
+void print_summary(const PlanReport& report, std::ostream& out);
+void print_comparison(const std::vector<PlanReport>& reports, std::ostream& out);
+
+}  // namespace gantry::cli
