@@ -1,0 +1,22 @@
+# vcan integration tests: they need a kernel CAN stack and root on the interface, so they are not
+# registered one by one (the host may have no CAN); run_vcan_tests.sh runs them all, natively or in
+# user-mode Linux, and is the single ctest entry "vcan" (label vcan).
+
+add_executable(socketcan_vcan_test socketcan_vcan_test.cpp)
+target_link_libraries(socketcan_vcan_test PRIVATE gantry_drivers GTest::gtest GTest::gtest_main)
+gantry_warnings(socketcan_vcan_test)
+
+# One line per test: NAME<TAB>COMMAND, run by vcan_inner.sh with vcan0 up.
+set(vcan_manifest_lines
+    "socketcan_vcan_test\t$<TARGET_FILE:socketcan_vcan_test> --gtest_color=no"
+    "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh")
+list(JOIN vcan_manifest_lines "\n" vcan_manifest)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt CONTENT "${vcan_manifest}\n")
+
+add_custom_target(vcan_tests DEPENDS socketcan_vcan_test)
+
+add_test(NAME vcan
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_tests.sh
+                 --manifest ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/vcan-run)
+set_tests_properties(vcan PROPERTIES LABELS vcan TIMEOUT 600 RUN_SERIAL TRUE)
