@@ -4,5 +4,6 @@ gantry_test(sim_tests
   ${CMAKE_CURRENT_SOURCE_DIR}/sdo_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/nmt_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pdo_test.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/cia402_test.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/cia402_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/supervision_test.cpp)
 target_link_libraries(sim_tests PRIVATE gantry_sim)
