@@ -6,6 +6,11 @@ add_executable(socketcan_vcan_test socketcan_vcan_test.cpp)
 target_link_libraries(socketcan_vcan_test PRIVATE gantry_drivers GTest::gtest GTest::gtest_main)
 gantry_warnings(socketcan_vcan_test)
 
+# The CANopen master side of the end-to-end test (and its checker); gantry-sim plays the drives.
+add_executable(gantry_e2e_master e2e_master.cpp)
+target_link_libraries(gantry_e2e_master PRIVATE gantry_drivers)
+gantry_warnings(gantry_e2e_master)
+
 # One line per test: NAME<TAB>COMMAND, run by vcan_inner.sh with vcan0 up.
 set(vcan_manifest_lines
     "socketcan_vcan_test\t$<TARGET_FILE:socketcan_vcan_test> --gtest_color=no"
