@@ -5,5 +5,8 @@ gantry_test(sim_tests
   ${CMAKE_CURRENT_SOURCE_DIR}/nmt_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pdo_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cia402_test.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/supervision_test.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/supervision_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/axis_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/record_test.cpp)
 target_link_libraries(sim_tests PRIVATE gantry_sim)

@@ -67,10 +67,17 @@ class Bench {
   }
 
   // Sends an SDO request and returns the one reply (fails the test if there is not exactly one).
+  // Other frames the request caused (EMCY, ...) stay in `out`.
   can::Frame sdo(std::initializer_list<std::uint8_t> bytes) {
-    take();
+    const std::size_t before = out.frames.size();
     receive(make_frame(0x600u + id(), bytes));
-    const auto replies = with_id(take(), 0x580u + id());
+    std::vector<can::Frame> replies;
+    std::vector<can::Frame> kept(out.frames.begin(),
+                                 out.frames.begin() + static_cast<std::ptrdiff_t>(before));
+    for (std::size_t i = before; i < out.frames.size(); ++i) {
+      (out.frames[i].id == 0x580u + id() ? replies : kept).push_back(out.frames[i]);
+    }
+    out.frames = std::move(kept);
     EXPECT_EQ(replies.size(), 1u);
     return replies.empty() ? can::Frame{} : replies.front();
   }
