@@ -1,0 +1,9 @@
+gantry_test(plan_command_test plan_command_test.cpp)
+target_link_libraries(plan_command_test PRIVATE gantryctl_commands nlohmann_json::nlohmann_json)
+
+# The binary itself, as a newcomer runs it: the example job plans and exits 0.
+add_test(NAME gantryctl_plan_example
+         COMMAND gantryctl plan --job ${PROJECT_SOURCE_DIR}/examples/pick-and-place.toml --quiet)
+set_tests_properties(gantryctl_plan_example PROPERTIES LABELS cli)
+add_test(NAME gantryctl_plan_missing_file COMMAND gantryctl plan --points /nonexistent.csv --durations 1)
+set_tests_properties(gantryctl_plan_missing_file PROPERTIES WILL_FAIL TRUE LABELS cli)

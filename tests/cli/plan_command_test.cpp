@@ -1,0 +1,233 @@
+// gantryctl plan, driven exactly as a user drives it: files in, files and exit code out.
+
+#include "plan_command.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "gantry/csv.hpp"
+#include "gantry/job_file.hpp"
+#include "gantry/sampling.hpp"
+
+namespace gantry::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PlanCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("gantryctl_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    const auto p = (dir_ / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  int run(std::vector<std::string> args) {
+    args.insert(args.begin(), {"gantryctl", "plan"});
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    out_.str("");
+    err_.str("");
+    return run_plan(static_cast<int>(argv.size()), argv.data(), 2, out_, err_);
+  }
+
+  fs::path dir_;
+  std::ostringstream out_, err_;
+};
+
+const char* kPoints =
+    "# test job\n"
+    "x,y,z\n"
+    "0,0,0\n"
+    "0,0,50\n"
+    "120,80,90\n"
+    "250,160,50\n"
+    "250,160,0\n";
+
+TEST_F(PlanCommand, GivenDurationsWritesTrajectoryAndSummary) {
+  const auto p = write("P.csv", kPoints);
+  const auto t = write("T.csv", "0.4\n0.7\n# comment\n0.7\n0.4\n");
+  ASSERT_EQ(run({"--points", p, "--method", "5455", "--durations", t, "--sample-period", "0.001",
+                 "--out", path("traj.csv"), "--summary", path("s.json")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream traj(path("traj.csv"));
+  std::string header;
+  std::getline(traj, header);
+  EXPECT_EQ(header, "t,x_p,x_v,x_a,x_j,y_p,y_v,y_a,y_j,z_p,z_v,z_a,z_j");
+  std::stringstream rest;
+  rest << traj.rdbuf();
+  auto table = parse_numeric_csv(rest.str(), "traj.csv");
+  ASSERT_TRUE(table);
+  const auto& rows = table.value().rows;
+  EXPECT_EQ(rows.size(), sample_count(2.2, 0.001));
+  EXPECT_EQ(rows.front()[0], 0.0);
+  EXPECT_EQ(rows.back()[0], 2.2);            // last row at exactly the end time
+  EXPECT_NEAR(rows.back()[1], 250.0, 1e-9);  // and at the last via point
+  EXPECT_NEAR(rows.back()[9], 0.0, 1e-9);
+  EXPECT_DOUBLE_EQ(rows[1][0], 0.001);
+
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_EQ(j["method"], "5455");
+  EXPECT_EQ(j["durations"].size(), 4u);
+  EXPECT_DOUBLE_EQ(j["total_time"].get<double>(), 2.2);
+  EXPECT_EQ(j["peak_velocity"].size(), 3u);
+  EXPECT_EQ(j["peak_acceleration"].size(), 3u);
+  EXPECT_EQ(j["peak_jerk"].size(), 3u);
+  EXPECT_GT(j["jerk_integral"].get<double>(), 0.0);
+  EXPECT_GE(j["planning_ms"].get<double>(), 0.0);
+  EXPECT_EQ(j["virtual_points"], 0);
+}
+
+TEST_F(PlanCommand, InlineDurationsAndAllMethodsTable) {
+  const auto p = write("P.csv", kPoints);
+  ASSERT_EQ(run({"--points", p, "--method", "all", "--durations", "0.4,0.7,0.7,0.4"}), kExitOk)
+      << err_.str();
+  for (const char* m : {"| 434 |", "| 445 |", "| 545 |", "| 5455 |"}) {
+    EXPECT_NE(out_.str().find(m), std::string::npos) << out_.str();
+  }
+}
+
+TEST_F(PlanCommand, TimeOptimalWithLimitsStaysWithinThem) {
+  const auto p = write("P.csv", kPoints);
+  ASSERT_EQ(run({"--points", p, "--method", "545", "--limits", "225,2400,2400", "--summary",
+                 path("s.json")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_TRUE(j["optimised"].get<bool>());
+  EXPECT_GT(j["evaluations"].get<int>(), 0);
+  for (double v : j["peak_velocity"]) EXPECT_LE(v, 225.0 * (1 + 1e-9));
+  for (double a : j["peak_acceleration"]) EXPECT_LE(a, 2400.0 * (1 + 1e-9));
+  double jmax = 0;
+  for (double x : j["peak_jerk"]) {
+    EXPECT_LE(x, 2400.0 * (1 + 1e-9));
+    jmax = std::max(jmax, x);
+  }
+  EXPECT_GT(jmax, 2400.0 * 0.99);  // time-optimal: some limit is active
+}
+
+// Bad input: one line naming the file, the line and the problem; a non-zero exit.
+void expect_one_line(const std::string& err, const std::string& fragment) {
+  EXPECT_NE(err.find(fragment), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+TEST_F(PlanCommand, MissingFile) {
+  EXPECT_EQ(run({"--points", path("nope.csv"), "--durations", "1"}), kExitUsage);
+  expect_one_line(err_.str(), "nope.csv: cannot open file");
+}
+
+TEST_F(PlanCommand, RaggedCsv) {
+  const auto p = write("P.csv", "0,0,0\n1,2,3\n4,5\n");
+  EXPECT_EQ(run({"--points", p, "--durations", "1,1"}), kExitUsage);
+  expect_one_line(err_.str(), "P.csv:3: expected 3 columns, found 2");
+}
+
+TEST_F(PlanCommand, NonNumericCell) {
+  const auto p = write("P.csv", "x,y,z\n0,0,0\n1,2O,3\n");
+  EXPECT_EQ(run({"--points", p, "--durations", "1"}), kExitUsage);
+  expect_one_line(err_.str(), "P.csv:3: column 2 '2O' is not a number");
+}
+
+TEST_F(PlanCommand, TooFewPoints) {
+  const auto p = write("P.csv", "0,0,0\n1,2,3\n4,5,6\n");
+  EXPECT_EQ(run({"--points", p, "--method", "5455", "--durations", "1,1"}), kExitRefused);
+  expect_one_line(err_.str(), "P.csv: method 5455 needs at least 4 via points, the job has 3");
+}
+
+TEST_F(PlanCommand, BadDurationsFileAndCount) {
+  const auto p = write("P.csv", kPoints);
+  const auto t = write("T.csv", "0.5\n0.5,0.2\n");
+  EXPECT_EQ(run({"--points", p, "--durations", t}), kExitUsage);
+  expect_one_line(err_.str(), "T.csv:2: expected 1 columns, found 2");
+  EXPECT_EQ(run({"--points", p, "--durations", "0.5,-1,0.5,0.5"}), kExitRefused);
+  expect_one_line(err_.str(), "duration 2 (via point 2 to 3)");
+}
+
+TEST_F(PlanCommand, UsageErrors) {
+  const auto p = write("P.csv", kPoints);
+  EXPECT_EQ(run({"--points", p}), kExitUsage);
+  expect_one_line(err_.str(), "--durations");
+  EXPECT_EQ(run({"--points", p, "--durations", "1,1,1,1", "--method", "4545"}), kExitUsage);
+  expect_one_line(err_.str(), "unknown method '4545'");
+  EXPECT_EQ(run({"--points", p, "--durations", "1,1,1,1", "--bogus"}), kExitUsage);
+  expect_one_line(err_.str(), "unknown option --bogus");
+  EXPECT_EQ(run({"--points", p, "--durations", "1,1,1,1", "--out", path("x.csv")}), kExitUsage);
+  expect_one_line(err_.str(), "--out needs --sample-period");
+  EXPECT_EQ(run({"--help"}), kExitOk);
+  EXPECT_NE(out_.str().find("--sample-period"), std::string::npos);
+}
+
+TEST_F(PlanCommand, JobFileWithAsymmetricPerAxisLimits) {
+  const auto job = write("job.toml", R"(
+name = "test"
+method = "545"
+points = [[0, 0, 0], [100, 50, 20], [200, 0, 40], [250, 20, 0]]
+[limits]
+velocity = 200
+acceleration = 2000
+jerk = 2000
+[limits.y]
+velocity = [-100, 150]
+)");
+  ASSERT_EQ(run({"--job", job, "--summary", path("s.json")}), kExitOk) << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_EQ(j["method"], "545");
+  EXPECT_LE(j["peak_velocity"][1].get<double>(), 150.0 * (1 + 1e-9));
+}
+
+TEST(JobFile, ErrorsNameLineAndKey) {
+  auto r = parse_job_file(
+      "points = [[0,0],[1,1]]\n[limits]\nvelocity = 1\nacceleration = 2\njerk = 3\nspeed = 4\n",
+      "j.toml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("j.toml:6: limits.speed: unknown key"), std::string::npos)
+      << r.error().message;
+  r = parse_job_file("points = [[0,0],[1]]\n", "j.toml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("points[1]: has 1 values, expected 2"), std::string::npos)
+      << r.error().message;
+  r = parse_job_file("points = [[0,0],[1,1]]\nmethod = \"999\"\n", "j.toml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("j.toml:2: method"), std::string::npos) << r.error().message;
+  r = parse_job_file("points = [[0,0],[1,1]\n", "j.toml");  // TOML syntax error
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("j.toml:"), std::string::npos) << r.error().message;
+  r = parse_job_file(
+      "points = [[0,0],[1,1]]\n[limits]\nvelocity = [5, 10]\nacceleration = 1\njerk = 1\n",
+      "j.toml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("min < 0 < max"), std::string::npos) << r.error().message;
+}
+
+TEST(JobFile, CycleAndBoundary) {
+  auto r = parse_job_file(
+      "method = \"5455\"\npoints = [[0],[1],[2],[3]]\n[start]\nvelocity = [1.5]\n"
+      "[cycle]\nrepetitions = 3\njerk = [100]\n",
+      "j.toml");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r.value().request.repetitions, 3);
+  EXPECT_EQ(r.value().request.cycle_jerk, std::vector<double>{100});
+  EXPECT_EQ(r.value().request.start.velocity, std::vector<double>{1.5});
+  EXPECT_FALSE(r.value().has_limits);
+}
+
+}  // namespace
+}  // namespace gantry::cli
