@@ -211,24 +211,46 @@ class Optimiser {
     }
   }
 
-  // Phase 1. Returns the last shape (scaled to the tight scale seen last).
+  // Phase 1 (rest-to-rest jobs only): proposes to shorten every segment by how much slacker
+  // its own peaks are than the tightest segment's, and keeps a proposal only if the scaled
+  // total time drops (halving the step otherwise), so it can never make the plan worse. It
+  // works well for 434, whose cubic inner segments are a stable spline; for the quartic C3
+  // inner segments of 445 / 545 / 5455 it rarely finds a descent (see docs/planning.md).
   std::vector<double> equalise(std::vector<double> x, int steps) {
     const int n = p_.segments();
-    for (int it = 0; it < steps; ++it) {
-      if (!evaluate(x, nullptr)) break;
+    if (!evaluate(x, nullptr)) return x;
+    double f = p_.tight_scale() * p_.total_time(x);
+    std::vector<double> dir(n), y;
+    double alpha = 0.6;
+    for (int it = 0; it < steps && alpha > 1e-2; ++it) {
       const double lambda = p_.tight_scale();
-      if (!(lambda > 0.0)) break;
+      if (!(lambda > 0.0) || !std::isfinite(f)) break;
       double largest = 0.0;
       for (int k = 0; k < n; ++k) {
         const double rho = p_.segment_ratio(k);
-        // A slack segment is shortened, by at most a factor e^0.5 a step (a segment without
-        // motion has no ratio to go by); the tight ones keep their length.
-        double step = rho > 0.0 ? 0.6 * std::log(rho / lambda) : -0.5;
-        step = std::clamp(step, -0.5, 0.5);
-        largest = std::max(largest, std::fabs(step));
-        x[k] = std::clamp(x[k] + step + std::log(lambda), p_.lower_bound(k), p_.upper_bound(k));
+        dir[k] = std::clamp(rho > 0.0 ? std::log(rho / lambda) : -1.0, -1.0, 0.0);
+        largest = std::max(largest, -dir[k]);
       }
-      if (largest < 1e-5) break;
+      if (largest < 1e-6) break;
+      for (int k = 0; k < n; ++k) x[k] += std::log(lambda);
+      bool accepted = false;
+      while (alpha > 1e-2) {
+        y = x;
+        for (int k = 0; k < n; ++k) {
+          y[k] = std::clamp(y[k] + alpha * dir[k], p_.lower_bound(k), p_.upper_bound(k));
+        }
+        if (!evaluate(y, nullptr)) return x;
+        const double fy = p_.tight_scale() * p_.total_time(y);
+        if (fy < f) {
+          f = fy;
+          x = y;
+          alpha = std::min(1.0, 1.5 * alpha);
+          accepted = true;
+          break;
+        }
+        alpha *= 0.5;
+      }
+      if (!accepted) break;
     }
     return x;
   }
@@ -304,8 +326,10 @@ class Optimiser {
     opt.set_min_objective(&Optimiser::objective_cb, this);
     opt.add_inequality_mconstraint(&Optimiser::constraint_cb, this,
                                    std::vector<double>(p_.constraints(), 1e-12));
-    opt.set_ftol_rel(1e-12);
-    opt.set_xtol_rel(1e-10);
+    // Measured on the docs/tasks jobs: tighter tolerances change the total time by less than
+    // 1e-5 relative and cost up to three times the evaluations.
+    opt.set_ftol_rel(1e-7);
+    opt.set_xtol_rel(1e-6);
     opt.set_maxeval(std::max(1, (budget_ - p_.evaluations()) / (nv + 1) + 1));
     opt_handle_ = &opt;
     double f = 0.0;
@@ -420,12 +444,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
                                     : why.message())};
     }
   }
-  const int steps = std::clamp(budget / 4, 1, 60);
-  x = opt.equalise(x, steps);
-  if (!problem.scalable() && opt.error().is_ok()) {
-    std::vector<double> y = x;
-    if (opt.feasible_shift(y)) x = y;
-  }
+  if (problem.scalable()) x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
   if (opt.error().is_ok() && options.max_refined_variables > 0 &&
       problem.variables() <= options.max_refined_variables && opt.best().found() &&
       !opt.exhausted()) {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "gantry/extrema.hpp"
+#include "gantry/polynomial.hpp"
 
 namespace gantry {
 
@@ -106,14 +106,27 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g) {
   int gi = 0;
   for (int k = 0; k < segments_; ++k) {
     double seg_worst = -1e300;
+    const double inv = 1.0 / dur_work_[k];
+    const double inv_pow[4] = {1.0, inv, inv * inv, inv * inv * inv};
     for (int a = 0; a < axes_; ++a) {
       const AxisLimits& L = limits_.axes[a];
       const double lim_max[3] = {L.v_max, L.a_max, L.j_max};
       const double lim_min[3] = {L.v_min, L.a_min, L.j_min};
+      // The same exact ranges as segment_range() in extrema.hpp, with the powers of 1 / T
+      // computed once per segment (std::pow was a sixth of the evaluation time).
+      const double* c = traj_.coefficients(k, a);
+      const int deg = traj_.degree(k);
+      double dc[poly::kCoefficients];
       for (int r = 1; r <= 3; ++r) {
-        const ValueRange vr = segment_range(traj_, k, a, static_cast<Derivative>(r));
-        const double up = vr.max / lim_max[r - 1];
-        const double down = vr.min / lim_min[r - 1];
+        const int dd = poly::derivative(c, deg, r, dc);
+        double lo = 0.0, hi = 0.0;
+        if (dd >= 0) {
+          const poly::Range pr = poly::range_on_unit_interval(dc, dd);
+          lo = pr.min * inv_pow[r];
+          hi = pr.max * inv_pow[r];
+        }
+        const double up = hi / lim_max[r - 1];
+        const double down = lo / lim_min[r - 1];
         seg_worst = std::max({seg_worst, signed_root(up, r), signed_root(down, r)});
         if (g != nullptr) {
           g[gi++] = smooth_root(up, r) - 1.0;
