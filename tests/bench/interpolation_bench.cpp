@@ -30,6 +30,9 @@ void BM_Interpolate(benchmark::State& state, Method m) {
   const InterpolationInput in = job(m, static_cast<int>(state.range(0)));
   Interpolator solver;
   Trajectory traj;
+  // One solve before timing: the first call sizes the workspace, later ones reuse it, which is
+  // how the optimiser uses the solver.
+  if (!solver.build(in, traj)) state.SkipWithError("interpolation failed");
   for (auto _ : state) {
     if (!solver.build(in, traj)) state.SkipWithError("interpolation failed");
     benchmark::DoNotOptimize(traj.coefficients(0, 0));
