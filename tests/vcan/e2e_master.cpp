@@ -142,8 +142,11 @@ int run(const Args& a) {
     }
     master.poll(now, sink);
     while (auto ev = master.pop_event()) {
-      std::fprintf(stderr, "e2e: %.3f s node %d %s code 0x%x detail 0x%x\n", (ev->time_ns - t0) * 1e-9,
-                   ev->node, gantry::canopen::to_string(ev->kind), ev->code, ev->detail);
+      // Late cycles are routine under UML's coarse timer; the total is in the summary.
+      if (ev->kind == gantry::canopen::EventKind::kSyncMissed) continue;
+      std::fprintf(stderr, "e2e: %.3f s node %d %s code 0x%x detail 0x%x\n",
+                   (ev->time_ns - t0) * 1e-9, ev->node, gantry::canopen::to_string(ev->kind),
+                   ev->code, ev->detail);
     }
     if (master.boot_failed()) {
       std::fprintf(stderr, "e2e: FAIL: boot failed\n");
@@ -201,16 +204,15 @@ int run(const Args& a) {
   }
 
   const gantry::can::BusCounters c = bus.counters();
-  std::fprintf(stderr,
-               "e2e: SYNCs sent %llu (periods missed %llu), frames sent %llu received %llu, "
-               "queued %llu dropped %llu enobufs %llu rx_overflow %llu\n",
-               static_cast<unsigned long long>(master.sync().sent()),
-               static_cast<unsigned long long>(master.sync().missed()),
-               static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.received),
-               static_cast<unsigned long long>(c.queued),
-               static_cast<unsigned long long>(c.dropped),
-               static_cast<unsigned long long>(c.enobufs),
-               static_cast<unsigned long long>(c.rx_overflow));
+  std::fprintf(
+      stderr,
+      "e2e: SYNCs sent %llu (periods missed %llu), frames sent %llu received %llu, "
+      "queued %llu dropped %llu enobufs %llu rx_overflow %llu\n",
+      static_cast<unsigned long long>(master.sync().sent()),
+      static_cast<unsigned long long>(master.sync().missed()),
+      static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.received),
+      static_cast<unsigned long long>(c.queued), static_cast<unsigned long long>(c.dropped),
+      static_cast<unsigned long long>(c.enobufs), static_cast<unsigned long long>(c.rx_overflow));
   if (c.dropped != 0 || sink.dropped() != 0) {
     std::fprintf(stderr, "e2e: FAIL: frames were dropped on the way out\n");
     status = 1;
@@ -278,8 +280,9 @@ int check(const Args& a) {
       if (line.empty() || line.rfind("node", 0) == 0) continue;
       const auto f = split(line, ',');
       if (f.size() < 6) continue;
-      record[std::stoi(f[0])].push_back(
-          {std::stoull(f[1]), static_cast<std::int32_t>(std::stol(f[3])), f[5] == "1" || f[5] == "true"});
+      record[std::stoi(f[0])].push_back({std::stoull(f[1]),
+                                         static_cast<std::int32_t>(std::stol(f[3])),
+                                         f[5] == "1" || f[5] == "true"});
     }
   }
   for (int node : a.nodes) {
@@ -290,7 +293,8 @@ int check(const Args& a) {
       fail("node " + std::to_string(node) + ": the master streamed nothing");
       continue;
     }
-    auto first = std::find_if(r.begin(), r.end(), [&](const Sample& x) { return x.target == s[0]; });
+    auto first =
+        std::find_if(r.begin(), r.end(), [&](const Sample& x) { return x.target == s[0]; });
     if (first == r.end()) {
       fail("node " + std::to_string(node) + ": the first streamed target " + std::to_string(s[0]) +
            " never reached the drive (" + std::to_string(r.size()) + " samples recorded)");
@@ -299,7 +303,8 @@ int check(const Args& a) {
     const std::size_t start = static_cast<std::size_t>(first - r.begin());
     if (r.size() - start < s.size()) {
       fail("node " + std::to_string(node) + ": " + std::to_string(r.size() - start) +
-           " setpoints recorded from the first streamed one, " + std::to_string(s.size()) + " sent");
+           " setpoints recorded from the first streamed one, " + std::to_string(s.size()) +
+           " sent");
       continue;
     }
     int mismatches = 0;
@@ -314,11 +319,12 @@ int check(const Args& a) {
         }
       }
     }
-    std::printf("e2e check: node %d: %zu setpoints sent, %zu matched in order at consecutive SYNCs "
-                "%llu..%llu\n",
-                node, s.size(), s.size() - static_cast<std::size_t>(mismatches),
-                static_cast<unsigned long long>(r[start].sync),
-                static_cast<unsigned long long>(r[start].sync + s.size() - 1));
+    std::printf(
+        "e2e check: node %d: %zu setpoints sent, %zu matched in order at consecutive SYNCs "
+        "%llu..%llu\n",
+        node, s.size(), s.size() - static_cast<std::size_t>(mismatches),
+        static_cast<unsigned long long>(r[start].sync),
+        static_cast<unsigned long long>(r[start].sync + s.size() - 1));
   }
 
   // What candump saw: "(time) vcan0 ID#DATA".
@@ -336,7 +342,8 @@ int check(const Args& a) {
     const std::string& cf = f[2];
     const auto hash = cf.find('#');
     if (hash == std::string::npos) continue;
-    const std::uint32_t id = static_cast<std::uint32_t>(std::stoul(cf.substr(0, hash), nullptr, 16));
+    const std::uint32_t id =
+        static_cast<std::uint32_t>(std::stoul(cf.substr(0, hash), nullptr, 16));
     const std::string data = cf.substr(hash + 1);
     std::vector<std::uint8_t> bytes;
     for (std::size_t i = 0; i + 1 < data.size() && data[0] != 'R'; i += 2) {
@@ -368,7 +375,8 @@ int check(const Args& a) {
     for (std::uint32_t base : {0x580u, 0x600u, 0x700u, 0x180u, 0x200u}) {
       if (by_id[base + static_cast<std::uint32_t>(node)] == 0) {
         char msg[80];
-        std::snprintf(msg, sizeof msg, "candump saw no frame 0x%03X for node %d", base + node, node);
+        std::snprintf(msg, sizeof msg, "candump saw no frame 0x%03X for node %d", base + node,
+                      node);
         fail(msg);
       }
     }

@@ -1,0 +1,61 @@
+#!/bin/sh
+# End to end on vcan: the CANopen master (gantry_e2e_master, over SocketCanBus) boots three
+# simulated CiA 402 drives (gantry-sim) and streams a short setpoint sequence; candump listens.
+# Passes when the drives recorded exactly the streamed setpoints, in order, at consecutive SYNCs,
+# the SYNC counter on the wire has no gap, and candump saw the boot, PDO and heartbeat frames.
+#
+# usage: e2e_canopen_test.sh MASTER_BINARY SIM_COMMAND...
+#   SIM_COMMAND is run with "--record FILE" appended; it must play nodes 1, 2 and 3 on
+#   $GANTRY_VCAN and write its setpoint record (CSV) to FILE when it gets SIGTERM.
+set -u
+MASTER=$1
+shift
+IF=${GANTRY_VCAN:-vcan0}
+OUT=$(mktemp -d)
+CYCLES=${GANTRY_E2E_CYCLES:-300}
+PERIOD_US=${GANTRY_E2E_PERIOD_US:-2000}
+sim_pid=""
+dump_pid=""
+cleanup() {
+  [ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null
+  [ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null
+  rm -rf "$OUT"
+}
+trap cleanup EXIT
+
+# -r: a large socket receive buffer, because candump falls behind under UML's coarse scheduling and
+# a frame it drops would look like a gap on the wire; -d reports any drop it still suffers.
+candump -L -d -r 4194304 "$IF" > "$OUT/candump.log" 2> "$OUT/candump.err" &
+dump_pid=$!
+"$@" --record "$OUT/record.csv" > "$OUT/sim.log" 2>&1 &
+sim_pid=$!
+sleep 0.5
+if ! kill -0 "$sim_pid" 2>/dev/null; then
+  echo "FAIL: the simulator exited at start:"; cat "$OUT/sim.log"; exit 1
+fi
+
+"$MASTER" run --interface "$IF" --nodes 1,2,3 --cycles "$CYCLES" --period-us "$PERIOD_US" \
+  --sent "$OUT/sent.csv" 2> "$OUT/master.log"
+master_rc=$?
+sleep 0.2
+
+kill -TERM "$sim_pid"
+wait "$sim_pid"
+sim_rc=$?
+sim_pid=""
+kill -INT "$dump_pid" 2>/dev/null
+wait "$dump_pid" 2>/dev/null
+dump_pid=""
+
+echo "--- master log"; cat "$OUT/master.log"
+echo "--- simulator log"; tail -n 20 "$OUT/sim.log"
+echo "--- candump: $(wc -l < "$OUT/candump.log") frames, first lines:"; head -n 5 "$OUT/candump.log"
+status=0
+if grep -q DROPCOUNT "$OUT/candump.log"; then
+  echo "FAIL: candump itself lost frames:"; grep DROPCOUNT "$OUT/candump.log"; status=1
+fi
+[ "$master_rc" -eq 0 ] || { echo "FAIL: master exit $master_rc"; status=1; }
+[ "$sim_rc" -eq 0 ] || { echo "FAIL: simulator exit $sim_rc"; status=1; }
+"$MASTER" check --nodes 1,2,3 --sent "$OUT/sent.csv" --record "$OUT/record.csv" \
+  --dump "$OUT/candump.log" || status=1
+exit "$status"
