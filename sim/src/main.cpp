@@ -1,1 +1,434 @@
-int main() { return 0; }
+// gantry-sim: simulated CiA 402 drives on a SocketCAN interface.
+//
+// The imperative shell around gantry_sim: it owns the bus, the monotonic clock, the control
+// channel (stdin lines and an optional Unix datagram socket) and the signal handling. Every
+// protocol decision is in the library.
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sim/network.hpp"
+#include "socketcan/socketcan_bus.hpp"
+
+namespace {
+
+using gantry::sim::DriveConfig;
+using gantry::sim::FrameVector;
+using gantry::sim::Network;
+
+volatile sig_atomic_t g_stop = 0;
+extern "C" void on_signal(int) { g_stop = 1; }
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+constexpr const char* kUsage = R"(usage: gantry-sim --interface IFACE [options]
+
+Simulates CiA 402 drives (CSP) on a CAN interface: NMT slave, SDO server, PDOs as mapped by the
+master, heartbeat, EMCY, an axis model with a structural mode, fault injection.
+
+options:
+  --interface IFACE        SocketCAN interface, e.g. vcan0 (required)
+  --nodes LIST             node ids, comma separated (default 1,2,3)
+  --record PATH            write every received setpoint as CSV to PATH on exit
+  --record-capacity N      setpoints kept per node (default 1048576)
+  --counts-per-mm X        drive units per mm (default 1000)
+  --loop-order 1|2         position loop order (default 2)
+  --bandwidth-hz X         position loop bandwidth (default 20)
+  --loop-damping X         damping ratio of the 2nd order loop (default 0.9)
+  --mode-hz X              structural mode frequency (default 15)
+  --mode-damping X         structural mode damping ratio (default 0.02)
+  --quick-stop-decel X     quick stop deceleration, mm/s^2 (default 2000)
+  --substep-us N           integration step, microseconds (default 100)
+  --initial-position-mm X  where every axis stands at power on (default 0)
+  --device-name TEXT       0x1008 of every node (default "gantry-sim CiA 402 drive")
+  --control PATH           also accept control commands on a Unix datagram socket at PATH
+  --quiet                  no log lines on stderr except errors
+  --help                   this text
+
+control commands (one per line on stdin, or one per datagram on --control; replies go to stdout
+or back to the datagram's sender):
+  status | help
+  <node|all> silent on|off       send no frames at all
+  <node|all> heartbeat on|off    stop / resume heartbeats only
+  <node|all> tpdo on|off         drop / resume TPDOs
+  <node|all> sdo-delay MS        hold every SDO reply back MS milliseconds (0 = off)
+  <node|all> sdo-abort CODE|off  answer every SDO request with abort CODE
+  <node|all> fault [CODE]        raise a drive fault with EMCY CODE (default 0x1000)
+  <node|all> clear               end every injected misbehaviour
+
+SIGINT / SIGTERM: write the record and exit 0.
+exit status: 0 done, 1 run-time error (interface, record file), 2 bad command line.
+)";
+
+struct Options {
+  std::string interface;
+  std::vector<std::uint8_t> nodes{1, 2, 3};
+  std::string record_path;
+  std::string control_path;
+  std::size_t record_capacity = 1u << 20;
+  DriveConfig drive;
+  bool quiet = false;
+};
+
+bool parse_double(const std::string& s, double lo, double hi, double* out) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || errno != 0 || !std::isfinite(v) || v < lo ||
+      v > hi) {
+    return false;
+  }
+  *out = v;
+  return true;
+}
+
+bool parse_long(const std::string& s, long lo, long hi, long* out) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (s.empty() || end != s.c_str() + s.size() || errno != 0 || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+// Returns 0 to run, 1 when --help was printed, 2 on a bad command line (message printed).
+int parse_options(int argc, char** argv, Options* o) {
+  auto fail = [](const std::string& msg) {
+    std::fprintf(stderr, "gantry-sim: %s (see --help)\n", msg.c_str());
+    return 2;
+  };
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    std::string value;
+    bool has_value = false;
+    if (const auto eq = arg.find('='); arg.rfind("--", 0) == 0 && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      has_value = true;
+    }
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(kUsage, stdout);
+      return 1;
+    }
+    if (arg == "--quiet") {
+      o->quiet = true;
+      continue;
+    }
+    static const char* const kWithValue[] = {"--interface",
+                                             "--nodes",
+                                             "--record",
+                                             "--record-capacity",
+                                             "--counts-per-mm",
+                                             "--loop-order",
+                                             "--bandwidth-hz",
+                                             "--loop-damping",
+                                             "--mode-hz",
+                                             "--mode-damping",
+                                             "--quick-stop-decel",
+                                             "--substep-us",
+                                             "--initial-position-mm",
+                                             "--device-name",
+                                             "--control"};
+    bool known = false;
+    for (const char* k : kWithValue) known = known || arg == k;
+    if (!known) return fail("unknown option '" + arg + "'");
+    if (!has_value) {
+      if (i + 1 >= argc) return fail(arg + " needs a value");
+      value = argv[++i];
+    }
+    double d = 0;
+    long l = 0;
+    auto& axis = o->drive.axis;
+    if (arg == "--interface") {
+      if (value.empty()) return fail("--interface needs a name");
+      o->interface = value;
+    } else if (arg == "--nodes") {
+      std::string error;
+      if (!gantry::sim::parse_node_list(value, &o->nodes, &error)) return fail("--nodes: " + error);
+    } else if (arg == "--record") {
+      if (value.empty()) return fail("--record needs a path");
+      o->record_path = value;
+    } else if (arg == "--control") {
+      if (value.empty() || value.size() >= sizeof(sockaddr_un::sun_path)) {
+        return fail("--control needs a socket path shorter than 108 bytes");
+      }
+      o->control_path = value;
+    } else if (arg == "--record-capacity") {
+      if (!parse_long(value, 0, 1L << 28, &l)) return fail("--record-capacity: 0..268435456");
+      o->record_capacity = static_cast<std::size_t>(l);
+    } else if (arg == "--counts-per-mm") {
+      if (!parse_double(value, 1e-6, 1e9, &d)) return fail("--counts-per-mm: a positive number");
+      axis.counts_per_mm = d;
+    } else if (arg == "--loop-order") {
+      if (!parse_long(value, 1, 2, &l)) return fail("--loop-order: 1 or 2");
+      axis.loop_order = static_cast<int>(l);
+    } else if (arg == "--bandwidth-hz") {
+      if (!parse_double(value, 0.01, 2000, &d)) return fail("--bandwidth-hz: 0.01..2000");
+      axis.bandwidth_hz = d;
+    } else if (arg == "--loop-damping") {
+      if (!parse_double(value, 0.01, 10, &d)) return fail("--loop-damping: 0.01..10");
+      axis.loop_damping = d;
+    } else if (arg == "--mode-hz") {
+      if (!parse_double(value, 0.01, 2000, &d)) return fail("--mode-hz: 0.01..2000");
+      axis.mode_hz = d;
+    } else if (arg == "--mode-damping") {
+      if (!parse_double(value, 0, 10, &d)) return fail("--mode-damping: 0..10");
+      axis.mode_damping = d;
+    } else if (arg == "--quick-stop-decel") {
+      if (!parse_double(value, 1e-3, 1e7, &d)) return fail("--quick-stop-decel: a positive number");
+      axis.quick_stop_decel_mm_s2 = d;
+    } else if (arg == "--substep-us") {
+      if (!parse_long(value, 1, 10000, &l)) return fail("--substep-us: 1..10000");
+      axis.substep_ns = l * 1000;
+    } else if (arg == "--initial-position-mm") {
+      if (!parse_double(value, -1e6, 1e6, &d)) return fail("--initial-position-mm: a number");
+      axis.initial_position_mm = d;
+    } else if (arg == "--device-name") {
+      o->drive.device_name = value;
+    }
+  }
+  if (o->interface.empty()) return fail("--interface is required");
+  // The model's steps must resolve the fastest dynamics it integrates.
+  const double fastest = std::max(o->drive.axis.bandwidth_hz, o->drive.axis.mode_hz);
+  if (fastest * static_cast<double>(o->drive.axis.substep_ns) * 1e-9 > 0.05) {
+    return fail("--substep-us too long for the bandwidth / mode frequency (< 1/20 period)");
+  }
+  return 0;
+}
+
+// The control channel: lines on stdin, datagrams on an optional Unix socket.
+class ControlChannel {
+ public:
+  ~ControlChannel() {
+    if (sock_ >= 0) {
+      ::close(sock_);
+      ::unlink(path_.c_str());
+    }
+  }
+
+  bool open_socket(const std::string& path, std::string* error) {
+    struct stat st {};
+    // A socket left behind by an earlier run would make bind() fail; anything else is kept.
+    if (::lstat(path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode)) ::unlink(path.c_str());
+    sock_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (sock_ < 0) {
+      *error = std::string("control socket: ") + std::strerror(errno);
+      return false;
+    }
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+    if (::bind(sock_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+      *error = "control socket " + path + ": " + std::strerror(errno);
+      ::close(sock_);
+      sock_ = -1;
+      return false;
+    }
+    path_ = path;
+    return true;
+  }
+
+  int socket_fd() const { return sock_; }
+  int stdin_fd() const { return stdin_open_ ? STDIN_FILENO : -1; }
+
+  // Reads what stdin has and runs each complete line.
+  void read_stdin(Network& net, std::int64_t now, FrameVector& out) {
+    char buf[512];
+    const ssize_t n = ::read(STDIN_FILENO, buf, sizeof(buf));
+    if (n <= 0) {
+      if (n == 0 || (errno != EAGAIN && errno != EINTR)) stdin_open_ = false;  // EOF: stop polling
+      return;
+    }
+    line_.append(buf, static_cast<std::size_t>(n));
+    for (std::size_t nl; (nl = line_.find('\n')) != std::string::npos;) {
+      const std::string line = line_.substr(0, nl);
+      line_.erase(0, nl + 1);
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      const std::string reply = gantry::sim::run_control_command(net, line, now, out);
+      std::printf("%s\n", reply.c_str());
+      std::fflush(stdout);
+    }
+    if (line_.size() > 4096) line_.clear();  // no sane command is that long
+  }
+
+  void read_socket(Network& net, std::int64_t now, FrameVector& out) {
+    for (;;) {
+      char buf[512];
+      sockaddr_un from{};
+      socklen_t from_len = sizeof(from);
+      const ssize_t n =
+          ::recvfrom(sock_, buf, sizeof(buf) - 1, 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+      if (n < 0) return;
+      const std::string reply = gantry::sim::run_control_command(
+          net, std::string_view(buf, static_cast<std::size_t>(n)), now, out);
+      // Only a bound sender has an address to answer to.
+      if (from_len > sizeof(sa_family_t)) {
+        (void)::sendto(sock_, reply.data(), reply.size(), MSG_DONTWAIT,
+                       reinterpret_cast<sockaddr*>(&from), from_len);
+      }
+    }
+  }
+
+ private:
+  int sock_ = -1;
+  std::string path_;
+  bool stdin_open_ = true;
+  std::string line_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  if (const int rc = parse_options(argc, argv, &opt); rc != 0) return rc == 1 ? 0 : rc;
+
+  // Signals are blocked except inside ppoll, so a SIGTERM cannot slip in between the check of
+  // g_stop and the wait.
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigset_t blocked, wait_mask;
+  sigemptyset(&blocked);
+  sigaddset(&blocked, SIGINT);
+  sigaddset(&blocked, SIGTERM);
+  sigprocmask(SIG_BLOCK, &blocked, &wait_mask);
+  sigdelset(&wait_mask, SIGINT);
+  sigdelset(&wait_mask, SIGTERM);
+
+  auto opened = gantry::can::SocketCanBus::open(opt.interface);
+  if (!opened) {
+    std::fprintf(stderr, "gantry-sim: %s\n", opened.error().message.c_str());
+    return 1;
+  }
+  std::unique_ptr<gantry::can::SocketCanBus> bus = opened.take();
+
+  ControlChannel control;
+  if (!opt.control_path.empty()) {
+    std::string error;
+    if (!control.open_socket(opt.control_path, &error)) {
+      std::fprintf(stderr, "gantry-sim: %s\n", error.c_str());
+      return 1;
+    }
+  }
+  if (opt.record_path.size()) {
+    // Fail now rather than after a long run: the record must be writable.
+    std::string error;
+    if (!gantry::sim::write_csv({}, opt.record_path, &error)) {
+      std::fprintf(stderr, "gantry-sim: --record: %s\n", error.c_str());
+      return 1;
+    }
+  }
+
+  std::vector<DriveConfig> configs;
+  for (std::uint8_t id : opt.nodes) {
+    DriveConfig c = opt.drive;
+    c.node_id = id;
+    c.record_capacity = opt.record_capacity;
+    configs.push_back(c);
+  }
+  Network net(configs);
+  FrameVector out;
+  out.frames.reserve(256);
+  std::uint64_t dropped = 0, bus_events = 0;
+  auto send_all = [&]() {
+    for (const auto& f : out.frames) {
+      if (bus->send(f) == gantry::can::SendResult::kDropped) ++dropped;
+    }
+    out.frames.clear();
+    bus->flush();
+  };
+
+  if (!opt.quiet) {
+    std::string ids;
+    for (std::uint8_t id : opt.nodes) ids += (ids.empty() ? "" : ",") + std::to_string(id);
+    std::fprintf(stderr, "gantry-sim: nodes %s on %s%s%s\n", ids.c_str(), opt.interface.c_str(),
+                 opt.control_path.empty() ? "" : ", control socket ", opt.control_path.c_str());
+  }
+  std::int64_t last = monotonic_ns();
+  net.start(last, out);
+  send_all();
+
+  while (!g_stop) {
+    pollfd fds[3];
+    nfds_t nfds = 0;
+    fds[nfds++] = {bus->fd(), static_cast<short>(POLLIN | (bus->tx_queue_size() ? POLLOUT : 0)), 0};
+    if (control.stdin_fd() >= 0) fds[nfds++] = {control.stdin_fd(), POLLIN, 0};
+    if (control.socket_fd() >= 0) fds[nfds++] = {control.socket_fd(), POLLIN, 0};
+    // A short timeout keeps the model, the heartbeats and the watchdogs running between frames.
+    const timespec timeout{0, 500'000};
+    const int rc = ::ppoll(fds, nfds, &timeout, &wait_mask);
+    if (rc < 0 && errno != EINTR) {
+      std::fprintf(stderr, "gantry-sim: poll: %s\n", std::strerror(errno));
+      break;
+    }
+    const std::int64_t now = std::max(last, monotonic_ns());
+    while (auto rf = bus->receive()) {
+      // The kernel's receive stamp is the better SYNC time; the drives' clock must not go back.
+      std::int64_t t = rf->timestamp_ns > 0 ? rf->timestamp_ns : now;
+      t = std::min(std::max(t, last), now);
+      last = t;
+      net.handle(rf->frame, t, out);
+    }
+    while (auto ev = bus->poll_event()) {
+      ++bus_events;
+      if (!opt.quiet)
+        std::fprintf(stderr, "gantry-sim: bus event %d\n", static_cast<int>(ev->kind));
+    }
+    net.advance(now, out);
+    last = now;
+    for (nfds_t i = 1; i < nfds; ++i) {
+      if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      if (fds[i].fd == control.stdin_fd())
+        control.read_stdin(net, now, out);
+      else if (fds[i].fd == control.socket_fd())
+        control.read_socket(net, now, out);
+    }
+    send_all();
+  }
+
+  int status = 0;
+  const auto record = net.merged_record();
+  if (!opt.record_path.empty()) {
+    std::string error;
+    if (!gantry::sim::write_csv(record, opt.record_path, &error)) {
+      std::fprintf(stderr, "gantry-sim: %s\n", error.c_str());
+      status = 1;
+    }
+  }
+  if (!opt.quiet) {
+    std::uint64_t overflow = 0;
+    for (const auto& d : net.drives()) overflow += d->record().overflow();
+    const auto c = bus->counters();
+    std::fprintf(stderr,
+                 "gantry-sim: %zu setpoints recorded%s%s (%llu not kept: capacity), %llu frames "
+                 "sent, %llu received, %llu dropped, %llu bus events\n",
+                 record.size(), opt.record_path.empty() ? "" : " to ", opt.record_path.c_str(),
+                 static_cast<unsigned long long>(overflow), static_cast<unsigned long long>(c.sent),
+                 static_cast<unsigned long long>(c.received),
+                 static_cast<unsigned long long>(dropped),
+                 static_cast<unsigned long long>(bus_events));
+  }
+  return status;
+}
