@@ -39,7 +39,7 @@ if [ "$MODE" = uml ]; then
   # vcan echo=1: local sockets see a frame when it leaves the interface's TX queue, as with real
   # controllers (IFF_ECHO), not before the queue; sch_plug lets the tests hold that queue.
   for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko \
-           "drivers/net/can/vcan.ko echo=1" net/sched/sch_plug.ko; do
+           "drivers/net/can/vcan.ko echo=${GANTRY_VCAN_ECHO:-1}" net/sched/sch_plug.ko; do
     # shellcheck disable=SC2086 # "module.ko param=value" splits into file and parameter
     if ! insmod $MODDIR/$m >> "$LOG" 2>&1; then
       say "vcan: FAIL: insmod $MODDIR/$m"
