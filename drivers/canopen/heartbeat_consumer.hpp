@@ -41,6 +41,9 @@ class HeartbeatConsumer {
 
   // The master resets a node on purpose sometimes; then its boot-up is not a surprise reboot.
   void expect_boot_up() { was_operational_ = false; }
+  // The master started the node (NMT start after its boot): a boot-up from now on is a reboot,
+  // even if no operational heartbeat has arrived yet.
+  void node_started() { was_operational_ = true; }
 
   HeartbeatStatus status() const { return status_; }
   NmtState state() const { return state_; }

@@ -160,6 +160,7 @@ void Master::poll(std::int64_t now, FrameSink& out) {
         d.pdo_active = true;
         d.silent = false;
         d.syncs_since_tpdo = 0;
+        d.heartbeat.node_started();
         events_.push({EventKind::kBootDone, d.node, 0, 0, now});
       } else if (d.boot.phase() == BootPhase::kFailed) {
         d.boot_reported = true;

@@ -109,8 +109,8 @@ class NodeBoot {
   void evaluate(const SdoResult& r);
 
   DriveSetup setup_;
+  std::string plan_error_;  // before steps_: the constructor fills it while planning
   std::vector<BootStep> steps_;
-  std::string plan_error_;
   BootPhase phase_ = BootPhase::kIdle;
   std::size_t index_ = 0;
   bool waiting_ = false;

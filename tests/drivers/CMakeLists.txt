@@ -1,0 +1,16 @@
+# Tests of drivers/canopen: in-process, injected clock, scripted fake drives (fake_drive.hpp).
+gantry_test(canopen_test
+  nmt_sync_test.cpp
+  sdo_client_test.cpp
+  pdo_test.cpp
+  heartbeat_emcy_test.cpp
+  cia402_test.cpp
+  node_boot_test.cpp
+  master_test.cpp
+  axis_scale_test.cpp
+)
+target_link_libraries(canopen_test PRIVATE gantry_drivers)
+
+# Own binary: it replaces the global operator new/delete to count allocations.
+gantry_test(canopen_no_alloc_test no_alloc_test.cpp alloc_counter.cpp)
+target_link_libraries(canopen_no_alloc_test PRIVATE gantry_drivers)
