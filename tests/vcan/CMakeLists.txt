@@ -14,11 +14,12 @@ gantry_warnings(gantry_e2e_master)
 # One line per test: NAME<TAB>COMMAND, run by vcan_inner.sh with vcan0 up.
 set(vcan_manifest_lines
     "socketcan_vcan_test\t$<TARGET_FILE:socketcan_vcan_test> --gtest_color=no"
-    "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh")
+    "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh"
+    "e2e_canopen\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_canopen_test.sh $<TARGET_FILE:gantry_e2e_master> $<TARGET_FILE:gantry-sim> --interface vcan0 --nodes 1,2,3 --record-capacity 100000")
 list(JOIN vcan_manifest_lines "\n" vcan_manifest)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt CONTENT "${vcan_manifest}\n")
 
-add_custom_target(vcan_tests DEPENDS socketcan_vcan_test)
+add_custom_target(vcan_tests DEPENDS socketcan_vcan_test gantry_e2e_master gantry-sim)
 
 add_test(NAME vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_tests.sh

@@ -12,8 +12,10 @@ MASTER=$1
 shift
 IF=${GANTRY_VCAN:-vcan0}
 OUT=$(mktemp -d)
-CYCLES=${GANTRY_E2E_CYCLES:-300}
-PERIOD_US=${GANTRY_E2E_PERIOD_US:-2000}
+# 10 ms cycles: UML's timer is coarse (HZ=100) and the run shares the CPU with the simulator and
+# candump; the test is about every setpoint arriving, not about the period.
+CYCLES=${GANTRY_E2E_CYCLES:-150}
+PERIOD_US=${GANTRY_E2E_PERIOD_US:-10000}
 sim_pid=""
 dump_pid=""
 cleanup() {

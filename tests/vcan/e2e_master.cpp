@@ -1,6 +1,6 @@
 // The master side of the end-to-end vcan test, and its checker.
 //
-//   gantry_e2e_master run   --interface vcan0 --nodes 1,2,3 --cycles 200 --period-us 2000
+//   gantry_e2e_master run   --interface vcan0 --nodes 1,2,3 --cycles 150 --period-us 10000
 //                           --sent sent.csv
 //   gantry_e2e_master check --nodes 1,2,3 --sent sent.csv --record record.csv --dump candump.log
 //
@@ -40,7 +40,7 @@ struct Args {
   std::string interface = "vcan0";
   std::vector<int> nodes = {1, 2, 3};
   int cycles = 200;
-  int period_us = 2000;
+  int period_us = 10000;
   std::string sent = "sent.csv";
   std::string record;
   std::string dump;
@@ -98,12 +98,13 @@ int run(const Args& a) {
   config.sync_counter_overflow = 240;  // the counter byte lets candump prove there is no gap
   // UML's timer is coarse (wake-ups late by milliseconds): generous supervision limits, since
   // this test is about every setpoint arriving, not about timing.
-  config.drive_heartbeat_timeout_ns = 1'000'000'000;
-  config.max_missed_tpdo = 50;
+  // Under load a UML process can wait hundreds of milliseconds for the CPU.
+  config.drive_heartbeat_timeout_ns = 3'000'000'000;
+  config.max_missed_tpdo = 100;
   for (int n : a.nodes) {
     gantry::canopen::DriveSetup d;
     d.node_id = static_cast<std::uint8_t>(n);
-    d.master_heartbeat_timeout_ms = 1000;
+    d.master_heartbeat_timeout_ms = 3000;
     config.drives.push_back(d);
   }
   if (const std::string problem = gantry::canopen::validate(config); !problem.empty()) {
@@ -122,6 +123,7 @@ int run(const Args& a) {
   Phase phase = Phase::kBoot;
   int k = 0;
   int hold = 0;
+  int incomplete = 0;
   const std::int64_t t0 = now_ns();
   const std::int64_t give_up = t0 + 60'000'000'000;
   master.start(t0);
@@ -171,7 +173,21 @@ int run(const Args& a) {
       const gantry::canopen::CycleReport report = master.cycle(now, targets, sink);
       if (report.sent) {
         if (phase == Phase::kStream) {
-          for (std::size_t i = 0; i < drives; ++i) streamed[i].push_back(targets[i]);
+          // Only what really went out counts as streamed: the master sends no RPDO to a drive
+          // whose feedback went stale. Such a cycle is a gap the check will report.
+          bool all = report.rpdos == drives;
+          for (std::size_t i = 0; i < drives; ++i) {
+            if (master.status(i).target == targets[i]) {
+              streamed[i].push_back(targets[i]);
+            } else {
+              all = false;
+            }
+          }
+          if (!all) {
+            ++incomplete;
+            std::fprintf(stderr, "e2e: cycle %d: only %d of %zu RPDOs carried the target\n", k,
+                         report.rpdos, drives);
+          }
           if (++k == a.cycles) phase = Phase::kHold;
         } else if (phase == Phase::kHold) {
           // The drives record a setpoint at the SYNC after its RPDO: keep cycling a little.
@@ -213,6 +229,10 @@ int run(const Args& a) {
       static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.received),
       static_cast<unsigned long long>(c.queued), static_cast<unsigned long long>(c.dropped),
       static_cast<unsigned long long>(c.enobufs), static_cast<unsigned long long>(c.rx_overflow));
+  if (incomplete != 0) {
+    std::fprintf(stderr, "e2e: FAIL: %d streaming cycles did not reach every drive\n", incomplete);
+    status = 1;
+  }
   if (c.dropped != 0 || sink.dropped() != 0) {
     std::fprintf(stderr, "e2e: FAIL: frames were dropped on the way out\n");
     status = 1;
