@@ -1,2 +1,13 @@
+include(${CMAKE_CURRENT_SOURCE_DIR}/pure.cmake)
 # gantryctl (the command-line client) and gantryd (the daemon).
 add_subdirectory(gantryctl)
+
+# gantryd_runtime: the threads, the ring and the RT loop (daemon/runtime).
+add_library(gantryd_runtime STATIC
+  runtime/cycle_loop.cpp
+  runtime/rt_thread.cpp
+  runtime/streamer.cpp
+)
+target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers Threads::Threads)
+gantry_warnings(gantryd_runtime)

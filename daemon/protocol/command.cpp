@@ -1,0 +1,213 @@
+#include "protocol/command.hpp"
+
+#include <type_traits>
+
+namespace gantry::daemon::protocol {
+
+namespace {
+
+constexpr Method kMethodByCode[] = {Method::k434, Method::k445, Method::k545, Method::k5455};
+
+Rejection reject(const can::Frame& f, ErrorCode code, std::uint8_t field, std::uint16_t index = 0) {
+  Rejection r;
+  r.command = f.len > 0 ? f.data[0] : 0;
+  r.job = f.len > 1 ? f.data[1] : 0;
+  r.code = code;
+  r.field = field;
+  r.index = index;
+  return r;
+}
+
+// Expected data length of each command, 0 for an unknown command byte.
+int expected_length(std::uint8_t cmd) {
+  switch (static_cast<CommandCode>(cmd)) {
+    case CommandCode::kBegin:
+    case CommandCode::kPointX:
+    case CommandCode::kPointY:
+    case CommandCode::kPointZ:
+    case CommandCode::kLimit:
+    case CommandCode::kCycleJerk: return 8;
+    case CommandCode::kCommit: return 6;
+    case CommandCode::kStart:
+    case CommandCode::kStop:
+    case CommandCode::kAbort:
+    case CommandCode::kPower: return 2;
+    case CommandCode::kReset:
+    case CommandCode::kStatusRequest: return 1;
+  }
+  return 0;
+}
+
+bool names_a_job(CommandCode c) {
+  switch (c) {
+    case CommandCode::kBegin:
+    case CommandCode::kPointX:
+    case CommandCode::kPointY:
+    case CommandCode::kPointZ:
+    case CommandCode::kLimit:
+    case CommandCode::kCycleJerk:
+    case CommandCode::kCommit:
+    case CommandCode::kStart: return true;
+    default: return false;  // STOP / ABORT take 0 as "any"; the others carry no job
+  }
+}
+
+}  // namespace
+
+std::uint8_t method_code(Method m) {
+  for (std::uint8_t i = 0; i < 4; ++i) {
+    if (kMethodByCode[i] == m) return i;
+  }
+  return 0xFF;
+}
+
+bool is_job_frame(const Command& c) {
+  return std::holds_alternative<Begin>(c) || std::holds_alternative<Point>(c) ||
+         std::holds_alternative<Limit>(c) || std::holds_alternative<CycleJerk>(c) ||
+         std::holds_alternative<Commit>(c);
+}
+
+std::uint8_t command_byte(const Command& c) {
+  return std::visit(
+      [](const auto& v) -> std::uint8_t {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, Begin>) return 0x01;
+        if constexpr (std::is_same_v<T, Point>) return static_cast<std::uint8_t>(0x10 + v.axis);
+        if constexpr (std::is_same_v<T, Limit>) return 0x20;
+        if constexpr (std::is_same_v<T, CycleJerk>) return 0x30;
+        if constexpr (std::is_same_v<T, Commit>) return 0x40;
+        if constexpr (std::is_same_v<T, Start>) return 0x41;
+        if constexpr (std::is_same_v<T, Stop>) return 0x42;
+        if constexpr (std::is_same_v<T, Abort>) return 0x43;
+        if constexpr (std::is_same_v<T, Reset>) return 0x44;
+        if constexpr (std::is_same_v<T, StatusRequest>) return 0x45;
+        if constexpr (std::is_same_v<T, Power>) return 0x46;
+      },
+      c);
+}
+
+Decoded decode_command(const can::Frame& f) {
+  if (f.rtr || f.len == 0) return reject(f, ErrorCode::kUnknownCommand, 0);
+  const std::uint8_t cmd = f.data[0];
+  const int want = expected_length(cmd);
+  if (want == 0) return reject(f, ErrorCode::kUnknownCommand, 0);
+  if (f.len != want) return reject(f, ErrorCode::kBadLength, kWholeFrame, f.len);
+  const auto code = static_cast<CommandCode>(cmd);
+  const std::uint8_t* d = f.data.data();
+  if (names_a_job(code) && d[1] == 0) return reject(f, ErrorCode::kBadJobId, 1);
+
+  switch (code) {
+    case CommandCode::kBegin: {
+      Begin b;
+      b.job = d[1];
+      if (d[2] >= 4) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      b.method = kMethodByCode[d[2]];
+      b.flags = d[3];
+      if (b.flags & ~kFlagStartWhenPlanned) return reject(f, ErrorCode::kReservedNotZero, 3);
+      b.points = can::get_u16(d + 4);
+      if (b.points == 0) return reject(f, ErrorCode::kOutOfRange, 4);
+      b.repetitions = can::get_u16(d + 6);
+      if (b.repetitions == 0) return reject(f, ErrorCode::kOutOfRange, 6);
+      return Command{b};
+    }
+    case CommandCode::kPointX:
+    case CommandCode::kPointY:
+    case CommandCode::kPointZ: {
+      Point p;
+      p.job = d[1];
+      p.axis = static_cast<std::uint8_t>(cmd - 0x10);
+      p.index = can::get_u16(d + 2);
+      p.position_um = can::get_i32(d + 4);
+      return Command{p};
+    }
+    case CommandCode::kLimit: {
+      Limit l;
+      l.job = d[1];
+      if (d[2] >= kAxes) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      l.axis = d[2];
+      if (d[3] > 2) return reject(f, ErrorCode::kOutOfRange, 3, d[2]);
+      l.quantity = static_cast<Quantity>(d[3]);
+      l.value = can::get_u32(d + 4);
+      if (l.value == 0) return reject(f, ErrorCode::kBadLimit, 4, d[2]);
+      return Command{l};
+    }
+    case CommandCode::kCycleJerk: {
+      CycleJerk c;
+      c.job = d[1];
+      if (d[2] >= kAxes) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      c.axis = d[2];
+      if (d[3] != 0) return reject(f, ErrorCode::kReservedNotZero, 3, d[2]);
+      c.value = can::get_i32(d + 4);
+      return Command{c};
+    }
+    case CommandCode::kCommit: {
+      Commit c;
+      c.job = d[1];
+      c.points = can::get_u16(d + 2);
+      c.checksum = can::get_u16(d + 4);
+      return Command{c};
+    }
+    case CommandCode::kStart: return Command{Start{d[1]}};
+    case CommandCode::kStop: return Command{Stop{d[1]}};
+    case CommandCode::kAbort: return Command{Abort{d[1]}};
+    case CommandCode::kReset: return Command{Reset{}};
+    case CommandCode::kStatusRequest: return Command{StatusRequest{}};
+    case CommandCode::kPower:
+      if (d[1] > 1) return reject(f, ErrorCode::kOutOfRange, 1, d[1]);
+      return Command{Power{d[1] == 1}};
+  }
+  return reject(f, ErrorCode::kUnknownCommand, 0);
+}
+
+can::Frame encode_command(const Command& c, std::uint32_t id) {
+  can::Frame f;
+  f.id = id;
+  std::uint8_t* d = f.data.data();
+  d[0] = command_byte(c);
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, Begin>) {
+          f.len = 8;
+          d[1] = v.job;
+          d[2] = method_code(v.method);
+          d[3] = v.flags;
+          can::put_u16(d + 4, v.points);
+          can::put_u16(d + 6, v.repetitions);
+        } else if constexpr (std::is_same_v<T, Point>) {
+          f.len = 8;
+          d[1] = v.job;
+          can::put_u16(d + 2, v.index);
+          can::put_i32(d + 4, v.position_um);
+        } else if constexpr (std::is_same_v<T, Limit>) {
+          f.len = 8;
+          d[1] = v.job;
+          d[2] = v.axis;
+          d[3] = static_cast<std::uint8_t>(v.quantity);
+          can::put_u32(d + 4, v.value);
+        } else if constexpr (std::is_same_v<T, CycleJerk>) {
+          f.len = 8;
+          d[1] = v.job;
+          d[2] = v.axis;
+          can::put_i32(d + 4, v.value);
+        } else if constexpr (std::is_same_v<T, Commit>) {
+          f.len = 6;
+          d[1] = v.job;
+          can::put_u16(d + 2, v.points);
+          can::put_u16(d + 4, v.checksum);
+        } else if constexpr (std::is_same_v<T, Start> || std::is_same_v<T, Stop> ||
+                             std::is_same_v<T, Abort>) {
+          f.len = 2;
+          d[1] = v.job;
+        } else if constexpr (std::is_same_v<T, Power>) {
+          f.len = 2;
+          d[1] = v.on ? 1 : 0;
+        } else {
+          f.len = 1;
+        }
+      },
+      c);
+  return f;
+}
+
+}  // namespace gantry::daemon::protocol

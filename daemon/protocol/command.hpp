@@ -1,0 +1,115 @@
+#pragma once
+// Commands to the daemon (CAN id base + 0), one struct per command, and the stateless decoder that
+// turns a frame into one of them or into a rejection naming the offending byte. Layouts, ranges
+// and units: docs/job-protocol.md.
+
+#include <array>
+#include <cstdint>
+#include <variant>
+
+#include "can/frame.hpp"
+#include "gantry/method.hpp"
+#include "protocol/rejection.hpp"
+
+namespace gantry::daemon::protocol {
+
+inline constexpr int kAxes = 3;  // x, y, z: the wire format is made for the 3-axis gantry
+
+enum class CommandCode : std::uint8_t {
+  kBegin = 0x01,
+  kPointX = 0x10,  // 0x10 + axis
+  kPointY = 0x11,
+  kPointZ = 0x12,
+  kLimit = 0x20,
+  kCycleJerk = 0x30,
+  kCommit = 0x40,
+  kStart = 0x41,
+  kStop = 0x42,
+  kAbort = 0x43,
+  kReset = 0x44,
+  kStatusRequest = 0x45,
+  kPower = 0x46,
+};
+
+enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
+
+inline constexpr std::uint8_t kFlagStartWhenPlanned = 0x01;
+
+// Wire numbering of the methods (byte 2 of BEGIN).
+std::uint8_t method_code(Method m);
+
+struct Begin {
+  std::uint8_t job = 0;
+  Method method = Method::k5455;
+  std::uint8_t flags = 0;  // bit 0: start as soon as planned
+  std::uint16_t points = 0;
+  std::uint16_t repetitions = 1;
+  bool operator==(const Begin&) const = default;
+};
+struct Point {  // one coordinate of one via point
+  std::uint8_t job = 0;
+  std::uint8_t axis = 0;
+  std::uint16_t index = 0;
+  std::int32_t position_um = 0;
+  bool operator==(const Point&) const = default;
+};
+struct Limit {  // a symmetric limit of one axis: |q| <= value
+  std::uint8_t job = 0;
+  std::uint8_t axis = 0;
+  Quantity quantity = Quantity::kVelocity;
+  std::uint32_t value = 0;  // 0.01 mm/s, 0.01 mm/s^2 or 0.01 mm/s^3
+  bool operator==(const Limit&) const = default;
+};
+struct CycleJerk {  // jerk at every cycle boundary of a cyclic job, one axis
+  std::uint8_t job = 0;
+  std::uint8_t axis = 0;
+  std::int32_t value = 0;  // 0.01 mm/s^3
+  bool operator==(const CycleJerk&) const = default;
+};
+struct Commit {
+  std::uint8_t job = 0;
+  std::uint16_t points = 0;
+  std::uint16_t checksum = 0;
+  bool operator==(const Commit&) const = default;
+};
+struct Start {
+  std::uint8_t job = 0;
+  bool operator==(const Start&) const = default;
+};
+struct Stop {  // job 0: whatever moves
+  std::uint8_t job = 0;
+  bool operator==(const Stop&) const = default;
+};
+struct Abort {  // job 0: every job (assembly, queue, plan, motion)
+  std::uint8_t job = 0;
+  bool operator==(const Abort&) const = default;
+};
+struct Reset {
+  bool operator==(const Reset&) const = default;
+};
+struct StatusRequest {
+  bool operator==(const StatusRequest&) const = default;
+};
+struct Power {
+  bool on = false;
+  bool operator==(const Power&) const = default;
+};
+
+using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop, Abort, Reset,
+                             StatusRequest, Power>;
+
+// Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
+bool is_job_frame(const Command& c);
+// The command byte of a command (for replies that echo it).
+std::uint8_t command_byte(const Command& c);
+
+using Decoded = std::variant<Command, Rejection>;
+
+// Decodes a frame received on the command id: checks the command byte, the length, every field
+// range and every reserved bit. Knows nothing of the job being assembled.
+Decoded decode_command(const can::Frame& frame);
+
+// The frame of a command, sent to `id` (ProtocolIds::command()).
+can::Frame encode_command(const Command& c, std::uint32_t id);
+
+}  // namespace gantry::daemon::protocol

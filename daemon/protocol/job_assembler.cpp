@@ -1,0 +1,168 @@
+#include "protocol/job_assembler.hpp"
+
+#include "protocol/units.hpp"
+
+namespace gantry::daemon::protocol {
+
+namespace {
+AssemblyStep refused(const Command& c, std::uint8_t job, ErrorCode code, std::uint8_t field,
+                     std::uint16_t index = 0) {
+  AssemblyStep s;
+  s.reply = Rejection{job, command_byte(c), code, field, index};
+  return s;
+}
+AssemblyStep refused(const Rejection& r) {
+  AssemblyStep s;
+  s.reply = r;
+  return s;
+}
+}  // namespace
+
+JobAssembler::JobAssembler(AssemblerSettings settings) : settings_(std::move(settings)) {}
+
+void JobAssembler::abort() {
+  begin_.reset();
+  positions_.clear();
+  next_ = 0;
+  limits_ = {};
+  cycle_jerk_ = {};
+  checksum_.clear();
+}
+
+AssemblyStep JobAssembler::accept(const Command& c) {
+  if (const auto* b = std::get_if<Begin>(&c)) return on_begin(*b);
+  if (const auto* p = std::get_if<Point>(&c)) return on_point(*p);
+  if (const auto* l = std::get_if<Limit>(&c)) return on_limit(*l);
+  if (const auto* j = std::get_if<CycleJerk>(&c)) return on_cycle_jerk(*j);
+  if (const auto* m = std::get_if<Commit>(&c)) return on_commit(*m);
+  return refused(c, 0, ErrorCode::kUnknownCommand, 0);
+}
+
+void JobAssembler::take(const Command& c) { checksum_.add(encode_command(c, 0)); }
+
+std::optional<Rejection> JobAssembler::check_open(const Command& c, std::uint8_t job) const {
+  if (!begin_) return Rejection{job, command_byte(c), ErrorCode::kNoJobOpen, 1, 0};
+  if (job != begin_->job) {
+    return Rejection{job, command_byte(c), ErrorCode::kOtherJobOpen, 1, begin_->job};
+  }
+  return std::nullopt;
+}
+
+AssemblyStep JobAssembler::on_begin(const Begin& b) {
+  const Command c{b};
+  if (!settings_.bus_jobs_enabled) return refused(c, b.job, ErrorCode::kBusJobsDisabled, 0);
+  // A second sender must not be able to destroy the job someone else is typing.
+  if (begin_ && begin_->job != b.job) {
+    return refused(c, b.job, ErrorCode::kOtherJobOpen, 1, begin_->job);
+  }
+  if (b.points > settings_.max_points) {
+    return refused(c, b.job, ErrorCode::kTooManyPoints, 4,
+                   static_cast<std::uint16_t>(settings_.max_points));
+  }
+  if (b.points < min_via_points(b.method)) {
+    return refused(c, b.job, ErrorCode::kTooFewPoints, 4,
+                   static_cast<std::uint16_t>(min_via_points(b.method)));
+  }
+  abort();  // BEGIN with the open job's id starts it over
+  begin_ = b;
+  positions_.assign(static_cast<std::size_t>(b.points) * kAxes, 0);
+  take(c);
+  AssemblyStep s;
+  s.reply = Accepted{b.job, command_byte(c), 0};
+  return s;
+}
+
+AssemblyStep JobAssembler::on_point(const Point& p) {
+  const Command c{p};
+  if (auto r = check_open(c, p.job)) return refused(*r);
+  if (p.index >= begin_->points) {
+    return refused(c, p.job, ErrorCode::kTooManyPoints, 2, begin_->points);
+  }
+  const std::size_t slot = static_cast<std::size_t>(p.index) * kAxes + p.axis;
+  const auto expected_point = static_cast<std::uint16_t>(next_ / kAxes);
+  if (slot < next_) return refused(c, p.job, ErrorCode::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
+  if (slot > next_) {
+    // Name the field that is off: the point index, or (same point) the axis in the command byte.
+    return refused(c, p.job, ErrorCode::kPointOutOfOrder, p.index == expected_point ? 0 : 2,
+                   expected_point);
+  }
+  positions_[slot] = p.position_um;
+  ++next_;
+  take(c);
+  return {};
+}
+
+AssemblyStep JobAssembler::on_limit(const Limit& l) {
+  const Command c{l};
+  if (auto r = check_open(c, l.job)) return refused(*r);
+  auto& slot = limits_[l.axis][static_cast<int>(l.quantity)];
+  if (slot != 0) return refused(c, l.job, ErrorCode::kDuplicate, 3, l.axis);
+  slot = l.value;
+  take(c);
+  return {};
+}
+
+AssemblyStep JobAssembler::on_cycle_jerk(const CycleJerk& j) {
+  const Command c{j};
+  if (auto r = check_open(c, j.job)) return refused(*r);
+  if (begin_->repetitions == 1) return refused(c, j.job, ErrorCode::kNotCyclic, 0, j.axis);
+  if (cycle_jerk_[j.axis]) return refused(c, j.job, ErrorCode::kDuplicate, 2, j.axis);
+  cycle_jerk_[j.axis] = j.value;
+  take(c);
+  return {};
+}
+
+AssemblyStep JobAssembler::on_commit(const Commit& m) {
+  const Command c{m};
+  if (auto r = check_open(c, m.job)) return refused(*r);
+  const auto complete = static_cast<std::uint16_t>(next_ / kAxes);
+  if (m.points != begin_->points || next_ != positions_.size()) {
+    return refused(c, m.job, ErrorCode::kMissingPoints, 2, complete);
+  }
+  // The daemon's own sum goes back in the index field: it tells a person which sum to look for.
+  if (m.checksum != checksum_.value()) {
+    return refused(c, m.job, ErrorCode::kBadChecksum, 4, checksum_.value());
+  }
+
+  BusJob job;
+  job.id = begin_->job;
+  job.start_when_planned = (begin_->flags & kFlagStartWhenPlanned) != 0;
+  PlanRequest& r = job.request;
+  r.method = begin_->method;
+  r.repetitions = begin_->repetitions;
+  r.via_points.resize(begin_->points, kAxes);
+  for (int i = 0; i < begin_->points; ++i) {
+    for (int a = 0; a < kAxes; ++a) {
+      r.via_points(i, a) = position_to_mm(positions_[static_cast<std::size_t>(i) * kAxes + a]);
+    }
+  }
+  r.limits = settings_.machine.limits;
+  r.limits.axes.resize(kAxes);
+  for (int a = 0; a < kAxes; ++a) {
+    AxisLimits& l = r.limits.axes[a];
+    double* lo[] = {&l.v_min, &l.a_min, &l.j_min};
+    double* hi[] = {&l.v_max, &l.a_max, &l.j_max};
+    for (int q = 0; q < 3; ++q) {
+      if (limits_[a][q] == 0) continue;  // not given: the machine limit
+      *hi[q] = limit_to_si(limits_[a][q]);
+      *lo[q] = -*hi[q];
+    }
+  }
+  if (r.repetitions > 1) {
+    r.cycle_jerk.assign(kAxes, 0.0);
+    for (int a = 0; a < kAxes; ++a) {
+      if (cycle_jerk_[a]) r.cycle_jerk[a] = jerk_to_si(*cycle_jerk_[a]);
+    }
+  }
+  if (auto v = check_job(r, settings_.machine)) {
+    const auto field = static_cast<std::uint8_t>(v->axis < 0 ? kWholeFrame : v->axis);
+    const int index = v->code == ErrorCode::kOutsideWorkspace ? v->point : v->quantity;
+    return refused(c, m.job, v->code, field, static_cast<std::uint16_t>(index < 0 ? 0 : index));
+  }
+  abort();
+  AssemblyStep s;
+  s.job = std::move(job);
+  return s;
+}
+
+}  // namespace gantry::daemon::protocol

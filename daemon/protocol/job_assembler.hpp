@@ -1,0 +1,63 @@
+#pragma once
+// The job assembler: the frames of one job in (BEGIN, POINT, LIMIT, CYCLE_JERK, COMMIT, already
+// decoded), a complete, checked job out on COMMIT. One job at a time: the job id in every frame
+// is how a second sender's interleaved frames are told apart and refused. A refused frame
+// changes nothing, so the sender can correct it and go on; BEGIN with the same id starts over,
+// ABORT / RESET drop the partial job.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "protocol/bus_job.hpp"
+#include "protocol/checksum.hpp"
+#include "protocol/command.hpp"
+#include "protocol/machine_envelope.hpp"
+#include "protocol/reply.hpp"
+
+namespace gantry::daemon::protocol {
+
+struct AssemblerSettings {
+  int max_points = 1000;
+  bool bus_jobs_enabled = true;
+  MachineEnvelope machine;  // limits a job leaves out are taken from here
+};
+
+struct AssemblyStep {
+  std::optional<Reply> reply;  // Accepted for BEGIN, Rejected for any refused frame
+  std::optional<BusJob> job;   // set when COMMIT completed a valid job (no reply yet: the
+                               // state machine answers, since it decides about the queue)
+};
+
+class JobAssembler {
+ public:
+  explicit JobAssembler(AssemblerSettings settings);
+
+  // `c` must be a job frame (is_job_frame); anything else is refused as an unknown command.
+  AssemblyStep accept(const Command& c);
+
+  bool open() const { return begin_.has_value(); }
+  std::uint8_t job() const { return begin_ ? begin_->job : 0; }
+  void abort();
+  const AssemblerSettings& settings() const { return settings_; }
+
+ private:
+  AssemblyStep on_begin(const Begin& b);
+  AssemblyStep on_point(const Point& p);
+  AssemblyStep on_limit(const Limit& l);
+  AssemblyStep on_cycle_jerk(const CycleJerk& c);
+  AssemblyStep on_commit(const Commit& c);
+  std::optional<Rejection> check_open(const Command& c, std::uint8_t job) const;
+  void take(const Command& c);
+
+  AssemblerSettings settings_;
+  std::optional<Begin> begin_;
+  std::size_t next_ = 0;  // point * kAxes + axis of the next POINT expected
+  std::vector<std::int32_t> positions_;
+  std::array<std::array<std::uint32_t, 3>, kAxes> limits_{};  // 0 = not given
+  std::array<std::optional<std::int32_t>, kAxes> cycle_jerk_{};
+  JobChecksum checksum_;
+};
+
+}  // namespace gantry::daemon::protocol

@@ -1,0 +1,33 @@
+#pragma once
+// What the machine allows every job: the workspace soft limits and the kinematic ceilings. A job
+// is checked against it before anything is planned, whether it came over the bus or from a file.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "gantry/planner.hpp"
+#include "protocol/error_code.hpp"
+
+namespace gantry::daemon::protocol {
+
+struct MachineEnvelope {
+  std::vector<double> workspace_min;  // [mm] per axis
+  std::vector<double> workspace_max;  // [mm] per axis
+  Limits limits;                      // machine limits per axis (asymmetric allowed)
+  int axes() const { return static_cast<int>(workspace_min.size()); }
+};
+
+struct JobViolation {
+  ErrorCode code = ErrorCode::kOk;
+  int axis = -1;      // -1: not axis-specific
+  int point = -1;     // via point row for kOutsideWorkspace
+  int quantity = -1;  // 0 velocity, 1 acceleration, 2 jerk for limit errors
+  std::string message;
+};
+
+// Checks via points against the workspace and the job's limits against the machine limits
+// (every job limit interval must lie inside the machine's). Returns the first violation found.
+std::optional<JobViolation> check_job(const PlanRequest& request, const MachineEnvelope& machine);
+
+}  // namespace gantry::daemon::protocol

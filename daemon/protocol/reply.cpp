@@ -1,0 +1,128 @@
+#include "protocol/reply.hpp"
+
+#include <type_traits>
+
+namespace gantry::daemon::protocol {
+
+can::Frame encode_reply(const Reply& r, std::uint32_t id) {
+  can::Frame f;
+  f.id = id;
+  std::uint8_t* d = f.data.data();
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        d[1] = v.job;
+        if constexpr (std::is_same_v<T, Accepted>) {
+          f.len = 4;
+          d[0] = 0x80;
+          d[2] = v.command;
+          d[3] = v.info;
+        } else if constexpr (std::is_same_v<T, Rejected>) {
+          f.len = 7;
+          d[0] = 0x81;
+          d[2] = v.command;
+          d[3] = static_cast<std::uint8_t>(v.code);
+          d[4] = v.field;
+          can::put_u16(d + 5, v.index);
+        } else if constexpr (std::is_same_v<T, PlanResult>) {
+          f.len = 8;
+          d[0] = 0x82;
+          d[2] = static_cast<std::uint8_t>(v.result);
+          d[3] = v.budget_exhausted ? 1 : 0;
+          can::put_u32(d + 4, v.total_time_ms);
+        } else if constexpr (std::is_same_v<T, Progress>) {
+          f.len = 8;
+          d[0] = 0x83;
+          d[2] = static_cast<std::uint8_t>(v.state);
+          d[3] = v.percent;
+          can::put_u32(d + 4, v.elapsed_ms);
+        } else if constexpr (std::is_same_v<T, Status>) {
+          f.len = 6;
+          d[0] = 0x84;
+          d[2] = static_cast<std::uint8_t>(v.state);
+          d[3] = v.queued;
+          d[4] = static_cast<std::uint8_t>(v.last_error);
+          d[5] = v.last_fault;
+        } else if constexpr (std::is_same_v<T, Done>) {
+          f.len = 8;
+          d[0] = 0x85;
+          d[2] = static_cast<std::uint8_t>(v.outcome);
+          can::put_u32(d + 4, v.elapsed_ms);
+        } else if constexpr (std::is_same_v<T, Fault>) {
+          f.len = 8;
+          d[0] = 0x86;
+          d[2] = static_cast<std::uint8_t>(v.code);
+          d[3] = v.axis;
+          can::put_u32(d + 4, v.detail);
+        }
+      },
+      r);
+  return f;
+}
+
+std::optional<Reply> decode_reply(const can::Frame& f) {
+  if (f.rtr || f.len < 2) return std::nullopt;
+  const std::uint8_t* d = f.data.data();
+  switch (d[0]) {
+    case 0x80:
+      if (f.len != 4) return std::nullopt;
+      return Accepted{d[1], d[2], d[3]};
+    case 0x81:
+      if (f.len != 7) return std::nullopt;
+      return Rejected{d[1], d[2], static_cast<ErrorCode>(d[3]), d[4], can::get_u16(d + 5)};
+    case 0x82:
+      if (f.len != 8 || d[3] > 1) return std::nullopt;
+      return PlanResult{d[1], static_cast<ErrorCode>(d[2]), d[3] == 1, can::get_u32(d + 4)};
+    case 0x83:
+      if (f.len != 8 || d[2] > 6 || d[3] > 100) return std::nullopt;
+      return Progress{d[1], static_cast<StateCode>(d[2]), d[3], can::get_u32(d + 4)};
+    case 0x84:
+      if (f.len != 6 || d[2] > 6) return std::nullopt;
+      return Status{d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ErrorCode>(d[4]), d[5]};
+    case 0x85:
+      if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
+      return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};
+    case 0x86:
+      if (f.len != 8 || d[2] == 0 || d[2] > 7) return std::nullopt;
+      return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
+    default: return std::nullopt;
+  }
+}
+
+const char* to_string(StateCode s) {
+  switch (s) {
+    case StateCode::kDisabled: return "Disabled";
+    case StateCode::kStandstill: return "Standstill";
+    case StateCode::kPlanning: return "Planning";
+    case StateCode::kDiscreteMotion: return "DiscreteMotion";
+    case StateCode::kContinuousMotion: return "ContinuousMotion";
+    case StateCode::kStopping: return "Stopping";
+    case StateCode::kErrorStop: return "ErrorStop";
+  }
+  return "unknown";
+}
+
+const char* to_string(Outcome o) {
+  switch (o) {
+    case Outcome::kCompleted: return "completed";
+    case Outcome::kStopped: return "stopped";
+    case Outcome::kAborted: return "aborted";
+    case Outcome::kFaulted: return "faulted";
+  }
+  return "unknown";
+}
+
+const char* to_string(FaultCode f) {
+  switch (f) {
+    case FaultCode::kFollowingError: return "following_error";
+    case FaultCode::kTpdoSilence: return "tpdo_silence";
+    case FaultCode::kHeartbeatLost: return "heartbeat_lost";
+    case FaultCode::kDriveFault: return "drive_fault";
+    case FaultCode::kBusOff: return "bus_off";
+    case FaultCode::kSetpointUnderrun: return "setpoint_underrun";
+    case FaultCode::kEnableFailed: return "enable_failed";
+  }
+  return "unknown";
+}
+
+}  // namespace gantry::daemon::protocol

@@ -1,0 +1,100 @@
+#pragma once
+// Replies and status from the daemon (CAN id base + 1). The daemon encodes them, gantryctl and
+// the tests decode them. Layouts: docs/job-protocol.md.
+
+#include <cstdint>
+#include <optional>
+#include <variant>
+
+#include "can/frame.hpp"
+#include "protocol/rejection.hpp"
+
+namespace gantry::daemon::protocol {
+
+enum class ReplyCode : std::uint8_t {
+  kAccepted = 0x80,
+  kRejected = 0x81,
+  kPlanResult = 0x82,
+  kProgress = 0x83,
+  kStatus = 0x84,
+  kDone = 0x85,
+  kFault = 0x86,
+};
+
+// The PLCopen state as it travels in STATUS / PROGRESS (docs/architecture.md, "State machine").
+enum class StateCode : std::uint8_t {
+  kDisabled = 0,
+  kStandstill = 1,
+  kPlanning = 2,
+  kDiscreteMotion = 3,
+  kContinuousMotion = 4,
+  kStopping = 5,
+  kErrorStop = 6,
+};
+
+enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
+
+enum class FaultCode : std::uint8_t {
+  kFollowingError = 1,    // a drive's following error left the window (axis set)
+  kTpdoSilence = 2,       // no TPDO from a drive for the configured number of cycles
+  kHeartbeatLost = 3,     // a drive's heartbeat stopped
+  kDriveFault = 4,        // a drive reported a fault (detail = EMCY error code)
+  kBusOff = 5,            // the CAN controller went bus-off
+  kSetpointUnderrun = 6,  // the ring ran dry while a job was moving
+  kEnableFailed = 7,      // a drive did not reach "operation enabled"
+};
+
+struct Accepted {
+  std::uint8_t job = 0;
+  std::uint8_t command = 0;  // byte 0 of the accepted frame
+  std::uint8_t info = 0;     // COMMIT: jobs ahead of this one (0 = planned next); else 0
+  bool operator==(const Accepted&) const = default;
+};
+using Rejected = Rejection;
+struct PlanResult {
+  std::uint8_t job = 0;
+  ErrorCode result = ErrorCode::kOk;
+  bool budget_exhausted = false;     // the best plan found within the planner's budget
+  std::uint32_t total_time_ms = 0;   // duration of the whole move, rounded up
+  bool operator==(const PlanResult&) const = default;
+};
+struct Progress {
+  std::uint8_t job = 0;
+  StateCode state = StateCode::kDiscreteMotion;
+  std::uint8_t percent = 0;  // 0..100 of the planned time
+  std::uint32_t elapsed_ms = 0;
+  bool operator==(const Progress&) const = default;
+};
+struct Status {
+  std::uint8_t job = 0;  // job moving, planning or planned and waiting for START; 0 = none
+  StateCode state = StateCode::kDisabled;
+  std::uint8_t queued = 0;  // jobs committed and waiting behind it
+  ErrorCode last_error = ErrorCode::kOk;
+  std::uint8_t last_fault = 0;  // FaultCode of the last fault, 0 = none since the last reset
+  bool operator==(const Status&) const = default;
+};
+struct Done {
+  std::uint8_t job = 0;
+  Outcome outcome = Outcome::kCompleted;
+  std::uint32_t elapsed_ms = 0;
+  bool operator==(const Done&) const = default;
+};
+struct Fault {
+  std::uint8_t job = 0;
+  FaultCode code = FaultCode::kDriveFault;
+  std::uint8_t axis = 0xFF;  // 0..2, 0xFF = not axis-specific
+  std::uint32_t detail = 0;
+  bool operator==(const Fault&) const = default;
+};
+
+using Reply = std::variant<Accepted, Rejected, PlanResult, Progress, Status, Done, Fault>;
+
+can::Frame encode_reply(const Reply& r, std::uint32_t id);
+// Nothing when the frame is no well-formed reply (unknown code, wrong length).
+std::optional<Reply> decode_reply(const can::Frame& f);
+
+const char* to_string(StateCode s);
+const char* to_string(Outcome o);
+const char* to_string(FaultCode f);
+
+}  // namespace gantry::daemon::protocol

@@ -1,0 +1,14 @@
+# gantryd_pure: the daemon's pure logic (job protocol, configuration, motion state machine,
+# controlled stop). No sockets, threads or clocks, so all of it is tested in-process.
+add_library(gantryd_pure STATIC
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/error_code.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/units.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/command.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/reply.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/machine_envelope.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/job_encoder.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/job_assembler.cpp
+)
+target_include_directories(gantryd_pure PUBLIC ${CMAKE_CURRENT_LIST_DIR})
+target_link_libraries(gantryd_pure PUBLIC gantry_core gantry_drivers tomlplusplus::tomlplusplus)
+gantry_warnings(gantryd_pure)
