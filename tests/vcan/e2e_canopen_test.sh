@@ -11,7 +11,16 @@ set -u
 MASTER=$1
 shift
 IF=${GANTRY_VCAN:-vcan0}
-OUT=$(mktemp -d)
+# Artifacts (candump log, record, sent targets, logs) stay in the harness's work directory, on the
+# host file system, so a failed UML run can be examined afterwards.
+if [ -n "${GANTRY_VCAN_WORK:-}" ]; then
+  OUT=$GANTRY_VCAN_WORK/e2e_canopen
+  rm -rf "$OUT" && mkdir -p "$OUT" || exit 1
+  KEEP=1
+else
+  OUT=$(mktemp -d)
+  KEEP=0
+fi
 # 10 ms cycles: UML's timer is coarse (HZ=100) and the run shares the CPU with the simulator and
 # candump; the test is about every setpoint arriving, not about the period.
 CYCLES=${GANTRY_E2E_CYCLES:-150}
@@ -21,7 +30,7 @@ dump_pid=""
 cleanup() {
   [ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null
   [ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null
-  rm -rf "$OUT"
+  [ "$KEEP" = 1 ] || rm -rf "$OUT"
 }
 trap cleanup EXIT
 
@@ -29,12 +38,24 @@ trap cleanup EXIT
 # a frame it drops would look like a gap on the wire; -d reports any drop it still suffers.
 candump -L -d -r 4194304 "$IF" > "$OUT/candump.log" 2> "$OUT/candump.err" &
 dump_pid=$!
+# wait_for PATTERN WHAT: until candump has logged PATTERN (it flushes every frame), at most 20 s.
+wait_for() {
+  i=0
+  while ! grep -q "$1" "$OUT/candump.log" 2>/dev/null; do
+    i=$((i + 1))
+    if [ "$i" -gt 200 ]; then echo "FAIL: $2 (after 20 s)"; cat "$OUT/candump.err"; exit 1; fi
+    [ -n "${3:-}" ] && cansend "$IF" "$3"
+    sleep 0.1
+  done
+}
+# Under load candump may bind late; a frame it would miss could look like a gap. 7E5 is LSS,
+# which nothing in this test uses.
+wait_for "$IF 7E5#" "candump never saw the probe frame" "7E5#"
 "$@" --record "$OUT/record.csv" > "$OUT/sim.log" 2>&1 &
 sim_pid=$!
-sleep 0.5
-if ! kill -0 "$sim_pid" 2>/dev/null; then
-  echo "FAIL: the simulator exited at start:"; cat "$OUT/sim.log"; exit 1
-fi
+for node in 1 2 3; do
+  wait_for "$IF 70$node#00" "no boot-up frame from simulated node $node; simulator log: $(cat "$OUT/sim.log")"
+done
 
 "$MASTER" run --interface "$IF" --nodes 1,2,3 --cycles "$CYCLES" --period-us "$PERIOD_US" \
   --sent "$OUT/sent.csv" 2> "$OUT/master.log"
@@ -60,4 +81,5 @@ fi
 [ "$sim_rc" -eq 0 ] || { echo "FAIL: simulator exit $sim_rc"; status=1; }
 "$MASTER" check --nodes 1,2,3 --sent "$OUT/sent.csv" --record "$OUT/record.csv" \
   --dump "$OUT/candump.log" || status=1
+[ "$KEEP" = 1 ] && echo "artifacts: $OUT"
 exit "$status"

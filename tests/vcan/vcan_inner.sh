@@ -12,6 +12,8 @@ RESULT=$3
 IF=${GANTRY_VCAN:-vcan0}
 export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 export GANTRY_VCAN="$IF"
+# Where a test may leave files for a person to look at after the run (host file system).
+export GANTRY_VCAN_WORK="$RESULT"
 LOG="$RESULT/log"
 : > "$LOG"
 : > "$RESULT/status"
