@@ -1,6 +1,7 @@
 # sources of gantry_drivers for canopen/: pure CANopen protocol logic (no I/O, no clock).
 target_sources(gantry_drivers PRIVATE
   axis_scale.cpp
+  bus_budget.cpp
   cia402.cpp
   emcy.cpp
   event.cpp

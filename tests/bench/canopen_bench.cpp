@@ -22,6 +22,7 @@ struct EnabledMaster {
   testing::Rig rig{testing::gantry_config()};
   std::array<std::int32_t, 3> targets{0, 0, 0};
   std::array<Frame, 3> tpdos{};
+  std::array<Frame, 3> heartbeats{};
 
   EnabledMaster() {
     rig.record = false;
@@ -36,6 +37,9 @@ struct EnabledMaster {
     for (std::size_t i = 0; i < 3; ++i) {
       tpdos[i].id = tpdo_cob_id(0, static_cast<std::uint8_t>(i + 1));
       tpdos[i].len = 6;
+      heartbeats[i].id = 0x700 + static_cast<std::uint32_t>(i + 1);
+      heartbeats[i].len = 1;
+      heartbeats[i].data[0] = 0x05;
     }
   }
 
@@ -53,6 +57,7 @@ void BM_MasterCycleThreeDrives(benchmark::State& state) {
   FrameBuffer<16> out;
   std::int64_t now = m.rig.master.next_cycle_deadline();
   std::uint64_t events = 0;
+  std::uint64_t cycle = 0;
   for (auto _ : state) {
     for (auto& t : m.targets) t += 7;
     out.clear();
@@ -60,6 +65,10 @@ void BM_MasterCycleThreeDrives(benchmark::State& state) {
     benchmark::DoNotOptimize(r);
     m.make_feedback();
     for (const auto& f : m.tpdos) m.rig.master.on_frame(f, now, out);
+    // The drives' 100 ms heartbeats, so supervision stays on its healthy path.
+    if (++cycle % 100 == 0) {
+      for (const auto& f : m.heartbeats) m.rig.master.on_frame(f, now, out);
+    }
     while (m.rig.master.pop_event()) ++events;
     benchmark::DoNotOptimize(out.frames().data());
     now += 1'000'000;

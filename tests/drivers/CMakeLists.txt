@@ -8,6 +8,7 @@ gantry_test(canopen_test
   node_boot_test.cpp
   master_test.cpp
   axis_scale_test.cpp
+  bus_budget_test.cpp
 )
 target_link_libraries(canopen_test PRIVATE gantry_drivers)
 

@@ -58,3 +58,4 @@ TEST(AxisScale, RoundTripWithinHalfACount) {
 
 }  // namespace
 }  // namespace gantry::canopen
+
