@@ -221,6 +221,27 @@ void Drive::advance(std::int64_t now_ns, FrameSink& out) {
   }
 }
 
+std::int64_t Drive::next_deadline_ns() const {
+  std::int64_t t = std::numeric_limits<std::int64_t>::max();
+  if (!started_) return t;
+  const std::int64_t step = config_.axis.substep_ns;
+  if (od_.get(0x1017, 0) > 0 && !faults_.heartbeat_stopped) t = std::min(t, next_heartbeat_ns_);
+  const std::int64_t hb_ms = od_.get(0x1016, 1) & 0xFFFF;
+  if (consumer_armed_ && hb_ms > 0) t = std::min(t, consumer_last_ns_ + hb_ms * kMsNs + step);
+  for (const DelayedFrame& d : delayed_) t = std::min(t, d.due_ns);
+  if (state_ == Cia402State::kFaultReactionActive) {
+    t = std::min(t, state_since_ns_ + config_.fault_reaction_ns);
+  }
+  if (state_ == Cia402State::kQuickStopActive || axis_.ramping() || fe_outside_) {
+    // A stop ramp ending or a following error timing out: watched at the model's own step.
+    t = std::min(t, model_time_ns_ + step);
+  } else if (state_ == Cia402State::kOperationEnabled) {
+    // The axis may still be moving towards its last target: supervise it at 1 ms at least.
+    t = std::min(t, model_time_ns_ + kMsNs);
+  }
+  return t;
+}
+
 void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
   advance(now_ns, out);
   raise_fault(code, now_ns, out);

@@ -376,8 +376,13 @@ int main(int argc, char** argv) {
     fds[nfds++] = {bus->fd(), static_cast<short>(POLLIN | (bus->tx_queue_size() ? POLLOUT : 0)), 0};
     if (control.stdin_fd() >= 0) fds[nfds++] = {control.stdin_fd(), POLLIN, 0};
     if (control.socket_fd() >= 0) fds[nfds++] = {control.socket_fd(), POLLIN, 0};
-    // A short timeout keeps the model, the heartbeats and the watchdogs running between frames.
-    const timespec timeout{0, 500'000};
+    // Sleep until a frame, a command or the drives' next timer, at most 100 ms. Waking only when
+    // needed matters under user-mode Linux, where every syscall is expensive and a busy simulator
+    // would take the CPU from the master it is meant to test.
+    const std::int64_t wait_ns =
+        std::clamp<std::int64_t>(net.next_deadline_ns() - monotonic_ns(), 0, 100'000'000);
+    const timespec timeout{static_cast<time_t>(wait_ns / 1'000'000'000),
+                           static_cast<long>(wait_ns % 1'000'000'000)};
     const int rc = ::ppoll(fds, nfds, &timeout, &wait_mask);
     if (rc < 0 && errno != EINTR) {
       std::fprintf(stderr, "gantry-sim: poll: %s\n", std::strerror(errno));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <limits>
 #include <sstream>
 
 namespace gantry::sim {
@@ -21,6 +22,12 @@ void Network::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& ou
 
 void Network::advance(std::int64_t now_ns, FrameSink& out) {
   for (auto& d : drives_) d->advance(now_ns, out);
+}
+
+std::int64_t Network::next_deadline_ns() const {
+  std::int64_t t = std::numeric_limits<std::int64_t>::max();
+  for (const auto& d : drives_) t = std::min(t, d->next_deadline_ns());
+  return t;
 }
 
 Drive* Network::find(std::uint8_t node_id) {

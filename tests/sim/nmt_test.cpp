@@ -1,4 +1,6 @@
 // NMT slave, boot-up, heartbeat production.
+#include <limits>
+
 #include "sim_test_util.hpp"
 
 namespace gantry::sim::test {
@@ -126,6 +128,29 @@ TEST(Nmt, SyncIsCountedButPdosOnlyFlowInOperational) {
   b.sync();
   EXPECT_TRUE(with_id(b.take(), 0x185).empty());
   EXPECT_EQ(b.drive.sync_count(), 4u);
+}
+
+}  // namespace
+}  // namespace gantry::sim::test
+
+namespace gantry::sim::test {
+namespace {
+
+TEST(Deadline, TellsTheProgramWhenTheTimersNeedIt) {
+  Bench b;
+  EXPECT_EQ(b.drive.next_deadline_ns(), std::numeric_limits<std::int64_t>::max())
+      << "nothing to time in pre-operational without heartbeat";
+  ASSERT_EQ(b.write(0x1017, 0, 100, 2), 0u);
+  EXPECT_EQ(b.drive.next_deadline_ns(), b.now + 100 * kMs);
+  ASSERT_EQ(b.write(0x1016, 1, (1u << 16) | 30, 4), 0u);
+  b.receive(make_frame(0x701, {0x05}));
+  EXPECT_LE(b.drive.next_deadline_ns(), b.now + 31 * kMs);
+  EXPECT_GT(b.drive.next_deadline_ns(), b.now + 29 * kMs);
+  b.enable_csp_by_sdo();
+  EXPECT_LE(b.drive.next_deadline_ns(), b.now + kMs);
+  b.drive.set_sdo_delay_ms(0);
+  ASSERT_EQ(b.write(0x6040, 0, 0x02, 2), 0u);  // quick stop: watched at the model's step
+  EXPECT_LE(b.drive.next_deadline_ns(), b.now + 100'000);
 }
 
 }  // namespace

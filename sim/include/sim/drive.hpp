@@ -93,6 +93,10 @@ class Drive {
   // watch, following error timeout, delayed SDO replies, fault reaction).
   void advance(std::int64_t now_ns, FrameSink& out);
 
+  // The latest time by which advance() should be called again for the timers and the supervision
+  // to act on time (the program sleeps until then when no frame arrives). Frames may come sooner.
+  std::int64_t next_deadline_ns() const;
+
   // --- fault injection (takes effect at the next frame or advance) ---
   void set_silent(bool on) { faults_.silent = on; }
   void set_heartbeat_stopped(bool on) { faults_.heartbeat_stopped = on; }

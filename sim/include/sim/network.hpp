@@ -20,6 +20,9 @@ class Network {
   void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
   void advance(std::int64_t now_ns, FrameSink& out);
 
+  // Earliest next_deadline_ns() of the drives.
+  std::int64_t next_deadline_ns() const;
+
   Drive* find(std::uint8_t node_id);
   std::vector<std::unique_ptr<Drive>>& drives() { return drives_; }
   const std::vector<std::unique_ptr<Drive>>& drives() const { return drives_; }
