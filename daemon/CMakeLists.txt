@@ -7,7 +7,8 @@ add_library(gantryd_runtime STATIC
   runtime/cycle_loop.cpp
   runtime/rt_thread.cpp
   runtime/streamer.cpp
+  runtime/embedded_sim.cpp
 )
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers Threads::Threads)
+target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers gantry_sim Threads::Threads)
 gantry_warnings(gantryd_runtime)

@@ -1,0 +1,188 @@
+#include "runtime/cycle_loop.hpp"
+
+#include <span>
+
+namespace gantry::runtime {
+
+namespace {
+bool is_fault(canopen::EventKind k) {
+  using K = canopen::EventKind;
+  switch (k) {
+    case K::kHeartbeatBootTimeout:
+    case K::kHeartbeatLost:
+    case K::kNodeRebooted:
+    case K::kTpdoSilence:
+    case K::kDriveFault:
+    case K::kFollowingError:
+    case K::kBootFailed:
+      return true;
+    default:
+      return false;
+  }
+}
+}  // namespace
+
+CycleLoop::CycleLoop(const CycleConfig& config, can::Bus& bus, canopen::Master& master,
+                     SetpointRing& ring, RtEventQueue& events, RtShared& shared)
+    : config_(config),
+      bus_(bus),
+      master_(master),
+      ring_(ring),
+      events_(events),
+      shared_(shared),
+      sink_(bus) {}
+
+void CycleLoop::start(std::int64_t now) {
+  now_ = now;
+  master_.start(now);
+  master_.poll(now, sink_);
+  bus_.flush();
+}
+
+void CycleLoop::run_once(std::int64_t now) {
+  now_ = now;
+  receive(now);
+  serve_requests(now);
+  master_.poll(now, sink_);
+  if (master_.booted()) {
+    take_setpoint(now);
+    const auto report = master_.cycle(
+        now, std::span<const std::int32_t>(targets_.data(), master_.drive_count()), sink_);
+    if (report.missed_periods > 0) {
+      shared_.overruns.fetch_add(report.missed_periods, std::memory_order_relaxed);
+    }
+  }
+  bus_.flush();
+  forward_master_events();
+  publish();
+  shared_.cycles.fetch_add(1, std::memory_order_release);
+}
+
+void CycleLoop::receive(std::int64_t now) {
+  while (auto f = bus_.receive()) master_.on_frame(f->frame, now, sink_);
+  while (auto e = bus_.poll_event()) {
+    if (e->kind == can::BusEventKind::kBusOff) master_.on_bus_off(now);
+    events_.push({RtEventKind::kBusEvent, canopen::EventKind::kEmcy, 0,
+                  static_cast<std::uint32_t>(e->kind), e->detail, now});
+  }
+}
+
+void CycleLoop::serve_requests(std::int64_t now) {
+  Request* requests[] = {&shared_.enable, &shared_.disable, &shared_.quick_stop,
+                         &shared_.fault_reset, &shared_.clear_fault};
+  for (int i = 0; i < 5; ++i) {
+    const std::uint32_t posted = requests[i]->posted.load(std::memory_order_acquire);
+    if (posted == served_[i]) continue;
+    served_[i] = posted;
+    switch (i) {
+      case 0:
+        master_.enable(now);
+        break;
+      case 1:
+        master_.disable(now);
+        break;
+      case 2:
+        master_.quick_stop(now);
+        break;
+      case 3:
+        // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
+        for (std::size_t d = 0; d < master_.drive_count(); ++d) {
+          if (master_.status(d).lost) master_.restart_drive(d, now, sink_, true);
+        }
+        master_.fault_reset(now);
+        break;
+      case 4:
+        shared_.fault.store(false, std::memory_order_release);
+        shared_.fault_node.store(0, std::memory_order_relaxed);
+        shared_.fault_kind.store(0, std::memory_order_relaxed);
+        shared_.fault_code.store(0, std::memory_order_relaxed);
+        break;
+    }
+  }
+}
+
+void CycleLoop::take_setpoint(std::int64_t now) {
+  const bool enabled = master_.all_enabled();
+  if (enabled && !was_enabled_) {
+    // Operation enabled just now: the drives hold their actual positions, and so do we, from here.
+    for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+      targets_[d] = master_.status(d).position_actual;
+      last_.position[d] = config_.scales[d].to_mm(targets_[d]);
+      last_.velocity[d] = last_.acceleration[d] = last_.jerk[d] = 0.0;
+    }
+    have_setpoint_ = true;
+    events_.push({RtEventKind::kDrivesEnabled, canopen::EventKind::kEmcy, 0, 0, 0, now});
+  } else if (!enabled && was_enabled_) {
+    events_.push({RtEventKind::kDrivesDisabled, canopen::EventKind::kEmcy, 0, 0, 0, now});
+  }
+  was_enabled_ = enabled;
+
+  Setpoint s;
+  if (ring_.pop(s)) {
+    underrun_run_ = 0;
+    for (int a = 0; a < config_.axes; ++a) {
+      const auto c = config_.scales[a].to_counts(s.position[a]);
+      if (!c) {
+        // Cannot be represented on the drive: hold the previous target rather than wrap around.
+        events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
+                      static_cast<std::uint32_t>(a), 0, now});
+        continue;
+      }
+      targets_[a] = *c;
+    }
+    if (s.flags & kFirstOfJob) {
+      shared_.started_job.store(s.job_id, std::memory_order_release);
+      events_.push(
+          {RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+    }
+    moving_ = !(s.flags & kLastOfJob);
+    if (s.flags & kLastOfJob) {
+      shared_.finished_job.store(s.job_id, std::memory_order_release);
+      events_.push(
+          {RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+    }
+    last_ = s;
+    have_setpoint_ = true;
+  } else if (moving_) {
+    // The planner fell behind: hold the last target (never extrapolate, never jump) and count.
+    ++underrun_run_;
+    shared_.underruns.fetch_add(1, std::memory_order_relaxed);
+    if (underrun_run_ == 1 || (underrun_run_ & 1023) == 0) {
+      events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0,
+                    static_cast<std::uint32_t>(underrun_run_), 0, now});
+    }
+  }
+  shared_.moving.store(moving_, std::memory_order_release);
+  shared_.enabled.store(enabled, std::memory_order_release);
+}
+
+void CycleLoop::forward_master_events() {
+  while (auto e = master_.pop_event()) {
+    if (is_fault(e->kind) && !shared_.fault.load(std::memory_order_relaxed)) {
+      shared_.fault_node.store(e->node, std::memory_order_relaxed);
+      shared_.fault_kind.store(static_cast<std::uint32_t>(e->kind), std::memory_order_relaxed);
+      shared_.fault_code.store(e->code, std::memory_order_relaxed);
+      shared_.fault.store(true, std::memory_order_release);
+    }
+    events_.push({RtEventKind::kCanopen, e->kind, e->node, e->code, e->detail, e->time_ns});
+  }
+}
+
+void CycleLoop::publish() {
+  shared_.booted.store(master_.booted(), std::memory_order_release);
+  shared_.boot_failed.store(master_.boot_failed(), std::memory_order_release);
+  shared_.tx_dropped.store(sink_.dropped + bus_.counters().dropped, std::memory_order_relaxed);
+  if (have_setpoint_) {
+    CommandedState::Snapshot snap;
+    for (int a = 0; a < kMaxAxes; ++a) {
+      snap.position[a] = last_.position[a];
+      snap.velocity[a] = moving_ ? last_.velocity[a] : 0.0;
+      snap.acceleration[a] = moving_ ? last_.acceleration[a] : 0.0;
+    }
+    snap.job_id = last_.job_id;
+    snap.index = last_.index;
+    shared_.commanded.publish(snap);
+  }
+}
+
+}  // namespace gantry::runtime

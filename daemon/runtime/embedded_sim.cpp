@@ -1,0 +1,60 @@
+#include "runtime/embedded_sim.hpp"
+
+#include <chrono>
+
+#include "runtime/rt_thread.hpp"
+
+namespace gantry::runtime {
+
+class EmbeddedSim::Sink final : public sim::FrameSink {
+ public:
+  explicit Sink(can::Bus& bus) : bus_(bus) {}
+  void emit(const can::Frame& f) override { bus_.send(f); }
+
+ private:
+  can::Bus& bus_;
+};
+
+EmbeddedSim::EmbeddedSim(can::InProcessNetwork& network,
+                         const std::vector<sim::DriveConfig>& drives)
+    : sim_(drives) {
+  can::InProcessBusOptions opt;
+  opt.name = "gantry-sim";
+  opt.rx_capacity = 4096;
+  opt.tx_queue_capacity = 1024;
+  bus_ = network.attach(opt);
+  sink_ = std::make_unique<Sink>(*bus_);
+}
+
+EmbeddedSim::~EmbeddedSim() { stop_thread(); }
+
+void EmbeddedSim::start(std::int64_t now) {
+  std::lock_guard lock(mutex_);
+  sim_.start(now, *sink_);
+  bus_->flush();
+}
+
+void EmbeddedSim::pump(std::int64_t now) {
+  std::lock_guard lock(mutex_);
+  while (auto f = bus_->receive()) sim_.handle(f->frame, now, *sink_);
+  sim_.advance(now, *sink_);
+  bus_->flush();
+}
+
+void EmbeddedSim::run_thread(std::int64_t step_ns) {
+  stop_thread();
+  stop_ = false;
+  thread_ = std::thread([this, step_ns] {
+    while (!stop_.load()) {
+      pump(monotonic_now_ns());
+      std::this_thread::sleep_for(std::chrono::nanoseconds(step_ns));
+    }
+  });
+}
+
+void EmbeddedSim::stop_thread() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace gantry::runtime

@@ -1,0 +1,46 @@
+#pragma once
+// gantry-sim inside the daemon's process: simulated drives on an in-process CAN network, so the
+// whole system runs (demo, tests, soak) with no CAN interface at all. pump() moves frames and
+// time for the drives; run_thread() does that continuously in a thread of its own, the way a
+// real bus and real drives run beside the daemon.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "can/inprocess_bus.hpp"
+#include "sim/network.hpp"
+
+namespace gantry::runtime {
+
+class EmbeddedSim {
+ public:
+  // `clock` gives the network's time (monotonic ns); configs one per simulated drive.
+  EmbeddedSim(can::InProcessNetwork& network, const std::vector<sim::DriveConfig>& drives);
+  ~EmbeddedSim();
+
+  // Powers the drives on (boot-up frames).
+  void start(std::int64_t now);
+  // Delivers every frame waiting for the drives, then advances them to `now`.
+  void pump(std::int64_t now);
+  // Pumps every `step_ns` of monotonic time in a thread until stop_thread().
+  void run_thread(std::int64_t step_ns);
+  void stop_thread();
+
+  // Access to the drives (fault injection, records); lock while the thread runs.
+  std::mutex& mutex() { return mutex_; }
+  sim::Network& network() { return sim_; }
+
+ private:
+  class Sink;
+  std::unique_ptr<can::InProcessBus> bus_;
+  sim::Network sim_;
+  std::unique_ptr<Sink> sink_;
+  std::mutex mutex_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace gantry::runtime

@@ -1,0 +1,48 @@
+#pragma once
+// What leaves the RT loop for the log: fixed-size records through an SPSC queue, so the loop
+// never formats, allocates, locks or blocks. A normal thread drains them into spdlog.
+
+#include <atomic>
+#include <boost/lockfree/spsc_queue.hpp>
+#include <cstdint>
+
+#include "canopen/event.hpp"
+
+namespace gantry::runtime {
+
+enum class RtEventKind : std::uint8_t {
+  kCanopen,           // an event of the CANopen master (kind in `canopen_kind`)
+  kBusEvent,          // a SocketCAN error frame / bus event (code = BusEventKind)
+  kUnderrun,          // the ring ran dry while moving; code = consecutive cycles so far
+  kOverrun,           // the loop woke late; code = missed periods, detail = latency us
+  kJobStarted,        // first setpoint of a job sent; code = job id
+  kJobFinished,       // last setpoint of a job sent; code = job id
+  kTargetOutOfRange,  // a setpoint did not fit the drive's int32 counts; code = axis
+  kDrivesEnabled,
+  kDrivesDisabled,
+};
+
+struct RtEvent {
+  RtEventKind kind = RtEventKind::kCanopen;
+  canopen::EventKind canopen_kind = canopen::EventKind::kEmcy;
+  std::uint8_t node = 0;
+  std::uint32_t code = 0;
+  std::uint32_t detail = 0;
+  std::int64_t time_ns = 0;
+};
+
+class RtEventQueue {
+ public:
+  explicit RtEventQueue(std::size_t capacity) : queue_(capacity) {}
+  void push(const RtEvent& e) {  // RT thread: never blocks; a full queue drops and counts
+    if (!queue_.push(e)) dropped_.fetch_add(1, std::memory_order_relaxed);
+  }
+  bool pop(RtEvent& e) { return queue_.pop(e); }
+  std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+
+ private:
+  boost::lockfree::spsc_queue<RtEvent> queue_;
+  std::atomic<std::uint64_t> dropped_{0};
+};
+
+}  // namespace gantry::runtime

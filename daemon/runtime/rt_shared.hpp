@@ -1,0 +1,89 @@
+#pragma once
+// The only state shared between the RT loop and the other threads, all of it atomics: the RT
+// thread publishes counters and the commanded state, the other threads post requests as
+// sequence numbers that the loop compares with the last one it served. No locks, no waiting.
+
+#include <atomic>
+#include <cstdint>
+
+#include "runtime/setpoint.hpp"
+
+namespace gantry::runtime {
+
+// The commanded state of every axis, written by the RT thread, read consistently by others
+// (a sequence lock whose fields are atomics, so readers never see a torn state).
+class CommandedState {
+ public:
+  struct Snapshot {
+    double position[kMaxAxes] = {};
+    double velocity[kMaxAxes] = {};
+    double acceleration[kMaxAxes] = {};
+    std::uint32_t job_id = 0;
+    std::uint32_t index = 0;
+  };
+  void publish(const Snapshot& s) {  // RT thread only
+    const auto seq = seq_.load(std::memory_order_relaxed);
+    seq_.store(seq + 1, std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_release);
+    for (int a = 0; a < kMaxAxes; ++a) {
+      p_[a].store(s.position[a], std::memory_order_relaxed);
+      v_[a].store(s.velocity[a], std::memory_order_relaxed);
+      acc_[a].store(s.acceleration[a], std::memory_order_relaxed);
+    }
+    job_.store(s.job_id, std::memory_order_relaxed);
+    index_.store(s.index, std::memory_order_relaxed);
+    seq_.store(seq + 2, std::memory_order_release);
+  }
+  Snapshot read() const {
+    Snapshot s;
+    for (;;) {
+      const auto before = seq_.load(std::memory_order_acquire);
+      if (before & 1) continue;
+      for (int a = 0; a < kMaxAxes; ++a) {
+        s.position[a] = p_[a].load(std::memory_order_relaxed);
+        s.velocity[a] = v_[a].load(std::memory_order_relaxed);
+        s.acceleration[a] = acc_[a].load(std::memory_order_relaxed);
+      }
+      s.job_id = job_.load(std::memory_order_relaxed);
+      s.index = index_.load(std::memory_order_relaxed);
+      std::atomic_thread_fence(std::memory_order_acquire);
+      if (seq_.load(std::memory_order_relaxed) == before) return s;
+    }
+  }
+
+ private:
+  std::atomic<std::uint64_t> seq_{0};
+  std::atomic<double> p_[kMaxAxes], v_[kMaxAxes], acc_[kMaxAxes];
+  std::atomic<std::uint32_t> job_{0}, index_{0};
+};
+
+// A request from a normal thread to the RT loop: bump `posted`; the loop serves it when it sees
+// a value it has not served yet.
+struct Request {
+  std::atomic<std::uint32_t> posted{0};
+  void post() { posted.fetch_add(1, std::memory_order_release); }
+};
+
+struct RtShared {
+  // Published by the RT thread.
+  std::atomic<std::uint64_t> cycles{0};
+  std::atomic<std::uint64_t> underruns{0};   // cycles the ring was empty during a move
+  std::atomic<std::uint64_t> overruns{0};    // late wake-ups (missed periods)
+  std::atomic<std::uint64_t> tx_dropped{0};  // frames the bus layer could not send
+  std::atomic<bool> booted{false};           // every drive configured and started
+  std::atomic<bool> boot_failed{false};
+  std::atomic<bool> enabled{false};  // every drive in operation enabled
+  std::atomic<bool> moving{false};   // a job's setpoints are being streamed
+  std::atomic<bool> fault{false};    // a drive fault / loss is active
+  std::atomic<std::uint32_t> fault_node{0};
+  std::atomic<std::uint32_t> fault_kind{0};  // canopen::EventKind of the first fault
+  std::atomic<std::uint32_t> fault_code{0};
+  std::atomic<std::uint32_t> finished_job{0};  // id of the last job whose last setpoint went out
+  std::atomic<std::uint32_t> started_job{0};
+  CommandedState commanded;
+
+  // Posted by the other threads.
+  Request enable, disable, quick_stop, fault_reset, clear_fault;
+};
+
+}  // namespace gantry::runtime

@@ -1,0 +1,76 @@
+#pragma once
+// The fixed-period real-time thread: SCHED_FIFO at a configured priority and CPU, absolute
+// deadlines on CLOCK_MONOTONIC (next = start + k * period; a late cycle skips the periods it
+// missed and stays on the grid), wake-up latency and compute time measured as cyclictest does.
+// When FIFO or memory locking is not permitted it runs anyway and says so.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <thread>
+
+namespace gantry::runtime {
+
+struct RtThreadOptions {
+  std::int64_t period_ns = 1'000'000;
+  int priority = 80;  // SCHED_FIFO priority; 0 = normal scheduling (tests, demos)
+  int cpu = -1;       // pin to this CPU; -1 = no affinity
+  std::size_t stack_prefault_bytes = 256 * 1024;
+};
+
+// Wake-up latency histogram in microseconds (the last bucket collects everything above).
+class LatencyHistogram {
+ public:
+  static constexpr int kBuckets = 10001;
+  void record(std::int64_t latency_ns);
+  struct Summary {
+    std::uint64_t count = 0;
+    double min_us = 0, avg_us = 0, p99_us = 0, p999_us = 0, max_us = 0;
+  };
+  Summary summary() const;
+
+ private:
+  std::array<std::atomic<std::uint64_t>, kBuckets> buckets_{};
+  std::atomic<std::uint64_t> count_{0};
+  std::atomic<std::int64_t> sum_ns_{0}, min_ns_{INT64_MAX}, max_ns_{0};
+};
+
+class RtThread {
+ public:
+  using Body = std::function<void(std::int64_t now_ns)>;
+  ~RtThread() { stop(); }
+
+  // Starts the thread; `body` runs once per period with the wake-up time. Returns at once.
+  void start(const RtThreadOptions& options, Body body);
+  void stop();
+  bool running() const { return running_.load(); }
+
+  // After start(): whether SCHED_FIFO was granted, and if not, why.
+  bool realtime() const { return realtime_.load(); }
+  std::string warning() const;
+
+  const LatencyHistogram& latency() const { return latency_; }
+  const LatencyHistogram& compute() const { return compute_; }  // body run time
+  std::uint64_t overruns() const { return overruns_.load(); }   // missed periods
+  std::uint64_t cycles() const { return cycles_.load(); }
+
+ private:
+  void run(RtThreadOptions options);
+
+  Body body_;
+  std::thread thread_;
+  std::atomic<bool> running_{false}, stop_{false}, realtime_{false}, started_{false};
+  std::atomic<int> warning_code_{0};
+  LatencyHistogram latency_, compute_;
+  std::atomic<std::uint64_t> overruns_{0}, cycles_{0};
+};
+
+// Locks the process's memory and keeps the allocator from returning or mmapping memory, so the
+// RT loop never page-faults. Returns an empty string on success, else the reason it could not.
+std::string lock_process_memory();
+
+std::int64_t monotonic_now_ns();
+
+}  // namespace gantry::runtime

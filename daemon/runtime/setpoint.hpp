@@ -1,0 +1,32 @@
+#pragma once
+// The record the planner thread hands to the RT loop, one per cycle. Plain, fixed-size and
+// trivially copyable, so pushing and popping it is a bounded copy with no allocation.
+
+#include <cstdint>
+#include <type_traits>
+
+namespace gantry::runtime {
+
+// The RT path is sized for the gantry; the planning core handles any number of axes.
+inline constexpr int kMaxAxes = 3;
+
+enum SetpointFlags : std::uint8_t {
+  kFirstOfJob = 1,  // the first setpoint of a job (or of a stop ramp)
+  kLastOfJob = 2,   // the job (or stop ramp) ends here: the axes are at rest afterwards
+  kStopRamp = 4,    // part of a controlled stop, not of the job's own trajectory
+};
+
+struct Setpoint {
+  std::uint32_t job_id = 0;
+  std::uint32_t index = 0;  // sample number within the job, from 0
+  std::uint32_t count = 0;  // samples in the job (or stop ramp)
+  std::uint8_t flags = 0;
+  double t = 0.0;                      // time since the start of the job [s]
+  double position[kMaxAxes] = {};      // [mm]
+  double velocity[kMaxAxes] = {};      // [mm/s], kept for a controlled stop from this setpoint
+  double acceleration[kMaxAxes] = {};  // [mm/s^2]
+  double jerk[kMaxAxes] = {};          // [mm/s^3], for logs and checks
+};
+static_assert(std::is_trivially_copyable_v<Setpoint>);
+
+}  // namespace gantry::runtime

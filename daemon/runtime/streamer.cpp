@@ -1,0 +1,326 @@
+#include "runtime/streamer.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "gantry/sampling.hpp"
+
+namespace gantry::runtime {
+
+Streamer::Streamer(const StreamerConfig& config, SetpointRing& ring, RtShared& shared,
+                   StopPlanner stop_planner)
+    : config_(config), ring_(ring), shared_(shared), stop_planner_(std::move(stop_planner)) {}
+
+Streamer::~Streamer() { stop(); }
+
+void Streamer::start() {
+  std::lock_guard lock(mutex_);
+  if (thread_.joinable()) return;
+  quit_ = false;
+  thread_ = std::thread([this] { run(); });
+}
+
+void Streamer::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    quit_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Streamer::post_plan(std::uint32_t id, PlanRequest request) {
+  {
+    std::lock_guard lock(mutex_);
+    work_.push_back({Op::kPlan, id, std::move(request), 0});
+  }
+  wake_.notify_all();
+}
+void Streamer::post_start(std::uint32_t id) {
+  {
+    std::lock_guard lock(mutex_);
+    work_.push_back({Op::kStart, id, {}, 0});
+  }
+  wake_.notify_all();
+}
+void Streamer::post_stop() {
+  {
+    std::lock_guard lock(mutex_);
+    // A stop overtakes queued starts: nothing queued behind it should begin moving.
+    std::erase_if(work_, [](const Work& w) { return w.op == Op::kStart; });
+    work_.push_front({Op::kStop, 0, {}, 0});
+  }
+  wake_.notify_all();
+}
+void Streamer::post_forget(std::uint32_t id) {
+  {
+    std::lock_guard lock(mutex_);
+    work_.push_back({Op::kForget, id, {}, 0});
+  }
+  wake_.notify_all();
+}
+void Streamer::post_stall(int ms) {
+  {
+    std::lock_guard lock(mutex_);
+    work_.push_back({Op::kStall, 0, {}, ms});
+  }
+  wake_.notify_all();
+}
+
+std::optional<StreamerEvent> Streamer::poll_event() {
+  std::lock_guard lock(mutex_);
+  if (events_.empty()) return std::nullopt;
+  StreamerEvent e = std::move(events_.front());
+  events_.pop_front();
+  return e;
+}
+
+bool Streamer::streaming() const {
+  std::lock_guard lock(mutex_);
+  return streaming_;
+}
+
+bool Streamer::has_plan(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  return plans_.count(id) != 0;
+}
+
+std::optional<Plan> Streamer::plan_of(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = plans_.find(id);
+  if (it == plans_.end()) return std::nullopt;
+  return it->second;
+}
+
+void Streamer::emit(StreamerEvent e) {
+  std::lock_guard lock(mutex_);
+  events_.push_back(std::move(e));
+}
+
+void Streamer::run() {
+  const auto tick = std::chrono::duration<double>(config_.period_s * 0.5);
+  for (;;) {
+    std::optional<Work> w;
+    {
+      std::unique_lock lock(mutex_);
+      if (!stream_ && work_.empty() && !quit_) {
+        wake_.wait(lock, [&] { return quit_ || !work_.empty(); });
+      }
+      if (quit_) return;
+      if (!work_.empty()) {
+        w = std::move(work_.front());
+        work_.pop_front();
+      }
+    }
+    if (w) handle(*w);
+    if (stream_) {
+      fill_ring();
+      if (stream_ && ring_.queued() >= config_.lead) {
+        std::unique_lock lock(mutex_);
+        wake_.wait_for(lock, tick, [&] { return quit_ || !work_.empty(); });
+      }
+    }
+  }
+}
+
+void Streamer::handle(Work& w) {
+  switch (w.op) {
+    case Op::kPlan:
+      plan(w.job_id, w.request);
+      break;
+    case Op::kStart:
+      start_job(w.job_id);
+      break;
+    case Op::kStop:
+      stop_now();
+      break;
+    case Op::kForget: {
+      std::lock_guard lock(mutex_);
+      plans_.erase(w.job_id);
+      break;
+    }
+    case Op::kStall:
+      std::this_thread::sleep_for(std::chrono::milliseconds(w.ms));
+      break;
+  }
+}
+
+void Streamer::plan(std::uint32_t id, PlanRequest& req) {
+  StreamerEvent ev;
+  ev.job_id = id;
+  // A job starts where the axes are: a first via point away from the commanded position gets the
+  // commanded position put in front of it, so the move begins from rest where the gantry stands
+  // instead of jumping there.
+  const auto here = shared_.commanded.read();
+  const int axes = static_cast<int>(req.via_points.cols());
+  if (axes > 0 && axes <= kMaxAxes && req.via_points.rows() > 0) {
+    double dist = 0.0;
+    for (int a = 0; a < axes; ++a)
+      dist = std::max(dist, std::fabs(req.via_points(0, a) - here.position[a]));
+    if (dist > config_.start_tolerance_mm) {
+      Eigen::MatrixXd p(req.via_points.rows() + 1, axes);
+      for (int a = 0; a < axes; ++a) p(0, a) = here.position[a];
+      p.bottomRows(req.via_points.rows()) = req.via_points;
+      req.via_points = p;
+      ev.prepended_start = true;
+    } else {
+      for (int a = 0; a < axes; ++a) req.via_points(0, a) = here.position[a];
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto result = plan_time_optimal(req);
+  ev.planning_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!result) {
+    ev.kind = StreamerEventKind::kPlanFailed;
+    ev.code = result.error().code;
+    ev.message = result.error().message;
+    emit(std::move(ev));
+    return;
+  }
+  ev.kind = StreamerEventKind::kPlanned;
+  ev.total_time = result.value().trajectory.duration();
+  ev.virtual_points = result.value().virtual_points;
+  ev.evaluations = result.value().evaluations;
+  {
+    std::lock_guard lock(mutex_);
+    plans_[id] = std::move(result).value();
+  }
+  emit(std::move(ev));
+}
+
+void Streamer::start_job(std::uint32_t id) {
+  StreamerEvent ev;
+  ev.job_id = id;
+  ev.kind = StreamerEventKind::kStartRefused;
+  std::optional<Plan> plan;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = plans_.find(id); it != plans_.end()) {
+      plan = std::move(it->second);
+      plans_.erase(it);
+    }
+  }
+  if (!plan) {
+    ev.code = ErrorCode::kBadInput;
+    ev.message = "job " + std::to_string(id) + " has no plan";
+    emit(std::move(ev));
+    return;
+  }
+  if (stream_) {
+    ev.code = ErrorCode::kBadInput;
+    ev.message = "another job is moving";
+    emit(std::move(ev));
+    return;
+  }
+  // The gantry must still be where the plan starts: it may have been moved since planning.
+  const auto here = shared_.commanded.read();
+  const Trajectory& traj = plan->trajectory;
+  for (int a = 0; a < traj.axes() && a < kMaxAxes; ++a) {
+    if (std::fabs(traj.state(a, 0.0).p - here.position[a]) > config_.start_tolerance_mm) {
+      ev.code = ErrorCode::kBadInput;
+      ev.message =
+          "axis " + axis_name(a) + " is no longer at the planned start; commit the job again";
+      emit(std::move(ev));
+      return;
+    }
+  }
+  Stream s;
+  s.job_id = id;
+  s.trajectory = std::move(plan->trajectory);
+  s.count = sample_count(s.trajectory.duration(), config_.period_s);
+  stream_ = std::move(s);
+  {
+    std::lock_guard lock(mutex_);
+    streaming_ = true;
+  }
+  StreamerEvent started;
+  started.kind = StreamerEventKind::kStreaming;
+  started.job_id = id;
+  started.total_time = stream_->trajectory.duration();
+  emit(std::move(started));
+  fill_ring();
+}
+
+Setpoint Streamer::setpoint_at(const Stream& s, std::size_t i) const {
+  Setpoint p;
+  p.job_id = s.job_id;
+  p.index = static_cast<std::uint32_t>(i);
+  p.count = static_cast<std::uint32_t>(s.count);
+  p.t = sample_time(i, s.trajectory.duration(), config_.period_s);
+  const int k = s.trajectory.segment_at(p.t);
+  for (int a = 0; a < s.trajectory.axes() && a < kMaxAxes; ++a) {
+    const AxisState st = s.trajectory.state_in(k, a, p.t);
+    p.position[a] = st.p;
+    p.velocity[a] = st.v;
+    p.acceleration[a] = st.a;
+    p.jerk[a] = st.j;
+  }
+  if (i == 0) p.flags |= kFirstOfJob;
+  if (i + 1 == s.count) p.flags |= kLastOfJob;
+  if (s.stop_ramp) p.flags |= kStopRamp;
+  return p;
+}
+
+void Streamer::fill_ring() {
+  while (stream_ && ring_.queued() < config_.lead) {
+    const Setpoint p = setpoint_at(*stream_, stream_->next);
+    if (!ring_.push(p)) break;  // full: the RT loop has not caught up; try again next tick
+    ++stream_->next;
+    if (stream_->next == stream_->count) {
+      StreamerEvent done;
+      done.kind = StreamerEventKind::kStreamed;
+      done.job_id = stream_->job_id;
+      done.total_time = stream_->trajectory.duration();
+      emit(std::move(done));
+      stream_.reset();
+      std::lock_guard lock(mutex_);
+      streaming_ = false;
+    }
+  }
+}
+
+void Streamer::stop_now() {
+  if (!stream_ || stream_->stop_ramp) return;  // at rest already, or already stopping
+  // The ramp starts from the state of the next setpoint this thread would have queued, so the
+  // stream the RT loop sees stays continuous in position, velocity and acceleration.
+  const Setpoint from = setpoint_at(*stream_, stream_->next);
+  CommandedState::Snapshot state;
+  for (int a = 0; a < kMaxAxes; ++a) {
+    state.position[a] = from.position[a];
+    state.velocity[a] = from.velocity[a];
+    state.acceleration[a] = from.acceleration[a];
+  }
+  state.job_id = from.job_id;
+  state.index = from.index;
+  StreamerEvent ev;
+  ev.job_id = stream_->job_id;
+  auto ramp = stop_planner_ ? stop_planner_(state)
+                            : Result<Trajectory>(Error{ErrorCode::kBadInput, "no stop planner"});
+  if (!ramp) {
+    ev.kind = StreamerEventKind::kStopFailed;
+    ev.code = ramp.error().code;
+    ev.message = ramp.error().message;
+    stream_.reset();
+    {
+      std::lock_guard lock(mutex_);
+      streaming_ = false;
+    }
+    emit(std::move(ev));
+    return;
+  }
+  Stream s;
+  s.job_id = stream_->job_id;
+  s.trajectory = std::move(ramp).value();
+  s.count = sample_count(s.trajectory.duration(), config_.period_s);
+  s.stop_ramp = true;
+  // The ramp's sample 0 is the state we start from, which is exactly the setpoint that would
+  // have been queued next; it takes that slot.
+  stream_ = std::move(s);
+  ev.kind = StreamerEventKind::kStopRampQueued;
+  ev.total_time = stream_->trajectory.duration();
+  emit(std::move(ev));
+  fill_ring();
+}
+
+}  // namespace gantry::runtime

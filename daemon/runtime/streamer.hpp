@@ -1,0 +1,120 @@
+#pragma once
+// The planner thread: plans committed jobs (core's time-optimal planner), samples a started
+// job at the cycle period and keeps the setpoint ring filled `lead` setpoints ahead of the RT
+// loop, and on a stop request splices a controlled stop ramp in at the next setpoint it would
+// have pushed. Keeping the ring only a short lead ahead is what makes a stop take effect within
+// that lead (e.g. 50 ms) while still riding out scheduling hiccups of this normal thread.
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "gantry/planner.hpp"
+#include "runtime/rt_shared.hpp"
+#include "runtime/setpoint_ring.hpp"
+
+namespace gantry::runtime {
+
+struct StreamerConfig {
+  double period_s = 0.001;
+  std::size_t lead = 50;  // setpoints kept queued ahead of the RT loop
+  int axes = 3;
+  double start_tolerance_mm = 1e-3;  // first via point vs commanded position
+};
+
+enum class StreamerEventKind {
+  kPlanned,         // total_time, virtual_points, evaluations, planning_ms valid
+  kPlanFailed,      // code + message
+  kStartRefused,    // code + message
+  kStreaming,       // the first setpoint of the job was queued
+  kStreamed,        // the last setpoint of the job was queued (done when the RT loop sends it)
+  kStopRampQueued,  // a controlled stop ramp was queued in place of the rest of the job
+  kStopFailed,      // no stop ramp could be planned (message); the ring runs dry -> hold
+};
+
+struct StreamerEvent {
+  StreamerEventKind kind = StreamerEventKind::kPlanned;
+  std::uint32_t job_id = 0;
+  double total_time = 0.0;
+  double planning_ms = 0.0;
+  int virtual_points = 0;
+  int evaluations = 0;
+  bool prepended_start = false;  // the commanded position was added as a first via point
+  ErrorCode code = ErrorCode::kOk;
+  std::string message;
+};
+
+// Plans a ramp from a state (p, v, a per axis) to rest within the limits.
+using StopPlanner = std::function<Result<Trajectory>(const CommandedState::Snapshot&)>;
+
+class Streamer {
+ public:
+  Streamer(const StreamerConfig& config, SetpointRing& ring, RtShared& shared,
+           StopPlanner stop_planner);
+  ~Streamer();
+
+  void start();
+  void stop();
+
+  // Requests, from any normal thread; each is handled on the planner thread in order.
+  void post_plan(std::uint32_t job_id, PlanRequest request);
+  void post_start(std::uint32_t job_id);
+  void post_stop();                        // controlled stop of the job streaming now, if any
+  void post_forget(std::uint32_t job_id);  // drop a planned job (abort before start)
+  void post_stall(int milliseconds);       // debug knob: the planner thread sleeps this long
+
+  std::optional<StreamerEvent> poll_event();
+  bool streaming() const;
+  bool has_plan(std::uint32_t job_id) const;
+  std::optional<Plan> plan_of(std::uint32_t job_id) const;  // for logs and checks
+
+ private:
+  struct Stream {
+    std::uint32_t job_id = 0;
+    Trajectory trajectory;
+    std::size_t next = 0;
+    std::size_t count = 0;
+    bool stop_ramp = false;
+  };
+  enum class Op { kPlan, kStart, kStop, kForget, kStall };
+  struct Work {
+    Op op;
+    std::uint32_t job_id = 0;
+    PlanRequest request;
+    int ms = 0;
+  };
+
+  void run();
+  void handle(Work& w);
+  void plan(std::uint32_t id, PlanRequest& req);
+  void start_job(std::uint32_t id);
+  void stop_now();
+  void fill_ring();
+  void emit(StreamerEvent e);
+  Setpoint setpoint_at(const Stream& s, std::size_t i) const;
+
+  StreamerConfig config_;
+  SetpointRing& ring_;
+  RtShared& shared_;
+  StopPlanner stop_planner_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Work> work_;
+  std::deque<StreamerEvent> events_;
+  std::map<std::uint32_t, Plan> plans_;
+  bool quit_ = false;
+  std::thread thread_;
+
+  // Planner thread only (streaming_ also read under mutex_).
+  std::optional<Stream> stream_;
+  bool streaming_ = false;
+};
+
+}  // namespace gantry::runtime
