@@ -66,6 +66,9 @@ kill -TERM "$sim_pid"
 wait "$sim_pid"
 sim_rc=$?
 sim_pid=""
+# candump reads its socket in order: once it has logged a last probe, it has logged everything
+# before it (under load it can lag the master by many frames).
+wait_for "$IF 7E5#FF" "candump never saw the closing probe frame" "7E5#FF"
 kill -INT "$dump_pid" 2>/dev/null
 wait "$dump_pid" 2>/dev/null
 dump_pid=""
