@@ -31,7 +31,8 @@ struct EnabledMaster {
     rig.master.enable(rig.now);
     for (int i = 0; i < 50 && !rig.master.all_enabled(); ++i) rig.cycle(targets);
     if (!rig.master.all_enabled()) throw std::runtime_error("enable failed");
-    rig.cycle(targets);
+    // Past the drives' first operational heartbeats, whose state-change events are expected.
+    rig.cycles(150, targets);
     while (rig.master.pop_event()) {
     }
     for (std::size_t i = 0; i < 3; ++i) {
@@ -78,21 +79,6 @@ void BM_MasterCycleThreeDrives(benchmark::State& state) {
   state.counters["events"] = static_cast<double>(events);
 }
 BENCHMARK(BM_MasterCycleThreeDrives);
-
-void BM_CycleOnlyRpdosAndSync(benchmark::State& state) {
-  EnabledMaster m;
-  FrameBuffer<16> out;
-  std::int64_t now = m.rig.master.next_cycle_deadline();
-  m.make_feedback();
-  for (auto _ : state) {
-    out.clear();
-    benchmark::DoNotOptimize(m.rig.master.cycle(now, m.targets, out));
-    // Keep the TPDO age at zero so supervision stays on its normal path.
-    for (const auto& f : m.tpdos) m.rig.master.on_frame(f, now, out);
-    now += 1'000'000;
-  }
-}
-BENCHMARK(BM_CycleOnlyRpdosAndSync);
 
 void BM_ParseThreeTpdos(benchmark::State& state) {
   EnabledMaster m;
