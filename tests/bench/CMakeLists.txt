@@ -1,6 +1,9 @@
 # Benchmarks (Google Benchmark) and bench binaries, built when GANTRY_BENCHMARKS is on.
 if(GANTRY_BENCHMARKS)
   find_package(benchmark REQUIRED)
+  add_executable(rt_loop_bench rt_loop_bench.cpp)
+  target_link_libraries(rt_loop_bench PRIVATE gantryd_runtime)
+  gantry_warnings(rt_loop_bench)
   add_executable(interpolation_bench interpolation_bench.cpp)
   target_link_libraries(interpolation_bench PRIVATE gantry_core benchmark::benchmark)
   gantry_warnings(interpolation_bench)
