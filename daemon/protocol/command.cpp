@@ -26,14 +26,18 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kPointY:
     case CommandCode::kPointZ:
     case CommandCode::kLimit:
-    case CommandCode::kCycleJerk: return 8;
-    case CommandCode::kCommit: return 6;
+    case CommandCode::kCycleJerk:
+      return 8;
+    case CommandCode::kCommit:
+      return 6;
     case CommandCode::kStart:
     case CommandCode::kStop:
     case CommandCode::kAbort:
-    case CommandCode::kPower: return 2;
+    case CommandCode::kPower:
+      return 2;
     case CommandCode::kReset:
-    case CommandCode::kStatusRequest: return 1;
+    case CommandCode::kStatusRequest:
+      return 1;
   }
   return 0;
 }
@@ -47,8 +51,10 @@ bool names_a_job(CommandCode c) {
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
     case CommandCode::kCommit:
-    case CommandCode::kStart: return true;
-    default: return false;  // STOP / ABORT take 0 as "any"; the others carry no job
+    case CommandCode::kStart:
+      return true;
+    default:
+      return false;  // STOP / ABORT take 0 as "any"; the others carry no job
   }
 }
 
@@ -147,11 +153,16 @@ Decoded decode_command(const can::Frame& f) {
       c.checksum = can::get_u16(d + 4);
       return Command{c};
     }
-    case CommandCode::kStart: return Command{Start{d[1]}};
-    case CommandCode::kStop: return Command{Stop{d[1]}};
-    case CommandCode::kAbort: return Command{Abort{d[1]}};
-    case CommandCode::kReset: return Command{Reset{}};
-    case CommandCode::kStatusRequest: return Command{StatusRequest{}};
+    case CommandCode::kStart:
+      return Command{Start{d[1]}};
+    case CommandCode::kStop:
+      return Command{Stop{d[1]}};
+    case CommandCode::kAbort:
+      return Command{Abort{d[1]}};
+    case CommandCode::kReset:
+      return Command{Reset{}};
+    case CommandCode::kStatusRequest:
+      return Command{StatusRequest{}};
     case CommandCode::kPower:
       if (d[1] > 1) return reject(f, ErrorCode::kOutOfRange, 1, d[1]);
       return Command{Power{d[1] == 1}};

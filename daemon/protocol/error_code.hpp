@@ -1,6 +1,7 @@
 #pragma once
 // Error codes of the job protocol, as they travel in byte 3 of a REJECTED reply and byte 2 of a
-// PLAN_RESULT reply. The numbers are part of the wire format (docs/job-protocol.md): never renumber.
+// PLAN_RESULT reply. The numbers are part of the wire format (docs/job-protocol.md): never
+// renumber.
 
 #include <cstdint>
 
@@ -9,11 +10,11 @@ namespace gantry::daemon::protocol {
 enum class ErrorCode : std::uint8_t {
   kOk = 0,
   // Frame-level: found by the decoder from one frame alone.
-  kUnknownCommand = 1,  // byte 0 is no command of the protocol
-  kBadLength = 2,       // the frame has the wrong number of data bytes (index = length received)
-  kBadJobId = 3,        // job id 0 where a job is named (0 is reserved for "no job" / "any job")
-  kOutOfRange = 4,      // a field is outside its documented range (field = its byte offset)
-  kReservedNotZero = 5, // a reserved byte or flag bit is set
+  kUnknownCommand = 1,   // byte 0 is no command of the protocol
+  kBadLength = 2,        // the frame has the wrong number of data bytes (index = length received)
+  kBadJobId = 3,         // job id 0 where a job is named (0 is reserved for "no job" / "any job")
+  kOutOfRange = 4,       // a field is outside its documented range (field = its byte offset)
+  kReservedNotZero = 5,  // a reserved byte or flag bit is set
   // Job assembly: found by the assembler from the sequence of frames.
   kNoJobOpen = 10,        // POINT / LIMIT / CYCLE_JERK / COMMIT without a BEGIN
   kOtherJobOpen = 11,     // the frame names a job other than the one being assembled
@@ -26,11 +27,11 @@ enum class ErrorCode : std::uint8_t {
   kNotCyclic = 18,        // CYCLE_JERK for a job with repetitions = 1
   kBusJobsDisabled = 19,  // the configuration turns job reception from the bus off
   // Validation against the machine (also used for job files).
-  kOutsideWorkspace = 20,     // a via point is outside the soft limits (field = axis, index = point)
-  kAboveMachineLimit = 21,    // a job limit exceeds the machine limit (index = axis)
-  kBadLimit = 22,             // a job limit is not positive / finite
-  kWrongAxisCount = 23,       // the job does not have one column per configured axis
-  kNotRepresentable = 24,     // the job holds something the wire format cannot carry
+  kOutsideWorkspace = 20,   // a via point is outside the soft limits (field = axis, index = point)
+  kAboveMachineLimit = 21,  // a job limit exceeds the machine limit (index = axis)
+  kBadLimit = 22,           // a job limit is not positive / finite
+  kWrongAxisCount = 23,     // the job does not have one column per configured axis
+  kNotRepresentable = 24,   // the job holds something the wire format cannot carry
   // State machine.
   kWrongState = 30,  // the command is not allowed in the current state (index = state)
   kQueueFull = 31,   // the bounded job queue is full

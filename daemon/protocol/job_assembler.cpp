@@ -80,7 +80,8 @@ AssemblyStep JobAssembler::on_point(const Point& p) {
   }
   const std::size_t slot = static_cast<std::size_t>(p.index) * kAxes + p.axis;
   const auto expected_point = static_cast<std::uint16_t>(next_ / kAxes);
-  if (slot < next_) return refused(c, p.job, ErrorCode::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
+  if (slot < next_)
+    return refused(c, p.job, ErrorCode::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
   if (slot > next_) {
     // Name the field that is off: the point index, or (same point) the axis in the command byte.
     return refused(c, p.job, ErrorCode::kPointOutOfOrder, p.index == expected_point ? 0 : 2,

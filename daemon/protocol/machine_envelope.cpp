@@ -69,8 +69,8 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
         v.code = ErrorCode::kAboveMachineLimit;
         v.message = axis_name(a) + " " + kNames[q] + " limit " +
                     format("[%g, %g] ", job_lo[q], job_hi[q]) + kUnits[q] +
-                    " exceeds the machine limit " +
-                    format("[%g, %g] ", mach_lo[q], mach_hi[q]) + kUnits[q];
+                    " exceeds the machine limit " + format("[%g, %g] ", mach_lo[q], mach_hi[q]) +
+                    kUnits[q];
         return v;
       }
     }

@@ -85,42 +85,61 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
     case 0x86:
       if (f.len != 8 || d[2] == 0 || d[2] > 7) return std::nullopt;
       return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
-    default: return std::nullopt;
+    default:
+      return std::nullopt;
   }
 }
 
 const char* to_string(StateCode s) {
   switch (s) {
-    case StateCode::kDisabled: return "Disabled";
-    case StateCode::kStandstill: return "Standstill";
-    case StateCode::kPlanning: return "Planning";
-    case StateCode::kDiscreteMotion: return "DiscreteMotion";
-    case StateCode::kContinuousMotion: return "ContinuousMotion";
-    case StateCode::kStopping: return "Stopping";
-    case StateCode::kErrorStop: return "ErrorStop";
+    case StateCode::kDisabled:
+      return "Disabled";
+    case StateCode::kStandstill:
+      return "Standstill";
+    case StateCode::kPlanning:
+      return "Planning";
+    case StateCode::kDiscreteMotion:
+      return "DiscreteMotion";
+    case StateCode::kContinuousMotion:
+      return "ContinuousMotion";
+    case StateCode::kStopping:
+      return "Stopping";
+    case StateCode::kErrorStop:
+      return "ErrorStop";
   }
   return "unknown";
 }
 
 const char* to_string(Outcome o) {
   switch (o) {
-    case Outcome::kCompleted: return "completed";
-    case Outcome::kStopped: return "stopped";
-    case Outcome::kAborted: return "aborted";
-    case Outcome::kFaulted: return "faulted";
+    case Outcome::kCompleted:
+      return "completed";
+    case Outcome::kStopped:
+      return "stopped";
+    case Outcome::kAborted:
+      return "aborted";
+    case Outcome::kFaulted:
+      return "faulted";
   }
   return "unknown";
 }
 
 const char* to_string(FaultCode f) {
   switch (f) {
-    case FaultCode::kFollowingError: return "following_error";
-    case FaultCode::kTpdoSilence: return "tpdo_silence";
-    case FaultCode::kHeartbeatLost: return "heartbeat_lost";
-    case FaultCode::kDriveFault: return "drive_fault";
-    case FaultCode::kBusOff: return "bus_off";
-    case FaultCode::kSetpointUnderrun: return "setpoint_underrun";
-    case FaultCode::kEnableFailed: return "enable_failed";
+    case FaultCode::kFollowingError:
+      return "following_error";
+    case FaultCode::kTpdoSilence:
+      return "tpdo_silence";
+    case FaultCode::kHeartbeatLost:
+      return "heartbeat_lost";
+    case FaultCode::kDriveFault:
+      return "drive_fault";
+    case FaultCode::kBusOff:
+      return "bus_off";
+    case FaultCode::kSetpointUnderrun:
+      return "setpoint_underrun";
+    case FaultCode::kEnableFailed:
+      return "enable_failed";
   }
   return "unknown";
 }

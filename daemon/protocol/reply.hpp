@@ -54,8 +54,8 @@ using Rejected = Rejection;
 struct PlanResult {
   std::uint8_t job = 0;
   ErrorCode result = ErrorCode::kOk;
-  bool budget_exhausted = false;     // the best plan found within the planner's budget
-  std::uint32_t total_time_ms = 0;   // duration of the whole move, rounded up
+  bool budget_exhausted = false;    // the best plan found within the planner's budget
+  std::uint32_t total_time_ms = 0;  // duration of the whole move, rounded up
   bool operator==(const PlanResult&) const = default;
 };
 struct Progress {

@@ -23,7 +23,9 @@ std::optional<Int> to_grid(double value, double unit) {
 std::optional<std::int32_t> position_from_mm(double mm) {
   return to_grid<std::int32_t>(mm, kMmPerPositionUnit);
 }
-std::optional<std::uint32_t> limit_from_si(double v) { return to_grid<std::uint32_t>(v, kLimitUnit); }
+std::optional<std::uint32_t> limit_from_si(double v) {
+  return to_grid<std::uint32_t>(v, kLimitUnit);
+}
 std::optional<std::int32_t> jerk_from_si(double v) { return to_grid<std::int32_t>(v, kJerkUnit); }
 
 }  // namespace gantry::daemon::protocol

@@ -1,0 +1,407 @@
+#include "motion/axis_group.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gantry::daemon::motion {
+
+using namespace protocol;
+
+namespace {
+std::uint32_t to_ms(std::int64_t ns) {
+  if (ns <= 0) return 0;
+  return static_cast<std::uint32_t>(std::min<std::int64_t>(ns / 1000000, 0xFFFFFFFF));
+}
+}  // namespace
+
+AxisGroup::AxisGroup(AxisGroupSettings settings)
+    : settings_(std::move(settings)), assembler_(settings_.assembler) {}
+
+void AxisGroup::reply(Output& out, const Reply& r) const {
+  out.frames.push_back(encode_reply(r, settings_.ids.reply()));
+}
+
+void AxisGroup::refuse(Output& out, const Command& c, std::uint8_t job, ErrorCode code,
+                       std::uint8_t field, std::uint16_t index) {
+  last_error_ = code;
+  reply(out, Rejection{job, command_byte(c), code, field, index});
+}
+
+void AxisGroup::accept(Output& out, const Command& c, std::uint8_t job, std::uint8_t info) {
+  reply(out, Accepted{job, command_byte(c), info});
+}
+
+bool AxisGroup::id_in_use(std::uint8_t job) const {
+  if (current_ && current_->id == job) return true;
+  return std::any_of(queue_.begin(), queue_.end(), [&](const BusJob& j) { return j.id == job; });
+}
+
+bool AxisGroup::accepts_jobs() const {
+  return state_ == State::kStandstill || state_ == State::kPlanning ||
+         state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion;
+}
+
+Output AxisGroup::on_frame(const can::Frame& frame) {
+  if (frame.id != settings_.ids.command()) return {};
+  Decoded d = decode_command(frame);
+  if (const auto* r = std::get_if<Rejection>(&d)) {
+    Output out;
+    last_error_ = r->code;
+    reply(out, *r);
+    return out;
+  }
+  return on_command(std::get<Command>(d));
+}
+
+Output AxisGroup::on_command(const Command& c) {
+  if (is_job_frame(c)) return on_job_frame(c);
+  if (const auto* s = std::get_if<Start>(&c)) return on_start(*s);
+  if (const auto* s = std::get_if<Stop>(&c)) return on_stop(*s);
+  if (const auto* a = std::get_if<Abort>(&c)) return on_abort(*a);
+  if (const auto* r = std::get_if<Reset>(&c)) return on_reset(*r);
+  if (const auto* p = std::get_if<Power>(&c)) return on_power(*p);
+  Output out;
+  reply(out, status());  // StatusRequest
+  return out;
+}
+
+Output AxisGroup::on_job_frame(const Command& c) {
+  Output out;
+  const std::uint8_t job = std::visit(
+      [](const auto& v) -> std::uint8_t {
+        if constexpr (requires { v.job; }) {
+          return v.job;
+        } else {
+          return 0;
+        }
+      },
+      c);
+  // ErrorStop refuses every command until a reset, the assembly of a job included.
+  if (state_ == State::kErrorStop) {
+    refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+    return out;
+  }
+  if (std::holds_alternative<Begin>(c) && id_in_use(job)) {
+    // START and ABORT name jobs by id: two live jobs with one id would be ambiguous.
+    refuse(out, c, job, ErrorCode::kDuplicate, 1, job);
+    return out;
+  }
+  if (std::holds_alternative<Commit>(c) && assembler_.open() && assembler_.job() == job) {
+    // Checked before the assembler sees COMMIT, so a refused COMMIT keeps the assembled job and
+    // the sender can commit it again later.
+    if (!accepts_jobs()) {
+      refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+      return out;
+    }
+    if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
+      refuse(out, c, job, ErrorCode::kQueueFull, kWholeFrame,
+             static_cast<std::uint16_t>(settings_.queue_length));
+      return out;
+    }
+  }
+  AssemblyStep step = assembler_.accept(c);
+  if (step.reply) {
+    if (const auto* r = std::get_if<Rejection>(&*step.reply)) last_error_ = r->code;
+    reply(out, *step.reply);
+  }
+  if (step.job) enqueue(out, std::move(*step.job), &c);
+  return out;
+}
+
+Output AxisGroup::submit(BusJob job) {
+  Output out;
+  const Command commit{
+      Commit{job.id, static_cast<std::uint16_t>(job.request.via_points.rows()), 0}};
+  if (job.id == 0) {
+    refuse(out, commit, job.id, ErrorCode::kBadJobId, 1, 0);
+  } else if (id_in_use(job.id)) {
+    refuse(out, commit, job.id, ErrorCode::kDuplicate, 1, job.id);
+  } else if (!accepts_jobs()) {
+    refuse(out, commit, job.id, ErrorCode::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+  } else if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
+    refuse(out, commit, job.id, ErrorCode::kQueueFull, kWholeFrame,
+           static_cast<std::uint16_t>(settings_.queue_length));
+  } else if (auto v = check_job(job.request, settings_.assembler.machine)) {
+    refuse(out, commit, job.id, v->code,
+           static_cast<std::uint8_t>(v->axis < 0 ? kWholeFrame : v->axis),
+           static_cast<std::uint16_t>(
+               std::max(0, v->code == ErrorCode::kOutsideWorkspace ? v->point : v->quantity)));
+  } else {
+    enqueue(out, std::move(job), &commit);
+  }
+  return out;
+}
+
+void AxisGroup::enqueue(Output& out, BusJob job, const Command* commit) {
+  const auto ahead = static_cast<std::uint8_t>(queue_.size() + (current_ ? 1 : 0));
+  const std::uint8_t id = job.id;
+  queue_.push_back(std::move(job));
+  accept(out, *commit, id, ahead);
+  plan_next(out);
+}
+
+void AxisGroup::plan_next(Output& out) {
+  if (current_ || queue_.empty() || state_ != State::kStandstill) return;
+  current_ = std::move(queue_.front());
+  queue_.pop_front();
+  phase_ = Phase::kPlanning;
+  total_ms_ = 0;
+  state_ = State::kPlanning;
+  out.actions.push_back({ActionKind::kPlan, current_->id});
+  out.job = *current_;
+}
+
+void AxisGroup::drop_queue(Output& out) {
+  for (const BusJob& j : queue_) reply(out, Done{j.id, Outcome::kAborted, 0});
+  queue_.clear();
+}
+
+void AxisGroup::drop_current(Output& out, Outcome outcome, std::uint32_t elapsed_ms) {
+  if (!current_) return;
+  if (phase_ == Phase::kPlanning || phase_ == Phase::kPlanned) {
+    out.actions.push_back({ActionKind::kDiscardPlan, current_->id});
+  }
+  reply(out, Done{current_->id, outcome, elapsed_ms});
+  current_.reset();
+  if (state_ == State::kPlanning) state_ = State::kStandstill;
+}
+
+void AxisGroup::begin_stop(Output& out, Outcome outcome) {
+  phase_ = Phase::kStopping;
+  stop_outcome_ = outcome;
+  state_ = State::kStopping;
+  out.actions.push_back({ActionKind::kControlledStop, current_->id});
+}
+
+void AxisGroup::start_motion(Output& out) {
+  phase_ = Phase::kMoving;
+  state_ = current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
+  out.actions.push_back({ActionKind::kStartMotion, current_->id});
+}
+
+Output AxisGroup::on_start(const Start& c) {
+  Output out;
+  const Command cmd{c};
+  const bool is_current = current_ && current_->id == c.job;
+  if (state_ == State::kPlanning && is_current) {
+    refuse(out, cmd, c.job, ErrorCode::kNotPlanned, 1, c.job);
+  } else if (state_ != State::kStandstill) {
+    refuse(out, cmd, c.job, ErrorCode::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+  } else if (!is_current) {
+    const bool queued = id_in_use(c.job);
+    refuse(out, cmd, c.job, queued ? ErrorCode::kNotPlanned : ErrorCode::kUnknownJob, 1, c.job);
+  } else {
+    accept(out, cmd, c.job);
+    start_motion(out);
+  }
+  return out;
+}
+
+Output AxisGroup::on_stop(const Stop& c) {
+  Output out;
+  const Command cmd{c};
+  if (state_ == State::kDisabled || state_ == State::kErrorStop) {
+    refuse(out, cmd, c.job, ErrorCode::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+    return out;
+  }
+  if (c.job != 0 && !(current_ && current_->id == c.job)) {
+    refuse(out, cmd, c.job, ErrorCode::kUnknownJob, 1, c.job);
+    return out;
+  }
+  accept(out, cmd, c.job);
+  // STOP ends everything: the queue goes as well, as MC_Stop aborts every buffered command.
+  if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion) {
+    begin_stop(out, Outcome::kStopped);
+  } else if (state_ != State::kStopping) {
+    drop_current(out, Outcome::kAborted, 0);
+  }
+  drop_queue(out);
+  return out;
+}
+
+Output AxisGroup::on_abort(const Abort& c) {
+  Output out;
+  const Command cmd{c};
+  const bool moving = state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion;
+  if (c.job == 0) {
+    accept(out, cmd, 0);
+    assembler_.abort();
+    if (current_ && moving) {
+      begin_stop(out, Outcome::kAborted);
+    } else if (current_ && phase_ != Phase::kStopping) {
+      drop_current(out, Outcome::kAborted, 0);
+    }
+    drop_queue(out);
+    return out;
+  }
+  if (assembler_.open() && assembler_.job() == c.job) {
+    accept(out, cmd, c.job);
+    assembler_.abort();
+    return out;
+  }
+  auto it =
+      std::find_if(queue_.begin(), queue_.end(), [&](const BusJob& j) { return j.id == c.job; });
+  if (it != queue_.end()) {
+    accept(out, cmd, c.job);
+    reply(out, Done{c.job, Outcome::kAborted, 0});
+    queue_.erase(it);
+    return out;
+  }
+  if (current_ && current_->id == c.job) {
+    accept(out, cmd, c.job);
+    if (moving) {
+      begin_stop(out, Outcome::kAborted);
+    } else if (phase_ != Phase::kStopping) {
+      drop_current(out, Outcome::kAborted, 0);
+      plan_next(out);  // only this job was aborted: the queue goes on
+    }
+    return out;
+  }
+  refuse(out, cmd, c.job, ErrorCode::kUnknownJob, 1, c.job);
+  return out;
+}
+
+Output AxisGroup::on_reset(const Reset& c) {
+  Output out;
+  const Command cmd{c};
+  if (state_ == State::kErrorStop) {
+    accept(out, cmd, 0);
+    assembler_.abort();
+    last_error_ = ErrorCode::kOk;
+    last_fault_ = 0;
+    out.actions.push_back({ActionKind::kResetFaults, 0});
+    // Reset leads to Disabled; with power requested the drives are enabled again and
+    // on_drives_enabled brings the group to Standstill.
+    if (power_requested_) out.actions.push_back({ActionKind::kEnableDrives, 0});
+    state_ = State::kDisabled;
+  } else if (state_ == State::kDisabled || (state_ == State::kStandstill && !current_)) {
+    accept(out, cmd, 0);
+    assembler_.abort();
+    last_error_ = ErrorCode::kOk;
+  } else {
+    refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+  }
+  return out;
+}
+
+Output AxisGroup::on_power(const Power& c) {
+  Output out;
+  const Command cmd{c};
+  if (c.on) {
+    if (state_ == State::kErrorStop) {
+      refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+      return out;
+    }
+    accept(out, cmd, 0);
+    if (state_ == State::kDisabled && !power_requested_) {
+      power_requested_ = true;
+      out.actions.push_back({ActionKind::kEnableDrives, 0});
+    }
+    return out;
+  }
+  if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion ||
+      state_ == State::kStopping) {
+    // Cutting power while moving would let the axes coast: stop first.
+    refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+    return out;
+  }
+  accept(out, cmd, 0);
+  drop_current(out, Outcome::kAborted, 0);
+  drop_queue(out);
+  if (power_requested_ || state_ != State::kDisabled) {
+    out.actions.push_back({ActionKind::kDisableDrives, 0});
+  }
+  power_requested_ = false;
+  if (state_ != State::kErrorStop) state_ = State::kDisabled;
+  return out;
+}
+
+Output AxisGroup::on_drives_enabled() {
+  Output out;
+  if (state_ == State::kDisabled && power_requested_) {
+    state_ = State::kStandstill;
+    plan_next(out);
+  }
+  return out;
+}
+
+Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
+  Output out;
+  if (!current_ || current_->id != job || phase_ != Phase::kPlanning) return out;  // stale
+  const double ms = std::ceil(std::max(0.0, o.total_time_s) * 1000.0);
+  PlanResult r{job, o.result, o.budget_exhausted,
+               static_cast<std::uint32_t>(std::min(ms, 4294967295.0))};
+  if (o.result != ErrorCode::kOk) r.total_time_ms = 0;
+  reply(out, r);
+  state_ = State::kStandstill;
+  if (o.result != ErrorCode::kOk) {
+    last_error_ = o.result;
+    current_.reset();
+    plan_next(out);
+    return out;
+  }
+  phase_ = Phase::kPlanned;
+  total_ms_ = r.total_time_ms;
+  if (current_->start_when_planned) start_motion(out);
+  return out;
+}
+
+Output AxisGroup::on_motion_done(std::uint8_t job, std::int64_t elapsed_ns) {
+  Output out;
+  if (!current_ || current_->id != job || phase_ != Phase::kMoving) return out;
+  reply(out, Done{job, Outcome::kCompleted, to_ms(elapsed_ns)});
+  current_.reset();
+  state_ = State::kStandstill;
+  plan_next(out);
+  return out;
+}
+
+Output AxisGroup::on_stop_done(std::int64_t elapsed_ns) {
+  Output out;
+  if (state_ != State::kStopping || !current_) return out;
+  reply(out, Done{current_->id, stop_outcome_, to_ms(elapsed_ns)});
+  current_.reset();
+  state_ = State::kStandstill;
+  plan_next(out);
+  return out;
+}
+
+Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t detail) {
+  Output out;
+  reply(out, Fault{current_job(), code, axis, detail});
+  last_fault_ = static_cast<std::uint8_t>(code);
+  if (current_) {
+    if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
+      // Bring the axes that still follow to rest; the faulty drive runs its own fault reaction.
+      out.actions.push_back({ActionKind::kControlledStop, current_->id});
+      reply(out, Done{current_->id, Outcome::kFaulted, 0});
+      current_.reset();
+    } else {
+      drop_current(out, Outcome::kAborted, 0);
+    }
+  }
+  drop_queue(out);
+  assembler_.abort();
+  state_ = State::kErrorStop;
+  return out;
+}
+
+std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns) const {
+  if (!current_ || phase_ != Phase::kMoving) return std::nullopt;
+  const std::uint32_t ms = to_ms(elapsed_ns);
+  const std::uint32_t percent = total_ms_ == 0 ? 100u
+                                               : static_cast<std::uint32_t>(std::min<std::uint64_t>(
+                                                     100, std::uint64_t{ms} * 100 / total_ms_));
+  return encode_reply(Progress{current_->id, state_, static_cast<std::uint8_t>(percent), ms},
+                      settings_.ids.reply());
+}
+
+Status AxisGroup::status() const {
+  return Status{current_job(), state_, static_cast<std::uint8_t>(queue_.size()), last_error_,
+                last_fault_};
+}
+
+}  // namespace gantry::daemon::motion

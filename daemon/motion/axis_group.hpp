@@ -1,0 +1,123 @@
+#pragma once
+// The daemon's motion state machine, after the PLCopen axis-group diagram: Disabled, Standstill,
+// Planning, DiscreteMotion / ContinuousMotion, Stopping, ErrorStop. Pure: commands (decoded job
+// protocol frames) and events from the runtime (drives enabled, plan done, motion done, fault) go
+// in; the new state, reply frames and actions for the runtime come out. It owns the job assembler
+// and a bounded queue of committed jobs. Transition table: docs/architecture.md, "State machine".
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <vector>
+
+#include "can/frame.hpp"
+#include "protocol/bus_job.hpp"
+#include "protocol/command.hpp"
+#include "protocol/ids.hpp"
+#include "protocol/job_assembler.hpp"
+#include "protocol/reply.hpp"
+
+namespace gantry::daemon::motion {
+
+using State = protocol::StateCode;
+
+enum class ActionKind {
+  kEnableDrives,    // run the CiA 402 enable sequence on every drive; answer with on_drives_enabled
+  kDisableDrives,   // disable voltage on every drive
+  kPlan,            // plan Output::job on the planner thread; answer with on_plan_done
+  kStartMotion,     // stream the plan of `job`; answer with on_motion_done
+  kControlledStop,  // replace the rest of the motion by a controlled stop; answer on_stop_done
+  kDiscardPlan,     // the plan (or the planning) of `job` is no longer wanted
+  kResetFaults,     // fault-reset the drives (rising edge of controlword bit 7)
+};
+
+struct Action {
+  ActionKind kind = ActionKind::kEnableDrives;
+  std::uint8_t job = 0;
+  bool operator==(const Action&) const = default;
+};
+
+struct Output {
+  std::vector<can::Frame> frames;       // replies to put on the bus, in order
+  std::vector<Action> actions;          // for the runtime, in order
+  std::optional<protocol::BusJob> job;  // the job to plan when actions hold kPlan
+};
+
+struct AxisGroupSettings {
+  protocol::ProtocolIds ids;
+  protocol::AssemblerSettings assembler;
+  int queue_length = 4;  // committed jobs waiting behind the current one
+};
+
+struct PlanOutcome {
+  protocol::ErrorCode result = protocol::ErrorCode::kOk;
+  double total_time_s = 0.0;
+  bool budget_exhausted = false;
+};
+
+class AxisGroup {
+ public:
+  explicit AxisGroup(AxisGroupSettings settings);
+
+  State state() const { return state_; }
+  // The job planning, planned (waiting for START), moving or stopping; 0 = none.
+  std::uint8_t current_job() const { return current_ ? current_->id : 0; }
+  int queued() const { return static_cast<int>(queue_.size()); }
+  const protocol::JobAssembler& assembler() const { return assembler_; }
+
+  // A frame from the bus; frames on other ids than the command id are ignored.
+  Output on_frame(const can::Frame& frame);
+  // A decoded command (the same path as on_frame without the decoding).
+  Output on_command(const protocol::Command& command);
+  // A job from elsewhere (a job file handed to the daemon): queued as if committed on the bus.
+  Output submit(protocol::BusJob job);
+
+  // Events from the runtime.
+  Output on_drives_enabled();
+  Output on_plan_done(std::uint8_t job, const PlanOutcome& outcome);
+  Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
+  Output on_stop_done(std::int64_t elapsed_ns);
+  Output on_fault(protocol::FaultCode code, std::uint8_t axis, std::uint32_t detail);
+
+  // The PROGRESS frame for the moving job, `elapsed_ns` after it started; nothing when no job
+  // moves. The runtime sends it every status period.
+  std::optional<can::Frame> progress(std::int64_t elapsed_ns) const;
+  protocol::Status status() const;
+
+ private:
+  enum class Phase { kPlanning, kPlanned, kMoving, kStopping };
+
+  void reply(Output& out, const protocol::Reply& r) const;
+  void refuse(Output& out, const protocol::Command& c, std::uint8_t job, protocol::ErrorCode code,
+              std::uint8_t field, std::uint16_t index);
+  void accept(Output& out, const protocol::Command& c, std::uint8_t job, std::uint8_t info = 0);
+  bool id_in_use(std::uint8_t job) const;
+  bool accepts_jobs() const;
+  void enqueue(Output& out, protocol::BusJob job, const protocol::Command* commit);
+  void plan_next(Output& out);
+  void drop_queue(Output& out);
+  void drop_current(Output& out, protocol::Outcome outcome, std::uint32_t elapsed_ms);
+  void begin_stop(Output& out, protocol::Outcome outcome);
+  void start_motion(Output& out);
+
+  Output on_start(const protocol::Start& c);
+  Output on_stop(const protocol::Stop& c);
+  Output on_abort(const protocol::Abort& c);
+  Output on_reset(const protocol::Reset& c);
+  Output on_power(const protocol::Power& c);
+  Output on_job_frame(const protocol::Command& c);
+
+  AxisGroupSettings settings_;
+  protocol::JobAssembler assembler_;
+  State state_ = State::kDisabled;
+  bool power_requested_ = false;
+  std::optional<protocol::BusJob> current_;
+  Phase phase_ = Phase::kPlanning;
+  std::uint32_t total_ms_ = 0;
+  protocol::Outcome stop_outcome_ = protocol::Outcome::kStopped;
+  std::deque<protocol::BusJob> queue_;
+  protocol::ErrorCode last_error_ = protocol::ErrorCode::kOk;
+  std::uint8_t last_fault_ = 0;
+};
+
+}  // namespace gantry::daemon::motion

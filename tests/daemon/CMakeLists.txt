@@ -1,0 +1,9 @@
+# Tests of the daemon's pure logic (daemon/protocol, daemon/config, daemon/motion) and of the
+# systemd files.
+
+# The cansend session of docs/job-protocol.md, replayed through decoder, assembler and state
+# machine: the document cannot drift from the code.
+gantry_test(daemon_protocol_session_test protocol_session_test.cpp)
+target_link_libraries(daemon_protocol_session_test PRIVATE gantryd_pure)
+target_compile_definitions(daemon_protocol_session_test PRIVATE
+  GANTRY_JOB_PROTOCOL_DOC="${PROJECT_SOURCE_DIR}/docs/job-protocol.md")
