@@ -100,11 +100,14 @@ bool in_fault(Cia402State s) {
 void Cia402Drive::on_feedback(const CspFeedback& fb, std::int64_t now, EventSink& events) {
   const Cia402State previous = state_;
   const std::uint16_t previous_sw = statusword_;
+  const bool resumed = !has_feedback_;
   statusword_ = fb.statusword;
   position_actual_ = fb.position_actual;
   state_ = decode_statusword(fb.statusword);
   has_feedback_ = true;
-  if (state_ != Cia402State::kOperationEnabled) hold_target_ = fb.position_actual;
+  // After a gap in the feedback the old hold target may be far from where the axis is now, even if
+  // the drive stayed enabled; re-seed it so a resumed RPDO never asks for a jump.
+  if (state_ != Cia402State::kOperationEnabled || resumed) hold_target_ = fb.position_actual;
   if (state_ != previous) {
     since_ = now;
     since_state_ = state_;

@@ -79,6 +79,15 @@ TEST_F(DriveFixture, HoldTargetFreezesOnceEnabled) {
   EXPECT_EQ(drive.hold_target(), 100);
 }
 
+TEST_F(DriveFixture, HoldTargetIsReseededWhenFeedbackResumes) {
+  feed(0x0223, 100);
+  feed(0x0027, 100);
+  feed(0x0027, 700);
+  drive.invalidate_feedback(now, events);
+  feed(0x0027, 900);  // still enabled after the gap, somewhere else
+  EXPECT_EQ(drive.hold_target(), 900);
+}
+
 TEST_F(DriveFixture, EnableTimesOutWithAReason) {
   feed(0x0240);
   drive.enable(now);
