@@ -10,3 +10,18 @@ gantry_test(sim_tests
   ${CMAKE_CURRENT_SOURCE_DIR}/axis_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/record_test.cpp)
 target_link_libraries(sim_tests PRIVATE gantry_sim)
+
+# The program's command line (runs the binary; needs no CAN interface).
+gantry_test(sim_program_test ${CMAKE_CURRENT_SOURCE_DIR}/program_test.cpp)
+target_compile_definitions(sim_program_test PRIVATE GANTRY_SIM_BIN="$<TARGET_FILE:gantry-sim>")
+add_dependencies(sim_program_test gantry-sim)
+
+# gantry-sim on vcan0 (cansend/candump/control socket/SIGTERM), through the vcan harness of
+# tests/vcan (natively or in user-mode Linux); label vcan like the other kernel CAN tests.
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sim_vcan_tests.txt
+     CONTENT "sim_vcan\t${CMAKE_CURRENT_SOURCE_DIR}/sim_vcan_test.sh $<TARGET_FILE:gantry-sim>\n")
+add_test(NAME sim_vcan
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run_vcan_tests.sh
+                 --manifest ${CMAKE_CURRENT_BINARY_DIR}/sim_vcan_tests.txt
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/sim-vcan-run)
+set_tests_properties(sim_vcan PROPERTIES LABELS vcan TIMEOUT 600 RUN_SERIAL TRUE)

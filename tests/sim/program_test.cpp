@@ -1,0 +1,67 @@
+// The gantry-sim command line: help, and a clear error with the documented exit status for each
+// kind of bad invocation. (Running on a CAN interface is covered by sim_vcan_test.sh.)
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace {
+
+struct ProgramRun {
+  int status = -1;
+  std::string output;
+};
+
+ProgramRun run_sim(const std::string& args) {
+  ProgramRun r;
+  const std::string cmd = std::string(GANTRY_SIM_BIN) + " " + args + " 2>&1 < /dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 512> buf{};
+  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+TEST(GantrySimProgram, HelpDescribesOptionsAndControlCommands) {
+  const ProgramRun r = run_sim("--help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* word : {"--interface", "--nodes", "--record", "--counts-per-mm", "--mode-hz",
+                           "--control", "sdo-abort", "heartbeat on|off", "SIGTERM"}) {
+    EXPECT_NE(r.output.find(word), std::string::npos) << word;
+  }
+}
+
+TEST(GantrySimProgram, BadCommandLinesExitWith2AndSayWhy) {
+  const struct {
+    const char* args;
+    const char* says;
+  } cases[] = {
+      {"", "--interface is required"},
+      {"--interface", "needs a value"},
+      {"--interface vcan0 --nodes 1,0", "bad node id"},
+      {"--interface vcan0 --nodes 1,2,2", "given twice"},
+      {"--interface vcan0 --frobnicate", "unknown option"},
+      {"--interface vcan0 --mode-hz x", "--mode-hz"},
+      {"--interface vcan0 --mode-damping -1", "--mode-damping"},
+      {"--interface vcan0 --loop-order 3", "--loop-order"},
+      {"--interface vcan0 --counts-per-mm=0", "--counts-per-mm"},
+      {"--interface vcan0 --substep-us 5000 --mode-hz 100", "--substep-us"},
+  };
+  for (const auto& c : cases) {
+    const ProgramRun r = run_sim(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.says), std::string::npos) << c.args << ": " << r.output;
+  }
+}
+
+TEST(GantrySimProgram, MissingInterfaceIsARunTimeError) {
+  const ProgramRun r = run_sim("--interface gsimnosuch0");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("gsimnosuch0"), std::string::npos) << r.output;
+}
+
+}  // namespace
