@@ -7,3 +7,9 @@ gantry_test(daemon_protocol_session_test protocol_session_test.cpp)
 target_link_libraries(daemon_protocol_session_test PRIVATE gantryd_pure)
 target_compile_definitions(daemon_protocol_session_test PRIVATE
   GANTRY_JOB_PROTOCOL_DOC="${PROJECT_SOURCE_DIR}/docs/job-protocol.md")
+
+gantry_test(daemon_protocol_test protocol_test.cpp)
+target_link_libraries(daemon_protocol_test PRIVATE gantryd_pure)
+
+gantry_test(daemon_axis_group_test axis_group_test.cpp)
+target_link_libraries(daemon_axis_group_test PRIVATE gantryd_pure)

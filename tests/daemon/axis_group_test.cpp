@@ -1,0 +1,241 @@
+// The motion state machine: transitions, the bounded queue, refusals with their reasons, faults
+// and reset, driven by frames as on the bus and by the runtime's events.
+
+#include <gtest/gtest.h>
+
+#include "can/frame_text.hpp"
+#include "protocol/job_encoder.hpp"
+#include "session_machine.hpp"
+
+namespace gantry::daemon::motion {
+namespace {
+
+using protocol::ErrorCode;
+using protocol::Reply;
+
+can::Frame frame(const char* t) { return *can::parse_cansend(t); }
+
+std::vector<Reply> decoded(const std::vector<can::Frame>& frames) {
+  std::vector<Reply> out;
+  for (const auto& f : frames) {
+    auto r = protocol::decode_reply(f);
+    EXPECT_TRUE(r.has_value()) << can::to_cansend(f);
+    if (r) out.push_back(*r);
+  }
+  return out;
+}
+
+class Group : public ::testing::Test {
+ protected:
+  Group() : m_(test::example_machine(), 1000, 2) {}
+
+  std::vector<Reply> send(const char* t) { return decoded(m_.send(frame(t))); }
+  std::vector<Reply> submit(int id, bool autostart = false, int repetitions = 1) {
+    Job job;
+    job.request.via_points.resize(4, 3);
+    job.request.via_points << 0, 0, 0, 10, 10, 1, 20, 30, 2, 40, 50, 0;
+    job.request.repetitions = repetitions;
+    protocol::EncodeOptions o;
+    o.job_id = static_cast<std::uint8_t>(id);
+    o.start_when_planned = autostart;
+    std::vector<can::Frame> out;
+    auto frames = protocol::encode_job(job, o);
+    EXPECT_TRUE(frames.is_ok());
+    for (const auto& f : frames.value()) {
+      for (const auto& r : m_.send(f)) out.push_back(r);
+    }
+    return decoded(out);
+  }
+  void power_on() {
+    send("680#46.01");
+    ASSERT_EQ(m_.group().state(), State::kStandstill);
+  }
+  std::vector<Reply> plan_done(int id, ErrorCode e = ErrorCode::kOk) {
+    PlanOutcome o;
+    o.result = e;
+    o.total_time_s = 2.0;
+    return decoded(m_.run(m_.group().on_plan_done(static_cast<std::uint8_t>(id), o)));
+  }
+  static ErrorCode refused(const std::vector<Reply>& r) {
+    EXPECT_EQ(r.size(), 1u);
+    if (r.empty() || !std::holds_alternative<protocol::Rejected>(r[0])) return ErrorCode::kOk;
+    return std::get<protocol::Rejected>(r[0]).code;
+  }
+  ActionKind last_action() const { return m_.actions().back().kind; }
+
+  test::SessionMachine m_;
+};
+
+TEST_F(Group, StartsDisabledAndRefusesMotion) {
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#42.00")), ErrorCode::kWrongState);
+  // A job can be typed while disabled, but not committed.
+  auto r = submit(3);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ErrorCode::kWrongState);
+  // The refused COMMIT kept the job: after power on the same COMMIT goes through.
+  power_on();
+  EXPECT_TRUE(m_.group().assembler().open());
+}
+
+TEST_F(Group, RunsAJobThroughEveryState) {
+  power_on();
+  auto r = submit(1);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[1]), (protocol::Accepted{1, 0x40, 0}));
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+  EXPECT_EQ(last_action(), ActionKind::kPlan);
+  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kNotPlanned);
+  r = plan_done(1);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).total_time_ms, 2000u);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  EXPECT_EQ(m_.group().current_job(), 1);
+  EXPECT_EQ(refused(send("680#41.02")), ErrorCode::kUnknownJob);
+  send("680#41.01");
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  EXPECT_EQ(last_action(), ActionKind::kStartMotion);
+  auto p = protocol::decode_reply(*m_.group().progress(500000000));
+  EXPECT_EQ(std::get<protocol::Progress>(*p).percent, 25);
+  EXPECT_EQ(
+      std::get<protocol::Progress>(*protocol::decode_reply(*m_.group().progress(9e9))).percent,
+      100);
+  r = decoded(m_.run(m_.group().on_motion_done(1, 2001000000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]),
+            (protocol::Done{1, protocol::Outcome::kCompleted, 2001}));
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  EXPECT_FALSE(m_.group().progress(0));
+}
+
+TEST_F(Group, QueuesBoundedlyAndPlansInOrder) {
+  power_on();
+  submit(1, true);
+  auto r = submit(2);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[1]).info, 1);  // one job ahead
+  r = submit(3);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[1]).info, 2);
+  r = submit(4);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ErrorCode::kQueueFull);
+  EXPECT_EQ(refused(send("680#01.02.03.00.0400.0100")), ErrorCode::kDuplicate);  // id 2 is live
+  plan_done(1);  // starts by itself (flag)
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  EXPECT_EQ(m_.group().queued(), 2);
+  r = decoded(m_.run(m_.group().on_motion_done(1, 1)));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(m_.group().state(), State::kPlanning);  // job 2 planned next
+  EXPECT_EQ(m_.group().current_job(), 2);
+  ASSERT_TRUE(m_.planned_job());
+  EXPECT_EQ(m_.planned_job()->id, 2);
+  // The refused job 4 is still assembled: now the queue has room.
+  r = decoded(
+      m_.send(frame(can::to_cansend(encode_command(protocol::Commit{4, 4, 0}, 0x680)).c_str())));
+  EXPECT_EQ(refused(r), ErrorCode::kBadChecksum);
+}
+
+TEST_F(Group, PlanFailureMovesOnToTheNextJob) {
+  power_on();
+  submit(1);
+  submit(2);
+  auto r = plan_done(1, ErrorCode::kPlanInfeasible);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).result, ErrorCode::kPlanInfeasible);
+  EXPECT_EQ(m_.group().current_job(), 2);
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+  EXPECT_EQ(m_.group().status().last_error, ErrorCode::kPlanInfeasible);
+  EXPECT_TRUE(plan_done(1).empty());  // stale answers are ignored
+}
+
+TEST_F(Group, StopRampsDownAndDropsTheQueue) {
+  power_on();
+  submit(1, true, 3);
+  submit(2);
+  plan_done(1);
+  EXPECT_EQ(m_.group().state(), State::kContinuousMotion);
+  EXPECT_EQ(refused(send("680#42.05")), ErrorCode::kUnknownJob);
+  auto r = send("680#42.00");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Done>(r[1]).outcome, protocol::Outcome::kAborted);  // job 2
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  EXPECT_EQ(last_action(), ActionKind::kControlledStop);
+  EXPECT_EQ(refused({submit(3).back()}), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#46.00")), ErrorCode::kWrongState);
+  r = decoded(m_.run(m_.group().on_stop_done(700000000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]), (protocol::Done{1, protocol::Outcome::kStopped, 700}));
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+}
+
+TEST_F(Group, AbortDropsOneJob) {
+  power_on();
+  submit(1, true);
+  submit(2);
+  plan_done(1);
+  auto r = send("680#43.02");  // queued job
+  EXPECT_EQ(std::get<protocol::Done>(r[1]), (protocol::Done{2, protocol::Outcome::kAborted, 0}));
+  EXPECT_EQ(m_.group().queued(), 0);
+  send("680#43.01");  // the moving job: controlled stop
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  r = decoded(m_.run(m_.group().on_stop_done(1000000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kAborted);
+  EXPECT_EQ(refused(send("680#43.09")), ErrorCode::kUnknownJob);
+  send("680#01.09.03.00.0400.0100");
+  EXPECT_TRUE(m_.group().assembler().open());
+  send("680#43.09");  // the job being assembled
+  EXPECT_FALSE(m_.group().assembler().open());
+}
+
+TEST_F(Group, FaultLeadsToErrorStopUntilReset) {
+  power_on();
+  submit(1, true);
+  submit(2);
+  plan_done(1);
+  auto r = decoded(m_.run(m_.group().on_fault(protocol::FaultCode::kFollowingError, 1, 1234)));
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(std::get<protocol::Fault>(r[0]),
+            (protocol::Fault{1, protocol::FaultCode::kFollowingError, 1, 1234}));
+  EXPECT_EQ(std::get<protocol::Done>(r[1]).outcome, protocol::Outcome::kFaulted);
+  EXPECT_EQ(std::get<protocol::Done>(r[2]).job, 2);
+  EXPECT_EQ(m_.group().state(), State::kErrorStop);
+  EXPECT_EQ(last_action(), ActionKind::kControlledStop);
+  EXPECT_EQ(refused(send("680#01.03.03.00.0400.0100")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#46.01")), ErrorCode::kWrongState);
+  r = send("680#45");
+  EXPECT_EQ(std::get<protocol::Status>(r[0]).last_fault, 1);
+  send("680#44");  // reset: faults reset, drives enabled again (powered before)
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  EXPECT_EQ(m_.actions()[m_.actions().size() - 2].kind, ActionKind::kResetFaults);
+  EXPECT_EQ(std::get<protocol::Status>(send("680#45")[0]).last_fault, 0);
+}
+
+TEST_F(Group, PowerOffDropsEverythingWhenIdle) {
+  power_on();
+  submit(1);
+  plan_done(1);
+  auto r = send("680#46.00");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Done>(r[1]).job, 1);
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  EXPECT_EQ(last_action(), ActionKind::kDisableDrives);
+}
+
+TEST_F(Group, JobsFromFilesTakeTheSameChecks) {
+  power_on();
+  protocol::BusJob job;
+  job.id = 9;
+  job.request.via_points = Eigen::MatrixXd::Zero(4, 3);
+  job.request.via_points(2, 0) = 500.0;  // beyond the 400 mm soft limit
+  job.request.limits = test::example_machine().limits;
+  auto r = decoded(m_.run(m_.group().submit(job)));
+  EXPECT_EQ(refused(r), ErrorCode::kOutsideWorkspace);
+  job.request.via_points(2, 0) = 300.0;
+  r = decoded(m_.run(m_.group().submit(job)));
+  EXPECT_TRUE(std::holds_alternative<protocol::Accepted>(r.at(0)));
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+}
+
+TEST_F(Group, IgnoresOtherIds) {
+  EXPECT_TRUE(m_.send(frame("123#45")).empty());
+  EXPECT_TRUE(m_.send(frame("681#45")).empty());
+}
+
+}  // namespace
+}  // namespace gantry::daemon::motion

@@ -1,0 +1,368 @@
+// The job protocol: decoder ranges, reply round trips, the assembler's refusals (order,
+// duplicates, interleaving senders, missing points, checksum, size, machine check) and the
+// encoder's refusals of what the frames cannot carry.
+
+#include <gtest/gtest.h>
+
+#include "can/frame_text.hpp"
+#include "protocol/command.hpp"
+#include "protocol/job_assembler.hpp"
+#include "protocol/job_encoder.hpp"
+#include "protocol/reply.hpp"
+#include "session_machine.hpp"
+
+namespace gantry::daemon::protocol {
+namespace {
+
+can::Frame frame(const char* text) {
+  auto f = can::parse_cansend(text);
+  EXPECT_TRUE(f.has_value()) << text;
+  return f.value_or(can::Frame{});
+}
+
+Rejection rejection(const char* text) {
+  Decoded d = decode_command(frame(text));
+  EXPECT_TRUE(std::holds_alternative<Rejection>(d)) << text;
+  return std::holds_alternative<Rejection>(d) ? std::get<Rejection>(d) : Rejection{};
+}
+
+Command command(const char* text) {
+  Decoded d = decode_command(frame(text));
+  EXPECT_TRUE(std::holds_alternative<Command>(d)) << text;
+  return std::holds_alternative<Command>(d) ? std::get<Command>(d) : Command{Reset{}};
+}
+
+TEST(Decoder, DecodesEveryCommand) {
+  EXPECT_EQ(std::get<Begin>(command("680#01.07.03.01.0400.0A00")),
+            (Begin{7, Method::k5455, 1, 4, 10}));
+  EXPECT_EQ(std::get<Point>(command("680#11.07.0200.3CF6FFFF")), (Point{7, 1, 2, -2500}));
+  EXPECT_EQ(std::get<Limit>(command("680#20.07.02.01.10270000")),
+            (Limit{7, 2, Quantity::kAcceleration, 10000}));
+  EXPECT_EQ(std::get<CycleJerk>(command("680#30.07.01.00.B0FFFFFF")), (CycleJerk{7, 1, -80}));
+  EXPECT_EQ(std::get<Commit>(command("680#40.07.0400.EB07")), (Commit{7, 4, 0x07EB}));
+  EXPECT_EQ(std::get<Start>(command("680#41.07")), Start{7});
+  EXPECT_EQ(std::get<Stop>(command("680#42.00")), Stop{0});
+  EXPECT_EQ(std::get<Abort>(command("680#43.09")), Abort{9});
+  EXPECT_TRUE(std::holds_alternative<Reset>(command("680#44")));
+  EXPECT_TRUE(std::holds_alternative<StatusRequest>(command("680#45")));
+  EXPECT_EQ(std::get<Power>(command("680#46.01")), Power{true});
+}
+
+TEST(Decoder, EncodeIsTheInverse) {
+  for (const char* t : {"680#0107030104000A00", "680#110702003CF6FFFF", "680#2007020110270000",
+                        "680#30070100B0FFFFFF", "680#40070400EB07", "680#4107", "680#4200",
+                        "680#4309", "680#44", "680#45", "680#4601", "680#4600"}) {
+    EXPECT_EQ(can::to_cansend(encode_command(command(t), 0x680)), t);
+  }
+}
+
+TEST(Decoder, RefusesUnknownCommandsAndWrongLengths) {
+  EXPECT_EQ(rejection("680#99.07").code, ErrorCode::kUnknownCommand);
+  EXPECT_EQ(rejection("680#").code, ErrorCode::kUnknownCommand);
+  EXPECT_EQ(rejection("680#R").code, ErrorCode::kUnknownCommand);
+  const Rejection r = rejection("680#41");
+  EXPECT_EQ(r, (Rejection{0, 0x41, ErrorCode::kBadLength, kWholeFrame, 1}));
+  EXPECT_EQ(rejection("680#01.07.03.00.0400.01").code, ErrorCode::kBadLength);
+  EXPECT_EQ(rejection("680#10.07.0000.000000").code, ErrorCode::kBadLength);
+  EXPECT_EQ(rejection("680#45.00").code, ErrorCode::kBadLength);
+}
+
+TEST(Decoder, ChecksEveryField) {
+  EXPECT_EQ(rejection("680#01.00.03.00.0400.0100"), (Rejection{0, 1, ErrorCode::kBadJobId, 1, 0}));
+  EXPECT_EQ(rejection("680#01.07.04.00.0400.0100"),
+            (Rejection{7, 1, ErrorCode::kOutOfRange, 2, 4}));
+  EXPECT_EQ(rejection("680#01.07.03.02.0400.0100").code, ErrorCode::kReservedNotZero);
+  EXPECT_EQ(rejection("680#01.07.03.00.0000.0100").field, 4);
+  EXPECT_EQ(rejection("680#01.07.03.00.0400.0000").field, 6);
+  EXPECT_EQ(rejection("680#10.00.0000.00000000").code, ErrorCode::kBadJobId);
+  EXPECT_EQ(rejection("680#20.07.03.00.10270000").field, 2);
+  EXPECT_EQ(rejection("680#20.07.00.03.10270000").field, 3);
+  EXPECT_EQ(rejection("680#20.07.00.00.00000000").code, ErrorCode::kBadLimit);
+  EXPECT_EQ(rejection("680#30.07.00.01.10270000").code, ErrorCode::kReservedNotZero);
+  EXPECT_EQ(rejection("680#40.00.0400.0000").code, ErrorCode::kBadJobId);
+  EXPECT_EQ(rejection("680#41.00").code, ErrorCode::kBadJobId);
+  EXPECT_EQ(rejection("680#46.02").code, ErrorCode::kOutOfRange);
+}
+
+TEST(Replies, RoundTrip) {
+  const Reply replies[] = {
+      Accepted{7, 0x40, 2},
+      Rejected{7, 0x12, ErrorCode::kPointOutOfOrder, 2, 3},
+      PlanResult{7, ErrorCode::kOk, true, 1989},
+      Progress{7, StateCode::kContinuousMotion, 42, 123456},
+      Status{7, StateCode::kPlanning, 3, ErrorCode::kBadChecksum, 4},
+      Done{7, Outcome::kStopped, 777},
+      Fault{7, FaultCode::kFollowingError, 1, 0xDEADBEEF},
+  };
+  for (const Reply& r : replies) {
+    const can::Frame f = encode_reply(r, 0x681);
+    EXPECT_EQ(f.id, 0x681u);
+    auto back = decode_reply(f);
+    ASSERT_TRUE(back.has_value()) << can::to_cansend(f);
+    EXPECT_EQ(*back, r) << can::to_cansend(f);
+  }
+  EXPECT_FALSE(decode_reply(frame("681#80.07.40")).has_value());
+  EXPECT_FALSE(decode_reply(frame("681#99.07.40.00")).has_value());
+  EXPECT_STREQ(to_string(ErrorCode::kBadChecksum), "bad_checksum");
+  EXPECT_STRNE(describe(ErrorCode::kQueueFull), "unknown error code");
+}
+
+// A test fixture feeding frames straight into an assembler.
+class Assembly : public ::testing::Test {
+ protected:
+  Assembly() : asm_(settings()) {}
+  static AssemblerSettings settings() {
+    AssemblerSettings s;
+    s.machine = test::example_machine();
+    s.max_points = 6;
+    return s;
+  }
+  AssemblyStep feed(const can::Frame& f) {
+    Decoded d = decode_command(f);
+    EXPECT_TRUE(std::holds_alternative<Command>(d)) << can::to_cansend(f);
+    const Command& c = std::get<Command>(d);
+    AssemblyStep s = asm_.accept(c);
+    if (!s.reply || !std::holds_alternative<Rejection>(*s.reply)) sent_.push_back(f);
+    return s;
+  }
+  AssemblyStep feed(const char* t) { return feed(frame(t)); }
+  static Rejection rejected(const AssemblyStep& s) {
+    EXPECT_TRUE(s.reply && std::holds_alternative<Rejection>(*s.reply));
+    return s.reply && std::holds_alternative<Rejection>(*s.reply) ? std::get<Rejection>(*s.reply)
+                                                                  : Rejection{};
+  }
+  void point(int job, int index, int x, int y, int z) {
+    const int v[] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_FALSE(
+          feed(encode_command(Point{static_cast<std::uint8_t>(job), static_cast<std::uint8_t>(a),
+                                    static_cast<std::uint16_t>(index), v[a]},
+                              0x680))
+              .reply);
+    }
+  }
+  can::Frame commit(int job, int points) {
+    std::vector<can::Frame> mine;
+    for (const auto& f : sent_) {
+      if (f.data[1] == job) mine.push_back(f);
+    }
+    return encode_command(Commit{static_cast<std::uint8_t>(job), static_cast<std::uint16_t>(points),
+                                 job_checksum(mine)},
+                          0x680);
+  }
+  JobAssembler asm_;
+  std::vector<can::Frame> sent_;  // the frames accepted, for the checksum
+};
+
+TEST_F(Assembly, AssemblesAJobWithLimitsAndCycleJerk) {
+  auto s = feed("680#01.05.01.01.0200.0300");  // 445, start when planned, 2 points, 3 cycles
+  ASSERT_TRUE(s.reply);
+  EXPECT_EQ(std::get<Accepted>(*s.reply), (Accepted{5, 1, 0}));
+  EXPECT_FALSE(feed("680#20.05.01.00.10270000").reply);  // y velocity 100 mm/s
+  EXPECT_FALSE(feed("680#20.05.02.02.A0860100").reply);  // z jerk 1000 mm/s^3
+  EXPECT_FALSE(feed("680#30.05.00.00.50C30000").reply);  // x cycle jerk 500 mm/s^3
+  point(5, 0, 1000, 2000, 3000);
+  point(5, 1, 10000, -0, -5000);
+  auto done = feed(commit(5, 2));
+  EXPECT_FALSE(done.reply);
+  ASSERT_TRUE(done.job);
+  const BusJob& j = *done.job;
+  EXPECT_EQ(j.id, 5);
+  EXPECT_TRUE(j.start_when_planned);
+  EXPECT_EQ(j.request.method, Method::k445);
+  EXPECT_EQ(j.request.repetitions, 3);
+  EXPECT_DOUBLE_EQ(j.request.via_points(0, 2), 3.0);
+  EXPECT_DOUBLE_EQ(j.request.via_points(1, 2), -5.0);
+  EXPECT_DOUBLE_EQ(j.request.limits.axes[1].v_max, 100.0);
+  EXPECT_DOUBLE_EQ(j.request.limits.axes[1].v_min, -100.0);
+  EXPECT_DOUBLE_EQ(j.request.limits.axes[2].j_max, 1000.0);
+  EXPECT_DOUBLE_EQ(j.request.limits.axes[0].v_max, 225.0);  // not given: machine limit
+  ASSERT_EQ(j.request.cycle_jerk.size(), 3u);
+  EXPECT_DOUBLE_EQ(j.request.cycle_jerk[0], 500.0);
+  EXPECT_FALSE(asm_.open());
+}
+
+TEST_F(Assembly, RefusesOutOfOrderAndDuplicatePoints) {
+  feed("680#01.07.01.00.0200.0100");
+  EXPECT_EQ(rejected(feed("680#11.07.0000.00000000")),
+            (Rejection{7, 0x11, ErrorCode::kPointOutOfOrder, 0, 0}));  // y before x
+  EXPECT_EQ(rejected(feed("680#10.07.0100.00000000")),
+            (Rejection{7, 0x10, ErrorCode::kPointOutOfOrder, 2, 0}));  // point 1 before point 0
+  point(7, 0, 1, 2, 3);
+  EXPECT_EQ(rejected(feed("680#12.07.0000.00000000")).code, ErrorCode::kDuplicate);
+  EXPECT_EQ(rejected(feed("680#10.07.0200.00000000")).code, ErrorCode::kTooManyPoints);
+  feed("680#20.07.00.00.10270000");
+  EXPECT_EQ(rejected(feed("680#20.07.00.00.10270000")).code, ErrorCode::kDuplicate);
+  EXPECT_EQ(rejected(feed("680#30.07.00.00.10270000")).code, ErrorCode::kNotCyclic);
+  point(7, 1, 4, 5, 6);  // the refused frames changed nothing: the job goes on
+  EXPECT_TRUE(feed(commit(7, 2)).job);
+}
+
+TEST_F(Assembly, RefusesASecondSendersInterleavedJob) {
+  feed("680#01.07.01.00.0200.0100");
+  point(7, 0, 1, 2, 3);
+  EXPECT_EQ(rejected(feed("680#01.08.01.00.0200.0100")),
+            (Rejection{8, 1, ErrorCode::kOtherJobOpen, 1, 7}));
+  EXPECT_EQ(rejected(feed("680#10.08.0000.00000000")).code, ErrorCode::kOtherJobOpen);
+  EXPECT_EQ(rejected(feed("680#40.08.0200.0000")).code, ErrorCode::kOtherJobOpen);
+  point(7, 1, 4, 5, 6);
+  auto s = feed(commit(7, 2));
+  ASSERT_TRUE(s.job);
+  EXPECT_DOUBLE_EQ(s.job->request.via_points(1, 2), 0.006);
+}
+
+TEST_F(Assembly, BeginWithTheSameIdStartsOver) {
+  feed("680#01.07.01.00.0200.0100");
+  point(7, 0, 1, 2, 3);
+  sent_.clear();
+  auto again = feed("680#01.07.01.00.0200.0100");
+  ASSERT_TRUE(again.reply);
+  EXPECT_TRUE(std::holds_alternative<Accepted>(*again.reply));
+  point(7, 0, 9, 9, 9);
+  point(7, 1, 4, 5, 6);
+  auto s = feed(commit(7, 2));
+  ASSERT_TRUE(s.job);
+  EXPECT_DOUBLE_EQ(s.job->request.via_points(0, 0), 0.009);
+}
+
+TEST_F(Assembly, CommitChecksCountAndChecksum) {
+  EXPECT_EQ(rejected(feed("680#40.07.0200.0000")).code, ErrorCode::kNoJobOpen);
+  EXPECT_EQ(rejected(feed("680#10.07.0000.00000000")).code, ErrorCode::kNoJobOpen);
+  feed("680#01.07.01.00.0200.0100");
+  point(7, 0, 1, 2, 3);
+  const can::Frame early = commit(7, 2);
+  EXPECT_EQ(rejected(feed(early)), (Rejection{7, 0x40, ErrorCode::kMissingPoints, 2, 1}));
+  feed("680#10.07.0100.04000000");
+  EXPECT_EQ(rejected(feed(commit(7, 2))).index, 1);  // point 1 still incomplete
+  feed("680#11.07.0100.05000000");
+  feed("680#12.07.0100.06000000");
+  const can::Frame good = commit(7, 2);
+  EXPECT_EQ(
+      rejected(feed(encode_command(Commit{7, 3, can::get_u16(good.data.data() + 4)}, 0x680))).code,
+      ErrorCode::kMissingPoints);
+  can::Frame bad = good;
+  bad.data[4] ^= 1;
+  const Rejection r = rejected(feed(bad));
+  EXPECT_EQ(r.code, ErrorCode::kBadChecksum);
+  EXPECT_EQ(r.field, 4);
+  EXPECT_EQ(r.index, can::get_u16(good.data.data() + 4));  // the daemon's own sum
+  EXPECT_TRUE(feed(good).job);
+}
+
+TEST_F(Assembly, RefusesOversizedAndUndersizedJobs) {
+  EXPECT_EQ(rejected(feed("680#01.07.03.00.0700.0100")),
+            (Rejection{7, 1, ErrorCode::kTooManyPoints, 4, 6}));
+  EXPECT_EQ(rejected(feed("680#01.07.03.00.0300.0100")),
+            (Rejection{7, 1, ErrorCode::kTooFewPoints, 4, 4}));
+  EXPECT_FALSE(asm_.open());
+}
+
+TEST_F(Assembly, ChecksTheJobAgainstTheMachine) {
+  feed("680#01.07.01.00.0200.0100");
+  point(7, 0, 0, 0, 0);
+  point(7, 1, 0, 300001, 0);  // y beyond the 300 mm soft limit
+  EXPECT_EQ(rejected(feed(commit(7, 2))), (Rejection{7, 0x40, ErrorCode::kOutsideWorkspace, 1, 1}));
+  asm_.abort();
+  sent_.clear();
+  feed("680#01.07.01.00.0200.0100");
+  feed("680#20.07.02.01.A0BB0D00");  // z acceleration 9000 mm/s^2 > 2400
+  point(7, 0, 0, 0, 0);
+  point(7, 1, 1000, 1000, 1000);
+  EXPECT_EQ(rejected(feed(commit(7, 2))),
+            (Rejection{7, 0x40, ErrorCode::kAboveMachineLimit, 2, 1}));
+}
+
+TEST_F(Assembly, BusJobsCanBeTurnedOff) {
+  AssemblerSettings s = settings();
+  s.bus_jobs_enabled = false;
+  JobAssembler off(s);
+  auto step = off.accept(command("680#01.07.01.00.0200.0100"));
+  ASSERT_TRUE(step.reply);
+  EXPECT_EQ(std::get<Rejection>(*step.reply).code, ErrorCode::kBusJobsDisabled);
+}
+
+TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
+  MachineEnvelope m = test::example_machine();
+  m.limits.axes[0].v_min = -100.0;  // x slower in the negative direction
+  PlanRequest r;
+  r.via_points = Eigen::MatrixXd::Zero(2, 3);
+  r.limits = Limits::symmetric(3, 150.0, 1000.0, 1000.0);
+  auto v = check_job(r, m);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->code, ErrorCode::kAboveMachineLimit);
+  EXPECT_EQ(v->axis, 0);
+  EXPECT_EQ(v->quantity, 0);
+  EXPECT_NE(v->message.find("exceeds the machine limit"), std::string::npos) << v->message;
+  r.limits.axes[0].v_min = -90.0;
+  EXPECT_FALSE(check_job(r, m));
+  r.via_points(1, 2) = -20.5;
+  v = check_job(r, m);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->code, ErrorCode::kOutsideWorkspace);
+  EXPECT_EQ(v->point, 1);
+  r.via_points = Eigen::MatrixXd::Zero(2, 2);
+  EXPECT_EQ(check_job(r, m)->code, ErrorCode::kWrongAxisCount);
+}
+
+TEST(Encoder, RoundTripsThroughTheAssembler) {
+  Job job;
+  job.request.method = Method::k5455;
+  job.request.via_points.resize(5, 3);
+  job.request.via_points << 0, 0, 0, 10.5, 20.25, -3.125, 100, 50, 7, 200, 120, 3, 250, 200, 0;
+  job.request.limits = Limits::symmetric(3, 200.0, 2000.0, 2222.22);
+  job.request.repetitions = 4;
+  job.request.cycle_jerk = {0.0, -150.5, 0.0};
+  job.has_limits = true;
+  EncodeOptions o;
+  o.job_id = 42;
+  auto frames = encode_job(job, o);
+  ASSERT_TRUE(frames.is_ok()) << frames.error().message;
+  EXPECT_EQ(frames.value().size(), 1u + 9u + 1u + 15u + 1u);
+  AssemblerSettings s;
+  s.machine = test::example_machine();
+  JobAssembler a(s);
+  std::optional<BusJob> got;
+  for (const auto& f : frames.value()) {
+    auto step = a.accept(std::get<Command>(decode_command(f)));
+    if (step.reply && std::holds_alternative<Rejection>(*step.reply)) {
+      FAIL() << can::to_cansend(f)
+             << " refused: " << to_string(std::get<Rejection>(*step.reply).code);
+    }
+    if (step.job) got = step.job;
+  }
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->id, 42);
+  EXPECT_TRUE(got->request.via_points.isApprox(job.request.via_points, 1e-12));
+  EXPECT_DOUBLE_EQ(got->request.limits.axes[2].j_max, 2222.22);
+  EXPECT_EQ(got->request.repetitions, 4);
+  EXPECT_DOUBLE_EQ(got->request.cycle_jerk[1], -150.5);
+}
+
+TEST(Encoder, RefusesWhatTheFramesCannotCarry) {
+  Job job;
+  job.request.via_points = Eigen::MatrixXd::Zero(4, 3);
+  EncodeOptions o;
+  EXPECT_TRUE(encode_job(job, o).is_ok());
+  Job j = job;
+  j.request.via_points(1, 0) = 0.0005;  // half a micrometre
+  EXPECT_FALSE(encode_job(j, o).is_ok());
+  j = job;
+  j.durations = {1, 1, 1};
+  EXPECT_FALSE(encode_job(j, o).is_ok());
+  j = job;
+  j.request.start.velocity = {1, 0, 0};
+  EXPECT_FALSE(encode_job(j, o).is_ok());
+  j = job;
+  j.has_limits = true;
+  j.request.limits = Limits::symmetric(3, 100, 100, 100);
+  j.request.limits.axes[1].a_min = -50;
+  EXPECT_FALSE(encode_job(j, o).is_ok());
+  j = job;
+  j.request.via_points = Eigen::MatrixXd::Zero(4, 2);
+  EXPECT_FALSE(encode_job(j, o).is_ok());
+  o.job_id = 0;
+  EXPECT_FALSE(encode_job(job, o).is_ok());
+}
+
+}  // namespace
+}  // namespace gantry::daemon::protocol
