@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <utility>
 
 #include "socketcan/error_frame.hpp"
@@ -29,6 +30,25 @@ std::int64_t clock_ns(clockid_t id) {
   timespec ts{};
   clock_gettime(id, &ts);
   return to_ns(ts);
+}
+
+// CLOCK_REALTIME - CLOCK_MONOTONIC, read between two monotonic reads. Where clock_gettime is a
+// real system call (user-mode Linux has no vDSO) the thread can be preempted between the reads, so
+// the tightest of a few brackets is kept.
+std::int64_t measure_realtime_offset() {
+  std::int64_t best = 0;
+  std::int64_t best_width = std::numeric_limits<std::int64_t>::max();
+  for (int i = 0; i < 4; ++i) {
+    const std::int64_t m1 = clock_ns(CLOCK_MONOTONIC);
+    const std::int64_t r = clock_ns(CLOCK_REALTIME);
+    const std::int64_t m2 = clock_ns(CLOCK_MONOTONIC);
+    if (m2 - m1 < best_width) {
+      best_width = m2 - m1;
+      best = r - (m1 + (m2 - m1) / 2);
+    }
+    if (best_width < 20'000) break;
+  }
+  return best;
 }
 
 std::string errno_text(int err) { return std::string(std::strerror(err)); }
@@ -338,18 +358,22 @@ SocketCanBus::Read SocketCanBus::read_one(ReceivedFrame* out) {
   }
 
   // The kernel stamps with CLOCK_REALTIME; the project's clock is CLOCK_MONOTONIC. Moving the stamp
-  // by the current offset between the two keeps the time the frame waited in the socket, and is
-  // wrong only if the wall clock is stepped between the stamp and this read.
+  // by the offset between the two keeps the time the frame waited in the socket. It is off only
+  // for up to 100 ms after a step of the wall clock, and never later than now.
   const std::int64_t mono_now = clock_ns(CLOCK_MONOTONIC);
   std::int64_t stamp = mono_now;
   if (kernel_realtime != 0) {
-    stamp = kernel_realtime - (clock_ns(CLOCK_REALTIME) - mono_now);
-    stamp = std::min(stamp, mono_now);
+    if (!offset_valid_ || mono_now - offset_measured_at_ns_ > 100'000'000) {
+      realtime_offset_ns_ = measure_realtime_offset();
+      offset_measured_at_ns_ = mono_now;
+      offset_valid_ = true;
+    }
+    stamp = std::min(kernel_realtime - realtime_offset_ns_, mono_now);
   }
 
   if (n != static_cast<ssize_t>(sizeof cf) || (msg.msg_flags & MSG_TRUNC)) {
     ++stats_.ignored;
-    return Read::kEvent;  // nothing for the caller, but keep reading
+    return Read::kSkipped;
   }
   if (cf.can_id & CAN_ERR_FLAG) {
     ++counters_.error_frames;
@@ -358,7 +382,7 @@ SocketCanBus::Read SocketCanBus::read_one(ReceivedFrame* out) {
   }
   if (cf.can_id & CAN_EFF_FLAG) {
     ++stats_.ignored;
-    return Read::kEvent;
+    return Read::kSkipped;
   }
   out->frame.id = cf.can_id & CAN_SFF_MASK;
   out->frame.rtr = (cf.can_id & CAN_RTR_FLAG) != 0;
@@ -379,6 +403,7 @@ std::optional<ReceivedFrame> SocketCanBus::receive() {
       case Read::kFrame:
         return f;
       case Read::kEvent:
+      case Read::kSkipped:
         continue;
       case Read::kNothing:
         return std::nullopt;

@@ -120,8 +120,9 @@ class SocketCanBus final : public Bus {
  private:
   SocketCanBus(int fd, std::string name, int ifindex, const SocketCanOptions& options);
 
-  enum class Read { kNothing, kFrame, kEvent };
-  // Reads one datagram; a data frame goes to *out, an error frame to the event queue.
+  enum class Read { kNothing, kFrame, kEvent, kSkipped };
+  // Reads one datagram; a data frame goes to *out, an error frame to the event queue, anything the
+  // project cannot use is counted and skipped.
   Read read_one(ReceivedFrame* out);
   // One write attempt: 0 on success, else the errno.
   int write_one(const Frame& frame);
@@ -132,6 +133,11 @@ class SocketCanBus final : public Bus {
   BusCounters counters_;
   SocketCanStats stats_;
   std::uint32_t kernel_drops_ = 0;  // last SO_RXQ_OVFL value
+  // CLOCK_REALTIME - CLOCK_MONOTONIC, to move the kernel's receive stamps onto the monotonic
+  // clock; re-measured every 100 ms so that a clock step or slew is followed.
+  std::int64_t realtime_offset_ns_ = 0;
+  std::int64_t offset_measured_at_ns_ = 0;
+  bool offset_valid_ = false;
   FixedQueue<Frame> tx_;
   FixedQueue<BusEvent> events_;
   FixedQueue<ReceivedFrame> stash_;

@@ -7,6 +7,8 @@
 #include <thread>
 #include <vector>
 
+#include "alloc_counter.hpp"
+
 namespace gantry::can {
 namespace {
 
@@ -253,6 +255,32 @@ TEST(InProcessBus, NotifyFdIsReadableWhileFramesWait) {
   EXPECT_TRUE(readable());
   b->poll_event();
   EXPECT_FALSE(readable());
+}
+
+TEST(InProcessBus, CyclicCallsDoNotAllocate) {
+  std::int64_t t = 0;
+  InProcessNetwork net([&t] { return ++t; });
+  InProcessBusOptions o;
+  o.notify_fd = true;
+  o.tx_queue_capacity = 4;
+  auto a = net.attach(o);
+  auto b = net.attach(o);
+  test::start_counting_allocations();
+  for (int i = 0; i < 50; ++i) {
+    a->send(make_frame(0x180 + i % 4, 8));
+    while (b->receive()) {
+    }
+  }
+  net.hold(true);
+  for (int i = 0; i < 6; ++i) a->send(make_frame(0x200));  // queued, then dropped
+  net.hold(false);
+  a->flush();
+  net.inject_event({BusEventKind::kErrorWarning, 0, 0});
+  while (b->poll_event()) {
+  }
+  (void)a->counters();
+  EXPECT_EQ(test::stop_counting_allocations(), 0);
+  EXPECT_EQ(a->counters().dropped, 2u);
 }
 
 // A master thread and a drive thread, each owning an endpoint, as the daemon and the simulator do.

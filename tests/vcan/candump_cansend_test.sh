@@ -4,36 +4,42 @@
 set -u
 IF=${GANTRY_VCAN:-vcan0}
 OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
+dump_pid=""
+trap '[ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null; rm -rf "$OUT"' EXIT
 
-# -L: log format "(time) vcan0 123#DEADBEEF"; -n 4: exit after four frames.
-timeout 10 candump -L -n 4 "$IF" > "$OUT/dump" 2> "$OUT/err" &
-DUMP=$!
-# candump needs a moment to bind before the first frame goes out.
-for _ in 1 2 3 4 5 6 7 8 9 10; do
-  [ -s "$OUT/err" ] && break
-  grep -q "$IF" /proc/net/can/rcvlist_all 2>/dev/null && break
-  sleep 0.1
+# -L: log format "(time) vcan0 123#DEADBEEF", flushed frame by frame.
+timeout 60 candump -L "$IF" > "$OUT/dump" 2> "$OUT/err" &
+dump_pid=$!
+
+# probe FRAME: sends FRAME until candump has logged it (at most 20 s). candump may bind late under
+# load; and once it logged a probe, it logged everything sent before it.
+probe() {
+  i=0
+  until grep -q "$IF $1\$" "$OUT/dump" 2>/dev/null; do
+    i=$((i + 1))
+    if [ "$i" -gt 200 ]; then
+      echo "FAIL: candump did not log the probe $1 within 20 s"
+      cat "$OUT/dump" "$OUT/err"
+      exit 1
+    fi
+    cansend "$IF" "$1" || { echo "FAIL: cansend $IF $1"; exit 1; }
+    sleep 0.1
+  done
+}
+
+probe 7E5#
+for frame in 123#DEADBEEF 080# 7FF#R 601#2B17100A00000000; do
+  cansend "$IF" "$frame" || { echo "FAIL: cansend $IF $frame"; exit 1; }
 done
-sleep 0.2
-
-cansend "$IF" 123#DEADBEEF || { echo "cansend failed"; exit 1; }
-cansend "$IF" 080#
-cansend "$IF" 7FF#R
-cansend "$IF" 601#2B17100A00000000
-
-if ! wait "$DUMP"; then
-  echo "FAIL: candump did not see four frames within 10 s"
-  cat "$OUT/dump" "$OUT/err"
-  exit 1
-fi
+probe 7E5#FF
 
 status=0
-for want in "$IF 123#DEADBEEF" "$IF 080#" "$IF 7FF#R" "$IF 601#2B17100A00000000"; do
-  if grep -qF "$want" "$OUT/dump"; then
-    echo "ok: $want"
+for want in 123#DEADBEEF 080# 7FF#R 601#2B17100A00000000; do
+  n=$(grep -c "$IF $want\$" "$OUT/dump")
+  if [ "$n" -eq 1 ]; then
+    echo "ok: $IF $want"
   else
-    echo "FAIL: candump did not show '$want'"
+    echo "FAIL: candump showed '$IF $want' $n times, expected once"
     status=1
   fi
 done

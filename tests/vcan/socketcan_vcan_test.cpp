@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "../can/alloc_counter.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
 namespace gantry::can {
@@ -463,6 +464,41 @@ TEST_F(Vcan, DiscardingTheQueueCountsTheLoss) {
   EXPECT_EQ(tx->discard_tx_queue(), 4u);
   EXPECT_EQ(tx->tx_queue_size(), 0u);
   EXPECT_EQ(tx->counters().dropped, 4u);
+}
+
+TEST_F(Vcan, SendReceiveFlushAndEventsDoNotAllocate) {
+  SocketCanOptions o;
+  o.tx_queue_capacity = 16;
+  auto tx = open_or_die(o);
+  auto rx = open_or_die();
+  RawSocket raw;
+  ASSERT_TRUE(raw.ok());
+  plug(2 * static_cast<int>(sizeof(can_frame)));
+
+  test::start_counting_allocations();
+  for (int i = 0; i < 10; ++i) tx->send(make_frame(0x100 + i, 8));  // sent, then queued
+  tx->flush();                                                      // refused: still plugged
+  EXPECT_EQ(test::stop_counting_allocations(), 0);
+  EXPECT_EQ(tx->tx_queue_size(), 8u);
+
+  unplug();
+  // Sent after the unplug: the plugged queue would have refused it.
+  ASSERT_TRUE(raw.send(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0}));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  test::start_counting_allocations();
+  tx->flush();
+  int frames = 0, events = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while ((frames < 10 || events < 1) && std::chrono::steady_clock::now() < deadline) {
+    pollfd p{rx->fd(), POLLIN, 0};
+    ::poll(&p, 1, 10);
+    if (rx->receive()) ++frames;
+    if (rx->poll_event()) ++events;
+    (void)rx->counters();
+  }
+  EXPECT_EQ(test::stop_counting_allocations(), 0);
+  EXPECT_EQ(frames, 10);
+  EXPECT_EQ(events, 1);
 }
 
 TEST_F(Vcan, OversizedFrameIsDroppedNotSent) {
