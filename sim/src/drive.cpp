@@ -111,9 +111,12 @@ void Drive::build_dictionary() {
     od.add(kRpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "RPDO comm: entries");
     od.add(kRpdoComm + n, 1, DT::kU32, A::kReadWrite, rcob, 0, kU32Max, kNoPdo, "RPDO COB-ID");
     od.add(kRpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "RPDO transmission");
-    od.add(kTpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "TPDO comm: entries");
+    od.add(kTpdoComm + n, 0, DT::kU8, A::kConst, 6, 0, 0xFF, kNoPdo, "TPDO comm: entries");
     od.add(kTpdoComm + n, 1, DT::kU32, A::kReadWrite, tcob, 0, kU32Max, kNoPdo, "TPDO COB-ID");
     od.add(kTpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "TPDO transmission");
+    od.add(kTpdoComm + n, 3, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO inhibit time");
+    od.add(kTpdoComm + n, 5, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO event timer");
+    od.add(kTpdoComm + n, 6, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo, "TPDO SYNC start");
     od.add(kRpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "RPDO map: n");
     od.add(kTpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "TPDO map: n");
     for (std::uint8_t s = 1; s <= 8; ++s) {
@@ -165,6 +168,7 @@ void Drive::boot(std::int64_t now_ns, FrameSink& out) {
   rpdo_ = {};
   tpdo_sync_counter_ = {};
   tpdo_sent_once_ = {};
+  tpdo_started_ = {};
   delayed_.clear();
   consumer_armed_ = false;
   fe_outside_ = false;
@@ -235,11 +239,21 @@ std::int64_t Drive::next_deadline_ns() const {
   if (state_ == Cia402State::kQuickStopActive || axis_.ramping() || fe_outside_) {
     // A stop ramp ending or a following error timing out: watched at the model's own step.
     t = std::min(t, model_time_ns_ + step);
-  } else if (state_ == Cia402State::kOperationEnabled) {
-    // The axis may still be moving towards its last target: supervise it at 1 ms at least.
+  } else if (state_ == Cia402State::kOperationEnabled || event_tpdo_enabled()) {
+    // The axis may still be moving towards its last target, and event-driven TPDOs look for
+    // changes every millisecond: supervise at 1 ms at least.
     t = std::min(t, model_time_ns_ + kMsNs);
   }
   return t;
+}
+
+bool Drive::event_tpdo_enabled() const {
+  if (nmt_ != NmtState::kOperational) return false;
+  for (int n = 0; n < 4; ++n) {
+    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
+    if (pdo_enabled(comm) && !is_sync_type(od_.get(comm, 2))) return true;
+  }
+  return false;
 }
 
 void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
@@ -279,6 +293,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
         nmt_ = NmtState::kOperational;
         tpdo_sync_counter_ = {};
         tpdo_sent_once_ = {};
+        tpdo_started_ = {};
       }
       break;
     case 0x02:
@@ -344,13 +359,13 @@ bool Drive::pdo_enabled(std::uint16_t comm_index) const {
   return (od_.get(comm_index, 1) & kCobInvalid) == 0;
 }
 
-void Drive::on_sync(const can::Frame&, std::int64_t now_ns, FrameSink& out) {
+void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
   ++sync_count_;
   if (nmt_ != NmtState::kOperational) return;
   // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
   // sees the effect of a controlword one cycle later, as with a real drive.
   update_feedback();
-  send_tpdos(out);
+  send_tpdos(frame.len >= 1 ? frame.data[0] : 0, now_ns, out);
   const std::int32_t actual_at_sync = actual_position();
   for (int n = 0; n < 4; ++n) {
     if (rpdo_[n].pending) {
@@ -420,29 +435,49 @@ void Drive::apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int6
   }
 }
 
-void Drive::send_tpdos(FrameSink& out) {
+can::Frame Drive::build_tpdo(int n) const {
+  const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
+  const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
+  can::Frame f;
+  f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & 0x7FF);
+  const std::int64_t count = od_.get(map, 0);
+  std::size_t byte = 0;
+  for (std::uint8_t i = 1; i <= count; ++i) {
+    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
+    const std::size_t bytes = (m & 0xFF) / 8;
+    const Entry* e =
+        od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
+    const std::uint32_t raw = e ? ObjectDictionary::encode(e->type, e->value) : 0;
+    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
+      f.data[byte + b] = static_cast<std::uint8_t>(raw >> (8 * b));
+    }
+    byte += bytes;
+  }
+  f.len = static_cast<std::uint8_t>(byte);
+  return f;
+}
+
+void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, FrameSink& out) {
+  tpdo_last_[n] = f.data;
+  tpdo_sent_once_[n] = true;
+  tpdo_last_sent_ns_[n] = now_ns;
+  if (!faults_.tpdo_dropped) send(f, out);
+}
+
+void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out) {
+  const bool counter_on = od_.get(0x1019, 0) != 0 && sync_counter > 0;
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
     if (!pdo_enabled(comm)) continue;
     const std::int64_t type = od_.get(comm, 2);
-    if (!is_sync_type(type)) continue;  // event-driven TPDOs are not produced (see docs)
-    can::Frame f;
-    f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & 0x7FF);
-    const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
-    const std::int64_t count = od_.get(map, 0);
-    std::size_t byte = 0;
-    for (std::uint8_t i = 1; i <= count; ++i) {
-      const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
-      const std::size_t bytes = (m & 0xFF) / 8;
-      const Entry* e =
-          od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-      const std::uint32_t raw = e ? ObjectDictionary::encode(e->type, e->value) : 0;
-      for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
-        f.data[byte + b] = static_cast<std::uint8_t>(raw >> (8 * b));
-      }
-      byte += bytes;
+    if (!is_sync_type(type)) continue;  // event-driven: see event_tpdos()
+    if (!tpdo_started_[n]) {
+      // SYNC start value (sub 6): with a SYNC counter, counting starts at that SYNC.
+      const std::int64_t start = od_.get(comm, 6);
+      if (counter_on && start != 0 && sync_counter != start) continue;
+      tpdo_started_[n] = true;
     }
-    f.len = static_cast<std::uint8_t>(byte);
+    const can::Frame f = build_tpdo(n);
     bool due = false;
     if (type == 0) {
       // Synchronous acyclic: at a SYNC, but only when the mapped data changed.
@@ -451,10 +486,23 @@ void Drive::send_tpdos(FrameSink& out) {
       due = ++tpdo_sync_counter_[n] >= type;
       if (due) tpdo_sync_counter_[n] = 0;
     }
-    if (!due) continue;
-    tpdo_last_[n] = f.data;
-    tpdo_sent_once_[n] = true;
-    if (!faults_.tpdo_dropped) send(f, out);
+    if (due) transmit_tpdo(n, f, now_ns, out);
+  }
+}
+
+void Drive::event_tpdos(std::int64_t t_ns, FrameSink& out) {
+  for (int n = 0; n < 4; ++n) {
+    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
+    if (!pdo_enabled(comm) || is_sync_type(od_.get(comm, 2))) continue;
+    const std::int64_t since = t_ns - tpdo_last_sent_ns_[n];
+    // The drive looks for changes once per millisecond (its internal cycle) and never sends
+    // faster than the inhibit time (sub 3, 100 us units).
+    const std::int64_t min_gap = std::max<std::int64_t>(kMsNs, od_.get(comm, 3) * 100'000);
+    const std::int64_t timer = od_.get(comm, 5) * kMsNs;
+    if (tpdo_sent_once_[n] && since < min_gap) continue;
+    const can::Frame f = build_tpdo(n);
+    const bool changed = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
+    if (changed || (timer > 0 && since >= timer)) transmit_tpdo(n, f, t_ns, out);
   }
 }
 
@@ -622,6 +670,9 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
     }
     return 0;
   }
+  if (tpdo_comm && entry.sub == 3 && pdo_enabled(index)) {
+    return sdo_abort::kValueRange;  // the inhibit time of a valid PDO is fixed (CiA 301)
+  }
   if ((rpdo_comm || tpdo_comm) && entry.sub == 2) {
     return (value <= 240 || value >= 254) ? 0 : sdo_abort::kValueRange;
   }
@@ -670,6 +721,7 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSi
         const int n = entry.index - kTpdoComm;
         tpdo_sync_counter_[n] = 0;
         tpdo_sent_once_[n] = false;
+        tpdo_started_[n] = false;
       }
       break;
   }
@@ -902,6 +954,8 @@ void Drive::substep(std::int64_t t_ns, FrameSink& out) {
     }
     update_feedback();
   }
+
+  if (nmt_ == NmtState::kOperational) event_tpdos(t_ns, out);
 
   // Heartbeat producer, on absolute deadlines from boot.
   const std::int64_t period = od_.get(0x1017, 0) * kMsNs;

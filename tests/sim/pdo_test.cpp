@@ -201,5 +201,59 @@ TEST(Pdo, RefusedValueInRpdoIsDropped) {
   EXPECT_EQ(b.drive.dictionary().get(0x6061, 0), 8);
 }
 
+TEST(Pdo, EventDrivenTpdoOnChangeAndEventTimerWithinInhibitTime) {
+  Bench b;
+  // TPDO1 event-driven (255), event timer 50 ms, inhibit time 5 ms (50 x 100 us).
+  ASSERT_EQ(b.write(0x1800, 1, 0x80000185, 4), 0u);
+  ASSERT_EQ(b.write(0x1800, 2, 255, 1), 0u);
+  ASSERT_EQ(b.write(0x1800, 3, 50, 2), 0u);
+  ASSERT_EQ(b.write(0x1800, 5, 50, 2), 0u);
+  ASSERT_EQ(b.write(0x1800, 1, 0x00000185, 4), 0u);
+  EXPECT_EQ(b.write(0x1800, 3, 10, 2), sdo_abort::kValueRange) << "inhibit of a valid PDO";
+  EXPECT_EQ(b.read(0x1800, 4).abort, sdo_abort::kNoSubindex);
+  b.nmt(0x01, b.id());
+  b.take();
+  // Standing still: the first one at once, then only the event timer, every 50 ms.
+  std::vector<std::int64_t> times;
+  for (int i = 0; i < 2000; ++i) {
+    b.run_ns(100'000);
+    for (std::size_t k = 0; k < with_id(b.take(), 0x185).size(); ++k) times.push_back(b.now);
+  }
+  ASSERT_EQ(times.size(), 4u);  // 0.1, 50.1, 100.1, 150.1 ms
+  EXPECT_NEAR(static_cast<double>(times[2] - times[1]), 50.0 * kMs, 0.2 * kMs);
+  // A change (shutdown -> statusword) is sent on the next check, not at a SYNC.
+  ASSERT_EQ(b.write(0x6040, 0, 0x06, 2), 0u);
+  b.run_ms(1.5);
+  auto t1 = with_id(b.take(), 0x185);
+  ASSERT_EQ(t1.size(), 1u);
+  EXPECT_EQ(can::get_u16(&t1[0].data[0]) & 0x6F, 0x21);
+  // Moving: the position changes all the time, but frames stay 5 ms apart (inhibit).
+  ASSERT_EQ(b.write(0x6060, 0, 8, 1), 0u);
+  ASSERT_EQ(b.write(0x6040, 0, 0x0F, 2), 0u);
+  b.rpdo1(0x0F, 5000);
+  b.sync();
+  b.take();
+  b.run_ms(100);
+  const auto moving = with_id(b.take(), 0x185);
+  EXPECT_GE(moving.size(), 18u);
+  EXPECT_LE(moving.size(), 21u);
+  EXPECT_TRUE(with_id(b.take(), 0x185).empty());
+}
+
+TEST(Pdo, SyncStartValueDelaysTheFirstTpdoUntilThatCounter) {
+  Bench b;
+  ASSERT_EQ(b.write(0x1019, 0, 10, 1), 0u);
+  ASSERT_EQ(b.write(0x1800, 6, 4, 1), 0u);
+  ASSERT_EQ(b.write(0x1800, 2, 2, 1), 0u);  // every second SYNC from counter 4 on
+  b.nmt(0x01, b.id());
+  b.take();
+  std::vector<int> sent_at;
+  for (std::uint8_t c = 1; c <= 10; ++c) {
+    b.receive(make_frame(0x080, {c}));
+    if (!with_id(b.take(), 0x185).empty()) sent_at.push_back(c);
+  }
+  EXPECT_EQ(sent_at, (std::vector<int>{5, 7, 9}));
+}
+
 }  // namespace
 }  // namespace gantry::sim::test

@@ -169,7 +169,11 @@ class Drive {
 
   void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
                   FrameSink& out);
-  void send_tpdos(FrameSink& out);
+  can::Frame build_tpdo(int n) const;
+  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out);
+  void event_tpdos(std::int64_t t_ns, FrameSink& out);
+  bool event_tpdo_enabled() const;
   bool pdo_enabled(std::uint16_t comm_index) const;
 
   // CiA 402.
@@ -217,6 +221,8 @@ class Drive {
   std::array<std::uint8_t, 4> tpdo_sync_counter_{};
   std::array<std::array<std::uint8_t, 8>, 4> tpdo_last_{};
   std::array<bool, 4> tpdo_sent_once_{};
+  std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
+  std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
   UploadTransfer upload_;
   std::vector<DelayedFrame> delayed_;
 };
