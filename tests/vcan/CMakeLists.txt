@@ -16,6 +16,11 @@ set(vcan_manifest_lines
     "socketcan_vcan_test\t$<TARGET_FILE:socketcan_vcan_test> --gtest_color=no"
     "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh"
     "e2e_canopen\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_canopen_test.sh $<TARGET_FILE:gantry_e2e_master> $<TARGET_FILE:gantry-sim> --interface vcan0 --nodes 1,2,3 --record-capacity 100000")
+# Other areas can join this single UML boot instead of booting their own: before tests/vcan is
+# processed (their folder comes first in tests/CMakeLists.txt) they append lines with
+#   set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS "name\tcommand args")
+get_property(vcan_extra_lines GLOBAL PROPERTY GANTRY_VCAN_TESTS)
+list(APPEND vcan_manifest_lines ${vcan_extra_lines})
 list(JOIN vcan_manifest_lines "\n" vcan_manifest)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt CONTENT "${vcan_manifest}\n")
 

@@ -102,10 +102,12 @@ class RawSocket {
 class Vcan : public ::testing::Test {
  protected:
   void TearDown() override {
-    // Tests that plug the interface must not leave it plugged for the next one.
-    sh("tc qdisc del dev " + vcan() + " root");
+    // Tests that plug the interface must not leave it plugged for the next one. Only those pay
+    // for the tc call: starting a process costs up to a second inside UML.
+    if (plugged_) sh("tc qdisc del dev " + vcan() + " root");
   }
   void plug(int limit_bytes) {
+    plugged_ = true;
     ASSERT_EQ(sh("tc qdisc add dev " + vcan() + " root plug limit " + std::to_string(limit_bytes)),
               0)
         << "tc could not add a plug qdisc (sch_plug missing?)";
@@ -113,6 +115,9 @@ class Vcan : public ::testing::Test {
   void unplug() {
     ASSERT_EQ(sh("tc qdisc change dev " + vcan() + " root plug release_indefinite"), 0);
   }
+
+ private:
+  bool plugged_ = false;
 };
 
 TEST_F(Vcan, OpensAndCloses) {
