@@ -58,4 +58,3 @@ TEST(AxisScale, RoundTripWithinHalfACount) {
 
 }  // namespace
 }  // namespace gantry::canopen
-

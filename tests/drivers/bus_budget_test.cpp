@@ -1,7 +1,7 @@
 // Bits per frame and the cyclic load of the bus, against the numbers of CANOPEN.md.
-#include <gtest/gtest.h>
-
 #include "canopen/bus_budget.hpp"
+
+#include <gtest/gtest.h>
 
 namespace gantry::canopen {
 namespace {
