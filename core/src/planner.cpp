@@ -18,6 +18,7 @@
 #include <cmath>
 #include <limits>
 #include <nlopt.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -184,6 +185,8 @@ class Optimiser {
       return false;
     }
     if (Status s = p_.evaluate(x, g); !s) {
+      // A singular system at one trial point is that point's problem, not the job's.
+      if (s.code() == ErrorCode::kSingularSystem) return true;
       error_ = s;
       return false;
     }
@@ -255,55 +258,96 @@ class Optimiser {
     return x;
   }
 
-  // Smallest common shift c of the log-durations making x feasible, found by bracketing and
-  // bisection. Returns false when even very long durations stay infeasible.
+  // Smallest common shift c of the log-durations making x feasible. With non-zero boundary
+  // values feasibility is not monotone in c: too short breaks the limits, and so does too long
+  // (a boundary acceleration or jerk held over a long segment overshoots), so the search scans
+  // both ways from the tight-scale guess, then bisects down to the shortest feasible shift.
+  // Returns false when no scanned shift is feasible; x is then the least violating one.
   bool feasible_shift(std::vector<double>& x) {
     const int n = p_.segments();
     auto shifted = [&](double c) {
       std::vector<double> y = x;
-      for (int k = 0; k < n; ++k) y[k] += c;
+      for (int k = 0; k < n; ++k) y[k] = std::clamp(y[k] + c, p_.lower_bound(k), p_.upper_bound(k));
       return y;
     };
+    double violation = 0.0;
     auto feasible_at = [&](double c, bool& ok) {
       ok = evaluate(shifted(c), nullptr);
-      return ok && p_.tight_scale() - 1.0 <= kFeasibleMargin;
+      violation = p_.tight_scale() - 1.0;
+      return ok && violation <= kFeasibleMargin;
     };
-    bool ok = true;
-    // The tight scale is the exact answer for a rest-to-rest job and a good first guess else.
     if (!evaluate(x, nullptr)) return false;
-    double guess = p_.tight_scale() > 0.0 ? std::log(p_.tight_scale()) : 0.0;
-    double lo = 0.0, hi = 0.0;
-    bool have_lo = false, have_hi = false;
-    if (feasible_at(guess, ok)) {
-      hi = guess;
-      have_hi = true;
-    } else {
-      lo = guess;
-      have_lo = true;
-    }
-    if (!ok) return false;
-    for (double step = 0.01; !(have_lo && have_hi) && step < 40.0; step *= 2.0) {
-      const double c = have_hi ? hi - step : lo + step;
+    // The tight scale is the exact answer for a rest-to-rest job and a fair guess otherwise.
+    const double scale0 = p_.tight_scale();
+    const double guess = scale0 > 0.0 && std::isfinite(scale0) ? std::log(scale0) : 0.0;
+    bool ok = true;
+    double found = 0.0, least = std::numeric_limits<double>::infinity(), least_c = guess;
+    bool have = false;
+    for (int i = 0; i <= 40 && !have; ++i) {
+      // guess, +0.25, -0.25, +0.5, -0.5, ... out to +-5 (a factor e^5 either way)
+      const double c = guess + (i % 2 == 1 ? 1.0 : -1.0) * 0.25 * ((i + 1) / 2);
       if (feasible_at(c, ok)) {
-        hi = c;
-        have_hi = true;
-      } else {
-        lo = c;
-        have_lo = true;
+        found = c;
+        have = true;
+      } else if (violation < least) {
+        least = violation;
+        least_c = c;
       }
       if (!ok) return false;
     }
-    if (!have_hi) return false;
-    if (have_lo) {
-      while (hi - lo > 1e-9) {
-        const double mid = 0.5 * (lo + hi);
-        if (feasible_at(mid, ok)) {
-          hi = mid;
+    if (!have) {
+      // The feasible window can be narrower than the scan's step (boundary values close to
+      // what the limits allow): minimise the violation along c by golden section around the
+      // least violating scanned shift.
+      const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
+      double a = least_c - 0.25, b = least_c + 0.25;
+      double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
+      double f1 = 0.0, f2 = 0.0;
+      if (feasible_at(c1, ok)) have = true, found = c1;
+      f1 = violation;
+      if (!have && ok && feasible_at(c2, ok)) have = true, found = c2;
+      f2 = violation;
+      for (int it = 0; it < 30 && !have && ok; ++it) {
+        if (f1 < f2) {
+          b = c2;
+          c2 = c1;
+          f2 = f1;
+          c1 = b - gr * (b - a);
+          if (feasible_at(c1, ok)) have = true, found = c1;
+          f1 = violation;
+          if (f1 < least) least = f1, least_c = c1;
         } else {
-          lo = mid;
+          a = c1;
+          c1 = c2;
+          f1 = f2;
+          c2 = a + gr * (b - a);
+          if (feasible_at(c2, ok)) have = true, found = c2;
+          f2 = violation;
+          if (f2 < least) least = f2, least_c = c2;
         }
-        if (!ok) break;
       }
+      if (!ok) return false;
+    }
+    if (!have) {
+      x = shifted(least_c);
+      return false;
+    }
+    // Walk down while still feasible, then bisect the last step.
+    double hi = found, lo = found - 0.25;
+    while (feasible_at(lo, ok)) {
+      hi = lo;
+      lo -= 0.25;
+      if (hi < guess - 8.0) break;
+    }
+    if (!ok) return false;
+    while (hi - lo > 1e-9) {
+      const double mid = 0.5 * (lo + hi);
+      if (feasible_at(mid, ok)) {
+        hi = mid;
+      } else {
+        lo = mid;
+      }
+      if (!ok) break;
     }
     x = shifted(hi);
     return true;
@@ -311,7 +355,7 @@ class Optimiser {
 
   // Phase 2: SLSQP from x. The objective is analytic; the constraints cost one evaluation plus
   // one per variable for the forward-difference Jacobian.
-  std::vector<double> refine(std::vector<double> x) {
+  std::vector<double> refine(std::vector<double> x, int max_evaluations) {
     const int nv = p_.variables();
     nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(nv));
     std::vector<double> lb(nv), ub(nv);
@@ -330,11 +374,11 @@ class Optimiser {
     // 1e-5 relative and cost up to three times the evaluations.
     opt.set_ftol_rel(1e-7);
     opt.set_xtol_rel(1e-6);
-    opt.set_maxeval(std::max(1, (budget_ - p_.evaluations()) / (nv + 1) + 1));
+    opt.set_maxeval(std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / (nv + 1)));
     opt_handle_ = &opt;
     double f = 0.0;
     try {
-      opt.optimize(x, f);
+      if (opt.optimize(x, f) == nlopt::MAXEVAL_REACHED) exhausted_ = true;
     } catch (const std::exception&) {
       // Roundoff-limited or stopped by the budget: x holds the last point; the best point seen
       // is kept in best_ either way.
@@ -343,7 +387,67 @@ class Optimiser {
     return x;
   }
 
+  // Phase 0 for jobs with boundary values: minimises the largest constraint value t over x
+  // (SLSQP on min t subject to g_i(x) <= t), stopping as soon as x is feasible with a margin.
+  // Finds feasible points where no common scale of the initial shape is feasible.
+  std::vector<double> restore_feasibility(std::vector<double> x, int max_evaluations) {
+    const int nv = p_.variables();
+    if (!evaluate(x, nullptr)) return x;
+    std::vector<double> z = x;
+    z.push_back(std::min(p_.tight_scale() - 1.0, 1e3));
+    nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(nv + 1));
+    std::vector<double> lb(nv + 1), ub(nv + 1);
+    for (int i = 0; i < nv; ++i) {
+      lb[i] = p_.lower_bound(i);
+      ub[i] = p_.upper_bound(i);
+      z[i] = std::clamp(z[i], lb[i], ub[i]);
+    }
+    lb[nv] = -1.0;
+    ub[nv] = 2e3;
+    opt.set_lower_bounds(lb);
+    opt.set_upper_bounds(ub);
+    opt.set_min_objective(&Optimiser::last_variable_cb, nullptr);
+    opt.add_inequality_mconstraint(&Optimiser::minmax_cb, this,
+                                   std::vector<double>(p_.constraints(), 1e-12));
+    opt.set_stopval(-1e-3);
+    opt.set_ftol_rel(1e-8);
+    opt.set_maxeval(std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / (nv + 1)));
+    opt_handle_ = &opt;
+    double f = 0.0;
+    try {
+      opt.optimize(z, f);
+    } catch (const std::exception&) {
+      // Stopped by the budget or by roundoff: z is the last point, good enough to go on from.
+    }
+    opt_handle_ = nullptr;
+    z.pop_back();
+    return z;
+  }
+
  private:
+  static double last_variable_cb(unsigned n, const double* x, double* grad, void*) {
+    if (grad != nullptr) {
+      std::fill(grad, grad + n, 0.0);
+      grad[n - 1] = 1.0;
+    }
+    return x[n - 1];
+  }
+
+  // g_i(x) - t for the min-max phase: the constraints of constraint_cb with one more column.
+  static void minmax_cb(unsigned m, double* result, unsigned n, const double* z, double* grad,
+                        void* data) {
+    const unsigned nx = n - 1;
+    std::vector<double> gx(grad != nullptr ? static_cast<std::size_t>(m) * nx : 0);
+    constraint_cb(m, result, nx, z, grad != nullptr ? gx.data() : nullptr, data);
+    const double t = z[nx];
+    for (unsigned i = 0; i < m; ++i) result[i] -= t;
+    if (grad == nullptr) return;
+    for (unsigned i = 0; i < m; ++i) {
+      for (unsigned j = 0; j < nx; ++j) grad[i * n + j] = gx[i * nx + j];
+      grad[i * n + nx] = -1.0;
+    }
+  }
+
   static double objective_cb(unsigned n, const double* x, double* grad, void* data) {
     auto* self = static_cast<Optimiser*>(data);
     const TimingProblem& p = self->p_;
@@ -404,6 +508,15 @@ class Optimiser {
   nlopt::opt* opt_handle_ = nullptr;
 };
 
+bool is_rest(const BoundaryState& s) {
+  for (const auto* v : {&s.velocity, &s.acceleration, &s.jerk}) {
+    for (double x : *v) {
+      if (x != 0.0) return false;
+    }
+  }
+  return true;
+}
+
 // One interpolation job (one cycle) planned to optimality within `budget` evaluations.
 struct JobPlan {
   Trajectory trajectory;
@@ -417,41 +530,105 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
                          const std::vector<int>& virtual_rows, const BoundaryState& start,
                          const BoundaryState& end, const Limits& limits, const PlanOptions& options,
                          int budget) {
+  // Boundary values break the time scaling; the rest-to-rest plan of the same via points
+  // (cheap, always feasible) is then the starting shape: its durations already suit the
+  // geometry, and only the segments near the ends have to adapt to the boundary values.
+  std::vector<double> T0 = initial_durations(via, limits);
+  Eigen::MatrixXd via0 = via;
+  int rest_evaluations = 0;
+  const bool rest = is_rest(start) && is_rest(end);
+  if (!rest && budget >= 8) {
+    auto r = plan_job(method, via, virtual_rows, BoundaryState{}, BoundaryState{}, limits, options,
+                      budget / 4);
+    if (r) {
+      T0 = r.value().durations;
+      via0 = r.value().via_points;
+      rest_evaluations = r.value().evaluations;
+    }
+  }
+  budget -= rest_evaluations;
   TimingProblem problem;
-  const std::vector<double> T0 = initial_durations(via, limits);
-  if (Status s = problem.setup(method, via, virtual_rows, start, end, limits, T0); !s) return s;
+  if (Status s = problem.setup(method, via0, virtual_rows, start, end, limits, T0); !s) return s;
   Optimiser opt(problem, options, budget);
 
   std::vector<double> x = problem.initial_variables();
   const int n = problem.segments();
+  const bool can_refine =
+      options.max_refined_variables > 0 && problem.variables() <= options.max_refined_variables;
   if (!problem.scalable()) {
-    // Not a pure time scaling: start from a feasible point found along the common scale.
-    if (!opt.feasible_shift(x)) {
-      if (!opt.error().is_ok()) return opt.error();
+    // Not a pure time scaling: look for a feasible point along the common scale first, and
+    // if there is none, let SLSQP start from the least violating one: it restores
+    // feasibility by moving the durations individually (and the virtual via points).
+    // A boundary velocity or acceleration mostly needs a shorter segment at its end (to get
+    // rid of it quickly) than the rest-to-rest shape has: candidate shapes with the end
+    // segments 1, 2, 4, ... 32 times shorter. First a cheap scan of the common scale of each;
+    // only if none is feasible, the min-max phase from each candidate's least violating scale.
+    std::vector<std::vector<double>> candidates;
+    for (double shrink = 1.0; shrink > 0.02; shrink *= 0.5) {
+      std::vector<double> y = x;
+      if (!is_rest(start)) y[0] += std::log(shrink);
+      if (!is_rest(end)) y[n - 1] += std::log(shrink);
+      candidates.push_back(y);
+    }
+    bool feasible = false;
+    for (std::vector<double>& y : candidates) {
+      if (feasible || !opt.error().is_ok() || opt.exhausted()) break;
+      feasible = opt.feasible_shift(y);
+    }
+    for (std::size_t i = 0; i < candidates.size() && can_refine && !feasible; ++i) {
+      if (!opt.error().is_ok() || opt.exhausted()) break;
+      std::vector<double> y =
+          opt.restore_feasibility(candidates[i], (budget - problem.evaluations()) / 4);
+      if (opt.error().is_ok()) feasible = opt.feasible_shift(y);
+    }
+    x = candidates.front();
+    if (!opt.error().is_ok()) return opt.error();
+    if (!opt.best().found()) {
       if (opt.exhausted()) {
         return Error{ErrorCode::kBudgetExhausted, "the evaluation budget (" +
                                                       std::to_string(options.max_evaluations) +
                                                       ") ran out before any plan met the limits"};
       }
-      // Report what stays violated at the longest durations tried.
-      std::vector<double> y = x;
-      for (int k = 0; k < n; ++k) y[k] = problem.upper_bound(k) - 1.0;
-      (void)problem.evaluate(y, nullptr);
+      // Report what stays violated at the least violating point tried.
+      (void)problem.evaluate(x, nullptr);
       const Status why = check_limits(problem.trajectory(), limits, 0.0);
       return Error{ErrorCode::kInfeasible,
-                   "no timing meets the limits with the given boundary states: " +
-                       (why.is_ok() ? std::string("no feasible scale of the durations found")
-                                    : why.message())};
+                   "no timing found that meets the limits with the given boundary states; the "
+                   "closest plan tried: " +
+                       (why.is_ok() ? std::string("(none)") : why.message())};
     }
+    x = opt.best().x;
   }
   if (problem.scalable()) x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
-  if (opt.error().is_ok() && options.max_refined_variables > 0 &&
-      problem.variables() <= options.max_refined_variables && opt.best().found() &&
-      !opt.exhausted()) {
-    std::vector<double> y = opt.refine(opt.best().x);
-    if (!problem.scalable() && opt.error().is_ok()) {
-      // SLSQP may stop a hair outside; the common scale pulls its last point back in.
-      if (opt.feasible_shift(y)) opt.record(y);
+  if (opt.error().is_ok() && can_refine && opt.best().found()) {
+    // Free virtual via points make the problem multi-modal, and a start that is symmetric (a
+    // point-to-point move split evenly) keeps SLSQP on the symmetric, often worse, branch:
+    // such jobs get three more starts from deterministic perturbations of the first result.
+    const int starts = virtual_rows.empty() ? 1 : 4;
+    const std::vector<double> first = opt.best().x;
+    std::mt19937 rng(20120705);
+    std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+    for (int s = 0; s < starts && opt.error().is_ok() && !opt.exhausted(); ++s) {
+      std::vector<double> y = first;
+      if (s > 0) {
+        for (int i = 0; i < problem.variables(); ++i) {
+          y[i] += (i < n ? 0.4 : 0.1) * jitter(rng);
+        }
+        if (problem.scalable()) {
+          if (!opt.evaluate(y, nullptr)) break;
+          const double lambda = problem.tight_scale();
+          if (!(lambda > 0.0) || !std::isfinite(lambda)) continue;
+          for (int k = 0; k < n; ++k) y[k] += std::log(lambda);
+        } else if (!opt.feasible_shift(y)) {
+          continue;
+        }
+      }
+      const int remaining = budget - problem.evaluations();
+      y = opt.refine(y, remaining / (starts - s));
+      if (!problem.scalable() && opt.error().is_ok()) {
+        // SLSQP may stop a hair outside; the common scale pulls its last point back in.
+        (void)opt.feasible_shift(y);
+      }
     }
   }
   if (!opt.error().is_ok()) return opt.error();
@@ -479,7 +656,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   out.trajectory = problem.trajectory();
   out.via_points = problem.via_points();
   out.durations = problem.durations();
-  out.evaluations = problem.evaluations();
+  out.evaluations = problem.evaluations() + rest_evaluations;
   out.exhausted = opt.exhausted();
   return out;
 }

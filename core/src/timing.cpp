@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gantry/polynomial.hpp"
 
@@ -101,7 +102,14 @@ double TimingProblem::total_time(std::span<const double> x) const {
 Status TimingProblem::evaluate(std::span<const double> x, double* g) {
   ++evaluations_;
   decode(x, dur_work_, via_work_);
-  if (Status s = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_); !s) return s;
+  if (Status s = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_); !s) {
+    // An optimiser may wander into durations for which the system is singular: mark the point
+    // as infeasible as can be, so that callers that go on treat it as a bad step.
+    tight_scale_ = std::numeric_limits<double>::infinity();
+    std::fill(segment_ratio_.begin(), segment_ratio_.end(), tight_scale_);
+    if (g != nullptr) std::fill(g, g + constraints(), 1e3);
+    return s;
+  }
   double worst = -1e300;
   int gi = 0;
   for (int k = 0; k < segments_; ++k) {

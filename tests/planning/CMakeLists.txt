@@ -1,2 +1,6 @@
 gantry_test(planning_test planner_test.cpp)
 target_link_libraries(planning_test PRIVATE gantry_core)
+# The task files of docs/tasks and their reader (shared with the benchmarks).
+target_include_directories(planning_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench
+                                                 ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(planning_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
