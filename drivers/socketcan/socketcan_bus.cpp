@@ -282,7 +282,7 @@ SendResult SocketCanBus::send(const Frame& frame) {
       ++counters_.sent;
       return SendResult::kSent;
     }
-    if (err == EAGAIN || err == EWOULDBLOCK) {
+    if (err == EAGAIN || err == EWOULDBLOCK || err == EINTR) {
       ++stats_.eagain;
     } else if (err == ENOBUFS) {
       ++counters_.enobufs;
@@ -309,7 +309,7 @@ void SocketCanBus::flush() {
     if (err == 0) {
       tx_.pop_front();
       ++counters_.sent;
-    } else if (err == EAGAIN || err == EWOULDBLOCK) {
+    } else if (err == EAGAIN || err == EWOULDBLOCK || err == EINTR) {
       ++stats_.eagain;
       return;
     } else if (err == ENOBUFS) {
