@@ -241,6 +241,26 @@ TEST_F(MasterFixture, RebootIsDetectedAndBootRunsAgain) {
   EXPECT_FALSE(rig.master.status(0).lost);
 }
 
+TEST_F(MasterFixture, RestartWithResetCommunicationIsNotAReboot) {
+  rig.cycles(5, held_);
+  rig.drain_events();
+  rig.sent.clear();
+  rig.master.restart_drive(2, rig.now, rig.to_drives(), true);
+  rig.deliver();  // the fake answers reset communication with a boot-up
+  ASSERT_FALSE(rig.sent.empty());
+  EXPECT_EQ(rig.sent[0].id, 0x000u);
+  EXPECT_EQ(rig.sent[0].data[0], 0x82);
+  EXPECT_EQ(rig.sent[0].data[1], 3);
+  for (int i = 0; i < 2000 && !rig.master.booted(); ++i) {
+    rig.now += kMs;
+    rig.poll();
+  }
+  EXPECT_TRUE(rig.master.booted());
+  auto events = rig.drain_events();
+  EXPECT_FALSE(has_event(events, EventKind::kNodeRebooted, 3));
+  EXPECT_TRUE(has_event(events, EventKind::kBootDone, 3));
+}
+
 TEST_F(MasterFixture, LateCycleSkipsPeriodsAndSaysSo) {
   rig.cycle(held_);
   rig.drain_events();

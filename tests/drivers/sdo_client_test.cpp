@@ -104,6 +104,17 @@ TEST_F(SdoFixture, SegmentedUploadOfAString) {
   EXPECT_EQ(results[0].as_string(), "Servo X100");
 }
 
+TEST_F(SdoFixture, SegmentedUploadWithoutAnnouncedSize) {
+  sdo.upload(5, 0x1008, 0, collect());
+  sdo.poll(now, out);
+  answer(bytes(0x585, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}));  // segmented, size not indicated
+  ASSERT_EQ(out.size(), 2u);
+  answer(bytes(0x585, {static_cast<std::uint8_t>((4 << 1) | 1), 'a', 'b', 'c', 0, 0, 0, 0}));
+  ASSERT_EQ(results.size(), 1u);
+  ASSERT_TRUE(results[0].ok()) << results[0].message;
+  EXPECT_EQ(results[0].as_string(), "abc");
+}
+
 TEST_F(SdoFixture, SegmentWithWrongToggleAbortsTheTransfer) {
   sdo.upload(5, 0x1008, 0, collect());
   sdo.poll(now, out);
