@@ -165,6 +165,7 @@ void Drive::start(std::int64_t now_ns, FrameSink& out) {
 void Drive::boot(std::int64_t now_ns, FrameSink& out) {
   nmt_ = NmtState::kInitialising;
   upload_ = UploadTransfer{};
+  download_ = DownloadTransfer{};
   rpdo_ = {};
   tpdo_sync_counter_ = {};
   tpdo_sent_once_ = {};
@@ -299,6 +300,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
     case 0x02:
       nmt_ = NmtState::kStopped;
       upload_.active = false;
+      download_.active = false;
       break;
     case 0x80:
       nmt_ = NmtState::kPreOperational;
@@ -535,30 +537,66 @@ void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
   const std::uint8_t sub = req.data[3];
   if (faults_.sdo_abort_code != 0 && ccs != 4) {
     upload_.active = false;
+    download_.active = false;
     sdo_reply(sdo_abort_frame(index, sub, faults_.sdo_abort_code), now_ns, out);
     return;
   }
   switch (ccs) {
+    case 0:
+      upload_.active = false;
+      if (download_.active) {
+        sdo_reply(sdo_download_segment(req, now_ns, out), now_ns, out);
+      } else {
+        sdo_reply(sdo_abort_frame(0, 0, sdo_abort::kCommandUnknown), now_ns, out);
+      }
+      break;
     case 1:
       upload_.active = false;
+      download_.active = false;
       sdo_reply(sdo_download(req, now_ns, out), now_ns, out);
       break;
     case 2:
       upload_.active = false;
+      download_.active = false;
       sdo_reply(sdo_upload(req), now_ns, out);
       break;
     case 3:
+      download_.active = false;
       sdo_reply(sdo_upload_segment(req), now_ns, out);
       break;
     case 4:
       upload_.active = false;  // the client aborted: no answer
+      download_.active = false;
       break;
     default:
-      // Segmented download without an initiate, block transfers, reserved specifiers.
+      // Block transfers and reserved specifiers.
       upload_.active = false;
+      download_.active = false;
       sdo_reply(sdo_abort_frame(index, sub, sdo_abort::kCommandUnknown), now_ns, out);
       break;
   }
+}
+
+can::Frame Drive::sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const {
+  can::Frame f;
+  f.id = 0x580u + config_.node_id;
+  f.len = 8;
+  f.data[0] = command;
+  can::put_u16(&f.data[1], index);
+  f.data[3] = sub;
+  return f;
+}
+
+// Checks and stores a value written by SDO (expedited, or the end of a segmented download).
+can::Frame Drive::sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size,
+                             std::uint32_t raw, std::int64_t now_ns, FrameSink& out) {
+  Entry* e = od_.find(index, sub);
+  const std::int64_t value = e ? ObjectDictionary::decode(e->type, raw) : 0;
+  std::uint32_t code = od_.check_write(index, sub, size, value);
+  if (code == 0) code = validate_write(*e, value);
+  if (code != 0) return sdo_abort_frame(index, sub, code);
+  store(*e, value, now_ns, out);
+  return sdo_response(0x60, index, sub);
 }
 
 can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
@@ -567,29 +605,50 @@ can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, Frame
   const std::uint8_t sub = req.data[3];
   const bool expedited = cmd & 0x02;
   const bool size_indicated = cmd & 0x01;
-  std::size_t size = 0;
-  if (expedited && size_indicated) {
-    size = 4 - ((cmd >> 2) & 0x03);
-  } else if (!expedited && size_indicated) {
-    size = can::get_u32(&req.data[4]);
+  if (expedited) {
+    const std::size_t size = size_indicated ? 4 - ((cmd >> 2) & 0x03) : 0;
+    return sdo_commit(index, sub, size, can::get_u32(&req.data[4]), now_ns, out);
   }
-  Entry* e = od_.find(index, sub);
-  const std::int64_t value = e ? ObjectDictionary::decode(e->type, can::get_u32(&req.data[4])) : 0;
-  std::uint32_t code = od_.check_write(index, sub, size, expedited ? value : e ? e->min : 0);
-  if (code == 0 && !expedited) {
-    // Every writable object here fits in 4 bytes; a segmented download is not offered.
-    code = sdo_abort::kUnsupportedAccess;
-  }
-  if (code == 0) code = validate_write(*e, value);
+  // Segmented download: what can be judged before the data comes is judged now.
+  const std::size_t size = size_indicated ? can::get_u32(&req.data[4]) : 0;
+  const Entry* e = od_.find(index, sub);
+  std::uint32_t code = od_.check_write(index, sub, size, e ? e->min : 0);
   if (code != 0) return sdo_abort_frame(index, sub, code);
-  store(*e, value, now_ns, out);
-  can::Frame f;
-  f.id = 0x580u + config_.node_id;
-  f.len = 8;
-  f.data[0] = 0x60;
-  can::put_u16(&f.data[1], index);
-  f.data[3] = sub;
-  return f;
+  download_ = DownloadTransfer{true, index, sub, size, {}, 0, false};
+  return sdo_response(0x60, index, sub);
+}
+
+can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+  const std::uint8_t cmd = req.data[0];
+  const bool toggle = cmd & 0x10;
+  if (toggle != download_.toggle) {
+    download_.active = false;
+    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kToggleBit);
+  }
+  const std::size_t n = 7 - ((cmd >> 1) & 0x07);
+  if (download_.received + n > download_.data.size()) {
+    // Longer than any object of this dictionary that can be written.
+    download_.active = false;
+    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kLengthMismatch);
+  }
+  std::copy_n(req.data.begin() + 1, n, download_.data.begin() + download_.received);
+  download_.received += n;
+  download_.toggle = !toggle;
+  const can::Frame ack = sdo_response(static_cast<std::uint8_t>(0x20 | (toggle ? 0x10 : 0)), 0, 0);
+  if ((cmd & 0x01) == 0) return ack;
+  download_.active = false;
+  const Entry* e = od_.find(download_.index, download_.sub);
+  const std::size_t expected = e ? e->size() : 0;
+  if ((download_.size != 0 && download_.size != download_.received) ||
+      download_.received != expected) {
+    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kLengthMismatch);
+  }
+  std::uint32_t raw = 0;
+  for (std::size_t i = 0; i < download_.received && i < 4; ++i) {
+    raw |= static_cast<std::uint32_t>(download_.data[i]) << (8 * i);
+  }
+  const can::Frame r = sdo_commit(download_.index, download_.sub, 0, raw, now_ns, out);
+  return r.data[0] == 0x80 ? r : ack;
 }
 
 can::Frame Drive::sdo_upload(const can::Frame& req) {

@@ -82,6 +82,48 @@ TEST(SdoServer, SegmentedUploadLastSegmentCarriesTheRemainder) {
   EXPECT_EQ(last.data[2], 's');
 }
 
+TEST(SdoServer, SegmentedDownload) {
+  Bench b;
+  // 0x607A = -2 (4 bytes) in one segment of 4 bytes (n = 3 bytes without data), last.
+  ASSERT_EQ(b.sdo({0x21, 0x7A, 0x60, 0x00, 4, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(b.drive.target_position(), 0) << "nothing is written before the data";
+  EXPECT_EQ(b.sdo({0x00 | (3 << 1) | 1, 0xFE, 0xFF, 0xFF, 0xFF, 0, 0, 0}).data[0], 0x20);
+  EXPECT_EQ(b.drive.target_position(), -2);
+  // Two segments, size not indicated, toggle alternating: 0x6065 = 0x00012345.
+  ASSERT_EQ(b.sdo({0x20, 0x65, 0x60, 0x00, 0, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(b.sdo({0x00 | (5 << 1), 0x45, 0x23, 0, 0, 0, 0, 0}).data[0], 0x20);
+  EXPECT_EQ(b.sdo({0x10 | (5 << 1) | 1, 0x01, 0x00, 0, 0, 0, 0, 0}).data[0], 0x30);
+  EXPECT_EQ(b.drive.dictionary().get(0x6065, 0), 0x00012345);
+}
+
+TEST(SdoServer, SegmentedDownloadAborts) {
+  Bench b;
+  // Size indicated that does not fit the object: refused at the initiate.
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x21, 0x7A, 0x60, 0, 7, 0, 0, 0})),
+            sdo_abort::kLengthMismatch);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x21, 0x41, 0x60, 0, 2, 0, 0, 0})), sdo_abort::kReadOnly);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x21, 0x08, 0x10, 0, 30, 0, 0, 0})), sdo_abort::kReadOnly);
+  // Too little data for the object.
+  ASSERT_EQ(b.sdo({0x20, 0x7A, 0x60, 0, 0, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x00 | (5 << 1) | 1, 1, 2, 0, 0, 0, 0, 0})),
+            sdo_abort::kLengthMismatch);
+  // Wrong toggle.
+  ASSERT_EQ(b.sdo({0x20, 0x7A, 0x60, 0, 0, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x10 | (3 << 1) | 1, 1, 2, 3, 4, 0, 0, 0})),
+            sdo_abort::kToggleBit);
+  // Value range checked at the end: 0x6007 = 9.
+  ASSERT_EQ(b.sdo({0x21, 0x07, 0x60, 0, 2, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x00 | (5 << 1) | 1, 9, 0, 0, 0, 0, 0, 0})),
+            sdo_abort::kValueRange);
+  EXPECT_EQ(b.drive.dictionary().get(0x6007, 0), 1);
+  // More data than any writable object holds.
+  ASSERT_EQ(b.sdo({0x20, 0x7A, 0x60, 0, 0, 0, 0, 0}).data[0], 0x60);
+  EXPECT_EQ(b.sdo({0x00, 1, 2, 3, 4, 5, 6, 7}).data[0], 0x20);
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x10, 1, 2, 3, 4, 5, 6, 7})), sdo_abort::kLengthMismatch);
+  // A segment with no transfer running.
+  EXPECT_EQ(Bench::abort_code(b.sdo({0x00, 1, 2, 3, 4, 5, 6, 7})), sdo_abort::kCommandUnknown);
+}
+
 TEST(SdoServer, ToggleBitErrorAbortsTheUpload) {
   Bench b;
   ASSERT_EQ(b.sdo({0x40, 0x08, 0x10, 0, 0, 0, 0, 0}).data[0], 0x41);
@@ -131,9 +173,6 @@ TEST(SdoServer, AbortCodes) {
               sdo_abort::kCommandUnknown)
         << "command " << int{cmd};
   }
-  // A segmented download initiate is not offered for 4-byte objects.
-  EXPECT_EQ(Bench::abort_code(b.sdo({0x21, 0x7A, 0x60, 0, 4, 0, 0, 0})),
-            sdo_abort::kUnsupportedAccess);
   // The abort names the object.
   const can::Frame r = b.sdo({0x40, 0x34, 0x12, 0x07, 0, 0, 0, 0});
   EXPECT_EQ(r, make_frame(0x580u + b.id(), {0x80, 0x34, 0x12, 0x07, 0x00, 0x00, 0x02, 0x06}));

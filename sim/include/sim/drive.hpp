@@ -138,6 +138,15 @@ class Drive {
     std::size_t offset = 0;
     bool toggle = false;
   };
+  struct DownloadTransfer {
+    bool active = false;
+    std::uint16_t index = 0;
+    std::uint8_t sub = 0;
+    std::size_t size = 0;  // indicated by the client, 0 if not
+    std::array<std::uint8_t, 8> data{};
+    std::size_t received = 0;
+    bool toggle = false;
+  };
   struct RpdoBuffer {
     bool pending = false;
     std::array<std::uint8_t, 8> data{};
@@ -156,6 +165,10 @@ class Drive {
 
   // SDO server pieces; each returns the reply.
   can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
+  can::Frame sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
+  can::Frame sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size, std::uint32_t raw,
+                        std::int64_t now_ns, FrameSink& out);
+  can::Frame sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const;
   can::Frame sdo_upload(const can::Frame& req);
   can::Frame sdo_upload_segment(const can::Frame& req);
   can::Frame sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const;
@@ -224,6 +237,7 @@ class Drive {
   std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
   std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
   UploadTransfer upload_;
+  DownloadTransfer download_;
   std::vector<DelayedFrame> delayed_;
 };
 
