@@ -18,8 +18,9 @@ bool all_zero(const std::vector<double>& v) {
 // the infinite slope of the root at zero never reaches the optimiser's linearisation.
 constexpr double kLinearBelow = 0.05;
 
-double smooth_root(double x, int r) {
-  if (r == 1 || x >= kLinearBelow) return signed_root(x, r);
+// Continues the r-th root linearly below kLinearBelow; `root` is signed_root(x, r).
+double smooth_root(double x, double root, int r) {
+  if (r == 1 || x >= kLinearBelow) return root;
   const double h0 = signed_root(kLinearBelow, r);
   const double slope = h0 / (r * kLinearBelow);
   return h0 + slope * (x - kLinearBelow);
@@ -135,10 +136,11 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g) {
         }
         const double up = hi / lim_max[r - 1];
         const double down = lo / lim_min[r - 1];
-        seg_worst = std::max({seg_worst, signed_root(up, r), signed_root(down, r)});
+        const double up_root = signed_root(up, r), down_root = signed_root(down, r);
+        seg_worst = std::max({seg_worst, up_root, down_root});
         if (g != nullptr) {
-          g[gi++] = smooth_root(up, r) - 1.0;
-          g[gi++] = smooth_root(down, r) - 1.0;
+          g[gi++] = smooth_root(up, up_root, r) - 1.0;
+          g[gi++] = smooth_root(down, down_root, r) - 1.0;
         }
       }
     }
