@@ -13,3 +13,8 @@ target_link_libraries(daemon_protocol_test PRIVATE gantryd_pure)
 
 gantry_test(daemon_axis_group_test axis_group_test.cpp)
 target_link_libraries(daemon_axis_group_test PRIVATE gantryd_pure)
+
+gantry_test(daemon_config_test config_test.cpp)
+target_link_libraries(daemon_config_test PRIVATE gantryd_pure)
+target_compile_definitions(daemon_config_test PRIVATE
+  GANTRY_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/gantryd.toml")

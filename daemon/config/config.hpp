@@ -1,0 +1,71 @@
+#pragma once
+// gantryd's configuration: one human-edited TOML file (docs/configuration.md). Parsing names the
+// file, the line and the key of every error; unknown keys are errors, so a typo never passes.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "canopen/axis_scale.hpp"
+#include "gantry/planner.hpp"
+#include "gantry/result.hpp"
+#include "protocol/machine_envelope.hpp"
+
+namespace gantry::daemon::config {
+
+inline constexpr const char* kInProcessBus = "inprocess";
+
+struct AxisConfig {
+  std::string name;  // "x", "y", "z"
+  std::uint8_t node_id = 0;
+  canopen::AxisScale scale;
+  double min_mm = 0.0;  // workspace soft limits
+  double max_mm = 0.0;
+  AxisLimits limits;  // machine limits: the ceiling for every job
+};
+
+struct Config {
+  std::string source;  // the file it came from
+
+  // [can]
+  std::string interface = "can0";  // or "inprocess": the simulated bus inside the process
+  std::uint32_t bitrate = 1'000'000;
+  // [cycle]
+  std::uint32_t cycle_period_us = 1000;
+  int rt_priority = 80;
+  int rt_cpu = -1;  // -1: no affinity
+  std::uint32_t ring_slots = 4096;
+  // [protocol]
+  std::uint32_t protocol_base_id = 0x680;
+  std::uint32_t status_period_ms = 250;
+  bool bus_jobs = true;
+  int max_job_points = 1000;
+  int job_queue = 4;
+  // [canopen]
+  std::uint8_t master_node_id = 0x7F;
+  // [heartbeat]
+  std::uint16_t master_heartbeat_ms = 100;          // the master's producer period
+  std::uint16_t drive_consumer_heartbeat_ms = 300;  // drives' timeout on the master (0x1016)
+  std::uint16_t drive_producer_heartbeat_ms = 100;  // drives' own period (0x1017)
+  // [supervision]
+  double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
+  int tpdo_silence_cycles = 3;
+  // [axes.x], [axes.y], [axes.z]
+  std::vector<AxisConfig> axes;
+
+  bool inprocess() const { return interface == kInProcessBus; }
+  // The workspace and machine limits, for the job check.
+  protocol::MachineEnvelope machine() const;
+  // 0x6065 following error window of one axis in drive counts (rounded up).
+  std::uint32_t following_error_counts(int axis) const;
+};
+
+struct Loaded {
+  Config config;
+  std::vector<std::string> warnings;  // e.g. a bus load above the warning threshold
+};
+
+Result<Loaded> parse_config(std::string_view text, const std::string& source);
+
+}  // namespace gantry::daemon::config

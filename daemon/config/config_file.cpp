@@ -1,0 +1,329 @@
+// The TOML reader of the configuration: every value is range-checked where it is read, so the
+// message can name the line and the key.
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "canopen/node_boot.hpp"
+#include "config/bus_load.hpp"
+#include "config/config.hpp"
+#include "protocol/ids.hpp"
+
+namespace gantry::daemon::config {
+
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  Error error_at(const toml::node* node, const std::string& key, const std::string& what) const {
+    std::string where = source_;
+    if (node && node->source().begin.line) {
+      where += ":" + std::to_string(node->source().begin.line);
+    }
+    return Error{gantry::ErrorCode::kBadInput, where + ": " + key + ": " + what};
+  }
+
+  Status check_keys(const toml::table& t, const std::string& prefix,
+                    const std::set<std::string>& allowed) const {
+    for (const auto& [k, v] : t) {
+      const std::string key(k.str());
+      if (!allowed.count(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        return error_at(&v, prefix + key, "unknown key (expected one of: " + list + ")");
+      }
+    }
+    return {};
+  }
+
+  Result<const toml::table*> section(const toml::table& root, const std::string& name,
+                                     const std::set<std::string>& allowed) const {
+    const toml::node* n = root.get(name);
+    if (!n) return static_cast<const toml::table*>(nullptr);  // every key has a default
+    const toml::table* t = n->as_table();
+    if (!t) return error_at(n, name, "must be a table ([" + name + "])");
+    if (Status s = check_keys(*t, name + ".", allowed); !s) return s.error();
+    return t;
+  }
+
+  template <class Int>
+  Status integer(const toml::table* t, const std::string& prefix, const char* key, Int& out,
+                 std::int64_t lo, std::int64_t hi) const {
+    if (!t) return {};
+    const toml::node* n = t->get(key);
+    if (!n) return {};
+    const std::string k = prefix + key;
+    if (!n->is_integer()) return error_at(n, k, "must be a whole number");
+    const std::int64_t v = *n->value<std::int64_t>();
+    if (v < lo || v > hi) {
+      return error_at(n, k,
+                      "must be from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                          ", got " + std::to_string(v));
+    }
+    out = static_cast<Int>(v);
+    return {};
+  }
+
+  Status number(const toml::table* t, const std::string& prefix, const char* key, double& out,
+                bool positive) const {
+    if (!t) return {};
+    const toml::node* n = t->get(key);
+    if (!n) return {};
+    const std::string k = prefix + key;
+    auto v = n->value<double>();
+    if (!(n->is_number()) || !v || !std::isfinite(*v)) return error_at(n, k, "must be a number");
+    if (positive && !(*v > 0.0)) return error_at(n, k, "must be positive");
+    out = *v;
+    return {};
+  }
+
+  Status boolean(const toml::table* t, const std::string& prefix, const char* key,
+                 bool& out) const {
+    if (!t) return {};
+    const toml::node* n = t->get(key);
+    if (!n) return {};
+    if (!n->is_boolean()) return error_at(n, prefix + key, "must be true or false");
+    out = *n->value<bool>();
+    return {};
+  }
+
+  Status string(const toml::table* t, const std::string& prefix, const char* key,
+                std::string& out) const {
+    if (!t) return {};
+    const toml::node* n = t->get(key);
+    if (!n) return {};
+    if (!n->is_string()) return error_at(n, prefix + key, "must be a string");
+    out = *n->value<std::string>();
+    return {};
+  }
+
+  // A limit is a positive number (symmetric) or [min, max] with min < 0 < max.
+  Status limit(const toml::table& t, const std::string& prefix, const char* key, double& lo,
+               double& hi) const {
+    const toml::node* n = t.get(key);
+    const std::string k = prefix + key;
+    if (!n) return error_at(&t, k, "missing (a positive number or [min, max] with min < 0 < max)");
+    if (const toml::array* a = n->as_array()) {
+      if (a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number()) {
+        return error_at(n, k, "must be [min, max]");
+      }
+      lo = *(*a)[0].value<double>();
+      hi = *(*a)[1].value<double>();
+      if (!(std::isfinite(lo) && std::isfinite(hi) && lo < 0.0 && hi > 0.0)) {
+        return error_at(n, k, "[min, max] needs min < 0 < max");
+      }
+      return {};
+    }
+    auto v = n->value<double>();
+    if (!n->is_number() || !v || !std::isfinite(*v) || !(*v > 0.0)) {
+      return error_at(n, k, "must be a positive number or [min, max] with min < 0 < max");
+    }
+    lo = -*v;
+    hi = *v;
+    return {};
+  }
+
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+};
+
+#define GANTRY_TRY(expr)           \
+  do {                             \
+    if (Status s_ = (expr); !s_) { \
+      return s_.error();           \
+    }                              \
+  } while (false)
+
+Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const char* name) {
+  const std::string prefix = std::string("axes.") + name + ".";
+  const toml::node* n = axes.get(name);
+  if (!n)
+    return rd.error_at(&axes, std::string("axes.") + name,
+                       "missing: every axis x, y, z needs a table");
+  const toml::table* t = n->as_table();
+  if (!t) return rd.error_at(n, std::string("axes.") + name, "must be a table");
+  GANTRY_TRY(rd.check_keys(*t, prefix,
+                           {"node_id", "counts_per_mm", "sign", "offset_counts", "min_mm", "max_mm",
+                            "velocity", "acceleration", "jerk"}));
+  for (const char* required : {"node_id", "counts_per_mm", "min_mm", "max_mm"}) {
+    if (!t->contains(required)) return rd.error_at(t, prefix + required, "missing");
+  }
+  AxisConfig a;
+  a.name = name;
+  GANTRY_TRY(rd.integer(t, prefix, "node_id", a.node_id, 1, 127));
+  GANTRY_TRY(rd.number(t, prefix, "counts_per_mm", a.scale.counts_per_mm, true));
+  GANTRY_TRY(rd.integer(t, prefix, "sign", a.scale.sign, -1, 1));
+  if (a.scale.sign == 0) return rd.error_at(t->get("sign"), prefix + "sign", "must be 1 or -1");
+  GANTRY_TRY(rd.integer(t, prefix, "offset_counts", a.scale.offset_counts, INT32_MIN, INT32_MAX));
+  GANTRY_TRY(rd.number(t, prefix, "min_mm", a.min_mm, false));
+  GANTRY_TRY(rd.number(t, prefix, "max_mm", a.max_mm, false));
+  if (!(a.min_mm < a.max_mm)) {
+    return rd.error_at(t->get("max_mm"), prefix + "max_mm", "must be greater than min_mm");
+  }
+  // The soft limits must map to drive counts (0x607A is an int32).
+  if (!a.scale.to_counts(a.min_mm) || !a.scale.to_counts(a.max_mm)) {
+    return rd.error_at(t->get("max_mm"), prefix + "min_mm/max_mm",
+                       "the workspace does not fit the drive's 32-bit position with this scale");
+  }
+  GANTRY_TRY(rd.limit(*t, prefix, "velocity", a.limits.v_min, a.limits.v_max));
+  GANTRY_TRY(rd.limit(*t, prefix, "acceleration", a.limits.a_min, a.limits.a_max));
+  GANTRY_TRY(rd.limit(*t, prefix, "jerk", a.limits.j_min, a.limits.j_max));
+  return a;
+}
+
+}  // namespace
+
+protocol::MachineEnvelope Config::machine() const {
+  protocol::MachineEnvelope m;
+  for (const auto& a : axes) {
+    m.workspace_min.push_back(a.min_mm);
+    m.workspace_max.push_back(a.max_mm);
+    m.limits.axes.push_back(a.limits);
+  }
+  return m;
+}
+
+std::uint32_t Config::following_error_counts(int axis) const {
+  const double c = std::ceil(following_error_mm * axes[axis].scale.counts_per_mm);
+  return c >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(c);
+}
+
+Result<Loaded> parse_config(std::string_view text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    return Error{
+        gantry::ErrorCode::kBadInput,
+        source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description())};
+  }
+  Reader rd(source);
+  GANTRY_TRY(rd.check_keys(
+      root, "", {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes"}));
+  Loaded out;
+  Config& c = out.config;
+  c.source = source;
+
+  auto can = rd.section(root, "can", {"interface", "bitrate"});
+  if (!can) return can.error();
+  GANTRY_TRY(rd.string(can.value(), "can.", "interface", c.interface));
+  if (c.interface.empty() || c.interface.size() > 15) {
+    return rd.error_at(can.value() ? can.value()->get("interface") : nullptr, "can.interface",
+                       "must be a network interface name (1..15 characters) or \"inprocess\"");
+  }
+  GANTRY_TRY(rd.integer(can.value(), "can.", "bitrate", c.bitrate, 10'000, 1'000'000));
+
+  auto cycle = rd.section(root, "cycle", {"period_us", "rt_priority", "rt_cpu", "ring_slots"});
+  if (!cycle) return cycle.error();
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "period_us", c.cycle_period_us, 250, 100'000));
+  if (!canopen::interpolation_period(c.cycle_period_us)) {
+    return rd.error_at(cycle.value()->get("period_us"), "cycle.period_us",
+                       "cannot be written to the drives' 0x60C2 (units 1..255 times a power of ten "
+                       "of seconds)");
+  }
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_priority", c.rt_priority, 1, 99));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_cpu", c.rt_cpu, -1, 1023));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "ring_slots", c.ring_slots, 16, 1 << 20));
+
+  auto proto = rd.section(
+      root, "protocol", {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue"});
+  if (!proto) return proto.error();
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "base_id", c.protocol_base_id,
+                        protocol::kFreeRangeFirst, protocol::kFreeRangeLast - 1));
+  GANTRY_TRY(
+      rd.integer(proto.value(), "protocol.", "status_period_ms", c.status_period_ms, 10, 60'000));
+  GANTRY_TRY(rd.boolean(proto.value(), "protocol.", "bus_jobs", c.bus_jobs));
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_points", c.max_job_points, 4, 65535));
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "job_queue", c.job_queue, 0, 255));
+
+  auto co = rd.section(root, "canopen", {"master_node_id"});
+  if (!co) return co.error();
+  GANTRY_TRY(rd.integer(co.value(), "canopen.", "master_node_id", c.master_node_id, 1, 127));
+
+  auto hb = rd.section(root, "heartbeat",
+                       {"master_producer_ms", "drive_consumer_ms", "drive_producer_ms"});
+  if (!hb) return hb.error();
+  GANTRY_TRY(
+      rd.integer(hb.value(), "heartbeat.", "master_producer_ms", c.master_heartbeat_ms, 10, 65535));
+  GANTRY_TRY(rd.integer(hb.value(), "heartbeat.", "drive_consumer_ms",
+                        c.drive_consumer_heartbeat_ms, 10, 65535));
+  GANTRY_TRY(rd.integer(hb.value(), "heartbeat.", "drive_producer_ms",
+                        c.drive_producer_heartbeat_ms, 10, 65535));
+  // A drive must allow more than one master period, or it quick-stops between two heartbeats.
+  if (c.drive_consumer_heartbeat_ms <= c.master_heartbeat_ms) {
+    return rd.error_at(hb.value() ? hb.value()->get("drive_consumer_ms") : nullptr,
+                       "heartbeat.drive_consumer_ms",
+                       "must be longer than heartbeat.master_producer_ms (" +
+                           std::to_string(c.master_heartbeat_ms) + " ms)");
+  }
+
+  auto sup = rd.section(root, "supervision", {"following_error_mm", "tpdo_silence_cycles"});
+  if (!sup) return sup.error();
+  GANTRY_TRY(
+      rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
+  GANTRY_TRY(rd.integer(sup.value(), "supervision.", "tpdo_silence_cycles", c.tpdo_silence_cycles,
+                        1, 1000));
+
+  const toml::node* axes_node = root.get("axes");
+  if (!axes_node)
+    return Error{gantry::ErrorCode::kBadInput,
+                 source + ": axes: missing ([axes.x], [axes.y], [axes.z])"};
+  const toml::table* axes = axes_node->as_table();
+  if (!axes) return rd.error_at(axes_node, "axes", "must be a table");
+  GANTRY_TRY(rd.check_keys(*axes, "axes.", {"x", "y", "z"}));
+  for (const char* name : {"x", "y", "z"}) {
+    auto a = read_axis(rd, *axes, name);
+    if (!a) return a.error();
+    for (const auto& other : c.axes) {
+      if (other.node_id == a.value().node_id) {
+        return rd.error_at(
+            axes->get(name)->as_table()->get("node_id"), std::string("axes.") + name + ".node_id",
+            "node " + std::to_string(a.value().node_id) + " is already axis " + other.name);
+      }
+    }
+    if (a.value().node_id == c.master_node_id) {
+      return rd.error_at(axes->get(name)->as_table()->get("node_id"),
+                         std::string("axes.") + name + ".node_id",
+                         "is the master's node id (canopen.master_node_id)");
+    }
+    c.axes.push_back(std::move(a).value());
+  }
+
+  BusLoadInput in;
+  in.drives = static_cast<int>(c.axes.size());
+  in.bitrate = c.bitrate;
+  in.cycle_period_us = c.cycle_period_us;
+  in.master_heartbeat_ms = c.master_heartbeat_ms;
+  in.drive_heartbeat_ms = c.drive_producer_heartbeat_ms;
+  const BusLoad load = bus_load(in);
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "a cycle needs %.0f bits (worst case) of the %.0f the bus "
+                "carries in %u us at %u bit/s: %.0f %% load",
+                load.bits_per_cycle, load.bits_available, static_cast<unsigned>(c.cycle_period_us),
+                static_cast<unsigned>(c.bitrate), load.load * 100.0);
+  const toml::node* where = cycle.value() ? cycle.value()->get("period_us") : nullptr;
+  if (load.load > kBusLoadLimit) {
+    return rd.error_at(where, "cycle.period_us",
+                       std::string(buf) +
+                           "; the bus cannot carry it (lengthen the period or "
+                           "raise can.bitrate)");
+  }
+  if (load.load > kBusLoadWarning) {
+    std::string w = source;
+    if (where) w += ":" + std::to_string(where->source().begin.line);
+    out.warnings.push_back(w + ": cycle.period_us: " + buf +
+                           ", above the 70 % that leaves room for SDO, EMCY "
+                           "and job traffic");
+  }
+  return out;
+}
+
+}  // namespace gantry::daemon::config

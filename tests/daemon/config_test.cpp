@@ -1,0 +1,180 @@
+// The configuration: the shipped example parses to the documented values; every error names the
+// file, the line and the key; the bus-load check refuses and warns; the permission check.
+
+#include "config/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "config/bus_load.hpp"
+#include "config/file_permissions.hpp"
+#include "session_machine.hpp"
+
+namespace gantry::daemon::config {
+namespace {
+
+std::string example() {
+  std::ifstream in(GANTRY_EXAMPLE_CONFIG);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The example with one line replaced (by its start) or appended.
+std::string with(const std::string& start, const std::string& replacement) {
+  std::istringstream in(example());
+  std::string out, line;
+  bool done = false;
+  while (std::getline(in, line)) {
+    if (!done && line.rfind(start, 0) == 0) {
+      out += replacement + "\n";
+      done = true;
+    } else {
+      out += line + "\n";
+    }
+  }
+  EXPECT_TRUE(done) << start;
+  return out;
+}
+
+std::string error_of(const std::string& text) {
+  auto r = parse_config(text, "gantryd.toml");
+  EXPECT_FALSE(r.is_ok());
+  return r.is_ok() ? "" : r.error().message;
+}
+
+TEST(Config, TheExampleParses) {
+  auto r = parse_config(example(), "systemd/gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  EXPECT_TRUE(r.value().warnings.empty());
+  const Config& c = r.value().config;
+  EXPECT_EQ(c.interface, "can0");
+  EXPECT_FALSE(c.inprocess());
+  EXPECT_EQ(c.bitrate, 1000000u);
+  EXPECT_EQ(c.cycle_period_us, 2000u);
+  EXPECT_EQ(c.rt_priority, 80);
+  EXPECT_EQ(c.rt_cpu, 1);
+  EXPECT_EQ(c.ring_slots, 4096u);
+  EXPECT_EQ(c.protocol_base_id, 0x680u);
+  EXPECT_EQ(c.status_period_ms, 250u);
+  EXPECT_TRUE(c.bus_jobs);
+  EXPECT_EQ(c.max_job_points, 1000);
+  EXPECT_EQ(c.job_queue, 4);
+  EXPECT_EQ(c.master_node_id, 127);
+  EXPECT_EQ(c.drive_consumer_heartbeat_ms, 300);
+  EXPECT_EQ(c.tpdo_silence_cycles, 3);
+  ASSERT_EQ(c.axes.size(), 3u);
+  EXPECT_EQ(c.axes[1].node_id, 2);
+  EXPECT_EQ(c.axes[1].scale.sign, -1);
+  EXPECT_EQ(c.axes[2].scale.counts_per_mm, 2000.0);
+  EXPECT_EQ(c.following_error_counts(2), 2000u);
+  // The protocol tests use the same machine (tests/daemon/session_machine.hpp).
+  const auto m = c.machine();
+  const auto t = test::example_machine();
+  EXPECT_EQ(m.workspace_min, t.workspace_min);
+  EXPECT_EQ(m.workspace_max, t.workspace_max);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(m.limits.axes[a].v_max, t.limits.axes[a].v_max);
+    EXPECT_EQ(m.limits.axes[a].a_min, t.limits.axes[a].a_min);
+    EXPECT_EQ(m.limits.axes[a].j_max, t.limits.axes[a].j_max);
+  }
+}
+
+TEST(Config, DefaultsApplyToLeftOutSections) {
+  std::string text =
+      "[axes.x]\nnode_id = 1\ncounts_per_mm = 1000\nmin_mm = 0\nmax_mm = 10\n"
+      "velocity = 1\nacceleration = 1\njerk = [-1, 2]\n"
+      "[axes.y]\nnode_id = 2\ncounts_per_mm = 1000\nmin_mm = 0\nmax_mm = 10\n"
+      "velocity = 1\nacceleration = 1\njerk = 1\n"
+      "[axes.z]\nnode_id = 3\ncounts_per_mm = 1000\nmin_mm = 0\nmax_mm = 10\n"
+      "velocity = 1\nacceleration = 1\njerk = 1\n";
+  auto r = parse_config(text, "min.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  const Config& c = r.value().config;
+  EXPECT_EQ(c.cycle_period_us, 1000u);
+  EXPECT_EQ(c.interface, "can0");
+  EXPECT_EQ(c.axes[0].limits.j_min, -1.0);
+  EXPECT_EQ(c.axes[0].limits.j_max, 2.0);
+  // 1 ms with three drives at 1 Mbit/s: about 75 %, a warning.
+  ASSERT_EQ(r.value().warnings.size(), 1u);
+  EXPECT_NE(r.value().warnings[0].find("75 %"), std::string::npos) << r.value().warnings[0];
+}
+
+TEST(Config, ErrorsNameFileLineAndKey) {
+  EXPECT_EQ(error_of(with("bitrate", "bitrat = 500000"))
+                .rfind("gantryd.toml:7: can.bitrat: unknown key", 0),
+            0u);
+  EXPECT_NE(error_of(with("bitrate", "bitrate = 2000000"))
+                .find(":7: can.bitrate: must be from 10000 to 1000000"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("period_us", "period_us = 1000.5"))
+                .find("cycle.period_us: must be a whole number"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("period_us", "period_us = 1234")).find("0x60C2"), std::string::npos);
+  EXPECT_NE(
+      error_of(with("base_id", "base_id = 0x600")).find("protocol.base_id: must be from 1664"),
+      std::string::npos);
+  EXPECT_NE(error_of(with("bus_jobs", "bus_jobs = 1")).find("must be true or false"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("drive_consumer_ms", "drive_consumer_ms = 100"))
+                .find("heartbeat.drive_consumer_ms"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(with("node_id = 2", "node_id = 1")).find("axes.y.node_id: node 1 is already axis x"),
+      std::string::npos);
+  EXPECT_NE(error_of(with("node_id = 3", "node_id = 127")).find("master's node id"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("sign = -1", "sign = 0")).find("axes.y.sign: must be 1 or -1"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("max_mm = 300.0", "max_mm = -1")).find("axes.y.max_mm: must be greater"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("velocity = 225        # mm/s", "velocity = [10, 20]"))
+                .find("axes.x.velocity: [min, max] needs"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("jerk = 2400           # mm/s^3", "jerk = -5")).find("axes.x.jerk"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("[axes.z]", "[axes.w]")).find("axes.w: unknown key"), std::string::npos);
+  EXPECT_NE(error_of(with("[supervision]", "[supervisor]")).find("supervisor: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("interface", "interface = \"can0")).find("gantryd.toml:6"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("counts_per_mm = 2000.0", "counts_per_mm = 1e9")).find("32-bit"),
+            std::string::npos);
+}
+
+TEST(BusLoad, WorstCaseFrameLengths) {
+  EXPECT_EQ(worst_case_frame_bits(0), 55);   // SYNC
+  EXPECT_EQ(worst_case_frame_bits(1), 65);   // heartbeat
+  EXPECT_EQ(worst_case_frame_bits(6), 115);  // RPDO1 / TPDO1
+  EXPECT_EQ(worst_case_frame_bits(8), 135);
+  BusLoadInput in;  // 3 drives, 1 Mbit/s, 1 ms
+  const BusLoad l = bus_load(in);
+  EXPECT_NEAR(l.bits_per_cycle, 55 + 6 * 115 + 4 * 65 * 0.01, 1e-9);
+  EXPECT_NEAR(l.load, 0.7476, 1e-4);
+  in.cycle_period_us = 500;
+  EXPECT_GT(bus_load(in).load, kBusLoadLimit);
+}
+
+TEST(BusLoad, RefusesACycleTheBusCannotCarry) {
+  const std::string e = error_of(with("period_us", "period_us = 500"));
+  EXPECT_NE(e.find("cycle.period_us: a cycle needs"), std::string::npos) << e;
+  EXPECT_NE(e.find("cannot carry"), std::string::npos) << e;
+  EXPECT_FALSE(error_of(with("bitrate", "bitrate = 250000")).empty());
+}
+
+TEST(Permissions, RefusesFilesOthersCanWrite) {
+  EXPECT_FALSE(check_config_permissions(0100644, "/etc/gantryd/gantryd.toml"));
+  EXPECT_FALSE(check_config_permissions(0100600, "/etc/gantryd/gantryd.toml"));
+  EXPECT_FALSE(check_config_permissions(0100444, "/etc/gantryd/gantryd.toml"));
+  auto e = check_config_permissions(0100664, "/etc/gantryd/gantryd.toml");
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->find("mode 0664 lets the group write"), std::string::npos) << *e;
+  EXPECT_NE(e->find("chmod go-w"), std::string::npos);
+  EXPECT_NE(check_config_permissions(0100646, "f")->find("others"), std::string::npos);
+  EXPECT_NE(check_config_permissions(0100666, "f")->find("group and others"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gantry::daemon::config
