@@ -8,7 +8,8 @@ add_library(gantryd_runtime STATIC
   runtime/rt_thread.cpp
   runtime/streamer.cpp
   runtime/embedded_sim.cpp
+  runtime/controller.cpp
 )
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers gantry_sim Threads::Threads)
+target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers gantry_sim gantryd_pure spdlog::spdlog Threads::Threads)
 gantry_warnings(gantryd_runtime)

@@ -137,7 +137,8 @@ void CycleLoop::take_setpoint(std::int64_t now) {
     }
     moving_ = !(s.flags & kLastOfJob);
     if (s.flags & kLastOfJob) {
-      shared_.finished_job.store(s.job_id, std::memory_order_release);
+      shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
+      shared_.finished_count.fetch_add(1, std::memory_order_release);
       events_.push(
           {RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
     }

@@ -1,0 +1,248 @@
+#include "runtime/controller.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "can/frame_text.hpp"
+#include "protocol/error_code.hpp"
+
+namespace gantry::runtime {
+
+namespace proto = daemon::protocol;
+
+namespace {
+
+proto::ErrorCode plan_error(ErrorCode core) {
+  return core == ErrorCode::kInfeasible ? proto::ErrorCode::kPlanInfeasible
+                                        : proto::ErrorCode::kPlanFailed;
+}
+
+// Which faults of the CANopen master stop the machine, and how the protocol names them.
+std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
+  using K = canopen::EventKind;
+  switch (k) {
+    case K::kFollowingError:
+      return proto::FaultCode::kFollowingError;
+    case K::kTpdoSilence:
+      return proto::FaultCode::kTpdoSilence;
+    case K::kHeartbeatLost:
+    case K::kHeartbeatBootTimeout:
+    case K::kNodeRebooted:
+      return proto::FaultCode::kHeartbeatLost;
+    case K::kDriveFault:
+      return proto::FaultCode::kDriveFault;
+    case K::kStateMachineFailed:
+    case K::kBootFailed:
+      return proto::FaultCode::kEnableFailed;
+    default:
+      return std::nullopt;
+  }
+}
+
+}  // namespace
+
+Controller::Controller(const ControllerConfig& config, can::Bus* job_bus, RtShared& shared,
+                       Streamer& streamer, RtEventQueue& events,
+                       std::shared_ptr<spdlog::logger> log)
+    : config_(config),
+      job_bus_(job_bus),
+      shared_(shared),
+      streamer_(streamer),
+      events_(events),
+      log_(std::move(log)),
+      group_(config.group) {
+  power_requested_ = config.power_on_at_start;
+}
+
+void Controller::send(const can::Frame& f) {
+  if (job_bus_) job_bus_->send(f);
+}
+
+void Controller::submit_job(proto::BusJob job) { apply(group_.submit(std::move(job))); }
+
+void Controller::command(const proto::Command& c) { apply(group_.on_command(c)); }
+
+void Controller::apply(const motion::Output& out) {
+  for (const auto& f : out.frames) send(f);
+  for (const auto& a : out.actions) {
+    switch (a.kind) {
+      case motion::ActionKind::kEnableDrives:
+        log_->info("enabling drives");
+        shared_.enable.post();
+        break;
+      case motion::ActionKind::kDisableDrives:
+        log_->info("disabling drives");
+        shared_.disable.post();
+        enabled_seen_ = false;
+        break;
+      case motion::ActionKind::kPlan:
+        if (out.job) {
+          log_->info("job {}: planning {} via points, method {}", out.job->id,
+                     out.job->request.via_points.rows(), to_string(out.job->request.method));
+          streamer_.post_plan(out.job->id, out.job->request);
+        }
+        break;
+      case motion::ActionKind::kStartMotion:
+        log_->info("job {}: start", a.job);
+        moving_job_ = a.job;
+        streamer_.post_start(a.job);
+        break;
+      case motion::ActionKind::kControlledStop:
+        log_->info("controlled stop requested");
+        stopping_ = true;
+        ramp_queued_ = false;
+        streamer_.post_stop();
+        break;
+      case motion::ActionKind::kDiscardPlan:
+        streamer_.post_forget(a.job);
+        break;
+      case motion::ActionKind::kResetFaults:
+        log_->info("fault reset");
+        shared_.fault_reset.post();
+        shared_.clear_fault.post();
+        fault_seen_ = false;
+        break;
+    }
+  }
+}
+
+void Controller::drain_rt_events() {
+  RtEvent e;
+  while (events_.pop(e)) {
+    switch (e.kind) {
+      case RtEventKind::kCanopen:
+        log_->log(fault_code(e.canopen_kind) ? spdlog::level::warn : spdlog::level::info,
+                  "canopen: {} node {} code 0x{:X} detail 0x{:X}",
+                  canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
+        break;
+      case RtEventKind::kBusEvent:
+        log_->warn("CAN bus event {} detail 0x{:X}", e.code, e.detail);
+        break;
+      case RtEventKind::kUnderrun:
+        log_->warn("setpoint ring empty during a move: holding position ({} cycles)", e.code);
+        break;
+      case RtEventKind::kOverrun:
+        log_->warn("RT loop late: {} periods missed", e.code);
+        break;
+      case RtEventKind::kJobStarted:
+        log_->info("job {}: first setpoint on the bus{}", e.code,
+                   (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        break;
+      case RtEventKind::kJobFinished:
+        log_->info("job {}: last setpoint on the bus{}", e.code,
+                   (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        break;
+      case RtEventKind::kTargetOutOfRange:
+        log_->error("setpoint of axis {} does not fit the drive's position range: held", e.code);
+        break;
+      case RtEventKind::kDrivesEnabled:
+        log_->info("drives in operation enabled");
+        break;
+      case RtEventKind::kDrivesDisabled:
+        log_->info("drives left operation enabled");
+        break;
+    }
+  }
+}
+
+void Controller::drain_streamer() {
+  while (auto e = streamer_.poll_event()) {
+    switch (e->kind) {
+      case StreamerEventKind::kPlanned: {
+        log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
+                   e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
+                   e->prepended_start ? " (starts from the current position)" : "");
+        motion::PlanOutcome o;
+        o.total_time_s = e->total_time;
+        apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
+        break;
+      }
+      case StreamerEventKind::kPlanFailed: {
+        log_->warn("job {}: plan refused: {}", e->job_id, e->message);
+        motion::PlanOutcome o;
+        o.result = plan_error(e->code);
+        apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
+        break;
+      }
+      case StreamerEventKind::kStartRefused:
+        log_->warn("job {}: start refused: {}", e->job_id, e->message);
+        apply(group_.on_fault(proto::FaultCode::kEnableFailed, 0, 0));
+        break;
+      case StreamerEventKind::kStreaming:
+        break;
+      case StreamerEventKind::kStreamed:
+        break;
+      case StreamerEventKind::kStopRampQueued:
+        log_->info("job {}: stop ramp of {:.3f} s queued", e->job_id, e->total_time);
+        ramp_queued_ = true;
+        break;
+      case StreamerEventKind::kStopFailed:
+        log_->error("job {}: no stop ramp: {}; holding position", e->job_id, e->message);
+        ramp_queued_ = false;
+        break;
+    }
+  }
+}
+
+void Controller::watch_motion(std::int64_t now) {
+  const bool enabled = shared_.enabled.load(std::memory_order_acquire);
+  if (shared_.booted.load() && power_requested_ && !enabled_seen_ && !fault_seen_ &&
+      group_.state() == motion::State::kDisabled) {
+    power_requested_ = false;
+    apply(group_.on_command(proto::Power{true}));
+  }
+  if (enabled && !enabled_seen_) {
+    enabled_seen_ = true;
+    apply(group_.on_drives_enabled());
+  }
+  if (shared_.fault.load(std::memory_order_acquire) && !fault_seen_) {
+    fault_seen_ = true;
+    ++faults_;
+    const auto kind = static_cast<canopen::EventKind>(shared_.fault_kind.load());
+    const auto code = fault_code(kind).value_or(proto::FaultCode::kDriveFault);
+    const std::uint32_t node = shared_.fault_node.load();
+    log_->error("fault: {} on node {} (code 0x{:X}): ErrorStop", canopen::to_string(kind), node,
+                shared_.fault_code.load());
+    apply(group_.on_fault(code, static_cast<std::uint8_t>(node > 0 ? node - 1 : 0),
+                          shared_.fault_code.load()));
+  }
+  const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
+  const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);
+  const auto snap = shared_.commanded.read();
+  const std::int64_t elapsed = std::int64_t{snap.index} * config_.cycle_period_ns;
+  if (finished_count != finished_seen_ && !shared_.moving.load()) {
+    finished_seen_ = finished_count;
+    last_done_ = static_cast<std::uint8_t>(finished);
+    if (stopping_) {
+      stopping_ = false;
+      apply(group_.on_stop_done(elapsed));
+    } else {
+      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), elapsed));
+    }
+    moving_job_ = 0;
+  } else if (stopping_ && !ramp_queued_ && !streamer_.streaming() && !shared_.moving.load()) {
+    // Nothing was moving when the stop came (or the job ended first): stopped already.
+    stopping_ = false;
+    apply(group_.on_stop_done(elapsed));
+  }
+  if (now >= next_status_) {
+    next_status_ = now + config_.status_period_ns;
+    send(proto::encode_reply(group_.status(), config_.group.ids.reply()));
+    if (auto p = group_.progress(elapsed)) send(*p);
+  }
+}
+
+void Controller::run_once(std::int64_t now) {
+  if (job_bus_) {
+    while (auto f = job_bus_->receive()) {
+      if (f->frame.id != config_.group.ids.command()) continue;
+      apply(group_.on_frame(f->frame));
+    }
+    job_bus_->flush();
+  }
+  drain_rt_events();
+  drain_streamer();
+  watch_motion(now);
+  if (job_bus_) job_bus_->flush();
+}
+
+}  // namespace gantry::runtime

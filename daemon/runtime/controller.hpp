@@ -1,0 +1,80 @@
+#pragma once
+// The housekeeping thread's work, one call at a time: job-protocol frames from the bus into the
+// motion state machine, its actions out to the RT loop and the planner thread, their outcomes
+// back in, status and progress frames out, RT events into the log. Normal priority; it is the
+// only place that talks to spdlog about the RT loop.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "can/bus.hpp"
+#include "motion/axis_group.hpp"
+#include "runtime/rt_event.hpp"
+#include "runtime/rt_shared.hpp"
+#include "runtime/streamer.hpp"
+
+namespace spdlog {
+class logger;
+}
+
+namespace gantry::runtime {
+
+namespace motion = daemon::motion;
+
+struct ControllerConfig {
+  motion::AxisGroupSettings group;
+  std::int64_t cycle_period_ns = 1'000'000;
+  std::int64_t status_period_ns = 250'000'000;
+  bool power_on_at_start = false;  // demo: enable the drives once they are booted
+};
+
+class Controller {
+ public:
+  Controller(const ControllerConfig& config, can::Bus* job_bus, RtShared& shared,
+             Streamer& streamer, RtEventQueue& events, std::shared_ptr<spdlog::logger> log);
+
+  // One pass at time `now`: never blocks.
+  void run_once(std::int64_t now);
+
+  // A job from a job file, as if it had been committed on the bus.
+  void submit_job(daemon::protocol::BusJob job);
+  // A command as if it had arrived on the bus (signals, the demo).
+  void command(const daemon::protocol::Command& c);
+
+  motion::State state() const { return group_.state(); }
+  const motion::AxisGroup& group() const { return group_; }
+  // Set by the last finished job: how it ended.
+  std::optional<std::uint8_t> last_done_job() const { return last_done_; }
+  std::uint64_t faults_seen() const { return faults_; }
+
+ private:
+  void apply(const motion::Output& out);
+  void send(const can::Frame& f);
+  void drain_rt_events();
+  void drain_streamer();
+  void watch_motion(std::int64_t now);
+
+  ControllerConfig config_;
+  can::Bus* job_bus_;
+  RtShared& shared_;
+  Streamer& streamer_;
+  RtEventQueue& events_;
+  std::shared_ptr<spdlog::logger> log_;
+  motion::AxisGroup group_;
+
+  bool power_requested_ = false;
+  bool enabled_seen_ = false;
+  bool fault_seen_ = false;
+  std::uint8_t moving_job_ = 0;
+  bool stopping_ = false;
+  bool ramp_queued_ = false;
+  std::uint32_t finished_seen_ = 0;
+  std::int64_t next_status_ = 0;
+  std::optional<std::uint8_t> last_done_;
+  std::uint64_t faults_ = 0;
+};
+
+}  // namespace gantry::runtime
