@@ -309,6 +309,8 @@ int main(int argc, char** argv) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // A reader of stdout that went away must not kill the simulator mid-run.
+  signal(SIGPIPE, SIG_IGN);
   sigset_t blocked, wait_mask;
   sigemptyset(&blocked);
   sigaddset(&blocked, SIGINT);

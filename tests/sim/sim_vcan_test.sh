@@ -35,9 +35,12 @@ PY
 candump -L -r 1048576 "$IF" > "$OUT/dump.log" 2>&1 &
 dump_pid=$!
 sleep 0.3
+# stdin is a FIFO kept open on fd 3, so commands can be typed into it during the run.
+mkfifo "$OUT/stdin"
 "$SIM" --interface "$IF" --nodes 4,5 --record "$OUT/rec.csv" --control "$OUT/ctl.sock" \
-  > "$OUT/sim.log" 2>&1 < /dev/null &
+  > "$OUT/sim.log" 2>&1 < "$OUT/stdin" &
 sim_pid=$!
+exec 3> "$OUT/stdin"
 sleep 1
 kill -0 "$sim_pid" 2>/dev/null || { echo "FAIL: gantry-sim exited:"; cat "$OUT/sim.log"; exit 1; }
 
@@ -77,6 +80,21 @@ sleep 0.05
 cansend "$IF" 080#
 sleep 0.2
 grep -q ' 184#3712' "$OUT/dump.log" || fail "node 4 never reported operation enabled, CSP (TPDO1 37 12)"
+
+# Commands on stdin: drop node 4's TPDOs; the status reply lands in the simulator's stdout.
+echo "4 tpdo off" >&3
+echo "status" >&3
+sleep 0.3
+before=$(count ' 184#')
+cansend "$IF" 080#
+cansend "$IF" 080#
+sleep 0.2
+[ "$(count ' 184#')" -eq "$before" ] || fail "node 4 still sent TPDOs after 'tpdo off' on stdin"
+[ "$(count ' 185#')" -ge 2 ] || fail "node 5 stopped sending TPDOs too"
+grep -q '^node 4: nmt operational, operation enabled' "$OUT/sim.log" ||
+  fail "no status reply for node 4 on stdout"
+grep -q 'tpdo dropped' "$OUT/sim.log" || fail "status does not show the injected TPDO drop"
+exec 3>&-
 
 kill -TERM "$sim_pid"
 wait "$sim_pid"
