@@ -48,6 +48,7 @@ master, heartbeat, EMCY, an axis model with a structural mode, fault injection.
 
 options:
   --interface IFACE        SocketCAN interface, e.g. vcan0 (required)
+  (the axis options below take one value for all nodes, or a list with one per node: 15,12,20)
   --nodes LIST             node ids, comma separated (default 1,2,3)
   --record PATH            write every received setpoint as CSV to PATH on exit
   --record-capacity N      setpoints kept per node (default 1048576)
@@ -86,8 +87,18 @@ struct Options {
   std::string record_path;
   std::string control_path;
   std::size_t record_capacity = 1u << 20;
-  DriveConfig drive;
+  DriveConfig drive;                          // common to every node
+  std::vector<gantry::sim::AxisParams> axes;  // per node, in the order of `nodes`
   bool quiet = false;
+};
+
+// An axis option takes one value for every node or a comma-separated list, one per node (the
+// three axes of a gantry seldom have the same dynamics).
+struct AxisOption {
+  const char* name;
+  double lo, hi;
+  double gantry::sim::AxisParams::*field;
+  std::vector<double> values;
 };
 
 bool parse_double(const std::string& s, double lo, double hi, double* out) {
@@ -111,11 +122,36 @@ bool parse_long(const std::string& s, long lo, long hi, long* out) {
   return true;
 }
 
+AxisOption* find_axis_option(std::vector<AxisOption>& options, const std::string& name) {
+  for (AxisOption& o : options) {
+    if (name == o.name) return &o;
+  }
+  return nullptr;
+}
+
+std::string range_text(const AxisOption& o) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "a number in %g..%g", o.lo, o.hi);
+  return buf;
+}
+
 // Returns 0 to run, 1 when --help was printed, 2 on a bad command line (message printed).
 int parse_options(int argc, char** argv, Options* o) {
   auto fail = [](const std::string& msg) {
     std::fprintf(stderr, "gantry-sim: %s (see --help)\n", msg.c_str());
     return 2;
+  };
+  using gantry::sim::AxisParams;
+  // field == nullptr: the loop order, an integer.
+  std::vector<AxisOption> axis_options = {
+      {"--counts-per-mm", 1e-6, 1e9, &AxisParams::counts_per_mm, {}},
+      {"--loop-order", 1, 2, nullptr, {}},
+      {"--bandwidth-hz", 0.01, 2000, &AxisParams::bandwidth_hz, {}},
+      {"--loop-damping", 0.01, 10, &AxisParams::loop_damping, {}},
+      {"--mode-hz", 0.01, 2000, &AxisParams::mode_hz, {}},
+      {"--mode-damping", 0, 10, &AxisParams::mode_damping, {}},
+      {"--quick-stop-decel", 1e-3, 1e7, &AxisParams::quick_stop_decel_mm_s2, {}},
+      {"--initial-position-mm", -1e6, 1e6, &AxisParams::initial_position_mm, {}},
   };
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
@@ -176,42 +212,50 @@ int parse_options(int argc, char** argv, Options* o) {
     } else if (arg == "--record-capacity") {
       if (!parse_long(value, 0, 1L << 28, &l)) return fail("--record-capacity: 0..268435456");
       o->record_capacity = static_cast<std::size_t>(l);
-    } else if (arg == "--counts-per-mm") {
-      if (!parse_double(value, 1e-6, 1e9, &d)) return fail("--counts-per-mm: a positive number");
-      axis.counts_per_mm = d;
-    } else if (arg == "--loop-order") {
-      if (!parse_long(value, 1, 2, &l)) return fail("--loop-order: 1 or 2");
-      axis.loop_order = static_cast<int>(l);
-    } else if (arg == "--bandwidth-hz") {
-      if (!parse_double(value, 0.01, 2000, &d)) return fail("--bandwidth-hz: 0.01..2000");
-      axis.bandwidth_hz = d;
-    } else if (arg == "--loop-damping") {
-      if (!parse_double(value, 0.01, 10, &d)) return fail("--loop-damping: 0.01..10");
-      axis.loop_damping = d;
-    } else if (arg == "--mode-hz") {
-      if (!parse_double(value, 0.01, 2000, &d)) return fail("--mode-hz: 0.01..2000");
-      axis.mode_hz = d;
-    } else if (arg == "--mode-damping") {
-      if (!parse_double(value, 0, 10, &d)) return fail("--mode-damping: 0..10");
-      axis.mode_damping = d;
-    } else if (arg == "--quick-stop-decel") {
-      if (!parse_double(value, 1e-3, 1e7, &d)) return fail("--quick-stop-decel: a positive number");
-      axis.quick_stop_decel_mm_s2 = d;
+    } else if (AxisOption* ao = find_axis_option(axis_options, arg)) {
+      ao->values.clear();
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t comma = value.find(',', start);
+        const std::string item = value.substr(start, comma - start);
+        if (!parse_double(item, ao->lo, ao->hi, &d) || (ao->field == nullptr && d != 1 && d != 2)) {
+          return fail(arg + ": '" + item + "' is not " +
+                      (ao->field == nullptr ? std::string("1 or 2") : range_text(*ao)));
+        }
+        ao->values.push_back(d);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
     } else if (arg == "--substep-us") {
       if (!parse_long(value, 1, 10000, &l)) return fail("--substep-us: 1..10000");
       axis.substep_ns = l * 1000;
-    } else if (arg == "--initial-position-mm") {
-      if (!parse_double(value, -1e6, 1e6, &d)) return fail("--initial-position-mm: a number");
-      axis.initial_position_mm = d;
     } else if (arg == "--device-name") {
       o->drive.device_name = value;
     }
   }
   if (o->interface.empty()) return fail("--interface is required");
-  // The model's steps must resolve the fastest dynamics it integrates.
-  const double fastest = std::max(o->drive.axis.bandwidth_hz, o->drive.axis.mode_hz);
-  if (fastest * static_cast<double>(o->drive.axis.substep_ns) * 1e-9 > 0.05) {
-    return fail("--substep-us too long for the bandwidth / mode frequency (< 1/20 period)");
+  o->axes.assign(o->nodes.size(), o->drive.axis);
+  for (const AxisOption& ao : axis_options) {
+    if (ao.values.empty()) continue;
+    if (ao.values.size() != 1 && ao.values.size() != o->nodes.size()) {
+      return fail(std::string(ao.name) + ": " + std::to_string(ao.values.size()) + " values for " +
+                  std::to_string(o->nodes.size()) + " nodes (give 1 or one each)");
+    }
+    for (std::size_t i = 0; i < o->axes.size(); ++i) {
+      const double v = ao.values.size() == 1 ? ao.values[0] : ao.values[i];
+      if (ao.field == nullptr) {
+        o->axes[i].loop_order = static_cast<int>(v);
+      } else {
+        o->axes[i].*ao.field = v;
+      }
+    }
+  }
+  for (const AxisParams& a : o->axes) {
+    // The model's steps must resolve the fastest dynamics it integrates.
+    const double fastest = std::max(a.bandwidth_hz, a.mode_hz);
+    if (fastest * static_cast<double>(a.substep_ns) * 1e-9 > 0.05) {
+      return fail("--substep-us too long for the bandwidth / mode frequency (< 1/20 period)");
+    }
   }
   return 0;
 }
@@ -344,9 +388,11 @@ int main(int argc, char** argv) {
   }
 
   std::vector<DriveConfig> configs;
-  for (std::uint8_t id : opt.nodes) {
+  for (std::size_t i = 0; i < opt.nodes.size(); ++i) {
+    const std::uint8_t id = opt.nodes[i];
     DriveConfig c = opt.drive;
     c.node_id = id;
+    c.axis = opt.axes[i];
     c.record_capacity = opt.record_capacity;
     configs.push_back(c);
   }

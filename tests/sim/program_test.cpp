@@ -50,6 +50,9 @@ TEST(GantrySimProgram, BadCommandLinesExitWith2AndSayWhy) {
       {"--interface vcan0 --loop-order 3", "--loop-order"},
       {"--interface vcan0 --counts-per-mm=0", "--counts-per-mm"},
       {"--interface vcan0 --substep-us 5000 --mode-hz 100", "--substep-us"},
+      {"--interface vcan0 --mode-hz 15,12", "2 values for 3 nodes"},
+      {"--interface vcan0 --nodes 4,5 --loop-order 1,3", "--loop-order"},
+      {"--interface vcan0 --loop-order 1.5", "--loop-order"},
   };
   for (const auto& c : cases) {
     const ProgramRun r = run_sim(c.args);
@@ -62,6 +65,14 @@ TEST(GantrySimProgram, MissingInterfaceIsARunTimeError) {
   const ProgramRun r = run_sim("--interface gsimnosuch0");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("gsimnosuch0"), std::string::npos) << r.output;
+}
+
+TEST(GantrySimProgram, PerNodeAxisValuesAreAccepted) {
+  // Gets past the command line (and fails only at the interface).
+  const ProgramRun r = run_sim(
+      "--interface gsimnosuch0 --nodes 1,2,3 --mode-hz 15,12,20 --loop-order 1,2,2 "
+      "--counts-per-mm=1000 --initial-position-mm -5,0,5.5");
+  EXPECT_EQ(r.status, 1) << r.output;
 }
 
 }  // namespace
