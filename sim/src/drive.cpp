@@ -200,7 +200,11 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
     on_heartbeat(static_cast<std::uint8_t>(id - 0x700), now_ns);
     return;
   }
-  if (nmt_ == NmtState::kStopped) return;
+  if (nmt_ == NmtState::kStopped) {
+    // Counted even here, so the record's SYNC numbers stay those of the bus.
+    if (id == 0x080) ++sync_count_;
+    return;
+  }
   if (id == 0x080) {
     on_sync(frame, now_ns, out);
   } else if (id == 0x600u + config_.node_id) {

@@ -127,7 +127,10 @@ TEST(Nmt, SyncIsCountedButPdosOnlyFlowInOperational) {
   b.nmt(0x80, b.id());
   b.sync();
   EXPECT_TRUE(with_id(b.take(), 0x185).empty());
-  EXPECT_EQ(b.drive.sync_count(), 4u);
+  b.nmt(0x02, b.id());
+  b.sync();
+  EXPECT_TRUE(b.take().empty());
+  EXPECT_EQ(b.drive.sync_count(), 5u) << "stopped: no PDOs, but the SYNC is still counted";
 }
 
 }  // namespace
