@@ -9,6 +9,7 @@ add_library(gantryd_pure STATIC
   ${CMAKE_CURRENT_LIST_DIR}/protocol/job_encoder.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/job_assembler.cpp
   ${CMAKE_CURRENT_LIST_DIR}/motion/axis_group.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/motion/controlled_stop.cpp
   ${CMAKE_CURRENT_LIST_DIR}/config/config_file.cpp
   ${CMAKE_CURRENT_LIST_DIR}/config/bus_load.cpp
   ${CMAKE_CURRENT_LIST_DIR}/config/file_permissions.cpp
