@@ -172,7 +172,10 @@ class Optimiser {
     g1_.resize(p.constraints());
   }
 
+  // The whole budget is spent: nothing more can be evaluated.
   bool exhausted() const { return exhausted_; }
+  // Some SLSQP run stopped at its share of the budget before converging.
+  bool capped() const { return capped_; }
   const Status& error() const { return error_; }
   Best& best() { return best_; }
 
@@ -378,7 +381,7 @@ class Optimiser {
     opt_handle_ = &opt;
     double f = 0.0;
     try {
-      if (opt.optimize(x, f) == nlopt::MAXEVAL_REACHED) exhausted_ = true;
+      if (opt.optimize(x, f) == nlopt::MAXEVAL_REACHED) capped_ = true;
     } catch (const std::exception&) {
       // Roundoff-limited or stopped by the budget: x holds the last point; the best point seen
       // is kept in best_ either way.
@@ -502,6 +505,7 @@ class Optimiser {
   int budget_;
   Best best_;
   bool exhausted_ = false;
+  bool capped_ = false;
   Status error_;
   std::vector<double> g_, g1_;
   double time_scale_ = 1.0;
@@ -657,7 +661,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   out.via_points = problem.via_points();
   out.durations = problem.durations();
   out.evaluations = problem.evaluations() + rest_evaluations;
-  out.exhausted = opt.exhausted();
+  out.exhausted = opt.exhausted() || opt.capped();
   return out;
 }
 
