@@ -394,6 +394,28 @@ TEST(Planner, PointToPointAgainstJerkDiscontinuousOptimum) {
   }
 }
 
+// The goal of the issue: jerk-continuous (5455) point-to-point moves within 1.06x of the
+// jerk-discontinuous optimum; reached with 7 virtual via points (2 needed + 5 extra).
+TEST(Planner, PointToPoint5455WithSevenVirtualPointsWithin106) {
+  const double moves[4][4] = {{300, 200, 100, 1.945706},
+                              {50, 0, 0, 0.873580},
+                              {500, 0, 0, 2.834595},
+                              {100, 100, 100, 1.100642}};
+  for (const auto& mv : moves) {
+    PlanRequest r = point_to_point(Method::k5455, mv[0], mv[1], mv[2]);
+    r.options.extra_virtual_points = 5;
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << p.error().message;
+    EXPECT_EQ(p.value().virtual_points, 7);
+    EXPECT_LE(p.value().metrics.duration, 1.06 * mv[3]) << mv[0] << "," << mv[1] << "," << mv[2];
+    EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9));
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(p.value().trajectory.state(a, 0).j, 0.0, 1e-6);
+      EXPECT_NEAR(p.value().trajectory.state(a, p.value().metrics.duration).j, 0.0, 1e-6);
+    }
+  }
+}
+
 // ---- boundary states ---------------------------------------------------------------------
 
 TEST(Planner, ImposesBoundaryStates) {
