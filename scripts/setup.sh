@@ -10,7 +10,7 @@ PACKAGES=(
   libboost-dev libsystemd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev clang-format clang-tidy
-  can-utils iproute2 kmod user-mode-linux rt-tests
+  can-utils iproute2 kmod user-mode-linux rt-tests systemd
   python3-matplotlib python3-numpy
 )
 

@@ -21,3 +21,24 @@ target_compile_definitions(daemon_config_test PRIVATE
 
 gantry_test(daemon_controlled_stop_test controlled_stop_test.cpp)
 target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
+
+# systemd-analyze verify / security on systemd/gantryd.service (exit 77 = skipped: no
+# systemd-analyze on this machine).
+add_test(NAME daemon_systemd_units
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_check.sh ${PROJECT_SOURCE_DIR}/systemd
+          $<$<TARGET_EXISTS:gantryd>:$<TARGET_FILE_DIR:gantryd>/gantryd>)
+set_tests_properties(daemon_systemd_units PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+
+# docs/gantryd.dbc: grammar of its lines and agreement with every frame of docs/job-protocol.md.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME daemon_dbc
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_check.py
+            ${PROJECT_SOURCE_DIR}/docs/gantryd.dbc ${PROJECT_SOURCE_DIR}/docs/job-protocol.md)
+  set_tests_properties(daemon_dbc PROPERTIES LABELS unit)
+endif()
+
+# The one-line shell checksum of docs/job-protocol.md gives the COMMIT of its session.
+add_test(NAME daemon_checksum_shell_line
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checksum_line_check.sh ${PROJECT_SOURCE_DIR}/docs/job-protocol.md)
+set_tests_properties(daemon_checksum_shell_line PROPERTIES LABELS unit)
