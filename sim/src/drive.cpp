@@ -310,6 +310,8 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
       nmt_ = NmtState::kPreOperational;
       break;
     case 0x81:
+      master_lost_latched_ = false;
+      mode_change_pending_ = false;
       // Reset node: the application restarts too; the axis itself does not move, so it is held
       // where it is and the drive comes back in switch on disabled.
       od_.restore_defaults(0x0000, 0xFFFF);
@@ -318,6 +320,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
       boot(now_ns, out);
       break;
     case 0x82:
+      master_lost_latched_ = false;
       od_.restore_defaults(0x1000, 0x1FFF);
       boot(now_ns, out);
       break;
@@ -335,6 +338,7 @@ void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
 }
 
 void Drive::on_master_lost(std::int64_t now_ns, FrameSink& out) {
+  master_lost_latched_ = true;
   const std::int64_t option = od_.get(0x6007, 0);
   if (option == 1) {
     raise_fault(emcy::kHeartbeat, now_ns, out);
@@ -768,7 +772,13 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSi
       on_controlword(static_cast<std::uint16_t>(value), now_ns, out);
       break;
     case 0x6060:
-      od_.set(0x6061, 0, value);
+      // Like many drives, no mode change while halted in operation enabled: the display keeps
+      // the old mode until the halt is released (CANOPEN.md, failure mode 8).
+      if (state_ == Cia402State::kOperationEnabled && (od_.get(0x6040, 0) & kCwHalt)) {
+        mode_change_pending_ = true;
+      } else {
+        od_.set(0x6061, 0, value);
+      }
       break;
     case 0x607A:
       target_fresh_ = true;
@@ -845,8 +855,14 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out
   const bool reset_edge = (cw & kCwFaultReset) && !(last_controlword_ & kCwFaultReset);
   const bool halt_edge = (cw & kCwHalt) != (last_controlword_ & kCwHalt);
   last_controlword_ = cw;
+  if (mode_change_pending_ && (!(cw & kCwHalt) || state_ != Cia402State::kOperationEnabled)) {
+    mode_change_pending_ = false;
+    od_.set(0x6061, 0, od_.get(0x6060, 0));
+  }
   if (state_ == Cia402State::kFault) {
-    if (reset_edge) {
+    // The quirk of some drives: after a lost master, only a reset communication re-arms the
+    // fault reset.
+    if (reset_edge && !(config_.reset_comm_needed_after_heartbeat_loss && master_lost_latched_)) {
       od_.set(0x603F, 0, 0);
       od_.set(0x1001, 0, 0);
       send_emcy(emcy::kNoError, out);

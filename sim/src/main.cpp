@@ -63,6 +63,9 @@ options:
   --initial-position-mm X  where every axis stands at power on (default 0)
   --device-name TEXT       0x1008 of every node (default "gantry-sim CiA 402 drive")
   --control PATH           also accept control commands on a Unix datagram socket at PATH
+  --reset-comm-after-heartbeat-loss
+                           quirk of some drives: after losing the master's heartbeat, accept a
+                           fault reset only after an NMT reset communication
   --quiet                  no log lines on stderr except errors
   --help                   this text
 
@@ -168,6 +171,10 @@ int parse_options(int argc, char** argv, Options* o) {
     }
     if (arg == "--quiet") {
       o->quiet = true;
+      continue;
+    }
+    if (arg == "--reset-comm-after-heartbeat-loss") {
+      o->drive.reset_comm_needed_after_heartbeat_loss = true;
       continue;
     }
     static const char* const kWithValue[] = {"--interface",

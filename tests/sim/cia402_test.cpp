@@ -146,5 +146,43 @@ TEST(Cia402, EnablingWithAStaleZeroTargetJumpsToZero) {
   EXPECT_NEAR(b.drive.actual_position(), 0, 5);
 }
 
+TEST(Cia402, NoModeChangeWhileHalted) {
+  Bench b;
+  b.enable_csp_by_sdo();
+  ASSERT_EQ(b.write(0x6040, 0, 0x010F, 2), 0u);  // halt
+  ASSERT_EQ(b.write(0x6060, 0, 0, 1), 0u);
+  EXPECT_EQ(b.read(0x6061, 0).value, 8) << "the display keeps the old mode while halted";
+  ASSERT_EQ(b.write(0x6040, 0, 0x000F, 2), 0u);  // release
+  EXPECT_EQ(b.read(0x6061, 0).value, 0);
+  ASSERT_EQ(b.write(0x6060, 0, 8, 1), 0u);
+  EXPECT_EQ(b.read(0x6061, 0).value, 8) << "not halted: at once";
+}
+
+TEST(Cia402, QuirkResetCommunicationNeededAfterHeartbeatLoss) {
+  for (bool quirk : {false, true}) {
+    DriveConfig c = bench_config();
+    c.fault_reaction_ns = 0;
+    c.reset_comm_needed_after_heartbeat_loss = quirk;
+    Bench b(c);
+    ASSERT_EQ(b.write(0x1016, 1, (1u << 16) | 20, 4), 0u);
+    ASSERT_EQ(b.write(0x6007, 0, 1, 2), 0u);  // fault on loss
+    b.enable_csp_by_sdo();
+    b.receive(make_frame(0x701, {0x05}));
+    b.run_ms(30);
+    ASSERT_EQ(b.drive.state(), Cia402State::kFault) << "quirk " << quirk;
+    ASSERT_EQ(b.write(0x6040, 0, 0x00, 2), 0u);
+    ASSERT_EQ(b.write(0x6040, 0, 0x80, 2), 0u);
+    if (!quirk) {
+      EXPECT_EQ(b.drive.state(), Cia402State::kSwitchOnDisabled);
+      continue;
+    }
+    EXPECT_EQ(b.drive.state(), Cia402State::kFault) << "reset refused before reset comm";
+    b.nmt(0x82, b.id());
+    ASSERT_EQ(b.write(0x6040, 0, 0x00, 2), 0u);
+    ASSERT_EQ(b.write(0x6040, 0, 0x80, 2), 0u);
+    EXPECT_EQ(b.drive.state(), Cia402State::kSwitchOnDisabled);
+  }
+}
+
 }  // namespace
 }  // namespace gantry::sim::test

@@ -71,7 +71,7 @@ TEST(GantrySimProgram, PerNodeAxisValuesAreAccepted) {
   // Gets past the command line (and fails only at the interface).
   const ProgramRun r = run_sim(
       "--interface gsimnosuch0 --nodes 1,2,3 --mode-hz 15,12,20 --loop-order 1,2,2 "
-      "--counts-per-mm=1000 --initial-position-mm -5,0,5.5");
+      "--counts-per-mm=1000 --initial-position-mm -5,0,5.5 --reset-comm-after-heartbeat-loss");
   EXPECT_EQ(r.status, 1) << r.output;
 }
 

@@ -3,7 +3,8 @@
 // logic, in the manner of lely-core: frames and a time value go in, frames come out through a
 // sink the caller provides. No sockets, no clock, no threads: the caller owns the bus and time.
 //
-// Time is any monotonic nanosecond count; it must not go backwards between calls.
+// Time is any monotonic nanosecond count; it must not go backwards between calls. A Drive is not
+// thread-safe: one thread owns it (and its Network).
 
 #include <array>
 #include <cstdint>
@@ -77,6 +78,9 @@ struct DriveConfig {
   std::uint32_t revision = 0x00010000;
   std::size_t record_capacity = 1u << 20;      // setpoints kept (about 17 min at 1 kHz)
   std::int64_t fault_reaction_ns = 1'000'000;  // time spent in fault reaction active
+  // Quirk of some real drives, for testing masters: once the master's heartbeat was lost, a fault
+  // reset is ignored until an NMT reset communication (or reset node).
+  bool reset_comm_needed_after_heartbeat_loss = false;
 };
 
 class Drive {
@@ -230,6 +234,8 @@ class Drive {
   bool target_fresh_ = false;  // 0x607A written since the last SYNC
 
   std::uint16_t last_controlword_ = 0;
+  bool mode_change_pending_ = false;  // 0x6060 written while halted; 0x6061 follows on release
+  bool master_lost_latched_ = false;  // for reset_comm_needed_after_heartbeat_loss
   std::array<RpdoBuffer, 4> rpdo_{};
   std::array<std::uint8_t, 4> tpdo_sync_counter_{};
   std::array<std::array<std::uint8_t, 8>, 4> tpdo_last_{};
