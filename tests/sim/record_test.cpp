@@ -96,5 +96,26 @@ TEST(SetpointRecord, NetworkMergesByTimeAndWritesCsv) {
   EXPECT_NE(error.find("/nonexistent-dir/x.csv"), std::string::npos);
 }
 
+TEST(Network, EveryDriveSeesEveryFrameAndAnswersOnlyForItself) {
+  Network net({bench_config(1), bench_config(2), bench_config(3)});
+  FrameVector out;
+  net.start(0, out);
+  EXPECT_EQ(out.frames.size(), 3u) << "three boot-up frames";
+  out.frames.clear();
+  net.handle(make_frame(0x602, {0x40, 0x00, 0x10, 0, 0, 0, 0, 0}), kMs, out);
+  ASSERT_EQ(out.frames.size(), 1u);
+  EXPECT_EQ(out.frames[0].id, 0x582u);
+  out.frames.clear();
+  net.handle(make_frame(0x000, {0x01, 0x00}), 2 * kMs, out);  // all operational
+  net.handle(make_frame(0x080, {}), 3 * kMs, out);
+  EXPECT_EQ(with_id(out.frames, 0x181).size(), 1u);
+  EXPECT_EQ(with_id(out.frames, 0x182).size(), 1u);
+  EXPECT_EQ(with_id(out.frames, 0x183).size(), 1u);
+  for (const auto& d : net.drives()) EXPECT_EQ(d->sync_count(), 1u);
+  EXPECT_EQ(net.find(4), nullptr);
+  ASSERT_NE(net.find(3), nullptr);
+  EXPECT_EQ(net.find(3)->node_id(), 3);
+}
+
 }  // namespace
 }  // namespace gantry::sim::test
