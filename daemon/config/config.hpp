@@ -10,6 +10,7 @@
 #include "canopen/axis_scale.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/result.hpp"
+#include "motion/axis_group.hpp"
 #include "protocol/machine_envelope.hpp"
 
 namespace gantry::daemon::config {
@@ -67,5 +68,9 @@ struct Loaded {
 };
 
 Result<Loaded> parse_config(std::string_view text, const std::string& source);
+
+// The state machine's settings as the configuration gives them (ids, max points, bus jobs on/off,
+// machine envelope, queue length), so that none of them is forgotten.
+motion::AxisGroupSettings axis_group_settings(const Config& config);
 
 }  // namespace gantry::daemon::config

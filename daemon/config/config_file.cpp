@@ -195,6 +195,16 @@ std::uint32_t Config::following_error_counts(int axis) const {
   return c >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(c);
 }
 
+motion::AxisGroupSettings axis_group_settings(const Config& c) {
+  motion::AxisGroupSettings s;
+  s.ids.base = c.protocol_base_id;
+  s.assembler.max_points = c.max_job_points;
+  s.assembler.bus_jobs_enabled = c.bus_jobs;
+  s.assembler.machine = c.machine();
+  s.queue_length = c.job_queue;
+  return s;
+}
+
 Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   toml::table root;
   try {

@@ -83,6 +83,8 @@ class AxisGroup {
   // moves. The runtime sends it every status period.
   std::optional<can::Frame> progress(std::int64_t elapsed_ns) const;
   protocol::Status status() const;
+  // The STATUS reply frame, for the runtime's periodic status.
+  can::Frame status_frame() const { return encode_reply(status(), settings_.ids.reply()); }
 
  private:
   enum class Phase { kPlanning, kPlanned, kMoving, kStopping };

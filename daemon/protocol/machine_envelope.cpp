@@ -78,4 +78,14 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
   return std::nullopt;
 }
 
+PlanRequest request_for_machine(const Job& job, const MachineEnvelope& machine) {
+  PlanRequest r = job.request;
+  if (!job.has_limits) r.limits = machine.limits;
+  return r;
+}
+
+std::optional<JobViolation> check_job(const Job& job, const MachineEnvelope& machine) {
+  return check_job(request_for_machine(job, machine), machine);
+}
+
 }  // namespace gantry::daemon::protocol

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "protocol/error_code.hpp"
 
@@ -29,5 +30,10 @@ struct JobViolation {
 // Checks via points against the workspace and the job's limits against the machine limits
 // (every job limit interval must lie inside the machine's). Returns the first violation found.
 std::optional<JobViolation> check_job(const PlanRequest& request, const MachineEnvelope& machine);
+
+// The request of a job file as the machine runs it: a job without limits gets the machine limits.
+PlanRequest request_for_machine(const Job& job, const MachineEnvelope& machine);
+// check_job on request_for_machine(job, machine): the same check as for jobs from the bus.
+std::optional<JobViolation> check_job(const Job& job, const MachineEnvelope& machine);
 
 }  // namespace gantry::daemon::protocol

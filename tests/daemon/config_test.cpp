@@ -10,6 +10,7 @@
 
 #include "config/bus_load.hpp"
 #include "config/file_permissions.hpp"
+#include "gantry/job_file.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::config {
@@ -80,6 +81,40 @@ TEST(Config, TheExampleParses) {
     EXPECT_EQ(m.limits.axes[a].a_min, t.limits.axes[a].a_min);
     EXPECT_EQ(m.limits.axes[a].j_max, t.limits.axes[a].j_max);
   }
+}
+
+TEST(Config, GivesTheStateMachineItsSettings) {
+  auto r = parse_config(with("base_id", "base_id = 0x6A0"), "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  const motion::AxisGroupSettings s = axis_group_settings(r.value().config);
+  EXPECT_EQ(s.ids.command(), 0x6A0u);
+  EXPECT_EQ(s.ids.reply(), 0x6A1u);
+  EXPECT_EQ(s.assembler.max_points, 1000);
+  EXPECT_TRUE(s.assembler.bus_jobs_enabled);
+  EXPECT_EQ(s.queue_length, 4);
+  EXPECT_EQ(s.assembler.machine.workspace_max[1], 300.0);
+}
+
+TEST(Config, JobFilesAreCheckedAgainstTheMachine) {
+  auto r = parse_config(example(), "gantryd.toml");
+  ASSERT_TRUE(r.is_ok());
+  const auto machine = r.value().config.machine();
+  auto job = parse_job_file("method = \"5455\"\npoints = [[0,0,0],[10,10,1],[20,20,2],[30,30,3]]\n",
+                            "job.toml");
+  ASSERT_TRUE(job.is_ok()) << job.error().message;
+  EXPECT_FALSE(protocol::check_job(job.value(), machine));  // no limits: the machine's
+  job.value().has_limits = true;
+  job.value().request.limits = Limits::symmetric(3, 300.0, 1000.0, 1000.0);
+  auto v = protocol::check_job(job.value(), machine);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->code, protocol::ErrorCode::kAboveMachineLimit);
+  job.value().request.limits = Limits::symmetric(3, 100.0, 1000.0, 1000.0);
+  job.value().request.via_points(3, 2) = 130.0;
+  v = protocol::check_job(job.value(), machine);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->code, protocol::ErrorCode::kOutsideWorkspace);
+  EXPECT_EQ(v->point, 3);
+  EXPECT_EQ(v->axis, 2);
 }
 
 TEST(Config, DefaultsApplyToLeftOutSections) {
