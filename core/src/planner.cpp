@@ -261,6 +261,51 @@ class Optimiser {
     return x;
   }
 
+  // Phase 2 for jobs too large for SLSQP (rest to rest only): coordinate descent on the
+  // scaled total time, one duration at a time, tightest segments first and lengthened first
+  // (they hold the common scale up), slack ones shortened first; a step grows on success and
+  // halves on failure. One evaluation per trial, at most `max_evaluations` of them.
+  std::vector<double> coordinate_descent(std::vector<double> x, int max_evaluations) {
+    const int n = p_.segments();
+    const int stop_at = std::min(budget_, p_.evaluations() + max_evaluations);
+    if (!evaluate(x, nullptr)) return x;
+    double f = p_.tight_scale() * p_.total_time(x);
+    std::vector<int> order(n);
+    std::vector<double> ratio(n), step(n, 0.5);
+    for (int k = 0; k < n; ++k) {
+      order[k] = k;
+      ratio[k] = p_.segment_ratio(k);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return ratio[a] > ratio[b]; });
+    const double tight = ratio[order.front()];
+    std::vector<double> y;
+    while (p_.evaluations() < stop_at) {
+      bool improved = false;
+      for (int k : order) {
+        const double first = ratio[k] >= 0.99 * tight ? 1.0 : -1.0;
+        bool accepted = false;
+        for (double dir : {first, -first}) {
+          if (p_.evaluations() >= stop_at) break;
+          y = x;
+          y[k] = std::clamp(y[k] + dir * step[k], p_.lower_bound(k), p_.upper_bound(k));
+          if (!evaluate(y, nullptr)) return x;
+          const double fy = p_.tight_scale() * p_.total_time(y);
+          if (fy < f) {
+            f = fy;
+            x = y;
+            step[k] = std::min(1.0, 1.5 * step[k]);
+            accepted = improved = true;
+            break;
+          }
+        }
+        if (!accepted) step[k] *= 0.5;
+        if (p_.evaluations() >= stop_at) break;
+      }
+      if (!improved) break;
+    }
+    return x;
+  }
+
   // Smallest common shift c of the log-durations making x feasible. With non-zero boundary
   // values feasibility is not monotone in c: too short breaks the limits, and so does too long
   // (a boundary acceleration or jerk held over a long segment overshoots), so the search scans
@@ -604,6 +649,9 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
     x = opt.best().x;
   }
   if (problem.scalable()) x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
+  if (problem.scalable() && !can_refine && options.max_large_job_evaluations > 0) {
+    x = opt.coordinate_descent(x, options.max_large_job_evaluations);
+  }
   if (opt.error().is_ok() && can_refine && opt.best().found()) {
     // Free virtual via points make the problem multi-modal, and a start that is symmetric (a
     // point-to-point move split evenly) keeps SLSQP on the symmetric, often worse, branch:

@@ -94,6 +94,33 @@ void expect_passes_via_points(const PlanRequest& r, const Plan& p) {
   }
 }
 
+struct RandomJob {
+  std::mt19937 rng;
+  std::uniform_real_distribution<double> u01{0.0, 1.0};
+  explicit RandomJob(unsigned seed) : rng(seed) {}
+  double uni(double lo, double hi) { return lo + (hi - lo) * u01(rng); }
+
+  // Random via points in a 600 mm cube and random asymmetric limits per axis.
+  PlanRequest make(Method m, int axes, int points) {
+    PlanRequest r;
+    r.method = m;
+    r.via_points.resize(points, axes);
+    for (int i = 0; i < points; ++i) {
+      for (int a = 0; a < axes; ++a) r.via_points(i, a) = uni(-300, 300);
+    }
+    r.limits.axes.resize(axes);
+    for (AxisLimits& l : r.limits.axes) {
+      l.v_max = uni(50, 400);
+      l.v_min = -uni(50, 400);
+      l.a_max = uni(500, 5000);
+      l.a_min = -uni(500, 5000);
+      l.j_max = uni(500, 20000);
+      l.j_min = -uni(500, 20000);
+    }
+    return r;
+  }
+};
+
 // ---- refusals ------------------------------------------------------------------------------
 
 TEST(PlannerRefuses, BoundaryVelocityAboveLimit) {
@@ -416,6 +443,30 @@ TEST(Planner, PointToPoint5455WithSevenVirtualPointsWithin106) {
   }
 }
 
+// Long jobs skip SLSQP; the coordinate descent that replaces it must still help, and the plan
+// must be as sound as any other.
+TEST(Planner, LongJobsCoordinateDescent) {
+  RandomJob gen(99);
+  for (Method m : {Method::k434, Method::k5455}) {
+    PlanRequest r = gen.make(m, 3, 120);
+    r.limits = table2();
+    PlanRequest off = r;
+    off.options.max_large_job_evaluations = 0;
+    const auto with = plan_time_optimal(r), without = plan_time_optimal(off);
+    ASSERT_TRUE(with.is_ok() && without.is_ok());
+    // 434's equalisation already ends where single steps do not help; 5455's does not.
+    if (m == Method::k5455) {
+      EXPECT_LT(with.value().metrics.duration, 0.9 * without.value().metrics.duration);
+    } else {
+      EXPECT_LE(with.value().metrics.duration, without.value().metrics.duration);
+    }
+    EXPECT_TRUE(within_limits(with.value().trajectory, r.limits, 1e-9));
+    EXPECT_NEAR(tightness(with.value().trajectory, r.limits), 1.0, 1e-9);
+    EXPECT_LE(with.value().evaluations - without.value().evaluations,
+              r.options.max_large_job_evaluations + 1);
+  }
+}
+
 // ---- boundary states ---------------------------------------------------------------------
 
 TEST(Planner, ImposesBoundaryStates) {
@@ -507,33 +558,6 @@ int sweep_cases() {
   const char* env = std::getenv("GANTRY_PLANNING_CASES");
   return env != nullptr ? std::max(1, std::atoi(env)) : 2400;
 }
-
-struct RandomJob {
-  std::mt19937 rng;
-  std::uniform_real_distribution<double> u01{0.0, 1.0};
-  explicit RandomJob(unsigned seed) : rng(seed) {}
-  double uni(double lo, double hi) { return lo + (hi - lo) * u01(rng); }
-
-  // Random via points in a 600 mm cube and random asymmetric limits per axis.
-  PlanRequest make(Method m, int axes, int points) {
-    PlanRequest r;
-    r.method = m;
-    r.via_points.resize(points, axes);
-    for (int i = 0; i < points; ++i) {
-      for (int a = 0; a < axes; ++a) r.via_points(i, a) = uni(-300, 300);
-    }
-    r.limits.axes.resize(axes);
-    for (AxisLimits& l : r.limits.axes) {
-      l.v_max = uni(50, 400);
-      l.v_min = -uni(50, 400);
-      l.a_max = uni(500, 5000);
-      l.a_min = -uni(500, 5000);
-      l.j_max = uni(500, 20000);
-      l.j_min = -uni(500, 20000);
-    }
-    return r;
-  }
-};
 
 void expect_plan_is_sound(const PlanRequest& r, const Plan& plan, int c) {
   ASSERT_TRUE(within_limits(plan.trajectory, r.limits, 1e-9)) << "case " << c;

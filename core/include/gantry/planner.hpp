@@ -40,6 +40,11 @@ struct PlanOptions {
   // with at most this many optimisation variables; larger jobs keep the first phase's result
   // (its cost per gradient grows with the square of the job size). 0 turns refinement off.
   int max_refined_variables = 40;
+  // Jobs above that size instead get a coordinate descent on their durations (rest-to-rest
+  // jobs only), limited to this many evaluations: each costs O(via points), so this bounds the
+  // planning time of long jobs (about 14 ms CPU for 100 via points, 150 ms for 1000 on the
+  // reference machine, docs/planning.md). 0 turns it off.
+  int max_large_job_evaluations = 100;
 };
 
 struct PlanRequest {
