@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "can/frame_text.hpp"
 #include "protocol/job_encoder.hpp"
 #include "session_machine.hpp"
@@ -235,6 +237,76 @@ TEST_F(Group, JobsFromFilesTakeTheSameChecks) {
 TEST_F(Group, IgnoresOtherIds) {
   EXPECT_TRUE(m_.send(frame("123#45")).empty());
   EXPECT_TRUE(m_.send(frame("681#45")).empty());
+}
+
+}  // namespace
+}  // namespace gantry::daemon::motion
+
+namespace gantry::daemon::motion {
+namespace {
+
+// Random frames (mostly with valid command bytes and lengths, random fields) and random runtime
+// events: the state machine never throws, answers every command frame with well-formed replies,
+// and keeps its queue within bounds.
+TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
+  test::SessionMachine m(test::example_machine(), 8, 2);
+  std::mt19937 rng(7);
+  const std::uint8_t cmds[] = {0x01, 0x10, 0x11, 0x12, 0x20, 0x30, 0x40,
+                               0x41, 0x42, 0x43, 0x44, 0x45, 0x46, 0x99};
+  const std::uint8_t lens[] = {8, 8, 8, 8, 8, 8, 6, 2, 2, 2, 1, 1, 2, 3};
+  for (int i = 0; i < 20000; ++i) {
+    can::Frame f;
+    f.id = 0x680;
+    const int k = static_cast<int>(rng() % std::size(cmds));
+    f.data[0] = cmds[k];
+    f.len = rng() % 10 == 0 ? static_cast<std::uint8_t>(rng() % 9) : lens[k];
+    for (int b = 1; b < 8; ++b)
+      f.data[b] = static_cast<std::uint8_t>(rng() % 4 == 0 ? rng() : rng() % 5);
+    std::vector<can::Frame> out = m.send(f);
+    // Only accepted POINT / LIMIT / CYCLE_JERK frames go unanswered.
+    const bool silent_kind =
+        f.len == 8 && (f.data[0] == 0x10 || f.data[0] == 0x11 || f.data[0] == 0x12 ||
+                       f.data[0] == 0x20 || f.data[0] == 0x30);
+    if (!silent_kind) {
+      EXPECT_FALSE(out.empty()) << can::to_cansend(f);
+    }
+    switch (rng() % 8) {
+      case 0: {
+        PlanOutcome o;
+        o.result = rng() % 3 == 0 ? ErrorCode::kPlanInfeasible : ErrorCode::kOk;
+        o.total_time_s = (rng() % 5000) / 1000.0;
+        auto more = m.run(m.group().on_plan_done(m.group().current_job(), o));
+        out.insert(out.end(), more.begin(), more.end());
+        break;
+      }
+      case 1: {
+        auto more = m.run(m.group().on_motion_done(m.group().current_job(), rng() % 1000000000));
+        out.insert(out.end(), more.begin(), more.end());
+        break;
+      }
+      case 2: {
+        auto more = m.run(m.group().on_stop_done(1000));
+        out.insert(out.end(), more.begin(), more.end());
+        break;
+      }
+      case 3:
+        if (rng() % 50 == 0) {
+          auto more = m.run(m.group().on_fault(protocol::FaultCode::kTpdoSilence, 0, 0));
+          out.insert(out.end(), more.begin(), more.end());
+        }
+        break;
+      default:
+        break;
+    }
+    for (const auto& r : out) {
+      EXPECT_EQ(r.id, 0x681u);
+      EXPECT_TRUE(protocol::decode_reply(r).has_value()) << can::to_cansend(r);
+    }
+    EXPECT_LE(m.group().queued(), 2);
+    if (m.group().state() == State::kDisabled || m.group().state() == State::kErrorStop) {
+      EXPECT_EQ(m.group().current_job(), 0);
+    }
+  }
 }
 
 }  // namespace
