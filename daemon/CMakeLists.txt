@@ -13,3 +13,11 @@ add_library(gantryd_runtime STATIC
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers gantry_sim gantryd_pure spdlog::spdlog Threads::Threads)
 gantry_warnings(gantryd_runtime)
+
+# gantryd, the daemon.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_executable(gantryd gantryd/main.cpp gantryd/app.cpp)
+target_link_libraries(gantryd PRIVATE gantryd_runtime PkgConfig::SYSTEMD)
+gantry_warnings(gantryd)
+install(TARGETS gantryd RUNTIME DESTINATION bin)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job, for a newcomer: installs what is missing, builds, and plans the example
-# pick-and-place job time-optimally with the paper's limits, printing its summary.
+# The main job, for a newcomer: installs what is missing, builds, and runs gantryd with three
+# simulated CiA 402 drives on the in-process bus executing the example pick-and-place job. Writes
+# out/run.csv (planned vs executed per cycle) and out/run.png (position and jerk per axis).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -8,10 +9,14 @@ bash "$root/scripts/build.sh"
 build="${GANTRY_BUILD_DIR:-$root/build}"
 out="$root/out"
 mkdir -p "$out"
-"$build/daemon/gantryctl/gantryctl" plan --job "$root/examples/pick-and-place.toml" \
-  --sample-period 0.001 --out "$out/pick-and-place.csv" --summary "$out/pick-and-place.json"
+echo "== the plan (gantryctl plan) =="
+"$build/daemon/gantryctl/gantryctl" plan --job "$root/examples/pick-and-place.toml"
 echo
-echo "Comparison of the four methods on the same job:"
+echo "== the four methods on the same job =="
 "$build/daemon/gantryctl/gantryctl" plan --job "$root/examples/pick-and-place.toml" --method all
 echo
-echo "Wrote $out/pick-and-place.csv (sampled at 1 ms) and $out/pick-and-place.json"
+echo "== gantryd + simulated drives running the job =="
+"$build/daemon/gantryd" --config "$root/examples/demo.toml" --job "$root/examples/pick-and-place.toml" \
+  --exit-when-done --record "$out"
+/usr/bin/python3 "$root/scripts/plot_run.py" "$out/run.csv" "$out/run.png"
+echo "Wrote $out/run.csv and $out/run.png"

@@ -23,25 +23,28 @@ ValueRange segment_range(const Trajectory& traj, int segment, int axis, Derivati
   return out;
 }
 
+ValueRange trajectory_range(const Trajectory& traj, int axis, Derivative d) {
+  ValueRange acc;
+  for (int k = 0; k < traj.segments(); ++k) {
+    const ValueRange r = segment_range(traj, k, axis, d);
+    if (k == 0 || r.min < acc.min) {
+      acc.min = r.min;
+      acc.min_time = r.min_time;
+    }
+    if (k == 0 || r.max > acc.max) {
+      acc.max = r.max;
+      acc.max_time = r.max_time;
+    }
+  }
+  return acc;
+}
+
 std::vector<AxisExtrema> extrema(const Trajectory& traj) {
   std::vector<AxisExtrema> out(traj.axes());
   for (int axis = 0; axis < traj.axes(); ++axis) {
-    AxisExtrema& e = out[axis];
-    ValueRange* ranges[3] = {&e.velocity, &e.acceleration, &e.jerk};
-    for (int order = 1; order <= 3; ++order) {
-      ValueRange& acc = *ranges[order - 1];
-      for (int k = 0; k < traj.segments(); ++k) {
-        const ValueRange r = segment_range(traj, k, axis, static_cast<Derivative>(order));
-        if (k == 0 || r.min < acc.min) {
-          acc.min = r.min;
-          acc.min_time = r.min_time;
-        }
-        if (k == 0 || r.max > acc.max) {
-          acc.max = r.max;
-          acc.max_time = r.max_time;
-        }
-      }
-    }
+    out[axis].velocity = trajectory_range(traj, axis, Derivative::kVelocity);
+    out[axis].acceleration = trajectory_range(traj, axis, Derivative::kAcceleration);
+    out[axis].jerk = trajectory_range(traj, axis, Derivative::kJerk);
   }
   return out;
 }

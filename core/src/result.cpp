@@ -26,6 +26,8 @@ const char* to_string(ErrorCode code) {
       return "infeasible";
     case ErrorCode::kBudgetExhausted:
       return "budget_exhausted";
+    case ErrorCode::kOutsideWorkspace:
+      return "outside_workspace";
     case ErrorCode::kBadInput:
       return "bad_input";
   }

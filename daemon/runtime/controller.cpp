@@ -12,8 +12,14 @@ namespace proto = daemon::protocol;
 namespace {
 
 proto::ErrorCode plan_error(ErrorCode core) {
-  return core == ErrorCode::kInfeasible ? proto::ErrorCode::kPlanInfeasible
-                                        : proto::ErrorCode::kPlanFailed;
+  switch (core) {
+    case ErrorCode::kInfeasible:
+      return proto::ErrorCode::kPlanInfeasible;
+    case ErrorCode::kOutsideWorkspace:
+      return proto::ErrorCode::kOutsideWorkspace;
+    default:
+      return proto::ErrorCode::kPlanFailed;
+  }
 }
 
 // Which faults of the CANopen master stop the machine, and how the protocol names them.
@@ -110,6 +116,11 @@ void Controller::drain_rt_events() {
   while (events_.pop(e)) {
     switch (e.kind) {
       case RtEventKind::kCanopen:
+        if (e.canopen_kind == canopen::EventKind::kSyncMissed) {
+          // Late cycles come in bursts on a loaded machine: count them, log a summary.
+          late_cycles_ += e.code;
+          break;
+        }
         log_->log(fault_code(e.canopen_kind) ? spdlog::level::warn : spdlog::level::info,
                   "canopen: {} node {} code 0x{:X} detail 0x{:X}",
                   canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
@@ -118,6 +129,7 @@ void Controller::drain_rt_events() {
         log_->warn("CAN bus event {} detail 0x{:X}", e.code, e.detail);
         break;
       case RtEventKind::kUnderrun:
+        if (e.code > 1) break;  // logged at the start of each run of empty cycles
         log_->warn("setpoint ring empty during a move: holding position ({} cycles)", e.code);
         break;
       case RtEventKind::kOverrun:
@@ -232,6 +244,11 @@ void Controller::watch_motion(std::int64_t now) {
 }
 
 void Controller::run_once(std::int64_t now) {
+  if (late_cycles_ != late_logged_ && now >= next_late_log_) {
+    log_->warn("RT loop: {} SYNC periods missed so far (late wake-ups)", late_cycles_);
+    late_logged_ = late_cycles_;
+    next_late_log_ = now + 1'000'000'000;
+  }
   if (job_bus_) {
     while (auto f = job_bus_->receive()) {
       if (f->frame.id != config_.group.ids.command()) continue;

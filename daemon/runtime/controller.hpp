@@ -75,6 +75,8 @@ class Controller {
   std::int64_t next_status_ = 0;
   std::optional<std::uint8_t> last_done_;
   std::uint64_t faults_ = 0;
+  std::uint64_t late_cycles_ = 0, late_logged_ = 0;
+  std::int64_t next_late_log_ = 0;
 };
 
 }  // namespace gantry::runtime

@@ -44,7 +44,10 @@ void CycleLoop::run_once(std::int64_t now) {
   receive(now);
   serve_requests(now);
   master_.poll(now, sink_);
-  if (master_.booted()) {
+  // A setpoint is taken only in a cycle in which the master will send it: one popped in a cycle
+  // without SYNC would be lost to the drives.
+  const bool due = !master_.cycle_running() || now >= master_.next_cycle_deadline();
+  if (master_.booted() && due) {
     take_setpoint(now);
     const auto report = master_.cycle(
         now, std::span<const std::int32_t>(targets_.data(), master_.drive_count()), sink_);
@@ -130,8 +133,11 @@ void CycleLoop::take_setpoint(std::int64_t now) {
       }
       targets_[a] = *c;
     }
-    if (s.flags & kFirstOfJob) {
+    if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
+      shared_.job_start_ns.store(now, std::memory_order_relaxed);
       shared_.started_job.store(s.job_id, std::memory_order_release);
+    }
+    if (s.flags & kFirstOfJob) {
       events_.push(
           {RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
     }

@@ -1,5 +1,8 @@
 #include "runtime/embedded_sim.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <chrono>
 
 #include "runtime/rt_thread.hpp"
@@ -41,10 +44,15 @@ void EmbeddedSim::pump(std::int64_t now) {
   bus_->flush();
 }
 
-void EmbeddedSim::run_thread(std::int64_t step_ns) {
+void EmbeddedSim::run_thread(std::int64_t step_ns, int fifo_priority) {
   stop_thread();
   stop_ = false;
-  thread_ = std::thread([this, step_ns] {
+  thread_ = std::thread([this, step_ns, fifo_priority] {
+    if (fifo_priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = fifo_priority;
+      pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);  // best effort: a demo runs without
+    }
     while (!stop_.load()) {
       pump(monotonic_now_ns());
       std::this_thread::sleep_for(std::chrono::nanoseconds(step_ns));

@@ -25,8 +25,11 @@ class EmbeddedSim {
   void start(std::int64_t now);
   // Delivers every frame waiting for the drives, then advances them to `now`.
   void pump(std::int64_t now);
-  // Pumps every `step_ns` of monotonic time in a thread until stop_thread().
-  void run_thread(std::int64_t step_ns);
+  // Pumps every `step_ns` of monotonic time in a thread until stop_thread(). With a priority
+  // above 0 the thread asks for SCHED_FIFO: the simulated drives stand in for hardware that the
+  // host's scheduler cannot starve, and they share the in-process bus's lock with the RT loop,
+  // so a starved drive thread would also stall the loop.
+  void run_thread(std::int64_t step_ns, int fifo_priority = 0);
   void stop_thread();
 
   // Access to the drives (fault injection, records); lock while the thread runs.

@@ -78,9 +78,10 @@ struct RtShared {
   std::atomic<std::uint32_t> fault_node{0};
   std::atomic<std::uint32_t> fault_kind{0};  // canopen::EventKind of the first fault
   std::atomic<std::uint32_t> fault_code{0};
-  std::atomic<std::uint32_t> finished_job{0};  // id of the last job whose last setpoint went out
+  std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out
   std::atomic<std::uint32_t> started_job{0};
+  std::atomic<std::int64_t> job_start_ns{0};  // RT time of the first setpoint of started_job
   CommandedState commanded;
 
   // Posted by the other threads.

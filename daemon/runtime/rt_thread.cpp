@@ -122,7 +122,9 @@ void RtThread::run(RtThreadOptions options) {
     }
     const std::int64_t woke = monotonic_now_ns();
     latency_.record(woke - next);
-    body_(woke);
+    // The body gets the deadline, not the wake-up time: the cycle's protocol schedule (SYNC
+    // deadlines) then sits exactly on this thread's grid, whatever the latency of this wake-up.
+    body_(next);
     const std::int64_t done = monotonic_now_ns();
     compute_.record(done - woke);
     cycles_.fetch_add(1, std::memory_order_relaxed);

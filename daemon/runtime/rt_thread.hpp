@@ -42,7 +42,8 @@ class RtThread {
   using Body = std::function<void(std::int64_t now_ns)>;
   ~RtThread() { stop(); }
 
-  // Starts the thread; `body` runs once per period with the wake-up time. Returns at once.
+  // Starts the thread; `body` runs once per period with that period's deadline (absolute
+  // monotonic ns). Returns at once.
   void start(const RtThreadOptions& options, Body body);
   void stop();
   bool running() const { return running_.load(); }

@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
+#include "gantry/extrema.hpp"
 #include "gantry/sampling.hpp"
 
 namespace gantry::runtime {
@@ -92,6 +94,11 @@ std::optional<Plan> Streamer::plan_of(std::uint32_t id) const {
   return it->second;
 }
 
+std::optional<Trajectory> Streamer::last_started() const {
+  std::lock_guard lock(mutex_);
+  return last_started_;
+}
+
 void Streamer::emit(StreamerEvent e) {
   std::lock_guard lock(mutex_);
   events_.push_back(std::move(e));
@@ -178,6 +185,26 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req) {
     emit(std::move(ev));
     return;
   }
+  const Trajectory& traj = result.value().trajectory;
+  for (int a = 0; a < traj.axes() && a < static_cast<int>(config_.workspace_min.size()); ++a) {
+    const ValueRange r = trajectory_range(traj, a, Derivative::kPosition);
+    const double lo = config_.workspace_min[a], hi = config_.workspace_max[a];
+    if (r.min < lo - 1e-9 || r.max > hi + 1e-9) {
+      const bool low = r.min < lo - 1e-9;
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the planned path leaves the workspace on axis %s: %.3f mm at t = %.3f s, "
+                    "soft limit %.3f mm (the via points are inside; the path overshoots between "
+                    "them: add a via point or move the job away from the limit)",
+                    axis_name(a).c_str(), low ? r.min : r.max, low ? r.min_time : r.max_time,
+                    low ? lo : hi);
+      ev.kind = StreamerEventKind::kPlanFailed;
+      ev.code = ErrorCode::kOutsideWorkspace;
+      ev.message = buf;
+      emit(std::move(ev));
+      return;
+    }
+  }
   ev.kind = StreamerEventKind::kPlanned;
   ev.total_time = result.value().trajectory.duration();
   ev.virtual_points = result.value().virtual_points;
@@ -233,6 +260,7 @@ void Streamer::start_job(std::uint32_t id) {
   {
     std::lock_guard lock(mutex_);
     streaming_ = true;
+    last_started_ = stream_->trajectory;
   }
   StreamerEvent started;
   started.kind = StreamerEventKind::kStreaming;

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "gantry/planner.hpp"
 #include "runtime/rt_shared.hpp"
@@ -26,6 +27,9 @@ struct StreamerConfig {
   std::size_t lead = 50;  // setpoints kept queued ahead of the RT loop
   int axes = 3;
   double start_tolerance_mm = 1e-3;  // first via point vs commanded position
+  // Workspace soft limits per axis [mm]: the whole planned path, not only its via points, must
+  // stay inside (a path through via points can overshoot between them). Empty = no check.
+  std::vector<double> workspace_min, workspace_max;
 };
 
 enum class StreamerEventKind {
@@ -73,6 +77,8 @@ class Streamer {
   bool streaming() const;
   bool has_plan(std::uint32_t job_id) const;
   std::optional<Plan> plan_of(std::uint32_t job_id) const;  // for logs and checks
+  // The trajectory of the job started last (not a stop ramp), for records and checks.
+  std::optional<Trajectory> last_started() const;
 
  private:
   struct Stream {
@@ -109,6 +115,7 @@ class Streamer {
   std::deque<Work> work_;
   std::deque<StreamerEvent> events_;
   std::map<std::uint32_t, Plan> plans_;
+  std::optional<Trajectory> last_started_;
   bool quit_ = false;
   std::thread thread_;
 

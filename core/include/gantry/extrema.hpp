@@ -9,7 +9,7 @@
 
 namespace gantry {
 
-enum class Derivative { kVelocity = 1, kAcceleration = 2, kJerk = 3 };
+enum class Derivative { kPosition = 0, kVelocity = 1, kAcceleration = 2, kJerk = 3 };
 
 struct ValueRange {
   double min = 0.0;
@@ -27,5 +27,8 @@ struct AxisExtrema {
 
 // Exact ranges over the whole trajectory, one entry per axis.
 std::vector<AxisExtrema> extrema(const Trajectory& traj);
+
+// Exact range of one derivative (or of the position) of one axis over the whole trajectory.
+ValueRange trajectory_range(const Trajectory& traj, int axis, Derivative d);
 
 }  // namespace gantry

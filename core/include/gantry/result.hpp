@@ -20,6 +20,7 @@ enum class ErrorCode {
   kBadLimits,             // a kinematic limit is not finite or has the wrong sign
   kInfeasible,            // no timing meets the limits (e.g. a boundary velocity above its limit)
   kBudgetExhausted,       // the optimiser ran out of its budget before finding any feasible plan
+  kOutsideWorkspace,      // the planned path leaves the workspace (soft limits)
   kBadInput,              // a malformed file, option or value outside the categories above
 };
 

@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""Plots a gantryd run recorded with --record DIR (DIR/run.csv): planned versus executed position
+and jerk per axis. The executed jerk is the third finite difference of the targets the drives
+received over a 25-cycle stencil, so it shows what the drives were commanded, with the
+quantisation to counts smoothed.
+
+    /usr/bin/python3 scripts/plot_run.py out/run.csv out/run.png
+"""
+import csv
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    src = sys.argv[1] if len(sys.argv) > 1 else "out/run.csv"
+    dst = sys.argv[2] if len(sys.argv) > 2 else src.rsplit(".", 1)[0] + ".png"
+    with open(src) as f:
+        rows = list(csv.DictReader(f))
+    t = [float(r["t"]) for r in rows]
+    axes = [k[: -len("_planned")] for k in rows[0] if k.endswith("_planned")]
+    fig, grid = plt.subplots(len(axes), 2, figsize=(12, 3.2 * len(axes)), sharex=True)
+    for i, a in enumerate(axes):
+        planned = [float(r[a + "_planned"]) for r in rows]
+        target = [float(r[a + "_target"]) for r in rows]
+        actual = [float(r[a + "_actual"]) for r in rows]
+        jerk = [float(r[a + "_planned_jerk"]) for r in rows]
+        ax = grid[i][0]
+        ax.plot(t, planned, label="planned", lw=2)
+        ax.plot(t, actual, label="executed (drive actual)", lw=1)
+        ax.set_ylabel(f"{a} position [mm]")
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(alpha=0.3)
+        # Third difference over a stencil of H cycles: one count of quantisation then costs
+        # (count / (H dt)^3) of jerk instead of (count / dt^3).
+        H = 25
+        fd_t, fd_j = [], []
+        for k in range(len(t) - 3 * H):
+            h = t[k + H] - t[k]
+            if h <= 0 or abs((t[k + 3 * H] - t[k]) - 3 * h) > 1e-9:
+                continue  # the last, shorter sample
+            d3 = target[k + 3 * H] - 3 * target[k + 2 * H] + 3 * target[k + H] - target[k]
+            fd_t.append(t[k] + 1.5 * h)
+            fd_j.append(d3 / h**3)
+        ax = grid[i][1]
+        ax.plot(fd_t, fd_j, label=f"executed (3rd difference of targets, {H} cycles)", lw=0.6, alpha=0.7)
+        ax.plot(t, jerk, label="planned", lw=2)
+        ax.set_ylabel(f"{a} jerk [mm/s^3]")
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(alpha=0.3)
+    grid[-1][0].set_xlabel("t [s]")
+    grid[-1][1].set_xlabel("t [s]")
+    fig.suptitle("gantryd: planned vs executed")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
+if __name__ == "__main__":
+    main()
