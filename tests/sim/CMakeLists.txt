@@ -18,10 +18,6 @@ add_dependencies(sim_program_test gantry-sim)
 
 # gantry-sim on vcan0 (cansend/candump/control socket/SIGTERM), through the vcan harness of
 # tests/vcan (natively or in user-mode Linux); label vcan like the other kernel CAN tests.
-file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sim_vcan_tests.txt
-     CONTENT "sim_vcan\t${CMAKE_CURRENT_SOURCE_DIR}/sim_vcan_test.sh $<TARGET_FILE:gantry-sim>\n")
-add_test(NAME sim_vcan
-         COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run_vcan_tests.sh
-                 --manifest ${CMAKE_CURRENT_BINARY_DIR}/sim_vcan_tests.txt
-                 --work ${CMAKE_CURRENT_BINARY_DIR}/sim-vcan-run)
-set_tests_properties(sim_vcan PROPERTIES LABELS vcan TIMEOUT 600 RUN_SERIAL TRUE)
+# It joins the single vcan run of tests/vcan (one user-mode Linux boot for all vcan tests).
+set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS
+             "sim_vcan\t${CMAKE_CURRENT_SOURCE_DIR}/sim_vcan_test.sh $<TARGET_FILE:gantry-sim>")
