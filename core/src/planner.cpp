@@ -1,16 +1,19 @@
 // Time-optimal timing of the 434 / 445 / 545 / 5455 interpolations (docs/planning.md).
 //
-// Two phases, both counted against PlanOptions::max_evaluations:
-//  1. Segment equalisation: every segment's duration is stretched or shrunk by how tight its own
-//     peaks are compared with the tightest segment, then the whole shape is scaled to be exactly
-//     tight. It is one interpolation per step, so it is affordable for thousands of segments.
+// Phases, all counted against PlanOptions::max_evaluations:
+//  0. Only with boundary values (no exact time scaling): a feasible starting point, from the
+//     rest-to-rest plan's shape with shortened end segments, a scan of the common scale and,
+//     failing that, a min-max SLSQP on the largest constraint value.
+//  1. Segment equalisation (rest to rest): every segment is shortened by how much slacker its
+//     own peaks are than the tightest segment's, accepted only if the scaled time drops. One
+//     interpolation per step, affordable for thousands of segments.
 //  2. SLSQP (NLopt) on the log-durations and the virtual via point coordinates, minimising the
 //     total time subject to every per-segment peak constraint, gradients by forward
-//     differences. Only for jobs with few variables: the gradient costs one interpolation per
-//     variable.
+//     differences; several starts when there are virtual via points. Only for jobs with few
+//     variables, since a gradient costs one interpolation per variable; larger rest-to-rest
+//     jobs get a bounded coordinate descent instead.
 // For rest-to-rest jobs every evaluated point is made feasible by the exact time scaling, so
-// the best plan so far is always feasible. Otherwise feasibility is checked point by point and
-// a one-dimensional search over a common duration factor finds the first feasible plan.
+// the best plan so far is always feasible; otherwise only feasible points are recorded.
 
 #include "gantry/planner.hpp"
 
@@ -598,7 +601,8 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   budget -= rest_evaluations;
   TimingProblem problem;
   if (Status s = problem.setup(method, via0, virtual_rows, start, end, limits, T0); !s) return s;
-  Optimiser opt(problem, options, budget);
+  // One evaluation is kept back for rebuilding the best plan at the end.
+  Optimiser opt(problem, options, budget - 1);
 
   std::vector<double> x = problem.initial_variables();
   const int n = problem.segments();
@@ -693,7 +697,6 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   // Rebuild the best plan and verify it with the exact extrema. A rest-to-rest plan is scaled
   // to tightness, so rounding may put a peak a few ulps above its limit: lengthen it by that.
   std::vector<double> xb = opt.best().x;
-  const int evals_before_final = problem.evaluations();
   for (int attempt = 0; attempt < 8; ++attempt) {
     if (Status s = problem.evaluate(xb, nullptr); !s) return s;
     if (check_limits(problem.trajectory(), limits, 0.25 * options.feasibility_tolerance)) break;
@@ -703,7 +706,6 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
     return Error{ErrorCode::kInfeasible,
                  "internal: the best plan fails its final check: " + s.message()};
   }
-  (void)evals_before_final;
   JobPlan out;
   out.trajectory = problem.trajectory();
   out.via_points = problem.via_points();

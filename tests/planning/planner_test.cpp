@@ -355,6 +355,28 @@ TEST(Planner, BudgetExhaustedStillFeasible) {
   EXPECT_LT(full.value().metrics.duration, p.value().metrics.duration);
 }
 
+TEST(Planner, NeverSpendsMoreThanItsBudget) {
+  for (int budget : {1, 2, 5, 17, 60, 300}) {
+    for (Method m : kAllMethods) {
+      for (bool boundary : {false, true}) {
+        PlanRequest r = task("pick_and_place", m);
+        r.options.max_evaluations = budget;
+        if (boundary) r.start.velocity = {20, 10, 0};
+        const auto p = plan_time_optimal(r);
+        if (!p.is_ok()) {
+          EXPECT_EQ(p.error().code, ErrorCode::kBudgetExhausted) << p.error().message;
+          continue;
+        }
+        EXPECT_LE(p.value().evaluations, budget) << to_string(m) << " " << boundary;
+        EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9));
+        if (budget < 60) {
+          EXPECT_TRUE(p.value().budget_exhausted);
+        }
+      }
+    }
+  }
+}
+
 // ---- short jobs and virtual via points ---------------------------------------------------------
 
 TEST(Planner, TwoAndThreePointJobsForEveryMethod) {
