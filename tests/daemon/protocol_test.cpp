@@ -9,6 +9,7 @@
 #include "protocol/job_assembler.hpp"
 #include "protocol/job_encoder.hpp"
 #include "protocol/reply.hpp"
+#include "protocol/reply_text.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::protocol {
@@ -105,6 +106,21 @@ TEST(Replies, RoundTrip) {
   EXPECT_FALSE(decode_reply(frame("681#99.07.40.00")).has_value());
   EXPECT_STREQ(to_string(ErrorCode::kBadChecksum), "bad_checksum");
   EXPECT_STRNE(describe(ErrorCode::kQueueFull), "unknown error code");
+}
+
+TEST(Replies, ReadAsText) {
+  EXPECT_EQ(to_text(Rejected{7, 0x40, ErrorCode::kBadChecksum, 4, 2027}),
+            "job 7: REJECTED COMMIT: bad_checksum (checksum at COMMIT does not match the frames "
+            "received; field 4, index 2027)");
+  EXPECT_EQ(to_text(PlanResult{7, ErrorCode::kOk, false, 1989}),
+            "job 7: PLANNED, total time 1.989 s");
+  EXPECT_EQ(to_text(Progress{7, StateCode::kDiscreteMotion, 25, 500}),
+            "job 7: DiscreteMotion 25 % after 0.500 s");
+  EXPECT_EQ(to_text(Done{7, Outcome::kCompleted, 1990}), "job 7: DONE completed after 1.990 s");
+  EXPECT_EQ(to_text(Fault{7, FaultCode::kDriveFault, 2, 0x8611}),
+            "job 7: FAULT drive_fault (axis 2, detail 0x00008611)");
+  EXPECT_EQ(command_name(0x11), "POINT_Y");
+  EXPECT_EQ(command_name(0x99), "0x99");
 }
 
 // A test fixture feeding frames straight into an assembler.
