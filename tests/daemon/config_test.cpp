@@ -59,7 +59,7 @@ TEST(Config, TheExampleParses) {
   EXPECT_EQ(c.rt_cpu, 1);
   EXPECT_EQ(c.ring_slots, 4096u);
   EXPECT_EQ(c.protocol_base_id, 0x680u);
-  EXPECT_EQ(c.status_period_ms, 250u);
+  EXPECT_EQ(c.status_period_ms, 500u);
   EXPECT_TRUE(c.bus_jobs);
   EXPECT_EQ(c.max_job_points, 1000);
   EXPECT_EQ(c.job_queue, 4);

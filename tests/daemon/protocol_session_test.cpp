@@ -134,6 +134,31 @@ TEST_F(ProtocolSession, RepliesMatchTheDocument) {
   }
 }
 
+// The PLAN_RESULT of the document is what the planner really computes for the job (within 5 %, so
+// that planner improvements show up here as a prompt to update the document, not as noise).
+TEST_F(ProtocolSession, PlanTimeIsThePlanners) {
+  test::SessionMachine m;
+  std::uint32_t doc_ms = 0;
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    if (blocks_[b].kind == "cansend") {
+      for (const auto& line : blocks_[b].lines) m.send(parse_cansend_line(line));
+    }
+    if (blocks_[b].kind == "candump") {
+      for (const auto& line : blocks_[b].lines) {
+        auto r = protocol::decode_reply(parse_candump_line(line));
+        if (r && std::holds_alternative<protocol::PlanResult>(*r)) {
+          doc_ms = std::get<protocol::PlanResult>(*r).total_time_ms;
+        }
+      }
+    }
+  }
+  ASSERT_TRUE(m.planned_job().has_value());
+  ASSERT_GT(doc_ms, 0u);
+  auto plan = plan_time_optimal(m.planned_job()->request);
+  ASSERT_TRUE(plan.is_ok()) << plan.error().message;
+  EXPECT_NEAR(plan.value().trajectory.duration() * 1000.0, doc_ms, 0.05 * doc_ms);
+}
+
 TEST_F(ProtocolSession, EncoderSendsTheDocumentsFrames) {
   std::vector<can::Frame> doc_frames;
   can::Frame last_commit;
