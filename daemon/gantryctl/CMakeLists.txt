@@ -2,9 +2,10 @@ add_library(gantryctl_commands STATIC
   arguments.cpp
   plan_command.cpp
   plan_output.cpp
+  bus_commands.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantryctl_commands PUBLIC gantry_core PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_drivers PRIVATE nlohmann_json::nlohmann_json)
 gantry_warnings(gantryctl_commands)
 
 add_executable(gantryctl main.cpp)

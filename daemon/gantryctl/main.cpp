@@ -3,6 +3,7 @@
 #include <cstring>
 #include <iostream>
 
+#include "bus_commands.hpp"
 #include "plan_command.hpp"
 
 namespace {
@@ -10,7 +11,14 @@ namespace {
 const char* kHelp =
     "usage: gantryctl COMMAND [options]\n\n"
     "Commands:\n"
-    "  plan      plan a trajectory through via points (offline, no daemon needed)\n\n"
+    "  plan      plan a trajectory through via points (offline, no daemon needed)\n"
+    "  submit    send a job file to gantryd over CAN and follow it until done\n"
+    "  status    print gantryd's state\n"
+    "  start     start a planned job (submitted with --no-start)\n"
+    "  stop      controlled stop of the moving job\n"
+    "  abort     controlled stop, and drop every queued job\n"
+    "  reset     leave ErrorStop after a fault\n"
+    "  power     on | off: enable or disable the drives\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -24,6 +32,10 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
+  if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
+  for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
+    if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);
+  }
   std::cerr << "gantryctl: unknown command '" << command << "' (see gantryctl --help)\n";
   return kExitUsage;
 }

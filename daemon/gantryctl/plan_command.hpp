@@ -10,6 +10,8 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitRefused = 1,  // the request was understood but cannot be done (infeasible, too few points)
   kExitUsage = 2,    // bad command line or unreadable / malformed input file
+  kExitFault = 3,    // a fault stopped the job
+  kExitTimeout = 4,  // the daemon did not answer in time
 };
 
 int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& err);

@@ -1,0 +1,345 @@
+#include "bus_commands.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "arguments.hpp"
+#include "gantry/job_file.hpp"
+#include "plan_command.hpp"
+#include "protocol/command.hpp"
+#include "protocol/error_code.hpp"
+#include "protocol/ids.hpp"
+#include "protocol/job_encoder.hpp"
+#include "protocol/reply.hpp"
+#include "socketcan/socketcan_bus.hpp"
+
+namespace gantry::cli {
+
+namespace proto = daemon::protocol;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::vector<OptionSpec> common_options() {
+  return {
+      {"interface", "IF", "CAN interface of the daemon (default can0)"},
+      {"base-id", "ID", "the job protocol's base CAN id (default 0x680)"},
+      {"timeout", "S", "give up after S seconds without an answer (default 5; submit: per phase)"},
+      {"help", "", "show this help"},
+  };
+}
+
+struct Link {
+  std::unique_ptr<can::SocketCanBus> bus;
+  proto::ProtocolIds ids;
+  double timeout_s = 5.0;
+};
+
+int open_link(const Arguments& args, Link& link, std::ostream& err, const char* who) {
+  const std::string ifname = args.get("interface").value_or("can0");
+  if (auto b = args.get("base-id")) {
+    try {
+      link.ids.base = static_cast<std::uint32_t>(std::stoul(*b, nullptr, 0));
+    } catch (...) {
+      err << "gantryctl " << who << ": --base-id '" << *b << "' is not a number\n";
+      return kExitUsage;
+    }
+    if (!proto::valid_base_id(link.ids.base)) {
+      err << "gantryctl " << who << ": --base-id must lie in 0x680..0x6DE\n";
+      return kExitUsage;
+    }
+  }
+  if (auto t = args.get("timeout")) {
+    try {
+      link.timeout_s = std::stod(*t);
+    } catch (...) {
+      link.timeout_s = -1;
+    }
+    if (!(link.timeout_s > 0)) {
+      err << "gantryctl " << who << ": --timeout expects a positive number of seconds\n";
+      return kExitUsage;
+    }
+  }
+  can::SocketCanOptions o;
+  o.filters = {can::Filter::exact(link.ids.reply())};
+  o.tx_queue_capacity = 4096;
+  auto bus = can::SocketCanBus::open(ifname, o);
+  if (!bus) {
+    err << "gantryctl " << who << ": " << bus.error().message << "\n";
+    return kExitUsage;
+  }
+  link.bus = bus.take();
+  return kExitOk;
+}
+
+// Sends every frame, waiting out a full kernel queue instead of dropping anything.
+bool send_all(Link& link, const std::vector<can::Frame>& frames, std::ostream& err) {
+  const auto give_up = Clock::now() + std::chrono::duration<double>(link.timeout_s);
+  for (const auto& f : frames) {
+    while (link.bus->tx_queue_size() > 64) {
+      link.bus->flush();
+      if (Clock::now() > give_up) {
+        err << "gantryctl: the bus does not take frames (is the interface up, is anyone there?)\n";
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    if (link.bus->send(f) == can::SendResult::kDropped) {
+      err << "gantryctl: a frame was dropped by the bus layer\n";
+      return false;
+    }
+  }
+  while (link.bus->tx_queue_size() > 0) {
+    link.bus->flush();
+    if (Clock::now() > give_up) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return true;
+}
+
+// Next reply within the deadline, or nothing.
+std::optional<proto::Reply> next_reply(Link& link, Clock::time_point deadline) {
+  while (Clock::now() < deadline) {
+    link.bus->flush();
+    while (auto f = link.bus->receive()) {
+      if (f->frame.id != link.ids.reply()) continue;
+      if (auto r = proto::decode_reply(f->frame)) return r;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return std::nullopt;
+}
+
+std::string describe_rejection(const proto::Rejection& r) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "rejected (%s: %s; command 0x%02X, field %u, index %u)",
+                proto::to_string(r.code), proto::describe(r.code), r.command, r.field, r.index);
+  return buf;
+}
+
+}  // namespace
+
+int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  auto specs = common_options();
+  specs.push_back({"job-id", "N", "job id 1..255 (default 1)"});
+  specs.push_back({"no-start", "", "plan only; start later with 'gantryctl start --job N'"});
+  specs.push_back({"quiet", "", "print only the outcome"});
+  Arguments args;
+  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
+    err << "gantryctl submit: " << *e << "\n";
+    return kExitUsage;
+  }
+  if (args.has("help")) {
+    out << format_help(
+        "usage: gantryctl submit JOB.toml [--interface IF] [--job-id N] [--no-start]\n\n"
+        "Sends the job to gantryd over CAN, waits for its acceptance and plan, starts it and\n"
+        "shows progress until it is done. Exit code: 0 completed, 1 rejected / refused / stopped,\n"
+        "2 usage or input error, 3 fault, 4 no answer in time.",
+        specs);
+    return kExitOk;
+  }
+  if (args.positional().size() != 1) {
+    err << "gantryctl submit: give exactly one job file (see --help)\n";
+    return kExitUsage;
+  }
+  const std::string path = args.positional().front();
+  std::ifstream f(path);
+  if (!f) {
+    err << "gantryctl submit: " << path << ": cannot open file\n";
+    return kExitUsage;
+  }
+  std::stringstream ss;
+  ss << f.rdbuf();
+  auto job = parse_job_file(ss.str(), path);
+  if (!job) {
+    err << "gantryctl submit: " << job.error().message << "\n";
+    return kExitUsage;
+  }
+  Link link;
+  if (int rc = open_link(args, link, err, "submit")) return rc;
+  proto::EncodeOptions eo;
+  eo.job_id = 1;
+  if (auto id = args.get("job-id")) {
+    const int v = std::atoi(id->c_str());
+    if (v < 1 || v > 255) {
+      err << "gantryctl submit: --job-id must be 1..255\n";
+      return kExitUsage;
+    }
+    eo.job_id = static_cast<std::uint8_t>(v);
+  }
+  eo.start_when_planned = !args.has("no-start");
+  eo.command_id = link.ids.command();
+  auto frames = proto::encode_job(job.value(), eo);
+  if (!frames) {
+    err << "gantryctl submit: " << path << ": " << frames.error().message << "\n";
+    return kExitUsage;
+  }
+  const bool quiet = args.has("quiet");
+  if (!quiet)
+    out << "job " << int(eo.job_id) << ": sending " << frames.value().size() << " frames\n";
+  if (!send_all(link, frames.value(), err)) return kExitTimeout;
+
+  // Answers, in order: ACCEPTED for BEGIN and COMMIT (or REJECTED), PLAN_RESULT, then PROGRESS
+  // and DONE (or FAULT) when the job starts.
+  const auto phase = std::chrono::duration<double>(link.timeout_s);
+  auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(phase);
+  bool committed = false, planned = false;
+  double total_s = 0;
+  for (;;) {
+    auto r = next_reply(link, deadline);
+    if (!r) {
+      err << "gantryctl submit: no answer from gantryd within " << link.timeout_s << " s ("
+          << (planned     ? "while moving"
+              : committed ? "waiting for the plan"
+                          : "waiting for acceptance")
+          << ")\n";
+      return kExitTimeout;
+    }
+    if (auto* rej = std::get_if<proto::Rejected>(&*r)) {
+      if (rej->job != eo.job_id && rej->job != 0) continue;
+      err << "gantryctl submit: job " << int(eo.job_id) << " " << describe_rejection(*rej) << "\n";
+      return kExitRefused;
+    }
+    if (auto* acc = std::get_if<proto::Accepted>(&*r)) {
+      if (acc->job != eo.job_id) continue;
+      if (acc->command == static_cast<std::uint8_t>(proto::CommandCode::kCommit)) {
+        committed = true;
+        if (!quiet)
+          out << "job " << int(eo.job_id) << ": accepted (" << int(acc->info) << " ahead)\n";
+      }
+      continue;
+    }
+    if (auto* pr = std::get_if<proto::PlanResult>(&*r)) {
+      if (pr->job != eo.job_id) continue;
+      if (pr->result != proto::ErrorCode::kOk) {
+        err << "gantryctl submit: job " << int(eo.job_id)
+            << ": plan refused: " << proto::to_string(pr->result) << " ("
+            << proto::describe(pr->result) << "; the daemon's log says why)\n";
+        return kExitRefused;
+      }
+      planned = true;
+      total_s = pr->total_time_ms / 1000.0;
+      if (!quiet) {
+        out << "job " << int(eo.job_id) << ": planned, total time " << total_s << " s"
+            << (pr->budget_exhausted ? " (best plan within the budget)" : "") << "\n";
+      }
+      if (!eo.start_when_planned) return kExitOk;
+      // Moving takes the planned time: wait that long plus the usual answer time.
+      deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(phase) +
+                 std::chrono::milliseconds(static_cast<long>(pr->total_time_ms) + 1000);
+      continue;
+    }
+    if (auto* pg = std::get_if<proto::Progress>(&*r)) {
+      if (pg->job == eo.job_id && !quiet) {
+        out << "job " << int(eo.job_id) << ": " << int(pg->percent) << " % ("
+            << pg->elapsed_ms / 1000.0 << " s)\n";
+      }
+      continue;
+    }
+    if (auto* d = std::get_if<proto::Done>(&*r)) {
+      if (d->job != eo.job_id) continue;
+      out << "job " << int(eo.job_id) << ": " << proto::to_string(d->outcome) << " after "
+          << d->elapsed_ms / 1000.0 << " s (planned " << total_s << " s)\n";
+      return d->outcome == proto::Outcome::kCompleted ? kExitOk
+             : d->outcome == proto::Outcome::kFaulted ? kExitFault
+                                                      : kExitRefused;
+    }
+    if (auto* fl = std::get_if<proto::Fault>(&*r)) {
+      err << "gantryctl submit: fault: " << proto::to_string(fl->code) << " (axis "
+          << (fl->axis == 0xFF ? std::string("-") : std::to_string(fl->axis)) << ", detail 0x"
+          << std::hex << fl->detail << std::dec << ")\n";
+      return kExitFault;
+    }
+  }
+}
+
+int run_control(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  const std::string cmd = argv[first - 1];
+  auto specs = common_options();
+  specs.push_back(
+      {"job", "N", "the job (start: required; stop/abort: default 0 = whatever moves)"});
+  Arguments args;
+  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
+    err << "gantryctl " << cmd << ": " << *e << "\n";
+    return kExitUsage;
+  }
+  if (args.has("help")) {
+    out << format_help("usage: gantryctl " + cmd + (cmd == "power" ? " on|off" : "") +
+                           " [--interface IF] [--job N]\n\n"
+                           "status: print the daemon's state. start: start a planned job.\n"
+                           "stop: controlled stop. abort: controlled stop and drop every job.\n"
+                           "reset: leave ErrorStop. power on|off: enable / disable the drives.",
+                       specs);
+    return kExitOk;
+  }
+  std::uint8_t job = 0;
+  if (auto j = args.get("job")) {
+    const int v = std::atoi(j->c_str());
+    if (v < 0 || v > 255) {
+      err << "gantryctl " << cmd << ": --job must be 0..255\n";
+      return kExitUsage;
+    }
+    job = static_cast<std::uint8_t>(v);
+  }
+  proto::Command c;
+  if (cmd == "status") {
+    c = proto::StatusRequest{};
+  } else if (cmd == "start") {
+    if (job == 0) {
+      err << "gantryctl start: --job N is required\n";
+      return kExitUsage;
+    }
+    c = proto::Start{job};
+  } else if (cmd == "stop") {
+    c = proto::Stop{job};
+  } else if (cmd == "abort") {
+    c = proto::Abort{job};
+  } else if (cmd == "reset") {
+    c = proto::Reset{};
+  } else if (cmd == "power") {
+    if (args.positional().size() != 1 ||
+        (args.positional()[0] != "on" && args.positional()[0] != "off")) {
+      err << "gantryctl power: give on or off\n";
+      return kExitUsage;
+    }
+    c = proto::Power{args.positional()[0] == "on"};
+  } else {
+    err << "gantryctl: unknown command '" << cmd << "'\n";
+    return kExitUsage;
+  }
+  Link link;
+  if (int rc = open_link(args, link, err, cmd.c_str())) return rc;
+  if (!send_all(link, {proto::encode_command(c, link.ids.command())}, err)) return kExitTimeout;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(link.timeout_s));
+  const std::uint8_t byte = proto::command_byte(c);
+  for (;;) {
+    auto r = next_reply(link, deadline);
+    if (!r) {
+      err << "gantryctl " << cmd << ": no answer from gantryd within " << link.timeout_s << " s\n";
+      return kExitTimeout;
+    }
+    if (auto* s = std::get_if<proto::Status>(&*r); s && cmd == "status") {
+      out << "state " << proto::to_string(s->state) << ", job " << int(s->job) << ", queued "
+          << int(s->queued) << ", last error " << proto::to_string(s->last_error) << ", last fault "
+          << (s->last_fault ? proto::to_string(static_cast<proto::FaultCode>(s->last_fault))
+                            : "none")
+          << "\n";
+      return kExitOk;
+    }
+    if (auto* a = std::get_if<proto::Accepted>(&*r); a && a->command == byte) {
+      out << cmd << ": accepted\n";
+      return kExitOk;
+    }
+    if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == byte) {
+      err << "gantryctl " << cmd << ": " << describe_rejection(*j) << "\n";
+      return kExitRefused;
+    }
+  }
+}
+
+}  // namespace gantry::cli

@@ -1,0 +1,13 @@
+#pragma once
+// gantryctl's commands that talk to a running gantryd over the CAN bus (docs/job-protocol.md):
+// submit, status, start, stop, abort, reset, power.
+
+#include <ostream>
+
+namespace gantry::cli {
+
+int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+// status | start | stop | abort | reset | power: argv[first - 1] names the command.
+int run_control(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+
+}  // namespace gantry::cli
