@@ -24,9 +24,12 @@ target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
 
 # systemd-analyze verify / security on systemd/gantryd.service (exit 77 = skipped: no
 # systemd-analyze on this machine).
+set(gantryd_binary "")
+if(TARGET gantryd)
+  set(gantryd_binary $<TARGET_FILE:gantryd>)
+endif()
 add_test(NAME daemon_systemd_units
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_check.sh ${PROJECT_SOURCE_DIR}/systemd
-          $<$<TARGET_EXISTS:gantryd>:$<TARGET_FILE_DIR:gantryd>/gantryd>)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_check.sh ${PROJECT_SOURCE_DIR}/systemd ${gantryd_binary})
 set_tests_properties(daemon_systemd_units PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 # docs/gantryd.dbc: grammar of its lines and agreement with every frame of docs/job-protocol.md.
