@@ -57,17 +57,19 @@ TEST(ControlledStop, RandomStatesInsideTheLimits) {
       l.v_max = 50.0 + 450.0 * (u(rng) + 1.0) / 2.0;
       l.v_min = -l.v_max * (0.6 + 0.4 * (u(rng) + 1.0) / 2.0);  // asymmetric
       l.a_max = 500.0 + 4500.0 * (u(rng) + 1.0) / 2.0;
-      l.a_min = -l.a_max;
+      l.a_min = -l.a_max * (0.6 + 0.4 * (u(rng) + 1.0) / 2.0);
       l.j_max = 2000.0 + 48000.0 * (u(rng) + 1.0) / 2.0;
-      l.j_min = -l.j_max;
+      l.j_min = -l.j_max * (0.6 + 0.4 * (u(rng) + 1.0) / 2.0);
       limits.axes.push_back(l);
       // A state a jerk-limited motion can reach and still stop from inside the limits: the
-      // velocity the acceleration carries it to (a|a| / 2j further) stays inside.
+      // velocity the acceleration carries it to (a|a| / 2J further, J the jerk that takes the
+      // acceleration away) stays inside.
       s[a].p = 500.0 * u(rng);
-      const double a_reach =
-          std::min(0.8 * l.a_max, std::sqrt(2.0 * l.j_max * 0.7 * std::min(l.v_max, -l.v_min)));
+      const double j_tight = std::min(l.j_max, -l.j_min);
+      const double a_reach = std::min(0.8 * std::min(l.a_max, -l.a_min),
+                                      std::sqrt(2.0 * j_tight * 0.7 * std::min(l.v_max, -l.v_min)));
       s[a].a = a_reach * u(rng);
-      const double carry = s[a].a * std::fabs(s[a].a) / (2.0 * l.j_max);
+      const double carry = s[a].a * std::fabs(s[a].a) / (2.0 * (s[a].a > 0.0 ? -l.j_min : l.j_max));
       const double v_room_hi = 0.8 * l.v_max - std::max(0.0, carry);
       const double v_room_lo = 0.8 * l.v_min - std::min(0.0, carry);
       s[a].v = v_room_lo + (v_room_hi - v_room_lo) * (u(rng) + 1.0) / 2.0;
