@@ -170,7 +170,7 @@ constexpr double kFeasibleMargin = 1e-10;
 
 class Optimiser {
  public:
-  Optimiser(TimingProblem& p, const PlanOptions& o, int budget) : p_(p), opt_(o), budget_(budget) {
+  Optimiser(TimingProblem& p, int budget) : p_(p), budget_(budget) {
     g_.resize(p.constraints());
     g1_.resize(p.constraints());
   }
@@ -549,7 +549,6 @@ class Optimiser {
   }
 
   TimingProblem& p_;
-  const PlanOptions& opt_;
   int budget_;
   Best best_;
   bool exhausted_ = false;
@@ -602,7 +601,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   TimingProblem problem;
   if (Status s = problem.setup(method, via0, virtual_rows, start, end, limits, T0); !s) return s;
   // One evaluation is kept back for rebuilding the best plan at the end.
-  Optimiser opt(problem, options, budget - 1);
+  Optimiser opt(problem, budget - 1);
 
   std::vector<double> x = problem.initial_variables();
   const int n = problem.segments();
