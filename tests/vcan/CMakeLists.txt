@@ -15,7 +15,8 @@ gantry_warnings(gantry_e2e_master)
 set(vcan_manifest_lines
     "socketcan_vcan_test\t$<TARGET_FILE:socketcan_vcan_test> --gtest_color=no"
     "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh"
-    "e2e_canopen\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_canopen_test.sh $<TARGET_FILE:gantry_e2e_master> $<TARGET_FILE:gantry-sim> --interface vcan0 --nodes 1,2,3 --record-capacity 100000")
+    "e2e_canopen\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_canopen_test.sh $<TARGET_FILE:gantry_e2e_master> $<TARGET_FILE:gantry-sim> --interface vcan0 --nodes 1,2,3 --record-capacity 100000"
+    "e2e_gantryd\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_gantryd_test.sh $<TARGET_FILE:gantryd> $<TARGET_FILE:gantryctl> $<TARGET_FILE:gantry-sim> ${PROJECT_SOURCE_DIR}")
 # Other areas can join this single UML boot instead of booting their own: before tests/vcan is
 # processed (their folder comes first in tests/CMakeLists.txt) they append lines with
 #   set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS "name\tcommand args")
@@ -24,7 +25,7 @@ list(APPEND vcan_manifest_lines ${vcan_extra_lines})
 list(JOIN vcan_manifest_lines "\n" vcan_manifest)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt CONTENT "${vcan_manifest}\n")
 
-add_custom_target(vcan_tests DEPENDS socketcan_vcan_test gantry_e2e_master gantry-sim)
+add_custom_target(vcan_tests DEPENDS socketcan_vcan_test gantry_e2e_master gantry-sim gantryd gantryctl)
 
 add_test(NAME vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_tests.sh

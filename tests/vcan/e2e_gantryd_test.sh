@@ -1,0 +1,140 @@
+#!/bin/sh
+# End to end on vcan: gantryd and gantry-sim (three CiA 402 drives) on a real kernel CAN bus.
+# Job (a) is typed with the cansend lines of docs/job-protocol.md, job (b) is sent by
+# `gantryctl submit`. Passes when: (a) and (b) report DONE completed; the setpoints the drives
+# received for (a) equal the plan sampled at the cycle within one count, with no SYNC gap and a
+# jerk (finite differences) that is continuous within what the plan's snap allows; DONE reports
+# the planned time; STATUS frames appear in candump; gantryd exits 0 on SIGTERM.
+#
+# usage: e2e_gantryd_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
+set -u
+GANTRYD=$1
+GANTRYCTL=$2
+SIM=$3
+SRC=$4
+IF=${GANTRY_VCAN:-vcan0}
+if [ -n "${GANTRY_VCAN_WORK:-}" ]; then
+  OUT=$GANTRY_VCAN_WORK/e2e_gantryd
+  rm -rf "$OUT" && mkdir -p "$OUT" || exit 1
+else
+  OUT=$(mktemp -d)
+fi
+PY=/usr/bin/python3
+PERIOD_MS=10
+sim_pid=""
+dump_pid=""
+daemon_pid=""
+cleanup() {
+  [ -n "$daemon_pid" ] && kill -KILL "$daemon_pid" 2>/dev/null
+  [ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null
+  [ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $1"
+  echo "--- gantryd log (last 40 lines)"; tail -n 40 "$OUT/gantryd.log" 2>/dev/null
+  exit 1
+}
+
+# The configuration: the example's, on this bus, with a 10 ms cycle and loose supervision (seconds
+# of silence before a drive counts as lost), because user-mode Linux's timer is coarse and its
+# processes stall for hundreds of ms under load; the test is about every setpoint arriving.
+sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
+    -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
+    -e 's/^drive_consumer_ms = .*/drive_consumer_ms = 5000/' \
+    -e 's/^drive_producer_ms = .*/drive_producer_ms = 1000/' \
+    -e 's/^tpdo_silence_cycles = .*/tpdo_silence_cycles = 300/' \
+    -e 's/^following_error_mm = .*/following_error_mm = 50.0/' \
+    -e 's/^min_mm = .*/min_mm = -50.0/' \
+    "$SRC/systemd/gantryd.toml" > "$OUT/gantryd.toml"
+chmod 644 "$OUT/gantryd.toml"
+
+candump -L -d -r 4194304 "$IF" > "$OUT/candump.log" 2> "$OUT/candump.err" &
+dump_pid=$!
+wait_for() {  # PATTERN WHAT [FRAME to send while waiting] [seconds, default 30]
+  give_up=$(($(date +%s) + ${4:-30}))
+  while ! grep -q "$1" "$OUT/candump.log" 2>/dev/null; do
+    if [ "$(date +%s)" -gt "$give_up" ]; then fail "$2"; fi
+    [ -n "${3:-}" ] && cansend "$IF" "$3"
+    sleep 0.1
+  done
+}
+wait_for "$IF 7E5#" "candump never saw the probe frame" "7E5#"
+
+"$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --record "$OUT/sim.csv" \
+  > "$OUT/sim.log" 2>&1 &
+sim_pid=$!
+for node in 1 2 3; do wait_for "$IF 70$node#00" "no boot-up frame from simulated node $node"; done
+
+"$GANTRYD" --config "$OUT/gantryd.toml" --power-on > "$OUT/gantryd.log" 2>&1 &
+daemon_pid=$!
+# Standstill (state 1) in a STATUS frame: drives booted, configured and enabled.
+wait_for "$IF 681#840001" "gantryd never reported Standstill" "" 60
+
+# (a) the documented cansend session, line by line.
+$PY - "$SRC/docs/job-protocol.md" > "$OUT/session.sh" <<'PYEOF'
+import re, sys
+text = open(sys.argv[1]).read()
+for block in re.findall(r"```cansend\n(.*?)```", text, re.S):
+    for line in block.splitlines():
+        if line.startswith("cansend vcan0 "):
+            print(line)
+PYEOF
+[ -s "$OUT/session.sh" ] || fail "no cansend lines found in docs/job-protocol.md"
+while read -r line; do
+  frame=${line#cansend vcan0 }
+  cansend "$IF" "$frame"
+  sleep 0.1
+done < "$OUT/session.sh"
+# DONE (0x85) for job 7, outcome completed (0).
+wait_for "$IF 681#850700" "job 7 (the cansend session) never reported DONE completed" "" 90
+
+# (b) gantryctl submit: back from where (a) ended.
+cat > "$OUT/back.toml" <<'TOML'
+name = "back"
+method = "5455"
+points = [
+  [200.0, 100.0,  0.0],
+  [120.0,  60.0, 10.0],
+  [ 50.0,  20.0,  5.0],
+  [  0.0,   0.0,  0.0],
+]
+TOML
+"$GANTRYCTL" submit "$OUT/back.toml" --interface "$IF" --job-id 9 --timeout 30 > "$OUT/submit.log" 2>&1
+submit_rc=$?
+cat "$OUT/submit.log"
+[ "$submit_rc" -eq 0 ] || fail "gantryctl submit exited $submit_rc"
+"$GANTRYCTL" status --interface "$IF" > "$OUT/status.log" 2>&1 || fail "gantryctl status failed: $(cat "$OUT/status.log")"
+cat "$OUT/status.log"
+
+kill -TERM "$daemon_pid"
+wait "$daemon_pid"
+daemon_rc=$?
+daemon_pid=""
+[ "$daemon_rc" -eq 0 ] || fail "gantryd exited $daemon_rc on SIGTERM"
+kill -TERM "$sim_pid"
+wait "$sim_pid"
+sim_pid=""
+wait_for "$IF 7E5#FF" "candump never saw the closing probe frame" "7E5#FF"
+kill -INT "$dump_pid" 2>/dev/null
+wait "$dump_pid" 2>/dev/null
+dump_pid=""
+
+# The plan gantryd made for job 7, made again offline: the planner is deterministic.
+cat > "$OUT/four-point.toml" <<'TOML'
+method = "5455"
+points = [
+  [  0.0,   0.0,  0.0],
+  [ 50.0,  20.0,  5.0],
+  [120.0,  60.0, 10.0],
+  [200.0, 100.0,  0.0],
+]
+[limits]
+velocity = 225
+acceleration = 2400
+jerk = 2400
+TOML
+"$GANTRYCTL" plan --job "$OUT/four-point.toml" --sample-period 0.0$PERIOD_MS --out "$OUT/plan.csv" \
+  --summary "$OUT/plan.json" --quiet || fail "gantryctl plan failed"
+$PY "$SRC/tests/vcan/e2e_gantryd_check.py" "$OUT" "0.0$PERIOD_MS" || fail "checks failed"
+echo "PASS"
