@@ -8,7 +8,7 @@ function(gantry_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
-foreach(area core can drivers sim daemon runtime cli vcan planning bench fuzz)
+foreach(area core can drivers sim daemon runtime daemon_e2e cli vcan planning bench fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

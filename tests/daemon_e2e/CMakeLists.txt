@@ -1,0 +1,5 @@
+# gantryd as a whole, on the in-process bus with simulated drives (threads, ring, RT loop).
+add_test(NAME gantryd_inprocess_run
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/inprocess_run_test.sh $<TARGET_FILE:gantryd>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run)
+set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120)
