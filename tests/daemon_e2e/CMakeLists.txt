@@ -3,3 +3,8 @@ add_test(NAME gantryd_inprocess_run
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/inprocess_run_test.sh $<TARGET_FILE:gantryd>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run)
 set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120)
+
+add_test(NAME deb_package
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/deb)
+set_tests_properties(deb_package PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
