@@ -8,8 +8,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -277,6 +279,19 @@ int run(const AppOptions& o) {
         return stop.to_trajectory();
       });
 
+  // The housekeeping loop polls every millisecond, and is woken at once by the planner thread,
+  // so a planned job starts without waiting for the next poll.
+  std::mutex wake_mutex;
+  std::condition_variable wake;
+  bool woken = false;
+  streamer.set_event_hook([&] {
+    {
+      std::lock_guard lock(wake_mutex);
+      woken = true;
+    }
+    wake.notify_one();
+  });
+
   ControllerConfig ctl;
   ctl.group.ids = ids;
   ctl.group.assembler.max_points = config.max_job_points;
@@ -396,7 +411,9 @@ int run(const AppOptions& o) {
         break;
       }
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::unique_lock lock(wake_mutex);
+    wake.wait_for(lock, std::chrono::milliseconds(1), [&] { return woken; });
+    woken = false;
   }
 
   rt.stop();

@@ -84,6 +84,8 @@ void Controller::apply(const motion::Output& out) {
         if (out.job) {
           log_->info("job {}: planning {} via points, method {}", out.job->id,
                      out.job->request.via_points.rows(), to_string(out.job->request.method));
+          accepted_ns_ = now_;
+          accepted_job_ = out.job->id;
           streamer_.post_plan(out.job->id, out.job->request);
         }
         break;
@@ -136,8 +138,17 @@ void Controller::drain_rt_events() {
         log_->warn("RT loop late: {} periods missed", e.code);
         break;
       case RtEventKind::kJobStarted:
-        log_->info("job {}: first setpoint on the bus{}", e.code,
-                   (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {
+          // Acceptance to first setpoint: planning time plus the cycles until the loop took it.
+          log_->info(
+              "job {}: first setpoint on the bus {:.3f} ms after the job was accepted "
+              "(planning {:.3f} ms)",
+              e.code, (e.time_ns - accepted_ns_) * 1e-6, last_planning_ms_);
+          accepted_ns_ = 0;
+        } else {
+          log_->info("job {}: first setpoint on the bus{}", e.code,
+                     (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        }
         break;
       case RtEventKind::kJobFinished:
         log_->info("job {}: last setpoint on the bus{}", e.code,
@@ -160,6 +171,7 @@ void Controller::drain_streamer() {
   while (auto e = streamer_.poll_event()) {
     switch (e->kind) {
       case StreamerEventKind::kPlanned: {
+        last_planning_ms_ = e->planning_ms;
         log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
                    e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
                    e->prepended_start ? " (starts from the current position)" : "");
@@ -244,6 +256,7 @@ void Controller::watch_motion(std::int64_t now) {
 }
 
 void Controller::run_once(std::int64_t now) {
+  now_ = now;
   if (late_cycles_ != late_logged_ && now >= next_late_log_) {
     log_->warn("RT loop: {} SYNC periods missed so far (late wake-ups)", late_cycles_);
     late_logged_ = late_cycles_;

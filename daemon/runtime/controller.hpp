@@ -77,6 +77,10 @@ class Controller {
   std::uint64_t faults_ = 0;
   std::uint64_t late_cycles_ = 0, late_logged_ = 0;
   std::int64_t next_late_log_ = 0;
+  std::int64_t now_ = 0;
+  std::int64_t accepted_ns_ = 0;  // when the job now planning was accepted
+  std::uint32_t accepted_job_ = 0;
+  double last_planning_ms_ = 0.0;
 };
 
 }  // namespace gantry::runtime

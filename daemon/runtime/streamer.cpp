@@ -100,8 +100,11 @@ std::optional<Trajectory> Streamer::last_started() const {
 }
 
 void Streamer::emit(StreamerEvent e) {
-  std::lock_guard lock(mutex_);
-  events_.push_back(std::move(e));
+  {
+    std::lock_guard lock(mutex_);
+    events_.push_back(std::move(e));
+  }
+  if (event_hook_) event_hook_();
 }
 
 void Streamer::run() {

@@ -65,6 +65,9 @@ class Streamer {
 
   void start();
   void stop();
+  // Called on the planner thread after every event it emits, e.g. to wake the housekeeping
+  // thread at once instead of at its next poll (set before start()).
+  void set_event_hook(std::function<void()> hook) { event_hook_ = std::move(hook); }
 
   // Requests, from any normal thread; each is handled on the planner thread in order.
   void post_plan(std::uint32_t job_id, PlanRequest request);
@@ -109,6 +112,7 @@ class Streamer {
   SetpointRing& ring_;
   RtShared& shared_;
   StopPlanner stop_planner_;
+  std::function<void()> event_hook_;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
