@@ -33,9 +33,11 @@ echo "$(now)" > "$RESULT/started"
 if [ "$MODE" = uml ]; then
   mount -t proc proc /proc
   mount -t sysfs sysfs /sys
-  # The host's /tmp is not ours to fill, and UML's hostfs root may not allow it anyway.
-  mount -t tmpfs tmpfs /tmp
+  # Scratch space of our own on a tmpfs at /run; /tmp stays the host's (hostfs), because the build
+  # tree and the work directory may live under it (CI may clone there).
   mount -t tmpfs tmpfs /run 2>/dev/null
+  mkdir -p /run/tmp
+  export TMPDIR=/run/tmp
   [ -e /dev/null ] || mount -t devtmpfs devtmpfs /dev
   MODDIR=/usr/lib/uml/modules/$(uname -r)/kernel
   # vcan echo=1: local sockets see a frame when it leaves the interface's TX queue, as with real
