@@ -6,33 +6,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 #include <random>
 
+#include "alloc_counter.hpp"
 #include "gantry/extrema.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/metrics.hpp"
 #include "gantry/sampling.hpp"
 #include "random_jobs.hpp"
-
-// Counts every heap allocation of this test binary. GCC flags malloc/free inside replaced
-// operators as mismatched; that is the point of the replacement, so the warning is silenced here.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gantry {
 namespace {
@@ -81,10 +62,10 @@ TEST(Sampling, ChunksEqualOneShotAndMatchEvaluation) {
 TEST(Sampling, DoesNotAllocate) {
   const Trajectory traj = example(Method::k545);
   std::vector<double> buffer(256 * sample_stride(traj.axes()));
-  const long before = g_allocations.load();
+  gantry::test::start_counting_allocations();
   std::size_t done = 0, got = 0;
   while ((got = sample(traj, 0.00025, done, buffer)) > 0) done += got;
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(gantry::test::stop_counting_allocations(), 0);
   EXPECT_EQ(done, sample_count(traj.duration(), 0.00025));
 }
 
@@ -94,9 +75,9 @@ TEST(Interpolator, ReusedSolverDoesNotAllocateForTheSameJobSize) {
   Interpolator solver;
   Trajectory traj;
   ASSERT_TRUE(solver.build(in, traj));
-  const long before = g_allocations.load();
+  gantry::test::start_counting_allocations();
   for (int i = 0; i < 100; ++i) ASSERT_TRUE(solver.build(in, traj));
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(gantry::test::stop_counting_allocations(), 0);
 }
 
 class Extrema : public ::testing::TestWithParam<Method> {};

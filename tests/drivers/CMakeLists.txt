@@ -13,5 +13,6 @@ gantry_test(canopen_test
 target_link_libraries(canopen_test PRIVATE gantry_drivers)
 
 # Own binary: it replaces the global operator new/delete to count allocations.
-gantry_test(canopen_no_alloc_test no_alloc_test.cpp alloc_counter.cpp)
+gantry_test(canopen_no_alloc_test no_alloc_test.cpp)
+target_link_libraries(canopen_no_alloc_test PRIVATE gantry_alloc_counter)
 target_link_libraries(canopen_no_alloc_test PRIVATE gantry_drivers)

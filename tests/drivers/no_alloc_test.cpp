@@ -14,19 +14,19 @@ using testing::gantry_config;
 using testing::Rig;
 
 struct Counting {
-  Counting() { testing::set_counting(true); }
-  ~Counting() { testing::set_counting(false); }
+  Counting() { gantry::testing::set_counting(true); }
+  ~Counting() { gantry::testing::set_counting(false); }
 };
 
 TEST(NoAlloc, CounterWorks) {
-  const auto before = testing::allocations();
+  const auto before = gantry::testing::allocations();
   {
     Counting c;
     // A direct call: a new-expression paired with delete may legally be optimised away.
     void* p = ::operator new(16);
     ::operator delete(p);
   }
-  EXPECT_EQ(testing::allocations() - before, 1u);
+  EXPECT_EQ(gantry::testing::allocations() - before, 1u);
 }
 
 TEST(NoAlloc, ThousandCyclesOfThreeDrives) {
@@ -48,7 +48,7 @@ TEST(NoAlloc, ThousandCyclesOfThreeDrives) {
   FrameBuffer<64> back;
   std::uint64_t events = 0;
   Event last_event{};
-  const auto before = testing::allocations();
+  const auto before = gantry::testing::allocations();
   {
     Counting counting;
     for (int k = 0; k < 1000; ++k) {
@@ -73,7 +73,7 @@ TEST(NoAlloc, ThousandCyclesOfThreeDrives) {
       }
     }
   }
-  EXPECT_EQ(testing::allocations() - before, 0u);
+  EXPECT_EQ(gantry::testing::allocations() - before, 0u);
   // The loop did real work: the drives followed the streamed targets.
   EXPECT_EQ(rig.drive(0).actual(), 3000);
   EXPECT_TRUE(rig.master.all_enabled());

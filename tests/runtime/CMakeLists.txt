@@ -1,2 +1,2 @@
 gantry_test(cycle_loop_test cycle_loop_test.cpp)
-target_link_libraries(cycle_loop_test PRIVATE gantryd_runtime)
+target_link_libraries(cycle_loop_test PRIVATE gantryd_runtime gantry_alloc_counter)

@@ -10,29 +10,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 
+#include "alloc_counter.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/sampling.hpp"
 #include "runtime/embedded_sim.hpp"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
-static std::atomic<bool> g_counting{false};
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gantry::runtime {
 namespace {
@@ -143,16 +125,13 @@ TEST(CycleLoop, BootsEnablesAndStreamsEverySetpointInOrder) {
   }
   for (const auto& s : sps) ASSERT_TRUE(rig.ring.push(s));
 
-  g_allocations = 0;
-  g_counting = true;
   long loop_allocations = 0;
   for (std::size_t i = 0; i < sps.size() + 10; ++i) {
     rig.now += kPeriod;
     rig.net.set_time(rig.now);
-    g_counting = true;
+    gantry::test::start_counting_allocations();
     rig.loop->run_once(rig.now);
-    g_counting = false;
-    loop_allocations += g_allocations.exchange(0);
+    loop_allocations += gantry::test::stop_counting_allocations();
     rig.sim->pump(rig.now + kPeriod / 2);
   }
   EXPECT_EQ(loop_allocations, 0) << "the RT loop body allocated";

@@ -2,8 +2,8 @@
 # registered one by one (the host may have no CAN); run_vcan_tests.sh runs them all, natively or in
 # user-mode Linux, and is the single ctest entry "vcan" (label vcan).
 
-add_executable(socketcan_vcan_test socketcan_vcan_test.cpp ../can/alloc_counter.cpp)
-target_link_libraries(socketcan_vcan_test PRIVATE gantry_drivers GTest::gtest GTest::gtest_main)
+add_executable(socketcan_vcan_test socketcan_vcan_test.cpp)
+target_link_libraries(socketcan_vcan_test PRIVATE gantry_drivers gantry_alloc_counter GTest::gtest GTest::gtest_main)
 gantry_warnings(socketcan_vcan_test)
 
 # The CANopen master side of the end-to-end test (and its checker); gantry-sim plays the drives.

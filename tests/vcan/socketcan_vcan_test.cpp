@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "../can/alloc_counter.hpp"
+#include "alloc_counter.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
 namespace gantry::can {

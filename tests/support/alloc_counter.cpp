@@ -14,10 +14,21 @@ void* counted(std::size_t size) {
 }
 }  // namespace
 
-namespace gantry::canopen::testing {
+namespace gantry::testing {
 void set_counting(bool on) { g_counting.store(on); }
 std::uint64_t allocations() { return g_allocations.load(); }
-}  // namespace gantry::canopen::testing
+}  // namespace gantry::testing
+
+namespace gantry::test {
+void start_counting_allocations() {
+  g_allocations = 0;
+  g_counting = true;
+}
+long stop_counting_allocations() {
+  g_counting = false;
+  return static_cast<long>(g_allocations.load());
+}
+}  // namespace gantry::test
 
 void* operator new(std::size_t size) {
   if (void* p = counted(size)) return p;
