@@ -1,0 +1,200 @@
+#include "runtime/system.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+
+#include "motion/controlled_stop.hpp"
+#include "socketcan/socketcan_bus.hpp"
+
+namespace gantry::runtime {
+
+namespace cfg = daemon::config;
+namespace proto = daemon::protocol;
+
+canopen::MasterConfig master_config(const cfg::Config& c) {
+  canopen::MasterConfig mc;
+  mc.node_id = c.master_node_id;
+  mc.cycle_period_us = c.cycle_period_us;
+  mc.heartbeat_period_ms = c.master_heartbeat_ms;
+  // Three missed heartbeats of a drive count as loss.
+  mc.drive_heartbeat_timeout_ns = std::int64_t{c.drive_producer_heartbeat_ms} * 3'000'000;
+  mc.max_missed_tpdo = c.tpdo_silence_cycles;
+  for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
+    canopen::DriveSetup d;
+    d.node_id = c.axes[a].node_id;
+    d.master_node_id = c.master_node_id;
+    d.cycle_period_us = c.cycle_period_us;
+    d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
+    d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
+    d.following_error_window = c.following_error_counts(a);
+    mc.drives.push_back(d);
+  }
+  return mc;
+}
+
+namespace {
+
+std::vector<sim::DriveConfig> sim_drives(const cfg::Config& c) {
+  std::vector<sim::DriveConfig> v;
+  for (const auto& a : c.axes) {
+    sim::DriveConfig d;
+    d.node_id = a.node_id;
+    d.axis.counts_per_mm = a.scale.counts_per_mm;
+    v.push_back(d);
+  }
+  return v;
+}
+
+// The frames the CANopen master listens to: EMCY, TPDO1, SDO responses, heartbeats.
+std::vector<can::Filter> canopen_filters() {
+  return {can::Filter::range(0x080, 0x780), can::Filter::range(0x180, 0x780),
+          can::Filter::range(0x580, 0x780), can::Filter::range(0x700, 0x780)};
+}
+
+}  // namespace
+
+System::System(const cfg::Config& config, std::shared_ptr<spdlog::logger> log,
+               const SystemOptions& options)
+    : config_(config), log_(std::move(log)), options_(options), ring_(config.ring_slots) {}
+
+System::~System() { stop(); }
+
+Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
+                                               std::shared_ptr<spdlog::logger> log,
+                                               const SystemOptions& options) {
+  const canopen::MasterConfig mc = master_config(config);
+  if (auto bad = canopen::validate(mc); !bad.empty()) {
+    return Error{ErrorCode::kBadInput, config.source + ": " + bad};
+  }
+  std::unique_ptr<System> s(new System(config, log, options));
+  const proto::ProtocolIds ids{config.protocol_base_id};
+  // Job-protocol frames have a socket of their own, so the RT loop's socket sees CANopen only.
+  // It is opened even with bus_jobs off: STATUS, STOP, ABORT and RESET still come that way.
+  if (config.inprocess()) {
+    s->network_ = std::make_unique<can::InProcessNetwork>([] { return monotonic_now_ns(); });
+    can::InProcessBusOptions mo;
+    mo.name = "gantryd-canopen";
+    mo.rx_capacity = 4096;
+    mo.tx_queue_capacity = 256;
+    mo.filters = canopen_filters();
+    s->canopen_bus_ = s->network_->attach(mo);
+    can::InProcessBusOptions jo;
+    jo.name = "gantryd-jobs";
+    jo.filters = {can::Filter::exact(ids.command())};
+    s->job_bus_ = s->network_->attach(jo);
+    s->sim_ = std::make_unique<EmbeddedSim>(*s->network_, sim_drives(config));
+    log->info("in-process bus with {} simulated drives", config.axes.size());
+  } else {
+    can::SocketCanOptions so;
+    so.filters = canopen_filters();
+    so.tx_queue_capacity = 256;
+    auto b = can::SocketCanBus::open(config.interface, so);
+    if (!b) return Error{ErrorCode::kBadInput, b.error().message};
+    s->canopen_bus_ = b.take();
+    can::SocketCanOptions jo;
+    jo.filters = {can::Filter::exact(ids.command())};
+    auto j = can::SocketCanBus::open(config.interface, jo);
+    if (!j) return Error{ErrorCode::kBadInput, j.error().message};
+    s->job_bus_ = j.take();
+    log->info("CAN interface {} ({} bit/s)", config.interface, config.bitrate);
+  }
+
+  s->master_ = std::make_unique<canopen::Master>(mc);
+  CycleConfig cc;
+  cc.axes = static_cast<int>(config.axes.size());
+  for (int a = 0; a < cc.axes; ++a) cc.scales[a] = config.axes[a].scale;
+  s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
+                                         s->shared_);
+
+  const double period_s = config.cycle_period_us * 1e-6;
+  StreamerConfig sc;
+  sc.period_s = period_s;
+  sc.axes = cc.axes;
+  sc.workspace_min = config.machine().workspace_min;
+  sc.workspace_max = config.machine().workspace_max;
+  // 250 ms of motion queued ahead: the longest a stop takes to begin, and the longest hiccup of
+  // the (normal priority) planner thread the loop rides out before it runs dry and holds.
+  sc.lead = std::min<std::size_t>(
+      config.ring_slots - 1, std::max<std::size_t>(8, static_cast<std::size_t>(0.25 / period_s)));
+  // The controlled stop ramp from wherever the stream is when a stop comes, within the machine
+  // limits. A state no ramp can stop from within the limits is refused (the drives' own quick
+  // stop is then the reaction).
+  const Limits machine_limits = config.machine().limits;
+  const int axes = cc.axes;
+  s->streamer_ = std::make_unique<Streamer>(
+      sc, s->ring_, s->shared_,
+      [machine_limits, axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
+        std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
+        for (int a = 0; a < axes; ++a)
+          start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
+        const auto stop = daemon::motion::plan_controlled_stop(
+            std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
+        if (!stop.within_limits) {
+          return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
+                                                   std::to_string(stop.peak_ratio) + ")"};
+        }
+        return stop.to_trajectory();
+      });
+  // The housekeeping loop polls every millisecond and is woken at once by the planner thread, so
+  // a planned job starts without waiting for the next poll.
+  System* self = s.get();
+  s->streamer_->set_event_hook([self] {
+    {
+      std::lock_guard lock(self->wake_mutex_);
+      self->woken_ = true;
+    }
+    self->wake_.notify_one();
+  });
+
+  ControllerConfig ctl;
+  ctl.group.ids = ids;
+  ctl.group.assembler.max_points = config.max_job_points;
+  ctl.group.assembler.bus_jobs_enabled = config.bus_jobs;
+  ctl.group.assembler.machine = config.machine();
+  ctl.group.queue_length = config.job_queue;
+  ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
+  ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
+  ctl.power_on_at_start = options.power_on;
+  s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
+                                                s->events_, log);
+  return s;
+}
+
+void System::start() {
+  if (started_) return;
+  started_ = true;
+  if (sim_) {
+    sim_->start(monotonic_now_ns());
+    sim_->run_thread(100'000,
+                     options_.realtime && config_.rt_priority > 1 ? config_.rt_priority - 1 : 0);
+  }
+  loop_->start(monotonic_now_ns());
+  streamer_->start();
+  RtThreadOptions ro;
+  ro.period_ns = std::int64_t{config_.cycle_period_us} * 1000;
+  ro.priority = options_.realtime ? config_.rt_priority : 0;
+  ro.cpu = config_.rt_cpu;
+  rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now); });
+  if (options_.realtime && !rt_.realtime()) log_->warn("{}", rt_.warning());
+  log_->info("RT loop running: {} us cycle, {}", config_.cycle_period_us,
+             rt_.realtime() ? "SCHED_FIFO " + std::to_string(config_.rt_priority)
+                            : std::string("normal scheduling"));
+}
+
+void System::wait(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(wake_mutex_);
+  wake_.wait_for(lock, timeout, [&] { return woken_; });
+  woken_ = false;
+}
+
+void System::stop() {
+  if (!started_) return;
+  started_ = false;
+  rt_.stop();
+  if (streamer_) streamer_->stop();
+  if (sim_) sim_->stop_thread();
+  controller_->run_once(monotonic_now_ns());  // log what the loop said last
+}
+
+}  // namespace gantry::runtime

@@ -1,0 +1,82 @@
+#pragma once
+// The whole running gantry, built from a configuration: the CAN buses (SocketCAN, or the
+// in-process bus with simulated drives), the CANopen master, the ring, the RT loop and its
+// thread, the planner thread and the housekeeping controller. gantryd's main runs one; the
+// end-to-end and fault tests run one in-process and reach into it (fault injection on the
+// simulated drives, the state machine, the counters).
+
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+
+#include "can/bus.hpp"
+#include "can/inprocess_bus.hpp"
+#include "canopen/master.hpp"
+#include "config/config.hpp"
+#include "gantry/result.hpp"
+#include "runtime/controller.hpp"
+#include "runtime/cycle_loop.hpp"
+#include "runtime/embedded_sim.hpp"
+#include "runtime/rt_thread.hpp"
+#include "runtime/streamer.hpp"
+
+namespace gantry::runtime {
+
+struct SystemOptions {
+  bool power_on = false;  // enable the drives once they are booted
+  bool realtime = true;   // SCHED_FIFO as configured (false: normal scheduling, for tests)
+};
+
+class System {
+ public:
+  static Result<std::unique_ptr<System>> create(const daemon::config::Config& config,
+                                                std::shared_ptr<spdlog::logger> log,
+                                                const SystemOptions& options);
+  ~System();
+
+  // Starts the simulated drives (in-process), the RT loop and the planner thread.
+  void start();
+  // One housekeeping pass (the caller's thread is the housekeeping thread).
+  void housekeeping(std::int64_t now) { controller_->run_once(now); }
+  // Sleeps up to `timeout`, or less when the planner thread has news.
+  void wait(std::chrono::milliseconds timeout);
+  // Stops every thread; the objects stay readable (records, counters).
+  void stop();
+
+  Controller& controller() { return *controller_; }
+  Streamer& streamer() { return *streamer_; }
+  RtShared& shared() { return shared_; }
+  const RtThread& rt() const { return rt_; }
+  EmbeddedSim* sim() { return sim_.get(); }
+  const daemon::config::Config& config() const { return config_; }
+  double period_s() const { return config_.cycle_period_us * 1e-6; }
+
+ private:
+  System(const daemon::config::Config& config, std::shared_ptr<spdlog::logger> log,
+         const SystemOptions& options);
+
+  daemon::config::Config config_;
+  std::shared_ptr<spdlog::logger> log_;
+  SystemOptions options_;
+  std::unique_ptr<can::InProcessNetwork> network_;
+  std::unique_ptr<EmbeddedSim> sim_;
+  std::unique_ptr<can::Bus> canopen_bus_, job_bus_;
+  std::unique_ptr<canopen::Master> master_;
+  SetpointRing ring_;
+  RtEventQueue events_{4096};
+  RtShared shared_;
+  std::unique_ptr<CycleLoop> loop_;
+  std::unique_ptr<Streamer> streamer_;
+  std::unique_ptr<Controller> controller_;
+  RtThread rt_;
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
+  bool woken_ = false;
+  bool started_ = false;
+};
+
+// The CANopen master's configuration for this gantry's configuration.
+canopen::MasterConfig master_config(const daemon::config::Config& c);
+
+}  // namespace gantry::runtime
