@@ -105,9 +105,11 @@ void Controller::apply(const motion::Output& out) {
         break;
       case motion::ActionKind::kResetFaults:
         log_->info("fault reset");
+        // The latched fault stays "seen" until the RT loop has cleared it, so the stale flag is
+        // not taken for a new fault.
+        clear_expected_ = shared_.faults_cleared.load() + 1;
         shared_.fault_reset.post();
         shared_.clear_fault.post();
-        fault_seen_ = false;
         break;
     }
   }
@@ -214,9 +216,16 @@ void Controller::watch_motion(std::int64_t now) {
     power_requested_ = false;
     apply(group_.on_command(proto::Power{true}));
   }
-  if (enabled && !enabled_seen_) {
+  if (!enabled) {
+    enabled_seen_ = false;  // a fault, a reboot or a disable: the next enable is news again
+  } else if (!enabled_seen_) {
     enabled_seen_ = true;
     apply(group_.on_drives_enabled());
+  }
+  if (fault_seen_ && clear_expected_ != 0 &&
+      shared_.faults_cleared.load(std::memory_order_acquire) >= clear_expected_) {
+    fault_seen_ = false;
+    clear_expected_ = 0;
   }
   if (shared_.fault.load(std::memory_order_acquire) && !fault_seen_) {
     fault_seen_ = true;

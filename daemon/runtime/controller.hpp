@@ -68,6 +68,7 @@ class Controller {
   bool power_requested_ = false;
   bool enabled_seen_ = false;
   bool fault_seen_ = false;
+  std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
   std::uint8_t moving_job_ = 0;
   bool stopping_ = false;
   bool ramp_queued_ = false;

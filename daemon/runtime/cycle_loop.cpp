@@ -71,40 +71,52 @@ void CycleLoop::receive(std::int64_t now) {
 }
 
 void CycleLoop::serve_requests(std::int64_t now) {
-  Request* requests[] = {&shared_.enable, &shared_.disable, &shared_.quick_stop,
-                         &shared_.fault_reset, &shared_.clear_fault};
+  // Fault reset first: it may start a new boot of lost drives, and an enable posted with it must
+  // wait for that boot to finish.
+  Request* requests[] = {&shared_.fault_reset, &shared_.clear_fault, &shared_.enable,
+                         &shared_.disable, &shared_.quick_stop};
   for (int i = 0; i < 5; ++i) {
     const std::uint32_t posted = requests[i]->posted.load(std::memory_order_acquire);
     if (posted == served_[i]) continue;
+    if (requests[i] == &shared_.enable && !master_.booted()) continue;  // served once booted
     served_[i] = posted;
-    switch (i) {
-      case 0:
-        master_.enable(now);
-        break;
-      case 1:
-        master_.disable(now);
-        break;
-      case 2:
-        master_.quick_stop(now);
-        break;
-      case 3:
-        // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
-        for (std::size_t d = 0; d < master_.drive_count(); ++d) {
-          if (master_.status(d).lost) master_.restart_drive(d, now, sink_, true);
+    if (requests[i] == &shared_.fault_reset) {
+      // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
+      // Only drives that are in fault get the reset edge: to a drive that is holding in operation
+      // enabled, the reset controlword would be a disable.
+      for (std::size_t d = 0; d < master_.drive_count(); ++d) {
+        const canopen::DriveStatus st = master_.status(d);
+        if (st.lost) {
+          master_.restart_drive(d, now, sink_, true);
+        } else if (st.state == canopen::Cia402State::kFault ||
+                   st.state == canopen::Cia402State::kFaultReactionActive) {
+          master_.drive(d).fault_reset(now);
         }
-        master_.fault_reset(now);
-        break;
-      case 4:
-        shared_.fault.store(false, std::memory_order_release);
-        shared_.fault_node.store(0, std::memory_order_relaxed);
-        shared_.fault_kind.store(0, std::memory_order_relaxed);
-        shared_.fault_code.store(0, std::memory_order_relaxed);
-        break;
+      }
+    } else if (requests[i] == &shared_.clear_fault) {
+      shared_.fault_node.store(0, std::memory_order_relaxed);
+      shared_.fault_kind.store(0, std::memory_order_relaxed);
+      shared_.fault_code.store(0, std::memory_order_relaxed);
+      shared_.fault.store(false, std::memory_order_release);
+      shared_.faults_cleared.fetch_add(1, std::memory_order_release);
+    } else if (requests[i] == &shared_.enable) {
+      master_.enable(now);
+    } else if (requests[i] == &shared_.disable) {
+      master_.disable(now);
+    } else {
+      master_.quick_stop(now);
     }
   }
 }
 
 void CycleLoop::take_setpoint(std::int64_t now) {
+  // A drive that is not in operation enabled is sent its own actual position by the master; the
+  // loop's target for it follows that, so the cycle in which the drive becomes enabled commands
+  // where it is, never a target left over from before a fault or reboot.
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const canopen::DriveStatus st = master_.status(d);
+    if (st.state != canopen::Cia402State::kOperationEnabled) targets_[d] = st.position_actual;
+  }
   const bool enabled = master_.all_enabled();
   if (enabled && !was_enabled_) {
     // Operation enabled just now: the drives hold their actual positions, and so do we, from here.

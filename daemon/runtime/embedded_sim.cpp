@@ -31,6 +31,8 @@ EmbeddedSim::EmbeddedSim(can::InProcessNetwork& network,
 
 EmbeddedSim::~EmbeddedSim() { stop_thread(); }
 
+sim::FrameSink& EmbeddedSim::sink() { return *sink_; }
+
 void EmbeddedSim::start(std::int64_t now) {
   std::lock_guard lock(mutex_);
   sim_.start(now, *sink_);

@@ -34,10 +34,19 @@ class EmbeddedSim {
 
   // Access to the drives (fault injection, records); lock while the thread runs.
   std::mutex& mutex() { return mutex_; }
+  // Runs f(network, sink) under the lock, then sends what it emitted: fault injection that
+  // produces frames (an EMCY), or a drive re-powered (boot-up).
+  template <class F>
+  void with_drives(F&& f) {
+    std::lock_guard lock(mutex_);
+    f(sim_, sink());
+    bus_->flush();
+  }
   sim::Network& network() { return sim_; }
 
  private:
   class Sink;
+  sim::FrameSink& sink();
   std::unique_ptr<can::InProcessBus> bus_;
   sim::Network sim_;
   std::unique_ptr<Sink> sink_;

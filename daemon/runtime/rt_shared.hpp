@@ -78,6 +78,7 @@ struct RtShared {
   std::atomic<std::uint32_t> fault_node{0};
   std::atomic<std::uint32_t> fault_kind{0};  // canopen::EventKind of the first fault
   std::atomic<std::uint32_t> fault_code{0};
+  std::atomic<std::uint32_t> faults_cleared{0};  // clear_fault requests served
   std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out
   std::atomic<std::uint32_t> started_job{0};

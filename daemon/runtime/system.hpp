@@ -49,6 +49,8 @@ class System {
   RtShared& shared() { return shared_; }
   const RtThread& rt() const { return rt_; }
   EmbeddedSim* sim() { return sim_.get(); }
+  // For diagnostics only: the master belongs to the RT thread while it runs.
+  const canopen::Master& master() const { return *master_; }
   const daemon::config::Config& config() const { return config_; }
   double period_s() const { return config_.cycle_period_us * 1e-6; }
 

@@ -1,0 +1,265 @@
+// Faults on the whole stack, in-process: gantryd's System (RT loop, planner, controller) with
+// simulated drives whose faults are injected mid-job. Each case checks the reaction (ErrorStop
+// with the cause, the other axes brought to rest on a ramp, never a jump) and its time bound.
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/null_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "gantry/job_file.hpp"
+#include "runtime/system.hpp"
+
+namespace gantry::runtime {
+namespace {
+
+namespace cfg = daemon::config;
+namespace proto = daemon::protocol;
+using Clock = std::chrono::steady_clock;
+
+std::string read(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The demo configuration with some keys replaced ("key = value" lines, first match).
+cfg::Config config_with(const std::vector<std::pair<std::string, std::string>>& changes) {
+  std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
+  for (const auto& [key, value] : changes) {
+    const auto at = text.find("\n" + key + " = ");
+    EXPECT_NE(at, std::string::npos) << key;
+    const auto end = text.find('\n', at + 1);
+    text.replace(at + 1, end - at - 1, key + " = " + value);
+  }
+  auto c = cfg::parse_config(text, "fault_test.toml");
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  return c.value().config;
+}
+
+class Gantry {
+ public:
+  explicit Gantry(const cfg::Config& config) {
+    // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
+    auto log = spdlog::get("fault_test");
+    if (!log) {
+      log = std::getenv("GANTRY_TEST_LOG")
+                ? spdlog::stderr_color_mt("fault_test")
+                : spdlog::create<spdlog::sinks::null_sink_mt>("fault_test");
+    }
+    SystemOptions o;
+    o.power_on = true;
+    auto s = System::create(config, log, o);
+    EXPECT_TRUE(s);
+    sys_ = std::move(s).value();
+    sys_->start();
+  }
+  ~Gantry() { sys_->stop(); }
+
+  bool run_until(const std::function<bool()>& done, double seconds) {
+    const auto until = Clock::now() + std::chrono::duration<double>(seconds);
+    while (Clock::now() < until) {
+      sys_->housekeeping(monotonic_now_ns());
+      if (done()) return true;
+      sys_->wait(std::chrono::milliseconds(1));
+    }
+    return done();
+  }
+  void run_for(double seconds) {
+    run_until([] { return false; }, seconds);
+  }
+  void submit_example() {
+    auto job = parse_job_file(
+        read(std::string(GANTRY_SOURCE_DIR) + "/examples/pick-and-place.toml"), "job");
+    ASSERT_TRUE(job);
+    proto::BusJob bj;
+    bj.id = 1;
+    bj.start_when_planned = true;
+    bj.request = job.value().request;
+    sys_->controller().submit_job(std::move(bj));
+  }
+  // Ready, then a job well into its motion (1.5 s of 5 s).
+  void start_moving() {
+    ASSERT_TRUE(run_until([&] { return state() == motion::State::kStandstill; }, 10.0))
+        << "not ready";
+    submit_example();
+    ASSERT_TRUE(run_until([&] { return sys_->shared().commanded.read().index > 1500; }, 10.0))
+        << "job did not move";
+  }
+  motion::State state() { return sys_->controller().state(); }
+  System& sys() { return *sys_; }
+  EmbeddedSim& sim() { return *sys_->sim(); }
+
+  // Largest step between consecutive targets of drive `d` from record entry `from` on, in mm, and
+  // whether the last `tail` targets are equal (at rest).
+  std::pair<double, bool> targets_after(int d, std::size_t from, std::size_t tail = 50) {
+    std::lock_guard lock(sim().mutex());
+    const auto& rec = sim().network().drives()[d]->record().samples();
+    double step = 0.0;
+    for (std::size_t i = std::max<std::size_t>(from, 1); i < rec.size(); ++i) {
+      step = std::max(step, std::abs(rec[i].target - rec[i - 1].target) / 1000.0);
+    }
+    bool rest = rec.size() > tail;
+    for (std::size_t i = rec.size() - tail; rest && i < rec.size(); ++i)
+      rest = rec[i].target == rec.back().target;
+    return {step, rest};
+  }
+  std::size_t record_size(int d) {
+    std::lock_guard lock(sim().mutex());
+    return sim().network().drives()[d]->record().samples().size();
+  }
+
+ private:
+  std::unique_ptr<System> sys_;
+};
+
+// At 1 ms cycles no axis may move more than v_max * dt between two targets (225 mm/s: 0.225 mm),
+// plus one count of rounding.
+constexpr double kMaxStepMm = 0.225 * 1.01 + 0.001;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+void expect_controlled_stop_of_others(Gantry& g, int faulted, std::size_t from) {
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0)) << "still moving";
+  g.run_for(0.2);
+  for (int d = 0; d < 3; ++d) {
+    if (d == faulted) continue;
+    const auto [step, rest] = g.targets_after(d, from);
+    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " target jumped";
+    EXPECT_TRUE(rest) << "drive " << d + 1 << " not at rest after the stop";
+  }
+}
+
+TEST(Faults, HeartbeatLostMidJob) {
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t from = g.record_size(0);
+  const auto t0 = Clock::now();
+  g.sim().with_drives(
+      [](sim::Network& n, sim::FrameSink&) { n.find(2)->set_heartbeat_stopped(true); });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  // Three missed heartbeats of 100 ms, plus up to one period of slack.
+  EXPECT_LT(seconds_since(t0), 0.6);
+  EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
+            canopen::EventKind::kHeartbeatLost);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 2u);
+  expect_controlled_stop_of_others(g, 1, from);
+}
+
+TEST(Faults, DriveFaultWithEmcyMidJob) {
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t from = g.record_size(0);
+  const auto t0 = Clock::now();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);  // over current
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  EXPECT_LT(seconds_since(t0), 0.2);  // the EMCY / statusword arrive within a few cycles
+  const auto kind = static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load());
+  EXPECT_TRUE(kind == canopen::EventKind::kDriveFault || kind == canopen::EventKind::kEmcy)
+      << canopen::to_string(kind);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 3u);
+  expect_controlled_stop_of_others(g, 2, from);
+}
+
+TEST(Faults, TpdosStop) {
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t from = g.record_size(0);
+  const auto t0 = Clock::now();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  EXPECT_LT(seconds_since(t0), 0.3);  // 25 silent cycles of 1 ms, plus scheduling slack
+  EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
+            canopen::EventKind::kTpdoSilence);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 1u);
+  expect_controlled_stop_of_others(g, 0, from);
+}
+
+TEST(Faults, FollowingErrorBeyondTheWindow) {
+  // The simulated axes lag a few mm at speed: a 0.5 mm window is left during the move.
+  Gantry g(config_with({{"following_error_mm", "0.5"}}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.submit_example();
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 8.0));
+  const auto kind = static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load());
+  EXPECT_TRUE(kind == canopen::EventKind::kFollowingError ||
+              kind == canopen::EventKind::kDriveFault)
+      << canopen::to_string(kind);
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+}
+
+TEST(Faults, PlannerStallHoldsAndResumesWithoutAJump) {
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t from = g.record_size(0);
+  const auto underruns_before = g.sys().shared().underruns.load();
+  g.sys().streamer().post_stall(600);  // longer than the 250 ms the ring holds
+  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().finished_count.load() > 0; }, 10.0));
+  g.run_for(0.1);
+  EXPECT_GT(g.sys().shared().underruns.load(), underruns_before) << "the ring never ran dry";
+  EXPECT_NE(g.state(), motion::State::kErrorStop);
+  for (int d = 0; d < 3; ++d) {
+    const auto [step, rest] = g.targets_after(d, from);
+    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " jumped after the hold";
+  }
+}
+
+TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {
+  // The master dies (its loop stops: no more heartbeat, SYNC or RPDOs) while the drives follow;
+  // each drive's consumer heartbeat (0x1016, 300 ms) expires and 0x6007 makes it quick-stop.
+  Gantry g(config_with({}));
+  g.start_moving();
+  g.sys().stop();  // the daemon is gone; the simulated drives keep running below
+  g.sim().run_thread(100'000);
+  const auto t0 = Clock::now();
+  bool stopped = false;
+  while (seconds_since(t0) < 2.0 && !stopped) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::lock_guard lock(g.sim().mutex());
+    stopped = true;
+    for (const auto& d : g.sim().network().drives()) {
+      stopped &= d->state() != sim::Cia402State::kOperationEnabled;
+    }
+  }
+  EXPECT_TRUE(stopped) << "drives still in operation enabled after the master vanished";
+  EXPECT_LT(seconds_since(t0), 0.8);  // 300 ms consumer time plus the quick-stop reaction
+  g.sim().stop_thread();
+}
+
+TEST(Faults, DrivesRebootMidJobThenResetRecovers) {
+  Gantry g(config_with({}));
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(2)->start(monotonic_now_ns(), out);  // power cycle: boot-up, pre-operational
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  // RESET: the lost drive is booted and configured again; then POWER on enables all three.
+  g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return g.state() != motion::State::kErrorStop; }, 2.0));
+  g.sys().controller().command(proto::Power{true});
+  const bool standstill =
+      g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0);
+  EXPECT_TRUE(standstill) << "state " << proto::to_string(g.state());
+  if (!standstill) {
+    for (int d = 0; d < 3; ++d) {
+      const auto st = g.sys().master().status(d);
+      std::cerr << "drive " << d + 1 << ": boot " << int(st.boot) << " cia402 "
+                << canopen::to_string(st.state) << " lost " << st.lost << " fresh "
+                << st.feedback_fresh << "\n";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gantry::runtime
