@@ -1,6 +1,10 @@
 # Benchmarks (Google Benchmark) and bench binaries, built when GANTRY_BENCHMARKS is on.
 if(GANTRY_BENCHMARKS)
   find_package(benchmark REQUIRED)
+  add_executable(soak_bench soak_bench.cpp)
+  target_link_libraries(soak_bench PRIVATE gantryd_runtime)
+  target_compile_definitions(soak_bench PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gantry_warnings(soak_bench)
   add_executable(rt_loop_bench rt_loop_bench.cpp)
   target_link_libraries(rt_loop_bench PRIVATE gantryd_runtime)
   gantry_warnings(rt_loop_bench)
