@@ -12,6 +12,6 @@ add_library(gantry_core STATIC
   src/job_file.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_core PUBLIC Eigen3::Eigen PRIVATE ${LAPACK_LIBRARIES} tomlplusplus::tomlplusplus)
+target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE ${LAPACK_LIBRARIES})
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)

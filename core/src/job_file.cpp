@@ -5,32 +5,15 @@
 #include <cmath>
 #include <set>
 
+#include "gantry/toml_reader.hpp"
+
 namespace gantry {
 
 namespace {
 
-class Reader {
+class Reader : public TomlReader {
  public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  Error error_at(const toml::node* node, const std::string& key, const std::string& what) const {
-    std::string where = source_;
-    if (node && node->source().begin.line) where += ":" + std::to_string(node->source().begin.line);
-    return Error{ErrorCode::kBadInput, where + ": " + key + ": " + what};
-  }
-
-  Status check_keys(const toml::table& t, const std::string& prefix,
-                    const std::set<std::string>& allowed) const {
-    for (const auto& [k, v] : t) {
-      const std::string key(k.str());
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        return error_at(&v, prefix + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-    return {};
-  }
+  using TomlReader::TomlReader;
 
   Result<double> number(const toml::node& n, const std::string& key) const {
     if (auto v = n.value<double>()) {
@@ -57,9 +40,6 @@ class Reader {
     }
     return out;
   }
-
- private:
-  std::string source_;
 };
 
 // A limit is a positive number (symmetric) or [min, max] with min < 0 < max.

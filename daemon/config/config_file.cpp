@@ -10,36 +10,16 @@
 #include "canopen/node_boot.hpp"
 #include "config/bus_load.hpp"
 #include "config/config.hpp"
+#include "gantry/toml_reader.hpp"
 #include "protocol/ids.hpp"
 
 namespace gantry::daemon::config {
 
 namespace {
 
-class Reader {
+class Reader : public TomlReader {
  public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  Error error_at(const toml::node* node, const std::string& key, const std::string& what) const {
-    std::string where = source_;
-    if (node && node->source().begin.line) {
-      where += ":" + std::to_string(node->source().begin.line);
-    }
-    return Error{gantry::ErrorCode::kBadInput, where + ": " + key + ": " + what};
-  }
-
-  Status check_keys(const toml::table& t, const std::string& prefix,
-                    const std::set<std::string>& allowed) const {
-    for (const auto& [k, v] : t) {
-      const std::string key(k.str());
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        return error_at(&v, prefix + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-    return {};
-  }
+  using TomlReader::TomlReader;
 
   Result<const toml::table*> section(const toml::table& root, const std::string& name,
                                      const std::set<std::string>& allowed) const {
@@ -127,11 +107,6 @@ class Reader {
     hi = *v;
     return {};
   }
-
-  const std::string& source() const { return source_; }
-
- private:
-  std::string source_;
 };
 
 #define GANTRY_TRY(expr)           \
