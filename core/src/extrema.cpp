@@ -15,8 +15,7 @@ ValueRange segment_range(const Trajectory& traj, int segment, int axis, Derivati
   if (deg < 0) return out;  // the derivative is identically zero
   const poly::Range r = poly::range_on_unit_interval(dc, deg);
   // d^r/dt^r = T^-r d^r/dtau^r: scale the values, map tau back to absolute time.
-  double scale = 1.0;  // T^-order
-  for (int i = 0; i < order; ++i) scale /= T;
+  const double scale = std::pow(T, -order);
   out.min = r.min * scale;
   out.max = r.max * scale;
   out.min_time = traj.knot(segment) + r.min_at * T;

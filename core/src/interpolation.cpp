@@ -141,10 +141,9 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   add(offsets_[0], 1.0);
   for (int a = 0; a < axes; ++a) set_rhs(a, via_points(0, a));
   ++row;
-  double Tr = 1.0;
   for (int r = 1; r <= start_orders(method); ++r) {
     add(offsets_[0] + r, falling_factorial(r, r));
-    Tr *= durations[0];
+    const double Tr = std::pow(durations[0], r);
     const std::vector<double>& given =
         r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
@@ -164,24 +163,21 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     // so that the row stays O(1) when neighbouring durations differ by orders of magnitude.
     const double left = std::sqrt(durations[k + 1] / durations[k]);
     const double right = 1.0 / left;
-    double lr = 1.0, rr = 1.0;  // left^r and right^r, built up as r grows
     for (int r = 1; r <= R; ++r) {
-      lr *= left;
-      rr *= right;
+      const double lr = std::pow(left, r), rr = std::pow(right, r);
       for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, lr * falling_factorial(i, r));
       add(offsets_[k + 1] + r, -rr * falling_factorial(r, r));
       ++row;
     }
   }
   // End: the imposed derivatives at tau = 1 of the last segment.
-  double Te = 1.0;
   for (int r = 1; r <= end_orders(method); ++r) {
     const int k = n - 1;
     for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, falling_factorial(i, r));
-    Te *= durations[k];
+    const double Tr = std::pow(durations[k], r);
     const std::vector<double>& given =
         r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
-    for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Te);
+    for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
     ++row;
   }
   if (row != N) {
