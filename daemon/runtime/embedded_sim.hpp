@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "can/inprocess_bus.hpp"
+#include "can/pi_mutex.hpp"
 #include "sim/network.hpp"
 
 namespace gantry::runtime {
@@ -33,7 +34,7 @@ class EmbeddedSim {
   void stop_thread();
 
   // Access to the drives (fault injection, records); lock while the thread runs.
-  std::mutex& mutex() { return mutex_; }
+  can::PiMutex& mutex() { return mutex_; }
   // Runs f(network, sink) under the lock, then sends what it emitted: fault injection that
   // produces frames (an EMCY), or a drive re-powered (boot-up).
   template <class F>
@@ -50,7 +51,7 @@ class EmbeddedSim {
   std::unique_ptr<can::InProcessBus> bus_;
   sim::Network sim_;
   std::unique_ptr<Sink> sink_;
-  std::mutex mutex_;
+  can::PiMutex mutex_;  // the FIFO drive thread shares it with normal threads
   std::thread thread_;
   std::atomic<bool> stop_{false};
 };

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <mutex>
+
+#include "can/pi_mutex.hpp"
 #include <utility>
 
 #include "can/fixed_queue.hpp"
@@ -45,7 +47,7 @@ struct InProcessBus::Endpoint {
 };
 
 struct InProcessNetwork::State {
-  mutable std::mutex mutex;
+  mutable PiMutex mutex;  // priority inheritance: the RT loop shares it with normal threads
   Clock clock;
   std::int64_t manual_time = 0;
   bool held = false;
