@@ -178,7 +178,7 @@ TEST(Faults, TpdosStop) {
   const auto t0 = Clock::now();
   g.sim().with_drives([](sim::Network& n, sim::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
-  EXPECT_LT(seconds_since(t0), 0.3);  // 25 silent cycles of 1 ms, plus scheduling slack
+  EXPECT_LT(seconds_since(t0), 0.3);  // 100 silent cycles of 1 ms, plus scheduling slack
   EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
             canopen::EventKind::kTpdoSilence);
   EXPECT_EQ(g.sys().shared().fault_node.load(), 1u);
