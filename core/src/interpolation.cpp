@@ -2,12 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 extern "C" {
 // LAPACK: solves A X = B for a general band matrix (LU with partial pivoting).
 void dgbsv_(const int* n, const int* kl, const int* ku, const int* nrhs, double* ab,
             const int* ldab, int* ipiv, double* b, const int* ldb, int* info);
+// LAPACK: solves A X = B with the band LU that dgbsv left behind (the trailing length is that of
+// the Fortran character argument).
+void dgbtrs_(const char* trans, const int* n, const int* kl, const int* ku, const int* nrhs,
+             const double* ab, const int* ldab, const int* ipiv, double* b, const int* ldb,
+             int* info, std::size_t trans_len);
 }
 
 namespace gantry {
@@ -136,10 +142,22 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     rhs_[static_cast<std::size_t>(axis) * N + row] = value;
   };
 
+  factorised_ = false;
+  continuity_rows_.clear();
+  boundary_rows_.clear();
+  boundary_rhs_.clear();
+  via_rows_.assign(2 * static_cast<std::size_t>(n + 1), -1);
+  auto boundary_row = [&](int segment, int r) {
+    boundary_rows_.push_back({row, segment, r});
+    for (int a = 0; a < axes; ++a)
+      boundary_rhs_.push_back(rhs_[static_cast<std::size_t>(a) * N + row]);
+  };
+
   // Rows in the order of the unknowns they touch, so that the matrix is banded.
   // Start: position and the imposed derivatives at tau = 0 of segment 0, scaled by T_0^r.
   add(offsets_[0], 1.0);
   for (int a = 0; a < axes; ++a) set_rhs(a, via_points(0, a));
+  via_rows_[1] = row;
   ++row;
   for (int r = 1; r <= start_orders(method); ++r) {
     add(offsets_[0] + r, falling_factorial(r, r));
@@ -147,17 +165,20 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     const std::vector<double>& given =
         r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
+    boundary_row(0, r);
     ++row;
   }
   for (int k = 0; k < n; ++k) {
     // End of segment k reaches via point k + 1.
     for (int i = 0; i <= degrees_[k]; ++i) add(offsets_[k] + i, 1.0);
     for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
+    via_rows_[2 * static_cast<std::size_t>(k + 1)] = row;
     ++row;
     if (k + 1 == n) break;
     // Segment k + 1 starts at via point k + 1 ...
     add(offsets_[k + 1], 1.0);
     for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
+    via_rows_[2 * static_cast<std::size_t>(k + 1) + 1] = row;
     ++row;
     // ... with the same derivatives up to order R. Both sides are scaled by (T_k T_k+1)^(r/2)
     // so that the row stays O(1) when neighbouring durations differ by orders of magnitude.
@@ -167,6 +188,7 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
       const double lr = std::pow(left, r), rr = std::pow(right, r);
       for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, lr * falling_factorial(i, r));
       add(offsets_[k + 1] + r, -rr * falling_factorial(r, r));
+      continuity_rows_.push_back({row, k, r, lr});
       ++row;
     }
   }
@@ -178,6 +200,7 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     const std::vector<double>& given =
         r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
+    boundary_row(k, r);
     ++row;
   }
   if (row != N) {
@@ -210,6 +233,14 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
                                             std::to_string(info) + ")"};
   }
 
+  factorised_ = true;
+  unknowns_ = N;
+  axes_ = axes;
+  segments_ = n;
+  kl_ = kl;
+  ku_ = ku;
+  ldab_ = ldab;
+
   out.reset(axes, durations, degrees_);
   for (int k = 0; k < n; ++k) {
     for (int a = 0; a < axes; ++a) {
@@ -218,6 +249,71 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
         c[i] = rhs_[static_cast<std::size_t>(a) * N + offsets_[k] + i];
     }
   }
+  return {};
+}
+
+// The coefficients c solve A(T) c = b(T, via points). Differentiating, A dc = db - dA c, so
+// every sensitivity is one more solve with the factorisation of A; the right-hand sides are
+// sparse. Continuity row (junction k | k + 1, order r) reads L - R = 0 with
+// L = (T_k+1 / T_k)^(r/2) sum_i i!/(i-r)! c_k,i and R = (T_k / T_k+1)^(r/2) r! c_k+1,r; by
+// log T_k+1 it changes by (r/2)(L + R) = r L (as L = R at the solution), by log T_k by -r L.
+// A boundary row's right-hand side is given * T^r, whose derivative by log T is r times it.
+Status Interpolator::sensitivities(std::span<const int> via_rows,
+                                   std::vector<double>& d_log_duration,
+                                   std::vector<double>& d_position) {
+  if (!factorised_) {
+    return {ErrorCode::kBadInput, "internal: sensitivities() needs a successful build() first"};
+  }
+  const int N = unknowns_, n = segments_, axes = axes_;
+  const std::size_t NN = static_cast<std::size_t>(N);
+  const int columns = n * axes + static_cast<int>(via_rows.size());
+  sensitivity_rhs_.assign(NN * columns, 0.0);
+  auto column = [&](int m, int a) {
+    return &sensitivity_rhs_[(static_cast<std::size_t>(m) * axes + a) * NN];
+  };
+  for (const ContinuityRow& cr : continuity_rows_) {
+    const int r = cr.order, k = cr.segment;
+    for (int a = 0; a < axes; ++a) {
+      const double* c = &rhs_[  // the solution since build()
+          static_cast<std::size_t>(a) * NN + offsets_[k]];
+      double sum = 0.0;
+      for (int i = r; i <= degrees_[k]; ++i) sum += falling_factorial(i, r) * c[i];
+      const double change = r * cr.left_power * sum;  // d(row) / d log T_k+1
+      column(k + 1, a)[cr.row] -= change;
+      column(k, a)[cr.row] += change;
+    }
+  }
+  for (std::size_t b = 0; b < boundary_rows_.size(); ++b) {
+    const BoundaryRow& br = boundary_rows_[b];
+    for (int a = 0; a < axes; ++a) {
+      column(br.segment, a)[br.row] += br.order * boundary_rhs_[b * axes + a];
+    }
+  }
+  for (std::size_t v = 0; v < via_rows.size(); ++v) {
+    const int p = via_rows[v];
+    if (p < 0 || p > n) {
+      return {ErrorCode::kBadInput,
+              "internal: via point row " + std::to_string(p) + " out of range for sensitivities()"};
+    }
+    double* col = &sensitivity_rhs_[(static_cast<std::size_t>(n) * axes + v) * NN];
+    for (int side = 0; side < 2; ++side) {
+      const int row = via_rows_[2 * static_cast<std::size_t>(p) + side];
+      if (row >= 0) col[row] = 1.0;
+    }
+  }
+  const char trans = 'N';
+  int info = 0;
+  dgbtrs_(&trans, &N, &kl_, &ku_, &columns, band_.data(), &ldab_, pivots_.data(),
+          sensitivity_rhs_.data(), &N, &info, 1);
+  if (info != 0) {
+    return {ErrorCode::kSingularSystem,
+            "internal: LAPACK dgbtrs info " + std::to_string(info) + " in sensitivities()"};
+  }
+  const std::size_t split = NN * static_cast<std::size_t>(n) * axes;
+  d_log_duration.assign(sensitivity_rhs_.begin(),
+                        sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split));
+  d_position.assign(sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split),
+                    sensitivity_rhs_.end());
   return {};
 }
 

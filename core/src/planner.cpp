@@ -8,10 +8,11 @@
 //     own peaks are than the tightest segment's, accepted only if the scaled time drops. One
 //     interpolation per step, affordable for thousands of segments.
 //  2. SLSQP (NLopt) on the log-durations and the virtual via point coordinates, minimising the
-//     total time subject to every per-segment peak constraint, gradients by forward
-//     differences; several starts when there are virtual via points. Only for jobs with few
-//     variables, since a gradient costs one interpolation per variable; larger rest-to-rest
-//     jobs get a bounded coordinate descent instead.
+//     total time subject to every per-segment peak constraint, with the exact Jacobian from
+//     the interpolation's sensitivities (one evaluation per iterate); several starts when
+//     there are virtual via points. Only for jobs up to max_refined_variables, since SLSQP's
+//     dense subproblem grows with the cube of the variables; larger rest-to-rest jobs get a
+//     bounded coordinate descent instead.
 // For rest-to-rest jobs every evaluated point is made feasible by the exact time scaling, so
 // the best plan so far is always feasible; otherwise only feasible points are recorded.
 
@@ -167,13 +168,19 @@ struct Best {
 // constraints are r-th roots of peak / limit, so it keeps every peak below limit * (1 + 3e-10),
 // inside the 1e-9 that check_limits allows.
 constexpr double kFeasibleMargin = 1e-10;
+// Within this largest constraint value a point is close enough to feasible for the common
+// scale to pull it in at a negligible cost in time.
+constexpr double kNearFeasible = 1e-6;
+// Restarts of the min-max phase when no start was made feasible.
+constexpr int kFeasibilityRestarts = 16;
 
 class Optimiser {
  public:
-  Optimiser(TimingProblem& p, int budget) : p_(p), budget_(budget) {
-    g_.resize(p.constraints());
-    g1_.resize(p.constraints());
-  }
+  Optimiser(TimingProblem& p, int budget, bool exact_gradients)
+      : p_(p), budget_(budget), exact_gradients_(exact_gradients) {}
+
+  // Evaluations SLSQP spends per iterate.
+  int per_iterate() const { return exact_gradients_ ? 1 : p_.variables() + 1; }
 
   // The whole budget is spent: nothing more can be evaluated.
   bool exhausted() const { return exhausted_; }
@@ -185,19 +192,55 @@ class Optimiser {
   bool can_spend(int evals) const { return p_.evaluations() + evals <= budget_; }
 
   // Evaluates x and records it as a candidate; false if the budget or the solver refused.
-  bool evaluate(const std::vector<double>& x, double* g) {
+  bool evaluate(const std::vector<double>& x, double* g, double* jacobian = nullptr) {
     if (!can_spend(1)) {
       exhausted_ = true;
       return false;
     }
-    if (Status s = p_.evaluate(x, g); !s) {
+    if (Status s = p_.evaluate(x, g, jacobian); !s) {
       // A singular system at one trial point is that point's problem, not the job's.
       if (s.code() == ErrorCode::kSingularSystem) return true;
       error_ = s;
       return false;
     }
     record(x);
+    track(x);
     return true;
+  }
+
+  // What an SLSQP run has seen, beyond the feasible best: its iterates sit on the boundary of
+  // the feasible set, often a rounding error outside it, and then NLopt hands back its
+  // starting point. The least violating point (for the min-max phase) and the fastest point
+  // within a hair of feasibility (for refinement without a time scaling, pulled inside by
+  // feasible_shift afterwards) are kept here instead.
+  struct Seen {
+    std::vector<double> least_x;
+    double least_violation = std::numeric_limits<double>::infinity();
+    std::vector<double> near_x;
+    double near_time = std::numeric_limits<double>::infinity();
+  };
+  void forget_seen() { seen_ = Seen{}; }
+
+  // The least violating point of the whole search.
+  const std::vector<double>& least_violating() const { return least_x_; }
+
+  void track(const std::vector<double>& x) {
+    const double violation = p_.max_violation();
+    if (violation < least_violation_) {
+      least_violation_ = violation;
+      least_x_ = x;
+    }
+    if (violation < seen_.least_violation) {
+      seen_.least_violation = violation;
+      seen_.least_x = x;
+    }
+    if (violation <= kNearFeasible) {
+      const double t = p_.total_time(x);
+      if (t < seen_.near_time) {
+        seen_.near_time = t;
+        seen_.near_x = x;
+      }
+    }
   }
 
   // Scales a rest-to-rest shape to tightness (exact), or keeps a point that is feasible.
@@ -404,8 +447,8 @@ class Optimiser {
     return true;
   }
 
-  // Phase 2: SLSQP from x. The objective is analytic; the constraints cost one evaluation plus
-  // one per variable for the forward-difference Jacobian.
+  // Phase 2: SLSQP from x. The objective is analytic; the constraints and their Jacobian cost
+  // one evaluation.
   std::vector<double> refine(std::vector<double> x, int max_evaluations) {
     const int nv = p_.variables();
     nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(nv));
@@ -425,8 +468,10 @@ class Optimiser {
     // 1e-5 relative and cost up to three times the evaluations.
     opt.set_ftol_rel(1e-7);
     opt.set_xtol_rel(1e-6);
-    opt.set_maxeval(std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / (nv + 1)));
+    opt.set_maxeval(
+        std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / per_iterate()));
     opt_handle_ = &opt;
+    forget_seen();
     double f = 0.0;
     try {
       if (opt.optimize(x, f) == nlopt::MAXEVAL_REACHED) capped_ = true;
@@ -435,6 +480,9 @@ class Optimiser {
       // is kept in best_ either way.
     }
     opt_handle_ = nullptr;
+    if (!p_.scalable() && !seen_.near_x.empty() && seen_.near_time < p_.total_time(x)) {
+      return seen_.near_x;
+    }
     return x;
   }
 
@@ -460,17 +508,23 @@ class Optimiser {
     opt.set_min_objective(&Optimiser::last_variable_cb, nullptr);
     opt.add_inequality_mconstraint(&Optimiser::minmax_cb, this,
                                    std::vector<double>(p_.constraints(), 1e-12));
-    opt.set_stopval(-1e-3);
     opt.set_ftol_rel(1e-8);
-    opt.set_maxeval(std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / (nv + 1)));
+    opt.set_maxeval(
+        std::max(1, std::min(max_evaluations, budget_ - p_.evaluations()) / per_iterate()));
     opt_handle_ = &opt;
+    forget_seen();
+    minmax_stop_ = true;
     double f = 0.0;
     try {
       opt.optimize(z, f);
     } catch (const std::exception&) {
-      // Stopped by the budget or by roundoff: z is the last point, good enough to go on from.
+      // Stopped by the budget, by roundoff or because a point is feasible with a margin.
     }
+    minmax_stop_ = false;
     opt_handle_ = nullptr;
+    // The least violating point evaluated (NLopt's answer is its best point that meets every
+    // g_i <= t to 1e-12, often the start): feasible with a margin if the phase succeeded.
+    if (!seen_.least_x.empty()) return seen_.least_x;
     z.pop_back();
     return z;
   }
@@ -490,6 +544,11 @@ class Optimiser {
     const unsigned nx = n - 1;
     std::vector<double> gx(grad != nullptr ? static_cast<std::size_t>(m) * nx : 0);
     constraint_cb(m, result, nx, z, grad != nullptr ? gx.data() : nullptr, data);
+    auto* self = static_cast<Optimiser*>(data);
+    // Feasible with a margin is all this phase is for (it is recorded as the best plan).
+    if (self->minmax_stop_ && self->p_.max_violation() <= -1e-3 && self->opt_handle_ != nullptr) {
+      self->opt_handle_->force_stop();
+    }
     const double t = z[nx];
     for (unsigned i = 0; i < m; ++i) result[i] -= t;
     if (grad == nullptr) return;
@@ -513,15 +572,37 @@ class Optimiser {
     return f;
   }
 
+  // The constraints and, when SLSQP asks for it, their exact Jacobian (TimingProblem): one
+  // evaluation either way.
   static void constraint_cb(unsigned m, double* result, unsigned n, const double* x, double* grad,
                             void* data) {
     auto* self = static_cast<Optimiser*>(data);
-    const int need = grad != nullptr ? static_cast<int>(n) + 1 : 1;
+    if (grad != nullptr && !self->exact_gradients_) {
+      forward_difference_cb(m, result, n, x, grad, self);
+      return;
+    }
     std::vector<double> xv(x, x + n);
-    if (!self->can_spend(need)) {
+    if (!self->can_spend(1)) {
       self->exhausted_ = true;
       std::fill(result, result + m, 0.0);
       if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
+      if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
+      return;
+    }
+    if (!self->evaluate(xv, result, grad)) {
+      std::fill(result, result + m, 1.0);
+      if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
+    }
+  }
+
+  // The same by forward differences: one evaluation, plus one per variable.
+  static void forward_difference_cb(unsigned m, double* result, unsigned n, const double* x,
+                                    double* grad, Optimiser* self) {
+    std::vector<double> xv(x, x + n);
+    if (!self->can_spend(static_cast<int>(n) + 1)) {
+      self->exhausted_ = true;
+      std::fill(result, result + m, 0.0);
+      std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
       if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
       return;
     }
@@ -530,18 +611,18 @@ class Optimiser {
       if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
       return;
     }
-    if (grad == nullptr) return;
+    std::vector<double> g1(m);
     constexpr double h = 1e-7;
     for (unsigned j = 0; j < n; ++j) {
       const double keep = xv[j];
       const bool backwards = keep + h > self->p_.upper_bound(static_cast<int>(j));
       xv[j] = backwards ? keep - h : keep + h;
-      if (!self->evaluate(xv, self->g1_.data())) {
+      if (!self->evaluate(xv, g1.data())) {
         if (self->opt_handle_ != nullptr) self->opt_handle_->force_stop();
         return;
       }
       for (unsigned i = 0; i < m; ++i) {
-        const double d = (self->g1_[i] - result[i]) / h;
+        const double d = (g1[i] - result[i]) / h;
         grad[static_cast<std::size_t>(i) * n + j] = backwards ? -d : d;
       }
       xv[j] = keep;
@@ -550,11 +631,15 @@ class Optimiser {
 
   TimingProblem& p_;
   int budget_;
+  bool exact_gradients_ = true;
+  bool minmax_stop_ = false;
+  Seen seen_;
+  std::vector<double> least_x_;
+  double least_violation_ = std::numeric_limits<double>::infinity();
   Best best_;
   bool exhausted_ = false;
   bool capped_ = false;
   Status error_;
-  std::vector<double> g_, g1_;
   double time_scale_ = 1.0;
   nlopt::opt* opt_handle_ = nullptr;
 };
@@ -601,7 +686,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   TimingProblem problem;
   if (Status s = problem.setup(method, via0, virtual_rows, start, end, limits, T0); !s) return s;
   // One evaluation is kept back for rebuilding the best plan at the end.
-  Optimiser opt(problem, budget - 1);
+  Optimiser opt(problem, budget - 1, options.exact_gradients);
 
   std::vector<double> x = problem.initial_variables();
   const int n = problem.segments();
@@ -633,6 +718,19 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
           opt.restore_feasibility(candidates[i], (budget - problem.evaluations()) / 4);
       if (opt.error().is_ok()) feasible = opt.feasible_shift(y);
     }
+    // The min-max phase converges to local minima of the largest violation too (every peak
+    // is only piecewise smooth in x): restarts from deterministic perturbations of the least
+    // violating point seen so far. Each costs tens of evaluations with exact gradients.
+    std::mt19937 rng(19950213);
+    std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+    for (int s = 0; s < kFeasibilityRestarts && can_refine && !feasible; ++s) {
+      if (!opt.error().is_ok() || opt.exhausted()) break;
+      std::vector<double> y = opt.least_violating();
+      if (y.empty()) break;
+      for (int i = 0; i < problem.variables(); ++i) y[i] += (i < n ? 0.7 : 0.1) * jitter(rng);
+      y = opt.restore_feasibility(y, (budget - problem.evaluations()) / 8);
+      if (opt.error().is_ok()) feasible = opt.feasible_shift(y);
+    }
     x = candidates.front();
     if (!opt.error().is_ok()) return opt.error();
     if (!opt.best().found()) {
@@ -659,7 +757,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
     // Free virtual via points make the problem multi-modal, and a start that is symmetric (a
     // point-to-point move split evenly) keeps SLSQP on the symmetric, often worse, branch:
     // such jobs get three more starts from deterministic perturbations of the first result.
-    const int starts = virtual_rows.empty() ? 1 : 4;
+    const int starts = virtual_rows.empty() ? 1 : std::max(1, options.virtual_point_starts);
     const std::vector<double> first = opt.best().x;
     std::mt19937 rng(20120705);
     std::uniform_real_distribution<double> jitter(-1.0, 1.0);

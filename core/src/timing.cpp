@@ -26,6 +26,13 @@ double smooth_root(double x, double root, int r) {
   return h0 + slope * (x - kLinearBelow);
 }
 
+// Slope of smooth_root with respect to x.
+double smooth_root_slope(double x, double root, int r) {
+  if (r == 1) return 1.0;
+  if (x < kLinearBelow) return signed_root(kLinearBelow, r) / (r * kLinearBelow);
+  return root / (r * x);
+}
+
 }  // namespace
 
 double signed_root(double x, int r) {
@@ -100,23 +107,33 @@ double TimingProblem::total_time(std::span<const double> x) const {
   return total;
 }
 
-Status TimingProblem::evaluate(std::span<const double> x, double* g) {
+Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jacobian) {
   ++evaluations_;
   decode(x, dur_work_, via_work_);
-  if (Status s = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_); !s) {
+  const Status built = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_);
+  const Status sensed = built && jacobian != nullptr
+                            ? solver_.sensitivities(virtual_rows_, d_log_duration_, d_position_)
+                            : Status{};
+  if (!built || !sensed) {
     // An optimiser may wander into durations for which the system is singular: mark the point
     // as infeasible as can be, so that callers that go on treat it as a bad step.
     tight_scale_ = std::numeric_limits<double>::infinity();
     std::fill(segment_ratio_.begin(), segment_ratio_.end(), tight_scale_);
     if (g != nullptr) std::fill(g, g + constraints(), 1e3);
-    return s;
+    if (jacobian != nullptr) {
+      std::fill(jacobian, jacobian + static_cast<std::size_t>(constraints()) * variables(), 0.0);
+    }
+    return built ? sensed : built;
   }
+  const int nv = variables();
+  const int N = solver_.unknowns();
   double worst = -1e300;
   int gi = 0;
   for (int k = 0; k < segments_; ++k) {
     double seg_worst = -1e300;
     const double inv = 1.0 / dur_work_[k];
     const double inv_pow[4] = {1.0, inv, inv * inv, inv * inv * inv};
+    const int off = solver_.offset(k);
     for (int a = 0; a < axes_; ++a) {
       const AxisLimits& L = limits_.axes[a];
       const double lim_max[3] = {L.v_max, L.a_max, L.j_max};
@@ -128,20 +145,57 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g) {
       double dc[poly::kCoefficients];
       for (int r = 1; r <= 3; ++r) {
         const int dd = poly::derivative(c, deg, r, dc);
-        double lo = 0.0, hi = 0.0;
-        if (dd >= 0) {
-          const poly::Range pr = poly::range_on_unit_interval(dc, dd);
-          lo = pr.min * inv_pow[r];
-          hi = pr.max * inv_pow[r];
-        }
+        poly::Range pr;
+        if (dd >= 0) pr = poly::range_on_unit_interval(dc, dd);
+        const double lo = pr.min * inv_pow[r];
+        const double hi = pr.max * inv_pow[r];
         const double up = hi / lim_max[r - 1];
         const double down = lo / lim_min[r - 1];
         const double up_root = signed_root(up, r), down_root = signed_root(down, r);
         seg_worst = std::max({seg_worst, up_root, down_root});
         if (g != nullptr) {
-          g[gi++] = smooth_root(up, up_root, r) - 1.0;
-          g[gi++] = smooth_root(down, down_root, r) - 1.0;
+          g[gi] = smooth_root(up, up_root, r) - 1.0;
+          g[gi + 1] = smooth_root(down, down_root, r) - 1.0;
         }
+        if (jacobian != nullptr) {
+          // peak = T_k^-r q(tau*) with q the r-th derivative in tau: at a fixed tau* (the peak
+          // moves, but q' = 0 there or tau* is an end) it depends on the coefficients linearly,
+          // and on log T_k also through T_k^-r.
+          const struct {
+            double value, limit, ratio, root, tau;
+          } sides[2] = {{hi, lim_max[r - 1], up, up_root, pr.max_at},
+                        {lo, lim_min[r - 1], down, down_root, pr.min_at}};
+          for (int side = 0; side < 2; ++side) {
+            const auto& sd = sides[side];
+            double* row = jacobian + static_cast<std::size_t>(gi + side) * nv;
+            const double dg_dpeak = smooth_root_slope(sd.ratio, sd.root, r) / sd.limit;
+            double w[poly::kCoefficients] = {};
+            double tau_power = 1.0;
+            for (int i = r; i <= deg; ++i) {
+              double ff = 1.0;
+              for (int m = 0; m < r; ++m) ff *= static_cast<double>(i - m);
+              w[i] = dg_dpeak * inv_pow[r] * ff * tau_power;
+              tau_power *= sd.tau;
+            }
+            for (int m = 0; m < segments_; ++m) {
+              const double* dcoef =
+                  &d_log_duration_[(static_cast<std::size_t>(m) * axes_ + a) * N + off];
+              double d = 0.0;
+              for (int i = r; i <= deg; ++i) d += w[i] * dcoef[i];
+              if (m == k) d -= dg_dpeak * r * sd.value;
+              row[m] = d;
+            }
+            for (std::size_t v = 0; v < virtual_rows_.size(); ++v) {
+              const double* dcoef = &d_position_[v * N + off];
+              double d = 0.0;
+              for (int i = r; i <= deg; ++i) d += w[i] * dcoef[i];
+              for (int b = 0; b < axes_; ++b) {
+                row[segments_ + static_cast<int>(v) * axes_ + b] = b == a ? l_ref_ * d : 0.0;
+              }
+            }
+          }
+        }
+        gi += 2;
       }
     }
     segment_ratio_[k] = seg_worst;

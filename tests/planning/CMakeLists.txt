@@ -4,3 +4,6 @@ target_link_libraries(planning_test PRIVATE gantry_core)
 target_include_directories(planning_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench
                                                  ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(planning_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
+
+gantry_test(timing_gradient_test timing_gradient_test.cpp)
+target_link_libraries(timing_gradient_test PRIVATE gantry_core)

@@ -342,12 +342,14 @@ TEST(Planner, RegressionTotalTimes) {
 }
 
 TEST(Planner, BudgetExhaustedStillFeasible) {
+  // With exact gradients SLSQP reaches the circle's optimum in about 40 of its 84
+  // evaluations (the rest confirm convergence), so the budget here is well below that.
   PlanRequest r = task("circle", Method::k5455);
-  r.options.max_evaluations = 40;
+  r.options.max_evaluations = 15;
   const auto p = plan_time_optimal(r);
   ASSERT_TRUE(p.is_ok()) << p.error().message;
   EXPECT_TRUE(p.value().budget_exhausted);
-  EXPECT_LE(p.value().evaluations, 40);
+  EXPECT_LE(p.value().evaluations, 15);
   EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9));
   const auto full = plan_time_optimal(task("circle", Method::k5455));
   ASSERT_TRUE(full.is_ok());

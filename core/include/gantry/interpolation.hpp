@@ -48,6 +48,21 @@ class Interpolator {
     return build(in.method, in.via_points, in.durations, in.start, in.end, out);
   }
 
+  // Derivatives of the coefficients of the last successful build(), from its factorisation (one
+  // more banded solve with many right-hand sides, no new interpolation): what a gradient-based
+  // optimiser needs instead of one re-interpolation per variable. Coefficient i of segment k is
+  // unknown `offset(k) + i`, `unknowns()` per axis.
+  //   d_log_duration[(m * axes + a) * unknowns() + offset(k) + i]
+  //       = d c(k, a, i) / d log T_m                      for every segment m and axis a;
+  //   d_position[v * unknowns() + offset(k) + i]
+  //       = d c(k, a, i) / d via_points(via_rows[v], a)  (the same for every axis a; a via
+  //         point's coordinate moves only its own axis).
+  // The vectors are resized; reusing them makes repeated calls allocation-free.
+  Status sensitivities(std::span<const int> via_rows, std::vector<double>& d_log_duration,
+                       std::vector<double>& d_position);
+  int unknowns() const { return unknowns_; }
+  int offset(int segment) const { return offsets_[segment]; }
+
  private:
   struct Entry {
     int col;
@@ -59,8 +74,24 @@ class Interpolator {
   std::vector<Entry> entries_;    // kMaxEntriesPerRow per row
   std::vector<int> entry_count_;  // per row
   std::vector<double> band_;      // LAPACK band storage
-  std::vector<double> rhs_;       // unknowns x axes, column-major
+  std::vector<double> rhs_;       // unknowns x axes, column-major; the solution after build()
   std::vector<int> pivots_;
+
+  // What sensitivities() needs from the last build.
+  struct ContinuityRow {
+    int row, segment, order;  // segment k | k + 1 junction, derivative order
+    double left_power;        // (T_k+1 / T_k)^(order / 2)
+  };
+  struct BoundaryRow {
+    int row, segment, order;  // right-hand side = given value * T_segment^order
+  };
+  bool factorised_ = false;
+  int unknowns_ = 0, axes_ = 0, segments_ = 0, kl_ = 0, ku_ = 0, ldab_ = 0;
+  std::vector<ContinuityRow> continuity_rows_;
+  std::vector<BoundaryRow> boundary_rows_;
+  std::vector<double> boundary_rhs_;  // axes values per boundary row, before the solve
+  std::vector<int> via_rows_;         // two rows per via point: reached by, start of a segment
+  std::vector<double> sensitivity_rhs_;
 };
 
 // One-shot convenience wrapper around Interpolator.

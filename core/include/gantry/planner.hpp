@@ -45,6 +45,13 @@ struct PlanOptions {
   // planning time of long jobs (about 14 ms CPU for 100 via points, 150 ms for 1000 on the
   // reference machine, docs/planning.md). 0 turns it off.
   int max_large_job_evaluations = 100;
+  // How SLSQP gets the constraints' Jacobian: exact, from the interpolation's sensitivities (one
+  // evaluation per iterate), or by forward differences (one more evaluation per variable). The
+  // second is kept for comparison in the benchmarks (docs/planning.md).
+  bool exact_gradients = true;
+  // SLSQP starts for jobs with virtual via points (their positions make the problem
+  // multi-modal): the first from the even split, the others from deterministic perturbations.
+  int virtual_point_starts = 8;
 };
 
 struct PlanRequest {

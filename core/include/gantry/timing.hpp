@@ -51,7 +51,13 @@ class TimingProblem {
 
   // Interpolates at x (one evaluation of the budget) and computes every constraint into g
   // (constraints() values; may be null). After it, the accessors below describe this point.
-  Status evaluate(std::span<const double> x, double* g);
+  Status evaluate(std::span<const double> x, double* g) { return evaluate(x, g, nullptr); }
+  // The same, and the exact Jacobian of the constraints (constraints() rows of variables()
+  // values, row-major, as NLopt lays it out), from the interpolation's sensitivities: the cost
+  // of one evaluation and one more banded solve, where forward differences would cost one
+  // evaluation per variable. Where a peak moves from one candidate instant to another the
+  // constraint has a kink; the Jacobian is then that of the candidate that is the peak at x.
+  Status evaluate(std::span<const double> x, double* g, double* jacobian);
 
   // Exact factor by which all durations must be multiplied to make the last evaluated point
   // tight (only a true time scaling when scalable()).
@@ -81,6 +87,7 @@ class TimingProblem {
   Eigen::MatrixXd via_work_;
   std::vector<double> dur_work_;
   std::vector<double> segment_ratio_;
+  std::vector<double> d_log_duration_, d_position_;  // sensitivities of the coefficients
   double tight_scale_ = 1.0;
   int evaluations_ = 0;
 };

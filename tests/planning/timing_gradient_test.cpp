@@ -1,0 +1,140 @@
+// The exact constraint Jacobian of TimingProblem (interpolation sensitivities, see
+// Interpolator::sensitivities) against central differences of the constraints themselves, on
+// random jobs of every method: rest to rest, with boundary states, and with virtual via points.
+// A wrong sign or a missing term in any of the sensitivity right-hand sides shows up here as a
+// relative error of order one.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "gantry/interpolation.hpp"
+#include "gantry/timing.hpp"
+
+namespace gantry {
+namespace {
+
+struct Case {
+  Method method;
+  int points;
+  bool boundary;
+  std::vector<int> virtual_rows;
+};
+
+// Central differences of every constraint by every variable, step h.
+std::vector<double> numeric_jacobian(TimingProblem& p, const std::vector<double>& x, double h) {
+  const int m = p.constraints(), nv = p.variables();
+  std::vector<double> jac(static_cast<std::size_t>(m) * nv), gp(m), gm(m);
+  for (int j = 0; j < nv; ++j) {
+    std::vector<double> y = x;
+    y[j] = x[j] + h;
+    EXPECT_TRUE(p.evaluate(y, gp.data()));
+    y[j] = x[j] - h;
+    EXPECT_TRUE(p.evaluate(y, gm.data()));
+    for (int i = 0; i < m; ++i)
+      jac[static_cast<std::size_t>(i) * nv + j] = (gp[i] - gm[i]) / (2 * h);
+  }
+  return jac;
+}
+
+void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
+  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  Eigen::MatrixXd via(c.points, 3);
+  for (int i = 0; i < c.points; ++i) {
+    for (int a = 0; a < 3; ++a) via(i, a) = pos(rng);
+  }
+  std::vector<double> T(c.points - 1);
+  for (double& t : T) t = dur(rng);
+  BoundaryState start, end;
+  if (c.boundary) {
+    start.velocity = {20 * unit(rng), 20 * unit(rng), 20 * unit(rng)};
+    start.acceleration = {100 * unit(rng), 100 * unit(rng), 100 * unit(rng)};
+    end.velocity = {20 * unit(rng), 20 * unit(rng), 20 * unit(rng)};
+    end.acceleration = {100 * unit(rng), 100 * unit(rng), 100 * unit(rng)};
+    if (can_impose_start_jerk(c.method)) start.jerk = {300 * unit(rng), 0.0, -100.0};
+    if (can_impose_end_jerk(c.method)) end.jerk = {-200.0, 300 * unit(rng), 50.0};
+  }
+  // Limits so that every constraint sits in the root's curved part (ratio above 0.05) or in the
+  // linear continuation; both are exercised by the random sizes.
+  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  TimingProblem p;
+  ASSERT_TRUE(p.setup(c.method, via, c.virtual_rows, start, end, limits, T)) << what;
+  std::vector<double> x = p.initial_variables();
+  for (int i = p.segments(); i < p.variables(); ++i) x[i] = 0.05 * unit(rng);
+  const int m = p.constraints(), nv = p.variables();
+  std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
+  ASSERT_TRUE(p.evaluate(x, g.data(), jac.data())) << what;
+  const std::vector<double> num = numeric_jacobian(p, x, 1e-6);
+  // Rows whose peak sits at a kink (two candidate instants with equal values) have no
+  // derivative; with random data that is measure zero, but a peak at tau = 0 and tau = 1 of
+  // a zero jerk segment is not, so compare with a tolerance scaled by the row's size and count
+  // the rows that disagree: none may. The absolute 1e-7 is the differences' own noise: a peak
+  // that is zero in exact arithmetic (v at a rest end) is 1e-13 mm/s of rounding, which moves
+  // randomly by 1e-8 over a step of 1e-6; a wrong term is of the order of the entries (0.1-10).
+  int bad = 0;
+  for (int i = 0; i < m; ++i) {
+    double scale = 1e-3;
+    for (int j = 0; j < nv; ++j)
+      scale = std::max(scale, std::fabs(num[static_cast<std::size_t>(i) * nv + j]));
+    for (int j = 0; j < nv; ++j) {
+      const double a = jac[static_cast<std::size_t>(i) * nv + j];
+      const double b = num[static_cast<std::size_t>(i) * nv + j];
+      if (std::fabs(a - b) > 1e-5 * scale + 1e-7) {
+        if (bad < 5) {
+          ADD_FAILURE() << what << ": constraint " << i << " (segment " << i / 18 << ", axis "
+                        << (i % 18) / 6 << ", order " << (i % 6) / 2 + 1 << ", "
+                        << (i % 2 == 0 ? "max" : "min") << ") variable " << j << ": exact " << a
+                        << ", central difference " << b;
+        }
+        ++bad;
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0) << what;
+  // The values computed alongside the Jacobian are those of a plain evaluation.
+  std::vector<double> g_plain(m);
+  ASSERT_TRUE(p.evaluate(x, g_plain.data()));
+  for (int i = 0; i < m; ++i) EXPECT_EQ(g[i], g_plain[i]) << what << " constraint " << i;
+}
+
+TEST(TimingGradient, MatchesCentralDifferencesForEveryMethod) {
+  std::mt19937 rng(42);
+  int cases = 0;
+  for (Method method : {Method::k434, Method::k445, Method::k545, Method::k5455}) {
+    for (int points : {4, 5, 8}) {
+      for (bool boundary : {false, true}) {
+        for (int rep = 0; rep < 4; ++rep) {
+          const std::string what = std::string(to_string(method)) + ", " + std::to_string(points) +
+                                   " points" + (boundary ? ", boundary states" : "") + ", #" +
+                                   std::to_string(rep);
+          check_case({method, points, boundary, {}}, rng, what);
+          check_case({method, points, boundary, {1, points - 2}}, rng, what + ", virtual rows");
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 96);
+}
+
+TEST(TimingGradient, SingleSegmentAndTwoSegmentJobs) {
+  std::mt19937 rng(7);
+  // 445 interpolates two via points (one segment); 434 / 545 three.
+  check_case({Method::k445, 2, false, {}}, rng, "445, 2 points");
+  check_case({Method::k445, 2, true, {}}, rng, "445, 2 points, boundary states");
+  check_case({Method::k434, 3, true, {1}}, rng, "434, 3 points, virtual middle");
+  check_case({Method::k545, 3, true, {1}}, rng, "545, 3 points, virtual middle");
+}
+
+TEST(TimingGradient, SensitivitiesNeedABuild) {
+  Interpolator solver;
+  std::vector<double> d, p;
+  EXPECT_FALSE(solver.sensitivities({}, d, p));
+}
+
+}  // namespace
+}  // namespace gantry
