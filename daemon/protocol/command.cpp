@@ -8,16 +8,6 @@ namespace {
 
 constexpr Method kMethodByCode[] = {Method::k434, Method::k445, Method::k545, Method::k5455};
 
-Rejection reject(const can::Frame& f, ErrorCode code, std::uint8_t field, std::uint16_t index = 0) {
-  Rejection r;
-  r.command = f.len > 0 ? f.data[0] : 0;
-  r.job = f.len > 1 ? f.data[1] : 0;
-  r.code = code;
-  r.field = field;
-  r.index = index;
-  return r;
-}
-
 // Expected data length of each command, 0 for an unknown command byte.
 int expected_length(std::uint8_t cmd) {
   switch (static_cast<CommandCode>(cmd)) {
@@ -56,6 +46,24 @@ bool names_a_job(CommandCode c) {
     default:
       return false;  // STOP / ABORT take 0 as "any"; the others carry no job
   }
+}
+
+// Byte 1 is a job id in the commands that name a job (STOP and ABORT: 0 = any); in POWER it is
+// the on/off byte, and an unknown command has no known layout, so their refusals name no job.
+bool byte1_is_job(std::uint8_t cmd) {
+  const auto c = static_cast<CommandCode>(cmd);
+  return expected_length(cmd) != 0 &&
+         (names_a_job(c) || c == CommandCode::kStop || c == CommandCode::kAbort);
+}
+
+Rejection reject(const can::Frame& f, ErrorCode code, std::uint8_t field, std::uint16_t index = 0) {
+  Rejection r;
+  r.command = f.len > 0 ? f.data[0] : 0;
+  r.job = f.len > 1 && byte1_is_job(f.data[0]) ? f.data[1] : 0;
+  r.code = code;
+  r.field = field;
+  r.index = index;
+  return r;
 }
 
 }  // namespace

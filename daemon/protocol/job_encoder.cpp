@@ -1,5 +1,8 @@
 #include "protocol/job_encoder.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 #include "gantry/interpolation.hpp"
 #include "protocol/checksum.hpp"
 #include "protocol/command.hpp"
@@ -57,7 +60,15 @@ Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& 
       const AxisLimits& l = r.limits.axes[a];
       const double lo[] = {l.v_min, l.a_min, l.j_min};
       const double hi[] = {l.v_max, l.a_max, l.j_max};
+      static const char* kNames[] = {"velocity", "acceleration", "jerk"};
       for (int q = 0; q < 3; ++q) {
+        // NaN compares unequal to everything: name it, not "asymmetric".
+        if (!std::isfinite(lo[q]) || !std::isfinite(hi[q])) {
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "%s limit [%g, %g] is not finite", kNames[q], lo[q],
+                        hi[q]);
+          return refuse(axis_name(a) + ": " + buf);
+        }
         if (lo[q] != -hi[q]) {
           return refuse(axis_name(a) + ": asymmetric limits cannot be sent over the bus");
         }

@@ -45,3 +45,12 @@ endif()
 add_test(NAME daemon_checksum_shell_line
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checksum_line_check.sh ${PROJECT_SOURCE_DIR}/docs/job-protocol.md)
 set_tests_properties(daemon_checksum_shell_line PROPERTIES LABELS unit)
+
+# docs/bad-input.md: every bad input tried on the code that refuses it (decoder, assembler, state
+# machine, machine check, job file and configuration parsers, gantryd's start-up), rendered as a
+# table and compared with the page; GANTRY_UPDATE_DOCS=1 rewrites the page's table.
+gantry_test(daemon_bad_input_table_test bad_input_table_test.cpp)
+target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure)
+target_compile_definitions(daemon_bad_input_table_test PRIVATE
+  GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GANTRY_GANTRYD="$<TARGET_FILE:gantryd>")
+add_dependencies(daemon_bad_input_table_test gantryd)
