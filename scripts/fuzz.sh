@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for SECONDS (default 20)
 # on a scratch copy of its checked-in corpus. Prints executions per target; exits non-zero on any
-# crash, leaving the crashing input in build-fuzz/crashes/.
+# crash, leaving the crashing input in build-fuzz/crashes/. A target with a dictionary
+# (tests/fuzz/<corpus>.dict) gets it. GANTRY_FUZZ_BUILD_DIR picks another build folder.
 #   bash scripts/fuzz.sh [SECONDS]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-20}"
-build="$root/build-fuzz"
+build="${GANTRY_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DGANTRY_FUZZERS=ON -DGANTRY_SANITIZE_ADDRESS=ON -DGANTRY_BENCHMARKS=OFF >/dev/null
-targets=(job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz)
+targets=(job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 mkdir -p "$build/crashes"
 status=0
@@ -20,7 +21,9 @@ for t in "${targets[@]}"; do
   mkdir -p "$work"
   cp -n "$root/tests/fuzz/corpus/$corpus/"* "$work/" 2>/dev/null || true
   log="$build/$t.log"
-  if "$build/tests/fuzz/$t" -max_total_time="$seconds" -print_final_stats=1 \
+  dict=()
+  if [ -f "$root/tests/fuzz/$corpus.dict" ]; then dict=(-dict="$root/tests/fuzz/$corpus.dict"); fi
+  if "$build/tests/fuzz/$t" -max_total_time="$seconds" -print_final_stats=1 "${dict[@]}" \
       -artifact_prefix="$build/crashes/$t-" "$work" >"$log" 2>&1; then
     crashes=0
   else

@@ -167,7 +167,10 @@ protocol::MachineEnvelope Config::machine() const {
 
 std::uint32_t Config::following_error_counts(int axis) const {
   const double c = std::ceil(following_error_mm * axes[axis].scale.counts_per_mm);
-  return c >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(c);
+  // Two tiny positive factors can underflow to 0, and a window of 0 counts would fault at the
+  // first step; 0xFFFFFFFF in 0x6065 switches supervision off, which no window size may mean.
+  if (!(c >= 1.0)) return 1;
+  return c >= 4294967294.0 ? 0xFFFFFFFEu : static_cast<std::uint32_t>(c);
 }
 
 motion::AxisGroupSettings axis_group_settings(const Config& c) {
