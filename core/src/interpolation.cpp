@@ -6,14 +6,9 @@
 #include <string>
 
 extern "C" {
-// LAPACK: solves A X = B for a general band matrix (LU with partial pivoting).
-void dgbsv_(const int* n, const int* kl, const int* ku, const int* nrhs, double* ab,
-            const int* ldab, int* ipiv, double* b, const int* ldb, int* info);
-// LAPACK: solves A X = B with the band LU that dgbsv left behind (the trailing length is that of
-// the Fortran character argument).
-void dgbtrs_(const char* trans, const int* n, const int* kl, const int* ku, const int* nrhs,
-             const double* ab, const int* ldab, const int* ipiv, double* b, const int* ldb,
-             int* info, std::size_t trans_len);
+// LAPACK: LU factorisation of a general band matrix with partial pivoting.
+void dgbtrf_(const int* m, const int* n, const int* kl, const int* ku, double* ab, const int* ldab,
+             int* ipiv, int* info);
 }
 
 namespace gantry {
@@ -55,6 +50,67 @@ Status check_boundary(const std::vector<double>& values, int axes, const char* e
 }
 
 double value_or_zero(const std::vector<double>& v, int axis) { return v.empty() ? 0.0 : v[axis]; }
+
+// Solves A X = B (or A^T X = B) with the band LU that dgbtrf left in `ab`, for `nrhs` columns
+// of B at once: the steps of LAPACK's dgbtrs, written out, because at the sizes of this
+// problem (a band of about 15 and 3 to 100 right-hand sides) the reference BLAS calls it makes
+// per column cost more than the arithmetic (a third of a planner evaluation).
+// Storage (LAPACK's): U has kv = kl + ku superdiagonals, U(i, j) = ab[kv + i - j + j * ldab];
+// the multipliers of column j of L are ab[kv + 1 + t + j * ldab], t < min(kl, n - 1 - j).
+void band_lu_solve(const double* ab, int ldab, int n, int kl, int ku, const int* ipiv, double* b,
+                   int nrhs, bool transpose) {
+  const int kv = kl + ku;
+  const auto at = [&](int row_in_band, int col) {
+    return ab[static_cast<std::size_t>(col) * ldab + row_in_band];
+  };
+  const std::size_t ldb = static_cast<std::size_t>(n);
+  if (!transpose) {
+    // L: the row interchanges and eliminations in the order of the factorisation.
+    for (int j = 0; j + 1 < n && kl > 0; ++j) {
+      const int lm = std::min(kl, n - 1 - j);
+      const int l = ipiv[j] - 1;
+      for (int c = 0; c < nrhs; ++c) {
+        double* x = b + c * ldb;
+        if (l != j) std::swap(x[l], x[j]);
+        const double xj = x[j];
+        if (xj == 0.0) continue;
+        for (int t = 0; t < lm; ++t) x[j + 1 + t] -= at(kv + 1 + t, j) * xj;
+      }
+    }
+    // U: back substitution by columns.
+    for (int c = 0; c < nrhs; ++c) {
+      double* x = b + c * ldb;
+      for (int j = n - 1; j >= 0; --j) {
+        if (x[j] == 0.0) continue;
+        x[j] /= at(kv, j);
+        const double xj = x[j];
+        for (int i = j - 1; i >= std::max(0, j - kv); --i) x[i] -= xj * at(kv + i - j, j);
+      }
+    }
+    return;
+  }
+  // U^T: forward substitution by rows of U^T (columns of U).
+  for (int c = 0; c < nrhs; ++c) {
+    double* x = b + c * ldb;
+    for (int j = 0; j < n; ++j) {
+      double sum = x[j];
+      for (int i = std::max(0, j - kv); i < j; ++i) sum -= at(kv + i - j, j) * x[i];
+      x[j] = sum / at(kv, j);
+    }
+  }
+  // L^T: the eliminations transposed, then the interchanges, in reverse order.
+  for (int j = n - 2; j >= 0 && kl > 0; --j) {
+    const int lm = std::min(kl, n - 1 - j);
+    const int l = ipiv[j] - 1;
+    for (int c = 0; c < nrhs; ++c) {
+      double* x = b + c * ldb;
+      double sum = x[j];
+      for (int t = 0; t < lm; ++t) sum -= at(kv + 1 + t, j) * x[j + 1 + t];
+      x[j] = sum;
+      if (l != j) std::swap(x[l], x[j]);
+    }
+  }
+}
 
 }  // namespace
 
@@ -159,9 +215,10 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   for (int a = 0; a < axes; ++a) set_rhs(a, via_points(0, a));
   via_rows_[1] = row;
   ++row;
+  double Tr = 1.0;
   for (int r = 1; r <= start_orders(method); ++r) {
     add(offsets_[0] + r, falling_factorial(r, r));
-    const double Tr = std::pow(durations[0], r);
+    Tr *= durations[0];
     const std::vector<double>& given =
         r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
@@ -184,8 +241,10 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     // so that the row stays O(1) when neighbouring durations differ by orders of magnitude.
     const double left = std::sqrt(durations[k + 1] / durations[k]);
     const double right = 1.0 / left;
+    double lr = 1.0, rr = 1.0;  // left^r, right^r (products: std::pow was a tenth of the time)
     for (int r = 1; r <= R; ++r) {
-      const double lr = std::pow(left, r), rr = std::pow(right, r);
+      lr *= left;
+      rr *= right;
       for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, lr * falling_factorial(i, r));
       add(offsets_[k + 1] + r, -rr * falling_factorial(r, r));
       continuity_rows_.push_back({row, k, r, lr});
@@ -193,10 +252,11 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     }
   }
   // End: the imposed derivatives at tau = 1 of the last segment.
+  Tr = 1.0;
   for (int r = 1; r <= end_orders(method); ++r) {
     const int k = n - 1;
     for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, falling_factorial(i, r));
-    const double Tr = std::pow(durations[k], r);
+    Tr *= durations[k];
     const std::vector<double>& given =
         r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
@@ -227,11 +287,13 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   }
   pivots_.resize(N);
   int info = 0;
-  dgbsv_(&N, &kl, &ku, &axes, band_.data(), &ldab, pivots_.data(), rhs_.data(), &N, &info);
+  dgbtrf_(&N, &N, &kl, &ku, band_.data(), &ldab, pivots_.data(), &info);
   if (info != 0) {
-    return {ErrorCode::kSingularSystem, "the interpolation system is singular (LAPACK dgbsv info " +
-                                            std::to_string(info) + ")"};
+    return {
+        ErrorCode::kSingularSystem,
+        "the interpolation system is singular (LAPACK dgbtrf info " + std::to_string(info) + ")"};
   }
+  band_lu_solve(band_.data(), ldab, N, kl, ku, pivots_.data(), rhs_.data(), axes, false);
 
   factorised_ = true;
   unknowns_ = N;
@@ -301,19 +363,67 @@ Status Interpolator::sensitivities(std::span<const int> via_rows,
       if (row >= 0) col[row] = 1.0;
     }
   }
-  const char trans = 'N';
-  int info = 0;
-  dgbtrs_(&trans, &N, &kl_, &ku_, &columns, band_.data(), &ldab_, pivots_.data(),
-          sensitivity_rhs_.data(), &N, &info, 1);
-  if (info != 0) {
-    return {ErrorCode::kSingularSystem,
-            "internal: LAPACK dgbtrs info " + std::to_string(info) + " in sensitivities()"};
-  }
+  band_lu_solve(band_.data(), ldab_, N, kl_, ku_, pivots_.data(), sensitivity_rhs_.data(), columns,
+                false);
   const std::size_t split = NN * static_cast<std::size_t>(n) * axes;
   d_log_duration.assign(sensitivity_rhs_.begin(),
                         sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split));
   d_position.assign(sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split),
                     sensitivity_rhs_.end());
+  return {};
+}
+
+// With A c = b and the sensitivity right-hand sides s_m = db/dθ - (dA/dθ) c of
+// sensitivities(), d phi / d θ = (d phi / d c)^T A^-1 s_m = lambda^T s_m, where A^T lambda =
+// d phi / d c: one transposed solve, then the sparse s_m as there.
+Status Interpolator::adjoint_gradient(std::span<double> adjoint, std::span<const int> via_rows,
+                                      std::span<double> d_log_duration,
+                                      std::span<double> d_position) {
+  if (!factorised_) {
+    return {ErrorCode::kBadInput, "internal: adjoint_gradient() needs a successful build() first"};
+  }
+  const int N = unknowns_, n = segments_, axes = axes_;
+  const std::size_t NN = static_cast<std::size_t>(N);
+  if (adjoint.size() != NN * axes || static_cast<int>(d_log_duration.size()) != n ||
+      d_position.size() != via_rows.size() * axes) {
+    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in adjoint_gradient()"};
+  }
+  band_lu_solve(band_.data(), ldab_, N, kl_, ku_, pivots_.data(), adjoint.data(), axes, true);
+  std::fill(d_log_duration.begin(), d_log_duration.end(), 0.0);
+  for (const ContinuityRow& cr : continuity_rows_) {
+    const int r = cr.order, k = cr.segment;
+    for (int a = 0; a < axes; ++a) {
+      const double* c = &rhs_[static_cast<std::size_t>(a) * NN + offsets_[k]];
+      double sum = 0.0;
+      for (int i = r; i <= degrees_[k]; ++i) sum += falling_factorial(i, r) * c[i];
+      const double change =
+          r * cr.left_power * sum * adjoint[static_cast<std::size_t>(a) * NN + cr.row];
+      d_log_duration[k + 1] -= change;
+      d_log_duration[k] += change;
+    }
+  }
+  for (std::size_t b = 0; b < boundary_rows_.size(); ++b) {
+    const BoundaryRow& br = boundary_rows_[b];
+    for (int a = 0; a < axes; ++a) {
+      d_log_duration[br.segment] += br.order * boundary_rhs_[b * axes + a] *
+                                    adjoint[static_cast<std::size_t>(a) * NN + br.row];
+    }
+  }
+  for (std::size_t v = 0; v < via_rows.size(); ++v) {
+    const int p = via_rows[v];
+    if (p < 0 || p > n) {
+      return {ErrorCode::kBadInput, "internal: via point row " + std::to_string(p) +
+                                        " out of range for adjoint_gradient()"};
+    }
+    for (int a = 0; a < axes; ++a) {
+      double d = 0.0;
+      for (int side = 0; side < 2; ++side) {
+        const int row = via_rows_[2 * static_cast<std::size_t>(p) + side];
+        if (row >= 0) d += adjoint[static_cast<std::size_t>(a) * NN + row];
+      }
+      d_position[v * axes + a] = d;
+    }
+  }
   return {};
 }
 

@@ -75,6 +75,9 @@ Status TimingProblem::setup(Method method, const Eigen::MatrixXd& via_points,
   via_work_ = via_init_;
   dur_work_ = dur_init_;
   segment_ratio_.assign(segments_, 0.0);
+  peak_value_.assign(constraints(), 0.0);
+  peak_tau_.assign(constraints(), 0.0);
+  evaluated_ = false;
   evaluations_ = 0;
   return {};
 }
@@ -109,6 +112,7 @@ double TimingProblem::total_time(std::span<const double> x) const {
 
 Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jacobian) {
   ++evaluations_;
+  evaluated_ = false;
   decode(x, dur_work_, via_work_);
   const Status built = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_);
   const Status sensed = built && jacobian != nullptr
@@ -153,6 +157,10 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
         const double down = lo / lim_min[r - 1];
         const double up_root = signed_root(up, r), down_root = signed_root(down, r);
         seg_worst = std::max({seg_worst, up_root, down_root});
+        peak_value_[gi] = hi;
+        peak_tau_[gi] = pr.max_at;
+        peak_value_[gi + 1] = lo;
+        peak_tau_[gi + 1] = pr.min_at;
         if (g != nullptr) {
           g[gi] = smooth_root(up, up_root, r) - 1.0;
           g[gi + 1] = smooth_root(down, down_root, r) - 1.0;
@@ -202,6 +210,65 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
     worst = std::max(worst, seg_worst);
   }
   tight_scale_ = worst;
+  evaluated_ = true;
+  return {};
+}
+
+Status TimingProblem::weighted_gradient(std::span<const double> weights,
+                                        std::span<double> gradient) {
+  if (!evaluated_) {
+    return {ErrorCode::kBadInput, "internal: weighted_gradient() needs a successful evaluate()"};
+  }
+  if (static_cast<int>(weights.size()) != constraints() ||
+      static_cast<int>(gradient.size()) != variables()) {
+    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in weighted_gradient()"};
+  }
+  const int N = solver_.unknowns();
+  adjoint_.assign(static_cast<std::size_t>(N) * axes_, 0.0);
+  std::fill(gradient.begin(), gradient.end(), 0.0);
+  // d phi / d c of phi = sum_i w_i g_i, and the direct part of d phi / d log T_k (the T_k^-r of
+  // every peak of segment k), as in the Jacobian of evaluate().
+  int gi = 0;
+  for (int k = 0; k < segments_; ++k) {
+    const double inv = 1.0 / dur_work_[k];
+    const double inv_pow[4] = {1.0, inv, inv * inv, inv * inv * inv};
+    const int off = solver_.offset(k);
+    const int deg = traj_.degree(k);
+    for (int a = 0; a < axes_; ++a) {
+      const AxisLimits& L = limits_.axes[a];
+      const double lim_max[3] = {L.v_max, L.a_max, L.j_max};
+      const double lim_min[3] = {L.v_min, L.a_min, L.j_min};
+      double* u = &adjoint_[static_cast<std::size_t>(a) * N + off];
+      for (int r = 1; r <= 3; ++r) {
+        for (int side = 0; side < 2; ++side, ++gi) {
+          const double w = weights[gi];
+          if (w == 0.0) continue;
+          const double limit = side == 0 ? lim_max[r - 1] : lim_min[r - 1];
+          const double value = peak_value_[gi];
+          const double ratio = value / limit;
+          const double dg_dpeak = smooth_root_slope(ratio, signed_root(ratio, r), r) / limit;
+          double tau_power = 1.0;
+          for (int i = r; i <= deg; ++i) {
+            double ff = 1.0;
+            for (int m = 0; m < r; ++m) ff *= static_cast<double>(i - m);
+            u[i] += w * dg_dpeak * inv_pow[r] * ff * tau_power;
+            tau_power *= peak_tau_[gi];
+          }
+          gradient[k] -= w * dg_dpeak * r * value;
+        }
+      }
+    }
+  }
+  d_log_duration_.resize(segments_);
+  d_position_.resize(virtual_rows_.size() * axes_);
+  if (Status s = solver_.adjoint_gradient(adjoint_, virtual_rows_, d_log_duration_, d_position_);
+      !s) {
+    return s;
+  }
+  for (int m = 0; m < segments_; ++m) gradient[m] += d_log_duration_[m];
+  for (std::size_t i = 0; i < d_position_.size(); ++i) {
+    gradient[segments_ + static_cast<int>(i)] += l_ref_ * d_position_[i];
+  }
   return {};
 }
 

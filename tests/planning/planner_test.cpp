@@ -467,22 +467,28 @@ TEST(Planner, PointToPoint5455WithSevenVirtualPointsWithin106) {
   }
 }
 
-// Long jobs skip SLSQP; the coordinate descent that replaces it must still help, and the plan
-// must be as sound as any other.
-TEST(Planner, LongJobsCoordinateDescent) {
+// Long jobs skip SLSQP; the smoothed L-BFGS search that replaces it must help a lot where
+// equalisation cannot (5455), beat the coordinate descent it replaced at the same budget,
+// and give a plan as sound as any other.
+TEST(Planner, LongJobsSmoothedSearch) {
   RandomJob gen(99);
   for (Method m : {Method::k434, Method::k5455}) {
     PlanRequest r = gen.make(m, 3, 120);
     r.limits = table2();
-    PlanRequest off = r;
+    PlanRequest off = r, descent = r;
     off.options.max_large_job_evaluations = 0;
-    const auto with = plan_time_optimal(r), without = plan_time_optimal(off);
-    ASSERT_TRUE(with.is_ok() && without.is_ok());
-    // 434's equalisation already ends where single steps do not help; 5455's does not.
+    descent.options.smooth_long_jobs = false;
+    const auto with = plan_time_optimal(r), without = plan_time_optimal(off),
+               old = plan_time_optimal(descent);
+    ASSERT_TRUE(with.is_ok() && without.is_ok() && old.is_ok());
+    const double t = with.value().metrics.duration;
+    // 434's equalisation already ends near where single steps help; 5455's does not.
     if (m == Method::k5455) {
-      EXPECT_LT(with.value().metrics.duration, 0.9 * without.value().metrics.duration);
+      EXPECT_LT(t, 0.5 * without.value().metrics.duration);
+      EXPECT_LT(t, 0.7 * old.value().metrics.duration);
     } else {
-      EXPECT_LE(with.value().metrics.duration, without.value().metrics.duration);
+      EXPECT_LE(t, without.value().metrics.duration);
+      EXPECT_LE(t, old.value().metrics.duration);
     }
     EXPECT_TRUE(within_limits(with.value().trajectory, r.limits, 1e-9));
     EXPECT_NEAR(tightness(with.value().trajectory, r.limits), 1.0, 1e-9);

@@ -75,6 +75,8 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
   // the rows that disagree: none may. The absolute 1e-7 is the differences' own noise: a peak
   // that is zero in exact arithmetic (v at a rest end) is 1e-13 mm/s of rounding, which moves
   // randomly by 1e-8 over a step of 1e-6; a wrong term is of the order of the entries (0.1-10).
+  // The 1e-3 of the entry itself covers a peak that moves between two candidate instants
+  // within the step (the differences then mix both sides of the kink).
   int bad = 0;
   for (int i = 0; i < m; ++i) {
     double scale = 1e-3;
@@ -83,7 +85,7 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
     for (int j = 0; j < nv; ++j) {
       const double a = jac[static_cast<std::size_t>(i) * nv + j];
       const double b = num[static_cast<std::size_t>(i) * nv + j];
-      if (std::fabs(a - b) > 1e-5 * scale + 1e-7) {
+      if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + 1e-7) {
         if (bad < 5) {
           ADD_FAILURE() << what << ": constraint " << i << " (segment " << i / 18 << ", axis "
                         << (i % 18) / 6 << ", order " << (i % 6) / 2 + 1 << ", "
@@ -95,6 +97,20 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
     }
   }
   EXPECT_EQ(bad, 0) << what;
+  // The adjoint gradient of a random weighting of the constraints is that weighting of the
+  // rows of the Jacobian (checked right after the evaluation it refers to).
+  std::vector<double> w(m), grad(nv), g_again(m);
+  for (double& wi : w) wi = unit(rng) > 0.3 ? unit(rng) : 0.0;
+  ASSERT_TRUE(p.evaluate(x, g_again.data()));
+  ASSERT_TRUE(p.weighted_gradient(w, grad)) << what;
+  for (int j = 0; j < nv; ++j) {
+    double expect = 0.0, scale = 1e-12;
+    for (int i = 0; i < m; ++i) {
+      expect += w[i] * jac[static_cast<std::size_t>(i) * nv + j];
+      scale += std::fabs(w[i] * jac[static_cast<std::size_t>(i) * nv + j]);
+    }
+    EXPECT_NEAR(grad[j], expect, 1e-9 * scale) << what << ", adjoint gradient, variable " << j;
+  }
   // The values computed alongside the Jacobian are those of a plain evaluation.
   std::vector<double> g_plain(m);
   ASSERT_TRUE(p.evaluate(x, g_plain.data()));
@@ -134,6 +150,11 @@ TEST(TimingGradient, SensitivitiesNeedABuild) {
   Interpolator solver;
   std::vector<double> d, p;
   EXPECT_FALSE(solver.sensitivities({}, d, p));
+  std::vector<double> u;
+  EXPECT_FALSE(solver.adjoint_gradient(u, {}, d, p));
+  TimingProblem problem;
+  std::vector<double> w, grad;
+  EXPECT_FALSE(problem.weighted_gradient(w, grad));
 }
 
 }  // namespace

@@ -60,6 +60,15 @@ class Interpolator {
   // The vectors are resized; reusing them makes repeated calls allocation-free.
   Status sensitivities(std::span<const int> via_rows, std::vector<double>& d_log_duration,
                        std::vector<double>& d_position);
+  // The adjoint form, for the gradient of one scalar function phi of the coefficients of the
+  // last build (and of anything else, added by the caller): given d phi / d c in `adjoint`
+  // (unknowns() x axes, column-major, coefficient order as above; overwritten), writes
+  //   d_log_duration[m]          = sum over c of (d phi / d c) (d c / d log T_m), m < segments,
+  //   d_position[v * axes + a]   = the same for via_points(via_rows[v], a).
+  // One transposed banded solve with `axes` right-hand sides, whatever the number of segments:
+  // the gradient of a long job costs O(segments), where sensitivities() costs O(segments^2).
+  Status adjoint_gradient(std::span<double> adjoint, std::span<const int> via_rows,
+                          std::span<double> d_log_duration, std::span<double> d_position);
   int unknowns() const { return unknowns_; }
   int offset(int segment) const { return offsets_[segment]; }
 

@@ -36,15 +36,20 @@ struct PlanOptions {
   int max_evaluations = 20000;          // interpolations the optimiser may spend, restarts included
   int extra_virtual_points = 0;         // virtual via points to insert on request (off by default)
   double feasibility_tolerance = 1e-9;  // relative slack allowed on every limit
-  // Local refinement with gradients (SLSQP) after the segment-equalising first phase, for jobs
-  // with at most this many optimisation variables; larger jobs keep the first phase's result
-  // (its cost per gradient grows with the square of the job size). 0 turns refinement off.
+  // Local refinement with SLSQP after the segment-equalising first phase, for jobs with at most
+  // this many optimisation variables (durations and virtual via point coordinates) and
+  // segments. SLSQP's dense subproblem costs about constraints x variables^2 per iterate
+  // (5455, random via points: 26 ms for 24 via points, 190 ms for 40); the smoothed search
+  // below is within 0.1 % of it from 24 via points on. 0 turns refinement off.
   int max_refined_variables = 40;
-  // Jobs above that size instead get a coordinate descent on their durations (rest-to-rest
-  // jobs only), limited to this many evaluations: each costs O(via points), so this bounds the
-  // planning time of long jobs (about 14 ms CPU for 100 via points, 150 ms for 1000 on the
-  // reference machine, docs/planning.md). 0 turns it off.
+  int max_refined_segments = 23;
+  // Larger rest-to-rest jobs instead get L-BFGS on a smoothed scaled total time (gradients by
+  // one adjoint solve), limited to this many evaluations: each costs O(via points), so this
+  // bounds the planning time of long jobs (docs/planning.md). 0 turns it off.
   int max_large_job_evaluations = 100;
+  // false: the coordinate descent that preceded the smoothed search for long jobs, kept for
+  // the side-by-side comparison of the benchmarks.
+  bool smooth_long_jobs = true;
   // How SLSQP gets the constraints' Jacobian: exact, from the interpolation's sensitivities (one
   // evaluation per iterate), or by forward differences (one more evaluation per variable). The
   // second is kept for comparison in the benchmarks (docs/planning.md).

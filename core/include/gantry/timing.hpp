@@ -59,6 +59,11 @@ class TimingProblem {
   // constraint has a kink; the Jacobian is then that of the candidate that is the peak at x.
   Status evaluate(std::span<const double> x, double* g, double* jacobian);
 
+  // Gradient of sum_i weights[i] g_i at the last successfully evaluated point (variables()
+  // values into `gradient`), by one adjoint solve: O(segments), for optimisers of long jobs
+  // that need the gradient of one smooth combination of the constraints, not all of them.
+  Status weighted_gradient(std::span<const double> weights, std::span<double> gradient);
+
   // Exact factor by which all durations must be multiplied to make the last evaluated point
   // tight (only a true time scaling when scalable()).
   double tight_scale() const { return tight_scale_; }
@@ -88,6 +93,9 @@ class TimingProblem {
   std::vector<double> dur_work_;
   std::vector<double> segment_ratio_;
   std::vector<double> d_log_duration_, d_position_;  // sensitivities of the coefficients
+  std::vector<double> peak_value_, peak_tau_;        // per constraint, at the last evaluation
+  std::vector<double> adjoint_;
+  bool evaluated_ = false;
   double tight_scale_ = 1.0;
   int evaluations_ = 0;
 };
