@@ -2,7 +2,8 @@
 // up to 8 via points and every method, a slow exhaustive multi-start search (a derivative-free
 // search of the shape-and-scale objective from many random starts, each polished by SLSQP on the
 // constrained formulation, long budgets) against the planner's answer. Pass --no-quality to run
-// only the benchmarks, --quality-only to skip them.
+// only the benchmarks, --quality-only to skip them, --point-to-point for the table of
+// point-to-point moves by number of virtual via points (docs/planning.md) alone.
 
 #include <benchmark/benchmark.h>
 
@@ -62,6 +63,48 @@ BENCHMARK(BM_PickAndPlace)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
+// The same job with the exact Jacobian (the default) and with forward differences, side by side.
+void BM_PickAndPlaceGradients(benchmark::State& state) {
+  const Method m = kAllMethods[state.range(0)];
+  PlanRequest r = task_request("pick_and_place", m);
+  r.options.exact_gradients = state.range(1) != 0;
+  Result<Plan> p = plan_time_optimal(r);
+  for (auto _ : state) {
+    p = plan_time_optimal(r);
+    benchmark::DoNotOptimize(p);
+  }
+  state.SetLabel(std::string(to_string(m)) +
+                 (r.options.exact_gradients ? " exact" : " forward differences"));
+  state.counters["total_s"] = p.value().metrics.duration;
+  state.counters["evals"] = p.value().evaluations;
+}
+BENCHMARK(BM_PickAndPlaceGradients)
+    ->ArgsProduct({{0, 1, 2, 3}, {1, 0}})
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+// Long jobs: the smoothed L-BFGS search (the default) and the coordinate descent it replaced,
+// at the same evaluation budget, side by side.
+void BM_LongJobSearch(benchmark::State& state) {
+  PlanRequest r = random_request(static_cast<int>(state.range(0)), kAllMethods[state.range(1)], 11);
+  r.options.smooth_long_jobs = state.range(2) != 0;
+  Result<Plan> p = plan_time_optimal(r);
+  for (auto _ : state) {
+    p = plan_time_optimal(r);
+    benchmark::DoNotOptimize(p);
+  }
+  state.SetLabel(std::string(to_string(r.method)) +
+                 (r.options.smooth_long_jobs ? " smoothed L-BFGS" : " coordinate descent"));
+  state.counters["total_s"] = p.value().metrics.duration;
+  state.counters["evals"] = p.value().evaluations;
+}
+BENCHMARK(BM_LongJobSearch)
+    ->ArgsProduct({{100, 1000}, {0, 3}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
 void BM_Growth5455(benchmark::State& state) {
   const PlanRequest r = random_request(static_cast<int>(state.range(0)), Method::k5455);
   Result<Plan> p = plan_time_optimal(r);
@@ -71,7 +114,8 @@ void BM_Growth5455(benchmark::State& state) {
   }
   state.counters["total_s"] = p.value().metrics.duration;
   state.counters["evals"] = p.value().evaluations;
-  state.counters["refined"] = p.value().durations.size() <= 40 ? 1 : 0;
+  state.counters["slsqp"] =
+      static_cast<int>(p.value().durations.size()) <= r.options.max_refined_segments ? 1 : 0;
 }
 BENCHMARK(BM_Growth5455)->RangeMultiplier(2)->Range(8, 2048)->Unit(benchmark::kMillisecond);
 
@@ -254,6 +298,47 @@ void quality_table() {
   }
 }
 
+// Rest-to-rest point-to-point moves with the Table 2 limits against the jerk-discontinuous
+// time-optimal durations of PEERS.md, by method and number of virtual via points (the
+// method's minimum plus 0..6 extra), as the markdown table of docs/planning.md.
+void point_to_point_table() {
+  const double moves[4][4] = {{300, 200, 100, 1.945706},
+                              {50, 0, 0, 0.873580},
+                              {500, 0, 0, 2.834595},
+                              {100, 100, 100, 1.100642}};
+  std::printf("\n## Point-to-point: duration / jerk-discontinuous optimum\n\n");
+  std::printf("| method | virtual via points |");
+  for (const auto& mv : moves) std::printf(" (%g,%g,%g) %.4f s |", mv[0], mv[1], mv[2], mv[3]);
+  std::printf(" planning [ms], longest |\n|---|---|---|---|---|---|---|\n");
+  for (Method m : kAllMethods) {
+    const int minimum = std::max(0, min_via_points(m) - 2);
+    for (int extra = 0; extra <= 6; ++extra) {
+      std::printf("| %s | %d%s |", to_string(m), minimum + extra, extra == 0 ? " (minimum)" : "");
+      double longest = 0.0;
+      for (const auto& mv : moves) {
+        PlanRequest r;
+        r.method = m;
+        r.via_points.resize(2, 3);
+        r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
+        r.limits = Limits::symmetric(3, 225, 2400, 2400);
+        r.options.extra_virtual_points = extra;
+        const auto t0 = std::chrono::steady_clock::now();
+        const Result<Plan> p = plan_time_optimal(r);
+        longest = std::max(longest, std::chrono::duration<double, std::milli>(
+                                        std::chrono::steady_clock::now() - t0)
+                                        .count());
+        if (p) {
+          std::printf(" %.4f |", p.value().metrics.duration / mv[3]);
+        } else {
+          std::printf(" refused |");
+        }
+      }
+      std::printf(" %.0f |\n", longest);
+      std::fflush(stdout);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace gantry
 
@@ -265,6 +350,9 @@ int main(int argc, char** argv) {
       quality = false;
     } else if (std::strcmp(argv[i], "--quality-only") == 0) {
       benchmarks = false;
+    } else if (std::strcmp(argv[i], "--point-to-point") == 0) {
+      gantry::point_to_point_table();
+      return 0;
     } else {
       args.push_back(argv[i]);
     }
