@@ -274,6 +274,9 @@ int run(const AppOptions& o) {
       "RT loop: {} cycles, {} overruns, {} underruns, wake-up latency avg {:.1f} us max {:.1f} us",
       gantry.rt().cycles(), gantry.rt().overruns(), shared.underruns.load(), lat.avg_us,
       lat.max_us);
+  log->info("CAN (CANopen socket): {} frames queued, {} ENOBUFS, {} dropped; {} lost on receive",
+            shared.tx_queued.load(), shared.tx_enobufs.load(), shared.tx_dropped.load(),
+            shared.rx_overflow.load());
   return exit_code;
 }
 

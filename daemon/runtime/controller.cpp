@@ -38,6 +38,7 @@ std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
       return proto::FaultCode::kDriveFault;
     case K::kStateMachineFailed:
     case K::kBootFailed:
+    case K::kLeftOperationEnabled:  // a drive that is not in operation enabled (any more)
       return proto::FaultCode::kEnableFailed;
     default:
       return std::nullopt;
@@ -264,6 +265,41 @@ void Controller::watch_motion(std::int64_t now) {
   }
 }
 
+// What the sockets could not send at once (a full interface queue: ENOBUFS, or a full socket
+// buffer), what they dropped, and what was lost on receive: totals, logged when they changed, at
+// most once a second, so a flooded or blocked bus shows in the log without flooding it.
+void Controller::log_bus_counters(std::int64_t now) {
+  if (now < next_bus_log_) return;
+  const can::BusCounters jobs = job_bus_ ? job_bus_->counters() : can::BusCounters{};
+  const std::uint64_t c[8] = {shared_.tx_queued.load(std::memory_order_relaxed),
+                              shared_.tx_enobufs.load(std::memory_order_relaxed),
+                              shared_.tx_dropped.load(std::memory_order_relaxed),
+                              shared_.rx_overflow.load(std::memory_order_relaxed),
+                              jobs.queued,
+                              jobs.enobufs,
+                              jobs.dropped,
+                              jobs.rx_overflow};
+  bool changed = false;
+  for (int i = 0; i < 8; ++i) changed = changed || c[i] != bus_logged_[i];
+  if (!changed) return;
+  next_bus_log_ = now + 1'000'000'000;
+  if (c[0] != bus_logged_[0] || c[1] != bus_logged_[1] || c[2] != bus_logged_[2] ||
+      c[3] != bus_logged_[3]) {
+    log_->warn("CAN TX (CANopen): {} frames queued, {} ENOBUFS, {} dropped; RX: {} lost (totals)",
+               c[0], c[1], c[2], c[3]);
+  }
+  if (c[4] != bus_logged_[4] || c[5] != bus_logged_[5] || c[6] != bus_logged_[6] ||
+      c[7] != bus_logged_[7]) {
+    log_->warn("CAN TX (jobs): {} frames queued, {} ENOBUFS, {} dropped; RX: {} lost (totals)",
+               c[4], c[5], c[6], c[7]);
+  }
+  for (int i = 0; i < 8; ++i) bus_logged_[i] = c[i];
+}
+
+bool Controller::stop_in_progress() const {
+  return stopping_ || streamer_.streaming() || shared_.moving.load(std::memory_order_acquire);
+}
+
 void Controller::run_once(std::int64_t now) {
   now_ = now;
   if (late_cycles_ != late_logged_ && now >= next_late_log_) {
@@ -272,8 +308,36 @@ void Controller::run_once(std::int64_t now) {
     next_late_log_ = now + 1'000'000'000;
   }
   if (job_bus_) {
-    while (auto f = job_bus_->receive()) {
+    // RESET in ErrorStop enables the drives again when power is requested. While the controlled
+    // stop that the fault started is still running, a drive that stopped by itself (its fault
+    // reaction, its own quick stop) would be enabled into the rest of a stop ramp planned from
+    // where the axes were before the fault, and jump there. So such a RESET is held until the
+    // stop has ended; the frames after it wait in the socket meanwhile, so their order is kept.
+    // A stop that never reports its end (no ramp could be planned) does not hold it for ever.
+    constexpr std::int64_t kMaxHoldNs = 10'000'000'000;
+    if (held_reset_ && (!stop_in_progress() || now - held_since_ > kMaxHoldNs)) {
+      if (stop_in_progress()) {
+        log_->warn("controlled stop still not over after 10 s: RESET taken anyway");
+      } else {
+        log_->info("controlled stop over: RESET taken");
+      }
+      apply(group_.on_frame(*held_reset_));
+      held_reset_.reset();
+    }
+    while (!held_reset_) {
+      auto f = job_bus_->receive();
+      if (!f) break;
       if (f->frame.id != config_.group.ids.command()) continue;
+      if (group_.state() == motion::State::kErrorStop && stop_in_progress()) {
+        const auto d = proto::decode_command(f->frame);
+        const auto* c = std::get_if<proto::Command>(&d);
+        if (c && std::holds_alternative<proto::Reset>(*c)) {
+          log_->info("RESET held until the controlled stop has ended");
+          held_reset_ = f->frame;
+          held_since_ = now;
+          break;
+        }
+      }
       apply(group_.on_frame(f->frame));
     }
     job_bus_->flush();
@@ -281,6 +345,7 @@ void Controller::run_once(std::int64_t now) {
   drain_rt_events();
   drain_streamer();
   watch_motion(now);
+  log_bus_counters(now);
   if (job_bus_) job_bus_->flush();
 }
 

@@ -56,6 +56,9 @@ class Controller {
   void drain_rt_events();
   void drain_streamer();
   void watch_motion(std::int64_t now);
+  void log_bus_counters(std::int64_t now);
+  // The controlled stop a fault or STOP started is still running (queued or on the bus).
+  bool stop_in_progress() const;
 
   ControllerConfig config_;
   can::Bus* job_bus_;
@@ -78,6 +81,15 @@ class Controller {
   std::uint64_t faults_ = 0;
   std::uint64_t late_cycles_ = 0, late_logged_ = 0;
   std::int64_t next_late_log_ = 0;
+  // A RESET frame that came in ErrorStop while the fault's controlled stop was still running; it
+  // is taken once that stop has ended (at the latest after 10 s), and the frames after it wait in
+  // the socket until then.
+  std::optional<can::Frame> held_reset_;
+  std::int64_t held_since_ = 0;
+  // Bus counters last logged (CANopen socket: queued, ENOBUFS, dropped, RX overflow; then the
+  // job socket's), and when they may be logged next.
+  std::uint64_t bus_logged_[8] = {};
+  std::int64_t next_bus_log_ = 0;
   std::int64_t now_ = 0;
   std::int64_t accepted_ns_ = 0;  // when the job now planning was accepted
   std::uint32_t accepted_job_ = 0;

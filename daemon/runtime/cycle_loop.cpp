@@ -5,9 +5,9 @@
 namespace gantry::runtime {
 
 namespace {
-bool is_fault(canopen::EventKind k) {
+bool is_fault(const canopen::Event& e) {
   using K = canopen::EventKind;
-  switch (k) {
+  switch (e.kind) {
     case K::kHeartbeatBootTimeout:
     case K::kHeartbeatLost:
     case K::kNodeRebooted:
@@ -15,10 +15,29 @@ bool is_fault(canopen::EventKind k) {
     case K::kDriveFault:
     case K::kFollowingError:
     case K::kBootFailed:
+    case K::kLeftOperationEnabled:
       return true;
+    case K::kStateMachineFailed:
+      // A drive that did not enable stops the group (FAULT enable_failed) rather than leaving it
+      // Disabled with POWER on accepted and nothing said. Failed disables and quick stops are
+      // the shutdown's and the fault reaction's business.
+      return e.code == static_cast<std::uint32_t>(canopen::Cia402Request::kEnable);
     default:
       return false;
   }
+}
+
+// A fault reset still running on some drive: an enable posted with it must wait, or it would
+// replace the reset edge on that drive (one request at a time) and fail on a drive in fault.
+bool fault_reset_running(const canopen::Master& master) {
+  for (std::size_t d = 0; d < master.drive_count(); ++d) {
+    const canopen::Cia402Drive& drive = master.drive(d);
+    if (drive.current_request() == canopen::Cia402Request::kFaultReset &&
+        drive.request_status() == canopen::RequestStatus::kRunning) {
+      return true;
+    }
+  }
+  return false;
 }
 }  // namespace
 
@@ -78,7 +97,10 @@ void CycleLoop::serve_requests(std::int64_t now) {
   for (int i = 0; i < 5; ++i) {
     const std::uint32_t posted = requests[i]->posted.load(std::memory_order_acquire);
     if (posted == served_[i]) continue;
-    if (requests[i] == &shared_.enable && !master_.booted()) continue;  // served once booted
+    // Served once booted, and once the fault resets posted with it are over.
+    if (requests[i] == &shared_.enable && (!master_.booted() || fault_reset_running(master_))) {
+      continue;
+    }
     served_[i] = posted;
     if (requests[i] == &shared_.fault_reset) {
       // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
@@ -177,7 +199,7 @@ void CycleLoop::take_setpoint(std::int64_t now) {
 
 void CycleLoop::forward_master_events() {
   while (auto e = master_.pop_event()) {
-    if (is_fault(e->kind) && !shared_.fault.load(std::memory_order_relaxed)) {
+    if (is_fault(*e) && !shared_.fault.load(std::memory_order_relaxed)) {
       shared_.fault_node.store(e->node, std::memory_order_relaxed);
       shared_.fault_kind.store(static_cast<std::uint32_t>(e->kind), std::memory_order_relaxed);
       shared_.fault_code.store(e->code, std::memory_order_relaxed);
@@ -190,7 +212,13 @@ void CycleLoop::forward_master_events() {
 void CycleLoop::publish() {
   shared_.booted.store(master_.booted(), std::memory_order_release);
   shared_.boot_failed.store(master_.boot_failed(), std::memory_order_release);
-  shared_.tx_dropped.store(sink_.dropped + bus_.counters().dropped, std::memory_order_relaxed);
+  // The bus counts every frame it lost, those its send() refused included (which the sink
+  // counts as well): taking the bus's count alone counts each lost frame once.
+  const can::BusCounters bc = bus_.counters();
+  shared_.tx_dropped.store(bc.dropped, std::memory_order_relaxed);
+  shared_.tx_queued.store(bc.queued, std::memory_order_relaxed);
+  shared_.tx_enobufs.store(bc.enobufs, std::memory_order_relaxed);
+  shared_.rx_overflow.store(bc.rx_overflow, std::memory_order_relaxed);
   if (have_setpoint_) {
     CommandedState::Snapshot snap;
     for (int a = 0; a < kMaxAxes; ++a) {

@@ -85,6 +85,12 @@ struct RtShared {
   std::atomic<std::int64_t> job_start_ns{0};  // RT time of the first setpoint of started_job
   CommandedState commanded;
 
+  // More of the CANopen socket's counters (can::BusCounters), totals since start, like
+  // tx_dropped.
+  std::atomic<std::uint64_t> tx_queued{0};    // frames that waited in its user-space TX queue
+  std::atomic<std::uint64_t> tx_enobufs{0};   // refusals by a full interface queue (ENOBUFS)
+  std::atomic<std::uint64_t> rx_overflow{0};  // frames lost before the loop read them
+
   // Posted by the other threads.
   Request enable, disable, quick_stop, fault_reset, clear_fault;
 };

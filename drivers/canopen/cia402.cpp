@@ -123,6 +123,15 @@ void Cia402Drive::on_feedback(const CspFeedback& fb, std::int64_t now, EventSink
   if (following_error && !had_following_error) {
     events.push({EventKind::kFollowingError, node_, statusword_, 0, now});
   }
+  // Out of operation enabled without a fault (reported above) and without being asked (a request
+  // of the master's own replaces the finished enable): the drive stopped following its targets by
+  // itself, e.g. it quick-stopped on losing the master's heartbeat while the master was stalled.
+  // Nothing else would tell the master, which would go on streaming targets to it.
+  if (previous == Cia402State::kOperationEnabled && state_ != previous && !in_fault(state_) &&
+      request_ == Cia402Request::kEnable && status_ == RequestStatus::kDone) {
+    events.push({EventKind::kLeftOperationEnabled, node_, statusword_,
+                 static_cast<std::uint32_t>(state_), now});
+  }
 }
 
 void Cia402Drive::invalidate_feedback(std::int64_t now, EventSink& events) {

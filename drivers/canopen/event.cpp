@@ -38,6 +38,8 @@ const char* to_string(EventKind kind) {
       return "SYNC periods missed";
     case EventKind::kTargetRejected:
       return "target rejected";
+    case EventKind::kLeftOperationEnabled:
+      return "left operation enabled by itself";
   }
   return "unknown event";
 }

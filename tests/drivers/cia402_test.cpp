@@ -72,6 +72,46 @@ TEST_F(DriveFixture, EnableSequenceAndTargetSeededFromActual) {
   EXPECT_EQ(k.back(), EventKind::kStateMachineDone);
 }
 
+TEST_F(DriveFixture, LeavingOperationEnabledByItselfIsReported) {
+  feed(0x0223);
+  drive.enable(now);
+  step();
+  feed(0x0237);
+  step();
+  ASSERT_EQ(drive.request_status(), RequestStatus::kDone);
+  kinds();
+  // The drive's own quick stop (it lost the master's heartbeat), then switch on disabled.
+  feed(0x0217);
+  auto k = kinds();
+  ASSERT_EQ(k.size(), 1u);
+  EXPECT_EQ(k[0], EventKind::kLeftOperationEnabled);
+  feed(0x0240);
+  EXPECT_TRUE(kinds().empty()) << "reported once, when it left operation enabled";
+}
+
+TEST_F(DriveFixture, LeavingOperationEnabledWhenAskedOrInFaultIsNoSuchEvent) {
+  for (const Cia402Request r : {Cia402Request::kDisable, Cia402Request::kQuickStop}) {
+    feed(0x0223);
+    drive.enable(now);
+    step();
+    feed(0x0237);
+    step();
+    drive.request(r, now);
+    feed(r == Cia402Request::kDisable ? 0x0231 : 0x0217);
+    for (const EventKind k : kinds()) EXPECT_NE(k, EventKind::kLeftOperationEnabled);
+  }
+  feed(0x0223);
+  drive.enable(now);
+  step();
+  feed(0x0237);
+  step();
+  kinds();
+  feed(0x021F);  // fault reaction: reported as a drive fault, not twice
+  const auto k = kinds();
+  ASSERT_EQ(k.size(), 1u);
+  EXPECT_EQ(k[0], EventKind::kDriveFault);
+}
+
 TEST_F(DriveFixture, HoldTargetFreezesOnceEnabled) {
   feed(0x0223, 100);
   feed(0x0027, 100);

@@ -33,7 +33,7 @@ struct Rig {
   std::unique_ptr<CycleLoop> loop;
   std::int64_t now = 1'000'000'000;
 
-  Rig() {
+  explicit Rig(int max_missed_tpdo = 3) {
     can::InProcessBusOptions opt;
     opt.name = "master";
     opt.rx_capacity = 4096;
@@ -42,6 +42,7 @@ struct Rig {
     std::vector<sim::DriveConfig> drives(3);
     canopen::MasterConfig mc;
     mc.cycle_period_us = 1000;
+    mc.max_missed_tpdo = max_missed_tpdo;
     for (int i = 0; i < 3; ++i) {
       drives[i].node_id = static_cast<std::uint8_t>(i + 1);
       drives[i].axis.counts_per_mm = kCountsPerMm;
@@ -175,6 +176,42 @@ TEST(CycleLoop, EmptyRingDuringAMoveHoldsAndCounts) {
   // The last 50 targets all equal setpoint 99: held, not extrapolated, no jump.
   const double hold = std::round(sps[99].position[0] * kCountsPerMm);
   for (std::size_t i = rec.size() - 45; i < rec.size(); ++i) EXPECT_NEAR(rec[i].target, hold, 1.0);
+}
+
+TEST(CycleLoop, AnEnableThatFailsIsAFault) {
+  // Drive 2 keeps its last statusword (switch on disabled) but sends no new one, so the enable
+  // sequence cannot go on; TPDO silence is set far off so that it is not what stops the loop.
+  Rig rig(1'000'000);
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.sim->with_drives([](sim::Network& n, sim::FrameSink&) { n.find(2)->set_tpdo_dropped(true); });
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.fault.load(); }, 2000))
+      << "the failed enable was not reported as a fault";
+  EXPECT_EQ(static_cast<canopen::EventKind>(rig.shared.fault_kind.load()),
+            canopen::EventKind::kStateMachineFailed);
+  EXPECT_EQ(rig.shared.fault_node.load(), 2u);
+  EXPECT_FALSE(rig.shared.enabled.load());
+}
+
+TEST(CycleLoop, PublishesTheBusCountersAndCountsEachLostFrameOnce) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  EXPECT_EQ(rig.shared.tx_enobufs.load(), 0u);
+  // A medium that takes no frames (a full interface queue): 1500 cycles of SYNC, RPDOs and
+  // heartbeats fill the 1024-frame user-space queue, and the rest is dropped.
+  rig.net.hold(true);
+  for (int i = 0; i < 1500; ++i) rig.step();
+  const can::BusCounters c = rig.bus->counters();
+  EXPECT_GT(c.dropped, 0u);
+  EXPECT_EQ(rig.shared.tx_dropped.load(), c.dropped) << "a lost frame was counted twice";
+  EXPECT_EQ(rig.shared.tx_queued.load(), c.queued);
+  EXPECT_GE(rig.shared.tx_queued.load(), 1024u);
+  EXPECT_GT(rig.shared.tx_enobufs.load(), 0u);
+  EXPECT_EQ(rig.shared.tx_enobufs.load(), c.enobufs);
+  rig.net.hold(false);
+  rig.step();
+  EXPECT_EQ(rig.bus->tx_queue_size(), 0u);
+  EXPECT_EQ(rig.shared.tx_dropped.load(), c.dropped) << "nothing more was lost once released";
 }
 
 }  // namespace

@@ -171,6 +171,104 @@ TEST(Faults, DriveFaultWithEmcyMidJob) {
   expect_controlled_stop_of_others(g, 2, from);
 }
 
+TEST(Faults, DriveFaultThenResetRecovers) {
+  // RESET posts the fault reset edge and, with power requested, the enable: the enable must wait
+  // for the reset to end, or it replaces it and fails on a drive still in fault.
+  Gantry g(config_with({}));
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.run_for(0.1);  // the drive's fault reaction is over: it is in fault
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
+}
+
+TEST(Faults, DriveQuickStopsByItselfMidJob) {
+  // Drive 2 is given a consumer time (0x1016) below the master's heartbeat period: it declares
+  // the master lost and quick-stops by itself (0x6007), without a fault and without being asked,
+  // as a drive does when the master stalls longer than its consumer time.
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t from = g.record_size(0);
+  const auto t0 = Clock::now();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    can::Frame w;  // SDO expedited download, 4 bytes: 0x1016:01 = master 0x7F, 1 ms
+    w.id = 0x602;
+    w.len = 8;
+    w.data = {0x23, 0x16, 0x10, 0x01, 0x01, 0x00, 0x7F, 0x00};
+    n.find(2)->handle(w, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "the drive left operation enabled and nothing stopped the job";
+  EXPECT_LT(seconds_since(t0), 0.5);
+  EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
+            canopen::EventKind::kLeftOperationEnabled);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 2u);
+  EXPECT_EQ(g.sys().controller().group().status().last_fault,
+            static_cast<std::uint8_t>(proto::FaultCode::kEnableFailed));
+  expect_controlled_stop_of_others(g, 1, from);
+}
+
+TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
+  // RESET and POWER on sent at once when the FAULT comes, while the others still brake: the drive
+  // that quick-stopped by itself must not be enabled into the rest of that ramp (planned from where
+  // the axes were before the fault): its targets would jump to it.
+  Gantry g(config_with({}));
+  g.start_moving();
+  std::size_t from[3];
+  for (int d = 0; d < 3; ++d) from[d] = g.record_size(d);
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    can::Frame w;  // 0x1016:01 = master 0x7F, 1 ms: drive 2 loses the master and quick-stops
+    w.id = 0x602;
+    w.len = 8;
+    w.data = {0x23, 0x16, 0x10, 0x01, 0x01, 0x00, 0x7F, 0x00};
+    n.find(2)->handle(w, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  ASSERT_TRUE(g.sys().shared().moving.load()) << "the stop ramp should still be running";
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    // Drive 2 back to the configured consumer time, then RESET and POWER on on the job id.
+    can::Frame w;
+    w.id = 0x602;
+    w.len = 8;
+    w.data = {0x23, 0x16, 0x10, 0x01, 0x2C, 0x01, 0x7F, 0x00};  // 300 ms
+    n.find(2)->handle(w, monotonic_now_ns(), out);
+    can::Frame reset;
+    reset.id = 0x680;
+    reset.len = 1;
+    reset.data[0] = 0x44;
+    out.emit(reset);
+    can::Frame power;
+    power.id = 0x680;
+    power.len = 2;
+    power.data[0] = 0x46;
+    power.data[1] = 0x01;
+    out.emit(power);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
+  g.run_for(0.3);
+  // Steps between targets the drives followed; a target a drive did not follow (it stood in
+  // quick stop or switch on disabled) moves nothing, and the master sends its actual position.
+  std::lock_guard lock(g.sim().mutex());
+  for (int d = 0; d < 3; ++d) {
+    const auto& rec = g.sim().network().drives()[d]->record().samples();
+    double step = 0.0;
+    for (std::size_t i = from[d] + 1; i < rec.size(); ++i) {
+      if (!rec[i].followed) continue;
+      // Enabled again: the first target it follows is where it stands.
+      const double ref = rec[i - 1].followed ? rec[i - 1].target : rec[i].actual;
+      step = std::max(step, std::abs(rec[i].target - ref) / 1000.0);
+    }
+    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " target jumped";
+    EXPECT_TRUE(rec.back().followed) << "drive " << d + 1 << " not enabled again";
+  }
+}
+
 TEST(Faults, TpdosStop) {
   Gantry g(config_with({}));
   g.start_moving();
