@@ -32,6 +32,12 @@ namespace proto = gantry::daemon::protocol;
 constexpr std::uint8_t kFileJobId = 1;
 
 std::optional<std::string> read_file(const std::string& path, std::string& out) {
+  // A directory opens as an empty stream on Linux: it would pass as an empty file and be
+  // reported as whatever the first missing key is, which points the user the wrong way.
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    return path + ": is not a regular file";
+  }
   std::ifstream f(path, std::ios::binary);
   if (!f) return path + ": cannot open file";
   std::ostringstream ss;
@@ -135,6 +141,15 @@ int run(const AppOptions& o) {
     if (!j) {
       log->error("{}", j.error().message);
       return 2;
+    }
+    // The daemon plans every job time-optimally within the machine limits; a fixed timing is
+    // for `gantryctl plan`. Dropping it silently would run a different motion than asked for.
+    if (!j.value().durations.empty()) {
+      log->error(
+          "{}: refused: the job file gives durations; gantryd plans every job time-optimally "
+          "(fixed durations are for `gantryctl plan`); remove `durations` to run it",
+          *o.job);
+      return 1;
     }
     if (!j.value().has_limits) j.value().request.limits = config.machine().limits;
     if (auto v = proto::check_job(j.value().request, config.machine())) {

@@ -1590,6 +1590,7 @@ Rows startup_rows() {
   put("outside.toml", edit(kJobFile, "  [200.0", "  [200.0, 100.0, 130.0],").text, 0644);
   put("fast.toml",
       std::string(kJobFile) + "[limits]\nvelocity = 300\nacceleration = 2400\njerk = 2400\n", 0644);
+  put("timed.toml", std::string(kJobFile) + "durations = [0.5, 0.5, 0.5]\n", 0644);
   const std::vector<Case> cases = {
       {"`--config` names a file that does not exist", "--config missing.toml", 2,
        "error missing.toml: cannot read the configuration"},
@@ -1602,7 +1603,8 @@ Rows startup_rows() {
       {"the configuration is writable by everyone (0666)", "--config all.toml", 2,
        "error all.toml: mode 0666 lets group and others write the configuration; refusing it (fix "
        "with: chmod go-w all.toml)"},
-      {"`--config` names a directory", "--config dir.toml", 2, ""},
+      {"`--config` names a directory", "--config dir.toml", 2,
+       "error dir.toml: is not a regular file"},
       {"the configuration has a syntax error (`interface = \"can0`)", "--config syntax.toml", 2,
        ""},
       {"the configuration has a value out of range (`bitrate = 2000000`)", "--config range.toml", 2,
@@ -1617,6 +1619,10 @@ Rows startup_rows() {
        "[-20.000, 120.000] mm (outside_workspace)"},
       {"`--job` with `[limits]` `velocity = 300` (machine 225)",
        "--config gantryd.toml --job fast.toml", 1, ""},
+      {"`--job` with fixed `durations` (the daemon only plans time-optimally)",
+       "--config gantryd.toml --job timed.toml", 1,
+       "error timed.toml: refused: the job file gives durations; gantryd plans every job "
+       "time-optimally (fixed durations are for `gantryctl plan`); remove `durations` to run it"},
   };
   Rows rows;
   for (const auto& c : cases)
