@@ -122,6 +122,12 @@ void RtThread::run(RtThreadOptions options) {
     }
     const std::int64_t woke = monotonic_now_ns();
     latency_.record(woke - next);
+    // Woken a period or more late: the cycle runs with the last grid point that has passed.
+    std::int64_t skipped = 0;
+    next = cycle_deadline(next, woke, period, &skipped);
+    if (skipped > 0) {
+      overruns_.fetch_add(static_cast<std::uint64_t>(skipped), std::memory_order_relaxed);
+    }
     // The body gets the deadline, not the wake-up time: the cycle's protocol schedule (SYNC
     // deadlines) then sits exactly on this thread's grid, whatever the latency of this wake-up.
     body_(next);
@@ -136,6 +142,12 @@ void RtThread::run(RtThreadOptions options) {
       next += missed * period;
     }
   }
+}
+
+std::int64_t cycle_deadline(std::int64_t next, std::int64_t woke, std::int64_t period,
+                            std::int64_t* missed) {
+  *missed = woke - next >= period ? (woke - next) / period : 0;
+  return next + *missed * period;
 }
 
 }  // namespace gantry::runtime

@@ -37,6 +37,14 @@ class LatencyHistogram {
   std::atomic<std::int64_t> sum_ns_{0}, min_ns_{INT64_MAX}, max_ns_{0};
 };
 
+// The deadline a cycle runs with when the thread woke at `woke` for deadline `next` (both on the
+// grid's clock): `next`, or, when it woke a whole period or more late (the process was stopped,
+// the machine stalled), the last grid point that has passed; `missed` gets the points skipped.
+// The body's time is then never more than a period old, so frames it receives are not stamped
+// seconds in the past (a drive's heartbeats waiting in the socket would look that old).
+std::int64_t cycle_deadline(std::int64_t next, std::int64_t woke, std::int64_t period,
+                            std::int64_t* missed);
+
 class RtThread {
  public:
   using Body = std::function<void(std::int64_t now_ns)>;

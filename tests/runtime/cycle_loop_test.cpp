@@ -15,6 +15,7 @@
 #include "gantry/interpolation.hpp"
 #include "gantry/sampling.hpp"
 #include "runtime/embedded_sim.hpp"
+#include "runtime/rt_thread.hpp"
 
 namespace gantry::runtime {
 namespace {
@@ -191,6 +192,18 @@ TEST(CycleLoop, AnEnableThatFailsIsAFault) {
             canopen::EventKind::kStateMachineFailed);
   EXPECT_EQ(rig.shared.fault_node.load(), 2u);
   EXPECT_FALSE(rig.shared.enabled.load());
+}
+
+TEST(RtThreadDeadline, ALateWakeUpRunsWithTheLastGridPointThatHasPassed) {
+  std::int64_t missed = -1;
+  EXPECT_EQ(cycle_deadline(1000, 1003, 10, &missed), 1000);  // late, within the period
+  EXPECT_EQ(missed, 0);
+  EXPECT_EQ(cycle_deadline(1000, 1010, 10, &missed), 1010);  // exactly one period late
+  EXPECT_EQ(missed, 1);
+  // Stopped for 4.5 s at a 10 ms period: the cycle runs on the grid point just gone, not with a
+  // time 4.5 s old.
+  EXPECT_EQ(cycle_deadline(0, 4'500'000'007, 10'000'000, &missed), 4'500'000'000);
+  EXPECT_EQ(missed, 450);
 }
 
 TEST(CycleLoop, PublishesTheBusCountersAndCountsEachLostFrameOnce) {
