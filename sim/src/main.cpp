@@ -63,6 +63,9 @@ options:
   --initial-position-mm X  where every axis stands at power on (default 0)
   --device-name TEXT       0x1008 of every node (default "gantry-sim CiA 402 drive")
   --control PATH           also accept control commands on a Unix datagram socket at PATH
+  --receive-buffer BYTES   socket receive buffer (SO_RCVBUFFORCE when permitted, else SO_RCVBUF,
+                           which the kernel caps): room for bursts that a real bus, at its bit
+                           rate, never delivers at once (a released vcan queue does)
   --reset-comm-after-heartbeat-loss
                            quirk of some drives: after losing the master's heartbeat, accept a
                            fault reset only after an NMT reset communication
@@ -90,6 +93,7 @@ struct Options {
   std::string record_path;
   std::string control_path;
   std::size_t record_capacity = 1u << 20;
+  int receive_buffer = 0;                     // bytes; 0 = the kernel default
   DriveConfig drive;                          // common to every node
   std::vector<gantry::sim::AxisParams> axes;  // per node, in the order of `nodes`
   bool quiet = false;
@@ -191,7 +195,8 @@ int parse_options(int argc, char** argv, Options* o) {
                                              "--substep-us",
                                              "--initial-position-mm",
                                              "--device-name",
-                                             "--control"};
+                                             "--control",
+                                             "--receive-buffer"};
     bool known = false;
     for (const char* k : kWithValue) known = known || arg == k;
     if (!known) return fail("unknown option '" + arg + "'");
@@ -216,6 +221,9 @@ int parse_options(int argc, char** argv, Options* o) {
         return fail("--control needs a socket path shorter than 108 bytes");
       }
       o->control_path = value;
+    } else if (arg == "--receive-buffer") {
+      if (!parse_long(value, 1024, 1L << 30, &l)) return fail("--receive-buffer: 1024..1073741824");
+      o->receive_buffer = static_cast<int>(l);
     } else if (arg == "--record-capacity") {
       if (!parse_long(value, 0, 1L << 28, &l)) return fail("--record-capacity: 0..268435456");
       o->record_capacity = static_cast<std::size_t>(l);
@@ -376,6 +384,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::unique_ptr<gantry::can::SocketCanBus> bus = opened.take();
+  if (opt.receive_buffer > 0) {
+    // FORCE lifts the net.core.rmem_max cap (CAP_NET_ADMIN); without it the capped size will do.
+    if (::setsockopt(bus->fd(), SOL_SOCKET, SO_RCVBUFFORCE, &opt.receive_buffer,
+                     sizeof opt.receive_buffer) != 0 &&
+        ::setsockopt(bus->fd(), SOL_SOCKET, SO_RCVBUF, &opt.receive_buffer,
+                     sizeof opt.receive_buffer) != 0) {
+      std::fprintf(stderr, "gantry-sim: --receive-buffer: %s\n", std::strerror(errno));
+      return 1;
+    }
+  }
 
   ControlChannel control;
   if (!opt.control_path.empty()) {
@@ -483,11 +501,12 @@ int main(int argc, char** argv) {
     const auto c = bus->counters();
     std::fprintf(stderr,
                  "gantry-sim: %zu setpoints recorded%s%s (%llu not kept: capacity), %llu frames "
-                 "sent, %llu received, %llu dropped, %llu bus events\n",
+                 "sent, %llu received, %llu dropped, %llu lost on receive, %llu bus events\n",
                  record.size(), opt.record_path.empty() ? "" : " to ", opt.record_path.c_str(),
                  static_cast<unsigned long long>(overflow), static_cast<unsigned long long>(c.sent),
                  static_cast<unsigned long long>(c.received),
                  static_cast<unsigned long long>(dropped),
+                 static_cast<unsigned long long>(c.rx_overflow),
                  static_cast<unsigned long long>(bus_events));
   }
   return status;
