@@ -8,7 +8,7 @@
 #      (0x1016 consumer time, 0x6007 = quick stop; EMCY 0x8130). gantryd started again as systemd
 #      would (no --power-on) comes up Disabled and moves nothing; a job is refused (wrong_state)
 #      until `gantryctl reset` and `gantryctl power on`, then one completes.
-#   2b. SIGSTOP of gantryd for 2 s, longer than the drives' consumer time: the drives quick-stop by
+#   2b. SIGSTOP of gantryd for 4.5 s, longer than the drives' consumer time: the drives quick-stop by
 #      themselves; after SIGCONT gantryd sees that they left operation enabled: FAULT
 #      enable_failed, DONE "faulted"; RESET and POWER on, then a job completes from where the
 #      drives stopped.
@@ -16,7 +16,7 @@
 #      FAULT frame naming the cause, DONE "faulted"; `gantryctl reset` boots and configures the
 #      drives again, `gantryctl power on`, then a job completes.
 #   4. A job under a cangen flood (ids 0x6F5 and 0x001, no gap), and a job during which the
-#      interface's TX queue is held for 0.3 s (a plug qdisc: a bus that takes no frames, as a real
+#      interface's TX queue is held for 0.2 s (a plug qdisc: a bus that takes no frames, as a real
 #      one does under a flood of higher-priority ids): gantryd stays up, logs what its socket
 #      could not send, and the job completes or stops with a FAULT cause.
 # Throughout: the setpoints the drives followed never step by more than v_max x cycle, never change
@@ -26,6 +26,15 @@
 #
 # usage: e2e_faults_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
 set -u
+# The script's own timing matters (a queue held 0.2 s, a SIGSTOP of 4.5 s, the markers), and inside
+# user-mode Linux a shell at the normal weight waits for the CPU for a second and more. So it runs
+# at nice -10 where that is allowed; what it starts goes back to nice 0 (chrt -R: reset on fork).
+# Not SCHED_FIFO: a real-time shell waiting on a process that a busy real-time task starves
+# would wait for ever.
+if [ -z "${GANTRY_FAULTS_NICE:-}" ] && nice -n -10 chrt -o -R 0 true 2> /dev/null; then
+  export GANTRY_FAULTS_NICE=1
+  exec nice -n -10 chrt -o -R 0 "$0" "$@"
+fi
 GANTRYD=$1
 GANTRYCTL=$2
 SIM=$3
@@ -44,7 +53,13 @@ TMP=${TMPDIR:-/tmp}/gantry-vcan-faults-$$
 mkdir -p "$TMP" && mkfifo "$TMP/snooze" "$TMP/tx" "$TMP/tc" "$TMP/simA" "$TMP/simB" || exit 1
 PY=/usr/bin/python3
 PERIOD_MS=10
-CONSUMER_MS=1000  # the drives' consumer time for the master's heartbeat (0x1016)
+CONSUMER_MS=3000  # the drives' consumer time for the master's heartbeat (0x1016)
+# The drives' heartbeat period: gantryd counts a drive lost after 3 periods, 6 s, longer than user-
+# mode Linux is ever off the CPU as a whole (the drives then send nothing either).
+PRODUCER_MS=2000
+# How long gantryd is stopped (SIGSTOP) in scenario 2b: well beyond the consumer time, so that the
+# drives stop by themselves.
+STOP_S=4.5
 NOTIFY=@gantry-vcan-faults-$$
 sim_pid=""
 dump_pid=""
@@ -142,6 +157,17 @@ wait_exit() {
   done
 }
 slurp() { IFS= read -r -d '' "$1" < "$2" || true; }  # VAR FILE: the whole file
+# wait_tc N TEXT WHAT: until tc.log holds N lines containing TEXT.
+wait_tc() {
+  local give_up=$((SECONDS + 30)) c line
+  while :; do
+    c=0
+    while IFS= read -r line; do [[ $line == *"$2"* ]] && c=$((c + 1)); done < "$OUT/tc.log"
+    [ "$c" -ge "$1" ] && return 0
+    [ "$SECONDS" -gt "$give_up" ] && fail "$3 (waited 30 s)"
+    snooze 0.05
+  done
+}
 
 # le VAR VALUE BYTES: VALUE as little-endian hex (two's complement for negative values).
 le() {
@@ -209,16 +235,17 @@ wait_done() {
   echo "job $1: DONE, outcome $OUTCOME"
 }
 
-# The simulated drives run SCHED_FIFO 70 (below gantryd's RT thread, 80) where that is allowed:
-# real drives have CPUs of their own, and inside user-mode Linux an exec of gantryctl can keep a
-# normal-priority simulator off the CPU for seconds, long enough to overflow its socket buffer and
-# to miss heartbeats. 1 ms integration steps (default 0.1 ms) are plenty for its 20 Hz loops and
-# cost a tenth of the wake-ups during stop ramps.
-SIM_RT=""
-chrt -f 70 true 2> /dev/null && SIM_RT="chrt -f 70"
+# The simulated drives run at nice -15 where that is allowed: real drives have CPUs of their own,
+# and inside user-mode Linux an exec of gantryctl can keep a simulator at the normal weight off
+# the CPU for seconds, long enough to miss heartbeats. (Not SCHED_FIFO: under the flood, a
+# real-time simulator busy with every frame starved all the rest.) Its receive buffer is 8 MB: a vcan queue released after being held
+# delivers its backlog at once, which a real bus at 1 Mbit/s never does. 1 ms integration steps
+# (default 0.1 ms) are plenty for its 20 Hz loops and cost a tenth of the wake-ups in stop ramps.
+SIM_PRIO=""
+nice -n -15 true 2> /dev/null && SIM_PRIO="nice -n -15"
 start_sim() {  # NAME: drives on vcan0, control commands on a FIFO (fd 3), record NAME.csv
-  $SIM_RT "$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --substep-us 1000 \
-    --record "$OUT/$1.csv" < "$TMP/$1" > "$OUT/$1.log" 2>&1 &
+  $SIM_PRIO "$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --substep-us 1000 \
+    --receive-buffer 8388608 --record "$OUT/$1.csv" < "$TMP/$1" > "$OUT/$1.log" 2>&1 &
   sim_pid=$!
   exec 3> "$TMP/$1"
   sim_log=$OUT/$1.log
@@ -271,15 +298,17 @@ ctl() {  # gantryctl COMMAND ... on this bus; its output in CTL, shown and kept 
 }
 STANDSTILL="$IF 681#840001"  # STATUS: no job, Standstill
 
-# The configuration: the example's, on this bus, with a 10 ms cycle and loose supervision (3 s of
-# silence before a drive counts as lost), because processes inside user-mode Linux stall under
-# load. The drives' consumer time for the master's heartbeat is 1 s: long enough for UML, short
-# enough to measure. The workspace reaches below 0 on every axis: a drive that rebooted stands
-# wherever its encoder says.
+# The configuration: the example's, on this bus, with a 10 ms cycle and loose supervision (6 s of
+# silence, 300 cycles without TPDO before a drive counts as lost), because processes inside
+# user-mode Linux stall under load. The drives' consumer time for the master's heartbeat is 3 s: user-mode Linux as a whole
+# is sometimes off the host's CPU for a second (then the drives, catching up, see the master
+# silent that long; with 1 s they quick-stopped for nothing), and 3 s is still quick to measure.
+# The workspace reaches below 0 on every axis: a drive that rebooted stands wherever its encoder
+# says.
 sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
   -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
   -e "s/^drive_consumer_ms = .*/drive_consumer_ms = $CONSUMER_MS/" \
-  -e 's/^drive_producer_ms = .*/drive_producer_ms = 1000/' \
+  -e "s/^drive_producer_ms = .*/drive_producer_ms = $PRODUCER_MS/" \
   -e 's/^tpdo_silence_cycles = .*/tpdo_silence_cycles = 300/' \
   -e 's/^following_error_mm = .*/following_error_mm = 50.0/' \
   -e 's/^min_mm = .*/min_mm = -50.0/' \
@@ -306,8 +335,14 @@ dump_pid="$dump_pid $!"
 canplayer -t -g 1 -I "$TMP/tx" > "$OUT/canplayer.log" 2>&1 &
 tx_pid=$!
 exec 7> "$TMP/tx"
-# candump binds late under load: frames count from its first probe on.
+# candump binds late under load: frames count from its first probe on (in both logs).
 wait_watch "$IF 7E5#" 0 "candump never saw the probe frame" 30 "7E5#"
+give_up=$((SECONDS + 30))
+until slurp dump "$OUT/candump.log" && [[ $dump == *"$IF 7E5#"* ]]; do
+  [ "$SECONDS" -gt "$give_up" ] && fail "the full candump never saw the probe frame"
+  send "7E5#"
+  snooze 0.2
+done
 $PY "$HERE/e2e_faults_notify.py" "$NOTIFY" "$OUT/notify.log" &
 notify_pid=$!
 wait_notify 1 LISTENING 60
@@ -353,6 +388,7 @@ mark sigkill
 kill -KILL "$daemon_pid"
 wait "$daemon_pid" 2> /dev/null
 daemon_pid=""
+mark gantryd2_dead
 # Every drive reacts to the master's silence by itself: EMCY 0x8130 (heartbeat lost), quick stop.
 for node in 1 2 3; do
   wait_watch "$IF 08$node#3081" "$W0" "node $node never reported the lost master heartbeat" 15
@@ -380,13 +416,13 @@ mark gantryd3_powered
 ctl submit "$OUT/out.toml" --job-id 23 --timeout 30 || fail "job 23 after RESET + POWER on did not complete"
 
 # ---------------------------------------------------------------- 2b. SIGSTOP mid-job
-echo "=== 2b. gantryd stopped (SIGSTOP) for 2 s while job 24 moves"
+echo "=== 2b. gantryd stopped (SIGSTOP) for $STOP_S s while job 24 moves"
 run_job 24 0 "$BACK_PTS" 30
 mark sigstop
 kill -STOP "$daemon_pid"
-snooze 2
-kill -CONT "$daemon_pid"
+snooze "$STOP_S"
 mark sigcont
+kill -CONT "$daemon_pid"
 wait_watch "$IF 681#8618" "$W0" "no FAULT for job 24 after SIGCONT" 20
 fault_at=$FOUND_AT
 sim_states "after SIGSTOP"
@@ -450,22 +486,31 @@ if [ "$OUTCOME" != 00 ]; then
   wait_watch "$STANDSTILL" "$W0" "no Standstill after RESET (flood)" 60
 fi
 
-echo "=== 4b. job 42 with the TX queue of $IF held for 0.3 s"
+echo "=== 4b. job 42 with the TX queue of $IF held for 0.2 s"
+# One tc reading commands from a FIFO: the plug and its release are then 0.2 s apart, not a
+# process start apart. tc answers "qdisc show" at once, which tells when a command has been done.
 tc -force -batch - < "$TMP/tc" > "$OUT/tc.log" 2>&1 &
 tc_pid=$!
 exec 4> "$TMP/tc"
-run_job 42 18000 "$OUT_PTS" 30
-mark plug
-# Room for 10 frames in the interface queue (like a real controller's), then ENOBUFS.
+# The plug qdisc goes in while the axes stand, letting everything through: replacing the root
+# qdisc drops the frames sent meanwhile, and the socket is told they went out (the kernel's
+# stand-in qdisc answers "congestion", which is no error). Room for 10 frames, like a real
+# controller's queue, then ENOBUFS.
 echo "qdisc add dev $IF root plug limit 160" >&4
-snooze 0.3
+echo "qdisc change dev $IF root plug release_indefinite" >&4
+echo "qdisc show dev $IF" >&4
+wait_tc 1 "qdisc plug" "the plug qdisc was not added"
+run_job 42 18000 "$OUT_PTS" 30
+echo "qdisc change dev $IF root plug block" >&4  # hold everything from now on
+echo "qdisc show dev $IF" >&4
+wait_tc 2 "qdisc plug" "the plug qdisc did not start holding"
+slurp tclog "$OUT/tc.log"
+[[ $tclog == *[Ff]ail* || $tclog == *nknown* ]] && fail "tc: $tclog"
+mark plug
+snooze 0.2
 echo "qdisc change dev $IF root plug release_indefinite" >&4
 mark unplug
-snooze 0.3
-echo "qdisc del dev $IF root" >&4
-exec 4>&-
-wait "$tc_pid"
-tc_pid=""
+# The released plug stays until the bus is quiet: deleting a qdisc drops what it still holds.
 wait_done 42 30
 kill -0 "$daemon_pid" 2> /dev/null || fail "gantryd died with the held TX queue"
 [ "$OUTCOME" = 00 ] || [ "$OUTCOME" = 03 ] || fail "job 42 ended with outcome $OUTCOME (expected 00, or 03 after a FAULT)"
@@ -480,11 +525,21 @@ daemon_pid=""
 mark gantryd3_exit
 [ "$rc" -eq 0 ] || fail "gantryd 3 exited $rc on SIGTERM"
 stop_sim
+echo "qdisc del dev $IF root" >&4
+exec 4>&-
+wait "$tc_pid"
+tc_pid=""
 kill "$notify_pid"
 wait "$notify_pid" 2> /dev/null
 notify_pid=""
 now_watch
 wait_watch "$IF 7E5#FF" "$W0" "candump never saw the closing probe frame" 30 "7E5#FF"
+give_up=$((SECONDS + 30))
+until grep -q "$IF 7E5#FF" "$OUT/candump.log"; do  # once: grep reads a long log faster
+  [ "$SECONDS" -gt "$give_up" ] && fail "the full candump never saw the closing probe frame"
+  send "7E5#FF"
+  snooze 0.5
+done
 exec 7>&-
 wait "$tx_pid"
 tx_pid=""
