@@ -120,7 +120,8 @@ def followed_runs(rows, node, t0=0, t1=None):
 
 def speeds(run):
     """Target change per cycle (counts); a SYNC the drive did not see is not counted as a jump."""
-    return [(b["target"] - a["target"]) / max(1, b["sync"] - a["sync"]) for a, b in zip(run, run[1:])]
+    return [(b["target"] - a["target"]) / max(1, b["sync"] - a["sync"])
+            for a, b in zip(run, run[1:])]
 
 
 def check_run(name, node, run, before):
@@ -399,7 +400,8 @@ held, _ = sync_gap(marks["plug"] - 1_000_000, marks["unplug"] + 1_000_000)
 info(f"TX queue held: longest SYNC gap on the wire {ms(held):.0f} ms (meant: 200 ms)")
 if held < 150_000:
     fail(f"the plug did not hold the queue (longest SYNC gap {ms(held):.0f} ms)")
-m = re.findall(r"CAN \(CANopen socket\): (\d+) frames queued, (\d+) ENOBUFS, (\d+) dropped", logs[3])
+m = re.findall(r"CAN \(CANopen socket\): (\d+) frames queued, (\d+) ENOBUFS, (\d+) dropped",
+               logs[3])
 if not m:
     fail("gantryd 3 did not log its CAN counters at exit")
 else:
@@ -442,8 +444,8 @@ for name in ("simA", "simB"):
 kinds = [m for _, m in notify_of(3) if m in ("READY=1", "STOPPING=1")]
 if kinds != ["READY=1", "STOPPING=1"]:
     fail(f"gantryd 3 notified {kinds} (expected READY=1 then STOPPING=1)")
-info(f"final SIGTERM: gantryd 3 exited after {ms(marks['gantryd3_exit'] - marks['sigterm_end']):.0f}"
-     f" ms")
+info(f"final SIGTERM: gantryd 3 exited after "
+     f"{ms(marks['gantryd3_exit'] - marks['sigterm_end']):.0f} ms")
 
 print("all checks passed" if not failures else f"{len(failures)} checks failed")
 sys.exit(1 if failures else 0)

@@ -8,8 +8,8 @@
 #      (0x1016 consumer time, 0x6007 = quick stop; EMCY 0x8130). gantryd started again as systemd
 #      would (no --power-on) comes up Disabled and moves nothing; a job is refused (wrong_state)
 #      until `gantryctl reset` and `gantryctl power on`, then one completes.
-#   2b. SIGSTOP of gantryd for 4.5 s, longer than the drives' consumer time: the drives quick-stop by
-#      themselves; after SIGCONT gantryd sees that they left operation enabled: FAULT
+#   2b. SIGSTOP of gantryd for 4.5 s, longer than the drives' consumer time: the drives
+#      quick-stop by themselves; after SIGCONT gantryd sees that they left operation enabled: FAULT
 #      enable_failed, DONE "faulted"; RESET and POWER on, then a job completes from where the
 #      drives stopped.
 #   3. gantry-sim killed and started again (the drives reboot: boot-up frames): ErrorStop with a
@@ -71,7 +71,8 @@ tc_pid=""
 cleanup() {
   [ -n "$flood_pids" ] && kill $flood_pids 2>/dev/null
   [ -n "$tc_pid" ] && kill "$tc_pid" 2>/dev/null
-  [ -n "$daemon_pid" ] && kill -CONT "$daemon_pid" 2>/dev/null && kill -KILL "$daemon_pid" 2>/dev/null
+  [ -n "$daemon_pid" ] && kill -CONT "$daemon_pid" 2>/dev/null &&
+    kill -KILL "$daemon_pid" 2>/dev/null
   [ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null
   [ -n "$tx_pid" ] && kill "$tx_pid" 2>/dev/null
   [ -n "$notify_pid" ] && kill "$notify_pid" 2>/dev/null
@@ -157,6 +158,7 @@ wait_exit() {
   done
 }
 slurp() { IFS= read -r -d '' "$1" < "$2" || true; }  # VAR FILE: the whole file
+cfg="" dump="" log="" tclog=""                        # set by slurp
 # wait_tc N TEXT WHAT: until tc.log holds N lines containing TEXT.
 wait_tc() {
   local give_up=$((SECONDS + 30)) c line
@@ -238,14 +240,16 @@ wait_done() {
 # The simulated drives run at nice -15 where that is allowed: real drives have CPUs of their own,
 # and inside user-mode Linux an exec of gantryctl can keep a simulator at the normal weight off
 # the CPU for seconds, long enough to miss heartbeats. (Not SCHED_FIFO: under the flood, a
-# real-time simulator busy with every frame starved all the rest.) Its receive buffer is 8 MB: a vcan queue released after being held
-# delivers its backlog at once, which a real bus at 1 Mbit/s never does. 1 ms integration steps
-# (default 0.1 ms) are plenty for its 20 Hz loops and cost a tenth of the wake-ups in stop ramps.
+# real-time simulator busy with every frame starved all the rest.) Its receive buffer is 8 MB:
+# a vcan queue released after being held delivers its backlog at once, which a real bus at
+# 1 Mbit/s never does. 1 ms integration steps (default 0.1 ms) are plenty for its 20 Hz loops
+# and cost a tenth of the wake-ups in stop ramps.
 SIM_PRIO=""
 nice -n -15 true 2> /dev/null && SIM_PRIO="nice -n -15"
 start_sim() {  # NAME: drives on vcan0, control commands on a FIFO (fd 3), record NAME.csv
-  $SIM_PRIO "$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --substep-us 1000 \
-    --receive-buffer 8388608 --record "$OUT/$1.csv" < "$TMP/$1" > "$OUT/$1.log" 2>&1 &
+  $SIM_PRIO "$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 \
+    --substep-us 1000 --receive-buffer 8388608 --record "$OUT/$1.csv" \
+    < "$TMP/$1" > "$OUT/$1.log" 2>&1 &
   sim_pid=$!
   exec 3> "$TMP/$1"
   sim_log=$OUT/$1.log
@@ -300,12 +304,13 @@ STANDSTILL="$IF 681#840001"  # STATUS: no job, Standstill
 
 # The configuration: the example's, on this bus, with a 10 ms cycle and loose supervision (6 s of
 # silence, 300 cycles without TPDO before a drive counts as lost), because processes inside
-# user-mode Linux stall under load. The drives' consumer time for the master's heartbeat is 3 s: user-mode Linux as a whole
-# is sometimes off the host's CPU for a second (then the drives, catching up, see the master
-# silent that long; with 1 s they quick-stopped for nothing), and 3 s is still quick to measure.
-# The workspace reaches below 0 on every axis: a drive that rebooted stands wherever its encoder
-# says.
-sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
+# user-mode Linux stall under load. The drives' consumer time for the master's heartbeat is 3 s:
+# user-mode Linux as a whole is sometimes off the host's CPU for a second (then the drives,
+# catching up, see the master silent that long; with 1 s they quick-stopped for nothing), and
+# 3 s is still quick to measure. The workspace reaches below 0 on every axis: a drive that
+# rebooted stands wherever its encoder says.
+sed -e "s/^interface = .*/interface = \"$IF\"/" \
+  -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
   -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
   -e "s/^drive_consumer_ms = .*/drive_consumer_ms = $CONSUMER_MS/" \
   -e "s/^drive_producer_ms = .*/drive_producer_ms = $PRODUCER_MS/" \
@@ -349,7 +354,9 @@ wait_notify 1 LISTENING 60
 
 now_watch
 start_sim simA
-for node in 1 2 3; do wait_watch "$IF 70$node#00" "$W0" "no boot-up frame from simulated node $node" 30; done
+for node in 1 2 3; do
+  wait_watch "$IF 70$node#00" "$W0" "no boot-up frame from simulated node $node" 30
+done
 
 # ---------------------------------------------------------------- 1. SIGTERM mid-job
 echo "=== 1. SIGTERM while job 11 moves"
@@ -370,9 +377,11 @@ daemon_pid=""
 echo "gantryd 1: exit $rc after SIGTERM"
 [ "$rc" -eq 0 ] || fail "gantryd exited $rc on SIGTERM mid-job (expected 0)"
 wait_done 11 5
-[ "$OUTCOME" = 01 ] || [ "$OUTCOME" = 02 ] || fail "job 11 ended with outcome $OUTCOME (expected stopped or aborted)"
+[ "$OUTCOME" = 01 ] || [ "$OUTCOME" = 02 ] ||
+  fail "job 11 ended with outcome $OUTCOME (expected stopped or aborted)"
 slurp log "$OUT/gantryd1.log"
-[[ $log == *"drives did not confirm disable"* ]] && fail "gantryd 1 shut down on its deadline, drives not disabled"
+[[ $log == *"drives did not confirm disable"* ]] &&
+  fail "gantryd 1 shut down on its deadline, drives not disabled"
 sim_states "after SIGTERM"
 
 # ---------------------------------------------------------------- 2. SIGKILL mid-job, restart
@@ -413,7 +422,8 @@ ctl reset || fail "RESET refused after the restart"
 ctl power on || fail "POWER on refused after the restart"
 wait_watch "$STANDSTILL" "$W0" "gantryd 3 never reached Standstill after POWER on" 60
 mark gantryd3_powered
-ctl submit "$OUT/out.toml" --job-id 23 --timeout 30 || fail "job 23 after RESET + POWER on did not complete"
+ctl submit "$OUT/out.toml" --job-id 23 --timeout 30 ||
+  fail "job 23 after RESET + POWER on did not complete"
 
 # ---------------------------------------------------------------- 2b. SIGSTOP mid-job
 echo "=== 2b. gantryd stopped (SIGSTOP) for $STOP_S s while job 24 moves"
@@ -480,7 +490,8 @@ echo "flood: $((tx1 - tx0)) frames on $IF while job 41 ran"
 echo "flood_frames $((tx1 - tx0))" >> "$OUT/markers"
 kill -0 "$daemon_pid" 2> /dev/null || fail "gantryd died under the flood"
 if [ "$OUTCOME" != 00 ]; then
-  [ "$OUTCOME" = 03 ] || fail "job 41 under the flood ended with outcome $OUTCOME (expected 00, or 03 after a FAULT)"
+  [ "$OUTCOME" = 03 ] ||
+    fail "job 41 under the flood ended with outcome $OUTCOME (expected 00, or 03 after a FAULT)"
   now_watch
   send 680#44
   wait_watch "$STANDSTILL" "$W0" "no Standstill after RESET (flood)" 60
@@ -513,7 +524,8 @@ mark unplug
 # The released plug stays until the bus is quiet: deleting a qdisc drops what it still holds.
 wait_done 42 30
 kill -0 "$daemon_pid" 2> /dev/null || fail "gantryd died with the held TX queue"
-[ "$OUTCOME" = 00 ] || [ "$OUTCOME" = 03 ] || fail "job 42 ended with outcome $OUTCOME (expected 00, or 03 after a FAULT)"
+[ "$OUTCOME" = 00 ] || [ "$OUTCOME" = 03 ] ||
+  fail "job 42 ended with outcome $OUTCOME (expected 00, or 03 after a FAULT)"
 
 # ---------------------------------------------------------------- end
 mark sigterm_end
