@@ -28,8 +28,10 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt CONTENT "${vcan_
 
 add_custom_target(vcan_tests DEPENDS socketcan_vcan_test gantry_e2e_master gantry-sim gantryd gantryctl)
 
+# One UML boot for every test; the process-level fault test alone takes 1-2 minutes of it on a
+# loaded machine, so the run gets 500 s (the harness's default is 300), within ctest's 600.
 add_test(NAME vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_tests.sh
                  --manifest ${CMAKE_CURRENT_BINARY_DIR}/vcan_tests.txt
-                 --work ${CMAKE_CURRENT_BINARY_DIR}/vcan-run)
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/vcan-run --timeout 500)
 set_tests_properties(vcan PROPERTIES LABELS vcan TIMEOUT 600 RUN_SERIAL TRUE)
