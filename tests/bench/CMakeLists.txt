@@ -1,3 +1,11 @@
+# The searches the planner replaced (forward differences, coordinate descent), for the
+# side-by-side benchmarks and planning_test; they use the planner's internal headers.
+add_library(gantry_search_alternatives STATIC search_alternatives.cpp)
+target_include_directories(gantry_search_alternatives PUBLIC ${PROJECT_SOURCE_DIR}/core/src
+                                                             ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gantry_search_alternatives PUBLIC gantry_core NLopt::nlopt)
+gantry_warnings(gantry_search_alternatives)
+
 # Benchmarks (Google Benchmark) and bench binaries, built when GANTRY_BENCHMARKS is on.
 if(GANTRY_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -12,7 +20,7 @@ if(GANTRY_BENCHMARKS)
   target_link_libraries(interpolation_bench PRIVATE gantry_core benchmark::benchmark)
   gantry_warnings(interpolation_bench)
   add_executable(planner_bench planner_bench.cpp)
-  target_link_libraries(planner_bench PRIVATE gantry_core benchmark::benchmark)
+  target_link_libraries(planner_bench PRIVATE gantry_core gantry_search_alternatives benchmark::benchmark)
   target_compile_definitions(planner_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(planner_bench)
   add_executable(paper_comparison paper_comparison.cpp)

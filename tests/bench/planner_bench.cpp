@@ -20,6 +20,7 @@
 
 #include "gantry/planner.hpp"
 #include "gantry/timing.hpp"
+#include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
 namespace gantry {
@@ -66,15 +67,16 @@ BENCHMARK(BM_PickAndPlace)
 // The same job with the exact Jacobian (the default) and with forward differences, side by side.
 void BM_PickAndPlaceGradients(benchmark::State& state) {
   const Method m = kAllMethods[state.range(0)];
-  PlanRequest r = task_request("pick_and_place", m);
-  r.options.exact_gradients = state.range(1) != 0;
-  Result<Plan> p = plan_time_optimal(r);
+  const PlanRequest r = task_request("pick_and_place", m);
+  const bool exact = state.range(1) != 0;
+  planning::SearchVariants variants;
+  if (!exact) variants.jacobian = &bench::forward_difference_jacobian();
+  Result<Plan> p = bench::plan_with(r, variants);
   for (auto _ : state) {
-    p = plan_time_optimal(r);
+    p = bench::plan_with(r, variants);
     benchmark::DoNotOptimize(p);
   }
-  state.SetLabel(std::string(to_string(m)) +
-                 (r.options.exact_gradients ? " exact" : " forward differences"));
+  state.SetLabel(std::string(to_string(m)) + (exact ? " exact" : " forward differences"));
   state.counters["total_s"] = p.value().metrics.duration;
   state.counters["evals"] = p.value().evaluations;
 }
@@ -87,15 +89,18 @@ BENCHMARK(BM_PickAndPlaceGradients)
 // Long jobs: the smoothed L-BFGS search (the default) and the coordinate descent it replaced,
 // at the same evaluation budget, side by side.
 void BM_LongJobSearch(benchmark::State& state) {
-  PlanRequest r = random_request(static_cast<int>(state.range(0)), kAllMethods[state.range(1)], 11);
-  r.options.smooth_long_jobs = state.range(2) != 0;
-  Result<Plan> p = plan_time_optimal(r);
+  const PlanRequest r =
+      random_request(static_cast<int>(state.range(0)), kAllMethods[state.range(1)], 11);
+  const bool smoothed = state.range(2) != 0;
+  planning::SearchVariants variants;
+  if (!smoothed) variants.long_job_search = &bench::coordinate_descent;
+  Result<Plan> p = bench::plan_with(r, variants);
   for (auto _ : state) {
-    p = plan_time_optimal(r);
+    p = bench::plan_with(r, variants);
     benchmark::DoNotOptimize(p);
   }
   state.SetLabel(std::string(to_string(r.method)) +
-                 (r.options.smooth_long_jobs ? " smoothed L-BFGS" : " coordinate descent"));
+                 (smoothed ? " smoothed L-BFGS" : " coordinate descent"));
   state.counters["total_s"] = p.value().metrics.duration;
   state.counters["evals"] = p.value().evaluations;
 }

@@ -1,5 +1,5 @@
 gantry_test(planning_test planner_test.cpp)
-target_link_libraries(planning_test PRIVATE gantry_core)
+target_link_libraries(planning_test PRIVATE gantry_core gantry_search_alternatives)
 # The task files of docs/tasks and their reader (shared with the benchmarks).
 target_include_directories(planning_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench
                                                  ${CMAKE_CURRENT_SOURCE_DIR})

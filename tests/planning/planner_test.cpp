@@ -15,6 +15,7 @@
 #include <string>
 
 #include "gantry/extrema.hpp"
+#include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
 namespace gantry {
@@ -475,11 +476,12 @@ TEST(Planner, LongJobsSmoothedSearch) {
   for (Method m : {Method::k434, Method::k5455}) {
     PlanRequest r = gen.make(m, 3, 120);
     r.limits = table2();
-    PlanRequest off = r, descent = r;
+    PlanRequest off = r;
     off.options.max_large_job_evaluations = 0;
-    descent.options.smooth_long_jobs = false;
+    planning::SearchVariants descent;
+    descent.long_job_search = &bench::coordinate_descent;
     const auto with = plan_time_optimal(r), without = plan_time_optimal(off),
-               old = plan_time_optimal(descent);
+               old = bench::plan_with(r, descent);
     ASSERT_TRUE(with.is_ok() && without.is_ok() && old.is_ok());
     const double t = with.value().metrics.duration;
     // 434's equalisation already ends near where single steps help; 5455's does not.

@@ -47,13 +47,6 @@ struct PlanOptions {
   // one adjoint solve), limited to this many evaluations: each costs O(via points), so this
   // bounds the planning time of long jobs (docs/planning.md). 0 turns it off.
   int max_large_job_evaluations = 100;
-  // false: the coordinate descent that preceded the smoothed search for long jobs, kept for
-  // the side-by-side comparison of the benchmarks.
-  bool smooth_long_jobs = true;
-  // How SLSQP gets the constraints' Jacobian: exact, from the interpolation's sensitivities (one
-  // evaluation per iterate), or by forward differences (one more evaluation per variable). The
-  // second is kept for comparison in the benchmarks (docs/planning.md).
-  bool exact_gradients = true;
   // SLSQP starts for jobs with virtual via points (their positions make the problem
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;

@@ -1,0 +1,89 @@
+// Phase 2 for long rest-to-rest jobs: L-BFGS on a smooth stand-in for the scaled total time.
+
+#include <algorithm>
+#include <cmath>
+
+#include "optimiser.hpp"
+
+namespace gantry::planning {
+
+// Minimises log(sum T) + log(S_beta), where S_beta = (1/beta) log sum_i exp(beta (g_i + 1)) is
+// the log-sum-exp of the constraints (an upper bound of the tight scale max(g) + 1 within
+// log(m) / beta), for a rising sequence of beta. Its gradient needs one adjoint solve per
+// evaluation, O(segments), so the cost per evaluation stays that of one interpolation.
+// Every evaluated point is scaled and recorded exactly, as in every other phase.
+std::vector<double> Optimiser::smooth_descent(std::vector<double> x, int max_evaluations) {
+  const int nv = p_.variables();
+  const int stop_at = std::min(budget_, p_.evaluations() + max_evaluations);
+  smooth_g_.resize(p_.constraints());
+  smooth_w_.resize(p_.constraints());
+  smooth_grad_.resize(nv);
+  std::vector<double> lb(nv), ub(nv);
+  for (int i = 0; i < nv; ++i) {
+    lb[i] = p_.lower_bound(i);
+    ub[i] = p_.upper_bound(i);
+    x[i] = std::clamp(x[i], lb[i], ub[i]);
+  }
+  const double betas[] = {50.0, 200.0, 1000.0};
+  for (int stage = 0; stage < 3; ++stage) {
+    const int left = stop_at - p_.evaluations();
+    if (left <= 1 || exhausted_ || !error_.is_ok()) break;
+    nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(nv));
+    opt.set_lower_bounds(lb);
+    opt.set_upper_bounds(ub);
+    beta_ = betas[stage];
+    opt.set_min_objective(&Optimiser::smooth_cb, this);
+    opt.set_ftol_rel(1e-9);
+    opt.set_maxeval(std::max(1, stage == 2 ? left : left / (3 - stage)));
+    opt_handle_ = &opt;
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const std::exception&) {
+      // Stopped by the budget or by roundoff; the best point is recorded either way.
+    }
+    opt_handle_ = nullptr;
+    if (best_.found()) x = best_.x;
+  }
+  return x;
+}
+
+double Optimiser::smooth_cb(unsigned n, const double* x, double* grad, void* data) {
+  auto* self = static_cast<Optimiser*>(data);
+  TimingProblem& p = self->p_;
+  std::vector<double> xv(x, x + n);
+  const auto give_up = [&]() {
+    if (grad != nullptr) std::fill(grad, grad + n, 0.0);
+    self->stop_run();
+    return 1e300;
+  };
+  if (!self->evaluate(xv, self->smooth_g_.data())) return give_up();
+  const double lambda = p.tight_scale();
+  if (!std::isfinite(lambda)) return give_up();
+  // log-sum-exp, shifted by the largest term so that nothing overflows
+  const double beta = self->beta_;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < self->smooth_g_.size(); ++i) {
+    // Terms below e^-40 of the largest change nothing in double precision; leaving them at
+    // zero also spares the adjoint their share of the work.
+    const double e = beta * (self->smooth_g_[i] + 1.0 - lambda);
+    self->smooth_w_[i] = e > -40.0 ? std::exp(e) : 0.0;
+    sum += self->smooth_w_[i];
+  }
+  const double s = lambda + std::log(sum) / beta;
+  const double total = p.total_time(xv);
+  if (grad != nullptr) {
+    // d log S / d x = sum_i softmax_i d g_i / d x / S
+    for (double& w : self->smooth_w_) w /= sum * s;
+    if (!p.weighted_gradient(self->smooth_w_, self->smooth_grad_)) return give_up();
+    for (unsigned i = 0; i < n; ++i) {
+      grad[i] = self->smooth_grad_[i];
+      if (static_cast<int>(i) < p.segments()) {
+        grad[i] += p.reference_time() * std::exp(x[i]) / total;
+      }
+    }
+  }
+  return std::log(total) + std::log(s);
+}
+
+}  // namespace gantry::planning
