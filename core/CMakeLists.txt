@@ -1,4 +1,5 @@
-# gantry_core: pure computation (no I/O, no clocks, no threads).
+# gantry_core: pure computation (no I/O, no clocks; threads only in ThreadPool, which callers
+# create and pass in: core's computations never start one themselves).
 add_library(gantry_core STATIC
   src/result.cpp
   src/method.cpp
@@ -10,8 +11,9 @@ add_library(gantry_core STATIC
   src/interpolation.cpp
   src/csv.cpp
   src/job_file.cpp
+  src/thread_pool.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE ${LAPACK_LIBRARIES})
+target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads PRIVATE ${LAPACK_LIBRARIES})
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)

@@ -14,5 +14,7 @@ target_sources(gantry_core PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/feasible_shift.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/plan_job.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/cyclic.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed_problem.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed.cpp
 )
 target_link_libraries(gantry_core PRIVATE NLopt::nlopt)

@@ -203,8 +203,8 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   boundary_rows_.clear();
   boundary_rhs_.clear();
   via_rows_.assign(2 * static_cast<std::size_t>(n + 1), -1);
-  auto boundary_row = [&](int segment, int r) {
-    boundary_rows_.push_back({row, segment, r});
+  auto boundary_row = [&](int segment, int r, double t_power, bool at_end) {
+    boundary_rows_.push_back({row, segment, r, t_power, at_end});
     for (int a = 0; a < axes; ++a)
       boundary_rhs_.push_back(rhs_[static_cast<std::size_t>(a) * N + row]);
   };
@@ -222,7 +222,7 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     const std::vector<double>& given =
         r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
-    boundary_row(0, r);
+    boundary_row(0, r, Tr, false);
     ++row;
   }
   for (int k = 0; k < n; ++k) {
@@ -260,7 +260,7 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
     const std::vector<double>& given =
         r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
     for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
-    boundary_row(k, r);
+    boundary_row(k, r, Tr, true);
     ++row;
   }
   if (row != N) {
@@ -322,13 +322,15 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
 // A boundary row's right-hand side is given * T^r, whose derivative by log T is r times it.
 Status Interpolator::sensitivities(std::span<const int> via_rows,
                                    std::vector<double>& d_log_duration,
-                                   std::vector<double>& d_position) {
+                                   std::vector<double>& d_position,
+                                   std::vector<double>* d_boundary) {
   if (!factorised_) {
     return {ErrorCode::kBadInput, "internal: sensitivities() needs a successful build() first"};
   }
   const int N = unknowns_, n = segments_, axes = axes_;
   const std::size_t NN = static_cast<std::size_t>(N);
-  const int columns = n * axes + static_cast<int>(via_rows.size());
+  const int boundary_columns = d_boundary != nullptr ? boundary_value_count() : 0;
+  const int columns = n * axes + static_cast<int>(via_rows.size()) + boundary_columns;
   sensitivity_rhs_.assign(NN * columns, 0.0);
   auto column = [&](int m, int a) {
     return &sensitivity_rhs_[(static_cast<std::size_t>(m) * axes + a) * NN];
@@ -363,13 +365,19 @@ Status Interpolator::sensitivities(std::span<const int> via_rows,
       if (row >= 0) col[row] = 1.0;
     }
   }
+  // A boundary value enters only its own row, as given * T^order.
+  const std::size_t boundary_first = static_cast<std::size_t>(n) * axes + via_rows.size();
+  for (int b = 0; b < boundary_columns; ++b) {
+    sensitivity_rhs_[(boundary_first + b) * NN + boundary_rows_[b].row] = boundary_rows_[b].t_power;
+  }
   band_lu_solve(band_.data(), ldab_, N, kl_, ku_, pivots_.data(), sensitivity_rhs_.data(), columns,
                 false);
-  const std::size_t split = NN * static_cast<std::size_t>(n) * axes;
-  d_log_duration.assign(sensitivity_rhs_.begin(),
-                        sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split));
-  d_position.assign(sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(split),
-                    sensitivity_rhs_.end());
+  const auto at = [&](std::size_t c) {
+    return sensitivity_rhs_.begin() + static_cast<std::ptrdiff_t>(c * NN);
+  };
+  d_log_duration.assign(at(0), at(static_cast<std::size_t>(n) * axes));
+  d_position.assign(at(static_cast<std::size_t>(n) * axes), at(boundary_first));
+  if (d_boundary != nullptr) d_boundary->assign(at(boundary_first), sensitivity_rhs_.end());
   return {};
 }
 
@@ -378,14 +386,15 @@ Status Interpolator::sensitivities(std::span<const int> via_rows,
 // d phi / d c: one transposed solve, then the sparse s_m as there.
 Status Interpolator::adjoint_gradient(std::span<double> adjoint, std::span<const int> via_rows,
                                       std::span<double> d_log_duration,
-                                      std::span<double> d_position) {
+                                      std::span<double> d_position, std::span<double> d_boundary) {
   if (!factorised_) {
     return {ErrorCode::kBadInput, "internal: adjoint_gradient() needs a successful build() first"};
   }
   const int N = unknowns_, n = segments_, axes = axes_;
   const std::size_t NN = static_cast<std::size_t>(N);
   if (adjoint.size() != NN * axes || static_cast<int>(d_log_duration.size()) != n ||
-      d_position.size() != via_rows.size() * axes) {
+      d_position.size() != via_rows.size() * axes ||
+      (!d_boundary.empty() && d_boundary.size() != boundary_rows_.size() * axes)) {
     return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in adjoint_gradient()"};
   }
   band_lu_solve(band_.data(), ldab_, N, kl_, ku_, pivots_.data(), adjoint.data(), axes, true);
@@ -422,6 +431,12 @@ Status Interpolator::adjoint_gradient(std::span<double> adjoint, std::span<const
         if (row >= 0) d += adjoint[static_cast<std::size_t>(a) * NN + row];
       }
       d_position[v * axes + a] = d;
+    }
+  }
+  for (std::size_t b = 0; b < boundary_rows_.size() && !d_boundary.empty(); ++b) {
+    const BoundaryRow& br = boundary_rows_[b];
+    for (int a = 0; a < axes; ++a) {
+      d_boundary[b * axes + a] = br.t_power * adjoint[static_cast<std::size_t>(a) * NN + br.row];
     }
   }
   return {};

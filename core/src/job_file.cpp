@@ -229,8 +229,15 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
   if (auto n = root.get("options")) {
     const toml::table* t = n->as_table();
     if (!t) return rd.error_at(n, "options", "must be a table");
-    if (Status s = rd.check_keys(*t, "options.", {"max_evaluations", "virtual_points"}); !s)
+    if (Status s = rd.check_keys(*t, "options.", {"max_evaluations", "virtual_points", "windowed"});
+        !s)
       return s.error();
+    if (auto e = t->get("windowed")) {
+      auto v = e->value<std::string>();
+      auto mode = v ? parse_windowing(*v) : std::nullopt;
+      if (!mode) return rd.error_at(e, "options.windowed", "must be \"on\", \"off\" or \"auto\"");
+      job.request.options.windowing = *mode;
+    }
     if (auto e = t->get("max_evaluations")) {
       auto v = e->value<std::int64_t>();
       if (!v || *v < 1 || *v > 100000000)

@@ -79,19 +79,58 @@ Status TimingProblem::setup(Method method, const Eigen::MatrixXd& via_points,
   peak_tau_.assign(constraints(), 0.0);
   evaluated_ = false;
   evaluations_ = 0;
+  boundary_variables_ = 0;
   return {};
+}
+
+namespace {
+
+int start_orders(Method m) { return can_impose_start_jerk(m) ? 3 : 2; }
+int end_orders(Method m) { return can_impose_end_jerk(m) ? 3 : 2; }
+
+std::vector<double>& boundary_vector(BoundaryState& s, int r) {
+  return r == 1 ? s.velocity : (r == 2 ? s.acceleration : s.jerk);
+}
+
+}  // namespace
+
+void TimingProblem::free_boundary_values() {
+  for (int r = 1; r <= 3; ++r) {
+    for (BoundaryState* s : {&start_, &end_}) {
+      const int orders = s == &start_ ? start_orders(method_) : end_orders(method_);
+      std::vector<double>& v = boundary_vector(*s, r);
+      if (r <= orders && v.empty()) v.assign(axes_, 0.0);
+    }
+  }
+  boundary_variables_ = (start_orders(method_) + end_orders(method_)) * axes_;
+  scalable_ = false;
 }
 
 std::vector<double> TimingProblem::initial_variables() const {
   std::vector<double> x(variables(), 0.0);
   for (int k = 0; k < segments_; ++k) x[k] = std::log(dur_init_[k] / t_ref_);
+  int i = variables() - boundary_variables_;
+  for (const BoundaryState* s : {&start_, &end_}) {
+    const int orders = s == &start_ ? start_orders(method_) : end_orders(method_);
+    for (int r = 1; r <= orders && boundary_variables_ > 0; ++r) {
+      const std::vector<double>& v = r == 1 ? s->velocity : (r == 2 ? s->acceleration : s->jerk);
+      for (int a = 0; a < axes_; ++a) x[i++] = v[a];
+    }
+  }
   return x;
 }
 
 // Durations may range over twelve orders of magnitude around the reference: wide enough for
 // any sensible optimum, narrow enough to keep the interpolation system well conditioned.
-double TimingProblem::lower_bound(int i) const { return i < segments_ ? std::log(1e-6) : -4.0; }
-double TimingProblem::upper_bound(int i) const { return i < segments_ ? std::log(1e6) : 4.0; }
+// Boundary values are bounded by the caller (the windowed planner maps its own variables).
+double TimingProblem::lower_bound(int i) const {
+  if (i >= variables() - boundary_variables_) return -std::numeric_limits<double>::infinity();
+  return i < segments_ ? std::log(1e-6) : -4.0;
+}
+double TimingProblem::upper_bound(int i) const {
+  if (i >= variables() - boundary_variables_) return std::numeric_limits<double>::infinity();
+  return i < segments_ ? std::log(1e6) : 4.0;
+}
 
 void TimingProblem::decode(std::span<const double> x, std::vector<double>& durations,
                            Eigen::MatrixXd& via_points) const {
@@ -114,10 +153,23 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
   ++evaluations_;
   evaluated_ = false;
   decode(x, dur_work_, via_work_);
+  const int boundary_first = variables() - boundary_variables_;
+  if (boundary_variables_ > 0) {
+    int i = boundary_first;
+    for (BoundaryState* s : {&start_, &end_}) {
+      const int orders = s == &start_ ? start_orders(method_) : end_orders(method_);
+      for (int r = 1; r <= orders; ++r) {
+        std::vector<double>& v = boundary_vector(*s, r);
+        for (int a = 0; a < axes_; ++a) v[a] = x[i++];
+      }
+    }
+  }
   const Status built = solver_.build(method_, via_work_, dur_work_, start_, end_, traj_);
-  const Status sensed = built && jacobian != nullptr
-                            ? solver_.sensitivities(virtual_rows_, d_log_duration_, d_position_)
-                            : Status{};
+  const Status sensed =
+      built && jacobian != nullptr
+          ? solver_.sensitivities(virtual_rows_, d_log_duration_, d_position_,
+                                  boundary_variables_ > 0 ? &d_boundary_ : nullptr)
+          : Status{};
   if (!built || !sensed) {
     // An optimiser may wander into durations for which the system is singular: mark the point
     // as infeasible as can be, so that callers that go on treat it as a bad step.
@@ -201,6 +253,14 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
                 row[segments_ + static_cast<int>(v) * axes_ + b] = b == a ? l_ref_ * d : 0.0;
               }
             }
+            // A boundary value of axis a moves only axis a, through its own row.
+            for (int bv = 0; bv * axes_ < boundary_variables_; ++bv) {
+              const double* dcoef = &d_boundary_[static_cast<std::size_t>(bv) * N + off];
+              double d = 0.0;
+              for (int i = r; i <= deg; ++i) d += w[i] * dcoef[i];
+              for (int b = 0; b < axes_; ++b)
+                row[boundary_first + bv * axes_ + b] = b == a ? d : 0.0;
+            }
           }
         }
         gi += 2;
@@ -261,7 +321,9 @@ Status TimingProblem::weighted_gradient(std::span<const double> weights,
   }
   d_log_duration_.resize(segments_);
   d_position_.resize(virtual_rows_.size() * axes_);
-  if (Status s = solver_.adjoint_gradient(adjoint_, virtual_rows_, d_log_duration_, d_position_);
+  d_boundary_.resize(boundary_variables_);
+  if (Status s = solver_.adjoint_gradient(adjoint_, virtual_rows_, d_log_duration_, d_position_,
+                                          d_boundary_);
       !s) {
     return s;
   }
@@ -269,6 +331,8 @@ Status TimingProblem::weighted_gradient(std::span<const double> weights,
   for (std::size_t i = 0; i < d_position_.size(); ++i) {
     gradient[segments_ + static_cast<int>(i)] += l_ref_ * d_position_[i];
   }
+  const int boundary_first = variables() - boundary_variables_;
+  for (int i = 0; i < boundary_variables_; ++i) gradient[boundary_first + i] += d_boundary_[i];
   return {};
 }
 

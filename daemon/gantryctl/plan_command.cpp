@@ -1,8 +1,10 @@
 #include "plan_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "arguments.hpp"
@@ -10,6 +12,7 @@
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
 #include "plan_output.hpp"
 
 namespace gantry::cli {
@@ -28,6 +31,9 @@ const std::vector<OptionSpec> kOptions = {
     {"summary", "summary.json", "write the plan's summary as JSON"},
     {"max-evaluations", "N", "optimiser budget in interpolations (default 20000)"},
     {"virtual-points", "K", "insert K extra virtual via points per segment gap (default 0)"},
+    {"windowed", "on|off|auto",
+     "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
+    {"threads", "N", "threads for the windows of long jobs (default 1)"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -200,6 +206,27 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     }
     job.request.options.extra_virtual_points = static_cast<int>(v.value()[0]);
   }
+  if (auto w = args.get("windowed")) {
+    auto mode = parse_windowing(*w);
+    if (!mode) {
+      err << "gantryctl plan: --windowed expects on, off or auto, got '" << *w << "'\n";
+      return kExitUsage;
+    }
+    job.request.options.windowing = *mode;
+  }
+  std::unique_ptr<ThreadPool> pool;
+  if (auto n = args.get("threads")) {
+    auto v = parse_number_list(*n, "--threads");
+    if (!v || v.value().size() != 1 || v.value()[0] < 1 || v.value()[0] > 64 ||
+        v.value()[0] != std::floor(v.value()[0])) {
+      err << "gantryctl plan: --threads expects a whole number from 1 to 64\n";
+      return kExitUsage;
+    }
+    if (v.value()[0] > 1) {
+      pool = std::make_unique<ThreadPool>(static_cast<int>(v.value()[0]));
+      job.request.options.executor = pool.get();
+    }
+  }
   double period = 0.0;
   if (auto s = args.get("sample-period")) {
     auto v = parse_positive(*s, "--sample-period");
@@ -254,6 +281,8 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.virtual_points = plan.value().virtual_points;
       r.evaluations = plan.value().evaluations;
       r.budget_exhausted = plan.value().budget_exhausted;
+      r.mode = planning_mode(plan.value());
+      r.windows = plan.value().windows;
     }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));

@@ -59,6 +59,8 @@ nlohmann::json report_json(const PlanReport& r) {
   j["virtual_points"] = r.virtual_points;
   j["evaluations"] = r.evaluations;
   j["budget_exhausted"] = r.budget_exhausted;
+  j["mode"] = r.mode;
+  j["windows"] = r.windows;
   return j;
 }
 }  // namespace
@@ -95,7 +97,9 @@ void print_summary(const PlanReport& r, std::ostream& out) {
   out << "method " << to_string(r.method) << ": " << r.via_points << " via points";
   if (r.virtual_points) out << " + " << r.virtual_points << " virtual";
   out << ", " << r.trajectory.segments() << " segments, "
-      << (r.optimised ? "time-optimal timing" : "durations as given") << "\n";
+      << (r.optimised ? "time-optimal timing" : "durations as given");
+  if (r.mode == "windowed") out << ", windowed (" << r.windows << " windows)";
+  out << "\n";
   out << std::fixed << std::setprecision(6) << "  total time        " << m.duration << " s\n";
   out << "  peak v [mm/s]     " << join(m.peak_velocity, 3) << "\n";
   out << "  peak a [mm/s2]    " << join(m.peak_acceleration, 3) << "\n";
@@ -116,8 +120,10 @@ void print_comparison(const std::vector<PlanReport>& reports, std::ostream& out)
   char buf[512];
   for (const auto& r : reports) {
     const Metrics& m = r.metrics;
+    const std::string name =
+        std::string(to_string(r.method)) + (r.mode == "windowed" ? " windowed" : "");
     std::snprintf(buf, sizeof buf, "| %s | %.4f | %s | %s | %s | %.4g | %d | %.3f |\n",
-                  to_string(r.method), m.duration, join(m.peak_velocity, 1).c_str(),
+                  name.c_str(), m.duration, join(m.peak_velocity, 1).c_str(),
                   join(m.peak_acceleration, 1).c_str(), join(m.peak_jerk, 1).c_str(),
                   m.jerk_integral_total, r.virtual_points, r.planning_ms);
     out << buf;

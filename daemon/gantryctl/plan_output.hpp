@@ -23,7 +23,9 @@ struct PlanReport {
   int virtual_points = 0;
   int evaluations = 0;
   bool budget_exhausted = false;
-  int via_points = 0;  // as given by the job (virtual ones not counted)
+  int via_points = 0;           // as given by the job (virtual ones not counted)
+  std::string mode = "global";  // "windowed" or "global" (planning_mode)
+  int windows = 1;              // interpolations the trajectory is made of
 };
 
 // Rows t, x_p, x_v, x_a, x_j, y_p, ... at t = 0, S, 2S, ... and exactly at the end.

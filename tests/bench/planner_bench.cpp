@@ -3,7 +3,9 @@
 // search of the shape-and-scale objective from many random starts, each polished by SLSQP on the
 // constrained formulation, long budgets) against the planner's answer. Pass --no-quality to run
 // only the benchmarks, --quality-only to skip them, --point-to-point for the table of
-// point-to-point moves by number of virtual via points (docs/planning.md) alone.
+// point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
+// for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
+// windowed 5455's growth table.
 
 #include <benchmark/benchmark.h>
 
@@ -11,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <nlopt.hpp>
@@ -18,7 +21,9 @@
 #include <string>
 #include <vector>
 
+#include "contour_jobs.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
 #include "gantry/timing.hpp"
 #include "search_alternatives.hpp"
 #include "task_csv.hpp"
@@ -344,6 +349,101 @@ void point_to_point_table() {
   }
 }
 
+double plan_ms(const PlanRequest& r, Result<Plan>& out, int repeats) {
+  std::vector<double> ms;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    out = plan_time_optimal(r);
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[ms.size() / 2];
+}
+
+// The contour set (contour_jobs.hpp), Table 2 limits, side by side in one run: the 434 plan,
+// the global 5455 of the paper, windowed 5455 on one and on two threads, windowed 545: total
+// time against 434's and the planning time (wall clock, median of `repeats`).
+void windowed_table(int repeats) {
+  ThreadPool pool(2);
+  std::printf("\n## Windowed planning: total time / 434's, planning [ms] (median of %d)\n\n",
+              repeats);
+  std::printf(
+      "| job | via points | 434 [s] | 434 planning | 5455 global | planning | 5455 windowed "
+      "| planning, 1 thread | planning, 2 threads | windows | 545 windowed | planning |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const bench::ContourJob& job : bench::contour_jobs()) {
+    PlanRequest r;
+    r.via_points = job.via_points;
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k434;
+    Result<Plan> p434 = Error{}, global = Error{}, windowed = Error{}, threaded = Error{},
+                 w545 = Error{};
+    const double m434 = plan_ms(r, p434, repeats);
+    r.method = Method::k5455;
+    r.options.windowing = PlanOptions::Windowing::kOff;
+    const double mg = plan_ms(r, global, repeats);
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    const double mw = plan_ms(r, windowed, repeats);
+    r.options.executor = &pool;
+    const double mt = plan_ms(r, threaded, repeats);
+    r.options.executor = nullptr;
+    r.method = Method::k545;
+    const double m545 = plan_ms(r, w545, repeats);
+    if (!p434 || !global || !windowed || !threaded || !w545) {
+      std::printf("| %s | refused |\n", job.name.c_str());
+      continue;
+    }
+    const double t = p434.value().metrics.duration;
+    std::printf(
+        "| %s | %d | %.2f | %.1f | %.3fx | %.1f | **%.3fx** | %.1f | %.1f | %d | %.3fx | %.1f |\n",
+        job.name.c_str(), static_cast<int>(job.via_points.rows()), t, m434,
+        global.value().metrics.duration / t, mg, windowed.value().metrics.duration / t, mw, mt,
+        windowed.value().windows, w545.value().metrics.duration / t, m545);
+    if (threaded.value().durations != windowed.value().durations) {
+      std::printf("  (the two-thread plan differs from the one-thread plan: a bug)\n");
+    }
+    std::fflush(stdout);
+  }
+}
+
+// Planning time of windowed 5455 on random via points, 8 ... GANTRY_GROWTH_MAX (default 1e5)
+// points, one run each (the larger ones take seconds), one and two threads.
+void growth_table() {
+  const char* env = std::getenv("GANTRY_GROWTH_MAX");
+  const int largest = env != nullptr ? std::atoi(env) : 100000;
+  ThreadPool pool(2);
+  std::printf("\n## Windowed 5455 growth (random via points, Table 2 limits)\n\n");
+  std::printf(
+      "| via points | planning, 1 thread [ms] | planning, 2 threads [ms] | evaluations | windows "
+      "| total time [s] | global 5455 [s] (up to 2048) |\n|---|---|---|---|---|---|---|\n");
+  for (int n = 8; n <= largest; n = n < 1000 ? n * 2 : (n == 1024 ? 10000 : n * 10)) {
+    PlanRequest r;
+    r.method = Method::k5455;
+    r.via_points = bench::random_points(n, 7);
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    Result<Plan> one = Error{}, two = Error{}, global = Error{};
+    const double m1 = plan_ms(r, one, 1);
+    r.options.executor = &pool;
+    const double m2 = plan_ms(r, two, 1);
+    std::string g = "";
+    if (n <= 2048) {
+      r.options.executor = nullptr;
+      r.options.windowing = PlanOptions::Windowing::kOff;
+      global = plan_time_optimal(r);
+      if (global) g = std::to_string(global.value().metrics.duration);
+    }
+    if (!one || !two) {
+      std::printf("| %d | refused: %s |\n", n, (!one ? one : two).error().message.c_str());
+      continue;
+    }
+    std::printf("| %d | %.1f | %.1f | %d | %d | %.1f | %s |\n", n, m1, m2, one.value().evaluations,
+                one.value().windows, one.value().metrics.duration, g.c_str());
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 }  // namespace gantry
 
@@ -357,6 +457,12 @@ int main(int argc, char** argv) {
       benchmarks = false;
     } else if (std::strcmp(argv[i], "--point-to-point") == 0) {
       gantry::point_to_point_table();
+      return 0;
+    } else if (std::strcmp(argv[i], "--windowed") == 0) {
+      gantry::windowed_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 3);
+      return 0;
+    } else if (std::strcmp(argv[i], "--growth") == 0) {
+      gantry::growth_table();
       return 0;
     } else {
       args.push_back(argv[i]);

@@ -54,7 +54,7 @@ const planning::JacobianSource& forward_difference_jacobian() {
 
 std::vector<double> coordinate_descent(planning::Optimiser& opt, std::vector<double> x,
                                        int max_evaluations) {
-  TimingProblem& p = opt.problem();
+  TimingModel& p = opt.problem();
   const int n = p.segments();
   const int stop_at = std::min(opt.budget(), p.evaluations() + max_evaluations);
   if (!opt.evaluate(x, nullptr)) return x;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -122,6 +123,46 @@ TEST_F(PlanCommand, TimeOptimalWithLimitsStaysWithinThem) {
   EXPECT_GT(jmax, 2400.0 * 0.99);  // time-optimal: some limit is active
 }
 
+// --windowed on / off / auto: the summary says which mode ran and how many windows; forced on
+// a job it cannot window, it refuses with the reason; a bad value is a usage error.
+TEST_F(PlanCommand, WindowedModeInSummary) {
+  std::string points = "x,y,z\n";
+  for (int i = 0; i < 40; ++i) {
+    points += std::to_string(300 + 150 * std::cos(0.2 * i)) + "," +
+              std::to_string(200 + 150 * std::sin(0.2 * i)) + "," + std::to_string(50 + i) + "\n";
+  }
+  const auto p = write("P.csv", points);
+  struct Mode {
+    const char* arg;
+    const char* mode;
+  };
+  double times[2] = {0, 0};
+  int i = 0;
+  for (const Mode& m : {Mode{"on", "windowed"}, Mode{"off", "global"}}) {
+    ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed", m.arg, "--threads",
+                   "2", "--summary", path("s.json")}),
+              kExitOk)
+        << err_.str();
+    std::ifstream sj(path("s.json"));
+    const auto j = nlohmann::json::parse(sj);
+    EXPECT_EQ(j["mode"].get<std::string>(), m.mode);
+    EXPECT_EQ(j["windows"].get<int>(), std::string(m.arg) == "on" ? 10 : 1);  // 39 = 9 x 4 + 3
+    for (double v : j["peak_velocity"]) EXPECT_LE(v, 225.0 * (1 + 1e-9));
+    times[i++] = j["total_time"].get<double>();
+    if (std::string(m.arg) == "on") {
+      EXPECT_NE(out_.str().find("windowed (10 windows)"), std::string::npos) << out_.str();
+    }
+  }
+  EXPECT_LT(times[0], times[1]);  // 39 segments: windowed is far faster
+  EXPECT_EQ(
+      run({"--points", p, "--limits", "225,2400,2400", "--method", "434", "--windowed", "on"}),
+      kExitUsage);
+  EXPECT_NE(err_.str().find("windowed planning needs a method"), std::string::npos) << err_.str();
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed", "maybe"}), kExitUsage);
+  EXPECT_NE(err_.str().find("--windowed expects on, off or auto"), std::string::npos);
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--threads", "0"}), kExitUsage);
+}
+
 // Bad input: one line naming the file, the line and the problem; a non-zero exit.
 void expect_one_line(const std::string& err, const std::string& fragment) {
   EXPECT_NE(err.find(fragment), std::string::npos) << err;
@@ -191,6 +232,22 @@ velocity = [-100, 150]
   const auto j = nlohmann::json::parse(sj);
   EXPECT_EQ(j["method"], "545");
   EXPECT_LE(j["peak_velocity"][1].get<double>(), 150.0 * (1 + 1e-9));
+}
+
+TEST(JobFile, WindowedOption) {
+  const std::string base = "points = [[0,0],[1,1]]\n[options]\nwindowed = ";
+  for (const auto& [text, mode] : {std::pair{"\"on\"", PlanOptions::Windowing::kOn},
+                                   std::pair{"\"off\"", PlanOptions::Windowing::kOff},
+                                   std::pair{"\"auto\"", PlanOptions::Windowing::kAuto}}) {
+    auto r = parse_job_file(base + text + "\n", "j.toml");
+    ASSERT_TRUE(r.is_ok()) << r.error().message;
+    EXPECT_EQ(r.value().request.options.windowing, mode);
+  }
+  EXPECT_EQ(parse_job_file("points = [[0,0],[1,1]]\n", "j.toml").value().request.options.windowing,
+            PlanOptions::Windowing::kAuto);
+  auto bad = parse_job_file(base + "true\n", "j.toml");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.error().message, "j.toml:3: options.windowed: must be \"on\", \"off\" or \"auto\"");
 }
 
 TEST(JobFile, ErrorsNameLineAndKey) {

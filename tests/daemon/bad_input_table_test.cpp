@@ -1238,6 +1238,8 @@ Rows job_file_rows() {
       {"`[cycle]` `jerk = [inf, 0, 0]`", "$", "[cycle]\nrepetitions = 3\njerk = [inf, 0, 0]",
        "cycle.jerk[0]"},
       {"`durations = [0.5, nan, 0.5]`", "$", "durations = [0.5, nan, 0.5]", "durations[1]"},
+      {"`[options]` `windowed = \"sometimes\"`", "$", "[options]\nwindowed = \"sometimes\"",
+       "options.windowed"},
       {"point 3 z = 130 mm (z soft limits -20..120)", "  [200.0", "  [200.0, 100.0, 130.0],", "",
        ErrorCode::kOutsideWorkspace},
       {"point 1 x = -0.5 mm (x soft limits 0..400)", "  [ 50.0", "  [ -0.5,  20.0,  5.0],", "",

@@ -6,4 +6,10 @@ target_include_directories(planning_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/ben
 target_compile_definitions(planning_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
 
 gantry_test(timing_gradient_test timing_gradient_test.cpp)
-target_link_libraries(timing_gradient_test PRIVATE gantry_core)
+target_link_libraries(timing_gradient_test PRIVATE gantry_core NLopt::nlopt)
+target_include_directories(timing_gradient_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
+gantry_test(windowed_test windowed_test.cpp)
+target_link_libraries(windowed_test PRIVATE gantry_core NLopt::nlopt)
+target_include_directories(windowed_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src
+                                                 ${PROJECT_SOURCE_DIR}/tests/bench)

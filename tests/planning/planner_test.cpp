@@ -476,6 +476,7 @@ TEST(Planner, LongJobsSmoothedSearch) {
   for (Method m : {Method::k434, Method::k5455}) {
     PlanRequest r = gen.make(m, 3, 120);
     r.limits = table2();
+    r.options.windowing = PlanOptions::Windowing::kOff;  // the global interpolation's search
     PlanRequest off = r;
     off.options.max_large_job_evaluations = 0;
     planning::SearchVariants descent;
@@ -645,6 +646,8 @@ TEST(PlannerSweep, RandomJobsWithFeasibleBoundaryStates) {
     const int axes = 1 + static_cast<int>(gen.u01(gen.rng) * 3);
     const int points = 2 + static_cast<int>(gen.u01(gen.rng) * 5);
     PlanRequest outer = gen.make(m, axes, points + 4);
+    // The window must come from the method's own (global) function space.
+    outer.options.windowing = PlanOptions::Windowing::kOff;
     const auto w = plan_time_optimal(outer);
     ASSERT_TRUE(w.is_ok()) << w.error().message;
     // 3 % slower than the optimum, so that the window is strictly inside the limits.

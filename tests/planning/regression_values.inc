@@ -1,8 +1,9 @@
-// Generated from the planner's results on docs/tasks (see RegressionTotalTimes).
-    {"pick_and_place", Method::k434, 4.4459836},
+// Generated from the planner's results on docs/tasks (see RegressionTotalTimes): the default
+// (PlanOptions::Windowing::kAuto), the faster of the global and the windowed plan.
+    {"pick_and_place", Method::k434, 4.4459838},
     {"pick_and_place", Method::k445, 4.8717885},
-    {"pick_and_place", Method::k545, 5.2669181},
-    {"pick_and_place", Method::k5455, 5.6553329},
+    {"pick_and_place", Method::k545, 4.8293497},
+    {"pick_and_place", Method::k5455, 5.2537455},
     {"triangle", Method::k434, 7.7416906},
     {"triangle", Method::k445, 9.1501306},
     {"triangle", Method::k545, 10.3847389},
@@ -11,7 +12,7 @@
     {"square", Method::k445, 8.1978397},
     {"square", Method::k545, 9.0245872},
     {"square", Method::k5455, 9.9051482},
-    {"circle", Method::k434, 4.6485772},
-    {"circle", Method::k445, 4.6509373},
-    {"circle", Method::k545, 4.7955361},
-    {"circle", Method::k5455, 4.9596837},
+    {"circle", Method::k434, 4.6485209},
+    {"circle", Method::k445, 4.6509377},
+    {"circle", Method::k545, 4.7388025},
+    {"circle", Method::k5455, 4.9046161},

@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "gantry/interpolation.hpp"
+#include "gantry/thread_pool.hpp"
 #include "gantry/timing.hpp"
+#include "planning/windowed_problem.hpp"
 
 namespace gantry {
 namespace {
@@ -23,10 +25,11 @@ struct Case {
   int points;
   bool boundary;
   std::vector<int> virtual_rows;
+  bool free_boundary = false;  // the boundary values are variables too (the windowed planner)
 };
 
 // Central differences of every constraint by every variable, step h.
-std::vector<double> numeric_jacobian(TimingProblem& p, const std::vector<double>& x, double h) {
+std::vector<double> numeric_jacobian(TimingModel& p, const std::vector<double>& x, double h) {
   const int m = p.constraints(), nv = p.variables();
   std::vector<double> jac(static_cast<std::size_t>(m) * nv), gp(m), gm(m);
   for (int j = 0; j < nv; ++j) {
@@ -63,8 +66,10 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
   const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
   TimingProblem p;
   ASSERT_TRUE(p.setup(c.method, via, c.virtual_rows, start, end, limits, T)) << what;
+  if (c.free_boundary) p.free_boundary_values();
   std::vector<double> x = p.initial_variables();
-  for (int i = p.segments(); i < p.variables(); ++i) x[i] = 0.05 * unit(rng);
+  const int boundary_first = p.variables() - p.boundary_variables();
+  for (int i = p.segments(); i < boundary_first; ++i) x[i] = 0.05 * unit(rng);
   const int m = p.constraints(), nv = p.variables();
   std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
   ASSERT_TRUE(p.evaluate(x, g.data(), jac.data())) << what;
@@ -77,6 +82,10 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
   // randomly by 1e-8 over a step of 1e-6; a wrong term is of the order of the entries (0.1-10).
   // The 1e-3 of the entry itself covers a peak that moves between two candidate instants
   // within the step (the differences then mix both sides of the kink).
+  // With the boundary values free, a peak at a window end can sit on the kink between the end
+  // and an inner candidate; the differences there mix both sides at 1e-7 (still far below a
+  // wrong term), so the floor is 1e-6.
+  const double floor = c.free_boundary ? 1e-6 : 1e-7;
   int bad = 0;
   for (int i = 0; i < m; ++i) {
     double scale = 1e-3;
@@ -85,7 +94,7 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
     for (int j = 0; j < nv; ++j) {
       const double a = jac[static_cast<std::size_t>(i) * nv + j];
       const double b = num[static_cast<std::size_t>(i) * nv + j];
-      if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + 1e-7) {
+      if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + floor) {
         if (bad < 5) {
           ADD_FAILURE() << what << ": constraint " << i << " (segment " << i / 18 << ", axis "
                         << (i % 18) / 6 << ", order " << (i % 6) / 2 + 1 << ", "
@@ -135,6 +144,105 @@ TEST(TimingGradient, MatchesCentralDifferencesForEveryMethod) {
     }
   }
   EXPECT_EQ(cases, 96);
+}
+
+// The windowed planner's windows: boundary values as variables, with and without virtual rows.
+TEST(TimingGradient, BoundaryValuesAsVariables) {
+  std::mt19937 rng(2024);
+  for (Method method : {Method::k434, Method::k445, Method::k545, Method::k5455}) {
+    for (int points : {4, 5, 6}) {
+      for (int rep = 0; rep < 3; ++rep) {
+        const std::string what = std::string(to_string(method)) + ", " + std::to_string(points) +
+                                 " points, free boundary values, #" + std::to_string(rep);
+        check_case({method, points, true, {}, true}, rng, what);
+        check_case({method, points, rep == 0, {1}, true}, rng, what + ", virtual row");
+      }
+    }
+  }
+}
+
+// The windowed problem: every window's Jacobian carried through the junction states (scaled,
+// normalised by the durations either side) to the job's variables, and the weighted gradient
+// by one adjoint per window; the same with a thread pool (the same numbers, bit for bit).
+TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  ThreadPool pool(2);
+  for (Method method : {Method::k5455, Method::k545}) {
+    for (int rep = 0; rep < 6; ++rep) {
+      const int points = 11 + rep;
+      Eigen::MatrixXd via(points, 3);
+      for (int i = 0; i < points; ++i) {
+        for (int a = 0; a < 3; ++a) via(i, a) = pos(rng);
+      }
+      std::vector<double> T(points - 1);
+      for (double& t : T) t = dur(rng);
+      std::vector<int> bounds = {0, 3, 7, points - 1};
+      if (rep % 2 == 1) bounds = {0, 4, points - 1};
+      std::vector<BoundaryState> junctions(bounds.size());
+      for (BoundaryState& j : junctions) {
+        j.velocity = {60 * unit(rng), 60 * unit(rng), 60 * unit(rng)};
+        j.acceleration = {400 * unit(rng), 400 * unit(rng), 400 * unit(rng)};
+        j.jerk = {800 * unit(rng), 800 * unit(rng), 800 * unit(rng)};
+      }
+      BoundaryState start, end;
+      if (rep >= 3) start.velocity = {10 * unit(rng), 0.0, 5.0};
+      const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+      const std::string what =
+          std::string(to_string(method)) + " windowed, #" + std::to_string(rep);
+      for (Executor* executor : {static_cast<Executor*>(nullptr), static_cast<Executor*>(&pool)}) {
+        planning::WindowedProblem p;
+        ASSERT_TRUE(p.setup(method, via, bounds, start, end, limits, T, junctions, executor));
+        EXPECT_EQ(p.scalable(), rep < 3);
+        std::vector<double> x = p.initial_variables();
+        for (int k = 0; k < p.segments(); ++k) x[k] += 0.1 * unit(rng);
+        const int m = p.constraints(), nv = p.variables();
+        std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
+        ASSERT_TRUE(p.evaluate(x, g.data(), jac.data())) << what;
+        const std::vector<double> num = numeric_jacobian(p, x, 1e-6);
+        int bad = 0;
+        for (int i = 0; i < m; ++i) {
+          double scale = 1e-3;
+          for (int j = 0; j < nv; ++j)
+            scale = std::max(scale, std::fabs(num[static_cast<std::size_t>(i) * nv + j]));
+          for (int j = 0; j < nv; ++j) {
+            const double a = jac[static_cast<std::size_t>(i) * nv + j];
+            const double b = num[static_cast<std::size_t>(i) * nv + j];
+            if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + 1e-6) {
+              if (bad < 5) {
+                ADD_FAILURE() << what << ": constraint " << i << " variable " << j << ": exact "
+                              << a << ", central difference " << b;
+              }
+              ++bad;
+            }
+          }
+        }
+        EXPECT_EQ(bad, 0) << what;
+        std::vector<double> w(m), grad(nv);
+        for (double& wi : w) wi = unit(rng) > 0.3 ? unit(rng) : 0.0;
+        ASSERT_TRUE(p.evaluate(x, nullptr));
+        ASSERT_TRUE(p.weighted_gradient(w, grad)) << what;
+        for (int j = 0; j < nv; ++j) {
+          double expect = 0.0, scale = 1e-12;
+          for (int i = 0; i < m; ++i) {
+            expect += w[i] * jac[static_cast<std::size_t>(i) * nv + j];
+            scale += std::fabs(w[i] * jac[static_cast<std::size_t>(i) * nv + j]);
+          }
+          EXPECT_NEAR(grad[j], expect, 1e-9 * scale)
+              << what << ", adjoint gradient, variable " << j;
+        }
+        // A common shift of the log-durations scales a rest-to-rest job exactly.
+        if (p.scalable()) {
+          ASSERT_TRUE(p.evaluate(x, nullptr));
+          const double lambda = p.tight_scale();
+          std::vector<double> y = x;
+          for (int k = 0; k < p.segments(); ++k) y[k] += std::log(lambda);
+          ASSERT_TRUE(p.evaluate(y, nullptr));
+          EXPECT_NEAR(p.tight_scale(), 1.0, 1e-12) << what;
+        }
+      }
+    }
+  }
 }
 
 TEST(TimingGradient, SingleSegmentAndTwoSegmentJobs) {

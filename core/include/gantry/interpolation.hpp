@@ -57,19 +57,34 @@ class Interpolator {
   //   d_position[v * unknowns() + offset(k) + i]
   //       = d c(k, a, i) / d via_points(via_rows[v], a)  (the same for every axis a; a via
   //         point's coordinate moves only its own axis).
+  //   (*d_boundary)[b * unknowns() + offset(k) + i]
+  //       = d c(k, a, i) / d (boundary value b of axis a), when d_boundary is given: the imposed
+  //         boundary values in the order of boundary_value_count() (the same for every axis).
   // The vectors are resized; reusing them makes repeated calls allocation-free.
   Status sensitivities(std::span<const int> via_rows, std::vector<double>& d_log_duration,
-                       std::vector<double>& d_position);
+                       std::vector<double>& d_position, std::vector<double>* d_boundary = nullptr);
   // The adjoint form, for the gradient of one scalar function phi of the coefficients of the
   // last build (and of anything else, added by the caller): given d phi / d c in `adjoint`
   // (unknowns() x axes, column-major, coefficient order as above; overwritten), writes
   //   d_log_duration[m]          = sum over c of (d phi / d c) (d c / d log T_m), m < segments,
-  //   d_position[v * axes + a]   = the same for via_points(via_rows[v], a).
+  //   d_position[v * axes + a]   = the same for via_points(via_rows[v], a),
+  //   d_boundary[b * axes + a]   = the same for boundary value b of axis a (empty: not wanted).
   // One transposed banded solve with `axes` right-hand sides, whatever the number of segments:
   // the gradient of a long job costs O(segments), where sensitivities() costs O(segments^2).
   Status adjoint_gradient(std::span<double> adjoint, std::span<const int> via_rows,
-                          std::span<double> d_log_duration, std::span<double> d_position);
+                          std::span<double> d_log_duration, std::span<double> d_position,
+                          std::span<double> d_boundary = {});
   int unknowns() const { return unknowns_; }
+  // The boundary values the last build() imposed, per axis: the start's velocity, acceleration
+  // (and jerk where the method imposes it), then the end's; boundary_value(b) says which.
+  int boundary_value_count() const { return static_cast<int>(boundary_rows_.size()); }
+  struct BoundaryValue {
+    bool at_end;
+    int order;  // 1 velocity, 2 acceleration, 3 jerk
+  };
+  BoundaryValue boundary_value(int b) const {
+    return {boundary_rows_[b].at_end, boundary_rows_[b].order};
+  }
   int offset(int segment) const { return offsets_[segment]; }
 
  private:
@@ -93,6 +108,8 @@ class Interpolator {
   };
   struct BoundaryRow {
     int row, segment, order;  // right-hand side = given value * T_segment^order
+    double t_power;           // T_segment^order
+    bool at_end;
   };
   bool factorised_ = false;
   int unknowns_ = 0, axes_ = 0, segments_ = 0, kl_ = 0, ku_ = 0, ldab_ = 0;

@@ -6,8 +6,11 @@
 // clock, so the same request always gives the same plan; callers time it themselves.
 
 #include <Eigen/Core>
+#include <optional>
+#include <string_view>
 #include <vector>
 
+#include "gantry/executor.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/method.hpp"
 #include "gantry/metrics.hpp"
@@ -50,6 +53,18 @@ struct PlanOptions {
   // SLSQP starts for jobs with virtual via points (their positions make the problem
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;
+  // Windowed planning of 5455 and 545 jobs (docs/planning.md, "Windowed planning"): the job is
+  // cut at via points into windows of `window_segments` segments (the last one takes the rest),
+  // each its own 5455 interpolation (a 545 job's last one a 545), and the state at every
+  // junction between two windows is optimised with the durations. kOn forces it wherever the
+  // job has room for two windows, kOff keeps the one global interpolation of the paper, kAuto
+  // windows where it was measured to give the faster plan.
+  enum class Windowing { kOff, kOn, kAuto };
+  Windowing windowing = Windowing::kAuto;
+  int window_segments = 4;
+  // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
+  // is the same whatever the executor (docs/planning.md).
+  Executor* executor = nullptr;
 };
 
 struct PlanRequest {
@@ -81,10 +96,30 @@ struct Plan {
   Metrics metrics;
   int cycles = 1;                        // repetitions laid out in `trajectory`
   std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
+  // Windowed plans (per cycle of a cyclic job): the interpolations the trajectory is made of.
+  // One global interpolation: windows = 1 and the vectors below are empty. Otherwise segment
+  // window_first_segment[w] starts window w (windows + 1 values, the last = segments of the
+  // cycle), and window_states[w] is the state at that window's first via point (windows + 1
+  // states, the first the start, the last the end): every window can be rebuilt on its own from
+  // the via points, its durations and its two states (build_window).
+  int windows = 1;
+  std::vector<int> window_first_segment;
+  std::vector<BoundaryState> window_states;
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met.
 Result<Plan> plan_time_optimal(const PlanRequest& request);
+
+// "on" / "off" / "auto" as in job files and on the command line.
+std::optional<PlanOptions::Windowing> parse_windowing(std::string_view text);
+
+// "windowed" or "global": which kind of interpolation a plan is.
+const char* planning_mode(const Plan& plan);
+
+// Rebuilds window w (of the first cycle) of a windowed plan into `out`, as the planner built it:
+// the same via points, durations and boundary states, hence the same coefficients. For a
+// consumer that lays the trajectory out window by window.
+Status build_window(const Plan& plan, int w, Interpolator& solver, Trajectory& out);
 
 // Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
 // names the axis, the quantity, the peak, the limit and the time of the peak.

@@ -21,7 +21,32 @@
 
 namespace gantry {
 
-class TimingProblem {
+// What the planner's search phases need of a timing problem: variables x, constraints g(x) <= 0
+// (one per segment, axis, derivative and direction, laid out segment by segment), the total time
+// and the exact tight scale. TimingProblem is one interpolation; the windowed planner's problem
+// (core/src/planning/windowed_problem.hpp) is a job cut into windows at via points.
+class TimingModel {
+ public:
+  virtual ~TimingModel() = default;
+  virtual int segments() const = 0;
+  virtual int variables() const = 0;
+  virtual int constraints() const = 0;
+  // Whether a common shift of the log-durations is an exact time scaling.
+  virtual bool scalable() const = 0;
+  virtual double reference_time() const = 0;
+  virtual double lower_bound(int i) const = 0;
+  virtual double upper_bound(int i) const = 0;
+  virtual double total_time(std::span<const double> x) const = 0;
+  Status evaluate(std::span<const double> x, double* g) { return evaluate(x, g, nullptr); }
+  virtual Status evaluate(std::span<const double> x, double* g, double* jacobian) = 0;
+  virtual Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) = 0;
+  virtual double tight_scale() const = 0;
+  virtual double segment_ratio(int k) const = 0;
+  double max_violation() const { return tight_scale() - 1.0; }
+  virtual int evaluations() const = 0;
+};
+
+class TimingProblem final : public TimingModel {
  public:
   // `via_points` holds the virtual rows already at their initial positions. `durations` is the
   // initial guess; it also fixes the reference time, so x = 0 means "the initial guess".
@@ -29,52 +54,60 @@ class TimingProblem {
                const BoundaryState& start, const BoundaryState& end, const Limits& limits,
                std::span<const double> durations);
 
-  int segments() const { return segments_; }
+  // Makes the boundary values the method imposes variables too, after the virtual via point
+  // coordinates, in physical units (mm/s, mm/s^2, mm/s^3), starting at the values given to
+  // setup(): per imposed value (the start's velocity, acceleration, jerk where imposed, then the
+  // end's, as Interpolator::boundary_value()), one per axis. For the windowed planner, whose
+  // junction states are variables; the problem is then not scalable().
+  void free_boundary_values();
+  int boundary_variables() const { return boundary_variables_; }
+
+  int segments() const override { return segments_; }
   int axes() const { return axes_; }
-  int variables() const { return segments_ + static_cast<int>(virtual_rows_.size()) * axes_; }
-  int constraints() const { return segments_ * axes_ * 6; }
+  int variables() const override {
+    return segments_ + static_cast<int>(virtual_rows_.size()) * axes_ + boundary_variables_;
+  }
+  int constraints() const override { return segments_ * axes_ * 6; }
   // Whether multiplying all durations by lambda is an exact time scaling of the job (rest to
   // rest: zero velocity and acceleration at both ends, jerk zero or free).
-  bool scalable() const { return scalable_; }
-  double reference_time() const { return t_ref_; }
+  bool scalable() const override { return scalable_; }
+  double reference_time() const override { return t_ref_; }
   double reference_length() const { return l_ref_; }
 
   // Variables of the initial guess (all zero) and bounds the optimiser should respect.
   std::vector<double> initial_variables() const;
-  double lower_bound(int i) const;
-  double upper_bound(int i) const;
+  double lower_bound(int i) const override;
+  double upper_bound(int i) const override;
 
   // Durations / via points described by x.
   void decode(std::span<const double> x, std::vector<double>& durations,
               Eigen::MatrixXd& via_points) const;
-  double total_time(std::span<const double> x) const;
+  double total_time(std::span<const double> x) const override;
 
   // Interpolates at x (one evaluation of the budget) and computes every constraint into g
   // (constraints() values; may be null). After it, the accessors below describe this point.
-  Status evaluate(std::span<const double> x, double* g) { return evaluate(x, g, nullptr); }
-  // The same, and the exact Jacobian of the constraints (constraints() rows of variables()
-  // values, row-major, as NLopt lays it out), from the interpolation's sensitivities: the cost
-  // of one evaluation and one more banded solve, where forward differences would cost one
-  // evaluation per variable. Where a peak moves from one candidate instant to another the
-  // constraint has a kink; the Jacobian is then that of the candidate that is the peak at x.
-  Status evaluate(std::span<const double> x, double* g, double* jacobian);
+  // With a Jacobian too: constraints() rows of variables() values, row-major, as NLopt lays it
+  // out, exact, from the interpolation's sensitivities: the cost of one evaluation and one more
+  // banded solve, where forward differences would cost one evaluation per variable. Where a
+  // peak moves from one candidate instant to another the constraint has a kink; the Jacobian
+  // is then that of the candidate that is the peak at x.
+  using TimingModel::evaluate;
+  Status evaluate(std::span<const double> x, double* g, double* jacobian) override;
 
   // Gradient of sum_i weights[i] g_i at the last successfully evaluated point (variables()
   // values into `gradient`), by one adjoint solve: O(segments), for optimisers of long jobs
   // that need the gradient of one smooth combination of the constraints, not all of them.
-  Status weighted_gradient(std::span<const double> weights, std::span<double> gradient);
+  Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) override;
 
   // Exact factor by which all durations must be multiplied to make the last evaluated point
   // tight (only a true time scaling when scalable()).
-  double tight_scale() const { return tight_scale_; }
+  double tight_scale() const override { return tight_scale_; }
   // Largest (peak / limit)^(1/r) on segment k at the last evaluated point.
-  double segment_ratio(int k) const { return segment_ratio_[k]; }
-  // Largest constraint value at the last evaluated point (<= 0: feasible).
-  double max_violation() const { return tight_scale_ - 1.0; }
+  double segment_ratio(int k) const override { return segment_ratio_[k]; }
   const Trajectory& trajectory() const { return traj_; }
   const Eigen::MatrixXd& via_points() const { return via_work_; }
   const std::vector<double>& durations() const { return dur_work_; }
-  int evaluations() const { return evaluations_; }
+  int evaluations() const override { return evaluations_; }
 
  private:
   Method method_ = Method::k5455;
@@ -86,6 +119,8 @@ class TimingProblem {
   std::vector<double> dur_init_;
   double t_ref_ = 1.0, l_ref_ = 1.0;
   bool scalable_ = true;
+  int boundary_variables_ = 0;
+  std::vector<double> d_boundary_;  // sensitivities of the coefficients by boundary values
 
   Interpolator solver_;
   Trajectory traj_;

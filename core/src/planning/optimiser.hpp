@@ -1,5 +1,6 @@
 #pragma once
-// The planner's search over one TimingProblem (internal to core/src/planning). One object holds
+// The planner's search over one timing problem (TimingModel: one interpolation, or a job cut into
+// windows), internal to core/src/planning. One object holds
 // the bookkeeping every phase shares (the budget, the best feasible point so far, what SLSQP's
 // iterates have seen); each phase is a member defined in a file of its own:
 //   equalise.cpp          phase 1, segment equalisation (rest to rest)
@@ -48,10 +49,10 @@ const JacobianSource& exact_jacobian();
 
 class Optimiser {
  public:
-  Optimiser(TimingProblem& p, int budget, const JacobianSource& jacobian = exact_jacobian())
+  Optimiser(TimingModel& p, int budget, const JacobianSource& jacobian = exact_jacobian())
       : p_(p), budget_(budget), jacobian_(jacobian) {}
 
-  TimingProblem& problem() { return p_; }
+  TimingModel& problem() { return p_; }
   // Evaluations SLSQP spends per iterate.
   int per_iterate() const { return jacobian_.evaluations_per_iterate(p_.variables()); }
 
@@ -114,7 +115,7 @@ class Optimiser {
   static double smooth_cb(unsigned n, const double* x, double* grad, void* data);
   static double objective_cb(unsigned n, const double* x, double* grad, void* data);
 
-  TimingProblem& p_;
+  TimingModel& p_;
   int budget_;
   JacobianSource jacobian_;
   bool minmax_stop_ = false;

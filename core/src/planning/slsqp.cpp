@@ -118,7 +118,7 @@ void Optimiser::minmax_cb(unsigned m, double* result, unsigned n, const double* 
 
 double Optimiser::objective_cb(unsigned n, const double* x, double* grad, void* data) {
   auto* self = static_cast<Optimiser*>(data);
-  const TimingProblem& p = self->p_;
+  const TimingModel& p = self->p_;
   double f = 0.0;
   for (unsigned i = 0; i < n; ++i) {
     const double t = static_cast<int>(i) < p.segments()

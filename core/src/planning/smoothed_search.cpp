@@ -50,7 +50,7 @@ std::vector<double> Optimiser::smooth_descent(std::vector<double> x, int max_eva
 
 double Optimiser::smooth_cb(unsigned n, const double* x, double* grad, void* data) {
   auto* self = static_cast<Optimiser*>(data);
-  TimingProblem& p = self->p_;
+  TimingModel& p = self->p_;
   std::vector<double> xv(x, x + n);
   const auto give_up = [&]() {
     if (grad != nullptr) std::fill(grad, grad + n, 0.0);

@@ -1,0 +1,237 @@
+// The windowed planning mode: an estimate of the durations and junction states, the search
+// phases of optimiser.hpp on the windowed problem, and the rebuild and exact check of every
+// window.
+
+#include "windowed.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "windowed_problem.hpp"
+
+namespace gantry::planning {
+
+namespace {
+
+bool rest_state(const BoundaryState& s) { return is_rest(s); }
+
+// Below this budget kAuto leaves a job to the global planner.
+constexpr int kLeastWindowedBudget = 200;
+
+// Without jerk: what a 434 plan of the same via points can be given.
+BoundaryState without_jerk(const BoundaryState& s) {
+  BoundaryState out = s;
+  out.jerk.clear();
+  return out;
+}
+
+// The state of `traj` at knot i: v and a (continuous there), and the mean of the jerks either
+// side (434's jerk jumps at via points; both windows then start from the same value).
+BoundaryState state_at_knot(const Trajectory& traj, int i) {
+  BoundaryState s;
+  const double t = traj.knot(i);
+  for (int a = 0; a < traj.axes(); ++a) {
+    const AxisState left = traj.state_in(i - 1, a, t), right = traj.state_in(i, a, t);
+    s.velocity.push_back(right.v);
+    s.acceleration.push_back(right.a);
+    s.jerk.push_back(0.5 * (left.j + right.j));
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<int> window_bounds(Method method, int segments, int window_segments) {
+  const int least_last = min_via_points(method == Method::k545 ? Method::k545 : Method::k5455) - 1;
+  const int w = std::max(window_segments, 3);
+  if (segments < w + least_last) return {};
+  std::vector<int> b = {0};
+  for (int k = w; segments - k >= least_last; k += w) b.push_back(k);
+  b.push_back(segments);
+  return b;
+}
+
+Method window_method(Method method, int w, int windows) {
+  return method == Method::k545 && w + 1 == windows ? Method::k545 : Method::k5455;
+}
+
+Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points) {
+  const Method m = request.method;
+  if (m != Method::k5455 && m != Method::k545) {
+    return {ErrorCode::kBadInput,
+            std::string("windowed planning needs a method that imposes the jerk at the start of "
+                        "every window (5455, or 545 whose last window keeps its end free); ") +
+                to_string(m) + " cannot"};
+  }
+  if (request.repetitions > 1) {
+    return {ErrorCode::kBadInput, "windowed planning is for jobs of one cycle; this one has " +
+                                      std::to_string(request.repetitions)};
+  }
+  if (virtual_points > 0 ||
+      window_bounds(m, segments, request.options.window_segments).size() < 3) {
+    return {ErrorCode::kBadInput,
+            "windowed planning needs room for two windows of " +
+                std::to_string(std::max(3, request.options.window_segments)) +
+                " segments and the last one's " +
+                std::to_string(min_via_points(window_method(m, 1, 2)) - 1) + "; the job has " +
+                std::to_string(segments - static_cast<int>(virtual_points)) + " segments"};
+  }
+  return {};
+}
+
+bool windowing_pays(Method method, int segments, const BoundaryState& start,
+                    const BoundaryState& end, const PlanOptions& options) {
+  if (method != Method::k5455 && method != Method::k545) return false;
+  if (!rest_state(start) || !rest_state(end)) return false;
+  // A budget too small for an estimate and a search is the global planner's.
+  if (options.max_evaluations < kLeastWindowedBudget) return false;
+  return window_bounds(method, segments, options.window_segments).size() > 2;
+}
+
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  std::vector<int> bounds = window_bounds(method, n, options.window_segments);
+  if (bounds.size() < 3) {
+    return Error{ErrorCode::kBadInput, "a windowed plan needs at least two windows of " +
+                                           std::to_string(options.window_segments) +
+                                           " segments; the job has " + std::to_string(n)};
+  }
+  const int W = static_cast<int>(bounds.size()) - 1;
+
+  // The estimate: the 434 plan of the same via points (434's cubic chain is a stable spline,
+  // so its plan is cheap and good at any length), given a quarter of the budget: its
+  // durations, and at every junction its velocity, acceleration and the mean of its two jerks.
+  // With too small a budget for that, the 434 interpolation of the initial shape.
+  int estimate_evaluations = 0;
+  std::vector<double> T0;
+  std::vector<BoundaryState> states(W + 1);
+  {
+    Trajectory traj;
+    const int share = budget / 4;
+    auto r = share >= 8 ? plan_job(Method::k434, via, {}, without_jerk(start), without_jerk(end),
+                                   limits, options, share)
+                        : Result<JobPlan>(Error{ErrorCode::kBudgetExhausted, ""});
+    if (r) {
+      T0 = r.value().durations;
+      traj = std::move(r.value().trajectory);
+      estimate_evaluations = r.value().evaluations;
+    } else {
+      T0 = initial_durations(via, limits);
+      Interpolator solver;
+      if (Status s =
+              solver.build(Method::k434, via, T0, without_jerk(start), without_jerk(end), traj);
+          !s) {
+        return s;
+      }
+    }
+    for (int j = 1; j < W; ++j) states[j] = state_at_knot(traj, bounds[j]);
+  }
+  budget -= estimate_evaluations;
+
+  WindowedProblem problem;
+  if (Status s =
+          problem.setup(method, via, bounds, start, end, limits, T0, states, options.executor);
+      !s) {
+    return s;
+  }
+  // One evaluation is kept back for the rebuild at the end.
+  Optimiser opt(problem, budget - 1);
+  std::vector<double> x = problem.initial_variables();
+  // SLSQP up to max_refined_segments, whatever the number of junction variables: the circle
+  // (16 segments, 43 variables) gains 4 % over the smoothed search (docs/planning.md).
+  const bool can_refine =
+      options.max_refined_variables > 0 && problem.segments() <= options.max_refined_segments;
+  if (!problem.scalable()) {
+    if (!opt.feasible_shift(x) && !opt.best().found()) {
+      if (!opt.error().is_ok()) return opt.error();
+      return Error{ErrorCode::kInfeasible,
+                   "no common scale of the windowed estimate meets the limits with the given "
+                   "boundary states"};
+    }
+  } else {
+    x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
+  }
+  if (opt.error().is_ok() && opt.best().found()) {
+    x = opt.best().x;
+    if (can_refine) {
+      x = opt.refine(x, budget - problem.evaluations());
+      if (!problem.scalable() && opt.error().is_ok()) (void)opt.feasible_shift(x);
+    } else if (problem.scalable() && options.max_large_job_evaluations > 0) {
+      x = opt.smooth_descent(x, options.max_large_job_evaluations);
+    }
+  }
+  if (!opt.error().is_ok()) return opt.error();
+  if (!opt.best().found()) {
+    return Error{ErrorCode::kBudgetExhausted, "the evaluation budget (" +
+                                                  std::to_string(options.max_evaluations) +
+                                                  ") ran out before any windowed plan met the "
+                                                  "limits"};
+  }
+
+  // Rebuild every window of the best point and check it with the exact extrema; a plan scaled
+  // to tightness may sit a few ulps above a limit, which lengthening by that removes.
+  std::vector<double> xb = opt.best().x;
+  WindowedJob out;
+  out.bounds = bounds;
+  Status verdict;
+  int attempts = 0;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    ++attempts;
+    problem.decode(xb, out.job.durations, out.states);
+    std::vector<int> degrees;
+    Trajectory whole;
+    Interpolator solver;
+    Trajectory piece;
+    verdict = {};
+    std::vector<std::vector<double>> coefficients;
+    for (int w = 0; w < W && verdict.is_ok(); ++w) {
+      const int b0 = bounds[w], len = bounds[w + 1] - b0;
+      BoundaryState we = out.states[w + 1];
+      if (problem.window_method(w) == Method::k545) we.jerk.clear();
+      verdict = solver.build(problem.window_method(w), via.middleRows(b0, len + 1),
+                             std::span<const double>(out.job.durations).subspan(b0, len),
+                             out.states[w], we, piece);
+      if (!verdict) break;
+      verdict = check_limits(piece, limits, 0.25 * options.feasibility_tolerance);
+      for (int k = 0; k < len && verdict.is_ok(); ++k) {
+        degrees.push_back(piece.degree(k));
+        std::vector<double> c;
+        for (int a = 0; a < piece.axes(); ++a) {
+          c.insert(c.end(), piece.coefficients(k, a),
+                   piece.coefficients(k, a) + poly::kCoefficients);
+        }
+        coefficients.push_back(std::move(c));
+      }
+    }
+    if (verdict.is_ok()) {
+      whole.reset(static_cast<int>(via.cols()), out.job.durations, degrees);
+      for (int k = 0; k < n; ++k) {
+        for (int a = 0; a < whole.axes(); ++a) {
+          std::copy_n(&coefficients[k][static_cast<std::size_t>(a) * poly::kCoefficients],
+                      poly::kCoefficients, whole.coefficients(k, a));
+        }
+      }
+      out.job.trajectory = std::move(whole);
+      break;
+    }
+    if (verdict.code() != ErrorCode::kInfeasible) return verdict;
+    for (int k = 0; k < n; ++k) xb[k] += 1e-12 * std::pow(10.0, attempt);
+  }
+  if (!verdict) {
+    return Error{ErrorCode::kInfeasible,
+                 "internal: the best windowed plan fails its final check: " + verdict.message()};
+  }
+  if (Status s = check_limits(out.job.trajectory, limits, options.feasibility_tolerance); !s) {
+    return Error{ErrorCode::kInfeasible,
+                 "internal: the best windowed plan fails its final check: " + s.message()};
+  }
+  out.job.via_points = via;
+  out.job.evaluations = problem.evaluations() + estimate_evaluations + attempts;
+  out.job.exhausted = opt.exhausted() || opt.capped();
+  return out;
+}
+
+}  // namespace gantry::planning

@@ -1,0 +1,42 @@
+#pragma once
+// The windowed planning mode (internal to core/src/planning; docs/planning.md, "Windowed
+// planning"): a 5455 or 545 job cut at via points into windows, each a 5455 interpolation
+// between two junction states, the states optimised with the durations.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "gantry/planner.hpp"
+#include "plan_job.hpp"
+
+namespace gantry::planning {
+
+struct WindowedJob {
+  JobPlan job;                        // the whole trajectory, windows laid out one after another
+  std::vector<int> bounds;            // first segment of every window, then the segment count
+  std::vector<BoundaryState> states;  // the state at every bound
+};
+
+// Windows of `window_segments` segments over `segments` (the last takes the rest, at least what
+// its method needs); empty when the job has no room for two windows.
+std::vector<int> window_bounds(Method method, int segments, int window_segments);
+
+// Where kAuto windows a job: 5455 and 545 jobs, rest to rest, with room for two windows
+// (docs/planning.md gives the measurements behind it).
+bool windowing_pays(Method method, int segments, const BoundaryState& start,
+                    const BoundaryState& end, const PlanOptions& options);
+
+// The method of window w of `windows` in a job of `method`: 5455, but a 545 job's last window
+// is a 545 (its end jerk is free).
+Method window_method(Method method, int w, int windows);
+
+// Why a job cannot be windowed when windowing is forced (PlanOptions::Windowing::kOn).
+Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points);
+
+// Plans the job windowed within `budget` evaluations (one evaluation interpolates every
+// window once), or says why not.
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget);
+
+}  // namespace gantry::planning

@@ -1,0 +1,108 @@
+#pragma once
+// The timing problem of a job cut into windows at via points (internal to core/src/planning):
+// every window is a 5455 interpolation (the last one a 545 for a 545 job, whose end jerk is
+// free) from the state at its first via point to the state at its last, and the state (v, a, j
+// of every axis) at every junction between two windows is a variable, shared by both windows,
+// so p, v, a and j are continuous across it. Given the junction states the windows are
+// independent: an evaluation interpolates them one by one (in parallel with an executor), and
+// the gradient of a weighted sum of the constraints is one adjoint solve per window. Cost and
+// memory are O(segments).
+//
+// Variables: x_k = log(T_k / T_ref) for every segment, then for every inner junction j, order
+// r = 1..3 and axis a the scaled state u, with
+//     state = u * s_(r,a) * (tau0_j / tau_j)^r,    tau_j = sqrt(T_(left of j) T_(right of j)),
+// s the limit of that axis and order and tau0_j the value of tau_j at setup. Multiplying every
+// duration by lambda multiplies tau_j by lambda and the state by lambda^-r, so a common shift
+// of the log-durations is an exact time scaling (scalable() for a rest-to-rest job) although
+// the junctions are not at rest, and u stays of order one.
+//
+// Constraints: those of every window's TimingProblem, in segment order, so the layout is that of
+// one TimingProblem of the whole job. One evaluate() counts as one evaluation of the budget:
+// it costs about as much as one interpolation of the whole job.
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "gantry/executor.hpp"
+#include "gantry/interpolation.hpp"
+#include "gantry/planner.hpp"
+#include "gantry/timing.hpp"
+
+namespace gantry::planning {
+
+class WindowedProblem final : public TimingModel {
+ public:
+  // `bounds`: the first via point of every window, then the last via point (windows() + 1
+  // values, bounds[0] = 0). `junctions[j]`: the initial state at via point bounds[j] (entries
+  // 0 and windows() are ignored: the job's own start and end apply there). `durations`: the
+  // initial guess; it fixes T_ref and tau0. The executor may be null (serial).
+  Status setup(Method method, const Eigen::MatrixXd& via_points, std::vector<int> bounds,
+               const BoundaryState& start, const BoundaryState& end, const Limits& limits,
+               std::span<const double> durations, std::span<const BoundaryState> junctions,
+               Executor* executor);
+
+  int windows() const { return static_cast<int>(bounds_.size()) - 1; }
+  int segments() const override { return segments_; }
+  int variables() const override { return segments_ + 3 * axes_ * (windows() - 1); }
+  int constraints() const override { return segments_ * axes_ * 6; }
+  bool scalable() const override { return scalable_; }
+  double reference_time() const override { return t_ref_; }
+  double lower_bound(int i) const override;
+  double upper_bound(int i) const override;
+  double total_time(std::span<const double> x) const override;
+
+  std::vector<double> initial_variables() const;
+
+  using TimingModel::evaluate;
+  Status evaluate(std::span<const double> x, double* g, double* jacobian) override;
+  Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) override;
+  double tight_scale() const override { return tight_scale_; }
+  double segment_ratio(int k) const override;
+  int evaluations() const override { return evaluations_; }
+
+  // Durations and the state at every window boundary (windows() + 1 entries: the job's start,
+  // the junctions, the job's end) described by x.
+  void decode(std::span<const double> x, std::vector<double>& durations,
+              std::vector<BoundaryState>& states) const;
+  const std::vector<int>& bounds() const { return bounds_; }
+  // The method of window w's interpolation.
+  Method window_method(int w) const;
+
+ private:
+  // Window w's local variables (its log-durations relative to its own reference time, then its
+  // boundary values) from x.
+  void local_variables(std::span<const double> x, int w, std::vector<double>& local) const;
+  // Junction j's state of order r on axis a at x, u * factor, and where u sits in x.
+  double junction_state(std::span<const double> x, int j, int r, int a) const;
+  double state_factor(std::span<const double> x, int j, int r, int a) const;
+  std::size_t state_index(int j, int r, int a) const;
+  double state_scale(int r, int a) const;
+  // Adds one row of derivatives by window w's local variables, carried to x, to `out`.
+  void add_chain(std::span<const double> x, int w, const double* local, double* out) const;
+
+  Method method_ = Method::k5455;
+  int segments_ = 0, axes_ = 0;
+  std::vector<int> bounds_;
+  BoundaryState start_, end_;
+  Limits limits_;
+  double t_ref_ = 1.0;
+  bool scalable_ = true;
+  Executor* executor_ = nullptr;
+  std::vector<double> tau0_;     // per window boundary (inner ones used)
+  std::vector<double> u0_;       // initial scaled junction states
+  std::vector<double> log_ref_;  // per window: log(T_ref / window's reference time)
+
+  struct Window {
+    TimingProblem problem;
+    std::vector<double> x, g, jacobian, weights, gradient;
+    Status status;
+  };
+  std::vector<Window> windows_;
+  double tight_scale_ = 1.0;
+  int evaluations_ = 0;
+  bool evaluated_ = false;
+  std::vector<double> last_x_;  // the point of the last successful evaluate()
+};
+
+}  // namespace gantry::planning

@@ -1,0 +1,316 @@
+// Tests of the windowed planning mode (PlanOptions::windowing, docs/planning.md "Windowed
+// planning"): random long jobs of every method that windows, with random asymmetric limits, are
+// planned feasible (exact extrema, 1e-9), pass their via points, are continuous in p, v, a and j
+// at every junction (1e-9 relative), are deterministic and independent of the thread count;
+// every window rebuilt on its own is the plan's own; refusals say why.
+//
+// GANTRY_WINDOWED_CASES sets the number of random jobs (default 24).
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include "contour_jobs.hpp"
+#include "gantry/extrema.hpp"
+#include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
+#include "planning/windowed_problem.hpp"
+
+namespace gantry {
+namespace {
+
+using Windowing = PlanOptions::Windowing;
+
+int cases() {
+  const char* env = std::getenv("GANTRY_WINDOWED_CASES");
+  return env != nullptr ? std::max(1, std::atoi(env)) : 24;
+}
+
+// Largest |value| of derivative r of axis a over the trajectory (for relative tolerances).
+double largest(const Trajectory& tr, int a, int r) {
+  if (r == 0) {
+    const ValueRange vr = trajectory_range(tr, a, Derivative::kPosition);
+    return std::max({std::fabs(vr.min), std::fabs(vr.max), 1.0});
+  }
+  const auto ex = extrema(tr);
+  const ValueRange& vr = r == 1 ? ex[a].velocity : (r == 2 ? ex[a].acceleration : ex[a].jerk);
+  return std::max({std::fabs(vr.min), std::fabs(vr.max), 1e-12});
+}
+
+double derivative(const AxisState& s, int r) {
+  return r == 0 ? s.p : (r == 1 ? s.v : (r == 2 ? s.a : s.j));
+}
+
+// Limits, via points, continuity at every inner knot (junctions and inside windows), the
+// rest ends, and the windows' own rebuild.
+void expect_sound(const PlanRequest& r, const Plan& p, const std::string& what) {
+  const Trajectory& tr = p.trajectory;
+  ASSERT_EQ(std::string(planning_mode(p)), "windowed") << what;
+  ASSERT_GE(p.windows, 2) << what;
+  ASSERT_EQ(static_cast<int>(p.window_first_segment.size()), p.windows + 1) << what;
+  ASSERT_EQ(static_cast<int>(p.window_states.size()), p.windows + 1) << what;
+  EXPECT_EQ(p.window_first_segment.back(), tr.segments()) << what;
+  // Every peak within its limit (independent of check_limits: the extrema themselves).
+  const auto ex = extrema(tr);
+  for (int a = 0; a < tr.axes(); ++a) {
+    const AxisLimits& l = r.limits.axes[a];
+    const ValueRange* q[3] = {&ex[a].velocity, &ex[a].acceleration, &ex[a].jerk};
+    const double hi[3] = {l.v_max, l.a_max, l.j_max}, lo[3] = {l.v_min, l.a_min, l.j_min};
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_LE(q[d]->max, hi[d] * (1 + 1e-9)) << what << " axis " << a << " order " << d + 1;
+      EXPECT_GE(q[d]->min, lo[d] * (1 + 1e-9)) << what << " axis " << a << " order " << d + 1;
+    }
+  }
+  // Via points, and p, v, a, j continuous at every inner knot, relative to the quantity's
+  // largest value on the whole trajectory.
+  for (int a = 0; a < tr.axes(); ++a) {
+    double scale[4];
+    for (int d = 0; d < 4; ++d) scale[d] = largest(tr, a, d);
+    for (int k = 0; k <= tr.segments(); ++k) {
+      const double t = tr.knot(k);
+      if (k < tr.segments()) {
+        EXPECT_NEAR(tr.state_in(k, a, t).p, r.via_points(k, a), 1e-9 * scale[0]) << what;
+      }
+      if (k == 0 || k == tr.segments()) continue;
+      const AxisState left = tr.state_in(k - 1, a, t), right = tr.state_in(k, a, t);
+      for (int d = 0; d < 4; ++d) {
+        EXPECT_NEAR(derivative(left, d), derivative(right, d), 1e-9 * scale[d])
+            << what << ": knot " << k << " axis " << a << " order " << d;
+      }
+    }
+    EXPECT_NEAR(tr.state(a, tr.duration()).p, r.via_points(r.via_points.rows() - 1, a),
+                1e-9 * scale[0]);
+    // At rest, and with zero jerk, at both ends (every window imposes jerk).
+    for (double t : {0.0, tr.duration()}) {
+      const AxisState s = tr.state(a, t);
+      EXPECT_NEAR(s.v, 0.0, 1e-9 * scale[1]) << what;
+      EXPECT_NEAR(s.a, 0.0, 1e-9 * scale[2]) << what;
+      if (t == 0.0 || r.method == Method::k5455) {
+        EXPECT_NEAR(s.j, 0.0, 1e-9 * scale[3]) << what;
+      }
+    }
+  }
+  // Every window rebuilt on its own is the plan's (the streaming path), and verified alone.
+  Interpolator solver;
+  Trajectory window;
+  for (int w = 0; w < p.windows; ++w) {
+    ASSERT_TRUE(build_window(p, w, solver, window)) << what;
+    EXPECT_TRUE(check_limits(window, r.limits, 1e-9)) << what << " window " << w;
+    const int b0 = p.window_first_segment[w];
+    ASSERT_EQ(window.segments(), p.window_first_segment[w + 1] - b0);
+    for (int k = 0; k < window.segments(); ++k) {
+      for (int a = 0; a < tr.axes(); ++a) {
+        for (int i = 0; i < poly::kCoefficients; ++i) {
+          EXPECT_EQ(window.coefficients(k, a)[i], tr.coefficients(b0 + k, a)[i]) << what;
+        }
+      }
+    }
+  }
+}
+
+struct Generator {
+  std::mt19937 rng;
+  explicit Generator(unsigned seed) : rng(seed) {}
+  double uni(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+
+  PlanRequest make(Method m, int axes, int points) {
+    PlanRequest r;
+    r.method = m;
+    r.via_points.resize(points, axes);
+    // A random walk: long contour-like jobs, not only jumps across the workspace.
+    for (int a = 0; a < axes; ++a) r.via_points(0, a) = uni(-100, 100);
+    for (int i = 1; i < points; ++i) {
+      for (int a = 0; a < axes; ++a) r.via_points(i, a) = r.via_points(i - 1, a) + uni(-40, 40);
+    }
+    r.limits.axes.resize(axes);
+    for (AxisLimits& l : r.limits.axes) {
+      l.v_max = uni(50, 400);
+      l.v_min = -uni(50, 400);
+      l.a_max = uni(500, 5000);
+      l.a_min = -uni(500, 5000);
+      l.j_max = uni(500, 20000);
+      l.j_min = -uni(500, 20000);
+    }
+    r.options.windowing = Windowing::kOn;
+    return r;
+  }
+};
+
+TEST(Windowed, RandomLongJobsAreFeasibleContinuousAndDeterministic) {
+  Generator gen(1207);
+  ThreadPool pool(2);
+  const int n = cases();
+  for (int c = 0; c < n; ++c) {
+    const Method m = c % 2 == 0 ? Method::k5455 : Method::k545;
+    const int axes = 1 + c % 3;
+    const int points = 12 + static_cast<int>(gen.uni(0, 40));
+    PlanRequest r = gen.make(m, axes, points);
+    r.options.window_segments = 3 + c % 3;
+    const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
+                             std::to_string(points) + " points, " + std::to_string(axes) +
+                             " axes, windows of " + std::to_string(r.options.window_segments) + ")";
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
+    expect_sound(r, p.value(), what);
+    EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
+    // Deterministic, and the same plan (bit for bit) with two threads.
+    const auto again = plan_time_optimal(r);
+    PlanRequest threaded = r;
+    threaded.options.executor = &pool;
+    const auto with_pool = plan_time_optimal(threaded);
+    ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
+    EXPECT_EQ(again.value().durations, p.value().durations) << what;
+    EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+    EXPECT_EQ(with_pool.value().evaluations, p.value().evaluations) << what;
+  }
+}
+
+// The contour the issue reports (a spiral), long enough for the smoothed search, with the
+// Table 2 limits: windowed beats the global interpolation by far and stays near 434.
+TEST(Windowed, SpiralWithinTargetOf434) {
+  PlanRequest r;
+  r.via_points = bench::spiral(120);
+  r.limits = Limits::symmetric(3, 225, 2400, 2400);
+  r.method = Method::k434;
+  const auto p434 = plan_time_optimal(r);
+  r.method = Method::k5455;
+  r.options.windowing = Windowing::kOff;
+  const auto global = plan_time_optimal(r);
+  r.options.windowing = Windowing::kOn;
+  const auto windowed = plan_time_optimal(r);
+  ASSERT_TRUE(p434.is_ok() && global.is_ok() && windowed.is_ok());
+  expect_sound(r, windowed.value(), "spiral 120");
+  const double t434 = p434.value().metrics.duration;
+  EXPECT_LE(windowed.value().metrics.duration, 1.3 * t434);
+  EXPECT_LT(windowed.value().metrics.duration, 0.7 * global.value().metrics.duration);
+  // kAuto windows a job this long.
+  r.options.windowing = Windowing::kAuto;
+  const auto automatic = plan_time_optimal(r);
+  ASSERT_TRUE(automatic.is_ok());
+  EXPECT_EQ(std::string(planning_mode(automatic.value())), "windowed");
+  EXPECT_EQ(automatic.value().durations, windowed.value().durations);
+}
+
+// kAuto on a short job keeps the faster of the two plans; kOff is the paper's interpolation.
+TEST(Windowed, AutoKeepsTheFasterPlanOfShortJobs) {
+  for (int points : {8, 12, 17}) {
+    PlanRequest r;
+    r.via_points = bench::rounded_rectangle(points);
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k5455;
+    r.options.windowing = Windowing::kOff;
+    const auto global = plan_time_optimal(r);
+    r.options.windowing = Windowing::kOn;
+    const auto windowed = plan_time_optimal(r);
+    r.options.windowing = Windowing::kAuto;
+    const auto automatic = plan_time_optimal(r);
+    ASSERT_TRUE(global.is_ok() && windowed.is_ok() && automatic.is_ok()) << points;
+    EXPECT_EQ(std::string(planning_mode(global.value())), "global");
+    EXPECT_EQ(global.value().windows, 1);
+    EXPECT_TRUE(global.value().window_first_segment.empty());
+    const double best =
+        std::min(global.value().metrics.duration, windowed.value().metrics.duration);
+    EXPECT_DOUBLE_EQ(automatic.value().metrics.duration, best) << points;
+    EXPECT_LE(automatic.value().evaluations, r.options.max_evaluations);
+  }
+}
+
+// Junction states far beyond what the limits allow make every window infeasible: the common
+// scale re-chooses them (velocity / lambda, acceleration / lambda^2, jerk / lambda^3 with the
+// durations times lambda) and makes the plan exactly tight, never infeasible.
+TEST(Windowed, InfeasibleJunctionStatesAreRescaled) {
+  const Eigen::MatrixXd via = bench::spiral(25);
+  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  const std::vector<int> bounds = {0, 4, 8, 12, 16, 20, 24};
+  std::vector<BoundaryState> junctions(bounds.size());
+  for (BoundaryState& j : junctions) {
+    j.velocity = {2000, -1500, 800};  // ten times the limit
+    j.acceleration = {30000, 0, -20000};
+    j.jerk = {1e5, -1e5, 5e4};
+  }
+  const std::vector<double> T(24, 0.05);
+  planning::WindowedProblem problem;
+  ASSERT_TRUE(problem.setup(Method::k5455, via, bounds, {}, {}, limits, T, junctions, nullptr));
+  std::vector<double> x = problem.initial_variables();
+  ASSERT_TRUE(problem.evaluate(x, nullptr));
+  const double lambda = problem.tight_scale();
+  EXPECT_GT(lambda, 5.0);
+  for (int k = 0; k < problem.segments(); ++k) x[k] += std::log(lambda);
+  ASSERT_TRUE(problem.evaluate(x, nullptr));
+  EXPECT_NEAR(problem.tight_scale(), 1.0, 1e-12);
+  std::vector<double> durations;
+  std::vector<BoundaryState> states;
+  problem.decode(x, durations, states);
+  EXPECT_NEAR(states[1].velocity[0], 2000 / lambda, 1e-9 * 2000);
+  EXPECT_NEAR(states[1].jerk[0], 1e5 / (lambda * lambda * lambda), 1e-9 * 1e5);
+  // The planner, forced to window the same job, returns a feasible plan.
+  PlanRequest r;
+  r.via_points = via;
+  r.limits = limits;
+  r.options.windowing = Windowing::kOn;
+  const auto p = plan_time_optimal(r);
+  ASSERT_TRUE(p.is_ok()) << p.error().message;
+  expect_sound(r, p.value(), "spiral 25");
+}
+
+// With boundary states the windowed plan is no longer a time scaling; it is planned and sound,
+// or refused with a reason, never returned infeasible.
+TEST(Windowed, BoundaryStatesPlannedOrRefused) {
+  Generator gen(99);
+  int planned = 0;
+  for (int c = 0; c < 6; ++c) {
+    PlanRequest r = gen.make(Method::k5455, 2, 20);
+    r.start.velocity = {gen.uni(-20, 20), gen.uni(-20, 20)};
+    r.end.acceleration = {gen.uni(-100, 100), 0.0};
+    const auto p = plan_time_optimal(r);
+    if (!p.is_ok()) {
+      EXPECT_TRUE(p.error().code == ErrorCode::kInfeasible ||
+                  p.error().code == ErrorCode::kBudgetExhausted)
+          << p.error().message;
+      EXPECT_FALSE(p.error().message.empty());
+      continue;
+    }
+    EXPECT_TRUE(check_limits(p.value().trajectory, r.limits, 1e-9)) << c;
+    const Trajectory& tr = p.value().trajectory;
+    for (int a = 0; a < 2; ++a) {
+      EXPECT_NEAR(tr.state(a, 0.0).v, r.start.velocity[a], 1e-8);
+      EXPECT_NEAR(tr.state(a, tr.duration()).a, r.end.acceleration[a], 1e-7);
+    }
+    EXPECT_EQ(p.value().windows, 5) << c;  // 19 segments: 4 + 4 + 4 + 4 + 3
+    ++planned;
+  }
+  // Small boundary values on a random walk are usually feasible: most are planned.
+  EXPECT_GE(planned, 4);
+}
+
+TEST(Windowed, RefusalsWhenForced) {
+  PlanRequest r;
+  r.via_points = bench::spiral(30);
+  r.limits = Limits::symmetric(3, 225, 2400, 2400);
+  r.options.windowing = Windowing::kOn;
+  for (Method m : {Method::k434, Method::k445}) {
+    r.method = m;
+    const auto p = plan_time_optimal(r);
+    ASSERT_FALSE(p.is_ok());
+    EXPECT_EQ(p.error().code, ErrorCode::kBadInput);
+    EXPECT_NE(p.error().message.find("windowed planning needs a method"), std::string::npos)
+        << p.error().message;
+  }
+  r.method = Method::k5455;
+  r.via_points = bench::spiral(7);  // 6 segments: no room for two windows of 4
+  auto p = plan_time_optimal(r);
+  ASSERT_FALSE(p.is_ok());
+  EXPECT_EQ(p.error().code, ErrorCode::kBadInput);
+  EXPECT_NE(p.error().message.find("room for two windows"), std::string::npos) << p.error().message;
+  r.options.window_segments = 3;  // 3 + 3 fit
+  p = plan_time_optimal(r);
+  ASSERT_TRUE(p.is_ok()) << p.error().message;
+  EXPECT_EQ(p.value().windows, 2);
+}
+
+}  // namespace
+}  // namespace gantry
