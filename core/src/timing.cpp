@@ -35,6 +35,18 @@ double smooth_root_slope(double x, double root, int r) {
 
 }  // namespace
 
+Status TimingModel::check_gradient_request(bool evaluated, std::span<const double> weights,
+                                           std::span<double> gradient) const {
+  if (!evaluated) {
+    return {ErrorCode::kBadInput, "internal: weighted_gradient() needs a successful evaluate()"};
+  }
+  if (static_cast<int>(weights.size()) != constraints() ||
+      static_cast<int>(gradient.size()) != variables()) {
+    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in weighted_gradient()"};
+  }
+  return {};
+}
+
 double signed_root(double x, int r) {
   if (r == 1) return x;
   if (r == 3) return std::cbrt(x);
@@ -276,13 +288,7 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
 
 Status TimingProblem::weighted_gradient(std::span<const double> weights,
                                         std::span<double> gradient) {
-  if (!evaluated_) {
-    return {ErrorCode::kBadInput, "internal: weighted_gradient() needs a successful evaluate()"};
-  }
-  if (static_cast<int>(weights.size()) != constraints() ||
-      static_cast<int>(gradient.size()) != variables()) {
-    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in weighted_gradient()"};
-  }
+  if (Status s = check_gradient_request(evaluated_, weights, gradient); !s) return s;
   const int N = solver_.unknowns();
   adjoint_.assign(static_cast<std::size_t>(N) * axes_, 0.0);
   std::fill(gradient.begin(), gradient.end(), 0.0);

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "gantry/extrema.hpp"
+#include "random_limits.hpp"
 #include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
@@ -109,15 +110,8 @@ struct RandomJob {
     for (int i = 0; i < points; ++i) {
       for (int a = 0; a < axes; ++a) r.via_points(i, a) = uni(-300, 300);
     }
-    r.limits.axes.resize(axes);
-    for (AxisLimits& l : r.limits.axes) {
-      l.v_max = uni(50, 400);
-      l.v_min = -uni(50, 400);
-      l.a_max = uni(500, 5000);
-      l.a_min = -uni(500, 5000);
-      l.j_max = uni(500, 20000);
-      l.j_min = -uni(500, 20000);
-    }
+    r.limits =
+        testing::random_asymmetric_limits(axes, [&](double lo, double hi) { return uni(lo, hi); });
     return r;
   }
 };

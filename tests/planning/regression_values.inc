@@ -14,5 +14,5 @@
     {"square", Method::k5455, 9.9051482},
     {"circle", Method::k434, 4.6485209},
     {"circle", Method::k445, 4.6509377},
-    {"circle", Method::k545, 4.7388025},
-    {"circle", Method::k5455, 4.9046161},
+    {"circle", Method::k545, 4.7955364},
+    {"circle", Method::k5455, 4.9596821},

@@ -44,6 +44,53 @@ std::vector<double> numeric_jacobian(TimingModel& p, const std::vector<double>& 
   return jac;
 }
 
+// Entries of the exact Jacobian that disagree with the central differences beyond a tolerance
+// scaled by the row's size (see check_case for the tolerance); the first few are reported.
+int jacobian_mismatches(const std::vector<double>& jac, const std::vector<double>& num, int m,
+                        int nv, double floor, const std::string& what) {
+  int bad = 0;
+  for (int i = 0; i < m; ++i) {
+    double scale = 1e-3;
+    for (int j = 0; j < nv; ++j)
+      scale = std::max(scale, std::fabs(num[static_cast<std::size_t>(i) * nv + j]));
+    for (int j = 0; j < nv; ++j) {
+      const double a = jac[static_cast<std::size_t>(i) * nv + j];
+      const double b = num[static_cast<std::size_t>(i) * nv + j];
+      if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + floor) {
+        if (bad < 5) {
+          ADD_FAILURE() << what << ": constraint " << i << " (segment " << i / 18 << ", axis "
+                        << (i % 18) / 6 << ", order " << (i % 6) / 2 + 1 << ", "
+                        << (i % 2 == 0 ? "max" : "min") << ") variable " << j << ": exact " << a
+                        << ", central difference " << b;
+        }
+        ++bad;
+      }
+    }
+  }
+  return bad;
+}
+
+// The adjoint gradient of a random weighting of the constraints at x is that weighting of the
+// rows of the Jacobian `jac` at x.
+void expect_adjoint_is_weighted_jacobian(TimingModel& p, const std::vector<double>& x,
+                                         const std::vector<double>& jac, std::mt19937& rng,
+                                         const std::string& what) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int m = p.constraints(), nv = p.variables();
+  std::vector<double> w(m), grad(nv), g(m);
+  for (double& wi : w) wi = unit(rng) > 0.3 ? unit(rng) : 0.0;
+  ASSERT_TRUE(p.evaluate(x, g.data()));
+  ASSERT_TRUE(p.weighted_gradient(w, grad)) << what;
+  for (int j = 0; j < nv; ++j) {
+    double expect = 0.0, scale = 1e-12;
+    for (int i = 0; i < m; ++i) {
+      expect += w[i] * jac[static_cast<std::size_t>(i) * nv + j];
+      scale += std::fabs(w[i] * jac[static_cast<std::size_t>(i) * nv + j]);
+    }
+    EXPECT_NEAR(grad[j], expect, 1e-9 * scale) << what << ", adjoint gradient, variable " << j;
+  }
+}
+
 void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
   std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
   Eigen::MatrixXd via(c.points, 3);
@@ -86,40 +133,10 @@ void check_case(const Case& c, std::mt19937& rng, const std::string& what) {
   // and an inner candidate; the differences there mix both sides at 1e-7 (still far below a
   // wrong term), so the floor is 1e-6.
   const double floor = c.free_boundary ? 1e-6 : 1e-7;
-  int bad = 0;
-  for (int i = 0; i < m; ++i) {
-    double scale = 1e-3;
-    for (int j = 0; j < nv; ++j)
-      scale = std::max(scale, std::fabs(num[static_cast<std::size_t>(i) * nv + j]));
-    for (int j = 0; j < nv; ++j) {
-      const double a = jac[static_cast<std::size_t>(i) * nv + j];
-      const double b = num[static_cast<std::size_t>(i) * nv + j];
-      if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + floor) {
-        if (bad < 5) {
-          ADD_FAILURE() << what << ": constraint " << i << " (segment " << i / 18 << ", axis "
-                        << (i % 18) / 6 << ", order " << (i % 6) / 2 + 1 << ", "
-                        << (i % 2 == 0 ? "max" : "min") << ") variable " << j << ": exact " << a
-                        << ", central difference " << b;
-        }
-        ++bad;
-      }
-    }
-  }
-  EXPECT_EQ(bad, 0) << what;
+  EXPECT_EQ(jacobian_mismatches(jac, num, m, nv, floor, what), 0) << what;
   // The adjoint gradient of a random weighting of the constraints is that weighting of the
   // rows of the Jacobian (checked right after the evaluation it refers to).
-  std::vector<double> w(m), grad(nv), g_again(m);
-  for (double& wi : w) wi = unit(rng) > 0.3 ? unit(rng) : 0.0;
-  ASSERT_TRUE(p.evaluate(x, g_again.data()));
-  ASSERT_TRUE(p.weighted_gradient(w, grad)) << what;
-  for (int j = 0; j < nv; ++j) {
-    double expect = 0.0, scale = 1e-12;
-    for (int i = 0; i < m; ++i) {
-      expect += w[i] * jac[static_cast<std::size_t>(i) * nv + j];
-      scale += std::fabs(w[i] * jac[static_cast<std::size_t>(i) * nv + j]);
-    }
-    EXPECT_NEAR(grad[j], expect, 1e-9 * scale) << what << ", adjoint gradient, variable " << j;
-  }
+  expect_adjoint_is_weighted_jacobian(p, x, jac, rng, what);
   // The values computed alongside the Jacobian are those of a plain evaluation.
   std::vector<double> g_plain(m);
   ASSERT_TRUE(p.evaluate(x, g_plain.data()));
@@ -200,37 +217,8 @@ TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
         std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
         ASSERT_TRUE(p.evaluate(x, g.data(), jac.data())) << what;
         const std::vector<double> num = numeric_jacobian(p, x, 1e-6);
-        int bad = 0;
-        for (int i = 0; i < m; ++i) {
-          double scale = 1e-3;
-          for (int j = 0; j < nv; ++j)
-            scale = std::max(scale, std::fabs(num[static_cast<std::size_t>(i) * nv + j]));
-          for (int j = 0; j < nv; ++j) {
-            const double a = jac[static_cast<std::size_t>(i) * nv + j];
-            const double b = num[static_cast<std::size_t>(i) * nv + j];
-            if (std::fabs(a - b) > 1e-5 * scale + 1e-3 * std::fabs(b) + 1e-6) {
-              if (bad < 5) {
-                ADD_FAILURE() << what << ": constraint " << i << " variable " << j << ": exact "
-                              << a << ", central difference " << b;
-              }
-              ++bad;
-            }
-          }
-        }
-        EXPECT_EQ(bad, 0) << what;
-        std::vector<double> w(m), grad(nv);
-        for (double& wi : w) wi = unit(rng) > 0.3 ? unit(rng) : 0.0;
-        ASSERT_TRUE(p.evaluate(x, nullptr));
-        ASSERT_TRUE(p.weighted_gradient(w, grad)) << what;
-        for (int j = 0; j < nv; ++j) {
-          double expect = 0.0, scale = 1e-12;
-          for (int i = 0; i < m; ++i) {
-            expect += w[i] * jac[static_cast<std::size_t>(i) * nv + j];
-            scale += std::fabs(w[i] * jac[static_cast<std::size_t>(i) * nv + j]);
-          }
-          EXPECT_NEAR(grad[j], expect, 1e-9 * scale)
-              << what << ", adjoint gradient, variable " << j;
-        }
+        EXPECT_EQ(jacobian_mismatches(jac, num, m, nv, 1e-6, what), 0) << what;
+        expect_adjoint_is_weighted_jacobian(p, x, jac, rng, what);
         // A common shift of the log-durations scales a rest-to-rest job exactly.
         if (p.scalable()) {
           ASSERT_TRUE(p.evaluate(x, nullptr));

@@ -19,6 +19,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
 #include "planning/windowed_problem.hpp"
+#include "random_limits.hpp"
 
 namespace gantry {
 namespace {
@@ -126,15 +127,8 @@ struct Generator {
     for (int i = 1; i < points; ++i) {
       for (int a = 0; a < axes; ++a) r.via_points(i, a) = r.via_points(i - 1, a) + uni(-40, 40);
     }
-    r.limits.axes.resize(axes);
-    for (AxisLimits& l : r.limits.axes) {
-      l.v_max = uni(50, 400);
-      l.v_min = -uni(50, 400);
-      l.a_max = uni(500, 5000);
-      l.a_min = -uni(500, 5000);
-      l.j_max = uni(500, 20000);
-      l.j_min = -uni(500, 20000);
-    }
+    r.limits =
+        testing::random_asymmetric_limits(axes, [&](double lo, double hi) { return uni(lo, hi); });
     r.options.windowing = Windowing::kOn;
     return r;
   }

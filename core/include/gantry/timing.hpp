@@ -44,6 +44,11 @@ class TimingModel {
   virtual double segment_ratio(int k) const = 0;
   double max_violation() const { return tight_scale() - 1.0; }
   virtual int evaluations() const = 0;
+
+ protected:
+  // The refusals weighted_gradient() shares: no successful evaluation yet, or wrong sizes.
+  Status check_gradient_request(bool evaluated, std::span<const double> weights,
+                                std::span<double> gradient) const;
 };
 
 class TimingProblem final : public TimingModel {

@@ -140,10 +140,11 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
   // One evaluation is kept back for the rebuild at the end.
   Optimiser opt(problem, budget - 1);
   std::vector<double> x = problem.initial_variables();
-  // SLSQP up to max_refined_segments, whatever the number of junction variables: the circle
-  // (16 segments, 43 variables) gains 4 % over the smoothed search (docs/planning.md).
-  const bool can_refine =
-      options.max_refined_variables > 0 && problem.segments() <= options.max_refined_segments;
+  // SLSQP within the same bounds as the global planner's (its dense subproblem grows with the
+  // cube of the variables; the junction states count).
+  const bool can_refine = options.max_refined_variables > 0 &&
+                          problem.variables() <= options.max_refined_variables &&
+                          problem.segments() <= options.max_refined_segments;
   if (!problem.scalable()) {
     if (!opt.feasible_shift(x) && !opt.best().found()) {
       if (!opt.error().is_ok()) return opt.error();

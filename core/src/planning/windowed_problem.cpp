@@ -251,13 +251,7 @@ Status WindowedProblem::evaluate(std::span<const double> x, double* g, double* j
 
 Status WindowedProblem::weighted_gradient(std::span<const double> weights,
                                           std::span<double> gradient) {
-  if (!evaluated_) {
-    return {ErrorCode::kBadInput, "internal: weighted_gradient() needs a successful evaluate()"};
-  }
-  if (static_cast<int>(weights.size()) != constraints() ||
-      static_cast<int>(gradient.size()) != variables()) {
-    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in weighted_gradient()"};
-  }
+  if (Status s = check_gradient_request(evaluated_, weights, gradient); !s) return s;
   const int W = windows();
   const int per_segment = axes_ * 6;
   auto run = [&](int w) {
