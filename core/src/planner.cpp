@@ -122,13 +122,8 @@ Status build_window(const Plan& plan, int w, Interpolator& solver, Trajectory& o
     return {ErrorCode::kBadInput, "window " + std::to_string(w) + " of a plan with " +
                                       std::to_string(plan.windows) + " windows"};
   }
-  const int b0 = plan.window_first_segment[w], len = plan.window_first_segment[w + 1] - b0;
-  const Method m = planning::window_method(plan.method, w, plan.windows);
-  BoundaryState end = plan.window_states[w + 1];
-  if (!can_impose_end_jerk(m)) end.jerk.clear();
-  return solver.build(m, plan.via_points.middleRows(b0, len + 1),
-                      std::span<const double>(plan.durations).subspan(b0, len),
-                      plan.window_states[w], end, out);
+  return planning::build_window(plan.method, plan.via_points, plan.durations,
+                                plan.window_first_segment, plan.window_states, w, solver, out);
 }
 
 }  // namespace gantry

@@ -56,6 +56,18 @@ Method window_method(Method method, int w, int windows) {
   return method == Method::k545 && w + 1 == windows ? Method::k545 : Method::k5455;
 }
 
+Status build_window(Method method, const Eigen::MatrixXd& via, std::span<const double> durations,
+                    const std::vector<int>& bounds, const std::vector<BoundaryState>& states, int w,
+                    Interpolator& solver, Trajectory& out) {
+  const int windows = static_cast<int>(bounds.size()) - 1;
+  const int b0 = bounds[w], len = bounds[w + 1] - b0;
+  const Method m = window_method(method, w, windows);
+  BoundaryState end = states[w + 1];
+  if (!can_impose_end_jerk(m)) end.jerk.clear();
+  return solver.build(m, via.middleRows(b0, len + 1), durations.subspan(b0, len), states[w], end,
+                      out);
+}
+
 Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points) {
   const Method m = request.method;
   if (m != Method::k5455 && m != Method::k545) {
@@ -189,12 +201,8 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
     verdict = {};
     std::vector<std::vector<double>> coefficients;
     for (int w = 0; w < W && verdict.is_ok(); ++w) {
-      const int b0 = bounds[w], len = bounds[w + 1] - b0;
-      BoundaryState we = out.states[w + 1];
-      if (problem.window_method(w) == Method::k545) we.jerk.clear();
-      verdict = solver.build(problem.window_method(w), via.middleRows(b0, len + 1),
-                             std::span<const double>(out.job.durations).subspan(b0, len),
-                             out.states[w], we, piece);
+      const int len = bounds[w + 1] - bounds[w];
+      verdict = build_window(method, via, out.job.durations, bounds, out.states, w, solver, piece);
       if (!verdict) break;
       verdict = check_limits(piece, limits, 0.25 * options.feasibility_tolerance);
       for (int k = 0; k < len && verdict.is_ok(); ++k) {

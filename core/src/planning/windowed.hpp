@@ -4,6 +4,7 @@
 // between two junction states, the states optimised with the durations.
 
 #include <Eigen/Core>
+#include <span>
 #include <vector>
 
 #include "gantry/planner.hpp"
@@ -29,6 +30,12 @@ bool windowing_pays(Method method, int segments, const BoundaryState& start,
 // The method of window w of `windows` in a job of `method`: 5455, but a 545 job's last window
 // is a 545 (its end jerk is free).
 Method window_method(Method method, int w, int windows);
+
+// Builds window w of a windowed timing (its via points, durations and the states at its two
+// bounds) into `out`: the one place that says how a window is interpolated.
+Status build_window(Method method, const Eigen::MatrixXd& via, std::span<const double> durations,
+                    const std::vector<int>& bounds, const std::vector<BoundaryState>& states, int w,
+                    Interpolator& solver, Trajectory& out);
 
 // Why a job cannot be windowed when windowing is forced (PlanOptions::Windowing::kOn).
 Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points);
