@@ -300,6 +300,11 @@ TEST(Windowed, RefusalsWhenForced) {
   ASSERT_FALSE(p.is_ok());
   EXPECT_EQ(p.error().code, ErrorCode::kBadInput);
   EXPECT_NE(p.error().message.find("room for two windows"), std::string::npos) << p.error().message;
+  r.options.window_segments = 2;  // a 5455 window needs 3 segments
+  p = plan_time_optimal(r);
+  ASSERT_FALSE(p.is_ok());
+  EXPECT_EQ(p.error().code, ErrorCode::kBadInput);
+  EXPECT_NE(p.error().message.find("window_segments must be within 3..64"), std::string::npos);
   r.options.window_segments = 3;  // 3 + 3 fit
   p = plan_time_optimal(r);
   ASSERT_TRUE(p.is_ok()) << p.error().message;

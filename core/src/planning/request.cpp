@@ -84,6 +84,11 @@ Status validate_request(const PlanRequest& r, int axes) {
     return {ErrorCode::kBadInput, "feasibility_tolerance must be within 0..1e-3, got " +
                                       fmt(r.options.feasibility_tolerance)};
   }
+  if (r.options.window_segments < 3 || r.options.window_segments > 64) {
+    return {ErrorCode::kBadInput,
+            "window_segments must be within 3..64 (a 5455 window needs 3), got " +
+                std::to_string(r.options.window_segments)};
+  }
   if (r.repetitions < 1) {
     return {ErrorCode::kBadInput,
             "repetitions must be at least 1, got " + std::to_string(r.repetitions)};

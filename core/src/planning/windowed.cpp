@@ -44,8 +44,8 @@ BoundaryState state_at_knot(const Trajectory& traj, int i) {
 
 std::vector<int> window_bounds(Method method, int segments, int window_segments) {
   const int least_last = min_via_points(method == Method::k545 ? Method::k545 : Method::k5455) - 1;
-  const int w = std::max(window_segments, 3);
-  if (segments < w + least_last) return {};
+  const int w = window_segments;  // at least 3 (validate_request)
+  if (w < 3 || segments < w + least_last) return {};
   std::vector<int> b = {0};
   for (int k = w; segments - k >= least_last; k += w) b.push_back(k);
   b.push_back(segments);
@@ -84,8 +84,7 @@ Status check_windowing(const PlanRequest& request, int segments, std::size_t vir
       window_bounds(m, segments, request.options.window_segments).size() < 3) {
     return {ErrorCode::kBadInput,
             "windowed planning needs room for two windows of " +
-                std::to_string(std::max(3, request.options.window_segments)) +
-                " segments and the last one's " +
+                std::to_string(request.options.window_segments) + " segments and the last one's " +
                 std::to_string(min_via_points(window_method(m, 1, 2)) - 1) + "; the job has " +
                 std::to_string(segments - static_cast<int>(virtual_points)) + " segments"};
   }
