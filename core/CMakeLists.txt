@@ -15,3 +15,4 @@ target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE ${LAPACK_LIBRARIES})
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/point_to_point.cmake)

@@ -15,7 +15,8 @@ ValueRange segment_range(const Trajectory& traj, int segment, int axis, Derivati
   if (deg < 0) return out;  // the derivative is identically zero
   const poly::Range r = poly::range_on_unit_interval(dc, deg);
   // d^r/dt^r = T^-r d^r/dtau^r: scale the values, map tau back to absolute time.
-  const double scale = std::pow(T, -order);
+  double scale = 1.0;  // T^-order, without pow (a tenth of a planner's final check)
+  for (int i = 0; i < order; ++i) scale /= T;
   out.min = r.min * scale;
   out.max = r.max * scale;
   out.min_time = traj.knot(segment) + r.min_at * T;

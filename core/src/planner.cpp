@@ -994,7 +994,7 @@ Status check_limits(const Trajectory& traj, const Limits& limits, double relativ
   return {};
 }
 
-Result<Plan> plan_time_optimal(const PlanRequest& request) {
+Result<Plan> plan_by_search(const PlanRequest& request) {
   const int axes = static_cast<int>(request.via_points.cols());
   if (Status s = validate_request(request, axes); !s) return s;
   const Method m = request.method;

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "exhaustive_search.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/timing.hpp"
 #include "task_csv.hpp"
@@ -136,125 +137,6 @@ BENCHMARK(BM_Via100And1000)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
-// ---- exhaustive search ---------------------------------------------------------------------
-
-struct Search {
-  TimingProblem* p;
-  std::vector<double> g, g1;
-  double best = std::numeric_limits<double>::infinity();
-  double scale = 1.0;
-
-  // Shape-and-scale objective: the total time of the shape made exactly tight.
-  double scaled_time(const double* x) {
-    std::vector<double> xv(x, x + p->variables());
-    if (!p->evaluate(xv, nullptr)) return 1e30;
-    const double t = p->tight_scale() * p->total_time(xv);
-    best = std::min(best, t);
-    return t;
-  }
-};
-
-double dfo_objective(unsigned, const double* x, double*, void* d) {
-  auto* s = static_cast<Search*>(d);
-  return s->scaled_time(x) * s->scale;
-}
-double epi_objective(unsigned n, const double* x, double* grad, void* d) {
-  auto* s = static_cast<Search*>(d);
-  double f = 0.0;
-  for (unsigned i = 0; i < n; ++i) {
-    const double t = static_cast<int>(i) < s->p->segments()
-                         ? s->p->reference_time() * std::exp(x[i]) * s->scale
-                         : 0.0;
-    f += t;
-    if (grad) grad[i] = t;
-  }
-  return f;
-}
-void epi_constraints(unsigned m, double* res, unsigned n, const double* x, double* grad, void* d) {
-  auto* s = static_cast<Search*>(d);
-  std::vector<double> xv(x, x + n);
-  (void)s->p->evaluate(xv, res);
-  s->best = std::min(s->best, s->p->tight_scale() * s->p->total_time(xv));
-  if (!grad) return;
-  const double h = 1e-7;
-  s->g1.resize(m);
-  for (unsigned j = 0; j < n; ++j) {
-    xv[j] += h;
-    (void)s->p->evaluate(xv, s->g1.data());
-    for (unsigned i = 0; i < m; ++i) grad[i * n + j] = (s->g1[i] - res[i]) / h;
-    xv[j] -= h;
-  }
-}
-
-// Best total time found from `starts` random starting shapes.
-double exhaustive(const PlanRequest& req, int starts, int* evaluations) {
-  const int pts = static_cast<int>(req.via_points.rows());
-  const int add = std::max(0, min_via_points(req.method) - pts) + req.options.extra_virtual_points;
-  // Virtual via points evenly on the chord (the task files used here need them only for
-  // point-to-point moves, so one segment is split).
-  Eigen::MatrixXd via = req.via_points;
-  std::vector<int> vrows;
-  if (add > 0) {
-    if (pts != 2) return std::numeric_limits<double>::quiet_NaN();
-    via.resize(2 + add, req.via_points.cols());
-    for (int i = 0; i < 2 + add; ++i) {
-      const double s = static_cast<double>(i) / (1 + add);
-      via.row(i) = (1 - s) * req.via_points.row(0) + s * req.via_points.row(1);
-      if (i > 0 && i < 1 + add) vrows.push_back(i);
-    }
-  }
-  std::vector<double> T0(via.rows() - 1, 1.0);
-  TimingProblem p;
-  (void)p.setup(req.method, via, vrows, req.start, req.end, req.limits, T0);
-  Search s{&p, {}, {}};
-  std::mt19937 rng(12345);
-  std::uniform_real_distribution<double> ut(-1.5, 1.5), up(-0.3, 0.3);
-  const int nv = p.variables();
-  std::vector<double> lb(nv), ub(nv);
-  for (int i = 0; i < nv; ++i) {
-    lb[i] = p.lower_bound(i);
-    ub[i] = p.upper_bound(i);
-  }
-  for (int st = 0; st < starts; ++st) {
-    std::vector<double> x(nv);
-    for (int i = 0; i < nv; ++i) x[i] = i < p.segments() ? ut(rng) : up(rng);
-    const nlopt::algorithm dfo = st % 2 == 0 ? nlopt::LN_SBPLX : nlopt::LN_COBYLA;
-    for (int pass = 0; pass < 2; ++pass) {
-      nlopt::opt o(dfo, nv);
-      o.set_lower_bounds(lb);
-      o.set_upper_bounds(ub);
-      o.set_min_objective(dfo_objective, &s);
-      o.set_xtol_rel(1e-12);
-      o.set_maxeval(4000);
-      double f;
-      try {
-        o.optimize(x, f);
-      } catch (...) {
-      }
-    }
-    // Make the shape tight, then polish it with SLSQP on the constrained formulation.
-    (void)p.evaluate(x, nullptr);
-    const double lam = p.tight_scale();
-    for (int k = 0; k < p.segments(); ++k) x[k] += std::log(lam);
-    s.scale = 1.0 / p.total_time(x);
-    nlopt::opt o(nlopt::LD_SLSQP, nv);
-    o.set_lower_bounds(lb);
-    o.set_upper_bounds(ub);
-    o.set_min_objective(epi_objective, &s);
-    o.add_inequality_mconstraint(epi_constraints, &s, std::vector<double>(p.constraints(), 1e-12));
-    o.set_ftol_rel(1e-14);
-    o.set_maxeval(500);
-    double f;
-    try {
-      o.optimize(x, f);
-    } catch (...) {
-    }
-    s.scale = 1.0;
-  }
-  *evaluations = p.evaluations();
-  return s.best;
-}
-
 void quality_table() {
   struct Task {
     std::string name;
@@ -282,6 +164,7 @@ void quality_table() {
     for (Method m : kAllMethods) {
       PlanRequest r = t.base;
       r.method = m;
+      r.options.point_to_point = false;  // the search's quality, also for the 2-point moves
       const Result<Plan> p = plan_time_optimal(r);
       if (!p) {
         std::printf("| %s | %s | refused: %s | | | | |\n", t.name.c_str(), to_string(m),
@@ -289,7 +172,7 @@ void quality_table() {
         continue;
       }
       int evals = 0;
-      const double best = exhaustive(r, 24, &evals);
+      const double best = bench::exhaustive(r, 24, &evals);
       const double planner = p.value().metrics.duration;
       std::printf("| %s | %s | %.6f | %d | %.6f | %d | %+.4f %% |\n", t.name.c_str(), to_string(m),
                   planner, p.value().evaluations, best, evals, 100.0 * (planner / best - 1.0));
@@ -322,6 +205,7 @@ void point_to_point_table() {
         r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
         r.limits = Limits::symmetric(3, 225, 2400, 2400);
         r.options.extra_virtual_points = extra;
+        r.options.point_to_point = false;  // the search, by number of virtual points
         const auto t0 = std::chrono::steady_clock::now();
         const Result<Plan> p = plan_time_optimal(r);
         longest = std::max(longest, std::chrono::duration<double, std::milli>(

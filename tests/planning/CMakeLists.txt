@@ -7,3 +7,8 @@ target_compile_definitions(planning_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOU
 
 gantry_test(timing_gradient_test timing_gradient_test.cpp)
 target_link_libraries(timing_gradient_test PRIVATE gantry_core)
+
+gantry_test(s_curve_test s_curve_test.cpp)
+target_link_libraries(s_curve_test PRIVATE gantry_core)
+gantry_test(point_to_point_test point_to_point_test.cpp)
+target_link_libraries(point_to_point_test PRIVATE gantry_core)

@@ -381,11 +381,14 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
 
 // ---- short jobs and virtual via points ---------------------------------------------------------
 
+// The search gives a short job exactly the virtual via points its method is missing (the
+// default path for such jobs, the S-curve construction, is tested in point_to_point_test).
 TEST(Planner, TwoAndThreePointJobsForEveryMethod) {
   for (Method m : kAllMethods) {
     for (int points : {2, 3}) {
       PlanRequest r;
       r.method = m;
+      r.options.point_to_point = false;
       r.via_points.resize(points, 3);
       if (points == 2) {
         r.via_points << 0, 0, 0, 300, 200, 100;
@@ -415,6 +418,7 @@ TEST(Planner, TwoAndThreePointJobsForEveryMethod) {
 
 TEST(Planner, ExtraVirtualPointsOnRequest) {
   PlanRequest r = point_to_point(Method::k5455, 300, 200, 100);
+  r.options.point_to_point = false;  // asking for extra points implies the search anyway
   const auto base = plan_time_optimal(r);
   r.options.extra_virtual_points = 3;
   const auto more = plan_time_optimal(r);
@@ -425,9 +429,10 @@ TEST(Planner, ExtraVirtualPointsOnRequest) {
   EXPECT_TRUE(within_limits(more.value().trajectory, r.limits, 1e-9));
 }
 
-// Rest-to-rest point-to-point moves against the time-optimal jerk-discontinuous durations of
-// PEERS.md: a continuous-jerk plan can never be faster, and 5455 with its minimum two virtual
-// via points is within 12 % (docs/planning.md has the full table).
+// Rest-to-rest point-to-point moves planned by the search against the time-optimal
+// jerk-discontinuous durations of PEERS.md: a continuous-jerk plan can never be faster, and
+// 5455 with its minimum two virtual via points is within 12 % (the default path, the S-curve
+// construction, is tested in point_to_point_test).
 TEST(Planner, PointToPointAgainstJerkDiscontinuousOptimum) {
   const double moves[4][4] = {{300, 200, 100, 1.945706},
                               {50, 0, 0, 0.873580},
@@ -435,7 +440,9 @@ TEST(Planner, PointToPointAgainstJerkDiscontinuousOptimum) {
                               {100, 100, 100, 1.100642}};
   for (const auto& mv : moves) {
     for (Method m : kAllMethods) {
-      const auto p = plan_time_optimal(point_to_point(m, mv[0], mv[1], mv[2]));
+      PlanRequest r = point_to_point(m, mv[0], mv[1], mv[2]);
+      r.options.point_to_point = false;
+      const auto p = plan_time_optimal(r);
       ASSERT_TRUE(p.is_ok()) << p.error().message;
       EXPECT_GE(p.value().metrics.duration, mv[3] * (1 - 1e-6)) << to_string(m);
       if (m == Method::k5455) {

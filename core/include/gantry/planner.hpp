@@ -57,6 +57,15 @@ struct PlanOptions {
   // SLSQP starts for jobs with virtual via points (their positions make the problem
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;
+  // Rest-to-rest jobs of 2 via points (and of 3, see point_to_point.hpp) are built from the
+  // S-curve of every axis (s_curve.hpp) instead of searched for: one interpolation, within
+  // 1 + jerk_ramp of the jerk-limited optimum. false: every job goes to plan_by_search().
+  bool point_to_point = true;
+  // Width of the jerk ramps of those plans (the S-curve's jerk steps smoothed into linear ramps
+  // for 445 / 545 / 5455), as a fraction of the jerk-limited optimum T*: the plan takes at most
+  // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap <= jerk limit / that).
+  // Within (0, 0.25]; 434 ignores it (its jerk steps anyway and follows the S-curve exactly).
+  double jerk_ramp = 0.005;
 };
 
 struct PlanRequest {
@@ -76,6 +85,16 @@ struct PlanRequest {
   std::vector<double> cycle_acceleration;
 };
 
+// Which planner made a plan.
+enum class PlanSource {
+  kSearch,        // the optimiser (plan_by_search)
+  kPointToPoint,  // the S-curve construction of a 2-point move (or a 3-point one through a
+                  // middle point on the chord)
+  kStopAndGo,     // a 3-point move built as two S-curve moves with a stop at the middle point,
+                  // chosen because it was faster than the search's plan
+};
+const char* to_string(PlanSource source);  // "search", "point_to_point", "stop_and_go"
+
 struct Plan {
   Method method = Method::k5455;
   Trajectory trajectory;          // the whole move (all cycles of a cyclic job, one after another)
@@ -88,10 +107,20 @@ struct Plan {
   Metrics metrics;
   int cycles = 1;                        // repetitions laid out in `trajectory`
   std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
+  PlanSource source = PlanSource::kSearch;
+  // Rest-to-rest jobs of 2 via points planned with options.point_to_point: the jerk-limited
+  // optimum (the slowest axis's S-curve, what Ruckig returns) [s], so that the price of
+  // continuous jerk is metrics.duration / jerk_limited_optimum. 0 for any other job.
+  double jerk_limited_optimum = 0.0;
 };
 
-// Plans the time-optimal trajectory, or says exactly which constraint cannot be met.
+// Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest
+// moves of 2 or 3 via points through plan_point_to_point() (point_to_point.hpp) unless
+// options.point_to_point is false, every other job through plan_by_search().
 Result<Plan> plan_time_optimal(const PlanRequest& request);
+
+// The optimiser alone, for any job (docs/planning.md, "The algorithm").
+Result<Plan> plan_by_search(const PlanRequest& request);
 
 // Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
 // names the axis, the quantity, the peak, the limit and the time of the peak.
