@@ -28,6 +28,10 @@ const std::vector<OptionSpec> kOptions = {
     {"summary", "summary.json", "write the plan's summary as JSON"},
     {"max-evaluations", "N", "optimiser budget in interpolations (default 20000)"},
     {"virtual-points", "K", "insert K extra virtual via points per segment gap (default 0)"},
+    {"jerk-ramp", "F",
+     "2-3 point moves: jerk ramps of F x the jerk-limited optimum T*, plan <= (1+F) T* "
+     "(default 0.005)"},
+    {"search", "", "plan 2-3 point moves by the search too (no S-curve construction)"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -200,6 +204,12 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     }
     job.request.options.extra_virtual_points = static_cast<int>(v.value()[0]);
   }
+  if (auto f = args.get("jerk-ramp")) {
+    auto v = parse_positive(*f, "--jerk-ramp");
+    if (!v) return refuse(err, v.error());
+    job.request.options.jerk_ramp = v.value();
+  }
+  if (args.has("search")) job.request.options.point_to_point = false;
   double period = 0.0;
   if (auto s = args.get("sample-period")) {
     auto v = parse_positive(*s, "--sample-period");
@@ -254,6 +264,8 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.virtual_points = plan.value().virtual_points;
       r.evaluations = plan.value().evaluations;
       r.budget_exhausted = plan.value().budget_exhausted;
+      r.source = plan.value().source;
+      r.jerk_limited_optimum = plan.value().jerk_limited_optimum;
     }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));

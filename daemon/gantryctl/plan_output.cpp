@@ -59,6 +59,15 @@ nlohmann::json report_json(const PlanReport& r) {
   j["virtual_points"] = r.virtual_points;
   j["evaluations"] = r.evaluations;
   j["budget_exhausted"] = r.budget_exhausted;
+  if (r.optimised) j["planner"] = to_string(r.source);
+  // The price of continuous jerk: this plan's time over the jerk-limited optimum (Ruckig's).
+  if (r.jerk_limited_optimum > 0.0) {
+    j["jerk_limited_optimum"] = r.jerk_limited_optimum;
+    j["optimum_ratio"] = r.metrics.duration / r.jerk_limited_optimum;
+  } else {
+    j["jerk_limited_optimum"] = nullptr;
+    j["optimum_ratio"] = nullptr;
+  }
   return j;
 }
 }  // namespace
@@ -102,8 +111,15 @@ void print_summary(const PlanReport& r, std::ostream& out) {
   out << "  peak j [mm/s3]    " << join(m.peak_jerk, 3) << "\n";
   out << std::setprecision(3) << "  jerk integral     " << m.jerk_integral_total
       << " mm2/s5 (sum over axes of the integral of j^2 dt)\n";
-  out << "  planning          " << r.planning_ms << " ms";
-  if (r.optimised) out << ", " << r.evaluations << " evaluations";
+  if (r.jerk_limited_optimum > 0.0) {
+    out << std::setprecision(6) << "  jerk-limited opt. " << r.jerk_limited_optimum
+        << " s (discontinuous jerk); this plan " << std::setprecision(4)
+        << m.duration / r.jerk_limited_optimum << " x\n";
+  }
+  out << std::setprecision(3) << "  planning          " << r.planning_ms << " ms";
+  if (r.optimised) {
+    out << " (" << to_string(r.source) << "), " << r.evaluations << " evaluations";
+  }
   if (r.budget_exhausted) out << " (budget exhausted: best feasible plan found so far)";
   out << "\n";
   out.unsetf(std::ios::floatfield);

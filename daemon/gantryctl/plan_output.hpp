@@ -8,6 +8,7 @@
 
 #include "gantry/method.hpp"
 #include "gantry/metrics.hpp"
+#include "gantry/planner.hpp"
 #include "gantry/result.hpp"
 #include "gantry/trajectory.hpp"
 
@@ -23,7 +24,11 @@ struct PlanReport {
   int virtual_points = 0;
   int evaluations = 0;
   bool budget_exhausted = false;
-  int via_points = 0;  // as given by the job (virtual ones not counted)
+  int via_points = 0;                       // as given by the job (virtual ones not counted)
+  PlanSource source = PlanSource::kSearch;  // which planner (when optimised)
+  // The jerk-limited optimum of a 2-point rest-to-rest move (Plan::jerk_limited_optimum), 0 if
+  // the planner did not give one.
+  double jerk_limited_optimum = 0.0;
 };
 
 // Rows t, x_p, x_v, x_a, x_j, y_p, ... at t = 0, S, 2S, ... and exactly at the end.

@@ -128,6 +128,79 @@ void expect_one_line(const std::string& err, const std::string& fragment) {
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }
 
+// A 2-point rest-to-rest move takes the S-curve construction by default; its summary says so
+// and gives the price of continuous jerk against the jerk-limited optimum (Ruckig's time for
+// this move, PEERS.md: 1.945706 s).
+TEST_F(PlanCommand, PointToPointMoveSummary) {
+  const auto p = write("P.csv", "x,y,z\n0,0,0\n300,200,100\n");
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--summary", path("s.json"),
+                 "--sample-period", "0.001", "--out", path("traj.csv")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_EQ(j["planner"], "point_to_point");
+  EXPECT_NEAR(j["jerk_limited_optimum"].get<double>(), 1.945706, 1e-6);
+  EXPECT_NEAR(j["optimum_ratio"].get<double>(), 1.005, 1e-6);
+  EXPECT_NEAR(j["total_time"].get<double>(), 1.005 * 1.945706, 1e-5);
+  EXPECT_GT(j["virtual_points"].get<int>(), 0);
+  EXPECT_EQ(j["evaluations"], 0);
+  EXPECT_NE(out_.str().find("jerk-limited opt. 1.945706 s"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("this plan 1.0050 x"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("(point_to_point)"), std::string::npos) << out_.str();
+
+  // The sampled setpoints: at rest with zero jerk at both ends, exactly at the target at the
+  // end, and the jerk never steps between samples by more than a ramp allows (from +J to -J
+  // in one ramp at the steepest: a slope of 2 J / ramp).
+  std::ifstream traj(path("traj.csv"));
+  std::string header;
+  std::getline(traj, header);
+  std::stringstream rest;
+  rest << traj.rdbuf();
+  auto table = parse_numeric_csv(rest.str(), "traj.csv");
+  ASSERT_TRUE(table);
+  const auto& rows = table.value().rows;
+  const double ramp = 0.005 * 1.945706;  // [s]
+  for (int axis = 0; axis < 3; ++axis) {
+    const int jc = 4 + 4 * axis;
+    EXPECT_NEAR(rows.front()[jc], 0.0, 1e-6);
+    EXPECT_NEAR(rows.back()[jc], 0.0, 1e-6);
+    EXPECT_NEAR(rows.back()[jc - 2], 0.0, 1e-9);  // velocity
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const double dt = rows[i][0] - rows[i - 1][0];
+      EXPECT_LE(std::fabs(rows[i][jc] - rows[i - 1][jc]), 2 * 2400.0 * dt / ramp * (1 + 1e-6))
+          << "axis " << axis << " row " << i;
+    }
+  }
+  EXPECT_NEAR(rows.back()[1], 300.0, 1e-9);
+  EXPECT_NEAR(rows.back()[5], 200.0, 1e-9);
+  EXPECT_NEAR(rows.back()[9], 100.0, 1e-9);
+}
+
+TEST_F(PlanCommand, PointToPointRampAndSearch) {
+  const auto p = write("P.csv", "x,y\n0,0\n50,0\n");
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0.02", "--summary",
+                 path("ramp.json"), "--quiet"}),
+            kExitOk)
+      << err_.str();
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--search", "--summary",
+                 path("search.json"), "--quiet"}),
+            kExitOk)
+      << err_.str();
+  std::ifstream a(path("ramp.json")), b(path("search.json"));
+  const auto ramp = nlohmann::json::parse(a), search = nlohmann::json::parse(b);
+  EXPECT_NEAR(ramp["optimum_ratio"].get<double>(), 1.02, 1e-6);
+  EXPECT_EQ(search["planner"], "search");
+  EXPECT_TRUE(search["optimum_ratio"].is_null());
+  EXPECT_GT(search["evaluations"].get<int>(), 0);
+  // The search with its minimum of virtual via points is slower (1.11x for this move).
+  EXPECT_GT(search["total_time"].get<double>(), ramp["total_time"].get<double>());
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0.3"}), kExitUsage);
+  expect_one_line(err_.str(), "jerk_ramp must be within (0, 0.25], got 0.3");
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0"}), kExitUsage);
+  expect_one_line(err_.str(), "--jerk-ramp: expected one positive number");
+}
+
 TEST_F(PlanCommand, MissingFile) {
   EXPECT_EQ(run({"--points", path("nope.csv"), "--durations", "1"}), kExitUsage);
   expect_one_line(err_.str(), "nope.csv: cannot open file");
