@@ -6,6 +6,11 @@ add_library(gantry_core STATIC
   src/trajectory.cpp
   src/extrema.cpp
   src/metrics.cpp
+  # The point-to-point construction right after what it calls (extrema, metrics): a cold
+  # process then faults in fewer pages of code to plan a move (docs/planning.md).
+  src/s_curve.cpp
+  src/point_to_point.cpp
+  src/plan_time_optimal.cpp
   src/sampling.cpp
   src/interpolation.cpp
   src/csv.cpp
@@ -15,4 +20,3 @@ target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE ${LAPACK_LIBRARIES})
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/point_to_point.cmake)

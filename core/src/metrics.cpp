@@ -13,13 +13,15 @@ double segment_jerk_integral(const Trajectory& traj, int segment, int axis) {
   if (deg < 0) return 0.0;
   // j(t) = q(tau) / T^3 and dt = T dtau, so the integral is (1 / T^5) * integral of q^2 dtau.
   const double T = traj.segment_duration(segment);
-  return poly::integral_of_square(q, deg) / std::pow(T, 5);
+  const double T2 = T * T;
+  return poly::integral_of_square(q, deg) / (T2 * T2 * T);
 }
 
-Metrics compute_metrics(const Trajectory& traj) {
+Metrics compute_metrics(const Trajectory& traj) { return compute_metrics(traj, extrema(traj)); }
+
+Metrics compute_metrics(const Trajectory& traj, const std::vector<AxisExtrema>& ex) {
   Metrics m;
   m.duration = traj.duration();
-  const auto ex = extrema(traj);
   const int axes = traj.axes();
   m.peak_velocity.resize(axes);
   m.peak_acceleration.resize(axes);

@@ -223,6 +223,7 @@ SCurve with_min_phase(const SCurve& curve, const AxisLimits& limits, double min_
 // One move from rest to rest: the trajectory of all axes (not yet scaled to tightness) and its
 // knots.
 struct Layout {
+  double optimum = 0.0;  // the jerk-limited optimum of the move (the slowest axis's S-curve)
   Trajectory shape;
   int through_knot = -1;  // the knot where the move passes the middle point, if asked for
   bool straight = true;   // every moving axis follows the lead: the path is the chord
@@ -236,8 +237,7 @@ std::optional<Layout> lay_out(const Eigen::RowVectorXd& from, const Eigen::RowVe
                               const Limits& limits, Method method, double ramp,
                               const Eigen::RowVectorXd* through = nullptr) {
   const int axes = static_cast<int>(from.size());
-  std::array<SCurve, 16> curves_storage;  // axes beyond 16 go to the search (is_point_to_point)
-  std::span<SCurve> curves(curves_storage.data(), static_cast<std::size_t>(axes));
+  std::vector<SCurve> curves(axes);
   int lead = 0;
   for (int a = 0; a < axes; ++a) {
     curves[a] = s_curve(to[a] - from[a], limits.axes[a]);
@@ -255,12 +255,12 @@ std::optional<Layout> lay_out(const Eigen::RowVectorXd& from, const Eigen::RowVe
   const Ranges lead_ranges = ranges_of(lead_phases);
 
   Layout out;
-  std::array<AxisKind, 16> kind;
-  std::array<SCurve, 16> own;
+  out.optimum = optimum;
+  std::vector<AxisKind> kind(axes, AxisKind::kStill);
+  std::vector<SCurve> own(axes);
   std::vector<double> knots = {0.0, t_end};
   add_knots(lead_phases, window, knots);
   for (int a = 0; a < axes; ++a) {
-    kind[a] = AxisKind::kStill;
     if (a == lead) {
       kind[a] = AxisKind::kFollows;
     } else if (curves[a].distance != 0.0) {
@@ -374,25 +374,36 @@ void pin_knot(Trajectory& tr, int k, int a, double p) {
   }
 }
 
-// Largest (peak / limit)^(1/r) over all axes and derivatives: the factor by which all durations
-// must be multiplied to make a rest-to-rest trajectory exactly tight.
-double tight_scale(const Trajectory& tr, const Limits& limits) {
-  const auto ex = extrema(tr);
-  double worst = 0.0;
-  for (int a = 0; a < tr.axes(); ++a) {
-    const AxisLimits& l = limits.axes[a];
-    const ValueRange* range[3] = {&ex[a].velocity, &ex[a].acceleration, &ex[a].jerk};
-    const double hi[3] = {l.v_max, l.a_max, l.j_max}, lo[3] = {l.v_min, l.a_min, l.j_min};
-    for (int r = 0; r < 3; ++r) {
-      worst = std::max({worst, signed_root(range[r]->max / hi[r], r + 1),
-                        signed_root(range[r]->min / lo[r], r + 1)});
-    }
+// Cube root of x > 0 by Newton's method from above (monotone, to the last bit). Not std::cbrt:
+// the first call of a libm function in a process costs page faults and a lazy binding, 40 us on
+// the test VM, a third of a cold point-to-point plan.
+double cube_root(double x) {
+  double y = std::max(1.0, x);
+  for (int it = 0; it < 400; ++it) {
+    const double next = (2.0 * y + x / (y * y)) / 3.0;
+    if (!(next < y)) break;
+    y = next;
   }
-  return worst;
+  return y;
 }
 
-// Scales the timing to tightness with the exact extrema and checks the plan independently
-// (check_limits). `real_knots` are the knots at the requested via points.
+// Largest (peak / limit)^(1/r) over all axes and derivatives: the factor by which all durations
+// must be multiplied to make a rest-to-rest trajectory exactly tight.
+double tight_scale(const std::vector<AxisExtrema>& ex, const Limits& limits) {
+  double worst = 0.0, jerk = 0.0;
+  for (std::size_t a = 0; a < ex.size(); ++a) {
+    const AxisLimits& l = limits.axes[a];
+    worst = std::max({worst, ex[a].velocity.max / l.v_max, ex[a].velocity.min / l.v_min,
+                      std::sqrt(std::max(0.0, ex[a].acceleration.max / l.a_max)),
+                      std::sqrt(std::max(0.0, ex[a].acceleration.min / l.a_min))});
+    jerk = std::max({jerk, ex[a].jerk.max / l.j_max, ex[a].jerk.min / l.j_min});
+  }
+  if (!std::isfinite(jerk)) return jerk;
+  return jerk > worst * worst * worst ? cube_root(jerk) : worst;
+}
+
+// Scales the timing to tightness with the exact extrema and checks the final trajectory's
+// extrema against the limits. `real_knots` are the knots at the requested via points.
 Result<Plan> finish_plan(Method method, Trajectory shape, const std::vector<int>& real_knots,
                          const Eigen::MatrixXd& via, const Limits& limits,
                          const PlanOptions& options, PlanSource source) {
@@ -400,34 +411,46 @@ Result<Plan> finish_plan(Method method, Trajectory shape, const std::vector<int>
   for (std::size_t i = 0; i < real_knots.size(); ++i) {
     for (int a = 0; a < shape.axes(); ++a) pin_knot(shape, real_knots[i], a, via(i, a));
   }
-  const double lambda = tight_scale(shape, limits);
-  if (!(lambda > 0.0) || !std::isfinite(lambda)) {
+  // Multiplying every duration of a rest-to-rest move by a factor is an exact time scaling:
+  // the coefficients in normalised time stay as they are, and every derivative r changes by
+  // factor^-r. The averaged profiles never exceed their limits and usually touch one (a jerk
+  // or acceleration plateau or a cruise longer than the ramp), so the laid-out timing is
+  // mostly tight already; otherwise the scale makes it tight (shorter), and should rounding
+  // leave a peak a few ulps above its limit, lengthens it by that. The exact extrema of the
+  // final trajectory are its check.
+  Trajectory traj = std::move(shape);
+  std::vector<AxisExtrema> ex = extrema(traj);
+  double scale = tight_scale(ex, limits);
+  if (!(scale > 0.0) || !std::isfinite(scale)) {
     return Error{ErrorCode::kInfeasible, "internal: the S-curve layout has no finite peak"};
   }
-  // Multiplying every duration of a rest-to-rest move by lambda is an exact time scaling: the
-  // coefficients in normalised time stay as they are, and every derivative r drops by
-  // lambda^r. Rounding may leave a peak a few ulps above its limit: lengthen by that.
-  std::vector<double> durations(n);
-  std::vector<int> degrees(n);
-  for (int k = 0; k < n; ++k) degrees[k] = shape.degree(k);
-  Trajectory traj;
-  double factor = lambda;
-  Status checked;
-  for (int attempt = 0; attempt < 8; ++attempt) {
-    for (int k = 0; k < n; ++k) durations[k] = shape.segment_duration(k) * factor;
-    traj.reset(shape.axes(), durations, degrees);
+  const double allowed = 1.0 + options.feasibility_tolerance / 12.0;  // r-th root of 1 + tol/4
+  double lengthen = 1e-12;
+  for (int attempt = 0; attempt < 8 && (scale > allowed || scale < 1.0 - 1e-9); ++attempt) {
+    std::vector<double> durations(n);
+    std::vector<int> degrees(n);
     for (int k = 0; k < n; ++k) {
-      for (int a = 0; a < shape.axes(); ++a) {
-        std::copy_n(shape.coefficients(k, a), poly::kCoefficients, traj.coefficients(k, a));
+      durations[k] = traj.segment_duration(k) * scale * (scale > 1.0 ? 1.0 + lengthen : 1.0);
+      degrees[k] = traj.degree(k);
+    }
+    Trajectory scaled;
+    scaled.reset(traj.axes(), durations, degrees);
+    for (int k = 0; k < n; ++k) {
+      for (int a = 0; a < traj.axes(); ++a) {
+        std::copy_n(traj.coefficients(k, a), poly::kCoefficients, scaled.coefficients(k, a));
       }
     }
-    checked = check_limits(traj, limits, 0.25 * options.feasibility_tolerance);
-    if (checked) break;
-    factor *= 1.0 + 1e-12 * std::pow(10.0, attempt);
+    traj = std::move(scaled);
+    ex = extrema(traj);
+    scale = tight_scale(ex, limits);
+    lengthen *= 10.0;
   }
-  if (!checked && !check_limits(traj, limits, options.feasibility_tolerance)) {
+  // check_limits names the violated limit should the extrema still exceed the tolerance.
+  if (Status s =
+          scale <= allowed ? Status{} : check_limits(traj, limits, options.feasibility_tolerance);
+      !s) {
     return Error{ErrorCode::kInfeasible,
-                 "internal: the point-to-point plan fails its final check: " + checked.message()};
+                 "internal: the point-to-point plan fails its final check: " + s.message()};
   }
   Plan plan;
   plan.method = method;
@@ -440,12 +463,12 @@ Result<Plan> finish_plan(Method method, Trajectory shape, const std::vector<int>
   for (std::size_t i = 0; i < real_knots.size(); ++i)
     plan.via_points.row(real_knots[i]) = via.row(i);
   plan.virtual_points = static_cast<int>(plan.virtual_rows.size());
+  plan.durations.assign(traj.durations().begin(), traj.durations().end());
   plan.trajectory = std::move(traj);
-  plan.durations = std::move(durations);
   plan.evaluations = 0;  // no interpolation solve
   plan.cycle_first_segment = {0};
   plan.source = source;
-  plan.metrics = compute_metrics(plan.trajectory);
+  plan.metrics = compute_metrics(plan.trajectory, ex);
   return plan;
 }
 
@@ -470,7 +493,7 @@ bool is_point_to_point(const PlanRequest& r) {
     }
   }
   const PlanOptions& o = r.options;
-  if (o.extra_virtual_points != 0 || axes > 16) return false;
+  if (o.extra_virtual_points != 0) return false;
   if (!(o.feasibility_tolerance >= 0.0) || o.feasibility_tolerance > 1e-3) return false;
   if (!validate_limits(r.limits, axes) || !r.via_points.allFinite()) return false;
   for (int i = 1; i < points; ++i) {
@@ -482,21 +505,26 @@ bool is_point_to_point(const PlanRequest& r) {
 Result<Plan> plan_point_to_point(const PlanRequest& r) {
   const int points = static_cast<int>(r.via_points.rows());
   const Eigen::RowVectorXd first = r.via_points.row(0), last = r.via_points.row(points - 1);
-  const double optimum =
-      jerk_limited_optimum(std::span<const double>(first.data(), first.size()),
-                           std::span<const double>(last.data(), last.size()), r.limits);
   const double ramp = r.options.jerk_ramp;
 
   if (points == 2) {
-    Result<Plan> plan = Error{ErrorCode::kInfeasible, "internal: no S-curve layout"};
     if (auto layout = lay_out(first, last, r.limits, r.method, ramp)) {
-      plan = finish_plan(r.method, std::move(layout->shape), {0, layout->shape.segments()},
-                         r.via_points, r.limits, r.options, PlanSource::kPointToPoint);
+      const double optimum = layout->optimum;
+      auto plan = finish_plan(r.method, std::move(layout->shape), {0, layout->shape.segments()},
+                              r.via_points, r.limits, r.options, PlanSource::kPointToPoint);
+      if (plan) {
+        plan.value().jerk_limited_optimum = optimum;
+        return plan;
+      }
     }
     // The construction cannot fail on a valid request (its tests say so); should it ever, the
     // search still plans the move, and Plan::source says which planner did.
-    if (!plan) plan = plan_by_search(r);
-    if (plan) plan.value().jerk_limited_optimum = optimum;
+    auto plan = plan_by_search(r);
+    if (plan) {
+      plan.value().jerk_limited_optimum =
+          jerk_limited_optimum(std::span<const double>(first.data(), first.size()),
+                               std::span<const double>(last.data(), last.size()), r.limits);
+    }
     return plan;
   }
 
@@ -512,6 +540,7 @@ Result<Plan> plan_point_to_point(const PlanRequest& r) {
   if (on_chord) {
     auto layout = lay_out(first, last, r.limits, r.method, ramp, &middle);
     if (layout && layout->through_knot > 0) {
+      const double optimum = layout->optimum;
       auto plan = finish_plan(r.method, std::move(layout->shape),
                               {0, layout->through_knot, layout->shape.segments()}, r.via_points,
                               r.limits, r.options, PlanSource::kPointToPoint);

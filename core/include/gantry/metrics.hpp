@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "gantry/extrema.hpp"
 #include "gantry/trajectory.hpp"
 
 namespace gantry {
@@ -17,6 +18,8 @@ struct Metrics {
 };
 
 Metrics compute_metrics(const Trajectory& traj);
+// The same from the trajectory's extrema (extrema.hpp) when the caller has them already.
+Metrics compute_metrics(const Trajectory& traj, const std::vector<AxisExtrema>& extrema);
 
 // Integral of the squared jerk of one axis over segment k, in closed form.
 double segment_jerk_integral(const Trajectory& traj, int segment, int axis);
