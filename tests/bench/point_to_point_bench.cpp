@@ -5,9 +5,12 @@
 // 3-point moves against the exhaustive search of planner_bench.
 //
 //   point_to_point_bench [--moves N] [--search-every K] [--three-point N] [--starts S]
+//                        [--virtual-points N]
 //
 // N random moves per limit family (default 1000), the search on every K-th (default 20; 0: off),
-// N 3-point moves (default 30; 0: off) with S starts of the exhaustive search (default 8).
+// N 3-point moves (default 30; 0: off) with S starts of the exhaustive search (default 8), and
+// with --virtual-points N the best the search's function space reaches with 2 ... N virtual via
+// points (the hint of a table of optimised shapes, measured; slow).
 
 #include <algorithm>
 #include <chrono>
@@ -196,11 +199,43 @@ void three_point_table(int moves, int starts) {
   }
 }
 
+// The hint, measured: a table of globally optimised shapes with N virtual via points can
+// at best give what an exhaustive search with N virtual points finds. For the four moves of
+// PEERS.md with the Table 2 limits (collinear: the 1-D reduction is exact there), 5455, by N.
+void virtual_point_optimum_table(int max_points, int starts) {
+  const double moves[4][3] = {{300, 200, 100}, {50, 0, 0}, {500, 0, 0}, {100, 100, 100}};
+  std::printf(
+      "\n## 5455 by number of virtual via points: best of the exhaustive search / jerk-limited "
+      "optimum\n\n| virtual via points |");
+  for (const auto& mv : moves) std::printf(" (%g,%g,%g) |", mv[0], mv[1], mv[2]);
+  std::printf(" search time, longest [s] |\n|---|---|---|---|---|---|\n");
+  for (int n = 2; n <= max_points; ++n) {
+    std::printf("| %d |", n);
+    double longest = 0.0;
+    for (const auto& mv : moves) {
+      PlanRequest r;
+      r.via_points.resize(2, 3);
+      r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
+      r.limits = Limits::symmetric(3, 225, 2400, 2400);
+      r.options.extra_virtual_points = n - 2;
+      const Eigen::RowVector3d to(mv[0], mv[1], mv[2]), from(0, 0, 0);
+      const double t_opt = jerk_limited_optimum({from.data(), 3}, {to.data(), 3}, r.limits);
+      int e = 0;
+      const double t0 = now_ms();
+      const double best = bench::exhaustive(r, starts, &e, 2000);
+      longest = std::max(longest, (now_ms() - t0) / 1000.0);
+      std::printf(" %.4f |", best / t_opt);
+      std::fflush(stdout);
+    }
+    std::printf(" %.1f |\n", longest);
+  }
+}
+
 }  // namespace
 }  // namespace gantry
 
 int main(int argc, char** argv) {
-  int moves = 1000, search_every = 20, three = 30, starts = 8;
+  int moves = 1000, search_every = 20, three = 30, starts = 8, virtual_points = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const int v = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--moves") == 0) {
@@ -211,6 +246,8 @@ int main(int argc, char** argv) {
       three = v;
     } else if (std::strcmp(argv[i], "--starts") == 0) {
       starts = v;
+    } else if (std::strcmp(argv[i], "--virtual-points") == 0) {
+      virtual_points = v;
     } else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
       return 2;
@@ -218,5 +255,6 @@ int main(int argc, char** argv) {
   }
   if (moves > 0) gantry::two_point_table(moves, search_every);
   if (three > 0) gantry::three_point_table(three, starts);
+  if (virtual_points >= 2) gantry::virtual_point_optimum_table(virtual_points, starts);
   return 0;
 }

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Planning time where the user meets it: `gantryctl plan`'s own planning_ms (its summary JSON),
+one cold process per plan, for random rest-to-rest point-to-point moves (random per-axis,
+asymmetric limits in job files) and for the 8-point pick-and-place task. Prints markdown
+(docs/planning.md).
+
+    python3 scripts/plan_latency.py --moves 200 --repeats 30
+
+The planner's own work for a point-to-point move is about 15 us; the rest of a cold process's
+figure is first-touch cost (page faults, cold caches), so the figure depends on the machine more
+than on the code: run it on the machine the numbers are for, and give the load.
+"""
+import argparse
+import json
+import os
+import random
+import statistics
+import subprocess
+import sys
+import tempfile
+
+
+def plan(gantryctl, args, summary):
+    subprocess.run([gantryctl, "plan", *args, "--summary", summary, "--quiet"], check=True,
+                   stdout=subprocess.DEVNULL)
+    with open(summary) as f:
+        return json.load(f)
+
+
+def logu(rng, lo, hi):
+    return lo * (hi / lo) ** rng.random()
+
+
+def move_job(rng, path):
+    """A random move in a 600 x 400 x 200 mm workspace, limits drawn per axis and direction."""
+    a = [rng.uniform(0, 600), rng.uniform(0, 400), rng.uniform(0, 200)]
+    b = [rng.uniform(0, 600), rng.uniform(0, 400), rng.uniform(0, 200)]
+    lines = ['method = "5455"', f"points = [[{a[0]:.3f}, {a[1]:.3f}, {a[2]:.3f}], "
+             f"[{b[0]:.3f}, {b[1]:.3f}, {b[2]:.3f}]]"]
+    for axis in "xyz":
+        lines.append(f"[limits.{axis}]")
+        for key, lo, hi in (("velocity", 50, 1000), ("acceleration", 500, 20000),
+                            ("jerk", 2000, 200000)):
+            lines.append(f"{key} = [{-logu(rng, lo, hi):.3f}, {logu(rng, lo, hi):.3f}]")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def stats_row(name, xs, extra=""):
+    xs = sorted(xs)
+    p99 = xs[min(len(xs) - 1, int(round(0.99 * (len(xs) - 1))))]
+    return (f"| {name} | {len(xs)} | {statistics.median(xs):.3f} | {p99:.3f} | {xs[-1]:.3f} | "
+            f"{xs[0]:.3f} |{extra}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    here = os.path.dirname(os.path.abspath(__file__))
+    ap.add_argument("--gantryctl", default=os.path.join(here, "..", "build", "daemon", "gantryctl",
+                                                        "gantryctl"))
+    ap.add_argument("--moves", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=30, help="runs of the pick-and-place task")
+    ap.add_argument("--seed", type=int, default=11)
+    a = ap.parse_args()
+    rng = random.Random(a.seed)
+    task = os.path.join(here, "..", "docs", "tasks", "pick_and_place.csv")
+    load = os.getloadavg()
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = os.path.join(tmp, "s.json")
+        job = os.path.join(tmp, "job.toml")
+        p2p, ratios = [], []
+        for _ in range(a.moves):
+            move_job(rng, job)
+            s = plan(a.gantryctl, ["--job", job], summary)
+            if s.get("planner") != "point_to_point":
+                sys.exit(f"expected the point-to-point planner, got {s.get('planner')}")
+            p2p.append(s["planning_ms"])
+            ratios.append(s["optimum_ratio"])
+        pick = []
+        for _ in range(a.repeats):
+            s = plan(a.gantryctl, ["--points", task, "--method", "5455", "--limits",
+                                   "225,2400,2400"], summary)
+            pick.append(s["planning_ms"])
+    after = os.getloadavg()
+    print(f"load average before {load[0]:.2f}, after {after[0]:.2f}")
+    print()
+    print("| job | cold processes | planning_ms median | p99 | max | min |")
+    print("|---|---|---|---|---|---|")
+    print(stats_row("random point-to-point moves, 5455, per-axis asymmetric limits", p2p))
+    print(stats_row("pick-and-place (8 points), 5455, Table 2 limits", pick))
+    print()
+    print(f"point-to-point ratio to the jerk-limited optimum: median {statistics.median(ratios):.4f}, "
+          f"worst {max(ratios):.4f}")
+
+
+if __name__ == "__main__":
+    main()
