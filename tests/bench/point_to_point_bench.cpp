@@ -25,6 +25,7 @@
 #include "exhaustive_search.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/s_curve.hpp"
+#include "peers_moves.hpp"
 
 namespace gantry {
 namespace {
@@ -203,22 +204,23 @@ void three_point_table(int moves, int starts) {
 // at best give what an exhaustive search with N virtual points finds. For the four moves of
 // PEERS.md with the Table 2 limits (collinear: the 1-D reduction is exact there), 5455, by N.
 void virtual_point_optimum_table(int max_points, int starts) {
-  const double moves[4][3] = {{300, 200, 100}, {50, 0, 0}, {500, 0, 0}, {100, 100, 100}};
   std::printf(
       "\n## 5455 by number of virtual via points: best of the exhaustive search / jerk-limited "
       "optimum\n\n| virtual via points |");
-  for (const auto& mv : moves) std::printf(" (%g,%g,%g) |", mv[0], mv[1], mv[2]);
+  for (const bench::PeersMove& mv : bench::kPeersMoves) {
+    std::printf(" (%g,%g,%g) |", mv.x, mv.y, mv.z);
+  }
   std::printf(" search time, longest [s] |\n|---|---|---|---|---|---|\n");
   for (int n = 2; n <= max_points; ++n) {
     std::printf("| %d |", n);
     double longest = 0.0;
-    for (const auto& mv : moves) {
+    for (const bench::PeersMove& mv : bench::kPeersMoves) {
       PlanRequest r;
       r.via_points.resize(2, 3);
-      r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
+      r.via_points << 0, 0, 0, mv.x, mv.y, mv.z;
       r.limits = Limits::symmetric(3, 225, 2400, 2400);
       r.options.extra_virtual_points = n - 2;
-      const Eigen::RowVector3d to(mv[0], mv[1], mv[2]), from(0, 0, 0);
+      const Eigen::RowVector3d to(mv.x, mv.y, mv.z), from(0, 0, 0);
       const double t_opt = jerk_limited_optimum({from.data(), 3}, {to.data(), 3}, r.limits);
       int e = 0;
       const double t0 = now_ms();

@@ -12,3 +12,6 @@ gantry_test(s_curve_test s_curve_test.cpp)
 target_link_libraries(s_curve_test PRIVATE gantry_core)
 gantry_test(point_to_point_test point_to_point_test.cpp)
 target_link_libraries(point_to_point_test PRIVATE gantry_core)
+# The moves of PEERS.md (tests/bench/peers_moves.hpp), shared with the benchmarks.
+target_include_directories(s_curve_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+target_include_directories(point_to_point_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)

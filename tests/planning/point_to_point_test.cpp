@@ -15,6 +15,8 @@
 
 #include "gantry/extrema.hpp"
 #include "gantry/s_curve.hpp"
+#include "peers_moves.hpp"
+#include "random_limits.hpp"
 
 namespace gantry {
 namespace {
@@ -33,18 +35,8 @@ double optimum_of(const PlanRequest& r) {
                               {to.data(), static_cast<std::size_t>(to.size())}, r.limits);
 }
 
-struct Random {
-  std::mt19937 rng;
-  explicit Random(unsigned seed) : rng(seed) {}
-  double uni(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-  double logu(double lo, double hi) { return std::exp(uni(std::log(lo), std::log(hi))); }
-  // Asymmetric limits whose dimensionless ratios (V J / A^2, and between the axes) span
-  // 1e-3 ... 1e3.
-  AxisLimits limits() {
-    const double a = logu(100, 1e5), j = a * logu(1, 1e3);
-    const double v = logu(1e-3, 1e3) * a * a / j;
-    return {-v * logu(0.3, 3), v, -a * logu(0.3, 3), a, -j * logu(0.3, 3), j};
-  }
+struct Random : test_support::RandomLimits {
+  using RandomLimits::RandomLimits;
   // A move of 1-3 axes, each displaced by a micrometre to a metre (or not at all).
   PlanRequest move(Method m) {
     PlanRequest r;
@@ -118,28 +110,25 @@ void expect_is_the_interpolation(const Plan& p, int c) {
 }
 
 TEST(PointToPoint, RuckigDurationsTimesOnePlusRamp) {
-  const double moves[4][4] = {{300, 200, 100, 1.945706},
-                              {50, 0, 0, 0.873580},
-                              {500, 0, 0, 2.834595},
-                              {100, 100, 100, 1.100642}};
   for (Method m : kAllMethods) {
-    for (const auto& mv : moves) {
+    for (const bench::PeersMove& mv : bench::kPeersMoves) {
       PlanRequest r;
       r.method = m;
       r.via_points.resize(2, 3);
-      r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
+      r.via_points << 0, 0, 0, mv.x, mv.y, mv.z;
       r.limits = Limits::symmetric(3, 225, 2400, 2400);
       const auto p = plan_time_optimal(r);
       ASSERT_TRUE(p.is_ok()) << p.error().message;
       EXPECT_EQ(p.value().source, PlanSource::kPointToPoint);
-      EXPECT_NEAR(p.value().jerk_limited_optimum, mv[3], 1e-6);
+      EXPECT_NEAR(p.value().jerk_limited_optimum, mv.ruckig_duration, 1e-6);
       const double ratio = m == Method::k434 ? 1.0 : 1.0 + r.options.jerk_ramp;
-      EXPECT_NEAR(p.value().metrics.duration, ratio * mv[3], 2e-6) << to_string(m);
+      EXPECT_NEAR(p.value().metrics.duration, ratio * mv.ruckig_duration, 2e-6) << to_string(m);
       // Equal limits on every axis: the lead's profile suits all, the path is the chord.
       for (int k = 1; k + 1 < p.value().via_points.rows(); ++k) {
         const Eigen::RowVectorXd q = p.value().via_points.row(k);
-        const double s = q[0] / mv[0];
-        for (int a = 1; a < 3; ++a) EXPECT_NEAR(q[a], s * mv[a], 1e-9);
+        const double s = q[0] / mv.x;
+        EXPECT_NEAR(q[1], s * mv.y, 1e-9);
+        EXPECT_NEAR(q[2], s * mv.z, 1e-9);
       }
     }
   }
@@ -309,6 +298,17 @@ TEST(PointToPoint, AxesBindingDifferentLimits) {
   expect_smooth_and_exact(r, p.value(), 0);
 }
 
+// The row of the plan's via points that is the job's middle point (the only real inner row).
+int middle_row(const Plan& plan) {
+  for (int row = 1; row + 1 < plan.via_points.rows(); ++row) {
+    if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), row) ==
+        plan.virtual_rows.end()) {
+      return row;
+    }
+  }
+  return -1;
+}
+
 // 3 points with the middle one on the chord: the 2-point move, passing it at a knot.
 TEST(PointToPoint, ThreePointsOnTheChord) {
   for (Method m : kAllMethods) {
@@ -323,13 +323,7 @@ TEST(PointToPoint, ThreePointsOnTheChord) {
     EXPECT_EQ(plan.source, PlanSource::kPointToPoint) << to_string(m);
     EXPECT_NEAR(plan.metrics.duration / optimum_of(r), m == Method::k434 ? 1.0 : 1.005, 1e-6);
     // The middle point is a via point of the plan, passed exactly, at a knot.
-    int real = -1;
-    for (int row = 1; row + 1 < plan.via_points.rows(); ++row) {
-      if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), row) ==
-          plan.virtual_rows.end()) {
-        real = row;
-      }
-    }
+    const int real = middle_row(plan);
     ASSERT_GT(real, 0);
     EXPECT_EQ(plan.virtual_points, static_cast<int>(plan.via_points.rows()) - 3);
     for (int a = 0; a < 3; ++a) {
@@ -359,13 +353,7 @@ TEST(PointToPoint, ThreePointsOffTheChord) {
     if (p.value().source == PlanSource::kStopAndGo) {
       ++stops;
       const Plan& plan = p.value();
-      int real = -1;
-      for (int row = 1; row + 1 < plan.via_points.rows(); ++row) {
-        if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), row) ==
-            plan.virtual_rows.end()) {
-          real = row;
-        }
-      }
+      const int real = middle_row(plan);
       ASSERT_GT(real, 0);
       for (int a = 0; a < 3; ++a) {
         const AxisLimits& l = r.limits.axes[a];

@@ -11,35 +11,22 @@
 #include <limits>
 #include <random>
 
+#include "peers_moves.hpp"
+#include "random_limits.hpp"
+
 namespace gantry {
 namespace {
 
-struct Random {
-  std::mt19937 rng;
-  explicit Random(unsigned seed) : rng(seed) {}
-  double uni(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-  double logu(double lo, double hi) { return std::exp(uni(std::log(lo), std::log(hi))); }
-  // Asymmetric limits whose dimensionless ratios (V J / A^2 and the like) span 1e-3 ... 1e3.
-  AxisLimits limits() {
-    const double a = logu(100, 1e5), j = a * logu(1, 1e3);
-    const double v = logu(1e-3, 1e3) * a * a / j;
-    return {-v * logu(0.3, 3), v, -a * logu(0.3, 3), a, -j * logu(0.3, 3), j};
-  }
-  // Displacements from a micrometre to a metre, either sign.
-  double distance() { return (uni(0, 1) < 0.5 ? -1.0 : 1.0) * logu(1e-3, 1e3); }
-};
+using Random = test_support::RandomLimits;
 
 TEST(SCurve, RuckigDurations) {
   // PEERS.md: Ruckig 0.17.3, rest to rest, v 225 mm/s, a 2400 mm/s^2, j 2400 mm/s^3 on all
   // axes, time synchronisation: the duration is the slowest axis's.
   const Limits l = Limits::symmetric(3, 225, 2400, 2400);
-  const double moves[4][4] = {{300, 200, 100, 1.945706},
-                              {50, 0, 0, 0.873580},
-                              {500, 0, 0, 2.834595},
-                              {100, 100, 100, 1.100642}};
   const double origin[3] = {0, 0, 0};
-  for (const auto& mv : moves) {
-    EXPECT_NEAR(jerk_limited_optimum(origin, {mv, 3}, l), mv[3], 1e-6) << mv[0];
+  for (const bench::PeersMove& mv : bench::kPeersMoves) {
+    const double to[3] = {mv.x, mv.y, mv.z};
+    EXPECT_NEAR(jerk_limited_optimum(origin, to, l), mv.ruckig_duration, 1e-6) << mv.x;
   }
 }
 

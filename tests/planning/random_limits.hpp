@@ -1,0 +1,27 @@
+#pragma once
+// Random numbers for the point-to-point tests: limits whose dimensionless ratios span six
+// decades, asymmetric, and displacements from a micrometre to a metre.
+
+#include <cmath>
+#include <random>
+
+#include "gantry/planner.hpp"
+
+namespace gantry::test_support {
+
+struct RandomLimits {
+  std::mt19937 rng;
+  explicit RandomLimits(unsigned seed) : rng(seed) {}
+  double uni(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+  double logu(double lo, double hi) { return std::exp(uni(std::log(lo), std::log(hi))); }
+  // Asymmetric limits whose ratios (V J / A^2, J / A) span 1e-3 ... 1e3.
+  AxisLimits limits() {
+    const double a = logu(100, 1e5), j = a * logu(1, 1e3);
+    const double v = logu(1e-3, 1e3) * a * a / j;
+    return {-v * logu(0.3, 3), v, -a * logu(0.3, 3), a, -j * logu(0.3, 3), j};
+  }
+  // A displacement from a micrometre to a metre, either sign.
+  double distance() { return (uni(0, 1) < 0.5 ? -1.0 : 1.0) * logu(1e-3, 1e3); }
+};
+
+}  // namespace gantry::test_support
