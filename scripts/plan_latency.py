@@ -4,11 +4,13 @@ one cold process per plan, for random rest-to-rest point-to-point moves (random 
 asymmetric limits in job files) and for the 8-point pick-and-place task. Prints markdown
 (docs/planning.md).
 
-    python3 scripts/plan_latency.py --moves 200 --repeats 30
+    python3 scripts/plan_latency.py --moves 200 --repeats 30 [--fifo 50]
 
 The planner's own work for a point-to-point move is about 15 us; the rest of a cold process's
 figure is first-touch cost (page faults, cold caches), so the figure depends on the machine more
-than on the code: run it on the machine the numbers are for, and give the load.
+than on the code: run it on the machine the numbers are for, and give the load. On a shared
+machine the tail is other processes preempting gantryctl; --fifo P runs every gantryctl under
+`chrt -f P` (SCHED_FIFO, needs the privilege) to measure the planner without them.
 """
 import argparse
 import json
@@ -20,9 +22,10 @@ import sys
 import tempfile
 
 
-def plan(gantryctl, args, summary):
-    subprocess.run([gantryctl, "plan", *args, "--summary", summary, "--quiet"], check=True,
-                   stdout=subprocess.DEVNULL)
+def plan(gantryctl, args, summary, fifo):
+    prefix = ["chrt", "-f", str(fifo)] if fifo else []
+    subprocess.run([*prefix, gantryctl, "plan", *args, "--summary", summary, "--quiet"],
+                   check=True, stdout=subprocess.DEVNULL)
     with open(summary) as f:
         return json.load(f)
 
@@ -61,6 +64,7 @@ def main():
     ap.add_argument("--moves", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=30, help="runs of the pick-and-place task")
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority for gantryctl (0: off)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     task = os.path.join(here, "..", "docs", "tasks", "pick_and_place.csv")
@@ -71,7 +75,7 @@ def main():
         p2p, ratios = [], []
         for _ in range(a.moves):
             move_job(rng, job)
-            s = plan(a.gantryctl, ["--job", job], summary)
+            s = plan(a.gantryctl, ["--job", job], summary, a.fifo)
             if s.get("planner") != "point_to_point":
                 sys.exit(f"expected the point-to-point planner, got {s.get('planner')}")
             p2p.append(s["planning_ms"])
@@ -79,10 +83,11 @@ def main():
         pick = []
         for _ in range(a.repeats):
             s = plan(a.gantryctl, ["--points", task, "--method", "5455", "--limits",
-                                   "225,2400,2400"], summary)
+                                   "225,2400,2400"], summary, a.fifo)
             pick.append(s["planning_ms"])
     after = os.getloadavg()
-    print(f"load average before {load[0]:.2f}, after {after[0]:.2f}")
+    print(f"load average before {load[0]:.2f}, after {after[0]:.2f}"
+          f"{f'; gantryctl at SCHED_FIFO {a.fifo}' if a.fifo else ''}")
     print()
     print("| job | cold processes | planning_ms median | p99 | max | min |")
     print("|---|---|---|---|---|---|")

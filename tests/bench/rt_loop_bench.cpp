@@ -1,7 +1,7 @@
 // Wake-up latency, overruns and per-cycle compute time of gantryd's RT loop, running its real
 // cycle body (CANopen master for three drives, setpoint ring, supervision) against simulated
-// drives on the in-process bus. scripts/bench_rt.py runs it side by side with cyclictest at the
-// same priority and period and prints the comparison (docs/benchmarks.md).
+// drives on the in-process bus. scripts/bench_rt.py runs it in alternating pairs with cyclictest
+// at the same priority and period and prints the comparison (docs/benchmarks.md).
 //
 //   rt_loop_bench --period-us 1000 --seconds 60 --priority 80
 
