@@ -7,6 +7,11 @@ add_library(gantry_core STATIC
   src/trajectory.cpp
   src/extrema.cpp
   src/metrics.cpp
+  # The point-to-point construction right after what it calls (extrema, metrics): a cold
+  # process then faults in fewer pages of code to plan a move (docs/planning.md).
+  src/s_curve.cpp
+  src/point_to_point.cpp
+  src/plan_time_optimal.cpp
   src/sampling.cpp
   src/interpolation.cpp
   src/csv.cpp

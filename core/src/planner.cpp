@@ -15,7 +15,7 @@
 
 namespace gantry {
 
-Result<Plan> plan_time_optimal(const PlanRequest& request) {
+Result<Plan> plan_by_search(const PlanRequest& request) {
   const int axes = static_cast<int>(request.via_points.cols());
   if (Status s = planning::validate_request(request, axes); !s) return s;
   const Method m = request.method;
