@@ -281,6 +281,55 @@ TEST(Windowed, BoundaryStatesPlannedOrRefused) {
   EXPECT_GE(planned, 4);
 }
 
+// The pool runs every task exactly once per batch, batch after batch, with the caller taking
+// part (under ThreadSanitizer in the sanitizer build).
+TEST(ThreadPool, RunsEveryTaskOnce) {
+  ThreadPool pool(3);
+  EXPECT_EQ(pool.concurrency(), 3);
+  std::vector<int> hits(257, 0);
+  for (int batch = 0; batch < 200; ++batch) {
+    const int count = 1 + batch % 257;
+    pool.parallel_for(count, [&](int i) { hits[i] += 1; });
+    for (int i = 0; i < count; ++i) ASSERT_EQ(hits[i], 1) << batch << " " << i;
+    std::fill(hits.begin(), hits.end(), 0);
+  }
+  pool.parallel_for(0, [&](int) { FAIL(); });
+}
+
+// A long job's evaluation and gradient on two threads are those of one thread, bit for bit.
+TEST(Windowed, ThreadedEvaluationIsTheSame) {
+  const Eigen::MatrixXd via = bench::spiral(161);
+  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  std::vector<int> bounds;
+  for (int k = 0; k < 160; k += 4) bounds.push_back(k);
+  bounds.push_back(160);
+  std::vector<BoundaryState> junctions(bounds.size());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (BoundaryState& j : junctions) {
+    j.velocity = {100 * unit(rng), 100 * unit(rng), 10 * unit(rng)};
+    j.acceleration = {500 * unit(rng), 500 * unit(rng), 0.0};
+    j.jerk = {1000 * unit(rng), 1000 * unit(rng), 0.0};
+  }
+  const std::vector<double> T(160, 0.08);
+  ThreadPool pool(2);
+  std::vector<double> g[2], grad[2];
+  for (int t = 0; t < 2; ++t) {
+    planning::WindowedProblem p;
+    ASSERT_TRUE(p.setup(Method::k5455, via, bounds, {}, {}, limits, T, junctions,
+                        t == 0 ? nullptr : &pool));
+    const std::vector<double> x = p.initial_variables();
+    g[t].resize(p.constraints());
+    grad[t].resize(p.variables());
+    ASSERT_TRUE(p.evaluate(x, g[t].data()));
+    std::vector<double> w(p.constraints());
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::sin(0.37 * static_cast<double>(i));
+    ASSERT_TRUE(p.weighted_gradient(w, grad[t]));
+  }
+  EXPECT_EQ(g[0], g[1]);
+  EXPECT_EQ(grad[0], grad[1]);
+}
+
 TEST(Windowed, RefusalsWhenForced) {
   PlanRequest r;
   r.via_points = bench::spiral(30);

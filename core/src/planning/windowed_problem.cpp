@@ -65,6 +65,7 @@ Status WindowedProblem::setup(Method method, const Eigen::MatrixXd& via_points,
     return {ErrorCode::kDimensionMismatch, "internal: inconsistent windows"};
   }
   scalable_ = rest(start) && rest(end);
+  durations0_.assign(durations.begin(), durations.end());
   double total = 0.0;
   for (double T : durations) total += T;
   t_ref_ = total / segments_;
@@ -110,14 +111,7 @@ Status WindowedProblem::setup(Method method, const Eigen::MatrixXd& via_points,
 
 std::vector<double> WindowedProblem::initial_variables() const {
   std::vector<double> x(variables(), 0.0);
-  const std::vector<double> T0 = [&] {
-    std::vector<double> d;
-    for (const Window& w : windows_) {
-      for (double t : w.problem.durations()) d.push_back(t);
-    }
-    return d;
-  }();
-  for (int k = 0; k < segments_; ++k) x[k] = std::log(T0[k] / t_ref_);
+  for (int k = 0; k < segments_; ++k) x[k] = std::log(durations0_[k] / t_ref_);
   std::copy(u0_.begin(), u0_.end(), x.begin() + segments_);
   return x;
 }

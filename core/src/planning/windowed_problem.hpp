@@ -89,9 +89,10 @@ class WindowedProblem final : public TimingModel {
   double t_ref_ = 1.0;
   bool scalable_ = true;
   Executor* executor_ = nullptr;
-  std::vector<double> tau0_;     // per window boundary (inner ones used)
-  std::vector<double> u0_;       // initial scaled junction states
-  std::vector<double> log_ref_;  // per window: log(T_ref / window's reference time)
+  std::vector<double> durations0_;  // the initial guess
+  std::vector<double> tau0_;        // per window boundary (inner ones used)
+  std::vector<double> u0_;          // initial scaled junction states
+  std::vector<double> log_ref_;     // per window: log(T_ref / window's reference time)
 
   struct Window {
     TimingProblem problem;
