@@ -22,9 +22,10 @@ if [ "${GANTRY_QUICK:-0}" != 1 ]; then
   cmake -S "$root" -B "$root/build-tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DGANTRY_SANITIZE_THREAD=ON -DGANTRY_BENCHMARKS=OFF >/dev/null
   cmake --build "$root/build-tsan" -j "$jobs" --target gantryd can_inprocess_bus_test cycle_loop_test \
-    fault_test
+    fault_test windowed_test
   (cd "$root/build-tsan" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-    ctest --output-on-failure --timeout 900 -R 'gantryd_inprocess_run|InProcess|CycleLoop|Faults')
+    GANTRY_WINDOWED_CASES=8 ctest --output-on-failure --timeout 900 \
+    -R 'gantryd_inprocess_run|InProcess|CycleLoop|Faults|ThreadPool|Windowed\.Threaded|Windowed\.RandomLong')
 
   echo "== 3/4 libFuzzer, briefly =="
   bash "$root/scripts/fuzz.sh" "${GANTRY_FUZZ_SECONDS:-10}"
