@@ -16,5 +16,6 @@ target_sources(gantry_core PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/cyclic.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed_problem.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/planning/one_cycle.cpp
 )
 target_link_libraries(gantry_core PRIVATE NLopt::nlopt)
