@@ -11,7 +11,6 @@
 
 #include "gantry/extrema.hpp"
 #include "gantry/s_curve.hpp"
-#include "gantry/timing.hpp"
 
 namespace gantry {
 
@@ -210,8 +209,8 @@ SCurve with_min_phase(const SCurve& curve, const AxisLimits& limits, double min_
       if (p.jerk != 0.0 && p.duration > 0.0) shortest = std::min(shortest, p.duration);
     }
     if (shortest >= min_phase) break;
-    // A phase of duration A / J (or sqrt-like when the acceleration limit is not reached)
-    // grows by at least this factor.
+    // Jerk limits lower by f make a phase of duration A / J longer by 1 / f, one of a
+    // trapezoid that does not reach A (duration ~ J^-1/2) by f^-1/2: iterate.
     const double f = std::max(shortest / min_phase, 1e-3);
     l.j_max *= f;
     l.j_min *= f;

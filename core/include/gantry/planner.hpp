@@ -58,12 +58,12 @@ struct PlanOptions {
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;
   // Rest-to-rest jobs of 2 via points (and of 3, see point_to_point.hpp) are built from the
-  // S-curve of every axis (s_curve.hpp) instead of searched for: one interpolation, within
+  // S-curve of every axis (s_curve.hpp) instead of searched for: no search, no solve, within
   // 1 + jerk_ramp of the jerk-limited optimum. false: every job goes to plan_by_search().
   bool point_to_point = true;
   // Width of the jerk ramps of those plans (the S-curve's jerk steps smoothed into linear ramps
   // for 445 / 545 / 5455), as a fraction of the jerk-limited optimum T*: the plan takes at most
-  // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap <= jerk limit / that).
+  // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap up to 2 J / that).
   // Within (0, 0.25]; 434 ignores it (its jerk steps anyway and follows the S-curve exactly).
   double jerk_ramp = 0.005;
 };
@@ -108,9 +108,10 @@ struct Plan {
   int cycles = 1;                        // repetitions laid out in `trajectory`
   std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
   PlanSource source = PlanSource::kSearch;
-  // Rest-to-rest jobs of 2 via points planned with options.point_to_point: the jerk-limited
-  // optimum (the slowest axis's S-curve, what Ruckig returns) [s], so that the price of
-  // continuous jerk is metrics.duration / jerk_limited_optimum. 0 for any other job.
+  // Rest-to-rest jobs of 2 via points planned with options.point_to_point (and 3-point ones
+  // through a middle point on the chord): the jerk-limited optimum (the slowest axis's S-curve,
+  // what Ruckig returns) [s], so that the price of continuous jerk is
+  // metrics.duration / jerk_limited_optimum. 0 for any other job.
   double jerk_limited_optimum = 0.0;
 };
 

@@ -8,11 +8,12 @@
 // of width jerk_ramp x T*: the jerk steps become linear ramps (the jerk is continuous and zero
 // at both ends), no derivative can exceed the peak it averages, and the move lasts exactly
 // jerk_ramp x T* longer. Such a profile is piecewise quartic with continuous velocity,
-// acceleration and jerk, so the method's interpolation reproduces it exactly through via points
-// at its knots (the instants where a jerk ramp starts or ends, of all axes together) with its
-// positions there; the inner ones become the plan's virtual via points. For 434 the S-curve
-// itself is interpolated. Last, the exact extrema scale the timing to tightness, which makes
-// the plan faster still where the averaging left a peak below its limit.
+// acceleration and jerk: exactly the method's interpolation through via points at its knots (the
+// instants where a jerk ramp of any axis starts or ends) with its positions there, the inner ones
+// the plan's virtual via points. Its polynomials are written from the profiles' derivatives
+// rather than solved for (better conditioned at extreme limit ratios). For 434 the S-curves are
+// taken as they are. Last, the exact extrema scale the timing to tightness, which makes the plan
+// faster still where the averaging left every peak below its limit, and check it.
 //
 // A 3-point move whose middle point lies on the chord and whose axes all follow the lead passes
 // it on the way (a knot at that instant). Any other 3-point move is planned both by the search
