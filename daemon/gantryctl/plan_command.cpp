@@ -1,8 +1,10 @@
 #include "plan_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "arguments.hpp"
@@ -10,6 +12,7 @@
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
 #include "plan_output.hpp"
 
 namespace gantry::cli {
@@ -32,6 +35,9 @@ const std::vector<OptionSpec> kOptions = {
      "2-3 point moves: jerk ramps of F x the jerk-limited optimum T*, plan <= (1+F) T* "
      "(default 0.005)"},
     {"search", "", "plan 2-3 point moves by the search too (no S-curve construction)"},
+    {"windowed", "on|off|auto",
+     "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
+    {"threads", "N", "threads for the windows of long jobs (default 1)"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -210,6 +216,27 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     job.request.options.jerk_ramp = v.value();
   }
   if (args.has("search")) job.request.options.point_to_point = false;
+  if (auto w = args.get("windowed")) {
+    auto mode = parse_windowing(*w);
+    if (!mode) {
+      err << "gantryctl plan: --windowed expects on, off or auto, got '" << *w << "'\n";
+      return kExitUsage;
+    }
+    job.request.options.windowing = *mode;
+  }
+  std::unique_ptr<ThreadPool> pool;
+  if (auto n = args.get("threads")) {
+    auto v = parse_number_list(*n, "--threads");
+    if (!v || v.value().size() != 1 || v.value()[0] < 1 || v.value()[0] > 64 ||
+        v.value()[0] != std::floor(v.value()[0])) {
+      err << "gantryctl plan: --threads expects a whole number from 1 to 64\n";
+      return kExitUsage;
+    }
+    if (v.value()[0] > 1) {
+      pool = std::make_unique<ThreadPool>(static_cast<int>(v.value()[0]));
+      job.request.options.executor = pool.get();
+    }
+  }
   double period = 0.0;
   if (auto s = args.get("sample-period")) {
     auto v = parse_positive(*s, "--sample-period");
@@ -266,6 +293,8 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.budget_exhausted = plan.value().budget_exhausted;
       r.source = plan.value().source;
       r.jerk_limited_optimum = plan.value().jerk_limited_optimum;
+      r.mode = planning_mode(plan.value());
+      r.windows = plan.value().windows;
     }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));

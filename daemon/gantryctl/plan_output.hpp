@@ -25,6 +25,8 @@ struct PlanReport {
   int evaluations = 0;
   bool budget_exhausted = false;
   int via_points = 0;                       // as given by the job (virtual ones not counted)
+  std::string mode = "global";              // "windowed" or "global" (planning_mode)
+  int windows = 1;                          // interpolations the trajectory is made of
   PlanSource source = PlanSource::kSearch;  // which planner (when optimised)
   // The jerk-limited optimum of a 2-point rest-to-rest move (Plan::jerk_limited_optimum), 0 if
   // the planner did not give one.

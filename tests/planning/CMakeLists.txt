@@ -1,12 +1,18 @@
 gantry_test(planning_test planner_test.cpp)
-target_link_libraries(planning_test PRIVATE gantry_core)
+target_link_libraries(planning_test PRIVATE gantry_core gantry_search_alternatives)
 # The task files of docs/tasks and their reader (shared with the benchmarks).
 target_include_directories(planning_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench
                                                  ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(planning_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
 
 gantry_test(timing_gradient_test timing_gradient_test.cpp)
-target_link_libraries(timing_gradient_test PRIVATE gantry_core)
+target_link_libraries(timing_gradient_test PRIVATE gantry_core NLopt::nlopt)
+target_include_directories(timing_gradient_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
+gantry_test(windowed_test windowed_test.cpp)
+target_link_libraries(windowed_test PRIVATE gantry_core NLopt::nlopt)
+target_include_directories(windowed_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src
+                                                 ${PROJECT_SOURCE_DIR}/tests/bench)
 
 gantry_test(s_curve_test s_curve_test.cpp)
 target_link_libraries(s_curve_test PRIVATE gantry_core)

@@ -15,6 +15,8 @@
 #include <string>
 
 #include "gantry/extrema.hpp"
+#include "random_limits.hpp"
+#include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
 namespace gantry {
@@ -108,15 +110,8 @@ struct RandomJob {
     for (int i = 0; i < points; ++i) {
       for (int a = 0; a < axes; ++a) r.via_points(i, a) = uni(-300, 300);
     }
-    r.limits.axes.resize(axes);
-    for (AxisLimits& l : r.limits.axes) {
-      l.v_max = uni(50, 400);
-      l.v_min = -uni(50, 400);
-      l.a_max = uni(500, 5000);
-      l.a_min = -uni(500, 5000);
-      l.j_max = uni(500, 20000);
-      l.j_min = -uni(500, 20000);
-    }
+    r.limits =
+        testing::random_asymmetric_limits(axes, [&](double lo, double hi) { return uni(lo, hi); });
     return r;
   }
 };
@@ -482,11 +477,13 @@ TEST(Planner, LongJobsSmoothedSearch) {
   for (Method m : {Method::k434, Method::k5455}) {
     PlanRequest r = gen.make(m, 3, 120);
     r.limits = table2();
-    PlanRequest off = r, descent = r;
+    r.options.windowing = PlanOptions::Windowing::kOff;  // the global interpolation's search
+    PlanRequest off = r;
     off.options.max_large_job_evaluations = 0;
-    descent.options.smooth_long_jobs = false;
+    planning::SearchVariants descent;
+    descent.long_job_search = &bench::coordinate_descent;
     const auto with = plan_time_optimal(r), without = plan_time_optimal(off),
-               old = plan_time_optimal(descent);
+               old = bench::plan_with(r, descent);
     ASSERT_TRUE(with.is_ok() && without.is_ok() && old.is_ok());
     const double t = with.value().metrics.duration;
     // 434's equalisation already ends near where single steps help; 5455's does not.
@@ -650,6 +647,8 @@ TEST(PlannerSweep, RandomJobsWithFeasibleBoundaryStates) {
     const int axes = 1 + static_cast<int>(gen.u01(gen.rng) * 3);
     const int points = 2 + static_cast<int>(gen.u01(gen.rng) * 5);
     PlanRequest outer = gen.make(m, axes, points + 4);
+    // The window must come from the method's own (global) function space.
+    outer.options.windowing = PlanOptions::Windowing::kOff;
     const auto w = plan_time_optimal(outer);
     ASSERT_TRUE(w.is_ok()) << w.error().message;
     // 3 % slower than the optimum, so that the window is strictly inside the limits.

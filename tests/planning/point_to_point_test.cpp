@@ -35,7 +35,7 @@ double optimum_of(const PlanRequest& r) {
                               {to.data(), static_cast<std::size_t>(to.size())}, r.limits);
 }
 
-struct Random : test_support::RandomLimits {
+struct Random : testing::RandomLimits {
   using RandomLimits::RandomLimits;
   // A move of 1-3 axes, each displaced by a micrometre to a metre (or not at all).
   PlanRequest move(Method m) {

@@ -17,7 +17,7 @@
 namespace gantry {
 namespace {
 
-using Random = test_support::RandomLimits;
+using Random = testing::RandomLimits;
 
 TEST(SCurve, RuckigDurations) {
   // PEERS.md: Ruckig 0.17.3, rest to rest, v 225 mm/s, a 2400 mm/s^2, j 2400 mm/s^3 on all

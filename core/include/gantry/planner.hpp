@@ -6,8 +6,11 @@
 // clock, so the same request always gives the same plan; callers time it themselves.
 
 #include <Eigen/Core>
+#include <optional>
+#include <string_view>
 #include <vector>
 
+#include "gantry/executor.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/method.hpp"
 #include "gantry/metrics.hpp"
@@ -47,13 +50,6 @@ struct PlanOptions {
   // one adjoint solve), limited to this many evaluations: each costs O(via points), so this
   // bounds the planning time of long jobs (docs/planning.md). 0 turns it off.
   int max_large_job_evaluations = 100;
-  // false: the coordinate descent that preceded the smoothed search for long jobs, kept for
-  // the side-by-side comparison of the benchmarks.
-  bool smooth_long_jobs = true;
-  // How SLSQP gets the constraints' Jacobian: exact, from the interpolation's sensitivities (one
-  // evaluation per iterate), or by forward differences (one more evaluation per variable). The
-  // second is kept for comparison in the benchmarks (docs/planning.md).
-  bool exact_gradients = true;
   // SLSQP starts for jobs with virtual via points (their positions make the problem
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;
@@ -66,6 +62,18 @@ struct PlanOptions {
   // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap up to 2 J / that).
   // Within (0, 0.25]; 434 ignores it (its jerk steps anyway and follows the S-curve exactly).
   double jerk_ramp = 0.005;
+  // Windowed planning of 5455 and 545 jobs (docs/planning.md, "Windowed planning"): the job is
+  // cut at via points into windows of `window_segments` segments (the last one takes the rest),
+  // each its own 5455 interpolation (a 545 job's last one a 545), and the state at every
+  // junction between two windows is optimised with the durations. kOn forces it wherever the
+  // job has room for two windows, kOff keeps the one global interpolation of the paper, kAuto
+  // windows where it was measured to give the faster plan.
+  enum class Windowing { kOff, kOn, kAuto };
+  Windowing windowing = Windowing::kAuto;
+  int window_segments = 4;
+  // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
+  // is the same whatever the executor (docs/planning.md).
+  Executor* executor = nullptr;
 };
 
 struct PlanRequest {
@@ -113,6 +121,15 @@ struct Plan {
   // what Ruckig returns) [s], so that the price of continuous jerk is
   // metrics.duration / jerk_limited_optimum. 0 for any other job.
   double jerk_limited_optimum = 0.0;
+  // Windowed plans (per cycle of a cyclic job): the interpolations the trajectory is made of.
+  // One global interpolation: windows = 1 and the vectors below are empty. Otherwise segment
+  // window_first_segment[w] starts window w (windows + 1 values, the last = segments of the
+  // cycle), and window_states[w] is the state at that window's first via point (windows + 1
+  // states, the first the start, the last the end): every window can be rebuilt on its own from
+  // the via points, its durations and its two states (build_window).
+  int windows = 1;
+  std::vector<int> window_first_segment;
+  std::vector<BoundaryState> window_states;
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest
@@ -122,6 +139,16 @@ Result<Plan> plan_time_optimal(const PlanRequest& request);
 
 // The optimiser alone, for any job (docs/planning.md, "The algorithm").
 Result<Plan> plan_by_search(const PlanRequest& request);
+// "on" / "off" / "auto" as in job files and on the command line.
+std::optional<PlanOptions::Windowing> parse_windowing(std::string_view text);
+
+// "windowed" or "global": which kind of interpolation a plan is.
+const char* planning_mode(const Plan& plan);
+
+// Rebuilds window w (of the first cycle) of a windowed plan into `out`, as the planner built it:
+// the same via points, durations and boundary states, hence the same coefficients. For a
+// consumer that lays the trajectory out window by window.
+Status build_window(const Plan& plan, int w, Interpolator& solver, Trajectory& out);
 
 // Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
 // names the axis, the quantity, the peak, the limit and the time of the peak.
