@@ -1,17 +1,18 @@
 # gantry_core: pure computation (no I/O, no clocks; threads only in ThreadPool, which callers
 # create and pass in: core's computations never start one themselves).
 add_library(gantry_core STATIC
-  src/result.cpp
-  src/method.cpp
-  src/polynomial.cpp
-  src/trajectory.cpp
+  # Callers before callees, the point-to-point construction first: the linker takes an
+  # archive's members in this order in one pass, so the code a point-to-point plan runs lies
+  # together and a cold process faults in fewer pages of it (docs/planning.md).
+  src/plan_time_optimal.cpp
+  src/point_to_point.cpp
+  src/s_curve.cpp
   src/extrema.cpp
   src/metrics.cpp
-  # The point-to-point construction right after what it calls (extrema, metrics): a cold
-  # process then faults in fewer pages of code to plan a move (docs/planning.md).
-  src/s_curve.cpp
-  src/point_to_point.cpp
-  src/plan_time_optimal.cpp
+  src/trajectory.cpp
+  src/polynomial.cpp
+  src/method.cpp
+  src/result.cpp
   src/sampling.cpp
   src/interpolation.cpp
   src/csv.cpp
