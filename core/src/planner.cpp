@@ -1,6 +1,8 @@
 // Time-optimal timing of the 434 / 445 / 545 / 5455 interpolations (docs/planning.md): the
-// entry point. The request is checked once (planning/request.cpp), short jobs get their
-// virtual via points (planning/virtual_points.cpp), and the job is planned as one interpolation
+// search's entry point, plan_by_search (plan_time_optimal, in plan_time_optimal.cpp, gives
+// rest-to-rest moves of 2 and 3 via points to the S-curve construction instead). The request is
+// checked once (planning/request.cpp), short jobs get their virtual via points
+// (planning/virtual_points.cpp), and the job is planned as one interpolation
 // (planning/plan_job.cpp, with the search phases of planning/optimiser.hpp) or cut into windows
 // (planning/windowed.cpp), whichever planning/one_cycle.cpp chooses, or cycle by cycle
 // (planning/cyclic.cpp).

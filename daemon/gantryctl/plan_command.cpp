@@ -31,13 +31,13 @@ const std::vector<OptionSpec> kOptions = {
     {"summary", "summary.json", "write the plan's summary as JSON"},
     {"max-evaluations", "N", "optimiser budget in interpolations (default 20000)"},
     {"virtual-points", "K", "insert K extra virtual via points per segment gap (default 0)"},
-    {"windowed", "on|off|auto",
-     "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
-    {"threads", "N", "threads for the windows of long jobs (default 1)"},
     {"jerk-ramp", "F",
      "2-3 point moves: jerk ramps of F x the jerk-limited optimum T*, plan <= (1+F) T* "
      "(default 0.005)"},
     {"search", "", "plan 2-3 point moves by the search too (no S-curve construction)"},
+    {"windowed", "on|off|auto",
+     "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
+    {"threads", "N", "threads for the windows of long jobs (default 1)"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -210,6 +210,12 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     }
     job.request.options.extra_virtual_points = static_cast<int>(v.value()[0]);
   }
+  if (auto f = args.get("jerk-ramp")) {
+    auto v = parse_positive(*f, "--jerk-ramp");
+    if (!v) return refuse(err, v.error());
+    job.request.options.jerk_ramp = v.value();
+  }
+  if (args.has("search")) job.request.options.point_to_point = false;
   if (auto w = args.get("windowed")) {
     auto mode = parse_windowing(*w);
     if (!mode) {
@@ -231,12 +237,6 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       job.request.options.executor = pool.get();
     }
   }
-  if (auto f = args.get("jerk-ramp")) {
-    auto v = parse_positive(*f, "--jerk-ramp");
-    if (!v) return refuse(err, v.error());
-    job.request.options.jerk_ramp = v.value();
-  }
-  if (args.has("search")) job.request.options.point_to_point = false;
   double period = 0.0;
   if (auto s = args.get("sample-period")) {
     auto v = parse_positive(*s, "--sample-period");
@@ -291,10 +291,10 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.virtual_points = plan.value().virtual_points;
       r.evaluations = plan.value().evaluations;
       r.budget_exhausted = plan.value().budget_exhausted;
-      r.mode = planning_mode(plan.value());
-      r.windows = plan.value().windows;
       r.source = plan.value().source;
       r.jerk_limited_optimum = plan.value().jerk_limited_optimum;
+      r.mode = planning_mode(plan.value());
+      r.windows = plan.value().windows;
     }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));

@@ -59,8 +59,6 @@ nlohmann::json report_json(const PlanReport& r) {
   j["virtual_points"] = r.virtual_points;
   j["evaluations"] = r.evaluations;
   j["budget_exhausted"] = r.budget_exhausted;
-  j["mode"] = r.mode;
-  j["windows"] = r.windows;
   if (r.optimised) j["planner"] = to_string(r.source);
   // The price of continuous jerk: this plan's time over the jerk-limited optimum (Ruckig's).
   if (r.jerk_limited_optimum > 0.0) {
@@ -70,6 +68,8 @@ nlohmann::json report_json(const PlanReport& r) {
     j["jerk_limited_optimum"] = nullptr;
     j["optimum_ratio"] = nullptr;
   }
+  j["mode"] = r.mode;
+  j["windows"] = r.windows;
   return j;
 }
 }  // namespace

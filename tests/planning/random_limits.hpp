@@ -1,6 +1,7 @@
 #pragma once
-// Random limits and displacements for the planner's sweeps (planner_test, windowed_test, the
-// point-to-point tests and benchmarks).
+// Random asymmetric per-axis limits for the planner's sweeps (planner_test, windowed_test), and
+// for the point-to-point tests limits whose dimensionless ratios span six decades with
+// displacements from a micrometre to a metre (s_curve_test, point_to_point_test).
 
 #include <cmath>
 #include <random>
@@ -26,8 +27,6 @@ Limits random_asymmetric_limits(int axes, Uniform&& uni) {
   return limits;
 }
 
-// Limits whose dimensionless ratios span six decades, asymmetric, and displacements from a
-// micrometre to a metre (the point-to-point tests).
 struct RandomLimits {
   std::mt19937 rng;
   explicit RandomLimits(unsigned seed) : rng(seed) {}

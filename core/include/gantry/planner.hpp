@@ -53,6 +53,15 @@ struct PlanOptions {
   // SLSQP starts for jobs with virtual via points (their positions make the problem
   // multi-modal): the first from the even split, the others from deterministic perturbations.
   int virtual_point_starts = 8;
+  // Rest-to-rest jobs of 2 via points (and of 3, see point_to_point.hpp) are built from the
+  // S-curve of every axis (s_curve.hpp) instead of searched for: no search, no solve, within
+  // 1 + jerk_ramp of the jerk-limited optimum. false: every job goes to plan_by_search().
+  bool point_to_point = true;
+  // Width of the jerk ramps of those plans (the S-curve's jerk steps smoothed into linear ramps
+  // for 445 / 545 / 5455), as a fraction of the jerk-limited optimum T*: the plan takes at most
+  // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap up to 2 J / that).
+  // Within (0, 0.25]; 434 ignores it (its jerk steps anyway and follows the S-curve exactly).
+  double jerk_ramp = 0.005;
   // Windowed planning of 5455 and 545 jobs (docs/planning.md, "Windowed planning"): the job is
   // cut at via points into windows of `window_segments` segments (the last one takes the rest),
   // each its own 5455 interpolation (a 545 job's last one a 545), and the state at every
@@ -65,15 +74,6 @@ struct PlanOptions {
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;
-  // Rest-to-rest jobs of 2 via points (and of 3, see point_to_point.hpp) are built from the
-  // S-curve of every axis (s_curve.hpp) instead of searched for: one interpolation, within
-  // 1 + jerk_ramp of the jerk-limited optimum. false: every job goes to plan_by_search().
-  bool point_to_point = true;
-  // Width of the jerk ramps of those plans (the S-curve's jerk steps smoothed into linear ramps
-  // for 445 / 545 / 5455), as a fraction of the jerk-limited optimum T*: the plan takes at most
-  // (1 + jerk_ramp) T*, its jerk ramps last jerk_ramp T* each (snap <= jerk limit / that).
-  // Within (0, 0.25]; 434 ignores it (its jerk steps anyway and follows the S-curve exactly).
-  double jerk_ramp = 0.005;
 };
 
 struct PlanRequest {
@@ -115,6 +115,12 @@ struct Plan {
   Metrics metrics;
   int cycles = 1;                        // repetitions laid out in `trajectory`
   std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
+  PlanSource source = PlanSource::kSearch;
+  // Rest-to-rest jobs of 2 via points planned with options.point_to_point (and 3-point ones
+  // through a middle point on the chord): the jerk-limited optimum (the slowest axis's S-curve,
+  // what Ruckig returns) [s], so that the price of continuous jerk is
+  // metrics.duration / jerk_limited_optimum. 0 for any other job.
+  double jerk_limited_optimum = 0.0;
   // Windowed plans (per cycle of a cyclic job): the interpolations the trajectory is made of.
   // One global interpolation: windows = 1 and the vectors below are empty. Otherwise segment
   // window_first_segment[w] starts window w (windows + 1 values, the last = segments of the
@@ -124,11 +130,6 @@ struct Plan {
   int windows = 1;
   std::vector<int> window_first_segment;
   std::vector<BoundaryState> window_states;
-  PlanSource source = PlanSource::kSearch;
-  // Rest-to-rest jobs of 2 via points planned with options.point_to_point: the jerk-limited
-  // optimum (the slowest axis's S-curve, what Ruckig returns) [s], so that the price of
-  // continuous jerk is metrics.duration / jerk_limited_optimum. 0 for any other job.
-  double jerk_limited_optimum = 0.0;
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest
@@ -136,6 +137,8 @@ struct Plan {
 // options.point_to_point is false, every other job through plan_by_search().
 Result<Plan> plan_time_optimal(const PlanRequest& request);
 
+// The optimiser alone, for any job (docs/planning.md, "The algorithm").
+Result<Plan> plan_by_search(const PlanRequest& request);
 // "on" / "off" / "auto" as in job files and on the command line.
 std::optional<PlanOptions::Windowing> parse_windowing(std::string_view text);
 
@@ -146,8 +149,6 @@ const char* planning_mode(const Plan& plan);
 // the same via points, durations and boundary states, hence the same coefficients. For a
 // consumer that lays the trajectory out window by window.
 Status build_window(const Plan& plan, int w, Interpolator& solver, Trajectory& out);
-// The optimiser alone, for any job (docs/planning.md, "The algorithm").
-Result<Plan> plan_by_search(const PlanRequest& request);
 
 // Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
 // names the axis, the quantity, the peak, the limit and the time of the peak.
