@@ -43,6 +43,8 @@ struct Config {
   bool bus_jobs = true;
   int max_job_points = 1000;
   int job_queue = 4;
+  long max_job_segments = 100'000;  // repetitions x (via points - 1) of one job
+  int max_job_duration_s = 86'400;  // the longest one job may run
   // [canopen]
   std::uint8_t master_node_id = 0x7F;
   // [heartbeat]

@@ -162,6 +162,9 @@ protocol::MachineEnvelope Config::machine() const {
     m.workspace_max.push_back(a.max_mm);
     m.limits.axes.push_back(a.limits);
   }
+  m.caps.max_points = max_job_points;
+  m.caps.max_segments = max_job_segments;
+  m.caps.max_duration_s = max_job_duration_s;
   return m;
 }
 
@@ -176,7 +179,6 @@ std::uint32_t Config::following_error_counts(int axis) const {
 motion::AxisGroupSettings axis_group_settings(const Config& c) {
   motion::AxisGroupSettings s;
   s.ids.base = c.protocol_base_id;
-  s.assembler.max_points = c.max_job_points;
   s.assembler.bus_jobs_enabled = c.bus_jobs;
   s.assembler.machine = c.machine();
   s.queue_length = c.job_queue;
@@ -220,8 +222,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_cpu", c.rt_cpu, -1, 1023));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "ring_slots", c.ring_slots, 16, 1 << 20));
 
-  auto proto = rd.section(
-      root, "protocol", {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue"});
+  auto proto = rd.section(root, "protocol",
+                          {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue",
+                           "max_job_segments", "max_job_duration_s"});
   if (!proto) return proto.error();
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "base_id", c.protocol_base_id,
                         protocol::kFreeRangeFirst, protocol::kFreeRangeLast - 1));
@@ -230,6 +233,18 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.boolean(proto.value(), "protocol.", "bus_jobs", c.bus_jobs));
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_points", c.max_job_points, 4, 65535));
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "job_queue", c.job_queue, 0, 255));
+  // Memory grows with the segments a job lays out (about 200 bytes each, docs/configuration.md);
+  // the duration stays below what the setpoint index and the elapsed-time fields hold.
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_segments", c.max_job_segments, 1,
+                        10'000'000));
+  if (c.max_job_segments < c.max_job_points - 1) {
+    return rd.error_at(proto.value()->get("max_job_segments"), "protocol.max_job_segments",
+                       "must allow a job of max_job_points (" + std::to_string(c.max_job_points) +
+                           " via points: " + std::to_string(c.max_job_points - 1) +
+                           " segments), got " + std::to_string(c.max_job_segments));
+  }
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_duration_s", c.max_job_duration_s, 1,
+                        1'000'000));
 
   auto co = rd.section(root, "canopen", {"master_node_id"});
   if (!co) return co.error();

@@ -3,14 +3,17 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <sstream>
 
 #include "arguments.hpp"
+#include "config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "plan_output.hpp"
+#include "protocol/job_caps.hpp"
 
 namespace gantry::cli {
 
@@ -28,6 +31,9 @@ const std::vector<OptionSpec> kOptions = {
     {"summary", "summary.json", "write the plan's summary as JSON"},
     {"max-evaluations", "N", "optimiser budget in interpolations (default 20000)"},
     {"virtual-points", "K", "insert K extra virtual via points per segment gap (default 0)"},
+    {"config", "gantryd.toml",
+     "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
+     "gantryd configuration instead of their defaults"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -121,9 +127,24 @@ std::string per_method_path(const std::string& path, Method m) {
   return path.substr(0, dot) + "_" + to_string(m) + path.substr(dot);
 }
 
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+
 }  // namespace
 
+// The planner's boundary: a plan that does not fit in memory is an answer, not an abort.
 int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  try {
+    return plan_within_memory(argc, argv, first, out, err);
+  } catch (const std::bad_alloc&) {
+    err << "gantryctl plan: out of memory while planning or writing the result; make the job "
+           "smaller (fewer via points or repetitions)\n";
+    return kExitRefused;
+  }
+}
+
+namespace {
+
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   Arguments args;
   if (auto e = Arguments::parse(kOptions, argc, argv, first, args)) {
     err << "gantryctl plan: " << *e << "\n";
@@ -221,6 +242,20 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     return refuse(err, Error{e.code, job_source + ": " + e.message});
   };
 
+  // The caps gantryd applies: a job it would refuse for its size is refused here too, before
+  // the planner lays it out.
+  daemon::protocol::JobCaps caps;
+  if (auto path = args.get("config")) {
+    auto text = read_file(*path);
+    if (!text) return refuse(err, text.error());
+    auto loaded = daemon::config::parse_config(text.value(), *path);
+    if (!loaded) return refuse(err, loaded.error());
+    caps = loaded.value().config.machine().caps;
+  }
+  if (auto v = daemon::protocol::check_job_caps(job.request, caps)) {
+    return refuse_job(Error{ErrorCode::kInfeasible, v->message});
+  }
+
   std::vector<PlanReport> reports;
   for (Method m : methods) {
     PlanReport r;
@@ -255,6 +290,9 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.evaluations = plan.value().evaluations;
       r.budget_exhausted = plan.value().budget_exhausted;
     }
+    if (auto v = daemon::protocol::check_planned_duration(r.trajectory.duration(), caps)) {
+      return refuse_job(Error{ErrorCode::kInfeasible, v->message});
+    }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));
   }
@@ -278,5 +316,7 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   }
   return kExitOk;
 }
+
+}  // namespace
 
 }  // namespace gantry::cli

@@ -123,10 +123,7 @@ Output AxisGroup::submit(BusJob job) {
     refuse(out, commit, job.id, ErrorCode::kQueueFull, kWholeFrame,
            static_cast<std::uint16_t>(settings_.queue_length));
   } else if (auto v = check_job(job.request, settings_.assembler.machine)) {
-    refuse(out, commit, job.id, v->code,
-           static_cast<std::uint8_t>(v->axis < 0 ? kWholeFrame : v->axis),
-           static_cast<std::uint16_t>(
-               std::max(0, v->code == ErrorCode::kOutsideWorkspace ? v->point : v->quantity)));
+    refuse(out, commit, job.id, v->code, rejection_field(*v), rejection_index(*v));
   } else {
     enqueue(out, std::move(job), &commit);
   }

@@ -46,6 +46,12 @@ const char* to_string(ErrorCode code) {
       return "wrong_axis_count";
     case ErrorCode::kNotRepresentable:
       return "not_representable";
+    case ErrorCode::kTooManySegments:
+      return "too_many_segments";
+    case ErrorCode::kJobTooLong:
+      return "job_too_long";
+    case ErrorCode::kTwoSenders:
+      return "two_senders";
     case ErrorCode::kWrongState:
       return "wrong_state";
     case ErrorCode::kQueueFull:
@@ -54,6 +60,8 @@ const char* to_string(ErrorCode code) {
       return "unknown_job";
     case ErrorCode::kNotPlanned:
       return "not_planned";
+    case ErrorCode::kNotAllowed:
+      return "not_allowed";
     case ErrorCode::kPlanInfeasible:
       return "plan_infeasible";
     case ErrorCode::kPlanFailed:
@@ -106,6 +114,12 @@ const char* describe(ErrorCode code) {
       return "the job's axis count differs from the machine's";
     case ErrorCode::kNotRepresentable:
       return "the job cannot be carried by the wire format";
+    case ErrorCode::kTooManySegments:
+      return "repetitions x segments above the configured maximum";
+    case ErrorCode::kJobTooLong:
+      return "the job would run longer than the configured maximum";
+    case ErrorCode::kTwoSenders:
+      return "two senders use one job id; the job was dropped";
     case ErrorCode::kWrongState:
       return "not allowed in the current state";
     case ErrorCode::kQueueFull:
@@ -114,6 +128,8 @@ const char* describe(ErrorCode code) {
       return "no such job queued, planned or moving";
     case ErrorCode::kNotPlanned:
       return "the job's plan is not ready";
+    case ErrorCode::kNotAllowed:
+      return "the configuration does not allow this command from the bus";
     case ErrorCode::kPlanInfeasible:
       return "no timing meets the limits";
     case ErrorCode::kPlanFailed:

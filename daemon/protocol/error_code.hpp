@@ -32,11 +32,18 @@ enum class ErrorCode : std::uint8_t {
   kBadLimit = 22,           // a job limit is not positive / finite
   kWrongAxisCount = 23,     // the job does not have one column per configured axis
   kNotRepresentable = 24,   // the job holds something the wire format cannot carry
+  // What one job may cost (protocol/job_caps.hpp), also used for job files.
+  kTooManySegments = 25,  // repetitions x (points - 1) above max_job_segments
+  kJobTooLong = 26,  // the job cannot take less than max_job_duration_s (or its plan takes more)
+  // Job assembly again: found from the sequence of frames.
+  kTwoSenders = 27,  // a frame continues the job that a BEGIN of the same id started over
   // State machine.
   kWrongState = 30,  // the command is not allowed in the current state (index = state)
   kQueueFull = 31,   // the bounded job queue is full
   kUnknownJob = 32,  // START / STOP / ABORT names a job that is not queued, planned or moving
   kNotPlanned = 33,  // START for a job whose plan is not ready yet
+  // Access (docs/security.md).
+  kNotAllowed = 34,  // the configuration does not allow this command from the bus
   // Planning (PLAN_RESULT).
   kPlanInfeasible = 40,  // no timing meets the limits
   kPlanFailed = 41,      // the planner refused the job for another reason (see the daemon log)

@@ -55,9 +55,9 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
   if (begin_ && begin_->job != b.job) {
     return refused(c, b.job, ErrorCode::kOtherJobOpen, 1, begin_->job);
   }
-  if (b.points > settings_.max_points) {
-    return refused(c, b.job, ErrorCode::kTooManyPoints, 4,
-                   static_cast<std::uint16_t>(settings_.max_points));
+  // The size is known from BEGIN: a job too big to hold is refused before its frames are sent.
+  if (auto v = check_job_caps(b.points, b.repetitions, settings_.machine.caps)) {
+    return refused(c, b.job, v->code, v->code == ErrorCode::kTooManyPoints ? 4 : 6, v->index);
   }
   if (b.points < min_via_points(b.method)) {
     return refused(c, b.job, ErrorCode::kTooFewPoints, 4,
@@ -156,9 +156,7 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
     }
   }
   if (auto v = check_job(r, settings_.machine)) {
-    const auto field = static_cast<std::uint8_t>(v->axis < 0 ? kWholeFrame : v->axis);
-    const int index = v->code == ErrorCode::kOutsideWorkspace ? v->point : v->quantity;
-    return refused(c, m.job, v->code, field, static_cast<std::uint16_t>(index < 0 ? 0 : index));
+    return refused(c, m.job, v->code, rejection_field(*v), rejection_index(*v));
   }
   abort();
   AssemblyStep s;

@@ -19,9 +19,9 @@
 namespace gantry::daemon::protocol {
 
 struct AssemblerSettings {
-  int max_points = 1000;
   bool bus_jobs_enabled = true;
-  MachineEnvelope machine;  // limits a job leaves out are taken from here
+  // Limits a job leaves out are taken from here; its caps (max_job_points, ...) bound BEGIN.
+  MachineEnvelope machine;
 };
 
 struct AssemblyStep {

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "gantry/interpolation.hpp"
+#include "protocol/rejection.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -75,7 +76,25 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
       }
     }
   }
+  if (auto c = check_job_caps(r, m.caps)) {
+    JobViolation v;
+    v.code = c->code;
+    v.index = c->index;
+    v.message = c->message;
+    return v;
+  }
   return std::nullopt;
+}
+
+std::uint8_t rejection_field(const JobViolation& v) {
+  return v.axis < 0 ? kWholeFrame : static_cast<std::uint8_t>(v.axis);
+}
+
+std::uint16_t rejection_index(const JobViolation& v) {
+  const int i = v.index >= 0                             ? v.index
+                : v.code == ErrorCode::kOutsideWorkspace ? v.point
+                                                         : v.quantity;
+  return static_cast<std::uint16_t>(i < 0 ? 0 : i);
 }
 
 PlanRequest request_for_machine(const Job& job, const MachineEnvelope& machine) {

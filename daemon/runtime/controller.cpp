@@ -4,6 +4,7 @@
 
 #include "can/frame_text.hpp"
 #include "protocol/error_code.hpp"
+#include "protocol/job_caps.hpp"
 
 namespace gantry::runtime {
 
@@ -175,6 +176,16 @@ void Controller::drain_streamer() {
     switch (e->kind) {
       case StreamerEventKind::kPlanned: {
         last_planning_ms_ = e->planning_ms;
+        // COMMIT checked a lower bound of the duration; the plan gives the duration itself.
+        if (auto v = proto::check_planned_duration(e->total_time,
+                                                   config_.group.assembler.machine.caps)) {
+          log_->warn("job {}: plan refused: {}", e->job_id, v->message);
+          streamer_.post_forget(e->job_id);
+          motion::PlanOutcome o;
+          o.result = v->code;
+          apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
+          break;
+        }
         log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
                    e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
                    e->prepended_start ? " (starts from the current position)" : "");

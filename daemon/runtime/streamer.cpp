@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <new>
 
 #include "gantry/extrema.hpp"
 #include "gantry/sampling.hpp"
@@ -136,10 +137,32 @@ void Streamer::run() {
 void Streamer::handle(Work& w) {
   switch (w.op) {
     case Op::kPlan:
-      plan(w.job_id, w.request);
+      // The planner's boundary: a job that does not fit in memory is refused, never an abort.
+      // The caps at COMMIT keep accepted jobs far below that; what is left is a machine short of
+      // memory. What the failed allocation asked for is free again, so the event can be sent.
+      try {
+        plan(w.job_id, w.request);
+      } catch (const std::bad_alloc&) {
+        StreamerEvent ev;
+        ev.kind = StreamerEventKind::kPlanFailed;
+        ev.job_id = w.job_id;
+        ev.code = ErrorCode::kBadInput;
+        ev.message = "out of memory while planning " + std::to_string(w.request.via_points.rows()) +
+                     " via points x " + std::to_string(w.request.repetitions) + " repetitions";
+        emit(std::move(ev));
+      }
       break;
     case Op::kStart:
-      start_job(w.job_id);
+      try {
+        start_job(w.job_id);
+      } catch (const std::bad_alloc&) {
+        StreamerEvent ev;
+        ev.kind = StreamerEventKind::kStartRefused;
+        ev.job_id = w.job_id;
+        ev.code = ErrorCode::kBadInput;
+        ev.message = "out of memory while starting the job";
+        emit(std::move(ev));
+      }
       break;
     case Op::kStop:
       stop_now();
@@ -255,6 +278,9 @@ void Streamer::start_job(std::uint32_t id) {
       return;
     }
   }
+  // The copy kept for records is made before anything is queued: running out of memory here
+  // refuses the start instead of leaving a job half queued.
+  std::optional<Trajectory> record_copy = plan->trajectory;
   Stream s;
   s.job_id = id;
   s.trajectory = std::move(plan->trajectory);
@@ -263,7 +289,7 @@ void Streamer::start_job(std::uint32_t id) {
   {
     std::lock_guard lock(mutex_);
     streaming_ = true;
-    last_started_ = stream_->trajectory;
+    last_started_ = std::move(record_copy);
   }
   StreamerEvent started;
   started.kind = StreamerEventKind::kStreaming;

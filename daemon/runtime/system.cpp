@@ -148,11 +148,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   });
 
   ControllerConfig ctl;
-  ctl.group.ids = ids;
-  ctl.group.assembler.max_points = config.max_job_points;
-  ctl.group.assembler.bus_jobs_enabled = config.bus_jobs;
-  ctl.group.assembler.machine = config.machine();
-  ctl.group.queue_length = config.job_queue;
+  ctl.group = cfg::axis_group_settings(config);
   ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
   ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
   ctl.power_on_at_start = options.power_on;

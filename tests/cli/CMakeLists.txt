@@ -1,5 +1,8 @@
 gantry_test(plan_command_test plan_command_test.cpp)
-target_link_libraries(plan_command_test PRIVATE gantryctl_commands nlohmann_json::nlohmann_json)
+target_link_libraries(plan_command_test PRIVATE gantryctl_commands nlohmann_json::nlohmann_json
+                      gantry_alloc_counter)
+target_compile_definitions(plan_command_test PRIVATE
+  GANTRY_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/gantryd.toml")
 
 # The binary itself, as a newcomer runs it: the example job plans and exits 0.
 add_test(NAME gantryctl_plan_example

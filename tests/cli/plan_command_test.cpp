@@ -4,11 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "alloc_counter.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/sampling.hpp"
@@ -172,6 +174,68 @@ TEST_F(PlanCommand, UsageErrors) {
   expect_one_line(err_.str(), "--out needs --sample-period");
   EXPECT_EQ(run({"--help"}), kExitOk);
   EXPECT_NE(out_.str().find("--sample-period"), std::string::npos);
+}
+
+// A cyclic job file through `points` via points on a circle (the last equal to the first).
+std::string cyclic_job(int points, int repetitions) {
+  std::string t = "method = \"5455\"\npoints = [\n";
+  for (int i = 0; i < points; ++i) {
+    const double a = 2 * M_PI * (i % (points - 1)) / (points - 1);
+    t += "  [" + std::to_string(200 + 150 * std::cos(a)) + ", " +
+         std::to_string(150 + 100 * std::sin(a)) + ", 50.0],\n";
+  }
+  t += "]\n[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n";
+  return t + "[cycle]\nrepetitions = " + std::to_string(repetitions) + "\n";
+}
+
+TEST_F(PlanCommand, AJobTooBigToHoldIsRefusedBeforePlanning) {
+  // The job: 1000 via points x 100000 repetitions. Planning laid out 10^8 segments and
+  // aborted on std::bad_alloc at 2.3 GB; now it is refused with gantryd's own cap and message.
+  const auto job = write("big.toml", cyclic_job(1000, 100000));
+  EXPECT_EQ(run({"--job", job}), kExitRefused);
+  expect_one_line(err_.str(),
+                  "big.toml: the job has 99900000 segments (999 per cycle x 100000 repetitions), "
+                  "more than max_job_segments = 100000 (at most 100 repetitions of this cycle)");
+  // A job at the cap plans.
+  const auto largest = write("largest.toml", cyclic_job(101, 1000));
+  EXPECT_EQ(run({"--job", largest, "--quiet"}), kExitOk) << err_.str();
+}
+
+TEST_F(PlanCommand, TheCapsOfAGantrydConfigurationApply) {
+  std::ifstream in(GANTRY_EXAMPLE_CONFIG);
+  std::stringstream cfg;
+  cfg << in.rdbuf();
+  std::string text = cfg.str();
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"max_job_segments = 100000", "max_job_segments = 1000"},
+        {"max_job_duration_s = 86400", "max_job_duration_s = 60"}}) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    text.replace(text.find(from), from.size(), to);
+  }
+  const auto config = write("gantryd.toml", text);
+  const auto job = write("job.toml", cyclic_job(11, 40));            // 400 segments, over 100 s
+  EXPECT_EQ(run({"--job", job, "--quiet"}), kExitOk) << err_.str();  // the defaults allow it
+  EXPECT_EQ(run({"--job", job, "--config", config}), kExitRefused);
+  expect_one_line(err_.str(), "job.toml: the job takes at least ");
+  expect_one_line(err_.str(), "more than max_job_duration_s = 60.0 s");
+  const auto longer = write("longer.toml", cyclic_job(11, 200));
+  EXPECT_EQ(run({"--job", longer, "--config", config}), kExitRefused);
+  expect_one_line(err_.str(), "more than max_job_segments = 1000 (at most 100 repetitions");
+  const auto bad = write("bad.toml", "[can]\nbitrate = 1\n");
+  EXPECT_EQ(run({"--job", job, "--config", bad}), kExitUsage);
+  expect_one_line(err_.str(), "bad.toml:2: can.bitrate");
+}
+
+TEST_F(PlanCommand, RunningOutOfMemoryIsAnErrorNotAnAbort) {
+  // 9 x 10000 segments: the layout needs vectors of several MB, refused as on a machine short
+  // of memory.
+  const auto job = write("job.toml", cyclic_job(10, 10000));
+  testing::set_allocation_limit(1 << 20);
+  const int rc = run({"--job", job});
+  testing::set_allocation_limit(0);
+  EXPECT_EQ(rc, kExitRefused);
+  expect_one_line(err_.str(), "gantryctl plan: out of memory while planning or writing the result");
+  EXPECT_EQ(run({"--job", job, "--quiet"}), kExitOk) << err_.str();  // and nothing is left over
 }
 
 TEST_F(PlanCommand, JobFileWithAsymmetricPerAxisLimits) {

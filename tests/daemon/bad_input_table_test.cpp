@@ -406,6 +406,13 @@ std::vector<std::string> frames7_with(int point, int axis, const std::string& fr
   return v;
 }
 
+// Job 7 with every point and another BEGIN.
+std::vector<std::string> frames7_begin(const std::string& begin) {
+  std::vector<std::string> v = frames7(4);
+  v[0] = begin;
+  return v;
+}
+
 Row run_bus_case(const BusCase& c) {
   SCOPED_TRACE(c.what);
   const std::string text = c.config_start.empty()
@@ -695,6 +702,16 @@ std::vector<BusCase> bus_cases() {
        {7, 0x01, E::kTooManyPoints, 4, 1000},
        Ctx::kStandstill,
        open7},
+      {"BEGIN with 1000 points x 101 repetitions (max_job_segments = 100000)",
+       kAssembler,
+       "680#01.07.03.00.E803.6500",
+       {7, 0x01, E::kTooManySegments, 6, 100},
+       Ctx::kStandstill,
+       open7},
+      {"BEGIN with 4 points x 65535 repetitions",
+       kAssembler,
+       "680#01.07.03.00.0400.FFFF",
+       {7, 0x01, E::kTooManySegments, 6, 33333}},
       {"BEGIN 5455 with 3 points",
        kAssembler,
        "680#01.07.03.00.0300.0100",
@@ -873,7 +890,16 @@ std::vector<BusCase> bus_cases() {
        "bus_jobs",
        "bus_jobs = false"},
 
-      // --- the machine check at COMMIT: soft limits and machine limits ---
+      // --- the machine check at COMMIT: soft limits, machine limits, caps ---
+      {"job 7 with 100 repetitions, at least 88.9 s (max_job_duration_s = 60)",
+       kMachine,
+       "",
+       {7, 0x40, E::kJobTooLong, FF, 67},
+       Ctx::kStandstill,
+       frames7_begin("680#01.07.03.00.0400.6400"),
+       7,
+       "max_job_duration_s",
+       "max_job_duration_s = 60"},
       {"point 3 x = 400.001 mm (x soft limits 0..400)",
        kMachine,
        "",
@@ -1147,6 +1173,51 @@ Rows bus_rows() {
                           "; the daemon logs: " + plan.error().message});
     }();
 
+  {  // A job whose lower bound fits the duration cap but whose plan does not: PLAN_RESULT.
+    const std::string line = "max_job_duration_s = 5";
+    const config::Config capped = parsed(edit(example_text(), "max_job_duration_s", line).text);
+    const std::string what =
+        "cyclic job 8 (the session's points and back, 2 repetitions, start when planned) with "
+        "`max_job_duration_s = 5`";
+    [&] {
+      SCOPED_TRACE(what);
+      Rig r(capped);
+      enter(r, Ctx::kStandstill);
+      Job job = session_job();
+      job.request.via_points.conservativeResize(5, 3);
+      job.request.via_points.row(4).setZero();
+      job.request.repetitions = 2;
+      const protocol::JobCaps& caps = r.machine().caps;
+      const double shortest =
+          protocol::shortest_duration(protocol::request_for_machine(job, r.machine()));
+      ASSERT_LT(shortest, caps.max_duration_s);  // COMMIT's lower bound lets it through
+      const auto frames = job_frames(job, 8, true);
+      for (std::size_t i = 0; i + 1 < frames.size(); ++i) r.send(frames[i]);
+      const Rig::Step s = r.send(frames.back());
+      ASSERT_FALSE(s.replies.empty());
+      EXPECT_EQ(reply_of(s.replies[0]), protocol::Reply(protocol::Accepted{8, 0x40, 0}));
+      ASSERT_TRUE(r.planned().has_value());
+      auto plan = plan_time_optimal(r.planned()->request);
+      ASSERT_TRUE(plan.is_ok()) << plan.error().message;
+      // What the runtime does with the plan (daemon/runtime/controller.cpp).
+      auto v = protocol::check_planned_duration(plan.value().trajectory.duration(), caps);
+      ASSERT_TRUE(v.has_value());
+      const Rig::Step p =
+          r.absorb(r.group().on_plan_done(8, motion::PlanOutcome{v->code, 0.0, false}));
+      ASSERT_EQ(p.replies.size(), 1u);
+      EXPECT_EQ(reply_of(p.replies[0]),
+                protocol::Reply(protocol::PlanResult{8, ErrorCode::kJobTooLong, false, 0}));
+      EXPECT_TRUE(p.actions.empty());
+      EXPECT_EQ(r.group().state(), State::kStandstill);
+      r.prove_usable(what);
+      char times[96];
+      std::snprintf(times, sizeof times, "COMMIT accepted (at least %.1f s); planned %.1f s; ",
+                    shortest, plan.value().trajectory.duration());
+      rows.push_back({what, "planner (PLAN_RESULT)",
+                      times + seen(p.replies[0]) + "; the daemon logs: " + v->message});
+    }();
+  }
+
   // NaN and infinity have no frame: every field is a fixed-point integer. The sender's encoder
   // (gantryctl submit) refuses them, and anything off the grid, before a frame is sent.
   struct EncoderCase {
@@ -1216,6 +1287,13 @@ struct FileCase {
   ErrorCode machine = ErrorCode::kOk;  // kOk: the parser refuses; else the machine check
 };
 
+// `points = [...]` with `n` via points on a line along x, inside the workspace.
+std::string many_points(int n) {
+  std::string t = "points = [";
+  for (int i = 0; i < n; ++i) t += "[" + std::to_string(i % 400) + ", 0, 0], ";
+  return t + "]";
+}
+
 Rows job_file_rows() {
   const config::Config cfg = parsed(example_text());
   const std::vector<FileCase> cases = {
@@ -1259,6 +1337,10 @@ Rows job_file_rows() {
           "",
           ErrorCode::kWrongAxisCount,
       },
+      {"`[cycle]` `repetitions = 100000` (3 x 100000 segments; max_job_segments = 100000)", "$",
+       "[cycle]\nrepetitions = 100000", "", ErrorCode::kTooManySegments},
+      {"1001 via points (max_job_points = 1000)", "points", many_points(1001), "",
+       ErrorCode::kTooManyPoints},
   };
   Rows rows;
   for (const auto& c : cases)
@@ -1372,6 +1454,16 @@ std::vector<ConfigCase> config_cases() {
       {"[protocol]", "job_queue", "job_queue = 256", "protocol.job_queue"},
       {"[protocol]", "job_queue", "job_queue = \"4\"", "protocol.job_queue"},
       {"[protocol]", "job_queue", "queue = 4", "protocol.queue"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 0", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 10000001",
+       "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 1e5", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 998", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 0", "protocol.max_job_duration_s"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 1000001",
+       "protocol.max_job_duration_s"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 3600.5",
+       "protocol.max_job_duration_s"},
       {"[canopen]", "master_node_id", "master_node_id = 0", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = 128", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = \"127\"", "canopen.master_node_id"},
@@ -1591,6 +1683,11 @@ Rows startup_rows() {
   put("fast.toml",
       std::string(kJobFile) + "[limits]\nvelocity = 300\nacceleration = 2400\njerk = 2400\n", 0644);
   put("timed.toml", std::string(kJobFile) + "durations = [0.5, 0.5, 0.5]\n", 0644);
+  put("points.toml", edit(kJobFile, "points", many_points(1001), 6).text, 0644);
+  {  // The job: 1000 via points x 100000 repetitions.
+    std::string big = edit(kJobFile, "points", many_points(1000), 6).text;
+    put("big.toml", big + "[cycle]\nrepetitions = 100000\n", 0644);
+  }
   const std::vector<Case> cases = {
       {"`--config` names a file that does not exist", "--config missing.toml", 2,
        "error missing.toml: cannot read the configuration"},
@@ -1619,6 +1716,15 @@ Rows startup_rows() {
        "[-20.000, 120.000] mm (outside_workspace)"},
       {"`--job` with `[limits]` `velocity = 300` (machine 225)",
        "--config gantryd.toml --job fast.toml", 1, ""},
+      {"`--job` with 1001 via points (max_job_points = 1000)",
+       "--config gantryd.toml --job points.toml", 1,
+       "error points.toml: refused: the job has 1001 via points, more than max_job_points = 1000 "
+       "(too_many_points)"},
+      {"`--job` with 1000 via points x 100000 repetitions (once an abort on std::bad_alloc)",
+       "--config gantryd.toml --job big.toml", 1,
+       "error big.toml: refused: the job has 99900000 segments (999 per cycle x 100000 "
+       "repetitions), more than max_job_segments = 100000 (at most 100 repetitions of this cycle) "
+       "(too_many_segments)"},
       {"`--job` with fixed `durations` (the daemon only plans time-optimally)",
        "--config gantryd.toml --job timed.toml", 1,
        "error timed.toml: refused: the job file gives durations; gantryd plans every job "

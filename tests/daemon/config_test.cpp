@@ -89,7 +89,9 @@ TEST(Config, GivesTheStateMachineItsSettings) {
   const motion::AxisGroupSettings s = axis_group_settings(r.value().config);
   EXPECT_EQ(s.ids.command(), 0x6A0u);
   EXPECT_EQ(s.ids.reply(), 0x6A1u);
-  EXPECT_EQ(s.assembler.max_points, 1000);
+  EXPECT_EQ(s.assembler.machine.caps.max_points, 1000);
+  EXPECT_EQ(s.assembler.machine.caps.max_segments, 100000);
+  EXPECT_EQ(s.assembler.machine.caps.max_duration_s, 86400.0);
   EXPECT_TRUE(s.assembler.bus_jobs_enabled);
   EXPECT_EQ(s.queue_length, 4);
   EXPECT_EQ(s.assembler.machine.workspace_max[1], 300.0);

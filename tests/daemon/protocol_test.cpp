@@ -130,7 +130,7 @@ class Assembly : public ::testing::Test {
   static AssemblerSettings settings() {
     AssemblerSettings s;
     s.machine = test::example_machine();
-    s.max_points = 6;
+    s.machine.caps.max_points = 6;
     return s;
   }
   AssemblyStep feed(const can::Frame& f) {

@@ -28,7 +28,7 @@ class SessionMachine {
                                             int queue) {
     motion::AxisGroupSettings s;
     s.assembler.machine = m;
-    s.assembler.max_points = max_points;
+    s.assembler.machine.caps.max_points = max_points;
     s.queue_length = queue;
     return s;
   }

@@ -32,6 +32,10 @@ bool holds_the_documented_ranges(const Config& c) {
     return false;
   }
   if (!in(c.max_job_points, 4, 65535) || !in(c.job_queue, 0, 255)) return false;
+  if (!in(c.max_job_segments, 1, 10'000'000) || c.max_job_segments < c.max_job_points - 1 ||
+      !in(c.max_job_duration_s, 1, 1'000'000)) {
+    return false;
+  }
   if (!in(c.master_node_id, 1, 127)) return false;
   if (!in(c.master_heartbeat_ms, 10, 65535) || !in(c.drive_producer_heartbeat_ms, 10, 65535) ||
       c.drive_consumer_heartbeat_ms <= c.master_heartbeat_ms) {

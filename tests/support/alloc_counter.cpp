@@ -7,9 +7,12 @@
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<std::uint64_t> g_allocations{0};
+std::atomic<std::size_t> g_limit{0};
 
 void* counted(std::size_t size) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  const std::size_t limit = g_limit.load(std::memory_order_relaxed);
+  if (limit != 0 && size > limit) return nullptr;
   return std::malloc(size ? size : 1);
 }
 }  // namespace
@@ -17,6 +20,7 @@ void* counted(std::size_t size) {
 namespace gantry::testing {
 void set_counting(bool on) { g_counting.store(on); }
 std::uint64_t allocations() { return g_allocations.load(); }
+void set_allocation_limit(std::size_t bytes) { g_limit.store(bytes); }
 }  // namespace gantry::testing
 
 namespace gantry::test {
