@@ -27,6 +27,12 @@ void JobAssembler::abort() {
   limits_ = {};
   cycle_jerk_ = {};
   checksum_.clear();
+  cut_off_.reset();
+}
+
+AssemblyStep JobAssembler::two_senders(const Command& c, std::uint8_t job, std::uint16_t index) {
+  abort();  // neither sender's job can be trusted: both are told, neither half runs
+  return refused(c, job, ErrorCode::kTwoSenders, kWholeFrame, index);
 }
 
 AssemblyStep JobAssembler::accept(const Command& c) {
@@ -63,7 +69,13 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
     return refused(c, b.job, ErrorCode::kTooFewPoints, 4,
                    static_cast<std::uint16_t>(min_via_points(b.method)));
   }
+  std::optional<CutOff> cut;
+  if (begin_) {  // the open job's id (another id was refused above)
+    cut = CutOff{next_, std::nullopt};
+    if (next_ == positions_.size()) cut->checksum = checksum_.value();
+  }
   abort();  // BEGIN with the open job's id starts it over
+  cut_off_ = cut;
   begin_ = b;
   positions_.assign(static_cast<std::size_t>(b.points) * kAxes, 0);
   take(c);
@@ -75,10 +87,18 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
 AssemblyStep JobAssembler::on_point(const Point& p) {
   const Command c{p};
   if (auto r = check_open(c, p.job)) return refused(*r);
+  const std::size_t slot = static_cast<std::size_t>(p.index) * kAxes + p.axis;
+  if (cut_off_) {
+    // A sender that begins again starts with point 0 x: the frame the cut-off sequence expected
+    // next, or another value for one already held, comes from someone else.
+    if (slot != next_ && cut_off_->next != 0 && slot == cut_off_->next) {
+      return two_senders(c, p.job, p.index);
+    }
+    if (slot < next_ && positions_[slot] != p.position_um) return two_senders(c, p.job, p.index);
+  }
   if (p.index >= begin_->points) {
     return refused(c, p.job, ErrorCode::kTooManyPoints, 2, begin_->points);
   }
-  const std::size_t slot = static_cast<std::size_t>(p.index) * kAxes + p.axis;
   const auto expected_point = static_cast<std::uint16_t>(next_ / kAxes);
   if (slot < next_)
     return refused(c, p.job, ErrorCode::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
@@ -89,6 +109,8 @@ AssemblyStep JobAssembler::on_point(const Point& p) {
   }
   positions_[slot] = p.position_um;
   ++next_;
+  // Caught up with where the cut-off sequence stood: from here on both expect the same frames.
+  if (cut_off_ && next_ >= cut_off_->next) cut_off_->next = 0;
   take(c);
   return {};
 }
@@ -97,6 +119,7 @@ AssemblyStep JobAssembler::on_limit(const Limit& l) {
   const Command c{l};
   if (auto r = check_open(c, l.job)) return refused(*r);
   auto& slot = limits_[l.axis][static_cast<int>(l.quantity)];
+  if (slot != 0 && cut_off_ && slot != l.value) return two_senders(c, l.job, l.axis);
   if (slot != 0) return refused(c, l.job, ErrorCode::kDuplicate, 3, l.axis);
   slot = l.value;
   take(c);
@@ -107,6 +130,9 @@ AssemblyStep JobAssembler::on_cycle_jerk(const CycleJerk& j) {
   const Command c{j};
   if (auto r = check_open(c, j.job)) return refused(*r);
   if (begin_->repetitions == 1) return refused(c, j.job, ErrorCode::kNotCyclic, 0, j.axis);
+  if (cycle_jerk_[j.axis] && cut_off_ && *cycle_jerk_[j.axis] != j.value) {
+    return two_senders(c, j.job, j.axis);
+  }
   if (cycle_jerk_[j.axis]) return refused(c, j.job, ErrorCode::kDuplicate, 2, j.axis);
   cycle_jerk_[j.axis] = j.value;
   take(c);
@@ -116,6 +142,11 @@ AssemblyStep JobAssembler::on_cycle_jerk(const CycleJerk& j) {
 AssemblyStep JobAssembler::on_commit(const Commit& m) {
   const Command c{m};
   if (auto r = check_open(c, m.job)) return refused(*r);
+  // The COMMIT of the sequence that was started over carries that sequence's checksum.
+  if (cut_off_ && cut_off_->checksum && m.checksum == *cut_off_->checksum &&
+      m.checksum != checksum_.value()) {
+    return two_senders(c, m.job, 0);
+  }
   const auto complete = static_cast<std::uint16_t>(next_ / kAxes);
   if (m.points != begin_->points || next_ != positions_.size()) {
     return refused(c, m.job, ErrorCode::kMissingPoints, 2, complete);

@@ -3,7 +3,9 @@
 // decoded), a complete, checked job out on COMMIT. One job at a time: the job id in every frame
 // is how a second sender's interleaved frames are told apart and refused. A refused frame
 // changes nothing, so the sender can correct it and go on; BEGIN with the same id starts over,
-// ABORT / RESET drop the partial job.
+// ABORT / RESET drop the partial job. After such a restart, a frame that only the sequence cut
+// off can explain proves a second sender with the same id: the job is dropped (two_senders,
+// docs/job-protocol.md "Two senders, one id").
 
 #include <array>
 #include <cstdint>
@@ -50,6 +52,14 @@ class JobAssembler {
   AssemblyStep on_commit(const Commit& c);
   std::optional<Rejection> check_open(const Command& c, std::uint8_t job) const;
   void take(const Command& c);
+  AssemblyStep two_senders(const Command& c, std::uint8_t job, std::uint16_t index);
+
+  // Where the sequence that a BEGIN of the same id started over stood: the slot it expected
+  // next (0: none to tell apart) and, if it was complete, its checksum.
+  struct CutOff {
+    std::size_t next = 0;
+    std::optional<std::uint16_t> checksum;
+  };
 
   AssemblerSettings settings_;
   std::optional<Begin> begin_;
@@ -58,6 +68,7 @@ class JobAssembler {
   std::array<std::array<std::uint32_t, 3>, kAxes> limits_{};  // 0 = not given
   std::array<std::optional<std::int32_t>, kAxes> cycle_jerk_{};
   JobChecksum checksum_;
+  std::optional<CutOff> cut_off_;  // set while the job runs after a restart
 };
 
 }  // namespace gantry::daemon::protocol

@@ -1105,6 +1105,46 @@ Rows bus_rows() {
         {"a job committed while job 1 moves: " + code_span(commit_text(commit)), kStateMachine,
          seen(s.replies.at(0)) + ": queued behind job 1 (1 ahead), planned when it ends"});
   }
+  {  // Two senders with one id: the second BEGIN starts job 7 over, then the first sender goes on.
+    struct TwoSendersCase {
+      std::string what;
+      int points_first;   // complete via points the first sender sent before the second BEGIN
+      std::string frame;  // the first sender's next frame; empty: its COMMIT
+    };
+    const TwoSendersCase cases[] = {
+        {"second sender's BEGIN 7 after points 0 and 1 of job 7; then the first sender's point 2 x",
+         2, "680#10.07.0200.C0D40100"},
+        {"second sender's BEGIN 7 after every point of job 7; then the first sender's COMMIT", 4,
+         ""},
+    };
+    for (const auto& c : cases)
+      [&] {
+        SCOPED_TRACE(c.what);
+        Rig r(cfg);
+        enter(r, Ctx::kStandstill);
+        for (const auto& f : frames7(c.points_first)) r.send(f);
+        const can::Frame first_commit = r.commit_frame(7, 4);
+        ASSERT_FALSE(is_rejected(r.send(kBegin7).replies));  // the second sender
+        const can::Frame f = c.frame.empty() ? first_commit : frame_of(c.frame);
+        const std::string shown = c.frame.empty() ? commit_text(f) : c.frame;
+        const Rig::Step s = r.send(f);
+        ASSERT_EQ(s.replies.size(), 1u);
+        auto rep = reply_of(s.replies[0]);
+        ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kTwoSenders);
+        EXPECT_TRUE(s.actions.empty());
+        EXPECT_FALSE(r.group().assembler().open());     // the job is dropped
+        const Rig::Step next = r.send(kPoints7[0][0]);  // the second sender's point 0 x
+        ASSERT_EQ(next.replies.size(), 1u);
+        rep = reply_of(next.replies[0]);
+        ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kNoJobOpen);
+        r.prove_usable(c.what);
+        rows.push_back({c.what + ": " + code_span(shown), kAssembler,
+                        seen(s.replies[0]) + "; job 7 is dropped, the second sender's next frame "
+                                             "is refused no_job_open"});
+      }();
+  }
   {  // A frame on another id is not for the daemon.
     Rig r(cfg);
     enter(r, Ctx::kStandstill);
