@@ -3,7 +3,6 @@
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
 #include <systemd/sd-daemon.h>
 
 #include <chrono>
@@ -30,21 +29,6 @@ namespace cfg = gantry::daemon::config;
 namespace proto = gantry::daemon::protocol;
 
 constexpr std::uint8_t kFileJobId = 1;
-
-std::optional<std::string> read_file(const std::string& path, std::string& out) {
-  // A directory opens as an empty stream on Linux: it would pass as an empty file and be
-  // reported as whatever the first missing key is, which points the user the wrong way.
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-    return path + ": is not a regular file";
-  }
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return path + ": cannot open file";
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  out = ss.str();
-  return std::nullopt;
-}
 
 // Planned vs executed, one row per cycle of the job: what the drives were told and what they did.
 void write_record(const std::string& dir, const Trajectory& plan, double period,
@@ -99,21 +83,13 @@ int run(const AppOptions& o) {
   log->set_level(spdlog::level::from_str(o.log_level));
 
   // --- configuration ---
-  struct stat st {};
-  if (::stat(o.config_path.c_str(), &st) != 0) {
-    log->error("{}: cannot read the configuration", o.config_path);
+  // Checked on the opened descriptor (type, owner, mode), never through a symbolic link.
+  auto text = cfg::read_trusted_file(o.config_path, "the configuration");
+  if (!text) {
+    log->error("{}", text.error().message);
     return 2;
   }
-  if (auto bad = cfg::check_config_permissions(st.st_mode, o.config_path)) {
-    log->error("{}", *bad);
-    return 2;
-  }
-  std::string text;
-  if (auto e = read_file(o.config_path, text)) {
-    log->error("{}", *e);
-    return 2;
-  }
-  auto loaded = cfg::parse_config(text, o.config_path);
+  auto loaded = cfg::parse_config(text.value(), o.config_path);
   if (!loaded) {
     log->error("{}", loaded.error().message);
     return 2;
@@ -132,12 +108,13 @@ int run(const AppOptions& o) {
 
   std::optional<Job> file_job;
   if (o.job) {
-    std::string jt;
-    if (auto e = read_file(*o.job, jt)) {
-      log->error("{}", *e);
+    // A job file moves the machine as much as the configuration does: the same checks.
+    auto jt = cfg::read_trusted_file(*o.job, "the job file");
+    if (!jt) {
+      log->error("{}", jt.error().message);
       return 2;
     }
-    auto j = parse_job_file(jt, *o.job);
+    auto j = parse_job_file(jt.value(), *o.job);
     if (!j) {
       log->error("{}", j.error().message);
       return 2;

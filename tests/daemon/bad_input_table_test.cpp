@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -25,6 +26,7 @@
 
 #include "can/frame_text.hpp"
 #include "config/config.hpp"
+#include "config/file_permissions.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "motion/axis_group.hpp"
@@ -1717,12 +1719,16 @@ Rows startup_rows() {
   put("syntax.toml", edit(good, "interface", "interface = \"can0").text, 0644);
   put("range.toml", edit(good, "bitrate", "bitrate = 2000000").text, 0644);
   fs::create_directory(dir + "/dir.toml");
+  fs::create_symlink("gantryd.toml", dir + "/link.toml");
+  EXPECT_EQ(::mkfifo((dir + "/fifo.toml").c_str(), 0644), 0);
   const std::string nan_job = edit(kJobFile, "  [ 50.0", "  [ nan,  20.0,  5.0],").text;
   put("nan.toml", nan_job, 0644);
   put("outside.toml", edit(kJobFile, "  [200.0", "  [200.0, 100.0, 130.0],").text, 0644);
   put("fast.toml",
       std::string(kJobFile) + "[limits]\nvelocity = 300\nacceleration = 2400\njerk = 2400\n", 0644);
   put("timed.toml", std::string(kJobFile) + "durations = [0.5, 0.5, 0.5]\n", 0644);
+  put("writable.toml", kJobFile, 0664);
+  fs::create_symlink("outside.toml", dir + "/jlink.toml");
   put("points.toml", edit(kJobFile, "points", many_points(1001), 6).text, 0644);
   {  // The issue's job: 1000 via points x 100000 repetitions.
     std::string big = edit(kJobFile, "points", many_points(1000), 6).text;
@@ -1730,7 +1736,12 @@ Rows startup_rows() {
   }
   const std::vector<Case> cases = {
       {"`--config` names a file that does not exist", "--config missing.toml", 2,
-       "error missing.toml: cannot read the configuration"},
+       "error missing.toml: cannot open the configuration (No such file or directory)"},
+      {"`--config` names a symbolic link (to gantryd.toml)", "--config link.toml", 2,
+       "error link.toml: is a symbolic link (to gantryd.toml); gantryd reads the configuration "
+       "only from the file itself: give its real path"},
+      {"`--config` names a FIFO (it would block a reader)", "--config fifo.toml", 2,
+       "error fifo.toml: is not a regular file"},
       {"the configuration is writable by the group (0664)", "--config group.toml", 2,
        "error group.toml: mode 0664 lets the group write the configuration; refusing it (fix "
        "with: chmod go-w group.toml)"},
@@ -1747,7 +1758,15 @@ Rows startup_rows() {
       {"the configuration has a value out of range (`bitrate = 2000000`)", "--config range.toml", 2,
        "error range.toml:7: can.bitrate: must be from 10000 to 1000000, got 2000000"},
       {"`--job` names a file that does not exist", "--config gantryd.toml --job missing.toml", 2,
-       "error missing.toml: cannot open file"},
+       "error missing.toml: cannot open the job file (No such file or directory)"},
+      {"`--job` names a symbolic link (to outside.toml)", "--config gantryd.toml --job jlink.toml",
+       2,
+       "error jlink.toml: is a symbolic link (to outside.toml); gantryd reads the job file only "
+       "from the file itself: give its real path"},
+      {"the `--job` file is writable by the group (0664)",
+       "--config gantryd.toml --job writable.toml", 2,
+       "error writable.toml: mode 0664 lets the group write the job file; refusing it (fix with: "
+       "chmod go-w writable.toml)"},
       {"`--job` with point 1 x = `nan`", "--config gantryd.toml --job nan.toml", 2,
        "error nan.toml:5: points[1][0]: must be a finite number"},
       {"`--job` with point 3 z = 130 mm (z soft limits -20..120)",
@@ -1797,6 +1816,68 @@ Rows startup_rows() {
   return rows;
 }
 
+// --- who owns the file -------------------------------------------------------------------------
+
+// The owner check decides from what fstat says (config::check_trusted_file); the rows use made-up
+// ids, so that the page is the same whoever runs the test. GantrydRefusesAFileOfAnotherOwner
+// runs the binary on a file that is really owned by someone else.
+Rows owner_rows() {
+  constexpr std::uint32_t kService = 4243, kOther = 4242;
+  struct Case {
+    std::string what;
+    config::FileFacts facts;
+    const char* file;
+  };
+  const Case cases[] = {
+      {"the configuration is owned by uid 4242, gantryd runs as uid 4243",
+       {0100640, kOther},
+       "the configuration"},
+      {"the `--job` file is owned by uid 4242, gantryd runs as uid 4243",
+       {0100644, kOther},
+       "the job file"},
+  };
+  Rows rows;
+  for (const auto& c : cases) {
+    auto m = config::check_trusted_file(c.facts, "f.toml", kService, c.file);
+    EXPECT_TRUE(m.has_value()) << c.what;
+    if (!m) continue;
+    rows.push_back(
+        {c.what, "file check (gantryd start-up)", "exit 2, " + code_span("error " + *m)});
+  }
+  // Root and the service user may own it.
+  EXPECT_FALSE(config::check_trusted_file({0100640, 0}, "f.toml", kService, "the configuration"));
+  EXPECT_FALSE(
+      config::check_trusted_file({0100640, kService}, "f.toml", kService, "the configuration"));
+  return rows;
+}
+
+TEST(BadInput, GantrydRefusesAFileOfAnotherOwner) {
+  if (::geteuid() != 0) {
+    GTEST_SKIP() << "needs root to give a file to another user (CI runs as root); the rule itself "
+                    "is checked by BadInput.TheTableInTheDocsIsCurrent";
+  }
+  char tmpl[] = "/tmp/gantry-owner-XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  ASSERT_NE(made, nullptr);
+  const std::string dir = made;
+  write_text(dir + "/gantryd.toml", example_text());
+  write_text(dir + "/job.toml", kJobFile);
+  ASSERT_EQ(::chown((dir + "/gantryd.toml").c_str(), 65534, 65534), 0);
+  auto r = run_gantryd(dir, "--config gantryd.toml --check-config");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.log.size(), 1u);
+  EXPECT_NE(r.log[0].find("error gantryd.toml: owned by uid 65534"), std::string::npos) << r.log[0];
+  EXPECT_NE(r.log[0].find("(fix with: chown root gantryd.toml)"), std::string::npos) << r.log[0];
+  ASSERT_EQ(::chown((dir + "/gantryd.toml").c_str(), 0, 0), 0);
+  ASSERT_EQ(::chown((dir + "/job.toml").c_str(), 65534, 65534), 0);
+  r = run_gantryd(dir, "--config gantryd.toml --job job.toml");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.log.size(), 1u);
+  EXPECT_NE(r.log[0].find("error job.toml: owned by uid 65534"), std::string::npos) << r.log[0];
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+}
+
 // --- the table ----------------------------------------------------------------------------------
 
 std::string cell(const std::string& s) {
@@ -1829,7 +1910,7 @@ TEST(BadInput, GantrydStartup) { EXPECT_GT(startup_rows().size(), 5u); }
 
 TEST(BadInput, TheTableInTheDocsIsCurrent) {
   Rows rows = bus_rows();
-  for (Rows more : {job_file_rows(), config_rows(), startup_rows()}) {
+  for (Rows more : {job_file_rows(), config_rows(), startup_rows(), owner_rows()}) {
     rows.insert(rows.end(), more.begin(), more.end());
   }
   const std::string table = render(rows);

@@ -4,7 +4,10 @@
 #include "config/config.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -211,6 +214,84 @@ TEST(Permissions, RefusesFilesOthersCanWrite) {
   EXPECT_NE(e->find("chmod go-w"), std::string::npos);
   EXPECT_NE(check_config_permissions(0100646, "f")->find("others"), std::string::npos);
   EXPECT_NE(check_config_permissions(0100666, "f")->find("group and others"), std::string::npos);
+}
+
+// read_trusted_file on real files in a scratch folder: it reads what the checks allow, refuses
+// everything else by the descriptor it opened, and never blocks.
+class TrustedFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/gantry-trusted-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string put(const std::string& name, const std::string& text, mode_t mode) {
+    const std::string p = dir_ + "/" + name;
+    std::ofstream(p) << text;
+    ::chmod(p.c_str(), mode);
+    return p;
+  }
+  std::string dir_;
+};
+
+TEST_F(TrustedFile, ReadsARegularFileOfItsOwnUserOrRoot) {
+  const auto p = put("a.toml", "x = 1\n", 0640);
+  auto r = read_trusted_file(p, "the configuration");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  EXPECT_EQ(r.value(), "x = 1\n");
+}
+
+TEST_F(TrustedFile, RefusesASymbolicLinkEvenToAGoodFile) {
+  const auto p = put("a.toml", "x = 1\n", 0640);
+  std::filesystem::create_symlink(p, dir_ + "/link.toml");
+  auto r = read_trusted_file(dir_ + "/link.toml", "the configuration");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message, dir_ + "/link.toml: is a symbolic link (to " + p +
+                                   "); gantryd reads the configuration only from the file "
+                                   "itself: give its real path");
+}
+
+TEST_F(TrustedFile, RefusesWhatIsNoRegularFileWithoutBlocking) {
+  ASSERT_EQ(::mkfifo((dir_ + "/fifo").c_str(), 0600), 0);  // open() would wait for a writer
+  auto r = read_trusted_file(dir_ + "/fifo", "the job file");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message, dir_ + "/fifo: is not a regular file");
+  r = read_trusted_file(dir_, "the job file");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message, dir_ + ": is not a regular file");
+  r = read_trusted_file(dir_ + "/none", "the job file");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message,
+            dir_ + "/none: cannot open the job file (No such file or directory)");
+}
+
+TEST_F(TrustedFile, RefusesAFileTheGroupCanWrite) {
+  const auto p = put("a.toml", "x = 1\n", 0660);
+  auto r = read_trusted_file(p, "the job file");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message, p +
+                                   ": mode 0660 lets the group write the job file; refusing it "
+                                   "(fix with: chmod go-w " +
+                                   p + ")");
+}
+
+TEST_F(TrustedFile, RefusesAFileOfAnotherUser) {
+  // The decision from what fstat says, for any user running the test ...
+  EXPECT_FALSE(check_trusted_file({0100640, 0}, "f", 998, "the configuration"));
+  EXPECT_FALSE(check_trusted_file({0100640, 998}, "f", 998, "the configuration"));
+  auto m = check_trusted_file({0100640, 4242}, "f", 998, "the configuration");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->find("f: owned by uid 4242, not by root or the user gantryd runs as (uid 998"),
+            std::string::npos)
+      << *m;
+  // ... and on a real file, where the test may give one away (root; CI runs as root).
+  if (::geteuid() != 0) GTEST_SKIP() << "chown to another user needs root";
+  const auto p = put("a.toml", "x = 1\n", 0644);
+  ASSERT_EQ(::chown(p.c_str(), 65534, 65534), 0);
+  auto r = read_trusted_file(p, "the configuration");
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_EQ(r.error().message.rfind(p + ": owned by uid 65534", 0), 0u) << r.error().message;
 }
 
 }  // namespace

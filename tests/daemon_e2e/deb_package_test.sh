@@ -15,4 +15,15 @@ for f in ./usr/bin/gantryd ./usr/bin/gantryctl ./usr/bin/gantry-sim \
          ./usr/lib/systemd/network/80-can0.network ./etc/gantryd/gantryd.toml; do
   grep -q " $f\$" "$OUT/contents.txt" || { echo "FAIL: $f missing from $deb"; cat "$OUT/contents.txt"; exit 1; }
 done
+# The configuration goes in 0640 and the postinst gives it to root:gantryd (the unit's user
+# reads it through the group; gantryd refuses files others could change).
+grep -q '^-rw-r----- .* \./etc/gantryd/gantryd.toml$' "$OUT/contents.txt" || {
+  echo "FAIL: /etc/gantryd/gantryd.toml is not mode 0640 in $deb"; grep gantryd.toml "$OUT/contents.txt"; exit 1; }
+dpkg-deb -e "$deb" "$OUT/control"
+[ -x "$OUT/control/postinst" ] || { echo "FAIL: no executable postinst in $deb"; exit 1; }
+sh -n "$OUT/control/postinst"
+for line in 'systemd-sysusers gantryd.conf' 'chown root:gantryd /etc/gantryd/gantryd.toml' \
+            'chmod 0640 /etc/gantryd/gantryd.toml'; do
+  grep -qF "$line" "$OUT/control/postinst" || { echo "FAIL: postinst lacks '$line'"; exit 1; }
+done
 echo "PASS: $(basename "$deb")"
