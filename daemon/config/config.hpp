@@ -11,6 +11,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/result.hpp"
 #include "motion/axis_group.hpp"
+#include "protocol/bus_access.hpp"
 #include "protocol/machine_envelope.hpp"
 
 namespace gantry::daemon::config {
@@ -54,6 +55,10 @@ struct Config {
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;
+  // [access] (docs/security.md)
+  protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
+  std::string control_socket;             // path of the local control socket; empty: none
+  std::string control_group = "gantryd";  // the group its peers may belong to
   // [axes.x], [axes.y], [axes.z]
   std::vector<AxisConfig> axes;
 

@@ -153,6 +153,48 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
   return a;
 }
 
+// [access]: what the bus may do, and the local control socket (docs/security.md).
+Status read_access(const Reader& rd, const toml::table& root, Config& c) {
+  auto acc = rd.section(root, "access", {"bus_commands", "control_socket", "control_group"});
+  if (!acc) return acc.error();
+  const toml::table* t = acc.value();
+  if (!t) return {};
+  if (const toml::node* n = t->get("bus_commands")) {
+    const toml::array* list = n->as_array();
+    if (!list) return rd.error_at(n, "access.bus_commands", "must be a list of command names");
+    c.bus_access.listed.fill(false);
+    for (const toml::node& item : *list) {
+      const auto name = item.value<std::string>();
+      if (!item.is_string() || !name) {
+        return rd.error_at(&item, "access.bus_commands", "must list command names as strings");
+      }
+      const auto cmd = protocol::parse_bus_command(*name);
+      if (!cmd) {
+        return rd.error_at(
+            &item, "access.bus_commands",
+            "unknown command \"" + *name + "\" (job, start, stop, abort, reset, status, power)");
+      }
+      if (c.bus_access.listed[static_cast<int>(*cmd)]) {
+        return rd.error_at(&item, "access.bus_commands", "\"" + *name + "\" is listed twice");
+      }
+      c.bus_access.listed[static_cast<int>(*cmd)] = true;
+    }
+  }
+  GANTRY_TRY(rd.string(t, "access.", "control_socket", c.control_socket));
+  // sockaddr_un holds 107 characters and a NUL.
+  if (!c.control_socket.empty() &&
+      (c.control_socket.front() != '/' || c.control_socket.size() > 107)) {
+    return rd.error_at(t->get("control_socket"), "access.control_socket",
+                       "must be an absolute path of at most 107 characters, or \"\" for none");
+  }
+  GANTRY_TRY(rd.string(t, "access.", "control_group", c.control_group));
+  if (c.control_group.empty() || c.control_group.size() > 32) {
+    return rd.error_at(t->get("control_group"), "access.control_group",
+                       "must be a group name (1..32 characters)");
+  }
+  return {};
+}
+
 }  // namespace
 
 protocol::MachineEnvelope Config::machine() const {
@@ -179,7 +221,8 @@ std::uint32_t Config::following_error_counts(int axis) const {
 motion::AxisGroupSettings axis_group_settings(const Config& c) {
   motion::AxisGroupSettings s;
   s.ids.base = c.protocol_base_id;
-  s.assembler.bus_jobs_enabled = c.bus_jobs;
+  s.bus_access = c.bus_access;
+  s.bus_access.jobs = c.bus_jobs;
   s.assembler.machine = c.machine();
   s.queue_length = c.job_queue;
   return s;
@@ -196,7 +239,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   Reader rd(source);
   GANTRY_TRY(rd.check_keys(
-      root, "", {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes"}));
+      root, "",
+      {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes", "access"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -273,6 +317,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
       rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
   GANTRY_TRY(rd.integer(sup.value(), "supervision.", "tpdo_silence_cycles", c.tpdo_silence_cycles,
                         1, 1000));
+
+  GANTRY_TRY(read_access(rd, root, c));
 
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)

@@ -41,7 +41,7 @@ bool AxisGroup::accepts_jobs() const {
          state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion;
 }
 
-Output AxisGroup::on_frame(const can::Frame& frame) {
+Output AxisGroup::on_frame(const can::Frame& frame, Origin origin) {
   if (frame.id != settings_.ids.command()) return {};
   Decoded d = decode_command(frame);
   if (const auto* r = std::get_if<Rejection>(&d)) {
@@ -50,7 +50,16 @@ Output AxisGroup::on_frame(const can::Frame& frame) {
     reply(out, *r);
     return out;
   }
-  return on_command(std::get<Command>(d));
+  const Command& c = std::get<Command>(d);
+  if (origin == Origin::kBus) {
+    if (auto r = check_bus_access(c, settings_.bus_access)) {
+      Output out;
+      last_error_ = r->code;
+      reply(out, *r);
+      return out;
+    }
+  }
+  return on_command(c);
 }
 
 Output AxisGroup::on_command(const Command& c) {
@@ -67,15 +76,7 @@ Output AxisGroup::on_command(const Command& c) {
 
 Output AxisGroup::on_job_frame(const Command& c) {
   Output out;
-  const std::uint8_t job = std::visit(
-      [](const auto& v) -> std::uint8_t {
-        if constexpr (requires { v.job; }) {
-          return v.job;
-        } else {
-          return 0;
-        }
-      },
-      c);
+  const std::uint8_t job = job_of(c);
   // ErrorStop refuses every command until a reset, the assembly of a job included.
   if (state_ == State::kErrorStop) {
     refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "can/frame.hpp"
+#include "protocol/bus_access.hpp"
 #include "protocol/bus_job.hpp"
 #include "protocol/command.hpp"
 #include "protocol/ids.hpp"
@@ -46,8 +47,13 @@ struct Output {
 struct AxisGroupSettings {
   protocol::ProtocolIds ids;
   protocol::AssemblerSettings assembler;
-  int queue_length = 4;  // committed jobs waiting behind the current one
+  int queue_length = 4;            // committed jobs waiting behind the current one
+  protocol::BusAccess bus_access;  // what frames from the bus may do
 };
+
+// Where a command frame came from: the CAN bus (anyone; [access] decides what it may do) or the
+// local control socket (peers checked when they connect: everything).
+enum class Origin { kBus, kLocal };
 
 struct PlanOutcome {
   protocol::ErrorCode result = protocol::ErrorCode::kOk;
@@ -65,8 +71,9 @@ class AxisGroup {
   int queued() const { return static_cast<int>(queue_.size()); }
   const protocol::JobAssembler& assembler() const { return assembler_; }
 
-  // A frame from the bus; frames on other ids than the command id are ignored.
-  Output on_frame(const can::Frame& frame);
+  // A command frame; frames on other ids than the command id are ignored. From the bus, the
+  // command must be allowed by the settings' bus_access.
+  Output on_frame(const can::Frame& frame, Origin origin = Origin::kBus);
   // A decoded command (the same path as on_frame without the decoding).
   Output on_command(const protocol::Command& command);
   // A job from elsewhere (a job file handed to the daemon): queued as if committed on the bus.

@@ -81,6 +81,18 @@ bool is_job_frame(const Command& c) {
          std::holds_alternative<Commit>(c);
 }
 
+std::uint8_t job_of(const Command& c) {
+  return std::visit(
+      [](const auto& v) -> std::uint8_t {
+        if constexpr (requires { v.job; }) {
+          return v.job;
+        } else {
+          return 0;
+        }
+      },
+      c);
+}
+
 std::uint8_t command_byte(const Command& c) {
   return std::visit(
       [](const auto& v) -> std::uint8_t {

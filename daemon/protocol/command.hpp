@@ -100,6 +100,8 @@ using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop
 
 // Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
 bool is_job_frame(const Command& c);
+// The job a command names (0 for those that name none).
+std::uint8_t job_of(const Command& c);
 // The command byte of a command (for replies that echo it).
 std::uint8_t command_byte(const Command& c);
 

@@ -103,7 +103,7 @@ const char* describe(ErrorCode code) {
     case ErrorCode::kNotCyclic:
       return "cycle jerk given for a job that is not cyclic";
     case ErrorCode::kBusJobsDisabled:
-      return "job reception from the bus is turned off";
+      return "jobs, START, RESET and POWER from the bus are turned off (bus_jobs = false)";
     case ErrorCode::kOutsideWorkspace:
       return "a via point lies outside the workspace soft limits";
     case ErrorCode::kAboveMachineLimit:

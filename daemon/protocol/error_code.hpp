@@ -25,7 +25,7 @@ enum class ErrorCode : std::uint8_t {
   kMissingPoints = 16,    // COMMIT before every point arrived, or COMMIT's count differs
   kBadChecksum = 17,      // COMMIT's checksum differs from the sum of the job's frames
   kNotCyclic = 18,        // CYCLE_JERK for a job with repetitions = 1
-  kBusJobsDisabled = 19,  // the configuration turns job reception from the bus off
+  kBusJobsDisabled = 19,  // bus_jobs = false: no jobs, START, RESET or POWER from the bus
   // Validation against the machine (also used for job files).
   kOutsideWorkspace = 20,   // a via point is outside the soft limits (field = axis, index = point)
   kAboveMachineLimit = 21,  // a job limit exceeds the machine limit (index = axis)

@@ -56,7 +56,6 @@ std::optional<Rejection> JobAssembler::check_open(const Command& c, std::uint8_t
 
 AssemblyStep JobAssembler::on_begin(const Begin& b) {
   const Command c{b};
-  if (!settings_.bus_jobs_enabled) return refused(c, b.job, ErrorCode::kBusJobsDisabled, 0);
   // A second sender must not be able to destroy the job someone else is typing.
   if (begin_ && begin_->job != b.job) {
     return refused(c, b.job, ErrorCode::kOtherJobOpen, 1, begin_->job);

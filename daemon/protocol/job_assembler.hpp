@@ -21,7 +21,6 @@
 namespace gantry::daemon::protocol {
 
 struct AssemblerSettings {
-  bool bus_jobs_enabled = true;
   // Limits a job leaves out are taken from here; its caps (max_job_points, ...) bound BEGIN.
   MachineEnvelope machine;
 };

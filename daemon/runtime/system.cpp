@@ -70,7 +70,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   std::unique_ptr<System> s(new System(config, log, options));
   const proto::ProtocolIds ids{config.protocol_base_id};
   // Job-protocol frames have a socket of their own, so the RT loop's socket sees CANopen only.
-  // It is opened even with bus_jobs off: STATUS, STOP, ABORT and RESET still come that way.
+  // It is opened even with bus_jobs off: STATUS, STOP and ABORT still come that way.
   if (config.inprocess()) {
     s->network_ = std::make_unique<can::InProcessNetwork>([] { return monotonic_now_ns(); });
     can::InProcessBusOptions mo;

@@ -19,6 +19,9 @@ target_link_libraries(daemon_config_test PRIVATE gantryd_pure)
 target_compile_definitions(daemon_config_test PRIVATE
   GANTRY_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/gantryd.toml")
 
+gantry_test(daemon_bus_access_test bus_access_test.cpp)
+target_link_libraries(daemon_bus_access_test PRIVATE gantryd_pure)
+
 gantry_test(daemon_two_senders_test two_senders_test.cpp)
 target_link_libraries(daemon_two_senders_test PRIVATE gantryd_pure)
 

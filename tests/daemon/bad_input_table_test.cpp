@@ -191,10 +191,7 @@ struct Snapshot {
 class Rig {
  public:
   explicit Rig(const config::Config& c)
-      : settings_(config::axis_group_settings(c)),
-        group_(settings_),
-        queue_length_(c.job_queue),
-        bus_jobs_(c.bus_jobs) {}
+      : settings_(config::axis_group_settings(c)), group_(settings_), queue_length_(c.job_queue) {}
 
   struct Step {
     std::vector<can::Frame> replies;
@@ -216,8 +213,10 @@ class Rig {
     return s;
   }
 
-  Step send(const can::Frame& f) {
-    Step s = absorb(group_.on_frame(f));
+  // A frame from the bus (what the rows try), or from the local control socket (how the cases
+  // are set up and the machine is proven usable, whatever the bus may do).
+  Step send(const can::Frame& f, motion::Origin origin = motion::Origin::kBus) {
+    Step s = absorb(group_.on_frame(f, origin));
     if (f.len >= 2 && !is_rejected(s.replies)) {
       const std::uint8_t cmd = f.data[0], id = f.data[1];
       if (cmd == 0x01) {
@@ -230,7 +229,9 @@ class Rig {
     }
     return s;
   }
-  Step send(const std::string& text) { return send(frame_of(text)); }
+  Step send(const std::string& text, motion::Origin origin = motion::Origin::kBus) {
+    return send(frame_of(text), origin);
+  }
 
   // COMMIT of `id` with the true sum of the frames the daemon holds for it.
   can::Frame commit_frame(std::uint8_t id, std::uint16_t points) const {
@@ -241,13 +242,15 @@ class Rig {
   }
 
   // Every frame of `job` but COMMIT, then COMMIT with the true sum; the replies of COMMIT.
-  Step send_job(const Job& job, std::uint8_t id, std::size_t from = 0, bool autostart = false) {
+  Step send_job(const Job& job, std::uint8_t id, std::size_t from = 0, bool autostart = false,
+                motion::Origin origin = motion::Origin::kLocal) {
     const auto frames = job_frames(job, id, autostart);
     for (std::size_t i = from; i + 1 < frames.size(); ++i) {
-      Step s = send(frames[i]);
+      Step s = send(frames[i], origin);
       EXPECT_FALSE(is_rejected(s.replies)) << can::to_cansend(frames[i]);
     }
-    return send(commit_frame(id, static_cast<std::uint16_t>(job.request.via_points.rows())));
+    return send(commit_frame(id, static_cast<std::uint16_t>(job.request.via_points.rows())),
+                origin);
   }
 
   Snapshot snapshot() const {
@@ -269,10 +272,10 @@ class Rig {
   void prove_usable(const std::string& what) {
     SCOPED_TRACE(what);
     if (group_.state() == State::kErrorStop) {
-      EXPECT_FALSE(is_rejected(send("680#44").replies));
+      EXPECT_FALSE(is_rejected(send("680#44", motion::Origin::kLocal).replies));
     }
     if (group_.state() == State::kDisabled) {
-      EXPECT_FALSE(is_rejected(send("680#46.01").replies));
+      EXPECT_FALSE(is_rejected(send("680#46.01", motion::Origin::kLocal).replies));
     }
     ASSERT_NE(group_.state(), State::kDisabled);
     if (group_.current_job() != 0 && group_.queued() >= queue_length_) {
@@ -281,14 +284,6 @@ class Rig {
     const int ahead = group_.queued() + (group_.current_job() != 0 ? 1 : 0);
     const bool idle = group_.current_job() == 0;
     const int queued = group_.queued();
-    if (!bus_jobs_) {
-      protocol::BusJob j{9, false, protocol::request_for_machine(session_job(), machine())};
-      Step s = absorb(group_.submit(std::move(j)));
-      ASSERT_FALSE(s.replies.empty());
-      EXPECT_EQ(reply_of(s.replies[0]),
-                protocol::Reply(protocol::Accepted{9, 0x40, static_cast<std::uint8_t>(ahead)}));
-      return;
-    }
     std::uint8_t id = 9;
     std::size_t from = 0;
     if (group_.assembler().open()) {
@@ -329,7 +324,6 @@ class Rig {
   motion::AxisGroupSettings settings_;
   motion::AxisGroup group_;
   int queue_length_;
-  bool bus_jobs_;
   std::map<std::uint8_t, std::vector<can::Frame>> held_;  // accepted frames of each open job
   std::vector<motion::Action> all_actions_;
   std::optional<protocol::BusJob> planned_;
@@ -347,7 +341,7 @@ enum class Ctx {
 
 void enter(Rig& r, Ctx c) {
   if (c == Ctx::kDisabled) return;
-  r.send("680#46.01");
+  r.send("680#46.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kStandstill);
   if (c == Ctx::kStandstill) return;
   if (c == Ctx::kErrorStop) {
@@ -359,7 +353,7 @@ void enter(Rig& r, Ctx c) {
   ASSERT_EQ(r.group().state(), State::kPlanning);
   if (c == Ctx::kPlanning) return;
   r.absorb(r.group().on_plan_done(1, motion::PlanOutcome{ErrorCode::kOk, 2.0, false}));
-  r.send("680#41.01");
+  r.send("680#41.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kDiscreteMotion);
   if (c == Ctx::kMoving) return;
   for (std::uint8_t id = 2; id <= 5; ++id) r.send_job(session_job(), id);
@@ -370,6 +364,7 @@ constexpr const char* kDecoder = "decoder";
 constexpr const char* kAssembler = "assembler";
 constexpr const char* kMachine = "machine check at COMMIT";
 constexpr const char* kStateMachine = "state machine";
+constexpr const char* kAccess = "access check (bus)";
 
 struct BusCase {
   std::string what;
@@ -883,7 +878,7 @@ std::vector<BusCase> bus_cases() {
        Ctx::kStandstill,
        full7},
       {"BEGIN with `bus_jobs = false`",
-       kAssembler,
+       kAccess,
        kBegin7,
        {7, 0x01, E::kBusJobsDisabled, 0, 0},
        Ctx::kStandstill,
@@ -891,6 +886,60 @@ std::vector<BusCase> bus_cases() {
        0,
        "bus_jobs",
        "bus_jobs = false"},
+      {"START with `bus_jobs = false`",
+       kAccess,
+       "680#41.01",
+       {1, 0x41, E::kBusJobsDisabled, 0, 0},
+       Ctx::kPlanning,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"POWER on with `bus_jobs = false`",
+       kAccess,
+       "680#46.01",
+       {0, 0x46, E::kBusJobsDisabled, 0, 0},
+       Ctx::kDisabled,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"RESET in ErrorStop with `bus_jobs = false`",
+       kAccess,
+       "680#44",
+       {0, 0x44, E::kBusJobsDisabled, 0, 0},
+       Ctx::kErrorStop,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"POWER on, not in the allow list",
+       kAccess,
+       "680#46.01",
+       {0, 0x46, E::kNotAllowed, 0, 0},
+       Ctx::kDisabled,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"status\", \"stop\", \"abort\"]"},
+      {"ABORT of job 1 while it moves, not in the allow list",
+       kAccess,
+       "680#43.01",
+       {1, 0x43, E::kNotAllowed, 0, 0},
+       Ctx::kMoving,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"status\", \"stop\"]"},
+      {"POINT_X of job 7, jobs not in the allow list",
+       kAccess,
+       "680#10.07.0000.00000000",
+       {7, 0x10, E::kNotAllowed, 0, 0},
+       Ctx::kStandstill,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"start\", \"stop\", \"abort\", \"reset\", \"status\", \"power\"]"},
 
       // --- the machine check at COMMIT: soft limits, machine limits, caps ---
       {"job 7 with 100 repetitions, at least 88.9 s (max_job_duration_s = 60)",
@@ -1506,6 +1555,14 @@ std::vector<ConfigCase> config_cases() {
        "protocol.max_job_duration_s"},
       {"[protocol]", "max_job_duration_s", "max_job_duration_s = 3600.5",
        "protocol.max_job_duration_s"},
+      {"[access]", "bus_commands", "bus_commands = [\"stop\", \"jog\"]", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = [\"stop\", \"stop\"]", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = \"all\"", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = [1, 2]", "access.bus_commands"},
+      {"[access]", "control_socket", "control_socket = \"gantryd.sock\"", "access.control_socket"},
+      {"[access]", "control_socket", "control_socket = 5", "access.control_socket"},
+      {"[access]", "control_group", "control_group = \"\"", "access.control_group"},
+      {"[access]", "control_group", "group = \"gantryd\"", "access.group"},
       {"[canopen]", "master_node_id", "master_node_id = 0", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = 128", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = \"127\"", "canopen.master_node_id"},

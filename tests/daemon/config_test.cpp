@@ -95,7 +95,8 @@ TEST(Config, GivesTheStateMachineItsSettings) {
   EXPECT_EQ(s.assembler.machine.caps.max_points, 1000);
   EXPECT_EQ(s.assembler.machine.caps.max_segments, 100000);
   EXPECT_EQ(s.assembler.machine.caps.max_duration_s, 86400.0);
-  EXPECT_TRUE(s.assembler.bus_jobs_enabled);
+  EXPECT_TRUE(s.bus_access.jobs);
+  for (bool listed : s.bus_access.listed) EXPECT_TRUE(listed);
   EXPECT_EQ(s.queue_length, 4);
   EXPECT_EQ(s.assembler.machine.workspace_max[1], 300.0);
 }

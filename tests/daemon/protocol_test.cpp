@@ -288,15 +288,6 @@ TEST_F(Assembly, ChecksTheJobAgainstTheMachine) {
             (Rejection{7, 0x40, ErrorCode::kAboveMachineLimit, 2, 1}));
 }
 
-TEST_F(Assembly, BusJobsCanBeTurnedOff) {
-  AssemblerSettings s = settings();
-  s.bus_jobs_enabled = false;
-  JobAssembler off(s);
-  auto step = off.accept(command("680#01.07.01.00.0200.0100"));
-  ASSERT_TRUE(step.reply);
-  EXPECT_EQ(std::get<Rejection>(*step.reply).code, ErrorCode::kBusJobsDisabled);
-}
-
 TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
   MachineEnvelope m = test::example_machine();
   m.limits.axes[0].v_min = -100.0;  // x slower in the negative direction
