@@ -7,6 +7,7 @@ add_library(gantryd_pure STATIC
   ${CMAKE_CURRENT_LIST_DIR}/protocol/reply.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/reply_text.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/bus_access.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/control_message.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/job_caps.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/machine_envelope.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/job_encoder.cpp

@@ -3,6 +3,7 @@ add_library(gantryctl_commands STATIC
   plan_command.cpp
   plan_output.cpp
   bus_commands.cpp
+  control_client.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_drivers PRIVATE nlohmann_json::nlohmann_json)

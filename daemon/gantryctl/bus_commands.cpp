@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "arguments.hpp"
+#include "control_client.hpp"
 #include "gantry/job_file.hpp"
 #include "plan_command.hpp"
 #include "protocol/command.hpp"
@@ -27,19 +28,29 @@ namespace {
 std::vector<OptionSpec> common_options() {
   return {
       {"interface", "IF", "CAN interface of the daemon (default can0)"},
+      {"socket", "PATH",
+       "send through gantryd's local control socket instead of the bus (e.g. "
+       "/run/gantryd/control): every command, whatever [access] allows the bus"},
       {"base-id", "ID", "the job protocol's base CAN id (default 0x680)"},
       {"timeout", "S", "give up after S seconds without an answer (default 5; submit: per phase)"},
       {"help", "", "show this help"},
   };
 }
 
+// The way to the daemon: the CAN bus, or the local control socket (the same frames).
 struct Link {
-  std::unique_ptr<can::SocketCanBus> bus;
+  std::unique_ptr<can::Bus> bus;
+  can::SocketCanBus* can = nullptr;  // the bus, when it is SocketCAN
+  ControlClient* local = nullptr;    // the bus, when it is the control socket
   proto::ProtocolIds ids;
   double timeout_s = 5.0;
 };
 
 int open_link(const Arguments& args, Link& link, std::ostream& err, const char* who) {
+  if (args.has("socket") && args.has("interface")) {
+    err << "gantryctl " << who << ": give --interface or --socket, not both\n";
+    return kExitUsage;
+  }
   const std::string ifname = args.get("interface").value_or("can0");
   if (auto b = args.get("base-id")) {
     try {
@@ -64,6 +75,16 @@ int open_link(const Arguments& args, Link& link, std::ostream& err, const char* 
       return kExitUsage;
     }
   }
+  if (auto path = args.get("socket")) {
+    auto c = ControlClient::connect(*path, link.ids.reply());
+    if (!c) {
+      err << "gantryctl " << who << ": " << c.error().message << "\n";
+      return kExitUsage;
+    }
+    link.local = c.value().get();
+    link.bus = std::move(c).value();
+    return kExitOk;
+  }
   can::SocketCanOptions o;
   o.filters = {can::Filter::exact(link.ids.reply())};
   o.tx_queue_capacity = 4096;
@@ -72,15 +93,32 @@ int open_link(const Arguments& args, Link& link, std::ostream& err, const char* 
     err << "gantryctl " << who << ": " << bus.error().message << "\n";
     return kExitUsage;
   }
+  link.can = &bus.value();
   link.bus = bus.take();
   return kExitOk;
 }
 
+// The daemon's words when it closed the control socket (a refused peer, a bad message).
+bool closed_by_daemon(const Link& link, std::ostream& err, const char* who) {
+  if (!link.local || !link.local->closed()) return false;
+  err << "gantryctl " << who << ": gantryd: " << *link.local->closed() << "\n";
+  return true;
+}
+
 // Sends every frame, waiting out a full kernel queue instead of dropping anything.
 bool send_all(Link& link, const std::vector<can::Frame>& frames, std::ostream& err) {
+  if (!link.can) {  // the control socket: each frame is written whole, or the link is gone
+    for (const auto& f : frames) {
+      if (link.bus->send(f) == can::SendResult::kDropped) {
+        err << "gantryctl: gantryd's control socket takes no more frames\n";
+        return false;
+      }
+    }
+    return true;
+  }
   const auto give_up = Clock::now() + std::chrono::duration<double>(link.timeout_s);
   for (const auto& f : frames) {
-    while (link.bus->tx_queue_size() > 64) {
+    while (link.can->tx_queue_size() > 64) {
       link.bus->flush();
       if (Clock::now() > give_up) {
         err << "gantryctl: the bus does not take frames (is the interface up, is anyone there?)\n";
@@ -93,7 +131,7 @@ bool send_all(Link& link, const std::vector<can::Frame>& frames, std::ostream& e
       return false;
     }
   }
-  while (link.bus->tx_queue_size() > 0) {
+  while (link.can->tx_queue_size() > 0) {
     link.bus->flush();
     if (Clock::now() > give_up) return false;
     std::this_thread::sleep_for(std::chrono::microseconds(200));
@@ -101,7 +139,7 @@ bool send_all(Link& link, const std::vector<can::Frame>& frames, std::ostream& e
   return true;
 }
 
-// Next reply within the deadline, or nothing.
+// Next reply within the deadline, or nothing (also when the daemon closed the control socket).
 std::optional<proto::Reply> next_reply(Link& link, Clock::time_point deadline) {
   while (Clock::now() < deadline) {
     link.bus->flush();
@@ -109,6 +147,7 @@ std::optional<proto::Reply> next_reply(Link& link, Clock::time_point deadline) {
       if (f->frame.id != link.ids.reply()) continue;
       if (auto r = proto::decode_reply(f->frame)) return r;
     }
+    if (link.local && link.local->closed()) return std::nullopt;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   return std::nullopt;
@@ -135,8 +174,10 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   }
   if (args.has("help")) {
     out << format_help(
-        "usage: gantryctl submit JOB.toml [--interface IF] [--job-id N] [--no-start]\n\n"
-        "Sends the job to gantryd over CAN, waits for its acceptance and plan, starts it and\n"
+        "usage: gantryctl submit JOB.toml [--interface IF | --socket PATH] [--job-id N] "
+        "[--no-start]\n\n"
+        "Sends the job to gantryd over CAN (or its control socket), waits for its acceptance\n"
+        "and plan, starts it and\n"
         "shows progress until it is done. Exit code: 0 completed, 1 rejected / refused / stopped,\n"
         "2 usage or input error, 3 fault, 4 no answer in time.",
         specs);
@@ -181,7 +222,9 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   const bool quiet = args.has("quiet");
   if (!quiet)
     out << "job " << int(eo.job_id) << ": sending " << frames.value().size() << " frames\n";
-  if (!send_all(link, frames.value(), err)) return kExitTimeout;
+  if (!send_all(link, frames.value(), err)) {
+    return closed_by_daemon(link, err, "submit") ? kExitRefused : kExitTimeout;
+  }
 
   // Answers, in order: ACCEPTED for BEGIN and COMMIT (or REJECTED), PLAN_RESULT, then PROGRESS
   // and DONE (or FAULT) when the job starts.
@@ -191,6 +234,7 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   double total_s = 0;
   for (;;) {
     auto r = next_reply(link, deadline);
+    if (!r && closed_by_daemon(link, err, "submit")) return kExitRefused;
     if (!r) {
       err << "gantryctl submit: no answer from gantryd within " << link.timeout_s << " s ("
           << (planned     ? "while moving"
@@ -269,7 +313,7 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
   }
   if (args.has("help")) {
     out << format_help("usage: gantryctl " + cmd + (cmd == "power" ? " on|off" : "") +
-                           " [--interface IF] [--job N]\n\n"
+                           " [--interface IF | --socket PATH] [--job N]\n\n"
                            "status: print the daemon's state. start: start a planned job.\n"
                            "stop: controlled stop. abort: controlled stop and drop every job.\n"
                            "reset: leave ErrorStop. power on|off: enable / disable the drives.",
@@ -313,12 +357,15 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
   }
   Link link;
   if (int rc = open_link(args, link, err, cmd.c_str())) return rc;
-  if (!send_all(link, {proto::encode_command(c, link.ids.command())}, err)) return kExitTimeout;
+  if (!send_all(link, {proto::encode_command(c, link.ids.command())}, err)) {
+    return closed_by_daemon(link, err, cmd.c_str()) ? kExitRefused : kExitTimeout;
+  }
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(link.timeout_s));
   const std::uint8_t byte = proto::command_byte(c);
   for (;;) {
     auto r = next_reply(link, deadline);
+    if (!r && closed_by_daemon(link, err, cmd.c_str())) return kExitRefused;
     if (!r) {
       err << "gantryctl " << cmd << ": no answer from gantryd within " << link.timeout_s << " s\n";
       return kExitTimeout;

@@ -63,6 +63,7 @@ Controller::Controller(const ControllerConfig& config, can::Bus* job_bus, RtShar
 
 void Controller::send(const can::Frame& f) {
   if (job_bus_) job_bus_->send(f);
+  if (local_) local_->send(f);
 }
 
 void Controller::submit_job(proto::BusJob job) { apply(group_.submit(std::move(job))); }
@@ -332,24 +333,33 @@ void Controller::run_once(std::int64_t now) {
       } else {
         log_->info("controlled stop over: RESET taken");
       }
-      apply(group_.on_frame(*held_reset_));
+      apply(group_.on_frame(*held_reset_, held_origin_));
       held_reset_.reset();
     }
+    // The bus's frames, then the control socket's, each in its order.
     while (!held_reset_) {
-      auto f = job_bus_->receive();
-      if (!f) break;
-      if (f->frame.id != config_.group.ids.command()) continue;
+      motion::Origin origin = motion::Origin::kBus;
+      std::optional<can::Frame> frame;
+      if (auto f = job_bus_->receive()) {
+        frame = f->frame;
+      } else if (local_) {
+        frame = local_->receive();
+        origin = motion::Origin::kLocal;
+      }
+      if (!frame) break;
+      if (frame->id != config_.group.ids.command()) continue;
       if (group_.state() == motion::State::kErrorStop && stop_in_progress()) {
-        const auto d = proto::decode_command(f->frame);
+        const auto d = proto::decode_command(*frame);
         const auto* c = std::get_if<proto::Command>(&d);
         if (c && std::holds_alternative<proto::Reset>(*c)) {
           log_->info("RESET held until the controlled stop has ended");
-          held_reset_ = f->frame;
+          held_reset_ = *frame;
+          held_origin_ = origin;
           held_since_ = now;
           break;
         }
       }
-      apply(group_.on_frame(f->frame));
+      apply(group_.on_frame(*frame, origin));
     }
     job_bus_->flush();
   }
@@ -358,6 +368,7 @@ void Controller::run_once(std::int64_t now) {
   watch_motion(now);
   log_bus_counters(now);
   if (job_bus_) job_bus_->flush();
+  if (local_) local_->flush();
 }
 
 }  // namespace gantry::runtime

@@ -12,6 +12,7 @@
 
 #include "can/bus.hpp"
 #include "motion/axis_group.hpp"
+#include "runtime/control_socket.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/streamer.hpp"
@@ -39,6 +40,10 @@ class Controller {
   // One pass at time `now`: never blocks.
   void run_once(std::int64_t now);
 
+  // The local control socket (none by default): its commands are taken like the bus's, with
+  // no [access] restriction, and every reply goes to its clients too.
+  void set_local(ControlSocket* local) { local_ = local; }
+
   // A job from a job file, as if it had been committed on the bus.
   void submit_job(daemon::protocol::BusJob job);
   // A command as if it had arrived on the bus (signals, the demo).
@@ -62,6 +67,7 @@ class Controller {
 
   ControllerConfig config_;
   can::Bus* job_bus_;
+  ControlSocket* local_ = nullptr;
   RtShared& shared_;
   Streamer& streamer_;
   RtEventQueue& events_;
@@ -85,6 +91,7 @@ class Controller {
   // is taken once that stop has ended (at the latest after 10 s), and the frames after it wait in
   // the socket until then.
   std::optional<can::Frame> held_reset_;
+  motion::Origin held_origin_ = motion::Origin::kBus;
   std::int64_t held_since_ = 0;
   // Bus counters last logged (CANopen socket: queued, ENOBUFS, dropped, RX overflow; then the
   // job socket's), and when they may be logged next.

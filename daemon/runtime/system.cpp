@@ -69,6 +69,18 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   }
   std::unique_ptr<System> s(new System(config, log, options));
   const proto::ProtocolIds ids{config.protocol_base_id};
+  if (!config.control_socket.empty()) {
+    // First, before any bus or thread: a path that cannot be ours stops the start at once, and
+    // the socket's mode comes from a moment's umask, which no other thread may see.
+    ControlSocketOptions co;
+    co.path = config.control_socket;
+    co.group = config.control_group;
+    co.command_id = ids.command();
+    co.reply_id = ids.reply();
+    auto cs = ControlSocket::open(co, log);
+    if (!cs) return cs.error();
+    s->control_ = std::move(cs).value();
+  }
   // Job-protocol frames have a socket of their own, so the RT loop's socket sees CANopen only.
   // It is opened even with bus_jobs off: STATUS, STOP and ABORT still come that way.
   if (config.inprocess()) {
@@ -154,6 +166,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   ctl.power_on_at_start = options.power_on;
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
+  if (s->control_) s->controller_->set_local(s->control_.get());
   return s;
 }
 

@@ -49,6 +49,7 @@ class System {
   RtShared& shared() { return shared_; }
   const RtThread& rt() const { return rt_; }
   EmbeddedSim* sim() { return sim_.get(); }
+  ControlSocket* control_socket() { return control_.get(); }
   // For diagnostics only: the master belongs to the RT thread while it runs.
   const canopen::Master& master() const { return *master_; }
   const daemon::config::Config& config() const { return config_; }
@@ -65,6 +66,7 @@ class System {
   std::unique_ptr<EmbeddedSim> sim_;
   std::unique_ptr<can::Bus> canopen_bus_, job_bus_;
   std::unique_ptr<canopen::Master> master_;
+  std::unique_ptr<ControlSocket> control_;  // [access] control_socket, if configured
   SetpointRing ring_;
   RtEventQueue events_{4096};
   RtShared shared_;

@@ -31,8 +31,8 @@ target_link_libraries(daemon_job_caps_test PRIVATE gantryd_pure)
 gantry_test(daemon_controlled_stop_test controlled_stop_test.cpp)
 target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
 
-# systemd-analyze verify / security on systemd/gantryd.service (exit 77 = skipped: no
-# systemd-analyze on this machine).
+# systemd-analyze verify / security on systemd/gantryd.service. A missing systemd-analyze fails
+# the test; exit 77 (skipped) only with GANTRY_NO_SYSTEMD=1, for machines that cannot have it.
 set(gantryd_binary "")
 if(TARGET gantryd)
   set(gantryd_binary $<TARGET_FILE:gantryd>)
@@ -59,7 +59,8 @@ set_tests_properties(daemon_checksum_shell_line PROPERTIES LABELS unit)
 # machine, machine check, job file and configuration parsers, gantryd's start-up), rendered as a
 # table and compared with the page; GANTRY_UPDATE_DOCS=1 rewrites the page's table.
 gantry_test(daemon_bad_input_table_test bad_input_table_test.cpp)
-target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure)
+target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure gantryd_runtime
+                      gantryctl_commands)
 target_compile_definitions(daemon_bad_input_table_test PRIVATE
   GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GANTRY_GANTRYD="$<TARGET_FILE:gantryd>")
 add_dependencies(daemon_bad_input_table_test gantryd)

@@ -8,7 +8,9 @@
 // from the code; GANTRY_UPDATE_DOCS=1 rewrites the page's table instead.
 
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,6 +29,7 @@
 #include "can/frame_text.hpp"
 #include "config/config.hpp"
 #include "config/file_permissions.hpp"
+#include "control_client.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "motion/axis_group.hpp"
@@ -34,6 +37,7 @@
 #include "protocol/job_encoder.hpp"
 #include "protocol/machine_envelope.hpp"
 #include "protocol/reply_text.hpp"
+#include "runtime/control_socket.hpp"
 
 namespace gantry::daemon {
 namespace {
@@ -1935,6 +1939,114 @@ TEST(BadInput, GantrydRefusesAFileOfAnotherOwner) {
   std::filesystem::remove_all(dir, ec);
 }
 
+// --- the local control socket -----------------------------------------------------------------
+
+Rows control_socket_rows() {
+  Rows rows;
+  char tmpl[] = "/tmp/gantry-bad-socket-XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  EXPECT_NE(made, nullptr);
+  if (!made) return rows;
+  const std::string dir = made;
+  auto shown = [&](std::string text) {  // the scratch folder as DIR, so the page stays the same
+    for (std::size_t at; (at = text.find(dir)) != std::string::npos;)
+      text.replace(at, dir.size(), "DIR");
+    return text;
+  };
+  {  // gantryd's start-up: the configured path is not a socket it may take.
+    const std::string with_socket =
+        edit(example_text(), "control_socket", "control_socket = \"" + dir + "/control\"").text;
+    write_text(dir + "/gantryd.toml", with_socket);
+    write_text(dir + "/control", "a file someone keeps here\n");
+    const std::string listening = dir + "/live";
+    const int l = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", listening.c_str());
+    EXPECT_EQ(::bind(l, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    EXPECT_EQ(::listen(l, 1), 0);
+    write_text(
+        dir + "/live.toml",
+        edit(example_text(), "control_socket", "control_socket = \"" + listening + "\"").text);
+    const struct {
+      std::string what, config, message;
+    } cases[] = {
+        {"`[access] control_socket` names a regular file", "gantryd.toml",
+         "exists and is not a socket; it is left alone"},
+        {"`[access] control_socket` names a socket another process listens on", "live.toml",
+         "another process listens on it (a second gantryd?)"},
+    };
+    for (const auto& c : cases) {
+      SCOPED_TRACE(c.what);
+      const Run r = run_gantryd(dir, "--config " + c.config);
+      EXPECT_EQ(r.exit_code, 2);
+      EXPECT_EQ(r.log.size(), 1u) << (r.log.empty() ? "" : r.log.back());
+      if (r.log.empty()) continue;
+      EXPECT_NE(r.log[0].find(c.message), std::string::npos) << r.log[0];
+      rows.push_back({c.what + ": `gantryd --config " + c.config + "`", "gantryd start-up",
+                      "exit 2, " + code_span(shown(r.log[0]))});
+    }
+    ::close(l);
+    std::ifstream kept(dir + "/control");
+    std::string line;
+    std::getline(kept, line);
+    EXPECT_EQ(line, "a file someone keeps here");  // left alone
+  }
+  {  // A peer outside root, gantryd's user and the group (made-up ids: the page is the same for
+     // whoever runs it; tests/runtime/control_socket_test.cpp connects as another user).
+    auto why = runtime::check_peer({4711, 4242, 4242, {27}}, 4243, 4244, "gantryd");
+    EXPECT_TRUE(why.has_value());
+    rows.push_back(
+        {"a client of uid 4242 (gid 4242, groups 27) connects; gantryd runs as uid 4243, "
+         "the socket's group gantryd is gid 4244",
+         "control socket (peer check)",
+         "error message to the client, connection closed, the log says: " +
+             code_span("control socket: " + why.value_or(""))});
+  }
+  {  // Messages gantryd cannot take: an error to the client, and the connection is closed.
+    runtime::ControlSocketOptions o;
+    o.path = dir + "/ctl";
+    o.group = "root";
+    auto sock = runtime::ControlSocket::open(o, nullptr);
+    EXPECT_TRUE(sock);
+    if (!sock) return rows;
+    const struct {
+      std::string what;
+      std::vector<std::uint8_t> bytes;
+    } cases[] = {
+        {"a header of version 7", {7, 1, 0, 0, 2, 0, 0, 0, 0x46, 0x01}},
+        {"a header with reserved byte 2 set", {1, 1, 1, 0, 2, 0, 0, 0, 0x46, 0x01}},
+        {"a payload length of 16 MiB", {1, 1, 0, 0, 0, 0, 0, 1}},
+        {"a command of 9 bytes", {1, 1, 0, 0, 9, 0, 0, 0, 1, 7, 3, 0, 4, 0, 1, 0, 0}},
+        {"a reply (type 2) sent to gantryd", {1, 2, 0, 0, 4, 0, 0, 0, 0x80, 0, 0x46, 0}},
+        {"type 16 (kept for bulk data)", {1, 16, 0, 0, 0, 0, 0, 0}},
+    };
+    for (const auto& c : cases) {
+      SCOPED_TRACE(c.what);
+      auto client = cli::ControlClient::connect(o.path, 0x681);
+      EXPECT_TRUE(client);
+      if (!client) continue;
+      EXPECT_EQ(::send(client.value()->fd(), c.bytes.data(), c.bytes.size(), 0),
+                static_cast<ssize_t>(c.bytes.size()));
+      std::optional<can::Frame> taken;
+      for (int i = 0; i < 2000 && !client.value()->closed(); ++i) {
+        if (auto f = sock.value()->receive()) taken = f;
+        sock.value()->flush();
+        client.value()->receive();
+        ::usleep(500);
+      }
+      EXPECT_FALSE(taken.has_value());  // nothing reached the state machine
+      EXPECT_TRUE(client.value()->closed().has_value());
+      rows.push_back({"control socket message: " + c.what, "control socket (framing)",
+                      "error message " + code_span(client.value()->closed().value_or("?")) +
+                          ", connection closed, nothing taken"});
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  return rows;
+}
+
 // --- the table ----------------------------------------------------------------------------------
 
 std::string cell(const std::string& s) {
@@ -1964,10 +2076,12 @@ TEST(BadInput, BusFrames) { EXPECT_GT(bus_rows().size(), 100u); }
 TEST(BadInput, JobFiles) { EXPECT_GT(job_file_rows().size(), 10u); }
 TEST(BadInput, Configuration) { EXPECT_GT(config_rows().size(), 100u); }
 TEST(BadInput, GantrydStartup) { EXPECT_GT(startup_rows().size(), 5u); }
+TEST(BadInput, ControlSocket) { EXPECT_GT(control_socket_rows().size(), 5u); }
 
 TEST(BadInput, TheTableInTheDocsIsCurrent) {
   Rows rows = bus_rows();
-  for (Rows more : {job_file_rows(), config_rows(), startup_rows(), owner_rows()}) {
+  for (Rows more :
+       {job_file_rows(), config_rows(), startup_rows(), owner_rows(), control_socket_rows()}) {
     rows.insert(rows.end(), more.begin(), more.end());
   }
   const std::string table = render(rows);

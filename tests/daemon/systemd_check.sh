@@ -12,9 +12,17 @@ dir=$1
 binary=${2:-}
 unit=$dir/gantryd.service
 
+# Missing systemd-analyze is a failure: scripts/setup.sh installs it (package systemd) on every
+# machine that runs the tests, so a missing one means the unit went unchecked. A machine that
+# cannot have systemd may say so explicitly (GANTRY_NO_SYSTEMD=1), and the test is then skipped.
 if ! command -v systemd-analyze >/dev/null; then
-  echo "systemd_check: systemd-analyze missing (scripts/setup.sh installs package systemd)"
-  exit 77
+  if [ "${GANTRY_NO_SYSTEMD:-0}" = 1 ]; then
+    echo "systemd_check: systemd-analyze missing and GANTRY_NO_SYSTEMD=1: skipped"
+    exit 77
+  fi
+  echo "systemd_check: FAILED: systemd-analyze missing (bash scripts/setup.sh installs package"
+  echo "systemd; set GANTRY_NO_SYSTEMD=1 only on a machine that cannot have it)"
+  exit 1
 fi
 
 tmp=$(mktemp -d)
@@ -49,13 +57,17 @@ awk -v s="$score" 'BEGIN { exit !(s <= 2.0) }' || { echo "$report"; echo "securi
 # 3. the unit's real-time essentials and the CAN link files
 for line in "Type=notify" "LimitMEMLOCK=infinity" "AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK" \
             "CapabilityBoundingSet=CAP_SYS_NICE CAP_IPC_LOCK" "User=gantryd" "Restart=on-failure" \
-            "RestrictAddressFamilies=AF_CAN AF_UNIX AF_NETLINK"; do
+            "RestrictAddressFamilies=AF_CAN AF_UNIX AF_NETLINK" "RuntimeDirectory=gantryd" \
+            "RuntimeDirectoryMode=0750"; do
   grep -qx "$line" "$unit" || { echo "unit: missing '$line'"; exit 1; }
 done
 grep -q "^WatchdogSec=" "$unit" && grep -q "^LimitRTPRIO=" "$unit"
 if grep -q "^RestrictRealtime=yes" "$unit" || grep -q "^PrivateNetwork=yes" "$unit"; then
   echo "unit: RestrictRealtime / PrivateNetwork break the RT thread / can0"; exit 1
 fi
+# The example configuration's control socket lies in the unit's RuntimeDirectory.
+grep -q '^control_socket = "/run/gantryd/[^/"]*"' "$dir/gantryd.toml" ||
+  { echo "gantryd.toml: control_socket is not in /run/gantryd (RuntimeDirectory=gantryd)"; exit 1; }
 for line in "Name=can0" "BitRate=1M" "RestartSec=100ms"; do
   grep -qx "$line" "$dir/80-can0.network" || { echo "network: missing '$line'"; exit 1; }
 done

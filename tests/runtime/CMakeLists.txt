@@ -7,3 +7,7 @@ target_compile_definitions(fault_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURC
 
 gantry_test(planner_memory_test planner_memory_test.cpp)
 target_link_libraries(planner_memory_test PRIVATE gantryd_runtime gantry_alloc_counter)
+
+gantry_test(control_socket_test control_socket_test.cpp)
+target_link_libraries(control_socket_test PRIVATE gantryd_runtime gantryctl_commands)
+target_compile_definitions(control_socket_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,91 @@
+#include "control_client.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstring>
+
+namespace gantry::cli {
+
+namespace proto = daemon::protocol;
+
+Result<std::unique_ptr<ControlClient>> ControlClient::connect(const std::string& path,
+                                                              std::uint32_t reply_id) {
+  sockaddr_un a{};
+  if (path.empty() || path.size() >= sizeof a.sun_path) {
+    return Error{ErrorCode::kBadInput, path + ": not a socket path (1..107 characters)"};
+  }
+  a.sun_family = AF_UNIX;
+  std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return Error{ErrorCode::kBadInput, std::string("socket: ") + std::strerror(errno)};
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
+    const int e = errno;
+    ::close(fd);
+    return Error{ErrorCode::kBadInput,
+                 path + ": cannot connect to gantryd (" + std::strerror(e) +
+                     (e == EACCES ? "; the socket is for root, gantryd and its group" : "") + ")"};
+  }
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  return std::unique_ptr<ControlClient>(new ControlClient(fd, reply_id));
+}
+
+ControlClient::~ControlClient() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+can::SendResult ControlClient::send(const can::Frame& frame) {
+  const auto bytes =
+      proto::encode_control(proto::frame_message(proto::ControlType::kCommand, frame));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+    if (n > 0) {
+      done += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
+      pollfd p{fd_, POLLOUT, 0};
+      if (::poll(&p, 1, 1000) > 0) continue;  // the daemon reads every pass: it will take it
+    }
+    ++counters_.dropped;
+    return can::SendResult::kDropped;
+  }
+  ++counters_.sent;
+  return can::SendResult::kSent;
+}
+
+std::optional<can::ReceivedFrame> ControlClient::receive() {
+  for (;;) {
+    while (auto m = in_.next()) {
+      if (m->type == proto::ControlType::kError) {
+        closed_ = std::string(m->payload.begin(), m->payload.end());
+        continue;
+      }
+      if (m->type != proto::ControlType::kReply) continue;  // nothing else is for this client
+      if (auto f = proto::message_frame(*m, reply_id_)) {
+        ++counters_.received;
+        return can::ReceivedFrame{*f, 0};
+      }
+    }
+    if (in_.error()) {
+      if (!closed_) closed_ = *in_.error();
+      return std::nullopt;
+    }
+    std::array<std::uint8_t, 4096> buf{};
+    const ssize_t n = ::recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
+    if (n > 0) {
+      in_.feed(buf.data(), static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n == 0 && !closed_) closed_ = "gantryd closed the connection";
+    return std::nullopt;
+  }
+}
+
+}  // namespace gantry::cli

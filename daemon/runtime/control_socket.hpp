@@ -1,0 +1,99 @@
+#pragma once
+// The local control socket: a Unix stream socket through which gantryctl (--socket PATH) sends
+// every command, whatever the bus may do ([access], docs/security.md). The file is mode 0660 in
+// the control group; every peer is checked when it connects (SO_PEERCRED, SO_PEERGROUPS): root,
+// the user gantryd runs as, or a member of the control group. A command gets the same replies as
+// on the bus: every reply the daemon sends goes to the bus and to every connected client.
+// Messages are framed with a length and a type (protocol/control_message.hpp), so bulk data (a
+// trace) can share the socket later. Served by the housekeeping thread, never blocking.
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "can/frame.hpp"
+#include "gantry/result.hpp"
+#include "protocol/control_message.hpp"
+
+namespace spdlog {
+class logger;
+}
+
+namespace gantry::runtime {
+
+struct PeerCredentials {
+  std::int64_t pid = 0;
+  std::uint32_t uid = 0;
+  std::uint32_t gid = 0;
+  std::vector<std::uint32_t> groups;  // supplementary groups (SO_PEERGROUPS), may be empty
+};
+
+// Who may connect: root, `service_uid` (gantryd's own user), or a member of `group` (primary
+// or supplementary). The refusal names the peer and the rule.
+std::optional<std::string> check_peer(const PeerCredentials& peer, std::uint32_t service_uid,
+                                      std::uint32_t group, const std::string& group_name);
+
+struct ControlSocketOptions {
+  std::string path;
+  std::string group = "gantryd";  // the socket's group; the daemon's own group if it has none
+  std::uint32_t command_id = 0x680;
+  std::uint32_t reply_id = 0x681;
+  std::size_t max_clients = 8;
+  std::size_t max_pending_bytes = 256 * 1024;  // a client that reads no replies is dropped
+};
+
+class ControlSocket {
+ public:
+  // Creates the socket at `path`. A socket left by an earlier run is replaced; a socket someone
+  // listens on, or anything that is not a socket, is left alone and refused.
+  static Result<std::unique_ptr<ControlSocket>> open(const ControlSocketOptions& options,
+                                                     std::shared_ptr<spdlog::logger> log);
+  ~ControlSocket();
+  ControlSocket(const ControlSocket&) = delete;
+  ControlSocket& operator=(const ControlSocket&) = delete;
+
+  // Accepts and checks new peers, reads what they sent; the next command frame (id = the
+  // command id), if any.
+  std::optional<can::Frame> receive();
+  // A reply frame to every client.
+  void send(const can::Frame& reply);
+  // Writes what the clients' sockets did not take yet.
+  void flush();
+
+  int clients() const { return static_cast<int>(clients_.size()); }
+  std::uint32_t group() const { return gid_; }
+  const std::string& path() const { return options_.path; }
+
+ private:
+  struct Client {
+    int fd = -1;
+    PeerCredentials peer;
+    daemon::protocol::ControlDecoder in;
+    std::vector<std::uint8_t> out;
+    bool closing = false;  // close once `out` is written
+  };
+
+  ControlSocket(ControlSocketOptions options, std::shared_ptr<spdlog::logger> log);
+  void accept_new();
+  void read_from(Client& c);
+  void queue(Client& c, const daemon::protocol::ControlMessage& m);
+  void write_to(Client& c);
+  void refuse(Client& c, const std::string& why);
+  void drop_closed();
+
+  ControlSocketOptions options_;
+  std::shared_ptr<spdlog::logger> log_;
+  int fd_ = -1;
+  dev_t dev_ = 0;  // the socket file this object made (unlinked at the end only if still there)
+  ino_t ino_ = 0;
+  std::uint32_t gid_ = 0;
+  std::vector<std::unique_ptr<Client>> clients_;
+  std::deque<can::Frame> commands_;
+};
+
+}  // namespace gantry::runtime
