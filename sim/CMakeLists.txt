@@ -11,7 +11,12 @@ target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(gantry_sim PUBLIC gantry_drivers)
 gantry_warnings(gantry_sim)
 
+# The program's control socket (I/O, kept out of the pure library; tested in tests/sim).
+add_library(gantry_sim_control STATIC src/control_socket.cpp)
+target_include_directories(gantry_sim_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+gantry_warnings(gantry_sim_control)
+
 add_executable(gantry-sim src/main.cpp)
-target_link_libraries(gantry-sim PRIVATE gantry_sim gantry_drivers)
+target_link_libraries(gantry-sim PRIVATE gantry_sim gantry_sim_control gantry_drivers)
 gantry_warnings(gantry-sim)
 install(TARGETS gantry-sim RUNTIME DESTINATION bin)

@@ -123,7 +123,15 @@ Result<std::unique_ptr<ControlSocket>> ControlSocket::open(const ControlSocketOp
   const int bound = ::bind(s->fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a);
   const int bind_errno = errno;
   ::umask(old);
-  if (bound != 0) return failure(o.path, std::strerror(bind_errno));
+  if (bound != 0) {
+    if (bind_errno == ENOENT) {
+      return failure(o.path,
+                     "its folder does not exist (the unit's RuntimeDirectory=gantryd makes "
+                     "/run/gantryd; without systemd create the folder, or set [access] "
+                     "control_socket = \"\")");
+    }
+    return failure(o.path, std::strerror(bind_errno));
+  }
   if (::lstat(o.path.c_str(), &st) != 0) return failure(o.path, std::strerror(errno));
   s->dev_ = st.st_dev;
   s->ino_ = st.st_ino;
@@ -239,9 +247,12 @@ void ControlSocket::drop_closed() {
   });
 }
 
-std::optional<can::Frame> ControlSocket::receive() {
+std::optional<can::Frame> ControlSocket::receive(std::int64_t now_ns) {
   if (commands_.empty()) {
-    accept_new();
+    if (now_ns >= next_accept_ns_) {
+      next_accept_ns_ = now_ns + options_.accept_interval_ns;
+      accept_new();
+    }
     for (auto& c : clients_) {
       if (!c->closing) read_from(*c);
       write_to(*c);

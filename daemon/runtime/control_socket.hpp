@@ -45,6 +45,9 @@ struct ControlSocketOptions {
   std::uint32_t reply_id = 0x681;
   std::size_t max_clients = 8;
   std::size_t max_pending_bytes = 256 * 1024;  // a client that reads no replies is dropped
+  // How often the listening socket is asked for new connections: a syscall per housekeeping
+  // pass is a cost under user-mode Linux, and 20 ms is nothing to a person typing a command.
+  std::int64_t accept_interval_ns = 20'000'000;
 };
 
 class ControlSocket {
@@ -57,9 +60,10 @@ class ControlSocket {
   ControlSocket(const ControlSocket&) = delete;
   ControlSocket& operator=(const ControlSocket&) = delete;
 
-  // Accepts and checks new peers, reads what they sent; the next command frame (id = the
-  // command id), if any.
-  std::optional<can::Frame> receive();
+  // Accepts and checks new peers (every accept_interval_ns at most: a pass with nobody
+  // connected costs no syscall), reads what the connected ones sent; the next command frame
+  // (id = the command id), if any. `now_ns`: the monotonic clock.
+  std::optional<can::Frame> receive(std::int64_t now_ns);
   // A reply frame to every client.
   void send(const can::Frame& reply);
   // Writes what the clients' sockets did not take yet.
@@ -94,6 +98,7 @@ class ControlSocket {
   std::uint32_t gid_ = 0;
   std::vector<std::unique_ptr<Client>> clients_;
   std::deque<can::Frame> commands_;
+  std::int64_t next_accept_ns_ = 0;
 };
 
 }  // namespace gantry::runtime

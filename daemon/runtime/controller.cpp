@@ -343,7 +343,7 @@ void Controller::run_once(std::int64_t now) {
       if (auto f = job_bus_->receive()) {
         frame = f->frame;
       } else if (local_) {
-        frame = local_->receive();
+        frame = local_->receive(now);
         origin = motion::Origin::kLocal;
       }
       if (!frame) break;

@@ -7,7 +7,6 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
-#include <sys/stat.h>
 #include <sys/un.h>
 #include <time.h>
 #include <unistd.h>
@@ -23,6 +22,7 @@
 #include <string_view>
 #include <vector>
 
+#include "control_socket.hpp"
 #include "sim/network.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
@@ -63,6 +63,7 @@ options:
   --initial-position-mm X  where every axis stands at power on (default 0)
   --device-name TEXT       0x1008 of every node (default "gantry-sim CiA 402 drive")
   --control PATH           also accept control commands on a Unix datagram socket at PATH
+                           (mode 0600; only root and gantry-sim's own user are answered)
   --receive-buffer BYTES   socket receive buffer (SO_RCVBUFFORCE when permitted, else SO_RCVBUF,
                            which the kernel caps): room for bursts that a real bus, at its bit
                            rate, never delivers at once (a released vcan queue does)
@@ -275,39 +276,16 @@ int parse_options(int argc, char** argv, Options* o) {
   return 0;
 }
 
-// The control channel: lines on stdin, datagrams on an optional Unix socket.
+// The control channel: lines on stdin, datagrams on an optional Unix socket (control_socket.hpp:
+// mode 0600, senders checked, only its own socket removed).
 class ControlChannel {
  public:
-  ~ControlChannel() {
-    if (sock_ >= 0) {
-      ::close(sock_);
-      ::unlink(path_.c_str());
-    }
-  }
-
   bool open_socket(const std::string& path, std::string* error) {
-    struct stat st {};
-    // A socket left behind by an earlier run would make bind() fail; anything else is kept.
-    if (::lstat(path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode)) ::unlink(path.c_str());
-    sock_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (sock_ < 0) {
-      *error = std::string("control socket: ") + std::strerror(errno);
-      return false;
-    }
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
-    if (::bind(sock_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
-      *error = "control socket " + path + ": " + std::strerror(errno);
-      ::close(sock_);
-      sock_ = -1;
-      return false;
-    }
-    path_ = path;
-    return true;
+    socket_ = gantry::sim::ControlSocket::open(path, error);
+    return socket_ != nullptr;
   }
 
-  int socket_fd() const { return sock_; }
+  int socket_fd() const { return socket_ ? socket_->fd() : -1; }
   int stdin_fd() const { return stdin_open_ ? STDIN_FILENO : -1; }
 
   // Reads what stdin has and runs each complete line.
@@ -331,26 +309,15 @@ class ControlChannel {
   }
 
   void read_socket(Network& net, std::int64_t now, FrameVector& out) {
-    for (;;) {
-      char buf[512];
-      sockaddr_un from{};
-      socklen_t from_len = sizeof(from);
-      const ssize_t n =
-          ::recvfrom(sock_, buf, sizeof(buf) - 1, 0, reinterpret_cast<sockaddr*>(&from), &from_len);
-      if (n < 0) return;
-      const std::string reply = gantry::sim::run_control_command(
-          net, std::string_view(buf, static_cast<std::size_t>(n)), now, out);
-      // Only a bound sender has an address to answer to.
-      if (from_len > sizeof(sa_family_t)) {
-        (void)::sendto(sock_, reply.data(), reply.size(), MSG_DONTWAIT,
-                       reinterpret_cast<sockaddr*>(&from), from_len);
-      }
+    std::string refusal;
+    while (auto d = socket_->receive(&refusal)) {
+      socket_->reply(*d, gantry::sim::run_control_command(net, d->text, now, out));
     }
+    if (!refusal.empty()) std::fprintf(stderr, "gantry-sim: control socket: %s\n", refusal.c_str());
   }
 
  private:
-  int sock_ = -1;
-  std::string path_;
+  std::unique_ptr<gantry::sim::ControlSocket> socket_;
   bool stdin_open_ = true;
   std::string line_;
 };

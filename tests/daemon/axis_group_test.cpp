@@ -245,24 +245,75 @@ TEST_F(Group, IgnoresOtherIds) {
 namespace gantry::daemon::motion {
 namespace {
 
-// Random frames (mostly with valid command bytes and lengths, random fields) and random runtime
-// events: the state machine never throws, answers every command frame with well-formed replies,
-// and keeps its queue within bounds.
+// A valid job for the fuzz below: 4..8 via points inside the example workspace, sometimes
+// cyclic, sometimes starting by itself.
+std::vector<can::Frame> random_job(std::mt19937& rng, std::uint8_t id) {
+  Job j;
+  j.request.method = Method::k5455;
+  const int n = 4 + static_cast<int>(rng() % 5);
+  j.request.via_points.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    j.request.via_points.row(i) << rng() % 400, rng() % 300, static_cast<int>(rng() % 140) - 20;
+  }
+  if (rng() % 3 == 0) {
+    j.request.repetitions = 2 + static_cast<int>(rng() % 3);
+    j.request.via_points.row(n - 1) = j.request.via_points.row(0);
+  }
+  protocol::EncodeOptions o;
+  o.job_id = id;
+  o.start_when_planned = rng() % 2 == 0;
+  auto f = protocol::encode_job(j, o);
+  EXPECT_TRUE(f.is_ok());
+  return f.is_ok() ? f.value() : std::vector<can::Frame>{};
+}
+
+// Random frames (mostly with valid command bytes and lengths, random fields), whole valid jobs
+// with random frames in between, and random runtime events: the state machine never throws,
+// answers every command frame with well-formed replies, keeps its queue within bounds, and
+// accepts enough jobs that the accepting paths were exercised, not only the refusals.
 TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
   test::SessionMachine m(test::example_machine(), 8, 2);
   std::mt19937 rng(7);
   const std::uint8_t cmds[] = {0x01, 0x10, 0x11, 0x12, 0x20, 0x30, 0x40,
                                0x41, 0x42, 0x43, 0x44, 0x45, 0x46, 0x99};
   const std::uint8_t lens[] = {8, 8, 8, 8, 8, 8, 6, 2, 2, 2, 1, 1, 2, 3};
+  std::vector<can::Frame> job;  // the valid job being sent, next frame first
+  std::size_t next = 0;
+  std::optional<std::uint8_t> pending_start;
+  int commits_sent = 0, commits_accepted = 0, plans = 0, starts = 0;
   for (int i = 0; i < 20000; ++i) {
     can::Frame f;
     f.id = 0x680;
-    const int k = static_cast<int>(rng() % std::size(cmds));
-    f.data[0] = cmds[k];
-    f.len = rng() % 10 == 0 ? static_cast<std::uint8_t>(rng() % 9) : lens[k];
-    for (int b = 1; b < 8; ++b)
-      f.data[b] = static_cast<std::uint8_t>(rng() % 4 == 0 ? rng() : rng() % 5);
+    if (next == job.size() && rng() % 40 == 0) {
+      job = random_job(rng, static_cast<std::uint8_t>(1 + rng() % 6));
+      next = 0;
+    }
+    if (next < job.size() && rng() % 8 != 0) {
+      f = job[next++];
+      // A job that waits for START gets one later, once it may be planned.
+      if (next == job.size() && !(job[0].data[3] & protocol::kFlagStartWhenPlanned)) {
+        pending_start = job[0].data[1];
+      }
+    } else if (pending_start && rng() % 10 == 0) {
+      f = protocol::encode_command(protocol::Start{*pending_start}, 0x680);
+      pending_start.reset();
+    } else {
+      const int k = static_cast<int>(rng() % std::size(cmds));
+      f.data[0] = cmds[k];
+      f.len = rng() % 10 == 0 ? static_cast<std::uint8_t>(rng() % 9) : lens[k];
+      for (int b = 1; b < 8; ++b)
+        f.data[b] = static_cast<std::uint8_t>(rng() % 4 == 0 ? rng() : rng() % 5);
+      // Power on more often than chance would: jobs are only taken with the drives enabled.
+      if (rng() % 20 == 0) f = frame("680#46.01");
+    }
     std::vector<can::Frame> out = m.send(f);
+    if (f.len == 6 && f.data[0] == 0x40) ++commits_sent;
+    for (const auto& r : out) {
+      auto d = protocol::decode_reply(r);
+      const auto* a = d ? std::get_if<protocol::Accepted>(&*d) : nullptr;
+      if (a && a->command == 0x40) ++commits_accepted;
+      if (a && a->command == 0x41) ++starts;
+    }
     // Only accepted POINT / LIMIT / CYCLE_JERK frames go unanswered.
     const bool silent_kind =
         f.len == 8 && (f.data[0] == 0x10 || f.data[0] == 0x11 || f.data[0] == 0x12 ||
@@ -275,6 +326,7 @@ TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
         PlanOutcome o;
         o.result = rng() % 3 == 0 ? ErrorCode::kPlanInfeasible : ErrorCode::kOk;
         o.total_time_s = (rng() % 5000) / 1000.0;
+        if (m.group().state() == State::kPlanning) ++plans;
         auto more = m.run(m.group().on_plan_done(m.group().current_job(), o));
         out.insert(out.end(), more.begin(), more.end());
         break;
@@ -307,6 +359,15 @@ TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
       EXPECT_EQ(m.group().current_job(), 0);
     }
   }
+  // Seed 7 gives 1122 COMMITs, 174 accepted, 135 plans finished, 22 STARTs accepted: the
+  // bounds (about half) leave room for changes of the generator, not for a fuzz that stopped
+  // reaching the accepting paths (a state machine refusing every COMMIT would fail here).
+  EXPECT_GT(commits_sent, 500);
+  EXPECT_GT(commits_accepted, 80);
+  EXPECT_GT(plans, 60);
+  EXPECT_GT(starts, 10);
+  std::printf("GroupFuzz: %d COMMITs, %d accepted, %d plans finished, %d STARTs accepted\n",
+              commits_sent, commits_accepted, plans, starts);
 }
 
 }  // namespace

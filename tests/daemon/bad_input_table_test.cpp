@@ -38,6 +38,7 @@
 #include "protocol/machine_envelope.hpp"
 #include "protocol/reply_text.hpp"
 #include "runtime/control_socket.hpp"
+#include "runtime/rt_thread.hpp"
 
 namespace gantry::daemon {
 namespace {
@@ -2030,7 +2031,7 @@ Rows control_socket_rows() {
                 static_cast<ssize_t>(c.bytes.size()));
       std::optional<can::Frame> taken;
       for (int i = 0; i < 2000 && !client.value()->closed(); ++i) {
-        if (auto f = sock.value()->receive()) taken = f;
+        if (auto f = sock.value()->receive(runtime::monotonic_now_ns())) taken = f;
         sock.value()->flush();
         client.value()->receive();
         ::usleep(500);

@@ -25,6 +25,7 @@
 #include "gantry/job_file.hpp"
 #include "protocol/job_encoder.hpp"
 #include "protocol/reply.hpp"
+#include "runtime/rt_thread.hpp"
 #include "runtime/system.hpp"
 
 namespace gantry::runtime {
@@ -123,7 +124,7 @@ TEST(ControlSocketPeer, RootTheServiceUserAndTheGroupMayConnect) {
 bool serve_until(ControlSocket& s, const std::function<bool()>& done, double seconds = 5.0) {
   const auto until = Clock::now() + std::chrono::duration<double>(seconds);
   while (Clock::now() < until) {
-    while (s.receive()) {
+    while (s.receive(monotonic_now_ns())) {
     }
     s.flush();
     if (done()) return true;
@@ -193,7 +194,7 @@ TEST_F(ControlSocketFile, CommandsComeInAsFramesAndRepliesGoToEveryClient) {
   std::optional<can::Frame> got;
   const auto until = Clock::now() + std::chrono::seconds(5);
   while (!(got && s.value()->clients() == 2) && Clock::now() < until) {
-    if (auto f = s.value()->receive()) got = f;
+    if (auto f = s.value()->receive(monotonic_now_ns())) got = f;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   ASSERT_TRUE(got.has_value());

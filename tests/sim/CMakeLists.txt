@@ -21,3 +21,7 @@ add_dependencies(sim_program_test gantry-sim)
 # It joins the single vcan run of tests/vcan (one user-mode Linux boot for all vcan tests).
 set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS
              "sim_vcan\t${CMAKE_CURRENT_SOURCE_DIR}/sim_vcan_test.sh $<TARGET_FILE:gantry-sim>")
+
+# The program's control socket (a Unix datagram socket in a scratch folder).
+gantry_test(sim_control_socket_test ${CMAKE_CURRENT_SOURCE_DIR}/control_socket_test.cpp)
+target_link_libraries(sim_control_socket_test PRIVATE gantry_sim_control)

@@ -317,6 +317,7 @@ sed -e "s/^interface = .*/interface = \"$IF\"/" \
   -e 's/^tpdo_silence_cycles = .*/tpdo_silence_cycles = 300/' \
   -e 's/^following_error_mm = .*/following_error_mm = 50.0/' \
   -e 's/^min_mm = .*/min_mm = -50.0/' \
+  -e "s|^control_socket = .*|control_socket = \"$OUT/control\"|" \
   "$SRC/systemd/gantryd.toml" > "$OUT/gantryd.toml"
 slurp cfg "$OUT/gantryd.toml"
 [[ $cfg == *"drive_consumer_ms = $CONSUMER_MS"* ]] || fail "the configuration sed did not apply"

@@ -46,6 +46,7 @@ sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us 
     -e 's/^tpdo_silence_cycles = .*/tpdo_silence_cycles = 300/' \
     -e 's/^following_error_mm = .*/following_error_mm = 50.0/' \
     -e 's/^min_mm = .*/min_mm = -50.0/' \
+    -e "s|^control_socket = .*|control_socket = \"$OUT/control\"|" \
     "$SRC/systemd/gantryd.toml" > "$OUT/gantryd.toml"
 chmod 644 "$OUT/gantryd.toml"
 
@@ -106,6 +107,12 @@ cat "$OUT/submit.log"
 [ "$submit_rc" -eq 0 ] || fail "gantryctl submit exited $submit_rc"
 "$GANTRYCTL" status --interface "$IF" > "$OUT/status.log" 2>&1 || fail "gantryctl status failed: $(cat "$OUT/status.log")"
 cat "$OUT/status.log"
+# The same through the local control socket: the same state, and the socket is mode 0660.
+"$GANTRYCTL" status --socket "$OUT/control" > "$OUT/status-socket.log" 2>&1 ||
+  fail "gantryctl status --socket failed: $(cat "$OUT/status-socket.log")"
+cat "$OUT/status-socket.log"
+cmp -s "$OUT/status.log" "$OUT/status-socket.log" || fail "the socket's status differs from the bus's"
+[ "$(stat -c %a "$OUT/control")" = 660 ] || fail "control socket mode $(stat -c %a "$OUT/control"), not 660"
 
 kill -TERM "$daemon_pid"
 wait "$daemon_pid"
