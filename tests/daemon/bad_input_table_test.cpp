@@ -7,6 +7,7 @@
 // rendered as a markdown table and compared with the checked-in page, so the page cannot drift
 // from the code; GANTRY_UPDATE_DOCS=1 rewrites the page's table instead.
 
+#include <grp.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -1979,8 +1980,12 @@ Rows control_socket_rows() {
     };
     for (const auto& c : cases) {
       SCOPED_TRACE(c.what);
-      const Run r = run_gantryd(dir, "--config " + c.config);
+      Run r = run_gantryd(dir, "--config " + c.config);
       EXPECT_EQ(r.exit_code, 2);
+      // Not root, gantryd warns first that it could not lock its memory: that line depends on
+      // who runs the test, not on the socket.
+      std::erase_if(r.log,
+                    [](const std::string& line) { return line.rfind("warning mlockall", 0) == 0; });
       EXPECT_EQ(r.log.size(), 1u) << (r.log.empty() ? "" : r.log.back());
       if (r.log.empty()) continue;
       EXPECT_NE(r.log[0].find(c.message), std::string::npos) << r.log[0];
@@ -2007,7 +2012,8 @@ Rows control_socket_rows() {
   {  // Messages gantryd cannot take: an error to the client, and the connection is closed.
     runtime::ControlSocketOptions o;
     o.path = dir + "/ctl";
-    o.group = "root";
+    const group* own = ::getgrgid(::getegid());  // a group the socket may be given to
+    o.group = own ? own->gr_name : "root";
     auto sock = runtime::ControlSocket::open(o, nullptr);
     EXPECT_TRUE(sock);
     if (!sock) return rows;

@@ -35,6 +35,12 @@ namespace fs = std::filesystem;
 namespace proto = daemon::protocol;
 using Clock = std::chrono::steady_clock;
 
+// The group the test runs in: the socket can be given to it whoever runs the test.
+std::string own_group() {
+  const group* g = ::getgrgid(::getegid());
+  return g ? g->gr_name : "root";
+}
+
 std::shared_ptr<spdlog::logger> quiet_log() {
   auto log = spdlog::get("control_socket_test");
   return log ? log : spdlog::create<spdlog::sinks::null_sink_mt>("control_socket_test");
@@ -47,7 +53,7 @@ class ControlSocketFile : public ::testing::Test {
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
     options_.path = dir_ + "/control";
-    options_.group = "root";
+    options_.group = own_group();
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string dir_;
@@ -226,7 +232,7 @@ TEST_F(ControlSocketFile, TheDaemonTakesEveryCommandThroughIt) {
   std::string text = read_text(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
   text.replace(text.find("status_period_ms = 250"), 22, "status_period_ms = 250\nbus_jobs = false");
   text += "\n[access]\nbus_commands = [\"status\", \"stop\"]\ncontrol_socket = \"" + options_.path +
-          "\"\ncontrol_group = \"root\"\n";
+          "\"\ncontrol_group = \"" + own_group() + "\"\n";
   auto config = daemon::config::parse_config(text, "demo.toml");
   ASSERT_TRUE(config) << config.error().message;
   SystemOptions so;
