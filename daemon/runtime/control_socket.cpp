@@ -4,14 +4,14 @@
 #include <grp.h>
 #include <spdlog/spdlog.h>
 #include <sys/socket.h>
-#include <sys/stat.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
+
+#include "unix_socket/socket_file.hpp"
 
 namespace gantry::runtime {
 
@@ -21,23 +21,6 @@ namespace {
 
 Error failure(const std::string& path, const std::string& what) {
   return Error{ErrorCode::kBadInput, "control socket " + path + ": " + what};
-}
-
-sockaddr_un address(const std::string& path) {
-  sockaddr_un a{};
-  a.sun_family = AF_UNIX;
-  std::memcpy(a.sun_path, path.c_str(), std::min(path.size() + 1, sizeof a.sun_path));
-  return a;
-}
-
-// Whether a process listens on the socket file at `path` (connect succeeds).
-bool someone_listens(const std::string& path) {
-  const int s = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (s < 0) return false;
-  const sockaddr_un a = address(path);
-  const bool yes = ::connect(s, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
-  ::close(s);
-  return yes;
 }
 
 std::optional<std::uint32_t> group_id(const std::string& name) {
@@ -86,55 +69,38 @@ ControlSocket::ControlSocket(ControlSocketOptions options, std::shared_ptr<spdlo
 
 ControlSocket::~ControlSocket() {
   for (auto& c : clients_) ::close(c->fd);
-  if (fd_ < 0) return;
-  ::close(fd_);
-  // Only the socket this object made: never a file that has taken its place since.
-  struct stat st {};
-  if (::lstat(options_.path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode) && st.st_dev == dev_ &&
-      st.st_ino == ino_) {
-    ::unlink(options_.path.c_str());
-  }
+  unix_socket::close_socket_file(file_);
 }
 
 Result<std::unique_ptr<ControlSocket>> ControlSocket::open(const ControlSocketOptions& o,
                                                            std::shared_ptr<spdlog::logger> log) {
-  if (o.path.empty() || o.path.size() >= sizeof(sockaddr_un{}.sun_path)) {
-    return failure(o.path, "the path must have 1..107 characters");
-  }
-  struct stat st {};
-  if (::lstat(o.path.c_str(), &st) == 0) {
-    if (!S_ISSOCK(st.st_mode)) {
+  // Mode 0660 from the start. This runs before any thread of the daemon exists, so the
+  // process-wide umask the bind goes through is ours for that moment.
+  auto bound =
+      unix_socket::bind_socket_file(o.path, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0660);
+  using F = unix_socket::BindFailure;
+  switch (bound.failure) {
+    case F::kNone:
+      break;
+    case F::kBadPath:
+      return failure(o.path, "the path must have 1..107 characters");
+    case F::kNotASocket:
       return failure(o.path,
                      "exists and is not a socket; it is left alone (remove it, or set "
                      "[access] control_socket to another path)");
-    }
-    if (someone_listens(o.path)) {
+    case F::kInUse:
       return failure(o.path, "another process listens on it (a second gantryd?)");
-    }
-    ::unlink(o.path.c_str());  // left by an earlier run that did not end cleanly
-  }
-  std::unique_ptr<ControlSocket> s(new ControlSocket(o, std::move(log)));
-  s->fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (s->fd_ < 0) return failure(o.path, std::strerror(errno));
-  const sockaddr_un a = address(o.path);
-  // The file is created by bind with the umask applied: 0660 from the start, never wider. This
-  // runs before any thread of the daemon exists, so the process-wide umask is ours for a moment.
-  const mode_t old = ::umask(0117);
-  const int bound = ::bind(s->fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a);
-  const int bind_errno = errno;
-  ::umask(old);
-  if (bound != 0) {
-    if (bind_errno == ENOENT) {
+    case F::kNoFolder:
       return failure(o.path,
                      "its folder does not exist (the unit's RuntimeDirectory=gantryd makes "
                      "/run/gantryd; without systemd create the folder, or set [access] "
                      "control_socket = \"\")");
-    }
-    return failure(o.path, std::strerror(bind_errno));
+    case F::kSystem:
+      return failure(o.path, bound.detail);
   }
-  if (::lstat(o.path.c_str(), &st) != 0) return failure(o.path, std::strerror(errno));
-  s->dev_ = st.st_dev;
-  s->ino_ = st.st_ino;
+  std::unique_ptr<ControlSocket> s(new ControlSocket(o, std::move(log)));
+  s->file_ = bound.file;
+  s->fd_ = bound.file.fd;
   s->gid_ = static_cast<std::uint32_t>(::getegid());
   if (auto g = group_id(o.group)) {
     // Root may give the file any group, a member its own groups; else it keeps ours.

@@ -7,8 +7,6 @@
 // Messages are framed with a length and a type (protocol/control_message.hpp), so bulk data (a
 // trace) can share the socket later. Served by the housekeeping thread, never blocking.
 
-#include <sys/types.h>
-
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -19,6 +17,7 @@
 #include "can/frame.hpp"
 #include "gantry/result.hpp"
 #include "protocol/control_message.hpp"
+#include "unix_socket/socket_file.hpp"
 
 namespace spdlog {
 class logger;
@@ -92,9 +91,8 @@ class ControlSocket {
 
   ControlSocketOptions options_;
   std::shared_ptr<spdlog::logger> log_;
+  unix_socket::SocketFile file_;  // removed at the end only if the path still is this socket
   int fd_ = -1;
-  dev_t dev_ = 0;  // the socket file this object made (unlinked at the end only if still there)
-  ino_t ino_ = 0;
   std::uint32_t gid_ = 0;
   std::vector<std::unique_ptr<Client>> clients_;
   std::deque<can::Frame> commands_;

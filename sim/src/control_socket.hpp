@@ -14,6 +14,8 @@
 #include <optional>
 #include <string>
 
+#include "unix_socket/socket_file.hpp"
+
 namespace gantry::sim {
 
 class ControlSocket {
@@ -33,14 +35,11 @@ class ControlSocket {
   std::optional<Datagram> receive(std::string* refusal);
   void reply(const Datagram& to, const std::string& text);
 
-  int fd() const { return fd_; }
+  int fd() const { return file_.fd; }
 
  private:
   ControlSocket() = default;
-  int fd_ = -1;
-  std::string path_;
-  dev_t dev_ = 0;
-  ino_t ino_ = 0;
+  unix_socket::SocketFile file_;
 };
 
 }  // namespace gantry::sim
