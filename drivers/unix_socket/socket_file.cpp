@@ -62,7 +62,9 @@ Bound bind_socket_file(const std::string& path, int type, mode_t mode) {
     return failed(bind_errno == ENOENT ? BindFailure::kNoFolder : BindFailure::kSystem, fd,
                   bind_errno);
   }
-  if (::lstat(path.c_str(), &st) != 0) {
+  // Then exactly `mode`: the file was never wider, and a file system with a umask of its own
+  // (hostfs under user-mode Linux applies the host process's) would have left it narrower.
+  if (::chmod(path.c_str(), mode) != 0 || ::lstat(path.c_str(), &st) != 0) {
     const int e = errno;
     ::unlink(path.c_str());
     return failed(BindFailure::kSystem, fd, e);
