@@ -36,6 +36,11 @@ bool holds_the_documented_ranges(const Config& c) {
       !in(c.max_job_duration_s, 1, 1'000'000)) {
     return false;
   }
+  if (!c.control_socket.empty() &&
+      (c.control_socket.front() != '/' || c.control_socket.size() > 107)) {
+    return false;
+  }
+  if (c.control_group.empty() || c.control_group.size() > 32) return false;
   if (!in(c.master_node_id, 1, 127)) return false;
   if (!in(c.master_heartbeat_ms, 10, 65535) || !in(c.drive_producer_heartbeat_ms, 10, 65535) ||
       c.drive_consumer_heartbeat_ms <= c.master_heartbeat_ms) {
