@@ -153,6 +153,48 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
   return a;
 }
 
+// [access]: what the bus may do, and the local control socket (docs/security.md).
+Status read_access(const Reader& rd, const toml::table& root, Config& c) {
+  auto acc = rd.section(root, "access", {"bus_commands", "control_socket", "control_group"});
+  if (!acc) return acc.error();
+  const toml::table* t = acc.value();
+  if (!t) return {};
+  if (const toml::node* n = t->get("bus_commands")) {
+    const toml::array* list = n->as_array();
+    if (!list) return rd.error_at(n, "access.bus_commands", "must be a list of command names");
+    c.bus_access.listed.fill(false);
+    for (const toml::node& item : *list) {
+      const auto name = item.value<std::string>();
+      if (!item.is_string() || !name) {
+        return rd.error_at(&item, "access.bus_commands", "must list command names as strings");
+      }
+      const auto cmd = protocol::parse_bus_command(*name);
+      if (!cmd) {
+        return rd.error_at(
+            &item, "access.bus_commands",
+            "unknown command \"" + *name + "\" (job, start, stop, abort, reset, status, power)");
+      }
+      if (c.bus_access.listed[static_cast<int>(*cmd)]) {
+        return rd.error_at(&item, "access.bus_commands", "\"" + *name + "\" is listed twice");
+      }
+      c.bus_access.listed[static_cast<int>(*cmd)] = true;
+    }
+  }
+  GANTRY_TRY(rd.string(t, "access.", "control_socket", c.control_socket));
+  // sockaddr_un holds 107 characters and a NUL.
+  if (!c.control_socket.empty() &&
+      (c.control_socket.front() != '/' || c.control_socket.size() > 107)) {
+    return rd.error_at(t->get("control_socket"), "access.control_socket",
+                       "must be an absolute path of at most 107 characters, or \"\" for none");
+  }
+  GANTRY_TRY(rd.string(t, "access.", "control_group", c.control_group));
+  if (c.control_group.empty() || c.control_group.size() > 32) {
+    return rd.error_at(t->get("control_group"), "access.control_group",
+                       "must be a group name (1..32 characters)");
+  }
+  return {};
+}
+
 }  // namespace
 
 protocol::MachineEnvelope Config::machine() const {
@@ -162,6 +204,9 @@ protocol::MachineEnvelope Config::machine() const {
     m.workspace_max.push_back(a.max_mm);
     m.limits.axes.push_back(a.limits);
   }
+  m.caps.max_points = max_job_points;
+  m.caps.max_segments = max_job_segments;
+  m.caps.max_duration_s = max_job_duration_s;
   return m;
 }
 
@@ -176,8 +221,8 @@ std::uint32_t Config::following_error_counts(int axis) const {
 motion::AxisGroupSettings axis_group_settings(const Config& c) {
   motion::AxisGroupSettings s;
   s.ids.base = c.protocol_base_id;
-  s.assembler.max_points = c.max_job_points;
-  s.assembler.bus_jobs_enabled = c.bus_jobs;
+  s.bus_access = c.bus_access;
+  s.bus_access.jobs = c.bus_jobs;
   s.assembler.machine = c.machine();
   s.queue_length = c.job_queue;
   return s;
@@ -194,7 +239,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   Reader rd(source);
   GANTRY_TRY(rd.check_keys(
-      root, "", {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes"}));
+      root, "",
+      {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes", "access"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -220,8 +266,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_cpu", c.rt_cpu, -1, 1023));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "ring_slots", c.ring_slots, 16, 1 << 20));
 
-  auto proto = rd.section(
-      root, "protocol", {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue"});
+  auto proto = rd.section(root, "protocol",
+                          {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue",
+                           "max_job_segments", "max_job_duration_s"});
   if (!proto) return proto.error();
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "base_id", c.protocol_base_id,
                         protocol::kFreeRangeFirst, protocol::kFreeRangeLast - 1));
@@ -230,6 +277,18 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.boolean(proto.value(), "protocol.", "bus_jobs", c.bus_jobs));
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_points", c.max_job_points, 4, 65535));
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "job_queue", c.job_queue, 0, 255));
+  // Memory grows with the segments a job lays out (about 200 bytes each, docs/configuration.md);
+  // the duration stays below what the setpoint index and the elapsed-time fields hold.
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_segments", c.max_job_segments, 1,
+                        10'000'000));
+  if (c.max_job_segments < c.max_job_points - 1) {
+    return rd.error_at(proto.value()->get("max_job_segments"), "protocol.max_job_segments",
+                       "must allow a job of max_job_points (" + std::to_string(c.max_job_points) +
+                           " via points: " + std::to_string(c.max_job_points - 1) +
+                           " segments), got " + std::to_string(c.max_job_segments));
+  }
+  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_duration_s", c.max_job_duration_s, 1,
+                        1'000'000));
 
   auto co = rd.section(root, "canopen", {"master_node_id"});
   if (!co) return co.error();
@@ -258,6 +317,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
       rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
   GANTRY_TRY(rd.integer(sup.value(), "supervision.", "tpdo_silence_cycles", c.tpdo_silence_cycles,
                         1, 1000));
+
+  GANTRY_TRY(read_access(rd, root, c));
 
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)

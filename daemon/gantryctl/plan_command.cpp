@@ -5,15 +5,18 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <new>
 #include <sstream>
 
 #include "arguments.hpp"
+#include "config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
 #include "plan_output.hpp"
+#include "protocol/job_caps.hpp"
 
 namespace gantry::cli {
 
@@ -38,6 +41,9 @@ const std::vector<OptionSpec> kOptions = {
     {"windowed", "on|off|auto",
      "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
     {"threads", "N", "threads for the windows of long jobs (default 1)"},
+    {"config", "gantryd.toml",
+     "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
+     "gantryd configuration instead of their defaults"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -131,9 +137,24 @@ std::string per_method_path(const std::string& path, Method m) {
   return path.substr(0, dot) + "_" + to_string(m) + path.substr(dot);
 }
 
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+
 }  // namespace
 
+// The planner's boundary: a plan that does not fit in memory is an answer, not an abort.
 int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  try {
+    return plan_within_memory(argc, argv, first, out, err);
+  } catch (const std::bad_alloc&) {
+    err << "gantryctl plan: out of memory while planning or writing the result; make the job "
+           "smaller (fewer via points or repetitions)\n";
+    return kExitRefused;
+  }
+}
+
+namespace {
+
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   Arguments args;
   if (auto e = Arguments::parse(kOptions, argc, argv, first, args)) {
     err << "gantryctl plan: " << *e << "\n";
@@ -258,6 +279,20 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     return refuse(err, Error{e.code, job_source + ": " + e.message});
   };
 
+  // The caps gantryd applies: a job it would refuse for its size is refused here too, before
+  // the planner lays it out.
+  daemon::protocol::JobCaps caps;
+  if (auto path = args.get("config")) {
+    auto text = read_file(*path);
+    if (!text) return refuse(err, text.error());
+    auto loaded = daemon::config::parse_config(text.value(), *path);
+    if (!loaded) return refuse(err, loaded.error());
+    caps = loaded.value().config.machine().caps;
+  }
+  if (auto v = daemon::protocol::check_job_caps(job.request, caps)) {
+    return refuse_job(Error{ErrorCode::kInfeasible, v->message});
+  }
+
   std::vector<PlanReport> reports;
   for (Method m : methods) {
     PlanReport r;
@@ -296,6 +331,9 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.mode = planning_mode(plan.value());
       r.windows = plan.value().windows;
     }
+    if (auto v = daemon::protocol::check_planned_duration(r.trajectory.duration(), caps)) {
+      return refuse_job(Error{ErrorCode::kInfeasible, v->message});
+    }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));
   }
@@ -319,5 +357,7 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   }
   return kExitOk;
 }
+
+}  // namespace
 
 }  // namespace gantry::cli
