@@ -52,6 +52,7 @@ struct Config {
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;
+  std::uint32_t error_passive_ms = 1000;  // CAN controller error passive this long: fault; 0 = off
   // [axes.x], [axes.y], [axes.z]
   std::vector<AxisConfig> axes;
 

@@ -252,12 +252,15 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                            std::to_string(c.master_heartbeat_ms) + " ms)");
   }
 
-  auto sup = rd.section(root, "supervision", {"following_error_mm", "tpdo_silence_cycles"});
+  auto sup = rd.section(root, "supervision",
+                        {"following_error_mm", "tpdo_silence_cycles", "error_passive_ms"});
   if (!sup) return sup.error();
   GANTRY_TRY(
       rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
   GANTRY_TRY(rd.integer(sup.value(), "supervision.", "tpdo_silence_cycles", c.tpdo_silence_cycles,
                         1, 1000));
+  GANTRY_TRY(
+      rd.integer(sup.value(), "supervision.", "error_passive_ms", c.error_passive_ms, 0, 600'000));
 
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)

@@ -281,6 +281,9 @@ Output AxisGroup::on_reset(const Reset& c) {
     accept(out, cmd, 0);
     assembler_.abort();
     last_error_ = ErrorCode::kOk;
+    // Drives lost to a bus-off or a reboot whose restart did not complete are restarted here too
+    // (the runtime resets only drives that are lost or in fault).
+    out.actions.push_back({ActionKind::kResetFaults, 0});
   } else {
     refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
   }

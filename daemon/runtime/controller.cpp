@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
 #include "protocol/error_code.hpp"
 
@@ -40,9 +41,28 @@ std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
     case K::kBootFailed:
     case K::kLeftOperationEnabled:  // a drive that is not in operation enabled (any more)
       return proto::FaultCode::kEnableFailed;
+    case K::kBusOff:
+      return proto::FaultCode::kBusOff;
     default:
       return std::nullopt;
   }
+}
+
+// The protocol's fault code and a name for the log, for the fault the RT loop latched.
+struct FaultName {
+  proto::FaultCode code = proto::FaultCode::kDriveFault;
+  const char* text = "";
+};
+FaultName fault_name(FaultSource source, std::uint32_t kind) {
+  if (source == FaultSource::kLoop) {
+    switch (static_cast<LoopFault>(kind)) {
+      case LoopFault::kBusErrorPassive:
+        return {proto::FaultCode::kBusOff, "CAN controller error passive too long"};
+    }
+    return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
+  }
+  const auto k = static_cast<canopen::EventKind>(kind);
+  return {fault_code(k).value_or(proto::FaultCode::kDriveFault), canopen::to_string(k)};
 }
 
 }  // namespace
@@ -131,7 +151,8 @@ void Controller::drain_rt_events() {
                   canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
         break;
       case RtEventKind::kBusEvent:
-        log_->warn("CAN bus event {} detail 0x{:X}", e.code, e.detail);
+        log_->warn("CAN bus event {} detail 0x{:X}",
+                   can::to_string(static_cast<can::BusEventKind>(e.code)), e.detail);
         break;
       case RtEventKind::kUnderrun:
         if (e.code > 1) break;  // logged at the start of each run of empty cycles
@@ -165,6 +186,9 @@ void Controller::drain_rt_events() {
         break;
       case RtEventKind::kDrivesDisabled:
         log_->info("drives left operation enabled");
+        break;
+      case RtEventKind::kBusErrorPassive:
+        log_->error("CAN controller error passive for {} ms: a fault", e.code);
         break;
     }
   }
@@ -231,13 +255,24 @@ void Controller::watch_motion(std::int64_t now) {
   if (shared_.fault.load(std::memory_order_acquire) && !fault_seen_) {
     fault_seen_ = true;
     ++faults_;
-    const auto kind = static_cast<canopen::EventKind>(shared_.fault_kind.load());
-    const auto code = fault_code(kind).value_or(proto::FaultCode::kDriveFault);
+    const FaultName name = fault_name(static_cast<FaultSource>(shared_.fault_source.load()),
+                                      shared_.fault_kind.load());
     const std::uint32_t node = shared_.fault_node.load();
-    log_->error("fault: {} on node {} (code 0x{:X}): ErrorStop", canopen::to_string(kind), node,
-                shared_.fault_code.load());
-    apply(group_.on_fault(code, static_cast<std::uint8_t>(node > 0 ? node - 1 : 0),
-                          shared_.fault_code.load()));
+    // The axis the configuration gives the node; FF when the fault names no drive (the bus).
+    std::uint8_t axis = 0xFF;
+    for (std::size_t a = 0; a < config_.axis_nodes.size(); ++a) {
+      if (node != 0 && config_.axis_nodes[a] == node) axis = static_cast<std::uint8_t>(a);
+    }
+    const std::uint32_t detail = shared_.fault_detail.load();
+    if (node == 0) {
+      log_->error("fault: {} (code 0x{:X}, detail 0x{:X}): ErrorStop", name.text,
+                  shared_.fault_code.load(), detail);
+    } else {
+      log_->error("fault: {} on node {} (axis {}, code 0x{:X}, detail 0x{:X}): ErrorStop",
+                  name.text, node, axis == 0xFF ? std::string("?") : axis_name(axis),
+                  shared_.fault_code.load(), detail);
+    }
+    apply(group_.on_fault(name.code, axis, detail));
   }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "can/bus.hpp"
 #include "motion/axis_group.hpp"
@@ -28,7 +29,8 @@ struct ControllerConfig {
   motion::AxisGroupSettings group;
   std::int64_t cycle_period_ns = 1'000'000;
   std::int64_t status_period_ns = 250'000'000;
-  bool power_on_at_start = false;  // demo: enable the drives once they are booted
+  bool power_on_at_start = false;        // demo: enable the drives once they are booted
+  std::vector<std::uint8_t> axis_nodes;  // node id of each axis (0 = x): FAULT names the axis
 };
 
 class Controller {

@@ -16,6 +16,7 @@ bool is_fault(const canopen::Event& e) {
     case K::kFollowingError:
     case K::kBootFailed:
     case K::kLeftOperationEnabled:
+    case K::kBusOff:
       return true;
     case K::kStateMachineFailed:
       // A drive that did not enable stops the group (FAULT enable_failed) rather than leaving it
@@ -76,6 +77,7 @@ void CycleLoop::run_once(std::int64_t now) {
   }
   bus_.flush();
   forward_master_events();
+  watch_error_passive(now);
   publish();
   shared_.cycles.fetch_add(1, std::memory_order_release);
 }
@@ -83,10 +85,51 @@ void CycleLoop::run_once(std::int64_t now) {
 void CycleLoop::receive(std::int64_t now) {
   while (auto f = bus_.receive()) master_.on_frame(f->frame, now, sink_);
   while (auto e = bus_.poll_event()) {
-    if (e->kind == can::BusEventKind::kBusOff) master_.on_bus_off(now);
+    using K = can::BusEventKind;
+    // Bus-off raises kBusOff in the master (a fault); error passive is timed here: it ends with
+    // the controller's next lower state (warning, active) or its restart.
+    if (e->kind == K::kBusOff) {
+      master_.on_bus_off(now);
+      passive_since_ = -1;
+    } else if (e->kind == K::kErrorPassive) {
+      if (passive_since_ < 0) passive_since_ = now;
+    } else if (e->kind == K::kErrorWarning || e->kind == K::kErrorActive ||
+               e->kind == K::kRestarted) {
+      passive_since_ = -1;
+      passive_reported_ = false;
+    }
     events_.push({RtEventKind::kBusEvent, canopen::EventKind::kEmcy, 0,
                   static_cast<std::uint32_t>(e->kind), e->detail, now});
   }
+}
+
+void CycleLoop::watch_error_passive(std::int64_t now) {
+  if (passive_since_ < 0 || passive_reported_ || config_.error_passive_limit_ns <= 0) return;
+  if (now - passive_since_ < config_.error_passive_limit_ns) return;
+  passive_reported_ = true;
+  const auto ms = static_cast<std::uint32_t>((now - passive_since_) / 1'000'000);
+  latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kBusErrorPassive), 0, ms,
+              1);
+  events_.push({RtEventKind::kBusErrorPassive, canopen::EventKind::kEmcy, 0, ms, 0, now});
+}
+
+void CycleLoop::latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node,
+                            std::uint32_t code, std::uint32_t detail) {
+  if (shared_.fault.load(std::memory_order_relaxed)) return;
+  shared_.fault_source.store(static_cast<std::uint32_t>(source), std::memory_order_relaxed);
+  shared_.fault_node.store(node, std::memory_order_relaxed);
+  shared_.fault_kind.store(kind, std::memory_order_relaxed);
+  shared_.fault_code.store(code, std::memory_order_relaxed);
+  shared_.fault_detail.store(detail, std::memory_order_relaxed);
+  shared_.fault.store(true, std::memory_order_release);
+}
+
+std::uint32_t CycleLoop::emcy_code_of(std::uint8_t node) const {
+  for (std::size_t d = 0; d < master_.drive_count(); ++d) {
+    const canopen::EmcyConsumer& emcy = master_.emcy(d);
+    if (master_.status(d).node == node && emcy.active()) return emcy.last()->error_code;
+  }
+  return 0;
 }
 
 void CycleLoop::serve_requests(std::int64_t now) {
@@ -119,6 +162,8 @@ void CycleLoop::serve_requests(std::int64_t now) {
       shared_.fault_node.store(0, std::memory_order_relaxed);
       shared_.fault_kind.store(0, std::memory_order_relaxed);
       shared_.fault_code.store(0, std::memory_order_relaxed);
+      shared_.fault_detail.store(0, std::memory_order_relaxed);
+      shared_.fault_source.store(0, std::memory_order_relaxed);
       shared_.fault.store(false, std::memory_order_release);
       shared_.faults_cleared.fetch_add(1, std::memory_order_release);
     } else if (requests[i] == &shared_.enable) {
@@ -198,12 +243,23 @@ void CycleLoop::take_setpoint(std::int64_t now) {
 }
 
 void CycleLoop::forward_master_events() {
+  using K = canopen::EventKind;
   while (auto e = master_.pop_event()) {
-    if (is_fault(*e) && !shared_.fault.load(std::memory_order_relaxed)) {
-      shared_.fault_node.store(e->node, std::memory_order_relaxed);
-      shared_.fault_kind.store(static_cast<std::uint32_t>(e->kind), std::memory_order_relaxed);
-      shared_.fault_code.store(e->code, std::memory_order_relaxed);
-      shared_.fault.store(true, std::memory_order_release);
+    if (is_fault(*e)) {
+      // A drive's own fault is named by its EMCY code. An EMCY that comes after the statusword
+      // still fills it in, as long as the housekeeping thread has not sent the FAULT yet.
+      const bool drive_reported = e->kind == K::kDriveFault || e->kind == K::kFollowingError;
+      latch_fault(FaultSource::kCanopen, static_cast<std::uint32_t>(e->kind), e->node, e->code,
+                  drive_reported ? emcy_code_of(e->node) : e->code);
+    } else if (e->kind == K::kEmcy && shared_.fault.load(std::memory_order_relaxed) &&
+               shared_.fault_node.load(std::memory_order_relaxed) == e->node &&
+               shared_.fault_detail.load(std::memory_order_relaxed) == 0) {
+      const auto k = static_cast<K>(shared_.fault_kind.load(std::memory_order_relaxed));
+      const bool from_master = shared_.fault_source.load(std::memory_order_relaxed) ==
+                               static_cast<std::uint32_t>(FaultSource::kCanopen);
+      if (from_master && (k == K::kDriveFault || k == K::kFollowingError)) {
+        shared_.fault_detail.store(e->code, std::memory_order_relaxed);
+      }
     }
     events_.push({RtEventKind::kCanopen, e->kind, e->node, e->code, e->detail, e->time_ns});
   }

@@ -20,6 +20,8 @@ namespace gantry::runtime {
 struct CycleConfig {
   int axes = 3;
   std::array<canopen::AxisScale, kMaxAxes> scales{};
+  // The CAN controller error passive for longer than this is a fault (FAULT bus_off); 0 = never.
+  std::int64_t error_passive_limit_ns = 0;
 };
 
 class CycleLoop {
@@ -38,6 +40,12 @@ class CycleLoop {
   void take_setpoint(std::int64_t now);
   void forward_master_events();
   void publish();
+  void watch_error_passive(std::int64_t now);
+  // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
+  void latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node, std::uint32_t code,
+                   std::uint32_t detail);
+  // The EMCY error code a drive sent last while in error (0 if none), for the FAULT detail.
+  std::uint32_t emcy_code_of(std::uint8_t node) const;
 
   // Frames the master produces go straight to the bus; drops are counted.
   class Sink final : public canopen::FrameSink {
@@ -66,6 +74,8 @@ class CycleLoop {
   bool moving_ = false;
   bool was_enabled_ = false;
   std::uint64_t underrun_run_ = 0;
+  std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
+  bool passive_reported_ = false;
   std::uint32_t served_[5] = {};
   std::int64_t now_ = 0;
 };

@@ -20,6 +20,7 @@ enum class RtEventKind : std::uint8_t {
   kTargetOutOfRange,  // a setpoint did not fit the drive's int32 counts; code = axis
   kDrivesEnabled,
   kDrivesDisabled,
+  kBusErrorPassive,  // the CAN controller error passive longer than the bound; code = ms
 };
 
 struct RtEvent {

@@ -64,6 +64,14 @@ struct Request {
   void post() { posted.fetch_add(1, std::memory_order_release); }
 };
 
+// Faults the RT loop raises by its own supervision, not the CANopen master's events.
+enum class LoopFault : std::uint32_t {
+  kBusErrorPassive = 1,  // the CAN controller error passive longer than the bound; code = ms
+};
+
+// Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.
+enum class FaultSource : std::uint32_t { kCanopen = 0, kLoop = 1 };
+
 struct RtShared {
   // Published by the RT thread.
   std::atomic<std::uint64_t> cycles{0};
@@ -76,8 +84,12 @@ struct RtShared {
   std::atomic<bool> moving{false};   // a job's setpoints are being streamed
   std::atomic<bool> fault{false};    // a drive fault / loss is active
   std::atomic<std::uint32_t> fault_node{0};
-  std::atomic<std::uint32_t> fault_kind{0};  // canopen::EventKind of the first fault
+  std::atomic<std::uint32_t> fault_source{0};  // FaultSource
+  std::atomic<std::uint32_t> fault_kind{0};    // canopen::EventKind or LoopFault of the first fault
   std::atomic<std::uint32_t> fault_code{0};
+  // What the FAULT frame carries as detail: for a drive's own fault (drive fault, following
+  // error) the EMCY error code it sent (0 if none came), else fault_code.
+  std::atomic<std::uint32_t> fault_detail{0};
   std::atomic<std::uint32_t> faults_cleared{0};  // clear_fault requests served
   std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out

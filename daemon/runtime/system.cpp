@@ -104,6 +104,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   CycleConfig cc;
   cc.axes = static_cast<int>(config.axes.size());
   for (int a = 0; a < cc.axes; ++a) cc.scales[a] = config.axes[a].scale;
+  cc.error_passive_limit_ns = std::int64_t{config.error_passive_ms} * 1'000'000;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
                                          s->shared_);
 
@@ -156,6 +157,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
   ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
   ctl.power_on_at_start = options.power_on;
+  for (const auto& a : config.axes) ctl.axis_nodes.push_back(a.node_id);
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
   return s;

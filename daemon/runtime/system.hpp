@@ -49,6 +49,9 @@ class System {
   RtShared& shared() { return shared_; }
   const RtThread& rt() const { return rt_; }
   EmbeddedSim* sim() { return sim_.get(); }
+  // The in-process CAN network (interface "inprocess"), else null: tests inject bus events and
+  // listen to the job protocol's replies on it.
+  can::InProcessNetwork* network() { return network_.get(); }
   // For diagnostics only: the master belongs to the RT thread while it runs.
   const canopen::Master& master() const { return *master_; }
   const daemon::config::Config& config() const { return config_; }

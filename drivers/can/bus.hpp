@@ -11,14 +11,23 @@
 namespace gantry::can {
 
 enum class SendResult {
-  kSent,        // handed to the medium
-  kQueued,      // the medium was busy; kept in the bounded user-space queue
-  kDropped,     // the user-space queue was full too; the frame is lost (counted)
+  kSent,     // handed to the medium
+  kQueued,   // the medium was busy; kept in the bounded user-space queue
+  kDropped,  // the user-space queue was full too; the frame is lost (counted)
 };
 
-// Bus-level events (SocketCAN error frames, or injected on the in-process bus).
-enum class BusEventKind { kBusOff, kErrorPassive, kErrorWarning, kControllerProblem, kRestarted,
-                          kTxTimeout, kOther };
+// Bus-level events (SocketCAN error frames, or injected on the in-process bus). kErrorActive:
+// the controller is back to error active (after warning or passive; not a restart after bus-off).
+enum class BusEventKind {
+  kBusOff,
+  kErrorPassive,
+  kErrorWarning,
+  kControllerProblem,
+  kRestarted,
+  kTxTimeout,
+  kOther,
+  kErrorActive
+};
 struct BusEvent {
   BusEventKind kind = BusEventKind::kOther;
   std::uint32_t detail = 0;  // raw error class / controller bits, for the log

@@ -21,6 +21,8 @@ constexpr const char* to_string(BusEventKind kind) {
       return "tx_timeout";
     case BusEventKind::kOther:
       return "other";
+    case BusEventKind::kErrorActive:
+      return "error_active";
   }
   return "other";
 }

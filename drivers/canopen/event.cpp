@@ -40,6 +40,8 @@ const char* to_string(EventKind kind) {
       return "target rejected";
     case EventKind::kLeftOperationEnabled:
       return "left operation enabled by itself";
+    case EventKind::kBusOff:
+      return "bus-off";
   }
   return "unknown event";
 }

@@ -32,6 +32,9 @@ enum class EventKind : std::uint8_t {
   // it enabled, e.g. its own quick stop when the master's heartbeat stopped (0x1016 / 0x6007);
   // code = statusword, detail = the new state.
   kLeftOperationEnabled,
+  // The CAN controller went bus-off: no frame got through, every drive counts as lost and the
+  // cycle stays stopped until the drives are booted again (Master::on_bus_off); node 0.
+  kBusOff,
 };
 
 const char* to_string(EventKind kind);

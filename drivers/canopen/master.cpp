@@ -103,10 +103,13 @@ void Master::restart_drive(std::size_t i, std::int64_t now, FrameSink& out,
   d.boot.start(now);
   d.boot_reported = false;
   d.lost = false;
+  bus_off_ = false;
 }
 
 void Master::on_bus_off(std::int64_t now) {
   sync_.stop();
+  if (!bus_off_) events_.push({EventKind::kBusOff, 0, 0, 0, now});
+  bus_off_ = true;
   for (auto& d : drives_) {
     d->pdo_active = false;
     d->lost = true;
@@ -202,6 +205,8 @@ void Master::supervise(Drive& d, std::int64_t now) {
 
 CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> targets, FrameSink& out) {
   CycleReport report;
+  // After a bus-off nothing is known about the drives: no SYNC, so they are not driven on.
+  if (bus_off_) return report;
   if (!sync_.running()) sync_.start(now);
   if (!sync_.due(now)) return report;
 

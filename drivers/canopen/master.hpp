@@ -91,9 +91,11 @@ class Master {
   // reset_communication an NMT reset communication goes first, which some drives need before
   // they accept a fault reset after a communication loss.
   void restart_drive(std::size_t drive, std::int64_t now, FrameSink& out, bool reset_communication);
-  // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle and marks
-  // every drive lost; call restart_drive() for each once the bus is back.
+  // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle, marks
+  // every drive lost and raises kBusOff; cycle() sends nothing (no SYNC, no RPDO) until
+  // restart_drive() has been called for a drive once the bus is back.
   void on_bus_off(std::int64_t now);
+  bool bus_off() const { return bus_off_; }
 
   // Every received frame goes here.
   void on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out);
@@ -156,6 +158,7 @@ class Master {
   std::vector<std::unique_ptr<Drive>> drives_;
   std::array<std::int8_t, 128> by_node_{};
   EventQueue<kEventCapacity> events_;
+  bool bus_off_ = false;  // since on_bus_off(), until a drive is restarted
 };
 
 }  // namespace gantry::canopen

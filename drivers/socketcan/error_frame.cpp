@@ -25,8 +25,8 @@ BusEvent decode_error_frame(std::uint32_t can_id, const std::uint8_t* data,
     e.kind = BusEventKind::kErrorWarning;
   } else if (crtl && (ctrl & CAN_ERR_CRTL_ACTIVE)) {
     // Back to error active after passive or warning: good news, but not a restart after bus-off,
-    // so nothing the master must re-boot for.
-    e.kind = BusEventKind::kOther;
+    // so nothing the master must re-boot for; it ends an error-passive period.
+    e.kind = BusEventKind::kErrorActive;
   } else if (crtl) {
     e.kind = BusEventKind::kControllerProblem;  // RX/TX buffer overflow, unspecified
   } else if (cls & CAN_ERR_TX_TIMEOUT) {

@@ -33,7 +33,7 @@ TEST(ErrorFrame, DecodesEachClass) {
   EXPECT_EQ(decode(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING).kind, BusEventKind::kErrorWarning);
   EXPECT_EQ(decode(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_WARNING).kind, BusEventKind::kErrorWarning);
   EXPECT_EQ(decode(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW).kind, BusEventKind::kControllerProblem);
-  EXPECT_EQ(decode(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE).kind, BusEventKind::kOther);
+  EXPECT_EQ(decode(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE).kind, BusEventKind::kErrorActive);
   EXPECT_EQ(decode(CAN_ERR_TX_TIMEOUT).kind, BusEventKind::kTxTimeout);
   EXPECT_EQ(decode(CAN_ERR_ACK).kind, BusEventKind::kOther);
   EXPECT_EQ(decode(CAN_ERR_PROT | CAN_ERR_BUSERROR, 0, CAN_ERR_PROT_BIT).kind,

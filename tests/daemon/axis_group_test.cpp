@@ -208,6 +208,20 @@ TEST_F(Group, FaultLeadsToErrorStopUntilReset) {
   EXPECT_EQ(std::get<protocol::Status>(send("680#45")[0]).last_fault, 0);
 }
 
+TEST_F(Group, ResetRestartsTheDrivesFromEveryStateThatTakesIt) {
+  // Lost drives (a bus-off, a reboot) whose restart did not complete at the first RESET are left
+  // in Disabled or Standstill: a RESET there restarts them too, not only one in ErrorStop.
+  send("680#44");
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  EXPECT_EQ(last_action(), ActionKind::kResetFaults);
+  power_on();
+  const std::size_t before = m_.actions().size();
+  send("680#44");
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  ASSERT_EQ(m_.actions().size(), before + 1);
+  EXPECT_EQ(last_action(), ActionKind::kResetFaults);
+}
+
 TEST_F(Group, PowerOffDropsEverythingWhenIdle) {
   power_on();
   submit(1);

@@ -288,6 +288,19 @@ TEST_F(MasterFixture, BusOffStopsTheCycleAndMarksDrivesLost) {
     EXPECT_FALSE(rig.master.status(i).feedback_fresh);
   }
   EXPECT_FALSE(rig.master.all_enabled());
+  EXPECT_TRUE(has_event(rig.drain_events(), EventKind::kBusOff, 0)) << "bus-off raised nothing";
+  // The cycle stays stopped: no SYNC (and no RPDO) until the lost drives are booted again, so
+  // the drives are not driven by a master that no longer knows where they are.
+  rig.to_drives().clear();
+  for (int i = 0; i < 5; ++i) {
+    rig.now += kMs;
+    EXPECT_FALSE(rig.master.cycle(rig.now, held_, rig.to_drives()).sent);
+  }
+  EXPECT_FALSE(rig.master.cycle_running());
+  for (const auto& f : rig.to_drives().frames()) EXPECT_NE(f.id, 0x080u) << "SYNC after bus-off";
+  rig.master.restart_drive(0, rig.now, rig.to_drives(), true);
+  rig.now += kMs;
+  EXPECT_TRUE(rig.master.cycle(rig.now, held_, rig.to_drives()).sent) << "no SYNC after restart";
 }
 
 TEST(MasterBoot, FailedDriveIsReportedWithItsStep) {

@@ -43,6 +43,18 @@ cfg::Config config_with(const std::vector<std::pair<std::string, std::string>>& 
   return c.value().config;
 }
 
+// The demo configuration with the drives on nodes 4, 5, 6 (x, y, z).
+cfg::Config config_on_nodes_4_to_6() {
+  std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
+  for (const char* axis : {"x", "y", "z"}) {
+    const auto at = text.find("node_id = ", text.find(std::string("[axes.") + axis + "]"));
+    text.replace(at, 11, std::string("node_id = ") + char('4' + (axis[0] - 'x')));
+  }
+  auto c = cfg::parse_config(text, "fault_test.toml");
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  return c.value().config;
+}
+
 class Gantry {
  public:
   explicit Gantry(const cfg::Config& config) {
@@ -58,6 +70,11 @@ class Gantry {
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
+    can::InProcessBusOptions listen;
+    listen.name = "fault_test-replies";
+    listen.rx_capacity = 8192;
+    listen.filters = {can::Filter::exact(0x681)};
+    replies_ = sys_->network()->attach(listen);
     sys_->start();
   }
   ~Gantry() { sys_->stop(); }
@@ -66,6 +83,9 @@ class Gantry {
     const auto until = Clock::now() + std::chrono::duration<double>(seconds);
     while (Clock::now() < until) {
       sys_->housekeeping(monotonic_now_ns());
+      while (auto f = replies_->receive()) {
+        if (auto r = proto::decode_reply(f->frame)) reply_log_.push_back(*r);
+      }
       if (done()) return true;
       sys_->wait(std::chrono::milliseconds(1));
     }
@@ -84,6 +104,18 @@ class Gantry {
     bj.request = job.value().request;
     sys_->controller().submit_job(std::move(bj));
   }
+  // A short move through two via points in the middle of the workspace, from wherever the
+  // gantry stands (a job after a fault, when the axes stopped somewhere along the example).
+  void submit_short_move(std::uint8_t id) {
+    proto::BusJob bj;
+    bj.id = id;
+    bj.start_when_planned = true;
+    bj.request.method = Method::k445;
+    bj.request.via_points.resize(2, 3);
+    bj.request.via_points << 150, 100, 50, 170, 120, 60;
+    bj.request.limits = sys_->config().machine().limits;
+    sys_->controller().submit_job(std::move(bj));
+  }
   // Ready, then a job well into its motion (1.5 s of 5 s).
   void start_moving() {
     ASSERT_TRUE(run_until([&] { return state() == motion::State::kStandstill; }, 10.0))
@@ -93,6 +125,16 @@ class Gantry {
         << "job did not move";
   }
   motion::State state() { return sys_->controller().state(); }
+  // Every reply the daemon put on the bus so far (0x681), decoded, in order.
+  const std::vector<proto::Reply>& replies() const { return reply_log_; }
+  template <class R>
+  std::vector<R> replies_of() const {
+    std::vector<R> out;
+    for (const auto& r : reply_log_) {
+      if (const auto* x = std::get_if<R>(&r)) out.push_back(*x);
+    }
+    return out;
+  }
   System& sys() { return *sys_; }
   EmbeddedSim& sim() { return *sys_->sim(); }
 
@@ -117,6 +159,8 @@ class Gantry {
 
  private:
   std::unique_ptr<System> sys_;
+  std::unique_ptr<can::InProcessBus> replies_;
+  std::vector<proto::Reply> reply_log_;
 };
 
 // At 1 ms cycles no axis may move more than v_max * dt between two targets (225 mm/s: 0.225 mm),
@@ -169,6 +213,25 @@ TEST(Faults, DriveFaultWithEmcyMidJob) {
       << canopen::to_string(kind);
   EXPECT_EQ(g.sys().shared().fault_node.load(), 3u);
   expect_controlled_stop_of_others(g, 2, from);
+}
+
+TEST(Faults, FaultNamesTheAxisOfTheNodeAndTheEmcyCode) {
+  // Drives on nodes 4-6: an EMCY 0x8611 (following error) from node 6 is axis z, and the FAULT
+  // detail is that EMCY code (docs/job-protocol.md), not the statusword.
+  Gantry g(config_on_nodes_4_to_6());
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(6)->inject_fault(0x8611, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  g.run_for(0.05);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].job, 1);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kDriveFault);
+  EXPECT_EQ(faults[0].axis, 2) << "node 6 is axis z";
+  EXPECT_EQ(faults[0].detail, 0x8611u);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 6u);
 }
 
 TEST(Faults, DriveFaultThenResetRecovers) {
@@ -294,6 +357,81 @@ TEST(Faults, FollowingErrorBeyondTheWindow) {
               kind == canopen::EventKind::kDriveFault)
       << canopen::to_string(kind);
   ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+}
+
+TEST(Faults, BusOffMidJobIsAFaultAndResetRestartsTheDrives) {
+  // The controller goes bus-off for 100 ms (as with restart-ms 100) while the job moves: no frame
+  // gets through, nothing the master knew about the drives holds. FAULT bus_off, ErrorStop, the
+  // job DONE faulted; no SYNC until RESET has booted the lost drives again.
+  Gantry g(config_with({}));
+  g.start_moving();
+  const auto t0 = Clock::now();
+  can::InProcessNetwork& net = *g.sys().network();
+  net.hold(true);
+  net.inject_event({can::BusEventKind::kBusOff, 0x40, 0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "bus-off did not stop the job";
+  EXPECT_LT(seconds_since(t0), 0.1);
+  g.run_for(0.1);
+  net.hold(false);
+  net.inject_event({can::BusEventKind::kRestarted, 0x100, 0});
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.run_for(0.3);
+  EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
+            canopen::EventKind::kBusOff);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kBusOff);
+  EXPECT_EQ(faults[0].axis, 0xFF) << "a bus-off names no single axis";
+  EXPECT_EQ(faults[0].job, 1);
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
+  // The drives hold where they were (lost, not driven on): no SYNC while in ErrorStop.
+  std::uint64_t syncs[3];
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (int d = 0; d < 3; ++d) syncs[d] = g.sim().network().drives()[d]->sync_count();
+  }
+  g.run_for(0.2);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_EQ(g.sim().network().drives()[d]->sync_count(), syncs[d])
+          << "drive " << d + 1 << " got SYNCs after the bus-off";
+    }
+  }
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0))
+      << "state " << proto::to_string(g.state());
+  g.submit_short_move(2);
+  EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 10.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+}
+
+TEST(Faults, ErrorPassiveLongerThanTheBoundIsAFault) {
+  Gantry g(config_with({{"error_passive_ms", "200"}}));
+  g.start_moving();
+  const auto t0 = Clock::now();
+  g.sys().network()->inject_event({can::BusEventKind::kErrorPassive, 0x20, 0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  EXPECT_GE(seconds_since(t0), 0.2);
+  EXPECT_LT(seconds_since(t0), 0.4);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kBusOff);
+  EXPECT_EQ(faults[0].detail, 1u) << "detail 1: error passive too long";
+  expect_controlled_stop_of_others(g, -1, 0);
+}
+
+TEST(Faults, ErrorPassiveThatEndsInTimeIsNoFault) {
+  Gantry g(config_with({{"error_passive_ms", "200"}}));
+  g.start_moving();
+  g.sys().network()->inject_event({can::BusEventKind::kErrorPassive, 0x20, 0});
+  g.run_for(0.1);
+  g.sys().network()->inject_event({can::BusEventKind::kErrorWarning, 0x04, 0});
+  g.run_for(0.3);
+  EXPECT_NE(g.state(), motion::State::kErrorStop);
 }
 
 TEST(Faults, PlannerStallHoldsAndResumesWithoutAJump) {
