@@ -53,6 +53,7 @@ struct Config {
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;
   std::uint32_t error_passive_ms = 1000;  // CAN controller error passive this long: fault; 0 = off
+  std::uint32_t underrun_fault_cycles = 1;  // empty ring cycles during a move: FAULT 6
   // [axes.x], [axes.y], [axes.z]
   std::vector<AxisConfig> axes;
 

@@ -252,8 +252,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                            std::to_string(c.master_heartbeat_ms) + " ms)");
   }
 
-  auto sup = rd.section(root, "supervision",
-                        {"following_error_mm", "tpdo_silence_cycles", "error_passive_ms"});
+  auto sup = rd.section(
+      root, "supervision",
+      {"following_error_mm", "tpdo_silence_cycles", "error_passive_ms", "underrun_fault_cycles"});
   if (!sup) return sup.error();
   GANTRY_TRY(
       rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
@@ -261,6 +262,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                         1, 1000));
   GANTRY_TRY(
       rd.integer(sup.value(), "supervision.", "error_passive_ms", c.error_passive_ms, 0, 600'000));
+  GANTRY_TRY(rd.integer(sup.value(), "supervision.", "underrun_fault_cycles",
+                        c.underrun_fault_cycles, 1, 100'000));
 
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)

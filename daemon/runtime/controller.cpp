@@ -58,6 +58,8 @@ FaultName fault_name(FaultSource source, std::uint32_t kind) {
     switch (static_cast<LoopFault>(kind)) {
       case LoopFault::kBusErrorPassive:
         return {proto::FaultCode::kBusOff, "CAN controller error passive too long"};
+      case LoopFault::kSetpointUnderrun:
+        return {proto::FaultCode::kSetpointUnderrun, "setpoint ring ran dry during a move"};
     }
     return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
   }
@@ -95,6 +97,9 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kEnableDrives:
         log_->info("enabling drives");
         shared_.enable.post();
+        // Drives that never left operation enabled (a fault of the loop, e.g. an underrun) are
+        // news again: the group waits for on_drives_enabled after it asked.
+        enabled_seen_ = false;
         break;
       case motion::ActionKind::kDisableDrives:
         log_->info("disabling drives");
@@ -155,8 +160,20 @@ void Controller::drain_rt_events() {
                    can::to_string(static_cast<can::BusEventKind>(e.code)), e.detail);
         break;
       case RtEventKind::kUnderrun:
-        if (e.code > 1) break;  // logged at the start of each run of empty cycles
-        log_->warn("setpoint ring empty during a move: holding position ({} cycles)", e.code);
+        if (e.detail == 0) {
+          log_->error(
+              "setpoint ring empty during a move: the job is over, the axes stop on a "
+              "jerk-limited ramp of {} ms from the last setpoint",
+              e.code);
+        } else {
+          log_->error(
+              "setpoint ring empty during a move: no stop ramp within the limits from the last "
+              "setpoint; the drives were told to quick-stop");
+        }
+        break;
+      case RtEventKind::kDiscarded:
+        log_->warn("job {}: {} setpoints that came after the underrun dropped (never sent)",
+                   e.detail, e.code);
         break;
       case RtEventKind::kOverrun:
         log_->warn("RT loop late: {} periods missed", e.code);

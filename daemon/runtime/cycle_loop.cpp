@@ -74,6 +74,7 @@ void CycleLoop::run_once(std::int64_t now) {
     if (report.missed_periods > 0) {
       shared_.overruns.fetch_add(report.missed_periods, std::memory_order_relaxed);
     }
+    if (trace_) trace_cycle(report.sent);
   }
   bus_.flush();
   forward_master_events();
@@ -199,47 +200,150 @@ void CycleLoop::take_setpoint(std::int64_t now) {
   }
   was_enabled_ = enabled;
 
+  from_ring_ = false;
   Setpoint s;
-  if (ring_.pop(s)) {
-    underrun_run_ = 0;
-    for (int a = 0; a < config_.axes; ++a) {
-      const auto c = config_.scales[a].to_counts(s.position[a]);
-      if (!c) {
-        // Cannot be represented on the drive: hold the previous target rather than wrap around.
-        events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
-                      static_cast<std::uint32_t>(a), 0, now});
-        continue;
-      }
-      targets_[a] = *c;
-    }
-    if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
-      shared_.job_start_ns.store(now, std::memory_order_relaxed);
-      shared_.started_job.store(s.job_id, std::memory_order_release);
-    }
-    if (s.flags & kFirstOfJob) {
-      events_.push(
-          {RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
-    }
-    moving_ = !(s.flags & kLastOfJob);
-    if (s.flags & kLastOfJob) {
-      shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
-      shared_.finished_count.fetch_add(1, std::memory_order_release);
-      events_.push(
-          {RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
-    }
-    last_ = s;
-    have_setpoint_ = true;
+  bool popped = ring_.pop(s);
+  // After an underrun the job is over: the rest of it and the stop ramp the planner queues for it
+  // arrive late and are dropped; only a new job's first setpoint, once the axes are at rest,
+  // ends that.
+  while (popped && discarding_ && (ramping_ || !(s.flags & kFirstOfJob) || (s.flags & kStopRamp))) {
+    discard(s, now);
+    popped = ring_.pop(s);
+  }
+  if (popped) {
+    discarding_ = false;
+    use_setpoint(s, now);
+  } else if (ramping_) {
+    follow_underrun_ramp(now);
   } else if (moving_) {
-    // The planner fell behind: hold the last target (never extrapolate, never jump) and count.
-    ++underrun_run_;
-    shared_.underruns.fetch_add(1, std::memory_order_relaxed);
-    if (underrun_run_ == 1 || (underrun_run_ & 1023) == 0) {
-      events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0,
-                    static_cast<std::uint32_t>(underrun_run_), 0, now});
-    }
+    start_underrun_ramp(now);
   }
   shared_.moving.store(moving_, std::memory_order_release);
   shared_.enabled.store(enabled, std::memory_order_release);
+}
+
+void CycleLoop::use_setpoint(const Setpoint& s, std::int64_t now) {
+  from_ring_ = true;
+  underrun_run_ = 0;
+  for (int a = 0; a < config_.axes; ++a) {
+    const auto c = config_.scales[a].to_counts(s.position[a]);
+    if (!c) {
+      // Cannot be represented on the drive: hold the previous target rather than wrap around.
+      events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
+                    static_cast<std::uint32_t>(a), 0, now});
+      continue;
+    }
+    targets_[a] = *c;
+  }
+  if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
+    shared_.job_start_ns.store(now, std::memory_order_relaxed);
+    shared_.started_job.store(s.job_id, std::memory_order_release);
+  }
+  if (s.flags & kFirstOfJob) {
+    events_.push({RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+  }
+  moving_ = !(s.flags & kLastOfJob);
+  if (s.flags & kLastOfJob) {
+    finish_job(s);
+    events_.push({RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+  }
+  last_ = s;
+  have_setpoint_ = true;
+}
+
+void CycleLoop::finish_job(const Setpoint& s) {
+  shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
+  shared_.finished_count.fetch_add(1, std::memory_order_release);
+}
+
+void CycleLoop::discard(const Setpoint& s, std::int64_t now) {
+  ++discarded_;
+  shared_.discarded.fetch_add(1, std::memory_order_relaxed);
+  // Setpoints of the job while its ramp still runs: the ring refilled, but the axes have left the
+  // plan, so the job cannot go on without a jump; it is over with the underrun's fault at once.
+  if (ramping_) {
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0,
+                static_cast<std::uint32_t>(underrun_run_), 0);
+  }
+  // The end of what the planner streamed for it still counts as an end, so that the stop the
+  // fault asked for is seen to be over (once the axes are at rest, moving_ false).
+  if (s.flags & kLastOfJob) {
+    finish_job(s);
+    events_.push({RtEventKind::kDiscarded, canopen::EventKind::kEmcy, 0,
+                  static_cast<std::uint32_t>(discarded_), s.job_id, now});
+  }
+}
+
+void CycleLoop::start_underrun_ramp(std::int64_t now) {
+  // The planner fell behind: the job cannot go on from where the ring stopped, so the axes stop
+  // from the last setpoint's state on a controlled, jerk-limited ramp within the machine limits
+  // (never a hold from speed: that is an infinite jerk).
+  std::array<motion::AxisMotion, kMaxAxes> from{};
+  for (int a = 0; a < config_.axes; ++a) {
+    from[a] = {last_.position[a], last_.velocity[a], last_.acceleration[a]};
+  }
+  underrun_stop_ = motion::plan_controlled_stop(
+      std::span<const motion::AxisMotion>(from.data(), static_cast<std::size_t>(config_.axes)),
+      config_.limits);
+  discarding_ = true;
+  if (!underrun_stop_.within_limits) {
+    // No ramp within the limits from here: the drives' own quick stop (0x6040 = 0x02).
+    master_.quick_stop(now);
+    moving_ = false;
+    ++underrun_run_;
+    shared_.underruns.fetch_add(1, std::memory_order_relaxed);
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0, 1,
+                1);
+    events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0, 0, 1, now});
+    return;
+  }
+  ramping_ = true;
+  ramp_cycles_ = 0;
+  events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0,
+                static_cast<std::uint32_t>(underrun_stop_.duration_s * 1000.0 + 0.5), 0, now});
+  follow_underrun_ramp(now);
+}
+
+void CycleLoop::follow_underrun_ramp(std::int64_t now) {
+  (void)now;
+  ++ramp_cycles_;
+  ++underrun_run_;
+  shared_.underruns.fetch_add(1, std::memory_order_relaxed);
+  if (underrun_run_ == config_.underrun_fault_cycles) {
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0,
+                static_cast<std::uint32_t>(underrun_run_), 0);
+  }
+  const double t = ramp_cycles_ * config_.period_s;
+  const bool done = t >= underrun_stop_.duration_s;
+  for (int a = 0; a < config_.axes; ++a) {
+    const AxisState st = underrun_stop_.state(a, t);
+    last_.position[a] = st.p;
+    last_.velocity[a] = done ? 0.0 : st.v;
+    last_.acceleration[a] = done ? 0.0 : st.a;
+    last_.jerk[a] = done ? 0.0 : st.j;
+    if (const auto c = config_.scales[a].to_counts(st.p)) targets_[a] = *c;
+  }
+  last_.flags = kUnderrunRamp;
+  last_.t += config_.period_s;
+  if (done) {
+    ramping_ = false;
+    moving_ = false;
+  }
+}
+
+void CycleLoop::trace_cycle(bool sent) {
+  SentSetpoint e;
+  e.setpoint = last_;
+  if (!moving_) {
+    for (int a = 0; a < kMaxAxes; ++a) {
+      e.setpoint.velocity[a] = e.setpoint.acceleration[a] = e.setpoint.jerk[a] = 0.0;
+    }
+  }
+  e.targets = targets_;
+  e.enabled = was_enabled_;
+  e.from_ring = from_ring_;
+  e.sent = sent;
+  trace_->push(e);
 }
 
 void CycleLoop::forward_master_events() {

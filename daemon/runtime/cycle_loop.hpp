@@ -6,23 +6,47 @@
 // test counts allocations around it).
 
 #include <array>
+#include <boost/lockfree/spsc_queue.hpp>
 #include <cstdint>
 
 #include "can/bus.hpp"
 #include "canopen/axis_scale.hpp"
 #include "canopen/master.hpp"
+#include "gantry/planner.hpp"
+#include "motion/controlled_stop.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
 
 namespace gantry::runtime {
 
+namespace motion = daemon::motion;
+
 struct CycleConfig {
   int axes = 3;
   std::array<canopen::AxisScale, kMaxAxes> scales{};
   // The CAN controller error passive for longer than this is a fault (FAULT bus_off); 0 = never.
   std::int64_t error_passive_limit_ns = 0;
+  double period_s = 0.001;  // one setpoint per cycle
+  // The machine limits: the ramp the loop stops on when the ring runs dry keeps within them.
+  Limits limits;
+  // Consecutive empty cycles during a move that make FAULT setpoint_underrun (the ramp starts at
+  // the first; the ring refilling before is the same fault at once).
+  std::uint32_t underrun_fault_cycles = 1;
 };
+
+// What the loop commanded in one cycle in which it took a setpoint, for tests and records: the
+// setpoint (p, v, a, j of every axis; the held one when idle, with v = a = j = 0), the targets in
+// counts, whether every drive was in operation enabled and whether the cycle went out (RPDOs and
+// SYNC; not during a bus-off).
+struct SentSetpoint {
+  Setpoint setpoint;
+  std::array<std::int32_t, kMaxAxes> targets{};
+  bool enabled = false;
+  bool from_ring = false;  // taken from the ring this cycle (else held or the loop's own ramp)
+  bool sent = false;
+};
+using SetpointTrace = boost::lockfree::spsc_queue<SentSetpoint>;
 
 class CycleLoop {
  public:
@@ -33,11 +57,21 @@ class CycleLoop {
   void start(std::int64_t now);
   // One cycle at time `now`.
   void run_once(std::int64_t now);
+  // Every cycle that takes a setpoint also pushes what it commanded here (dropped when full). Set
+  // it before the loop runs; null = no trace.
+  void set_trace(SetpointTrace* trace) { trace_ = trace; }
 
  private:
   void receive(std::int64_t now);
   void serve_requests(std::int64_t now);
   void take_setpoint(std::int64_t now);
+  void use_setpoint(const Setpoint& s, std::int64_t now);
+  // After an underrun: drops a setpoint of the job that is over (or its stop ramp).
+  void discard(const Setpoint& s, std::int64_t now);
+  void start_underrun_ramp(std::int64_t now);
+  void follow_underrun_ramp(std::int64_t now);
+  void finish_job(const Setpoint& s);
+  void trace_cycle(bool sent);
   void forward_master_events();
   void publish();
   void watch_error_passive(std::int64_t now);
@@ -74,6 +108,15 @@ class CycleLoop {
   bool moving_ = false;
   bool was_enabled_ = false;
   std::uint64_t underrun_run_ = 0;
+  // The loop's own stop when the ring ran dry during a move: a controlled stop from the last
+  // setpoint's p, v, a (closed form, fixed-size, planned in the cycle it is needed).
+  motion::ControlledStop underrun_stop_{};
+  bool ramping_ = false;  // following underrun_stop_
+  std::uint32_t ramp_cycles_ = 0;
+  bool discarding_ = false;  // the job an underrun ended is over: drop what comes for it
+  std::uint64_t discarded_ = 0;
+  bool from_ring_ = false;
+  SetpointTrace* trace_ = nullptr;
   std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
   bool passive_reported_ = false;
   std::uint32_t served_[5] = {};

@@ -11,9 +11,11 @@
 namespace gantry::runtime {
 
 enum class RtEventKind : std::uint8_t {
-  kCanopen,           // an event of the CANopen master (kind in `canopen_kind`)
-  kBusEvent,          // a SocketCAN error frame / bus event (code = BusEventKind)
-  kUnderrun,          // the ring ran dry while moving; code = consecutive cycles so far
+  kCanopen,   // an event of the CANopen master (kind in `canopen_kind`)
+  kBusEvent,  // a SocketCAN error frame / bus event (code = BusEventKind)
+  // The ring ran dry while moving: the loop stops on its own ramp; code = ramp ms, detail 0 =
+  // ramp, 1 = no ramp within the limits, the drives were told to quick-stop.
+  kUnderrun,
   kOverrun,           // the loop woke late; code = missed periods, detail = latency us
   kJobStarted,        // first setpoint of a job sent; code = job id
   kJobFinished,       // last setpoint of a job sent; code = job id
@@ -21,6 +23,7 @@ enum class RtEventKind : std::uint8_t {
   kDrivesEnabled,
   kDrivesDisabled,
   kBusErrorPassive,  // the CAN controller error passive longer than the bound; code = ms
+  kDiscarded,        // setpoints of a job an underrun ended, dropped; code = how many so far
 };
 
 struct RtEvent {

@@ -67,6 +67,9 @@ struct Request {
 // Faults the RT loop raises by its own supervision, not the CANopen master's events.
 enum class LoopFault : std::uint32_t {
   kBusErrorPassive = 1,  // the CAN controller error passive longer than the bound; code = ms
+  // The ring ran dry while a job moved (the loop stops on its own ramp); code = empty cycles,
+  // detail 0 = the loop's jerk-limited ramp, 1 = the drives' quick stop (no ramp fit the limits).
+  kSetpointUnderrun = 2,
 };
 
 // Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.
@@ -76,6 +79,7 @@ struct RtShared {
   // Published by the RT thread.
   std::atomic<std::uint64_t> cycles{0};
   std::atomic<std::uint64_t> underruns{0};   // cycles the ring was empty during a move
+  std::atomic<std::uint64_t> discarded{0};   // setpoints dropped after an underrun ended the job
   std::atomic<std::uint64_t> overruns{0};    // late wake-ups (missed periods)
   std::atomic<std::uint64_t> tx_dropped{0};  // frames the bus layer could not send
   std::atomic<bool> booted{false};           // every drive configured and started

@@ -11,9 +11,10 @@ namespace gantry::runtime {
 inline constexpr int kMaxAxes = 3;
 
 enum SetpointFlags : std::uint8_t {
-  kFirstOfJob = 1,  // the first setpoint of a job (or of a stop ramp)
-  kLastOfJob = 2,   // the job (or stop ramp) ends here: the axes are at rest afterwards
-  kStopRamp = 4,    // part of a controlled stop, not of the job's own trajectory
+  kFirstOfJob = 1,    // the first setpoint of a job (or of a stop ramp)
+  kLastOfJob = 2,     // the job (or stop ramp) ends here: the axes are at rest afterwards
+  kStopRamp = 4,      // part of a controlled stop, not of the job's own trajectory
+  kUnderrunRamp = 8,  // the RT loop's own stop ramp after the ring ran dry (never in the ring)
 };
 
 struct Setpoint {

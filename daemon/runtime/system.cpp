@@ -105,6 +105,9 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   cc.axes = static_cast<int>(config.axes.size());
   for (int a = 0; a < cc.axes; ++a) cc.scales[a] = config.axes[a].scale;
   cc.error_passive_limit_ns = std::int64_t{config.error_passive_ms} * 1'000'000;
+  cc.period_s = config.cycle_period_us * 1e-6;
+  cc.limits = config.machine().limits;
+  cc.underrun_fault_cycles = config.underrun_fault_cycles;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
                                          s->shared_);
 
@@ -182,6 +185,12 @@ void System::start() {
   log_->info("RT loop running: {} us cycle, {}", config_.cycle_period_us,
              rt_.realtime() ? "SCHED_FIFO " + std::to_string(config_.rt_priority)
                             : std::string("normal scheduling"));
+}
+
+void System::trace_setpoints(std::size_t capacity) {
+  if (started_) return;
+  trace_ = std::make_unique<SetpointTrace>(capacity);
+  loop_->set_trace(trace_.get());
 }
 
 void System::wait(std::chrono::milliseconds timeout) {

@@ -37,6 +37,10 @@ class System {
 
   // Starts the simulated drives (in-process), the RT loop and the planner thread.
   void start();
+  // Before start(): the RT loop pushes what it commanded in every cycle into a queue of this
+  // size, which trace() gives (drain it often: a full queue drops).
+  void trace_setpoints(std::size_t capacity);
+  SetpointTrace* trace() { return trace_.get(); }
   // One housekeeping pass (the caller's thread is the housekeeping thread).
   void housekeeping(std::int64_t now) { controller_->run_once(now); }
   // Sleeps up to `timeout`, or less when the planner thread has news.
@@ -72,6 +76,7 @@ class System {
   RtEventQueue events_{4096};
   RtShared shared_;
   std::unique_ptr<CycleLoop> loop_;
+  std::unique_ptr<SetpointTrace> trace_;
   std::unique_ptr<Streamer> streamer_;
   std::unique_ptr<Controller> controller_;
   RtThread rt_;

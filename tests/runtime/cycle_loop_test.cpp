@@ -1,7 +1,8 @@
 // The RT loop body against three simulated drives on the in-process bus, with an injected clock:
 // boot, enable, stream a planned job; every setpoint reaches the drives in order with no SYNC
 // gap and within one count of the plan; the loop body allocates nothing; an empty ring during a
-// move holds the last target and is counted.
+// move ends the job on the loop's own jerk-limited ramp (every setpoint's p, v, a, j checked) and
+// is a fault, and what comes for the job afterwards is dropped.
 
 #include "runtime/cycle_loop.hpp"
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "../support/setpoint_checks.hpp"
 #include "alloc_counter.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/sampling.hpp"
@@ -23,6 +25,9 @@ namespace {
 constexpr std::int64_t kPeriod = 1'000'000;  // 1 ms
 constexpr double kCountsPerMm = 1000.0;
 
+// The machine limits of the rig: the job below stays inside them.
+Limits rig_limits() { return Limits::symmetric(3, 1000.0, 20000.0, 400000.0); }
+
 struct Rig {
   can::InProcessNetwork net;
   std::unique_ptr<can::InProcessBus> bus;
@@ -31,10 +36,11 @@ struct Rig {
   SetpointRing ring{8192};
   RtEventQueue events{4096};
   RtShared shared;
+  SetpointTrace trace{1 << 15};
   std::unique_ptr<CycleLoop> loop;
   std::int64_t now = 1'000'000'000;
 
-  explicit Rig(int max_missed_tpdo = 3) {
+  explicit Rig(int max_missed_tpdo = 3, std::uint32_t underrun_fault_cycles = 1) {
     can::InProcessBusOptions opt;
     opt.name = "master";
     opt.rx_capacity = 4096;
@@ -56,7 +62,10 @@ struct Rig {
     master = std::make_unique<canopen::Master>(mc);
     CycleConfig cc;
     for (auto& s : cc.scales) s.counts_per_mm = kCountsPerMm;
+    cc.limits = rig_limits();
+    cc.underrun_fault_cycles = underrun_fault_cycles;
     loop = std::make_unique<CycleLoop>(cc, *bus, *master, ring, events, shared);
+    loop->set_trace(&trace);
     net.set_time(now);
     sim->start(now);
     loop->start(now);
@@ -67,6 +76,18 @@ struct Rig {
     net.set_time(now);
     loop->run_once(now);
     sim->pump(now + kPeriod / 2);
+  }
+
+  std::vector<SentSetpoint> drain_trace() {
+    std::vector<SentSetpoint> out;
+    SentSetpoint e;
+    while (trace.pop(e)) out.push_back(e);
+    return out;
+  }
+  bool underrun_fault() const {
+    return shared.fault.load() &&
+           shared.fault_source.load() == static_cast<std::uint32_t>(FaultSource::kLoop) &&
+           shared.fault_kind.load() == static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun);
   }
 
   bool run_until(const std::function<bool()>& done, int max_cycles) {
@@ -103,6 +124,7 @@ std::vector<Setpoint> setpoints(const Trajectory& traj, std::uint32_t job) {
       s.position[a] = st.p;
       s.velocity[a] = st.v;
       s.acceleration[a] = st.a;
+      s.jerk[a] = st.j;
     }
     if (i == 0) s.flags |= kFirstOfJob;
     if (i + 1 == n) s.flags |= kLastOfJob;
@@ -137,6 +159,7 @@ TEST(CycleLoop, BootsEnablesAndStreamsEverySetpointInOrder) {
     rig.sim->pump(rig.now + kPeriod / 2);
   }
   EXPECT_EQ(loop_allocations, 0) << "the RT loop body allocated";
+  EXPECT_EQ(gantry::test::check_setpoints(rig.drain_trace(), 1e-3, rig_limits()), "");
   EXPECT_EQ(rig.shared.finished_job.load(), 7u);
   EXPECT_EQ(rig.shared.underruns.load(), 0u);
   EXPECT_FALSE(rig.shared.fault.load());
@@ -159,24 +182,116 @@ TEST(CycleLoop, BootsEnablesAndStreamsEverySetpointInOrder) {
   }
 }
 
-TEST(CycleLoop, EmptyRingDuringAMoveHoldsAndCounts) {
+TEST(CycleLoop, EmptyRingDuringAMoveStopsOnAJerkLimitedRampAndIsAFault) {
   Rig rig;
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
   rig.shared.enable.post();
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000));
   auto sps = setpoints(planned_job(), 9);
+  ASSERT_GT(std::abs(sps[99].velocity[0]), 50.0) << "the job should be at speed at setpoint 99";
+  rig.drain_trace();
   // Only the first 100 setpoints arrive: the planner "stalls" mid-move.
   for (std::size_t i = 0; i < 100; ++i) ASSERT_TRUE(rig.ring.push(sps[i]));
-  for (int i = 0; i < 150; ++i) rig.step();
-  EXPECT_EQ(rig.shared.underruns.load(), 50u);
+  long allocations = 0;
+  for (int i = 0; i < 700; ++i) {
+    rig.now += kPeriod;
+    rig.net.set_time(rig.now);
+    gantry::test::start_counting_allocations();
+    rig.loop->run_once(rig.now);
+    allocations += gantry::test::stop_counting_allocations();
+    rig.sim->pump(rig.now + kPeriod / 2);
+  }
+  EXPECT_EQ(allocations, 0) << "the underrun ramp allocated";
+  EXPECT_TRUE(rig.underrun_fault()) << "an underrun during a move must be FAULT 6";
+  EXPECT_EQ(rig.shared.fault_detail.load(), 0u) << "0: the loop's own ramp";
+  EXPECT_FALSE(rig.shared.moving.load()) << "the ramp should have ended at rest";
+  EXPECT_GT(rig.shared.underruns.load(), 10u);
+  const auto trace = rig.drain_trace();
+  ASSERT_GT(trace.size(), 600u);
+  EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
+  const auto& last = trace.back().setpoint;
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(last.velocity[a], 0.0);
+    EXPECT_EQ(last.acceleration[a], 0.0);
+  }
+  {
+    // What the drives received: no step beyond v dt, no speed change beyond a dt^2 (+ rounding).
+    std::lock_guard lock(rig.sim->mutex());
+    for (int d = 0; d < 3; ++d) {
+      const auto& rec = rig.sim->network().drives()[d]->record().samples();
+      for (std::size_t i = rec.size() - 650; i < rec.size(); ++i) {
+        const double v = rec[i].target - rec[i - 1].target;
+        const double dv = v - (rec[i - 1].target - rec[i - 2].target);
+        ASSERT_LE(std::abs(v), 1000.0 * 1e-3 * kCountsPerMm + 1) << "drive " << d << " at " << i;
+        ASSERT_LE(std::abs(dv), 20000.0 * 1e-6 * kCountsPerMm + 2) << "drive " << d << " at " << i;
+      }
+      EXPECT_EQ(rec.back().target, rec[rec.size() - 50].target) << "drive " << d << " not at rest";
+    }
+  }
+  // The planner catches up late: the rest of the job is dropped, never sent (no jump back onto
+  // the plan), and its end still counts as the end of the stream.
+  const auto finished = rig.shared.finished_count.load();
+  for (std::size_t i = 100; i < sps.size(); ++i) ASSERT_TRUE(rig.ring.push(sps[i]));
+  for (int i = 0; i < 20; ++i) rig.step();
+  EXPECT_EQ(rig.shared.discarded.load(), sps.size() - 100);
+  EXPECT_EQ(rig.shared.finished_count.load(), finished + 1);
+  auto after = rig.drain_trace();
+  for (const auto& e : after) EXPECT_EQ(e.targets, trace.back().targets) << "moved after the stop";
+  // A new job from where the axes stand is taken again.
+  Setpoint next = trace.back().setpoint;
+  next.job_id = 10;
+  next.index = 0;
+  next.count = 1;
+  next.flags = kFirstOfJob | kLastOfJob;
+  ASSERT_TRUE(rig.ring.push(next));
+  rig.step();
+  after = rig.drain_trace();
+  ASSERT_FALSE(after.empty());
+  EXPECT_TRUE(after.back().from_ring) << "the next job's setpoint was dropped";
+  EXPECT_EQ(rig.shared.finished_job.load(), 10u);
+}
+
+TEST(CycleLoop, RingRefilledDuringTheUnderrunRampIsTheFaultAtOnce) {
+  // FAULT 6 only after 1000 empty cycles, but the ring refills 5 cycles into the ramp: the axes
+  // have left the plan, so the job cannot resume; the fault comes at once and the ramp goes on.
+  Rig rig(3, 1000);
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000));
+  auto sps = setpoints(planned_job(), 9);
+  rig.drain_trace();
+  for (std::size_t i = 0; i < 100; ++i) ASSERT_TRUE(rig.ring.push(sps[i]));
+  for (int i = 0; i < 105; ++i) rig.step();
+  EXPECT_FALSE(rig.shared.fault.load()) << "fault before the bound";
   EXPECT_TRUE(rig.shared.moving.load());
-  const auto held = rig.shared.commanded.read();
-  EXPECT_EQ(held.index, 99u);
-  std::lock_guard lock(rig.sim->mutex());
-  const auto& rec = rig.sim->network().drives()[0]->record().samples();
-  // The last 50 targets all equal setpoint 99: held, not extrapolated, no jump.
-  const double hold = std::round(sps[99].position[0] * kCountsPerMm);
-  for (std::size_t i = rec.size() - 45; i < rec.size(); ++i) EXPECT_NEAR(rec[i].target, hold, 1.0);
+  for (std::size_t i = 100; i < sps.size(); ++i) ASSERT_TRUE(rig.ring.push(sps[i]));
+  rig.step();
+  EXPECT_TRUE(rig.underrun_fault()) << "the refill did not end the job";
+  ASSERT_TRUE(rig.run_until([&] { return !rig.shared.moving.load(); }, 2000));
+  EXPECT_EQ(gantry::test::check_setpoints(rig.drain_trace(), 1e-3, rig_limits()), "");
+}
+
+TEST(CycleLoop, UnderrunWithNoRampWithinTheLimitsQuickStopsTheDrives) {
+  // A last setpoint faster than the machine limits (no plan gives one; the guard still holds):
+  // no ramp stays within them, so the drives are told to quick-stop.
+  Rig rig;
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000));
+  Setpoint s = rig.drain_trace().back().setpoint;
+  s.job_id = 3;
+  s.count = 1000;
+  s.flags = kFirstOfJob;
+  s.velocity[0] = 5000.0;  // above the rig's 1000 mm/s
+  ASSERT_TRUE(rig.ring.push(s));
+  rig.step();
+  rig.step();
+  EXPECT_TRUE(rig.underrun_fault());
+  EXPECT_EQ(rig.shared.fault_detail.load(), 1u) << "1: the drives' quick stop";
+  EXPECT_FALSE(rig.shared.moving.load());
+  ASSERT_TRUE(rig.run_until([&] { return !rig.shared.enabled.load(); }, 200))
+      << "the drives did not leave operation enabled";
+  EXPECT_EQ(rig.master->status(0).request, canopen::Cia402Request::kQuickStop);
 }
 
 TEST(CycleLoop, AnEnableThatFailsIsAFault) {

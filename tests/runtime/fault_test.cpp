@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
 #include "runtime/system.hpp"
 
@@ -75,17 +76,32 @@ class Gantry {
     listen.rx_capacity = 8192;
     listen.filters = {can::Filter::exact(0x681)};
     replies_ = sys_->network()->attach(listen);
+    sys_->trace_setpoints(1 << 16);
     sys_->start();
   }
-  ~Gantry() { sys_->stop(); }
+  // Every setpoint the loop commanded, from start to end, keeps the machine limits: p, v, a, j
+  // of each, and the differences of the positions the drives were sent (docs/faults.md).
+  ~Gantry() {
+    sys_->stop();
+    drain();
+    const double dt = sys_->period_s();
+    EXPECT_GT(trace_log_.size(), 100u);
+    EXPECT_EQ(test::check_setpoints(trace_log_, dt, sys_->config().machine().limits), "")
+        << "a setpoint beyond the machine limits";
+  }
+  void drain() {
+    SentSetpoint e;
+    while (sys_->trace()->pop(e)) trace_log_.push_back(e);
+    while (auto f = replies_->receive()) {
+      if (auto r = proto::decode_reply(f->frame)) reply_log_.push_back(*r);
+    }
+  }
 
   bool run_until(const std::function<bool()>& done, double seconds) {
     const auto until = Clock::now() + std::chrono::duration<double>(seconds);
     while (Clock::now() < until) {
       sys_->housekeeping(monotonic_now_ns());
-      while (auto f = replies_->receive()) {
-        if (auto r = proto::decode_reply(f->frame)) reply_log_.push_back(*r);
-      }
+      drain();
       if (done()) return true;
       sys_->wait(std::chrono::milliseconds(1));
     }
@@ -161,6 +177,7 @@ class Gantry {
   std::unique_ptr<System> sys_;
   std::unique_ptr<can::InProcessBus> replies_;
   std::vector<proto::Reply> reply_log_;
+  std::vector<SentSetpoint> trace_log_;
 };
 
 // At 1 ms cycles no axis may move more than v_max * dt between two targets (225 mm/s: 0.225 mm),
@@ -434,20 +451,38 @@ TEST(Faults, ErrorPassiveThatEndsInTimeIsNoFault) {
   EXPECT_NE(g.state(), motion::State::kErrorStop);
 }
 
-TEST(Faults, PlannerStallHoldsAndResumesWithoutAJump) {
+TEST(Faults, PlannerStallEndsTheJobOnAJerkLimitedRampAndIsAFault) {
+  // The planner thread stalls longer than the 250 ms of setpoints queued ahead: the ring runs
+  // dry at speed. The loop stops the axes on its own ramp within v, a, j (never a hold from
+  // speed), FAULT setpoint_underrun, DONE faulted; the late rest of the job is never sent; RESET,
+  // and a job completes.
   Gantry g(config_with({}));
   g.start_moving();
   const std::size_t from = g.record_size(0);
-  const auto underruns_before = g.sys().shared().underruns.load();
-  g.sys().streamer().post_stall(600);  // longer than the 250 ms the ring holds
-  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().finished_count.load() > 0; }, 10.0));
-  g.run_for(0.1);
-  EXPECT_GT(g.sys().shared().underruns.load(), underruns_before) << "the ring never ran dry";
-  EXPECT_NE(g.state(), motion::State::kErrorStop);
+  g.sys().streamer().post_stall(600);
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "the underrun was not a fault";
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.run_for(0.8);  // the planner wakes up and queues the rest: dropped
+  EXPECT_GT(g.sys().shared().underruns.load(), 0u);
+  EXPECT_GT(g.sys().shared().discarded.load(), 0u);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kSetpointUnderrun);
+  EXPECT_EQ(faults[0].axis, 0xFF);
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
   for (int d = 0; d < 3; ++d) {
     const auto [step, rest] = g.targets_after(d, from);
-    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " jumped after the hold";
+    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " target jumped";
+    EXPECT_TRUE(rest) << "drive " << d + 1 << " not at rest";
   }
+  g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0));
+  g.submit_short_move(2);
+  EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 10.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
 }
 
 TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {

@@ -149,10 +149,6 @@ def check_run(name, node, run, before):
         dv = abs(vel[k] - vel[k - 1])
         if dv <= a_lim:
             continue
-        # When the planner falls behind, the RT loop holds the last target (an underrun, logged):
-        # a speed step into or out of an exact hold is that, by design.
-        if (vel[k] == 0 or vel[k - 1] == 0) and underruns_logged:
-            continue
         bad += 1
         if bad <= 3:
             fail(f"{name} node {node}: speed changes by {dv:.0f} counts/cycle in one cycle at "
@@ -429,7 +425,7 @@ for name in ("simA", "simB"):
         # The records would then show steps gantryd never sent.
         fail(f"{name}: the simulated drives lost {m[-1]} frames on receive")
 if underruns_logged:
-    info("gantryd logged underruns (planner behind): holds of the last target are allowed")
+    info("gantryd's setpoint ring ran dry (the planner fell behind): it stopped on its own ramp")
 for name in ("simA", "simB"):
     for node in (1, 2, 3):
         rows = [r for r in records[name] if r["node"] == node]
