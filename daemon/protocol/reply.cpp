@@ -83,7 +83,7 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
       return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};
     case 0x86:
-      if (f.len != 8 || d[2] == 0 || d[2] > 7) return std::nullopt;
+      if (f.len != 8 || d[2] == 0 || d[2] > 10) return std::nullopt;
       return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
     default:
       return std::nullopt;
@@ -140,6 +140,12 @@ const char* to_string(FaultCode f) {
       return "setpoint_underrun";
     case FaultCode::kEnableFailed:
       return "enable_failed";
+    case FaultCode::kCycleOverrun:
+      return "cycle_overrun";
+    case FaultCode::kStopFailed:
+      return "stop_failed";
+    case FaultCode::kImplausiblePosition:
+      return "implausible_position";
   }
   return "unknown";
 }

@@ -35,13 +35,16 @@ enum class StateCode : std::uint8_t {
 enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
 
 enum class FaultCode : std::uint8_t {
-  kFollowingError = 1,    // a drive's following error left the window (axis set)
-  kTpdoSilence = 2,       // no TPDO from a drive for the configured number of cycles
-  kHeartbeatLost = 3,     // a drive's heartbeat stopped
-  kDriveFault = 4,        // a drive reported a fault (detail = EMCY error code)
-  kBusOff = 5,            // the CAN controller went bus-off
-  kSetpointUnderrun = 6,  // the ring ran dry while a job was moving
-  kEnableFailed = 7,      // a drive did not reach "operation enabled"
+  kFollowingError = 1,        // a drive's following error left the window (axis set)
+  kTpdoSilence = 2,           // no TPDO from a drive for the configured number of cycles
+  kHeartbeatLost = 3,         // a drive's heartbeat stopped
+  kDriveFault = 4,            // a drive reported a fault (detail = EMCY error code)
+  kBusOff = 5,                // the CAN controller went bus-off
+  kSetpointUnderrun = 6,      // the ring ran dry while a job was moving
+  kEnableFailed = 7,          // a drive did not reach "operation enabled"
+  kCycleOverrun = 8,          // the RT loop ran late: consecutive overruns, or one wake-up too late
+  kStopFailed = 9,            // no controlled stop ramp: the drives were told to quick-stop
+  kImplausiblePosition = 10,  // a drive's position jumped beyond what the axis can move
 };
 
 struct Accepted {

@@ -244,8 +244,15 @@ void Controller::drain_streamer() {
         ramp_queued_ = true;
         break;
       case StreamerEventKind::kStopFailed:
-        log_->error("job {}: no stop ramp: {}; holding position", e->job_id, e->message);
+        // No controlled stop: the drives' own quick stop (0x6040 = 0x02), and the group leaves
+        // Stopping for ErrorStop, so the operator sees why and resets.
+        log_->error("job {}: no stop ramp: {}; the drives are told to quick-stop (0x6040)",
+                    e->job_id, e->message);
         ramp_queued_ = false;
+        shared_.quick_stop.post();
+        if (group_.state() != motion::State::kErrorStop) {
+          apply(group_.on_fault(proto::FaultCode::kStopFailed, 0xFF, 0));
+        }
         break;
     }
   }

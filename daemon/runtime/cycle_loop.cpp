@@ -172,7 +172,9 @@ void CycleLoop::serve_requests(std::int64_t now) {
     } else if (requests[i] == &shared_.disable) {
       master_.disable(now);
     } else {
+      // The drives stop by themselves: the stream is over (what is still queued is dropped).
       master_.quick_stop(now);
+      abandon_motion();
     }
   }
 }
@@ -331,6 +333,15 @@ void CycleLoop::follow_underrun_ramp(std::int64_t now) {
   }
 }
 
+void CycleLoop::abandon_motion() {
+  if (!moving_ && !ramping_) return;
+  moving_ = ramping_ = false;
+  discarding_ = true;
+  for (int a = 0; a < kMaxAxes; ++a) {
+    last_.velocity[a] = last_.acceleration[a] = last_.jerk[a] = 0.0;
+  }
+}
+
 void CycleLoop::trace_cycle(bool sent) {
   SentSetpoint e;
   e.setpoint = last_;
@@ -343,6 +354,16 @@ void CycleLoop::trace_cycle(bool sent) {
   e.enabled = was_enabled_;
   e.from_ring = from_ring_;
   e.sent = sent;
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const canopen::DriveStatus st = master_.status(d);
+    const bool stopping = (st.request == canopen::Cia402Request::kQuickStop ||
+                           st.request == canopen::Cia402Request::kDisable) &&
+                          st.request_status == canopen::RequestStatus::kRunning;
+    // A drive enabled before the others is held where it stands until all are (the stream's
+    // position for it is then not what it is sent); while a stream moves, it follows it.
+    e.followed[d] = sent && !st.lost && st.state == canopen::Cia402State::kOperationEnabled &&
+                    !stopping && (was_enabled_ || moving_);
+  }
   trace_->push(e);
 }
 

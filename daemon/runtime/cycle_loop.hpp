@@ -45,6 +45,10 @@ struct SentSetpoint {
   bool enabled = false;
   bool from_ring = false;  // taken from the ring this cycle (else held or the loop's own ramp)
   bool sent = false;
+  // Per axis: the drive was in operation enabled, not being stopped or disabled, and sent the
+  // stream's position (every drive enabled, or a stream moving), so it moved to this setpoint. A
+  // drive in any other state is sent its own position and ignores the stream.
+  std::array<bool, kMaxAxes> followed{};
 };
 using SetpointTrace = boost::lockfree::spsc_queue<SentSetpoint>;
 
@@ -72,6 +76,8 @@ class CycleLoop {
   void follow_underrun_ramp(std::int64_t now);
   void finish_job(const Setpoint& s);
   void trace_cycle(bool sent);
+  // The drives were told to stop by themselves: nothing more of the stream is sent.
+  void abandon_motion();
   void forward_master_events();
   void publish();
   void watch_error_passive(std::int64_t now);

@@ -122,24 +122,27 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   sc.lead = std::min<std::size_t>(
       config.ring_slots - 1, std::max<std::size_t>(8, static_cast<std::size_t>(0.25 / period_s)));
   // The controlled stop ramp from wherever the stream is when a stop comes, within the machine
-  // limits. A state no ramp can stop from within the limits is refused (the drives' own quick
-  // stop is then the reaction).
+  // limits. A state no ramp can stop from within the limits is refused: the controller then asks
+  // the drives for their own quick stop and the group goes to ErrorStop (FAULT stop_failed).
   const Limits machine_limits = config.machine().limits;
   const int axes = cc.axes;
-  s->streamer_ = std::make_unique<Streamer>(
-      sc, s->ring_, s->shared_,
-      [machine_limits, axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
-        std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
-        for (int a = 0; a < axes; ++a)
-          start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
-        const auto stop = daemon::motion::plan_controlled_stop(
-            std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
-        if (!stop.within_limits) {
-          return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
-                                                   std::to_string(stop.peak_ratio) + ")"};
-        }
-        return stop.to_trajectory();
-      });
+  StopPlanner stop_planner = options.stop_planner;
+  if (!stop_planner) {
+    stop_planner = [machine_limits,
+                    axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
+      std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
+      for (int a = 0; a < axes; ++a)
+        start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
+      const auto stop = daemon::motion::plan_controlled_stop(
+          std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
+      if (!stop.within_limits) {
+        return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
+                                                 std::to_string(stop.peak_ratio) + ")"};
+      }
+      return stop.to_trajectory();
+    };
+  }
+  s->streamer_ = std::make_unique<Streamer>(sc, s->ring_, s->shared_, std::move(stop_planner));
   // The housekeeping loop polls every millisecond and is woken at once by the planner thread, so
   // a planned job starts without waiting for the next poll.
   System* self = s.get();

@@ -26,6 +26,9 @@ namespace gantry::runtime {
 struct SystemOptions {
   bool power_on = false;  // enable the drives once they are booted
   bool realtime = true;   // SCHED_FIFO as configured (false: normal scheduling, for tests)
+  // Plans the controlled stop ramps; empty = plan_controlled_stop within the machine limits.
+  // Tests give one that fails, to see what happens when no ramp can be planned.
+  StopPlanner stop_planner;
 };
 
 class System {

@@ -108,6 +108,18 @@ TEST(Replies, RoundTrip) {
   EXPECT_STRNE(describe(ErrorCode::kQueueFull), "unknown error code");
 }
 
+TEST(Replies, EveryFaultCodeIsDecodedAndNamed) {
+  for (int code = 1; code <= 10; ++code) {
+    const Fault f{3, static_cast<FaultCode>(code), 0xFF, 7};
+    const auto back = decode_reply(encode_reply(f, 0x681));
+    ASSERT_TRUE(back.has_value()) << "fault " << code;
+    EXPECT_EQ(std::get<Fault>(*back), f);
+    EXPECT_STRNE(to_string(f.code), "unknown") << "fault " << code;
+  }
+  EXPECT_FALSE(decode_reply(frame("681#86.03.0B.FF.07000000")).has_value());
+  EXPECT_STREQ(to_string(FaultCode::kStopFailed), "stop_failed");
+}
+
 TEST(Replies, ReadAsText) {
   EXPECT_EQ(to_text(Rejected{7, 0x40, ErrorCode::kBadChecksum, 4, 2027}),
             "job 7: REJECTED COMMIT: bad_checksum (checksum at COMMIT does not match the frames "

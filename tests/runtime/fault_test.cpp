@@ -58,7 +58,7 @@ cfg::Config config_on_nodes_4_to_6() {
 
 class Gantry {
  public:
-  explicit Gantry(const cfg::Config& config) {
+  explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {}) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
     auto log = spdlog::get("fault_test");
     if (!log) {
@@ -68,6 +68,7 @@ class Gantry {
     }
     SystemOptions o;
     o.power_on = true;
+    o.stop_planner = std::move(stop_planner);
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
@@ -483,6 +484,39 @@ TEST(Faults, PlannerStallEndsTheJobOnAJerkLimitedRampAndIsAFault) {
   g.submit_short_move(2);
   EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 10.0));
   EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+}
+
+TEST(Faults, AStopRampThatCannotBePlannedQuickStopsTheDrivesAndLeavesStopping) {
+  // STOP while moving, and no ramp can be planned: the drives' own quick stop (0x6040 = 0x02), the
+  // group leaves Stopping for ErrorStop with FAULT stop_failed, and RESET brings it back.
+  Gantry g(config_with({}), [](const CommandedState::Snapshot&) -> Result<Trajectory> {
+    return Error{ErrorCode::kInfeasible, "the test's stop planner refuses"};
+  });
+  g.start_moving();
+  g.sys().controller().command(proto::Stop{0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "stuck in " << proto::to_string(g.state());
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kStopFailed);
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        for (int d = 0; d < 3; ++d) {
+          if (g.sys().master().status(d).state == canopen::Cia402State::kOperationEnabled) {
+            return false;
+          }
+        }
+        return true;
+      },
+      2.0))
+      << "the drives did not quick-stop";
+  EXPECT_EQ(g.sys().master().status(0).request, canopen::Cia402Request::kQuickStop);
+  EXPECT_FALSE(g.sys().shared().moving.load());
+  g.run_for(0.5);
+  EXPECT_EQ(g.replies_of<proto::Fault>().size(), 1u) << "a second fault followed (an underrun?)";
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
 }
 
 TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {

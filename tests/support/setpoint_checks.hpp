@@ -3,8 +3,9 @@
 // acceleration and jerk within the machine limits, each on its own (the setpoint's fields) and as
 // the drive sees them (finite differences of the positions, one cycle apart). A k-th difference
 // of a trajectory whose k-th derivative stays within a limit stays within limit x cycle^k, so
-// the bounds are tight. The stream may jump only where the drives were enabled again (the loop
-// then commands where they stand).
+// the bounds are tight. Differences are taken per axis over cycles whose drive followed the
+// stream; a drive that did not (not enabled, quick-stopping, lost) is sent its own position, and
+// where it follows again the stream commands where it stands.
 
 #include <cmath>
 #include <cstdio>
@@ -24,11 +25,11 @@ inline std::string check_setpoints(const std::vector<runtime::SentSetpoint>& tra
   auto within = [](double x, double lo, double hi) {
     return x >= lo * (1 + kRel) - kAbs && x <= hi * (1 + kRel) + kAbs;
   };
-  std::size_t start = 0;  // first entry of the current enabled stretch
+  std::vector<std::size_t> run(axes, 0);  // entries the axis has followed in a row, up to this
   for (std::size_t i = 0; i < trace.size(); ++i) {
-    if (i > 0 && trace[i].enabled && !trace[i - 1].enabled) start = i;
     const runtime::Setpoint& s = trace[i].setpoint;
     for (int a = 0; a < axes; ++a) {
+      run[a] = trace[i].followed[a] ? run[a] + 1 : 0;
       const AxisLimits& l = limits.axes[a];
       const double d[3] = {s.velocity[a], s.acceleration[a], s.jerk[a]};
       const double lo[3] = {l.v_min, l.a_min, l.j_min}, hi[3] = {l.v_max, l.a_max, l.j_max};
@@ -41,7 +42,7 @@ inline std::string check_setpoints(const std::vector<runtime::SentSetpoint>& tra
           return buf;
         }
         // The positions the drive sees: k+1-th difference over the last k+2 entries.
-        if (i < start + k + 1) continue;
+        if (run[a] < static_cast<std::size_t>(k) + 2) continue;
         const std::vector<runtime::SentSetpoint>& t = trace;
         double diff = 0.0;
         if (k == 0) diff = t[i].setpoint.position[a] - t[i - 1].setpoint.position[a];
