@@ -208,7 +208,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   GANTRY_TRY(rd.integer(can.value(), "can.", "bitrate", c.bitrate, 10'000, 1'000'000));
 
-  auto cycle = rd.section(root, "cycle", {"period_us", "rt_priority", "rt_cpu", "ring_slots"});
+  auto cycle = rd.section(
+      root, "cycle",
+      {"period_us", "rt_priority", "rt_cpu", "ring_slots", "overrun_fault_cycles", "max_late_us"});
   if (!cycle) return cycle.error();
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "period_us", c.cycle_period_us, 250, 100'000));
   if (!canopen::interpolation_period(c.cycle_period_us)) {
@@ -219,6 +221,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_priority", c.rt_priority, 1, 99));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_cpu", c.rt_cpu, -1, 1023));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "ring_slots", c.ring_slots, 16, 1 << 20));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "overrun_fault_cycles", c.overrun_fault_cycles, 0,
+                        100'000));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "max_late_us", c.max_late_us, 0, 60'000'000));
 
   auto proto = rd.section(
       root, "protocol", {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue"});

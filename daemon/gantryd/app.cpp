@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -160,10 +161,15 @@ int run(const AppOptions& o) {
   }
 
   // Signals are taken synchronously by the housekeeping loop: block them before any thread exists.
+  // SIGHUP (a closed terminal, `systemctl reload`) would otherwise end the process without a
+  // controlled stop; it is logged and ignored (the configuration is read at start only). A write
+  // to a closed pipe or socket must be an error (EPIPE) where it happens, never a killed daemon.
+  std::signal(SIGPIPE, SIG_IGN);
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   if (auto w = lock_process_memory(); !w.empty()) log->warn("{}", w);
@@ -253,6 +259,11 @@ int run(const AppOptions& o) {
 
     timespec zero{0, 0};
     const int sig = sigtimedwait(&signals, nullptr, &zero);
+    if (sig == SIGHUP) {
+      log->warn(
+          "SIGHUP: nothing reloaded (gantryd reads its configuration at start only; restart the "
+          "service to apply a changed one); the motion goes on");
+    }
     if ((sig == SIGTERM || sig == SIGINT) && !shutting_down) {
       log->info("{}: controlled stop, then drives off", sig == SIGTERM ? "SIGTERM" : "SIGINT");
       sd_notify(0, "STOPPING=1");

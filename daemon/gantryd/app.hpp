@@ -19,7 +19,7 @@ struct AppOptions {
 };
 
 // Returns the process exit code: 0 clean, 1 the job failed or was refused, 2 configuration or
-// start-up error, 3 a fault stopped the machine.
+// start-up error, 3 a fault stopped the machine (--exit-when-done).
 int run(const AppOptions& options);
 
 }  // namespace gantry::gantryd

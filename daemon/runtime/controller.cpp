@@ -60,6 +60,8 @@ FaultName fault_name(FaultSource source, std::uint32_t kind) {
         return {proto::FaultCode::kBusOff, "CAN controller error passive too long"};
       case LoopFault::kSetpointUnderrun:
         return {proto::FaultCode::kSetpointUnderrun, "setpoint ring ran dry during a move"};
+      case LoopFault::kCycleOverrun:
+        return {proto::FaultCode::kCycleOverrun, "RT loop late"};
     }
     return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
   }
@@ -176,7 +178,11 @@ void Controller::drain_rt_events() {
                    e.detail, e.code);
         break;
       case RtEventKind::kOverrun:
-        log_->warn("RT loop late: {} periods missed", e.code);
+        if (e.detail == 0) {
+          log_->error("RT loop late in {} consecutive cycles: a fault", e.code);
+        } else {
+          log_->error("RT loop woke {} us after its deadline: a fault", e.code);
+        }
         break;
       case RtEventKind::kJobStarted:
         if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {

@@ -1,5 +1,6 @@
 #include "runtime/cycle_loop.hpp"
 
+#include <algorithm>
 #include <span>
 
 namespace gantry::runtime {
@@ -59,8 +60,9 @@ void CycleLoop::start(std::int64_t now) {
   bus_.flush();
 }
 
-void CycleLoop::run_once(std::int64_t now) {
+void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   now_ = now;
+  watch_timing(timing, now);
   receive(now);
   serve_requests(now);
   master_.poll(now, sink_);
@@ -112,6 +114,21 @@ void CycleLoop::watch_error_passive(std::int64_t now) {
   latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kBusErrorPassive), 0, ms,
               1);
   events_.push({RtEventKind::kBusErrorPassive, canopen::EventKind::kEmcy, 0, ms, 0, now});
+}
+
+void CycleLoop::watch_timing(const CycleTiming& t, std::int64_t now) {
+  overrun_run_ = t.missed > 0 ? overrun_run_ + 1 : 0;
+  const auto fault = static_cast<std::uint32_t>(LoopFault::kCycleOverrun);
+  if (config_.overrun_fault_cycles > 0 && overrun_run_ == config_.overrun_fault_cycles) {
+    latch_fault(FaultSource::kLoop, fault, 0, overrun_run_, 0);
+    events_.push({RtEventKind::kOverrun, canopen::EventKind::kEmcy, 0, overrun_run_, 0, now});
+  }
+  if (config_.max_late_ns > 0 && t.late_ns > config_.max_late_ns) {
+    const auto us =
+        static_cast<std::uint32_t>(std::min<std::int64_t>(t.late_ns / 1000, UINT32_MAX));
+    latch_fault(FaultSource::kLoop, fault, 0, us, 1);
+    events_.push({RtEventKind::kOverrun, canopen::EventKind::kEmcy, 0, us, 1, now});
+  }
 }
 
 void CycleLoop::latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node,

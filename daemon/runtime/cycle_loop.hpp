@@ -14,6 +14,7 @@
 #include "canopen/master.hpp"
 #include "gantry/planner.hpp"
 #include "motion/controlled_stop.hpp"
+#include "runtime/cycle_timing.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
@@ -33,6 +34,10 @@ struct CycleConfig {
   // Consecutive empty cycles during a move that make FAULT setpoint_underrun (the ramp starts at
   // the first; the ring refilling before is the same fault at once).
   std::uint32_t underrun_fault_cycles = 1;
+  // Consecutive cycles that ran late (skipped a period) that make FAULT cycle_overrun; 0 = never.
+  std::uint32_t overrun_fault_cycles = 0;
+  // A wake-up later than this is FAULT cycle_overrun at once; 0 = never.
+  std::int64_t max_late_ns = 0;
 };
 
 // What the loop commanded in one cycle in which it took a setpoint, for tests and records: the
@@ -59,8 +64,8 @@ class CycleLoop {
 
   // Starts the master (boot of every drive). Call once, before the first run_once().
   void start(std::int64_t now);
-  // One cycle at time `now`.
-  void run_once(std::int64_t now);
+  // One cycle at time `now`, `timing` saying how late it runs (from the RT thread).
+  void run_once(std::int64_t now, const CycleTiming& timing = {});
   // Every cycle that takes a setpoint also pushes what it commanded here (dropped when full). Set
   // it before the loop runs; null = no trace.
   void set_trace(SetpointTrace* trace) { trace_ = trace; }
@@ -81,6 +86,7 @@ class CycleLoop {
   void forward_master_events();
   void publish();
   void watch_error_passive(std::int64_t now);
+  void watch_timing(const CycleTiming& timing, std::int64_t now);
   // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
   void latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node, std::uint32_t code,
                    std::uint32_t detail);
@@ -125,6 +131,7 @@ class CycleLoop {
   SetpointTrace* trace_ = nullptr;
   std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
   bool passive_reported_ = false;
+  std::uint32_t overrun_run_ = 0;  // consecutive late cycles
   std::uint32_t served_[5] = {};
   std::int64_t now_ = 0;
 };

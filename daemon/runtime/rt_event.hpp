@@ -16,7 +16,9 @@ enum class RtEventKind : std::uint8_t {
   // The ring ran dry while moving: the loop stops on its own ramp; code = ramp ms, detail 0 =
   // ramp, 1 = no ramp within the limits, the drives were told to quick-stop.
   kUnderrun,
-  kOverrun,           // the loop woke late; code = missed periods, detail = latency us
+  // The loop ran late enough to be a fault: code = consecutive late cycles (detail 0) or the
+  // wake-up's lateness in us (detail 1).
+  kOverrun,
   kJobStarted,        // first setpoint of a job sent; code = job id
   kJobFinished,       // last setpoint of a job sent; code = job id
   kTargetOutOfRange,  // a setpoint did not fit the drive's int32 counts; code = axis

@@ -70,6 +70,9 @@ enum class LoopFault : std::uint32_t {
   // The ring ran dry while a job moved (the loop stops on its own ramp); code = empty cycles,
   // detail 0 = the loop's jerk-limited ramp, 1 = the drives' quick stop (no ramp fit the limits).
   kSetpointUnderrun = 2,
+  // The loop ran late: code = consecutive late cycles (detail 0) or the wake-up's lateness in us
+  // (detail 1).
+  kCycleOverrun = 3,
 };
 
 // Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.

@@ -116,18 +116,22 @@ void RtThread::run(RtThreadOptions options) {
 
   const std::int64_t period = options.period_ns;
   std::int64_t next = monotonic_now_ns() + period;
+  std::uint64_t missed_by_body = 0;  // periods the previous body ran past
   while (!stop_.load(std::memory_order_relaxed)) {
     timespec ts{static_cast<time_t>(next / 1'000'000'000), static_cast<long>(next % 1'000'000'000)};
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
     const std::int64_t woke = monotonic_now_ns();
     latency_.record(woke - next);
+    timing_.late_ns = woke - next;
     // Woken a period or more late: the cycle runs with the last grid point that has passed.
     std::int64_t skipped = 0;
     next = cycle_deadline(next, woke, period, &skipped);
     if (skipped > 0) {
       overruns_.fetch_add(static_cast<std::uint64_t>(skipped), std::memory_order_relaxed);
     }
+    timing_.missed = static_cast<std::uint64_t>(skipped) + missed_by_body;
+    missed_by_body = 0;
     // The body gets the deadline, not the wake-up time: the cycle's protocol schedule (SYNC
     // deadlines) then sits exactly on this thread's grid, whatever the latency of this wake-up.
     body_(next);
@@ -140,6 +144,7 @@ void RtThread::run(RtThreadOptions options) {
       const std::int64_t missed = (done - next) / period + 1;
       overruns_.fetch_add(static_cast<std::uint64_t>(missed), std::memory_order_relaxed);
       next += missed * period;
+      missed_by_body = static_cast<std::uint64_t>(missed);
     }
   }
 }

@@ -11,6 +11,8 @@
 #include <string>
 #include <thread>
 
+#include "runtime/cycle_timing.hpp"
+
 namespace gantry::runtime {
 
 struct RtThreadOptions {
@@ -64,6 +66,8 @@ class RtThread {
   const LatencyHistogram& compute() const { return compute_; }  // body run time
   std::uint64_t overruns() const { return overruns_.load(); }   // missed periods
   std::uint64_t cycles() const { return cycles_.load(); }
+  // Inside the body only (the RT thread's own): how late this cycle runs.
+  const CycleTiming& timing() const { return timing_; }
 
  private:
   void run(RtThreadOptions options);
@@ -74,6 +78,7 @@ class RtThread {
   std::atomic<int> warning_code_{0};
   LatencyHistogram latency_, compute_;
   std::atomic<std::uint64_t> overruns_{0}, cycles_{0};
+  CycleTiming timing_;  // written and read on the RT thread only
 };
 
 // Locks the process's memory and keeps the allocator from returning or mmapping memory, so the

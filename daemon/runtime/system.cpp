@@ -108,6 +108,8 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   cc.period_s = config.cycle_period_us * 1e-6;
   cc.limits = config.machine().limits;
   cc.underrun_fault_cycles = config.underrun_fault_cycles;
+  cc.overrun_fault_cycles = config.overrun_fault_cycles;
+  cc.max_late_ns = std::int64_t{config.max_late_us} * 1000;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
                                          s->shared_);
 
@@ -183,7 +185,7 @@ void System::start() {
   ro.period_ns = std::int64_t{config_.cycle_period_us} * 1000;
   ro.priority = options_.realtime ? config_.rt_priority : 0;
   ro.cpu = config_.rt_cpu;
-  rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now); });
+  rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now, rt_.timing()); });
   if (options_.realtime && !rt_.realtime()) log_->warn("{}", rt_.warning());
   log_->info("RT loop running: {} us cycle, {}", config_.cycle_period_us,
              rt_.realtime() ? "SCHED_FIFO " + std::to_string(config_.rt_priority)

@@ -40,7 +40,8 @@ struct Rig {
   std::unique_ptr<CycleLoop> loop;
   std::int64_t now = 1'000'000'000;
 
-  explicit Rig(int max_missed_tpdo = 3, std::uint32_t underrun_fault_cycles = 1) {
+  explicit Rig(int max_missed_tpdo = 3, std::uint32_t underrun_fault_cycles = 1,
+               const std::function<void(CycleConfig&)>& tweak = {}) {
     can::InProcessBusOptions opt;
     opt.name = "master";
     opt.rx_capacity = 4096;
@@ -64,6 +65,7 @@ struct Rig {
     for (auto& s : cc.scales) s.counts_per_mm = kCountsPerMm;
     cc.limits = rig_limits();
     cc.underrun_fault_cycles = underrun_fault_cycles;
+    if (tweak) tweak(cc);
     loop = std::make_unique<CycleLoop>(cc, *bus, *master, ring, events, shared);
     loop->set_trace(&trace);
     net.set_time(now);
@@ -307,6 +309,63 @@ TEST(CycleLoop, AnEnableThatFailsIsAFault) {
             canopen::EventKind::kStateMachineFailed);
   EXPECT_EQ(rig.shared.fault_node.load(), 2u);
   EXPECT_FALSE(rig.shared.enabled.load());
+}
+
+TEST(CycleLoop, LateCyclesInARowAndALateWakeUpAreFaults) {
+  Rig rig(3, 1, [](CycleConfig& c) {
+    c.overrun_fault_cycles = 3;
+    c.max_late_ns = 5'000'000;
+  });
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  auto cycle = [&](std::int64_t late_ns, std::uint64_t missed) {
+    rig.now += kPeriod;
+    rig.net.set_time(rig.now);
+    rig.loop->run_once(rig.now, {late_ns, missed});
+    rig.sim->pump(rig.now + kPeriod / 2);
+  };
+  auto overrun = [&] {
+    return rig.shared.fault.load() &&
+           rig.shared.fault_kind.load() == static_cast<std::uint32_t>(LoopFault::kCycleOverrun);
+  };
+  // Two late cycles, one on time, two late: no run of three.
+  cycle(1'200'000, 1);
+  cycle(1'100'000, 1);
+  cycle(100'000, 0);
+  cycle(1'300'000, 1);
+  cycle(1'300'000, 1);
+  EXPECT_FALSE(rig.shared.fault.load());
+  cycle(2'500'000, 2);  // the third in a row
+  EXPECT_TRUE(overrun());
+  EXPECT_EQ(rig.shared.fault_code.load(), 3u);
+  EXPECT_EQ(rig.shared.fault_detail.load(), 0u);
+
+  Rig late(3, 1, [](CycleConfig& c) { c.max_late_ns = 5'000'000; });
+  ASSERT_TRUE(late.run_until([&] { return late.shared.booted.load(); }, 5000));
+  late.now += 6 * kPeriod;
+  late.loop->run_once(late.now, {6'000'000, 6});  // one wake-up 6 ms late
+  EXPECT_TRUE(late.shared.fault.load());
+  EXPECT_EQ(late.shared.fault_kind.load(), static_cast<std::uint32_t>(LoopFault::kCycleOverrun));
+  EXPECT_EQ(late.shared.fault_code.load(), 6000u);
+  EXPECT_EQ(late.shared.fault_detail.load(), 1u);
+}
+
+TEST(RtThreadTiming, ABodyThatRunsPastTheNextDeadlineIsReportedToTheNextCycle) {
+  RtThread rt;
+  RtThreadOptions o;
+  o.period_ns = 2'000'000;
+  o.priority = 0;
+  std::vector<CycleTiming> seen;
+  seen.reserve(100);
+  std::atomic<int> n{0};
+  rt.start(o, [&](std::int64_t) {
+    if (n.load() < 100) seen.push_back(rt.timing());
+    if (n.fetch_add(1) == 5) std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  });
+  while (n.load() < 20) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  rt.stop();
+  ASSERT_GE(seen.size(), 7u);
+  EXPECT_GE(seen[6].missed, 4u) << "the body of cycle 5 ran 11 ms of a 2 ms period";
+  EXPECT_GE(rt.overruns(), 4u);
 }
 
 TEST(RtThreadDeadline, ALateWakeUpRunsWithTheLastGridPointThatHasPassed) {

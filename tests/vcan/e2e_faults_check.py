@@ -318,9 +318,9 @@ else:
     code = fl[2][2]
     info(f"FAULT {FAULT.get(code, code)} (axis {fl[2][3]}) {ms(fl[0] - t_cont):.0f} ms after "
          f"SIGCONT")
-    if code != 7:
-        fail(f"FAULT code {code} after SIGSTOP (expected 7, enable_failed: the drives left "
-             f"operation enabled)")
+    if code != 8 or int.from_bytes(fl[2][4:8], "little") != 1:
+        fail(f"FAULT {fl[2].hex()} after SIGSTOP (expected code 8, cycle_overrun, detail 1: the "
+             f"first cycle woke seconds late)")
     if fl[0] < t_cont or fl[0] > t_cont + 2_000_000:
         fail(f"FAULT {ms(fl[0] - t_cont):.0f} ms after SIGCONT (bound 0 .. 2000 ms)")
 done(24, t_stop, "SIGSTOP", (3,))

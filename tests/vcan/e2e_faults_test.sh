@@ -9,9 +9,9 @@
 #      would (no --power-on) comes up Disabled and moves nothing; a job is refused (wrong_state)
 #      until `gantryctl reset` and `gantryctl power on`, then one completes.
 #   2b. SIGSTOP of gantryd for 4.5 s, longer than the drives' consumer time: the drives
-#      quick-stop by themselves; after SIGCONT gantryd sees that they left operation enabled: FAULT
-#      enable_failed, DONE "faulted"; RESET and POWER on, then a job completes from where the
-#      drives stopped.
+#      quick-stop by themselves; after SIGCONT gantryd's first cycle wakes 4.5 s late: FAULT
+#      cycle_overrun (beyond max_late_us), DONE "faulted"; RESET and POWER on, then a job
+#      completes from where the drives stopped.
 #   3. gantry-sim killed and started again (the drives reboot: boot-up frames): ErrorStop with a
 #      FAULT frame naming the cause, DONE "faulted"; `gantryctl reset` boots and configures the
 #      drives again, `gantryctl power on`, then a job completes.
@@ -20,8 +20,7 @@
 #      one does under a flood of higher-priority ids): gantryd stays up, logs what its socket
 #      could not send, and the job completes or stops with a FAULT cause.
 # Throughout: the setpoints the drives followed never step by more than v_max x cycle, never change
-# speed by more than a_max x cycle^2 (holds of the planner excepted), and every enable starts from
-# where the drive stands. e2e_faults_check.py reads the drives' records, candump, the markers
+# speed by more than a_max x cycle^2, and every enable starts from where the drive stands. e2e_faults_check.py reads the drives' records, candump, the markers
 # written here and the notify messages, checks the time bounds and prints the reaction times.
 #
 # usage: e2e_faults_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
@@ -308,8 +307,11 @@ STANDSTILL="$IF 681#840001"  # STATUS: no job, Standstill
 # user-mode Linux as a whole is sometimes off the host's CPU for a second (then the drives,
 # catching up, see the master silent that long; with 1 s they quick-stopped for nothing), and
 # 3 s is still quick to measure. The workspace reaches below 0 on every axis: a drive that
-# rebooted stands wherever its encoder says.
+# rebooted stands wherever its encoder says. Late cycles in a row are no fault (the timer is
+# coarse), but one wake-up 2 s late is: the SIGSTOP of 2b.
 sed -e "s/^interface = .*/interface = \"$IF\"/" \
+  -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' \
+  -e 's/^max_late_us = .*/max_late_us = 2000000/' \
   -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
   -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
   -e "s/^drive_consumer_ms = .*/drive_consumer_ms = $CONSUMER_MS/" \
