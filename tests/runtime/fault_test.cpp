@@ -499,18 +499,24 @@ TEST(Faults, AStopRampThatCannotBePlannedQuickStopsTheDrivesAndLeavesStopping) {
   const auto faults = g.replies_of<proto::Fault>();
   ASSERT_EQ(faults.size(), 1u);
   EXPECT_EQ(faults[0].code, proto::FaultCode::kStopFailed);
+  // The drives' own view (the master belongs to the RT thread): out of operation enabled, on
+  // their quick stop, none in fault.
   ASSERT_TRUE(g.run_until(
       [&] {
-        for (int d = 0; d < 3; ++d) {
-          if (g.sys().master().status(d).state == canopen::Cia402State::kOperationEnabled) {
-            return false;
-          }
+        std::lock_guard lock(g.sim().mutex());
+        for (const auto& d : g.sim().network().drives()) {
+          if (d->state() == sim::Cia402State::kOperationEnabled) return false;
         }
         return true;
       },
       2.0))
       << "the drives did not quick-stop";
-  EXPECT_EQ(g.sys().master().status(0).request, canopen::Cia402Request::kQuickStop);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (const auto& d : g.sim().network().drives()) {
+      EXPECT_NE(d->state(), sim::Cia402State::kFault);
+    }
+  }
   EXPECT_FALSE(g.sys().shared().moving.load());
   g.run_for(0.5);
   EXPECT_EQ(g.replies_of<proto::Fault>().size(), 1u) << "a second fault followed (an underrun?)";
