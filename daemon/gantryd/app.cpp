@@ -172,7 +172,26 @@ int run(const AppOptions& o) {
   sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  if (auto w = lock_process_memory(); !w.empty()) log->warn("{}", w);
+  // Real time: memory locked, SCHED_FIFO and the CPU for the RT thread. A machine's configuration
+  // requires them ([cycle] require_realtime): without, gantryd refuses to start, before anything
+  // touches the bus; the demo runs without and says so.
+  std::string not_realtime = lock_process_memory();
+  if (config.require_realtime) {
+    RtThreadOptions ro;
+    ro.priority = config.rt_priority;
+    ro.cpu = config.rt_cpu;
+    const std::string probe = probe_realtime(ro);
+    if (!probe.empty()) not_realtime += (not_realtime.empty() ? "" : "; ") + probe;
+    if (!not_realtime.empty()) {
+      log->error(
+          "{}: refusing to start: [cycle] require_realtime = true, but {} (set require_realtime "
+          "= false to run without real-time guarantees, e.g. a demo)",
+          o.config_path, not_realtime);
+      return kExitNotRealtime;
+    }
+  } else if (!not_realtime.empty()) {
+    log->warn("{}", not_realtime);
+  }
 
   SystemOptions so;
   so.power_on = o.power_on || (file_job.has_value() && config.inprocess());

@@ -19,7 +19,9 @@ struct AppOptions {
 };
 
 // Returns the process exit code: 0 clean, 1 the job failed or was refused, 2 configuration or
-// start-up error, 3 a fault stopped the machine (--exit-when-done).
+// start-up error, 3 a fault stopped the machine (--exit-when-done), 4 real time required
+// ([cycle] require_realtime) but not granted.
+inline constexpr int kExitNotRealtime = 4;
 int run(const AppOptions& options);
 
 }  // namespace gantry::gantryd

@@ -67,6 +67,7 @@ std::string lock_process_memory() {
 void RtThread::start(const RtThreadOptions& options, Body body) {
   stop();
   body_ = std::move(body);
+  cpu_ = options.cpu;
   stop_ = false;
   running_ = true;
   started_ = false;
@@ -80,32 +81,72 @@ void RtThread::stop() {
   running_ = false;
 }
 
-std::string RtThread::warning() const {
-  const int e = warning_code_.load();
-  if (e == 0) return {};
+namespace {
+
+std::string fifo_refused(int e) {
   std::string why = std::string("SCHED_FIFO refused: ") + std::strerror(e);
   if (e == EPERM) {
     why +=
         " (needs CAP_SYS_NICE or LimitRTPRIO; under systemd with CONFIG_RT_GROUP_SCHED the "
         "service's cgroup may have no RT budget)";
   }
-  return why + "; the loop runs with normal scheduling and is NOT real-time";
+  return why;
+}
+
+std::string affinity_refused(int cpu, int e) {
+  return "CPU affinity to CPU " + std::to_string(cpu) + " refused: " + std::strerror(e) +
+         " (no such CPU, or not in the process's cpuset; see [cycle] rt_cpu)";
+}
+
+int set_fifo(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+}
+
+int set_affinity(int cpu) {
+  if (cpu >= CPU_SETSIZE) return EINVAL;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+}
+
+}  // namespace
+
+std::string probe_realtime(const RtThreadOptions& options) {
+  std::string why;
+  std::thread probe([&] {
+    if (options.priority > 0) {
+      if (const int e = set_fifo(options.priority); e != 0) why = fifo_refused(e);
+    }
+    if (options.cpu >= 0) {
+      if (const int e = set_affinity(options.cpu); e != 0) {
+        why += (why.empty() ? "" : "; ") + affinity_refused(options.cpu, e);
+      }
+    }
+  });
+  probe.join();
+  return why;
+}
+
+std::string RtThread::warning() const {
+  std::string why;
+  if (const int e = warning_code_.load(); e != 0) why = fifo_refused(e);
+  if (const int e = affinity_error_.load(); e != 0) {
+    why += (why.empty() ? "" : "; ") + affinity_refused(cpu_, e);
+  }
+  if (why.empty()) return {};
+  return why + "; the loop is NOT real-time";
 }
 
 void RtThread::run(RtThreadOptions options) {
   if (options.priority > 0) {
-    sched_param sp{};
-    sp.sched_priority = options.priority;
-    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    const int rc = set_fifo(options.priority);
     realtime_ = rc == 0;
     warning_code_ = rc;
   }
-  if (options.cpu >= 0) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(options.cpu, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-  }
+  if (options.cpu >= 0) affinity_error_ = set_affinity(options.cpu);
   {
     // Touch the stack the loop will use, so its pages are resident before the first cycle.
     volatile unsigned char* probe =

@@ -58,7 +58,8 @@ class RtThread {
   void stop();
   bool running() const { return running_.load(); }
 
-  // After start(): whether SCHED_FIFO was granted, and if not, why.
+  // After start(): whether SCHED_FIFO was granted; warning() says what was refused (FIFO, the
+  // CPU affinity), empty when nothing was.
   bool realtime() const { return realtime_.load(); }
   std::string warning() const;
 
@@ -76,6 +77,8 @@ class RtThread {
   std::thread thread_;
   std::atomic<bool> running_{false}, stop_{false}, realtime_{false}, started_{false};
   std::atomic<int> warning_code_{0};
+  std::atomic<int> affinity_error_{0};
+  int cpu_ = -1;
   LatencyHistogram latency_, compute_;
   std::atomic<std::uint64_t> overruns_{0}, cycles_{0};
   CycleTiming timing_;  // written and read on the RT thread only
@@ -84,6 +87,11 @@ class RtThread {
 // Locks the process's memory and keeps the allocator from returning or mmapping memory, so the
 // RT loop never page-faults. Returns an empty string on success, else the reason it could not.
 std::string lock_process_memory();
+
+// Tries, on a short-lived thread, what RtThread::start will ask for: SCHED_FIFO at the priority
+// and the CPU affinity. Empty when both are granted, else why not (every refusal, one sentence
+// each). Run it before anything touches the bus, to refuse to start rather than run without.
+std::string probe_realtime(const RtThreadOptions& options);
 
 std::int64_t monotonic_now_ns();
 

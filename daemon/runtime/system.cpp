@@ -186,7 +186,7 @@ void System::start() {
   ro.priority = options_.realtime ? config_.rt_priority : 0;
   ro.cpu = config_.rt_cpu;
   rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now, rt_.timing()); });
-  if (options_.realtime && !rt_.realtime()) log_->warn("{}", rt_.warning());
+  if (options_.realtime && !rt_.warning().empty()) log_->warn("{}", rt_.warning());
   log_->info("RT loop running: {} us cycle, {}", config_.cycle_period_us,
              rt_.realtime() ? "SCHED_FIFO " + std::to_string(config_.rt_priority)
                             : std::string("normal scheduling"));

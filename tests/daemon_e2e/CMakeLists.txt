@@ -14,3 +14,9 @@ add_test(NAME gantryd_signals
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signals_test.sh $<TARGET_FILE:gantryd>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/signals)
 set_tests_properties(gantryd_signals PROPERTIES LABELS integration TIMEOUT 120)
+
+# [cycle] require_realtime: refuse to start (exit 4) without what real time needs.
+add_test(NAME gantryd_require_realtime
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/require_realtime_test.sh $<TARGET_FILE:gantryd>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/require_realtime)
+set_tests_properties(gantryd_require_realtime PROPERTIES LABELS integration TIMEOUT 60)
