@@ -43,6 +43,8 @@ std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
       return proto::FaultCode::kEnableFailed;
     case K::kBusOff:
       return proto::FaultCode::kBusOff;
+    case K::kTargetRejected:
+      return proto::FaultCode::kImplausiblePosition;
     default:
       return std::nullopt;
   }
@@ -62,6 +64,8 @@ FaultName fault_name(FaultSource source, std::uint32_t kind) {
         return {proto::FaultCode::kSetpointUnderrun, "setpoint ring ran dry during a move"};
       case LoopFault::kCycleOverrun:
         return {proto::FaultCode::kCycleOverrun, "RT loop late"};
+      case LoopFault::kImplausiblePosition:
+        return {proto::FaultCode::kImplausiblePosition, "implausible position at enable"};
     }
     return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
   }
@@ -209,6 +213,12 @@ void Controller::drain_rt_events() {
         break;
       case RtEventKind::kDrivesDisabled:
         log_->info("drives left operation enabled");
+        break;
+      case RtEventKind::kImplausiblePosition:
+        log_->error(
+            "node {}: actual position {:.3f} mm from the last one known, more than the axis can "
+            "have moved: not enabled (a fault); RESET takes the positions as they are",
+            e.node, e.code / 1000.0);
         break;
       case RtEventKind::kBusErrorPassive:
         log_->error("CAN controller error passive for {} ms: a fault", e.code);

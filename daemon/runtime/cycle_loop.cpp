@@ -1,6 +1,7 @@
 #include "runtime/cycle_loop.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <span>
 
 namespace gantry::runtime {
@@ -18,6 +19,7 @@ bool is_fault(const canopen::Event& e) {
     case K::kBootFailed:
     case K::kLeftOperationEnabled:
     case K::kBusOff:
+    case K::kTargetRejected:  // the master's last line of defence caught a step: a fault
       return true;
     case K::kStateMachineFailed:
       // A drive that did not enable stops the group (FAULT enable_failed) rather than leaving it
@@ -64,6 +66,7 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   now_ = now;
   watch_timing(timing, now);
   receive(now);
+  track_positions(now);
   serve_requests(now);
   master_.poll(now, sink_);
   // A setpoint is taken only in a cycle in which the master will send it: one popped in a cycle
@@ -163,7 +166,26 @@ void CycleLoop::serve_requests(std::int64_t now) {
       continue;
     }
     served_[i] = posted;
+    if (requests[i] == &shared_.enable) {
+      // A drive whose position is implausible is not enabled: that position would become its
+      // target and the frame every later job is planned in.
+      bool ok = true;
+      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+        const canopen::DriveStatus st = master_.status(d);
+        if (st.feedback_fresh && !plausible(d, st.position_actual, now)) ok = false;
+      }
+      if (!ok) continue;
+    }
     if (requests[i] == &shared_.fault_reset) {
+      // The RESET after an implausible position is the operator's word that the drives stand
+      // where they say: their positions are taken as they come from now on.
+      if (shared_.fault_source.load(std::memory_order_relaxed) ==
+              static_cast<std::uint32_t>(FaultSource::kLoop) &&
+          shared_.fault_kind.load(std::memory_order_relaxed) ==
+              static_cast<std::uint32_t>(LoopFault::kImplausiblePosition)) {
+        known_valid_.fill(false);
+        known_lost_.fill(false);
+      }
       // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
       // Only drives that are in fault get the reset edge: to a drive that is holding in operation
       // enabled, the reset controlword would be a disable.
@@ -194,6 +216,46 @@ void CycleLoop::serve_requests(std::int64_t now) {
       abandon_motion();
     }
   }
+}
+
+void CycleLoop::track_positions(std::int64_t now) {
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const canopen::DriveStatus st = master_.status(d);
+    const bool on = st.state == canopen::Cia402State::kOperationEnabled;
+    if (st.lost) {
+      known_lost_[d] = true;
+    } else if (on && !drive_on_[d]) {
+      plausible(d, st.position_actual, now);  // enabled just now: checked once more
+    } else if (st.feedback_fresh && !known_lost_[d]) {
+      known_[d] = st.position_actual;
+      known_at_[d] = now;
+      known_valid_[d] = true;
+    }
+    drive_on_[d] = on;
+  }
+}
+
+bool CycleLoop::plausible(std::size_t d, std::int32_t actual, std::int64_t now) {
+  if (!known_valid_[d]) return true;
+  const canopen::AxisScale& scale = config_.scales[d];
+  const double dist_mm = std::fabs(scale.to_mm(actual) - scale.to_mm(known_[d]));
+  double bound = config_.position_tolerance_mm;
+  if (!known_lost_[d] && d < config_.limits.axes.size()) {
+    const AxisLimits& l = config_.limits.axes[d];
+    bound += 1.5 * std::max(-l.v_min, l.v_max) * static_cast<double>(now - known_at_[d]) * 1e-9;
+  }
+  if (dist_mm <= bound) {
+    known_[d] = actual;
+    known_at_[d] = now;
+    known_lost_[d] = false;
+    return true;
+  }
+  const auto um = static_cast<std::uint32_t>(std::min(dist_mm * 1000.0, 4.0e9));
+  latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kImplausiblePosition),
+              master_.status(d).node, um, um);
+  events_.push({RtEventKind::kImplausiblePosition, canopen::EventKind::kEmcy,
+                master_.status(d).node, um, static_cast<std::uint32_t>(d), now});
+  return false;
 }
 
 void CycleLoop::take_setpoint(std::int64_t now) {

@@ -38,6 +38,10 @@ struct CycleConfig {
   std::uint32_t overrun_fault_cycles = 0;
   // A wake-up later than this is FAULT cycle_overrun at once; 0 = never.
   std::int64_t max_late_ns = 0;
+  // How far a drive's actual position may be from the last one known when it is enabled, beyond
+  // what the axis can have moved since at its velocity limit (x 1.5); a drive that was lost
+  // (rebooted, bus-off) cannot have moved. The following error window is a fair choice.
+  double position_tolerance_mm = 1.0;
 };
 
 // What the loop commanded in one cycle in which it took a setpoint, for tests and records: the
@@ -87,6 +91,10 @@ class CycleLoop {
   void publish();
   void watch_error_passive(std::int64_t now);
   void watch_timing(const CycleTiming& timing, std::int64_t now);
+  // Tracks each drive's actual position; false (and a fault) when one is implausibly far from
+  // the last known before or at its enable.
+  void track_positions(std::int64_t now);
+  bool plausible(std::size_t drive, std::int32_t actual, std::int64_t now);
   // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
   void latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node, std::uint32_t code,
                    std::uint32_t detail);
@@ -132,6 +140,11 @@ class CycleLoop {
   std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
   bool passive_reported_ = false;
   std::uint32_t overrun_run_ = 0;  // consecutive late cycles
+  // The last actual position of each drive known to be right, and when; a drive that was lost
+  // keeps it until its position is checked at the next enable.
+  std::array<std::int32_t, kMaxAxes> known_{};
+  std::array<std::int64_t, kMaxAxes> known_at_{};
+  std::array<bool, kMaxAxes> known_valid_{}, known_lost_{}, drive_on_{};
   std::uint32_t served_[5] = {};
   std::int64_t now_ = 0;
 };

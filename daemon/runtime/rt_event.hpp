@@ -26,6 +26,8 @@ enum class RtEventKind : std::uint8_t {
   kDrivesDisabled,
   kBusErrorPassive,  // the CAN controller error passive longer than the bound; code = ms
   kDiscarded,        // setpoints of a job an underrun ended, dropped; code = how many so far
+  // A drive's position, before or at its enable, far from the last known: node, code = um.
+  kImplausiblePosition,
 };
 
 struct RtEvent {

@@ -73,6 +73,9 @@ enum class LoopFault : std::uint32_t {
   // The loop ran late: code = consecutive late cycles (detail 0) or the wake-up's lateness in us
   // (detail 1).
   kCycleOverrun = 3,
+  // A drive's actual position, right before or at its enable, is farther from the last one known
+  // than the axis can have moved; node set, code = detail = the distance in um.
+  kImplausiblePosition = 4,
 };
 
 // Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.

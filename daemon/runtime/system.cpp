@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <array>
+#include <cmath>
 
 #include "motion/controlled_stop.hpp"
 #include "socketcan/socketcan_bus.hpp"
@@ -28,6 +29,13 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
     d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
     d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
     d.following_error_window = c.following_error_counts(a);
+    // The last line of defence against a jump: no target may step by more than the axis moves in
+    // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
+    const AxisLimits& l = c.axes[a].limits;
+    const double step = std::max(-l.v_min, l.v_max) * c.cycle_period_us * 1e-6 * 1.5 *
+                            c.axes[a].scale.counts_per_mm +
+                        2.0;
+    d.max_target_step_counts = static_cast<std::int32_t>(std::min(std::ceil(step), 2.0e9));
     mc.drives.push_back(d);
   }
   return mc;
@@ -110,6 +118,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   cc.underrun_fault_cycles = config.underrun_fault_cycles;
   cc.overrun_fault_cycles = config.overrun_fault_cycles;
   cc.max_late_ns = std::int64_t{config.max_late_us} * 1000;
+  cc.position_tolerance_mm = config.following_error_mm;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
                                          s->shared_);
 

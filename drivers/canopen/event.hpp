@@ -27,7 +27,7 @@ enum class EventKind : std::uint8_t {
   kBootDone,            // node configured and started
   kBootFailed,  // boot sequence failed; code = SDO abort code (0 = timeout/other), detail = step
   kSyncMissed,  // the cycle came late; code = number of SYNC periods skipped
-  kTargetRejected,  // a cycle target was refused; code = reason (see Master), detail = drive
+  kTargetRejected,  // a cycle target was refused; code = reason (see Master), detail = |step|
   // The drive left operation enabled by itself (not in fault, not asked to) while the master held
   // it enabled, e.g. its own quick stop when the master's heartbeat stopped (0x1016 / 0x6007);
   // code = statusword, detail = the new state.

@@ -1,5 +1,6 @@
 #include "canopen/master.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "canopen/cob_id.hpp"
@@ -58,7 +59,9 @@ Master::Drive::Drive(const DriveSetup& setup, const MasterConfig& config)
       boot(with_master_values(setup, config)),
       heartbeat({setup.node_id, config.drive_heartbeat_timeout_ns, config.boot_timeout_ns}),
       emcy(setup.node_id),
-      cia402(setup.node_id, config.cia402) {}
+      cia402(setup.node_id, config.cia402),
+      max_step(setup.max_target_step_counts > 0 ? setup.max_target_step_counts
+                                                : config.max_target_step_counts) {}
 
 Master::Master(const MasterConfig& config)
     : config_(config),
@@ -223,11 +226,12 @@ CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> target
     }
     if (d.cia402.operation_enabled() && i < targets.size()) {
       const std::int64_t step = std::int64_t{targets[i]} - d.target;
-      if (config_.max_target_step_counts > 0 &&
-          std::llabs(step) > std::int64_t{config_.max_target_step_counts}) {
-        events_.push({EventKind::kTargetRejected, d.node,
-                      static_cast<std::uint32_t>(TargetRejection::kStepTooLarge),
-                      static_cast<std::uint32_t>(i), now});
+      if (d.max_step > 0 && std::llabs(step) > std::int64_t{d.max_step}) {
+        events_.push(
+            {EventKind::kTargetRejected, d.node,
+             static_cast<std::uint32_t>(TargetRejection::kStepTooLarge),
+             static_cast<std::uint32_t>(std::min<std::int64_t>(std::llabs(step), UINT32_MAX)),
+             now});
       } else {
         d.target = targets[i];
       }

@@ -40,7 +40,8 @@ struct MasterConfig {
   std::int64_t boot_timeout_ns = 10'000'000'000;
   int max_missed_tpdo = 3;  // cycles without TPDO1 before the drive's feedback counts as lost
   // Largest change of a drive's target between two cycles; larger steps are refused (the previous
-  // target is sent again and an event is raised). 0 = no check.
+  // target is sent again and kTargetRejected raised, detail = the step refused). 0 = no check.
+  // DriveSetup::max_target_step_counts overrides it per drive.
   std::int32_t max_target_step_counts = 0;
   SdoClientConfig sdo;
   Cia402Config cia402;
@@ -147,6 +148,7 @@ class Master {
     std::uint32_t syncs_since_tpdo = 0;
     std::int32_t target = 0;
     bool target_valid = false;
+    std::int32_t max_step = 0;  // 0 = no check
   };
 
   void supervise(Drive& d, std::int64_t now);

@@ -32,6 +32,9 @@ struct DriveSetup {
   std::int8_t mode_of_operation = 8;   // 0x6060: 8 = cyclic synchronous position
   bool require_cia402_profile = true;  // 0x1000 low word must be 402 (0x0192)
   int mode_confirm_attempts = 5;       // reads of 0x6061 before the mode counts as refused
+  // The master's guard for this drive: largest change of its target between two cycles (counts);
+  // 0 = MasterConfig::max_target_step_counts. Not written to the drive.
+  std::int32_t max_target_step_counts = 0;
 };
 
 // 0x60C2 as (units, power of ten): e.g. 1000 µs -> (1, -3), 500 µs -> (5, -4). nullopt when the

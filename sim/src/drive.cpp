@@ -936,7 +936,7 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out
 }
 
 double Drive::counts_to_mm(std::int64_t counts) const {
-  return static_cast<double>(counts) / config_.axis.counts_per_mm;
+  return static_cast<double>(counts - faults_.position_offset) / config_.axis.counts_per_mm;
 }
 
 std::int32_t Drive::actual_position() const {
@@ -985,14 +985,16 @@ std::uint16_t Drive::statusword() const {
 }
 
 void Drive::update_feedback() {
-  const double counts = std::round(axis_.measured_position() * config_.axis.counts_per_mm);
+  const double counts =
+      std::round(axis_.measured_position() * config_.axis.counts_per_mm) + faults_.position_offset;
   const double lim = std::numeric_limits<std::int32_t>::max();
   const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
   od_.set(0x6064, 0, actual);
   const std::int64_t reference =
       following()
           ? od_.get(0x607A, 0)
-          : static_cast<std::int64_t>(std::round(axis_.demand() * config_.axis.counts_per_mm));
+          : static_cast<std::int64_t>(std::round(axis_.demand() * config_.axis.counts_per_mm)) +
+                faults_.position_offset;
   od_.set(0x60F4, 0, std::clamp<std::int64_t>(reference - actual, INT32_MIN, INT32_MAX));
   od_.set(0x6041, 0, statusword());
 }

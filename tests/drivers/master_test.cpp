@@ -139,7 +139,7 @@ TEST_F(MasterFixture, StreamsTargetsOnceEnabled) {
 
 TEST_F(MasterFixture, TargetStepLargerThanTheLimitIsRefused) {
   auto c = gantry_config();
-  c.max_target_step_counts = 100;
+  c.drives[0].max_target_step_counts = 100;  // per drive (the daemon: v_max x cycle x 1.5)
   Rig limited(c);
   limited.drive(0).set_actual(500);
   ASSERT_TRUE(limited.boot());
@@ -149,9 +149,18 @@ TEST_F(MasterFixture, TargetStepLargerThanTheLimitIsRefused) {
   ASSERT_TRUE(limited.master.all_enabled());
   limited.drain_events();
   t[0] = 5000;
+  t[1] = 4000;  // drive 2 has no limit of its own, nor the master
   limited.cycle(t);
   EXPECT_EQ(limited.drive(0).target(), 500);
-  EXPECT_TRUE(has_event(limited.drain_events(), EventKind::kTargetRejected, 1));
+  EXPECT_EQ(limited.drive(1).target(), 4000);
+  const auto events = limited.drain_events();
+  EXPECT_TRUE(has_event(events, EventKind::kTargetRejected, 1));
+  EXPECT_FALSE(has_event(events, EventKind::kTargetRejected, 2));
+  for (const auto& e : events) {
+    if (e.kind == EventKind::kTargetRejected) {
+      EXPECT_EQ(e.detail, 4500u) << "the step refused";
+    }
+  }
   t[0] = 560;
   limited.cycle(t);
   EXPECT_EQ(limited.drive(0).target(), 560);

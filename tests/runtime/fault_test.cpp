@@ -519,7 +519,42 @@ TEST(Faults, AStopRampThatCannotBePlannedQuickStopsTheDrivesAndLeavesStopping) {
   }
   EXPECT_FALSE(g.sys().shared().moving.load());
   g.run_for(0.5);
-  EXPECT_EQ(g.replies_of<proto::Fault>().size(), 1u) << "a second fault followed (an underrun?)";
+  for (const auto& f : g.replies_of<proto::Fault>()) {
+    EXPECT_EQ(f.code, proto::FaultCode::kStopFailed)
+        << "a second fault followed: " << proto::to_string(f.code) << " axis " << int(f.axis)
+        << " detail " << f.detail;
+  }
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
+}
+
+TEST(Faults, ADriveBackWithAnotherPositionIsNotEnabledUntilResetAgain) {
+  // Drive 2 reboots mid-job and comes back 50 mm off (an incremental encoder at a new reference).
+  // RESET boots it again, but its position is not where it was last known, and a lost drive
+  // cannot have moved: it is not enabled, FAULT implausible_position names axis y and the
+  // distance. A second RESET is the operator's word that the axes stand where they say.
+  Gantry g(config_with({}));
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(2)->set_position_offset(50'000);  // counts: 50 mm
+    n.find(2)->start(monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return g.replies_of<proto::Fault>().size() == 2; }, 10.0))
+      << "the rebooted drive was enabled at a position 50 mm from the last known";
+  const auto f = g.replies_of<proto::Fault>().back();
+  EXPECT_EQ(f.code, proto::FaultCode::kImplausiblePosition);
+  EXPECT_EQ(f.axis, 1);
+  EXPECT_NEAR(f.detail, 50'000.0, 5'000.0) << "um";
+  g.run_for(0.3);
+  EXPECT_EQ(g.state(), motion::State::kErrorStop);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    EXPECT_NE(g.sim().network().find(2)->state(), sim::Cia402State::kOperationEnabled);
+  }
   g.sys().controller().command(proto::Reset{});
   EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
       << "state " << proto::to_string(g.state());

@@ -67,6 +67,9 @@ struct FaultInjection {
   bool tpdo_dropped = false;         // TPDOs are sampled but not sent
   std::int64_t sdo_delay_ns = 0;     // every SDO reply is held back this long
   std::uint32_t sdo_abort_code = 0;  // non-zero: every SDO request is answered with this abort
+  // Added to every position the drive reports and takes (0x6064, 0x607A): an encoder whose
+  // reference moved, e.g. an incremental one back at 0 after a reboot. The axis does not move.
+  std::int32_t position_offset = 0;
 };
 
 struct DriveConfig {
@@ -107,6 +110,7 @@ class Drive {
   void set_tpdo_dropped(bool on) { faults_.tpdo_dropped = on; }
   void set_sdo_delay_ms(std::uint32_t ms) { faults_.sdo_delay_ns = std::int64_t{ms} * 1'000'000; }
   void set_sdo_abort(std::uint32_t code) { faults_.sdo_abort_code = code; }
+  void set_position_offset(std::int32_t counts) { faults_.position_offset = counts; }
   void clear_injected_faults() { faults_ = FaultInjection{}; }
   // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
   void inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
