@@ -262,7 +262,7 @@ int run(const AppOptions& o) {
         record_pending = o.record.has_value() && gantry.sim() != nullptr;
         shutting_down = true;
         shutdown_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-        controller.command(proto::Power{false});
+        controller.own_command(proto::Power{false});
       } else if (controller.state() == motion::State::kErrorStop) {
         log->error("job {} ended in ErrorStop", kFileJobId);
         exit_code = 3;
@@ -288,12 +288,12 @@ int run(const AppOptions& o) {
       sd_notify(0, "STOPPING=1");
       shutting_down = true;
       shutdown_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-      controller.command(proto::Abort{0});
+      controller.own_command(proto::Abort{0});
     }
     if (shutting_down) {
       const bool at_rest = !shared.moving.load() && !streamer.streaming();
       if (at_rest && shared.enabled.load() && controller.state() != motion::State::kDisabled) {
-        controller.command(proto::Power{false});
+        controller.own_command(proto::Power{false});
       }
       if ((at_rest && !shared.enabled.load()) ||
           std::chrono::steady_clock::now() > shutdown_deadline) {

@@ -372,7 +372,8 @@ Output AxisGroup::on_stop_done(std::int64_t elapsed_ns) {
   return out;
 }
 
-Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t detail) {
+Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t detail,
+                           std::int64_t elapsed_ns) {
   Output out;
   reply(out, Fault{current_job(), code, axis, detail});
   last_fault_ = static_cast<std::uint8_t>(code);
@@ -380,7 +381,7 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
     if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
       // Bring the axes that still follow to rest; the faulty drive runs its own fault reaction.
       out.actions.push_back({ActionKind::kControlledStop, current_->id});
-      reply(out, Done{current_->id, Outcome::kFaulted, 0});
+      reply(out, Done{current_->id, Outcome::kFaulted, to_ms(elapsed_ns)});
       current_.reset();
     } else {
       drop_current(out, Outcome::kAborted, 0);

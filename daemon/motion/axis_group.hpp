@@ -77,7 +77,9 @@ class AxisGroup {
   Output on_plan_done(std::uint8_t job, const PlanOutcome& outcome);
   Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
   Output on_stop_done(std::int64_t elapsed_ns);
-  Output on_fault(protocol::FaultCode code, std::uint8_t axis, std::uint32_t detail);
+  // `elapsed_ns`: how long the moving job had been moving (its DONE faulted says so).
+  Output on_fault(protocol::FaultCode code, std::uint8_t axis, std::uint32_t detail,
+                  std::int64_t elapsed_ns = 0);
 
   // The PROGRESS frame for the moving job, `elapsed_ns` after it started; nothing when no job
   // moves. The runtime sends it every status period.

@@ -5,6 +5,7 @@
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
 #include "protocol/error_code.hpp"
+#include "protocol/reply_text.hpp"
 
 namespace gantry::runtime {
 
@@ -96,6 +97,26 @@ void Controller::submit_job(proto::BusJob job) { apply(group_.submit(std::move(j
 
 void Controller::command(const proto::Command& c) { apply(group_.on_command(c)); }
 
+void Controller::own_command(const proto::Command& c) {
+  motion::Output out = group_.on_command(c);
+  std::erase_if(out.frames, [&](const can::Frame& f) {
+    const auto r = proto::decode_reply(f);
+    if (!r) return false;
+    if (const auto* no = std::get_if<proto::Rejected>(&*r)) {
+      log_->warn("{} (the daemon's own command)", proto::to_text(*no));
+      return true;
+    }
+    return std::holds_alternative<proto::Accepted>(*r);
+  });
+  apply(out);
+}
+
+std::int64_t Controller::moving_elapsed(std::int64_t now) const {
+  if (shared_.jobs_started.load(std::memory_order_acquire) == starts_before_) return 0;
+  if (shared_.started_job.load(std::memory_order_relaxed) != moving_job_) return 0;
+  return std::max<std::int64_t>(0, now - shared_.job_start_ns.load(std::memory_order_relaxed));
+}
+
 void Controller::apply(const motion::Output& out) {
   for (const auto& f : out.frames) send(f);
   for (const auto& a : out.actions) {
@@ -124,6 +145,7 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kStartMotion:
         log_->info("job {}: start", a.job);
         moving_job_ = a.job;
+        starts_before_ = shared_.jobs_started.load(std::memory_order_acquire);
         streamer_.post_start(a.job);
         break;
       case motion::ActionKind::kControlledStop:
@@ -235,6 +257,12 @@ void Controller::drain_streamer() {
         log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
                    e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
                    e->prepended_start ? " (starts from the current position)" : "");
+        if (e->approach_s > 0.0) {
+          log_->info(
+              "job {}: cyclic, away from the gantry: it first moves to its first via point, an "
+              "approach of {:.4f} s from rest to rest (in the total time), then runs its cycles",
+              e->job_id, e->approach_s);
+        }
         motion::PlanOutcome o;
         o.total_time_s = e->total_time;
         apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
@@ -279,7 +307,7 @@ void Controller::watch_motion(std::int64_t now) {
   if (shared_.booted.load() && power_requested_ && !enabled_seen_ && !fault_seen_ &&
       group_.state() == motion::State::kDisabled) {
     power_requested_ = false;
-    apply(group_.on_command(proto::Power{true}));
+    own_command(proto::Power{true});
   }
   if (!enabled) {
     enabled_seen_ = false;  // a fault, a reboot or a disable: the next enable is news again
@@ -312,12 +340,15 @@ void Controller::watch_motion(std::int64_t now) {
                   name.text, node, axis == 0xFF ? std::string("?") : axis_name(axis),
                   shared_.fault_code.load(), detail);
     }
-    apply(group_.on_fault(name.code, axis, detail));
+    apply(group_.on_fault(name.code, axis, detail, moving_elapsed(now)));
   }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);
+  // DONE completed: the job's own duration (its last setpoint's index x period); stopped,
+  // aborted, faulted: from its first setpoint on the bus to now (the end of its stop ramp).
   const auto snap = shared_.commanded.read();
-  const std::int64_t elapsed = std::int64_t{snap.index} * config_.cycle_period_ns;
+  const std::int64_t own = std::int64_t{snap.index} * config_.cycle_period_ns;
+  const std::int64_t elapsed = moving_elapsed(now);
   if (finished_count != finished_seen_ && !shared_.moving.load()) {
     finished_seen_ = finished_count;
     last_done_ = static_cast<std::uint8_t>(finished);
@@ -325,7 +356,7 @@ void Controller::watch_motion(std::int64_t now) {
       stopping_ = false;
       apply(group_.on_stop_done(elapsed));
     } else {
-      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), elapsed));
+      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), own));
     }
     moving_job_ = 0;
   } else if (stopping_ && !ramp_queued_ && !streamer_.streaming() && !shared_.moving.load()) {
@@ -334,9 +365,11 @@ void Controller::watch_motion(std::int64_t now) {
     apply(group_.on_stop_done(elapsed));
   }
   if (now >= next_status_) {
+    // PROGRESS goes with STATUS on this timer, not on the job's start; its elapsed time counts
+    // from the job's first setpoint on the bus (0 until it went out, never the job before's).
     next_status_ = now + config_.status_period_ns;
     send(proto::encode_reply(group_.status(), config_.group.ids.reply()));
-    if (auto p = group_.progress(elapsed)) send(*p);
+    if (auto p = group_.progress(moving_elapsed(now))) send(*p);
   }
 }
 

@@ -43,8 +43,11 @@ class Controller {
 
   // A job from a job file, as if it had been committed on the bus.
   void submit_job(daemon::protocol::BusJob job);
-  // A command as if it had arrived on the bus (signals, the demo).
+  // A command as if it had arrived on the bus (tests, the demo).
   void command(const daemon::protocol::Command& c);
+  // A command of the daemon's own (SIGTERM's ABORT and POWER off, power on at start): nobody
+  // sent it, so no ACCEPTED goes on the bus (a refusal is logged); its effects (DONE, STATUS) do.
+  void own_command(const daemon::protocol::Command& c);
 
   motion::State state() const { return group_.state(); }
   const motion::AxisGroup& group() const { return group_; }
@@ -61,6 +64,8 @@ class Controller {
   void log_bus_counters(std::int64_t now);
   // The controlled stop a fault or STOP started is still running (queued or on the bus).
   bool stop_in_progress() const;
+  // How long the job started last has been on the bus: from its first setpoint, 0 until then.
+  std::int64_t moving_elapsed(std::int64_t now) const;
 
   ControllerConfig config_;
   can::Bus* job_bus_;
@@ -75,6 +80,7 @@ class Controller {
   bool fault_seen_ = false;
   std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
   std::uint8_t moving_job_ = 0;
+  std::uint32_t starts_before_ = 0;  // jobs_started when moving_job_ was started
   bool stopping_ = false;
   bool ramp_queued_ = false;
   std::uint32_t finished_seen_ = 0;

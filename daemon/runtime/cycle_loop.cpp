@@ -318,7 +318,8 @@ void CycleLoop::use_setpoint(const Setpoint& s, std::int64_t now) {
   }
   if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
     shared_.job_start_ns.store(now, std::memory_order_relaxed);
-    shared_.started_job.store(s.job_id, std::memory_order_release);
+    shared_.started_job.store(s.job_id, std::memory_order_relaxed);
+    shared_.jobs_started.fetch_add(1, std::memory_order_release);
   }
   if (s.flags & kFirstOfJob) {
     events_.push({RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});

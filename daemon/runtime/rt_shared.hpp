@@ -104,7 +104,8 @@ struct RtShared {
   std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out
   std::atomic<std::uint32_t> started_job{0};
-  std::atomic<std::int64_t> job_start_ns{0};  // RT time of the first setpoint of started_job
+  std::atomic<std::int64_t> job_start_ns{0};   // RT time of the first setpoint of started_job
+  std::atomic<std::uint32_t> jobs_started{0};  // first setpoints of jobs sent (stop ramps not)
   CommandedState commanded;
 
   // More of the CANopen socket's counters (can::BusCounters), totals since start, like

@@ -9,6 +9,31 @@
 
 namespace gantry::runtime {
 
+namespace {
+
+// `first`, then `second`: segments are stored in normalised time, so they are only copied.
+Trajectory followed_by(const Trajectory& first, const Trajectory& second) {
+  std::vector<double> durations(first.durations().begin(), first.durations().end());
+  durations.insert(durations.end(), second.durations().begin(), second.durations().end());
+  std::vector<int> degrees;
+  for (int k = 0; k < first.segments(); ++k) degrees.push_back(first.degree(k));
+  for (int k = 0; k < second.segments(); ++k) degrees.push_back(second.degree(k));
+  Trajectory t;
+  t.reset(first.axes(), durations, degrees);
+  for (int k = 0; k < t.segments(); ++k) {
+    const bool in_first = k < first.segments();
+    const Trajectory& from = in_first ? first : second;
+    const int j = in_first ? k : k - first.segments();
+    for (int a = 0; a < t.axes(); ++a) {
+      std::copy(from.coefficients(j, a), from.coefficients(j, a) + poly::kCoefficients,
+                t.coefficients(k, a));
+    }
+  }
+  return t;
+}
+
+}  // namespace
+
 Streamer::Streamer(const StreamerConfig& config, SetpointRing& ring, RtShared& shared,
                    StopPlanner stop_planner)
     : config_(config), ring_(ring), shared_(shared), stop_planner_(std::move(stop_planner)) {}
@@ -161,13 +186,37 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req) {
   // A job starts where the axes are: a first via point away from the commanded position gets the
   // commanded position put in front of it, so the move begins from rest where the gantry stands
   // instead of jumping there.
+  // A cyclic job cannot have it: its cycle would no longer end where it starts. It gets an
+  // approach of its own instead, from rest here to rest on its first via point, and the cycles
+  // follow it as planned (both ends at rest with zero jerk: the joint is jerk-continuous).
   const auto here = shared_.commanded.read();
   const int axes = static_cast<int>(req.via_points.cols());
+  std::optional<Trajectory> approach;
   if (axes > 0 && axes <= kMaxAxes && req.via_points.rows() > 0) {
     double dist = 0.0;
     for (int a = 0; a < axes; ++a)
       dist = std::max(dist, std::fabs(req.via_points(0, a) - here.position[a]));
-    if (dist > config_.start_tolerance_mm) {
+    if (dist > config_.start_tolerance_mm && req.repetitions > 1) {
+      PlanRequest to_start;
+      to_start.method = req.method;
+      to_start.limits = req.limits;
+      to_start.options = req.options;
+      to_start.via_points.resize(2, axes);
+      for (int a = 0; a < axes; ++a) to_start.via_points(0, a) = here.position[a];
+      to_start.via_points.row(1) = req.via_points.row(0);
+      auto planned = plan_time_optimal(to_start);
+      if (!planned) {
+        ev.kind = StreamerEventKind::kPlanFailed;
+        ev.code = planned.error().code;
+        ev.message =
+            "the approach from the current position to the cyclic job's first via point: " +
+            planned.error().message;
+        emit(std::move(ev));
+        return;
+      }
+      approach = std::move(planned).value().trajectory;
+      ev.approach_s = approach->duration();
+    } else if (dist > config_.start_tolerance_mm) {
       Eigen::MatrixXd p(req.via_points.rows() + 1, axes);
       for (int a = 0; a < axes; ++a) p(0, a) = here.position[a];
       p.bottomRows(req.via_points.rows()) = req.via_points;
@@ -188,6 +237,7 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req) {
     emit(std::move(ev));
     return;
   }
+  if (approach) result.value().trajectory = followed_by(*approach, result.value().trajectory);
   const Trajectory& traj = result.value().trajectory;
   for (int a = 0; a < traj.axes() && a < static_cast<int>(config_.workspace_min.size()); ++a) {
     const ValueRange r = trajectory_range(traj, a, Derivative::kPosition);

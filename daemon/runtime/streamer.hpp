@@ -50,6 +50,7 @@ struct StreamerEvent {
   int virtual_points = 0;
   int evaluations = 0;
   bool prepended_start = false;  // the commanded position was added as a first via point
+  double approach_s = 0.0;  // a cyclic job's approach to its first via point (0 = none), in total
   ErrorCode code = ErrorCode::kOk;
   std::string message;
 };

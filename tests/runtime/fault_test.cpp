@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "../support/setpoint_checks.hpp"
@@ -214,6 +215,12 @@ TEST(Faults, HeartbeatLostMidJob) {
             canopen::EventKind::kHeartbeatLost);
   EXPECT_EQ(g.sys().shared().fault_node.load(), 2u);
   expect_controlled_stop_of_others(g, 1, from);
+  // DONE faulted says how long the job moved (1.5 s in, plus the time to detect), not 0.
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
+  EXPECT_GE(dones[0].elapsed_ms, 1500u);
+  EXPECT_LE(dones[0].elapsed_ms, 2500u);
 }
 
 TEST(Faults, DriveFaultWithEmcyMidJob) {
@@ -558,6 +565,83 @@ TEST(Faults, ADriveBackWithAnotherPositionIsNotEnabledUntilResetAgain) {
   g.sys().controller().command(proto::Reset{});
   EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
       << "state " << proto::to_string(g.state());
+}
+
+TEST(Jobs, ACyclicJobAwayFromTheGantryMovesToItsFirstViaPointFirst) {
+  // A cyclic job cannot start with the current position put in front of it (the cycle would no
+  // longer end where it starts): the gantry first moves to the job's first via point on an
+  // approach of its own, from rest to rest, jerk-continuous into the first cycle; then the
+  // cycles run as planned. Every setpoint is checked against the limits (the destructor).
+  Gantry g(config_with({}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  proto::BusJob bj;
+  bj.id = 5;
+  bj.start_when_planned = true;
+  bj.request.method = Method::k5455;
+  bj.request.repetitions = 2;
+  bj.request.via_points.resize(5, 3);
+  bj.request.via_points << 150, 100, 50, 200, 100, 60, 200, 150, 60, 150, 150, 50, 150, 100, 50;
+  bj.request.limits = g.sys().config().machine().limits;
+  g.sys().controller().submit_job(std::move(bj));
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        const auto p = g.replies_of<proto::PlanResult>();
+        return !g.replies_of<proto::Done>().empty() ||
+               (!p.empty() && p[0].result != proto::ErrorCode::kOk);
+      },
+      30.0));
+  const auto plans = g.replies_of<proto::PlanResult>();
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_EQ(plans[0].result, proto::ErrorCode::kOk) << proto::to_string(plans[0].result);
+  EXPECT_EQ(g.replies_of<proto::Done>()[0].outcome, proto::Outcome::kCompleted);
+  // It ends on the cycle's point, and passed it on the way: the approach ended there.
+  const auto end = g.sys().shared().commanded.read();
+  EXPECT_NEAR(end.position[0], 150.0, 1e-6);
+  EXPECT_NEAR(end.position[1], 100.0, 1e-6);
+  EXPECT_NEAR(end.position[2], 50.0, 1e-6);
+}
+
+TEST(Jobs, ProgressNeverCarriesTheJobBeforeUnderTheNextId) {
+  // Jobs queued back to back, each starting by itself when planned, PROGRESS every 10 ms: a
+  // PROGRESS of a job that has not yet put a setpoint on the bus says 0, never the 100 % and the
+  // elapsed time of the job before; per job, percent and elapsed only grow.
+  Gantry g(config_with({{"status_period_ms", "10"}}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  for (std::uint8_t id = 11; id <= 14; ++id) g.submit_short_move(id);
+  ASSERT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 4; }, 30.0));
+  std::map<int, proto::Progress> last;
+  for (const auto& p : g.replies_of<proto::Progress>()) {
+    if (auto it = last.find(p.job); it != last.end()) {
+      EXPECT_GE(p.percent, it->second.percent) << "job " << int(p.job);
+      EXPECT_GE(p.elapsed_ms, it->second.elapsed_ms) << "job " << int(p.job);
+    }
+    last[p.job] = p;
+  }
+  EXPECT_EQ(last.size(), 4u);
+  for (const auto& d : g.replies_of<proto::Done>()) {
+    EXPECT_EQ(d.outcome, proto::Outcome::kCompleted);
+    EXPECT_LE(last[d.job].elapsed_ms, d.elapsed_ms + 20) << "job " << int(d.job);
+  }
+}
+
+TEST(Jobs, TheDaemonsOwnCommandsSendNoAccepted) {
+  // SIGTERM's ABORT and POWER off come from the daemon itself: no ACCEPTED for commands nobody
+  // sent; the DONE of the job they end does go out, with its real elapsed time.
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t before = g.replies().size();
+  g.sys().controller().own_command(proto::Abort{0});
+  ASSERT_TRUE(g.run_until([&] { return !g.replies_of<proto::Done>().empty(); }, 5.0));
+  g.sys().controller().own_command(proto::Power{false});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kDisabled; }, 5.0));
+  g.run_for(0.05);
+  for (std::size_t i = before; i < g.replies().size(); ++i) {
+    EXPECT_FALSE(std::holds_alternative<proto::Accepted>(g.replies()[i]))
+        << "an ACCEPTED for the daemon's own command";
+  }
+  const auto done = g.replies_of<proto::Done>()[0];
+  EXPECT_EQ(done.outcome, proto::Outcome::kAborted);
+  EXPECT_GE(done.elapsed_ms, 1500u) << "the job moved 1.5 s and then stopped on its ramp";
 }
 
 TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {
