@@ -9,6 +9,7 @@ add_library(gantryd_runtime STATIC
   runtime/streamer.cpp
   runtime/embedded_sim.cpp
   runtime/controller.cpp
+  runtime/log_limiter.cpp
   runtime/system.cpp
 )
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

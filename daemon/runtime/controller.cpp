@@ -170,82 +170,112 @@ void Controller::apply(const motion::Output& out) {
 }
 
 void Controller::drain_rt_events() {
+  using L = spdlog::level::level_enum;
   RtEvent e;
   while (events_.pop(e)) {
+    L level = L::info;
+    std::string line;
+    // One kind per event kind, CANopen event kind and node (bus events: per bus event kind), so
+    // that a flood of one kind holds back only that kind.
+    std::uint64_t key = (std::uint64_t{static_cast<std::uint8_t>(e.kind)} << 40) |
+                        (std::uint64_t{static_cast<std::uint8_t>(e.canopen_kind)} << 32) |
+                        (std::uint64_t{e.node} << 24);
     switch (e.kind) {
       case RtEventKind::kCanopen:
         if (e.canopen_kind == canopen::EventKind::kSyncMissed) {
           // Late cycles come in bursts on a loaded machine: count them, log a summary.
           late_cycles_ += e.code;
-          break;
+          continue;
         }
-        log_->log(fault_code(e.canopen_kind) ? spdlog::level::warn : spdlog::level::info,
-                  "canopen: {} node {} code 0x{:X} detail 0x{:X}",
-                  canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
+        level = fault_code(e.canopen_kind) ? L::warn : L::info;
+        line = fmt::format("canopen: {} node {} code 0x{:X} detail 0x{:X}",
+                           canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
         break;
       case RtEventKind::kBusEvent:
-        log_->warn("CAN bus event {} detail 0x{:X}",
-                   can::to_string(static_cast<can::BusEventKind>(e.code)), e.detail);
+        key |= e.code;
+        level = L::warn;
+        line = fmt::format("CAN bus event {} detail 0x{:X}",
+                           can::to_string(static_cast<can::BusEventKind>(e.code)), e.detail);
         break;
       case RtEventKind::kUnderrun:
-        if (e.detail == 0) {
-          log_->error(
-              "setpoint ring empty during a move: the job is over, the axes stop on a "
-              "jerk-limited ramp of {} ms from the last setpoint",
-              e.code);
-        } else {
-          log_->error(
-              "setpoint ring empty during a move: no stop ramp within the limits from the last "
-              "setpoint; the drives were told to quick-stop");
-        }
+        level = L::err;
+        line = e.detail == 0
+                   ? fmt::format(
+                         "setpoint ring empty during a move: the job is over, the axes stop on a "
+                         "jerk-limited ramp of {} ms from the last setpoint",
+                         e.code)
+                   : std::string(
+                         "setpoint ring empty during a move: no stop ramp within the limits from "
+                         "the last setpoint; the drives were told to quick-stop");
         break;
       case RtEventKind::kDiscarded:
-        log_->warn("job {}: {} setpoints that came after the underrun dropped (never sent)",
-                   e.detail, e.code);
+        level = L::warn;
+        line = fmt::format("job {}: {} setpoints that came after the underrun dropped (never sent)",
+                           e.detail, e.code);
         break;
       case RtEventKind::kOverrun:
-        if (e.detail == 0) {
-          log_->error("RT loop late in {} consecutive cycles: a fault", e.code);
-        } else {
-          log_->error("RT loop woke {} us after its deadline: a fault", e.code);
-        }
+        level = L::err;
+        line = e.detail == 0
+                   ? fmt::format("RT loop late in {} consecutive cycles: a fault", e.code)
+                   : fmt::format("RT loop woke {} us after its deadline: a fault", e.code);
         break;
       case RtEventKind::kJobStarted:
         if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {
           // Acceptance to first setpoint: planning time plus the cycles until the loop took it.
-          log_->info(
+          line = fmt::format(
               "job {}: first setpoint on the bus {:.3f} ms after the job was accepted "
               "(planning {:.3f} ms)",
               e.code, (e.time_ns - accepted_ns_) * 1e-6, last_planning_ms_);
           accepted_ns_ = 0;
         } else {
-          log_->info("job {}: first setpoint on the bus{}", e.code,
-                     (e.detail & kStopRamp) ? " (stop ramp)" : "");
+          line = fmt::format("job {}: first setpoint on the bus{}", e.code,
+                             (e.detail & kStopRamp) ? " (stop ramp)" : "");
         }
         break;
       case RtEventKind::kJobFinished:
-        log_->info("job {}: last setpoint on the bus{}", e.code,
-                   (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        line = fmt::format("job {}: last setpoint on the bus{}", e.code,
+                           (e.detail & kStopRamp) ? " (stop ramp)" : "");
         break;
       case RtEventKind::kTargetOutOfRange:
-        log_->error("setpoint of axis {} does not fit the drive's position range: held", e.code);
+        key |= e.code;
+        level = L::err;
+        line = fmt::format("setpoint of axis {} does not fit the drive's position range: held",
+                           e.code);
         break;
       case RtEventKind::kDrivesEnabled:
-        log_->info("drives in operation enabled");
+        line = "drives in operation enabled";
         break;
       case RtEventKind::kDrivesDisabled:
-        log_->info("drives left operation enabled");
+        line = "drives left operation enabled";
         break;
       case RtEventKind::kImplausiblePosition:
-        log_->error(
+        level = L::err;
+        line = fmt::format(
             "node {}: actual position {:.3f} mm from the last one known, more than the axis can "
             "have moved: not enabled (a fault); RESET takes the positions as they are",
             e.node, e.code / 1000.0);
         break;
       case RtEventKind::kBusErrorPassive:
-        log_->error("CAN controller error passive for {} ms: a fault", e.code);
+        level = L::err;
+        line = fmt::format("CAN controller error passive for {} ms: a fault", e.code);
         break;
     }
+    std::uint64_t held = 0;
+    if (!limiter_.allow(key, now_, line, &held)) continue;
+    if (held > 0) line += fmt::format(" ({} more like it held back)", held);
+    log_->log(level, "{}", line);
+  }
+  limiter_.flush(now_, [&](const std::string& last, std::uint64_t n) {
+    log_->warn("{} more like \"{}\" held back in the last second", n, last);
+  });
+  // The queues the RT thread reports through drop when full (it never waits): say so.
+  const std::uint64_t lost = events_.dropped() + shared_.master_events_dropped.load();
+  if (lost != events_lost_logged_ && now_ >= next_lost_log_) {
+    log_->warn(
+        "RT events lost (queues full): {} from the loop, {} from the CANopen master (totals)",
+        events_.dropped(), shared_.master_events_dropped.load());
+    events_lost_logged_ = lost;
+    next_lost_log_ = now_ + 1'000'000'000;
   }
 }
 

@@ -13,6 +13,7 @@
 
 #include "can/bus.hpp"
 #include "motion/axis_group.hpp"
+#include "runtime/log_limiter.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/streamer.hpp"
@@ -99,6 +100,9 @@ class Controller {
   std::uint64_t bus_logged_[8] = {};
   std::int64_t next_bus_log_ = 0;
   std::int64_t now_ = 0;
+  LogLimiter limiter_;  // event and error-frame lines: 5 per kind and second, the rest counted
+  std::uint64_t events_lost_logged_ = 0;
+  std::int64_t next_lost_log_ = 0;
   std::int64_t accepted_ns_ = 0;  // when the job now planning was accepted
   std::uint32_t accepted_job_ = 0;
   double last_planning_ms_ = 0.0;

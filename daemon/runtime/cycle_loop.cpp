@@ -480,6 +480,7 @@ void CycleLoop::publish() {
   shared_.tx_queued.store(bc.queued, std::memory_order_relaxed);
   shared_.tx_enobufs.store(bc.enobufs, std::memory_order_relaxed);
   shared_.rx_overflow.store(bc.rx_overflow, std::memory_order_relaxed);
+  shared_.master_events_dropped.store(master_.events_dropped(), std::memory_order_relaxed);
   if (have_setpoint_) {
     CommandedState::Snapshot snap;
     for (int a = 0; a < kMaxAxes; ++a) {

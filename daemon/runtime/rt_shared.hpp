@@ -113,6 +113,7 @@ struct RtShared {
   std::atomic<std::uint64_t> tx_queued{0};    // frames that waited in its user-space TX queue
   std::atomic<std::uint64_t> tx_enobufs{0};   // refusals by a full interface queue (ENOBUFS)
   std::atomic<std::uint64_t> rx_overflow{0};  // frames lost before the loop read them
+  std::atomic<std::uint64_t> master_events_dropped{0};  // the master's event queue was full
 
   // Posted by the other threads.
   Request enable, disable, quick_stop, fault_reset, clear_fault;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/null_sink.h>
+#include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -59,9 +60,10 @@ cfg::Config config_on_nodes_4_to_6() {
 
 class Gantry {
  public:
-  explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {}) {
+  explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {},
+                  std::shared_ptr<spdlog::logger> log = nullptr) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
-    auto log = spdlog::get("fault_test");
+    if (!log) log = spdlog::get("fault_test");
     if (!log) {
       log = std::getenv("GANTRY_TEST_LOG")
                 ? spdlog::stderr_color_mt("fault_test")
@@ -642,6 +644,32 @@ TEST(Jobs, TheDaemonsOwnCommandsSendNoAccepted) {
   const auto done = g.replies_of<proto::Done>()[0];
   EXPECT_EQ(done.outcome, proto::Outcome::kAborted);
   EXPECT_GE(done.elapsed_ms, 1500u) << "the job moved 1.5 s and then stopped on its ramp";
+}
+
+TEST(Faults, AFloodOfErrorFramesIsAFewLinesWithCounts) {
+  // 600 error frames of one kind (error warning) in 0.3 s: five lines in the first second, the
+  // rest counted and said in a summary once the second is over.
+  std::ostringstream text;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(text);
+  auto log = std::make_shared<spdlog::logger>("fault_test_flood", sink);
+  Gantry g(config_with({}), {}, log);
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  for (int burst = 0; burst < 20; ++burst) {
+    for (int i = 0; i < 30; ++i) {
+      g.sys().network()->inject_event({can::BusEventKind::kErrorWarning, 0x04, 0});
+    }
+    g.run_for(0.015);
+  }
+  g.run_for(1.2);
+  sink->flush();
+  const std::string all = text.str();
+  std::size_t lines = 0, at = 0;
+  while ((at = all.find("CAN bus event error_warning", at)) != std::string::npos) ++lines, ++at;
+  EXPECT_GE(lines, 5u);
+  EXPECT_LE(lines, 10u) << all.substr(0, 2000);
+  const auto summary = all.find("held back in the last second");
+  ASSERT_NE(summary, std::string::npos) << "no summary of the lines held back";
+  EXPECT_EQ(g.state(), motion::State::kStandstill) << "error warning is no fault";
 }
 
 TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {
