@@ -37,6 +37,7 @@ struct Config {
   int rt_priority = 80;
   int rt_cpu = -1;  // -1: no affinity
   std::uint32_t ring_slots = 4096;
+  std::uint32_t lead_ms = 250;   // setpoints queued ahead of the RT loop (the planner's lead)
   bool require_realtime = true;  // refuse to start without SCHED_FIFO, the affinity, mlockall
   std::uint32_t overrun_fault_cycles = 5;  // consecutive late cycles: FAULT cycle_overrun; 0 = off
   std::uint32_t max_late_us = 20'000;      // a wake-up this late: FAULT cycle_overrun; 0 = off

@@ -210,7 +210,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
 
   auto cycle = rd.section(root, "cycle",
                           {"period_us", "rt_priority", "rt_cpu", "ring_slots",
-                           "overrun_fault_cycles", "max_late_us", "require_realtime"});
+                           "overrun_fault_cycles", "max_late_us", "require_realtime", "lead_ms"});
   if (!cycle) return cycle.error();
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "period_us", c.cycle_period_us, 250, 100'000));
   if (!canopen::interpolation_period(c.cycle_period_us)) {
@@ -225,6 +225,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                         100'000));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "max_late_us", c.max_late_us, 0, 60'000'000));
   GANTRY_TRY(rd.boolean(cycle.value(), "cycle.", "require_realtime", c.require_realtime));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "lead_ms", c.lead_ms, 10, 60'000));
 
   auto proto = rd.section(
       root, "protocol", {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue"});

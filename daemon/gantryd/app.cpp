@@ -89,7 +89,8 @@ void write_record(const std::string& dir, const Trajectory& plan, double period,
     f << line << "\n";
     ++rows;
   }
-  log.info("wrote {} ({} cycles of planned vs executed setpoints)", path, rows);
+  log.log(rows == n ? spdlog::level::info : spdlog::level::warn,
+          "wrote {} ({} cycles of planned vs executed setpoints; the plan has {})", path, rows, n);
 }
 
 }  // namespace

@@ -345,7 +345,10 @@ void Controller::watch_motion(std::int64_t now) {
     enabled_seen_ = true;
     apply(group_.on_drives_enabled());
   }
-  if (fault_seen_ && clear_expected_ != 0 &&
+  // The clear a RESET posted has been served: a fault latched after it is news. (A RESET with no
+  // fault to clear, in Disabled or Standstill, must not leave this pending for the next fault,
+  // which would then be taken as cleared and reported twice.)
+  if (clear_expected_ != 0 &&
       shared_.faults_cleared.load(std::memory_order_acquire) >= clear_expected_) {
     fault_seen_ = false;
     clear_expected_ = 0;

@@ -128,10 +128,12 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   sc.axes = cc.axes;
   sc.workspace_min = config.machine().workspace_min;
   sc.workspace_max = config.machine().workspace_max;
-  // 250 ms of motion queued ahead: the longest a stop takes to begin, and the longest hiccup of
-  // the (normal priority) planner thread the loop rides out before it runs dry and holds.
+  // [cycle] lead_ms of motion queued ahead (250 ms): the longest a stop takes to begin, and the
+  // longest hiccup of the (normal priority) planner thread the loop rides out before it runs dry
+  // (which ends the job: FAULT setpoint_underrun).
   sc.lead = std::min<std::size_t>(
-      config.ring_slots - 1, std::max<std::size_t>(8, static_cast<std::size_t>(0.25 / period_s)));
+      config.ring_slots - 1,
+      std::max<std::size_t>(8, static_cast<std::size_t>(config.lead_ms * 1e-3 / period_s)));
   // The controlled stop ramp from wherever the stream is when a stop comes, within the machine
   // limits. A state no ramp can stop from within the limits is refused: the controller then asks
   // the drives for their own quick stop and the group goes to ErrorStop (FAULT stop_failed).

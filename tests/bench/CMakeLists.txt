@@ -5,6 +5,12 @@ if(GANTRY_BENCHMARKS)
   target_link_libraries(soak_bench PRIVATE gantryd_runtime)
   target_compile_definitions(soak_bench PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gantry_warnings(soak_bench)
+  # A short soak in CI: 10^5 cycles at 500 us (about a minute); GANTRY_SOAK_CYCLES sets another
+  # length at run time.
+  add_test(NAME soak_short
+           COMMAND sh -c "exec \"$0\" --cycles \"\${GANTRY_SOAK_CYCLES:-100000}\" --period-us 500"
+                   $<TARGET_FILE:soak_bench>)
+  set_tests_properties(soak_short PROPERTIES LABELS "integration;soak" TIMEOUT 600 RUN_SERIAL TRUE)
   add_executable(rt_loop_bench rt_loop_bench.cpp)
   target_link_libraries(rt_loop_bench PRIVATE gantryd_runtime)
   gantry_warnings(rt_loop_bench)

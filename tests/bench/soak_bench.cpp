@@ -1,9 +1,13 @@
 // Soak: random jobs through the whole stack (planner thread, ring, RT loop, CANopen master,
-// simulated drives on the in-process bus) for a given number of 1 kHz cycles. Checks, at the end,
-// every setpoint the drives received against the plans (none lost, none repeated), that every job
-// ended in a terminal state, and that resident memory stayed flat. Results: docs/benchmarks.md.
+// simulated drives on the in-process bus) for a given number of cycles. PASS only if every job
+// ended as it should (completed, or refused at planning because its path leaves the workspace),
+// no fault happened, every setpoint of every completed job reached every drive (as many as the
+// plan has, each within one count, no SYNC gap), no wait timed out, and the daemon's resident
+// memory (less the drives' growing setpoint records) grew by at most --rss-growth-kib. Results:
+// docs/benchmarks.md; ctest runs a short one (soak_short, 10^5 cycles at 500 us).
 //
-//   soak_bench [--cycles 1000000] [--seed 1]
+//   soak_bench [--cycles N (default $GANTRY_SOAK_CYCLES or 1000000)] [--seed 1]
+//              [--period-us 1000] [--rss-growth-kib 4096]
 
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -17,6 +21,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "gantry/sampling.hpp"
 #include "runtime/system.hpp"
@@ -47,13 +52,24 @@ struct JobRecord {
 
 int main(int argc, char** argv) {
   std::uint64_t cycles = 1'000'000;
+  if (const char* env = std::getenv("GANTRY_SOAK_CYCLES")) cycles = std::stoull(env);
   unsigned seed = 1;
+  std::uint32_t period_us = 1000;
+  long rss_growth_kib = 4096;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
-    if (k == "--cycles")
+    if (k == "--cycles") {
       cycles = std::stoull(argv[i + 1]);
-    else if (k == "--seed")
+    } else if (k == "--seed") {
       seed = static_cast<unsigned>(std::stoul(argv[i + 1]));
+    } else if (k == "--period-us") {
+      period_us = static_cast<std::uint32_t>(std::stoul(argv[i + 1]));
+    } else if (k == "--rss-growth-kib") {
+      rss_growth_kib = std::stol(argv[i + 1]);
+    } else {
+      std::fprintf(stderr, "soak_bench: unknown option %s\n", k.c_str());
+      return 2;
+    }
   }
   std::ifstream f(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
   std::stringstream ss;
@@ -65,6 +81,10 @@ int main(int argc, char** argv) {
   }
   auto config = cfg.value().config;
   config.axes[0].scale.counts_per_mm = 1000;  // as the simulated drives
+  // A faster cycle than the bus-load check allows on a real bus: the in-process bus has no
+  // bitrate, so a short soak covers many cycles. TPDO silence stays 100 ms.
+  config.cycle_period_us = period_us;
+  config.tpdo_silence_cycles = static_cast<int>(std::max<std::uint32_t>(3, 100'000 / period_us));
   auto log = std::getenv("GANTRY_SOAK_LOG") ? spdlog::stderr_color_mt("soak")
                                             : spdlog::create<spdlog::sinks::null_sink_mt>("soak");
   SystemOptions so;
@@ -80,10 +100,18 @@ int main(int argc, char** argv) {
       g.wait(std::chrono::milliseconds(1));
     }
   };
-  while (g.controller().state() != daemon::motion::State::kStandstill) pump(0.01);
+  bool timed_out = false;
+  for (int i = 0; i < 3000 && g.controller().state() != daemon::motion::State::kStandstill; ++i) {
+    pump(0.01);
+  }
+  if (g.controller().state() != daemon::motion::State::kStandstill) {
+    std::printf("the drives did not reach Standstill within 30 s\nFAIL\n");
+    return 1;
+  }
 
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ux(10, 290), uy(10, 200), uz(20, 120);
+  std::map<std::string, int> refusals;  // why jobs were refused, by message
   std::uniform_int_distribution<int> npts(2, 6), method(0, 3);
   std::vector<JobRecord> jobs;
   std::map<std::string, int> outcomes;
@@ -109,8 +137,15 @@ int main(int argc, char** argv) {
     bool started = false;
     JobRecord rec;
     rec.id = bj.id;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     for (;;) {
       pump(0.002);
+      if (std::chrono::steady_clock::now() > give_up) {
+        timed_out = true;
+        std::printf("job %d: no end within 60 s (state %s)\n", bj.id,
+                    proto::to_string(g.controller().state()));
+        break;
+      }
       if (!started && g.shared().started_job.load() == bj.id &&
           g.shared().job_start_ns.load() > (jobs.empty() ? 0 : jobs.back().start_ns)) {
         started = true;
@@ -123,7 +158,10 @@ int main(int argc, char** argv) {
         rec.completed = true;
         break;
       }
-      if (idle && !started && g.controller().group().status().job == 0) break;  // refused
+      if (idle && !started && g.controller().group().status().job == 0) {
+        ++refusals[proto::to_string(g.controller().group().status().last_error)];
+        break;  // refused
+      }
       if (g.controller().state() == daemon::motion::State::kErrorStop) break;
     }
     const char* outcome = rec.completed ? "completed"
@@ -132,12 +170,14 @@ int main(int argc, char** argv) {
                               : "refused";
     ++outcomes[outcome];
     if (rec.completed) jobs.push_back(std::move(rec));
+    if (timed_out) break;
     if (g.controller().state() == daemon::motion::State::kErrorStop) {
       // A fault is a terminal state too: note its cause, reset, power on and go on, as an
       // operator would. Only completed jobs are checked setpoint by setpoint below.
-      fault_causes.push_back(std::string(canopen::to_string(
-                                 static_cast<canopen::EventKind>(g.shared().fault_kind.load()))) +
-                             " on node " + std::to_string(g.shared().fault_node.load()));
+      const auto st = g.controller().group().status();
+      fault_causes.push_back(
+          std::string(proto::to_string(static_cast<proto::FaultCode>(st.last_fault))) +
+          " on node " + std::to_string(g.shared().fault_node.load()));
       pump(0.5);
       g.controller().command(proto::Reset{});
       pump(0.5);
@@ -157,8 +197,9 @@ int main(int argc, char** argv) {
   const long rss_end = rss_kib();
   g.stop();
 
-  // Every completed job's setpoints, in the drives' records, in order, within one count.
-  std::uint64_t checked = 0, mismatched = 0, sync_gaps = 0;
+  // Every completed job's setpoints, in the drives' records, in order, within one count: as many
+  // as the plan has, each one compared.
+  std::uint64_t checked = 0, mismatched = 0, sync_gaps = 0, expected = 0, missing = 0;
   {
     std::lock_guard lock(g.sim()->mutex());
     for (int d = 0; d < 3; ++d) {
@@ -169,24 +210,48 @@ int main(int argc, char** argv) {
       for (const auto& job : jobs) {
         while (k < r.size() && r[k].time_ns < job.start_ns) ++k;
         const std::size_t n = sample_count(job.plan.duration(), g.period_s());
-        for (std::size_t i = 0; i < n && k + i < r.size(); ++i) {
-          const double want = std::round(
+        std::vector<double> want(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          want[i] = std::round(
               job.plan.state(d, sample_time(i, job.plan.duration(), g.period_s())).p * 1000.0);
-          ++checked;
-          if (std::abs(r[k + i].target - want) > 1.0) ++mismatched;
         }
+        // The records carry the simulator's time of each SYNC, which on a loaded machine can lag
+        // the loop's by a cycle or two: the job is where its setpoints match best near there. A
+        // setpoint lost or repeated shifts the rest, so no offset matches them all.
+        std::uint64_t best = UINT64_MAX;
+        std::size_t at = k;
+        for (std::size_t o = k > 8 ? k - 8 : 0; o <= k + 8 && o + n <= r.size(); ++o) {
+          std::uint64_t bad = 0;
+          for (std::size_t i = 0; i < n && bad < best; ++i)
+            bad += std::abs(r[o + i].target - want[i]) > 1.0;
+          if (bad < best) {
+            best = bad;
+            at = o;
+          }
+        }
+        expected += n;
+        if (best == UINT64_MAX) {
+          missing += n;  // the records end before the job does
+          continue;
+        }
+        checked += n;
+        mismatched += best;
+        k = at + n;
       }
     }
   }
   std::printf(
-      "| cycles | wall [s] | jobs completed | refused | error stop | setpoints checked | lost or "
-      "repeated | SYNC gaps | underruns | RSS start / min / max / end [KiB] |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+      "| cycles | period [us] | wall [s] | jobs completed | refused | error stop | setpoints "
+      "expected / checked | lost or repeated | SYNC gaps | underruns | RSS start / min / max / "
+      "end [KiB] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::printf(
-      "| %llu | %.0f | %d | %d | %d | %llu | %llu | %llu | %llu | %ld / %ld / %ld / %ld |\n",
-      static_cast<unsigned long long>(g.shared().cycles.load() - cycles_start), wall,
+      "| %llu | %u | %.0f | %d | %d | %d | %llu / %llu | %llu | %llu | %llu | %ld / %ld / %ld / "
+      "%ld |\n",
+      static_cast<unsigned long long>(g.shared().cycles.load() - cycles_start), period_us, wall,
       outcomes["completed"], outcomes["refused"], outcomes["error_stop"],
-      static_cast<unsigned long long>(checked), static_cast<unsigned long long>(mismatched),
+      static_cast<unsigned long long>(expected), static_cast<unsigned long long>(checked),
+      static_cast<unsigned long long>(mismatched + missing),
       static_cast<unsigned long long>(sync_gaps),
       static_cast<unsigned long long>(g.shared().underruns.load()), rss_start, rss_min, rss_max,
       rss_end);
@@ -204,10 +269,19 @@ int main(int argc, char** argv) {
       "\nrecorded setpoints hold %ld KiB; RSS less the record: start %ld KiB, end %ld KiB\n",
       record_kib, rss_start, rss_end - record_kib);
   for (const auto& c : fault_causes) std::printf("error stop (reset, went on): %s\n", c.c_str());
-  // Lost or repeated setpoints and SYNC gaps fail the soak; faults are reported (on a loaded
-  // machine the simulated drives can miss their deadline), and must have been recoverable.
-  const bool recovered = g.controller().state() == daemon::motion::State::kStandstill;
-  const bool ok = mismatched == 0 && sync_gaps == 0 && recovered;
+  for (const auto& [why, n] : refusals)
+    std::printf("refused at planning: %d x %s\n", n, why.c_str());
+  // The only refusal a random job may get is a path that leaves the workspace (via points near a
+  // limit); anything else, any fault, any lost setpoint or wait that timed out, fails the soak.
+  bool refusals_ok = true;
+  for (const auto& [why, n] : refusals) refusals_ok = refusals_ok && why == "outside_workspace";
+  const long growth = rss_end - record_kib - rss_start;
+  const bool memory_ok = growth <= rss_growth_kib;
+  std::printf("daemon memory growth %ld KiB (bound %ld KiB)\n", growth, rss_growth_kib);
+  const bool ok = mismatched == 0 && missing == 0 && sync_gaps == 0 && checked == expected &&
+                  fault_causes.empty() && refusals_ok && !timed_out && memory_ok &&
+                  outcomes["completed"] > 0 &&
+                  g.controller().state() == daemon::motion::State::kStandstill;
   std::printf("%s\n", ok ? "PASS" : "FAIL");
   return ok ? 0 : 1;
 }

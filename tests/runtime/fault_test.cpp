@@ -261,6 +261,23 @@ TEST(Faults, FaultNamesTheAxisOfTheNodeAndTheEmcyCode) {
   EXPECT_EQ(g.sys().shared().fault_node.load(), 6u);
 }
 
+TEST(Faults, AResetWithNoFaultDoesNotMakeTheNextFaultCountTwice) {
+  // RESET in Standstill clears nothing; the next fault must still be one FAULT frame, not two
+  // (a pending clear once made the controller take it as cleared and report it again).
+  Gantry g(config_with({}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.sys().controller().command(proto::Reset{});
+  g.run_for(0.1);
+  g.submit_example();
+  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().commanded.read().index > 1000; }, 10.0));
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  g.run_for(0.3);
+  EXPECT_EQ(g.replies_of<proto::Fault>().size(), 1u);
+}
+
 TEST(Faults, DriveFaultThenResetRecovers) {
   // RESET posts the fault reset edge and, with power requested, the enable: the enable must wait
   // for the reset to end, or it replaces it and fails on a drive still in fault.

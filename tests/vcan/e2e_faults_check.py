@@ -383,15 +383,13 @@ info(f"flood: {n_flood} frames in {dur:.0f} ms ({n_flood / max(dur, 1):.1f} per 
      f"CANopen traffic; {n_sync} SYNCs, longest SYNC gap {ms(gap):.0f} ms")
 if n_flood < 1000:
     fail(f"the flood put only {n_flood} frames on the bus")
+# A flood and a short hold of the TX queue are what a busy bus does: the job must complete.
 for job, t0, what in ((41, marks["flood_start"], "flood"), (42, marks["plug"] - 10_000_000,
                                                             "held queue")):
-    d = done(job, t0, what, (0, 3))
+    d = done(job, t0, what, (0,))
     if d is not None and d[2][2] == 3:
         f = first_of(t0, REPLY, [0x86, job])
-        if f is None:
-            fail(f"{what}: job {job} faulted without a FAULT frame")
-        else:
-            info(f"{what}: FAULT {FAULT.get(f[2][2], f[2][2])}, a controlled stop")
+        info(f"{what}: FAULT {FAULT.get(f[2][2], f[2][2]) if f else '(no FAULT frame)'}")
 # The last SYNC before the plug is older than the marker (set once tc confirmed the plug).
 held, _ = sync_gap(marks["plug"] - 1_000_000, marks["unplug"] + 1_000_000)
 info(f"TX queue held: longest SYNC gap on the wire {ms(held):.0f} ms (meant: 200 ms)")

@@ -18,7 +18,7 @@
 #   4. A job under a cangen flood (ids 0x6F5 and 0x001, no gap), and a job during which the
 #      interface's TX queue is held for 0.2 s (a plug qdisc: a bus that takes no frames, as a real
 #      one does under a flood of higher-priority ids): gantryd stays up, logs what its socket
-#      could not send, and the job completes or stops with a FAULT cause.
+#      could not send, and the job completes.
 # Throughout: the setpoints the drives followed never step by more than v_max x cycle, never change
 # speed by more than a_max x cycle^2, and every enable starts from where the drive stands. e2e_faults_check.py reads the drives' records, candump, the markers
 # written here and the notify messages, checks the time bounds and prints the reaction times.
@@ -310,7 +310,7 @@ STANDSTILL="$IF 681#840001"  # STATUS: no job, Standstill
 # rebooted stands wherever its encoder says. Late cycles in a row are no fault (the timer is
 # coarse), but one wake-up 2 s late is: the SIGSTOP of 2b.
 sed -e "s/^interface = .*/interface = \"$IF\"/" \
-  -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' \
+  -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' -e 's/^lead_ms = .*/lead_ms = 2000/' \
   -e 's/^max_late_us = .*/max_late_us = 2000000/' \
   -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
   -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \

@@ -41,6 +41,7 @@ fail() {
 # processes stall for hundreds of ms under load; the test is about every setpoint arriving.
 sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
     -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' -e 's/^max_late_us = .*/max_late_us = 0/' \
+    -e 's/^lead_ms = .*/lead_ms = 2000/' \
     -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
     -e 's/^drive_consumer_ms = .*/drive_consumer_ms = 5000/' \
     -e 's/^drive_producer_ms = .*/drive_producer_ms = 1000/' \
