@@ -361,6 +361,15 @@ else:
     else:
         info(f"STATUS until RESET: ErrorStop, last fault {FAULT[code]} ({len(st)} frames)")
 done(31, t_sk, "gantry-sim restart", (3,))
+imp = first_of(marks["reset"], REPLY, [0x86, 0x00, 10])
+if imp is None:
+    fail("no FAULT implausible_position after the first RESET (the new drives' positions)")
+else:
+    info(f"first RESET: FAULT implausible_position, axis {imp[2][3]}, "
+         f"{int.from_bytes(imp[2][4:8], 'little') / 1000:.1f} mm from the last known position, "
+         f"{ms(imp[0] - marks['reset']):.0f} ms after the RESET; no drive enabled")
+    if window(marks["reset"], marks["implausible"], REPLY, [0x84, 0x00, 0x01]):
+        fail("Standstill between the first RESET and the implausible position")
 t_ss = standstill_after(marks["reset"], "RESET + POWER on after the reboot")
 if t_ss:
     info(f"gantryctl reset + power on to Standstill (drives booted, configured, enabled again): "

@@ -14,13 +14,16 @@
 #      completes from where the drives stopped.
 #   3. gantry-sim killed and started again (the drives reboot: boot-up frames): ErrorStop with a
 #      FAULT frame naming the cause, DONE "faulted"; `gantryctl reset` boots and configures the
-#      drives again, `gantryctl power on`, then a job completes.
+#      drives again but does not enable them: their new positions are not where they were last
+#      known (FAULT implausible_position); a second `gantryctl reset`, `gantryctl power on`, then
+#      a job completes.
 #   4. A job under a cangen flood (ids 0x6F5 and 0x001, no gap), and a job during which the
 #      interface's TX queue is held for 0.2 s (a plug qdisc: a bus that takes no frames, as a real
 #      one does under a flood of higher-priority ids): gantryd stays up, logs what its socket
 #      could not send, and the job completes.
 # Throughout: the setpoints the drives followed never step by more than v_max x cycle, never change
-# speed by more than a_max x cycle^2, and every enable starts from where the drive stands. e2e_faults_check.py reads the drives' records, candump, the markers
+# speed by more than a_max x cycle^2, and every enable starts from where the drive stands.
+# e2e_faults_check.py reads the drives' records, candump, the markers
 # written here and the notify messages, checks the time bounds and prints the reaction times.
 #
 # usage: e2e_faults_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
@@ -465,6 +468,14 @@ wait_watch "$IF 681#840006" "$FOUND_AT" "STATUS never reported ErrorStop after t
 now_watch
 mark reset
 ctl reset || fail "RESET refused in ErrorStop"
+# The new gantry-sim's drives report positions of their own (0 where the old ones stood
+# elsewhere), and a drive that was lost cannot have moved: RESET boots them but does not enable
+# them, FAULT implausible_position. The second RESET is the operator's word that they stand
+# where they say.
+wait_watch "$IF 681#86000A" "$W0" "no FAULT implausible_position after the first RESET" 30
+mark implausible
+now_watch
+ctl reset || fail "the second RESET was refused"
 ctl power on || fail "POWER on refused after RESET"
 wait_watch "$STANDSTILL" "$W0" "no Standstill after RESET + POWER on" 60
 mark recovered
