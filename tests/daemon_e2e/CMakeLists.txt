@@ -2,7 +2,8 @@
 add_test(NAME gantryd_inprocess_run
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/inprocess_run_test.sh $<TARGET_FILE:gantryd>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run)
-set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120)
+set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120
+                     RESOURCE_LOCK gantry_rt)
 
 add_test(NAME deb_package
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.sh ${PROJECT_BINARY_DIR}
@@ -13,7 +14,8 @@ set_tests_properties(deb_package PROPERTIES LABELS integration TIMEOUT 300 RUN_S
 add_test(NAME gantryd_signals
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signals_test.sh $<TARGET_FILE:gantryd>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/signals)
-set_tests_properties(gantryd_signals PROPERTIES LABELS integration TIMEOUT 120)
+set_tests_properties(gantryd_signals PROPERTIES LABELS integration TIMEOUT 120
+                     RESOURCE_LOCK gantry_rt)
 
 # [cycle] require_realtime: refuse to start (exit 4) without what real time needs.
 add_test(NAME gantryd_require_realtime

@@ -1,9 +1,14 @@
 gantry_test(cycle_loop_test cycle_loop_test.cpp)
 target_link_libraries(cycle_loop_test PRIVATE gantryd_runtime gantry_alloc_counter)
 
-gantry_test(fault_test fault_test.cpp)
-target_link_libraries(fault_test PRIVATE gantryd_runtime)
+# The whole stack in one process, with a SCHED_FIFO RT loop and simulated drives: two such tests at
+# once on a 2-core machine starve each other's normal-priority planner thread, and a setpoint
+# ring that runs dry ends the job (FAULT setpoint_underrun). The lock gantry_rt keeps them apart.
+add_executable(fault_test fault_test.cpp)
+target_link_libraries(fault_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
 target_compile_definitions(fault_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(fault_test)
+gtest_discover_tests(fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
 
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
