@@ -11,6 +11,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/result.hpp"
 #include "motion/axis_group.hpp"
+#include "protocol/bus_access.hpp"
 #include "protocol/machine_envelope.hpp"
 
 namespace gantry::daemon::config {
@@ -47,6 +48,8 @@ struct Config {
   bool bus_jobs = true;
   int max_job_points = 1000;
   int job_queue = 4;
+  long max_job_segments = 100'000;  // repetitions x (via points - 1) of one job
+  int max_job_duration_s = 86'400;  // the longest one job may run
   // [canopen]
   std::uint8_t master_node_id = 0x7F;
   // [heartbeat]
@@ -58,6 +61,10 @@ struct Config {
   int tpdo_silence_cycles = 3;
   std::uint32_t error_passive_ms = 1000;  // CAN controller error passive this long: fault; 0 = off
   std::uint32_t underrun_fault_cycles = 1;  // empty ring cycles during a move: FAULT 6
+  // [access] (docs/security.md)
+  protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
+  std::string control_socket;             // path of the local control socket; empty: none
+  std::string control_group = "gantryd";  // the group its peers may belong to
   // [axes.x], [axes.y], [axes.z]
   std::vector<AxisConfig> axes;
 

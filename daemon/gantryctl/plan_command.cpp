@@ -1,16 +1,22 @@
 #include "plan_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <new>
 #include <sstream>
 
 #include "arguments.hpp"
+#include "config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
 #include "plan_output.hpp"
+#include "protocol/job_caps.hpp"
 
 namespace gantry::cli {
 
@@ -28,6 +34,16 @@ const std::vector<OptionSpec> kOptions = {
     {"summary", "summary.json", "write the plan's summary as JSON"},
     {"max-evaluations", "N", "optimiser budget in interpolations (default 20000)"},
     {"virtual-points", "K", "insert K extra virtual via points per segment gap (default 0)"},
+    {"jerk-ramp", "F",
+     "2-3 point moves: jerk ramps of F x the jerk-limited optimum T*, plan <= (1+F) T* "
+     "(default 0.005)"},
+    {"search", "", "plan 2-3 point moves by the search too (no S-curve construction)"},
+    {"windowed", "on|off|auto",
+     "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
+    {"threads", "N", "threads for the windows of long jobs (default 1)"},
+    {"config", "gantryd.toml",
+     "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
+     "gantryd configuration instead of their defaults"},
     {"quiet", "", "do not print the summary"},
     {"help", "", "show this help"},
 };
@@ -121,9 +137,24 @@ std::string per_method_path(const std::string& path, Method m) {
   return path.substr(0, dot) + "_" + to_string(m) + path.substr(dot);
 }
 
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+
 }  // namespace
 
+// The planner's boundary: a plan that does not fit in memory is an answer, not an abort.
 int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  try {
+    return plan_within_memory(argc, argv, first, out, err);
+  } catch (const std::bad_alloc&) {
+    err << "gantryctl plan: out of memory while planning or writing the result; make the job "
+           "smaller (fewer via points or repetitions)\n";
+    return kExitRefused;
+  }
+}
+
+namespace {
+
+int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   Arguments args;
   if (auto e = Arguments::parse(kOptions, argc, argv, first, args)) {
     err << "gantryctl plan: " << *e << "\n";
@@ -200,6 +231,33 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     }
     job.request.options.extra_virtual_points = static_cast<int>(v.value()[0]);
   }
+  if (auto f = args.get("jerk-ramp")) {
+    auto v = parse_positive(*f, "--jerk-ramp");
+    if (!v) return refuse(err, v.error());
+    job.request.options.jerk_ramp = v.value();
+  }
+  if (args.has("search")) job.request.options.point_to_point = false;
+  if (auto w = args.get("windowed")) {
+    auto mode = parse_windowing(*w);
+    if (!mode) {
+      err << "gantryctl plan: --windowed expects on, off or auto, got '" << *w << "'\n";
+      return kExitUsage;
+    }
+    job.request.options.windowing = *mode;
+  }
+  std::unique_ptr<ThreadPool> pool;
+  if (auto n = args.get("threads")) {
+    auto v = parse_number_list(*n, "--threads");
+    if (!v || v.value().size() != 1 || v.value()[0] < 1 || v.value()[0] > 64 ||
+        v.value()[0] != std::floor(v.value()[0])) {
+      err << "gantryctl plan: --threads expects a whole number from 1 to 64\n";
+      return kExitUsage;
+    }
+    if (v.value()[0] > 1) {
+      pool = std::make_unique<ThreadPool>(static_cast<int>(v.value()[0]));
+      job.request.options.executor = pool.get();
+    }
+  }
   double period = 0.0;
   if (auto s = args.get("sample-period")) {
     auto v = parse_positive(*s, "--sample-period");
@@ -220,6 +278,20 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   auto refuse_job = [&](const Error& e) {
     return refuse(err, Error{e.code, job_source + ": " + e.message});
   };
+
+  // The caps gantryd applies: a job it would refuse for its size is refused here too, before
+  // the planner lays it out.
+  daemon::protocol::JobCaps caps;
+  if (auto path = args.get("config")) {
+    auto text = read_file(*path);
+    if (!text) return refuse(err, text.error());
+    auto loaded = daemon::config::parse_config(text.value(), *path);
+    if (!loaded) return refuse(err, loaded.error());
+    caps = loaded.value().config.machine().caps;
+  }
+  if (auto v = daemon::protocol::check_job_caps(job.request, caps)) {
+    return refuse_job(Error{ErrorCode::kInfeasible, v->message});
+  }
 
   std::vector<PlanReport> reports;
   for (Method m : methods) {
@@ -254,6 +326,13 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       r.virtual_points = plan.value().virtual_points;
       r.evaluations = plan.value().evaluations;
       r.budget_exhausted = plan.value().budget_exhausted;
+      r.source = plan.value().source;
+      r.jerk_limited_optimum = plan.value().jerk_limited_optimum;
+      r.mode = planning_mode(plan.value());
+      r.windows = plan.value().windows;
+    }
+    if (auto v = daemon::protocol::check_planned_duration(r.trajectory.duration(), caps)) {
+      return refuse_job(Error{ErrorCode::kInfeasible, v->message});
     }
     r.metrics = compute_metrics(r.trajectory);
     reports.push_back(std::move(r));
@@ -278,5 +357,7 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   }
   return kExitOk;
 }
+
+}  // namespace
 
 }  // namespace gantry::cli

@@ -77,8 +77,20 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   }
   std::unique_ptr<System> s(new System(config, log, options));
   const proto::ProtocolIds ids{config.protocol_base_id};
+  if (!config.control_socket.empty()) {
+    // First, before any bus or thread: a path that cannot be ours stops the start at once, and
+    // the socket's mode comes from a moment's umask, which no other thread may see.
+    ControlSocketOptions co;
+    co.path = config.control_socket;
+    co.group = config.control_group;
+    co.command_id = ids.command();
+    co.reply_id = ids.reply();
+    auto cs = ControlSocket::open(co, log);
+    if (!cs) return cs.error();
+    s->control_ = std::move(cs).value();
+  }
   // Job-protocol frames have a socket of their own, so the RT loop's socket sees CANopen only.
-  // It is opened even with bus_jobs off: STATUS, STOP, ABORT and RESET still come that way.
+  // It is opened even with bus_jobs off: STATUS, STOP and ABORT still come that way.
   if (config.inprocess()) {
     s->network_ = std::make_unique<can::InProcessNetwork>([] { return monotonic_now_ns(); });
     can::InProcessBusOptions mo;
@@ -168,17 +180,14 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   });
 
   ControllerConfig ctl;
-  ctl.group.ids = ids;
-  ctl.group.assembler.max_points = config.max_job_points;
-  ctl.group.assembler.bus_jobs_enabled = config.bus_jobs;
-  ctl.group.assembler.machine = config.machine();
-  ctl.group.queue_length = config.job_queue;
+  ctl.group = cfg::axis_group_settings(config);
   ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
   ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
   ctl.power_on_at_start = options.power_on;
   for (const auto& a : config.axes) ctl.axis_nodes.push_back(a.node_id);
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
+  if (s->control_) s->controller_->set_local(s->control_.get());
   return s;
 }
 

@@ -59,6 +59,7 @@ class System {
   // The in-process CAN network (interface "inprocess"), else null: tests inject bus events and
   // listen to the job protocol's replies on it.
   can::InProcessNetwork* network() { return network_.get(); }
+  ControlSocket* control_socket() { return control_.get(); }
   // For diagnostics only: the master belongs to the RT thread while it runs.
   const canopen::Master& master() const { return *master_; }
   const daemon::config::Config& config() const { return config_; }
@@ -75,6 +76,7 @@ class System {
   std::unique_ptr<EmbeddedSim> sim_;
   std::unique_ptr<can::Bus> canopen_bus_, job_bus_;
   std::unique_ptr<canopen::Master> master_;
+  std::unique_ptr<ControlSocket> control_;  // [access] control_socket, if configured
   SetpointRing ring_;
   RtEventQueue events_{4096};
   RtShared shared_;

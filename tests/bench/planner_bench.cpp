@@ -3,7 +3,9 @@
 // search of the shape-and-scale objective from many random starts, each polished by SLSQP on the
 // constrained formulation, long budgets) against the planner's answer. Pass --no-quality to run
 // only the benchmarks, --quality-only to skip them, --point-to-point for the table of
-// point-to-point moves by number of virtual via points (docs/planning.md) alone.
+// point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
+// for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
+// windowed 5455's growth table.
 
 #include <benchmark/benchmark.h>
 
@@ -11,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <nlopt.hpp>
@@ -18,8 +21,12 @@
 #include <string>
 #include <vector>
 
+#include "contour_jobs.hpp"
+#include "exhaustive_search.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
 #include "gantry/timing.hpp"
+#include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
 namespace gantry {
@@ -66,15 +73,16 @@ BENCHMARK(BM_PickAndPlace)
 // The same job with the exact Jacobian (the default) and with forward differences, side by side.
 void BM_PickAndPlaceGradients(benchmark::State& state) {
   const Method m = kAllMethods[state.range(0)];
-  PlanRequest r = task_request("pick_and_place", m);
-  r.options.exact_gradients = state.range(1) != 0;
-  Result<Plan> p = plan_time_optimal(r);
+  const PlanRequest r = task_request("pick_and_place", m);
+  const bool exact = state.range(1) != 0;
+  planning::SearchVariants variants;
+  if (!exact) variants.jacobian = &bench::forward_difference_jacobian();
+  Result<Plan> p = bench::plan_with(r, variants);
   for (auto _ : state) {
-    p = plan_time_optimal(r);
+    p = bench::plan_with(r, variants);
     benchmark::DoNotOptimize(p);
   }
-  state.SetLabel(std::string(to_string(m)) +
-                 (r.options.exact_gradients ? " exact" : " forward differences"));
+  state.SetLabel(std::string(to_string(m)) + (exact ? " exact" : " forward differences"));
   state.counters["total_s"] = p.value().metrics.duration;
   state.counters["evals"] = p.value().evaluations;
 }
@@ -87,15 +95,18 @@ BENCHMARK(BM_PickAndPlaceGradients)
 // Long jobs: the smoothed L-BFGS search (the default) and the coordinate descent it replaced,
 // at the same evaluation budget, side by side.
 void BM_LongJobSearch(benchmark::State& state) {
-  PlanRequest r = random_request(static_cast<int>(state.range(0)), kAllMethods[state.range(1)], 11);
-  r.options.smooth_long_jobs = state.range(2) != 0;
-  Result<Plan> p = plan_time_optimal(r);
+  const PlanRequest r =
+      random_request(static_cast<int>(state.range(0)), kAllMethods[state.range(1)], 11);
+  const bool smoothed = state.range(2) != 0;
+  planning::SearchVariants variants;
+  if (!smoothed) variants.long_job_search = &bench::coordinate_descent;
+  Result<Plan> p = bench::plan_with(r, variants);
   for (auto _ : state) {
-    p = plan_time_optimal(r);
+    p = bench::plan_with(r, variants);
     benchmark::DoNotOptimize(p);
   }
   state.SetLabel(std::string(to_string(r.method)) +
-                 (r.options.smooth_long_jobs ? " smoothed L-BFGS" : " coordinate descent"));
+                 (smoothed ? " smoothed L-BFGS" : " coordinate descent"));
   state.counters["total_s"] = p.value().metrics.duration;
   state.counters["evals"] = p.value().evaluations;
 }
@@ -136,125 +147,6 @@ BENCHMARK(BM_Via100And1000)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
-// ---- exhaustive search ---------------------------------------------------------------------
-
-struct Search {
-  TimingProblem* p;
-  std::vector<double> g, g1;
-  double best = std::numeric_limits<double>::infinity();
-  double scale = 1.0;
-
-  // Shape-and-scale objective: the total time of the shape made exactly tight.
-  double scaled_time(const double* x) {
-    std::vector<double> xv(x, x + p->variables());
-    if (!p->evaluate(xv, nullptr)) return 1e30;
-    const double t = p->tight_scale() * p->total_time(xv);
-    best = std::min(best, t);
-    return t;
-  }
-};
-
-double dfo_objective(unsigned, const double* x, double*, void* d) {
-  auto* s = static_cast<Search*>(d);
-  return s->scaled_time(x) * s->scale;
-}
-double epi_objective(unsigned n, const double* x, double* grad, void* d) {
-  auto* s = static_cast<Search*>(d);
-  double f = 0.0;
-  for (unsigned i = 0; i < n; ++i) {
-    const double t = static_cast<int>(i) < s->p->segments()
-                         ? s->p->reference_time() * std::exp(x[i]) * s->scale
-                         : 0.0;
-    f += t;
-    if (grad) grad[i] = t;
-  }
-  return f;
-}
-void epi_constraints(unsigned m, double* res, unsigned n, const double* x, double* grad, void* d) {
-  auto* s = static_cast<Search*>(d);
-  std::vector<double> xv(x, x + n);
-  (void)s->p->evaluate(xv, res);
-  s->best = std::min(s->best, s->p->tight_scale() * s->p->total_time(xv));
-  if (!grad) return;
-  const double h = 1e-7;
-  s->g1.resize(m);
-  for (unsigned j = 0; j < n; ++j) {
-    xv[j] += h;
-    (void)s->p->evaluate(xv, s->g1.data());
-    for (unsigned i = 0; i < m; ++i) grad[i * n + j] = (s->g1[i] - res[i]) / h;
-    xv[j] -= h;
-  }
-}
-
-// Best total time found from `starts` random starting shapes.
-double exhaustive(const PlanRequest& req, int starts, int* evaluations) {
-  const int pts = static_cast<int>(req.via_points.rows());
-  const int add = std::max(0, min_via_points(req.method) - pts) + req.options.extra_virtual_points;
-  // Virtual via points evenly on the chord (the task files used here need them only for
-  // point-to-point moves, so one segment is split).
-  Eigen::MatrixXd via = req.via_points;
-  std::vector<int> vrows;
-  if (add > 0) {
-    if (pts != 2) return std::numeric_limits<double>::quiet_NaN();
-    via.resize(2 + add, req.via_points.cols());
-    for (int i = 0; i < 2 + add; ++i) {
-      const double s = static_cast<double>(i) / (1 + add);
-      via.row(i) = (1 - s) * req.via_points.row(0) + s * req.via_points.row(1);
-      if (i > 0 && i < 1 + add) vrows.push_back(i);
-    }
-  }
-  std::vector<double> T0(via.rows() - 1, 1.0);
-  TimingProblem p;
-  (void)p.setup(req.method, via, vrows, req.start, req.end, req.limits, T0);
-  Search s{&p, {}, {}};
-  std::mt19937 rng(12345);
-  std::uniform_real_distribution<double> ut(-1.5, 1.5), up(-0.3, 0.3);
-  const int nv = p.variables();
-  std::vector<double> lb(nv), ub(nv);
-  for (int i = 0; i < nv; ++i) {
-    lb[i] = p.lower_bound(i);
-    ub[i] = p.upper_bound(i);
-  }
-  for (int st = 0; st < starts; ++st) {
-    std::vector<double> x(nv);
-    for (int i = 0; i < nv; ++i) x[i] = i < p.segments() ? ut(rng) : up(rng);
-    const nlopt::algorithm dfo = st % 2 == 0 ? nlopt::LN_SBPLX : nlopt::LN_COBYLA;
-    for (int pass = 0; pass < 2; ++pass) {
-      nlopt::opt o(dfo, nv);
-      o.set_lower_bounds(lb);
-      o.set_upper_bounds(ub);
-      o.set_min_objective(dfo_objective, &s);
-      o.set_xtol_rel(1e-12);
-      o.set_maxeval(4000);
-      double f;
-      try {
-        o.optimize(x, f);
-      } catch (...) {
-      }
-    }
-    // Make the shape tight, then polish it with SLSQP on the constrained formulation.
-    (void)p.evaluate(x, nullptr);
-    const double lam = p.tight_scale();
-    for (int k = 0; k < p.segments(); ++k) x[k] += std::log(lam);
-    s.scale = 1.0 / p.total_time(x);
-    nlopt::opt o(nlopt::LD_SLSQP, nv);
-    o.set_lower_bounds(lb);
-    o.set_upper_bounds(ub);
-    o.set_min_objective(epi_objective, &s);
-    o.add_inequality_mconstraint(epi_constraints, &s, std::vector<double>(p.constraints(), 1e-12));
-    o.set_ftol_rel(1e-14);
-    o.set_maxeval(500);
-    double f;
-    try {
-      o.optimize(x, f);
-    } catch (...) {
-    }
-    s.scale = 1.0;
-  }
-  *evaluations = p.evaluations();
-  return s.best;
-}
-
 void quality_table() {
   struct Task {
     std::string name;
@@ -282,6 +174,7 @@ void quality_table() {
     for (Method m : kAllMethods) {
       PlanRequest r = t.base;
       r.method = m;
+      r.options.point_to_point = false;  // the search's quality, also for the 2-point moves
       const Result<Plan> p = plan_time_optimal(r);
       if (!p) {
         std::printf("| %s | %s | refused: %s | | | | |\n", t.name.c_str(), to_string(m),
@@ -289,7 +182,7 @@ void quality_table() {
         continue;
       }
       int evals = 0;
-      const double best = exhaustive(r, 24, &evals);
+      const double best = bench::exhaustive(r, 24, &evals);
       const double planner = p.value().metrics.duration;
       std::printf("| %s | %s | %.6f | %d | %.6f | %d | %+.4f %% |\n", t.name.c_str(), to_string(m),
                   planner, p.value().evaluations, best, evals, 100.0 * (planner / best - 1.0));
@@ -322,6 +215,7 @@ void point_to_point_table() {
         r.via_points << 0, 0, 0, mv[0], mv[1], mv[2];
         r.limits = Limits::symmetric(3, 225, 2400, 2400);
         r.options.extra_virtual_points = extra;
+        r.options.point_to_point = false;  // the search, by number of virtual points
         const auto t0 = std::chrono::steady_clock::now();
         const Result<Plan> p = plan_time_optimal(r);
         longest = std::max(longest, std::chrono::duration<double, std::milli>(
@@ -339,6 +233,101 @@ void point_to_point_table() {
   }
 }
 
+double plan_ms(const PlanRequest& r, Result<Plan>& out, int repeats) {
+  std::vector<double> ms;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    out = plan_time_optimal(r);
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[ms.size() / 2];
+}
+
+// The contour set (contour_jobs.hpp), Table 2 limits, side by side in one run: the 434 plan,
+// the global 5455 of the paper, windowed 5455 on one and on two threads, windowed 545: total
+// time against 434's and the planning time (wall clock, median of `repeats`).
+void windowed_table(int repeats) {
+  ThreadPool pool(2);
+  std::printf("\n## Windowed planning: total time / 434's, planning [ms] (median of %d)\n\n",
+              repeats);
+  std::printf(
+      "| job | via points | 434 [s] | 434 planning | 5455 global | planning | 5455 windowed "
+      "| planning, 1 thread | planning, 2 threads | windows | 545 windowed | planning |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const bench::ContourJob& job : bench::contour_jobs()) {
+    PlanRequest r;
+    r.via_points = job.via_points;
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k434;
+    Result<Plan> p434 = Error{}, global = Error{}, windowed = Error{}, threaded = Error{},
+                 w545 = Error{};
+    const double m434 = plan_ms(r, p434, repeats);
+    r.method = Method::k5455;
+    r.options.windowing = PlanOptions::Windowing::kOff;
+    const double mg = plan_ms(r, global, repeats);
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    const double mw = plan_ms(r, windowed, repeats);
+    r.options.executor = &pool;
+    const double mt = plan_ms(r, threaded, repeats);
+    r.options.executor = nullptr;
+    r.method = Method::k545;
+    const double m545 = plan_ms(r, w545, repeats);
+    if (!p434 || !global || !windowed || !threaded || !w545) {
+      std::printf("| %s | refused |\n", job.name.c_str());
+      continue;
+    }
+    const double t = p434.value().metrics.duration;
+    std::printf(
+        "| %s | %d | %.2f | %.1f | %.3fx | %.1f | **%.3fx** | %.1f | %.1f | %d | %.3fx | %.1f |\n",
+        job.name.c_str(), static_cast<int>(job.via_points.rows()), t, m434,
+        global.value().metrics.duration / t, mg, windowed.value().metrics.duration / t, mw, mt,
+        windowed.value().windows, w545.value().metrics.duration / t, m545);
+    if (threaded.value().durations != windowed.value().durations) {
+      std::printf("  (the two-thread plan differs from the one-thread plan: a bug)\n");
+    }
+    std::fflush(stdout);
+  }
+}
+
+// Planning time of windowed 5455 on random via points, 8 ... GANTRY_GROWTH_MAX (default 1e5)
+// points, one run each (the larger ones take seconds), one and two threads.
+void growth_table() {
+  const char* env = std::getenv("GANTRY_GROWTH_MAX");
+  const int largest = env != nullptr ? std::atoi(env) : 100000;
+  ThreadPool pool(2);
+  std::printf("\n## Windowed 5455 growth (random via points, Table 2 limits)\n\n");
+  std::printf(
+      "| via points | planning, 1 thread [ms] | planning, 2 threads [ms] | evaluations | windows "
+      "| total time [s] | global 5455 [s] (up to 2048) |\n|---|---|---|---|---|---|---|\n");
+  for (int n = 8; n <= largest; n = n < 1000 ? n * 2 : (n == 1024 ? 10000 : n * 10)) {
+    PlanRequest r;
+    r.method = Method::k5455;
+    r.via_points = bench::random_points(n, 7);
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    Result<Plan> one = Error{}, two = Error{}, global = Error{};
+    const double m1 = plan_ms(r, one, 1);
+    r.options.executor = &pool;
+    const double m2 = plan_ms(r, two, 1);
+    std::string g = "";
+    if (n <= 2048) {
+      r.options.executor = nullptr;
+      r.options.windowing = PlanOptions::Windowing::kOff;
+      global = plan_time_optimal(r);
+      if (global) g = std::to_string(global.value().metrics.duration);
+    }
+    if (!one || !two) {
+      std::printf("| %d | refused: %s |\n", n, (!one ? one : two).error().message.c_str());
+      continue;
+    }
+    std::printf("| %d | %.1f | %.1f | %d | %d | %.1f | %s |\n", n, m1, m2, one.value().evaluations,
+                one.value().windows, one.value().metrics.duration, g.c_str());
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 }  // namespace gantry
 
@@ -352,6 +341,12 @@ int main(int argc, char** argv) {
       benchmarks = false;
     } else if (std::strcmp(argv[i], "--point-to-point") == 0) {
       gantry::point_to_point_table();
+      return 0;
+    } else if (std::strcmp(argv[i], "--windowed") == 0) {
+      gantry::windowed_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 3);
+      return 0;
+    } else if (std::strcmp(argv[i], "--growth") == 0) {
+      gantry::growth_table();
       return 0;
     } else {
       args.push_back(argv[i]);

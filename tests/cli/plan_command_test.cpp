@@ -4,11 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "alloc_counter.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/sampling.hpp"
@@ -122,10 +124,123 @@ TEST_F(PlanCommand, TimeOptimalWithLimitsStaysWithinThem) {
   EXPECT_GT(jmax, 2400.0 * 0.99);  // time-optimal: some limit is active
 }
 
+// --windowed on / off / auto: the summary says which mode ran and how many windows; forced on
+// a job it cannot window, it refuses with the reason; a bad value is a usage error.
+TEST_F(PlanCommand, WindowedModeInSummary) {
+  std::string points = "x,y,z\n";
+  for (int i = 0; i < 40; ++i) {
+    points += std::to_string(300 + 150 * std::cos(0.2 * i)) + "," +
+              std::to_string(200 + 150 * std::sin(0.2 * i)) + "," + std::to_string(50 + i) + "\n";
+  }
+  const auto p = write("P.csv", points);
+  struct Mode {
+    const char* arg;
+    const char* mode;
+  };
+  double times[2] = {0, 0};
+  int i = 0;
+  for (const Mode& m : {Mode{"on", "windowed"}, Mode{"off", "global"}}) {
+    ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed", m.arg, "--threads",
+                   "2", "--summary", path("s.json")}),
+              kExitOk)
+        << err_.str();
+    std::ifstream sj(path("s.json"));
+    const auto j = nlohmann::json::parse(sj);
+    EXPECT_EQ(j["mode"].get<std::string>(), m.mode);
+    EXPECT_EQ(j["windows"].get<int>(), std::string(m.arg) == "on" ? 10 : 1);  // 39 = 9 x 4 + 3
+    for (double v : j["peak_velocity"]) EXPECT_LE(v, 225.0 * (1 + 1e-9));
+    times[i++] = j["total_time"].get<double>();
+    if (std::string(m.arg) == "on") {
+      EXPECT_NE(out_.str().find("windowed (10 windows)"), std::string::npos) << out_.str();
+    }
+  }
+  EXPECT_LT(times[0], times[1]);  // 39 segments: windowed is far faster
+  EXPECT_EQ(
+      run({"--points", p, "--limits", "225,2400,2400", "--method", "434", "--windowed", "on"}),
+      kExitUsage);
+  EXPECT_NE(err_.str().find("windowed planning needs a method"), std::string::npos) << err_.str();
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed", "maybe"}), kExitUsage);
+  EXPECT_NE(err_.str().find("--windowed expects on, off or auto"), std::string::npos);
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--threads", "0"}), kExitUsage);
+}
+
 // Bad input: one line naming the file, the line and the problem; a non-zero exit.
 void expect_one_line(const std::string& err, const std::string& fragment) {
   EXPECT_NE(err.find(fragment), std::string::npos) << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+// A 2-point rest-to-rest move takes the S-curve construction by default; its summary says so
+// and gives the price of continuous jerk against the jerk-limited optimum (Ruckig's time for
+// this move, PEERS.md: 1.945706 s).
+TEST_F(PlanCommand, PointToPointMoveSummary) {
+  const auto p = write("P.csv", "x,y,z\n0,0,0\n300,200,100\n");
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--summary", path("s.json"),
+                 "--sample-period", "0.001", "--out", path("traj.csv")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_EQ(j["planner"], "point_to_point");
+  EXPECT_NEAR(j["jerk_limited_optimum"].get<double>(), 1.945706, 1e-6);
+  EXPECT_NEAR(j["optimum_ratio"].get<double>(), 1.005, 1e-6);
+  EXPECT_NEAR(j["total_time"].get<double>(), 1.005 * 1.945706, 1e-5);
+  EXPECT_GT(j["virtual_points"].get<int>(), 0);
+  EXPECT_EQ(j["evaluations"], 0);
+  EXPECT_NE(out_.str().find("jerk-limited opt. 1.945706 s"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("this plan 1.0050 x"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("(point_to_point)"), std::string::npos) << out_.str();
+
+  // The sampled setpoints: at rest with zero jerk at both ends, exactly at the target at the
+  // end, and the jerk never steps between samples by more than a ramp allows (from +J to -J
+  // in one ramp at the steepest: a slope of 2 J / ramp).
+  std::ifstream traj(path("traj.csv"));
+  std::string header;
+  std::getline(traj, header);
+  std::stringstream rest;
+  rest << traj.rdbuf();
+  auto table = parse_numeric_csv(rest.str(), "traj.csv");
+  ASSERT_TRUE(table);
+  const auto& rows = table.value().rows;
+  const double ramp = 0.005 * 1.945706;  // [s]
+  for (int axis = 0; axis < 3; ++axis) {
+    const int jc = 4 + 4 * axis;
+    EXPECT_NEAR(rows.front()[jc], 0.0, 1e-6);
+    EXPECT_NEAR(rows.back()[jc], 0.0, 1e-6);
+    EXPECT_NEAR(rows.back()[jc - 2], 0.0, 1e-9);  // velocity
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const double dt = rows[i][0] - rows[i - 1][0];
+      EXPECT_LE(std::fabs(rows[i][jc] - rows[i - 1][jc]), 2 * 2400.0 * dt / ramp * (1 + 1e-6))
+          << "axis " << axis << " row " << i;
+    }
+  }
+  EXPECT_NEAR(rows.back()[1], 300.0, 1e-9);
+  EXPECT_NEAR(rows.back()[5], 200.0, 1e-9);
+  EXPECT_NEAR(rows.back()[9], 100.0, 1e-9);
+}
+
+TEST_F(PlanCommand, PointToPointRampAndSearch) {
+  const auto p = write("P.csv", "x,y\n0,0\n50,0\n");
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0.02", "--summary",
+                 path("ramp.json"), "--quiet"}),
+            kExitOk)
+      << err_.str();
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--search", "--summary",
+                 path("search.json"), "--quiet"}),
+            kExitOk)
+      << err_.str();
+  std::ifstream a(path("ramp.json")), b(path("search.json"));
+  const auto ramp = nlohmann::json::parse(a), search = nlohmann::json::parse(b);
+  EXPECT_NEAR(ramp["optimum_ratio"].get<double>(), 1.02, 1e-6);
+  EXPECT_EQ(search["planner"], "search");
+  EXPECT_TRUE(search["optimum_ratio"].is_null());
+  EXPECT_GT(search["evaluations"].get<int>(), 0);
+  // The search with its minimum of virtual via points is slower (1.11x for this move).
+  EXPECT_GT(search["total_time"].get<double>(), ramp["total_time"].get<double>());
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0.3"}), kExitUsage);
+  expect_one_line(err_.str(), "jerk_ramp must be within (0, 0.25], got 0.3");
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--jerk-ramp", "0"}), kExitUsage);
+  expect_one_line(err_.str(), "--jerk-ramp: expected one positive number");
 }
 
 TEST_F(PlanCommand, MissingFile) {
@@ -174,6 +289,68 @@ TEST_F(PlanCommand, UsageErrors) {
   EXPECT_NE(out_.str().find("--sample-period"), std::string::npos);
 }
 
+// A cyclic job file through `points` via points on a circle (the last equal to the first).
+std::string cyclic_job(int points, int repetitions) {
+  std::string t = "method = \"5455\"\npoints = [\n";
+  for (int i = 0; i < points; ++i) {
+    const double a = 2 * M_PI * (i % (points - 1)) / (points - 1);
+    t += "  [" + std::to_string(200 + 150 * std::cos(a)) + ", " +
+         std::to_string(150 + 100 * std::sin(a)) + ", 50.0],\n";
+  }
+  t += "]\n[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n";
+  return t + "[cycle]\nrepetitions = " + std::to_string(repetitions) + "\n";
+}
+
+TEST_F(PlanCommand, AJobTooBigToHoldIsRefusedBeforePlanning) {
+  // The issue's job: 1000 via points x 100000 repetitions. Planning laid out 10^8 segments and
+  // aborted on std::bad_alloc at 2.3 GB; now it is refused with gantryd's own cap and message.
+  const auto job = write("big.toml", cyclic_job(1000, 100000));
+  EXPECT_EQ(run({"--job", job}), kExitRefused);
+  expect_one_line(err_.str(),
+                  "big.toml: the job has 99900000 segments (999 per cycle x 100000 repetitions), "
+                  "more than max_job_segments = 100000 (at most 100 repetitions of this cycle)");
+  // A job at the cap plans.
+  const auto largest = write("largest.toml", cyclic_job(101, 1000));
+  EXPECT_EQ(run({"--job", largest, "--quiet"}), kExitOk) << err_.str();
+}
+
+TEST_F(PlanCommand, TheCapsOfAGantrydConfigurationApply) {
+  std::ifstream in(GANTRY_EXAMPLE_CONFIG);
+  std::stringstream cfg;
+  cfg << in.rdbuf();
+  std::string text = cfg.str();
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"max_job_segments = 100000", "max_job_segments = 1000"},
+        {"max_job_duration_s = 86400", "max_job_duration_s = 60"}}) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    text.replace(text.find(from), from.size(), to);
+  }
+  const auto config = write("gantryd.toml", text);
+  const auto job = write("job.toml", cyclic_job(11, 40));            // 400 segments, over 100 s
+  EXPECT_EQ(run({"--job", job, "--quiet"}), kExitOk) << err_.str();  // the defaults allow it
+  EXPECT_EQ(run({"--job", job, "--config", config}), kExitRefused);
+  expect_one_line(err_.str(), "job.toml: the job takes at least ");
+  expect_one_line(err_.str(), "more than max_job_duration_s = 60.0 s");
+  const auto longer = write("longer.toml", cyclic_job(11, 200));
+  EXPECT_EQ(run({"--job", longer, "--config", config}), kExitRefused);
+  expect_one_line(err_.str(), "more than max_job_segments = 1000 (at most 100 repetitions");
+  const auto bad = write("bad.toml", "[can]\nbitrate = 1\n");
+  EXPECT_EQ(run({"--job", job, "--config", bad}), kExitUsage);
+  expect_one_line(err_.str(), "bad.toml:2: can.bitrate");
+}
+
+TEST_F(PlanCommand, RunningOutOfMemoryIsAnErrorNotAnAbort) {
+  // 9 x 10000 segments: the layout needs vectors of several MB, refused as on a machine short
+  // of memory.
+  const auto job = write("job.toml", cyclic_job(10, 10000));
+  testing::set_allocation_limit(1 << 20);
+  const int rc = run({"--job", job});
+  testing::set_allocation_limit(0);
+  EXPECT_EQ(rc, kExitRefused);
+  expect_one_line(err_.str(), "gantryctl plan: out of memory while planning or writing the result");
+  EXPECT_EQ(run({"--job", job, "--quiet"}), kExitOk) << err_.str();  // and nothing is left over
+}
+
 TEST_F(PlanCommand, JobFileWithAsymmetricPerAxisLimits) {
   const auto job = write("job.toml", R"(
 name = "test"
@@ -191,6 +368,22 @@ velocity = [-100, 150]
   const auto j = nlohmann::json::parse(sj);
   EXPECT_EQ(j["method"], "545");
   EXPECT_LE(j["peak_velocity"][1].get<double>(), 150.0 * (1 + 1e-9));
+}
+
+TEST(JobFile, WindowedOption) {
+  const std::string base = "points = [[0,0],[1,1]]\n[options]\nwindowed = ";
+  for (const auto& [text, mode] : {std::pair{"\"on\"", PlanOptions::Windowing::kOn},
+                                   std::pair{"\"off\"", PlanOptions::Windowing::kOff},
+                                   std::pair{"\"auto\"", PlanOptions::Windowing::kAuto}}) {
+    auto r = parse_job_file(base + text + "\n", "j.toml");
+    ASSERT_TRUE(r.is_ok()) << r.error().message;
+    EXPECT_EQ(r.value().request.options.windowing, mode);
+  }
+  EXPECT_EQ(parse_job_file("points = [[0,0],[1,1]]\n", "j.toml").value().request.options.windowing,
+            PlanOptions::Windowing::kAuto);
+  auto bad = parse_job_file(base + "true\n", "j.toml");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_EQ(bad.error().message, "j.toml:3: options.windowed: must be \"on\", \"off\" or \"auto\"");
 }
 
 TEST(JobFile, ErrorsNameLineAndKey) {

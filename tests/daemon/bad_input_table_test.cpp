@@ -7,9 +7,13 @@
 // rendered as a markdown table and compared with the checked-in page, so the page cannot drift
 // from the code; GANTRY_UPDATE_DOCS=1 rewrites the page's table instead.
 
+#include <grp.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -25,6 +29,8 @@
 
 #include "can/frame_text.hpp"
 #include "config/config.hpp"
+#include "config/file_permissions.hpp"
+#include "control_client.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "motion/axis_group.hpp"
@@ -32,6 +38,8 @@
 #include "protocol/job_encoder.hpp"
 #include "protocol/machine_envelope.hpp"
 #include "protocol/reply_text.hpp"
+#include "runtime/control_socket.hpp"
+#include "runtime/rt_thread.hpp"
 
 namespace gantry::daemon {
 namespace {
@@ -189,10 +197,7 @@ struct Snapshot {
 class Rig {
  public:
   explicit Rig(const config::Config& c)
-      : settings_(config::axis_group_settings(c)),
-        group_(settings_),
-        queue_length_(c.job_queue),
-        bus_jobs_(c.bus_jobs) {}
+      : settings_(config::axis_group_settings(c)), group_(settings_), queue_length_(c.job_queue) {}
 
   struct Step {
     std::vector<can::Frame> replies;
@@ -214,8 +219,10 @@ class Rig {
     return s;
   }
 
-  Step send(const can::Frame& f) {
-    Step s = absorb(group_.on_frame(f));
+  // A frame from the bus (what the rows try), or from the local control socket (how the cases
+  // are set up and the machine is proven usable, whatever the bus may do).
+  Step send(const can::Frame& f, motion::Origin origin = motion::Origin::kBus) {
+    Step s = absorb(group_.on_frame(f, origin));
     if (f.len >= 2 && !is_rejected(s.replies)) {
       const std::uint8_t cmd = f.data[0], id = f.data[1];
       if (cmd == 0x01) {
@@ -228,7 +235,9 @@ class Rig {
     }
     return s;
   }
-  Step send(const std::string& text) { return send(frame_of(text)); }
+  Step send(const std::string& text, motion::Origin origin = motion::Origin::kBus) {
+    return send(frame_of(text), origin);
+  }
 
   // COMMIT of `id` with the true sum of the frames the daemon holds for it.
   can::Frame commit_frame(std::uint8_t id, std::uint16_t points) const {
@@ -239,13 +248,15 @@ class Rig {
   }
 
   // Every frame of `job` but COMMIT, then COMMIT with the true sum; the replies of COMMIT.
-  Step send_job(const Job& job, std::uint8_t id, std::size_t from = 0, bool autostart = false) {
+  Step send_job(const Job& job, std::uint8_t id, std::size_t from = 0, bool autostart = false,
+                motion::Origin origin = motion::Origin::kLocal) {
     const auto frames = job_frames(job, id, autostart);
     for (std::size_t i = from; i + 1 < frames.size(); ++i) {
-      Step s = send(frames[i]);
+      Step s = send(frames[i], origin);
       EXPECT_FALSE(is_rejected(s.replies)) << can::to_cansend(frames[i]);
     }
-    return send(commit_frame(id, static_cast<std::uint16_t>(job.request.via_points.rows())));
+    return send(commit_frame(id, static_cast<std::uint16_t>(job.request.via_points.rows())),
+                origin);
   }
 
   Snapshot snapshot() const {
@@ -267,10 +278,10 @@ class Rig {
   void prove_usable(const std::string& what) {
     SCOPED_TRACE(what);
     if (group_.state() == State::kErrorStop) {
-      EXPECT_FALSE(is_rejected(send("680#44").replies));
+      EXPECT_FALSE(is_rejected(send("680#44", motion::Origin::kLocal).replies));
     }
     if (group_.state() == State::kDisabled) {
-      EXPECT_FALSE(is_rejected(send("680#46.01").replies));
+      EXPECT_FALSE(is_rejected(send("680#46.01", motion::Origin::kLocal).replies));
     }
     ASSERT_NE(group_.state(), State::kDisabled);
     if (group_.current_job() != 0 && group_.queued() >= queue_length_) {
@@ -279,14 +290,6 @@ class Rig {
     const int ahead = group_.queued() + (group_.current_job() != 0 ? 1 : 0);
     const bool idle = group_.current_job() == 0;
     const int queued = group_.queued();
-    if (!bus_jobs_) {
-      protocol::BusJob j{9, false, protocol::request_for_machine(session_job(), machine())};
-      Step s = absorb(group_.submit(std::move(j)));
-      ASSERT_FALSE(s.replies.empty());
-      EXPECT_EQ(reply_of(s.replies[0]),
-                protocol::Reply(protocol::Accepted{9, 0x40, static_cast<std::uint8_t>(ahead)}));
-      return;
-    }
     std::uint8_t id = 9;
     std::size_t from = 0;
     if (group_.assembler().open()) {
@@ -327,7 +330,6 @@ class Rig {
   motion::AxisGroupSettings settings_;
   motion::AxisGroup group_;
   int queue_length_;
-  bool bus_jobs_;
   std::map<std::uint8_t, std::vector<can::Frame>> held_;  // accepted frames of each open job
   std::vector<motion::Action> all_actions_;
   std::optional<protocol::BusJob> planned_;
@@ -345,7 +347,7 @@ enum class Ctx {
 
 void enter(Rig& r, Ctx c) {
   if (c == Ctx::kDisabled) return;
-  r.send("680#46.01");
+  r.send("680#46.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kStandstill);
   if (c == Ctx::kStandstill) return;
   if (c == Ctx::kErrorStop) {
@@ -357,7 +359,7 @@ void enter(Rig& r, Ctx c) {
   ASSERT_EQ(r.group().state(), State::kPlanning);
   if (c == Ctx::kPlanning) return;
   r.absorb(r.group().on_plan_done(1, motion::PlanOutcome{ErrorCode::kOk, 2.0, false}));
-  r.send("680#41.01");
+  r.send("680#41.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kDiscreteMotion);
   if (c == Ctx::kMoving) return;
   for (std::uint8_t id = 2; id <= 5; ++id) r.send_job(session_job(), id);
@@ -368,6 +370,7 @@ constexpr const char* kDecoder = "decoder";
 constexpr const char* kAssembler = "assembler";
 constexpr const char* kMachine = "machine check at COMMIT";
 constexpr const char* kStateMachine = "state machine";
+constexpr const char* kAccess = "access check (bus)";
 
 struct BusCase {
   std::string what;
@@ -403,6 +406,13 @@ std::vector<std::string> frames7_with(int point, int axis, const std::string& fr
   for (int i = 0; i < 4; ++i) {
     for (int a = 0; a < 3; ++a) v.push_back(i == point && a == axis ? frame : kPoints7[i][a]);
   }
+  return v;
+}
+
+// Job 7 with every point and another BEGIN.
+std::vector<std::string> frames7_begin(const std::string& begin) {
+  std::vector<std::string> v = frames7(4);
+  v[0] = begin;
   return v;
 }
 
@@ -695,6 +705,16 @@ std::vector<BusCase> bus_cases() {
        {7, 0x01, E::kTooManyPoints, 4, 1000},
        Ctx::kStandstill,
        open7},
+      {"BEGIN with 1000 points x 101 repetitions (max_job_segments = 100000)",
+       kAssembler,
+       "680#01.07.03.00.E803.6500",
+       {7, 0x01, E::kTooManySegments, 6, 100},
+       Ctx::kStandstill,
+       open7},
+      {"BEGIN with 4 points x 65535 repetitions",
+       kAssembler,
+       "680#01.07.03.00.0400.FFFF",
+       {7, 0x01, E::kTooManySegments, 6, 33333}},
       {"BEGIN 5455 with 3 points",
        kAssembler,
        "680#01.07.03.00.0300.0100",
@@ -864,7 +884,7 @@ std::vector<BusCase> bus_cases() {
        Ctx::kStandstill,
        full7},
       {"BEGIN with `bus_jobs = false`",
-       kAssembler,
+       kAccess,
        kBegin7,
        {7, 0x01, E::kBusJobsDisabled, 0, 0},
        Ctx::kStandstill,
@@ -872,8 +892,71 @@ std::vector<BusCase> bus_cases() {
        0,
        "bus_jobs",
        "bus_jobs = false"},
+      {"START with `bus_jobs = false`",
+       kAccess,
+       "680#41.01",
+       {1, 0x41, E::kBusJobsDisabled, 0, 0},
+       Ctx::kPlanning,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"POWER on with `bus_jobs = false`",
+       kAccess,
+       "680#46.01",
+       {0, 0x46, E::kBusJobsDisabled, 0, 0},
+       Ctx::kDisabled,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"RESET in ErrorStop with `bus_jobs = false`",
+       kAccess,
+       "680#44",
+       {0, 0x44, E::kBusJobsDisabled, 0, 0},
+       Ctx::kErrorStop,
+       {},
+       0,
+       "bus_jobs",
+       "bus_jobs = false"},
+      {"POWER on, not in the allow list",
+       kAccess,
+       "680#46.01",
+       {0, 0x46, E::kNotAllowed, 0, 0},
+       Ctx::kDisabled,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"status\", \"stop\", \"abort\"]"},
+      {"ABORT of job 1 while it moves, not in the allow list",
+       kAccess,
+       "680#43.01",
+       {1, 0x43, E::kNotAllowed, 0, 0},
+       Ctx::kMoving,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"status\", \"stop\"]"},
+      {"POINT_X of job 7, jobs not in the allow list",
+       kAccess,
+       "680#10.07.0000.00000000",
+       {7, 0x10, E::kNotAllowed, 0, 0},
+       Ctx::kStandstill,
+       {},
+       0,
+       "bus_commands",
+       "bus_commands = [\"start\", \"stop\", \"abort\", \"reset\", \"status\", \"power\"]"},
 
-      // --- the machine check at COMMIT: soft limits and machine limits ---
+      // --- the machine check at COMMIT: soft limits, machine limits, caps ---
+      {"job 7 with 100 repetitions, at least 88.9 s (max_job_duration_s = 60)",
+       kMachine,
+       "",
+       {7, 0x40, E::kJobTooLong, FF, 67},
+       Ctx::kStandstill,
+       frames7_begin("680#01.07.03.00.0400.6400"),
+       7,
+       "max_job_duration_s",
+       "max_job_duration_s = 60"},
       {"point 3 x = 400.001 mm (x soft limits 0..400)",
        kMachine,
        "",
@@ -1079,6 +1162,46 @@ Rows bus_rows() {
         {"a job committed while job 1 moves: " + code_span(commit_text(commit)), kStateMachine,
          seen(s.replies.at(0)) + ": queued behind job 1 (1 ahead), planned when it ends"});
   }
+  {  // Two senders with one id: the second BEGIN starts job 7 over, then the first sender goes on.
+    struct TwoSendersCase {
+      std::string what;
+      int points_first;   // complete via points the first sender sent before the second BEGIN
+      std::string frame;  // the first sender's next frame; empty: its COMMIT
+    };
+    const TwoSendersCase cases[] = {
+        {"second sender's BEGIN 7 after points 0 and 1 of job 7; then the first sender's point 2 x",
+         2, "680#10.07.0200.C0D40100"},
+        {"second sender's BEGIN 7 after every point of job 7; then the first sender's COMMIT", 4,
+         ""},
+    };
+    for (const auto& c : cases)
+      [&] {
+        SCOPED_TRACE(c.what);
+        Rig r(cfg);
+        enter(r, Ctx::kStandstill);
+        for (const auto& f : frames7(c.points_first)) r.send(f);
+        const can::Frame first_commit = r.commit_frame(7, 4);
+        ASSERT_FALSE(is_rejected(r.send(kBegin7).replies));  // the second sender
+        const can::Frame f = c.frame.empty() ? first_commit : frame_of(c.frame);
+        const std::string shown = c.frame.empty() ? commit_text(f) : c.frame;
+        const Rig::Step s = r.send(f);
+        ASSERT_EQ(s.replies.size(), 1u);
+        auto rep = reply_of(s.replies[0]);
+        ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kTwoSenders);
+        EXPECT_TRUE(s.actions.empty());
+        EXPECT_FALSE(r.group().assembler().open());     // the job is dropped
+        const Rig::Step next = r.send(kPoints7[0][0]);  // the second sender's point 0 x
+        ASSERT_EQ(next.replies.size(), 1u);
+        rep = reply_of(next.replies[0]);
+        ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kNoJobOpen);
+        r.prove_usable(c.what);
+        rows.push_back({c.what + ": " + code_span(shown), kAssembler,
+                        seen(s.replies[0]) + "; job 7 is dropped, the second sender's next frame "
+                                             "is refused no_job_open"});
+      }();
+  }
   {  // A frame on another id is not for the daemon.
     Rig r(cfg);
     enter(r, Ctx::kStandstill);
@@ -1146,6 +1269,51 @@ Rows bus_rows() {
                       "COMMIT accepted; " + seen(p.replies[0]) +
                           "; the daemon logs: " + plan.error().message});
     }();
+
+  {  // A job whose lower bound fits the duration cap but whose plan does not: PLAN_RESULT.
+    const std::string line = "max_job_duration_s = 5";
+    const config::Config capped = parsed(edit(example_text(), "max_job_duration_s", line).text);
+    const std::string what =
+        "cyclic job 8 (the session's points and back, 2 repetitions, start when planned) with "
+        "`max_job_duration_s = 5`";
+    [&] {
+      SCOPED_TRACE(what);
+      Rig r(capped);
+      enter(r, Ctx::kStandstill);
+      Job job = session_job();
+      job.request.via_points.conservativeResize(5, 3);
+      job.request.via_points.row(4).setZero();
+      job.request.repetitions = 2;
+      const protocol::JobCaps& caps = r.machine().caps;
+      const double shortest =
+          protocol::shortest_duration(protocol::request_for_machine(job, r.machine()));
+      ASSERT_LT(shortest, caps.max_duration_s);  // COMMIT's lower bound lets it through
+      const auto frames = job_frames(job, 8, true);
+      for (std::size_t i = 0; i + 1 < frames.size(); ++i) r.send(frames[i]);
+      const Rig::Step s = r.send(frames.back());
+      ASSERT_FALSE(s.replies.empty());
+      EXPECT_EQ(reply_of(s.replies[0]), protocol::Reply(protocol::Accepted{8, 0x40, 0}));
+      ASSERT_TRUE(r.planned().has_value());
+      auto plan = plan_time_optimal(r.planned()->request);
+      ASSERT_TRUE(plan.is_ok()) << plan.error().message;
+      // What the runtime does with the plan (daemon/runtime/controller.cpp).
+      auto v = protocol::check_planned_duration(plan.value().trajectory.duration(), caps);
+      ASSERT_TRUE(v.has_value());
+      const Rig::Step p =
+          r.absorb(r.group().on_plan_done(8, motion::PlanOutcome{v->code, 0.0, false}));
+      ASSERT_EQ(p.replies.size(), 1u);
+      EXPECT_EQ(reply_of(p.replies[0]),
+                protocol::Reply(protocol::PlanResult{8, ErrorCode::kJobTooLong, false, 0}));
+      EXPECT_TRUE(p.actions.empty());
+      EXPECT_EQ(r.group().state(), State::kStandstill);
+      r.prove_usable(what);
+      char times[96];
+      std::snprintf(times, sizeof times, "COMMIT accepted (at least %.1f s); planned %.1f s; ",
+                    shortest, plan.value().trajectory.duration());
+      rows.push_back({what, "planner (PLAN_RESULT)",
+                      times + seen(p.replies[0]) + "; the daemon logs: " + v->message});
+    }();
+  }
 
   // NaN and infinity have no frame: every field is a fixed-point integer. The sender's encoder
   // (gantryctl submit) refuses them, and anything off the grid, before a frame is sent.
@@ -1216,6 +1384,13 @@ struct FileCase {
   ErrorCode machine = ErrorCode::kOk;  // kOk: the parser refuses; else the machine check
 };
 
+// `points = [...]` with `n` via points on a line along x, inside the workspace.
+std::string many_points(int n) {
+  std::string t = "points = [";
+  for (int i = 0; i < n; ++i) t += "[" + std::to_string(i % 400) + ", 0, 0], ";
+  return t + "]";
+}
+
 Rows job_file_rows() {
   const config::Config cfg = parsed(example_text());
   const std::vector<FileCase> cases = {
@@ -1238,6 +1413,8 @@ Rows job_file_rows() {
       {"`[cycle]` `jerk = [inf, 0, 0]`", "$", "[cycle]\nrepetitions = 3\njerk = [inf, 0, 0]",
        "cycle.jerk[0]"},
       {"`durations = [0.5, nan, 0.5]`", "$", "durations = [0.5, nan, 0.5]", "durations[1]"},
+      {"`[options]` `windowed = \"sometimes\"`", "$", "[options]\nwindowed = \"sometimes\"",
+       "options.windowed"},
       {"point 3 z = 130 mm (z soft limits -20..120)", "  [200.0", "  [200.0, 100.0, 130.0],", "",
        ErrorCode::kOutsideWorkspace},
       {"point 1 x = -0.5 mm (x soft limits 0..400)", "  [ 50.0", "  [ -0.5,  20.0,  5.0],", "",
@@ -1259,6 +1436,10 @@ Rows job_file_rows() {
           "",
           ErrorCode::kWrongAxisCount,
       },
+      {"`[cycle]` `repetitions = 100000` (3 x 100000 segments; max_job_segments = 100000)", "$",
+       "[cycle]\nrepetitions = 100000", "", ErrorCode::kTooManySegments},
+      {"1001 via points (max_job_points = 1000)", "points", many_points(1001), "",
+       ErrorCode::kTooManyPoints},
   };
   Rows rows;
   for (const auto& c : cases)
@@ -1372,6 +1553,24 @@ std::vector<ConfigCase> config_cases() {
       {"[protocol]", "job_queue", "job_queue = 256", "protocol.job_queue"},
       {"[protocol]", "job_queue", "job_queue = \"4\"", "protocol.job_queue"},
       {"[protocol]", "job_queue", "queue = 4", "protocol.queue"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 0", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 10000001",
+       "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 1e5", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_segments", "max_job_segments = 998", "protocol.max_job_segments"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 0", "protocol.max_job_duration_s"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 1000001",
+       "protocol.max_job_duration_s"},
+      {"[protocol]", "max_job_duration_s", "max_job_duration_s = 3600.5",
+       "protocol.max_job_duration_s"},
+      {"[access]", "bus_commands", "bus_commands = [\"stop\", \"jog\"]", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = [\"stop\", \"stop\"]", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = \"all\"", "access.bus_commands"},
+      {"[access]", "bus_commands", "bus_commands = [1, 2]", "access.bus_commands"},
+      {"[access]", "control_socket", "control_socket = \"gantryd.sock\"", "access.control_socket"},
+      {"[access]", "control_socket", "control_socket = 5", "access.control_socket"},
+      {"[access]", "control_group", "control_group = \"\"", "access.control_group"},
+      {"[access]", "control_group", "group = \"gantryd\"", "access.group"},
       {"[canopen]", "master_node_id", "master_node_id = 0", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = 128", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = \"127\"", "canopen.master_node_id"},
@@ -1585,15 +1784,29 @@ Rows startup_rows() {
   put("syntax.toml", edit(good, "interface", "interface = \"can0").text, 0644);
   put("range.toml", edit(good, "bitrate", "bitrate = 2000000").text, 0644);
   fs::create_directory(dir + "/dir.toml");
+  fs::create_symlink("gantryd.toml", dir + "/link.toml");
+  EXPECT_EQ(::mkfifo((dir + "/fifo.toml").c_str(), 0644), 0);
   const std::string nan_job = edit(kJobFile, "  [ 50.0", "  [ nan,  20.0,  5.0],").text;
   put("nan.toml", nan_job, 0644);
   put("outside.toml", edit(kJobFile, "  [200.0", "  [200.0, 100.0, 130.0],").text, 0644);
   put("fast.toml",
       std::string(kJobFile) + "[limits]\nvelocity = 300\nacceleration = 2400\njerk = 2400\n", 0644);
   put("timed.toml", std::string(kJobFile) + "durations = [0.5, 0.5, 0.5]\n", 0644);
+  put("writable.toml", kJobFile, 0664);
+  fs::create_symlink("outside.toml", dir + "/jlink.toml");
+  put("points.toml", edit(kJobFile, "points", many_points(1001), 6).text, 0644);
+  {  // The issue's job: 1000 via points x 100000 repetitions.
+    std::string big = edit(kJobFile, "points", many_points(1000), 6).text;
+    put("big.toml", big + "[cycle]\nrepetitions = 100000\n", 0644);
+  }
   const std::vector<Case> cases = {
       {"`--config` names a file that does not exist", "--config missing.toml", 2,
-       "error missing.toml: cannot read the configuration"},
+       "error missing.toml: cannot open the configuration (No such file or directory)"},
+      {"`--config` names a symbolic link (to gantryd.toml)", "--config link.toml", 2,
+       "error link.toml: is a symbolic link (to gantryd.toml); gantryd reads the configuration "
+       "only from the file itself: give its real path"},
+      {"`--config` names a FIFO (it would block a reader)", "--config fifo.toml", 2,
+       "error fifo.toml: is not a regular file"},
       {"the configuration is writable by the group (0664)", "--config group.toml", 2,
        "error group.toml: mode 0664 lets the group write the configuration; refusing it (fix "
        "with: chmod go-w group.toml)"},
@@ -1610,7 +1823,15 @@ Rows startup_rows() {
       {"the configuration has a value out of range (`bitrate = 2000000`)", "--config range.toml", 2,
        "error range.toml:7: can.bitrate: must be from 10000 to 1000000, got 2000000"},
       {"`--job` names a file that does not exist", "--config gantryd.toml --job missing.toml", 2,
-       "error missing.toml: cannot open file"},
+       "error missing.toml: cannot open the job file (No such file or directory)"},
+      {"`--job` names a symbolic link (to outside.toml)", "--config gantryd.toml --job jlink.toml",
+       2,
+       "error jlink.toml: is a symbolic link (to outside.toml); gantryd reads the job file only "
+       "from the file itself: give its real path"},
+      {"the `--job` file is writable by the group (0664)",
+       "--config gantryd.toml --job writable.toml", 2,
+       "error writable.toml: mode 0664 lets the group write the job file; refusing it (fix with: "
+       "chmod go-w writable.toml)"},
       {"`--job` with point 1 x = `nan`", "--config gantryd.toml --job nan.toml", 2,
        "error nan.toml:5: points[1][0]: must be a finite number"},
       {"`--job` with point 3 z = 130 mm (z soft limits -20..120)",
@@ -1619,6 +1840,15 @@ Rows startup_rows() {
        "[-20.000, 120.000] mm (outside_workspace)"},
       {"`--job` with `[limits]` `velocity = 300` (machine 225)",
        "--config gantryd.toml --job fast.toml", 1, ""},
+      {"`--job` with 1001 via points (max_job_points = 1000)",
+       "--config gantryd.toml --job points.toml", 1,
+       "error points.toml: refused: the job has 1001 via points, more than max_job_points = 1000 "
+       "(too_many_points)"},
+      {"`--job` with 1000 via points x 100000 repetitions (once an abort on std::bad_alloc)",
+       "--config gantryd.toml --job big.toml", 1,
+       "error big.toml: refused: the job has 99900000 segments (999 per cycle x 100000 "
+       "repetitions), more than max_job_segments = 100000 (at most 100 repetitions of this cycle) "
+       "(too_many_segments)"},
       {"`--job` with fixed `durations` (the daemon only plans time-optimally)",
        "--config gantryd.toml --job timed.toml", 1,
        "error timed.toml: refused: the job file gives durations; gantryd plans every job "
@@ -1651,6 +1881,181 @@ Rows startup_rows() {
   return rows;
 }
 
+// --- who owns the file -------------------------------------------------------------------------
+
+// The owner check decides from what fstat says (config::check_trusted_file); the rows use made-up
+// ids, so that the page is the same whoever runs the test. GantrydRefusesAFileOfAnotherOwner
+// runs the binary on a file that is really owned by someone else.
+Rows owner_rows() {
+  constexpr std::uint32_t kService = 4243, kOther = 4242;
+  struct Case {
+    std::string what;
+    config::FileFacts facts;
+    const char* file;
+  };
+  const Case cases[] = {
+      {"the configuration is owned by uid 4242, gantryd runs as uid 4243",
+       {0100640, kOther},
+       "the configuration"},
+      {"the `--job` file is owned by uid 4242, gantryd runs as uid 4243",
+       {0100644, kOther},
+       "the job file"},
+  };
+  Rows rows;
+  for (const auto& c : cases) {
+    auto m = config::check_trusted_file(c.facts, "f.toml", kService, c.file);
+    EXPECT_TRUE(m.has_value()) << c.what;
+    if (!m) continue;
+    rows.push_back(
+        {c.what, "file check (gantryd start-up)", "exit 2, " + code_span("error " + *m)});
+  }
+  // Root and the service user may own it.
+  EXPECT_FALSE(config::check_trusted_file({0100640, 0}, "f.toml", kService, "the configuration"));
+  EXPECT_FALSE(
+      config::check_trusted_file({0100640, kService}, "f.toml", kService, "the configuration"));
+  return rows;
+}
+
+TEST(BadInput, GantrydRefusesAFileOfAnotherOwner) {
+  if (::geteuid() != 0) {
+    GTEST_SKIP() << "needs root to give a file to another user (CI runs as root); the rule itself "
+                    "is checked by BadInput.TheTableInTheDocsIsCurrent";
+  }
+  char tmpl[] = "/tmp/gantry-owner-XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  ASSERT_NE(made, nullptr);
+  const std::string dir = made;
+  write_text(dir + "/gantryd.toml", example_text());
+  write_text(dir + "/job.toml", kJobFile);
+  ASSERT_EQ(::chown((dir + "/gantryd.toml").c_str(), 65534, 65534), 0);
+  auto r = run_gantryd(dir, "--config gantryd.toml --check-config");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.log.size(), 1u);
+  EXPECT_NE(r.log[0].find("error gantryd.toml: owned by uid 65534"), std::string::npos) << r.log[0];
+  EXPECT_NE(r.log[0].find("(fix with: chown root gantryd.toml)"), std::string::npos) << r.log[0];
+  ASSERT_EQ(::chown((dir + "/gantryd.toml").c_str(), 0, 0), 0);
+  ASSERT_EQ(::chown((dir + "/job.toml").c_str(), 65534, 65534), 0);
+  r = run_gantryd(dir, "--config gantryd.toml --job job.toml");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.log.size(), 1u);
+  EXPECT_NE(r.log[0].find("error job.toml: owned by uid 65534"), std::string::npos) << r.log[0];
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+}
+
+// --- the local control socket -----------------------------------------------------------------
+
+Rows control_socket_rows() {
+  Rows rows;
+  char tmpl[] = "/tmp/gantry-bad-socket-XXXXXX";
+  const char* made = ::mkdtemp(tmpl);
+  EXPECT_NE(made, nullptr);
+  if (!made) return rows;
+  const std::string dir = made;
+  auto shown = [&](std::string text) {  // the scratch folder as DIR, so the page stays the same
+    for (std::size_t at; (at = text.find(dir)) != std::string::npos;)
+      text.replace(at, dir.size(), "DIR");
+    return text;
+  };
+  {  // gantryd's start-up: the configured path is not a socket it may take.
+    const std::string with_socket =
+        edit(example_text(), "control_socket", "control_socket = \"" + dir + "/control\"").text;
+    write_text(dir + "/gantryd.toml", with_socket);
+    write_text(dir + "/control", "a file someone keeps here\n");
+    const std::string listening = dir + "/live";
+    const int l = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", listening.c_str());
+    EXPECT_EQ(::bind(l, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    EXPECT_EQ(::listen(l, 1), 0);
+    write_text(
+        dir + "/live.toml",
+        edit(example_text(), "control_socket", "control_socket = \"" + listening + "\"").text);
+    const struct {
+      std::string what, config, message;
+    } cases[] = {
+        {"`[access] control_socket` names a regular file", "gantryd.toml",
+         "exists and is not a socket; it is left alone"},
+        {"`[access] control_socket` names a socket another process listens on", "live.toml",
+         "another process listens on it (a second gantryd?)"},
+    };
+    for (const auto& c : cases) {
+      SCOPED_TRACE(c.what);
+      Run r = run_gantryd(dir, "--config " + c.config);
+      EXPECT_EQ(r.exit_code, 2);
+      // Not root, gantryd warns first that it could not lock its memory: that line depends on
+      // who runs the test, not on the socket.
+      std::erase_if(r.log,
+                    [](const std::string& line) { return line.rfind("warning mlockall", 0) == 0; });
+      EXPECT_EQ(r.log.size(), 1u) << (r.log.empty() ? "" : r.log.back());
+      if (r.log.empty()) continue;
+      EXPECT_NE(r.log[0].find(c.message), std::string::npos) << r.log[0];
+      rows.push_back({c.what + ": `gantryd --config " + c.config + "`", "gantryd start-up",
+                      "exit 2, " + code_span(shown(r.log[0]))});
+    }
+    ::close(l);
+    std::ifstream kept(dir + "/control");
+    std::string line;
+    std::getline(kept, line);
+    EXPECT_EQ(line, "a file someone keeps here");  // left alone
+  }
+  {  // A peer outside root, gantryd's user and the group (made-up ids: the page is the same for
+     // whoever runs it; tests/runtime/control_socket_test.cpp connects as another user).
+    auto why = runtime::check_peer({4711, 4242, 4242, {27}}, 4243, 4244, "gantryd");
+    EXPECT_TRUE(why.has_value());
+    rows.push_back(
+        {"a client of uid 4242 (gid 4242, groups 27) connects; gantryd runs as uid 4243, "
+         "the socket's group gantryd is gid 4244",
+         "control socket (peer check)",
+         "error message to the client, connection closed, the log says: " +
+             code_span("control socket: " + why.value_or(""))});
+  }
+  {  // Messages gantryd cannot take: an error to the client, and the connection is closed.
+    runtime::ControlSocketOptions o;
+    o.path = dir + "/ctl";
+    const group* own = ::getgrgid(::getegid());  // a group the socket may be given to
+    o.group = own ? own->gr_name : "root";
+    auto sock = runtime::ControlSocket::open(o, nullptr);
+    EXPECT_TRUE(sock);
+    if (!sock) return rows;
+    const struct {
+      std::string what;
+      std::vector<std::uint8_t> bytes;
+    } cases[] = {
+        {"a header of version 7", {7, 1, 0, 0, 2, 0, 0, 0, 0x46, 0x01}},
+        {"a header with reserved byte 2 set", {1, 1, 1, 0, 2, 0, 0, 0, 0x46, 0x01}},
+        {"a payload length of 16 MiB", {1, 1, 0, 0, 0, 0, 0, 1}},
+        {"a command of 9 bytes", {1, 1, 0, 0, 9, 0, 0, 0, 1, 7, 3, 0, 4, 0, 1, 0, 0}},
+        {"a reply (type 2) sent to gantryd", {1, 2, 0, 0, 4, 0, 0, 0, 0x80, 0, 0x46, 0}},
+        {"type 16 (kept for bulk data)", {1, 16, 0, 0, 0, 0, 0, 0}},
+    };
+    for (const auto& c : cases) {
+      SCOPED_TRACE(c.what);
+      auto client = cli::ControlClient::connect(o.path, 0x681);
+      EXPECT_TRUE(client);
+      if (!client) continue;
+      EXPECT_EQ(::send(client.value()->fd(), c.bytes.data(), c.bytes.size(), 0),
+                static_cast<ssize_t>(c.bytes.size()));
+      std::optional<can::Frame> taken;
+      for (int i = 0; i < 2000 && !client.value()->closed(); ++i) {
+        if (auto f = sock.value()->receive(runtime::monotonic_now_ns())) taken = f;
+        sock.value()->flush();
+        client.value()->receive();
+        ::usleep(500);
+      }
+      EXPECT_FALSE(taken.has_value());  // nothing reached the state machine
+      EXPECT_TRUE(client.value()->closed().has_value());
+      rows.push_back({"control socket message: " + c.what, "control socket (framing)",
+                      "error message " + code_span(client.value()->closed().value_or("?")) +
+                          ", connection closed, nothing taken"});
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  return rows;
+}
+
 // --- the table ----------------------------------------------------------------------------------
 
 std::string cell(const std::string& s) {
@@ -1680,10 +2085,12 @@ TEST(BadInput, BusFrames) { EXPECT_GT(bus_rows().size(), 100u); }
 TEST(BadInput, JobFiles) { EXPECT_GT(job_file_rows().size(), 10u); }
 TEST(BadInput, Configuration) { EXPECT_GT(config_rows().size(), 100u); }
 TEST(BadInput, GantrydStartup) { EXPECT_GT(startup_rows().size(), 5u); }
+TEST(BadInput, ControlSocket) { EXPECT_GT(control_socket_rows().size(), 5u); }
 
 TEST(BadInput, TheTableInTheDocsIsCurrent) {
   Rows rows = bus_rows();
-  for (Rows more : {job_file_rows(), config_rows(), startup_rows()}) {
+  for (Rows more :
+       {job_file_rows(), config_rows(), startup_rows(), owner_rows(), control_socket_rows()}) {
     rows.insert(rows.end(), more.begin(), more.end());
   }
   const std::string table = render(rows);

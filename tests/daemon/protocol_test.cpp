@@ -142,7 +142,7 @@ class Assembly : public ::testing::Test {
   static AssemblerSettings settings() {
     AssemblerSettings s;
     s.machine = test::example_machine();
-    s.max_points = 6;
+    s.machine.caps.max_points = 6;
     return s;
   }
   AssemblyStep feed(const can::Frame& f) {
@@ -298,15 +298,6 @@ TEST_F(Assembly, ChecksTheJobAgainstTheMachine) {
   point(7, 1, 1000, 1000, 1000);
   EXPECT_EQ(rejected(feed(commit(7, 2))),
             (Rejection{7, 0x40, ErrorCode::kAboveMachineLimit, 2, 1}));
-}
-
-TEST_F(Assembly, BusJobsCanBeTurnedOff) {
-  AssemblerSettings s = settings();
-  s.bus_jobs_enabled = false;
-  JobAssembler off(s);
-  auto step = off.accept(command("680#01.07.01.00.0200.0100"));
-  ASSERT_TRUE(step.reply);
-  EXPECT_EQ(std::get<Rejection>(*step.reply).code, ErrorCode::kBusJobsDisabled);
 }
 
 TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {

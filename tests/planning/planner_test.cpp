@@ -15,6 +15,8 @@
 #include <string>
 
 #include "gantry/extrema.hpp"
+#include "random_limits.hpp"
+#include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
 namespace gantry {
@@ -108,15 +110,8 @@ struct RandomJob {
     for (int i = 0; i < points; ++i) {
       for (int a = 0; a < axes; ++a) r.via_points(i, a) = uni(-300, 300);
     }
-    r.limits.axes.resize(axes);
-    for (AxisLimits& l : r.limits.axes) {
-      l.v_max = uni(50, 400);
-      l.v_min = -uni(50, 400);
-      l.a_max = uni(500, 5000);
-      l.a_min = -uni(500, 5000);
-      l.j_max = uni(500, 20000);
-      l.j_min = -uni(500, 20000);
-    }
+    r.limits =
+        testing::random_asymmetric_limits(axes, [&](double lo, double hi) { return uni(lo, hi); });
     return r;
   }
 };
@@ -381,11 +376,14 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
 
 // ---- short jobs and virtual via points ---------------------------------------------------------
 
+// The search gives a short job exactly the virtual via points its method is missing (the
+// default path for such jobs, the S-curve construction, is tested in point_to_point_test).
 TEST(Planner, TwoAndThreePointJobsForEveryMethod) {
   for (Method m : kAllMethods) {
     for (int points : {2, 3}) {
       PlanRequest r;
       r.method = m;
+      r.options.point_to_point = false;
       r.via_points.resize(points, 3);
       if (points == 2) {
         r.via_points << 0, 0, 0, 300, 200, 100;
@@ -415,6 +413,7 @@ TEST(Planner, TwoAndThreePointJobsForEveryMethod) {
 
 TEST(Planner, ExtraVirtualPointsOnRequest) {
   PlanRequest r = point_to_point(Method::k5455, 300, 200, 100);
+  r.options.point_to_point = false;  // asking for extra points implies the search anyway
   const auto base = plan_time_optimal(r);
   r.options.extra_virtual_points = 3;
   const auto more = plan_time_optimal(r);
@@ -425,9 +424,10 @@ TEST(Planner, ExtraVirtualPointsOnRequest) {
   EXPECT_TRUE(within_limits(more.value().trajectory, r.limits, 1e-9));
 }
 
-// Rest-to-rest point-to-point moves against the time-optimal jerk-discontinuous durations of
-// PEERS.md: a continuous-jerk plan can never be faster, and 5455 with its minimum two virtual
-// via points is within 12 % (docs/planning.md has the full table).
+// Rest-to-rest point-to-point moves planned by the search against the time-optimal
+// jerk-discontinuous durations of PEERS.md: a continuous-jerk plan can never be faster, and
+// 5455 with its minimum two virtual via points is within 12 % (the default path, the S-curve
+// construction, is tested in point_to_point_test).
 TEST(Planner, PointToPointAgainstJerkDiscontinuousOptimum) {
   const double moves[4][4] = {{300, 200, 100, 1.945706},
                               {50, 0, 0, 0.873580},
@@ -435,7 +435,9 @@ TEST(Planner, PointToPointAgainstJerkDiscontinuousOptimum) {
                               {100, 100, 100, 1.100642}};
   for (const auto& mv : moves) {
     for (Method m : kAllMethods) {
-      const auto p = plan_time_optimal(point_to_point(m, mv[0], mv[1], mv[2]));
+      PlanRequest r = point_to_point(m, mv[0], mv[1], mv[2]);
+      r.options.point_to_point = false;
+      const auto p = plan_time_optimal(r);
       ASSERT_TRUE(p.is_ok()) << p.error().message;
       EXPECT_GE(p.value().metrics.duration, mv[3] * (1 - 1e-6)) << to_string(m);
       if (m == Method::k5455) {
@@ -475,11 +477,13 @@ TEST(Planner, LongJobsSmoothedSearch) {
   for (Method m : {Method::k434, Method::k5455}) {
     PlanRequest r = gen.make(m, 3, 120);
     r.limits = table2();
-    PlanRequest off = r, descent = r;
+    r.options.windowing = PlanOptions::Windowing::kOff;  // the global interpolation's search
+    PlanRequest off = r;
     off.options.max_large_job_evaluations = 0;
-    descent.options.smooth_long_jobs = false;
+    planning::SearchVariants descent;
+    descent.long_job_search = &bench::coordinate_descent;
     const auto with = plan_time_optimal(r), without = plan_time_optimal(off),
-               old = plan_time_optimal(descent);
+               old = bench::plan_with(r, descent);
     ASSERT_TRUE(with.is_ok() && without.is_ok() && old.is_ok());
     const double t = with.value().metrics.duration;
     // 434's equalisation already ends near where single steps help; 5455's does not.
@@ -643,6 +647,8 @@ TEST(PlannerSweep, RandomJobsWithFeasibleBoundaryStates) {
     const int axes = 1 + static_cast<int>(gen.u01(gen.rng) * 3);
     const int points = 2 + static_cast<int>(gen.u01(gen.rng) * 5);
     PlanRequest outer = gen.make(m, axes, points + 4);
+    // The window must come from the method's own (global) function space.
+    outer.options.windowing = PlanOptions::Windowing::kOff;
     const auto w = plan_time_optimal(outer);
     ASSERT_TRUE(w.is_ok()) << w.error().message;
     // 3 % slower than the optimum, so that the window is strictly inside the limits.

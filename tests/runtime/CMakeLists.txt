@@ -12,3 +12,10 @@ gtest_discover_tests(fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESO
 
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
+
+gantry_test(planner_memory_test planner_memory_test.cpp)
+target_link_libraries(planner_memory_test PRIVATE gantryd_runtime gantry_alloc_counter)
+
+gantry_test(control_socket_test control_socket_test.cpp)
+target_link_libraries(control_socket_test PRIVATE gantryd_runtime gantryctl_commands)
+target_compile_definitions(control_socket_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
