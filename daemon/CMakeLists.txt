@@ -9,6 +9,7 @@ add_library(gantryd_runtime STATIC
   runtime/streamer.cpp
   runtime/embedded_sim.cpp
   runtime/controller.cpp
+  runtime/log_limiter.cpp
   runtime/control_socket.cpp
   runtime/system.cpp
 )

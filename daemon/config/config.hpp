@@ -38,6 +38,10 @@ struct Config {
   int rt_priority = 80;
   int rt_cpu = -1;  // -1: no affinity
   std::uint32_t ring_slots = 4096;
+  std::uint32_t lead_ms = 250;   // setpoints queued ahead of the RT loop (the planner's lead)
+  bool require_realtime = true;  // refuse to start without SCHED_FIFO, the affinity, mlockall
+  std::uint32_t overrun_fault_cycles = 5;  // consecutive late cycles: FAULT cycle_overrun; 0 = off
+  std::uint32_t max_late_us = 20'000;      // a wake-up this late: FAULT cycle_overrun; 0 = off
   // [protocol]
   std::uint32_t protocol_base_id = 0x680;
   std::uint32_t status_period_ms = 250;
@@ -55,6 +59,8 @@ struct Config {
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;
+  std::uint32_t error_passive_ms = 1000;  // CAN controller error passive this long: fault; 0 = off
+  std::uint32_t underrun_fault_cycles = 1;  // empty ring cycles during a move: FAULT 6
   // [access] (docs/security.md)
   protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
   std::string control_socket;             // path of the local control socket; empty: none

@@ -254,7 +254,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   GANTRY_TRY(rd.integer(can.value(), "can.", "bitrate", c.bitrate, 10'000, 1'000'000));
 
-  auto cycle = rd.section(root, "cycle", {"period_us", "rt_priority", "rt_cpu", "ring_slots"});
+  auto cycle = rd.section(root, "cycle",
+                          {"period_us", "rt_priority", "rt_cpu", "ring_slots",
+                           "overrun_fault_cycles", "max_late_us", "require_realtime", "lead_ms"});
   if (!cycle) return cycle.error();
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "period_us", c.cycle_period_us, 250, 100'000));
   if (!canopen::interpolation_period(c.cycle_period_us)) {
@@ -265,6 +267,11 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_priority", c.rt_priority, 1, 99));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "rt_cpu", c.rt_cpu, -1, 1023));
   GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "ring_slots", c.ring_slots, 16, 1 << 20));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "overrun_fault_cycles", c.overrun_fault_cycles, 0,
+                        100'000));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "max_late_us", c.max_late_us, 0, 60'000'000));
+  GANTRY_TRY(rd.boolean(cycle.value(), "cycle.", "require_realtime", c.require_realtime));
+  GANTRY_TRY(rd.integer(cycle.value(), "cycle.", "lead_ms", c.lead_ms, 10, 60'000));
 
   auto proto = rd.section(root, "protocol",
                           {"base_id", "status_period_ms", "bus_jobs", "max_job_points", "job_queue",
@@ -311,12 +318,18 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                            std::to_string(c.master_heartbeat_ms) + " ms)");
   }
 
-  auto sup = rd.section(root, "supervision", {"following_error_mm", "tpdo_silence_cycles"});
+  auto sup = rd.section(
+      root, "supervision",
+      {"following_error_mm", "tpdo_silence_cycles", "error_passive_ms", "underrun_fault_cycles"});
   if (!sup) return sup.error();
   GANTRY_TRY(
       rd.number(sup.value(), "supervision.", "following_error_mm", c.following_error_mm, true));
   GANTRY_TRY(rd.integer(sup.value(), "supervision.", "tpdo_silence_cycles", c.tpdo_silence_cycles,
                         1, 1000));
+  GANTRY_TRY(
+      rd.integer(sup.value(), "supervision.", "error_passive_ms", c.error_passive_ms, 0, 600'000));
+  GANTRY_TRY(rd.integer(sup.value(), "supervision.", "underrun_fault_cycles",
+                        c.underrun_fault_cycles, 1, 100'000));
 
   GANTRY_TRY(read_access(rd, root, c));
 

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -71,7 +72,8 @@ void write_record(const std::string& dir, const Trajectory& plan, double period,
     f << line << "\n";
     ++rows;
   }
-  log.info("wrote {} ({} cycles of planned vs executed setpoints)", path, rows);
+  log.log(rows == n ? spdlog::level::info : spdlog::level::warn,
+          "wrote {} ({} cycles of planned vs executed setpoints; the plan has {})", path, rows, n);
 }
 
 }  // namespace
@@ -136,13 +138,37 @@ int run(const AppOptions& o) {
   }
 
   // Signals are taken synchronously by the housekeeping loop: block them before any thread exists.
+  // SIGHUP (a closed terminal, `systemctl reload`) would otherwise end the process without a
+  // controlled stop; it is logged and ignored (the configuration is read at start only). A write
+  // to a closed pipe or socket must be an error (EPIPE) where it happens, never a killed daemon.
+  std::signal(SIGPIPE, SIG_IGN);
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  if (auto w = lock_process_memory(); !w.empty()) log->warn("{}", w);
+  // Real time: memory locked, SCHED_FIFO and the CPU for the RT thread. A machine's configuration
+  // requires them ([cycle] require_realtime): without, gantryd refuses to start, before anything
+  // touches the bus; the demo runs without and says so.
+  std::string not_realtime = lock_process_memory();
+  if (config.require_realtime) {
+    RtThreadOptions ro;
+    ro.priority = config.rt_priority;
+    ro.cpu = config.rt_cpu;
+    const std::string probe = probe_realtime(ro);
+    if (!probe.empty()) not_realtime += (not_realtime.empty() ? "" : "; ") + probe;
+    if (!not_realtime.empty()) {
+      log->error(
+          "{}: refusing to start: [cycle] require_realtime = true, but {} (set require_realtime "
+          "= false to run without real-time guarantees, e.g. a demo)",
+          o.config_path, not_realtime);
+      return kExitNotRealtime;
+    }
+  } else if (!not_realtime.empty()) {
+    log->warn("{}", not_realtime);
+  }
 
   SystemOptions so;
   so.power_on = o.power_on || (file_job.has_value() && config.inprocess());
@@ -213,7 +239,7 @@ int run(const AppOptions& o) {
         record_pending = o.record.has_value() && gantry.sim() != nullptr;
         shutting_down = true;
         shutdown_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-        controller.command(proto::Power{false});
+        controller.own_command(proto::Power{false});
       } else if (controller.state() == motion::State::kErrorStop) {
         log->error("job {} ended in ErrorStop", kFileJobId);
         exit_code = 3;
@@ -229,17 +255,22 @@ int run(const AppOptions& o) {
 
     timespec zero{0, 0};
     const int sig = sigtimedwait(&signals, nullptr, &zero);
+    if (sig == SIGHUP) {
+      log->warn(
+          "SIGHUP: nothing reloaded (gantryd reads its configuration at start only; restart the "
+          "service to apply a changed one); the motion goes on");
+    }
     if ((sig == SIGTERM || sig == SIGINT) && !shutting_down) {
       log->info("{}: controlled stop, then drives off", sig == SIGTERM ? "SIGTERM" : "SIGINT");
       sd_notify(0, "STOPPING=1");
       shutting_down = true;
       shutdown_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-      controller.command(proto::Abort{0});
+      controller.own_command(proto::Abort{0});
     }
     if (shutting_down) {
       const bool at_rest = !shared.moving.load() && !streamer.streaming();
       if (at_rest && shared.enabled.load() && controller.state() != motion::State::kDisabled) {
-        controller.command(proto::Power{false});
+        controller.own_command(proto::Power{false});
       }
       if ((at_rest && !shared.enabled.load()) ||
           std::chrono::steady_clock::now() > shutdown_deadline) {

@@ -279,6 +279,9 @@ Output AxisGroup::on_reset(const Reset& c) {
     accept(out, cmd, 0);
     assembler_.abort();
     last_error_ = ErrorCode::kOk;
+    // Drives lost to a bus-off or a reboot whose restart did not complete are restarted here too
+    // (the runtime resets only drives that are lost or in fault).
+    out.actions.push_back({ActionKind::kResetFaults, 0});
   } else {
     refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
   }
@@ -367,7 +370,8 @@ Output AxisGroup::on_stop_done(std::int64_t elapsed_ns) {
   return out;
 }
 
-Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t detail) {
+Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t detail,
+                           std::int64_t elapsed_ns) {
   Output out;
   reply(out, Fault{current_job(), code, axis, detail});
   last_fault_ = static_cast<std::uint8_t>(code);
@@ -375,7 +379,7 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
     if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
       // Bring the axes that still follow to rest; the faulty drive runs its own fault reaction.
       out.actions.push_back({ActionKind::kControlledStop, current_->id});
-      reply(out, Done{current_->id, Outcome::kFaulted, 0});
+      reply(out, Done{current_->id, Outcome::kFaulted, to_ms(elapsed_ns)});
       current_.reset();
     } else {
       drop_current(out, Outcome::kAborted, 0);

@@ -2,8 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
 #include "protocol/error_code.hpp"
+#include "protocol/reply_text.hpp"
 #include "protocol/job_caps.hpp"
 
 namespace gantry::runtime {
@@ -41,9 +43,36 @@ std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
     case K::kBootFailed:
     case K::kLeftOperationEnabled:  // a drive that is not in operation enabled (any more)
       return proto::FaultCode::kEnableFailed;
+    case K::kBusOff:
+      return proto::FaultCode::kBusOff;
+    case K::kTargetRejected:
+      return proto::FaultCode::kImplausiblePosition;
     default:
       return std::nullopt;
   }
+}
+
+// The protocol's fault code and a name for the log, for the fault the RT loop latched.
+struct FaultName {
+  proto::FaultCode code = proto::FaultCode::kDriveFault;
+  const char* text = "";
+};
+FaultName fault_name(FaultSource source, std::uint32_t kind) {
+  if (source == FaultSource::kLoop) {
+    switch (static_cast<LoopFault>(kind)) {
+      case LoopFault::kBusErrorPassive:
+        return {proto::FaultCode::kBusOff, "CAN controller error passive too long"};
+      case LoopFault::kSetpointUnderrun:
+        return {proto::FaultCode::kSetpointUnderrun, "setpoint ring ran dry during a move"};
+      case LoopFault::kCycleOverrun:
+        return {proto::FaultCode::kCycleOverrun, "RT loop late"};
+      case LoopFault::kImplausiblePosition:
+        return {proto::FaultCode::kImplausiblePosition, "implausible position at enable"};
+    }
+    return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
+  }
+  const auto k = static_cast<canopen::EventKind>(kind);
+  return {fault_code(k).value_or(proto::FaultCode::kDriveFault), canopen::to_string(k)};
 }
 
 }  // namespace
@@ -70,6 +99,26 @@ void Controller::submit_job(proto::BusJob job) { apply(group_.submit(std::move(j
 
 void Controller::command(const proto::Command& c) { apply(group_.on_command(c)); }
 
+void Controller::own_command(const proto::Command& c) {
+  motion::Output out = group_.on_command(c);
+  std::erase_if(out.frames, [&](const can::Frame& f) {
+    const auto r = proto::decode_reply(f);
+    if (!r) return false;
+    if (const auto* no = std::get_if<proto::Rejected>(&*r)) {
+      log_->warn("{} (the daemon's own command)", proto::to_text(*no));
+      return true;
+    }
+    return std::holds_alternative<proto::Accepted>(*r);
+  });
+  apply(out);
+}
+
+std::int64_t Controller::moving_elapsed(std::int64_t now) const {
+  if (shared_.jobs_started.load(std::memory_order_acquire) == starts_before_) return 0;
+  if (shared_.started_job.load(std::memory_order_relaxed) != moving_job_) return 0;
+  return std::max<std::int64_t>(0, now - shared_.job_start_ns.load(std::memory_order_relaxed));
+}
+
 void Controller::apply(const motion::Output& out) {
   for (const auto& f : out.frames) send(f);
   for (const auto& a : out.actions) {
@@ -77,6 +126,9 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kEnableDrives:
         log_->info("enabling drives");
         shared_.enable.post();
+        // Drives that never left operation enabled (a fault of the loop, e.g. an underrun) are
+        // news again: the group waits for on_drives_enabled after it asked.
+        enabled_seen_ = false;
         break;
       case motion::ActionKind::kDisableDrives:
         log_->info("disabling drives");
@@ -95,6 +147,7 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kStartMotion:
         log_->info("job {}: start", a.job);
         moving_job_ = a.job;
+        starts_before_ = shared_.jobs_started.load(std::memory_order_acquire);
         streamer_.post_start(a.job);
         break;
       case motion::ActionKind::kControlledStop:
@@ -119,56 +172,112 @@ void Controller::apply(const motion::Output& out) {
 }
 
 void Controller::drain_rt_events() {
+  using L = spdlog::level::level_enum;
   RtEvent e;
   while (events_.pop(e)) {
+    L level = L::info;
+    std::string line;
+    // One kind per event kind, CANopen event kind and node (bus events: per bus event kind), so
+    // that a flood of one kind holds back only that kind.
+    std::uint64_t key = (std::uint64_t{static_cast<std::uint8_t>(e.kind)} << 40) |
+                        (std::uint64_t{static_cast<std::uint8_t>(e.canopen_kind)} << 32) |
+                        (std::uint64_t{e.node} << 24);
     switch (e.kind) {
       case RtEventKind::kCanopen:
         if (e.canopen_kind == canopen::EventKind::kSyncMissed) {
           // Late cycles come in bursts on a loaded machine: count them, log a summary.
           late_cycles_ += e.code;
-          break;
+          continue;
         }
-        log_->log(fault_code(e.canopen_kind) ? spdlog::level::warn : spdlog::level::info,
-                  "canopen: {} node {} code 0x{:X} detail 0x{:X}",
-                  canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
+        level = fault_code(e.canopen_kind) ? L::warn : L::info;
+        line = fmt::format("canopen: {} node {} code 0x{:X} detail 0x{:X}",
+                           canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
         break;
       case RtEventKind::kBusEvent:
-        log_->warn("CAN bus event {} detail 0x{:X}", e.code, e.detail);
+        key |= e.code;
+        level = L::warn;
+        line = fmt::format("CAN bus event {} detail 0x{:X}",
+                           can::to_string(static_cast<can::BusEventKind>(e.code)), e.detail);
         break;
       case RtEventKind::kUnderrun:
-        if (e.code > 1) break;  // logged at the start of each run of empty cycles
-        log_->warn("setpoint ring empty during a move: holding position ({} cycles)", e.code);
+        level = L::err;
+        line = e.detail == 0
+                   ? fmt::format(
+                         "setpoint ring empty during a move: the job is over, the axes stop on a "
+                         "jerk-limited ramp of {} ms from the last setpoint",
+                         e.code)
+                   : std::string(
+                         "setpoint ring empty during a move: no stop ramp within the limits from "
+                         "the last setpoint; the drives were told to quick-stop");
+        break;
+      case RtEventKind::kDiscarded:
+        level = L::warn;
+        line = fmt::format("job {}: {} setpoints that came after the underrun dropped (never sent)",
+                           e.detail, e.code);
         break;
       case RtEventKind::kOverrun:
-        log_->warn("RT loop late: {} periods missed", e.code);
+        level = L::err;
+        line = e.detail == 0
+                   ? fmt::format("RT loop late in {} consecutive cycles: a fault", e.code)
+                   : fmt::format("RT loop woke {} us after its deadline: a fault", e.code);
         break;
       case RtEventKind::kJobStarted:
         if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {
           // Acceptance to first setpoint: planning time plus the cycles until the loop took it.
-          log_->info(
+          line = fmt::format(
               "job {}: first setpoint on the bus {:.3f} ms after the job was accepted "
               "(planning {:.3f} ms)",
               e.code, (e.time_ns - accepted_ns_) * 1e-6, last_planning_ms_);
           accepted_ns_ = 0;
         } else {
-          log_->info("job {}: first setpoint on the bus{}", e.code,
-                     (e.detail & kStopRamp) ? " (stop ramp)" : "");
+          line = fmt::format("job {}: first setpoint on the bus{}", e.code,
+                             (e.detail & kStopRamp) ? " (stop ramp)" : "");
         }
         break;
       case RtEventKind::kJobFinished:
-        log_->info("job {}: last setpoint on the bus{}", e.code,
-                   (e.detail & kStopRamp) ? " (stop ramp)" : "");
+        line = fmt::format("job {}: last setpoint on the bus{}", e.code,
+                           (e.detail & kStopRamp) ? " (stop ramp)" : "");
         break;
       case RtEventKind::kTargetOutOfRange:
-        log_->error("setpoint of axis {} does not fit the drive's position range: held", e.code);
+        key |= e.code;
+        level = L::err;
+        line = fmt::format("setpoint of axis {} does not fit the drive's position range: held",
+                           e.code);
         break;
       case RtEventKind::kDrivesEnabled:
-        log_->info("drives in operation enabled");
+        line = "drives in operation enabled";
         break;
       case RtEventKind::kDrivesDisabled:
-        log_->info("drives left operation enabled");
+        line = "drives left operation enabled";
+        break;
+      case RtEventKind::kImplausiblePosition:
+        level = L::err;
+        line = fmt::format(
+            "node {}: actual position {:.3f} mm from the last one known, more than the axis can "
+            "have moved: not enabled (a fault); RESET takes the positions as they are",
+            e.node, e.code / 1000.0);
+        break;
+      case RtEventKind::kBusErrorPassive:
+        level = L::err;
+        line = fmt::format("CAN controller error passive for {} ms: a fault", e.code);
         break;
     }
+    std::uint64_t held = 0;
+    if (!limiter_.allow(key, now_, line, &held)) continue;
+    if (held > 0) line += fmt::format(" ({} more like it held back)", held);
+    log_->log(level, "{}", line);
+  }
+  limiter_.flush(now_, [&](const std::string& last, std::uint64_t n) {
+    log_->warn("{} more like \"{}\" held back in the last second", n, last);
+  });
+  // The queues the RT thread reports through drop when full (it never waits): say so.
+  const std::uint64_t lost = events_.dropped() + shared_.master_events_dropped.load();
+  if (lost != events_lost_logged_ && now_ >= next_lost_log_) {
+    log_->warn(
+        "RT events lost (queues full): {} from the loop, {} from the CANopen master (totals)",
+        events_.dropped(), shared_.master_events_dropped.load());
+    events_lost_logged_ = lost;
+    next_lost_log_ = now_ + 1'000'000'000;
   }
 }
 
@@ -190,6 +299,12 @@ void Controller::drain_streamer() {
         log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
                    e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
                    e->prepended_start ? " (starts from the current position)" : "");
+        if (e->approach_s > 0.0) {
+          log_->info(
+              "job {}: cyclic, away from the gantry: it first moves to its first via point, an "
+              "approach of {:.4f} s from rest to rest (in the total time), then runs its cycles",
+              e->job_id, e->approach_s);
+        }
         motion::PlanOutcome o;
         o.total_time_s = e->total_time;
         apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
@@ -215,8 +330,15 @@ void Controller::drain_streamer() {
         ramp_queued_ = true;
         break;
       case StreamerEventKind::kStopFailed:
-        log_->error("job {}: no stop ramp: {}; holding position", e->job_id, e->message);
+        // No controlled stop: the drives' own quick stop (0x6040 = 0x02), and the group leaves
+        // Stopping for ErrorStop, so the operator sees why and resets.
+        log_->error("job {}: no stop ramp: {}; the drives are told to quick-stop (0x6040)",
+                    e->job_id, e->message);
         ramp_queued_ = false;
+        shared_.quick_stop.post();
+        if (group_.state() != motion::State::kErrorStop) {
+          apply(group_.on_fault(proto::FaultCode::kStopFailed, 0xFF, 0));
+        }
         break;
     }
   }
@@ -227,7 +349,7 @@ void Controller::watch_motion(std::int64_t now) {
   if (shared_.booted.load() && power_requested_ && !enabled_seen_ && !fault_seen_ &&
       group_.state() == motion::State::kDisabled) {
     power_requested_ = false;
-    apply(group_.on_command(proto::Power{true}));
+    own_command(proto::Power{true});
   }
   if (!enabled) {
     enabled_seen_ = false;  // a fault, a reboot or a disable: the next enable is news again
@@ -235,7 +357,10 @@ void Controller::watch_motion(std::int64_t now) {
     enabled_seen_ = true;
     apply(group_.on_drives_enabled());
   }
-  if (fault_seen_ && clear_expected_ != 0 &&
+  // The clear a RESET posted has been served: a fault latched after it is news. (A RESET with no
+  // fault to clear, in Disabled or Standstill, must not leave this pending for the next fault,
+  // which would then be taken as cleared and reported twice.)
+  if (clear_expected_ != 0 &&
       shared_.faults_cleared.load(std::memory_order_acquire) >= clear_expected_) {
     fault_seen_ = false;
     clear_expected_ = 0;
@@ -243,18 +368,32 @@ void Controller::watch_motion(std::int64_t now) {
   if (shared_.fault.load(std::memory_order_acquire) && !fault_seen_) {
     fault_seen_ = true;
     ++faults_;
-    const auto kind = static_cast<canopen::EventKind>(shared_.fault_kind.load());
-    const auto code = fault_code(kind).value_or(proto::FaultCode::kDriveFault);
+    const FaultName name = fault_name(static_cast<FaultSource>(shared_.fault_source.load()),
+                                      shared_.fault_kind.load());
     const std::uint32_t node = shared_.fault_node.load();
-    log_->error("fault: {} on node {} (code 0x{:X}): ErrorStop", canopen::to_string(kind), node,
-                shared_.fault_code.load());
-    apply(group_.on_fault(code, static_cast<std::uint8_t>(node > 0 ? node - 1 : 0),
-                          shared_.fault_code.load()));
+    // The axis the configuration gives the node; FF when the fault names no drive (the bus).
+    std::uint8_t axis = 0xFF;
+    for (std::size_t a = 0; a < config_.axis_nodes.size(); ++a) {
+      if (node != 0 && config_.axis_nodes[a] == node) axis = static_cast<std::uint8_t>(a);
+    }
+    const std::uint32_t detail = shared_.fault_detail.load();
+    if (node == 0) {
+      log_->error("fault: {} (code 0x{:X}, detail 0x{:X}): ErrorStop", name.text,
+                  shared_.fault_code.load(), detail);
+    } else {
+      log_->error("fault: {} on node {} (axis {}, code 0x{:X}, detail 0x{:X}): ErrorStop",
+                  name.text, node, axis == 0xFF ? std::string("?") : axis_name(axis),
+                  shared_.fault_code.load(), detail);
+    }
+    apply(group_.on_fault(name.code, axis, detail, moving_elapsed(now)));
   }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);
+  // DONE completed: the job's own duration (its last setpoint's index x period); stopped,
+  // aborted, faulted: from its first setpoint on the bus to now (the end of its stop ramp).
   const auto snap = shared_.commanded.read();
-  const std::int64_t elapsed = std::int64_t{snap.index} * config_.cycle_period_ns;
+  const std::int64_t own = std::int64_t{snap.index} * config_.cycle_period_ns;
+  const std::int64_t elapsed = moving_elapsed(now);
   if (finished_count != finished_seen_ && !shared_.moving.load()) {
     finished_seen_ = finished_count;
     last_done_ = static_cast<std::uint8_t>(finished);
@@ -262,7 +401,7 @@ void Controller::watch_motion(std::int64_t now) {
       stopping_ = false;
       apply(group_.on_stop_done(elapsed));
     } else {
-      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), elapsed));
+      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), own));
     }
     moving_job_ = 0;
   } else if (stopping_ && !ramp_queued_ && !streamer_.streaming() && !shared_.moving.load()) {
@@ -271,9 +410,11 @@ void Controller::watch_motion(std::int64_t now) {
     apply(group_.on_stop_done(elapsed));
   }
   if (now >= next_status_) {
+    // PROGRESS goes with STATUS on this timer, not on the job's start; its elapsed time counts
+    // from the job's first setpoint on the bus (0 until it went out, never the job before's).
     next_status_ = now + config_.status_period_ns;
     send(proto::encode_reply(group_.status(), config_.group.ids.reply()));
-    if (auto p = group_.progress(elapsed)) send(*p);
+    if (auto p = group_.progress(moving_elapsed(now))) send(*p);
   }
 }
 

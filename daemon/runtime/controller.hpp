@@ -9,9 +9,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "can/bus.hpp"
 #include "motion/axis_group.hpp"
+#include "runtime/log_limiter.hpp"
 #include "runtime/control_socket.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
@@ -29,7 +31,8 @@ struct ControllerConfig {
   motion::AxisGroupSettings group;
   std::int64_t cycle_period_ns = 1'000'000;
   std::int64_t status_period_ns = 250'000'000;
-  bool power_on_at_start = false;  // demo: enable the drives once they are booted
+  bool power_on_at_start = false;        // demo: enable the drives once they are booted
+  std::vector<std::uint8_t> axis_nodes;  // node id of each axis (0 = x): FAULT names the axis
 };
 
 class Controller {
@@ -46,8 +49,11 @@ class Controller {
 
   // A job from a job file, as if it had been committed on the bus.
   void submit_job(daemon::protocol::BusJob job);
-  // A command as if it had arrived on the bus (signals, the demo).
+  // A command as if it had arrived on the bus (tests, the demo).
   void command(const daemon::protocol::Command& c);
+  // A command of the daemon's own (SIGTERM's ABORT and POWER off, power on at start): nobody
+  // sent it, so no ACCEPTED goes on the bus (a refusal is logged); its effects (DONE, STATUS) do.
+  void own_command(const daemon::protocol::Command& c);
 
   motion::State state() const { return group_.state(); }
   const motion::AxisGroup& group() const { return group_; }
@@ -64,6 +70,8 @@ class Controller {
   void log_bus_counters(std::int64_t now);
   // The controlled stop a fault or STOP started is still running (queued or on the bus).
   bool stop_in_progress() const;
+  // How long the job started last has been on the bus: from its first setpoint, 0 until then.
+  std::int64_t moving_elapsed(std::int64_t now) const;
 
   ControllerConfig config_;
   can::Bus* job_bus_;
@@ -79,6 +87,7 @@ class Controller {
   bool fault_seen_ = false;
   std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
   std::uint8_t moving_job_ = 0;
+  std::uint32_t starts_before_ = 0;  // jobs_started when moving_job_ was started
   bool stopping_ = false;
   bool ramp_queued_ = false;
   std::uint32_t finished_seen_ = 0;
@@ -98,6 +107,9 @@ class Controller {
   std::uint64_t bus_logged_[8] = {};
   std::int64_t next_bus_log_ = 0;
   std::int64_t now_ = 0;
+  LogLimiter limiter_;  // event and error-frame lines: 5 per kind and second, the rest counted
+  std::uint64_t events_lost_logged_ = 0;
+  std::int64_t next_lost_log_ = 0;
   std::int64_t accepted_ns_ = 0;  // when the job now planning was accepted
   std::uint32_t accepted_job_ = 0;
   double last_planning_ms_ = 0.0;

@@ -1,5 +1,7 @@
 #include "runtime/cycle_loop.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <span>
 
 namespace gantry::runtime {
@@ -16,6 +18,8 @@ bool is_fault(const canopen::Event& e) {
     case K::kFollowingError:
     case K::kBootFailed:
     case K::kLeftOperationEnabled:
+    case K::kBusOff:
+    case K::kTargetRejected:  // the master's last line of defence caught a step: a fault
       return true;
     case K::kStateMachineFailed:
       // A drive that did not enable stops the group (FAULT enable_failed) rather than leaving it
@@ -58,9 +62,11 @@ void CycleLoop::start(std::int64_t now) {
   bus_.flush();
 }
 
-void CycleLoop::run_once(std::int64_t now) {
+void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   now_ = now;
+  watch_timing(timing, now);
   receive(now);
+  track_positions(now);
   serve_requests(now);
   master_.poll(now, sink_);
   // A setpoint is taken only in a cycle in which the master will send it: one popped in a cycle
@@ -73,9 +79,11 @@ void CycleLoop::run_once(std::int64_t now) {
     if (report.missed_periods > 0) {
       shared_.overruns.fetch_add(report.missed_periods, std::memory_order_relaxed);
     }
+    if (trace_) trace_cycle(report.sent);
   }
   bus_.flush();
   forward_master_events();
+  watch_error_passive(now);
   publish();
   shared_.cycles.fetch_add(1, std::memory_order_release);
 }
@@ -83,10 +91,66 @@ void CycleLoop::run_once(std::int64_t now) {
 void CycleLoop::receive(std::int64_t now) {
   while (auto f = bus_.receive()) master_.on_frame(f->frame, now, sink_);
   while (auto e = bus_.poll_event()) {
-    if (e->kind == can::BusEventKind::kBusOff) master_.on_bus_off(now);
+    using K = can::BusEventKind;
+    // Bus-off raises kBusOff in the master (a fault); error passive is timed here: it ends with
+    // the controller's next lower state (warning, active) or its restart.
+    if (e->kind == K::kBusOff) {
+      master_.on_bus_off(now);
+      passive_since_ = -1;
+    } else if (e->kind == K::kErrorPassive) {
+      if (passive_since_ < 0) passive_since_ = now;
+    } else if (e->kind == K::kErrorWarning || e->kind == K::kErrorActive ||
+               e->kind == K::kRestarted) {
+      passive_since_ = -1;
+      passive_reported_ = false;
+    }
     events_.push({RtEventKind::kBusEvent, canopen::EventKind::kEmcy, 0,
                   static_cast<std::uint32_t>(e->kind), e->detail, now});
   }
+}
+
+void CycleLoop::watch_error_passive(std::int64_t now) {
+  if (passive_since_ < 0 || passive_reported_ || config_.error_passive_limit_ns <= 0) return;
+  if (now - passive_since_ < config_.error_passive_limit_ns) return;
+  passive_reported_ = true;
+  const auto ms = static_cast<std::uint32_t>((now - passive_since_) / 1'000'000);
+  latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kBusErrorPassive), 0, ms,
+              1);
+  events_.push({RtEventKind::kBusErrorPassive, canopen::EventKind::kEmcy, 0, ms, 0, now});
+}
+
+void CycleLoop::watch_timing(const CycleTiming& t, std::int64_t now) {
+  overrun_run_ = t.missed > 0 ? overrun_run_ + 1 : 0;
+  const auto fault = static_cast<std::uint32_t>(LoopFault::kCycleOverrun);
+  if (config_.overrun_fault_cycles > 0 && overrun_run_ == config_.overrun_fault_cycles) {
+    latch_fault(FaultSource::kLoop, fault, 0, overrun_run_, 0);
+    events_.push({RtEventKind::kOverrun, canopen::EventKind::kEmcy, 0, overrun_run_, 0, now});
+  }
+  if (config_.max_late_ns > 0 && t.late_ns > config_.max_late_ns) {
+    const auto us =
+        static_cast<std::uint32_t>(std::min<std::int64_t>(t.late_ns / 1000, UINT32_MAX));
+    latch_fault(FaultSource::kLoop, fault, 0, us, 1);
+    events_.push({RtEventKind::kOverrun, canopen::EventKind::kEmcy, 0, us, 1, now});
+  }
+}
+
+void CycleLoop::latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node,
+                            std::uint32_t code, std::uint32_t detail) {
+  if (shared_.fault.load(std::memory_order_relaxed)) return;
+  shared_.fault_source.store(static_cast<std::uint32_t>(source), std::memory_order_relaxed);
+  shared_.fault_node.store(node, std::memory_order_relaxed);
+  shared_.fault_kind.store(kind, std::memory_order_relaxed);
+  shared_.fault_code.store(code, std::memory_order_relaxed);
+  shared_.fault_detail.store(detail, std::memory_order_relaxed);
+  shared_.fault.store(true, std::memory_order_release);
+}
+
+std::uint32_t CycleLoop::emcy_code_of(std::uint8_t node) const {
+  for (std::size_t d = 0; d < master_.drive_count(); ++d) {
+    const canopen::EmcyConsumer& emcy = master_.emcy(d);
+    if (master_.status(d).node == node && emcy.active()) return emcy.last()->error_code;
+  }
+  return 0;
 }
 
 void CycleLoop::serve_requests(std::int64_t now) {
@@ -102,7 +166,26 @@ void CycleLoop::serve_requests(std::int64_t now) {
       continue;
     }
     served_[i] = posted;
+    if (requests[i] == &shared_.enable) {
+      // A drive whose position is implausible is not enabled: that position would become its
+      // target and the frame every later job is planned in.
+      bool ok = true;
+      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+        const canopen::DriveStatus st = master_.status(d);
+        if (st.feedback_fresh && !plausible(d, st.position_actual, now)) ok = false;
+      }
+      if (!ok) continue;
+    }
     if (requests[i] == &shared_.fault_reset) {
+      // The RESET after an implausible position is the operator's word that the drives stand
+      // where they say: their positions are taken as they come from now on.
+      if (shared_.fault_source.load(std::memory_order_relaxed) ==
+              static_cast<std::uint32_t>(FaultSource::kLoop) &&
+          shared_.fault_kind.load(std::memory_order_relaxed) ==
+              static_cast<std::uint32_t>(LoopFault::kImplausiblePosition)) {
+        known_valid_.fill(false);
+        known_lost_.fill(false);
+      }
       // Drives that rebooted or fell silent need a new boot before a fault reset means anything.
       // Only drives that are in fault get the reset edge: to a drive that is holding in operation
       // enabled, the reset controlword would be a disable.
@@ -119,6 +202,8 @@ void CycleLoop::serve_requests(std::int64_t now) {
       shared_.fault_node.store(0, std::memory_order_relaxed);
       shared_.fault_kind.store(0, std::memory_order_relaxed);
       shared_.fault_code.store(0, std::memory_order_relaxed);
+      shared_.fault_detail.store(0, std::memory_order_relaxed);
+      shared_.fault_source.store(0, std::memory_order_relaxed);
       shared_.fault.store(false, std::memory_order_release);
       shared_.faults_cleared.fetch_add(1, std::memory_order_release);
     } else if (requests[i] == &shared_.enable) {
@@ -126,9 +211,51 @@ void CycleLoop::serve_requests(std::int64_t now) {
     } else if (requests[i] == &shared_.disable) {
       master_.disable(now);
     } else {
+      // The drives stop by themselves: the stream is over (what is still queued is dropped).
       master_.quick_stop(now);
+      abandon_motion();
     }
   }
+}
+
+void CycleLoop::track_positions(std::int64_t now) {
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const canopen::DriveStatus st = master_.status(d);
+    const bool on = st.state == canopen::Cia402State::kOperationEnabled;
+    if (st.lost) {
+      known_lost_[d] = true;
+    } else if (on && !drive_on_[d]) {
+      plausible(d, st.position_actual, now);  // enabled just now: checked once more
+    } else if (st.feedback_fresh && !known_lost_[d]) {
+      known_[d] = st.position_actual;
+      known_at_[d] = now;
+      known_valid_[d] = true;
+    }
+    drive_on_[d] = on;
+  }
+}
+
+bool CycleLoop::plausible(std::size_t d, std::int32_t actual, std::int64_t now) {
+  if (!known_valid_[d]) return true;
+  const canopen::AxisScale& scale = config_.scales[d];
+  const double dist_mm = std::fabs(scale.to_mm(actual) - scale.to_mm(known_[d]));
+  double bound = config_.position_tolerance_mm;
+  if (!known_lost_[d] && d < config_.limits.axes.size()) {
+    const AxisLimits& l = config_.limits.axes[d];
+    bound += 1.5 * std::max(-l.v_min, l.v_max) * static_cast<double>(now - known_at_[d]) * 1e-9;
+  }
+  if (dist_mm <= bound) {
+    known_[d] = actual;
+    known_at_[d] = now;
+    known_lost_[d] = false;
+    return true;
+  }
+  const auto um = static_cast<std::uint32_t>(std::min(dist_mm * 1000.0, 4.0e9));
+  latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kImplausiblePosition),
+              master_.status(d).node, um, um);
+  events_.push({RtEventKind::kImplausiblePosition, canopen::EventKind::kEmcy,
+                master_.status(d).node, um, static_cast<std::uint32_t>(d), now});
+  return false;
 }
 
 void CycleLoop::take_setpoint(std::int64_t now) {
@@ -154,56 +281,190 @@ void CycleLoop::take_setpoint(std::int64_t now) {
   }
   was_enabled_ = enabled;
 
+  from_ring_ = false;
   Setpoint s;
-  if (ring_.pop(s)) {
-    underrun_run_ = 0;
-    for (int a = 0; a < config_.axes; ++a) {
-      const auto c = config_.scales[a].to_counts(s.position[a]);
-      if (!c) {
-        // Cannot be represented on the drive: hold the previous target rather than wrap around.
-        events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
-                      static_cast<std::uint32_t>(a), 0, now});
-        continue;
-      }
-      targets_[a] = *c;
-    }
-    if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
-      shared_.job_start_ns.store(now, std::memory_order_relaxed);
-      shared_.started_job.store(s.job_id, std::memory_order_release);
-    }
-    if (s.flags & kFirstOfJob) {
-      events_.push(
-          {RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
-    }
-    moving_ = !(s.flags & kLastOfJob);
-    if (s.flags & kLastOfJob) {
-      shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
-      shared_.finished_count.fetch_add(1, std::memory_order_release);
-      events_.push(
-          {RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
-    }
-    last_ = s;
-    have_setpoint_ = true;
+  bool popped = ring_.pop(s);
+  // After an underrun the job is over: the rest of it and the stop ramp the planner queues for it
+  // arrive late and are dropped; only a new job's first setpoint, once the axes are at rest,
+  // ends that.
+  while (popped && discarding_ && (ramping_ || !(s.flags & kFirstOfJob) || (s.flags & kStopRamp))) {
+    discard(s, now);
+    popped = ring_.pop(s);
+  }
+  if (popped) {
+    discarding_ = false;
+    use_setpoint(s, now);
+  } else if (ramping_) {
+    follow_underrun_ramp(now);
   } else if (moving_) {
-    // The planner fell behind: hold the last target (never extrapolate, never jump) and count.
-    ++underrun_run_;
-    shared_.underruns.fetch_add(1, std::memory_order_relaxed);
-    if (underrun_run_ == 1 || (underrun_run_ & 1023) == 0) {
-      events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0,
-                    static_cast<std::uint32_t>(underrun_run_), 0, now});
-    }
+    start_underrun_ramp(now);
   }
   shared_.moving.store(moving_, std::memory_order_release);
   shared_.enabled.store(enabled, std::memory_order_release);
 }
 
+void CycleLoop::use_setpoint(const Setpoint& s, std::int64_t now) {
+  from_ring_ = true;
+  underrun_run_ = 0;
+  for (int a = 0; a < config_.axes; ++a) {
+    const auto c = config_.scales[a].to_counts(s.position[a]);
+    if (!c) {
+      // Cannot be represented on the drive: hold the previous target rather than wrap around.
+      events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
+                    static_cast<std::uint32_t>(a), 0, now});
+      continue;
+    }
+    targets_[a] = *c;
+  }
+  if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
+    shared_.job_start_ns.store(now, std::memory_order_relaxed);
+    shared_.started_job.store(s.job_id, std::memory_order_relaxed);
+    shared_.jobs_started.fetch_add(1, std::memory_order_release);
+  }
+  if (s.flags & kFirstOfJob) {
+    events_.push({RtEventKind::kJobStarted, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+  }
+  moving_ = !(s.flags & kLastOfJob);
+  if (s.flags & kLastOfJob) {
+    finish_job(s);
+    events_.push({RtEventKind::kJobFinished, canopen::EventKind::kEmcy, 0, s.job_id, s.flags, now});
+  }
+  last_ = s;
+  have_setpoint_ = true;
+}
+
+void CycleLoop::finish_job(const Setpoint& s) {
+  shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
+  shared_.finished_count.fetch_add(1, std::memory_order_release);
+}
+
+void CycleLoop::discard(const Setpoint& s, std::int64_t now) {
+  ++discarded_;
+  shared_.discarded.fetch_add(1, std::memory_order_relaxed);
+  // Setpoints of the job while its ramp still runs: the ring refilled, but the axes have left the
+  // plan, so the job cannot go on without a jump; it is over with the underrun's fault at once.
+  if (ramping_) {
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0,
+                static_cast<std::uint32_t>(underrun_run_), 0);
+  }
+  // The end of what the planner streamed for it still counts as an end, so that the stop the
+  // fault asked for is seen to be over (once the axes are at rest, moving_ false).
+  if (s.flags & kLastOfJob) {
+    finish_job(s);
+    events_.push({RtEventKind::kDiscarded, canopen::EventKind::kEmcy, 0,
+                  static_cast<std::uint32_t>(discarded_), s.job_id, now});
+  }
+}
+
+void CycleLoop::start_underrun_ramp(std::int64_t now) {
+  // The planner fell behind: the job cannot go on from where the ring stopped, so the axes stop
+  // from the last setpoint's state on a controlled, jerk-limited ramp within the machine limits
+  // (never a hold from speed: that is an infinite jerk).
+  std::array<motion::AxisMotion, kMaxAxes> from{};
+  for (int a = 0; a < config_.axes; ++a) {
+    from[a] = {last_.position[a], last_.velocity[a], last_.acceleration[a]};
+  }
+  underrun_stop_ = motion::plan_controlled_stop(
+      std::span<const motion::AxisMotion>(from.data(), static_cast<std::size_t>(config_.axes)),
+      config_.limits);
+  discarding_ = true;
+  if (!underrun_stop_.within_limits) {
+    // No ramp within the limits from here: the drives' own quick stop (0x6040 = 0x02).
+    master_.quick_stop(now);
+    moving_ = false;
+    ++underrun_run_;
+    shared_.underruns.fetch_add(1, std::memory_order_relaxed);
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0, 1,
+                1);
+    events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0, 0, 1, now});
+    return;
+  }
+  ramping_ = true;
+  ramp_cycles_ = 0;
+  events_.push({RtEventKind::kUnderrun, canopen::EventKind::kEmcy, 0,
+                static_cast<std::uint32_t>(underrun_stop_.duration_s * 1000.0 + 0.5), 0, now});
+  follow_underrun_ramp(now);
+}
+
+void CycleLoop::follow_underrun_ramp(std::int64_t now) {
+  (void)now;
+  ++ramp_cycles_;
+  ++underrun_run_;
+  shared_.underruns.fetch_add(1, std::memory_order_relaxed);
+  if (underrun_run_ == config_.underrun_fault_cycles) {
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSetpointUnderrun), 0,
+                static_cast<std::uint32_t>(underrun_run_), 0);
+  }
+  const double t = ramp_cycles_ * config_.period_s;
+  const bool done = t >= underrun_stop_.duration_s;
+  for (int a = 0; a < config_.axes; ++a) {
+    const AxisState st = underrun_stop_.state(a, t);
+    last_.position[a] = st.p;
+    last_.velocity[a] = done ? 0.0 : st.v;
+    last_.acceleration[a] = done ? 0.0 : st.a;
+    last_.jerk[a] = done ? 0.0 : st.j;
+    if (const auto c = config_.scales[a].to_counts(st.p)) targets_[a] = *c;
+  }
+  last_.flags = kUnderrunRamp;
+  last_.t += config_.period_s;
+  if (done) {
+    ramping_ = false;
+    moving_ = false;
+  }
+}
+
+void CycleLoop::abandon_motion() {
+  if (!moving_ && !ramping_) return;
+  moving_ = ramping_ = false;
+  discarding_ = true;
+  for (int a = 0; a < kMaxAxes; ++a) {
+    last_.velocity[a] = last_.acceleration[a] = last_.jerk[a] = 0.0;
+  }
+}
+
+void CycleLoop::trace_cycle(bool sent) {
+  SentSetpoint e;
+  e.setpoint = last_;
+  if (!moving_) {
+    for (int a = 0; a < kMaxAxes; ++a) {
+      e.setpoint.velocity[a] = e.setpoint.acceleration[a] = e.setpoint.jerk[a] = 0.0;
+    }
+  }
+  e.targets = targets_;
+  e.enabled = was_enabled_;
+  e.from_ring = from_ring_;
+  e.sent = sent;
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const canopen::DriveStatus st = master_.status(d);
+    const bool stopping = (st.request == canopen::Cia402Request::kQuickStop ||
+                           st.request == canopen::Cia402Request::kDisable) &&
+                          st.request_status == canopen::RequestStatus::kRunning;
+    // A drive enabled before the others is held where it stands until all are (the stream's
+    // position for it is then not what it is sent); while a stream moves, it follows it.
+    e.followed[d] = sent && !st.lost && st.state == canopen::Cia402State::kOperationEnabled &&
+                    !stopping && (was_enabled_ || moving_);
+  }
+  trace_->push(e);
+}
+
 void CycleLoop::forward_master_events() {
+  using K = canopen::EventKind;
   while (auto e = master_.pop_event()) {
-    if (is_fault(*e) && !shared_.fault.load(std::memory_order_relaxed)) {
-      shared_.fault_node.store(e->node, std::memory_order_relaxed);
-      shared_.fault_kind.store(static_cast<std::uint32_t>(e->kind), std::memory_order_relaxed);
-      shared_.fault_code.store(e->code, std::memory_order_relaxed);
-      shared_.fault.store(true, std::memory_order_release);
+    if (is_fault(*e)) {
+      // A drive's own fault is named by its EMCY code. An EMCY that comes after the statusword
+      // still fills it in, as long as the housekeeping thread has not sent the FAULT yet.
+      const bool drive_reported = e->kind == K::kDriveFault || e->kind == K::kFollowingError;
+      latch_fault(FaultSource::kCanopen, static_cast<std::uint32_t>(e->kind), e->node, e->code,
+                  drive_reported ? emcy_code_of(e->node) : e->code);
+    } else if (e->kind == K::kEmcy && shared_.fault.load(std::memory_order_relaxed) &&
+               shared_.fault_node.load(std::memory_order_relaxed) == e->node &&
+               shared_.fault_detail.load(std::memory_order_relaxed) == 0) {
+      const auto k = static_cast<K>(shared_.fault_kind.load(std::memory_order_relaxed));
+      const bool from_master = shared_.fault_source.load(std::memory_order_relaxed) ==
+                               static_cast<std::uint32_t>(FaultSource::kCanopen);
+      if (from_master && (k == K::kDriveFault || k == K::kFollowingError)) {
+        shared_.fault_detail.store(e->code, std::memory_order_relaxed);
+      }
     }
     events_.push({RtEventKind::kCanopen, e->kind, e->node, e->code, e->detail, e->time_ns});
   }
@@ -219,6 +480,7 @@ void CycleLoop::publish() {
   shared_.tx_queued.store(bc.queued, std::memory_order_relaxed);
   shared_.tx_enobufs.store(bc.enobufs, std::memory_order_relaxed);
   shared_.rx_overflow.store(bc.rx_overflow, std::memory_order_relaxed);
+  shared_.master_events_dropped.store(master_.events_dropped(), std::memory_order_relaxed);
   if (have_setpoint_) {
     CommandedState::Snapshot snap;
     for (int a = 0; a < kMaxAxes; ++a) {

@@ -6,21 +6,60 @@
 // test counts allocations around it).
 
 #include <array>
+#include <boost/lockfree/spsc_queue.hpp>
 #include <cstdint>
 
 #include "can/bus.hpp"
 #include "canopen/axis_scale.hpp"
 #include "canopen/master.hpp"
+#include "gantry/planner.hpp"
+#include "motion/controlled_stop.hpp"
+#include "runtime/cycle_timing.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
 
 namespace gantry::runtime {
 
+namespace motion = daemon::motion;
+
 struct CycleConfig {
   int axes = 3;
   std::array<canopen::AxisScale, kMaxAxes> scales{};
+  // The CAN controller error passive for longer than this is a fault (FAULT bus_off); 0 = never.
+  std::int64_t error_passive_limit_ns = 0;
+  double period_s = 0.001;  // one setpoint per cycle
+  // The machine limits: the ramp the loop stops on when the ring runs dry keeps within them.
+  Limits limits;
+  // Consecutive empty cycles during a move that make FAULT setpoint_underrun (the ramp starts at
+  // the first; the ring refilling before is the same fault at once).
+  std::uint32_t underrun_fault_cycles = 1;
+  // Consecutive cycles that ran late (skipped a period) that make FAULT cycle_overrun; 0 = never.
+  std::uint32_t overrun_fault_cycles = 0;
+  // A wake-up later than this is FAULT cycle_overrun at once; 0 = never.
+  std::int64_t max_late_ns = 0;
+  // How far a drive's actual position may be from the last one known when it is enabled, beyond
+  // what the axis can have moved since at its velocity limit (x 1.5); a drive that was lost
+  // (rebooted, bus-off) cannot have moved. The following error window is a fair choice.
+  double position_tolerance_mm = 1.0;
 };
+
+// What the loop commanded in one cycle in which it took a setpoint, for tests and records: the
+// setpoint (p, v, a, j of every axis; the held one when idle, with v = a = j = 0), the targets in
+// counts, whether every drive was in operation enabled and whether the cycle went out (RPDOs and
+// SYNC; not during a bus-off).
+struct SentSetpoint {
+  Setpoint setpoint;
+  std::array<std::int32_t, kMaxAxes> targets{};
+  bool enabled = false;
+  bool from_ring = false;  // taken from the ring this cycle (else held or the loop's own ramp)
+  bool sent = false;
+  // Per axis: the drive was in operation enabled, not being stopped or disabled, and sent the
+  // stream's position (every drive enabled, or a stream moving), so it moved to this setpoint. A
+  // drive in any other state is sent its own position and ignores the stream.
+  std::array<bool, kMaxAxes> followed{};
+};
+using SetpointTrace = boost::lockfree::spsc_queue<SentSetpoint>;
 
 class CycleLoop {
  public:
@@ -29,15 +68,38 @@ class CycleLoop {
 
   // Starts the master (boot of every drive). Call once, before the first run_once().
   void start(std::int64_t now);
-  // One cycle at time `now`.
-  void run_once(std::int64_t now);
+  // One cycle at time `now`, `timing` saying how late it runs (from the RT thread).
+  void run_once(std::int64_t now, const CycleTiming& timing = {});
+  // Every cycle that takes a setpoint also pushes what it commanded here (dropped when full). Set
+  // it before the loop runs; null = no trace.
+  void set_trace(SetpointTrace* trace) { trace_ = trace; }
 
  private:
   void receive(std::int64_t now);
   void serve_requests(std::int64_t now);
   void take_setpoint(std::int64_t now);
+  void use_setpoint(const Setpoint& s, std::int64_t now);
+  // After an underrun: drops a setpoint of the job that is over (or its stop ramp).
+  void discard(const Setpoint& s, std::int64_t now);
+  void start_underrun_ramp(std::int64_t now);
+  void follow_underrun_ramp(std::int64_t now);
+  void finish_job(const Setpoint& s);
+  void trace_cycle(bool sent);
+  // The drives were told to stop by themselves: nothing more of the stream is sent.
+  void abandon_motion();
   void forward_master_events();
   void publish();
+  void watch_error_passive(std::int64_t now);
+  void watch_timing(const CycleTiming& timing, std::int64_t now);
+  // Tracks each drive's actual position; false (and a fault) when one is implausibly far from
+  // the last known before or at its enable.
+  void track_positions(std::int64_t now);
+  bool plausible(std::size_t drive, std::int32_t actual, std::int64_t now);
+  // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
+  void latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node, std::uint32_t code,
+                   std::uint32_t detail);
+  // The EMCY error code a drive sent last while in error (0 if none), for the FAULT detail.
+  std::uint32_t emcy_code_of(std::uint8_t node) const;
 
   // Frames the master produces go straight to the bus; drops are counted.
   class Sink final : public canopen::FrameSink {
@@ -66,6 +128,23 @@ class CycleLoop {
   bool moving_ = false;
   bool was_enabled_ = false;
   std::uint64_t underrun_run_ = 0;
+  // The loop's own stop when the ring ran dry during a move: a controlled stop from the last
+  // setpoint's p, v, a (closed form, fixed-size, planned in the cycle it is needed).
+  motion::ControlledStop underrun_stop_{};
+  bool ramping_ = false;  // following underrun_stop_
+  std::uint32_t ramp_cycles_ = 0;
+  bool discarding_ = false;  // the job an underrun ended is over: drop what comes for it
+  std::uint64_t discarded_ = 0;
+  bool from_ring_ = false;
+  SetpointTrace* trace_ = nullptr;
+  std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
+  bool passive_reported_ = false;
+  std::uint32_t overrun_run_ = 0;  // consecutive late cycles
+  // The last actual position of each drive known to be right, and when; a drive that was lost
+  // keeps it until its position is checked at the next enable.
+  std::array<std::int32_t, kMaxAxes> known_{};
+  std::array<std::int64_t, kMaxAxes> known_at_{};
+  std::array<bool, kMaxAxes> known_valid_{}, known_lost_{}, drive_on_{};
   std::uint32_t served_[5] = {};
   std::int64_t now_ = 0;
 };

@@ -11,15 +11,23 @@
 namespace gantry::runtime {
 
 enum class RtEventKind : std::uint8_t {
-  kCanopen,           // an event of the CANopen master (kind in `canopen_kind`)
-  kBusEvent,          // a SocketCAN error frame / bus event (code = BusEventKind)
-  kUnderrun,          // the ring ran dry while moving; code = consecutive cycles so far
-  kOverrun,           // the loop woke late; code = missed periods, detail = latency us
+  kCanopen,   // an event of the CANopen master (kind in `canopen_kind`)
+  kBusEvent,  // a SocketCAN error frame / bus event (code = BusEventKind)
+  // The ring ran dry while moving: the loop stops on its own ramp; code = ramp ms, detail 0 =
+  // ramp, 1 = no ramp within the limits, the drives were told to quick-stop.
+  kUnderrun,
+  // The loop ran late enough to be a fault: code = consecutive late cycles (detail 0) or the
+  // wake-up's lateness in us (detail 1).
+  kOverrun,
   kJobStarted,        // first setpoint of a job sent; code = job id
   kJobFinished,       // last setpoint of a job sent; code = job id
   kTargetOutOfRange,  // a setpoint did not fit the drive's int32 counts; code = axis
   kDrivesEnabled,
   kDrivesDisabled,
+  kBusErrorPassive,  // the CAN controller error passive longer than the bound; code = ms
+  kDiscarded,        // setpoints of a job an underrun ended, dropped; code = how many so far
+  // A drive's position, before or at its enable, far from the last known: node, code = um.
+  kImplausiblePosition,
 };
 
 struct RtEvent {

@@ -64,10 +64,28 @@ struct Request {
   void post() { posted.fetch_add(1, std::memory_order_release); }
 };
 
+// Faults the RT loop raises by its own supervision, not the CANopen master's events.
+enum class LoopFault : std::uint32_t {
+  kBusErrorPassive = 1,  // the CAN controller error passive longer than the bound; code = ms
+  // The ring ran dry while a job moved (the loop stops on its own ramp); code = empty cycles,
+  // detail 0 = the loop's jerk-limited ramp, 1 = the drives' quick stop (no ramp fit the limits).
+  kSetpointUnderrun = 2,
+  // The loop ran late: code = consecutive late cycles (detail 0) or the wake-up's lateness in us
+  // (detail 1).
+  kCycleOverrun = 3,
+  // A drive's actual position, right before or at its enable, is farther from the last one known
+  // than the axis can have moved; node set, code = detail = the distance in um.
+  kImplausiblePosition = 4,
+};
+
+// Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.
+enum class FaultSource : std::uint32_t { kCanopen = 0, kLoop = 1 };
+
 struct RtShared {
   // Published by the RT thread.
   std::atomic<std::uint64_t> cycles{0};
   std::atomic<std::uint64_t> underruns{0};   // cycles the ring was empty during a move
+  std::atomic<std::uint64_t> discarded{0};   // setpoints dropped after an underrun ended the job
   std::atomic<std::uint64_t> overruns{0};    // late wake-ups (missed periods)
   std::atomic<std::uint64_t> tx_dropped{0};  // frames the bus layer could not send
   std::atomic<bool> booted{false};           // every drive configured and started
@@ -76,13 +94,18 @@ struct RtShared {
   std::atomic<bool> moving{false};   // a job's setpoints are being streamed
   std::atomic<bool> fault{false};    // a drive fault / loss is active
   std::atomic<std::uint32_t> fault_node{0};
-  std::atomic<std::uint32_t> fault_kind{0};  // canopen::EventKind of the first fault
+  std::atomic<std::uint32_t> fault_source{0};  // FaultSource
+  std::atomic<std::uint32_t> fault_kind{0};    // canopen::EventKind or LoopFault of the first fault
   std::atomic<std::uint32_t> fault_code{0};
+  // What the FAULT frame carries as detail: for a drive's own fault (drive fault, following
+  // error) the EMCY error code it sent (0 if none came), else fault_code.
+  std::atomic<std::uint32_t> fault_detail{0};
   std::atomic<std::uint32_t> faults_cleared{0};  // clear_fault requests served
   std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out
   std::atomic<std::uint32_t> started_job{0};
-  std::atomic<std::int64_t> job_start_ns{0};  // RT time of the first setpoint of started_job
+  std::atomic<std::int64_t> job_start_ns{0};   // RT time of the first setpoint of started_job
+  std::atomic<std::uint32_t> jobs_started{0};  // first setpoints of jobs sent (stop ramps not)
   CommandedState commanded;
 
   // More of the CANopen socket's counters (can::BusCounters), totals since start, like
@@ -90,6 +113,7 @@ struct RtShared {
   std::atomic<std::uint64_t> tx_queued{0};    // frames that waited in its user-space TX queue
   std::atomic<std::uint64_t> tx_enobufs{0};   // refusals by a full interface queue (ENOBUFS)
   std::atomic<std::uint64_t> rx_overflow{0};  // frames lost before the loop read them
+  std::atomic<std::uint64_t> master_events_dropped{0};  // the master's event queue was full
 
   // Posted by the other threads.
   Request enable, disable, quick_stop, fault_reset, clear_fault;

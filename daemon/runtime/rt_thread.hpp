@@ -11,6 +11,8 @@
 #include <string>
 #include <thread>
 
+#include "runtime/cycle_timing.hpp"
+
 namespace gantry::runtime {
 
 struct RtThreadOptions {
@@ -56,7 +58,8 @@ class RtThread {
   void stop();
   bool running() const { return running_.load(); }
 
-  // After start(): whether SCHED_FIFO was granted, and if not, why.
+  // After start(): whether SCHED_FIFO was granted; warning() says what was refused (FIFO, the
+  // CPU affinity), empty when nothing was.
   bool realtime() const { return realtime_.load(); }
   std::string warning() const;
 
@@ -64,6 +67,8 @@ class RtThread {
   const LatencyHistogram& compute() const { return compute_; }  // body run time
   std::uint64_t overruns() const { return overruns_.load(); }   // missed periods
   std::uint64_t cycles() const { return cycles_.load(); }
+  // Inside the body only (the RT thread's own): how late this cycle runs.
+  const CycleTiming& timing() const { return timing_; }
 
  private:
   void run(RtThreadOptions options);
@@ -72,13 +77,21 @@ class RtThread {
   std::thread thread_;
   std::atomic<bool> running_{false}, stop_{false}, realtime_{false}, started_{false};
   std::atomic<int> warning_code_{0};
+  std::atomic<int> affinity_error_{0};
+  int cpu_ = -1;
   LatencyHistogram latency_, compute_;
   std::atomic<std::uint64_t> overruns_{0}, cycles_{0};
+  CycleTiming timing_;  // written and read on the RT thread only
 };
 
 // Locks the process's memory and keeps the allocator from returning or mmapping memory, so the
 // RT loop never page-faults. Returns an empty string on success, else the reason it could not.
 std::string lock_process_memory();
+
+// Tries, on a short-lived thread, what RtThread::start will ask for: SCHED_FIFO at the priority
+// and the CPU affinity. Empty when both are granted, else why not (every refusal, one sentence
+// each). Run it before anything touches the bus, to refuse to start rather than run without.
+std::string probe_realtime(const RtThreadOptions& options);
 
 std::int64_t monotonic_now_ns();
 

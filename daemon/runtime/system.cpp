@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <array>
+#include <cmath>
 
 #include "motion/controlled_stop.hpp"
 #include "socketcan/socketcan_bus.hpp"
@@ -28,6 +29,13 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
     d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
     d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
     d.following_error_window = c.following_error_counts(a);
+    // The last line of defence against a jump: no target may step by more than the axis moves in
+    // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
+    const AxisLimits& l = c.axes[a].limits;
+    const double step = std::max(-l.v_min, l.v_max) * c.cycle_period_us * 1e-6 * 1.5 *
+                            c.axes[a].scale.counts_per_mm +
+                        2.0;
+    d.max_target_step_counts = static_cast<std::int32_t>(std::min(std::ceil(step), 2.0e9));
     mc.drives.push_back(d);
   }
   return mc;
@@ -116,6 +124,13 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   CycleConfig cc;
   cc.axes = static_cast<int>(config.axes.size());
   for (int a = 0; a < cc.axes; ++a) cc.scales[a] = config.axes[a].scale;
+  cc.error_passive_limit_ns = std::int64_t{config.error_passive_ms} * 1'000'000;
+  cc.period_s = config.cycle_period_us * 1e-6;
+  cc.limits = config.machine().limits;
+  cc.underrun_fault_cycles = config.underrun_fault_cycles;
+  cc.overrun_fault_cycles = config.overrun_fault_cycles;
+  cc.max_late_ns = std::int64_t{config.max_late_us} * 1000;
+  cc.position_tolerance_mm = config.following_error_mm;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
                                          s->shared_);
 
@@ -125,29 +140,34 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   sc.axes = cc.axes;
   sc.workspace_min = config.machine().workspace_min;
   sc.workspace_max = config.machine().workspace_max;
-  // 250 ms of motion queued ahead: the longest a stop takes to begin, and the longest hiccup of
-  // the (normal priority) planner thread the loop rides out before it runs dry and holds.
+  // [cycle] lead_ms of motion queued ahead (250 ms): the longest a stop takes to begin, and the
+  // longest hiccup of the (normal priority) planner thread the loop rides out before it runs dry
+  // (which ends the job: FAULT setpoint_underrun).
   sc.lead = std::min<std::size_t>(
-      config.ring_slots - 1, std::max<std::size_t>(8, static_cast<std::size_t>(0.25 / period_s)));
+      config.ring_slots - 1,
+      std::max<std::size_t>(8, static_cast<std::size_t>(config.lead_ms * 1e-3 / period_s)));
   // The controlled stop ramp from wherever the stream is when a stop comes, within the machine
-  // limits. A state no ramp can stop from within the limits is refused (the drives' own quick
-  // stop is then the reaction).
+  // limits. A state no ramp can stop from within the limits is refused: the controller then asks
+  // the drives for their own quick stop and the group goes to ErrorStop (FAULT stop_failed).
   const Limits machine_limits = config.machine().limits;
   const int axes = cc.axes;
-  s->streamer_ = std::make_unique<Streamer>(
-      sc, s->ring_, s->shared_,
-      [machine_limits, axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
-        std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
-        for (int a = 0; a < axes; ++a)
-          start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
-        const auto stop = daemon::motion::plan_controlled_stop(
-            std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
-        if (!stop.within_limits) {
-          return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
-                                                   std::to_string(stop.peak_ratio) + ")"};
-        }
-        return stop.to_trajectory();
-      });
+  StopPlanner stop_planner = options.stop_planner;
+  if (!stop_planner) {
+    stop_planner = [machine_limits,
+                    axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
+      std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
+      for (int a = 0; a < axes; ++a)
+        start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
+      const auto stop = daemon::motion::plan_controlled_stop(
+          std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
+      if (!stop.within_limits) {
+        return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
+                                                 std::to_string(stop.peak_ratio) + ")"};
+      }
+      return stop.to_trajectory();
+    };
+  }
+  s->streamer_ = std::make_unique<Streamer>(sc, s->ring_, s->shared_, std::move(stop_planner));
   // The housekeeping loop polls every millisecond and is woken at once by the planner thread, so
   // a planned job starts without waiting for the next poll.
   System* self = s.get();
@@ -164,6 +184,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
   ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
   ctl.power_on_at_start = options.power_on;
+  for (const auto& a : config.axes) ctl.axis_nodes.push_back(a.node_id);
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
   if (s->control_) s->controller_->set_local(s->control_.get());
@@ -184,11 +205,17 @@ void System::start() {
   ro.period_ns = std::int64_t{config_.cycle_period_us} * 1000;
   ro.priority = options_.realtime ? config_.rt_priority : 0;
   ro.cpu = config_.rt_cpu;
-  rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now); });
-  if (options_.realtime && !rt_.realtime()) log_->warn("{}", rt_.warning());
+  rt_.start(ro, [this](std::int64_t now) { loop_->run_once(now, rt_.timing()); });
+  if (options_.realtime && !rt_.warning().empty()) log_->warn("{}", rt_.warning());
   log_->info("RT loop running: {} us cycle, {}", config_.cycle_period_us,
              rt_.realtime() ? "SCHED_FIFO " + std::to_string(config_.rt_priority)
                             : std::string("normal scheduling"));
+}
+
+void System::trace_setpoints(std::size_t capacity) {
+  if (started_) return;
+  trace_ = std::make_unique<SetpointTrace>(capacity);
+  loop_->set_trace(trace_.get());
 }
 
 void System::wait(std::chrono::milliseconds timeout) {

@@ -26,6 +26,9 @@ namespace gantry::runtime {
 struct SystemOptions {
   bool power_on = false;  // enable the drives once they are booted
   bool realtime = true;   // SCHED_FIFO as configured (false: normal scheduling, for tests)
+  // Plans the controlled stop ramps; empty = plan_controlled_stop within the machine limits.
+  // Tests give one that fails, to see what happens when no ramp can be planned.
+  StopPlanner stop_planner;
 };
 
 class System {
@@ -37,6 +40,10 @@ class System {
 
   // Starts the simulated drives (in-process), the RT loop and the planner thread.
   void start();
+  // Before start(): the RT loop pushes what it commanded in every cycle into a queue of this
+  // size, which trace() gives (drain it often: a full queue drops).
+  void trace_setpoints(std::size_t capacity);
+  SetpointTrace* trace() { return trace_.get(); }
   // One housekeeping pass (the caller's thread is the housekeeping thread).
   void housekeeping(std::int64_t now) { controller_->run_once(now); }
   // Sleeps up to `timeout`, or less when the planner thread has news.
@@ -49,6 +56,9 @@ class System {
   RtShared& shared() { return shared_; }
   const RtThread& rt() const { return rt_; }
   EmbeddedSim* sim() { return sim_.get(); }
+  // The in-process CAN network (interface "inprocess"), else null: tests inject bus events and
+  // listen to the job protocol's replies on it.
+  can::InProcessNetwork* network() { return network_.get(); }
   ControlSocket* control_socket() { return control_.get(); }
   // For diagnostics only: the master belongs to the RT thread while it runs.
   const canopen::Master& master() const { return *master_; }
@@ -71,6 +81,7 @@ class System {
   RtEventQueue events_{4096};
   RtShared shared_;
   std::unique_ptr<CycleLoop> loop_;
+  std::unique_ptr<SetpointTrace> trace_;
   std::unique_ptr<Streamer> streamer_;
   std::unique_ptr<Controller> controller_;
   RtThread rt_;

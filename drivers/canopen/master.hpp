@@ -40,7 +40,8 @@ struct MasterConfig {
   std::int64_t boot_timeout_ns = 10'000'000'000;
   int max_missed_tpdo = 3;  // cycles without TPDO1 before the drive's feedback counts as lost
   // Largest change of a drive's target between two cycles; larger steps are refused (the previous
-  // target is sent again and an event is raised). 0 = no check.
+  // target is sent again and kTargetRejected raised, detail = the step refused). 0 = no check.
+  // DriveSetup::max_target_step_counts overrides it per drive.
   std::int32_t max_target_step_counts = 0;
   SdoClientConfig sdo;
   Cia402Config cia402;
@@ -91,9 +92,11 @@ class Master {
   // reset_communication an NMT reset communication goes first, which some drives need before
   // they accept a fault reset after a communication loss.
   void restart_drive(std::size_t drive, std::int64_t now, FrameSink& out, bool reset_communication);
-  // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle and marks
-  // every drive lost; call restart_drive() for each once the bus is back.
+  // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle, marks
+  // every drive lost and raises kBusOff; cycle() sends nothing (no SYNC, no RPDO) until
+  // restart_drive() has been called for a drive once the bus is back.
   void on_bus_off(std::int64_t now);
+  bool bus_off() const { return bus_off_; }
 
   // Every received frame goes here.
   void on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out);
@@ -145,6 +148,7 @@ class Master {
     std::uint32_t syncs_since_tpdo = 0;
     std::int32_t target = 0;
     bool target_valid = false;
+    std::int32_t max_step = 0;  // 0 = no check
   };
 
   void supervise(Drive& d, std::int64_t now);
@@ -156,6 +160,7 @@ class Master {
   std::vector<std::unique_ptr<Drive>> drives_;
   std::array<std::int8_t, 128> by_node_{};
   EventQueue<kEventCapacity> events_;
+  bool bus_off_ = false;  // since on_bus_off(), until a drive is restarted
 };
 
 }  // namespace gantry::canopen

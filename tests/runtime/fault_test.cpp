@@ -4,14 +4,17 @@
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/null_sink.h>
+#include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include "../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
 #include "runtime/system.hpp"
 
@@ -43,11 +46,24 @@ cfg::Config config_with(const std::vector<std::pair<std::string, std::string>>& 
   return c.value().config;
 }
 
+// The demo configuration with the drives on nodes 4, 5, 6 (x, y, z).
+cfg::Config config_on_nodes_4_to_6() {
+  std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
+  for (const char* axis : {"x", "y", "z"}) {
+    const auto at = text.find("node_id = ", text.find(std::string("[axes.") + axis + "]"));
+    text.replace(at, 11, std::string("node_id = ") + char('4' + (axis[0] - 'x')));
+  }
+  auto c = cfg::parse_config(text, "fault_test.toml");
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  return c.value().config;
+}
+
 class Gantry {
  public:
-  explicit Gantry(const cfg::Config& config) {
+  explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {},
+                  std::shared_ptr<spdlog::logger> log = nullptr) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
-    auto log = spdlog::get("fault_test");
+    if (!log) log = spdlog::get("fault_test");
     if (!log) {
       log = std::getenv("GANTRY_TEST_LOG")
                 ? spdlog::stderr_color_mt("fault_test")
@@ -55,17 +71,41 @@ class Gantry {
     }
     SystemOptions o;
     o.power_on = true;
+    o.stop_planner = std::move(stop_planner);
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
+    can::InProcessBusOptions listen;
+    listen.name = "fault_test-replies";
+    listen.rx_capacity = 8192;
+    listen.filters = {can::Filter::exact(0x681)};
+    replies_ = sys_->network()->attach(listen);
+    sys_->trace_setpoints(1 << 16);
     sys_->start();
   }
-  ~Gantry() { sys_->stop(); }
+  // Every setpoint the loop commanded, from start to end, keeps the machine limits: p, v, a, j
+  // of each, and the differences of the positions the drives were sent (docs/faults.md).
+  ~Gantry() {
+    sys_->stop();
+    drain();
+    const double dt = sys_->period_s();
+    EXPECT_GT(trace_log_.size(), 100u);
+    EXPECT_EQ(test::check_setpoints(trace_log_, dt, sys_->config().machine().limits), "")
+        << "a setpoint beyond the machine limits";
+  }
+  void drain() {
+    SentSetpoint e;
+    while (sys_->trace()->pop(e)) trace_log_.push_back(e);
+    while (auto f = replies_->receive()) {
+      if (auto r = proto::decode_reply(f->frame)) reply_log_.push_back(*r);
+    }
+  }
 
   bool run_until(const std::function<bool()>& done, double seconds) {
     const auto until = Clock::now() + std::chrono::duration<double>(seconds);
     while (Clock::now() < until) {
       sys_->housekeeping(monotonic_now_ns());
+      drain();
       if (done()) return true;
       sys_->wait(std::chrono::milliseconds(1));
     }
@@ -84,6 +124,18 @@ class Gantry {
     bj.request = job.value().request;
     sys_->controller().submit_job(std::move(bj));
   }
+  // A short move through two via points in the middle of the workspace, from wherever the
+  // gantry stands (a job after a fault, when the axes stopped somewhere along the example).
+  void submit_short_move(std::uint8_t id) {
+    proto::BusJob bj;
+    bj.id = id;
+    bj.start_when_planned = true;
+    bj.request.method = Method::k445;
+    bj.request.via_points.resize(2, 3);
+    bj.request.via_points << 150, 100, 50, 170, 120, 60;
+    bj.request.limits = sys_->config().machine().limits;
+    sys_->controller().submit_job(std::move(bj));
+  }
   // Ready, then a job well into its motion (1.5 s of 5 s).
   void start_moving() {
     ASSERT_TRUE(run_until([&] { return state() == motion::State::kStandstill; }, 10.0))
@@ -93,6 +145,16 @@ class Gantry {
         << "job did not move";
   }
   motion::State state() { return sys_->controller().state(); }
+  // Every reply the daemon put on the bus so far (0x681), decoded, in order.
+  const std::vector<proto::Reply>& replies() const { return reply_log_; }
+  template <class R>
+  std::vector<R> replies_of() const {
+    std::vector<R> out;
+    for (const auto& r : reply_log_) {
+      if (const auto* x = std::get_if<R>(&r)) out.push_back(*x);
+    }
+    return out;
+  }
   System& sys() { return *sys_; }
   EmbeddedSim& sim() { return *sys_->sim(); }
 
@@ -117,6 +179,9 @@ class Gantry {
 
  private:
   std::unique_ptr<System> sys_;
+  std::unique_ptr<can::InProcessBus> replies_;
+  std::vector<proto::Reply> reply_log_;
+  std::vector<SentSetpoint> trace_log_;
 };
 
 // At 1 ms cycles no axis may move more than v_max * dt between two targets (225 mm/s: 0.225 mm),
@@ -152,6 +217,12 @@ TEST(Faults, HeartbeatLostMidJob) {
             canopen::EventKind::kHeartbeatLost);
   EXPECT_EQ(g.sys().shared().fault_node.load(), 2u);
   expect_controlled_stop_of_others(g, 1, from);
+  // DONE faulted says how long the job moved (1.5 s in, plus the time to detect), not 0.
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
+  EXPECT_GE(dones[0].elapsed_ms, 1500u);
+  EXPECT_LE(dones[0].elapsed_ms, 2500u);
 }
 
 TEST(Faults, DriveFaultWithEmcyMidJob) {
@@ -169,6 +240,42 @@ TEST(Faults, DriveFaultWithEmcyMidJob) {
       << canopen::to_string(kind);
   EXPECT_EQ(g.sys().shared().fault_node.load(), 3u);
   expect_controlled_stop_of_others(g, 2, from);
+}
+
+TEST(Faults, FaultNamesTheAxisOfTheNodeAndTheEmcyCode) {
+  // Drives on nodes 4-6: an EMCY 0x8611 (following error) from node 6 is axis z, and the FAULT
+  // detail is that EMCY code (docs/job-protocol.md), not the statusword.
+  Gantry g(config_on_nodes_4_to_6());
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(6)->inject_fault(0x8611, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  g.run_for(0.05);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].job, 1);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kDriveFault);
+  EXPECT_EQ(faults[0].axis, 2) << "node 6 is axis z";
+  EXPECT_EQ(faults[0].detail, 0x8611u);
+  EXPECT_EQ(g.sys().shared().fault_node.load(), 6u);
+}
+
+TEST(Faults, AResetWithNoFaultDoesNotMakeTheNextFaultCountTwice) {
+  // RESET in Standstill clears nothing; the next fault must still be one FAULT frame, not two
+  // (a pending clear once made the controller take it as cleared and report it again).
+  Gantry g(config_with({}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.sys().controller().command(proto::Reset{});
+  g.run_for(0.1);
+  g.submit_example();
+  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().commanded.read().index > 1000; }, 10.0));
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  g.run_for(0.3);
+  EXPECT_EQ(g.replies_of<proto::Fault>().size(), 1u);
 }
 
 TEST(Faults, DriveFaultThenResetRecovers) {
@@ -296,20 +403,290 @@ TEST(Faults, FollowingErrorBeyondTheWindow) {
   ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
 }
 
-TEST(Faults, PlannerStallHoldsAndResumesWithoutAJump) {
+TEST(Faults, BusOffMidJobIsAFaultAndResetRestartsTheDrives) {
+  // The controller goes bus-off for 100 ms (as with restart-ms 100) while the job moves: no frame
+  // gets through, nothing the master knew about the drives holds. FAULT bus_off, ErrorStop, the
+  // job DONE faulted; no SYNC until RESET has booted the lost drives again.
+  Gantry g(config_with({}));
+  g.start_moving();
+  const auto t0 = Clock::now();
+  can::InProcessNetwork& net = *g.sys().network();
+  net.hold(true);
+  net.inject_event({can::BusEventKind::kBusOff, 0x40, 0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "bus-off did not stop the job";
+  EXPECT_LT(seconds_since(t0), 0.1);
+  g.run_for(0.1);
+  net.hold(false);
+  net.inject_event({can::BusEventKind::kRestarted, 0x100, 0});
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.run_for(0.3);
+  EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
+            canopen::EventKind::kBusOff);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kBusOff);
+  EXPECT_EQ(faults[0].axis, 0xFF) << "a bus-off names no single axis";
+  EXPECT_EQ(faults[0].job, 1);
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
+  // The drives hold where they were (lost, not driven on): no SYNC while in ErrorStop.
+  std::uint64_t syncs[3];
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (int d = 0; d < 3; ++d) syncs[d] = g.sim().network().drives()[d]->sync_count();
+  }
+  g.run_for(0.2);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_EQ(g.sim().network().drives()[d]->sync_count(), syncs[d])
+          << "drive " << d + 1 << " got SYNCs after the bus-off";
+    }
+  }
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0))
+      << "state " << proto::to_string(g.state());
+  g.submit_short_move(2);
+  EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 10.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+}
+
+TEST(Faults, ErrorPassiveLongerThanTheBoundIsAFault) {
+  Gantry g(config_with({{"error_passive_ms", "200"}}));
+  g.start_moving();
+  const auto t0 = Clock::now();
+  g.sys().network()->inject_event({can::BusEventKind::kErrorPassive, 0x20, 0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  EXPECT_GE(seconds_since(t0), 0.2);
+  EXPECT_LT(seconds_since(t0), 0.4);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kBusOff);
+  EXPECT_EQ(faults[0].detail, 1u) << "detail 1: error passive too long";
+  expect_controlled_stop_of_others(g, -1, 0);
+}
+
+TEST(Faults, ErrorPassiveThatEndsInTimeIsNoFault) {
+  Gantry g(config_with({{"error_passive_ms", "200"}}));
+  g.start_moving();
+  g.sys().network()->inject_event({can::BusEventKind::kErrorPassive, 0x20, 0});
+  g.run_for(0.1);
+  g.sys().network()->inject_event({can::BusEventKind::kErrorWarning, 0x04, 0});
+  g.run_for(0.3);
+  EXPECT_NE(g.state(), motion::State::kErrorStop);
+}
+
+TEST(Faults, PlannerStallEndsTheJobOnAJerkLimitedRampAndIsAFault) {
+  // The planner thread stalls longer than the 250 ms of setpoints queued ahead: the ring runs
+  // dry at speed. The loop stops the axes on its own ramp within v, a, j (never a hold from
+  // speed), FAULT setpoint_underrun, DONE faulted; the late rest of the job is never sent; RESET,
+  // and a job completes.
   Gantry g(config_with({}));
   g.start_moving();
   const std::size_t from = g.record_size(0);
-  const auto underruns_before = g.sys().shared().underruns.load();
-  g.sys().streamer().post_stall(600);  // longer than the 250 ms the ring holds
-  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().finished_count.load() > 0; }, 10.0));
-  g.run_for(0.1);
-  EXPECT_GT(g.sys().shared().underruns.load(), underruns_before) << "the ring never ran dry";
-  EXPECT_NE(g.state(), motion::State::kErrorStop);
+  g.sys().streamer().post_stall(600);
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "the underrun was not a fault";
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.run_for(0.8);  // the planner wakes up and queues the rest: dropped
+  EXPECT_GT(g.sys().shared().underruns.load(), 0u);
+  EXPECT_GT(g.sys().shared().discarded.load(), 0u);
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kSetpointUnderrun);
+  EXPECT_EQ(faults[0].axis, 0xFF);
+  const auto dones = g.replies_of<proto::Done>();
+  ASSERT_EQ(dones.size(), 1u);
+  EXPECT_EQ(dones[0].outcome, proto::Outcome::kFaulted);
   for (int d = 0; d < 3; ++d) {
     const auto [step, rest] = g.targets_after(d, from);
-    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " jumped after the hold";
+    EXPECT_LE(step, kMaxStepMm) << "drive " << d + 1 << " target jumped";
+    EXPECT_TRUE(rest) << "drive " << d + 1 << " not at rest";
   }
+  g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0));
+  g.submit_short_move(2);
+  EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 10.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+}
+
+TEST(Faults, AStopRampThatCannotBePlannedQuickStopsTheDrivesAndLeavesStopping) {
+  // STOP while moving, and no ramp can be planned: the drives' own quick stop (0x6040 = 0x02), the
+  // group leaves Stopping for ErrorStop with FAULT stop_failed, and RESET brings it back.
+  Gantry g(config_with({}), [](const CommandedState::Snapshot&) -> Result<Trajectory> {
+    return Error{ErrorCode::kInfeasible, "the test's stop planner refuses"};
+  });
+  g.start_moving();
+  g.sys().controller().command(proto::Stop{0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0))
+      << "stuck in " << proto::to_string(g.state());
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kStopFailed);
+  // The drives' own view (the master belongs to the RT thread): out of operation enabled, on
+  // their quick stop, none in fault.
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        std::lock_guard lock(g.sim().mutex());
+        for (const auto& d : g.sim().network().drives()) {
+          if (d->state() == sim::Cia402State::kOperationEnabled) return false;
+        }
+        return true;
+      },
+      2.0))
+      << "the drives did not quick-stop";
+  {
+    std::lock_guard lock(g.sim().mutex());
+    for (const auto& d : g.sim().network().drives()) {
+      EXPECT_NE(d->state(), sim::Cia402State::kFault);
+    }
+  }
+  EXPECT_FALSE(g.sys().shared().moving.load());
+  g.run_for(0.5);
+  for (const auto& f : g.replies_of<proto::Fault>()) {
+    EXPECT_EQ(f.code, proto::FaultCode::kStopFailed)
+        << "a second fault followed: " << proto::to_string(f.code) << " axis " << int(f.axis)
+        << " detail " << f.detail;
+  }
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
+}
+
+TEST(Faults, ADriveBackWithAnotherPositionIsNotEnabledUntilResetAgain) {
+  // Drive 2 reboots mid-job and comes back 50 mm off (an incremental encoder at a new reference).
+  // RESET boots it again, but its position is not where it was last known, and a lost drive
+  // cannot have moved: it is not enabled, FAULT implausible_position names axis y and the
+  // distance. A second RESET is the operator's word that the axes stand where they say.
+  Gantry g(config_with({}));
+  g.start_moving();
+  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+    n.find(2)->set_position_offset(50'000);  // counts: 50 mm
+    n.find(2)->start(monotonic_now_ns(), out);
+  });
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
+  ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0));
+  g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return g.replies_of<proto::Fault>().size() == 2; }, 10.0))
+      << "the rebooted drive was enabled at a position 50 mm from the last known";
+  const auto f = g.replies_of<proto::Fault>().back();
+  EXPECT_EQ(f.code, proto::FaultCode::kImplausiblePosition);
+  EXPECT_EQ(f.axis, 1);
+  EXPECT_NEAR(f.detail, 50'000.0, 5'000.0) << "um";
+  g.run_for(0.3);
+  EXPECT_EQ(g.state(), motion::State::kErrorStop);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    EXPECT_NE(g.sim().network().find(2)->state(), sim::Cia402State::kOperationEnabled);
+  }
+  g.sys().controller().command(proto::Reset{});
+  EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
+      << "state " << proto::to_string(g.state());
+}
+
+TEST(Jobs, ACyclicJobAwayFromTheGantryMovesToItsFirstViaPointFirst) {
+  // A cyclic job cannot start with the current position put in front of it (the cycle would no
+  // longer end where it starts): the gantry first moves to the job's first via point on an
+  // approach of its own, from rest to rest, jerk-continuous into the first cycle; then the
+  // cycles run as planned. Every setpoint is checked against the limits (the destructor).
+  Gantry g(config_with({}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  proto::BusJob bj;
+  bj.id = 5;
+  bj.start_when_planned = true;
+  bj.request.method = Method::k5455;
+  bj.request.repetitions = 2;
+  bj.request.via_points.resize(5, 3);
+  bj.request.via_points << 150, 100, 50, 200, 100, 60, 200, 150, 60, 150, 150, 50, 150, 100, 50;
+  bj.request.limits = g.sys().config().machine().limits;
+  g.sys().controller().submit_job(std::move(bj));
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        const auto p = g.replies_of<proto::PlanResult>();
+        return !g.replies_of<proto::Done>().empty() ||
+               (!p.empty() && p[0].result != proto::ErrorCode::kOk);
+      },
+      30.0));
+  const auto plans = g.replies_of<proto::PlanResult>();
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_EQ(plans[0].result, proto::ErrorCode::kOk) << proto::to_string(plans[0].result);
+  EXPECT_EQ(g.replies_of<proto::Done>()[0].outcome, proto::Outcome::kCompleted);
+  // It ends on the cycle's point, and passed it on the way: the approach ended there.
+  const auto end = g.sys().shared().commanded.read();
+  EXPECT_NEAR(end.position[0], 150.0, 1e-6);
+  EXPECT_NEAR(end.position[1], 100.0, 1e-6);
+  EXPECT_NEAR(end.position[2], 50.0, 1e-6);
+}
+
+TEST(Jobs, ProgressNeverCarriesTheJobBeforeUnderTheNextId) {
+  // Jobs queued back to back, each starting by itself when planned, PROGRESS every 10 ms: a
+  // PROGRESS of a job that has not yet put a setpoint on the bus says 0, never the 100 % and the
+  // elapsed time of the job before; per job, percent and elapsed only grow.
+  Gantry g(config_with({{"status_period_ms", "10"}}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  for (std::uint8_t id = 11; id <= 14; ++id) g.submit_short_move(id);
+  ASSERT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 4; }, 30.0));
+  std::map<int, proto::Progress> last;
+  for (const auto& p : g.replies_of<proto::Progress>()) {
+    if (auto it = last.find(p.job); it != last.end()) {
+      EXPECT_GE(p.percent, it->second.percent) << "job " << int(p.job);
+      EXPECT_GE(p.elapsed_ms, it->second.elapsed_ms) << "job " << int(p.job);
+    }
+    last[p.job] = p;
+  }
+  EXPECT_EQ(last.size(), 4u);
+  for (const auto& d : g.replies_of<proto::Done>()) {
+    EXPECT_EQ(d.outcome, proto::Outcome::kCompleted);
+    EXPECT_LE(last[d.job].elapsed_ms, d.elapsed_ms + 20) << "job " << int(d.job);
+  }
+}
+
+TEST(Jobs, TheDaemonsOwnCommandsSendNoAccepted) {
+  // SIGTERM's ABORT and POWER off come from the daemon itself: no ACCEPTED for commands nobody
+  // sent; the DONE of the job they end does go out, with its real elapsed time.
+  Gantry g(config_with({}));
+  g.start_moving();
+  const std::size_t before = g.replies().size();
+  g.sys().controller().own_command(proto::Abort{0});
+  ASSERT_TRUE(g.run_until([&] { return !g.replies_of<proto::Done>().empty(); }, 5.0));
+  g.sys().controller().own_command(proto::Power{false});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kDisabled; }, 5.0));
+  g.run_for(0.05);
+  for (std::size_t i = before; i < g.replies().size(); ++i) {
+    EXPECT_FALSE(std::holds_alternative<proto::Accepted>(g.replies()[i]))
+        << "an ACCEPTED for the daemon's own command";
+  }
+  const auto done = g.replies_of<proto::Done>()[0];
+  EXPECT_EQ(done.outcome, proto::Outcome::kAborted);
+  EXPECT_GE(done.elapsed_ms, 1500u) << "the job moved 1.5 s and then stopped on its ramp";
+}
+
+TEST(Faults, AFloodOfErrorFramesIsAFewLinesWithCounts) {
+  // 600 error frames of one kind (error warning) in 0.3 s: five lines in the first second, the
+  // rest counted and said in a summary once the second is over.
+  std::ostringstream text;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(text);
+  auto log = std::make_shared<spdlog::logger>("fault_test_flood", sink);
+  Gantry g(config_with({}), {}, log);
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  for (int burst = 0; burst < 20; ++burst) {
+    for (int i = 0; i < 30; ++i) {
+      g.sys().network()->inject_event({can::BusEventKind::kErrorWarning, 0x04, 0});
+    }
+    g.run_for(0.015);
+  }
+  g.run_for(1.2);
+  sink->flush();
+  const std::string all = text.str();
+  std::size_t lines = 0, at = 0;
+  while ((at = all.find("CAN bus event error_warning", at)) != std::string::npos) ++lines, ++at;
+  EXPECT_GE(lines, 5u);
+  EXPECT_LE(lines, 10u) << all.substr(0, 2000);
+  const auto summary = all.find("held back in the last second");
+  ASSERT_NE(summary, std::string::npos) << "no summary of the lines held back";
+  EXPECT_EQ(g.state(), motion::State::kStandstill) << "error warning is no fault";
 }
 
 TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {

@@ -21,7 +21,8 @@ REPLY = 0x681
 STATE = {0: "Disabled", 1: "Standstill", 2: "Planning", 3: "DiscreteMotion",
          4: "ContinuousMotion", 5: "Stopping", 6: "ErrorStop"}
 FAULT = {1: "following_error", 2: "tpdo_silence", 3: "heartbeat_lost", 4: "drive_fault",
-         5: "bus_off", 6: "ring_ran_dry", 7: "enable_failed"}
+         5: "bus_off", 6: "setpoint_underrun", 7: "enable_failed", 8: "cycle_overrun",
+         9: "stop_failed", 10: "implausible_position"}
 OUTCOME = ["completed", "stopped", "aborted", "faulted"]
 failures = []
 
@@ -148,10 +149,6 @@ def check_run(name, node, run, before):
     for k in range(1, len(vel)):
         dv = abs(vel[k] - vel[k - 1])
         if dv <= a_lim:
-            continue
-        # When the planner falls behind, the RT loop holds the last target (an underrun, logged):
-        # a speed step into or out of an exact hold is that, by design.
-        if (vel[k] == 0 or vel[k - 1] == 0) and underruns_logged:
             continue
         bad += 1
         if bad <= 3:
@@ -321,9 +318,9 @@ else:
     code = fl[2][2]
     info(f"FAULT {FAULT.get(code, code)} (axis {fl[2][3]}) {ms(fl[0] - t_cont):.0f} ms after "
          f"SIGCONT")
-    if code != 7:
-        fail(f"FAULT code {code} after SIGSTOP (expected 7, enable_failed: the drives left "
-             f"operation enabled)")
+    if code != 8 or int.from_bytes(fl[2][4:8], "little") != 1:
+        fail(f"FAULT {fl[2].hex()} after SIGSTOP (expected code 8, cycle_overrun, detail 1: the "
+             f"first cycle woke seconds late)")
     if fl[0] < t_cont or fl[0] > t_cont + 2_000_000:
         fail(f"FAULT {ms(fl[0] - t_cont):.0f} ms after SIGCONT (bound 0 .. 2000 ms)")
 done(24, t_stop, "SIGSTOP", (3,))
@@ -364,6 +361,15 @@ else:
     else:
         info(f"STATUS until RESET: ErrorStop, last fault {FAULT[code]} ({len(st)} frames)")
 done(31, t_sk, "gantry-sim restart", (3,))
+imp = first_of(marks["reset"], REPLY, [0x86, 0x00, 10])
+if imp is None:
+    fail("no FAULT implausible_position after the first RESET (the new drives' positions)")
+else:
+    info(f"first RESET: FAULT implausible_position, axis {imp[2][3]}, "
+         f"{int.from_bytes(imp[2][4:8], 'little') / 1000:.1f} mm from the last known position, "
+         f"{ms(imp[0] - marks['reset']):.0f} ms after the RESET; no drive enabled")
+    if window(marks["reset"], marks["implausible"], REPLY, [0x84, 0x00, 0x01]):
+        fail("Standstill between the first RESET and the implausible position")
 t_ss = standstill_after(marks["reset"], "RESET + POWER on after the reboot")
 if t_ss:
     info(f"gantryctl reset + power on to Standstill (drives booted, configured, enabled again): "
@@ -386,15 +392,13 @@ info(f"flood: {n_flood} frames in {dur:.0f} ms ({n_flood / max(dur, 1):.1f} per 
      f"CANopen traffic; {n_sync} SYNCs, longest SYNC gap {ms(gap):.0f} ms")
 if n_flood < 1000:
     fail(f"the flood put only {n_flood} frames on the bus")
+# A flood and a short hold of the TX queue are what a busy bus does: the job must complete.
 for job, t0, what in ((41, marks["flood_start"], "flood"), (42, marks["plug"] - 10_000_000,
                                                             "held queue")):
-    d = done(job, t0, what, (0, 3))
+    d = done(job, t0, what, (0,))
     if d is not None and d[2][2] == 3:
         f = first_of(t0, REPLY, [0x86, job])
-        if f is None:
-            fail(f"{what}: job {job} faulted without a FAULT frame")
-        else:
-            info(f"{what}: FAULT {FAULT.get(f[2][2], f[2][2])}, a controlled stop")
+        info(f"{what}: FAULT {FAULT.get(f[2][2], f[2][2]) if f else '(no FAULT frame)'}")
 # The last SYNC before the plug is older than the marker (set once tc confirmed the plug).
 held, _ = sync_gap(marks["plug"] - 1_000_000, marks["unplug"] + 1_000_000)
 info(f"TX queue held: longest SYNC gap on the wire {ms(held):.0f} ms (meant: 200 ms)")
@@ -429,7 +433,7 @@ for name in ("simA", "simB"):
         # The records would then show steps gantryd never sent.
         fail(f"{name}: the simulated drives lost {m[-1]} frames on receive")
 if underruns_logged:
-    info("gantryd logged underruns (planner behind): holds of the last target are allowed")
+    info("gantryd's setpoint ring ran dry (the planner fell behind): it stopped on its own ramp")
 for name in ("simA", "simB"):
     for node in (1, 2, 3):
         rows = [r for r in records[name] if r["node"] == node]
