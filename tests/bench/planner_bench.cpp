@@ -21,11 +21,8 @@
 #include <string>
 #include <vector>
 
-<<<<<<< HEAD
 #include "contour_jobs.hpp"
-=======
 #include "exhaustive_search.hpp"
->>>>>>> p2p
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
 #include "gantry/timing.hpp"
