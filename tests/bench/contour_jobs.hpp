@@ -35,16 +35,18 @@ inline Eigen::MatrixXd rounded_rectangle(int points) {
   auto at = [&](double s) -> Eigen::Vector3d {
     // Counter-clockwise from the middle of the bottom side.
     s = std::fmod(s, length);
-    const double seg[8] = {straight_x / 2, arc, straight_y, arc, straight_x, arc, straight_y, arc};
+    const double seg[9] = {straight_x / 2, arc, straight_y,    arc, straight_x, arc,
+                           straight_y,     arc, straight_x / 2};
     const double cx[4] = {x0 + w - rad, x0 + w - rad, x0 + rad, x0 + rad};
     const double cy[4] = {y0 + rad, y0 + h - rad, y0 + h - rad, y0 + rad};
     double x = x0 + w / 2, y = y0;
     int part = 0;
     for (; part < 8 && s > seg[part]; ++part) s -= seg[part];
-    if (part >= 8) part = 7, s = seg[7];
     switch (part) {
       case 0:
         return {x + s, y, 20.0};
+      case 8:
+        return {x0 + rad + s, y0, 20.0};
       case 2:
         return {x0 + w, y0 + rad + s, 20.0};
       case 4:
@@ -58,7 +60,9 @@ inline Eigen::MatrixXd rounded_rectangle(int points) {
       }
     }
   };
-  // The last half straight of the bottom side closes the loop.
+  // The last half straight of the bottom side closes the loop. (Before it was among the parts,
+  // the last eighth of the via points all sat at the end of the last arc: 19 coincident via
+  // points and a 160 mm jump in the 161-point job.)
   Eigen::MatrixXd p(points, 3);
   for (int i = 0; i < points; ++i) {
     const double s = length * static_cast<double>(i) / (points - 1);
@@ -127,16 +131,123 @@ inline Eigen::MatrixXd random_points(int points, unsigned seed = 11) {
   return p;
 }
 
+// A closed ellipse around (300, 200), semi-axes 250 x 150 mm at z = 60 mm, `points` via points
+// evenly spaced in angle (the first repeated at the end): the curvature varies sixfold.
+inline Eigen::MatrixXd ellipse(int points) {
+  Eigen::MatrixXd p(points, 3);
+  for (int i = 0; i < points; ++i) {
+    const double phi = 2.0 * M_PI * (i == points - 1 ? 0 : i) / (points - 1);
+    p.row(i) << 300.0 + 250.0 * std::cos(phi), 200.0 + 150.0 * std::sin(phi), 60.0;
+  }
+  return p;
+}
+
+// Via points every `step` mm along a closed polyline (its corners always included).
+inline Eigen::MatrixXd along_polyline(const std::vector<Eigen::Vector3d>& corners, double step) {
+  std::vector<Eigen::Vector3d> pts = {corners.front()};
+  for (std::size_t c = 1; c < corners.size(); ++c) {
+    const Eigen::Vector3d a = corners[c - 1], b = corners[c];
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int k = 1; k <= n; ++k) pts.push_back(a + (b - a) * (static_cast<double>(k) / n));
+  }
+  Eigen::MatrixXd p(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) p.row(static_cast<Eigen::Index>(i)) = pts[i];
+  return p;
+}
+
+// A five-pointed star around (300, 200), outer radius 180 mm, inner 70 mm, at z = 40 mm, via
+// points every `step` mm along its edges: ten sharp corners between straight runs.
+inline Eigen::MatrixXd star(double step = 8.0) {
+  std::vector<Eigen::Vector3d> corners;
+  for (int i = 0; i <= 10; ++i) {
+    const double phi = 0.5 * M_PI + M_PI * (i % 10) / 5.0;
+    const double r = i % 2 == 0 ? 180.0 : 70.0;
+    corners.push_back({300.0 + r * std::cos(phi), 200.0 + r * std::sin(phi), 40.0});
+  }
+  return along_polyline(corners, step);
+}
+
+// A zigzag fill of 500 x 290 mm at z = 15 mm: lines 10 mm apart run alternately left and
+// right, every third one split at a point along it, and every line ends with a 2 mm jog before
+// the 10 mm step to the next: long, short and medium segments mixed, 90 degree corners.
+inline Eigen::MatrixXd zigzag(int lines = 30) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int l = 0; l < lines; ++l) {
+    const double y = 50.0 + 10.0 * l;
+    const bool right = l % 2 == 0;
+    const double from = right ? 50.0 : 550.0, to = right ? 550.0 : 50.0;
+    pts.push_back({from, y, 15.0});
+    if (l % 3 == 0) pts.push_back({from + (to - from) * (0.2 + 0.02 * l), y, 15.0});
+    pts.push_back({to, y, 15.0});
+    pts.push_back({to + (right ? 2.0 : -2.0), y, 15.0});
+  }
+  Eigen::MatrixXd p(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) p.row(static_cast<Eigen::Index>(i)) = pts[i];
+  return p;
+}
+
+// A helix around (300, 200) of radius 120 mm, five turns rising from z = 20 to 180 mm:
+// `points` via points, every axis moving all the time.
+inline Eigen::MatrixXd helix(int points) {
+  Eigen::MatrixXd p(points, 3);
+  for (int i = 0; i < points; ++i) {
+    const double s = static_cast<double>(i) / (points - 1);
+    const double phi = 5.0 * 2.0 * M_PI * s;
+    p.row(i) << 300.0 + 120.0 * std::cos(phi), 200.0 + 120.0 * std::sin(phi), 20.0 + 160.0 * s;
+  }
+  return p;
+}
+
+// An engraving tool path as a CAM program writes it: arcs of 3 to 60 mm radius broken into
+// chords of at most 0.02 mm deviation (0.7 to 3 mm long), joined by straight feeds and one
+// rapid across the workspace, at z = 2 mm: dense short segments next to long ones.
+inline Eigen::MatrixXd engraving() {
+  std::vector<Eigen::Vector3d> pts = {{60.0, 60.0, 2.0}};
+  auto line_to = [&](double x, double y) { pts.push_back({x, y, 2.0}); };
+  // An arc from the current point around (cx, cy) through `sweep` radians (positive:
+  // counter-clockwise).
+  auto arc = [&](double cx, double cy, double sweep) {
+    const Eigen::Vector3d a = pts.back();
+    const double r = std::hypot(a.x() - cx, a.y() - cy);
+    const double phi0 = std::atan2(a.y() - cy, a.x() - cx);
+    const double chord_angle = 2.0 * std::acos(1.0 - 0.02 / r);
+    const int n = std::max(2, static_cast<int>(std::ceil(std::fabs(sweep) / chord_angle)));
+    for (int k = 1; k <= n; ++k) {
+      const double phi = phi0 + sweep * k / n;
+      pts.push_back({cx + r * std::cos(phi), cy + r * std::sin(phi), 2.0});
+    }
+  };
+  arc(60.0, 80.0, M_PI);     // a half circle of radius 20
+  line_to(160.0, 100.0);     // feed
+  arc(160.0, 130.0, -M_PI);  // radius 30, clockwise
+  line_to(100.0, 160.0);
+  arc(100.0, 163.0, 2.0 * M_PI);  // a small full circle, radius 3
+  line_to(220.0, 200.0);
+  arc(220.0, 260.0, 0.5 * M_PI);  // a quarter of radius 60
+  line_to(540.0, 340.0);          // the rapid
+  arc(540.0, 330.0, -1.5 * M_PI);
+  line_to(480.0, 300.0);
+  arc(470.0, 300.0, M_PI);
+  Eigen::MatrixXd p(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) p.row(static_cast<Eigen::Index>(i)) = pts[i];
+  return p;
+}
+
 struct ContourJob {
   std::string name;
   Eigen::MatrixXd via_points;
 };
 
-// The contour set of docs/planning.md ("Windowed planning").
+// The contour set of docs/planning.md ("Windowed planning"): the first six were there when the
+// windowed mode was built, the others were added later, untuned for, to check that the
+// planner's choices hold on jobs they were not made on.
 inline std::vector<ContourJob> contour_jobs() {
   return {{"spiral 200", spiral(200)},    {"rounded rectangle 161", rounded_rectangle(161)},
           {"raster 360", raster(12, 30)}, {"letters", letters()},
-          {"spiral 1000", spiral(1000)},  {"random 1000", random_points(1000)}};
+          {"spiral 1000", spiral(1000)},  {"random 1000", random_points(1000)},
+          {"ellipse 240", ellipse(240)},  {"star", star()},
+          {"zigzag", zigzag()},           {"helix 400", helix(400)},
+          {"engraving", engraving()}};
 }
 
 }  // namespace gantry::bench
