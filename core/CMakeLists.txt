@@ -13,12 +13,13 @@ add_library(gantry_core STATIC
   src/point_to_point.cpp
   src/plan_time_optimal.cpp
   src/sampling.cpp
+  src/band_lu.cpp
   src/interpolation.cpp
   src/csv.cpp
   src/job_file.cpp
   src/thread_pool.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads PRIVATE ${LAPACK_LIBRARIES})
+target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads)
 gantry_warnings(gantry_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)

@@ -5,11 +5,7 @@
 #include <cstddef>
 #include <string>
 
-extern "C" {
-// LAPACK: LU factorisation of a general band matrix with partial pivoting.
-void dgbtrf_(const int* m, const int* n, const int* kl, const int* ku, double* ab, const int* ldab,
-             int* ipiv, int* info);
-}
+#include "band_lu.hpp"
 
 namespace gantry {
 
@@ -50,67 +46,6 @@ Status check_boundary(const std::vector<double>& values, int axes, const char* e
 }
 
 double value_or_zero(const std::vector<double>& v, int axis) { return v.empty() ? 0.0 : v[axis]; }
-
-// Solves A X = B (or A^T X = B) with the band LU that dgbtrf left in `ab`, for `nrhs` columns
-// of B at once: the steps of LAPACK's dgbtrs, written out, because at the sizes of this
-// problem (a band of about 15 and 3 to 100 right-hand sides) the reference BLAS calls it makes
-// per column cost more than the arithmetic (a third of a planner evaluation).
-// Storage (LAPACK's): U has kv = kl + ku superdiagonals, U(i, j) = ab[kv + i - j + j * ldab];
-// the multipliers of column j of L are ab[kv + 1 + t + j * ldab], t < min(kl, n - 1 - j).
-void band_lu_solve(const double* ab, int ldab, int n, int kl, int ku, const int* ipiv, double* b,
-                   int nrhs, bool transpose) {
-  const int kv = kl + ku;
-  const auto at = [&](int row_in_band, int col) {
-    return ab[static_cast<std::size_t>(col) * ldab + row_in_band];
-  };
-  const std::size_t ldb = static_cast<std::size_t>(n);
-  if (!transpose) {
-    // L: the row interchanges and eliminations in the order of the factorisation.
-    for (int j = 0; j + 1 < n && kl > 0; ++j) {
-      const int lm = std::min(kl, n - 1 - j);
-      const int l = ipiv[j] - 1;
-      for (int c = 0; c < nrhs; ++c) {
-        double* x = b + c * ldb;
-        if (l != j) std::swap(x[l], x[j]);
-        const double xj = x[j];
-        if (xj == 0.0) continue;
-        for (int t = 0; t < lm; ++t) x[j + 1 + t] -= at(kv + 1 + t, j) * xj;
-      }
-    }
-    // U: back substitution by columns.
-    for (int c = 0; c < nrhs; ++c) {
-      double* x = b + c * ldb;
-      for (int j = n - 1; j >= 0; --j) {
-        if (x[j] == 0.0) continue;
-        x[j] /= at(kv, j);
-        const double xj = x[j];
-        for (int i = j - 1; i >= std::max(0, j - kv); --i) x[i] -= xj * at(kv + i - j, j);
-      }
-    }
-    return;
-  }
-  // U^T: forward substitution by rows of U^T (columns of U).
-  for (int c = 0; c < nrhs; ++c) {
-    double* x = b + c * ldb;
-    for (int j = 0; j < n; ++j) {
-      double sum = x[j];
-      for (int i = std::max(0, j - kv); i < j; ++i) sum -= at(kv + i - j, j) * x[i];
-      x[j] = sum / at(kv, j);
-    }
-  }
-  // L^T: the eliminations transposed, then the interchanges, in reverse order.
-  for (int j = n - 2; j >= 0 && kl > 0; --j) {
-    const int lm = std::min(kl, n - 1 - j);
-    const int l = ipiv[j] - 1;
-    for (int c = 0; c < nrhs; ++c) {
-      double* x = b + c * ldb;
-      double sum = x[j];
-      for (int t = 0; t < lm; ++t) sum -= at(kv + 1 + t, j) * x[j + 1 + t];
-      x[j] = sum;
-      if (l != j) std::swap(x[l], x[j]);
-    }
-  }
-}
 
 }  // namespace
 
@@ -185,113 +120,115 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   for (int k = 0; k < n; ++k) offsets_[k + 1] = offsets_[k] + degrees_[k] + 1;
   const int N = offsets_[n];
 
-  entries_.resize(static_cast<std::size_t>(N) * kMaxEntriesPerRow);
-  entry_count_.assign(N, 0);
   rhs_.assign(static_cast<std::size_t>(N) * axes, 0.0);
 
+  // The rows are written straight into LAPACK band storage; the band widths they need are a
+  // property of the method and the number of segments, found by one pass over the rows'
+  // structure (`sizing`) when either changes, and kept for the rebuilds an optimiser makes.
+  const bool sizing = !(widths_known_ && widths_method_ == method && widths_segments_ == n);
+  int kl = sizing ? 0 : kl_, ku = sizing ? 0 : ku_, ldab = 2 * kl + ku + 1;
   int row = 0;
+  bool dry = sizing;  // the pass over the structure only
   auto add = [&](int col, double value) {
-    entries_[static_cast<std::size_t>(row) * kMaxEntriesPerRow + entry_count_[row]++] = {col,
-                                                                                         value};
+    if (dry) {
+      kl = std::max(kl, row - col);
+      ku = std::max(ku, col - row);
+      return;
+    }
+    band_[static_cast<std::size_t>(col) * ldab + (kl + ku + row - col)] += value;
   };
   auto set_rhs = [&](int axis, double value) {
     rhs_[static_cast<std::size_t>(axis) * N + row] = value;
   };
-
-  factorised_ = false;
-  continuity_rows_.clear();
-  boundary_rows_.clear();
-  boundary_rhs_.clear();
-  via_rows_.assign(2 * static_cast<std::size_t>(n + 1), -1);
   auto boundary_row = [&](int segment, int r, double t_power, bool at_end) {
     boundary_rows_.push_back({row, segment, r, t_power, at_end});
     for (int a = 0; a < axes; ++a)
       boundary_rhs_.push_back(rhs_[static_cast<std::size_t>(a) * N + row]);
   };
 
+  factorised_ = false;
   // Rows in the order of the unknowns they touch, so that the matrix is banded.
-  // Start: position and the imposed derivatives at tau = 0 of segment 0, scaled by T_0^r.
-  add(offsets_[0], 1.0);
-  for (int a = 0; a < axes; ++a) set_rhs(a, via_points(0, a));
-  via_rows_[1] = row;
-  ++row;
-  double Tr = 1.0;
-  for (int r = 1; r <= start_orders(method); ++r) {
-    add(offsets_[0] + r, falling_factorial(r, r));
-    Tr *= durations[0];
-    const std::vector<double>& given =
-        r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
-    for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
-    boundary_row(0, r, Tr, false);
+  auto assemble = [&]() {
+    row = 0;
+    continuity_rows_.clear();
+    boundary_rows_.clear();
+    boundary_rhs_.clear();
+    via_rows_.assign(2 * static_cast<std::size_t>(n + 1), -1);
+    // Start: position and the imposed derivatives at tau = 0 of segment 0, scaled by T_0^r.
+    add(offsets_[0], 1.0);
+    for (int a = 0; a < axes; ++a) set_rhs(a, via_points(0, a));
+    via_rows_[1] = row;
     ++row;
-  }
-  for (int k = 0; k < n; ++k) {
-    // End of segment k reaches via point k + 1.
-    for (int i = 0; i <= degrees_[k]; ++i) add(offsets_[k] + i, 1.0);
-    for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
-    via_rows_[2 * static_cast<std::size_t>(k + 1)] = row;
-    ++row;
-    if (k + 1 == n) break;
-    // Segment k + 1 starts at via point k + 1 ...
-    add(offsets_[k + 1], 1.0);
-    for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
-    via_rows_[2 * static_cast<std::size_t>(k + 1) + 1] = row;
-    ++row;
-    // ... with the same derivatives up to order R. Both sides are scaled by (T_k T_k+1)^(r/2)
-    // so that the row stays O(1) when neighbouring durations differ by orders of magnitude.
-    const double left = std::sqrt(durations[k + 1] / durations[k]);
-    const double right = 1.0 / left;
-    double lr = 1.0, rr = 1.0;  // left^r, right^r (products: std::pow was a tenth of the time)
-    for (int r = 1; r <= R; ++r) {
-      lr *= left;
-      rr *= right;
-      for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, lr * falling_factorial(i, r));
-      add(offsets_[k + 1] + r, -rr * falling_factorial(r, r));
-      continuity_rows_.push_back({row, k, r, lr});
+    double Tr = 1.0;
+    for (int r = 1; r <= start_orders(method); ++r) {
+      add(offsets_[0] + r, falling_factorial(r, r));
+      Tr *= durations[0];
+      const std::vector<double>& given =
+          r == 1 ? start.velocity : (r == 2 ? start.acceleration : start.jerk);
+      for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
+      boundary_row(0, r, Tr, false);
       ++row;
     }
+    for (int k = 0; k < n; ++k) {
+      // End of segment k reaches via point k + 1.
+      for (int i = 0; i <= degrees_[k]; ++i) add(offsets_[k] + i, 1.0);
+      for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
+      via_rows_[2 * static_cast<std::size_t>(k + 1)] = row;
+      ++row;
+      if (k + 1 == n) break;
+      // Segment k + 1 starts at via point k + 1 ...
+      add(offsets_[k + 1], 1.0);
+      for (int a = 0; a < axes; ++a) set_rhs(a, via_points(k + 1, a));
+      via_rows_[2 * static_cast<std::size_t>(k + 1) + 1] = row;
+      ++row;
+      // ... with the same derivatives up to order R. Both sides are scaled by (T_k T_k+1)^(r/2)
+      // so that the row stays O(1) when neighbouring durations differ by orders of magnitude.
+      const double left = std::sqrt(durations[k + 1] / durations[k]);
+      const double right = 1.0 / left;
+      double lr = 1.0, rr = 1.0;  // left^r, right^r (products: std::pow was a tenth of the time)
+      for (int r = 1; r <= R; ++r) {
+        lr *= left;
+        rr *= right;
+        for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, lr * falling_factorial(i, r));
+        add(offsets_[k + 1] + r, -rr * falling_factorial(r, r));
+        continuity_rows_.push_back({row, k, r, lr});
+        ++row;
+      }
+    }
+    // End: the imposed derivatives at tau = 1 of the last segment.
+    Tr = 1.0;
+    for (int r = 1; r <= end_orders(method); ++r) {
+      const int k = n - 1;
+      for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, falling_factorial(i, r));
+      Tr *= durations[k];
+      const std::vector<double>& given =
+          r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
+      for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
+      boundary_row(k, r, Tr, true);
+      ++row;
+    }
+  };
+  if (sizing) {
+    assemble();
+    kl_ = kl;
+    ku_ = ku;
+    widths_known_ = true;
+    widths_method_ = method;
+    widths_segments_ = n;
+    ldab = 2 * kl + ku + 1;
+    dry = false;
   }
-  // End: the imposed derivatives at tau = 1 of the last segment.
-  Tr = 1.0;
-  for (int r = 1; r <= end_orders(method); ++r) {
-    const int k = n - 1;
-    for (int i = r; i <= degrees_[k]; ++i) add(offsets_[k] + i, falling_factorial(i, r));
-    Tr *= durations[k];
-    const std::vector<double>& given =
-        r == 1 ? end.velocity : (r == 2 ? end.acceleration : end.jerk);
-    for (int a = 0; a < axes; ++a) set_rhs(a, value_or_zero(given, a) * Tr);
-    boundary_row(k, r, Tr, true);
-    ++row;
-  }
+  band_.assign(static_cast<std::size_t>(ldab) * N, 0.0);
+  assemble();
   if (row != N) {
     return {ErrorCode::kSingularSystem, "internal: " + std::to_string(row) + " equations for " +
                                             std::to_string(N) + " unknowns"};
   }
-
-  // Band widths from the assembled rows, then LAPACK band storage.
-  int kl = 0, ku = 0;
-  for (int i = 0; i < N; ++i) {
-    for (int e = 0; e < entry_count_[i]; ++e) {
-      const int col = entries_[static_cast<std::size_t>(i) * kMaxEntriesPerRow + e].col;
-      kl = std::max(kl, i - col);
-      ku = std::max(ku, col - i);
-    }
-  }
-  const int ldab = 2 * kl + ku + 1;
-  band_.assign(static_cast<std::size_t>(ldab) * N, 0.0);
-  for (int i = 0; i < N; ++i) {
-    for (int e = 0; e < entry_count_[i]; ++e) {
-      const Entry& en = entries_[static_cast<std::size_t>(i) * kMaxEntriesPerRow + e];
-      band_[static_cast<std::size_t>(en.col) * ldab + (kl + ku + i - en.col)] += en.value;
-    }
-  }
   pivots_.resize(N);
-  int info = 0;
-  dgbtrf_(&N, &N, &kl, &ku, band_.data(), &ldab, pivots_.data(), &info);
-  if (info != 0) {
-    return {
-        ErrorCode::kSingularSystem,
-        "the interpolation system is singular (LAPACK dgbtrf info " + std::to_string(info) + ")"};
+  if (const int info = band_lu_factor(band_.data(), ldab, N, kl, ku, pivots_.data()); info != 0) {
+    return {ErrorCode::kSingularSystem,
+            "the interpolation system is singular (zero pivot in column " + std::to_string(info) +
+                " of the band LU)"};
   }
   band_lu_solve(band_.data(), ldab, N, kl, ku, pivots_.data(), rhs_.data(), axes, false);
 
@@ -299,8 +236,6 @@ Status Interpolator::build(Method method, const Eigen::Ref<const Eigen::MatrixXd
   unknowns_ = N;
   axes_ = axes;
   segments_ = n;
-  kl_ = kl;
-  ku_ = ku;
   ldab_ = ldab;
 
   out.reset(axes, durations, degrees_);

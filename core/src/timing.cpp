@@ -210,17 +210,24 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
       // computed once per segment (std::pow was a sixth of the evaluation time).
       const double* c = traj_.coefficients(k, a);
       const int deg = traj_.degree(k);
-      double dc[poly::kCoefficients];
+      poly::Range ranges[3];
+      poly::derivative_ranges(c, deg, ranges);
       for (int r = 1; r <= 3; ++r) {
-        const int dd = poly::derivative(c, deg, r, dc);
-        poly::Range pr;
-        if (dd >= 0) pr = poly::range_on_unit_interval(dc, dd);
+        const poly::Range& pr = ranges[r - 1];
         const double lo = pr.min * inv_pow[r];
         const double hi = pr.max * inv_pow[r];
         const double up = hi / lim_max[r - 1];
         const double down = lo / lim_min[r - 1];
-        const double up_root = signed_root(up, r), down_root = signed_root(down, r);
-        seg_worst = std::max({seg_worst, up_root, down_root});
+        // The roots only where they are used: the larger ratio for the segment's worst (the
+        // root is monotone), both for g where it is not continued linearly (r = 1 is free).
+        const double larger = std::max(up, down);
+        const bool for_g = g != nullptr || jacobian != nullptr;
+        const auto needed = [&](double ratio, bool larger_one) {
+          return r == 1 || larger_one || (for_g && ratio >= kLinearBelow);
+        };
+        const double up_root = needed(up, up >= down) ? signed_root(up, r) : 0.0;
+        const double down_root = needed(down, down > up) ? signed_root(down, r) : 0.0;
+        seg_worst = std::max(seg_worst, larger == up ? up_root : down_root);
         peak_value_[gi] = hi;
         peak_tau_[gi] = pr.max_at;
         peak_value_[gi + 1] = lo;

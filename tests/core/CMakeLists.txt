@@ -16,3 +16,7 @@ gantry_test(polynomial_test polynomial_test.cpp)
 target_link_libraries(polynomial_test PRIVATE gantry_core)
 gantry_test(sampling_metrics_test sampling_metrics_test.cpp)
 target_link_libraries(sampling_metrics_test PRIVATE gantry_core gantry_alloc_counter)
+# The written-out band LU against LAPACK's, bit for bit (the test links LAPACK; core does not).
+gantry_test(band_lu_test band_lu_test.cpp)
+target_link_libraries(band_lu_test PRIVATE gantry_core ${LAPACK_LIBRARIES})
+target_include_directories(band_lu_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)

@@ -74,6 +74,44 @@ TEST(Polynomial, RangeIsExactAndNeverBelowDenseSampling) {
   }
 }
 
+// The shared computation of the planner's evaluations against one range per derivative:
+// random polynomials of every degree, some with leading coefficients near rounding (where the
+// effective degree drops) and some with a double critical point.
+TEST(Polynomial, DerivativeRangesAreTheRangesOfTheDerivatives) {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int quintics = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int deg = trial % 6;
+    double c[6] = {};
+    for (int i = 0; i <= deg; ++i) c[i] = g(rng) * std::pow(10.0, static_cast<int>(rng() % 7) - 3);
+    if (trial % 7 == 0) c[deg] *= 1e-16;
+    if (trial % 11 == 0 && deg == 5) {
+      // (x - 0.5)^2 (x^3 + ...) : a double root of the second derivative's neighbourhood
+      c[0] = 0.25, c[1] = -1.0, c[2] = 1.0, c[3] = g(rng), c[4] = 0.0, c[5] = g(rng);
+    }
+    Range ranges[3];
+    derivative_ranges(c, deg, ranges);
+    for (int r = 1; r <= 3; ++r) {
+      double d[6];
+      const int dd = derivative(c, deg, r, d);
+      Range want;
+      if (dd >= 0) want = range_on_unit_interval(d, dd);
+      const Range& got = ranges[r - 1];
+      double scale = 1e-300;
+      for (int i = 0; i <= std::max(dd, 0); ++i) scale += std::fabs(d[i]);
+      EXPECT_NEAR(got.min, want.min, 1e-13 * scale) << trial << " r " << r;
+      EXPECT_NEAR(got.max, want.max, 1e-13 * scale) << trial << " r " << r;
+      if (dd >= 0) {
+        EXPECT_NEAR(evaluate(d, dd, got.min_at), got.min, 1e-13 * scale) << trial << " r " << r;
+        EXPECT_NEAR(evaluate(d, dd, got.max_at), got.max, 1e-13 * scale) << trial << " r " << r;
+      }
+    }
+    quintics += deg == 5;
+  }
+  EXPECT_GT(quintics, 3000);
+}
+
 TEST(Polynomial, IntegralOfSquare) {
   const double c[] = {1.0, 2.0};  // integral of (1 + 2x)^2 on [0, 1] = 1 + 2 + 4/3
   EXPECT_NEAR(integral_of_square(c, 1), 13.0 / 3.0, 1e-15);

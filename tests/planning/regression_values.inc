@@ -3,7 +3,7 @@
     {"pick_and_place", Method::k434, 4.4459838},
     {"pick_and_place", Method::k445, 4.8717885},
     {"pick_and_place", Method::k545, 4.8293497},
-    {"pick_and_place", Method::k5455, 5.2537455},
+    {"pick_and_place", Method::k5455, 5.2374278},
     {"triangle", Method::k434, 7.7416906},
     {"triangle", Method::k445, 9.1501306},
     {"triangle", Method::k545, 10.3847389},

@@ -88,17 +88,10 @@ class Interpolator {
   int offset(int segment) const { return offsets_[segment]; }
 
  private:
-  struct Entry {
-    int col;
-    double value;
-  };
-  static constexpr int kMaxEntriesPerRow = 2 * poly::kCoefficients;
   std::vector<int> degrees_;
   std::vector<int> offsets_;
-  std::vector<Entry> entries_;    // kMaxEntriesPerRow per row
-  std::vector<int> entry_count_;  // per row
-  std::vector<double> band_;      // LAPACK band storage
-  std::vector<double> rhs_;       // unknowns x axes, column-major; the solution after build()
+  std::vector<double> band_;  // LAPACK band storage
+  std::vector<double> rhs_;   // unknowns x axes, column-major; the solution after build()
   std::vector<int> pivots_;
 
   // What sensitivities() needs from the last build.
@@ -113,6 +106,10 @@ class Interpolator {
   };
   bool factorised_ = false;
   int unknowns_ = 0, axes_ = 0, segments_ = 0, kl_ = 0, ku_ = 0, ldab_ = 0;
+  // The band widths kl_, ku_ hold for this method and number of segments.
+  bool widths_known_ = false;
+  Method widths_method_ = Method::k5455;
+  int widths_segments_ = 0;
   std::vector<ContinuityRow> continuity_rows_;
   std::vector<BoundaryRow> boundary_rows_;
   std::vector<double> boundary_rhs_;  // axes values per boundary row, before the solve

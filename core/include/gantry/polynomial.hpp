@@ -36,6 +36,12 @@ struct Range {
 // derivative are the only candidates.
 Range range_on_unit_interval(const double* c, int deg);
 
+// Ranges over [0, 1] of the first three derivatives of c (degree <= kMaxDegree): out[r - 1] is
+// range_on_unit_interval of derivative(c, deg, r), to rounding, with the work shared: the
+// critical points of each derivative are the roots of the next, found once. What the planner
+// evaluates for every segment and axis of every trial timing.
+void derivative_ranges(const double* c, int deg, Range out[3]);
+
 // Integral over [0, 1] of the square of the polynomial.
 double integral_of_square(const double* c, int deg);
 
