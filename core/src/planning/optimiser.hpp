@@ -96,6 +96,9 @@ class Optimiser {
   std::vector<double> smooth_descent(std::vector<double> x, int max_evaluations);
   // Smallest common shift of the log-durations that makes x feasible, feasible_shift.cpp.
   bool feasible_shift(std::vector<double>& x);
+  // Whether refine() leaves constraints far from their limits out of SLSQP's subproblem
+  // (slsqp.cpp); off for jobs with virtual via points, whose multi-start search it misleads.
+  void prune_inactive_constraints(bool on) { prune_inactive_ = on; }
   // Phase 2: SLSQP from x, slsqp.cpp.
   std::vector<double> refine(std::vector<double> x, int max_evaluations);
   // Phase 0 for jobs with boundary values: min-max SLSQP on the largest constraint, slsqp.cpp.
@@ -109,6 +112,9 @@ class Optimiser {
   void track(const std::vector<double>& x);
   void record(const std::vector<double>& x);
 
+  std::vector<double> refine_subset(std::vector<double> x, int max_evaluations);
+  static void subset_cb(unsigned m, double* result, unsigned n, const double* x, double* grad,
+                        void* data);
   static double last_variable_cb(unsigned n, const double* x, double* grad, void* data);
   static void minmax_cb(unsigned m, double* result, unsigned n, const double* z, double* grad,
                         void* data);
@@ -121,6 +127,9 @@ class Optimiser {
   bool minmax_stop_ = false;
   double beta_ = 1.0;
   std::vector<double> smooth_g_, smooth_w_, smooth_grad_;
+  bool prune_inactive_ = true;
+  std::vector<int> subset_;  // the constraints SLSQP's refinement sees
+  std::vector<double> subset_g_, subset_jacobian_;
   Seen seen_;
   std::vector<double> least_x_;
   double least_violation_ = std::numeric_limits<double>::infinity();

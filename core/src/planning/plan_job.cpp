@@ -54,6 +54,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   // One evaluation is kept back for rebuilding the best plan at the end.
   Optimiser opt(problem, budget - 1,
                 variants.jacobian != nullptr ? *variants.jacobian : exact_jacobian());
+  opt.prune_inactive_constraints(virtual_rows.empty());
 
   std::vector<double> x = problem.initial_variables();
   const int n = problem.segments();

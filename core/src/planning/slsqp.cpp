@@ -8,9 +8,54 @@
 
 namespace gantry::planning {
 
+namespace {
+
+// Constraints this far from active at the start of a refinement are left out of SLSQP's
+// subproblem (see refine()). Measured on the paper's tasks, global and windowed: -0.4 / -0.15
+// made the circle's 545 plan 3 % slower, -0.6 / -0.3 and this left every total within 1e-4.
+constexpr double kInactiveBelow = -0.8;
+// A constraint left out that came this close to active at the refinement's best point gets the
+// refinement run again with it.
+constexpr double kNearlyActive = -0.4;
+
+}  // namespace
+
 // The objective is analytic; the constraints and their Jacobian cost one evaluation (with the
-// exact Jacobian).
+// exact Jacobian). SLSQP's dense subproblem costs about (constraints) x (variables)^2 per
+// iterate, most of a short job's planning time (pick-and-place windowed: 16 variables, 126
+// constraints, NLopt's subproblem 55 % of the instructions), while most constraints are far
+// from their limit: those with g < kInactiveBelow at the start (a velocity below 20 % of its
+// limit, an acceleration below 4 %, a jerk below 0.8 %: mostly the limits on the side a segment
+// does not move towards) are left out of the subproblem. Every
+// evaluation still computes all of them, so the tight scale, the recorded best point and the
+// feasibility of every recorded point stay exact; should a left-out constraint come near its
+// limit at the best point, the refinement is run again with it.
 std::vector<double> Optimiser::refine(std::vector<double> x, int max_evaluations) {
+  const int m = p_.constraints();
+  subset_g_.resize(m);
+  subset_.clear();
+  if (!evaluate(x, subset_g_.data())) return x;
+  for (int i = 0; i < m; ++i) {
+    if (!prune_inactive_ || subset_g_[i] >= kInactiveBelow) subset_.push_back(i);
+  }
+  for (int round = 0; round < 2; ++round) {
+    x = refine_subset(x, max_evaluations);
+    if (!error_.is_ok() || exhausted_ || !best_.found()) break;
+    // Any constraint left out that came near its limit at the best point?
+    if (!evaluate(best_.x, subset_g_.data())) break;
+    const std::size_t before = subset_.size();
+    std::vector<char> in(m, 0);
+    for (int i : subset_) in[i] = 1;
+    for (int i = 0; i < m; ++i) {
+      if (in[i] == 0 && subset_g_[i] >= kNearlyActive) subset_.push_back(i);
+    }
+    if (subset_.size() == before) break;
+    std::sort(subset_.begin(), subset_.end());
+  }
+  return x;
+}
+
+std::vector<double> Optimiser::refine_subset(std::vector<double> x, int max_evaluations) {
   const int nv = p_.variables();
   nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(nv));
   std::vector<double> lb(nv), ub(nv);
@@ -23,8 +68,8 @@ std::vector<double> Optimiser::refine(std::vector<double> x, int max_evaluations
   opt.set_upper_bounds(ub);
   time_scale_ = 1.0 / p_.total_time(x);
   opt.set_min_objective(&Optimiser::objective_cb, this);
-  opt.add_inequality_mconstraint(jacobian_.constraints, this,
-                                 std::vector<double>(p_.constraints(), 1e-12));
+  opt.add_inequality_mconstraint(&Optimiser::subset_cb, this,
+                                 std::vector<double>(subset_.size(), 1e-12));
   // Measured on the docs/tasks jobs: tighter tolerances change the total time by less than
   // 1e-5 relative and cost up to three times the evaluations.
   opt.set_ftol_rel(1e-7);
@@ -88,6 +133,24 @@ std::vector<double> Optimiser::restore_feasibility(std::vector<double> x, int ma
   if (!seen_.least_x.empty()) return seen_.least_x;
   z.pop_back();
   return z;
+}
+
+// The refinement's constraints: those of subset_, from one evaluation of all.
+void Optimiser::subset_cb(unsigned m, double* result, unsigned n, const double* x, double* grad,
+                          void* data) {
+  auto* self = static_cast<Optimiser*>(data);
+  const unsigned all = static_cast<unsigned>(self->p_.constraints());
+  self->subset_g_.resize(all);
+  if (grad != nullptr) self->subset_jacobian_.resize(static_cast<std::size_t>(all) * n);
+  self->jacobian_.constraints(all, self->subset_g_.data(), n, x,
+                              grad != nullptr ? self->subset_jacobian_.data() : nullptr, data);
+  for (unsigned i = 0; i < m; ++i) {
+    const std::size_t row = static_cast<std::size_t>(self->subset_[i]);
+    result[i] = self->subset_g_[row];
+    if (grad != nullptr) {
+      std::copy_n(&self->subset_jacobian_[row * n], n, grad + static_cast<std::size_t>(i) * n);
+    }
+  }
 }
 
 double Optimiser::last_variable_cb(unsigned n, const double* x, double* grad, void*) {
