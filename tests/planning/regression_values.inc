@@ -15,4 +15,4 @@
     {"circle", Method::k434, 4.6485209},
     {"circle", Method::k445, 4.6509376},
     {"circle", Method::k545, 4.7955364},
-    {"circle", Method::k5455, 4.9596820},
+    {"circle", Method::k5455, 4.9129868},

@@ -24,7 +24,10 @@ std::vector<double> Optimiser::smooth_descent(std::vector<double> x, int max_eva
     ub[i] = p_.upper_bound(i);
     x[i] = std::clamp(x[i], lb[i], ub[i]);
   }
-  const double betas[] = {50.0, 200.0, 1000.0};
+  // A first stage this smooth moves many windows of a long job at once; measured on the contour
+  // set and on jobs held out of it (docs/planning.md): 50 / 200 / 1000 before left the worst
+  // windowed plan at 1.32x of 434 (engraving) where this gives 1.22x, at the same budget.
+  const double betas[] = {25.0, 100.0, 500.0};
   for (int stage = 0; stage < 3; ++stage) {
     const int left = stop_at - p_.evaluations();
     if (left <= 1 || exhausted_ || !error_.is_ok()) break;
