@@ -1,0 +1,238 @@
+// Residual vibration end to end: every task of the paper comparison (docs/tasks/*.csv, Table 2
+// limits) and two rest-to-rest moves, planned with each method, sampled at the drives' cycle and
+// played into gantry-sim's axis model (its position loop carrying one lightly damped structural
+// mode). The residual is what an operator sees after the motion: the peak of |measured position -
+// final position| over five periods of the mode after the last setpoint, per axis. The
+// rest-to-rest moves also get the jerk-limited optimum (the S-curve with jerk jumps that Ruckig
+// returns, all axes on the slowest one's profile) as a baseline.
+//
+// Prints a markdown table (docs/vibration.md) and writes residual.csv into the output directory
+// (first argument, default ./vibration_out) for scripts/plot_vibration.py.
+//
+// Options: --period-ms X (the cycle, default 1), --modes F1,F2,... (Hz, default 4,8),
+// --damping Z (default 0.02).
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gantry/planner.hpp"
+#include "gantry/s_curve.hpp"
+#include "gantry/sampling.hpp"
+#include "sim/axis_model.hpp"
+#include "task_csv.hpp"
+
+namespace {
+
+using namespace gantry;
+
+// The commanded position of every axis at every cycle, t = 0 first, the final position last.
+struct Setpoints {
+  double period = 0.001;
+  int axes = 3;
+  std::vector<std::vector<double>> p;  // p[axis][cycle]
+};
+
+Setpoints sample_trajectory(const Trajectory& traj, int axes, double period) {
+  Setpoints s;
+  s.period = period;
+  s.axes = axes;
+  const std::size_t n = sample_count(traj.duration(), period);
+  std::vector<double> rows(n * sample_stride(axes));
+  sample(traj, period, 0, rows);
+  s.p.assign(static_cast<std::size_t>(axes), std::vector<double>(n));
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < axes; ++a)
+      s.p[static_cast<std::size_t>(a)][i] = rows[i * sample_stride(axes) + 1 + 4 * a];
+  return s;
+}
+
+// The S-curve baseline of a rest-to-rest move: the slowest axis's jerk-limited optimum, every
+// axis on that profile scaled to its own displacement (a straight line, as the planner's moves).
+Setpoints sample_s_curve(const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                         const Limits& limits, double period) {
+  const int axes = static_cast<int>(from.size());
+  int slowest = 0;
+  SCurve slow{};
+  for (int a = 0; a < axes; ++a) {
+    const SCurve c = s_curve(to[a] - from[a], limits.axes[static_cast<std::size_t>(a)]);
+    if (c.duration() > slow.duration()) {
+      slow = c;
+      slowest = a;
+    }
+  }
+  Setpoints s;
+  s.period = period;
+  s.axes = axes;
+  const double total = slow.duration();
+  const std::size_t n = sample_count(total, period);
+  s.p.assign(static_cast<std::size_t>(axes), std::vector<double>(n));
+  const double d = to[slowest] - from[slowest];
+  for (std::size_t i = 0; i < n; ++i) {
+    const double fraction = jerk_profile_state(slow.phases, sample_time(i, total, period)).p / d;
+    for (int a = 0; a < axes; ++a)
+      s.p[static_cast<std::size_t>(a)][i] = from[a] + fraction * (to[a] - from[a]);
+  }
+  return s;
+}
+
+// Plays one axis's setpoints into the model (each held for one cycle, as a drive in cyclic
+// synchronous position holds its target between SYNCs without interpolation) and returns the
+// peak |measured - final| over five periods of the mode after the last setpoint [mm].
+double residual(const std::vector<double>& p, double period, double mode_hz, double damping) {
+  sim::AxisParams params;
+  params.mode_hz = mode_hz;
+  params.mode_damping = damping;
+  params.initial_position_mm = p.front();
+  sim::AxisModel model(params);
+  const double dt = static_cast<double>(params.substep_ns) * 1e-9;
+  const int substeps = std::max(1, static_cast<int>(std::lround(period / dt)));
+  const double h = period / substeps;
+  for (double target : p) {
+    model.set_demand(target);
+    for (int k = 0; k < substeps; ++k) model.step(h);
+  }
+  const double final_position = p.back();
+  const int settle_steps = static_cast<int>(std::ceil(5.0 / mode_hz / h));
+  double peak = 0.0;
+  for (int k = 0; k < settle_steps; ++k) {
+    model.step(h);
+    peak = std::max(peak, std::abs(model.measured_position() - final_position));
+  }
+  return peak;
+}
+
+std::vector<double> parse_list(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+  return v;
+}
+
+struct Case {
+  std::string task;
+  std::string method;
+  double total_s = 0.0;
+  Setpoints setpoints;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::filesystem::path out = "vibration_out";
+  double period = 0.001;
+  std::vector<double> modes = {4.0, 8.0};
+  double damping = 0.02;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "vibration_bench: %s needs a value\n", arg.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (arg == "--period-ms") {
+      period = std::stod(value()) * 1e-3;
+    } else if (arg == "--modes") {
+      modes = parse_list(value());
+    } else if (arg == "--damping") {
+      damping = std::stod(value());
+    } else if (!arg.empty() && arg[0] == '-') {
+      std::fprintf(stderr,
+                   "usage: vibration_bench [OUT_DIR] [--period-ms X] [--modes F1,F2] "
+                   "[--damping Z]\n");
+      return 2;
+    } else {
+      out = arg;
+    }
+  }
+  if (period <= 0.0 || modes.empty() || damping < 0.0 ||
+      std::any_of(modes.begin(), modes.end(), [](double f) { return !(f > 0.0); })) {
+    std::fprintf(stderr, "vibration_bench: the period and the modes must be > 0, damping >= 0\n");
+    return 2;
+  }
+  std::filesystem::create_directories(out);
+
+  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  std::vector<Case> cases;
+  auto plan = [&](const std::string& task, const Eigen::MatrixXd& points, Method m,
+                  PlanOptions::Windowing w, const std::string& label) {
+    PlanRequest r;
+    r.method = m;
+    r.via_points = points;
+    r.limits = limits;
+    r.options.windowing = w;
+    Result<Plan> p = plan_time_optimal(r);
+    if (!p) {
+      std::fprintf(stderr, "%s %s: %s\n", task.c_str(), label.c_str(), p.error().message.c_str());
+      std::exit(1);
+    }
+    cases.push_back({task, label, p.value().metrics.duration,
+                     sample_trajectory(p.value().trajectory, 3, period)});
+  };
+  using W = PlanOptions::Windowing;
+  for (const char* task : {"pick_and_place", "triangle", "square", "circle"}) {
+    const Eigen::MatrixXd points =
+        bench::read_task_csv(std::string(GANTRY_TASKS_DIR) + "/" + task + ".csv");
+    plan(task, points, Method::k434, W::kOff, "434");
+    plan(task, points, Method::k445, W::kOff, "445");
+    plan(task, points, Method::k545, W::kOff, "545");
+    plan(task, points, Method::k5455, W::kOff, "5455");
+    plan(task, points, Method::k5455, W::kAuto, "5455 default");
+  }
+  // Two rest-to-rest moves: a long diagonal one that reaches the velocity limit and a short one
+  // that is all acceleration and jerk.
+  const std::pair<const char*, Eigen::Vector3d> moves[] = {
+      {"move_long", Eigen::Vector3d(400.0, 250.0, 60.0)},
+      {"move_short", Eigen::Vector3d(15.0, 0.0, 5.0)}};
+  for (const auto& [name, to] : moves) {
+    Eigen::MatrixXd points(2, 3);
+    points.row(0).setZero();
+    points.row(1) = to.transpose();
+    plan(name, points, Method::k434, W::kOff, "434");
+    plan(name, points, Method::k5455, W::kAuto, "5455 default");
+    Case c{name, "S-curve (jerk jumps)", 0.0,
+           sample_s_curve(Eigen::Vector3d::Zero(), to, limits, period)};
+    c.total_s = jerk_limited_optimum(std::vector<double>{0, 0, 0},
+                                     std::vector<double>{to[0], to[1], to[2]}, limits);
+    cases.push_back(std::move(c));
+  }
+
+  FILE* csv = std::fopen((out / "residual.csv").c_str(), "w");
+  if (csv == nullptr) {
+    std::fprintf(stderr, "cannot write %s\n", (out / "residual.csv").c_str());
+    return 1;
+  }
+  std::fprintf(csv, "task,method,total_s,mode_hz,damping,rx_um,ry_um,rz_um\n");
+  std::printf(
+      "Cycle %.3g ms, mode damping %.3g; residual [um] = peak |measured - final| over five "
+      "periods after the last setpoint, axes x / y / z.\n\n",
+      period * 1e3, damping);
+  std::printf("| task | method | total [s] |");
+  for (double f : modes) std::printf(" residual at %g Hz [um] |", f);
+  std::printf("\n|---|---|---|");
+  for (std::size_t k = 0; k < modes.size(); ++k) std::printf("---|");
+  std::printf("\n");
+  for (const Case& c : cases) {
+    std::printf("| %s | %s | %.4f |", c.task.c_str(), c.method.c_str(), c.total_s);
+    for (double f : modes) {
+      double r[3];
+      for (int a = 0; a < 3; ++a)
+        r[a] = 1e3 * residual(c.setpoints.p[static_cast<std::size_t>(a)], period, f, damping);
+      std::printf(" %.1f / %.1f / %.1f |", r[0], r[1], r[2]);
+      std::fprintf(csv, "%s,%s,%.6f,%g,%g,%.4f,%.4f,%.4f\n", c.task.c_str(), c.method.c_str(),
+                   c.total_s, f, damping, r[0], r[1], r[2]);
+    }
+    std::printf("\n");
+  }
+  std::fclose(csv);
+  return 0;
+}
