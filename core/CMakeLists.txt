@@ -19,6 +19,7 @@ add_library(gantry_core STATIC
   src/csv.cpp
   src/job_file.cpp
   src/thread_pool.cpp
+  src/vibration.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads)

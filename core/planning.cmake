@@ -17,5 +17,6 @@ target_sources(gantry_core PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed_problem.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/windowed.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/planning/one_cycle.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/planning/suppress_modes.cpp
 )
 target_link_libraries(gantry_core PRIVATE NLopt::nlopt)

@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -105,9 +106,9 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
     return Error{ErrorCode::kBadInput, source + ":" + std::to_string(e.source().begin.line) + ": " +
                                            std::string(e.description())};
   }
-  if (Status s = rd.check_keys(
-          root, "",
-          {"name", "method", "points", "durations", "limits", "start", "end", "cycle", "options"});
+  if (Status s = rd.check_keys(root, "",
+                               {"name", "method", "points", "durations", "limits", "start", "end",
+                                "cycle", "options", "modes"});
       !s) {
     return s.error();
   }
@@ -229,9 +230,18 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
   if (auto n = root.get("options")) {
     const toml::table* t = n->as_table();
     if (!t) return rd.error_at(n, "options", "must be a table");
-    if (Status s = rd.check_keys(*t, "options.", {"max_evaluations", "virtual_points", "windowed"});
+    if (Status s =
+            rd.check_keys(*t, "options.",
+                          {"max_evaluations", "virtual_points", "windowed", "residual_tolerance"});
         !s)
       return s.error();
+    if (auto e = t->get("residual_tolerance")) {
+      auto v = rd.number(*e, "options.residual_tolerance");
+      if (!v) return v.error();
+      if (!(v.value() > 0.0))
+        return rd.error_at(e, "options.residual_tolerance", "must be a positive length [mm]");
+      job.request.options.residual_tolerance = v.value();
+    }
     if (auto e = t->get("windowed")) {
       auto v = e->value<std::string>();
       auto mode = v ? parse_windowing(*v) : std::nullopt;
@@ -249,6 +259,54 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
       if (!v || *v < 0 || *v > 16)
         return rd.error_at(e, "options.virtual_points", "must be a whole number from 0 to 16");
       job.request.options.extra_virtual_points = static_cast<int>(*v);
+    }
+  }
+  if (auto n = root.get("modes")) {
+    // [[modes]]: structural modes whose residual vibration the timing keeps within
+    // options.residual_tolerance (docs/vibration.md).
+    const toml::array* arr = n->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      return rd.error_at(n, "modes", "must be an array of tables ([[modes]])");
+    const int job_axes = static_cast<int>(job.request.via_points.cols());
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const toml::table& t = *(*arr)[i].as_table();
+      const std::string key = "modes[" + std::to_string(i) + "]";
+      if (Status s = rd.check_keys(t, key + ".", {"frequency", "damping", "axes"}); !s)
+        return s.error();
+      VibrationMode mode;
+      const toml::node* f = t.get("frequency");
+      if (!f) return Error{ErrorCode::kBadInput, source + ": " + key + ".frequency: missing [Hz]"};
+      auto fv = rd.number(*f, key + ".frequency");
+      if (!fv) return fv.error();
+      if (!(fv.value() > 0.0)) return rd.error_at(f, key + ".frequency", "must be positive [Hz]");
+      mode.frequency_hz = fv.value();
+      const toml::node* d = t.get("damping");
+      if (!d) return Error{ErrorCode::kBadInput, source + ": " + key + ".damping: missing (ratio)"};
+      auto dv = rd.number(*d, key + ".damping");
+      if (!dv) return dv.error();
+      if (!(dv.value() >= 0.0 && dv.value() < 1.0))
+        return rd.error_at(d, key + ".damping", "must be a damping ratio within [0, 1)");
+      mode.damping = dv.value();
+      if (const toml::node* a = t.get("axes")) {
+        const toml::array* names = a->as_array();
+        if (!names || names->empty())
+          return rd.error_at(a, key + ".axes", "must be a non-empty array of axis names");
+        for (std::size_t k = 0; k < names->size(); ++k) {
+          auto name = (*names)[k].value<std::string>();
+          int axis = -1;
+          for (int b = 0; b < job_axes && name; ++b) {
+            if (axis_name(b) == *name) axis = b;
+          }
+          if (axis < 0) {
+            return rd.error_at(&(*names)[k], key + ".axes[" + std::to_string(k) + "]",
+                               "must name one of the job's axes (x, y, z)");
+          }
+          if (std::find(mode.axes.begin(), mode.axes.end(), axis) != mode.axes.end())
+            return rd.error_at(&(*names)[k], key + ".axes", "names axis " + *name + " twice");
+          mode.axes.push_back(axis);
+        }
+      }
+      job.request.options.suppress_modes.push_back(std::move(mode));
     }
   }
   return job;

@@ -34,6 +34,7 @@ std::optional<std::string> Arguments::parse(const std::vector<OptionSpec>& specs
       value = argv[++i];
     }
     out.values_[name] = value;
+    out.all_[name].push_back(value);
   }
   return std::nullopt;
 }
@@ -41,6 +42,12 @@ std::optional<std::string> Arguments::parse(const std::vector<OptionSpec>& specs
 std::optional<std::string> Arguments::get(const std::string& name) const {
   const auto it = values_.find(name);
   if (it == values_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<std::string> Arguments::get_all(const std::string& name) const {
+  const auto it = all_.find(name);
+  if (it == all_.end()) return {};
   return it->second;
 }
 

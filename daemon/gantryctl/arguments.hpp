@@ -21,11 +21,15 @@ class Arguments {
   static std::optional<std::string> parse(const std::vector<OptionSpec>& specs, int argc,
                                           char** argv, int first, Arguments& out);
   bool has(const std::string& name) const { return values_.count(name) != 0; }
+  // The last value given (an option given twice takes the second).
   std::optional<std::string> get(const std::string& name) const;
+  // Every value given, in order (for options that may be repeated).
+  std::vector<std::string> get_all(const std::string& name) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
   std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> all_;
   std::vector<std::string> positional_;
 };
 

@@ -41,6 +41,10 @@ const std::vector<OptionSpec> kOptions = {
     {"windowed", "on|off|auto",
      "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
     {"threads", "N", "threads for the windows of long jobs (default 1)"},
+    {"suppress-mode", "F,ZETA",
+     "keep the residual vibration of a mode of F Hz and damping ratio ZETA (every axis) within "
+     "--residual-tol after the motion (repeatable; adds to the job file's [[modes]])"},
+    {"residual-tol", "MM", "residual vibration allowed with --suppress-mode [mm] (default 0.001)"},
     {"config", "gantryd.toml",
      "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
      "gantryd configuration instead of their defaults"},
@@ -245,6 +249,21 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
     }
     job.request.options.windowing = *mode;
   }
+  for (const std::string& text : args.get_all("suppress-mode")) {
+    auto v = parse_number_list(text, "--suppress-mode");
+    if (!v || v.value().size() != 2) {
+      err << "gantryctl plan: --suppress-mode expects F,ZETA (frequency in Hz, damping ratio), "
+             "got '"
+          << text << "'\n";
+      return kExitUsage;
+    }
+    job.request.options.suppress_modes.push_back({v.value()[0], v.value()[1], {}});
+  }
+  if (auto t = args.get("residual-tol")) {
+    auto v = parse_positive(*t, "--residual-tol");
+    if (!v) return refuse(err, v.error());
+    job.request.options.residual_tolerance = v.value();
+  }
   std::unique_ptr<ThreadPool> pool;
   if (auto n = args.get("threads")) {
     auto v = parse_number_list(*n, "--threads");
@@ -330,6 +349,8 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
       r.jerk_limited_optimum = plan.value().jerk_limited_optimum;
       r.mode = planning_mode(plan.value());
       r.windows = plan.value().windows;
+      r.residuals = plan.value().residuals;
+      r.time_optimal_duration = plan.value().time_optimal_duration;
     }
     if (auto v = daemon::protocol::check_planned_duration(r.trajectory.duration(), caps)) {
       return refuse_job(Error{ErrorCode::kInfeasible, v->message});

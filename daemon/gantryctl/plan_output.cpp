@@ -70,6 +70,23 @@ nlohmann::json report_json(const PlanReport& r) {
   }
   j["mode"] = r.mode;
   j["windows"] = r.windows;
+  // Vibration-aware timing: the predicted residual per mode and axis [mm], and the price of
+  // the suppression (this plan's time over the time-optimal plan's).
+  j["residuals"] = nlohmann::json::array();
+  for (const ModeResidual& m : r.residuals) {
+    j["residuals"].push_back({{"mode", m.mode},
+                              {"frequency_hz", m.frequency_hz},
+                              {"damping", m.damping},
+                              {"axis", axis_name(m.axis)},
+                              {"residual_mm", m.residual}});
+  }
+  if (r.time_optimal_duration > 0.0) {
+    j["time_optimal_duration"] = r.time_optimal_duration;
+    j["suppression_ratio"] = r.metrics.duration / r.time_optimal_duration;
+  } else {
+    j["time_optimal_duration"] = nullptr;
+    j["suppression_ratio"] = nullptr;
+  }
   return j;
 }
 }  // namespace
@@ -119,6 +136,16 @@ void print_summary(const PlanReport& r, std::ostream& out) {
     out << std::setprecision(6) << "  jerk-limited opt. " << r.jerk_limited_optimum
         << " s (discontinuous jerk); this plan " << std::setprecision(4)
         << m.duration / r.jerk_limited_optimum << " x\n";
+  }
+  for (const ModeResidual& res : r.residuals) {
+    out << std::defaultfloat << std::setprecision(6) << "  residual " << res.frequency_hz
+        << " Hz, damping " << res.damping << ", axis " << axis_name(res.axis) << ": " << std::fixed
+        << std::setprecision(3) << res.residual * 1e3 << " um\n";
+  }
+  if (r.time_optimal_duration > 0.0) {
+    out << std::fixed << std::setprecision(6) << "  time-optimal plan " << r.time_optimal_duration
+        << " s without the mode suppression; this plan " << std::setprecision(4)
+        << m.duration / r.time_optimal_duration << " x\n";
   }
   out << std::setprecision(3) << "  planning          " << r.planning_ms << " ms";
   if (r.optimised) {

@@ -31,6 +31,10 @@ struct PlanReport {
   // The jerk-limited optimum of a 2-point rest-to-rest move (Plan::jerk_limited_optimum), 0 if
   // the planner did not give one.
   double jerk_limited_optimum = 0.0;
+  // With --suppress-mode / [[modes]]: the predicted residual of every mode and axis, and the
+  // time-optimal plan's total time before the retiming (0: it needed none).
+  std::vector<ModeResidual> residuals;
+  double time_optimal_duration = 0.0;
 };
 
 // Rows t, x_p, x_v, x_a, x_j, y_p, ... at t = 0, S, 2S, ... and exactly at the end.

@@ -32,6 +32,11 @@ Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& 
     return refuse("the job protocol carries 1..65535 via points");
   }
   if (!job.durations.empty()) return refuse("fixed segment durations cannot be sent over the bus");
+  if (!r.options.suppress_modes.empty()) {
+    return refuse(
+        "vibration modes ([[modes]]) cannot be sent over the bus: the daemon would time the job "
+        "without them; run the file with gantryd --job");
+  }
   for (const BoundaryState* b : {&r.start, &r.end}) {
     if (!all_zero(b->velocity) || !all_zero(b->acceleration) || !all_zero(b->jerk)) {
       return refuse("the bus carries jobs that start and end at rest only");

@@ -25,6 +25,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/s_curve.hpp"
 #include "gantry/sampling.hpp"
+#include "gantry/vibration.hpp"
 #include "sim/axis_model.hpp"
 #include "task_csv.hpp"
 
@@ -164,12 +165,14 @@ int main(int argc, char** argv) {
   const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
   std::vector<Case> cases;
   auto plan = [&](const std::string& task, const Eigen::MatrixXd& points, Method m,
-                  PlanOptions::Windowing w, const std::string& label) {
+                  PlanOptions::Windowing w, const std::string& label,
+                  std::vector<VibrationMode> suppress = {}) {
     PlanRequest r;
     r.method = m;
     r.via_points = points;
     r.limits = limits;
     r.options.windowing = w;
+    r.options.suppress_modes = std::move(suppress);
     Result<Plan> p = plan_time_optimal(r);
     if (!p) {
       std::fprintf(stderr, "%s %s: %s\n", task.c_str(), label.c_str(), p.error().message.c_str());
@@ -187,6 +190,11 @@ int main(int argc, char** argv) {
     plan(task, points, Method::k545, W::kOff, "545");
     plan(task, points, Method::k5455, W::kOff, "5455");
     plan(task, points, Method::k5455, W::kAuto, "5455 default");
+    for (double f : modes) {
+      char label[64];
+      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
+      plan(task, points, Method::k5455, W::kAuto, label, {{f, damping, {}}});
+    }
   }
   // Two rest-to-rest moves: a long diagonal one that reaches the velocity limit and a short one
   // that is all acceleration and jerk.
@@ -199,6 +207,11 @@ int main(int argc, char** argv) {
     points.row(1) = to.transpose();
     plan(name, points, Method::k434, W::kOff, "434");
     plan(name, points, Method::k5455, W::kAuto, "5455 default");
+    for (double f : modes) {
+      char label[64];
+      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
+      plan(name, points, Method::k5455, W::kAuto, label, {{f, damping, {}}});
+    }
     Case c{name, "S-curve (jerk jumps)", 0.0,
            sample_s_curve(Eigen::Vector3d::Zero(), to, limits, period)};
     c.total_s = jerk_limited_optimum(std::vector<double>{0, 0, 0},
@@ -234,5 +247,29 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::fclose(csv);
+
+  // Robustness: the plans that suppress a mode, played into a model whose mode is 10 % lower or
+  // higher than the one they were planned for (input shapers are judged by the same test).
+  std::printf(
+      "\nRobustness: worst axis residual [um] of the plans that suppress F, with the "
+      "model's mode at 0.9 F, F and 1.1 F.\n\n");
+  std::printf("| task | plan | 0.9 F | F | 1.1 F |\n|---|---|---|---|---|\n");
+  for (const Case& c : cases) {
+    for (double f : modes) {
+      char label[64];
+      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
+      if (c.method != label) continue;
+      std::printf("| %s | %s |", c.task.c_str(), c.method.c_str());
+      for (double factor : {0.9, 1.0, 1.1}) {
+        double worst = 0.0;
+        for (int a = 0; a < 3; ++a) {
+          worst = std::max(worst, 1e3 * residual(c.setpoints.p[static_cast<std::size_t>(a)], period,
+                                                 factor * f, damping));
+        }
+        std::printf(" %.1f |", worst);
+      }
+      std::printf("\n");
+    }
+  }
   return 0;
 }

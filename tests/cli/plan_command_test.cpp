@@ -164,6 +164,49 @@ TEST_F(PlanCommand, WindowedModeInSummary) {
   EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--threads", "0"}), kExitUsage);
 }
 
+// --suppress-mode (repeatable) and a job file's [[modes]]: the summary gives every predicted
+// residual within the tolerance and the price against the time-optimal plan; a malformed value
+// is a usage error.
+TEST_F(PlanCommand, SuppressModeInSummary) {
+  const auto p = write("P.csv", kPoints);
+  ASSERT_EQ(
+      run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4,0.02",
+           "--suppress-mode", "7.5,0.05", "--residual-tol", "0.002", "--summary", path("s.json")}),
+      kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  ASSERT_EQ(j["residuals"].size(), 6u);  // 2 modes x 3 axes
+  for (const auto& r : j["residuals"]) EXPECT_LE(r["residual_mm"].get<double>(), 0.002);
+  EXPECT_EQ(j["residuals"][3]["frequency_hz"].get<double>(), 7.5);
+  EXPECT_EQ(j["residuals"][3]["axis"].get<std::string>(), "x");
+  if (!j["suppression_ratio"].is_null()) {
+    EXPECT_GE(j["suppression_ratio"].get<double>(), 1.0);
+  }
+  for (double v : j["peak_velocity"]) EXPECT_LE(v, 225.0 * (1 + 1e-9));
+  EXPECT_NE(out_.str().find("residual 7.5 Hz, damping 0.05, axis z"), std::string::npos)
+      << out_.str();
+
+  const auto job = write("job.toml",
+                         "points = [[0, 0, 0], [0, 0, 50], [120, 80, 90], [250, 160, 50]]\n"
+                         "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n"
+                         "[options]\nresidual_tolerance = 0.0005\n"
+                         "[[modes]]\nfrequency = 5\ndamping = 0.03\naxes = [\"x\", \"z\"]\n");
+  ASSERT_EQ(run({"--job", job, "--summary", path("j.json")}), kExitOk) << err_.str();
+  std::ifstream jj(path("j.json"));
+  const auto k = nlohmann::json::parse(jj);
+  ASSERT_EQ(k["residuals"].size(), 2u);
+  EXPECT_EQ(k["residuals"][1]["axis"].get<std::string>(), "z");
+  for (const auto& r : k["residuals"]) EXPECT_LE(r["residual_mm"].get<double>(), 0.0005);
+
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4"}), kExitUsage);
+  EXPECT_NE(err_.str().find("--suppress-mode expects F,ZETA"), std::string::npos) << err_.str();
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4,1.2"}),
+            kExitUsage);
+  EXPECT_NE(err_.str().find("damping ratio must be within [0, 1)"), std::string::npos)
+      << err_.str();
+}
+
 // Bad input: one line naming the file, the line and the problem; a non-zero exit.
 void expect_one_line(const std::string& err, const std::string& fragment) {
   EXPECT_NE(err.find(fragment), std::string::npos) << err;

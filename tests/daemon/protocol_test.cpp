@@ -372,6 +372,12 @@ TEST(Encoder, RefusesWhatTheFramesCannotCarry) {
   j.request.start.velocity = {1, 0, 0};
   EXPECT_FALSE(encode_job(j, o).is_ok());
   j = job;
+  j.request.options.suppress_modes = {{4.0, 0.02, {}}};
+  const auto modes = encode_job(j, o);
+  ASSERT_FALSE(modes.is_ok());
+  EXPECT_NE(modes.error().message.find("vibration modes"), std::string::npos)
+      << modes.error().message;
+  j = job;
   j.has_limits = true;
   j.request.limits = Limits::symmetric(3, 100, 100, 100);
   j.request.limits.axes[1].a_min = -50;

@@ -21,3 +21,7 @@ target_link_libraries(point_to_point_test PRIVATE gantry_core)
 # The moves of PEERS.md (tests/bench/peers_moves.hpp), shared with the benchmarks.
 target_include_directories(s_curve_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
 target_include_directories(point_to_point_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+gantry_test(vibration_test vibration_test.cpp)
+target_link_libraries(vibration_test PRIVATE gantry_core)
+target_include_directories(vibration_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+target_compile_definitions(vibration_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")

@@ -16,6 +16,7 @@
 #include "gantry/metrics.hpp"
 #include "gantry/result.hpp"
 #include "gantry/trajectory.hpp"
+#include "gantry/vibration.hpp"
 
 namespace gantry {
 
@@ -74,6 +75,12 @@ struct PlanOptions {
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;
+  // Vibration-aware timing (docs/vibration.md): structural modes whose residual after the
+  // motion must stay within `residual_tolerance` [mm]. Empty: the time-optimal plan. Given: the
+  // job (one cycle, ending at rest) is planned as one global interpolation and retimed for the
+  // least total time that meets the tolerance within the same limits.
+  std::vector<VibrationMode> suppress_modes;
+  double residual_tolerance = 1e-3;
 };
 
 struct PlanRequest {
@@ -130,6 +137,11 @@ struct Plan {
   int windows = 1;
   std::vector<int> window_first_segment;
   std::vector<BoundaryState> window_states;
+  // Plans with options.suppress_modes: the predicted residual of every mode on every axis it
+  // acts on, and the total time of the time-optimal plan before the retiming (0 when it needed
+  // none), so that the price of the suppression is metrics.duration / time_optimal_duration.
+  std::vector<ModeResidual> residuals;
+  double time_optimal_duration = 0.0;
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest

@@ -1,0 +1,54 @@
+#pragma once
+// Residual vibration of a lightly damped structural mode driven by a trajectory: the beam of a
+// gantry swinging on its carriage. The mode of an axis obeys q'' + 2 zeta w q' + w^2 q = -a(t),
+// driven by the carriage's commanded acceleration a(t). Once the motion has ended (a = 0 after
+// the end time T) the mode rings freely as q(t) = Im(e^{lambda (t - T)} Z) / w_d, with the pole
+// lambda = -zeta w + i w_d and Z = integral_0^T -a(tau) e^{lambda (T - tau)} dtau; its amplitude at
+// T, |Z| / w_d, bounds every later deflection. Z has a closed form for a piecewise polynomial
+// (each segment's acceleration times a damped complex exponential), so the residual is exact and
+// cheap: O(segments). docs/vibration.md has the derivation and the measurements.
+//
+// Pure computation, no allocation.
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "gantry/result.hpp"
+#include "gantry/trajectory.hpp"
+
+namespace gantry {
+
+// A structural mode to keep at rest after the motion: its natural frequency [Hz], its damping
+// ratio (0 <= zeta < 1), and the axes whose acceleration drives it (empty: every axis, each axis
+// with a mode of its own of these parameters).
+struct VibrationMode {
+  double frequency_hz = 0.0;
+  double damping = 0.0;
+  std::vector<int> axes;
+};
+
+// The predicted residual of one mode on one axis: the amplitude of the free oscillation left at
+// the end of the motion [mm].
+struct ModeResidual {
+  int mode = 0;  // index into the list of modes
+  int axis = 0;
+  double frequency_hz = 0.0;
+  double damping = 0.0;
+  double residual = 0.0;
+};
+
+// Frequency finite and > 0, damping within [0, 1), axes within [0, axes) and not repeated.
+Status validate_modes(std::span<const VibrationMode> modes, int axes);
+
+// |Z| / w_d of the mode driven by axis `axis` of `traj` (see above) [mm].
+double residual_amplitude(const Trajectory& traj, int axis, double frequency_hz, double damping);
+
+// The residual of every mode on every axis it acts on, in the order of `modes` then axes.
+std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
+                                         std::span<const VibrationMode> modes);
+
+// "4 Hz, damping 0.02" for messages.
+std::string describe(const VibrationMode& mode);
+
+}  // namespace gantry

@@ -1,0 +1,159 @@
+// The residual vibration's closed form (vibration.hpp) against a numerical integration of the
+// mode, and the vibration-aware timing (PlanOptions::suppress_modes): residual within the
+// tolerance, limits and via points exact, refusals with their reason.
+
+#include "gantry/vibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "gantry/planner.hpp"
+#include "task_csv.hpp"
+
+namespace gantry {
+namespace {
+
+PlanRequest task(const std::string& name, Method m) {
+  PlanRequest r;
+  r.method = m;
+  r.via_points = bench::read_task_csv(std::string(GANTRY_TASKS_DIR) + "/" + name + ".csv");
+  r.limits = Limits::symmetric(static_cast<int>(r.via_points.cols()), 225, 2400, 2400);
+  return r;
+}
+
+// The mode q'' + 2 zeta w q' + w^2 q = -a(t) integrated by RK4 on a fine grid along the
+// trajectory; returns the amplitude of the free oscillation at the end.
+double integrated_residual(const Trajectory& traj, int axis, double hz, double zeta) {
+  const double w = 2.0 * std::numbers::pi * hz;
+  const double wd = w * std::sqrt(1.0 - zeta * zeta);
+  double q = 0.0, qd = 0.0;
+  const double end = traj.duration();
+  const int steps = static_cast<int>(std::ceil(end / 2e-5));
+  const double h = end / steps;
+  auto acc = [&](double t) { return traj.state(axis, t).a; };
+  for (int i = 0; i < steps; ++i) {
+    const double t = i * h;
+    auto f = [&](double tt, double x, double v, double& dx, double& dv) {
+      dx = v;
+      dv = -w * w * x - 2.0 * zeta * w * v - acc(tt);
+    };
+    double k1x, k1v, k2x, k2v, k3x, k3v, k4x, k4v;
+    f(t, q, qd, k1x, k1v);
+    f(t + h / 2, q + h / 2 * k1x, qd + h / 2 * k1v, k2x, k2v);
+    f(t + h / 2, q + h / 2 * k2x, qd + h / 2 * k2v, k3x, k3v);
+    f(t + h, q + h * k3x, qd + h * k3v, k4x, k4v);
+    q += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    qd += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  return std::hypot(q, (qd + zeta * w * q) / wd);
+}
+
+TEST(Vibration, ClosedFormMatchesTheIntegratedMode) {
+  for (Method m : {Method::k434, Method::k5455}) {
+    PlanRequest r = task("pick_and_place", m);
+    r.options.windowing = PlanOptions::Windowing::kOff;
+    const Result<Plan> p = plan_time_optimal(r);
+    ASSERT_TRUE(p) << p.error().message;
+    for (double hz : {4.0, 8.0}) {
+      for (int axis = 0; axis < 3; ++axis) {
+        const double closed = residual_amplitude(p.value().trajectory, axis, hz, 0.02);
+        const double integrated = integrated_residual(p.value().trajectory, axis, hz, 0.02);
+        EXPECT_NEAR(closed, integrated, 1e-6 * std::max(1e-3, integrated))
+            << to_string(m) << " axis " << axis << " at " << hz << " Hz";
+      }
+    }
+  }
+}
+
+TEST(Vibration, ClosedFormHoldsOnShortSegments) {
+  // The point-to-point construction's jerk ramps are segments of a few milliseconds: the
+  // closed form takes its power series there.
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.via_points.resize(2, 3);
+  r.via_points << 0, 0, 0, 40, -10, 5;
+  r.limits = Limits::symmetric(3, 225, 2400, 24000);
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  ASSERT_EQ(p.value().source, PlanSource::kPointToPoint);
+  double shortest = 1e9;
+  for (double d : p.value().durations) shortest = std::min(shortest, d);
+  EXPECT_LT(shortest, 0.01);
+  for (int axis = 0; axis < 3; ++axis) {
+    const double closed = residual_amplitude(p.value().trajectory, axis, 6.0, 0.05);
+    const double integrated = integrated_residual(p.value().trajectory, axis, 6.0, 0.05);
+    EXPECT_NEAR(closed, integrated, 1e-6 * std::max(1e-3, integrated)) << "axis " << axis;
+  }
+}
+
+TEST(Vibration, SuppressedPlanMeetsTheToleranceWithinTheLimits) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  r.options.residual_tolerance = 1e-3;
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  ASSERT_EQ(plan.residuals.size(), 3u);
+  for (const ModeResidual& m : plan.residuals) {
+    EXPECT_LE(m.residual, 1e-3) << "axis " << m.axis;
+    // The prediction is the closed form of the plan that is returned.
+    EXPECT_NEAR(m.residual, residual_amplitude(plan.trajectory, m.axis, 4.0, 0.02), 1e-12);
+  }
+  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
+  // Every given via point is passed exactly, at a knot.
+  int row = 0;
+  for (int i = 0; i < plan.via_points.rows(); ++i) {
+    if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), i) !=
+        plan.virtual_rows.end()) {
+      continue;
+    }
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(plan.trajectory.state(a, plan.trajectory.knot(i)).p, r.via_points(row, a), 1e-9)
+          << "via point " << row << " axis " << a;
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, r.via_points.rows());
+  EXPECT_GT(plan.time_optimal_duration, 0.0);
+  EXPECT_NEAR(plan.metrics.duration, plan.trajectory.duration(), 1e-12);
+  // The same request gives the same plan.
+  const Result<Plan> again = plan_time_optimal(r);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again.value().durations, plan.durations);
+}
+
+TEST(Vibration, RefusalsSayWhy) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{0.0, 0.02, {}}};
+  Result<Plan> p = plan_time_optimal(r);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("frequency"), std::string::npos) << p.error().message;
+
+  r.options.suppress_modes = {{4.0, 1.0, {}}};
+  p = plan_time_optimal(r);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("damping"), std::string::npos) << p.error().message;
+
+  r.options.suppress_modes = {{4.0, 0.02, {3}}};
+  p = plan_time_optimal(r);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("axis 3"), std::string::npos) << p.error().message;
+
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  r.options.residual_tolerance = 0.0;
+  p = plan_time_optimal(r);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("tolerance"), std::string::npos) << p.error().message;
+
+  r.options.residual_tolerance = 1e-3;
+  r.end.velocity = {10.0, 0.0, 0.0};
+  p = plan_time_optimal(r);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("ends at rest"), std::string::npos) << p.error().message;
+}
+
+}  // namespace
+}  // namespace gantry
