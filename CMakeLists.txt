@@ -38,25 +38,5 @@ if(GANTRY_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Install rules and the Debian package (cpack -G DEB in the build folder): binaries, the systemd
-# unit, the sysusers file for the dedicated user, the systemd-networkd files for can0 and the
-# example configuration.
-include(GNUInstallDirs)
-install(FILES systemd/gantryd.service DESTINATION lib/systemd/system)
-install(FILES systemd/gantryd.sysusers DESTINATION lib/sysusers.d RENAME gantryd.conf)
-install(FILES systemd/80-can0.network systemd/80-can0.link DESTINATION lib/systemd/network)
-# 0640: root:gantryd once the package's postinst has made the group (systemd/gantryd.postinst).
-install(FILES systemd/gantryd.toml DESTINATION /etc/gantryd PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ)
-install(FILES docs/gantryd.dbc DESTINATION ${CMAKE_INSTALL_DOCDIR})
-set(CPACK_GENERATOR DEB)
-set(CPACK_PACKAGE_NAME gantryd)
-set(CPACK_PACKAGE_CONTACT "gantryd maintainers")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Real-time continuous-jerk setpoint streamer for CANopen gantry drives")
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_SECTION misc)
-set(CPACK_DEBIAN_PACKAGE_CONFFILES /etc/gantryd/gantryd.toml)
-configure_file(systemd/gantryd.postinst ${CMAKE_BINARY_DIR}/deb/postinst COPYONLY)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${CMAKE_BINARY_DIR}/deb/postinst)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
-include(CPack)
+# Install rules and the Debian package (cpack in the build folder): cmake/Package.cmake.
+include(cmake/Package.cmake)

@@ -13,7 +13,7 @@ endfunction()
 add_library(gantry_alloc_counter OBJECT support/alloc_counter.cpp)
 target_include_directories(gantry_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
-foreach(area core can drivers sim daemon runtime daemon_e2e cli vcan planning bench fuzz)
+foreach(area core can drivers sim daemon runtime daemon_e2e cli vcan planning bench fuzz package)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

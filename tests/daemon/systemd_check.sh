@@ -3,7 +3,9 @@
 #  1. systemd-analyze verify on systemd/gantryd.service. Before `ninja install` /usr/bin/gantryd
 #     does not exist and verify reports exactly that; the test accepts this one message and then
 #     verifies a copy whose ExecStart points to a binary that exists (the built gantryd when
-#     given, else /bin/true), so every other directive is still checked.
+#     given, else /bin/true), so every other directive is still checked. --man=no: the manual
+#     pages of Documentation= are there only once the package is installed (its own test,
+#     tests/package/deb_install_test.sh, verifies the installed unit with them).
 #  2. systemd-analyze security --offline=true: the exposure score must be at most 2.0.
 #  3. the .network / .link files carry the settings docs/REALTIME.md asks for.
 # usage: systemd_check.sh SYSTEMD_DIR [GANTRYD_BINARY]
@@ -29,7 +31,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 # 1. verify
-if out=$(systemd-analyze verify "$unit" 2>&1); then
+if out=$(systemd-analyze verify --man=no "$unit" 2>&1); then
   echo "verify: $unit passes as installed"
 else
   if [ -x /usr/bin/gantryd ]; then
@@ -44,7 +46,7 @@ fi
 if [ -z "$binary" ] || [ ! -x "$binary" ]; then binary=/bin/true; fi
 sed "s|^ExecStart=/usr/bin/gantryd |ExecStart=$binary |" "$unit" > "$tmp/gantryd.service"
 grep -q "^ExecStart=$binary --config /etc/gantryd/gantryd.toml$" "$tmp/gantryd.service"
-systemd-analyze verify "$tmp/gantryd.service"
+systemd-analyze verify --man=no "$tmp/gantryd.service"
 echo "verify: copy with ExecStart=$binary passes"
 
 # 2. security

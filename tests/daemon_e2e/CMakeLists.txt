@@ -5,11 +5,6 @@ add_test(NAME gantryd_inprocess_run
 set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120
                      RESOURCE_LOCK gantry_rt)
 
-add_test(NAME deb_package
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.sh ${PROJECT_BINARY_DIR}
-                 ${CMAKE_CURRENT_BINARY_DIR}/deb)
-set_tests_properties(deb_package PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
-
 # SIGHUP / SIGPIPE mid-job (the job completes) and a stopped process (a late wake-up: a fault).
 add_test(NAME gantryd_signals
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signals_test.sh $<TARGET_FILE:gantryd>
