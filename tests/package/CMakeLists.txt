@@ -9,6 +9,13 @@ add_test(NAME deb_package
 set_tests_properties(deb_package PROPERTIES LABELS "integration;package" TIMEOUT 300
                      RUN_SERIAL TRUE FIXTURES_SETUP gantry_deb)
 
+# dpkg -i, upgrades, dpkg -r and dpkg -P of that package, in a mount namespace of overlays (the
+# machine's own system stays as it is); root only, else skipped.
+add_test(NAME deb_install
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deb_install_test.sh ${CMAKE_CURRENT_BINARY_DIR}/deb)
+set_tests_properties(deb_install PROPERTIES LABELS "integration;package" TIMEOUT 300
+                     RUN_SERIAL TRUE FIXTURES_REQUIRED gantry_deb SKIP_RETURN_CODE 77)
+
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME manpages_match_help
