@@ -4,7 +4,9 @@
 #   2. TSan build: the threaded tests (the daemon on the in-process bus, the in-process CAN bus);
 #   3. libFuzzer: each target briefly on its checked-in corpus (scripts/fuzz.sh);
 #   4. the normal build: every test, the vcan integration tests included (natively, or inside
-#      user-mode Linux where the kernel has no CAN).
+#      user-mode Linux where the kernel has no CAN), and the Debian package (tests/package:
+#      cpack, lintian without errors or warnings, dpkg -i / upgrade / -r / -P in a mount
+#      namespace, the manual pages against --help).
 # GANTRY_QUICK=1 runs step 4 only.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -16,7 +18,7 @@ if [ "${GANTRY_QUICK:-0}" != 1 ]; then
   GANTRY_BUILD_DIR="$root/build-asan" bash "$root/scripts/build.sh" \
     -DGANTRY_SANITIZE_ADDRESS=ON -DGANTRY_BENCHMARKS=OFF
   (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --output-on-failure -j "$jobs" --timeout 900 -LE vcan)
+    ctest --output-on-failure -j "$jobs" --timeout 900 -LE 'vcan|package')
 
   echo "== 2/4 ThreadSanitizer (threaded tests) =="
   cmake -S "$root" -B "$root/build-tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
