@@ -11,7 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev clang-format clang-tidy
   can-utils iproute2 kmod user-mode-linux rt-tests systemd
-  lintian
+  lintian man-db
   python3-matplotlib python3-numpy
 )
 
