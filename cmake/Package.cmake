@@ -1,7 +1,8 @@
 # Install rules and the Debian package. `cpack -G DEB` in the build folder writes
 #   gantryd_<version>_<arch>.deb: the programs (stripped), the unit, the sysusers entry, the can0
 #   network files, the configuration (a conffile), the manual pages and the documentation an
-#   operator needs.
+#   operator needs;
+#   gantryd-dbgsym_<version>_<arch>.ddeb: the programs' debug symbols.
 # The maintainer scripts, copyright and changelog are in packaging/deb, the manual pages in
 # packaging/man (docs/operations.md: installing, upgrading, removing). The package is native (its
 # version has no Debian revision): this repository is its upstream.
@@ -80,10 +81,12 @@ set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # The postinst runs systemd-sysusers, which these provide (with or without systemd as PID 1).
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd | systemd-standalone-sysusers | systemd-sysusers")
-# The programs go in stripped. Their symbols stay in the build folder's unstripped binaries
-# (same build id); cpack 3.25's -dbgsym package lists absolute paths in its md5sums (lintian
-# errors md5sums-lists-nonexistent-file), so there is none.
-set(CPACK_STRIP_FILES ON)
+# The programs go in stripped, their symbols in gantryd-dbgsym_<version>_<arch>.ddeb under
+# /usr/lib/debug/.build-id (gdb finds them by the programs' build ids). It needs a build with -g
+# (RelWithDebInfo, the default). cpack's .ddeb is mended after packing (cmake/PackageDbgsym.cmake).
+set(CPACK_DEBIAN_DEBUGINFO_PACKAGE ON)
+set(CPACK_GANTRY_SOURCE_DIR ${PROJECT_SOURCE_DIR})
+set(CPACK_POST_BUILD_SCRIPTS ${PROJECT_SOURCE_DIR}/cmake/PackageDbgsym.cmake)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${PROJECT_SOURCE_DIR}/packaging/deb/conffiles ${PROJECT_SOURCE_DIR}/packaging/deb/postinst
     ${PROJECT_SOURCE_DIR}/packaging/deb/prerm ${PROJECT_SOURCE_DIR}/packaging/deb/postrm)

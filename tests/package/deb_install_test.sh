@@ -100,6 +100,16 @@ for p in gantryd gantryctl gantry-sim; do
 done
 grep -qx -- '--system daemon-reload' "$log" || { cat "$log"; fail "postinst did not reload systemd"; }
 no_start "dpkg -i"
+# The debug symbols install beside it (their documentation is gantryd's) and purge cleanly.
+ddeb=$(ls "$DIR"/gantryd-dbgsym_*.ddeb)
+dpkg -i "$ddeb" > "$scratch/dpkg-dbg.log" 2>&1 || { cat "$scratch/dpkg-dbg.log"; fail "dpkg -i $ddeb"; }
+[ "$(readlink /usr/share/doc/gantryd-dbgsym)" = gantryd ] || fail "/usr/share/doc/gantryd-dbgsym"
+id=$(readelf -n /usr/bin/gantryd | sed -n 's/.*Build ID: \([0-9a-f]*\)$/\1/p')
+[ -f "/usr/lib/debug/.build-id/$(echo "$id" | cut -c1-2)/$(echo "$id" | cut -c3-).debug" ] ||
+  fail "no installed debug symbols for /usr/bin/gantryd (build id $id)"
+dpkg -P gantryd-dbgsym > "$scratch/dpkg-dbg.log" 2>&1 || { cat "$scratch/dpkg-dbg.log"; fail "dpkg -P gantryd-dbgsym"; }
+[ ! -e /usr/lib/debug/.build-id ] || [ -z "$(find /usr/lib/debug/.build-id -name '*.debug' -newer "$ddeb")" ] ||
+  fail "dpkg -P gantryd-dbgsym left debug files"
 
 # Upgrade, configuration unedited: replaced by the new one, still root:gantryd 0640.
 dpkg -i "$scratch/gantryd_$version+1.deb" > "$scratch/dpkg-u1.log" 2>&1 ||

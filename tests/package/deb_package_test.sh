@@ -1,7 +1,7 @@
 #!/bin/sh
 # The Debian package as built (cpack, from a complete build): its name, lintian without an error
-# or a warning, its contents, conffiles, stripped programs, changelog, copyright, and maintainer
-# scripts that never start or enable gantryd. Leaves the package in WORK_DIR for
+# or a warning, its contents, conffiles, stripped programs and their debug symbols in the -dbgsym
+# package, changelog, copyright, and maintainer scripts that never start or enable gantryd. Leaves the package in WORK_DIR for
 # deb_install_test.sh.
 #   deb_package_test.sh BUILD_DIR WORK_DIR
 set -eu
@@ -24,10 +24,16 @@ arch=$(dpkg-deb -f "$deb" Architecture)
   fail "$(basename "$deb") is not ${name}_${version}_${arch}.deb"
 [ "$arch" = "$(dpkg --print-architecture)" ] || fail "Architecture $arch"
 
+# The debug symbols: name-dbgsym_version_arch.ddeb, for exactly this version.
+ddeb=$OUT/${name}-dbgsym_${version}_${arch}.ddeb
+[ -f "$ddeb" ] || fail "no $(basename "$ddeb") in $OUT: $(ls "$OUT")"
+[ "$(dpkg-deb -f "$ddeb" Depends)" = "$name (= $version)" ] ||
+  fail "$(basename "$ddeb") depends on '$(dpkg-deb -f "$ddeb" Depends)', not '$name (= $version)'"
+
 # lintian: no error and no warning (informational tags are listed, not fatal). scripts/setup.sh
 # installs it; a machine without it has not checked the package.
 command -v lintian >/dev/null || fail "lintian is missing (bash scripts/setup.sh installs it)"
-lintian --info "$deb" > "$OUT/lintian.txt" 2>&1 || true
+lintian --info "$deb" "$ddeb" > "$OUT/lintian.txt" 2>&1 || true
 if grep -q '^[EW]: ' "$OUT/lintian.txt"; then
   grep '^[EW]: ' "$OUT/lintian.txt"; fail "lintian reports errors or warnings on $deb"
 fi
@@ -78,11 +84,18 @@ cmp -s "$OUT/etc-files.txt" "$OUT/conffiles.txt" ||
   { diff "$OUT/etc-files.txt" "$OUT/conffiles.txt"; fail "conffiles differ from the files under /etc"; }
 grep -qx /etc/gantryd/gantryd.toml "$OUT/conffiles.txt" || fail "gantryd.toml is not a conffile"
 
-# Stripped programs: no symbol table, no DWARF.
+# Stripped programs (no symbol table, no DWARF) whose symbols the .ddeb holds, found by build id
+# as gdb looks for them: /usr/lib/debug/.build-id/xx/yyyy.debug, with DWARF.
+dpkg-deb -x "$ddeb" "$OUT/dbgsym"
 for p in gantryd gantryctl gantry-sim; do
   if readelf -S "$root/usr/bin/$p" | grep -Eq '\.symtab|\.debug_'; then
     fail "/usr/bin/$p is not stripped"
   fi
+  id=$(readelf -n "$root/usr/bin/$p" | sed -n 's/.*Build ID: \([0-9a-f]*\)$/\1/p')
+  [ -n "$id" ] || fail "/usr/bin/$p has no build id"
+  debug=$OUT/dbgsym/usr/lib/debug/.build-id/$(echo "$id" | cut -c1-2)/$(echo "$id" | cut -c3-).debug
+  [ -f "$debug" ] || fail "no debug symbols for /usr/bin/$p (build id $id) in $(basename "$ddeb")"
+  readelf -S "$debug" | grep -q '\.debug_info' || fail "$debug has no .debug_info"
 done
 
 # The changelog: Debian's format, gzip -9 without a time stamp, its newest entry this version.
@@ -113,4 +126,4 @@ grep -qF 'systemd-sysusers ${DPKG_ROOT:+--root="$DPKG_ROOT"} gantryd.conf' "$OUT
 grep -qF 'dpkg-statoverride --update --add root gantryd 0640 "$config"' "$OUT/control/postinst" ||
   fail "postinst does not register root:gantryd 0640 for the configuration"
 grep -qF 'deb-systemd-invoke stop gantryd.service' "$OUT/control/prerm" || fail "prerm does not stop gantryd"
-echo "PASS: $(basename "$deb"): lintian clean ($(grep -c '^[IPX]: ' "$OUT/lintian.txt" || true) informational tags)"
+echo "PASS: $(basename "$deb") and $(basename "$ddeb"): lintian clean ($(grep -c '^[IPX]: ' "$OUT/lintian.txt" || true) informational tags)"
