@@ -105,11 +105,10 @@ ddeb=$(ls "$DIR"/gantryd-dbgsym_*.ddeb)
 dpkg -i "$ddeb" > "$scratch/dpkg-dbg.log" 2>&1 || { cat "$scratch/dpkg-dbg.log"; fail "dpkg -i $ddeb"; }
 [ "$(readlink /usr/share/doc/gantryd-dbgsym)" = gantryd ] || fail "/usr/share/doc/gantryd-dbgsym"
 id=$(readelf -n /usr/bin/gantryd | sed -n 's/.*Build ID: \([0-9a-f]*\)$/\1/p')
-[ -f "/usr/lib/debug/.build-id/$(echo "$id" | cut -c1-2)/$(echo "$id" | cut -c3-).debug" ] ||
-  fail "no installed debug symbols for /usr/bin/gantryd (build id $id)"
+debug=/usr/lib/debug/.build-id/$(echo "$id" | cut -c1-2)/$(echo "$id" | cut -c3-).debug
+[ -f "$debug" ] || fail "no installed debug symbols for /usr/bin/gantryd (build id $id)"
 dpkg -P gantryd-dbgsym > "$scratch/dpkg-dbg.log" 2>&1 || { cat "$scratch/dpkg-dbg.log"; fail "dpkg -P gantryd-dbgsym"; }
-[ ! -e /usr/lib/debug/.build-id ] || [ -z "$(find /usr/lib/debug/.build-id -name '*.debug' -newer "$ddeb")" ] ||
-  fail "dpkg -P gantryd-dbgsym left debug files"
+[ ! -e "$debug" ] || fail "dpkg -P gantryd-dbgsym left $debug"
 
 # Upgrade, configuration unedited: replaced by the new one, still root:gantryd 0640.
 dpkg -i "$scratch/gantryd_$version+1.deb" > "$scratch/dpkg-u1.log" 2>&1 ||
