@@ -18,6 +18,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <limits>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -122,7 +124,89 @@ struct Case {
   std::string method;
   double total_s = 0.0;
   Setpoints setpoints;
+  Eigen::MatrixXd via_points;  // the job's own, to measure how far a shaped path passes them
 };
+
+// An input shaper: impulses of these amplitudes (summing to 1) at these delays [s]. The shaped
+// command is sum_i A_i p(t - t_i), a convex combination of delayed copies, so it stays within
+// every limit the plan met; it rounds the corners between via points and lengthens the motion by
+// the last delay. The classic three of the literature for a mode of damped period T_d:
+// ZV (zero vibration), ZVD (zero vibration and derivative, robust to frequency error) and EI
+// (extra-insensitive, 5 % vibration allowed at the design frequency, wider tolerance).
+struct Shaper {
+  const char* name;
+  std::vector<double> amplitude, delay;
+};
+
+std::vector<Shaper> shapers(double hz, double zeta) {
+  const double wd = 2.0 * std::numbers::pi * hz * std::sqrt(1.0 - zeta * zeta);
+  const double td = 2.0 * std::numbers::pi / wd;
+  const double k = std::exp(-zeta * std::numbers::pi / std::sqrt(1.0 - zeta * zeta));
+  const double v = 0.05;  // EI: residual allowed at the design frequency
+  return {
+      {"ZV", {1.0 / (1.0 + k), k / (1.0 + k)}, {0.0, td / 2}},
+      {"ZVD",
+       {1.0 / ((1 + k) * (1 + k)), 2 * k / ((1 + k) * (1 + k)), k * k / ((1 + k) * (1 + k))},
+       {0.0, td / 2, td}},
+      {"EI", {(1 + v) / 4, (1 - v) / 2, (1 + v) / 4}, {0.0, td / 2, td}},
+  };
+}
+
+// The setpoints passed through the shaper (delays between samples interpolated linearly; the
+// command holds its first value before the start and its last after the end).
+Setpoints shape(const Setpoints& in, const Shaper& sh) {
+  Setpoints out = in;
+  const std::size_t n = in.p.front().size();
+  const auto extra = static_cast<std::size_t>(std::ceil(sh.delay.back() / in.period));
+  for (int a = 0; a < in.axes; ++a) {
+    const std::vector<double>& p = in.p[static_cast<std::size_t>(a)];
+    auto at = [&](double i) {
+      if (i <= 0.0) return p.front();
+      if (i >= static_cast<double>(n - 1)) return p.back();
+      const auto lo = static_cast<std::size_t>(i);
+      const double f = i - static_cast<double>(lo);
+      return (1.0 - f) * p[lo] + f * p[lo + 1];
+    };
+    std::vector<double>& q = out.p[static_cast<std::size_t>(a)];
+    q.assign(n + extra, 0.0);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      for (std::size_t k = 0; k < sh.amplitude.size(); ++k)
+        q[i] += sh.amplitude[k] * at(static_cast<double>(i) - sh.delay[k] / in.period);
+    }
+  }
+  return out;
+}
+
+// The largest distance between an inner via point and the path's closest approach to it [mm],
+// the path taken as straight between consecutive setpoints (so that the 1 ms grid itself, up to
+// 0.1 mm apart at 225 mm/s, does not count as a deviation).
+double via_point_deviation(const Setpoints& s, const Eigen::MatrixXd& via) {
+  double worst = 0.0;
+  const std::size_t n = s.p.front().size();
+  for (Eigen::Index r = 1; r + 1 < via.rows(); ++r) {
+    double closest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      // Closest point of the chord from setpoint i to i + 1.
+      double dd = 0.0, dv = 0.0;
+      for (int a = 0; a < s.axes; ++a) {
+        const auto& p = s.p[static_cast<std::size_t>(a)];
+        const double d = p[i + 1] - p[i];
+        dd += d * d;
+        dv += d * (via(r, a) - p[i]);
+      }
+      const double f = dd > 0.0 ? std::clamp(dv / dd, 0.0, 1.0) : 0.0;
+      double d2 = 0.0;
+      for (int a = 0; a < s.axes; ++a) {
+        const auto& p = s.p[static_cast<std::size_t>(a)];
+        const double e = p[i] + f * (p[i + 1] - p[i]) - via(r, a);
+        d2 += e * e;
+      }
+      closest = std::min(closest, d2);
+    }
+    worst = std::max(worst, std::sqrt(closest));
+  }
+  return worst;
+}
 
 }  // namespace
 
@@ -179,7 +263,7 @@ int main(int argc, char** argv) {
       std::exit(1);
     }
     cases.push_back({task, label, p.value().metrics.duration,
-                     sample_trajectory(p.value().trajectory, 3, period)});
+                     sample_trajectory(p.value().trajectory, 3, period), points});
   };
   using W = PlanOptions::Windowing;
   for (const char* task : {"pick_and_place", "triangle", "square", "circle"}) {
@@ -213,7 +297,7 @@ int main(int argc, char** argv) {
       plan(name, points, Method::k5455, W::kAuto, label, {{f, damping, {}}});
     }
     Case c{name, "S-curve (jerk jumps)", 0.0,
-           sample_s_curve(Eigen::Vector3d::Zero(), to, limits, period)};
+           sample_s_curve(Eigen::Vector3d::Zero(), to, limits, period), points};
     c.total_s = jerk_limited_optimum(std::vector<double>{0, 0, 0},
                                      std::vector<double>{to[0], to[1], to[2]}, limits);
     cases.push_back(std::move(c));
@@ -269,6 +353,53 @@ int main(int argc, char** argv) {
         std::printf(" %.1f |", worst);
       }
       std::printf("\n");
+    }
+  }
+
+  // Input shaping side by side: the default plan through ZV, ZVD and EI shapers designed for F,
+  // against the plan timed to suppress F; the time, the residual with the mode at 0.9 F, F and
+  // 1.1 F, and how far the path passes from the job's inner via points.
+  std::printf(
+      "\nAgainst input shaping: worst axis residual [um] with the model's mode at 0.9 F, F and "
+      "1.1 F; deviation = largest distance between an inner via point and the path [mm].\n\n");
+  std::printf(
+      "| task | F [Hz] | plan | total [s] | 0.9 F | F | 1.1 F | via point deviation [mm] "
+      "|\n|---|---|---|---|---|---|---|---|\n");
+  auto find = [&](const std::string& task, const std::string& method) -> const Case* {
+    for (const Case& c : cases) {
+      if (c.task == task && c.method == method) return &c;
+    }
+    return nullptr;
+  };
+  auto row = [&](const Case& c, double f, const std::string& label, const Setpoints& sp,
+                 double total) {
+    std::printf("| %s | %g | %s | %.4f |", c.task.c_str(), f, label.c_str(), total);
+    for (double factor : {0.9, 1.0, 1.1}) {
+      double worst = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        worst = std::max(
+            worst, 1e3 * residual(sp.p[static_cast<std::size_t>(a)], period, factor * f, damping));
+      }
+      std::printf(" %.1f |", worst);
+    }
+    std::printf(" %.3f |\n", via_point_deviation(sp, c.via_points));
+  };
+  std::vector<std::string> tasks;
+  for (const Case& c : cases) {
+    if (std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) tasks.push_back(c.task);
+  }
+  for (const std::string& task : tasks) {
+    const Case* base = find(task, "5455 default");
+    if (base == nullptr) continue;
+    for (double f : modes) {
+      char label[64];
+      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
+      if (const Case* timed = find(task, label))
+        row(*timed, f, "timed (suppress)", timed->setpoints, timed->total_s);
+      for (const Shaper& sh : shapers(f, damping)) {
+        row(*base, f, std::string("default + ") + sh.name, shape(base->setpoints, sh),
+            base->total_s + sh.delay.back());
+      }
     }
   }
   return 0;
