@@ -1,0 +1,77 @@
+// Plans one job from a CSV of via points (the task files' format) in this process and prints
+// one markdown row: via points, planning time (wall and CPU of this thread and the pool's),
+// evaluations, windows, the plan's total time. For long jobs beyond `gantryctl plan`'s job caps
+// (65535 via points at most); run it under `/usr/bin/time -v` for the peak resident memory.
+//
+//   plan_file_bench P.csv [--method 5455] [--windowed on|off|auto] [--threads N]
+//                         [--limits V,A,J]
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+
+#include "gantry/planner.hpp"
+#include "gantry/thread_pool.hpp"
+#include "task_csv.hpp"
+
+namespace {
+
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr,
+                 "usage: plan_file_bench P.csv [--method M] [--windowed on|off|auto] "
+                 "[--threads N] [--limits V,A,J]\n");
+    return 2;
+  }
+  gantry::PlanRequest r;
+  r.via_points = gantry::bench::read_task_csv(argv[1]);
+  double v = 225, a = 2400, j = 2400;
+  int threads = 1;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string key = argv[i], value = argv[i + 1];
+    if (key == "--method") {
+      r.method = value == "434"   ? gantry::Method::k434
+                 : value == "445" ? gantry::Method::k445
+                 : value == "545" ? gantry::Method::k545
+                                  : gantry::Method::k5455;
+    } else if (key == "--windowed") {
+      r.options.windowing = value == "on"    ? gantry::PlanOptions::Windowing::kOn
+                            : value == "off" ? gantry::PlanOptions::Windowing::kOff
+                                             : gantry::PlanOptions::Windowing::kAuto;
+    } else if (key == "--threads") {
+      threads = std::atoi(value.c_str());
+    } else if (key == "--limits") {
+      if (std::sscanf(value.c_str(), "%lf,%lf,%lf", &v, &a, &j) != 3) return 2;
+    } else {
+      std::fprintf(stderr, "plan_file_bench: unknown option %s\n", key.c_str());
+      return 2;
+    }
+  }
+  r.limits = gantry::Limits::symmetric(static_cast<int>(r.via_points.cols()), v, a, j);
+  gantry::ThreadPool pool(threads > 1 ? threads : 1);
+  if (threads > 1) r.options.executor = &pool;
+  const double cpu0 = process_cpu_ms();
+  const auto t0 = std::chrono::steady_clock::now();
+  gantry::Result<gantry::Plan> p = gantry::plan_time_optimal(r);
+  const double wall =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = process_cpu_ms() - cpu0;
+  if (!p) {
+    std::printf("refused: %s\n", p.error().message.c_str());
+    return 1;
+  }
+  std::printf("| %d | %.1f | %.1f | %d | %d | %.6f |\n", static_cast<int>(r.via_points.rows()),
+              wall, cpu, p.value().evaluations, p.value().windows, p.value().metrics.duration);
+  return 0;
+}
