@@ -47,6 +47,10 @@ Status TimingModel::check_gradient_request(bool evaluated, std::span<const doubl
   return {};
 }
 
+Status TimingModel::evaluate_smoothed(std::span<const double>, double, double&, std::span<double>) {
+  return {ErrorCode::kBadInput, "internal: this timing model has no fused smoothed evaluation"};
+}
+
 double signed_root(double x, int r) {
   if (r == 1) return x;
   if (r == 3) return std::cbrt(x);

@@ -40,6 +40,18 @@ class TimingModel {
   Status evaluate(std::span<const double> x, double* g) { return evaluate(x, g, nullptr); }
   virtual Status evaluate(std::span<const double> x, double* g, double* jacobian) = 0;
   virtual Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) = 0;
+  // The smoothed search's quantity in one pass, for models that can compute it without holding
+  // every constraint and factorisation until a separate gradient call (the windowed problem:
+  // its windows' softmax weights are a per-window softmax times one factor per window, so each
+  // window's gradient is taken while it is evaluated). Evaluates x (one evaluation) and sets
+  // `smoothed` = S_beta = lambda + log(sum_i exp(beta (g_i + 1 - lambda))) / beta, lambda the
+  // tight scale, and, unless `gradient` is empty, gradient = d log(S_beta) / d x. Terms below
+  // e^-40 of their part's largest are left out. Models that return false from
+  // fuses_smoothed_gradient() refuse it; the search then calls evaluate() and
+  // weighted_gradient().
+  virtual bool fuses_smoothed_gradient() const { return false; }
+  virtual Status evaluate_smoothed(std::span<const double> x, double beta, double& smoothed,
+                                   std::span<double> gradient);
   virtual double tight_scale() const = 0;
   virtual double segment_ratio(int k) const = 0;
   double max_violation() const { return tight_scale() - 1.0; }

@@ -22,6 +22,22 @@ bool Optimiser::evaluate(const std::vector<double>& x, double* g, double* jacobi
   return true;
 }
 
+bool Optimiser::evaluate_smoothed(const std::vector<double>& x, double beta, double& smoothed,
+                                  std::span<double> gradient) {
+  if (!can_spend(1)) {
+    exhausted_ = true;
+    return false;
+  }
+  if (Status s = p_.evaluate_smoothed(x, beta, smoothed, gradient); !s) {
+    if (s.code() == ErrorCode::kSingularSystem) return true;
+    error_ = s;
+    return false;
+  }
+  record(x);
+  track(x);
+  return true;
+}
+
 void Optimiser::track(const std::vector<double>& x) {
   const double violation = p_.max_violation();
   if (violation < least_violation_) {

@@ -12,6 +12,7 @@
 
 #include <limits>
 #include <nlopt.hpp>
+#include <span>
 #include <vector>
 
 #include "gantry/result.hpp"
@@ -73,6 +74,9 @@ class Optimiser {
 
   // Evaluates x and records it as a candidate; false if the budget or the solver refused.
   bool evaluate(const std::vector<double>& x, double* g, double* jacobian = nullptr);
+  // The same for the smoothed search's fused evaluation (TimingModel::evaluate_smoothed).
+  bool evaluate_smoothed(const std::vector<double>& x, double beta, double& smoothed,
+                         std::span<double> gradient);
 
   // What an SLSQP run has seen, beyond the feasible best: its iterates sit on the boundary of
   // the feasible set, often a rounding error outside it, and then NLopt hands back its

@@ -15,8 +15,11 @@ namespace gantry::planning {
 std::vector<double> Optimiser::smooth_descent(std::vector<double> x, int max_evaluations) {
   const int nv = p_.variables();
   const int stop_at = std::min(budget_, p_.evaluations() + max_evaluations);
-  smooth_g_.resize(p_.constraints());
-  smooth_w_.resize(p_.constraints());
+  // The fused evaluation needs no per-constraint buffers (a tenth of the memory of a long job).
+  if (!p_.fuses_smoothed_gradient()) {
+    smooth_g_.resize(p_.constraints());
+    smooth_w_.resize(p_.constraints());
+  }
   smooth_grad_.resize(nv);
   std::vector<double> lb(nv), ub(nv);
   for (int i = 0; i < nv; ++i) {
@@ -60,11 +63,28 @@ double Optimiser::smooth_cb(unsigned n, const double* x, double* grad, void* dat
     self->stop_run();
     return 1e300;
   };
+  const double beta = self->beta_;
+  if (p.fuses_smoothed_gradient()) {
+    double s = 0.0;
+    std::span<double> g =
+        grad != nullptr ? std::span<double>(self->smooth_grad_) : std::span<double>();
+    if (!self->evaluate_smoothed(xv, beta, s, g)) return give_up();
+    if (!std::isfinite(p.tight_scale()) || !(s > 0.0)) return give_up();
+    const double total = p.total_time(xv);
+    if (grad != nullptr) {
+      for (unsigned i = 0; i < n; ++i) {
+        grad[i] = self->smooth_grad_[i];
+        if (static_cast<int>(i) < p.segments()) {
+          grad[i] += p.reference_time() * std::exp(x[i]) / total;
+        }
+      }
+    }
+    return std::log(total) + std::log(s);
+  }
   if (!self->evaluate(xv, self->smooth_g_.data())) return give_up();
   const double lambda = p.tight_scale();
   if (!std::isfinite(lambda)) return give_up();
   // log-sum-exp, shifted by the largest term so that nothing overflows
-  const double beta = self->beta_;
   double sum = 0.0;
   for (std::size_t i = 0; i < self->smooth_g_.size(); ++i) {
     // Terms below e^-40 of the largest change nothing in double precision; leaving them at

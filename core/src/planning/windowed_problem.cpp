@@ -80,33 +80,76 @@ Status WindowedProblem::setup(Method method, const Eigen::MatrixXd& via_points,
       }
     }
   }
-  windows_.resize(W);
+  via_ = via_points;
+  zero_.velocity.assign(axes_, 0.0);
+  zero_.acceleration.assign(axes_, 0.0);
+  zero_.jerk.assign(axes_, 0.0);
+  const int shares = executor_ != nullptr ? std::max(1, executor_->concurrency()) : 1;
+  work_.clear();
+  work_.resize(shares);
   log_ref_.assign(W, 0.0);
+  local_first_.assign(W + 1, 0);
   for (int w = 0; w < W; ++w) {
-    const int b0 = bounds_[w], len = bounds_[w + 1] - b0;
+    const int len = bounds_[w + 1] - bounds_[w];
     const Method m = window_method(w);
     if (len + 1 < min_via_points(m)) {
       return {ErrorCode::kTooFewViaPoints, "internal: window " + std::to_string(w) + " has " +
                                                std::to_string(len) + " segments"};
     }
-    BoundaryState ws = w == 0 ? start : junctions[w];
-    BoundaryState we = w + 1 == W ? end : junctions[w + 1];
-    if (m == Method::k545) we.jerk.clear();
-    Window& win = windows_[w];
-    if (Status s = win.problem.setup(m, via_points.middleRows(b0, len + 1), {}, ws, we, limits,
-                                     durations.subspan(b0, len));
-        !s) {
-      return s;
-    }
-    win.problem.free_boundary_values();
-    log_ref_[w] = std::log(t_ref_ / win.problem.reference_time());
-    win.x.resize(win.problem.variables());
-    win.g.resize(win.problem.constraints());
+    Workspace& ws = work_.front();
+    if (Status s = prepare(ws, w); !s) return s;
+    log_ref_[w] = std::log(t_ref_ / ws.problem.reference_time());
+    local_first_[w + 1] = local_first_[w] + static_cast<std::size_t>(ws.problem.variables());
   }
+  local_gradient_.assign(local_first_.back(), 0.0);
+  window_scale_.assign(W, 1.0);
+  window_sum_.assign(W, 1.0);
+  window_status_.assign(W, Status{});
+  segment_ratio_.assign(segments_, 0.0);
   evaluations_ = 0;
   evaluated_ = false;
   tight_scale_ = 1.0;
   return {};
+}
+
+Status WindowedProblem::prepare(Workspace& ws, int w) const {
+  const int b0 = bounds_[w], len = bounds_[w + 1] - b0, W = windows();
+  const Method m = window_method(w);
+  // Only the shape of the boundary values matters here: free_boundary_values() makes them
+  // variables, set from x at every evaluation.
+  ws.start = w == 0 ? start_ : zero_;
+  ws.end = w + 1 == W ? end_ : zero_;
+  if (m == Method::k545) ws.end.jerk.clear();
+  if (Status s = ws.problem.setup(m, via_.middleRows(b0, len + 1), {}, ws.start, ws.end, limits_,
+                                  std::span<const double>(durations0_).subspan(b0, len));
+      !s) {
+    return s;
+  }
+  ws.problem.free_boundary_values();
+  ws.x.resize(ws.problem.variables());
+  ws.g.resize(ws.problem.constraints());
+  return {};
+}
+
+template <class Task>
+void WindowedProblem::for_each_window(Task&& task) {
+  const int W = windows();
+  const bool parallel =
+      executor_ != nullptr && executor_->concurrency() > 1 && segments_ >= kParallelFromSegments;
+  const int shares = parallel ? std::min(static_cast<int>(work_.size()), W) : 1;
+  // Contiguous shares, each with its own workspace; every window writes only its own results,
+  // so which share ran it changes nothing.
+  const auto run = [&](int c) {
+    Workspace& ws = work_[c];
+    const int first = static_cast<int>(static_cast<long long>(W) * c / shares);
+    const int last = static_cast<int>(static_cast<long long>(W) * (c + 1) / shares);
+    for (int w = first; w < last; ++w) task(ws, w);
+  };
+  if (shares > 1) {
+    executor_->parallel_for(shares, run);
+  } else {
+    run(0);
+  }
 }
 
 std::vector<double> WindowedProblem::initial_variables() const {
@@ -187,31 +230,32 @@ void WindowedProblem::local_variables(std::span<const double> x, int w,
   }
 }
 
-Status WindowedProblem::evaluate(std::span<const double> x, double* g, double* jacobian) {
-  ++evaluations_;
-  evaluated_ = false;
-  const int W = windows();
-  const int per_segment = axes_ * 6;
-  auto run = [&](int w) {
-    Window& win = windows_[w];
-    local_variables(x, w, win.x);
-    double* gw =
-        g != nullptr ? g + static_cast<std::size_t>(bounds_[w]) * per_segment : win.g.data();
-    if (jacobian != nullptr) {
-      win.jacobian.resize(static_cast<std::size_t>(win.problem.constraints()) *
-                          win.problem.variables());
+// Interpolates window w at x in `ws` and takes its tight scale and segment ratios; g: where its
+// constraints go (null: the workspace's own buffer); with `jacobian`, its local Jacobian into
+// the workspace.
+Status WindowedProblem::evaluate_window(Workspace& ws, int w, std::span<const double> x, double* g,
+                                        bool jacobian) {
+  Status s = prepare(ws, w);
+  if (s) {
+    local_variables(x, w, ws.x);
+    if (jacobian) {
+      ws.jacobian.resize(static_cast<std::size_t>(ws.problem.constraints()) *
+                         ws.problem.variables());
     }
-    win.status =
-        win.problem.evaluate(win.x, gw, jacobian != nullptr ? win.jacobian.data() : nullptr);
-  };
-  if (executor_ != nullptr && executor_->concurrency() > 1 && segments_ >= kParallelFromSegments) {
-    executor_->parallel_for(W, run);
-  } else {
-    for (int w = 0; w < W; ++w) run(w);
+    s = ws.problem.evaluate(ws.x, g != nullptr ? g : ws.g.data(),
+                            jacobian ? ws.jacobian.data() : nullptr);
   }
+  window_scale_[w] = s ? ws.problem.tight_scale() : std::numeric_limits<double>::infinity();
+  const int b0 = bounds_[w], len = bounds_[w + 1] - b0;
+  for (int k = 0; k < len; ++k) segment_ratio_[b0 + k] = s ? ws.problem.segment_ratio(k) : 1e300;
+  window_status_[w] = s;
+  return s;
+}
+
+Status WindowedProblem::finish_evaluation(std::span<const double> x, double* g, double* jacobian) {
   double worst = -std::numeric_limits<double>::infinity();
-  for (int w = 0; w < W; ++w) {
-    if (!windows_[w].status) {
+  for (int w = 0; w < windows(); ++w) {
+    if (!window_status_[w]) {
       // A window the trial point makes unsolvable (a singular system, a state that overflowed)
       // is that point's problem, not the job's: as infeasible as can be.
       tight_scale_ = std::numeric_limits<double>::infinity();
@@ -220,26 +264,83 @@ Status WindowedProblem::evaluate(std::span<const double> x, double* g, double* j
         std::fill(jacobian, jacobian + static_cast<std::size_t>(constraints()) * variables(), 0.0);
       }
       return {ErrorCode::kSingularSystem,
-              "window " + std::to_string(w + 1) + ": " + windows_[w].status.message()};
+              "window " + std::to_string(w + 1) + ": " + window_status_[w].message()};
     }
-    worst = std::max(worst, windows_[w].problem.tight_scale());
+    worst = std::max(worst, window_scale_[w]);
   }
   tight_scale_ = worst;
   last_x_.assign(x.begin(), x.end());
-  if (jacobian != nullptr) {
-    const int nv = variables();
-    std::fill(jacobian, jacobian + static_cast<std::size_t>(constraints()) * nv, 0.0);
-    for (int w = 0; w < W; ++w) {
-      const Window& win = windows_[w];
-      const int rows = win.problem.constraints(), cols = win.problem.variables();
-      const std::size_t row0 = static_cast<std::size_t>(bounds_[w]) * per_segment;
-      for (int i = 0; i < rows; ++i) {
-        add_chain(x, w, &win.jacobian[static_cast<std::size_t>(i) * cols],
-                  jacobian + (row0 + i) * nv);
-      }
-    }
-  }
   evaluated_ = true;
+  return {};
+}
+
+Status WindowedProblem::evaluate(std::span<const double> x, double* g, double* jacobian) {
+  ++evaluations_;
+  evaluated_ = false;
+  const int per_segment = axes_ * 6, nv = variables();
+  if (jacobian != nullptr) {
+    std::fill(jacobian, jacobian + static_cast<std::size_t>(constraints()) * nv, 0.0);
+  }
+  for_each_window([&](Workspace& ws, int w) {
+    const std::size_t row0 = static_cast<std::size_t>(bounds_[w]) * per_segment;
+    if (!evaluate_window(ws, w, x, g != nullptr ? g + row0 : nullptr, jacobian != nullptr) ||
+        jacobian == nullptr) {
+      return;
+    }
+    // The window's rows of the job's Jacobian are its own: written here, in any share.
+    const int rows = ws.problem.constraints(), cols = ws.problem.variables();
+    for (int i = 0; i < rows; ++i) {
+      add_chain(x, w, &ws.jacobian[static_cast<std::size_t>(i) * cols], jacobian + (row0 + i) * nv);
+    }
+  });
+  return finish_evaluation(x, g, jacobian);
+}
+
+Status WindowedProblem::evaluate_smoothed(std::span<const double> x, double beta, double& smoothed,
+                                          std::span<double> gradient) {
+  ++evaluations_;
+  evaluated_ = false;
+  if (!gradient.empty() && static_cast<int>(gradient.size()) != variables()) {
+    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in evaluate_smoothed()"};
+  }
+  // sum_i exp(beta (g_i + 1 - lambda)) = sum_w exp(beta (lambda_w - lambda)) sum_w(i), with
+  // lambda_w window w's own tight scale: each window's part and the gradient of its weighted
+  // sum need only its own constraints, taken while its factorisation is at hand.
+  for_each_window([&](Workspace& ws, int w) {
+    if (!evaluate_window(ws, w, x, nullptr, false)) return;
+    const double lambda_w = window_scale_[w];
+    ws.weights.resize(ws.g.size());
+    double sum = 0.0;
+    for (std::size_t i = 0; i < ws.g.size(); ++i) {
+      const double e = beta * (ws.g[i] + 1.0 - lambda_w);
+      ws.weights[i] = e > -40.0 ? std::exp(e) : 0.0;
+      sum += ws.weights[i];
+    }
+    window_sum_[w] = sum;
+    if (gradient.empty()) return;
+    const std::span<double> local(local_gradient_.data() + local_first_[w],
+                                  local_first_[w + 1] - local_first_[w]);
+    window_status_[w] = ws.problem.weighted_gradient(ws.weights, local);
+  });
+  if (Status s = finish_evaluation(x, nullptr, nullptr); !s) return s;
+  const int W = windows();
+  double sum = 0.0;
+  for (int w = 0; w < W; ++w)
+    sum += window_sum_[w] * std::exp(beta * (window_scale_[w] - tight_scale_));
+  smoothed = tight_scale_ + std::log(sum) / beta;
+  if (gradient.empty()) return {};
+  // d log S / d x = sum_w exp(beta (lambda_w - lambda)) / (sum S) d (window w's sum) / d x,
+  // carried to x window by window in order (the same sums whatever ran where).
+  std::fill(gradient.begin(), gradient.end(), 0.0);
+  for (int w = 0; w < W; ++w) {
+    const double e = beta * (window_scale_[w] - tight_scale_);
+    if (e <= -40.0) continue;
+    const double factor = std::exp(e) / (sum * smoothed);
+    const std::size_t first = local_first_[w], count = local_first_[w + 1] - first;
+    chain_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) chain_[i] = factor * local_gradient_[first + i];
+    add_chain(x, w, chain_.data(), gradient.data());
+  }
   return {};
 }
 
@@ -248,32 +349,32 @@ Status WindowedProblem::weighted_gradient(std::span<const double> weights,
   if (Status s = check_gradient_request(evaluated_, weights, gradient); !s) return s;
   const int W = windows();
   const int per_segment = axes_ * 6;
-  auto run = [&](int w) {
-    Window& win = windows_[w];
-    win.gradient.assign(win.problem.variables(), 0.0);
-    win.status = win.problem.weighted_gradient(
-        weights.subspan(static_cast<std::size_t>(bounds_[w]) * per_segment,
-                        win.problem.constraints()),
-        win.gradient);
-  };
-  if (executor_ != nullptr && executor_->concurrency() > 1 && segments_ >= kParallelFromSegments) {
-    executor_->parallel_for(W, run);
-  } else {
-    for (int w = 0; w < W; ++w) run(w);
-  }
+  for_each_window([&](Workspace& ws, int w) {
+    // The same interpolation as the last evaluate(): the same factors, the same gradient.
+    Status s = prepare(ws, w);
+    if (s) {
+      local_variables(last_x_, w, ws.x);
+      s = ws.problem.evaluate(ws.x, nullptr, nullptr);
+    }
+    if (s) {
+      const std::span<double> local(local_gradient_.data() + local_first_[w],
+                                    local_first_[w + 1] - local_first_[w]);
+      s = ws.problem.weighted_gradient(
+          weights.subspan(static_cast<std::size_t>(bounds_[w]) * per_segment,
+                          ws.problem.constraints()),
+          local);
+    }
+    window_status_[w] = s;
+  });
   for (int w = 0; w < W; ++w) {
-    if (!windows_[w].status) return windows_[w].status;
+    if (!window_status_[w]) return window_status_[w];
   }
   // The chain rule, window by window in order (the same sums whatever ran where).
   std::fill(gradient.begin(), gradient.end(), 0.0);
-  for (int w = 0; w < W; ++w) add_chain(last_x_, w, windows_[w].gradient.data(), gradient.data());
+  for (int w = 0; w < W; ++w) {
+    add_chain(last_x_, w, local_gradient_.data() + local_first_[w], gradient.data());
+  }
   return {};
-}
-
-double WindowedProblem::segment_ratio(int k) const {
-  const auto it = std::upper_bound(bounds_.begin(), bounds_.end(), k);
-  const int w = static_cast<int>(it - bounds_.begin()) - 1;
-  return windows_[w].problem.segment_ratio(k - bounds_[w]);
 }
 
 void WindowedProblem::decode(std::span<const double> x, std::vector<double>& durations,

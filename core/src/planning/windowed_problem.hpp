@@ -56,9 +56,15 @@ class WindowedProblem final : public TimingModel {
 
   using TimingModel::evaluate;
   Status evaluate(std::span<const double> x, double* g, double* jacobian) override;
+  // Re-interpolates every window at the last evaluated point (no evaluation counted): the
+  // windows keep no factorisation between calls. The smoothed search uses the fused
+  // evaluate_smoothed() instead; this is for callers that weight the constraints themselves.
   Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) override;
+  bool fuses_smoothed_gradient() const override { return true; }
+  Status evaluate_smoothed(std::span<const double> x, double beta, double& smoothed,
+                           std::span<double> gradient) override;
   double tight_scale() const override { return tight_scale_; }
-  double segment_ratio(int k) const override;
+  double segment_ratio(int k) const override { return segment_ratio_[k]; }
   int evaluations() const override { return evaluations_; }
 
   // Durations and the state at every window boundary (windows() + 1 entries: the job's start,
@@ -94,12 +100,34 @@ class WindowedProblem final : public TimingModel {
   std::vector<double> u0_;          // initial scaled junction states
   std::vector<double> log_ref_;     // per window: log(T_ref / window's reference time)
 
-  struct Window {
+  // One interpolation workspace per thread serves all windows of its share (windows keep
+  // nothing between evaluations but their results below): memory O(segments) with a small
+  // constant, and the workspace stays in cache.
+  struct Workspace {
     TimingProblem problem;
     std::vector<double> x, g, jacobian, weights, gradient;
-    Status status;
+    BoundaryState start, end;
   };
-  std::vector<Window> windows_;
+  // Sets `ws` up for window w (its via points, initial durations and the shape of its
+  // boundary values; the values themselves are variables).
+  Status prepare(Workspace& ws, int w) const;
+  Status evaluate_window(Workspace& ws, int w, std::span<const double> x, double* g, bool jacobian);
+  // The job's tight scale from the windows' (or the refusal of the first that failed).
+  Status finish_evaluation(std::span<const double> x, double* g, double* jacobian);
+  // Runs task(workspace, w) for every window, in contiguous shares, one workspace per share.
+  template <class Task>
+  void for_each_window(Task&& task);
+
+  Eigen::MatrixXd via_;
+  BoundaryState zero_;  // v, a and j zero on every axis: a junction's shape
+  std::vector<Workspace> work_;
+  std::vector<std::size_t> local_first_;  // per window: where its local gradient starts
+  std::vector<double> local_gradient_;    // per window: d (its weighted sum) / d local x
+  std::vector<double> window_scale_;      // per window: its tight scale
+  std::vector<double> window_sum_;        // per window: sum of exp(beta (g + 1 - scale))
+  std::vector<double> segment_ratio_;     // per segment, at the last evaluation
+  std::vector<Status> window_status_;
+  std::vector<double> chain_;  // one window's scaled local gradient
   double tight_scale_ = 1.0;
   int evaluations_ = 0;
   bool evaluated_ = false;
