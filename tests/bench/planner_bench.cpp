@@ -5,7 +5,8 @@
 // only the benchmarks, --quality-only to skip them, --point-to-point for the table of
 // point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
 // for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
-// windowed 5455's growth table.
+// windowed 5455's growth table, --short-jobs [N] for kAuto's windowed estimate on N random short
+// jobs.
 
 #include <benchmark/benchmark.h>
 
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <nlopt.hpp>
 #include <random>
@@ -26,6 +28,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
 #include "gantry/timing.hpp"
+#include "planning/windowed.hpp"
 #include "search_alternatives.hpp"
 #include "task_csv.hpp"
 
@@ -328,6 +331,96 @@ void growth_table() {
   }
 }
 
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+// kAuto on short jobs (7-23 segments, where it plans a job both ways and keeps the faster
+// plan): the windowed search from the 434 estimate (kAuto's, "before") against the windowed
+// search from the job's global plan (an alternative that saves the 434 plan, "now"), on `jobs`
+// random rest-to-rest jobs of 8-24 via points with random asymmetric limits, 5455 and 545, side
+// by side; and how often the windowed plan is the one kept. CPU time of this thread.
+void short_jobs_table(int jobs) {
+  std::mt19937 rng(20261216);
+  const auto uni = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  std::printf(
+      "\n## kAuto on short jobs: windowed from the 434 estimate (before, kAuto's) or from the "
+      "global plan (now, the alternative)\n\n| method | jobs | now better / same / worse | kAuto "
+      "now / before: geomean, best, "
+      "worst | windowed kept: before, now | planning before / now, median [ms] | p90 [ms] "
+      "|\n|---|---|---|---|---|---|---|\n");
+  for (Method m : {Method::k5455, Method::k545}) {
+    int better = 0, same = 0, worse = 0, kept_before = 0, kept_now = 0, count = 0;
+    double log_sum = 0.0, best = 1e9, worst = 0.0;
+    std::vector<double> ms_before, ms_now;
+    for (int i = 0; i < jobs; ++i) {
+      const int points = 8 + static_cast<int>(rng() % 17);
+      const int axes = 1 + static_cast<int>(rng() % 3);
+      Eigen::MatrixXd via(points, axes);
+      for (int r = 0; r < points; ++r) {
+        for (int a = 0; a < axes; ++a) via(r, a) = uni(0, a == 0 ? 600 : (a == 1 ? 400 : 200));
+      }
+      Limits limits;
+      limits.axes.resize(axes);
+      for (AxisLimits& l : limits.axes) {
+        l = {-uni(50, 400),  uni(50, 400),     -uni(500, 5000),
+             uni(500, 5000), -uni(500, 20000), uni(500, 20000)};
+      }
+      PlanOptions options;
+      const int segments = points - 1;
+      if (!planning::windowing_pays(m, segments, {}, {}, options) ||
+          !planning::windowed_search_refines(m, segments, axes, options)) {
+        continue;
+      }
+      const int budget = options.max_evaluations;
+      const double t0 = thread_cpu_ms();
+      auto global = planning::plan_job(m, via, {}, {}, {}, limits, options, budget);
+      const double t1 = thread_cpu_ms();
+      if (!global) continue;
+      const int left = budget - global.value().evaluations;
+      auto before = planning::plan_windowed(m, via, {}, {}, limits, options, left);
+      const double t2 = thread_cpu_ms();
+      auto now = planning::plan_windowed(m, via, {}, {}, limits, options, left, global.value());
+      const double t3 = thread_cpu_ms();
+      const double tg = global.value().trajectory.duration();
+      const double tb = before ? std::min(tg, before.value().job.trajectory.duration()) : tg;
+      const double tn = now ? std::min(tg, now.value().job.trajectory.duration()) : tg;
+      kept_before += tb < tg ? 1 : 0;
+      kept_now += tn < tg ? 1 : 0;
+      const double ratio = tn / tb;
+      if (ratio < 1.0 - 1e-9) {
+        ++better;
+      } else if (ratio > 1.0 + 1e-9) {
+        ++worse;
+      } else {
+        ++same;
+      }
+      log_sum += std::log(ratio);
+      best = std::min(best, ratio);
+      worst = std::max(worst, ratio);
+      ms_before.push_back((t1 - t0) + (t2 - t1));
+      ms_now.push_back((t1 - t0) + (t3 - t2));
+      ++count;
+    }
+    if (count == 0) continue;
+    std::sort(ms_before.begin(), ms_before.end());
+    std::sort(ms_now.begin(), ms_now.end());
+    const auto at = [](const std::vector<double>& v, double q) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+    };
+    std::printf(
+        "| %s | %d | %d / %d / %d | %.4f, %.4f, %.4f | %d, %d | %.2f / %.2f | %.2f / %.2f |\n",
+        to_string(m), count, better, same, worse, std::exp(log_sum / count), best, worst,
+        kept_before, kept_now, at(ms_before, 0.5), at(ms_now, 0.5), at(ms_before, 0.9),
+        at(ms_now, 0.9));
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 }  // namespace gantry
 
@@ -344,6 +437,9 @@ int main(int argc, char** argv) {
       return 0;
     } else if (std::strcmp(argv[i], "--windowed") == 0) {
       gantry::windowed_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 3);
+      return 0;
+    } else if (std::strcmp(argv[i], "--short-jobs") == 0) {
+      gantry::short_jobs_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 200);
       return 0;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();

@@ -100,16 +100,61 @@ bool windowing_pays(Method method, int segments, const BoundaryState& start,
   return window_bounds(method, segments, options.window_segments).size() > 2;
 }
 
-Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
-                                  const BoundaryState& start, const BoundaryState& end,
-                                  const Limits& limits, const PlanOptions& options, int budget) {
-  const int n = static_cast<int>(via.rows()) - 1;
+namespace {
+
+// The search from an estimate: durations T0 and, at every junction j, states[j].
+Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via,
+                                       const BoundaryState& start, const BoundaryState& end,
+                                       const Limits& limits, const PlanOptions& options, int budget,
+                                       std::vector<int> bounds, const std::vector<double>& T0,
+                                       const std::vector<BoundaryState>& states,
+                                       int estimate_evaluations);
+
+Result<std::vector<int>> bounds_of(Method method, int n, const PlanOptions& options) {
   std::vector<int> bounds = window_bounds(method, n, options.window_segments);
   if (bounds.size() < 3) {
     return Error{ErrorCode::kBadInput, "a windowed plan needs at least two windows of " +
                                            std::to_string(options.window_segments) +
                                            " segments; the job has " + std::to_string(n)};
   }
+  return bounds;
+}
+
+}  // namespace
+
+bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options) {
+  const int windows =
+      static_cast<int>(window_bounds(method, segments, options.window_segments).size()) - 1;
+  if (windows < 2) return false;
+  const int variables = segments + 3 * axes * (windows - 1);
+  return options.max_refined_variables > 0 && variables <= options.max_refined_variables &&
+         segments <= options.max_refined_segments;
+}
+
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget,
+                                  const JobPlan& estimate) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  auto bounds = bounds_of(method, n, options);
+  if (!bounds) return bounds.status();
+  const int W = static_cast<int>(bounds.value().size()) - 1;
+  if (static_cast<int>(estimate.durations.size()) != n || estimate.trajectory.segments() != n) {
+    return Error{ErrorCode::kDimensionMismatch, "internal: the estimate is of another job"};
+  }
+  std::vector<BoundaryState> states(W + 1);
+  for (int j = 1; j < W; ++j) states[j] = state_at_knot(estimate.trajectory, bounds.value()[j]);
+  return plan_from_estimate(method, via, start, end, limits, options, budget,
+                            std::move(bounds.value()), estimate.durations, states, 0);
+}
+
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  auto b = bounds_of(method, n, options);
+  if (!b) return b.status();
+  std::vector<int> bounds = std::move(b.value());
   const int W = static_cast<int>(bounds.size()) - 1;
 
   // The estimate: the 434 plan of the same via points (434's cubic chain is a stable spline,
@@ -140,8 +185,20 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
     }
     for (int j = 1; j < W; ++j) states[j] = state_at_knot(traj, bounds[j]);
   }
-  budget -= estimate_evaluations;
+  return plan_from_estimate(method, via, start, end, limits, options, budget - estimate_evaluations,
+                            std::move(bounds), T0, states, estimate_evaluations);
+}
 
+namespace {
+
+Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via,
+                                       const BoundaryState& start, const BoundaryState& end,
+                                       const Limits& limits, const PlanOptions& options, int budget,
+                                       std::vector<int> bounds, const std::vector<double>& T0,
+                                       const std::vector<BoundaryState>& states,
+                                       int estimate_evaluations) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  const int W = static_cast<int>(bounds.size()) - 1;
   WindowedProblem problem;
   if (Status s =
           problem.setup(method, via, bounds, start, end, limits, T0, states, options.executor);
@@ -241,5 +298,7 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
   out.job.exhausted = opt.exhausted() || opt.capped();
   return out;
 }
+
+}  // namespace
 
 }  // namespace gantry::planning

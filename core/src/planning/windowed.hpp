@@ -45,5 +45,16 @@ Status check_windowing(const PlanRequest& request, int segments, std::size_t vir
 Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
                                   const BoundaryState& start, const BoundaryState& end,
                                   const Limits& limits, const PlanOptions& options, int budget);
+// The same search from a given plan of the same via points (its durations, and its state at
+// every junction) instead of the 434 estimate. Measured for kAuto's short jobs from their
+// global plan (`planner_bench --short-jobs`, docs/planning.md) and not taken: better on average,
+// but up to 2.2x slower plans where the global plan is a poor start.
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget,
+                                  const JobPlan& estimate);
+// Whether the windowed search of such a job is SLSQP (within max_refined_segments and
+// max_refined_variables, the junction states counted), not the smoothed search.
+bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options);
 
 }  // namespace gantry::planning
