@@ -130,7 +130,7 @@ class Optimiser {
   JacobianSource jacobian_;
   bool minmax_stop_ = false;
   double beta_ = 1.0;
-  std::vector<double> smooth_g_, smooth_w_, smooth_grad_;
+  std::vector<double> smooth_g_, smooth_grad_;  // constraints, then their weights; gradient
   bool prune_inactive_ = true;
   std::vector<int> subset_;  // the constraints SLSQP's refinement sees
   std::vector<double> subset_g_, subset_jacobian_;

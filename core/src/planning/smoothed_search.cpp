@@ -15,11 +15,9 @@ namespace gantry::planning {
 std::vector<double> Optimiser::smooth_descent(std::vector<double> x, int max_evaluations) {
   const int nv = p_.variables();
   const int stop_at = std::min(budget_, p_.evaluations() + max_evaluations);
-  // The fused evaluation needs no per-constraint buffers (a tenth of the memory of a long job).
-  if (!p_.fuses_smoothed_gradient()) {
-    smooth_g_.resize(p_.constraints());
-    smooth_w_.resize(p_.constraints());
-  }
+  // The fused evaluation needs no per-constraint buffer; the other one holds the constraint
+  // values and then, in place, their weights.
+  if (!p_.fuses_smoothed_gradient()) smooth_g_.resize(p_.constraints());
   smooth_grad_.resize(nv);
   std::vector<double> lb(nv), ub(nv);
   for (int i = 0; i < nv; ++i) {
@@ -90,15 +88,15 @@ double Optimiser::smooth_cb(unsigned n, const double* x, double* grad, void* dat
     // Terms below e^-40 of the largest change nothing in double precision; leaving them at
     // zero also spares the adjoint their share of the work.
     const double e = beta * (self->smooth_g_[i] + 1.0 - lambda);
-    self->smooth_w_[i] = e > -40.0 ? std::exp(e) : 0.0;
-    sum += self->smooth_w_[i];
+    self->smooth_g_[i] = e > -40.0 ? std::exp(e) : 0.0;
+    sum += self->smooth_g_[i];
   }
   const double s = lambda + std::log(sum) / beta;
   const double total = p.total_time(xv);
   if (grad != nullptr) {
     // d log S / d x = sum_i softmax_i d g_i / d x / S
-    for (double& w : self->smooth_w_) w /= sum * s;
-    if (!p.weighted_gradient(self->smooth_w_, self->smooth_grad_)) return give_up();
+    for (double& w : self->smooth_g_) w /= sum * s;
+    if (!p.weighted_gradient(self->smooth_g_, self->smooth_grad_)) return give_up();
     for (unsigned i = 0; i < n; ++i) {
       grad[i] = self->smooth_grad_[i];
       if (static_cast<int>(i) < p.segments()) {
