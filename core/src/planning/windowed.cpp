@@ -108,94 +108,6 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
                                        const Limits& limits, const PlanOptions& options, int budget,
                                        std::vector<int> bounds, const std::vector<double>& T0,
                                        const std::vector<BoundaryState>& states,
-                                       int estimate_evaluations);
-
-Result<std::vector<int>> bounds_of(Method method, int n, const PlanOptions& options) {
-  std::vector<int> bounds = window_bounds(method, n, options.window_segments);
-  if (bounds.size() < 3) {
-    return Error{ErrorCode::kBadInput, "a windowed plan needs at least two windows of " +
-                                           std::to_string(options.window_segments) +
-                                           " segments; the job has " + std::to_string(n)};
-  }
-  return bounds;
-}
-
-}  // namespace
-
-bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options) {
-  const int windows =
-      static_cast<int>(window_bounds(method, segments, options.window_segments).size()) - 1;
-  if (windows < 2) return false;
-  const int variables = segments + 3 * axes * (windows - 1);
-  return options.max_refined_variables > 0 && variables <= options.max_refined_variables &&
-         segments <= options.max_refined_segments;
-}
-
-Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
-                                  const BoundaryState& start, const BoundaryState& end,
-                                  const Limits& limits, const PlanOptions& options, int budget,
-                                  const JobPlan& estimate) {
-  const int n = static_cast<int>(via.rows()) - 1;
-  auto bounds = bounds_of(method, n, options);
-  if (!bounds) return bounds.status();
-  const int W = static_cast<int>(bounds.value().size()) - 1;
-  if (static_cast<int>(estimate.durations.size()) != n || estimate.trajectory.segments() != n) {
-    return Error{ErrorCode::kDimensionMismatch, "internal: the estimate is of another job"};
-  }
-  std::vector<BoundaryState> states(W + 1);
-  for (int j = 1; j < W; ++j) states[j] = state_at_knot(estimate.trajectory, bounds.value()[j]);
-  return plan_from_estimate(method, via, start, end, limits, options, budget,
-                            std::move(bounds.value()), estimate.durations, states, 0);
-}
-
-Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
-                                  const BoundaryState& start, const BoundaryState& end,
-                                  const Limits& limits, const PlanOptions& options, int budget) {
-  const int n = static_cast<int>(via.rows()) - 1;
-  auto b = bounds_of(method, n, options);
-  if (!b) return b.status();
-  std::vector<int> bounds = std::move(b.value());
-  const int W = static_cast<int>(bounds.size()) - 1;
-
-  // The estimate: the 434 plan of the same via points (434's cubic chain is a stable spline,
-  // so its plan is cheap and good at any length), given a quarter of the budget: its
-  // durations, and at every junction its velocity, acceleration and the mean of its two jerks.
-  // With too small a budget for that, the 434 interpolation of the initial shape.
-  int estimate_evaluations = 0;
-  std::vector<double> T0;
-  std::vector<BoundaryState> states(W + 1);
-  {
-    Trajectory traj;
-    const int share = budget / 4;
-    auto r = share >= 8 ? plan_job(Method::k434, via, {}, without_jerk(start), without_jerk(end),
-                                   limits, options, share)
-                        : Result<JobPlan>(Error{ErrorCode::kBudgetExhausted, ""});
-    if (r) {
-      T0 = r.value().durations;
-      traj = std::move(r.value().trajectory);
-      estimate_evaluations = r.value().evaluations;
-    } else {
-      T0 = initial_durations(via, limits);
-      Interpolator solver;
-      if (Status s =
-              solver.build(Method::k434, via, T0, without_jerk(start), without_jerk(end), traj);
-          !s) {
-        return s;
-      }
-    }
-    for (int j = 1; j < W; ++j) states[j] = state_at_knot(traj, bounds[j]);
-  }
-  return plan_from_estimate(method, via, start, end, limits, options, budget - estimate_evaluations,
-                            std::move(bounds), T0, states, estimate_evaluations);
-}
-
-namespace {
-
-Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via,
-                                       const BoundaryState& start, const BoundaryState& end,
-                                       const Limits& limits, const PlanOptions& options, int budget,
-                                       std::vector<int> bounds, const std::vector<double>& T0,
-                                       const std::vector<BoundaryState>& states,
                                        int estimate_evaluations) {
   const int n = static_cast<int>(via.rows()) - 1;
   const int W = static_cast<int>(bounds.size()) - 1;
@@ -299,6 +211,83 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
   return out;
 }
 
+Result<std::vector<int>> bounds_of(Method method, int n, const PlanOptions& options) {
+  std::vector<int> bounds = window_bounds(method, n, options.window_segments);
+  if (bounds.size() < 3) {
+    return Error{ErrorCode::kBadInput, "a windowed plan needs at least two windows of " +
+                                           std::to_string(options.window_segments) +
+                                           " segments; the job has " + std::to_string(n)};
+  }
+  return bounds;
+}
+
 }  // namespace
+
+bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options) {
+  const int windows =
+      static_cast<int>(window_bounds(method, segments, options.window_segments).size()) - 1;
+  if (windows < 2) return false;
+  const int variables = segments + 3 * axes * (windows - 1);
+  return options.max_refined_variables > 0 && variables <= options.max_refined_variables &&
+         segments <= options.max_refined_segments;
+}
+
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget,
+                                  const JobPlan& estimate) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  auto bounds = bounds_of(method, n, options);
+  if (!bounds) return bounds.status();
+  const int W = static_cast<int>(bounds.value().size()) - 1;
+  if (static_cast<int>(estimate.durations.size()) != n || estimate.trajectory.segments() != n) {
+    return Error{ErrorCode::kDimensionMismatch, "internal: the estimate is of another job"};
+  }
+  std::vector<BoundaryState> states(W + 1);
+  for (int j = 1; j < W; ++j) states[j] = state_at_knot(estimate.trajectory, bounds.value()[j]);
+  return plan_from_estimate(method, via, start, end, limits, options, budget,
+                            std::move(bounds.value()), estimate.durations, states, 0);
+}
+
+Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
+                                  const BoundaryState& start, const BoundaryState& end,
+                                  const Limits& limits, const PlanOptions& options, int budget) {
+  const int n = static_cast<int>(via.rows()) - 1;
+  auto b = bounds_of(method, n, options);
+  if (!b) return b.status();
+  std::vector<int> bounds = std::move(b.value());
+  const int W = static_cast<int>(bounds.size()) - 1;
+
+  // The estimate: the 434 plan of the same via points (434's cubic chain is a stable spline,
+  // so its plan is cheap and good at any length), given a quarter of the budget: its
+  // durations, and at every junction its velocity, acceleration and the mean of its two jerks.
+  // With too small a budget for that, the 434 interpolation of the initial shape.
+  int estimate_evaluations = 0;
+  std::vector<double> T0;
+  std::vector<BoundaryState> states(W + 1);
+  {
+    Trajectory traj;
+    const int share = budget / 4;
+    auto r = share >= 8 ? plan_job(Method::k434, via, {}, without_jerk(start), without_jerk(end),
+                                   limits, options, share)
+                        : Result<JobPlan>(Error{ErrorCode::kBudgetExhausted, ""});
+    if (r) {
+      T0 = r.value().durations;
+      traj = std::move(r.value().trajectory);
+      estimate_evaluations = r.value().evaluations;
+    } else {
+      T0 = initial_durations(via, limits);
+      Interpolator solver;
+      if (Status s =
+              solver.build(Method::k434, via, T0, without_jerk(start), without_jerk(end), traj);
+          !s) {
+        return s;
+      }
+    }
+    for (int j = 1; j < W; ++j) states[j] = state_at_knot(traj, bounds[j]);
+  }
+  return plan_from_estimate(method, via, start, end, limits, options, budget - estimate_evaluations,
+                            std::move(bounds), T0, states, estimate_evaluations);
+}
 
 }  // namespace gantry::planning
