@@ -330,6 +330,70 @@ TEST(Windowed, ThreadedEvaluationIsTheSame) {
   EXPECT_EQ(grad[0], grad[1]);
 }
 
+// The smoothed search's fused evaluation (each window's gradient taken inside its evaluation,
+// scaled by its window's factor afterwards) is the smoothed tight scale and the gradient of its
+// logarithm, the same as from all constraints at once: log-sum-exp of every g_i + 1, and the
+// weighted gradient with the softmax weights / S; and the same, bit for bit, on two threads,
+// for every beta of the search. A wrong window factor or a missing window fails it.
+TEST(Windowed, FusedSmoothedGradientIsTheSoftmaxWeightedOne) {
+  const Eigen::MatrixXd via = bench::spiral(161);
+  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  std::vector<int> bounds;
+  for (int k = 0; k < 160; k += 4) bounds.push_back(k);
+  bounds.push_back(160);
+  std::vector<BoundaryState> junctions(bounds.size());
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (BoundaryState& j : junctions) {
+    j.velocity = {100 * unit(rng), 100 * unit(rng), 10 * unit(rng)};
+    j.acceleration = {500 * unit(rng), 500 * unit(rng), 0.0};
+    j.jerk = {1000 * unit(rng), 1000 * unit(rng), 0.0};
+  }
+  std::vector<double> T(160);
+  for (double& t : T) t = 0.08 * (1.0 + 0.3 * unit(rng));
+  ThreadPool pool(2);
+  for (double beta : {25.0, 100.0, 500.0}) {
+    double smoothed[2] = {0.0, 0.0};
+    std::vector<double> fused[2];
+    for (int t = 0; t < 2; ++t) {
+      planning::WindowedProblem p;
+      ASSERT_TRUE(p.setup(Method::k5455, via, bounds, {}, {}, limits, T, junctions,
+                          t == 0 ? nullptr : &pool));
+      ASSERT_TRUE(p.fuses_smoothed_gradient());
+      const std::vector<double> x = p.initial_variables();
+      fused[t].resize(p.variables());
+      ASSERT_TRUE(p.evaluate_smoothed(x, beta, smoothed[t], fused[t]));
+      const double lambda = p.tight_scale();
+      EXPECT_EQ(p.evaluations(), 1);
+      if (t == 1) continue;
+      // The same quantities from every constraint at once.
+      std::vector<double> g(p.constraints());
+      ASSERT_TRUE(p.evaluate(x, g.data()));
+      EXPECT_EQ(p.tight_scale(), lambda);
+      double sum = 0.0;
+      std::vector<double> w(g.size());
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        w[i] = std::exp(beta * (g[i] + 1.0 - lambda));
+        sum += w[i];
+      }
+      const double s = lambda + std::log(sum) / beta;
+      EXPECT_NEAR(smoothed[0], s, 1e-12 * s) << beta;
+      for (double& wi : w) wi /= sum * s;
+      std::vector<double> expected(p.variables());
+      ASSERT_TRUE(p.weighted_gradient(w, expected));
+      double scale = 0.0;
+      for (double e : expected) scale = std::max(scale, std::abs(e));
+      ASSERT_GT(scale, 0.0);
+      for (std::size_t i = 0; i < expected.size(); ++i) {
+        EXPECT_NEAR(fused[0][i], expected[i], 1e-9 * scale)
+            << "beta " << beta << ", variable " << i;
+      }
+    }
+    EXPECT_EQ(smoothed[0], smoothed[1]) << beta;
+    EXPECT_EQ(fused[0], fused[1]) << beta;
+  }
+}
+
 TEST(Windowed, RefusalsWhenForced) {
   PlanRequest r;
   r.via_points = bench::spiral(30);
