@@ -325,8 +325,9 @@ Status WindowedProblem::evaluate_smoothed(std::span<const double> x, double beta
   if (Status s = finish_evaluation(x, nullptr, nullptr); !s) return s;
   const int W = windows();
   double sum = 0.0;
-  for (int w = 0; w < W; ++w)
+  for (int w = 0; w < W; ++w) {
     sum += window_sum_[w] * std::exp(beta * (window_scale_[w] - tight_scale_));
+  }
   smoothed = tight_scale_ + std::log(sum) / beta;
   if (gradient.empty()) return {};
   // d log S / d x = sum_w exp(beta (lambda_w - lambda)) / (sum S) d (window w's sum) / d x,

@@ -5,8 +5,10 @@
 // of every axis) at every junction between two windows is a variable, shared by both windows,
 // so p, v, a and j are continuous across it. Given the junction states the windows are
 // independent: an evaluation interpolates them one by one (in parallel with an executor), and
-// the gradient of a weighted sum of the constraints is one adjoint solve per window. Cost and
-// memory are O(segments).
+// the gradient of a weighted sum of the constraints is one adjoint solve per window. The
+// windows share one interpolation workspace per thread and keep only their results between
+// evaluations; the smoothed search's gradient is taken inside each window's evaluation
+// (evaluate_smoothed). Cost and memory are O(segments).
 //
 // Variables: x_k = log(T_k / T_ref) for every segment, then for every inner junction j, order
 // r = 1..3 and axis a the scaled state u, with
