@@ -62,41 +62,34 @@ double Optimiser::smooth_cb(unsigned n, const double* x, double* grad, void* dat
     return 1e300;
   };
   const double beta = self->beta_;
+  double s = 0.0;
   if (p.fuses_smoothed_gradient()) {
-    double s = 0.0;
-    std::span<double> g =
+    const std::span<double> g =
         grad != nullptr ? std::span<double>(self->smooth_grad_) : std::span<double>();
     if (!self->evaluate_smoothed(xv, beta, s, g)) return give_up();
     if (!std::isfinite(p.tight_scale()) || !(s > 0.0)) return give_up();
-    const double total = p.total_time(xv);
-    if (grad != nullptr) {
-      for (unsigned i = 0; i < n; ++i) {
-        grad[i] = self->smooth_grad_[i];
-        if (static_cast<int>(i) < p.segments()) {
-          grad[i] += p.reference_time() * std::exp(x[i]) / total;
-        }
-      }
+  } else {
+    if (!self->evaluate(xv, self->smooth_g_.data())) return give_up();
+    const double lambda = p.tight_scale();
+    if (!std::isfinite(lambda)) return give_up();
+    // log-sum-exp, shifted by the largest term so that nothing overflows
+    double sum = 0.0;
+    for (std::size_t i = 0; i < self->smooth_g_.size(); ++i) {
+      // Terms below e^-40 of the largest change nothing in double precision; leaving them at
+      // zero also spares the adjoint their share of the work.
+      const double e = beta * (self->smooth_g_[i] + 1.0 - lambda);
+      self->smooth_g_[i] = e > -40.0 ? std::exp(e) : 0.0;
+      sum += self->smooth_g_[i];
     }
-    return std::log(total) + std::log(s);
+    s = lambda + std::log(sum) / beta;
+    if (grad != nullptr) {
+      // d log S / d x = sum_i softmax_i d g_i / d x / S
+      for (double& w : self->smooth_g_) w /= sum * s;
+      if (!p.weighted_gradient(self->smooth_g_, self->smooth_grad_)) return give_up();
+    }
   }
-  if (!self->evaluate(xv, self->smooth_g_.data())) return give_up();
-  const double lambda = p.tight_scale();
-  if (!std::isfinite(lambda)) return give_up();
-  // log-sum-exp, shifted by the largest term so that nothing overflows
-  double sum = 0.0;
-  for (std::size_t i = 0; i < self->smooth_g_.size(); ++i) {
-    // Terms below e^-40 of the largest change nothing in double precision; leaving them at
-    // zero also spares the adjoint their share of the work.
-    const double e = beta * (self->smooth_g_[i] + 1.0 - lambda);
-    self->smooth_g_[i] = e > -40.0 ? std::exp(e) : 0.0;
-    sum += self->smooth_g_[i];
-  }
-  const double s = lambda + std::log(sum) / beta;
   const double total = p.total_time(xv);
   if (grad != nullptr) {
-    // d log S / d x = sum_i softmax_i d g_i / d x / S
-    for (double& w : self->smooth_g_) w /= sum * s;
-    if (!p.weighted_gradient(self->smooth_g_, self->smooth_grad_)) return give_up();
     for (unsigned i = 0; i < n; ++i) {
       grad[i] = self->smooth_grad_[i];
       if (static_cast<int>(i) < p.segments()) {
