@@ -296,27 +296,36 @@ TEST(ThreadPool, RunsEveryTaskOnce) {
   pool.parallel_for(0, [&](int) { FAIL(); });
 }
 
+// A 161-point spiral cut into windows of 4 segments, with random junction states drawn from
+// `rng` (not at rest, so the windows are coupled through them).
+struct SpiralWindows {
+  Eigen::MatrixXd via = bench::spiral(161);
+  Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+  std::vector<int> bounds;
+  std::vector<BoundaryState> junctions;
+  explicit SpiralWindows(std::mt19937& rng) {
+    for (int k = 0; k < 160; k += 4) bounds.push_back(k);
+    bounds.push_back(160);
+    junctions.resize(bounds.size());
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    for (BoundaryState& j : junctions) {
+      j.velocity = {100 * unit(rng), 100 * unit(rng), 10 * unit(rng)};
+      j.acceleration = {500 * unit(rng), 500 * unit(rng), 0.0};
+      j.jerk = {1000 * unit(rng), 1000 * unit(rng), 0.0};
+    }
+  }
+};
+
 // A long job's evaluation and gradient on two threads are those of one thread, bit for bit.
 TEST(Windowed, ThreadedEvaluationIsTheSame) {
-  const Eigen::MatrixXd via = bench::spiral(161);
-  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
-  std::vector<int> bounds;
-  for (int k = 0; k < 160; k += 4) bounds.push_back(k);
-  bounds.push_back(160);
-  std::vector<BoundaryState> junctions(bounds.size());
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (BoundaryState& j : junctions) {
-    j.velocity = {100 * unit(rng), 100 * unit(rng), 10 * unit(rng)};
-    j.acceleration = {500 * unit(rng), 500 * unit(rng), 0.0};
-    j.jerk = {1000 * unit(rng), 1000 * unit(rng), 0.0};
-  }
+  const SpiralWindows job(rng);
   const std::vector<double> T(160, 0.08);
   ThreadPool pool(2);
   std::vector<double> g[2], grad[2];
   for (int t = 0; t < 2; ++t) {
     planning::WindowedProblem p;
-    ASSERT_TRUE(p.setup(Method::k5455, via, bounds, {}, {}, limits, T, junctions,
+    ASSERT_TRUE(p.setup(Method::k5455, job.via, job.bounds, {}, {}, job.limits, T, job.junctions,
                         t == 0 ? nullptr : &pool));
     const std::vector<double> x = p.initial_variables();
     g[t].resize(p.constraints());
@@ -336,19 +345,9 @@ TEST(Windowed, ThreadedEvaluationIsTheSame) {
 // weighted gradient with the softmax weights / S; and the same, bit for bit, on two threads,
 // for every beta of the search. A wrong window factor or a missing window fails it.
 TEST(Windowed, FusedSmoothedGradientIsTheSoftmaxWeightedOne) {
-  const Eigen::MatrixXd via = bench::spiral(161);
-  const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
-  std::vector<int> bounds;
-  for (int k = 0; k < 160; k += 4) bounds.push_back(k);
-  bounds.push_back(160);
-  std::vector<BoundaryState> junctions(bounds.size());
   std::mt19937 rng(9);
+  const SpiralWindows job(rng);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (BoundaryState& j : junctions) {
-    j.velocity = {100 * unit(rng), 100 * unit(rng), 10 * unit(rng)};
-    j.acceleration = {500 * unit(rng), 500 * unit(rng), 0.0};
-    j.jerk = {1000 * unit(rng), 1000 * unit(rng), 0.0};
-  }
   std::vector<double> T(160);
   for (double& t : T) t = 0.08 * (1.0 + 0.3 * unit(rng));
   ThreadPool pool(2);
@@ -357,7 +356,7 @@ TEST(Windowed, FusedSmoothedGradientIsTheSoftmaxWeightedOne) {
     std::vector<double> fused[2];
     for (int t = 0; t < 2; ++t) {
       planning::WindowedProblem p;
-      ASSERT_TRUE(p.setup(Method::k5455, via, bounds, {}, {}, limits, T, junctions,
+      ASSERT_TRUE(p.setup(Method::k5455, job.via, job.bounds, {}, {}, job.limits, T, job.junctions,
                           t == 0 ? nullptr : &pool));
       ASSERT_TRUE(p.fuses_smoothed_gradient());
       const std::vector<double> x = p.initial_variables();
