@@ -53,4 +53,9 @@ if(GANTRY_BENCHMARKS)
   target_link_libraries(vibration_bench PRIVATE gantry_core gantry_sim)
   target_compile_definitions(vibration_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(vibration_bench)
+
+  # One job from a CSV planned in-process (long jobs beyond gantryctl's caps), docs/planning.md.
+  add_executable(plan_file_bench plan_file_bench.cpp)
+  target_link_libraries(plan_file_bench PRIVATE gantry_core)
+  gantry_warnings(plan_file_bench)
 endif()

@@ -12,6 +12,7 @@
 
 #include <limits>
 #include <nlopt.hpp>
+#include <span>
 #include <vector>
 
 #include "gantry/result.hpp"
@@ -73,6 +74,9 @@ class Optimiser {
 
   // Evaluates x and records it as a candidate; false if the budget or the solver refused.
   bool evaluate(const std::vector<double>& x, double* g, double* jacobian = nullptr);
+  // The same for the smoothed search's fused evaluation (TimingModel::evaluate_smoothed).
+  bool evaluate_smoothed(const std::vector<double>& x, double beta, double& smoothed,
+                         std::span<double> gradient);
 
   // What an SLSQP run has seen, beyond the feasible best: its iterates sit on the boundary of
   // the feasible set, often a rounding error outside it, and then NLopt hands back its
@@ -126,7 +130,7 @@ class Optimiser {
   JacobianSource jacobian_;
   bool minmax_stop_ = false;
   double beta_ = 1.0;
-  std::vector<double> smooth_g_, smooth_w_, smooth_grad_;
+  std::vector<double> smooth_g_, smooth_grad_;  // constraints, then their weights; gradient
   bool prune_inactive_ = true;
   std::vector<int> subset_;  // the constraints SLSQP's refinement sees
   std::vector<double> subset_g_, subset_jacobian_;
