@@ -229,7 +229,8 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
   if (auto n = root.get("options")) {
     const toml::table* t = n->as_table();
     if (!t) return rd.error_at(n, "options", "must be a table");
-    if (Status s = rd.check_keys(*t, "options.", {"max_evaluations", "virtual_points", "windowed"});
+    if (Status s = rd.check_keys(*t, "options.",
+                                 {"max_evaluations", "virtual_points", "windowed", "jerk_ramp"});
         !s)
       return s.error();
     if (auto e = t->get("windowed")) {
@@ -249,6 +250,14 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
       if (!v || *v < 0 || *v > 16)
         return rd.error_at(e, "options.virtual_points", "must be a whole number from 0 to 16");
       job.request.options.extra_virtual_points = static_cast<int>(*v);
+    }
+    if (auto e = t->get("jerk_ramp")) {
+      // The same bounds plan_time_optimal() checks, named here with the file's line.
+      auto v = e->value<double>();
+      if (!e->is_number() || !v || !std::isfinite(*v) || !(*v > 0.0) || *v > 0.25)
+        return rd.error_at(e, "options.jerk_ramp", "must be a number within (0, 0.25]");
+      job.request.options.jerk_ramp = *v;
+      job.has_jerk_ramp = true;
     }
   }
   return job;

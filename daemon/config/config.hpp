@@ -61,6 +61,10 @@ struct Config {
   int tpdo_silence_cycles = 3;
   std::uint32_t error_passive_ms = 1000;  // CAN controller error passive this long: fault; 0 = off
   std::uint32_t underrun_fault_cycles = 1;  // empty ring cycles during a move: FAULT 6
+  // [planning]
+  // The point-to-point construction's jerk-ramp width (PlanOptions::jerk_ramp) for every job
+  // that does not give its own (a job file's [options] jerk_ramp): bus jobs always take it.
+  double jerk_ramp = PlanOptions{}.jerk_ramp;
   // [access] (docs/security.md)
   protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
   std::string control_socket;             // path of the local control socket; empty: none

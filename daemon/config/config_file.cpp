@@ -224,6 +224,7 @@ motion::AxisGroupSettings axis_group_settings(const Config& c) {
   s.bus_access = c.bus_access;
   s.bus_access.jobs = c.bus_jobs;
   s.assembler.machine = c.machine();
+  s.assembler.jerk_ramp = c.jerk_ramp;
   s.queue_length = c.job_queue;
   return s;
 }
@@ -238,9 +239,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
         source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description())};
   }
   Reader rd(source);
-  GANTRY_TRY(rd.check_keys(
-      root, "",
-      {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision", "axes", "access"}));
+  GANTRY_TRY(rd.check_keys(root, "",
+                           {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision",
+                            "planning", "axes", "access"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -296,6 +297,14 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_duration_s", c.max_job_duration_s, 1,
                         1'000'000));
+
+  auto planning = rd.section(root, "planning", {"jerk_ramp"});
+  if (!planning) return planning.error();
+  GANTRY_TRY(rd.number(planning.value(), "planning.", "jerk_ramp", c.jerk_ramp, true));
+  if (c.jerk_ramp > 0.25) {
+    return rd.error_at(planning.value()->get("jerk_ramp"), "planning.jerk_ramp",
+                       "must be within (0, 0.25] (a fraction of the jerk-limited optimum)");
+  }
 
   auto co = rd.section(root, "canopen", {"master_node_id"});
   if (!co) return co.error();

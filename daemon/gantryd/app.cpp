@@ -130,6 +130,7 @@ int run(const AppOptions& o) {
       return 1;
     }
     if (!j.value().has_limits) j.value().request.limits = config.machine().limits;
+    if (!j.value().has_jerk_ramp) j.value().request.options.jerk_ramp = config.jerk_ramp;
     if (auto v = proto::check_job(j.value().request, config.machine())) {
       log->error("{}: refused: {} ({})", *o.job, v->message, proto::to_string(v->code));
       return 1;

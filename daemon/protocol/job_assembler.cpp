@@ -161,6 +161,7 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
   PlanRequest& r = job.request;
   r.method = begin_->method;
   r.repetitions = begin_->repetitions;
+  r.options.jerk_ramp = settings_.jerk_ramp;
   r.via_points.resize(begin_->points, kAxes);
   for (int i = 0; i < begin_->points; ++i) {
     for (int a = 0; a < kAxes; ++a) {

@@ -23,6 +23,9 @@ namespace gantry::daemon::protocol {
 struct AssemblerSettings {
   // Limits a job leaves out are taken from here; its caps (max_job_points, ...) bound BEGIN.
   MachineEnvelope machine;
+  // The point-to-point construction's jerk-ramp width of every job assembled ([planning]
+  // jerk_ramp): the wire format has no field for it.
+  double jerk_ramp = PlanOptions{}.jerk_ramp;
 };
 
 struct AssemblyStep {

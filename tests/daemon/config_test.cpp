@@ -101,6 +101,23 @@ TEST(Config, GivesTheStateMachineItsSettings) {
   EXPECT_EQ(s.assembler.machine.workspace_max[1], 300.0);
 }
 
+// [planning] jerk_ramp reaches every bus job through the assembler; a job file's own
+// [options] jerk_ramp is marked so gantryd keeps it instead of the configuration's.
+TEST(Config, JerkRampReachesBusJobsAndJobFilesKeepTheirOwn) {
+  auto r = parse_config(with("jerk_ramp", "jerk_ramp = 0.02"), "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  EXPECT_EQ(r.value().config.jerk_ramp, 0.02);
+  EXPECT_EQ(axis_group_settings(r.value().config).assembler.jerk_ramp, 0.02);
+  const std::string pts = "points = [[0,0,0],[10,10,1]]\n";
+  auto own = parse_job_file(pts + "[options]\njerk_ramp = 0.1\n", "job.toml");
+  ASSERT_TRUE(own.is_ok()) << own.error().message;
+  EXPECT_TRUE(own.value().has_jerk_ramp);
+  EXPECT_EQ(own.value().request.options.jerk_ramp, 0.1);
+  auto none = parse_job_file(pts, "job.toml");
+  ASSERT_TRUE(none.is_ok()) << none.error().message;
+  EXPECT_FALSE(none.value().has_jerk_ramp);
+}
+
 TEST(Config, JobFilesAreCheckedAgainstTheMachine) {
   auto r = parse_config(example(), "gantryd.toml");
   ASSERT_TRUE(r.is_ok());

@@ -17,6 +17,7 @@ struct Job {
   PlanRequest request;            // method, via points, boundary, limits, options, cycles
   std::vector<double> durations;  // fixed timing instead of time-optimal, when given
   bool has_limits = false;
+  bool has_jerk_ramp = false;  // [options] jerk_ramp given (else the caller's default stands)
 };
 
 Result<Job> parse_job_file(std::string_view text, const std::string& source);
