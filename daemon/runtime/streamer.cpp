@@ -133,7 +133,27 @@ void Streamer::emit(StreamerEvent e) {
   if (event_hook_) event_hook_();
 }
 
+void Streamer::warm_up() {
+  const int axes = static_cast<int>(config_.warm_up_limits.axes.size());
+  if (axes == 0) return;
+  // An 8-point 5455 job (7 segments: kAuto plans it globally and windowed, so the search,
+  // SLSQP, the band solver, the windowed problem and the exact extrema all run once), a 4-point
+  // one and a 2-point move (the point-to-point construction), with the machine limits; none is
+  // kept. A job posted meanwhile waits for them (a few milliseconds, once).
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.limits = config_.warm_up_limits;
+  for (const int points : {8, 4, 2}) {
+    r.via_points.setZero(points, axes);
+    for (int i = 1; i < points; ++i) {
+      for (int a = 0; a < axes; ++a) r.via_points(i, a) = 10.0 * i + 5.0 * a * (i % 2);
+    }
+    (void)plan_time_optimal(r);
+  }
+}
+
 void Streamer::run() {
+  warm_up();
   const auto tick = std::chrono::duration<double>(config_.period_s * 0.5);
   for (;;) {
     std::optional<Work> w;

@@ -30,6 +30,10 @@ struct StreamerConfig {
   // Workspace soft limits per axis [mm]: the whole planned path, not only its via points, must
   // stay inside (a path through via points can overshoot between them). Empty = no check.
   std::vector<double> workspace_min, workspace_max;
+  // Limits of the warm-up jobs planned (and discarded) when the planner thread starts, so the
+  // first real job does not pay the first-call costs (page faults in the optimiser's and the
+  // solver's code, the heap's first growth). Empty = no warm-up.
+  Limits warm_up_limits;
 };
 
 enum class StreamerEventKind {
@@ -101,6 +105,7 @@ class Streamer {
   };
 
   void run();
+  void warm_up();
   void handle(Work& w);
   void plan(std::uint32_t id, PlanRequest& req);
   void start_job(std::uint32_t id);

@@ -140,6 +140,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   sc.axes = cc.axes;
   sc.workspace_min = config.machine().workspace_min;
   sc.workspace_max = config.machine().workspace_max;
+  sc.warm_up_limits = config.machine().limits;
   // [cycle] lead_ms of motion queued ahead (250 ms): the longest a stop takes to begin, and the
   // longest hiccup of the (normal priority) planner thread the loop rides out before it runs dry
   // (which ends the job: FAULT setpoint_underrun).

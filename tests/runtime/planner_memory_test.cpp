@@ -58,5 +58,26 @@ TEST(PlannerMemory, AJobThatDoesNotFitIsRefusedAndTheThreadGoesOn) {
   s.stop();
 }
 
+// The warm-up at the planner thread's start plans and discards: no event, no plan, and the
+// first real job is planned as usual behind it.
+TEST(PlannerWarmUp, LeavesNoPlanNorEventAndTheFirstJobFollows) {
+  SetpointRing ring(64);
+  RtShared shared;
+  StreamerConfig c;
+  c.warm_up_limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
+  Streamer s(c, ring, shared, nullptr);
+  s.start();
+  s.post_plan(7, cyclic_job(1));
+  auto e = wait_event(s);
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->kind, StreamerEventKind::kPlanned) << e->message;
+  EXPECT_EQ(e->job_id, 7u);
+  EXPECT_FALSE(s.poll_event().has_value());
+  EXPECT_TRUE(s.has_plan(7));
+  EXPECT_FALSE(s.has_plan(0));
+  EXPECT_EQ(ring.queued(), 0u);
+  s.stop();
+}
+
 }  // namespace
 }  // namespace gantry::runtime
