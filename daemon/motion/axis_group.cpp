@@ -33,6 +33,7 @@ void AxisGroup::accept(Output& out, const Command& c, std::uint8_t job, std::uin
 
 bool AxisGroup::id_in_use(std::uint8_t job) const {
   if (current_ && current_->id == job) return true;
+  if (next_ && next_->id == job) return true;
   return std::any_of(queue_.begin(), queue_.end(), [&](const BusJob& j) { return j.id == job; });
 }
 
@@ -94,7 +95,7 @@ Output AxisGroup::on_job_frame(const Command& c) {
       refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
       return out;
     }
-    if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
+    if (current_ && waiting() >= settings_.queue_length) {
       refuse(out, c, job, ErrorCode::kQueueFull, kWholeFrame,
              static_cast<std::uint16_t>(settings_.queue_length));
       return out;
@@ -120,7 +121,7 @@ Output AxisGroup::submit(BusJob job) {
   } else if (!accepts_jobs()) {
     refuse(out, commit, job.id, ErrorCode::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
-  } else if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
+  } else if (current_ && waiting() >= settings_.queue_length) {
     refuse(out, commit, job.id, ErrorCode::kQueueFull, kWholeFrame,
            static_cast<std::uint16_t>(settings_.queue_length));
   } else if (auto v = check_job(job.request, settings_.assembler.machine)) {
@@ -132,11 +133,12 @@ Output AxisGroup::submit(BusJob job) {
 }
 
 void AxisGroup::enqueue(Output& out, BusJob job, const Command* commit) {
-  const auto ahead = static_cast<std::uint8_t>(queue_.size() + (current_ ? 1 : 0));
+  const auto ahead = static_cast<std::uint8_t>(waiting() + (current_ ? 1 : 0));
   const std::uint8_t id = job.id;
   queue_.push_back(std::move(job));
   accept(out, *commit, id, ahead);
   plan_next(out);
+  plan_ahead(out);
 }
 
 void AxisGroup::plan_next(Output& out) {
@@ -150,7 +152,33 @@ void AxisGroup::plan_next(Output& out) {
   out.job = *current_;
 }
 
+// PLCopen "buffered": while a job moves, the first queued job (if it starts when planned) is
+// planned from where the moving one ends, and started behind it as soon as it is planned, so its
+// first setpoint follows the moving job's last one in the next cycle. A job that waits for START
+// is planned only once the axes are at rest (START is refused while anything moves).
+void AxisGroup::plan_ahead(Output& out) {
+  if (!current_ || phase_ != Phase::kMoving || next_ || queue_.empty() ||
+      !queue_.front().start_when_planned) {
+    return;
+  }
+  next_ = std::move(queue_.front());
+  queue_.pop_front();
+  next_planned_ = next_started_ = false;
+  next_total_ms_ = 0;
+  out.actions.push_back({ActionKind::kPlan, next_->id, current_->id});
+  out.job = *next_;
+}
+
+// The buffered job goes, with DONE aborted (its plan, or its planning, discarded).
+void AxisGroup::drop_next(Output& out) {
+  if (!next_) return;
+  out.actions.push_back({ActionKind::kDiscardPlan, next_->id});
+  reply(out, Done{next_->id, Outcome::kAborted, 0});
+  next_.reset();
+}
+
 void AxisGroup::drop_queue(Output& out) {
+  drop_next(out);
   for (const BusJob& j : queue_) reply(out, Done{j.id, Outcome::kAborted, 0});
   queue_.clear();
 }
@@ -166,6 +194,16 @@ void AxisGroup::drop_current(Output& out, Outcome outcome, std::uint32_t elapsed
 }
 
 void AxisGroup::begin_stop(Output& out, Outcome outcome) {
+  // The buffered job was planned from where the moving job ends, which the stop changes: a
+  // started one is stopped with it (DONE aborted), one still planning goes back to the queue's
+  // front, to be planned again from where the stop ends.
+  if (next_ && next_started_) {
+    drop_next(out);
+  } else if (next_) {
+    out.actions.push_back({ActionKind::kDiscardPlan, next_->id});
+    queue_.push_front(std::move(*next_));
+    next_.reset();
+  }
   phase_ = Phase::kStopping;
   stop_outcome_ = outcome;
   state_ = State::kStopping;
@@ -176,6 +214,7 @@ void AxisGroup::start_motion(Output& out) {
   phase_ = Phase::kMoving;
   state_ = current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
   out.actions.push_back({ActionKind::kStartMotion, current_->id});
+  plan_ahead(out);
 }
 
 Output AxisGroup::on_start(const Start& c) {
@@ -238,6 +277,18 @@ Output AxisGroup::on_abort(const Abort& c) {
   if (assembler_.open() && assembler_.job() == c.job) {
     accept(out, cmd, c.job);
     assembler_.abort();
+    return out;
+  }
+  if (next_ && next_->id == c.job) {
+    accept(out, cmd, c.job);
+    if (next_started_) {
+      // Already queued behind the moving job: taking it out again without a jump means stopping
+      // the motion; both end (the moving job with DONE aborted when the stop is over).
+      begin_stop(out, Outcome::kAborted);
+    } else {
+      drop_next(out);
+      plan_ahead(out);
+    }
     return out;
   }
   auto it =
@@ -331,11 +382,26 @@ Output AxisGroup::on_drives_enabled() {
 
 Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
   Output out;
-  if (!current_ || current_->id != job || phase_ != Phase::kPlanning) return out;  // stale
   const double ms = std::ceil(std::max(0.0, o.total_time_s) * 1000.0);
   PlanResult r{job, o.result, o.budget_exhausted,
                static_cast<std::uint32_t>(std::min(ms, 4294967295.0))};
   if (o.result != ErrorCode::kOk) r.total_time_ms = 0;
+  if (next_ && next_->id == job && !next_planned_) {
+    // The buffered job: started behind the moving one at once, or refused and the next in the
+    // queue tried.
+    reply(out, r);
+    if (o.result != ErrorCode::kOk) {
+      last_error_ = o.result;
+      next_.reset();
+      plan_ahead(out);
+      return out;
+    }
+    next_planned_ = next_started_ = true;
+    next_total_ms_ = r.total_time_ms;
+    out.actions.push_back({ActionKind::kStartMotion, job});
+    return out;
+  }
+  if (!current_ || current_->id != job || phase_ != Phase::kPlanning) return out;  // stale
   reply(out, r);
   state_ = State::kStandstill;
   if (o.result != ErrorCode::kOk) {
@@ -356,6 +422,24 @@ Output AxisGroup::on_motion_done(std::uint8_t job, std::int64_t elapsed_ns) {
   reply(out, Done{job, Outcome::kCompleted, to_ms(elapsed_ns)});
   current_.reset();
   state_ = State::kStandstill;
+  if (next_) {
+    // The buffered job takes over: moving already (its first setpoint follows in the next
+    // cycle), or still planning (then the axes stand still until it is planned).
+    current_ = std::move(next_);
+    next_.reset();
+    if (next_started_) {
+      phase_ = Phase::kMoving;
+      total_ms_ = next_total_ms_;
+      state_ =
+          current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
+      plan_ahead(out);
+    } else {
+      phase_ = Phase::kPlanning;
+      total_ms_ = 0;
+      state_ = State::kPlanning;
+    }
+    return out;
+  }
   plan_next(out);
   return out;
 }
@@ -402,7 +486,7 @@ std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns) const {
 }
 
 Status AxisGroup::status() const {
-  return Status{current_job(), state_, static_cast<std::uint8_t>(queue_.size()), last_error_,
+  return Status{current_job(), state_, static_cast<std::uint8_t>(waiting()), last_error_,
                 last_fault_};
 }
 

@@ -25,8 +25,11 @@ using State = protocol::StateCode;
 enum class ActionKind {
   kEnableDrives,    // run the CiA 402 enable sequence on every drive; answer with on_drives_enabled
   kDisableDrives,   // disable voltage on every drive
-  kPlan,            // plan Output::job on the planner thread; answer with on_plan_done
-  kStartMotion,     // stream the plan of `job`; answer with on_motion_done
+  kPlan,            // plan Output::job on the planner thread; answer with on_plan_done. With
+                    // `after` set: from where job `after` (moving now) ends, not from where the
+                    // axes are (the job is buffered behind it)
+  kStartMotion,     // stream the plan of `job`; answer with on_motion_done. While another job
+                    // moves: right behind that job's last setpoint, in the next cycle
   kControlledStop,  // replace the rest of the motion by a controlled stop; answer on_stop_done
   kDiscardPlan,     // the plan (or the planning) of `job` is no longer wanted
   kResetFaults,     // fault-reset the drives (rising edge of controlword bit 7)
@@ -35,6 +38,7 @@ enum class ActionKind {
 struct Action {
   ActionKind kind = ActionKind::kEnableDrives;
   std::uint8_t job = 0;
+  std::uint8_t after = 0;  // kPlan only: the moving job this one is planned to follow (0: none)
   bool operator==(const Action&) const = default;
 };
 
@@ -68,7 +72,13 @@ class AxisGroup {
   State state() const { return state_; }
   // The job planning, planned (waiting for START), moving or stopping; 0 = none.
   std::uint8_t current_job() const { return current_ ? current_->id : 0; }
-  int queued() const { return static_cast<int>(queue_.size()); }
+  // The job buffered behind the moving one (PLCopen "buffered"): planned, or being planned,
+  // from where the moving job ends, and started right behind it once planned; 0 = none.
+  std::uint8_t next_job() const { return next_ ? next_->id : 0; }
+  // Whether next_job() has been handed to the runtime to follow the moving job (kStartMotion).
+  bool next_started() const { return next_ && next_started_; }
+  // Committed jobs waiting behind the current one, the buffered one included.
+  int queued() const { return waiting(); }
   const protocol::JobAssembler& assembler() const { return assembler_; }
 
   // A command frame; frames on other ids than the command id are ignored. From the bus, the
@@ -103,9 +113,12 @@ class AxisGroup {
               std::uint8_t field, std::uint16_t index);
   void accept(Output& out, const protocol::Command& c, std::uint8_t job, std::uint8_t info = 0);
   bool id_in_use(std::uint8_t job) const;
+  int waiting() const { return static_cast<int>(queue_.size()) + (next_ ? 1 : 0); }
   bool accepts_jobs() const;
   void enqueue(Output& out, protocol::BusJob job, const protocol::Command* commit);
   void plan_next(Output& out);
+  void plan_ahead(Output& out);
+  void drop_next(Output& out);
   void drop_queue(Output& out);
   void drop_current(Output& out, protocol::Outcome outcome, std::uint32_t elapsed_ms);
   void begin_stop(Output& out, protocol::Outcome outcome);
@@ -127,6 +140,12 @@ class AxisGroup {
   std::uint32_t total_ms_ = 0;
   protocol::Outcome stop_outcome_ = protocol::Outcome::kStopped;
   std::deque<protocol::BusJob> queue_;
+  // The buffered job (taken from the queue's front while the current one moves): planning until
+  // next_planned_, handed to the runtime once next_started_; its planned time for PROGRESS.
+  std::optional<protocol::BusJob> next_;
+  bool next_planned_ = false;
+  bool next_started_ = false;
+  std::uint32_t next_total_ms_ = 0;
   protocol::ErrorCode last_error_ = protocol::ErrorCode::kOk;
   std::uint8_t last_fault_ = 0;
 };

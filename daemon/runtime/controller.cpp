@@ -5,8 +5,8 @@
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
 #include "protocol/error_code.hpp"
-#include "protocol/reply_text.hpp"
 #include "protocol/job_caps.hpp"
+#include "protocol/reply_text.hpp"
 
 namespace gantry::runtime {
 
@@ -137,17 +137,33 @@ void Controller::apply(const motion::Output& out) {
         break;
       case motion::ActionKind::kPlan:
         if (out.job) {
-          log_->info("job {}: planning {} via points, method {}", out.job->id,
-                     out.job->request.via_points.rows(), to_string(out.job->request.method));
+          if (a.after != 0) {
+            log_->info(
+                "job {}: planning {} via points, method {}, buffered: from where job {} ends",
+                out.job->id, out.job->request.via_points.rows(), to_string(out.job->request.method),
+                a.after);
+            buffered_.insert(out.job->id);
+          } else {
+            log_->info("job {}: planning {} via points, method {}", out.job->id,
+                       out.job->request.via_points.rows(), to_string(out.job->request.method));
+            buffered_.erase(out.job->id);
+          }
           accepted_ns_ = now_;
           accepted_job_ = out.job->id;
-          streamer_.post_plan(out.job->id, out.job->request);
+          ++plans_outstanding_[out.job->id];
+          streamer_.post_plan(out.job->id, out.job->request, a.after);
         }
         break;
       case motion::ActionKind::kStartMotion:
-        log_->info("job {}: start", a.job);
-        moving_job_ = a.job;
-        starts_before_ = shared_.jobs_started.load(std::memory_order_acquire);
+        if (a.job == group_.next_job()) {
+          log_->info("job {}: start, right after job {}", a.job, group_.current_job());
+          chained_job_ = a.job;
+          chained_starts_before_ = shared_.jobs_started.load(std::memory_order_acquire);
+        } else {
+          log_->info("job {}: start", a.job);
+          moving_job_ = a.job;
+          starts_before_ = shared_.jobs_started.load(std::memory_order_acquire);
+        }
         streamer_.post_start(a.job);
         break;
       case motion::ActionKind::kControlledStop:
@@ -157,6 +173,11 @@ void Controller::apply(const motion::Output& out) {
         streamer_.post_stop();
         break;
       case motion::ActionKind::kDiscardPlan:
+        if (auto it = plans_outstanding_.find(a.job); it != plans_outstanding_.end()) {
+          answers_to_skip_[a.job] += it->second;
+          plans_outstanding_.erase(it);
+        }
+        buffered_.erase(a.job);
         streamer_.post_forget(a.job);
         break;
       case motion::ActionKind::kResetFaults:
@@ -222,7 +243,19 @@ void Controller::drain_rt_events() {
                    : fmt::format("RT loop woke {} us after its deadline: a fault", e.code);
         break;
       case RtEventKind::kJobStarted:
-        if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {
+        if (!(e.detail & kStopRamp) && buffered_.erase(e.code) > 0 && last_end_ns_ > 0) {
+          // A buffered job: how many cycles went by without a setpoint since the job ahead ended.
+          const std::int64_t idle =
+              std::max<std::int64_t>(0, (e.time_ns - last_end_ns_ + config_.cycle_period_ns / 2) /
+                                                config_.cycle_period_ns -
+                                            1);
+          buffered_idle_.push_back(idle);
+          line = fmt::format(
+              "job {}: first setpoint on the bus {} idle cycles after job {}'s last (buffered{})",
+              e.code, idle, last_end_job_,
+              idle == 0 ? "" : ": planned too late, the axes stood still meanwhile");
+          if (e.code == accepted_job_) accepted_ns_ = 0;
+        } else if (!(e.detail & kStopRamp) && e.code == accepted_job_ && accepted_ns_ > 0) {
           // Acceptance to first setpoint: planning time plus the cycles until the loop took it.
           line = fmt::format(
               "job {}: first setpoint on the bus {:.3f} ms after the job was accepted "
@@ -235,6 +268,10 @@ void Controller::drain_rt_events() {
         }
         break;
       case RtEventKind::kJobFinished:
+        if (!(e.detail & kStopRamp)) {
+          last_end_ns_ = e.time_ns;
+          last_end_job_ = e.code;
+        }
         line = fmt::format("job {}: last setpoint on the bus{}", e.code,
                            (e.detail & kStopRamp) ? " (stop ramp)" : "");
         break;
@@ -283,6 +320,16 @@ void Controller::drain_rt_events() {
 
 void Controller::drain_streamer() {
   while (auto e = streamer_.poll_event()) {
+    if (e->kind == StreamerEventKind::kPlanned || e->kind == StreamerEventKind::kPlanFailed) {
+      if (auto it = answers_to_skip_.find(e->job_id); it != answers_to_skip_.end()) {
+        if (--it->second == 0) answers_to_skip_.erase(it);
+        continue;  // the answer to a plan discarded meanwhile (the streamer forgot the plan)
+      }
+      if (auto it = plans_outstanding_.find(e->job_id);
+          it != plans_outstanding_.end() && --it->second == 0) {
+        plans_outstanding_.erase(it);
+      }
+    }
     switch (e->kind) {
       case StreamerEventKind::kPlanned: {
         last_planning_ms_ = e->planning_ms;
@@ -389,23 +436,48 @@ void Controller::watch_motion(std::int64_t now) {
   }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);
-  // DONE completed: the job's own duration (its last setpoint's index x period); stopped,
-  // aborted, faulted: from its first setpoint on the bus to now (the end of its stop ramp).
-  const auto snap = shared_.commanded.read();
-  const std::int64_t own = std::int64_t{snap.index} * config_.cycle_period_ns;
+  const bool ramp_ended = (shared_.finished_flags.load(std::memory_order_relaxed) & kStopRamp) != 0;
+  // DONE completed: the job's own duration (its last setpoint's index x period: a job buffered
+  // behind it may be moving already); stopped, aborted, faulted: from its first setpoint on the
+  // bus to now (the end of its stop ramp).
+  const std::int64_t own = std::int64_t{shared_.finished_index.load(std::memory_order_relaxed)} *
+                           config_.cycle_period_ns;
   const std::int64_t elapsed = moving_elapsed(now);
-  if (finished_count != finished_seen_ && !shared_.moving.load()) {
+  const bool moving = shared_.moving.load();
+  if (finished_count != finished_seen_ && !stopping_) {
+    // Two ends since the last pass (a short buffered job ended too): the first was the current
+    // job's, which ran its planned time.
+    if (finished_count - finished_seen_ > 1 && group_.next_job() == finished &&
+        group_.current_job() != finished) {
+      const motion::Output o = group_.on_motion_done(group_.current_job(), moving_elapsed(now));
+      apply(o);
+      moving_job_ = chained_job_;
+      starts_before_ = chained_starts_before_;
+      chained_job_ = 0;
+    }
     finished_seen_ = finished_count;
     last_done_ = static_cast<std::uint8_t>(finished);
-    if (stopping_) {
-      stopping_ = false;
-      apply(group_.on_stop_done(elapsed));
-    } else {
-      apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), own));
+    const bool was_current = group_.current_job() == finished;
+    apply(group_.on_motion_done(static_cast<std::uint8_t>(finished), own));
+    if (was_current) {
+      // The buffered job, if it was started, is the one moving now.
+      moving_job_ = chained_job_ != 0 && group_.current_job() == chained_job_ ? chained_job_ : 0;
+      starts_before_ = chained_starts_before_;
+      chained_job_ = 0;
     }
-    moving_job_ = 0;
-  } else if (stopping_ && !ramp_queued_ && !streamer_.streaming() && !shared_.moving.load()) {
+  } else if (finished_count != finished_seen_ &&
+             (ramp_ended || (!moving && !streamer_.streaming()))) {
+    // Under a stop, the end that counts is the stop ramp's (or the job's own, when it ended
+    // before a ramp could be queued); the end of a job whose buffered successor's ramp is still
+    // to come is not (it is looked at again when the next end comes).
+    finished_seen_ = finished_count;
+    last_done_ = static_cast<std::uint8_t>(finished);
+    stopping_ = false;
+    apply(group_.on_stop_done(elapsed));
+    moving_job_ = chained_job_ = 0;
+  } else if (stopping_ && !ramp_queued_ && !streamer_.streaming() && !moving) {
     // Nothing was moving when the stop came (or the job ended first): stopped already.
+    finished_seen_ = finished_count;
     stopping_ = false;
     apply(group_.on_stop_done(elapsed));
   }

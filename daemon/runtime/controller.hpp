@@ -6,15 +6,17 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "can/bus.hpp"
 #include "motion/axis_group.hpp"
-#include "runtime/log_limiter.hpp"
 #include "runtime/control_socket.hpp"
+#include "runtime/log_limiter.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/streamer.hpp"
@@ -60,6 +62,10 @@ class Controller {
   // Set by the last finished job: how it ended.
   std::optional<std::uint8_t> last_done_job() const { return last_done_; }
   std::uint64_t faults_seen() const { return faults_; }
+  // Per job that was buffered behind another (PLCopen "buffered"), in order: the cycles without
+  // a setpoint between the last setpoint of the job ahead and its own first one (0: the next
+  // cycle; more when it was committed too late to be planned before the job ahead ended).
+  const std::vector<std::int64_t>& buffered_idle_cycles() const { return buffered_idle_; }
 
  private:
   void apply(const motion::Output& out);
@@ -88,6 +94,16 @@ class Controller {
   std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
   std::uint8_t moving_job_ = 0;
   std::uint32_t starts_before_ = 0;  // jobs_started when moving_job_ was started
+  // The job started to follow moving_job_ (buffered), and jobs_started when it was.
+  std::uint8_t chained_job_ = 0;
+  std::uint32_t chained_starts_before_ = 0;
+  // Plans posted and not answered yet, per job, and answers to skip: those of plans discarded
+  // before they came (a job planned again under the same id must not take the old answer).
+  std::map<std::uint32_t, int> plans_outstanding_, answers_to_skip_;
+  std::set<std::uint32_t> buffered_;  // jobs planned to follow another, until their first setpoint
+  std::int64_t last_end_ns_ = 0;      // when the last setpoint of a job (not a ramp) went out
+  std::uint32_t last_end_job_ = 0;
+  std::vector<std::int64_t> buffered_idle_;
   bool stopping_ = false;
   bool ramp_queued_ = false;
   std::uint32_t finished_seen_ = 0;

@@ -335,6 +335,8 @@ void CycleLoop::use_setpoint(const Setpoint& s, std::int64_t now) {
 
 void CycleLoop::finish_job(const Setpoint& s) {
   shared_.finished_job.store(s.job_id, std::memory_order_relaxed);
+  shared_.finished_index.store(s.index, std::memory_order_relaxed);
+  shared_.finished_flags.store(s.flags, std::memory_order_relaxed);
   shared_.finished_count.fetch_add(1, std::memory_order_release);
 }
 

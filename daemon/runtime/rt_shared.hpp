@@ -103,6 +103,10 @@ struct RtShared {
   std::atomic<std::uint32_t> faults_cleared{0};  // clear_fault requests served
   std::atomic<std::uint32_t> finished_job{0};    // id of the last job whose last setpoint went out
   std::atomic<std::uint32_t> finished_count{0};  // jobs and stop ramps whose last setpoint went out
+  // Of the last one finished: its last setpoint's index (its duration in cycles, a job buffered
+  // behind it may be moving by the time this is read) and its flags (kStopRamp).
+  std::atomic<std::uint32_t> finished_index{0};
+  std::atomic<std::uint32_t> finished_flags{0};
   std::atomic<std::uint32_t> started_job{0};
   std::atomic<std::int64_t> job_start_ns{0};   // RT time of the first setpoint of started_job
   std::atomic<std::uint32_t> jobs_started{0};  // first setpoints of jobs sent (stop ramps not)

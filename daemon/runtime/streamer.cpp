@@ -57,10 +57,10 @@ void Streamer::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void Streamer::post_plan(std::uint32_t id, PlanRequest request) {
+void Streamer::post_plan(std::uint32_t id, PlanRequest request, std::uint32_t after) {
   {
     std::lock_guard lock(mutex_);
-    work_.push_back({Op::kPlan, id, std::move(request), 0});
+    work_.push_back({Op::kPlan, id, std::move(request), 0, after});
   }
   wake_.notify_all();
 }
@@ -186,7 +186,7 @@ void Streamer::handle(Work& w) {
       // The caps at COMMIT keep accepted jobs far below that; what is left is a machine short of
       // memory. What the failed allocation asked for is free again, so the event can be sent.
       try {
-        plan(w.job_id, w.request);
+        plan(w.job_id, w.request, w.after);
       } catch (const std::bad_alloc&) {
         StreamerEvent ev;
         ev.kind = StreamerEventKind::kPlanFailed;
@@ -213,6 +213,7 @@ void Streamer::handle(Work& w) {
       stop_now();
       break;
     case Op::kForget: {
+      if (pending_ && pending_->job_id == w.job_id) pending_.reset();
       std::lock_guard lock(mutex_);
       plans_.erase(w.job_id);
       break;
@@ -223,7 +224,29 @@ void Streamer::handle(Work& w) {
   }
 }
 
-void Streamer::plan(std::uint32_t id, PlanRequest& req) {
+CommandedState::Snapshot Streamer::where_queued_motion_ends(std::uint32_t after) const {
+  CommandedState::Snapshot here = shared_.commanded.read();
+  const Stream* s = pending_ ? &*pending_ : stream_ ? &*stream_ : nullptr;
+  if (s && !s->stop_ramp && (after == 0 || s->job_id == after)) {
+    const Trajectory& t = s->trajectory;
+    for (int a = 0; a < t.axes() && a < kMaxAxes; ++a) {
+      here.position[a] = t.state(a, t.duration()).p;
+      here.velocity[a] = here.acceleration[a] = 0.0;
+    }
+    return here;
+  }
+  // Fully queued: its end is the last setpoint queued, until the loop has sent it.
+  const bool pending = ring_.queued() > 0 || shared_.moving.load(std::memory_order_acquire);
+  if (!s && last_end_ && pending && (after == 0 || last_end_->job_id == after)) {
+    for (int a = 0; a < kMaxAxes; ++a) {
+      here.position[a] = last_end_->position[a];
+      here.velocity[a] = here.acceleration[a] = 0.0;
+    }
+  }
+  return here;
+}
+
+void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
   StreamerEvent ev;
   ev.job_id = id;
   // A job starts where the axes are: a first via point away from the commanded position gets the
@@ -232,7 +255,8 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req) {
   // A cyclic job cannot have it: its cycle would no longer end where it starts. It gets an
   // approach of its own instead, from rest here to rest on its first via point, and the cycles
   // follow it as planned (both ends at rest with zero jerk: the joint is jerk-continuous).
-  const auto here = shared_.commanded.read();
+  // A buffered job starts where the job ahead of it ends.
+  const auto here = after != 0 ? where_queued_motion_ends(after) : shared_.commanded.read();
   const int axes = static_cast<int>(req.via_points.cols());
   std::optional<Trajectory> approach;
   if (axes > 0 && axes <= kMaxAxes && req.via_points.rows() > 0) {
@@ -330,31 +354,46 @@ void Streamer::start_job(std::uint32_t id) {
     emit(std::move(ev));
     return;
   }
-  if (stream_) {
+  if ((stream_ && stream_->stop_ramp) || pending_) {
     ev.code = ErrorCode::kBadInput;
-    ev.message = "another job is moving";
+    ev.message = stream_ && stream_->stop_ramp ? "a controlled stop is running"
+                                               : "another job is already queued to follow";
     emit(std::move(ev));
     return;
   }
-  // The gantry must still be where the plan starts: it may have been moved since planning.
-  const auto here = shared_.commanded.read();
+  // The gantry must still be where the plan starts (it may have been moved since planning); a
+  // job that follows another must start where that one ends.
+  const auto here = where_queued_motion_ends(0);
   const Trajectory& traj = plan->trajectory;
   for (int a = 0; a < traj.axes() && a < kMaxAxes; ++a) {
     if (std::fabs(traj.state(a, 0.0).p - here.position[a]) > config_.start_tolerance_mm) {
       ev.code = ErrorCode::kBadInput;
-      ev.message =
-          "axis " + axis_name(a) + " is no longer at the planned start; commit the job again";
+      ev.message = stream_ ? "axis " + axis_name(a) +
+                                 " does not start where the job ahead of it ends; commit the job "
+                                 "again"
+                           : "axis " + axis_name(a) +
+                                 " is no longer at the planned start; commit the job again";
       emit(std::move(ev));
       return;
     }
   }
-  // The copy kept for records is made before anything is queued: running out of memory here
-  // refuses the start instead of leaving a job half queued.
-  std::optional<Trajectory> record_copy = plan->trajectory;
   Stream s;
   s.job_id = id;
   s.trajectory = std::move(plan->trajectory);
   s.count = sample_count(s.trajectory.duration(), config_.period_s);
+  if (stream_) {
+    // Buffered: its first setpoint goes into the ring right after the current job's last.
+    pending_ = std::move(s);
+    return;
+  }
+  begin_stream(std::move(s));
+  fill_ring();
+}
+
+void Streamer::begin_stream(Stream s) {
+  // The copy kept for records is made before anything is queued: running out of memory here
+  // refuses the start instead of leaving a job half queued.
+  std::optional<Trajectory> record_copy = s.trajectory;
   stream_ = std::move(s);
   {
     std::lock_guard lock(mutex_);
@@ -363,10 +402,9 @@ void Streamer::start_job(std::uint32_t id) {
   }
   StreamerEvent started;
   started.kind = StreamerEventKind::kStreaming;
-  started.job_id = id;
+  started.job_id = stream_->job_id;
   started.total_time = stream_->trajectory.duration();
   emit(std::move(started));
-  fill_ring();
 }
 
 Setpoint Streamer::setpoint_at(const Stream& s, std::size_t i) const {
@@ -395,12 +433,22 @@ void Streamer::fill_ring() {
     if (!ring_.push(p)) break;  // full: the RT loop has not caught up; try again next tick
     ++stream_->next;
     if (stream_->next == stream_->count) {
+      if (!stream_->stop_ramp) last_end_ = p;
       StreamerEvent done;
       done.kind = StreamerEventKind::kStreamed;
       done.job_id = stream_->job_id;
       done.total_time = stream_->trajectory.duration();
       emit(std::move(done));
       stream_.reset();
+      // A buffered job never starts into a fault (e.g. an underrun that ended the job ahead).
+      if (pending_ && shared_.fault.load(std::memory_order_acquire)) pending_.reset();
+      if (pending_) {
+        // The buffered job: no cycle between the two.
+        Stream next = std::move(*pending_);
+        pending_.reset();
+        begin_stream(std::move(next));
+        continue;
+      }
       std::lock_guard lock(mutex_);
       streaming_ = false;
     }
@@ -408,7 +456,9 @@ void Streamer::fill_ring() {
 }
 
 void Streamer::stop_now() {
+  pending_.reset();                            // a job buffered behind this one is dropped with it
   if (!stream_ || stream_->stop_ramp) return;  // at rest already, or already stopping
+  last_end_.reset();                           // the motion now ends where the ramp does
   // The ramp starts from the state of the next setpoint this thread would have queued, so the
   // stream the RT loop sees stays continuous in position, velocity and acceleration.
   const Setpoint from = setpoint_at(*stream_, stream_->next);

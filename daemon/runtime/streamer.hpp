@@ -75,7 +75,11 @@ class Streamer {
   void set_event_hook(std::function<void()> hook) { event_hook_ = std::move(hook); }
 
   // Requests, from any normal thread; each is handled on the planner thread in order.
-  void post_plan(std::uint32_t job_id, PlanRequest request);
+  // `after` != 0: the job is buffered behind job `after` (moving now) and planned from where that
+  // job ends instead of from the commanded position.
+  void post_plan(std::uint32_t job_id, PlanRequest request, std::uint32_t after = 0);
+  // Starts the job; while another job streams, it is queued to follow that job's last setpoint
+  // in the next cycle (it must start where that job ends).
   void post_start(std::uint32_t job_id);
   void post_stop();                        // controlled stop of the job streaming now, if any
   void post_forget(std::uint32_t job_id);  // drop a planned job (abort before start)
@@ -102,12 +106,17 @@ class Streamer {
     std::uint32_t job_id = 0;
     PlanRequest request;
     int ms = 0;
+    std::uint32_t after = 0;
   };
 
   void run();
   void warm_up();
   void handle(Work& w);
-  void plan(std::uint32_t id, PlanRequest& req);
+  void plan(std::uint32_t id, PlanRequest& req, std::uint32_t after);
+  // Where the motion queued so far ends: the end of job `after` when it is streaming or was the
+  // last one queued, else (no motion pending) the commanded position.
+  CommandedState::Snapshot where_queued_motion_ends(std::uint32_t after) const;
+  void begin_stream(Stream s);
   void start_job(std::uint32_t id);
   void stop_now();
   void fill_ring();
@@ -131,7 +140,11 @@ class Streamer {
 
   // Planner thread only (streaming_ also read under mutex_).
   std::optional<Stream> stream_;
+  std::optional<Stream> pending_;  // started behind stream_: takes over after its last setpoint
   bool streaming_ = false;
+  // The last setpoint queued that ended a job (not a stop ramp): where a job buffered behind it
+  // starts while the ring still drains.
+  std::optional<Setpoint> last_end_;
 };
 
 }  // namespace gantry::runtime

@@ -134,6 +134,141 @@ TEST_F(Group, QueuesBoundedlyAndPlansInOrder) {
   EXPECT_EQ(refused(r), ErrorCode::kBadChecksum);
 }
 
+// PLCopen "buffered": a job that starts when planned is planned while the one ahead moves, from
+// where that one ends (kPlan with `after`), and started behind it as soon as it is planned; DONE
+// of the first comes when its own last setpoint goes out, and the second is moving from then on.
+TEST_F(Group, ABufferedJobIsPlannedWhileTheOneAheadMovesAndFollowsIt) {
+  power_on();
+  submit(1, true);
+  plan_done(1);
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  auto r = submit(2, true);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[1]).info, 1);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kPlan, 2, 1}));
+  EXPECT_EQ(m_.group().next_job(), 2);
+  EXPECT_FALSE(m_.group().next_started());
+  EXPECT_EQ(m_.group().status().queued, 1);
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);  // job 1 moves on
+  // START is still refused while anything moves; the buffered job needs none.
+  EXPECT_EQ(refused(send("680#41.02")), ErrorCode::kWrongState);
+  r = plan_done(2);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).job, 2);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kStartMotion, 2}));
+  EXPECT_TRUE(m_.group().next_started());
+  EXPECT_EQ(m_.group().current_job(), 1);
+  // A third job waits: only one is buffered at a time.
+  submit(3, true);
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kStartMotion);
+  r = decoded(m_.run(m_.group().on_motion_done(1, 2000000000)));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Done>(r[0]),
+            (protocol::Done{1, protocol::Outcome::kCompleted, 2000}));
+  EXPECT_EQ(m_.group().current_job(), 2);
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  // Job 3 is now buffered behind job 2, and PROGRESS is job 2's from its own start.
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kPlan, 3, 2}));
+  const auto p = protocol::decode_reply(*m_.group().progress(500000000));
+  ASSERT_TRUE(p);
+  EXPECT_EQ(std::get<protocol::Progress>(*p).job, 2);
+  EXPECT_EQ(std::get<protocol::Progress>(*p).percent, 25);  // 500 of 2000 ms
+}
+
+// Committed (or planned) too late: the job ahead ends before the buffered one is planned; the
+// axes then stand still in Planning until it is, and it starts from rest as usual.
+TEST_F(Group, ABufferedJobPlannedTooLateStartsFromPlanning) {
+  power_on();
+  submit(1, true);
+  plan_done(1);
+  submit(2, true);
+  decoded(m_.run(m_.group().on_motion_done(1, 1)));
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+  EXPECT_EQ(m_.group().current_job(), 2);
+  EXPECT_EQ(m_.group().next_job(), 0);
+  auto r = plan_done(2);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).job, 2);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kStartMotion, 2}));
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+}
+
+// A job that waits for START is not buffered; a refused buffered plan moves on to the next.
+TEST_F(Group, OnlyJobsThatStartWhenPlannedAreBuffered) {
+  power_on();
+  submit(1, true);
+  plan_done(1);
+  submit(2);
+  EXPECT_EQ(m_.group().next_job(), 0);
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kStartMotion);
+  decoded(m_.run(m_.group().on_motion_done(1, 1)));
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+  plan_done(2);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);  // waits for START
+  send("680#41.02");
+  submit(3, true);
+  submit(4, true);
+  EXPECT_EQ(m_.group().next_job(), 3);
+  auto r = plan_done(3, ErrorCode::kPlanInfeasible);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).result, ErrorCode::kPlanInfeasible);
+  EXPECT_EQ(m_.group().next_job(), 4);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kPlan, 4, 2}));
+  EXPECT_TRUE(plan_done(3).empty());  // stale
+}
+
+// STOP drops the buffered job with the queue (DONE aborted, plan discarded); ABORT of the moving
+// job puts a buffered job that is still planning back in front of the queue (it is planned again
+// from where the stop ends); ABORT of a started buffered job stops the motion; a fault drops it.
+TEST_F(Group, StopAbortAndFaultTakeTheBufferedJobWithThem) {
+  power_on();
+  submit(1, true);
+  plan_done(1);
+  submit(2, true);
+  auto r = send("680#42.00");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Done>(r[1]), (protocol::Done{2, protocol::Outcome::kAborted, 0}));
+  EXPECT_EQ(m_.group().next_job(), 0);
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  bool discarded = false;
+  for (const auto& a : m_.actions())
+    discarded = discarded || a == Action{ActionKind::kDiscardPlan, 2};
+  EXPECT_TRUE(discarded);
+  decoded(m_.run(m_.group().on_stop_done(1)));
+
+  submit(3, true);
+  plan_done(3);
+  submit(4, true);  // planning, buffered
+  r = send("680#43.03");
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  EXPECT_EQ(m_.group().next_job(), 0);
+  EXPECT_EQ(m_.group().queued(), 1);  // job 4 is back in the queue
+  r = decoded(m_.run(m_.group().on_stop_done(1)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).job, 3);
+  EXPECT_EQ(m_.group().current_job(), 4);
+  EXPECT_EQ(m_.group().state(), State::kPlanning);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kPlan, 4, 0}));  // from where the stop ended
+  plan_done(4);
+
+  submit(5, true);
+  plan_done(5);  // started behind job 4
+  ASSERT_TRUE(m_.group().next_started());
+  r = send("680#43.05");
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kControlledStop);
+  EXPECT_EQ(std::get<protocol::Done>(r[1]), (protocol::Done{5, protocol::Outcome::kAborted, 0}));
+  decoded(m_.run(m_.group().on_stop_done(1)));
+
+  submit(6, true);
+  plan_done(6);
+  submit(7, true);
+  r = decoded(m_.run(m_.group().on_fault(protocol::FaultCode::kDriveFault, 0, 0)));
+  EXPECT_EQ(m_.group().state(), State::kErrorStop);
+  EXPECT_EQ(m_.group().next_job(), 0);
+  bool done7 = false;
+  for (const auto& x : r) {
+    if (const auto* d = std::get_if<protocol::Done>(&x)) done7 = done7 || d->job == 7;
+  }
+  EXPECT_TRUE(done7);
+}
+
 TEST_F(Group, PlanFailureMovesOnToTheNextJob) {
   power_on();
   submit(1);

@@ -16,6 +16,7 @@
 
 #include "../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
+#include "gantry/sampling.hpp"
 #include "runtime/system.hpp"
 
 namespace gantry::runtime {
@@ -156,6 +157,7 @@ class Gantry {
     return out;
   }
   System& sys() { return *sys_; }
+  const std::vector<SentSetpoint>& trace() const { return trace_log_; }
   EmbeddedSim& sim() { return *sys_->sim(); }
 
   // Largest step between consecutive targets of drive `d` from record entry `from` on, in mm, and
@@ -640,6 +642,78 @@ TEST(Jobs, ProgressNeverCarriesTheJobBeforeUnderTheNextId) {
   for (const auto& d : g.replies_of<proto::Done>()) {
     EXPECT_EQ(d.outcome, proto::Outcome::kCompleted);
     EXPECT_LE(last[d.job].elapsed_ms, d.elapsed_ms + 20) << "job " << int(d.job);
+  }
+}
+
+// Every setpoint the loop took from the ring for `job`, against the plan it was sampled from: p,
+// v, a and j at the sample's time (1e-9 relative to the plan's scale).
+void expect_setpoints_follow(const std::vector<SentSetpoint>& trace, std::uint32_t job,
+                             const Trajectory& plan, double period) {
+  const std::size_t count = sample_count(plan.duration(), period);
+  std::size_t seen = 0;
+  for (const SentSetpoint& e : trace) {
+    const Setpoint& s = e.setpoint;
+    if (!e.from_ring || s.job_id != job || (s.flags & kStopRamp)) continue;
+    ++seen;
+    const double t = sample_time(s.index, plan.duration(), period);
+    for (int a = 0; a < plan.axes(); ++a) {
+      const AxisState want = plan.state(a, t);
+      EXPECT_NEAR(s.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << job << " " << s.index;
+      EXPECT_NEAR(s.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << job << " " << s.index;
+      EXPECT_NEAR(s.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a)))
+          << job << " " << s.index;
+      EXPECT_NEAR(s.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << job << " " << s.index;
+    }
+  }
+  EXPECT_EQ(seen, count) << "job " << job;
+}
+
+TEST(Jobs, ABufferedJobFollowsTheOneAheadInTheNextCycle) {
+  // PLCopen "buffered": job 2 is committed while job 1 moves; it is planned from where job 1
+  // ends and its first setpoint goes out in the cycle after job 1's last: no idle cycle. DONE of
+  // job 1 carries its own duration, job 2's elapsed time counts from its own first setpoint, and
+  // every setpoint of both is the plan's (p, v, a, j) and within the limits (the destructor).
+  Gantry g(config_with({{"status_period_ms", "10"}}));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.submit_example();
+  ASSERT_TRUE(g.run_until([&] { return g.sys().shared().commanded.read().index > 100; }, 10.0));
+  const auto first = g.sys().streamer().last_started();
+  ASSERT_TRUE(first);
+  g.submit_short_move(2);
+  ASSERT_TRUE(g.run_until([&] { return g.replies_of<proto::Done>().size() == 2; }, 30.0));
+  const auto second = g.sys().streamer().last_started();
+  ASSERT_TRUE(second);
+  const auto done = g.replies_of<proto::Done>();
+  // DONE completed carries the last setpoint's index x period: the duration rounded up to a cycle.
+  ASSERT_EQ(done[0].job, 1);
+  EXPECT_EQ(done[0].outcome, proto::Outcome::kCompleted);
+  EXPECT_NEAR(done[0].elapsed_ms, first->duration() * 1000.0, 1.0);
+  EXPECT_EQ(done[1].job, 2);
+  EXPECT_EQ(done[1].outcome, proto::Outcome::kCompleted);
+  EXPECT_NEAR(done[1].elapsed_ms, second->duration() * 1000.0, 1.0);
+  EXPECT_EQ(g.sys().controller().buffered_idle_cycles(), std::vector<std::int64_t>{0});
+  g.run_for(0.05);
+  g.drain();
+  const auto& trace = g.trace();
+  // In the trace (one entry per cycle): job 1's last setpoint, then at once job 2's first.
+  std::size_t last1 = trace.size();
+  for (std::size_t i = 0; i < trace.size(); ++i) {
+    const Setpoint& s = trace[i].setpoint;
+    if (trace[i].from_ring && s.job_id == 1 && (s.flags & kLastOfJob)) last1 = i;
+  }
+  ASSERT_LT(last1 + 1, trace.size());
+  const SentSetpoint& next = trace[last1 + 1];
+  EXPECT_TRUE(next.from_ring);
+  EXPECT_EQ(next.setpoint.job_id, 2u);
+  EXPECT_TRUE(next.setpoint.flags & kFirstOfJob);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(next.setpoint.position[a], trace[last1].setpoint.position[a]) << a;
+  }
+  expect_setpoints_follow(trace, 1, *first, g.sys().period_s());
+  expect_setpoints_follow(trace, 2, *second, g.sys().period_s());
+  // PROGRESS of job 2 never carried job 1's time.
+  for (const auto& p : g.replies_of<proto::Progress>()) {
+    if (p.job == 2) EXPECT_LE(p.elapsed_ms, done[1].elapsed_ms + 20);
   }
 }
 
