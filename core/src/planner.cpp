@@ -53,8 +53,23 @@ Result<Plan> plan_by_search(const PlanRequest& request) {
   } else if (Status s = planning::plan_cyclic(request, via, virtual_rows, ends.value(), plan); !s) {
     return s.error();
   }
-  plan.metrics = compute_metrics(plan.trajectory);
+  // A plan kept as its timing only has its metrics from its windows already.
+  if (plan.laid_out()) plan.metrics = compute_metrics(plan.trajectory);
   return plan;
+}
+
+Metrics merge_metrics(const Metrics& first, const Metrics& then) {
+  if (first.peak_velocity.empty()) return then;
+  Metrics m = first;
+  m.duration += then.duration;
+  m.jerk_integral_total += then.jerk_integral_total;
+  for (std::size_t a = 0; a < m.peak_velocity.size() && a < then.peak_velocity.size(); ++a) {
+    m.peak_velocity[a] = std::max(m.peak_velocity[a], then.peak_velocity[a]);
+    m.peak_acceleration[a] = std::max(m.peak_acceleration[a], then.peak_acceleration[a]);
+    m.peak_jerk[a] = std::max(m.peak_jerk[a], then.peak_jerk[a]);
+    m.jerk_integral[a] += then.jerk_integral[a];
+  }
+  return m;
 }
 
 std::optional<PlanOptions::Windowing> parse_windowing(std::string_view text) {

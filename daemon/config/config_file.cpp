@@ -283,7 +283,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(
       rd.integer(proto.value(), "protocol.", "status_period_ms", c.status_period_ms, 10, 60'000));
   GANTRY_TRY(rd.boolean(proto.value(), "protocol.", "bus_jobs", c.bus_jobs));
-  GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_points", c.max_job_points, 4, 65535));
+  // A bus job announces at most 65535 points (its u16 field); job files may hold more.
+  GANTRY_TRY(
+      rd.integer(proto.value(), "protocol.", "max_job_points", c.max_job_points, 4, 1'000'000));
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "job_queue", c.job_queue, 0, 255));
   // Memory grows with the segments a job lays out (about 200 bytes each, docs/configuration.md);
   // the duration stays below what the setpoint index and the elapsed-time fields hold.

@@ -1551,7 +1551,7 @@ std::vector<ConfigCase> config_cases() {
       {"[protocol]", "bus_jobs", "bus_jobs = 1", "protocol.bus_jobs"},
       {"[protocol]", "bus_jobs", "bus_jobs = \"true\"", "protocol.bus_jobs"},
       {"[protocol]", "max_job_points", "max_job_points = 3", "protocol.max_job_points"},
-      {"[protocol]", "max_job_points", "max_job_points = 65536", "protocol.max_job_points"},
+      {"[protocol]", "max_job_points", "max_job_points = 1000001", "protocol.max_job_points"},
       {"[protocol]", "max_job_points", "max_job_points = 1000.0", "protocol.max_job_points"},
       {"[protocol]", "job_queue", "job_queue = -1", "protocol.job_queue"},
       {"[protocol]", "job_queue", "job_queue = 256", "protocol.job_queue"},

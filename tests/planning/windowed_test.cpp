@@ -189,6 +189,56 @@ TEST(Windowed, SpiralWithinTargetOf434) {
   EXPECT_EQ(automatic.value().durations, windowed.value().durations);
 }
 
+// Timing only (lay_out = false, the daemon's streaming): the same durations, window bounds and
+// junction states as the laid-out plan, no trajectory, the metrics of the windows merged; every
+// window rebuilt from it is the laid-out plan's, coefficient for coefficient. kAuto on a short
+// job (planned both ways) picks the same way with or without it.
+TEST(Windowed, TimingOnlyIsTheLaidOutPlanWithoutItsTrajectory) {
+  for (int points : {12, 120}) {
+    PlanRequest r;
+    r.via_points = bench::spiral(points);
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k5455;
+    const auto full = plan_time_optimal(r);
+    r.options.lay_out = false;
+    const auto lean = plan_time_optimal(r);
+    ASSERT_TRUE(full.is_ok() && lean.is_ok());
+    const Plan& f = full.value();
+    const Plan& l = lean.value();
+    EXPECT_EQ(std::string(planning_mode(l)), std::string(planning_mode(f))) << points;
+    EXPECT_EQ(l.durations, f.durations);
+    EXPECT_EQ(l.window_first_segment, f.window_first_segment);
+    EXPECT_EQ(l.evaluations, f.evaluations);
+    if (std::string(planning_mode(f)) != "windowed") {
+      EXPECT_TRUE(l.laid_out());
+      continue;
+    }
+    EXPECT_FALSE(l.laid_out());
+    EXPECT_TRUE(f.laid_out());
+    EXPECT_NEAR(l.metrics.duration, f.metrics.duration, 1e-12 * f.metrics.duration);
+    EXPECT_NEAR(l.metrics.jerk_integral_total, f.metrics.jerk_integral_total,
+                1e-9 * f.metrics.jerk_integral_total);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(l.metrics.peak_velocity[a], f.metrics.peak_velocity[a]);
+      EXPECT_EQ(l.metrics.peak_acceleration[a], f.metrics.peak_acceleration[a]);
+      EXPECT_EQ(l.metrics.peak_jerk[a], f.metrics.peak_jerk[a]);
+    }
+    Interpolator solver;
+    Trajectory window;
+    for (int w = 0; w < l.windows; ++w) {
+      ASSERT_TRUE(build_window(l, w, solver, window));
+      const int b0 = l.window_first_segment[w];
+      for (int k = 0; k < window.segments(); ++k) {
+        for (int a = 0; a < 3; ++a) {
+          for (int i = 0; i < poly::kCoefficients; ++i) {
+            ASSERT_EQ(window.coefficients(k, a)[i], f.trajectory.coefficients(b0 + k, a)[i]);
+          }
+        }
+      }
+    }
+  }
+}
+
 // kAuto on a short job keeps the faster of the two plans; kOff is the paper's interpolation.
 TEST(Windowed, AutoKeepsTheFasterPlanOfShortJobs) {
   for (int points : {8, 12, 17}) {

@@ -74,6 +74,12 @@ struct PlanOptions {
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;
+  // false: a windowed plan keeps only its timing (durations, window bounds and junction states:
+  // a few numbers per via point) and leaves Plan::trajectory empty; every window is still built
+  // and checked exactly, its metrics merged, and then dropped. A consumer builds the windows
+  // again as it needs them (build_window), in memory that does not grow with the job. Plans
+  // that are one interpolation (global, cyclic, point-to-point) are laid out whatever this says.
+  bool lay_out = true;
 };
 
 struct PlanRequest {
@@ -105,7 +111,9 @@ const char* to_string(PlanSource source);  // "search", "point_to_point", "stop_
 
 struct Plan {
   Method method = Method::k5455;
-  Trajectory trajectory;          // the whole move (all cycles of a cyclic job, one after another)
+  // The whole move (all cycles of a cyclic job, one after another); empty for a windowed plan
+  // made with options.lay_out = false (laid_out() says which).
+  Trajectory trajectory;
   Eigen::MatrixXd via_points;     // the via points of the trajectory, virtual ones included
   std::vector<double> durations;  // one per segment of `trajectory`
   std::vector<int> virtual_rows;  // rows of `via_points` that are virtual
@@ -130,6 +138,8 @@ struct Plan {
   int windows = 1;
   std::vector<int> window_first_segment;
   std::vector<BoundaryState> window_states;
+
+  bool laid_out() const { return trajectory.segments() > 0; }
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest
@@ -149,6 +159,10 @@ const char* planning_mode(const Plan& plan);
 // the same via points, durations and boundary states, hence the same coefficients. For a
 // consumer that lays the trajectory out window by window.
 Status build_window(const Plan& plan, int w, Interpolator& solver, Trajectory& out);
+
+// The metrics of a move made of `first`, then `then` (durations and integrals add up, peaks
+// are the largest).
+Metrics merge_metrics(const Metrics& first, const Metrics& then);
 
 // Whether every peak of `traj` is within `limits` (relative tolerance); on failure the message
 // names the axis, the quantity, the peak, the limit and the time of the peak.

@@ -64,7 +64,7 @@ Status plan_one_cycle(const PlanRequest& request, const Eigen::MatrixXd& via,
     return {};
   }
   const int spent = both ? global.value().evaluations : 0;
-  if (both && !(w.value().job.trajectory.duration() < global.value().trajectory.duration())) {
+  if (both && !(w.value().duration < global.value().trajectory.duration())) {
     take(global.value(), virtual_rows, plan);
     plan.evaluations += w.value().job.evaluations;
     return {};
@@ -75,6 +75,7 @@ Status plan_one_cycle(const PlanRequest& request, const Eigen::MatrixXd& via,
   plan.windows = static_cast<int>(j.bounds.size()) - 1;
   plan.window_first_segment = std::move(j.bounds);
   plan.window_states = std::move(j.states);
+  if (!request.options.lay_out) plan.metrics = j.metrics;
   return {};
 }
 

@@ -198,12 +198,18 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
     Interpolator solver;
     Trajectory piece;
     verdict = {};
+    out.metrics = Metrics{};
     std::vector<std::vector<double>> coefficients;
     for (int w = 0; w < W && verdict.is_ok(); ++w) {
       const int len = bounds[w + 1] - bounds[w];
       verdict = build_window(method, via, out.job.durations, bounds, out.states, w, solver, piece);
       if (!verdict) break;
       verdict = check_limits(piece, limits, 0.25 * options.feasibility_tolerance);
+      if (!options.lay_out) {
+        // Checked and measured, then dropped: the plan keeps its timing only.
+        if (verdict.is_ok()) out.metrics = merge_metrics(out.metrics, compute_metrics(piece));
+        continue;
+      }
       for (int k = 0; k < len && verdict.is_ok(); ++k) {
         degrees.push_back(piece.degree(k));
         std::vector<double> c;
@@ -214,6 +220,7 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
         coefficients.push_back(std::move(c));
       }
     }
+    if (verdict.is_ok() && !options.lay_out) break;
     if (verdict.is_ok()) {
       whole.reset(static_cast<int>(via.cols()), out.job.durations, degrees);
       for (int k = 0; k < n; ++k) {
@@ -232,10 +239,14 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
     return Error{ErrorCode::kInfeasible,
                  "internal: the best windowed plan fails its final check: " + verdict.message()};
   }
-  if (Status s = check_limits(out.job.trajectory, limits, options.feasibility_tolerance); !s) {
-    return Error{ErrorCode::kInfeasible,
-                 "internal: the best windowed plan fails its final check: " + s.message()};
+  if (options.lay_out) {
+    if (Status s = check_limits(out.job.trajectory, limits, options.feasibility_tolerance); !s) {
+      return Error{ErrorCode::kInfeasible,
+                   "internal: the best windowed plan fails its final check: " + s.message()};
+    }
   }
+  out.duration = 0.0;
+  for (double T : out.job.durations) out.duration += T;
   out.job.via_points = via;
   out.job.evaluations = problem.evaluations() + estimate_evaluations + attempts;
   out.job.exhausted = opt.exhausted() || opt.capped();

@@ -13,9 +13,11 @@
 namespace gantry::planning {
 
 struct WindowedJob {
-  JobPlan job;                        // the whole trajectory, windows laid out one after another
+  JobPlan job;  // the whole trajectory, windows laid out one after another (none without lay_out)
   std::vector<int> bounds;            // first segment of every window, then the segment count
   std::vector<BoundaryState> states;  // the state at every bound
+  Metrics metrics;                    // of the windows, merged (options.lay_out false only)
+  double duration = 0.0;              // the sum of the durations
 };
 
 // Windows of `window_segments` segments over `segments` (the last takes the rest, at least what
