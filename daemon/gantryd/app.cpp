@@ -173,6 +173,7 @@ int run(const AppOptions& o) {
 
   SystemOptions so;
   so.power_on = o.power_on || (file_job.has_value() && config.inprocess());
+  so.keep_started = o.record.has_value();
   auto created = System::create(config, log, so);
   if (!created) {
     log->error("{}", created.error().message);

@@ -33,7 +33,88 @@ Trajectory followed_by(const Trajectory& first, const Trajectory& second) {
   return t;
 }
 
+// The duration of a plan, laid out or timing only.
+double plan_duration(const Plan& plan) {
+  return plan.laid_out() ? plan.trajectory.duration() : plan.metrics.duration;
+}
+
+// A timing-only plan laid out in full from its windows (for records only).
+Trajectory lay_out_whole(const Plan& plan, Interpolator& solver) {
+  if (plan.laid_out()) return plan.trajectory;
+  std::vector<int> degrees;
+  std::vector<double> coefficients;
+  Trajectory window;
+  int axes = static_cast<int>(plan.via_points.cols());
+  for (int w = 0; w < plan.windows; ++w) {
+    if (!build_window(plan, w, solver, window)) return {};
+    for (int k = 0; k < window.segments(); ++k) {
+      degrees.push_back(window.degree(k));
+      for (int a = 0; a < axes; ++a) {
+        coefficients.insert(coefficients.end(), window.coefficients(k, a),
+                            window.coefficients(k, a) + poly::kCoefficients);
+      }
+    }
+  }
+  Trajectory t;
+  t.reset(axes, plan.durations, degrees);
+  std::copy(coefficients.begin(), coefficients.end(), t.coefficients(0, 0));
+  return t;
+}
+
 }  // namespace
+
+double Streamer::plan_start(const Plan& plan, int axis) {
+  return plan.laid_out() ? plan.trajectory.state(axis, 0.0).p : plan.via_points(0, axis);
+}
+
+double Streamer::plan_end(const Plan& plan, int axis) {
+  return plan.laid_out() ? plan.trajectory.state(axis, plan.trajectory.duration()).p
+                         : plan.via_points(plan.via_points.rows() - 1, axis);
+}
+
+std::string Streamer::workspace_violation(const Plan& plan) {
+  const int axes = std::min<int>(static_cast<int>(plan.via_points.cols()),
+                                 static_cast<int>(config_.workspace_min.size()));
+  // The lowest and highest point of every axis, and when: over every window, one at a time.
+  std::vector<ValueRange> range(axes);
+  Trajectory window;
+  double start = 0.0;
+  for (int w = 0; w < plan.windows; ++w) {
+    if (Status st = build_window(plan, w, solver_, window); !st) return st.message();
+    for (int a = 0; a < axes; ++a) {
+      ValueRange r = trajectory_range(window, a, Derivative::kPosition);
+      if (w == 0 || r.min < range[a].min) {
+        range[a].min = r.min;
+        range[a].min_time = start + r.min_time;
+      }
+      if (w == 0 || r.max > range[a].max) {
+        range[a].max = r.max;
+        range[a].max_time = start + r.max_time;
+      }
+    }
+    start += window.duration();
+  }
+  return outside_workspace(range);
+}
+
+std::string Streamer::outside_workspace(const std::vector<ValueRange>& range) const {
+  for (int a = 0; a < static_cast<int>(range.size()); ++a) {
+    const ValueRange& r = range[a];
+    const double lo = config_.workspace_min[a], hi = config_.workspace_max[a];
+    if (r.min < lo - 1e-9 || r.max > hi + 1e-9) {
+      const bool low = r.min < lo - 1e-9;
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the planned path leaves the workspace on axis %s: %.3f mm at t = %.3f s, "
+                    "soft limit %.3f mm (the via points are inside; the path overshoots between "
+                    "them: add a via point or move the job away from the limit)",
+                    axis_name(a).c_str(), low ? r.min : r.max, low ? r.min_time : r.max_time,
+                    low ? lo : hi);
+      return buf;
+    }
+  }
+  return {};
+}
 
 Streamer::Streamer(const StreamerConfig& config, SetpointRing& ring, RtShared& shared,
                    StopPlanner stop_planner)
@@ -228,9 +309,9 @@ CommandedState::Snapshot Streamer::where_queued_motion_ends(std::uint32_t after)
   CommandedState::Snapshot here = shared_.commanded.read();
   const Stream* s = pending_ ? &*pending_ : stream_ ? &*stream_ : nullptr;
   if (s && !s->stop_ramp && (after == 0 || s->job_id == after)) {
-    const Trajectory& t = s->trajectory;
-    for (int a = 0; a < t.axes() && a < kMaxAxes; ++a) {
-      here.position[a] = t.state(a, t.duration()).p;
+    for (int a = 0; a < kMaxAxes && a < config_.axes; ++a) {
+      here.position[a] =
+          s->timing ? plan_end(*s->timing, a) : s->trajectory.state(a, s->trajectory.duration()).p;
       here.velocity[a] = here.acceleration[a] = 0.0;
     }
     return here;
@@ -293,6 +374,8 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
       for (int a = 0; a < axes; ++a) req.via_points(0, a) = here.position[a];
     }
   }
+  // Streamed window by window, a windowed plan needs only its timing (issue 12).
+  if (config_.stream_windows) req.options.lay_out = false;
   const auto t0 = std::chrono::steady_clock::now();
   auto result = plan_time_optimal(req);
   ev.planning_ms =
@@ -305,28 +388,28 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
     return;
   }
   if (approach) result.value().trajectory = followed_by(*approach, result.value().trajectory);
-  const Trajectory& traj = result.value().trajectory;
-  for (int a = 0; a < traj.axes() && a < static_cast<int>(config_.workspace_min.size()); ++a) {
-    const ValueRange r = trajectory_range(traj, a, Derivative::kPosition);
-    const double lo = config_.workspace_min[a], hi = config_.workspace_max[a];
-    if (r.min < lo - 1e-9 || r.max > hi + 1e-9) {
-      const bool low = r.min < lo - 1e-9;
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the planned path leaves the workspace on axis %s: %.3f mm at t = %.3f s, "
-                    "soft limit %.3f mm (the via points are inside; the path overshoots between "
-                    "them: add a via point or move the job away from the limit)",
-                    axis_name(a).c_str(), low ? r.min : r.max, low ? r.min_time : r.max_time,
-                    low ? lo : hi);
-      ev.kind = StreamerEventKind::kPlanFailed;
-      ev.code = ErrorCode::kOutsideWorkspace;
-      ev.message = buf;
-      emit(std::move(ev));
-      return;
+  // The whole path, not only the via points, must stay inside the workspace.
+  std::string outside;
+  if (!result.value().laid_out()) {
+    outside = workspace_violation(result.value());
+  } else {
+    const Trajectory& traj = result.value().trajectory;
+    std::vector<ValueRange> range;
+    for (int a = 0; a < traj.axes() && a < static_cast<int>(config_.workspace_min.size()); ++a) {
+      range.push_back(trajectory_range(traj, a, Derivative::kPosition));
     }
+    outside = outside_workspace(range);
+  }
+  if (!outside.empty()) {
+    ev.kind = StreamerEventKind::kPlanFailed;
+    ev.code = outside.rfind("the planned path", 0) == 0 ? ErrorCode::kOutsideWorkspace
+                                                        : ErrorCode::kInfeasible;
+    ev.message = outside;
+    emit(std::move(ev));
+    return;
   }
   ev.kind = StreamerEventKind::kPlanned;
-  ev.total_time = result.value().trajectory.duration();
+  ev.total_time = plan_duration(result.value());
   ev.virtual_points = result.value().virtual_points;
   ev.evaluations = result.value().evaluations;
   {
@@ -364,9 +447,8 @@ void Streamer::start_job(std::uint32_t id) {
   // The gantry must still be where the plan starts (it may have been moved since planning); a
   // job that follows another must start where that one ends.
   const auto here = where_queued_motion_ends(0);
-  const Trajectory& traj = plan->trajectory;
-  for (int a = 0; a < traj.axes() && a < kMaxAxes; ++a) {
-    if (std::fabs(traj.state(a, 0.0).p - here.position[a]) > config_.start_tolerance_mm) {
+  for (int a = 0; a < plan->via_points.cols() && a < kMaxAxes; ++a) {
+    if (std::fabs(plan_start(*plan, a) - here.position[a]) > config_.start_tolerance_mm) {
       ev.code = ErrorCode::kBadInput;
       ev.message = stream_ ? "axis " + axis_name(a) +
                                  " does not start where the job ahead of it ends; commit the job "
@@ -377,10 +459,7 @@ void Streamer::start_job(std::uint32_t id) {
       return;
     }
   }
-  Stream s;
-  s.job_id = id;
-  s.trajectory = std::move(plan->trajectory);
-  s.count = sample_count(s.trajectory.duration(), config_.period_s);
+  Stream s = make_stream(id, std::move(*plan));
   if (stream_) {
     // Buffered: its first setpoint goes into the ring right after the current job's last.
     pending_ = std::move(s);
@@ -390,32 +469,66 @@ void Streamer::start_job(std::uint32_t id) {
   fill_ring();
 }
 
-void Streamer::begin_stream(Stream s) {
+Streamer::Stream Streamer::make_stream(std::uint32_t id, Plan&& plan) {
+  Stream s;
+  s.job_id = id;
   // The copy kept for records is made before anything is queued: running out of memory here
   // refuses the start instead of leaving a job half queued.
-  std::optional<Trajectory> record_copy = s.trajectory;
+  if (config_.keep_started) s.record = lay_out_whole(plan, solver_);
+  s.duration = plan_duration(plan);
+  if (plan.laid_out()) {
+    s.trajectory = std::move(plan.trajectory);
+  } else {
+    s.timing = std::make_shared<const Plan>(std::move(plan));
+  }
+  s.count = sample_count(s.duration, config_.period_s);
+  return s;
+}
+
+void Streamer::begin_stream(Stream s) {
   stream_ = std::move(s);
   {
     std::lock_guard lock(mutex_);
     streaming_ = true;
-    last_started_ = std::move(record_copy);
+    if (stream_->record) last_started_ = std::move(stream_->record);
+    stream_->record.reset();
   }
   StreamerEvent started;
   started.kind = StreamerEventKind::kStreaming;
   started.job_id = stream_->job_id;
-  started.total_time = stream_->trajectory.duration();
+  started.total_time = stream_->duration;
   emit(std::move(started));
 }
 
-Setpoint Streamer::setpoint_at(const Stream& s, std::size_t i) const {
+bool Streamer::reach(Stream& s, double t) {
+  const Plan& plan = *s.timing;
+  if (s.window >= 0 && t <= s.window_start + s.trajectory.duration()) return true;
+  while (s.window < plan.windows - 1) {
+    if (s.window >= 0) s.window_start += s.trajectory.duration();
+    ++s.window;
+    if (!build_window(plan, s.window, solver_, s.trajectory)) return false;
+    if (t <= s.window_start + s.trajectory.duration()) break;
+  }
+  return true;
+}
+
+Setpoint Streamer::setpoint_at(Stream& s, std::size_t i) {
   Setpoint p;
   p.job_id = s.job_id;
   p.index = static_cast<std::uint32_t>(i);
   p.count = static_cast<std::uint32_t>(s.count);
-  p.t = sample_time(i, s.trajectory.duration(), config_.period_s);
-  const int k = s.trajectory.segment_at(p.t);
+  p.t = sample_time(i, s.duration, config_.period_s);
+  // A timing-only plan: the window that holds the time, built once the stream reaches it (a
+  // window of 4 segments takes microseconds, far less than the cycles it lasts). It was built
+  // and checked at plan time, so it builds again.
+  double local = p.t;
+  if (s.timing) {
+    (void)reach(s, p.t);
+    local = std::clamp(p.t - s.window_start, 0.0, s.trajectory.duration());
+  }
+  const int k = s.trajectory.segment_at(local);
   for (int a = 0; a < s.trajectory.axes() && a < kMaxAxes; ++a) {
-    const AxisState st = s.trajectory.state_in(k, a, p.t);
+    const AxisState st = s.trajectory.state_in(k, a, local);
     p.position[a] = st.p;
     p.velocity[a] = st.v;
     p.acceleration[a] = st.a;
@@ -437,7 +550,7 @@ void Streamer::fill_ring() {
       StreamerEvent done;
       done.kind = StreamerEventKind::kStreamed;
       done.job_id = stream_->job_id;
-      done.total_time = stream_->trajectory.duration();
+      done.total_time = stream_->duration;
       emit(std::move(done));
       stream_.reset();
       // A buffered job never starts into a fault (e.g. an underrun that ended the job ahead).
@@ -489,7 +602,8 @@ void Streamer::stop_now() {
   Stream s;
   s.job_id = stream_->job_id;
   s.trajectory = std::move(ramp).value();
-  s.count = sample_count(s.trajectory.duration(), config_.period_s);
+  s.duration = s.trajectory.duration();
+  s.count = sample_count(s.duration, config_.period_s);
   s.stop_ramp = true;
   // The ramp's sample 0 is the state we start from, which is exactly the setpoint that would
   // have been queued next; it takes that slot.

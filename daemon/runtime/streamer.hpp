@@ -10,12 +10,14 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
@@ -34,6 +36,13 @@ struct StreamerConfig {
   // first real job does not pay the first-call costs (page faults in the optimiser's and the
   // solver's code, the heap's first growth). Empty = no warm-up.
   Limits warm_up_limits;
+  // Windowed plans are kept as their timing only (PlanOptions::lay_out = false) and streamed
+  // window by window, each built as the stream reaches it: memory does not grow with the job.
+  // The workspace check still covers every window, at plan time. false: every plan laid out.
+  bool stream_windows = false;
+  // Keep the trajectory of the job started last for records (last_started()); a timing-only plan
+  // is laid out for it, which costs memory in proportion to the job.
+  bool keep_started = true;
 };
 
 enum class StreamerEventKind {
@@ -95,10 +104,16 @@ class Streamer {
  private:
   struct Stream {
     std::uint32_t job_id = 0;
-    Trajectory trajectory;
+    Trajectory trajectory;  // the whole move, or the window `window` of `timing`
     std::size_t next = 0;
     std::size_t count = 0;
     bool stop_ramp = false;
+    double duration = 0.0;
+    // A timing-only plan: its windows are built one after another into `trajectory`.
+    std::shared_ptr<const Plan> timing;
+    int window = -1;
+    double window_start = 0.0;         // time of the first via point of `window` in the job
+    std::optional<Trajectory> record;  // for last_started(), until the stream begins
   };
   enum class Op { kPlan, kStart, kStop, kForget, kStall };
   struct Work {
@@ -121,7 +136,18 @@ class Streamer {
   void stop_now();
   void fill_ring();
   void emit(StreamerEvent e);
-  Setpoint setpoint_at(const Stream& s, std::size_t i) const;
+  Setpoint setpoint_at(Stream& s, std::size_t i);
+  // Makes `trajectory` the window of `s` that holds job time t (forward only, as the stream
+  // goes); false if it could not be built (it was built and checked at plan time).
+  bool reach(Stream& s, double t);
+  Stream make_stream(std::uint32_t id, Plan&& plan);
+  // The start and end position of a plan (laid out or timing only).
+  static double plan_start(const Plan& plan, int axis);
+  static double plan_end(const Plan& plan, int axis);
+  // The workspace check of a timing-only plan, window by window; empty = inside.
+  std::string workspace_violation(const Plan& plan);
+  // Whether the lowest and highest point of every axis are inside the workspace; empty = inside.
+  std::string outside_workspace(const std::vector<ValueRange>& range) const;
 
   StreamerConfig config_;
   SetpointRing& ring_;
@@ -145,6 +171,7 @@ class Streamer {
   // The last setpoint queued that ended a job (not a stop ramp): where a job buffered behind it
   // starts while the ring still drains.
   std::optional<Setpoint> last_end_;
+  Interpolator solver_;  // builds the windows of timing-only plans
 };
 
 }  // namespace gantry::runtime

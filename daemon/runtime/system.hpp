@@ -29,6 +29,10 @@ struct SystemOptions {
   // Plans the controlled stop ramps; empty = plan_controlled_stop within the machine limits.
   // Tests give one that fails, to see what happens when no ramp can be planned.
   StopPlanner stop_planner;
+  // Keep the trajectory of the job started last, laid out, for records (Streamer::last_started:
+  // tests, `gantryd --record`). Costs memory in proportion to the job; gantryd keeps it only
+  // with --record, and streams long jobs window by window otherwise.
+  bool keep_started = true;
 };
 
 class System {

@@ -707,13 +707,15 @@ TEST(Jobs, ABufferedJobFollowsTheOneAheadInTheNextCycle) {
   EXPECT_EQ(next.setpoint.job_id, 2u);
   EXPECT_TRUE(next.setpoint.flags & kFirstOfJob);
   for (int a = 0; a < 3; ++a) {
-    EXPECT_EQ(next.setpoint.position[a], trace[last1].setpoint.position[a]) << a;
+    EXPECT_NEAR(next.setpoint.position[a], trace[last1].setpoint.position[a], 1e-9) << a;
   }
   expect_setpoints_follow(trace, 1, *first, g.sys().period_s());
   expect_setpoints_follow(trace, 2, *second, g.sys().period_s());
   // PROGRESS of job 2 never carried job 1's time.
   for (const auto& p : g.replies_of<proto::Progress>()) {
-    if (p.job == 2) EXPECT_LE(p.elapsed_ms, done[1].elapsed_ms + 20);
+    if (p.job == 2) {
+      EXPECT_LE(p.elapsed_ms, done[1].elapsed_ms + 20);
+    }
   }
 }
 
