@@ -19,3 +19,7 @@ target_link_libraries(planner_memory_test PRIVATE gantryd_runtime gantry_alloc_c
 gantry_test(control_socket_test control_socket_test.cpp)
 target_link_libraries(control_socket_test PRIVATE gantryd_runtime gantryctl_commands)
 target_compile_definitions(control_socket_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gantry_test(streaming_test streaming_test.cpp)
+target_link_libraries(streaming_test PRIVATE gantryd_runtime gantry_alloc_counter)
+target_include_directories(streaming_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)

@@ -62,8 +62,13 @@ Status build_window(Method method, const Eigen::MatrixXd& via, std::span<const d
   const int windows = static_cast<int>(bounds.size()) - 1;
   const int b0 = bounds[w], len = bounds[w + 1] - b0;
   const Method m = window_method(method, w, windows);
+  if (can_impose_end_jerk(m)) {
+    // No copy of the states: a consumer that streams window by window allocates nothing here.
+    return solver.build(m, via.middleRows(b0, len + 1), durations.subspan(b0, len), states[w],
+                        states[w + 1], out);
+  }
   BoundaryState end = states[w + 1];
-  if (!can_impose_end_jerk(m)) end.jerk.clear();
+  end.jerk.clear();
   return solver.build(m, via.middleRows(b0, len + 1), durations.subspan(b0, len), states[w], end,
                       out);
 }

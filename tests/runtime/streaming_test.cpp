@@ -1,0 +1,118 @@
+// Streaming a windowed job window by window (StreamerConfig::stream_windows): the planner thread
+// keeps the timing only, builds each window as the stream reaches it, and what reaches the ring
+// is the laid-out plan's trajectory, setpoint for setpoint, in p, v, a and j. Once streaming, the
+// planner thread allocates nothing: its memory cannot grow with the job's length.
+//
+// GANTRY_STREAMING_POINTS sets the job's via points (default 400; 10^5 takes minutes).
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <thread>
+
+#include "alloc_counter.hpp"
+#include "contour_jobs.hpp"
+#include "gantry/sampling.hpp"
+#include "runtime/streamer.hpp"
+
+namespace gantry::runtime {
+namespace {
+
+int points() {
+  const char* env = std::getenv("GANTRY_STREAMING_POINTS");
+  return env != nullptr ? std::max(16, std::atoi(env)) : 400;
+}
+
+std::optional<StreamerEvent> wait_event(Streamer& s, StreamerEventKind kind) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (auto e = s.poll_event()) {
+      if (e->kind == kind) return e;
+      ADD_FAILURE() << "unexpected event " << static_cast<int>(e->kind) << ": " << e->message;
+      return std::nullopt;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return std::nullopt;
+}
+
+TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.via_points = bench::spiral(points());
+  r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
+  // The job starts where the (default) commanded position is: nothing put in front.
+  const Eigen::RowVectorXd origin = r.via_points.row(0);
+  r.via_points.rowwise() -= origin;
+  const auto whole = plan_time_optimal(r);
+  ASSERT_TRUE(whole.is_ok()) << whole.error().message;
+  ASSERT_EQ(std::string(planning_mode(whole.value())), "windowed");
+  const Trajectory& plan = whole.value().trajectory;
+
+  SetpointRing ring(4096);
+  RtShared shared;
+  StreamerConfig c;
+  c.stream_windows = true;
+  c.keep_started = false;
+  c.lead = 200;
+  Streamer s(c, ring, shared, nullptr);
+  s.start();
+  s.post_plan(1, r);
+  auto e = wait_event(s, StreamerEventKind::kPlanned);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->total_time, plan.duration());
+  const auto kept = s.plan_of(1);
+  ASSERT_TRUE(kept);
+  EXPECT_FALSE(kept->laid_out());  // the timing only
+  EXPECT_EQ(kept->durations, whole.value().durations);
+  s.post_start(1);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
+  EXPECT_FALSE(s.last_started());  // no record kept
+
+  const std::size_t count = sample_count(plan.duration(), c.period_s);
+  std::size_t next = 0;
+  bool counting = false;
+  long allocations = -1;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
+  while (next < count && std::chrono::steady_clock::now() < give_up) {
+    Setpoint p;
+    if (!ring.pop(p)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      continue;
+    }
+    ASSERT_EQ(p.index, next);
+    ASSERT_EQ(p.count, count);
+    const double t = sample_time(next, plan.duration(), c.period_s);
+    ASSERT_EQ(p.t, t);
+    for (int a = 0; a < 3; ++a) {
+      const AxisState want = plan.state(a, t);
+      ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
+      ASSERT_NEAR(p.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << next;
+      ASSERT_NEAR(p.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a))) << next;
+      ASSERT_NEAR(p.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << next;
+    }
+    ASSERT_EQ((p.flags & kFirstOfJob) != 0, next == 0);
+    ASSERT_EQ((p.flags & kLastOfJob) != 0, next + 1 == count);
+    ++next;
+    // Every window after the first few is built into storage the stream already has (the end,
+    // with its event, is left out: an event is a queue entry).
+    if (next == 500) {
+      test::start_counting_allocations();
+      counting = true;
+    }
+    if (counting && next + 2 * c.lead == count) {
+      allocations = test::stop_counting_allocations();
+      counting = false;
+    }
+  }
+  if (counting) allocations = test::stop_counting_allocations();
+  EXPECT_EQ(next, count);
+  EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
+  EXPECT_TRUE(wait_event(s, StreamerEventKind::kStreamed));
+  s.stop();
+}
+
+}  // namespace
+}  // namespace gantry::runtime
