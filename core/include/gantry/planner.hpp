@@ -16,6 +16,7 @@
 #include "gantry/metrics.hpp"
 #include "gantry/result.hpp"
 #include "gantry/trajectory.hpp"
+#include "gantry/vibration.hpp"
 
 namespace gantry {
 
@@ -80,6 +81,12 @@ struct PlanOptions {
   // again as it needs them (build_window), in memory that does not grow with the job. Plans
   // that are one interpolation (global, cyclic, point-to-point) are laid out whatever this says.
   bool lay_out = true;
+  // Vibration-aware timing (docs/vibration.md): structural modes whose residual after the
+  // motion must stay within `residual_tolerance` [mm]. Empty: the time-optimal plan. Given: the
+  // job (one cycle, ending at rest) is planned as one global interpolation and retimed for the
+  // least total time that meets the tolerance within the same limits.
+  std::vector<VibrationMode> suppress_modes;
+  double residual_tolerance = 1e-3;
 };
 
 struct PlanRequest {
@@ -140,6 +147,11 @@ struct Plan {
   std::vector<BoundaryState> window_states;
 
   bool laid_out() const { return trajectory.segments() > 0; }
+  // Plans with options.suppress_modes: the predicted residual of every mode on every axis it
+  // acts on, and the total time of the time-optimal plan before the retiming (0 when it needed
+  // none), so that the price of the suppression is metrics.duration / time_optimal_duration.
+  std::vector<ModeResidual> residuals;
+  double time_optimal_duration = 0.0;
 };
 
 // Plans the time-optimal trajectory, or says exactly which constraint cannot be met: rest-to-rest
