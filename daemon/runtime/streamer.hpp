@@ -10,12 +10,14 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
@@ -30,6 +32,17 @@ struct StreamerConfig {
   // Workspace soft limits per axis [mm]: the whole planned path, not only its via points, must
   // stay inside (a path through via points can overshoot between them). Empty = no check.
   std::vector<double> workspace_min, workspace_max;
+  // Limits of the warm-up jobs planned (and discarded) when the planner thread starts, so the
+  // first real job does not pay the first-call costs (page faults in the optimiser's and the
+  // solver's code, the heap's first growth). Empty = no warm-up.
+  Limits warm_up_limits;
+  // Windowed plans are kept as their timing only (PlanOptions::lay_out = false) and streamed
+  // window by window, each built as the stream reaches it: memory does not grow with the job.
+  // The workspace check still covers every window, at plan time. false: every plan laid out.
+  bool stream_windows = false;
+  // Keep the trajectory of the job started last for records (last_started()); a timing-only plan
+  // is laid out for it, which costs memory in proportion to the job.
+  bool keep_started = true;
 };
 
 enum class StreamerEventKind {
@@ -71,7 +84,11 @@ class Streamer {
   void set_event_hook(std::function<void()> hook) { event_hook_ = std::move(hook); }
 
   // Requests, from any normal thread; each is handled on the planner thread in order.
-  void post_plan(std::uint32_t job_id, PlanRequest request);
+  // `after` != 0: the job is buffered behind job `after` (moving now) and planned from where that
+  // job ends instead of from the commanded position.
+  void post_plan(std::uint32_t job_id, PlanRequest request, std::uint32_t after = 0);
+  // Starts the job; while another job streams, it is queued to follow that job's last setpoint
+  // in the next cycle (it must start where that job ends).
   void post_start(std::uint32_t job_id);
   void post_stop();                        // controlled stop of the job streaming now, if any
   void post_forget(std::uint32_t job_id);  // drop a planned job (abort before start)
@@ -87,10 +104,16 @@ class Streamer {
  private:
   struct Stream {
     std::uint32_t job_id = 0;
-    Trajectory trajectory;
+    Trajectory trajectory;  // the whole move, or the window `window` of `timing`
     std::size_t next = 0;
     std::size_t count = 0;
     bool stop_ramp = false;
+    double duration = 0.0;
+    // A timing-only plan: its windows are built one after another into `trajectory`.
+    std::shared_ptr<const Plan> timing;
+    int window = -1;
+    double window_start = 0.0;         // time of the first via point of `window` in the job
+    std::optional<Trajectory> record;  // for last_started(), until the stream begins
   };
   enum class Op { kPlan, kStart, kStop, kForget, kStall };
   struct Work {
@@ -98,16 +121,33 @@ class Streamer {
     std::uint32_t job_id = 0;
     PlanRequest request;
     int ms = 0;
+    std::uint32_t after = 0;
   };
 
   void run();
+  void warm_up();
   void handle(Work& w);
-  void plan(std::uint32_t id, PlanRequest& req);
+  void plan(std::uint32_t id, PlanRequest& req, std::uint32_t after);
+  // Where the motion queued so far ends: the end of job `after` when it is streaming or was the
+  // last one queued, else (no motion pending) the commanded position.
+  CommandedState::Snapshot where_queued_motion_ends(std::uint32_t after) const;
+  void begin_stream(Stream s);
   void start_job(std::uint32_t id);
   void stop_now();
   void fill_ring();
   void emit(StreamerEvent e);
-  Setpoint setpoint_at(const Stream& s, std::size_t i) const;
+  Setpoint setpoint_at(Stream& s, std::size_t i);
+  // Makes `trajectory` the window of `s` that holds job time t (forward only, as the stream
+  // goes); false if it could not be built (it was built and checked at plan time).
+  bool reach(Stream& s, double t);
+  Stream make_stream(std::uint32_t id, Plan&& plan);
+  // The start and end position of a plan (laid out or timing only).
+  static double plan_start(const Plan& plan, int axis);
+  static double plan_end(const Plan& plan, int axis);
+  // The workspace check of a timing-only plan, window by window; empty = inside.
+  std::string workspace_violation(const Plan& plan);
+  // Whether the lowest and highest point of every axis are inside the workspace; empty = inside.
+  std::string outside_workspace(const std::vector<ValueRange>& range) const;
 
   StreamerConfig config_;
   SetpointRing& ring_;
@@ -126,7 +166,12 @@ class Streamer {
 
   // Planner thread only (streaming_ also read under mutex_).
   std::optional<Stream> stream_;
+  std::optional<Stream> pending_;  // started behind stream_: takes over after its last setpoint
   bool streaming_ = false;
+  // The last setpoint queued that ended a job (not a stop ramp): where a job buffered behind it
+  // starts while the ring still drains.
+  std::optional<Setpoint> last_end_;
+  Interpolator solver_;  // builds the windows of timing-only plans
 };
 
 }  // namespace gantry::runtime
