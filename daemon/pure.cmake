@@ -1,7 +1,7 @@
 # gantryd_pure: the daemon's pure logic (job protocol, configuration, motion state machine,
 # controlled stop). No sockets, threads or clocks, so all of it is tested in-process.
 add_library(gantryd_pure STATIC
-  ${CMAKE_CURRENT_LIST_DIR}/protocol/error_code.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/protocol/protocol_error.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/units.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/protocol/reply.cpp

@@ -12,9 +12,9 @@
 #include "gantry/job_file.hpp"
 #include "plan_command.hpp"
 #include "protocol/command.hpp"
-#include "protocol/error_code.hpp"
 #include "protocol/ids.hpp"
 #include "protocol/job_encoder.hpp"
+#include "protocol/protocol_error.hpp"
 #include "protocol/reply.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
@@ -259,7 +259,7 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
     }
     if (auto* pr = std::get_if<proto::PlanResult>(&*r)) {
       if (pr->job != eo.job_id) continue;
-      if (pr->result != proto::ErrorCode::kOk) {
+      if (pr->result != proto::ProtocolError::kOk) {
         err << "gantryctl submit: job " << int(eo.job_id)
             << ": plan refused: " << proto::to_string(pr->result) << " ("
             << proto::describe(pr->result) << "; the daemon's log says why)\n";
@@ -370,7 +370,7 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
       err << "gantryctl " << cmd << ": no answer from gantryd within " << link.timeout_s << " s\n";
       return kExitTimeout;
     }
-    if (auto* s = std::get_if<proto::Status>(&*r); s && cmd == "status") {
+    if (auto* s = std::get_if<proto::StatusReply>(&*r); s && cmd == "status") {
       out << "state " << proto::to_string(s->state) << ", job " << int(s->job) << ", queued "
           << int(s->queued) << ", last error " << proto::to_string(s->last_error) << ", last fault "
           << (s->last_fault ? proto::to_string(static_cast<proto::FaultCode>(s->last_fault))

@@ -244,7 +244,7 @@ int run(const AppOptions& o) {
         log->error("job {} ended in ErrorStop", kFileJobId);
         exit_code = 3;
         break;
-      } else if (st2.last_error != proto::ErrorCode::kOk &&
+      } else if (st2.last_error != proto::ProtocolError::kOk &&
                  controller.state() == motion::State::kStandstill && st2.job == 0) {
         log->error("job {} refused ({}): see the reason above", kFileJobId,
                    proto::to_string(st2.last_error));

@@ -21,7 +21,7 @@ void AxisGroup::reply(Output& out, const Reply& r) const {
   out.frames.push_back(encode_reply(r, settings_.ids.reply()));
 }
 
-void AxisGroup::refuse(Output& out, const Command& c, std::uint8_t job, ErrorCode code,
+void AxisGroup::refuse(Output& out, const Command& c, std::uint8_t job, ProtocolError code,
                        std::uint8_t field, std::uint16_t index) {
   last_error_ = code;
   reply(out, Rejection{job, command_byte(c), code, field, index});
@@ -79,23 +79,25 @@ Output AxisGroup::on_job_frame(const Command& c) {
   const std::uint8_t job = job_of(c);
   // ErrorStop refuses every command until a reset, the assembly of a job included.
   if (state_ == State::kErrorStop) {
-    refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+    refuse(out, c, job, ProtocolError::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
     return out;
   }
   if (std::holds_alternative<Begin>(c) && id_in_use(job)) {
     // START and ABORT name jobs by id: two live jobs with one id would be ambiguous.
-    refuse(out, c, job, ErrorCode::kDuplicate, 1, job);
+    refuse(out, c, job, ProtocolError::kDuplicate, 1, job);
     return out;
   }
   if (std::holds_alternative<Commit>(c) && assembler_.open() && assembler_.job() == job) {
     // Checked before the assembler sees COMMIT, so a refused COMMIT keeps the assembled job and
     // the sender can commit it again later.
     if (!accepts_jobs()) {
-      refuse(out, c, job, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+      refuse(out, c, job, ProtocolError::kWrongState, kWholeFrame,
+             static_cast<std::uint16_t>(state_));
       return out;
     }
     if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
-      refuse(out, c, job, ErrorCode::kQueueFull, kWholeFrame,
+      refuse(out, c, job, ProtocolError::kQueueFull, kWholeFrame,
              static_cast<std::uint16_t>(settings_.queue_length));
       return out;
     }
@@ -114,14 +116,14 @@ Output AxisGroup::submit(BusJob job) {
   const Command commit{
       Commit{job.id, static_cast<std::uint16_t>(job.request.via_points.rows()), 0}};
   if (job.id == 0) {
-    refuse(out, commit, job.id, ErrorCode::kBadJobId, 1, 0);
+    refuse(out, commit, job.id, ProtocolError::kBadJobId, 1, 0);
   } else if (id_in_use(job.id)) {
-    refuse(out, commit, job.id, ErrorCode::kDuplicate, 1, job.id);
+    refuse(out, commit, job.id, ProtocolError::kDuplicate, 1, job.id);
   } else if (!accepts_jobs()) {
-    refuse(out, commit, job.id, ErrorCode::kWrongState, kWholeFrame,
+    refuse(out, commit, job.id, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
   } else if (current_ && static_cast<int>(queue_.size()) >= settings_.queue_length) {
-    refuse(out, commit, job.id, ErrorCode::kQueueFull, kWholeFrame,
+    refuse(out, commit, job.id, ProtocolError::kQueueFull, kWholeFrame,
            static_cast<std::uint16_t>(settings_.queue_length));
   } else if (auto v = check_job(job.request, settings_.assembler.machine)) {
     refuse(out, commit, job.id, v->code, rejection_field(*v), rejection_index(*v));
@@ -183,13 +185,14 @@ Output AxisGroup::on_start(const Start& c) {
   const Command cmd{c};
   const bool is_current = current_ && current_->id == c.job;
   if (state_ == State::kPlanning && is_current) {
-    refuse(out, cmd, c.job, ErrorCode::kNotPlanned, 1, c.job);
+    refuse(out, cmd, c.job, ProtocolError::kNotPlanned, 1, c.job);
   } else if (state_ != State::kStandstill) {
-    refuse(out, cmd, c.job, ErrorCode::kWrongState, kWholeFrame,
+    refuse(out, cmd, c.job, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
   } else if (!is_current) {
     const bool queued = id_in_use(c.job);
-    refuse(out, cmd, c.job, queued ? ErrorCode::kNotPlanned : ErrorCode::kUnknownJob, 1, c.job);
+    refuse(out, cmd, c.job, queued ? ProtocolError::kNotPlanned : ProtocolError::kUnknownJob, 1,
+           c.job);
   } else {
     accept(out, cmd, c.job);
     start_motion(out);
@@ -201,12 +204,12 @@ Output AxisGroup::on_stop(const Stop& c) {
   Output out;
   const Command cmd{c};
   if (state_ == State::kDisabled || state_ == State::kErrorStop) {
-    refuse(out, cmd, c.job, ErrorCode::kWrongState, kWholeFrame,
+    refuse(out, cmd, c.job, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
     return out;
   }
   if (c.job != 0 && !(current_ && current_->id == c.job)) {
-    refuse(out, cmd, c.job, ErrorCode::kUnknownJob, 1, c.job);
+    refuse(out, cmd, c.job, ProtocolError::kUnknownJob, 1, c.job);
     return out;
   }
   accept(out, cmd, c.job);
@@ -258,7 +261,7 @@ Output AxisGroup::on_abort(const Abort& c) {
     }
     return out;
   }
-  refuse(out, cmd, c.job, ErrorCode::kUnknownJob, 1, c.job);
+  refuse(out, cmd, c.job, ProtocolError::kUnknownJob, 1, c.job);
   return out;
 }
 
@@ -268,7 +271,7 @@ Output AxisGroup::on_reset(const Reset& c) {
   if (state_ == State::kErrorStop) {
     accept(out, cmd, 0);
     assembler_.abort();
-    last_error_ = ErrorCode::kOk;
+    last_error_ = ProtocolError::kOk;
     last_fault_ = 0;
     out.actions.push_back({ActionKind::kResetFaults, 0});
     // Reset leads to Disabled; with power requested the drives are enabled again and
@@ -278,12 +281,13 @@ Output AxisGroup::on_reset(const Reset& c) {
   } else if (state_ == State::kDisabled || (state_ == State::kStandstill && !current_)) {
     accept(out, cmd, 0);
     assembler_.abort();
-    last_error_ = ErrorCode::kOk;
+    last_error_ = ProtocolError::kOk;
     // Drives lost to a bus-off or a reboot whose restart did not complete are restarted here too
     // (the runtime resets only drives that are lost or in fault).
     out.actions.push_back({ActionKind::kResetFaults, 0});
   } else {
-    refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+    refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
   }
   return out;
 }
@@ -293,7 +297,8 @@ Output AxisGroup::on_power(const Power& c) {
   const Command cmd{c};
   if (c.on) {
     if (state_ == State::kErrorStop) {
-      refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+      refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+             static_cast<std::uint16_t>(state_));
       return out;
     }
     accept(out, cmd, 0);
@@ -306,7 +311,8 @@ Output AxisGroup::on_power(const Power& c) {
   if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion ||
       state_ == State::kStopping) {
     // Cutting power while moving would let the axes coast: stop first.
-    refuse(out, cmd, 0, ErrorCode::kWrongState, kWholeFrame, static_cast<std::uint16_t>(state_));
+    refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
     return out;
   }
   accept(out, cmd, 0);
@@ -335,10 +341,10 @@ Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
   const double ms = std::ceil(std::max(0.0, o.total_time_s) * 1000.0);
   PlanResult r{job, o.result, o.budget_exhausted,
                static_cast<std::uint32_t>(std::min(ms, 4294967295.0))};
-  if (o.result != ErrorCode::kOk) r.total_time_ms = 0;
+  if (o.result != ProtocolError::kOk) r.total_time_ms = 0;
   reply(out, r);
   state_ = State::kStandstill;
-  if (o.result != ErrorCode::kOk) {
+  if (o.result != ProtocolError::kOk) {
     last_error_ = o.result;
     current_.reset();
     plan_next(out);
@@ -401,9 +407,9 @@ std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns) const {
                       settings_.ids.reply());
 }
 
-Status AxisGroup::status() const {
-  return Status{current_job(), state_, static_cast<std::uint8_t>(queue_.size()), last_error_,
-                last_fault_};
+StatusReply AxisGroup::status() const {
+  return StatusReply{current_job(), state_, static_cast<std::uint8_t>(queue_.size()), last_error_,
+                     last_fault_};
 }
 
 }  // namespace gantry::daemon::motion

@@ -56,7 +56,7 @@ struct AxisGroupSettings {
 enum class Origin { kBus, kLocal };
 
 struct PlanOutcome {
-  protocol::ErrorCode result = protocol::ErrorCode::kOk;
+  protocol::ProtocolError result = protocol::ProtocolError::kOk;
   double total_time_s = 0.0;
   bool budget_exhausted = false;
 };
@@ -91,7 +91,7 @@ class AxisGroup {
   // The PROGRESS frame for the moving job, `elapsed_ns` after it started; nothing when no job
   // moves. The runtime sends it every status period.
   std::optional<can::Frame> progress(std::int64_t elapsed_ns) const;
-  protocol::Status status() const;
+  protocol::StatusReply status() const;
   // The STATUS reply frame, for the runtime's periodic status.
   can::Frame status_frame() const { return encode_reply(status(), settings_.ids.reply()); }
 
@@ -99,8 +99,8 @@ class AxisGroup {
   enum class Phase { kPlanning, kPlanned, kMoving, kStopping };
 
   void reply(Output& out, const protocol::Reply& r) const;
-  void refuse(Output& out, const protocol::Command& c, std::uint8_t job, protocol::ErrorCode code,
-              std::uint8_t field, std::uint16_t index);
+  void refuse(Output& out, const protocol::Command& c, std::uint8_t job,
+              protocol::ProtocolError code, std::uint8_t field, std::uint16_t index);
   void accept(Output& out, const protocol::Command& c, std::uint8_t job, std::uint8_t info = 0);
   bool id_in_use(std::uint8_t job) const;
   bool accepts_jobs() const;
@@ -127,7 +127,7 @@ class AxisGroup {
   std::uint32_t total_ms_ = 0;
   protocol::Outcome stop_outcome_ = protocol::Outcome::kStopped;
   std::deque<protocol::BusJob> queue_;
-  protocol::ErrorCode last_error_ = protocol::ErrorCode::kOk;
+  protocol::ProtocolError last_error_ = protocol::ProtocolError::kOk;
   std::uint8_t last_fault_ = 0;
 };
 

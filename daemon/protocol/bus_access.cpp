@@ -40,7 +40,8 @@ std::optional<Rejection> check_bus_access(const Command& c, const BusAccess& acc
   if (access.allows(kind)) return std::nullopt;
   const bool by_bus_jobs = !access.jobs && access.listed[static_cast<int>(kind)];
   return Rejection{job_of(c), command_byte(c),
-                   by_bus_jobs ? ErrorCode::kBusJobsDisabled : ErrorCode::kNotAllowed, 0, 0};
+                   by_bus_jobs ? ProtocolError::kBusJobsDisabled : ProtocolError::kNotAllowed, 0,
+                   0};
 }
 
 }  // namespace gantry::daemon::protocol

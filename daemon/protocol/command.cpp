@@ -56,7 +56,8 @@ bool byte1_is_job(std::uint8_t cmd) {
          (names_a_job(c) || c == CommandCode::kStop || c == CommandCode::kAbort);
 }
 
-Rejection reject(const can::Frame& f, ErrorCode code, std::uint8_t field, std::uint16_t index = 0) {
+Rejection reject(const can::Frame& f, ProtocolError code, std::uint8_t field,
+                 std::uint16_t index = 0) {
   Rejection r;
   r.command = f.len > 0 ? f.data[0] : 0;
   r.job = f.len > 1 && byte1_is_job(f.data[0]) ? f.data[1] : 0;
@@ -113,27 +114,27 @@ std::uint8_t command_byte(const Command& c) {
 }
 
 Decoded decode_command(const can::Frame& f) {
-  if (f.rtr || f.len == 0) return reject(f, ErrorCode::kUnknownCommand, 0);
+  if (f.rtr || f.len == 0) return reject(f, ProtocolError::kUnknownCommand, 0);
   const std::uint8_t cmd = f.data[0];
   const int want = expected_length(cmd);
-  if (want == 0) return reject(f, ErrorCode::kUnknownCommand, 0);
-  if (f.len != want) return reject(f, ErrorCode::kBadLength, kWholeFrame, f.len);
+  if (want == 0) return reject(f, ProtocolError::kUnknownCommand, 0);
+  if (f.len != want) return reject(f, ProtocolError::kBadLength, kWholeFrame, f.len);
   const auto code = static_cast<CommandCode>(cmd);
   const std::uint8_t* d = f.data.data();
-  if (names_a_job(code) && d[1] == 0) return reject(f, ErrorCode::kBadJobId, 1);
+  if (names_a_job(code) && d[1] == 0) return reject(f, ProtocolError::kBadJobId, 1);
 
   switch (code) {
     case CommandCode::kBegin: {
       Begin b;
       b.job = d[1];
-      if (d[2] >= 4) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      if (d[2] >= 4) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
       b.method = kMethodByCode[d[2]];
       b.flags = d[3];
-      if (b.flags & ~kFlagStartWhenPlanned) return reject(f, ErrorCode::kReservedNotZero, 3);
+      if (b.flags & ~kFlagStartWhenPlanned) return reject(f, ProtocolError::kReservedNotZero, 3);
       b.points = can::get_u16(d + 4);
-      if (b.points == 0) return reject(f, ErrorCode::kOutOfRange, 4);
+      if (b.points == 0) return reject(f, ProtocolError::kOutOfRange, 4);
       b.repetitions = can::get_u16(d + 6);
-      if (b.repetitions == 0) return reject(f, ErrorCode::kOutOfRange, 6);
+      if (b.repetitions == 0) return reject(f, ProtocolError::kOutOfRange, 6);
       return Command{b};
     }
     case CommandCode::kPointX:
@@ -149,20 +150,20 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kLimit: {
       Limit l;
       l.job = d[1];
-      if (d[2] >= kAxes) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      if (d[2] >= kAxes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
       l.axis = d[2];
-      if (d[3] > 2) return reject(f, ErrorCode::kOutOfRange, 3, d[2]);
+      if (d[3] > 2) return reject(f, ProtocolError::kOutOfRange, 3, d[2]);
       l.quantity = static_cast<Quantity>(d[3]);
       l.value = can::get_u32(d + 4);
-      if (l.value == 0) return reject(f, ErrorCode::kBadLimit, 4, d[2]);
+      if (l.value == 0) return reject(f, ProtocolError::kBadLimit, 4, d[2]);
       return Command{l};
     }
     case CommandCode::kCycleJerk: {
       CycleJerk c;
       c.job = d[1];
-      if (d[2] >= kAxes) return reject(f, ErrorCode::kOutOfRange, 2, d[2]);
+      if (d[2] >= kAxes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
       c.axis = d[2];
-      if (d[3] != 0) return reject(f, ErrorCode::kReservedNotZero, 3, d[2]);
+      if (d[3] != 0) return reject(f, ProtocolError::kReservedNotZero, 3, d[2]);
       c.value = can::get_i32(d + 4);
       return Command{c};
     }
@@ -184,10 +185,10 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kStatusRequest:
       return Command{StatusRequest{}};
     case CommandCode::kPower:
-      if (d[1] > 1) return reject(f, ErrorCode::kOutOfRange, 1, d[1]);
+      if (d[1] > 1) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Power{d[1] == 1}};
   }
-  return reject(f, ErrorCode::kUnknownCommand, 0);
+  return reject(f, ProtocolError::kUnknownCommand, 0);
 }
 
 can::Frame encode_command(const Command& c, std::uint32_t id) {

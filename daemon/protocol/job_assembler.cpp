@@ -5,7 +5,7 @@
 namespace gantry::daemon::protocol {
 
 namespace {
-AssemblyStep refused(const Command& c, std::uint8_t job, ErrorCode code, std::uint8_t field,
+AssemblyStep refused(const Command& c, std::uint8_t job, ProtocolError code, std::uint8_t field,
                      std::uint16_t index = 0) {
   AssemblyStep s;
   s.reply = Rejection{job, command_byte(c), code, field, index};
@@ -32,7 +32,7 @@ void JobAssembler::abort() {
 
 AssemblyStep JobAssembler::two_senders(const Command& c, std::uint8_t job, std::uint16_t index) {
   abort();  // neither sender's job can be trusted: both are told, neither half runs
-  return refused(c, job, ErrorCode::kTwoSenders, kWholeFrame, index);
+  return refused(c, job, ProtocolError::kTwoSenders, kWholeFrame, index);
 }
 
 AssemblyStep JobAssembler::accept(const Command& c) {
@@ -41,15 +41,15 @@ AssemblyStep JobAssembler::accept(const Command& c) {
   if (const auto* l = std::get_if<Limit>(&c)) return on_limit(*l);
   if (const auto* j = std::get_if<CycleJerk>(&c)) return on_cycle_jerk(*j);
   if (const auto* m = std::get_if<Commit>(&c)) return on_commit(*m);
-  return refused(c, 0, ErrorCode::kUnknownCommand, 0);
+  return refused(c, 0, ProtocolError::kUnknownCommand, 0);
 }
 
 void JobAssembler::take(const Command& c) { checksum_.add(encode_command(c, 0)); }
 
 std::optional<Rejection> JobAssembler::check_open(const Command& c, std::uint8_t job) const {
-  if (!begin_) return Rejection{job, command_byte(c), ErrorCode::kNoJobOpen, 1, 0};
+  if (!begin_) return Rejection{job, command_byte(c), ProtocolError::kNoJobOpen, 1, 0};
   if (job != begin_->job) {
-    return Rejection{job, command_byte(c), ErrorCode::kOtherJobOpen, 1, begin_->job};
+    return Rejection{job, command_byte(c), ProtocolError::kOtherJobOpen, 1, begin_->job};
   }
   return std::nullopt;
 }
@@ -58,14 +58,14 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
   const Command c{b};
   // A second sender must not be able to destroy the job someone else is typing.
   if (begin_ && begin_->job != b.job) {
-    return refused(c, b.job, ErrorCode::kOtherJobOpen, 1, begin_->job);
+    return refused(c, b.job, ProtocolError::kOtherJobOpen, 1, begin_->job);
   }
   // The size is known from BEGIN: a job too big to hold is refused before its frames are sent.
   if (auto v = check_job_caps(b.points, b.repetitions, settings_.machine.caps)) {
-    return refused(c, b.job, v->code, v->code == ErrorCode::kTooManyPoints ? 4 : 6, v->index);
+    return refused(c, b.job, v->code, v->code == ProtocolError::kTooManyPoints ? 4 : 6, v->index);
   }
   if (b.points < min_via_points(b.method)) {
-    return refused(c, b.job, ErrorCode::kTooFewPoints, 4,
+    return refused(c, b.job, ProtocolError::kTooFewPoints, 4,
                    static_cast<std::uint16_t>(min_via_points(b.method)));
   }
   std::optional<CutOff> cut;
@@ -96,14 +96,14 @@ AssemblyStep JobAssembler::on_point(const Point& p) {
     if (slot < next_ && positions_[slot] != p.position_um) return two_senders(c, p.job, p.index);
   }
   if (p.index >= begin_->points) {
-    return refused(c, p.job, ErrorCode::kTooManyPoints, 2, begin_->points);
+    return refused(c, p.job, ProtocolError::kTooManyPoints, 2, begin_->points);
   }
   const auto expected_point = static_cast<std::uint16_t>(next_ / kAxes);
   if (slot < next_)
-    return refused(c, p.job, ErrorCode::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
+    return refused(c, p.job, ProtocolError::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
   if (slot > next_) {
     // Name the field that is off: the point index, or (same point) the axis in the command byte.
-    return refused(c, p.job, ErrorCode::kPointOutOfOrder, p.index == expected_point ? 0 : 2,
+    return refused(c, p.job, ProtocolError::kPointOutOfOrder, p.index == expected_point ? 0 : 2,
                    expected_point);
   }
   positions_[slot] = p.position_um;
@@ -119,7 +119,7 @@ AssemblyStep JobAssembler::on_limit(const Limit& l) {
   if (auto r = check_open(c, l.job)) return refused(*r);
   auto& slot = limits_[l.axis][static_cast<int>(l.quantity)];
   if (slot != 0 && cut_off_ && slot != l.value) return two_senders(c, l.job, l.axis);
-  if (slot != 0) return refused(c, l.job, ErrorCode::kDuplicate, 3, l.axis);
+  if (slot != 0) return refused(c, l.job, ProtocolError::kDuplicate, 3, l.axis);
   slot = l.value;
   take(c);
   return {};
@@ -128,11 +128,11 @@ AssemblyStep JobAssembler::on_limit(const Limit& l) {
 AssemblyStep JobAssembler::on_cycle_jerk(const CycleJerk& j) {
   const Command c{j};
   if (auto r = check_open(c, j.job)) return refused(*r);
-  if (begin_->repetitions == 1) return refused(c, j.job, ErrorCode::kNotCyclic, 0, j.axis);
+  if (begin_->repetitions == 1) return refused(c, j.job, ProtocolError::kNotCyclic, 0, j.axis);
   if (cycle_jerk_[j.axis] && cut_off_ && *cycle_jerk_[j.axis] != j.value) {
     return two_senders(c, j.job, j.axis);
   }
-  if (cycle_jerk_[j.axis]) return refused(c, j.job, ErrorCode::kDuplicate, 2, j.axis);
+  if (cycle_jerk_[j.axis]) return refused(c, j.job, ProtocolError::kDuplicate, 2, j.axis);
   cycle_jerk_[j.axis] = j.value;
   take(c);
   return {};
@@ -148,11 +148,11 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
   }
   const auto complete = static_cast<std::uint16_t>(next_ / kAxes);
   if (m.points != begin_->points || next_ != positions_.size()) {
-    return refused(c, m.job, ErrorCode::kMissingPoints, 2, complete);
+    return refused(c, m.job, ProtocolError::kMissingPoints, 2, complete);
   }
   // The daemon's own sum goes back in the index field: it tells a person which sum to look for.
   if (m.checksum != checksum_.value()) {
-    return refused(c, m.job, ErrorCode::kBadChecksum, 4, checksum_.value());
+    return refused(c, m.job, ProtocolError::kBadChecksum, 4, checksum_.value());
   }
 
   BusJob job;

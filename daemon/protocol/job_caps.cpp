@@ -48,7 +48,7 @@ double shortest_duration(const PlanRequest& r) {
 std::optional<CapViolation> check_job_caps(long via_points, long repetitions, const JobCaps& caps) {
   if (via_points > caps.max_points) {
     return CapViolation{
-        ErrorCode::kTooManyPoints, clamp_index(caps.max_points),
+        ProtocolError::kTooManyPoints, clamp_index(caps.max_points),
         "the job has " + std::to_string(via_points) +
             " via points, more than max_job_points = " + std::to_string(caps.max_points)};
   }
@@ -56,7 +56,7 @@ std::optional<CapViolation> check_job_caps(long via_points, long repetitions, co
   if (segments > caps.max_segments) {
     const long per_cycle = std::max(1L, via_points - 1);
     return CapViolation{
-        ErrorCode::kTooManySegments,
+        ProtocolError::kTooManySegments,
         clamp_index(static_cast<double>(caps.max_segments / per_cycle)),
         "the job has " + std::to_string(segments) + " segments (" + std::to_string(per_cycle) +
             " per cycle x " + std::to_string(repetitions) +
@@ -74,7 +74,7 @@ std::optional<CapViolation> check_job_caps(const PlanRequest& r, const JobCaps& 
   const double shortest = shortest_duration(r);
   if (shortest > caps.max_duration_s) {
     const double per_cycle = shortest / std::max(1, r.repetitions);
-    return CapViolation{ErrorCode::kJobTooLong, clamp_index(caps.max_duration_s / per_cycle),
+    return CapViolation{ProtocolError::kJobTooLong, clamp_index(caps.max_duration_s / per_cycle),
                         "the job takes at least " + seconds(shortest) +
                             " (every segment at the velocity limit), more than "
                             "max_job_duration_s = " +
@@ -85,7 +85,7 @@ std::optional<CapViolation> check_job_caps(const PlanRequest& r, const JobCaps& 
 
 std::optional<CapViolation> check_planned_duration(double duration_s, const JobCaps& caps) {
   if (!(duration_s > caps.max_duration_s)) return std::nullopt;
-  return CapViolation{ErrorCode::kJobTooLong, 0,
+  return CapViolation{ProtocolError::kJobTooLong, 0,
                       "the planned job takes " + seconds(duration_s) +
                           ", more than max_job_duration_s = " + seconds(caps.max_duration_s)};
 }

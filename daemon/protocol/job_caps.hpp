@@ -10,7 +10,7 @@
 #include <string>
 
 #include "gantry/planner.hpp"
-#include "protocol/error_code.hpp"
+#include "protocol/protocol_error.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -21,7 +21,7 @@ struct JobCaps {
 };
 
 struct CapViolation {
-  ErrorCode code = ErrorCode::kOk;  // kTooManyPoints, kTooManySegments or kJobTooLong
+  ProtocolError code = ProtocolError::kOk;  // kTooManyPoints, kTooManySegments or kJobTooLong
   // The context for the REJECTED index field: the largest point count (kTooManyPoints), or the
   // most repetitions of this job's cycle that the cap allows (clamped to 0..65535).
   std::uint16_t index = 0;

@@ -25,7 +25,7 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
   const int axes = m.axes();
   if (r.via_points.cols() != axes || static_cast<int>(r.limits.axes.size()) != axes) {
     JobViolation v;
-    v.code = ErrorCode::kWrongAxisCount;
+    v.code = ProtocolError::kWrongAxisCount;
     v.message = "job has " + std::to_string(r.via_points.cols()) + " axes and " +
                 std::to_string(r.limits.axes.size()) + " limit entries, machine has " +
                 std::to_string(axes) + " axes";
@@ -36,7 +36,7 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
       const double p = r.via_points(i, a);
       if (!(p >= m.workspace_min[a] && p <= m.workspace_max[a])) {
         JobViolation v;
-        v.code = ErrorCode::kOutsideWorkspace;
+        v.code = ProtocolError::kOutsideWorkspace;
         v.axis = a;
         v.point = i;
         v.message = "via point " + std::to_string(i) + " " + axis_name(a) + " = " +
@@ -61,13 +61,13 @@ std::optional<JobViolation> check_job(const PlanRequest& r, const MachineEnvelop
       v.quantity = q;
       if (!(std::isfinite(job_lo[q]) && std::isfinite(job_hi[q]) && job_lo[q] < 0.0 &&
             job_hi[q] > 0.0)) {
-        v.code = ErrorCode::kBadLimit;
+        v.code = ProtocolError::kBadLimit;
         v.message = axis_name(a) + " " + kNames[q] + " limit " +
                     format("[%g, %g] needs min < 0 < max", job_lo[q], job_hi[q]);
         return v;
       }
       if (job_hi[q] > mach_hi[q] || job_lo[q] < mach_lo[q]) {
-        v.code = ErrorCode::kAboveMachineLimit;
+        v.code = ProtocolError::kAboveMachineLimit;
         v.message = axis_name(a) + " " + kNames[q] + " limit " +
                     format("[%g, %g] ", job_lo[q], job_hi[q]) + kUnits[q] +
                     " exceeds the machine limit " + format("[%g, %g] ", mach_lo[q], mach_hi[q]) +
@@ -91,9 +91,9 @@ std::uint8_t rejection_field(const JobViolation& v) {
 }
 
 std::uint16_t rejection_index(const JobViolation& v) {
-  const int i = v.index >= 0                             ? v.index
-                : v.code == ErrorCode::kOutsideWorkspace ? v.point
-                                                         : v.quantity;
+  const int i = v.index >= 0                                 ? v.index
+                : v.code == ProtocolError::kOutsideWorkspace ? v.point
+                                                             : v.quantity;
   return static_cast<std::uint16_t>(i < 0 ? 0 : i);
 }
 

@@ -8,8 +8,8 @@
 
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
-#include "protocol/error_code.hpp"
 #include "protocol/job_caps.hpp"
+#include "protocol/protocol_error.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -22,7 +22,7 @@ struct MachineEnvelope {
 };
 
 struct JobViolation {
-  ErrorCode code = ErrorCode::kOk;
+  ProtocolError code = ProtocolError::kOk;
   int axis = -1;      // -1: not axis-specific
   int point = -1;     // via point row for kOutsideWorkspace
   int quantity = -1;  // 0 velocity, 1 acceleration, 2 jerk for limit errors

@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-#include "protocol/error_code.hpp"
+#include "protocol/protocol_error.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -14,7 +14,7 @@ inline constexpr std::uint8_t kWholeFrame = 0xFF;
 struct Rejection {
   std::uint8_t job = 0;      // the job the refused frame named (0 if none)
   std::uint8_t command = 0;  // byte 0 of the refused frame
-  ErrorCode code = ErrorCode::kOk;
+  ProtocolError code = ProtocolError::kOk;
   std::uint8_t field = kWholeFrame;
   std::uint16_t index = 0;
   bool operator==(const Rejection&) const = default;

@@ -36,7 +36,7 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
           d[2] = static_cast<std::uint8_t>(v.state);
           d[3] = v.percent;
           can::put_u32(d + 4, v.elapsed_ms);
-        } else if constexpr (std::is_same_v<T, Status>) {
+        } else if constexpr (std::is_same_v<T, StatusReply>) {
           f.len = 6;
           d[0] = 0x84;
           d[2] = static_cast<std::uint8_t>(v.state);
@@ -69,16 +69,17 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       return Accepted{d[1], d[2], d[3]};
     case 0x81:
       if (f.len != 7) return std::nullopt;
-      return Rejected{d[1], d[2], static_cast<ErrorCode>(d[3]), d[4], can::get_u16(d + 5)};
+      return Rejected{d[1], d[2], static_cast<ProtocolError>(d[3]), d[4], can::get_u16(d + 5)};
     case 0x82:
       if (f.len != 8 || d[3] > 1) return std::nullopt;
-      return PlanResult{d[1], static_cast<ErrorCode>(d[2]), d[3] == 1, can::get_u32(d + 4)};
+      return PlanResult{d[1], static_cast<ProtocolError>(d[2]), d[3] == 1, can::get_u32(d + 4)};
     case 0x83:
       if (f.len != 8 || d[2] > 6 || d[3] > 100) return std::nullopt;
       return Progress{d[1], static_cast<StateCode>(d[2]), d[3], can::get_u32(d + 4)};
     case 0x84:
       if (f.len != 6 || d[2] > 6) return std::nullopt;
-      return Status{d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ErrorCode>(d[4]), d[5]};
+      return StatusReply{d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ProtocolError>(d[4]),
+                         d[5]};
     case 0x85:
       if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
       return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};

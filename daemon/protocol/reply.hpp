@@ -56,7 +56,7 @@ struct Accepted {
 using Rejected = Rejection;
 struct PlanResult {
   std::uint8_t job = 0;
-  ErrorCode result = ErrorCode::kOk;
+  ProtocolError result = ProtocolError::kOk;
   bool budget_exhausted = false;    // the best plan found within the planner's budget
   std::uint32_t total_time_ms = 0;  // duration of the whole move, rounded up
   bool operator==(const PlanResult&) const = default;
@@ -68,13 +68,13 @@ struct Progress {
   std::uint32_t elapsed_ms = 0;
   bool operator==(const Progress&) const = default;
 };
-struct Status {
+struct StatusReply {
   std::uint8_t job = 0;  // job moving, planning or planned and waiting for START; 0 = none
   StateCode state = StateCode::kDisabled;
   std::uint8_t queued = 0;  // jobs committed and waiting behind it
-  ErrorCode last_error = ErrorCode::kOk;
+  ProtocolError last_error = ProtocolError::kOk;
   std::uint8_t last_fault = 0;  // FaultCode of the last fault, 0 = none since the last reset
-  bool operator==(const Status&) const = default;
+  bool operator==(const StatusReply&) const = default;
 };
 struct Done {
   std::uint8_t job = 0;
@@ -90,7 +90,7 @@ struct Fault {
   bool operator==(const Fault&) const = default;
 };
 
-using Reply = std::variant<Accepted, Rejected, PlanResult, Progress, Status, Done, Fault>;
+using Reply = std::variant<Accepted, Rejected, PlanResult, Progress, StatusReply, Done, Fault>;
 
 can::Frame encode_reply(const Reply& r, std::uint32_t id);
 // Nothing when the frame is no well-formed reply (unknown code, wrong length).

@@ -54,7 +54,7 @@ std::string to_text(const Reply& reply) {
                         command_name(r.command).c_str(), to_string(r.code), describe(r.code),
                         r.field, r.index);
         } else if constexpr (std::is_same_v<T, PlanResult>) {
-          if (r.result == ErrorCode::kOk) {
+          if (r.result == ProtocolError::kOk) {
             std::snprintf(buf, sizeof buf, "job %u: PLANNED, total time %.3f s%s", r.job,
                           r.total_time_ms / 1000.0,
                           r.budget_exhausted ? " (planner budget exhausted)" : "");
@@ -65,7 +65,7 @@ std::string to_text(const Reply& reply) {
         } else if constexpr (std::is_same_v<T, Progress>) {
           std::snprintf(buf, sizeof buf, "job %u: %s %u %% after %.3f s", r.job, to_string(r.state),
                         r.percent, r.elapsed_ms / 1000.0);
-        } else if constexpr (std::is_same_v<T, Status>) {
+        } else if constexpr (std::is_same_v<T, StatusReply>) {
           std::snprintf(buf, sizeof buf,
                         "STATUS %s, job %u, %u queued, last error %s, last fault %u",
                         to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault);

@@ -4,9 +4,9 @@
 
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
-#include "protocol/error_code.hpp"
-#include "protocol/reply_text.hpp"
 #include "protocol/job_caps.hpp"
+#include "protocol/protocol_error.hpp"
+#include "protocol/reply_text.hpp"
 
 namespace gantry::runtime {
 
@@ -14,14 +14,14 @@ namespace proto = daemon::protocol;
 
 namespace {
 
-proto::ErrorCode plan_error(ErrorCode core) {
+proto::ProtocolError plan_error(ErrorCode core) {
   switch (core) {
     case ErrorCode::kInfeasible:
-      return proto::ErrorCode::kPlanInfeasible;
+      return proto::ProtocolError::kPlanInfeasible;
     case ErrorCode::kOutsideWorkspace:
-      return proto::ErrorCode::kOutsideWorkspace;
+      return proto::ProtocolError::kOutsideWorkspace;
     default:
-      return proto::ErrorCode::kPlanFailed;
+      return proto::ProtocolError::kPlanFailed;
   }
 }
 

@@ -12,7 +12,7 @@
 namespace gantry::daemon::motion {
 namespace {
 
-using protocol::ErrorCode;
+using protocol::ProtocolError;
 using protocol::Reply;
 
 can::Frame frame(const char* t) { return *can::parse_cansend(t); }
@@ -52,15 +52,15 @@ class Group : public ::testing::Test {
     send("680#46.01");
     ASSERT_EQ(m_.group().state(), State::kStandstill);
   }
-  std::vector<Reply> plan_done(int id, ErrorCode e = ErrorCode::kOk) {
+  std::vector<Reply> plan_done(int id, ProtocolError e = ProtocolError::kOk) {
     PlanOutcome o;
     o.result = e;
     o.total_time_s = 2.0;
     return decoded(m_.run(m_.group().on_plan_done(static_cast<std::uint8_t>(id), o)));
   }
-  static ErrorCode refused(const std::vector<Reply>& r) {
+  static ProtocolError refused(const std::vector<Reply>& r) {
     EXPECT_EQ(r.size(), 1u);
-    if (r.empty() || !std::holds_alternative<protocol::Rejected>(r[0])) return ErrorCode::kOk;
+    if (r.empty() || !std::holds_alternative<protocol::Rejected>(r[0])) return ProtocolError::kOk;
     return std::get<protocol::Rejected>(r[0]).code;
   }
   ActionKind last_action() const { return m_.actions().back().kind; }
@@ -70,12 +70,12 @@ class Group : public ::testing::Test {
 
 TEST_F(Group, StartsDisabledAndRefusesMotion) {
   EXPECT_EQ(m_.group().state(), State::kDisabled);
-  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kWrongState);
-  EXPECT_EQ(refused(send("680#42.00")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#41.01")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#42.00")), ProtocolError::kWrongState);
   // A job can be typed while disabled, but not committed.
   auto r = submit(3);
   ASSERT_EQ(r.size(), 2u);
-  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ErrorCode::kWrongState);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ProtocolError::kWrongState);
   // The refused COMMIT kept the job: after power on the same COMMIT goes through.
   power_on();
   EXPECT_TRUE(m_.group().assembler().open());
@@ -88,12 +88,12 @@ TEST_F(Group, RunsAJobThroughEveryState) {
   EXPECT_EQ(std::get<protocol::Accepted>(r[1]), (protocol::Accepted{1, 0x40, 0}));
   EXPECT_EQ(m_.group().state(), State::kPlanning);
   EXPECT_EQ(last_action(), ActionKind::kPlan);
-  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kNotPlanned);
+  EXPECT_EQ(refused(send("680#41.01")), ProtocolError::kNotPlanned);
   r = plan_done(1);
   EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).total_time_ms, 2000u);
   EXPECT_EQ(m_.group().state(), State::kStandstill);
   EXPECT_EQ(m_.group().current_job(), 1);
-  EXPECT_EQ(refused(send("680#41.02")), ErrorCode::kUnknownJob);
+  EXPECT_EQ(refused(send("680#41.02")), ProtocolError::kUnknownJob);
   send("680#41.01");
   EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
   EXPECT_EQ(last_action(), ActionKind::kStartMotion);
@@ -117,8 +117,8 @@ TEST_F(Group, QueuesBoundedlyAndPlansInOrder) {
   r = submit(3);
   EXPECT_EQ(std::get<protocol::Accepted>(r[1]).info, 2);
   r = submit(4);
-  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ErrorCode::kQueueFull);
-  EXPECT_EQ(refused(send("680#01.02.03.00.0400.0100")), ErrorCode::kDuplicate);  // id 2 is live
+  EXPECT_EQ(std::get<protocol::Rejected>(r[1]).code, ProtocolError::kQueueFull);
+  EXPECT_EQ(refused(send("680#01.02.03.00.0400.0100")), ProtocolError::kDuplicate);  // id 2 is live
   plan_done(1);  // starts by itself (flag)
   EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
   EXPECT_EQ(m_.group().queued(), 2);
@@ -131,18 +131,18 @@ TEST_F(Group, QueuesBoundedlyAndPlansInOrder) {
   // The refused job 4 is still assembled: now the queue has room.
   r = decoded(
       m_.send(frame(can::to_cansend(encode_command(protocol::Commit{4, 4, 0}, 0x680)).c_str())));
-  EXPECT_EQ(refused(r), ErrorCode::kBadChecksum);
+  EXPECT_EQ(refused(r), ProtocolError::kBadChecksum);
 }
 
 TEST_F(Group, PlanFailureMovesOnToTheNextJob) {
   power_on();
   submit(1);
   submit(2);
-  auto r = plan_done(1, ErrorCode::kPlanInfeasible);
-  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).result, ErrorCode::kPlanInfeasible);
+  auto r = plan_done(1, ProtocolError::kPlanInfeasible);
+  EXPECT_EQ(std::get<protocol::PlanResult>(r[0]).result, ProtocolError::kPlanInfeasible);
   EXPECT_EQ(m_.group().current_job(), 2);
   EXPECT_EQ(m_.group().state(), State::kPlanning);
-  EXPECT_EQ(m_.group().status().last_error, ErrorCode::kPlanInfeasible);
+  EXPECT_EQ(m_.group().status().last_error, ProtocolError::kPlanInfeasible);
   EXPECT_TRUE(plan_done(1).empty());  // stale answers are ignored
 }
 
@@ -152,14 +152,14 @@ TEST_F(Group, StopRampsDownAndDropsTheQueue) {
   submit(2);
   plan_done(1);
   EXPECT_EQ(m_.group().state(), State::kContinuousMotion);
-  EXPECT_EQ(refused(send("680#42.05")), ErrorCode::kUnknownJob);
+  EXPECT_EQ(refused(send("680#42.05")), ProtocolError::kUnknownJob);
   auto r = send("680#42.00");
   ASSERT_EQ(r.size(), 2u);
   EXPECT_EQ(std::get<protocol::Done>(r[1]).outcome, protocol::Outcome::kAborted);  // job 2
   EXPECT_EQ(m_.group().state(), State::kStopping);
   EXPECT_EQ(last_action(), ActionKind::kControlledStop);
-  EXPECT_EQ(refused({submit(3).back()}), ErrorCode::kWrongState);
-  EXPECT_EQ(refused(send("680#46.00")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused({submit(3).back()}), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#46.00")), ProtocolError::kWrongState);
   r = decoded(m_.run(m_.group().on_stop_done(700000000)));
   EXPECT_EQ(std::get<protocol::Done>(r[0]), (protocol::Done{1, protocol::Outcome::kStopped, 700}));
   EXPECT_EQ(m_.group().state(), State::kStandstill);
@@ -177,7 +177,7 @@ TEST_F(Group, AbortDropsOneJob) {
   EXPECT_EQ(m_.group().state(), State::kStopping);
   r = decoded(m_.run(m_.group().on_stop_done(1000000)));
   EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kAborted);
-  EXPECT_EQ(refused(send("680#43.09")), ErrorCode::kUnknownJob);
+  EXPECT_EQ(refused(send("680#43.09")), ProtocolError::kUnknownJob);
   send("680#01.09.03.00.0400.0100");
   EXPECT_TRUE(m_.group().assembler().open());
   send("680#43.09");  // the job being assembled
@@ -197,15 +197,15 @@ TEST_F(Group, FaultLeadsToErrorStopUntilReset) {
   EXPECT_EQ(std::get<protocol::Done>(r[2]).job, 2);
   EXPECT_EQ(m_.group().state(), State::kErrorStop);
   EXPECT_EQ(last_action(), ActionKind::kControlledStop);
-  EXPECT_EQ(refused(send("680#01.03.03.00.0400.0100")), ErrorCode::kWrongState);
-  EXPECT_EQ(refused(send("680#41.01")), ErrorCode::kWrongState);
-  EXPECT_EQ(refused(send("680#46.01")), ErrorCode::kWrongState);
+  EXPECT_EQ(refused(send("680#01.03.03.00.0400.0100")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#41.01")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#46.01")), ProtocolError::kWrongState);
   r = send("680#45");
-  EXPECT_EQ(std::get<protocol::Status>(r[0]).last_fault, 1);
+  EXPECT_EQ(std::get<protocol::StatusReply>(r[0]).last_fault, 1);
   send("680#44");  // reset: faults reset, drives enabled again (powered before)
   EXPECT_EQ(m_.group().state(), State::kStandstill);
   EXPECT_EQ(m_.actions()[m_.actions().size() - 2].kind, ActionKind::kResetFaults);
-  EXPECT_EQ(std::get<protocol::Status>(send("680#45")[0]).last_fault, 0);
+  EXPECT_EQ(std::get<protocol::StatusReply>(send("680#45")[0]).last_fault, 0);
 }
 
 TEST_F(Group, ResetRestartsTheDrivesFromEveryStateThatTakesIt) {
@@ -241,7 +241,7 @@ TEST_F(Group, JobsFromFilesTakeTheSameChecks) {
   job.request.via_points(2, 0) = 500.0;  // beyond the 400 mm soft limit
   job.request.limits = test::example_machine().limits;
   auto r = decoded(m_.run(m_.group().submit(job)));
-  EXPECT_EQ(refused(r), ErrorCode::kOutsideWorkspace);
+  EXPECT_EQ(refused(r), ProtocolError::kOutsideWorkspace);
   job.request.via_points(2, 0) = 300.0;
   r = decoded(m_.run(m_.group().submit(job)));
   EXPECT_TRUE(std::holds_alternative<protocol::Accepted>(r.at(0)));
@@ -338,7 +338,7 @@ TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
     switch (rng() % 8) {
       case 0: {
         PlanOutcome o;
-        o.result = rng() % 3 == 0 ? ErrorCode::kPlanInfeasible : ErrorCode::kOk;
+        o.result = rng() % 3 == 0 ? ProtocolError::kPlanInfeasible : ProtocolError::kOk;
         o.total_time_s = (rng() % 5000) / 1000.0;
         if (m.group().state() == State::kPlanning) ++plans;
         auto more = m.run(m.group().on_plan_done(m.group().current_job(), o));

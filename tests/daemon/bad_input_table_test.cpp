@@ -46,7 +46,7 @@ namespace {
 
 using motion::ActionKind;
 using motion::State;
-using protocol::ErrorCode;
+using protocol::ProtocolError;
 using protocol::Rejection;
 
 constexpr const char* kDoc = GANTRY_SOURCE_DIR "/docs/bad-input.md";
@@ -171,7 +171,8 @@ std::string seen(const can::Frame& f) {
   if (const auto* j = std::get_if<protocol::Rejected>(&*r)) {
     s += "(code " + std::to_string(static_cast<int>(j->code)) + ") ";
   }
-  if (const auto* p = std::get_if<protocol::PlanResult>(&*r); p && p->result != ErrorCode::kOk) {
+  if (const auto* p = std::get_if<protocol::PlanResult>(&*r);
+      p && p->result != ProtocolError::kOk) {
     s += "(code " + std::to_string(static_cast<int>(p->result)) + ") ";
   }
   return s + protocol::to_text(*r);
@@ -358,7 +359,7 @@ void enter(Rig& r, Ctx c) {
   r.send_job(session_job(), 1);
   ASSERT_EQ(r.group().state(), State::kPlanning);
   if (c == Ctx::kPlanning) return;
-  r.absorb(r.group().on_plan_done(1, motion::PlanOutcome{ErrorCode::kOk, 2.0, false}));
+  r.absorb(r.group().on_plan_done(1, motion::PlanOutcome{ProtocolError::kOk, 2.0, false}));
   r.send("680#41.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kDiscreteMotion);
   if (c == Ctx::kMoving) return;
@@ -455,7 +456,7 @@ std::vector<BusCase> bus_cases() {
   const auto open7 = frames7(1);  // BEGIN job 7 and point 0: point 1 x is expected next
   const auto full7 = frames7(4);  // every point of job 7: COMMIT is expected next
   const std::uint8_t FF = protocol::kWholeFrame;
-  using E = ErrorCode;
+  using E = ProtocolError;
   return {
       // --- the decoder: one frame alone ---
       {"byte 0 is no command (0x99)",
@@ -1124,14 +1125,14 @@ std::vector<BusCase> bus_cases() {
 }
 
 // The planner's refusal as the runtime maps it (daemon/runtime/controller.cpp, plan_error).
-ErrorCode plan_code(gantry::ErrorCode e) {
+ProtocolError plan_code(gantry::ErrorCode e) {
   switch (e) {
     case gantry::ErrorCode::kInfeasible:
-      return ErrorCode::kPlanInfeasible;
+      return ProtocolError::kPlanInfeasible;
     case gantry::ErrorCode::kOutsideWorkspace:
-      return ErrorCode::kOutsideWorkspace;
+      return ProtocolError::kOutsideWorkspace;
     default:
-      return ErrorCode::kPlanFailed;
+      return ProtocolError::kPlanFailed;
   }
 }
 
@@ -1188,14 +1189,14 @@ Rows bus_rows() {
         ASSERT_EQ(s.replies.size(), 1u);
         auto rep = reply_of(s.replies[0]);
         ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
-        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kTwoSenders);
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ProtocolError::kTwoSenders);
         EXPECT_TRUE(s.actions.empty());
         EXPECT_FALSE(r.group().assembler().open());     // the job is dropped
         const Rig::Step next = r.send(kPoints7[0][0]);  // the second sender's point 0 x
         ASSERT_EQ(next.replies.size(), 1u);
         rep = reply_of(next.replies[0]);
         ASSERT_TRUE(rep && std::holds_alternative<protocol::Rejected>(*rep));
-        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ErrorCode::kNoJobOpen);
+        EXPECT_EQ(std::get<protocol::Rejected>(*rep).code, ProtocolError::kNoJobOpen);
         r.prove_usable(c.what);
         rows.push_back({c.what + ": " + code_span(shown), kAssembler,
                         seen(s.replies[0]) + "; job 7 is dropped, the second sender's next frame "
@@ -1221,18 +1222,18 @@ Rows bus_rows() {
     std::string what;
     std::vector<double> last;  // the last via point
     double cycle_jerk_x;
-    ErrorCode want;
+    ProtocolError want;
   };
   const PlannerCase planner_cases[] = {
       {"cyclic job 8 (3 repetitions, start when planned), CYCLE_JERK x = 21474836.47 mm/s^3 "
        "(the largest i32; machine jerk 2400)",
        {0, 0, 0},
        21474836.47,
-       ErrorCode::kPlanInfeasible},
+       ProtocolError::kPlanInfeasible},
       {"cyclic job 8 (3 repetitions, start when planned) whose last via point is not its first",
        {200, 100, 0},
        0.0,
-       ErrorCode::kPlanFailed},
+       ProtocolError::kPlanFailed},
   };
   for (const auto& c : planner_cases)
     [&] {  // a lambda, so that ASSERT ends this case only
@@ -1254,7 +1255,7 @@ Rows bus_rows() {
       ASSERT_TRUE(r.planned().has_value());
       auto plan = plan_time_optimal(r.planned()->request);  // what the planner thread is given
       ASSERT_FALSE(plan.is_ok());
-      const ErrorCode code = plan_code(plan.error().code);
+      const ProtocolError code = plan_code(plan.error().code);
       EXPECT_EQ(code, c.want) << plan.error().message;
       const Rig::Step p =
           r.absorb(r.group().on_plan_done(8, motion::PlanOutcome{code, 0.0, false}));
@@ -1303,7 +1304,7 @@ Rows bus_rows() {
           r.absorb(r.group().on_plan_done(8, motion::PlanOutcome{v->code, 0.0, false}));
       ASSERT_EQ(p.replies.size(), 1u);
       EXPECT_EQ(reply_of(p.replies[0]),
-                protocol::Reply(protocol::PlanResult{8, ErrorCode::kJobTooLong, false, 0}));
+                protocol::Reply(protocol::PlanResult{8, ProtocolError::kJobTooLong, false, 0}));
       EXPECT_TRUE(p.actions.empty());
       EXPECT_EQ(r.group().state(), State::kStandstill);
       r.prove_usable(what);
@@ -1379,9 +1380,9 @@ const char* kJobFile =
 
 struct FileCase {
   std::string what;
-  std::string start, line;             // the change to kJobFile (start "$": appended at the end)
-  std::string key;                     // the key the message names
-  ErrorCode machine = ErrorCode::kOk;  // kOk: the parser refuses; else the machine check
+  std::string start, line;  // the change to kJobFile (start "$": appended at the end)
+  std::string key;          // the key the message names
+  ProtocolError machine = ProtocolError::kOk;  // kOk: the parser refuses; else the machine check
 };
 
 // `points = [...]` with `n` via points on a line along x, inside the workspace.
@@ -1416,30 +1417,30 @@ Rows job_file_rows() {
       {"`[options]` `windowed = \"sometimes\"`", "$", "[options]\nwindowed = \"sometimes\"",
        "options.windowed"},
       {"point 3 z = 130 mm (z soft limits -20..120)", "  [200.0", "  [200.0, 100.0, 130.0],", "",
-       ErrorCode::kOutsideWorkspace},
+       ProtocolError::kOutsideWorkspace},
       {"point 1 x = -0.5 mm (x soft limits 0..400)", "  [ 50.0", "  [ -0.5,  20.0,  5.0],", "",
-       ErrorCode::kOutsideWorkspace},
+       ProtocolError::kOutsideWorkspace},
       {"`[limits]` `velocity = 300` (machine 225)", "$",
        "[limits]\nvelocity = 300\nacceleration = 2400\njerk = 2400", "",
-       ErrorCode::kAboveMachineLimit},
+       ProtocolError::kAboveMachineLimit},
       {"`[limits.z]` `jerk = 5000` (machine 2400)", "$",
        "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n[limits.z]\njerk = 5000", "",
-       ErrorCode::kAboveMachineLimit},
+       ProtocolError::kAboveMachineLimit},
       {"`[limits.x]` `acceleration = [-3000, 2400]` (machine +-2400)", "$",
        "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n[limits.x]\n"
        "acceleration = [-3000, 2400]",
-       "", ErrorCode::kAboveMachineLimit},
+       "", ProtocolError::kAboveMachineLimit},
       {
           "two axes per via point (the machine has three)",
           "points",
           "points = [[0, 0], [10, 10]]",
           "",
-          ErrorCode::kWrongAxisCount,
+          ProtocolError::kWrongAxisCount,
       },
       {"`[cycle]` `repetitions = 100000` (3 x 100000 segments; max_job_segments = 100000)", "$",
-       "[cycle]\nrepetitions = 100000", "", ErrorCode::kTooManySegments},
+       "[cycle]\nrepetitions = 100000", "", ProtocolError::kTooManySegments},
       {"1001 via points (max_job_points = 1000)", "points", many_points(1001), "",
-       ErrorCode::kTooManyPoints},
+       ProtocolError::kTooManyPoints},
   };
   Rows rows;
   for (const auto& c : cases)
@@ -1457,7 +1458,7 @@ Rows job_file_rows() {
       }
       auto job = parse_job_file(text, "job.toml");
       std::string response;
-      if (c.machine == ErrorCode::kOk) {
+      if (c.machine == ProtocolError::kOk) {
         ASSERT_FALSE(job.is_ok());
         const std::string& m = job.error().message;
         // FILE:LINE: KEY: WHAT, the line being the one with the bad value.
@@ -1491,7 +1492,7 @@ Rows job_file_rows() {
         r.prove_usable(c.what);
       }
       const char* where =
-          c.machine == ErrorCode::kOk ? "job file parser" : "machine check (job file)";
+          c.machine == ProtocolError::kOk ? "job file parser" : "machine check (job file)";
       rows.push_back({c.what, where, response});
     }();
   return rows;

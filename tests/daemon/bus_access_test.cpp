@@ -14,7 +14,7 @@ namespace gantry::daemon {
 namespace {
 
 using motion::Origin;
-using protocol::ErrorCode;
+using protocol::ProtocolError;
 
 can::Frame frame(const char* text) { return *can::parse_cansend(text); }
 
@@ -44,13 +44,13 @@ TEST(BusAccess, BusJobsFalseTurnsOffJobsStartPowerAndResetFromTheBus) {
     const auto out = g.on_frame(frame(f));
     const auto r = rejected(out);
     ASSERT_TRUE(r) << f;
-    EXPECT_EQ(r->code, ErrorCode::kBusJobsDisabled) << f;
+    EXPECT_EQ(r->code, ProtocolError::kBusJobsDisabled) << f;
     EXPECT_EQ(r->field, 0) << f;
     EXPECT_TRUE(out.actions.empty()) << f;
   }
   EXPECT_EQ(g.state(), motion::State::kDisabled);
   // STOP, ABORT and STATUS_REQUEST still pass (STOP is refused by the state, not by access).
-  EXPECT_EQ(rejected(g.on_frame(frame("680#42.00")))->code, ErrorCode::kWrongState);
+  EXPECT_EQ(rejected(g.on_frame(frame("680#42.00")))->code, ProtocolError::kWrongState);
   EXPECT_FALSE(rejected(g.on_frame(frame("680#43.00"))));
   EXPECT_FALSE(rejected(g.on_frame(frame("680#45"))));
   // The local control socket may do everything.
@@ -68,14 +68,15 @@ TEST(BusAccess, TheAllowListRefusesWhatItLeavesOut) {
        {"680#01.07.03.00.0400.0100", "680#41.07", "680#43.00", "680#44", "680#46.01"}) {
     const auto r = rejected(g.on_frame(frame(f)));
     ASSERT_TRUE(r) << f;
-    EXPECT_EQ(r->code, ErrorCode::kNotAllowed) << f;
-    EXPECT_EQ(g.status().last_error, ErrorCode::kNotAllowed);
+    EXPECT_EQ(r->code, ProtocolError::kNotAllowed) << f;
+    EXPECT_EQ(g.status().last_error, ProtocolError::kNotAllowed);
   }
   // STOP and STATUS_REQUEST are always taken: stopping must work from anywhere.
-  EXPECT_NE(rejected(g.on_frame(frame("680#42.00")))->code, ErrorCode::kNotAllowed);
+  EXPECT_NE(rejected(g.on_frame(frame("680#42.00")))->code, ProtocolError::kNotAllowed);
   const auto status = g.on_frame(frame("680#45"));
   ASSERT_EQ(status.frames.size(), 1u);
-  EXPECT_TRUE(std::holds_alternative<protocol::Status>(*protocol::decode_reply(status.frames[0])));
+  EXPECT_TRUE(
+      std::holds_alternative<protocol::StatusReply>(*protocol::decode_reply(status.frames[0])));
   // A job sent through the control socket is assembled as from the bus.
   EXPECT_FALSE(rejected(g.on_frame(frame("680#46.01"), Origin::kLocal)));
   EXPECT_FALSE(rejected(g.on_frame(frame("680#01.07.03.00.0400.0100"), Origin::kLocal)));

@@ -113,12 +113,12 @@ TEST(Config, JobFilesAreCheckedAgainstTheMachine) {
   job.value().request.limits = Limits::symmetric(3, 300.0, 1000.0, 1000.0);
   auto v = protocol::check_job(job.value(), machine);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, protocol::ErrorCode::kAboveMachineLimit);
+  EXPECT_EQ(v->code, protocol::ProtocolError::kAboveMachineLimit);
   job.value().request.limits = Limits::symmetric(3, 100.0, 1000.0, 1000.0);
   job.value().request.via_points(3, 2) = 130.0;
   v = protocol::check_job(job.value(), machine);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, protocol::ErrorCode::kOutsideWorkspace);
+  EXPECT_EQ(v->code, protocol::ProtocolError::kOutsideWorkspace);
   EXPECT_EQ(v->point, 3);
   EXPECT_EQ(v->axis, 2);
 }

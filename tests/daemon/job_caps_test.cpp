@@ -44,7 +44,7 @@ TEST(JobCaps, TheIssuesJobIsRefusedBeforeAnythingIsLaidOut) {
   r.repetitions = 100000;
   auto v = check_job_caps(r, JobCaps{});
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kTooManySegments);
+  EXPECT_EQ(v->code, ProtocolError::kTooManySegments);
   EXPECT_EQ(v->index, 100);  // 100000 segments / 999 per cycle
   EXPECT_EQ(v->message,
             "the job has 99900000 segments (999 per cycle x 100000 repetitions), more than "
@@ -53,7 +53,7 @@ TEST(JobCaps, TheIssuesJobIsRefusedBeforeAnythingIsLaidOut) {
   MachineEnvelope m = test::example_machine();
   auto w = check_job(r, m);
   ASSERT_TRUE(w);
-  EXPECT_EQ(w->code, ErrorCode::kTooManySegments);
+  EXPECT_EQ(w->code, ProtocolError::kTooManySegments);
   EXPECT_EQ(rejection_index(*w), 100);
   EXPECT_EQ(rejection_field(*w), kWholeFrame);
 }
@@ -64,12 +64,12 @@ TEST(JobCaps, ExactlyAtTheCapIsAccepted) {
   EXPECT_FALSE(check_job_caps(5, 10, caps));  // 4 x 10 = 40
   auto v = check_job_caps(5, 11, caps);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kTooManySegments);
+  EXPECT_EQ(v->code, ProtocolError::kTooManySegments);
   EXPECT_EQ(v->index, 10);
   caps.max_points = 4;
   v = check_job_caps(5, 1, caps);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kTooManyPoints);
+  EXPECT_EQ(v->code, ProtocolError::kTooManyPoints);
   EXPECT_EQ(v->index, 4);
 }
 
@@ -108,7 +108,7 @@ TEST(JobCaps, AJobThatCannotEndInTimeIsRefusedAtCommit) {
   EXPECT_FALSE(check_job_caps(rectangle(578), caps));
   auto v = check_job_caps(rectangle(579), caps);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kJobTooLong);
+  EXPECT_EQ(v->code, ProtocolError::kJobTooLong);
   EXPECT_EQ(v->index, 578);
   EXPECT_EQ(v->message,
             "the job takes at least 3602.7 s (every segment at the velocity limit), more than "
@@ -121,7 +121,7 @@ TEST(JobCaps, ThePlannedDurationIsCheckedToo) {
   EXPECT_FALSE(check_planned_duration(10.0, caps));
   auto v = check_planned_duration(10.5, caps);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kJobTooLong);
+  EXPECT_EQ(v->code, ProtocolError::kJobTooLong);
   EXPECT_EQ(v->message, "the planned job takes 10.5 s, more than max_job_duration_s = 10.0 s");
 }
 
@@ -134,7 +134,7 @@ TEST(JobCaps, BeginIsRefusedWhenTheJobCannotFit) {
   auto step = a.accept(Begin{7, Method::k5455, 0, 1000, 101});
   ASSERT_TRUE(step.reply);
   EXPECT_EQ(std::get<Rejection>(*step.reply),
-            (Rejection{7, 0x01, ErrorCode::kTooManySegments, 6, 100}));
+            (Rejection{7, 0x01, ProtocolError::kTooManySegments, 6, 100}));
   EXPECT_FALSE(a.open());
   step = a.accept(Begin{7, Method::k5455, 0, 1000, 100});
   ASSERT_TRUE(step.reply);
@@ -153,13 +153,13 @@ TEST(JobCaps, JobFilesHandedToTheDaemonMeetTheSameCaps) {
   auto out = m.run(m.group().submit(job));
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(decode_reply(out[0]),
-            Reply(Rejected{1, 0x40, ErrorCode::kTooManyPoints, kWholeFrame, 10}));
+            Reply(Rejected{1, 0x40, ProtocolError::kTooManyPoints, kWholeFrame, 10}));
   job.request.via_points.conservativeResize(10, 3);
   job.request.repetitions = 20000;  // 9 x 20000 = 180000 segments
   out = m.run(m.group().submit(job));
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(decode_reply(out[0]),
-            Reply(Rejected{1, 0x40, ErrorCode::kTooManySegments, kWholeFrame, 11111}));
+            Reply(Rejected{1, 0x40, ProtocolError::kTooManySegments, kWholeFrame, 11111}));
   EXPECT_EQ(m.group().current_job(), 0);
 }
 

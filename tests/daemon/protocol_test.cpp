@@ -58,40 +58,41 @@ TEST(Decoder, EncodeIsTheInverse) {
 }
 
 TEST(Decoder, RefusesUnknownCommandsAndWrongLengths) {
-  EXPECT_EQ(rejection("680#99.07").code, ErrorCode::kUnknownCommand);
-  EXPECT_EQ(rejection("680#").code, ErrorCode::kUnknownCommand);
-  EXPECT_EQ(rejection("680#R").code, ErrorCode::kUnknownCommand);
+  EXPECT_EQ(rejection("680#99.07").code, ProtocolError::kUnknownCommand);
+  EXPECT_EQ(rejection("680#").code, ProtocolError::kUnknownCommand);
+  EXPECT_EQ(rejection("680#R").code, ProtocolError::kUnknownCommand);
   const Rejection r = rejection("680#41");
-  EXPECT_EQ(r, (Rejection{0, 0x41, ErrorCode::kBadLength, kWholeFrame, 1}));
-  EXPECT_EQ(rejection("680#01.07.03.00.0400.01").code, ErrorCode::kBadLength);
-  EXPECT_EQ(rejection("680#10.07.0000.000000").code, ErrorCode::kBadLength);
-  EXPECT_EQ(rejection("680#45.00").code, ErrorCode::kBadLength);
+  EXPECT_EQ(r, (Rejection{0, 0x41, ProtocolError::kBadLength, kWholeFrame, 1}));
+  EXPECT_EQ(rejection("680#01.07.03.00.0400.01").code, ProtocolError::kBadLength);
+  EXPECT_EQ(rejection("680#10.07.0000.000000").code, ProtocolError::kBadLength);
+  EXPECT_EQ(rejection("680#45.00").code, ProtocolError::kBadLength);
 }
 
 TEST(Decoder, ChecksEveryField) {
-  EXPECT_EQ(rejection("680#01.00.03.00.0400.0100"), (Rejection{0, 1, ErrorCode::kBadJobId, 1, 0}));
+  EXPECT_EQ(rejection("680#01.00.03.00.0400.0100"),
+            (Rejection{0, 1, ProtocolError::kBadJobId, 1, 0}));
   EXPECT_EQ(rejection("680#01.07.04.00.0400.0100"),
-            (Rejection{7, 1, ErrorCode::kOutOfRange, 2, 4}));
-  EXPECT_EQ(rejection("680#01.07.03.02.0400.0100").code, ErrorCode::kReservedNotZero);
+            (Rejection{7, 1, ProtocolError::kOutOfRange, 2, 4}));
+  EXPECT_EQ(rejection("680#01.07.03.02.0400.0100").code, ProtocolError::kReservedNotZero);
   EXPECT_EQ(rejection("680#01.07.03.00.0000.0100").field, 4);
   EXPECT_EQ(rejection("680#01.07.03.00.0400.0000").field, 6);
-  EXPECT_EQ(rejection("680#10.00.0000.00000000").code, ErrorCode::kBadJobId);
+  EXPECT_EQ(rejection("680#10.00.0000.00000000").code, ProtocolError::kBadJobId);
   EXPECT_EQ(rejection("680#20.07.03.00.10270000").field, 2);
   EXPECT_EQ(rejection("680#20.07.00.03.10270000").field, 3);
-  EXPECT_EQ(rejection("680#20.07.00.00.00000000").code, ErrorCode::kBadLimit);
-  EXPECT_EQ(rejection("680#30.07.00.01.10270000").code, ErrorCode::kReservedNotZero);
-  EXPECT_EQ(rejection("680#40.00.0400.0000").code, ErrorCode::kBadJobId);
-  EXPECT_EQ(rejection("680#41.00").code, ErrorCode::kBadJobId);
-  EXPECT_EQ(rejection("680#46.02").code, ErrorCode::kOutOfRange);
+  EXPECT_EQ(rejection("680#20.07.00.00.00000000").code, ProtocolError::kBadLimit);
+  EXPECT_EQ(rejection("680#30.07.00.01.10270000").code, ProtocolError::kReservedNotZero);
+  EXPECT_EQ(rejection("680#40.00.0400.0000").code, ProtocolError::kBadJobId);
+  EXPECT_EQ(rejection("680#41.00").code, ProtocolError::kBadJobId);
+  EXPECT_EQ(rejection("680#46.02").code, ProtocolError::kOutOfRange);
 }
 
 TEST(Replies, RoundTrip) {
   const Reply replies[] = {
       Accepted{7, 0x40, 2},
-      Rejected{7, 0x12, ErrorCode::kPointOutOfOrder, 2, 3},
-      PlanResult{7, ErrorCode::kOk, true, 1989},
+      Rejected{7, 0x12, ProtocolError::kPointOutOfOrder, 2, 3},
+      PlanResult{7, ProtocolError::kOk, true, 1989},
       Progress{7, StateCode::kContinuousMotion, 42, 123456},
-      Status{7, StateCode::kPlanning, 3, ErrorCode::kBadChecksum, 4},
+      StatusReply{7, StateCode::kPlanning, 3, ProtocolError::kBadChecksum, 4},
       Done{7, Outcome::kStopped, 777},
       Fault{7, FaultCode::kFollowingError, 1, 0xDEADBEEF},
   };
@@ -104,8 +105,8 @@ TEST(Replies, RoundTrip) {
   }
   EXPECT_FALSE(decode_reply(frame("681#80.07.40")).has_value());
   EXPECT_FALSE(decode_reply(frame("681#99.07.40.00")).has_value());
-  EXPECT_STREQ(to_string(ErrorCode::kBadChecksum), "bad_checksum");
-  EXPECT_STRNE(describe(ErrorCode::kQueueFull), "unknown error code");
+  EXPECT_STREQ(to_string(ProtocolError::kBadChecksum), "bad_checksum");
+  EXPECT_STRNE(describe(ProtocolError::kQueueFull), "unknown error code");
 }
 
 TEST(Replies, EveryFaultCodeIsDecodedAndNamed) {
@@ -121,10 +122,10 @@ TEST(Replies, EveryFaultCodeIsDecodedAndNamed) {
 }
 
 TEST(Replies, ReadAsText) {
-  EXPECT_EQ(to_text(Rejected{7, 0x40, ErrorCode::kBadChecksum, 4, 2027}),
+  EXPECT_EQ(to_text(Rejected{7, 0x40, ProtocolError::kBadChecksum, 4, 2027}),
             "job 7: REJECTED COMMIT: bad_checksum (checksum at COMMIT does not match the frames "
             "received; field 4, index 2027)");
-  EXPECT_EQ(to_text(PlanResult{7, ErrorCode::kOk, false, 1989}),
+  EXPECT_EQ(to_text(PlanResult{7, ProtocolError::kOk, false, 1989}),
             "job 7: PLANNED, total time 1.989 s");
   EXPECT_EQ(to_text(Progress{7, StateCode::kDiscreteMotion, 25, 500}),
             "job 7: DiscreteMotion 25 % after 0.500 s");
@@ -213,15 +214,15 @@ TEST_F(Assembly, AssemblesAJobWithLimitsAndCycleJerk) {
 TEST_F(Assembly, RefusesOutOfOrderAndDuplicatePoints) {
   feed("680#01.07.01.00.0200.0100");
   EXPECT_EQ(rejected(feed("680#11.07.0000.00000000")),
-            (Rejection{7, 0x11, ErrorCode::kPointOutOfOrder, 0, 0}));  // y before x
+            (Rejection{7, 0x11, ProtocolError::kPointOutOfOrder, 0, 0}));  // y before x
   EXPECT_EQ(rejected(feed("680#10.07.0100.00000000")),
-            (Rejection{7, 0x10, ErrorCode::kPointOutOfOrder, 2, 0}));  // point 1 before point 0
+            (Rejection{7, 0x10, ProtocolError::kPointOutOfOrder, 2, 0}));  // point 1 before point 0
   point(7, 0, 1, 2, 3);
-  EXPECT_EQ(rejected(feed("680#12.07.0000.00000000")).code, ErrorCode::kDuplicate);
-  EXPECT_EQ(rejected(feed("680#10.07.0200.00000000")).code, ErrorCode::kTooManyPoints);
+  EXPECT_EQ(rejected(feed("680#12.07.0000.00000000")).code, ProtocolError::kDuplicate);
+  EXPECT_EQ(rejected(feed("680#10.07.0200.00000000")).code, ProtocolError::kTooManyPoints);
   feed("680#20.07.00.00.10270000");
-  EXPECT_EQ(rejected(feed("680#20.07.00.00.10270000")).code, ErrorCode::kDuplicate);
-  EXPECT_EQ(rejected(feed("680#30.07.00.00.10270000")).code, ErrorCode::kNotCyclic);
+  EXPECT_EQ(rejected(feed("680#20.07.00.00.10270000")).code, ProtocolError::kDuplicate);
+  EXPECT_EQ(rejected(feed("680#30.07.00.00.10270000")).code, ProtocolError::kNotCyclic);
   point(7, 1, 4, 5, 6);  // the refused frames changed nothing: the job goes on
   EXPECT_TRUE(feed(commit(7, 2)).job);
 }
@@ -230,9 +231,9 @@ TEST_F(Assembly, RefusesASecondSendersInterleavedJob) {
   feed("680#01.07.01.00.0200.0100");
   point(7, 0, 1, 2, 3);
   EXPECT_EQ(rejected(feed("680#01.08.01.00.0200.0100")),
-            (Rejection{8, 1, ErrorCode::kOtherJobOpen, 1, 7}));
-  EXPECT_EQ(rejected(feed("680#10.08.0000.00000000")).code, ErrorCode::kOtherJobOpen);
-  EXPECT_EQ(rejected(feed("680#40.08.0200.0000")).code, ErrorCode::kOtherJobOpen);
+            (Rejection{8, 1, ProtocolError::kOtherJobOpen, 1, 7}));
+  EXPECT_EQ(rejected(feed("680#10.08.0000.00000000")).code, ProtocolError::kOtherJobOpen);
+  EXPECT_EQ(rejected(feed("680#40.08.0200.0000")).code, ProtocolError::kOtherJobOpen);
   point(7, 1, 4, 5, 6);
   auto s = feed(commit(7, 2));
   ASSERT_TRUE(s.job);
@@ -254,12 +255,12 @@ TEST_F(Assembly, BeginWithTheSameIdStartsOver) {
 }
 
 TEST_F(Assembly, CommitChecksCountAndChecksum) {
-  EXPECT_EQ(rejected(feed("680#40.07.0200.0000")).code, ErrorCode::kNoJobOpen);
-  EXPECT_EQ(rejected(feed("680#10.07.0000.00000000")).code, ErrorCode::kNoJobOpen);
+  EXPECT_EQ(rejected(feed("680#40.07.0200.0000")).code, ProtocolError::kNoJobOpen);
+  EXPECT_EQ(rejected(feed("680#10.07.0000.00000000")).code, ProtocolError::kNoJobOpen);
   feed("680#01.07.01.00.0200.0100");
   point(7, 0, 1, 2, 3);
   const can::Frame early = commit(7, 2);
-  EXPECT_EQ(rejected(feed(early)), (Rejection{7, 0x40, ErrorCode::kMissingPoints, 2, 1}));
+  EXPECT_EQ(rejected(feed(early)), (Rejection{7, 0x40, ProtocolError::kMissingPoints, 2, 1}));
   feed("680#10.07.0100.04000000");
   EXPECT_EQ(rejected(feed(commit(7, 2))).index, 1);  // point 1 still incomplete
   feed("680#11.07.0100.05000000");
@@ -267,11 +268,11 @@ TEST_F(Assembly, CommitChecksCountAndChecksum) {
   const can::Frame good = commit(7, 2);
   EXPECT_EQ(
       rejected(feed(encode_command(Commit{7, 3, can::get_u16(good.data.data() + 4)}, 0x680))).code,
-      ErrorCode::kMissingPoints);
+      ProtocolError::kMissingPoints);
   can::Frame bad = good;
   bad.data[4] ^= 1;
   const Rejection r = rejected(feed(bad));
-  EXPECT_EQ(r.code, ErrorCode::kBadChecksum);
+  EXPECT_EQ(r.code, ProtocolError::kBadChecksum);
   EXPECT_EQ(r.field, 4);
   EXPECT_EQ(r.index, can::get_u16(good.data.data() + 4));  // the daemon's own sum
   EXPECT_TRUE(feed(good).job);
@@ -279,9 +280,9 @@ TEST_F(Assembly, CommitChecksCountAndChecksum) {
 
 TEST_F(Assembly, RefusesOversizedAndUndersizedJobs) {
   EXPECT_EQ(rejected(feed("680#01.07.03.00.0700.0100")),
-            (Rejection{7, 1, ErrorCode::kTooManyPoints, 4, 6}));
+            (Rejection{7, 1, ProtocolError::kTooManyPoints, 4, 6}));
   EXPECT_EQ(rejected(feed("680#01.07.03.00.0300.0100")),
-            (Rejection{7, 1, ErrorCode::kTooFewPoints, 4, 4}));
+            (Rejection{7, 1, ProtocolError::kTooFewPoints, 4, 4}));
   EXPECT_FALSE(asm_.open());
 }
 
@@ -289,7 +290,8 @@ TEST_F(Assembly, ChecksTheJobAgainstTheMachine) {
   feed("680#01.07.01.00.0200.0100");
   point(7, 0, 0, 0, 0);
   point(7, 1, 0, 300001, 0);  // y beyond the 300 mm soft limit
-  EXPECT_EQ(rejected(feed(commit(7, 2))), (Rejection{7, 0x40, ErrorCode::kOutsideWorkspace, 1, 1}));
+  EXPECT_EQ(rejected(feed(commit(7, 2))),
+            (Rejection{7, 0x40, ProtocolError::kOutsideWorkspace, 1, 1}));
   asm_.abort();
   sent_.clear();
   feed("680#01.07.01.00.0200.0100");
@@ -297,7 +299,7 @@ TEST_F(Assembly, ChecksTheJobAgainstTheMachine) {
   point(7, 0, 0, 0, 0);
   point(7, 1, 1000, 1000, 1000);
   EXPECT_EQ(rejected(feed(commit(7, 2))),
-            (Rejection{7, 0x40, ErrorCode::kAboveMachineLimit, 2, 1}));
+            (Rejection{7, 0x40, ProtocolError::kAboveMachineLimit, 2, 1}));
 }
 
 TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
@@ -308,7 +310,7 @@ TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
   r.limits = Limits::symmetric(3, 150.0, 1000.0, 1000.0);
   auto v = check_job(r, m);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kAboveMachineLimit);
+  EXPECT_EQ(v->code, ProtocolError::kAboveMachineLimit);
   EXPECT_EQ(v->axis, 0);
   EXPECT_EQ(v->quantity, 0);
   EXPECT_NE(v->message.find("exceeds the machine limit"), std::string::npos) << v->message;
@@ -317,10 +319,10 @@ TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
   r.via_points(1, 2) = -20.5;
   v = check_job(r, m);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->code, ErrorCode::kOutsideWorkspace);
+  EXPECT_EQ(v->code, ProtocolError::kOutsideWorkspace);
   EXPECT_EQ(v->point, 1);
   r.via_points = Eigen::MatrixXd::Zero(2, 2);
-  EXPECT_EQ(check_job(r, m)->code, ErrorCode::kWrongAxisCount);
+  EXPECT_EQ(check_job(r, m)->code, ProtocolError::kWrongAxisCount);
 }
 
 TEST(Encoder, RoundTripsThroughTheAssembler) {

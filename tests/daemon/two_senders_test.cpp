@@ -72,12 +72,12 @@ TEST_F(TwoSenders, APointThatContinuesTheCutOffSequenceIsRefusedAndTheJobDropped
   // A goes on with point 2 x: the restarted job expects point 0 x.
   const auto r = rejection(feed(a[7]));
   ASSERT_TRUE(r);
-  EXPECT_EQ(*r, (Rejection{7, 0x10, ErrorCode::kTwoSenders, kWholeFrame, 2}));
+  EXPECT_EQ(*r, (Rejection{7, 0x10, ProtocolError::kTwoSenders, kWholeFrame, 2}));
   EXPECT_FALSE(asm_.open());
   // B's frames now find no job: both senders have been told, neither job runs half merged.
   const auto next = rejection(feed(b[1]));
   ASSERT_TRUE(next);
-  EXPECT_EQ(next->code, ErrorCode::kNoJobOpen);
+  EXPECT_EQ(next->code, ProtocolError::kNoJobOpen);
 }
 
 TEST_F(TwoSenders, TheCommitOfTheCutOffSequenceIsRefused) {
@@ -87,7 +87,7 @@ TEST_F(TwoSenders, TheCommitOfTheCutOffSequenceIsRefused) {
   feed_ok(b, 0, 4);             // B: BEGIN, point 0, point 1 x
   const auto r = rejection(feed(a.back()));
   ASSERT_TRUE(r);
-  EXPECT_EQ(*r, (Rejection{7, 0x40, ErrorCode::kTwoSenders, kWholeFrame, 0}));
+  EXPECT_EQ(*r, (Rejection{7, 0x40, ProtocolError::kTwoSenders, kWholeFrame, 0}));
   EXPECT_FALSE(asm_.open());
 }
 
@@ -106,7 +106,7 @@ TEST_F(TwoSenders, AValueThatContradictsTheRestartedJobIsRefused) {
   const auto b2 = frames_of(c, 7);
   const auto r = rejection(feed(b2[1]));
   ASSERT_TRUE(r);
-  EXPECT_EQ(*r, (Rejection{7, 0x10, ErrorCode::kTwoSenders, kWholeFrame, 0}));
+  EXPECT_EQ(*r, (Rejection{7, 0x10, ProtocolError::kTwoSenders, kWholeFrame, 0}));
   EXPECT_FALSE(asm_.open());
 }
 
@@ -130,7 +130,7 @@ TEST_F(TwoSenders, AFrameDeliveredTwiceIsOnlyADuplicate) {
   feed_ok(a, 1, 3);
   const auto r = rejection(feed(a[2]));
   ASSERT_TRUE(r);
-  EXPECT_EQ(r->code, ErrorCode::kDuplicate);
+  EXPECT_EQ(r->code, ProtocolError::kDuplicate);
   EXPECT_TRUE(asm_.open());
   // Without a restart, a different value is a correction refused as a duplicate, as before.
   const auto b = frames_of(job_through(60), 8);
@@ -140,7 +140,7 @@ TEST_F(TwoSenders, AFrameDeliveredTwiceIsOnlyADuplicate) {
   const auto other = frames_of(c, 8);
   const auto d = rejection(feed(other[4]));
   ASSERT_TRUE(d);
-  EXPECT_EQ(d->code, ErrorCode::kDuplicate);
+  EXPECT_EQ(d->code, ProtocolError::kDuplicate);
 }
 
 }  // namespace

@@ -64,7 +64,7 @@ void plan_jobs(motion::AxisGroup& g, const motion::Output& out, int depth = 0) {
     require(check_limits(plan.value().trajectory, r.limits, 1e-6).is_ok());
     o.total_time_s = plan.value().trajectory.duration();
   } else {
-    o.result = protocol::ErrorCode::kPlanFailed;
+    o.result = protocol::ProtocolError::kPlanFailed;
   }
   plan_jobs(g, g.on_plan_done(out.job->id, o), depth + 1);
 }

@@ -606,12 +606,12 @@ TEST(Jobs, ACyclicJobAwayFromTheGantryMovesToItsFirstViaPointFirst) {
       [&] {
         const auto p = g.replies_of<proto::PlanResult>();
         return !g.replies_of<proto::Done>().empty() ||
-               (!p.empty() && p[0].result != proto::ErrorCode::kOk);
+               (!p.empty() && p[0].result != proto::ProtocolError::kOk);
       },
       30.0));
   const auto plans = g.replies_of<proto::PlanResult>();
   ASSERT_EQ(plans.size(), 1u);
-  EXPECT_EQ(plans[0].result, proto::ErrorCode::kOk) << proto::to_string(plans[0].result);
+  EXPECT_EQ(plans[0].result, proto::ProtocolError::kOk) << proto::to_string(plans[0].result);
   EXPECT_EQ(g.replies_of<proto::Done>()[0].outcome, proto::Outcome::kCompleted);
   // It ends on the cycle's point, and passed it on the way: the approach ended there.
   const auto end = g.sys().shared().commanded.read();

@@ -1,13 +1,13 @@
 #pragma once
-// Error codes of the job protocol, as they travel in byte 3 of a REJECTED reply and byte 2 of a
-// PLAN_RESULT reply. The numbers are part of the wire format (docs/job-protocol.md): never
-// renumber.
+// Error codes of the job protocol (ProtocolError: named apart from the core's gantry::ErrorCode),
+// as they travel in byte 3 of a REJECTED reply and byte 2 of a PLAN_RESULT reply. The numbers are
+// part of the wire format (docs/job-protocol.md): never renumber.
 
 #include <cstdint>
 
 namespace gantry::daemon::protocol {
 
-enum class ErrorCode : std::uint8_t {
+enum class ProtocolError : std::uint8_t {
   kOk = 0,
   // Frame-level: found by the decoder from one frame alone.
   kUnknownCommand = 1,   // byte 0 is no command of the protocol
@@ -50,7 +50,7 @@ enum class ErrorCode : std::uint8_t {
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.
-const char* to_string(ErrorCode code);
-const char* describe(ErrorCode code);
+const char* to_string(ProtocolError code);
+const char* describe(ProtocolError code);
 
 }  // namespace gantry::daemon::protocol

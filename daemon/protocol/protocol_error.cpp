@@ -1,138 +1,138 @@
-#include "protocol/error_code.hpp"
+#include "protocol/protocol_error.hpp"
 
 namespace gantry::daemon::protocol {
 
-const char* to_string(ErrorCode code) {
+const char* to_string(ProtocolError code) {
   switch (code) {
-    case ErrorCode::kOk:
+    case ProtocolError::kOk:
       return "ok";
-    case ErrorCode::kUnknownCommand:
+    case ProtocolError::kUnknownCommand:
       return "unknown_command";
-    case ErrorCode::kBadLength:
+    case ProtocolError::kBadLength:
       return "bad_length";
-    case ErrorCode::kBadJobId:
+    case ProtocolError::kBadJobId:
       return "bad_job_id";
-    case ErrorCode::kOutOfRange:
+    case ProtocolError::kOutOfRange:
       return "out_of_range";
-    case ErrorCode::kReservedNotZero:
+    case ProtocolError::kReservedNotZero:
       return "reserved_not_zero";
-    case ErrorCode::kNoJobOpen:
+    case ProtocolError::kNoJobOpen:
       return "no_job_open";
-    case ErrorCode::kOtherJobOpen:
+    case ProtocolError::kOtherJobOpen:
       return "other_job_open";
-    case ErrorCode::kPointOutOfOrder:
+    case ProtocolError::kPointOutOfOrder:
       return "point_out_of_order";
-    case ErrorCode::kDuplicate:
+    case ProtocolError::kDuplicate:
       return "duplicate";
-    case ErrorCode::kTooManyPoints:
+    case ProtocolError::kTooManyPoints:
       return "too_many_points";
-    case ErrorCode::kTooFewPoints:
+    case ProtocolError::kTooFewPoints:
       return "too_few_points";
-    case ErrorCode::kMissingPoints:
+    case ProtocolError::kMissingPoints:
       return "missing_points";
-    case ErrorCode::kBadChecksum:
+    case ProtocolError::kBadChecksum:
       return "bad_checksum";
-    case ErrorCode::kNotCyclic:
+    case ProtocolError::kNotCyclic:
       return "not_cyclic";
-    case ErrorCode::kBusJobsDisabled:
+    case ProtocolError::kBusJobsDisabled:
       return "bus_jobs_disabled";
-    case ErrorCode::kOutsideWorkspace:
+    case ProtocolError::kOutsideWorkspace:
       return "outside_workspace";
-    case ErrorCode::kAboveMachineLimit:
+    case ProtocolError::kAboveMachineLimit:
       return "above_machine_limit";
-    case ErrorCode::kBadLimit:
+    case ProtocolError::kBadLimit:
       return "bad_limit";
-    case ErrorCode::kWrongAxisCount:
+    case ProtocolError::kWrongAxisCount:
       return "wrong_axis_count";
-    case ErrorCode::kNotRepresentable:
+    case ProtocolError::kNotRepresentable:
       return "not_representable";
-    case ErrorCode::kTooManySegments:
+    case ProtocolError::kTooManySegments:
       return "too_many_segments";
-    case ErrorCode::kJobTooLong:
+    case ProtocolError::kJobTooLong:
       return "job_too_long";
-    case ErrorCode::kTwoSenders:
+    case ProtocolError::kTwoSenders:
       return "two_senders";
-    case ErrorCode::kWrongState:
+    case ProtocolError::kWrongState:
       return "wrong_state";
-    case ErrorCode::kQueueFull:
+    case ProtocolError::kQueueFull:
       return "queue_full";
-    case ErrorCode::kUnknownJob:
+    case ProtocolError::kUnknownJob:
       return "unknown_job";
-    case ErrorCode::kNotPlanned:
+    case ProtocolError::kNotPlanned:
       return "not_planned";
-    case ErrorCode::kNotAllowed:
+    case ProtocolError::kNotAllowed:
       return "not_allowed";
-    case ErrorCode::kPlanInfeasible:
+    case ProtocolError::kPlanInfeasible:
       return "plan_infeasible";
-    case ErrorCode::kPlanFailed:
+    case ProtocolError::kPlanFailed:
       return "plan_failed";
   }
   return "unknown_error";
 }
 
-const char* describe(ErrorCode code) {
+const char* describe(ProtocolError code) {
   switch (code) {
-    case ErrorCode::kOk:
+    case ProtocolError::kOk:
       return "no error";
-    case ErrorCode::kUnknownCommand:
+    case ProtocolError::kUnknownCommand:
       return "byte 0 is not a command of the job protocol";
-    case ErrorCode::kBadLength:
+    case ProtocolError::kBadLength:
       return "the frame has the wrong number of data bytes";
-    case ErrorCode::kBadJobId:
+    case ProtocolError::kBadJobId:
       return "job id 0 is reserved";
-    case ErrorCode::kOutOfRange:
+    case ProtocolError::kOutOfRange:
       return "a field is outside its range";
-    case ErrorCode::kReservedNotZero:
+    case ProtocolError::kReservedNotZero:
       return "a reserved byte or flag bit is not zero";
-    case ErrorCode::kNoJobOpen:
+    case ProtocolError::kNoJobOpen:
       return "no BEGIN for this job";
-    case ErrorCode::kOtherJobOpen:
+    case ProtocolError::kOtherJobOpen:
       return "another job is being assembled";
-    case ErrorCode::kPointOutOfOrder:
+    case ProtocolError::kPointOutOfOrder:
       return "this is not the next point frame expected";
-    case ErrorCode::kDuplicate:
+    case ProtocolError::kDuplicate:
       return "this value was already received";
-    case ErrorCode::kTooManyPoints:
+    case ProtocolError::kTooManyPoints:
       return "more points than allowed";
-    case ErrorCode::kTooFewPoints:
+    case ProtocolError::kTooFewPoints:
       return "fewer points than the method needs";
-    case ErrorCode::kMissingPoints:
+    case ProtocolError::kMissingPoints:
       return "point count at COMMIT does not match";
-    case ErrorCode::kBadChecksum:
+    case ProtocolError::kBadChecksum:
       return "checksum at COMMIT does not match the frames received";
-    case ErrorCode::kNotCyclic:
+    case ProtocolError::kNotCyclic:
       return "cycle jerk given for a job that is not cyclic";
-    case ErrorCode::kBusJobsDisabled:
+    case ProtocolError::kBusJobsDisabled:
       return "jobs, START, RESET and POWER from the bus are turned off (bus_jobs = false)";
-    case ErrorCode::kOutsideWorkspace:
+    case ProtocolError::kOutsideWorkspace:
       return "a via point lies outside the workspace soft limits";
-    case ErrorCode::kAboveMachineLimit:
+    case ProtocolError::kAboveMachineLimit:
       return "a job limit exceeds the machine limit";
-    case ErrorCode::kBadLimit:
+    case ProtocolError::kBadLimit:
       return "a job limit is not a positive finite value";
-    case ErrorCode::kWrongAxisCount:
+    case ProtocolError::kWrongAxisCount:
       return "the job's axis count differs from the machine's";
-    case ErrorCode::kNotRepresentable:
+    case ProtocolError::kNotRepresentable:
       return "the job cannot be carried by the wire format";
-    case ErrorCode::kTooManySegments:
+    case ProtocolError::kTooManySegments:
       return "repetitions x segments above the configured maximum";
-    case ErrorCode::kJobTooLong:
+    case ProtocolError::kJobTooLong:
       return "the job would run longer than the configured maximum";
-    case ErrorCode::kTwoSenders:
+    case ProtocolError::kTwoSenders:
       return "two senders use one job id; the job was dropped";
-    case ErrorCode::kWrongState:
+    case ProtocolError::kWrongState:
       return "not allowed in the current state";
-    case ErrorCode::kQueueFull:
+    case ProtocolError::kQueueFull:
       return "the job queue is full";
-    case ErrorCode::kUnknownJob:
+    case ProtocolError::kUnknownJob:
       return "no such job queued, planned or moving";
-    case ErrorCode::kNotPlanned:
+    case ProtocolError::kNotPlanned:
       return "the job's plan is not ready";
-    case ErrorCode::kNotAllowed:
+    case ProtocolError::kNotAllowed:
       return "the configuration does not allow this command from the bus";
-    case ErrorCode::kPlanInfeasible:
+    case ProtocolError::kPlanInfeasible:
       return "no timing meets the limits";
-    case ErrorCode::kPlanFailed:
+    case ProtocolError::kPlanFailed:
       return "the planner refused the job";
   }
   return "unknown error code";
