@@ -1,8 +1,9 @@
 #pragma once
-// CiA 402 drive state machine, seen from the master: decodes the statusword, chooses the
-// controlword for each cycle so that a requested transition (enable, disable, quick stop, fault
-// reset) happens, and gives up with a reason when the drive does not move on in time. No
-// allocation: it runs in the cyclic path.
+// CiA 402 (the drive profile): its objects, controlword and statusword bits and states, defined
+// once for the master and the simulated drives; and the drive state machine seen from the master,
+// which decodes the statusword, chooses the controlword for each cycle so that a requested
+// transition (enable, disable, quick stop, fault reset) happens, and gives up with a reason when
+// the drive does not move on in time. No allocation: it runs in the cyclic path.
 
 #include <array>
 #include <cstdint>
@@ -11,6 +12,30 @@
 #include "canopen/pdo.hpp"
 
 namespace gantry::canopen {
+
+// Object indices of the drive profile (CiA 402 part 2) that this system uses.
+namespace od {
+inline constexpr std::uint16_t kAbortConnectionOption = 0x6007;  // reaction to a lost master
+inline constexpr std::uint16_t kErrorCode = 0x603F;              // last EMCY code of the drive
+inline constexpr std::uint16_t kControlword = 0x6040;
+inline constexpr std::uint16_t kStatusword = 0x6041;
+inline constexpr std::uint16_t kQuickStopOption = 0x605A;
+inline constexpr std::uint16_t kModesOfOperation = 0x6060;
+inline constexpr std::uint16_t kModesDisplay = 0x6061;
+inline constexpr std::uint16_t kPositionActual = 0x6064;
+inline constexpr std::uint16_t kFollowingErrorWindow = 0x6065;   // counts; 0xFFFFFFFF = off
+inline constexpr std::uint16_t kFollowingErrorTimeout = 0x6066;  // ms
+inline constexpr std::uint16_t kTargetPosition = 0x607A;
+inline constexpr std::uint16_t kInterpolationPeriod = 0x60C2;  // sub 1 units, sub 2 exponent
+inline constexpr std::uint16_t kFollowingErrorActual = 0x60F4;
+inline constexpr std::uint16_t kSupportedDriveModes = 0x6502;
+}  // namespace od
+
+// The device profile number in the low 16 bits of object 0x1000 of a drive.
+inline constexpr std::uint32_t kCia402Profile = 402;
+// Modes of operation (0x6060 / 0x6061) this system uses.
+inline constexpr std::int8_t kModeNone = 0;
+inline constexpr std::int8_t kModeCyclicSynchronousPosition = 8;
 
 enum class Cia402State : std::uint8_t {
   kUnknown,  // no (fresh) statusword
@@ -28,6 +53,13 @@ Cia402State decode_statusword(std::uint16_t statusword);
 const char* to_string(Cia402State state);
 
 namespace controlword {
+// Bits 0..3 select the command; bit 2 (quick stop) is active low.
+inline constexpr std::uint16_t kBitSwitchOn = 0x0001;
+inline constexpr std::uint16_t kBitEnableVoltage = 0x0002;
+inline constexpr std::uint16_t kBitQuickStop = 0x0004;
+inline constexpr std::uint16_t kBitEnableOperation = 0x0008;
+inline constexpr std::uint16_t kCommandBits = 0x000F;
+// The commands (CiA 402 table of device control commands), the bits they need set.
 inline constexpr std::uint16_t kDisableVoltage = 0x0000;
 inline constexpr std::uint16_t kQuickStop = 0x0002;
 inline constexpr std::uint16_t kShutdown = 0x0006;
@@ -38,6 +70,14 @@ inline constexpr std::uint16_t kHalt = 0x0100;
 }  // namespace controlword
 
 namespace statusword {
+// Bits 0..6 carry the state (decode_statusword).
+inline constexpr std::uint16_t kReadyToSwitchOn = 1u << 0;
+inline constexpr std::uint16_t kSwitchedOn = 1u << 1;
+inline constexpr std::uint16_t kOperationEnabled = 1u << 2;
+inline constexpr std::uint16_t kFault = 1u << 3;
+inline constexpr std::uint16_t kVoltageEnabled = 1u << 4;
+inline constexpr std::uint16_t kQuickStop = 1u << 5;  // active low: 0 = quick stop active
+inline constexpr std::uint16_t kSwitchOnDisabled = 1u << 6;
 inline constexpr std::uint16_t kWarning = 1u << 7;
 inline constexpr std::uint16_t kRemote = 1u << 9;
 inline constexpr std::uint16_t kFollowsTarget = 1u << 12;  // CSP: drive follows the target

@@ -3,28 +3,11 @@
 #include <cstdio>
 #include <utility>
 
+#include "canopen/cia301.hpp"
+#include "canopen/cia402.hpp"
 #include "canopen/pdo.hpp"
 
 namespace gantry::canopen {
-
-namespace {
-// CiA 402 objects the sequence touches.
-constexpr std::uint16_t kDeviceType = 0x1000;
-constexpr std::uint16_t kIdentity = 0x1018;
-constexpr std::uint16_t kConsumerHeartbeat = 0x1016;
-constexpr std::uint16_t kProducerHeartbeat = 0x1017;
-constexpr std::uint16_t kAbortConnectionOption = 0x6007;
-constexpr std::uint16_t kModesOfOperation = 0x6060;
-constexpr std::uint16_t kModesDisplay = 0x6061;
-constexpr std::uint16_t kFollowingErrorWindow = 0x6065;
-constexpr std::uint16_t kFollowingErrorTimeout = 0x6066;
-constexpr std::uint16_t kInterpolationPeriod = 0x60C2;
-constexpr std::uint16_t kControlword = 0x6040;
-constexpr std::uint16_t kStatusword = 0x6041;
-constexpr std::uint16_t kTargetPosition = 0x607A;
-constexpr std::uint16_t kPositionActual = 0x6064;
-constexpr std::uint32_t kCia402Profile = 402;
-}  // namespace
 
 std::optional<InterpolationPeriod> interpolation_period(std::uint32_t period_us) {
   if (period_us == 0) return std::nullopt;
@@ -97,29 +80,29 @@ std::vector<BootStep> NodeBoot::plan(const DriveSetup& c, std::string* error) {
   const std::uint8_t node = c.node_id;
 
   // Reading rather than waiting for a boot-up frame: the drive may have booted long before us.
-  read("device type", kDeviceType, 0, BootCheck::kDeviceType);
-  read("identity: vendor id", kIdentity, 1, BootCheck::kVendorId);
-  read("identity: product code", kIdentity, 2, BootCheck::kProductCode);
-  read("identity: revision", kIdentity, 3, BootCheck::kRevision);
-  read("identity: serial number", kIdentity, 4, BootCheck::kSerial);
+  read("device type", od::kDeviceType, 0, BootCheck::kDeviceType);
+  read("identity: vendor id", od::kIdentity, 1, BootCheck::kVendorId);
+  read("identity: product code", od::kIdentity, 2, BootCheck::kProductCode);
+  read("identity: revision", od::kIdentity, 3, BootCheck::kRevision);
+  read("identity: serial number", od::kIdentity, 4, BootCheck::kSerial);
   nmt("enter pre-operational", NmtCommand::kEnterPreOperational);
 
   // CiA 301 only accepts a new mapping while the PDO is invalid and its count is zero.
   write("RPDO1 disable", rpdo_communication(0), 1, kPdoCobIdInvalid | rpdo_cob_id(0, node), 4);
   write("RPDO1 transmission type", rpdo_communication(0), 2, kTransmissionSynchronous, 1);
   write("RPDO1 clear mapping", rpdo_mapping(0), 0, 0, 1);
-  write("RPDO1 map controlword", rpdo_mapping(0), 1, pdo_mapping_entry(kControlword, 0, 16), 4);
-  write("RPDO1 map target position", rpdo_mapping(0), 2, pdo_mapping_entry(kTargetPosition, 0, 32),
-        4);
+  write("RPDO1 map controlword", rpdo_mapping(0), 1, pdo_mapping_entry(od::kControlword, 0, 16), 4);
+  write("RPDO1 map target position", rpdo_mapping(0), 2,
+        pdo_mapping_entry(od::kTargetPosition, 0, 32), 4);
   write("RPDO1 mapping count", rpdo_mapping(0), 0, 2, 1);
   write("RPDO1 enable", rpdo_communication(0), 1, rpdo_cob_id(0, node), 4);
 
   write("TPDO1 disable", tpdo_communication(0), 1, kPdoCobIdInvalid | tpdo_cob_id(0, node), 4);
   write("TPDO1 transmission type", tpdo_communication(0), 2, kTransmissionSynchronous, 1);
   write("TPDO1 clear mapping", tpdo_mapping(0), 0, 0, 1);
-  write("TPDO1 map statusword", tpdo_mapping(0), 1, pdo_mapping_entry(kStatusword, 0, 16), 4);
-  write("TPDO1 map position actual", tpdo_mapping(0), 2, pdo_mapping_entry(kPositionActual, 0, 32),
-        4);
+  write("TPDO1 map statusword", tpdo_mapping(0), 1, pdo_mapping_entry(od::kStatusword, 0, 16), 4);
+  write("TPDO1 map position actual", tpdo_mapping(0), 2,
+        pdo_mapping_entry(od::kPositionActual, 0, 32), 4);
   write("TPDO1 mapping count", tpdo_mapping(0), 0, 2, 1);
   write("TPDO1 enable", tpdo_communication(0), 1, tpdo_cob_id(0, node), 4);
 
@@ -133,27 +116,28 @@ std::vector<BootStep> NodeBoot::plan(const DriveSetup& c, std::string* error) {
           kPdoCobIdInvalid | tpdo_cob_id(n, node), 4);
   }
 
-  write("modes of operation", kModesOfOperation, 0, static_cast<std::uint8_t>(c.mode_of_operation),
-        1);
+  write("modes of operation", od::kModesOfOperation, 0,
+        static_cast<std::uint8_t>(c.mode_of_operation), 1);
   s.push_back({"confirm modes of operation display",
                BootStepKind::kConfirm,
-               kModesDisplay,
+               od::kModesDisplay,
                0,
                static_cast<std::uint8_t>(c.mode_of_operation),
                1,
                BootCheck::kNone,
                {}});
-  write("interpolation time period: units", kInterpolationPeriod, 1, period->units, 1);
-  write("interpolation time period: exponent", kInterpolationPeriod, 2,
+  write("interpolation time period: units", od::kInterpolationPeriod, 1, period->units, 1);
+  write("interpolation time period: exponent", od::kInterpolationPeriod, 2,
         static_cast<std::uint8_t>(period->exponent), 1);
-  write("consumer heartbeat (watch the master)", kConsumerHeartbeat, 1,
+  write("consumer heartbeat (watch the master)", od::kConsumerHeartbeatTime, 1,
         (std::uint32_t{c.master_node_id} << 16) | c.master_heartbeat_timeout_ms, 4);
-  write("producer heartbeat", kProducerHeartbeat, 0, c.producer_heartbeat_ms, 2);
-  write("abort connection option", kAbortConnectionOption, 0,
+  write("producer heartbeat", od::kProducerHeartbeatTime, 0, c.producer_heartbeat_ms, 2);
+  write("abort connection option", od::kAbortConnectionOption, 0,
         static_cast<std::uint16_t>(c.abort_connection_option), 2);
-  write("following error window", kFollowingErrorWindow, 0, c.following_error_window, 4);
+  write("following error window", od::kFollowingErrorWindow, 0, c.following_error_window, 4);
   if (c.following_error_timeout_ms) {
-    write("following error timeout", kFollowingErrorTimeout, 0, *c.following_error_timeout_ms, 2);
+    write("following error timeout", od::kFollowingErrorTimeout, 0, *c.following_error_timeout_ms,
+          2);
   }
   nmt("start", NmtCommand::kStart);
   return s;

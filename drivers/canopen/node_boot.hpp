@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "canopen/cia402.hpp"
 #include "canopen/frame_sink.hpp"
 #include "canopen/nmt.hpp"
 #include "canopen/sdo_client.hpp"
@@ -29,7 +30,7 @@ struct DriveSetup {
   std::int16_t abort_connection_option = 3;
   std::uint32_t following_error_window = 10'000;            // 0x6065, position units (counts)
   std::optional<std::uint16_t> following_error_timeout_ms;  // 0x6066, written only if set
-  std::int8_t mode_of_operation = 8;   // 0x6060: 8 = cyclic synchronous position
+  std::int8_t mode_of_operation = kModeCyclicSynchronousPosition;  // 0x6060
   bool require_cia402_profile = true;  // 0x1000 low word must be 402 (0x0192)
   int mode_confirm_attempts = 5;       // reads of 0x6061 before the mode counts as refused
   // The master's guard for this drive: largest change of its target between two cycles (counts);

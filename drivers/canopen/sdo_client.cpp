@@ -3,23 +3,14 @@
 #include <cstdio>
 #include <utility>
 
+#include "canopen/cia301.hpp"
 #include "canopen/cob_id.hpp"
 #include "canopen/sdo_abort.hpp"
 
 namespace gantry::canopen {
 
 namespace {
-// Command specifier bits of CiA 301 SDO frames.
-constexpr std::uint8_t kCcsDownloadInitiate = 0x20;  // | n<<2 | e | s
-constexpr std::uint8_t kCcsUploadInitiate = 0x40;
-constexpr std::uint8_t kCcsUploadSegment = 0x60;  // | t<<4
-constexpr std::uint8_t kAbort = 0x80;
-constexpr std::uint8_t kScsMask = 0xE0;
-constexpr std::uint8_t kScsUploadSegment = 0x00;
-constexpr std::uint8_t kScsDownloadInitiate = 0x60;
-constexpr std::uint8_t kScsUploadInitiate = 0x40;
-constexpr std::uint8_t kExpedited = 0x02;
-constexpr std::uint8_t kSizeIndicated = 0x01;
+using namespace sdo;  // command specifiers and flags of byte 0 (cia301.hpp)
 
 can::Frame sdo_frame(std::uint8_t node, std::uint8_t command, std::uint16_t index,
                      std::uint8_t subindex) {
@@ -123,10 +114,10 @@ void SdoClient::begin(std::uint8_t node, Channel& ch, std::int64_t now, FrameSin
     send_request(node, ch, sdo_frame(node, kCcsUploadInitiate, t.index, t.subindex), now, out);
   } else {
     const auto n = static_cast<std::uint8_t>(4 - t.size);
-    auto f = sdo_frame(
-        node,
-        static_cast<std::uint8_t>(kCcsDownloadInitiate | (n << 2) | kExpedited | kSizeIndicated),
-        t.index, t.subindex);
+    auto f = sdo_frame(node,
+                       static_cast<std::uint8_t>(kCcsDownloadInitiate | expedited_unused_bits(n) |
+                                                 kExpedited | kSizeIndicated),
+                       t.index, t.subindex);
     for (std::uint8_t i = 0; i < t.size; ++i) {
       f.data[4 + i] = static_cast<std::uint8_t>(t.value >> (8 * i));
     }
@@ -216,7 +207,7 @@ bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& o
   if (ch.phase == Phase::kInitiate) {
     if (!mux_matches) return true;  // stale answer to an earlier attempt of another object
     if (!t.upload) {
-      if ((cmd & kScsMask) != kScsDownloadInitiate) {
+      if ((cmd & kSpecifierMask) != kScsDownloadInitiate) {
         protocol_error(sdo_abort::kCommandUnknown, "unexpected answer to a download");
         return true;
       }
@@ -224,13 +215,13 @@ bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& o
       poll(now, out);
       return true;
     }
-    if ((cmd & kScsMask) != kScsUploadInitiate) {
+    if ((cmd & kSpecifierMask) != kScsUploadInitiate) {
       protocol_error(sdo_abort::kCommandUnknown, "unexpected answer to an upload");
       return true;
     }
     if (cmd & kExpedited) {
       // Without the size bit the server did not say how many bytes are valid; take all four.
-      const std::size_t n = (cmd & kSizeIndicated) ? 4 - ((cmd >> 2) & 0x3) : 4;
+      const std::size_t n = (cmd & kSizeIndicated) ? 4 - expedited_unused(cmd) : 4;
       ch.buffer.assign(frame.data.begin() + 4, frame.data.begin() + 4 + static_cast<long>(n));
       finish(node, ch, SdoStatus::kOk, 0, "");
       poll(now, out);
@@ -251,17 +242,17 @@ bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& o
   }
 
   // Segment phase: byte 0 = 000 t nnn c, bytes 1..7 data.
-  if ((cmd & kScsMask) != kScsUploadSegment) {
+  if ((cmd & kSpecifierMask) != kScsUploadSegment) {
     protocol_error(sdo_abort::kCommandUnknown, "unexpected answer to a segment request");
     return true;
   }
-  const bool toggle = (cmd & 0x10) != 0;
+  const bool toggle = (cmd & kToggle) != 0;
   if (toggle != ch.toggle) {
     protocol_error(sdo_abort::kToggleBit, "segment toggle bit did not alternate");
     return true;
   }
-  const std::size_t unused = (cmd >> 1) & 0x7;
-  const bool last = (cmd & 0x01) != 0;
+  const std::size_t unused = segment_unused(cmd);
+  const bool last = (cmd & kNoMoreSegments) != 0;
   ch.buffer.insert(ch.buffer.end(), frame.data.begin() + 1,
                    frame.data.begin() + 1 + static_cast<long>(7 - unused));
   if (ch.buffer.size() > config_.max_upload_bytes) {
@@ -278,8 +269,8 @@ bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& o
     return true;
   }
   ch.toggle = !ch.toggle;
-  auto f =
-      sdo_frame(node, static_cast<std::uint8_t>(kCcsUploadSegment | (ch.toggle ? 0x10 : 0)), 0, 0);
+  auto f = sdo_frame(node, static_cast<std::uint8_t>(kCcsUploadSegment | (ch.toggle ? kToggle : 0)),
+                     0, 0);
   send_request(node, ch, f, now, out);
   return true;
 }

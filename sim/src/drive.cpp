@@ -8,75 +8,41 @@ namespace gantry::sim {
 
 namespace {
 
+namespace od = canopen::od;
+namespace sdo = canopen::sdo;
+
 using DT = DataType;
 using A = Access;
 
 constexpr std::int64_t kMsNs = 1'000'000;
-constexpr std::uint32_t kCobInvalid = 0x80000000u;
-constexpr std::uint32_t kCobExtended = 0x20000000u;
+using canopen::kPdoCobIdInvalid;
+using canopen::NmtCommand;
+namespace cw = canopen::controlword;
+namespace sw = canopen::statusword;
+namespace er = canopen::error_register;
 
-constexpr std::uint16_t kRpdoComm = 0x1400;
-constexpr std::uint16_t kRpdoMap = 0x1600;
-constexpr std::uint16_t kTpdoComm = 0x1800;
-constexpr std::uint16_t kTpdoMap = 0x1A00;
+constexpr std::uint16_t kRpdoComm = od::kRpdoCommunication;
+constexpr std::uint16_t kRpdoMap = od::kRpdoMapping;
+constexpr std::uint16_t kTpdoComm = od::kTpdoCommunication;
+constexpr std::uint16_t kTpdoMap = od::kTpdoMapping;
 
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 
-// Controlword bits and commands (CiA 402 table of device control commands).
-constexpr std::uint16_t kCwFaultReset = 0x0080;
-constexpr std::uint16_t kCwHalt = 0x0100;
+constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
 
-constexpr std::int8_t kModeCsp = 8;
-
-bool is_sync_type(std::int64_t type) { return type <= 240; }
+bool is_sync_type(std::int64_t type) { return canopen::is_synchronous_transmission(type); }
 
 // Error register (0x1001) bits for an error code: generic always, communication for 0x81xx/0x82xx,
 // device profile specific for the CiA 402 motion codes 0x86xx.
 std::uint8_t error_register_for(std::uint16_t code) {
   if (code == 0) return 0;
-  std::uint8_t reg = 0x01;
-  if ((code & 0xFF00) == 0x8100 || (code & 0xFF00) == 0x8200) reg |= 0x10;
-  if ((code & 0xFF00) == 0x8600) reg |= 0x20;
+  std::uint8_t reg = er::kGeneric;
+  if ((code & 0xFF00) == 0x8100 || (code & 0xFF00) == 0x8200) reg |= er::kCommunication;
+  if ((code & 0xFF00) == 0x8600) reg |= er::kDeviceProfile;
   return reg;
 }
 
 }  // namespace
-
-const char* to_string(Cia402State state) {
-  switch (state) {
-    case Cia402State::kNotReadyToSwitchOn:
-      return "not ready to switch on";
-    case Cia402State::kSwitchOnDisabled:
-      return "switch on disabled";
-    case Cia402State::kReadyToSwitchOn:
-      return "ready to switch on";
-    case Cia402State::kSwitchedOn:
-      return "switched on";
-    case Cia402State::kOperationEnabled:
-      return "operation enabled";
-    case Cia402State::kQuickStopActive:
-      return "quick stop active";
-    case Cia402State::kFaultReactionActive:
-      return "fault reaction active";
-    case Cia402State::kFault:
-      return "fault";
-  }
-  return "?";
-}
-
-const char* to_string(NmtState state) {
-  switch (state) {
-    case NmtState::kInitialising:
-      return "initialising";
-    case NmtState::kStopped:
-      return "stopped";
-    case NmtState::kOperational:
-      return "operational";
-    case NmtState::kPreOperational:
-      return "pre-operational";
-  }
-  return "?";
-}
 
 Drive::Drive(const DriveConfig& config)
     : config_(config), axis_(config.axis), record_(config.record_capacity) {
@@ -89,25 +55,31 @@ void Drive::build_dictionary() {
   const std::uint32_t id = config_.node_id;
   auto& od = od_;
   // Communication profile (CiA 301).
-  od.add(0x1000, 0, DT::kU32, A::kConst, 0x00020192, 0, kU32Max, kNoPdo, "device type");
-  od.add(0x1001, 0, DT::kU8, A::kReadOnly, 0, 0, 0xFF, kTpdo, "error register");
-  od.add_string(0x1008, 0, config_.device_name, "manufacturer device name");
-  od.add(0x1016, 0, DT::kU8, A::kConst, 1, 0, 0xFF, kNoPdo, "consumer heartbeat: entries");
+  od.add(od::kDeviceType, 0, DT::kU32, A::kConst, 0x00020192, 0, kU32Max, kNoPdo, "device type");
+  od.add(od::kErrorRegister, 0, DT::kU8, A::kReadOnly, 0, 0, 0xFF, kTpdo, "error register");
+  od.add_string(od::kManufacturerDeviceName, 0, config_.device_name, "manufacturer device name");
+  od.add(od::kConsumerHeartbeatTime, 0, DT::kU8, A::kConst, 1, 0, 0xFF, kNoPdo,
+         "consumer heartbeat: entries");
   // Bits 24..31 are reserved, hence the range: (node << 16) | ms.
-  od.add(0x1016, 1, DT::kU32, A::kReadWrite, 0, 0, 0x00FFFFFF, kNoPdo, "consumer heartbeat time");
-  od.add(0x1017, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "producer heartbeat time");
-  od.add(0x1018, 0, DT::kU8, A::kConst, 4, 0, 0xFF, kNoPdo, "identity: entries");
-  od.add(0x1018, 1, DT::kU32, A::kConst, config_.vendor_id, 0, kU32Max, kNoPdo, "vendor id");
-  od.add(0x1018, 2, DT::kU32, A::kConst, config_.product_code, 0, kU32Max, kNoPdo, "product");
-  od.add(0x1018, 3, DT::kU32, A::kConst, config_.revision, 0, kU32Max, kNoPdo, "revision");
-  od.add(0x1018, 4, DT::kU32, A::kConst, 0x51A00000u + id, 0, kU32Max, kNoPdo, "serial number");
-  od.add(0x1019, 0, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo, "sync counter overflow");
+  od.add(od::kConsumerHeartbeatTime, 1, DT::kU32, A::kReadWrite, 0, 0, 0x00FFFFFF, kNoPdo,
+         "consumer heartbeat time");
+  od.add(od::kProducerHeartbeatTime, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo,
+         "producer heartbeat time");
+  od.add(od::kIdentity, 0, DT::kU8, A::kConst, 4, 0, 0xFF, kNoPdo, "identity: entries");
+  od.add(od::kIdentity, 1, DT::kU32, A::kConst, config_.vendor_id, 0, kU32Max, kNoPdo, "vendor id");
+  od.add(od::kIdentity, 2, DT::kU32, A::kConst, config_.product_code, 0, kU32Max, kNoPdo,
+         "product");
+  od.add(od::kIdentity, 3, DT::kU32, A::kConst, config_.revision, 0, kU32Max, kNoPdo, "revision");
+  od.add(od::kIdentity, 4, DT::kU32, A::kConst, 0x51A00000u + id, 0, kU32Max, kNoPdo,
+         "serial number");
+  od.add(od::kSyncCounterOverflow, 0, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo,
+         "sync counter overflow");
 
   // Defaults: RPDO1 = controlword + target, TPDO1 = statusword + actual position, both every
   // SYNC; the others disabled and empty. A master is expected to map what it needs.
   for (std::uint16_t n = 0; n < 4; ++n) {
-    const std::int64_t rcob = (n == 0 ? 0 : kCobInvalid) | (0x200u + 0x100u * n + id);
-    const std::int64_t tcob = (n == 0 ? 0 : kCobInvalid) | (0x180u + 0x100u * n + id);
+    const std::int64_t rcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobRpdo[n] + id);
+    const std::int64_t tcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobTpdo[n] + id);
     od.add(kRpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "RPDO comm: entries");
     od.add(kRpdoComm + n, 1, DT::kU32, A::kReadWrite, rcob, 0, kU32Max, kNoPdo, "RPDO COB-ID");
     od.add(kRpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "RPDO transmission");
@@ -122,11 +94,11 @@ void Drive::build_dictionary() {
     for (std::uint8_t s = 1; s <= 8; ++s) {
       std::int64_t rmap = 0, tmap = 0;
       if (n == 0 && s == 1) {
-        rmap = 0x60400010;
-        tmap = 0x60410010;
+        rmap = canopen::pdo_mapping_entry(od::kControlword, 0, 16);
+        tmap = canopen::pdo_mapping_entry(od::kStatusword, 0, 16);
       } else if (n == 0 && s == 2) {
-        rmap = 0x607A0020;
-        tmap = 0x60640020;
+        rmap = canopen::pdo_mapping_entry(od::kTargetPosition, 0, 32);
+        tmap = canopen::pdo_mapping_entry(od::kPositionActual, 0, 32);
       }
       od.add(kRpdoMap + n, s, DT::kU32, A::kReadWrite, rmap, 0, kU32Max, kNoPdo, "RPDO map");
       od.add(kTpdoMap + n, s, DT::kU32, A::kReadWrite, tmap, 0, kU32Max, kNoPdo, "TPDO map");
@@ -134,22 +106,35 @@ void Drive::build_dictionary() {
   }
 
   // Device profile (CiA 402).
-  od.add(0x603F, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
-  od.add(0x6007, 0, DT::kI16, A::kReadWrite, 1, 0, 3, kNoPdo, "abort connection option code");
-  od.add(0x6040, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kRpdo, "controlword");
-  od.add(0x6041, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "statusword");
-  od.add(0x605A, 0, DT::kI16, A::kReadWrite, 2, 0, 8, kNoPdo, "quick stop option code");
-  od.add(0x6060, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kRpdo, "modes of operation");
-  od.add(0x6061, 0, DT::kI8, A::kReadOnly, 0, -128, 127, kTpdo, "modes of operation display");
-  od.add(0x6064, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo, "position actual");
-  od.add(0x6065, 0, DT::kU32, A::kReadWrite, 10000, 0, kU32Max, kNoPdo, "following error window");
-  od.add(0x6066, 0, DT::kU16, A::kReadWrite, 100, 0, 0xFFFF, kNoPdo, "following error timeout");
-  od.add(0x607A, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kAnyPdo, "target position");
-  od.add(0x60C2, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "interpolation period: entries");
-  od.add(0x60C2, 1, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "interpolation period units");
-  od.add(0x60C2, 2, DT::kI8, A::kReadWrite, -3, -6, 0, kNoPdo, "interpolation period index");
-  od.add(0x60F4, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo, "following error");
-  od.add(0x6502, 0, DT::kU32, A::kConst, 1u << 7, 0, kU32Max, kNoPdo, "supported drive modes");
+  od.add(od::kErrorCode, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
+  od.add(od::kAbortConnectionOption, 0, DT::kI16, A::kReadWrite, 1, 0, 3, kNoPdo,
+         "abort connection option code");
+  od.add(od::kControlword, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kRpdo, "controlword");
+  od.add(od::kStatusword, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "statusword");
+  od.add(od::kQuickStopOption, 0, DT::kI16, A::kReadWrite, 2, 0, 8, kNoPdo,
+         "quick stop option code");
+  od.add(od::kModesOfOperation, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kRpdo,
+         "modes of operation");
+  od.add(od::kModesDisplay, 0, DT::kI8, A::kReadOnly, 0, -128, 127, kTpdo,
+         "modes of operation display");
+  od.add(od::kPositionActual, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo,
+         "position actual");
+  od.add(od::kFollowingErrorWindow, 0, DT::kU32, A::kReadWrite, 10000, 0, kU32Max, kNoPdo,
+         "following error window");
+  od.add(od::kFollowingErrorTimeout, 0, DT::kU16, A::kReadWrite, 100, 0, 0xFFFF, kNoPdo,
+         "following error timeout");
+  od.add(od::kTargetPosition, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kAnyPdo,
+         "target position");
+  od.add(od::kInterpolationPeriod, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo,
+         "interpolation period: entries");
+  od.add(od::kInterpolationPeriod, 1, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo,
+         "interpolation period units");
+  od.add(od::kInterpolationPeriod, 2, DT::kI8, A::kReadWrite, -3, -6, 0, kNoPdo,
+         "interpolation period index");
+  od.add(od::kFollowingErrorActual, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo,
+         "following error");
+  od.add(od::kSupportedDriveModes, 0, DT::kU32, A::kConst, 1u << 7, 0, kU32Max, kNoPdo,
+         "supported drive modes");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -163,7 +148,7 @@ void Drive::start(std::int64_t now_ns, FrameSink& out) {
 }
 
 void Drive::boot(std::int64_t now_ns, FrameSink& out) {
-  nmt_ = NmtState::kInitialising;
+  nmt_ = NmtState::kBootUp;
   upload_ = UploadTransfer{};
   download_ = DownloadTransfer{};
   rpdo_ = {};
@@ -175,14 +160,14 @@ void Drive::boot(std::int64_t now_ns, FrameSink& out) {
   fe_outside_ = false;
   // The drive's own initialisation ends in switch on disabled (CiA 402 transitions 0 and 1).
   if (state_ == Cia402State::kNotReadyToSwitchOn) enter(Cia402State::kSwitchOnDisabled, now_ns);
-  last_controlword_ = static_cast<std::uint16_t>(od_.get(0x6040, 0));
+  last_controlword_ = static_cast<std::uint16_t>(od_.get(od::kControlword, 0));
   can::Frame f;
-  f.id = 0x700u + config_.node_id;
+  f.id = canopen::kCobHeartbeat + config_.node_id;
   f.len = 1;
-  f.data[0] = 0x00;
+  f.data[0] = static_cast<std::uint8_t>(NmtState::kBootUp);
   send(f, out);
   nmt_ = NmtState::kPreOperational;
-  const std::int64_t period = od_.get(0x1017, 0) * kMsNs;
+  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
   next_heartbeat_ns_ = now_ns + period;
   update_feedback();
 }
@@ -191,23 +176,23 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
   if (!started_ || frame.rtr) return;
   advance(now_ns, out);
   const std::uint32_t id = frame.id;
-  if (id == 0x000) {
+  if (id == canopen::kCobNmt) {
     on_nmt(frame, now_ns, out);
     return;
   }
-  if (id >= 0x701 && id <= 0x77F) {
+  if (canopen::function_code(id) == canopen::kCobHeartbeat && canopen::node_of(id) != 0) {
     // Error control works in every NMT state, stopped included.
-    on_heartbeat(static_cast<std::uint8_t>(id - 0x700), now_ns);
+    on_heartbeat(canopen::node_of(id), now_ns);
     return;
   }
   if (nmt_ == NmtState::kStopped) {
     // Counted even here, so the record's SYNC numbers stay those of the bus.
-    if (id == 0x080) ++sync_count_;
+    if (id == canopen::kCobSync) ++sync_count_;
     return;
   }
-  if (id == 0x080) {
+  if (id == canopen::kCobSync) {
     on_sync(frame, now_ns, out);
-  } else if (id == 0x600u + config_.node_id) {
+  } else if (id == canopen::kCobSdoRequest + config_.node_id) {
     on_sdo(frame, now_ns, out);
   } else {
     on_rpdo(frame, out);
@@ -234,8 +219,9 @@ std::int64_t Drive::next_deadline_ns() const {
   std::int64_t t = std::numeric_limits<std::int64_t>::max();
   if (!started_) return t;
   const std::int64_t step = config_.axis.substep_ns;
-  if (od_.get(0x1017, 0) > 0 && !faults_.heartbeat_stopped) t = std::min(t, next_heartbeat_ns_);
-  const std::int64_t hb_ms = od_.get(0x1016, 1) & 0xFFFF;
+  if (od_.get(od::kProducerHeartbeatTime, 0) > 0 && !faults_.heartbeat_stopped)
+    t = std::min(t, next_heartbeat_ns_);
+  const std::int64_t hb_ms = od_.get(od::kConsumerHeartbeatTime, 1) & 0xFFFF;
   if (consumer_armed_ && hb_ms > 0) t = std::min(t, consumer_last_ns_ + hb_ms * kMsNs + step);
   for (const DelayedFrame& d : delayed_) t = std::min(t, d.due_ns);
   if (state_ == Cia402State::kFaultReactionActive) {
@@ -278,10 +264,10 @@ void Drive::send_emcy(std::uint16_t code, FrameSink& out) {
   // EMCY is an object of pre-operational and operational only.
   if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
   can::Frame f;
-  f.id = 0x080u + config_.node_id;
+  f.id = canopen::kCobEmcy + config_.node_id;
   f.len = 8;
   can::put_u16(&f.data[0], code);
-  f.data[2] = static_cast<std::uint8_t>(od_.get(0x1001, 0));
+  f.data[2] = static_cast<std::uint8_t>(od_.get(od::kErrorRegister, 0));
   send(f, out);
 }
 
@@ -292,8 +278,8 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
   if (frame.len < 2) return;
   const std::uint8_t node = frame.data[1];
   if (node != 0 && node != config_.node_id) return;
-  switch (frame.data[0]) {
-    case 0x01:
+  switch (static_cast<NmtCommand>(frame.data[0])) {
+    case NmtCommand::kStart:
       if (nmt_ != NmtState::kOperational) {
         nmt_ = NmtState::kOperational;
         tpdo_sync_counter_ = {};
@@ -301,15 +287,15 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
         tpdo_started_ = {};
       }
       break;
-    case 0x02:
+    case NmtCommand::kStop:
       nmt_ = NmtState::kStopped;
       upload_.active = false;
       download_.active = false;
       break;
-    case 0x80:
+    case NmtCommand::kEnterPreOperational:
       nmt_ = NmtState::kPreOperational;
       break;
-    case 0x81:
+    case NmtCommand::kResetNode:
       master_lost_latched_ = false;
       mode_change_pending_ = false;
       // Reset node: the application restarts too; the axis itself does not move, so it is held
@@ -319,7 +305,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
       state_ = Cia402State::kNotReadyToSwitchOn;
       boot(now_ns, out);
       break;
-    case 0x82:
+    case NmtCommand::kResetCommunication:
       master_lost_latched_ = false;
       od_.restore_defaults(0x1000, 0x1FFF);
       boot(now_ns, out);
@@ -330,7 +316,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
 }
 
 void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
-  const std::int64_t hb = od_.get(0x1016, 1);
+  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
   const std::uint8_t watched = static_cast<std::uint8_t>((hb >> 16) & 0x7F);
   if (watched == 0 || watched != node || (hb & 0xFFFF) == 0) return;
   consumer_armed_ = true;
@@ -339,12 +325,13 @@ void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
 
 void Drive::on_master_lost(std::int64_t now_ns, FrameSink& out) {
   master_lost_latched_ = true;
-  const std::int64_t option = od_.get(0x6007, 0);
+  const std::int64_t option = od_.get(od::kAbortConnectionOption, 0);
   if (option == 1) {
     raise_fault(emcy::kHeartbeat, now_ns, out);
     return;
   }
-  od_.set(0x1001, 0, od_.get(0x1001, 0) | error_register_for(emcy::kHeartbeat));
+  od_.set(od::kErrorRegister, 0,
+          od_.get(od::kErrorRegister, 0) | error_register_for(emcy::kHeartbeat));
   send_emcy(emcy::kHeartbeat, out);
   const bool powered =
       state_ == Cia402State::kReadyToSwitchOn || state_ == Cia402State::kSwitchedOn ||
@@ -366,7 +353,7 @@ void Drive::on_master_lost(std::int64_t now_ns, FrameSink& out) {
 // SYNC and PDOs
 
 bool Drive::pdo_enabled(std::uint16_t comm_index) const {
-  return (od_.get(comm_index, 1) & kCobInvalid) == 0;
+  return (od_.get(comm_index, 1) & kPdoCobIdInvalid) == 0;
 }
 
 void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
@@ -386,7 +373,7 @@ void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out
   if (following()) {
     // CSP: the target takes effect now and the demand moves to it over the interpolation period.
     interp_from_mm_ = axis_.demand();
-    interp_to_mm_ = counts_to_mm(od_.get(0x607A, 0));
+    interp_to_mm_ = counts_to_mm(od_.get(od::kTargetPosition, 0));
     interp_start_ns_ = now_ns;
   }
   if (target_fresh_) {
@@ -475,7 +462,7 @@ void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, Frame
 }
 
 void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out) {
-  const bool counter_on = od_.get(0x1019, 0) != 0 && sync_counter > 0;
+  const bool counter_on = od_.get(od::kSyncCounterOverflow, 0) != 0 && sync_counter > 0;
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
     if (!pdo_enabled(comm)) continue;
@@ -521,9 +508,9 @@ void Drive::event_tpdos(std::int64_t t_ns, FrameSink& out) {
 
 can::Frame Drive::sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const {
   can::Frame f;
-  f.id = 0x580u + config_.node_id;
+  f.id = canopen::kCobSdoResponse + config_.node_id;
   f.len = 8;
-  f.data[0] = 0x80;
+  f.data[0] = sdo::kAbort;
   can::put_u16(&f.data[1], index);
   f.data[3] = sub;
   can::put_u32(&f.data[4], code);
@@ -587,7 +574,7 @@ void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
 
 can::Frame Drive::sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const {
   can::Frame f;
-  f.id = 0x580u + config_.node_id;
+  f.id = canopen::kCobSdoResponse + config_.node_id;
   f.len = 8;
   f.data[0] = command;
   can::put_u16(&f.data[1], index);
@@ -604,17 +591,17 @@ can::Frame Drive::sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t 
   if (code == 0) code = validate_write(*e, value);
   if (code != 0) return sdo_abort_frame(index, sub, code);
   store(*e, value, now_ns, out);
-  return sdo_response(0x60, index, sub);
+  return sdo_response(sdo::kScsDownloadInitiate, index, sub);
 }
 
 can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
   const std::uint8_t cmd = req.data[0];
   const std::uint16_t index = can::get_u16(&req.data[1]);
   const std::uint8_t sub = req.data[3];
-  const bool expedited = cmd & 0x02;
-  const bool size_indicated = cmd & 0x01;
+  const bool expedited = cmd & sdo::kExpedited;
+  const bool size_indicated = cmd & sdo::kSizeIndicated;
   if (expedited) {
-    const std::size_t size = size_indicated ? 4 - ((cmd >> 2) & 0x03) : 0;
+    const std::size_t size = size_indicated ? 4 - sdo::expedited_unused(cmd) : 0;
     return sdo_commit(index, sub, size, can::get_u32(&req.data[4]), now_ns, out);
   }
   // Segmented download: what can be judged before the data comes is judged now.
@@ -623,17 +610,17 @@ can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, Frame
   std::uint32_t code = od_.check_write(index, sub, size, e ? e->min : 0);
   if (code != 0) return sdo_abort_frame(index, sub, code);
   download_ = DownloadTransfer{true, index, sub, size, {}, 0, false};
-  return sdo_response(0x60, index, sub);
+  return sdo_response(sdo::kScsDownloadInitiate, index, sub);
 }
 
 can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
   const std::uint8_t cmd = req.data[0];
-  const bool toggle = cmd & 0x10;
+  const bool toggle = cmd & sdo::kToggle;
   if (toggle != download_.toggle) {
     download_.active = false;
     return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kToggleBit);
   }
-  const std::size_t n = 7 - ((cmd >> 1) & 0x07);
+  const std::size_t n = 7 - sdo::segment_unused(cmd);
   if (download_.received + n > download_.data.size()) {
     // Longer than any object of this dictionary that can be written.
     download_.active = false;
@@ -642,8 +629,9 @@ can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_n
   std::copy_n(req.data.begin() + 1, n, download_.data.begin() + download_.received);
   download_.received += n;
   download_.toggle = !toggle;
-  const can::Frame ack = sdo_response(static_cast<std::uint8_t>(0x20 | (toggle ? 0x10 : 0)), 0, 0);
-  if ((cmd & 0x01) == 0) return ack;
+  const can::Frame ack = sdo_response(
+      static_cast<std::uint8_t>(sdo::kScsDownloadSegment | (toggle ? sdo::kToggle : 0)), 0, 0);
+  if ((cmd & sdo::kNoMoreSegments) == 0) return ack;
   download_.active = false;
   const Entry* e = od_.find(download_.index, download_.sub);
   const std::size_t expected = e ? e->size() : 0;
@@ -656,7 +644,7 @@ can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_n
     raw |= static_cast<std::uint32_t>(download_.data[i]) << (8 * i);
   }
   const can::Frame r = sdo_commit(download_.index, download_.sub, 0, raw, now_ns, out);
-  return r.data[0] == 0x80 ? r : ack;
+  return r.data[0] == sdo::kAbort ? r : ack;
 }
 
 can::Frame Drive::sdo_upload(const can::Frame& req) {
@@ -667,18 +655,20 @@ can::Frame Drive::sdo_upload(const can::Frame& req) {
   }
   const Entry& e = *od_.find(index, sub);
   can::Frame f;
-  f.id = 0x580u + config_.node_id;
+  f.id = canopen::kCobSdoResponse + config_.node_id;
   f.len = 8;
   can::put_u16(&f.data[1], index);
   f.data[3] = sub;
   if (e.type == DataType::kString && e.text.size() > 4) {
     upload_ = UploadTransfer{true, index, sub, e.text, 0, false};
-    f.data[0] = 0x41;
+    f.data[0] = sdo::kScsUploadInitiate | sdo::kSizeIndicated;
     can::put_u32(&f.data[4], static_cast<std::uint32_t>(e.text.size()));
     return f;
   }
   const std::size_t n = e.size();
-  f.data[0] = static_cast<std::uint8_t>(0x43 | ((4 - n) << 2));
+  f.data[0] =
+      static_cast<std::uint8_t>(sdo::kScsUploadInitiate | sdo::kExpedited | sdo::kSizeIndicated |
+                                sdo::expedited_unused_bits(static_cast<std::uint8_t>(4 - n)));
   if (e.type == DataType::kString) {
     std::copy(e.text.begin(), e.text.end(), f.data.begin() + 4);
   } else {
@@ -689,7 +679,7 @@ can::Frame Drive::sdo_upload(const can::Frame& req) {
 
 can::Frame Drive::sdo_upload_segment(const can::Frame& req) {
   if (!upload_.active) return sdo_abort_frame(0, 0, sdo_abort::kCommandUnknown);
-  const bool toggle = req.data[0] & 0x10;
+  const bool toggle = req.data[0] & sdo::kToggle;
   if (toggle != upload_.toggle) {
     upload_.active = false;
     return sdo_abort_frame(upload_.index, upload_.sub, sdo_abort::kToggleBit);
@@ -698,10 +688,12 @@ can::Frame Drive::sdo_upload_segment(const can::Frame& req) {
   const std::size_t chunk = std::min<std::size_t>(7, left);
   const bool last = chunk == left;
   can::Frame f;
-  f.id = 0x580u + config_.node_id;
+  f.id = canopen::kCobSdoResponse + config_.node_id;
   f.len = 8;
   f.data[0] =
-      static_cast<std::uint8_t>((toggle ? 0x10 : 0x00) | ((7 - chunk) << 1) | (last ? 1 : 0));
+      static_cast<std::uint8_t>(sdo::kScsUploadSegment | (toggle ? sdo::kToggle : 0) |
+                                sdo::segment_unused_bits(static_cast<std::uint8_t>(7 - chunk)) |
+                                (last ? sdo::kNoMoreSegments : 0));
   std::copy_n(upload_.data.begin() + static_cast<std::ptrdiff_t>(upload_.offset), chunk,
               f.data.begin() + 1);
   upload_.offset += chunk;
@@ -714,10 +706,10 @@ std::uint32_t Drive::validate_mapping_entry(std::uint16_t map_index, std::int64_
   if (value == 0) return 0;
   const std::uint32_t m = static_cast<std::uint32_t>(value);
   const Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-  if (e == nullptr || e->type == DataType::kString) return sdo_abort::kCannotMap;
+  if (e == nullptr || e->type == DataType::kString) return sdo_abort::kCannotBeMapped;
   const std::uint8_t dir = map_index >= kTpdoMap ? kTpdo : kRpdo;
-  if ((e->pdo & dir) == 0) return sdo_abort::kCannotMap;
-  if ((m & 0xFF) != e->size() * 8) return sdo_abort::kCannotMap;
+  if ((e->pdo & dir) == 0) return sdo_abort::kCannotBeMapped;
+  if ((m & 0xFF) != e->size() * 8) return sdo_abort::kCannotBeMapped;
   return 0;
 }
 
@@ -729,10 +721,11 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
   const bool tpdo_map = index >= kTpdoMap && index < kTpdoMap + 4;
   if ((rpdo_comm || tpdo_comm) && entry.sub == 1) {
     const std::uint32_t v = static_cast<std::uint32_t>(value);
-    if ((v & kCobExtended) || (v & 0x1FFFF800u) || (v & 0x7FF) == 0) return sdo_abort::kValueRange;
+    if ((v & canopen::kPdoCobIdExtended) || (v & 0x1FFFF800u) || (v & 0x7FF) == 0)
+      return sdo_abort::kValueRange;
     const std::uint32_t cur = static_cast<std::uint32_t>(entry.value);
     // The COB-ID of an existing (valid) PDO may not change; disable it first (CiA 301).
-    if (!(cur & kCobInvalid) && !(v & kCobInvalid) && (cur & 0x7FF) != (v & 0x7FF)) {
+    if (!(cur & kPdoCobIdInvalid) && !(v & kPdoCobIdInvalid) && (cur & 0x7FF) != (v & 0x7FF)) {
       return sdo_abort::kValueRange;
     }
     return 0;
@@ -744,49 +737,50 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
     return (value <= 240 || value >= 254) ? 0 : sdo_abort::kValueRange;
   }
   if (rpdo_map || tpdo_map) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(index - 0x200);
-    if (nmt_ == NmtState::kOperational || pdo_enabled(comm)) return sdo_abort::kDeviceState;
+    const std::uint16_t comm = static_cast<std::uint16_t>(index - (kRpdoMap - kRpdoComm));
+    if (nmt_ == NmtState::kOperational || pdo_enabled(comm)) return sdo_abort::kWrongDeviceState;
     if (entry.sub == 0) {
       std::int64_t bits = 0;
       for (std::uint8_t i = 1; i <= value; ++i) {
         const std::int64_t m = od_.get(index, i);
-        if (m == 0 || validate_mapping_entry(index, m) != 0) return sdo_abort::kCannotMap;
+        if (m == 0 || validate_mapping_entry(index, m) != 0) return sdo_abort::kCannotBeMapped;
         bits += m & 0xFF;
       }
-      return bits > 64 ? sdo_abort::kPdoLength : 0;
+      return bits > 64 ? sdo_abort::kPdoLengthExceeded : 0;
     }
     // Entries change only while the mapping is deactivated (sub 0 = 0).
-    if (od_.get(index, 0) != 0) return sdo_abort::kDeviceState;
+    if (od_.get(index, 0) != 0) return sdo_abort::kWrongDeviceState;
     return validate_mapping_entry(index, value);
   }
-  if (index == 0x1019 && value == 1) return sdo_abort::kValueRange;
-  if (index == 0x6060 && value != 0 && value != kModeCsp) return sdo_abort::kValueRange;
-  if (index == 0x605A && value == 4) return sdo_abort::kValueRange;
+  if (index == od::kSyncCounterOverflow && value == 1) return sdo_abort::kValueRange;
+  if (index == od::kModesOfOperation && value != 0 && value != kModeCsp)
+    return sdo_abort::kValueRange;
+  if (index == od::kQuickStopOption && value == 4) return sdo_abort::kValueRange;
   return 0;
 }
 
 void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out) {
   entry.value = value;
   switch (entry.index) {
-    case 0x6040:
+    case od::kControlword:
       on_controlword(static_cast<std::uint16_t>(value), now_ns, out);
       break;
-    case 0x6060:
+    case od::kModesOfOperation:
       // Like many drives, no mode change while halted in operation enabled: the display keeps
       // the old mode until the halt is released (CANOPEN.md, failure mode 8).
-      if (state_ == Cia402State::kOperationEnabled && (od_.get(0x6040, 0) & kCwHalt)) {
+      if (state_ == Cia402State::kOperationEnabled && (od_.get(od::kControlword, 0) & cw::kHalt)) {
         mode_change_pending_ = true;
       } else {
-        od_.set(0x6061, 0, value);
+        od_.set(od::kModesDisplay, 0, value);
       }
       break;
-    case 0x607A:
+    case od::kTargetPosition:
       target_fresh_ = true;
       break;
-    case 0x1017:
+    case od::kProducerHeartbeatTime:
       next_heartbeat_ns_ = now_ns + value * kMsNs;
       break;
-    case 0x1016:
+    case od::kConsumerHeartbeatTime:
       consumer_armed_ = false;
       break;
     default:
@@ -805,8 +799,8 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSi
 // CiA 402 state machine and the axis
 
 bool Drive::following() const {
-  return state_ == Cia402State::kOperationEnabled && od_.get(0x6061, 0) == kModeCsp &&
-         (od_.get(0x6040, 0) & kCwHalt) == 0;
+  return state_ == Cia402State::kOperationEnabled && od_.get(od::kModesDisplay, 0) == kModeCsp &&
+         (od_.get(od::kControlword, 0) & cw::kHalt) == 0;
 }
 
 void Drive::enter(Cia402State next, std::int64_t now_ns) {
@@ -829,7 +823,7 @@ void Drive::enter(Cia402State next, std::int64_t now_ns) {
 }
 
 void Drive::begin_quick_stop(std::int64_t now_ns) {
-  const std::int64_t option = od_.get(0x605A, 0);
+  const std::int64_t option = od_.get(od::kQuickStopOption, 0);
   if (option == 0) {
     // "Disable drive function": no ramp, straight to switch on disabled.
     axis_.hold();
@@ -842,8 +836,8 @@ void Drive::begin_quick_stop(std::int64_t now_ns) {
 
 void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
   if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kFault) return;
-  od_.set(0x603F, 0, code);
-  od_.set(0x1001, 0, od_.get(0x1001, 0) | error_register_for(code));
+  od_.set(od::kErrorCode, 0, code);
+  od_.set(od::kErrorRegister, 0, od_.get(od::kErrorRegister, 0) | error_register_for(code));
   send_emcy(code, out);
   const bool moving =
       state_ == Cia402State::kOperationEnabled || state_ == Cia402State::kQuickStopActive;
@@ -852,19 +846,19 @@ void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out)
 }
 
 void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out) {
-  const bool reset_edge = (cw & kCwFaultReset) && !(last_controlword_ & kCwFaultReset);
-  const bool halt_edge = (cw & kCwHalt) != (last_controlword_ & kCwHalt);
+  const bool reset_edge = (cw & cw::kFaultReset) && !(last_controlword_ & cw::kFaultReset);
+  const bool halt_edge = (cw & cw::kHalt) != (last_controlword_ & cw::kHalt);
   last_controlword_ = cw;
-  if (mode_change_pending_ && (!(cw & kCwHalt) || state_ != Cia402State::kOperationEnabled)) {
+  if (mode_change_pending_ && (!(cw & cw::kHalt) || state_ != Cia402State::kOperationEnabled)) {
     mode_change_pending_ = false;
-    od_.set(0x6061, 0, od_.get(0x6060, 0));
+    od_.set(od::kModesDisplay, 0, od_.get(od::kModesOfOperation, 0));
   }
   if (state_ == Cia402State::kFault) {
     // The quirk of some drives: after a lost master, only a reset communication re-arms the
     // fault reset.
     if (reset_edge && !(config_.reset_comm_needed_after_heartbeat_loss && master_lost_latched_)) {
-      od_.set(0x603F, 0, 0);
-      od_.set(0x1001, 0, 0);
+      od_.set(od::kErrorCode, 0, 0);
+      od_.set(od::kErrorRegister, 0, 0);
       send_emcy(emcy::kNoError, out);
       axis_.hold();
       enter(Cia402State::kSwitchOnDisabled, now_ns);
@@ -874,12 +868,13 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out
   if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kNotReadyToSwitchOn) {
     return;
   }
-  if (cw & kCwFaultReset) return;  // bit 7 outside fault: no command
-  const bool disable_voltage = (cw & 0x02) == 0;
-  const bool quick_stop = (cw & 0x06) == 0x02;
-  const bool shutdown = (cw & 0x07) == 0x06;
-  const bool switch_on = (cw & 0x0F) == 0x07;
-  const bool enable = (cw & 0x0F) == 0x0F;
+  if (cw & cw::kFaultReset) return;  // bit 7 outside fault: no command
+  const bool disable_voltage = (cw & cw::kBitEnableVoltage) == 0;
+  const bool quick_stop = (cw & (cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kQuickStop;
+  const bool shutdown =
+      (cw & (cw::kBitSwitchOn | cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kShutdown;
+  const bool switch_on = (cw & cw::kCommandBits) == cw::kSwitchOn;
+  const bool enable = (cw & cw::kCommandBits) == cw::kEnableOperation;
   switch (state_) {
     case Cia402State::kSwitchOnDisabled:
       if (shutdown) enter(Cia402State::kReadyToSwitchOn, now_ns);
@@ -914,7 +909,7 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out
       } else if (quick_stop) {
         begin_quick_stop(now_ns);
       } else if (halt_edge) {
-        if (cw & kCwHalt) {
+        if (cw & cw::kHalt) {
           axis_.start_ramp_stop();
         } else {
           axis_.cancel_ramp();
@@ -926,7 +921,7 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out
     case Cia402State::kQuickStopActive:
       if (disable_voltage) {
         enter(Cia402State::kSwitchOnDisabled, now_ns);
-      } else if (enable && od_.get(0x605A, 0) >= 5) {
+      } else if (enable && od_.get(od::kQuickStopOption, 0) >= 5) {
         enter(Cia402State::kOperationEnabled, now_ns);
       }
       break;
@@ -940,48 +935,55 @@ double Drive::counts_to_mm(std::int64_t counts) const {
 }
 
 std::int32_t Drive::actual_position() const {
-  return static_cast<std::int32_t>(od_.get(0x6064, 0));
+  return static_cast<std::int32_t>(od_.get(od::kPositionActual, 0));
 }
 std::int32_t Drive::target_position() const {
-  return static_cast<std::int32_t>(od_.get(0x607A, 0));
+  return static_cast<std::int32_t>(od_.get(od::kTargetPosition, 0));
 }
 std::int32_t Drive::following_error() const {
-  return static_cast<std::int32_t>(od_.get(0x60F4, 0));
+  return static_cast<std::int32_t>(od_.get(od::kFollowingErrorActual, 0));
 }
-std::uint16_t Drive::error_code() const { return static_cast<std::uint16_t>(od_.get(0x603F, 0)); }
+std::uint16_t Drive::error_code() const {
+  return static_cast<std::uint16_t>(od_.get(od::kErrorCode, 0));
+}
 
 std::uint16_t Drive::statusword() const {
-  std::uint16_t sw = 0;
+  // The state bits as CiA 402 lists them for each state (written out here, not taken from the
+  // master's decoder: the simulator is an independent check of it).
+  std::uint16_t bits = 0;
   switch (state_) {
+    case Cia402State::kUnknown:  // never the drive's own state
     case Cia402State::kNotReadyToSwitchOn:
-      sw = 0x0000;
+      bits = 0;
       break;
     case Cia402State::kSwitchOnDisabled:
-      sw = 0x0040;
+      bits = sw::kSwitchOnDisabled;
       break;
     case Cia402State::kReadyToSwitchOn:
-      sw = 0x0031;
+      bits = sw::kReadyToSwitchOn | sw::kVoltageEnabled | sw::kQuickStop;
       break;
     case Cia402State::kSwitchedOn:
-      sw = 0x0033;
+      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kVoltageEnabled | sw::kQuickStop;
       break;
     case Cia402State::kOperationEnabled:
-      sw = 0x0037;
+      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled |
+             sw::kQuickStop;
       break;
     case Cia402State::kQuickStopActive:
-      sw = 0x0017;
+      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled;
       break;
     case Cia402State::kFaultReactionActive:
-      sw = 0x001F;
+      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kFault |
+             sw::kVoltageEnabled;
       break;
     case Cia402State::kFault:
-      sw = 0x0008;
+      bits = sw::kFault;
       break;
   }
-  sw |= 0x0200;  // remote: the drive obeys the controlword
-  if (following()) sw |= 0x1000;
-  if (fe_outside_) sw |= 0x2000;
-  return sw;
+  bits |= sw::kRemote;  // the drive obeys the controlword
+  if (following()) bits |= sw::kFollowsTarget;
+  if (fe_outside_) bits |= sw::kFollowingError;
+  return bits;
 }
 
 void Drive::update_feedback() {
@@ -989,28 +991,31 @@ void Drive::update_feedback() {
       std::round(axis_.measured_position() * config_.axis.counts_per_mm) + faults_.position_offset;
   const double lim = std::numeric_limits<std::int32_t>::max();
   const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
-  od_.set(0x6064, 0, actual);
+  od_.set(od::kPositionActual, 0, actual);
   const std::int64_t reference =
       following()
-          ? od_.get(0x607A, 0)
+          ? od_.get(od::kTargetPosition, 0)
           : static_cast<std::int64_t>(std::round(axis_.demand() * config_.axis.counts_per_mm)) +
                 faults_.position_offset;
-  od_.set(0x60F4, 0, std::clamp<std::int64_t>(reference - actual, INT32_MIN, INT32_MAX));
-  od_.set(0x6041, 0, statusword());
+  od_.set(od::kFollowingErrorActual, 0,
+          std::clamp<std::int64_t>(reference - actual, INT32_MIN, INT32_MAX));
+  od_.set(od::kStatusword, 0, statusword());
 }
 
 void Drive::substep(std::int64_t t_ns, FrameSink& out) {
   const double dt = static_cast<double>(config_.axis.substep_ns) * 1e-9;
   if (following() && !axis_.ramping()) {
-    const std::int64_t units = od_.get(0x60C2, 1);
-    const double period = static_cast<double>(units) * std::pow(10.0, od_.get(0x60C2, 2));
+    const std::int64_t units = od_.get(od::kInterpolationPeriod, 1);
+    const double period =
+        static_cast<double>(units) * std::pow(10.0, od_.get(od::kInterpolationPeriod, 2));
     const double elapsed = static_cast<double>(t_ns - interp_start_ns_) * 1e-9;
     const double frac = period > 0 ? std::clamp(elapsed / period, 0.0, 1.0) : 1.0;
     axis_.set_demand(interp_from_mm_ + (interp_to_mm_ - interp_from_mm_) * frac);
   }
   axis_.step(dt);
 
-  if (state_ == Cia402State::kQuickStopActive && axis_.at_rest() && od_.get(0x605A, 0) <= 4) {
+  if (state_ == Cia402State::kQuickStopActive && axis_.at_rest() &&
+      od_.get(od::kQuickStopOption, 0) <= 4) {
     enter(Cia402State::kSwitchOnDisabled, t_ns);
   }
   if (state_ == Cia402State::kFaultReactionActive &&
@@ -1021,13 +1026,13 @@ void Drive::substep(std::int64_t t_ns, FrameSink& out) {
 
   // Following error supervision (0x6065 = 0xFFFFFFFF switches it off).
   if (state_ == Cia402State::kOperationEnabled) {
-    const std::int64_t window = od_.get(0x6065, 0);
-    const std::int64_t fe = od_.get(0x60F4, 0);
+    const std::int64_t window = od_.get(od::kFollowingErrorWindow, 0);
+    const std::int64_t fe = od_.get(od::kFollowingErrorActual, 0);
     if (window != kU32Max && std::abs(fe) > window) {
       if (!fe_outside_) {
         fe_outside_ = true;
         fe_since_ns_ = t_ns;
-      } else if (t_ns - fe_since_ns_ > od_.get(0x6066, 0) * kMsNs) {
+      } else if (t_ns - fe_since_ns_ > od_.get(od::kFollowingErrorTimeout, 0) * kMsNs) {
         raise_fault(emcy::kFollowingError, t_ns, out);
       }
     } else {
@@ -1039,11 +1044,11 @@ void Drive::substep(std::int64_t t_ns, FrameSink& out) {
   if (nmt_ == NmtState::kOperational) event_tpdos(t_ns, out);
 
   // Heartbeat producer, on absolute deadlines from boot.
-  const std::int64_t period = od_.get(0x1017, 0) * kMsNs;
-  if (period > 0 && nmt_ != NmtState::kInitialising && t_ns >= next_heartbeat_ns_) {
+  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
+  if (period > 0 && nmt_ != NmtState::kBootUp && t_ns >= next_heartbeat_ns_) {
     if (!faults_.heartbeat_stopped) {
       can::Frame f;
-      f.id = 0x700u + config_.node_id;
+      f.id = canopen::kCobHeartbeat + config_.node_id;
       f.len = 1;
       f.data[0] = static_cast<std::uint8_t>(nmt_);
       send(f, out);
@@ -1053,7 +1058,7 @@ void Drive::substep(std::int64_t t_ns, FrameSink& out) {
   }
 
   // Heartbeat consumer: the master.
-  const std::int64_t hb = od_.get(0x1016, 1);
+  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
   if (consumer_armed_ && (hb & 0xFFFF) != 0 && t_ns - consumer_last_ns_ > (hb & 0xFFFF) * kMsNs) {
     consumer_armed_ = false;  // re-armed by the next heartbeat
     on_master_lost(t_ns, out);

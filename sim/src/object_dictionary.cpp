@@ -102,16 +102,16 @@ void ObjectDictionary::restore_defaults(std::uint16_t first, std::uint16_t last)
 }
 
 std::uint32_t ObjectDictionary::check_read(std::uint16_t index, std::uint8_t sub) const {
-  if (!has_index(index)) return sdo_abort::kNoObject;
-  if (find(index, sub) == nullptr) return sdo_abort::kNoSubindex;
+  if (!has_index(index)) return sdo_abort::kObjectDoesNotExist;
+  if (find(index, sub) == nullptr) return sdo_abort::kSubindexDoesNotExist;
   return 0;
 }
 
 std::uint32_t ObjectDictionary::check_write(std::uint16_t index, std::uint8_t sub, std::size_t size,
                                             std::int64_t value) const {
-  if (!has_index(index)) return sdo_abort::kNoObject;
+  if (!has_index(index)) return sdo_abort::kObjectDoesNotExist;
   const Entry* e = find(index, sub);
-  if (e == nullptr) return sdo_abort::kNoSubindex;
+  if (e == nullptr) return sdo_abort::kSubindexDoesNotExist;
   if (!e->writable()) return sdo_abort::kReadOnly;
   if (size != 0 && size != e->size()) return sdo_abort::kLengthMismatch;
   if (value < e->min || value > e->max) return sdo_abort::kValueRange;

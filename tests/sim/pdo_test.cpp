@@ -210,7 +210,7 @@ TEST(Pdo, EventDrivenTpdoOnChangeAndEventTimerWithinInhibitTime) {
   ASSERT_EQ(b.write(0x1800, 5, 50, 2), 0u);
   ASSERT_EQ(b.write(0x1800, 1, 0x00000185, 4), 0u);
   EXPECT_EQ(b.write(0x1800, 3, 10, 2), sdo_abort::kValueRange) << "inhibit of a valid PDO";
-  EXPECT_EQ(b.read(0x1800, 4).abort, sdo_abort::kNoSubindex);
+  EXPECT_EQ(b.read(0x1800, 4).abort, sdo_abort::kSubindexDoesNotExist);
   b.nmt(0x01, b.id());
   b.take();
   // Standing still: the first one at once, then only the event timer, every 50 ms.

@@ -143,11 +143,11 @@ TEST(SdoServer, ClientAbortEndsTheTransferWithoutReply) {
 TEST(SdoServer, AbortCodes) {
   Bench b;
   // Object does not exist, for read and write.
-  EXPECT_EQ(b.read(0x2000, 0).abort, sdo_abort::kNoObject);
-  EXPECT_EQ(b.write(0x2000, 0, 1, 1), sdo_abort::kNoObject);
+  EXPECT_EQ(b.read(0x2000, 0).abort, sdo_abort::kObjectDoesNotExist);
+  EXPECT_EQ(b.write(0x2000, 0, 1, 1), sdo_abort::kObjectDoesNotExist);
   // Subindex does not exist.
-  EXPECT_EQ(b.read(0x1018, 5).abort, sdo_abort::kNoSubindex);
-  EXPECT_EQ(b.write(0x6040, 1, 1, 2), sdo_abort::kNoSubindex);
+  EXPECT_EQ(b.read(0x1018, 5).abort, sdo_abort::kSubindexDoesNotExist);
+  EXPECT_EQ(b.write(0x6040, 1, 1, 2), sdo_abort::kSubindexDoesNotExist);
   // Read-only and constant objects.
   EXPECT_EQ(b.write(0x6041, 0, 0, 2), sdo_abort::kReadOnly);
   EXPECT_EQ(b.write(0x1000, 0, 0, 4), sdo_abort::kReadOnly);
@@ -181,31 +181,31 @@ TEST(SdoServer, AbortCodes) {
 TEST(SdoServer, PdoMappingAbortCodes) {
   Bench b;
   // Mapping of an enabled PDO: wrong device state.
-  EXPECT_EQ(b.write(0x1A00, 0, 0, 1), sdo_abort::kDeviceState);
-  EXPECT_EQ(b.write(0x1600, 1, 0x60400010, 4), sdo_abort::kDeviceState);
+  EXPECT_EQ(b.write(0x1A00, 0, 0, 1), sdo_abort::kWrongDeviceState);
+  EXPECT_EQ(b.write(0x1600, 1, 0x60400010, 4), sdo_abort::kWrongDeviceState);
   // Disable TPDO1; entries still refuse while sub 0 is non-zero.
   ASSERT_EQ(b.write(0x1800, 1, 0x80000185, 4), 0u);
-  EXPECT_EQ(b.write(0x1A00, 1, 0x60410010, 4), sdo_abort::kDeviceState);
+  EXPECT_EQ(b.write(0x1A00, 1, 0x60410010, 4), sdo_abort::kWrongDeviceState);
   ASSERT_EQ(b.write(0x1A00, 0, 0, 1), 0u);
   // Cannot be mapped: missing object, wrong direction, wrong length, a string.
-  EXPECT_EQ(b.write(0x1A00, 1, 0x20000010, 4), sdo_abort::kCannotMap);
-  EXPECT_EQ(b.write(0x1A00, 1, 0x60400010, 4), sdo_abort::kCannotMap);  // controlword: RPDO only
-  EXPECT_EQ(b.write(0x1A00, 1, 0x60410020, 4), sdo_abort::kCannotMap);  // 16-bit object as 32
-  EXPECT_EQ(b.write(0x1A00, 1, 0x10080008, 4), sdo_abort::kCannotMap);
-  EXPECT_EQ(b.write(0x1A00, 1, 0x10170010, 4), sdo_abort::kCannotMap);  // not mappable at all
+  EXPECT_EQ(b.write(0x1A00, 1, 0x20000010, 4), sdo_abort::kCannotBeMapped);
+  EXPECT_EQ(b.write(0x1A00, 1, 0x60400010, 4), sdo_abort::kCannotBeMapped);  // controlword: RPDO only
+  EXPECT_EQ(b.write(0x1A00, 1, 0x60410020, 4), sdo_abort::kCannotBeMapped);  // 16-bit object as 32
+  EXPECT_EQ(b.write(0x1A00, 1, 0x10080008, 4), sdo_abort::kCannotBeMapped);
+  EXPECT_EQ(b.write(0x1A00, 1, 0x10170010, 4), sdo_abort::kCannotBeMapped);  // not mappable at all
   // PDO length exceeded: 32 + 32 + 16 bits.
   ASSERT_EQ(b.write(0x1A00, 1, 0x60640020, 4), 0u);
   ASSERT_EQ(b.write(0x1A00, 2, 0x60F40020, 4), 0u);
   ASSERT_EQ(b.write(0x1A00, 3, 0x60410010, 4), 0u);
-  EXPECT_EQ(b.write(0x1A00, 0, 3, 1), sdo_abort::kPdoLength);
+  EXPECT_EQ(b.write(0x1A00, 0, 3, 1), sdo_abort::kPdoLengthExceeded);
   // Activating an empty entry: cannot be mapped.
-  EXPECT_EQ(b.write(0x1A00, 0, 4, 1), sdo_abort::kCannotMap);
+  EXPECT_EQ(b.write(0x1A00, 0, 4, 1), sdo_abort::kCannotBeMapped);
   EXPECT_EQ(b.write(0x1A00, 0, 9, 1), sdo_abort::kValueRange);
   EXPECT_EQ(b.write(0x1A00, 0, 2, 1), 0u);
   // In operational even a disabled PDO's mapping is locked.
   ASSERT_EQ(b.write(0x1A00, 0, 0, 1), 0u);
   b.nmt(0x01, b.id());
-  EXPECT_EQ(b.write(0x1A00, 0, 1, 1), sdo_abort::kDeviceState);
+  EXPECT_EQ(b.write(0x1A00, 0, 1, 1), sdo_abort::kWrongDeviceState);
 }
 
 TEST(SdoServer, PdoCobIdRules) {

@@ -12,6 +12,9 @@
 #include <vector>
 
 #include "can/frame.hpp"
+#include "canopen/cia301.hpp"
+#include "canopen/cia402.hpp"
+#include "canopen/nmt.hpp"
 #include "sim/axis_model.hpp"
 #include "sim/object_dictionary.hpp"
 #include "sim/setpoint_record.hpp"
@@ -32,33 +35,11 @@ class FrameVector : public FrameSink {
   std::vector<can::Frame> frames;
 };
 
-enum class NmtState : std::uint8_t {
-  kInitialising = 0x00,
-  kStopped = 0x04,
-  kOperational = 0x05,
-  kPreOperational = 0x7F,
-};
-
-enum class Cia402State : std::uint8_t {
-  kNotReadyToSwitchOn,
-  kSwitchOnDisabled,
-  kReadyToSwitchOn,
-  kSwitchedOn,
-  kOperationEnabled,
-  kQuickStopActive,
-  kFaultReactionActive,
-  kFault,
-};
-const char* to_string(Cia402State state);
-const char* to_string(NmtState state);
-
-// EMCY error codes the drive raises by itself.
-namespace emcy {
-constexpr std::uint16_t kNoError = 0x0000;
-constexpr std::uint16_t kHeartbeat = 0x8130;       // life guard / heartbeat error
-constexpr std::uint16_t kPdoLength = 0x8210;       // PDO not processed: length error
-constexpr std::uint16_t kFollowingError = 0x8611;  // following error
-}  // namespace emcy
+// The states and codes of CiA 301 / 402, by the names the master uses (drivers/canopen); the
+// behaviour behind them is the simulator's own, an independent check of the master's.
+using canopen::Cia402State;
+using canopen::NmtState;
+namespace emcy = canopen::emcy;
 
 // Misbehaviour switched on at run time, per drive.
 struct FaultInjection {
@@ -215,7 +196,7 @@ class Drive {
   FaultInjection faults_;
 
   bool started_ = false;
-  NmtState nmt_ = NmtState::kInitialising;
+  NmtState nmt_ = NmtState::kBootUp;
   Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
   std::int64_t state_since_ns_ = 0;
   std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "canopen/cia301.hpp"
+
 namespace gantry::sim {
 
 enum class DataType : std::uint8_t { kU8, kI8, kU16, kI16, kU32, kI32, kString };
@@ -42,22 +44,8 @@ struct Entry {
   bool writable() const { return access == Access::kReadWrite; }
 };
 
-// SDO abort codes (CiA 301) used by the server.
-namespace sdo_abort {
-constexpr std::uint32_t kToggleBit = 0x05030000;
-constexpr std::uint32_t kTimeout = 0x05040000;
-constexpr std::uint32_t kCommandUnknown = 0x05040001;
-constexpr std::uint32_t kUnsupportedAccess = 0x06010000;
-constexpr std::uint32_t kReadOnly = 0x06010002;
-constexpr std::uint32_t kNoObject = 0x06020000;
-constexpr std::uint32_t kCannotMap = 0x06040041;
-constexpr std::uint32_t kPdoLength = 0x06040042;
-constexpr std::uint32_t kLengthMismatch = 0x06070010;
-constexpr std::uint32_t kNoSubindex = 0x06090011;
-constexpr std::uint32_t kValueRange = 0x06090030;
-constexpr std::uint32_t kGeneral = 0x08000000;
-constexpr std::uint32_t kDeviceState = 0x08000022;
-}  // namespace sdo_abort
+// SDO abort codes: those of CiA 301, by the master's names.
+namespace sdo_abort = canopen::sdo_abort;
 
 class ObjectDictionary {
  public:
