@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "can/bus.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/axis_scale.hpp"
 #include "canopen/master.hpp"
 #include "gantry/planner.hpp"
@@ -101,26 +102,13 @@ class CycleLoop {
   // The EMCY error code a drive sent last while in error (0 if none), for the FAULT detail.
   std::uint32_t emcy_code_of(std::uint8_t node) const;
 
-  // Frames the master produces go straight to the bus; drops are counted.
-  class Sink final : public canopen::FrameSink {
-   public:
-    explicit Sink(can::Bus& bus) : bus_(bus) {}
-    void push(const can::Frame& f) override {
-      if (bus_.send(f) == can::SendResult::kDropped) ++dropped;
-    }
-    std::uint64_t dropped = 0;
-
-   private:
-    can::Bus& bus_;
-  };
-
   CycleConfig config_;
   can::Bus& bus_;
   canopen::Master& master_;
   SetpointRing& ring_;
   RtEventQueue& events_;
   RtShared& shared_;
-  Sink sink_;
+  can::BusSink sink_;  // the master's frames go straight to the bus; drops are counted
 
   std::array<std::int32_t, kMaxAxes> targets_{};  // counts commanded this cycle
   Setpoint last_{};                               // the setpoint being held

@@ -9,15 +9,6 @@
 
 namespace gantry::runtime {
 
-class EmbeddedSim::Sink final : public sim::FrameSink {
- public:
-  explicit Sink(can::Bus& bus) : bus_(bus) {}
-  void emit(const can::Frame& f) override { bus_.send(f); }
-
- private:
-  can::Bus& bus_;
-};
-
 EmbeddedSim::EmbeddedSim(can::InProcessNetwork& network,
                          const std::vector<sim::DriveConfig>& drives)
     : sim_(drives) {
@@ -26,12 +17,12 @@ EmbeddedSim::EmbeddedSim(can::InProcessNetwork& network,
   opt.rx_capacity = 4096;
   opt.tx_queue_capacity = 1024;
   bus_ = network.attach(opt);
-  sink_ = std::make_unique<Sink>(*bus_);
+  sink_ = std::make_unique<can::BusSink>(*bus_);
 }
 
 EmbeddedSim::~EmbeddedSim() { stop_thread(); }
 
-sim::FrameSink& EmbeddedSim::sink() { return *sink_; }
+can::FrameSink& EmbeddedSim::sink() { return *sink_; }
 
 void EmbeddedSim::start(std::int64_t now) {
   std::lock_guard lock(mutex_);

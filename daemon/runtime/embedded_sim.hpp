@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "can/frame_sink.hpp"
 #include "can/inprocess_bus.hpp"
 #include "can/pi_mutex.hpp"
 #include "sim/network.hpp"
@@ -46,12 +47,11 @@ class EmbeddedSim {
   sim::Network& network() { return sim_; }
 
  private:
-  class Sink;
-  sim::FrameSink& sink();
+  can::FrameSink& sink();
   std::unique_ptr<can::InProcessBus> bus_;
   sim::Network sim_;
-  std::unique_ptr<Sink> sink_;
-  can::PiMutex mutex_;  // the FIFO drive thread shares it with normal threads
+  std::unique_ptr<can::BusSink> sink_;  // the drives' frames onto the bus; drops are counted
+  can::PiMutex mutex_;                  // the FIFO drive thread shares it with normal threads
   std::thread thread_;
   std::atomic<bool> stop_{false};
 };

@@ -23,7 +23,7 @@ can::Frame HeartbeatProducer::make_frame() const {
   return f;
 }
 
-int HeartbeatProducer::poll(std::int64_t now, FrameSink& out) {
+int HeartbeatProducer::poll(std::int64_t now, can::FrameSink& out) {
   if (!running_ || now < next_) return 0;
   out.push(make_frame());
   ++sent_;

@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/nmt.hpp"
 
 namespace gantry::canopen {
@@ -27,7 +27,7 @@ class HeartbeatProducer {
   void set_state(NmtState state) { config_.state = state; }
 
   // Sends at most one heartbeat; returns how many were sent.
-  int poll(std::int64_t now, FrameSink& out);
+  int poll(std::int64_t now, can::FrameSink& out);
   std::int64_t next_deadline() const { return next_; }
   std::uint64_t sent() const { return sent_; }
 

@@ -90,7 +90,7 @@ void Master::start(std::int64_t now) {
   }
 }
 
-void Master::restart_drive(std::size_t i, std::int64_t now, FrameSink& out,
+void Master::restart_drive(std::size_t i, std::int64_t now, can::FrameSink& out,
                            bool reset_communication) {
   Drive& d = *drives_[i];
   sdo_.cancel(d.node, now, &out);
@@ -121,7 +121,7 @@ void Master::on_bus_off(std::int64_t now) {
   }
 }
 
-void Master::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out) {
+void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink& out) {
   if (frame.rtr) return;
   const std::uint32_t fc = function_code(frame.id);
   const std::uint8_t node = node_of(frame.id);
@@ -156,7 +156,7 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out)
   }
 }
 
-void Master::poll(std::int64_t now, FrameSink& out) {
+void Master::poll(std::int64_t now, can::FrameSink& out) {
   for (auto& dp : drives_) {
     Drive& d = *dp;
     d.boot.poll(now, sdo_, out);
@@ -206,7 +206,8 @@ void Master::supervise(Drive& d, std::int64_t now) {
   }
 }
 
-CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> targets, FrameSink& out) {
+CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> targets,
+                          can::FrameSink& out) {
   CycleReport report;
   // After a bus-off nothing is known about the drives: no SYNC, so they are not driven on.
   if (bus_off_) return report;

@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "can/frame.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/cia402.hpp"
 #include "canopen/emcy.hpp"
 #include "canopen/event.hpp"
-#include "canopen/frame_sink.hpp"
 #include "canopen/heartbeat_consumer.hpp"
 #include "canopen/heartbeat_producer.hpp"
 #include "canopen/node_boot.hpp"
@@ -91,7 +91,8 @@ class Master {
   // Runs boot again for one drive (after a reboot, heartbeat loss or bus-off). With
   // reset_communication an NMT reset communication goes first, which some drives need before
   // they accept a fault reset after a communication loss.
-  void restart_drive(std::size_t drive, std::int64_t now, FrameSink& out, bool reset_communication);
+  void restart_drive(std::size_t drive, std::int64_t now, can::FrameSink& out,
+                     bool reset_communication);
   // Bus-off: no frames got through, so nothing cached can be trusted. Stops the cycle, marks
   // every drive lost and raises kBusOff; cycle() sends nothing (no SYNC, no RPDO) until
   // restart_drive() has been called for a drive once the bus is back.
@@ -99,17 +100,17 @@ class Master {
   bool bus_off() const { return bus_off_; }
 
   // Every received frame goes here.
-  void on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out);
+  void on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink& out);
   // Non-cyclic work: boot sequencing, SDO timeouts and retries, heartbeat supervision, the master
   // heartbeat. Call it often during boot; during the cycle calling it each cycle is fine.
-  void poll(std::int64_t now, FrameSink& out);
+  void poll(std::int64_t now, can::FrameSink& out);
   bool booted() const;  // every drive finished its boot sequence
   bool boot_failed() const;
 
   // One cycle: supervision, then RPDO1 for every drive (targets[i] for drive i while it is in
   // operation enabled, its own actual position otherwise), then SYNC. The first call puts the SYNC
   // grid origin at `now`. A call before the next deadline sends nothing.
-  CycleReport cycle(std::int64_t now, std::span<const std::int32_t> targets, FrameSink& out);
+  CycleReport cycle(std::int64_t now, std::span<const std::int32_t> targets, can::FrameSink& out);
   std::int64_t next_cycle_deadline() const { return sync_.next_deadline(); }
   bool cycle_running() const { return sync_.running(); }
   void stop_cycle() { sync_.stop(); }

@@ -234,7 +234,7 @@ void NodeBoot::evaluate(const SdoResult& r) {
   ++index_;
 }
 
-void NodeBoot::poll(std::int64_t, SdoClient& sdo, FrameSink& out) {
+void NodeBoot::poll(std::int64_t, SdoClient& sdo, can::FrameSink& out) {
   while (phase_ == BootPhase::kRunning) {
     if (waiting_) {
       if (!answer_) return;

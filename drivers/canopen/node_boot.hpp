@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "can/frame_sink.hpp"
 #include "canopen/cia402.hpp"
-#include "canopen/frame_sink.hpp"
 #include "canopen/nmt.hpp"
 #include "canopen/sdo_client.hpp"
 
@@ -94,7 +94,7 @@ class NodeBoot {
   void start(std::int64_t now);
   // Advances: evaluates an arrived SDO answer, issues the next step. NMT steps go straight to
   // `out`; SDO steps are queued on `sdo` (which sends them in its own poll()).
-  void poll(std::int64_t now, SdoClient& sdo, FrameSink& out);
+  void poll(std::int64_t now, SdoClient& sdo, can::FrameSink& out);
 
   BootPhase phase() const { return phase_; }
   std::size_t step_index() const { return index_; }  // 0-based index of the current step

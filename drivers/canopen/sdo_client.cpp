@@ -96,13 +96,13 @@ std::size_t SdoClient::pending(std::uint8_t node) const {
 }
 
 void SdoClient::send_request(std::uint8_t, Channel& ch, const can::Frame& f, std::int64_t now,
-                             FrameSink& out) {
+                             can::FrameSink& out) {
   ch.last_request = f;
   ch.deadline = now + config_.timeout_ns;
   out.push(f);
 }
 
-void SdoClient::begin(std::uint8_t node, Channel& ch, std::int64_t now, FrameSink& out) {
+void SdoClient::begin(std::uint8_t node, Channel& ch, std::int64_t now, can::FrameSink& out) {
   const Transfer& t = ch.queue.front();
   ++ch.attempts;
   ch.phase = Phase::kInitiate;
@@ -126,7 +126,7 @@ void SdoClient::begin(std::uint8_t node, Channel& ch, std::int64_t now, FrameSin
 }
 
 void SdoClient::send_abort(std::uint8_t node, const Transfer& t, std::uint32_t code,
-                           FrameSink& out) {
+                           can::FrameSink& out) {
   auto f = sdo_frame(node, kAbort, t.index, t.subindex);
   can::put_u32(&f.data[4], code);
   out.push(f);
@@ -180,7 +180,7 @@ void SdoClient::finish(std::uint8_t node, Channel& ch, SdoStatus status, std::ui
   if (t.done) t.done(r);
 }
 
-bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out) {
+bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink& out) {
   if (frame.rtr || function_code(frame.id) != kCobSdoResponse) return false;
   const std::uint8_t node = node_of(frame.id);
   if (!is_valid_node_id(node) || !channels_[node]) return false;
@@ -275,7 +275,7 @@ bool SdoClient::on_frame(const can::Frame& frame, std::int64_t now, FrameSink& o
   return true;
 }
 
-void SdoClient::poll(std::int64_t now, FrameSink& out) {
+void SdoClient::poll(std::int64_t now, can::FrameSink& out) {
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     const std::uint8_t node = nodes_[i];
     Channel& ch = *channels_[node];
@@ -294,7 +294,7 @@ void SdoClient::poll(std::int64_t now, FrameSink& out) {
   }
 }
 
-void SdoClient::cancel(std::uint8_t node, std::int64_t, FrameSink* out) {
+void SdoClient::cancel(std::uint8_t node, std::int64_t, can::FrameSink* out) {
   if (!is_valid_node_id(node) || !channels_[node]) return;
   Channel& ch = *channels_[node];
   if (ch.phase != Phase::kIdle && out) {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "can/frame.hpp"
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 
 namespace gantry::canopen {
 
@@ -71,13 +71,13 @@ class SdoClient {
 
   // Feed every received frame; returns true if it was an SDO response for a node with a transfer
   // in flight. May send the next segment request or start the next queued transfer.
-  bool on_frame(const can::Frame& frame, std::int64_t now, FrameSink& out);
+  bool on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink& out);
   // Starts queued transfers and handles timeouts/retries.
-  void poll(std::int64_t now, FrameSink& out);
+  void poll(std::int64_t now, can::FrameSink& out);
 
   // Drops everything queued or in flight for a node (each callback gets kCancelled); an abort
   // goes out for the transfer in flight if `out` is given.
-  void cancel(std::uint8_t node, std::int64_t now, FrameSink* out = nullptr);
+  void cancel(std::uint8_t node, std::int64_t now, can::FrameSink* out = nullptr);
 
   bool busy(std::uint8_t node) const;                   // a transfer in flight
   std::size_t pending(std::uint8_t node) const;         // in flight + queued
@@ -107,12 +107,12 @@ class SdoClient {
   };
 
   Channel& channel(std::uint8_t node);
-  void begin(std::uint8_t node, Channel& ch, std::int64_t now, FrameSink& out);
+  void begin(std::uint8_t node, Channel& ch, std::int64_t now, can::FrameSink& out);
   void send_request(std::uint8_t node, Channel& ch, const can::Frame& f, std::int64_t now,
-                    FrameSink& out);
+                    can::FrameSink& out);
   void finish(std::uint8_t node, Channel& ch, SdoStatus status, std::uint32_t abort_code,
               const char* detail);
-  void send_abort(std::uint8_t node, const Transfer& t, std::uint32_t code, FrameSink& out);
+  void send_abort(std::uint8_t node, const Transfer& t, std::uint32_t code, can::FrameSink& out);
 
   SdoClientConfig config_;
   std::unique_ptr<Channel> channels_[128];

@@ -30,7 +30,7 @@ can::Frame SyncProducer::make_frame() {
   return f;
 }
 
-int SyncProducer::poll(std::int64_t now, FrameSink& out) {
+int SyncProducer::poll(std::int64_t now, can::FrameSink& out) {
   if (!due(now)) return 0;
   out.push(make_frame());
   ++sent_;

@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "can/frame.hpp"
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 
 namespace gantry::canopen {
 
@@ -29,7 +29,7 @@ class SyncProducer {
   bool due(std::int64_t now) const { return running_ && now >= next_; }
   // Sends one SYNC if due and moves the deadline to the next grid point after `now`. Returns the
   // number of SYNCs sent (0 or 1).
-  int poll(std::int64_t now, FrameSink& out);
+  int poll(std::int64_t now, can::FrameSink& out);
 
   std::int64_t next_deadline() const { return next_; }
   std::uint64_t sent() const { return sent_; }

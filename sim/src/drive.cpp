@@ -140,14 +140,14 @@ void Drive::build_dictionary() {
 // ---------------------------------------------------------------------------------------------
 // Entry points
 
-void Drive::start(std::int64_t now_ns, FrameSink& out) {
+void Drive::start(std::int64_t now_ns, can::FrameSink& out) {
   started_ = true;
   model_time_ns_ = now_ns;
   state_ = Cia402State::kNotReadyToSwitchOn;
   boot(now_ns, out);
 }
 
-void Drive::boot(std::int64_t now_ns, FrameSink& out) {
+void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
   nmt_ = NmtState::kBootUp;
   upload_ = UploadTransfer{};
   download_ = DownloadTransfer{};
@@ -172,7 +172,7 @@ void Drive::boot(std::int64_t now_ns, FrameSink& out) {
   update_feedback();
 }
 
-void Drive::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+void Drive::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   if (!started_ || frame.rtr) return;
   advance(now_ns, out);
   const std::uint32_t id = frame.id;
@@ -206,7 +206,7 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out)
   }
 }
 
-void Drive::advance(std::int64_t now_ns, FrameSink& out) {
+void Drive::advance(std::int64_t now_ns, can::FrameSink& out) {
   if (!started_) return;
   const std::int64_t dt = config_.axis.substep_ns;
   while (model_time_ns_ + dt <= now_ns) {
@@ -247,7 +247,7 @@ bool Drive::event_tpdo_enabled() const {
   return false;
 }
 
-void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
+void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out) {
   advance(now_ns, out);
   raise_fault(code, now_ns, out);
 }
@@ -255,12 +255,12 @@ void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out
 // ---------------------------------------------------------------------------------------------
 // Output
 
-void Drive::send(const can::Frame& frame, FrameSink& out) {
+void Drive::send(const can::Frame& frame, can::FrameSink& out) {
   if (faults_.silent) return;
-  out.emit(frame);
+  out.push(frame);
 }
 
-void Drive::send_emcy(std::uint16_t code, FrameSink& out) {
+void Drive::send_emcy(std::uint16_t code, can::FrameSink& out) {
   // EMCY is an object of pre-operational and operational only.
   if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
   can::Frame f;
@@ -274,7 +274,7 @@ void Drive::send_emcy(std::uint16_t code, FrameSink& out) {
 // ---------------------------------------------------------------------------------------------
 // NMT, heartbeat
 
-void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   if (frame.len < 2) return;
   const std::uint8_t node = frame.data[1];
   if (node != 0 && node != config_.node_id) return;
@@ -323,7 +323,7 @@ void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
   consumer_last_ns_ = now_ns;
 }
 
-void Drive::on_master_lost(std::int64_t now_ns, FrameSink& out) {
+void Drive::on_master_lost(std::int64_t now_ns, can::FrameSink& out) {
   master_lost_latched_ = true;
   const std::int64_t option = od_.get(od::kAbortConnectionOption, 0);
   if (option == 1) {
@@ -356,7 +356,7 @@ bool Drive::pdo_enabled(std::uint16_t comm_index) const {
   return (od_.get(comm_index, 1) & kPdoCobIdInvalid) == 0;
 }
 
-void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   ++sync_count_;
   if (nmt_ != NmtState::kOperational) return;
   // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
@@ -390,7 +390,7 @@ void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out
   update_feedback();
 }
 
-bool Drive::on_rpdo(const can::Frame& frame, FrameSink& out) {
+bool Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
     if (!pdo_enabled(comm) || (od_.get(comm, 1) & 0x7FF) != frame.id) continue;
@@ -411,7 +411,7 @@ bool Drive::on_rpdo(const can::Frame& frame, FrameSink& out) {
 }
 
 void Drive::apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                       FrameSink& out) {
+                       can::FrameSink& out) {
   const std::uint16_t map = static_cast<std::uint16_t>(kRpdoMap + n);
   const std::int64_t count = od_.get(map, 0);
   std::size_t byte = 0;
@@ -454,14 +454,14 @@ can::Frame Drive::build_tpdo(int n) const {
   return f;
 }
 
-void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, FrameSink& out) {
+void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, can::FrameSink& out) {
   tpdo_last_[n] = f.data;
   tpdo_sent_once_[n] = true;
   tpdo_last_sent_ns_[n] = now_ns;
   if (!faults_.tpdo_dropped) send(f, out);
 }
 
-void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out) {
+void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out) {
   const bool counter_on = od_.get(od::kSyncCounterOverflow, 0) != 0 && sync_counter > 0;
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
@@ -487,7 +487,7 @@ void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out) {
   }
 }
 
-void Drive::event_tpdos(std::int64_t t_ns, FrameSink& out) {
+void Drive::event_tpdos(std::int64_t t_ns, can::FrameSink& out) {
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
     if (!pdo_enabled(comm) || is_sync_type(od_.get(comm, 2))) continue;
@@ -517,7 +517,7 @@ can::Frame Drive::sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::ui
   return f;
 }
 
-void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& out) {
+void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out) {
   if (faults_.sdo_delay_ns > 0) {
     delayed_.push_back({now_ns + faults_.sdo_delay_ns, reply});
   } else {
@@ -525,7 +525,7 @@ void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& o
   }
 }
 
-void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out) {
   if (req.len != 8) return;  // not a SDO request; a real server would not answer either
   const std::uint8_t ccs = req.data[0] >> 5;
   const std::uint16_t index = can::get_u16(&req.data[1]);
@@ -584,7 +584,7 @@ can::Frame Drive::sdo_response(std::uint8_t command, std::uint16_t index, std::u
 
 // Checks and stores a value written by SDO (expedited, or the end of a segmented download).
 can::Frame Drive::sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size,
-                             std::uint32_t raw, std::int64_t now_ns, FrameSink& out) {
+                             std::uint32_t raw, std::int64_t now_ns, can::FrameSink& out) {
   Entry* e = od_.find(index, sub);
   const std::int64_t value = e ? ObjectDictionary::decode(e->type, raw) : 0;
   std::uint32_t code = od_.check_write(index, sub, size, value);
@@ -594,7 +594,7 @@ can::Frame Drive::sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t 
   return sdo_response(sdo::kScsDownloadInitiate, index, sub);
 }
 
-can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out) {
   const std::uint8_t cmd = req.data[0];
   const std::uint16_t index = can::get_u16(&req.data[1]);
   const std::uint8_t sub = req.data[3];
@@ -613,7 +613,8 @@ can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, Frame
   return sdo_response(sdo::kScsDownloadInitiate, index, sub);
 }
 
-can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out) {
+can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_ns,
+                                       can::FrameSink& out) {
   const std::uint8_t cmd = req.data[0];
   const bool toggle = cmd & sdo::kToggle;
   if (toggle != download_.toggle) {
@@ -759,7 +760,7 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
   return 0;
 }
 
-void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out) {
+void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) {
   entry.value = value;
   switch (entry.index) {
     case od::kControlword:
@@ -834,7 +835,7 @@ void Drive::begin_quick_stop(std::int64_t now_ns) {
   axis_.start_ramp_stop();
 }
 
-void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out) {
+void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out) {
   if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kFault) return;
   od_.set(od::kErrorCode, 0, code);
   od_.set(od::kErrorRegister, 0, od_.get(od::kErrorRegister, 0) | error_register_for(code));
@@ -845,7 +846,7 @@ void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out)
   if (moving) axis_.start_ramp_stop();
 }
 
-void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out) {
+void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out) {
   const bool reset_edge = (cw & cw::kFaultReset) && !(last_controlword_ & cw::kFaultReset);
   const bool halt_edge = (cw & cw::kHalt) != (last_controlword_ & cw::kHalt);
   last_controlword_ = cw;
@@ -1002,7 +1003,7 @@ void Drive::update_feedback() {
   od_.set(od::kStatusword, 0, statusword());
 }
 
-void Drive::substep(std::int64_t t_ns, FrameSink& out) {
+void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
   const double dt = static_cast<double>(config_.axis.substep_ns) * 1e-9;
   if (following() && !axis_.ramping()) {
     const std::int64_t units = od_.get(od::kInterpolationPeriod, 1);

@@ -28,8 +28,8 @@
 
 namespace {
 
+using gantry::can::FrameVector;
 using gantry::sim::DriveConfig;
-using gantry::sim::FrameVector;
 using gantry::sim::Network;
 
 volatile sig_atomic_t g_stop = 0;

@@ -12,15 +12,15 @@ Network::Network(const std::vector<DriveConfig>& configs) {
   for (const DriveConfig& c : configs) drives_.push_back(std::make_unique<Drive>(c));
 }
 
-void Network::start(std::int64_t now_ns, FrameSink& out) {
+void Network::start(std::int64_t now_ns, can::FrameSink& out) {
   for (auto& d : drives_) d->start(now_ns, out);
 }
 
-void Network::handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out) {
+void Network::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   for (auto& d : drives_) d->handle(frame, now_ns, out);
 }
 
-void Network::advance(std::int64_t now_ns, FrameSink& out) {
+void Network::advance(std::int64_t now_ns, can::FrameSink& out) {
   for (auto& d : drives_) d->advance(now_ns, out);
 }
 
@@ -154,7 +154,7 @@ bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, st
 }
 
 std::string run_control_command(Network& network, std::string_view line, std::int64_t now_ns,
-                                FrameSink& out) {
+                                can::FrameSink& out) {
   const std::vector<std::string_view> w = split_words(line);
   if (w.empty()) return "error: empty command";
   if (w[0] == "help") return std::string("ok ") + kHelp;

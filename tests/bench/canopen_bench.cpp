@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/master.hpp"
 #include "canopen/pdo.hpp"
 #include "rig.hpp"
@@ -55,7 +55,7 @@ struct EnabledMaster {
 
 void BM_MasterCycleThreeDrives(benchmark::State& state) {
   EnabledMaster m;
-  FrameBuffer<16> out;
+  gantry::can::FrameBuffer<16> out;
   std::int64_t now = m.rig.master.next_cycle_deadline();
   std::uint64_t events = 0;
   std::uint64_t cycle = 0;
@@ -82,7 +82,7 @@ BENCHMARK(BM_MasterCycleThreeDrives);
 
 void BM_ParseThreeTpdos(benchmark::State& state) {
   EnabledMaster m;
-  FrameBuffer<16> out;
+  gantry::can::FrameBuffer<16> out;
   m.make_feedback();
   const std::int64_t now = m.rig.now;
   for (auto _ : state) {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "can/frame.hpp"
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 
 namespace gantry::canopen::testing {
 
@@ -58,7 +58,7 @@ class FakeDrive {
   bool stuck = false;            // CiA 402 state never changes
   bool answer_sdo_only = false;  // no PDO traffic at all
 
-  void inject_fault(FrameSink& out) {
+  void inject_fault(can::FrameSink& out) {
     sw_state_ = kFault;
     can::Frame f;
     f.id = 0x080 + node_;
@@ -88,14 +88,14 @@ class FakeDrive {
     f.data[0] = nmt_;
     return f;
   }
-  void boot_up(FrameSink& out) {
+  void boot_up(can::FrameSink& out) {
     nmt_ = 0x00;
     out.push(heartbeat());
     nmt_ = 0x7F;
   }
 
   // Produces the drive's heartbeat on its own 0x1017 period.
-  void tick(std::int64_t now, FrameSink& out) {
+  void tick(std::int64_t now, can::FrameSink& out) {
     const std::int64_t period = std::int64_t{od_[{0x1017, 0}].value} * 1'000'000;
     if (period <= 0) return;
     if (now >= next_heartbeat_) {
@@ -104,7 +104,7 @@ class FakeDrive {
     }
   }
 
-  void on_frame(const can::Frame& f, FrameSink& out) {
+  void on_frame(const can::Frame& f, can::FrameSink& out) {
     if (f.id == 0x000 && f.len == 2 && (f.data[1] == 0 || f.data[1] == node_)) {
       on_nmt(f.data[0], out);
     } else if (f.id == 0x600u + node_ && f.len == 8) {
@@ -129,7 +129,7 @@ class FakeDrive {
   static constexpr std::uint16_t kQuickStop = 0x0207;
   static constexpr std::uint16_t kFault = 0x0208;
 
-  void on_nmt(std::uint8_t cmd, FrameSink& out) {
+  void on_nmt(std::uint8_t cmd, can::FrameSink& out) {
     switch (cmd) {
       case 0x01:
         nmt_ = 0x05;
@@ -177,7 +177,7 @@ class FakeDrive {
     }
   }
 
-  void on_sync(FrameSink& out) {
+  void on_sync(can::FrameSink& out) {
     ++syncs_;
     apply_controlword();
     if (sw_state_ == kEnabled) actual_ = target_;  // an ideal axis
@@ -190,7 +190,7 @@ class FakeDrive {
     out.push(t);
   }
 
-  void reply(FrameSink& out, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub,
+  void reply(can::FrameSink& out, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub,
              std::uint32_t value) {
     can::Frame r;
     r.id = 0x580 + node_;
@@ -202,7 +202,7 @@ class FakeDrive {
     out.push(r);
   }
 
-  void on_sdo(const can::Frame& f, FrameSink& out) {
+  void on_sdo(const can::Frame& f, can::FrameSink& out) {
     const std::uint8_t cmd = f.data[0];
     const std::uint16_t index = can::get_u16(&f.data[1]);
     const std::uint8_t sub = f.data[3];

@@ -274,7 +274,7 @@ TEST_F(MasterFixture, LateCycleSkipsPeriodsAndSaysSo) {
   rig.cycle(held_);
   rig.drain_events();
   const std::int64_t deadline = rig.master.next_cycle_deadline();
-  FrameBuffer<16> out;
+  can::FrameBuffer<16> out;
   const CycleReport r = rig.master.cycle(deadline + 2 * kMs + kMs / 2, held_, out);
   EXPECT_TRUE(r.sent);
   EXPECT_EQ(r.missed_periods, 2u);
@@ -283,7 +283,7 @@ TEST_F(MasterFixture, LateCycleSkipsPeriodsAndSaysSo) {
   ASSERT_FALSE(events.empty());
   EXPECT_TRUE(has_event(events, EventKind::kSyncMissed, 0));
   // Early call: nothing.
-  FrameBuffer<16> early;
+  can::FrameBuffer<16> early;
   EXPECT_FALSE(rig.master.cycle(deadline + 3 * kMs - 1, held_, early).sent);
   EXPECT_TRUE(early.empty());
 }

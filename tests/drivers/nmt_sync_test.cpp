@@ -1,7 +1,7 @@
 // NMT frames, the SYNC producer's absolute deadlines and counter, the master heartbeat producer.
 #include <gtest/gtest.h>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/heartbeat_producer.hpp"
 #include "canopen/nmt.hpp"
 #include "canopen/sync.hpp"
@@ -38,7 +38,7 @@ TEST(Nmt, HeartbeatStateDecoding) {
 
 TEST(Sync, WithoutCounterIsAnEmptyFrameOn0x080) {
   SyncProducer sync({1'000'000, 0});
-  FrameBuffer<8> out;
+  can::FrameBuffer<8> out;
   sync.start(5'000);
   EXPECT_EQ(sync.poll(5'000, out), 1);
   ASSERT_EQ(out.size(), 1u);
@@ -47,7 +47,7 @@ TEST(Sync, WithoutCounterIsAnEmptyFrameOn0x080) {
 
 TEST(Sync, CounterRuns1ToNAndWraps) {
   SyncProducer sync({1'000, 3});
-  FrameBuffer<16> out;
+  can::FrameBuffer<16> out;
   sync.start(0);
   for (std::int64_t t = 0; t < 7'000; t += 1'000) sync.poll(t, out);
   ASSERT_EQ(out.size(), 7u);
@@ -61,7 +61,7 @@ TEST(Sync, CounterRuns1ToNAndWraps) {
 TEST(Sync, DeadlinesStayOnTheAbsoluteGridDespiteJitter) {
   const std::int64_t period = 1'000'000;
   SyncProducer sync({period, 0});
-  FrameBuffer<16> out;
+  can::FrameBuffer<16> out;
   sync.start(100);
   // Each call comes a bit late; the next deadline must still be start + k*period, not now+period.
   sync.poll(100, out);
@@ -76,7 +76,7 @@ TEST(Sync, DeadlinesStayOnTheAbsoluteGridDespiteJitter) {
 
 TEST(Sync, EarlyCallSendsNothing) {
   SyncProducer sync({1'000'000, 0});
-  FrameBuffer<4> out;
+  can::FrameBuffer<4> out;
   sync.start(0);
   sync.poll(0, out);
   EXPECT_EQ(sync.poll(999'999, out), 0);
@@ -86,7 +86,7 @@ TEST(Sync, EarlyCallSendsNothing) {
 TEST(Sync, LateCallSkipsMissedPeriodsAndCountsThem) {
   const std::int64_t period = 1'000'000;
   SyncProducer sync({period, 0});
-  FrameBuffer<8> out;
+  can::FrameBuffer<8> out;
   sync.start(0);
   sync.poll(0, out);
   // 3.5 periods late after the deadline at 1 ms: deadlines 1, 2, 3, 4 ms have passed.
@@ -99,7 +99,7 @@ TEST(Sync, LateCallSkipsMissedPeriodsAndCountsThem) {
 
 TEST(Sync, CounterCountsSentSyncsAcrossSkips) {
   SyncProducer sync({1'000, 5});
-  FrameBuffer<8> out;
+  can::FrameBuffer<8> out;
   sync.start(0);
   sync.poll(0, out);
   sync.poll(10'500, out);
@@ -109,7 +109,7 @@ TEST(Sync, CounterCountsSentSyncsAcrossSkips) {
 
 TEST(HeartbeatProducer, FramesOnTheMasterIdWithOperationalState) {
   HeartbeatProducer hb({0x7F, 100'000'000, NmtState::kOperational});
-  FrameBuffer<8> out;
+  can::FrameBuffer<8> out;
   hb.start(0);
   hb.poll(0, out);
   hb.poll(50'000'000, out);  // not due

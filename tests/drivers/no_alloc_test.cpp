@@ -44,8 +44,8 @@ TEST(NoAlloc, ThousandCyclesOfThreeDrives) {
 
   // From here on: what the RT loop does per cycle, including receiving TPDOs and heartbeats,
   // supervision, draining events and the idle poll().
-  FrameBuffer<64> out;
-  FrameBuffer<64> back;
+  can::FrameBuffer<64> out;
+  can::FrameBuffer<64> back;
   std::uint64_t events = 0;
   Event last_event{};
   const auto before = gantry::testing::allocations();

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/sdo_client.hpp"
 #include "fake_drive.hpp"
 
@@ -37,7 +37,7 @@ struct BootFixture : ::testing::Test {
   FakeDrive fake;
   NodeBoot boot;
   SdoClient sdo{SdoClientConfig{100 * kMs, 1, 256}};
-  FrameBuffer<64> to_drive, to_master;
+  can::FrameBuffer<64> to_drive, to_master;
   std::vector<can::Frame> sent;
   std::int64_t now = 0;
 
@@ -212,7 +212,7 @@ TEST(NodeBootPlan, UnrepresentablePeriodFailsAtStart) {
 TEST(FakeDriveSdo, DeviceNameBySegmentedUpload) {
   FakeDrive fake(9);
   SdoClient sdo;
-  FrameBuffer<32> a, b;
+  can::FrameBuffer<32> a, b;
   std::string name;
   sdo.upload(9, 0x1008, 0, [&](const SdoResult& r) { name = r.ok() ? r.as_string() : r.message; });
   sdo.poll(0, a);

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/master.hpp"
 #include "fake_drive.hpp"
 
@@ -107,8 +107,8 @@ class Rig {
     for (int i = 0; i < n; ++i) cycle(targets);
   }
 
-  FrameBuffer<512>& to_drives() { return to_drives_; }
-  FrameBuffer<512>& to_master() { return to_master_; }
+  can::FrameBuffer<512>& to_drives() { return to_drives_; }
+  can::FrameBuffer<512>& to_master() { return to_master_; }
 
   std::vector<Event> drain_events() {
     std::vector<Event> out;
@@ -117,8 +117,8 @@ class Rig {
   }
 
  private:
-  FrameBuffer<512> to_drives_;
-  FrameBuffer<512> to_master_;
+  can::FrameBuffer<512> to_drives_;
+  can::FrameBuffer<512> to_master_;
 };
 
 }  // namespace gantry::canopen::testing

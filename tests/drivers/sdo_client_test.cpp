@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "canopen/frame_sink.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/sdo_abort.hpp"
 
 namespace gantry::canopen {
@@ -24,7 +24,7 @@ can::Frame bytes(std::uint32_t id, std::initializer_list<std::uint8_t> b) {
 
 struct SdoFixture : ::testing::Test {
   SdoClient sdo{SdoClientConfig{500'000'000, 2, 64}};
-  FrameBuffer<64> out;
+  can::FrameBuffer<64> out;
   std::vector<SdoResult> results;
   std::int64_t now = 0;
 

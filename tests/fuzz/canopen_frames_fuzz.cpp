@@ -7,7 +7,7 @@
 #include "canopen/master.hpp"
 
 namespace {
-class Discard final : public gantry::canopen::FrameSink {
+class Discard final : public gantry::can::FrameSink {
  public:
   void push(const gantry::can::Frame&) override {}
 };

@@ -301,7 +301,7 @@ TEST(CycleLoop, AnEnableThatFailsIsAFault) {
   // sequence cannot go on; TPDO silence is set far off so that it is not what stops the loop.
   Rig rig(1'000'000);
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
-  rig.sim->with_drives([](sim::Network& n, sim::FrameSink&) { n.find(2)->set_tpdo_dropped(true); });
+  rig.sim->with_drives([](sim::Network& n, can::FrameSink&) { n.find(2)->set_tpdo_dropped(true); });
   rig.shared.enable.post();
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.fault.load(); }, 2000))
       << "the failed enable was not reported as a fault";

@@ -209,7 +209,7 @@ TEST(Faults, HeartbeatLostMidJob) {
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
   g.sim().with_drives(
-      [](sim::Network& n, sim::FrameSink&) { n.find(2)->set_heartbeat_stopped(true); });
+      [](sim::Network& n, can::FrameSink&) { n.find(2)->set_heartbeat_stopped(true); });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   // Three missed heartbeats of 100 ms, plus up to one period of slack.
   EXPECT_LT(seconds_since(t0), 0.6);
@@ -230,7 +230,7 @@ TEST(Faults, DriveFaultWithEmcyMidJob) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);  // over current
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -247,7 +247,7 @@ TEST(Faults, FaultNamesTheAxisOfTheNodeAndTheEmcyCode) {
   // detail is that EMCY code (docs/job-protocol.md), not the statusword.
   Gantry g(config_on_nodes_4_to_6());
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(6)->inject_fault(0x8611, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -270,7 +270,7 @@ TEST(Faults, AResetWithNoFaultDoesNotMakeTheNextFaultCountTwice) {
   g.run_for(0.1);
   g.submit_example();
   ASSERT_TRUE(g.run_until([&] { return g.sys().shared().commanded.read().index > 1000; }, 10.0));
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -283,7 +283,7 @@ TEST(Faults, DriveFaultThenResetRecovers) {
   // for the reset to end, or it replaces it and fails on a drive still in fault.
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -302,7 +302,7 @@ TEST(Faults, DriveQuickStopsByItselfMidJob) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     can::Frame w;  // SDO expedited download, 4 bytes: 0x1016:01 = master 0x7F, 1 ms
     w.id = 0x602;
     w.len = 8;
@@ -328,7 +328,7 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
   g.start_moving();
   std::size_t from[3];
   for (int d = 0; d < 3; ++d) from[d] = g.record_size(d);
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     can::Frame w;  // 0x1016:01 = master 0x7F, 1 ms: drive 2 loses the master and quick-stops
     w.id = 0x602;
     w.len = 8;
@@ -337,7 +337,7 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   ASSERT_TRUE(g.sys().shared().moving.load()) << "the stop ramp should still be running";
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     // Drive 2 back to the configured consumer time, then RESET and POWER on on the job id.
     can::Frame w;
     w.id = 0x602;
@@ -348,13 +348,13 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
     reset.id = 0x680;
     reset.len = 1;
     reset.data[0] = 0x44;
-    out.emit(reset);
+    out.push(reset);
     can::Frame power;
     power.id = 0x680;
     power.len = 2;
     power.data[0] = 0x46;
     power.data[1] = 0x01;
-    out.emit(power);
+    out.push(power);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
       << "state " << proto::to_string(g.state());
@@ -381,7 +381,7 @@ TEST(Faults, TpdosStop) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
+  g.sim().with_drives([](sim::Network& n, can::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   EXPECT_LT(seconds_since(t0), 0.3);  // 100 silent cycles of 1 ms, plus scheduling slack
   EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
@@ -562,7 +562,7 @@ TEST(Faults, ADriveBackWithAnotherPositionIsNotEnabledUntilResetAgain) {
   // distance. A second RESET is the operator's word that the axes stand where they say.
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(2)->set_position_offset(50'000);  // counts: 50 mm
     n.find(2)->start(monotonic_now_ns(), out);
   });
@@ -714,7 +714,7 @@ TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {
 TEST(Faults, DrivesRebootMidJobThenResetRecovers) {
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(2)->start(monotonic_now_ns(), out);  // power cycle: boot-up, pre-operational
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));

@@ -103,7 +103,7 @@ class Control : public ::testing::Test {
   Control() : net({bench_config(1), bench_config(2), bench_config(3)}) { net.start(0, out); }
   std::string run(const char* line) { return run_control_command(net, line, 0, out); }
   Network net;
-  FrameVector out;
+  can::FrameVector out;
 };
 
 TEST_F(Control, CommandsSwitchTheInjections) {

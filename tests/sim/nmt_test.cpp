@@ -9,7 +9,7 @@ namespace {
 TEST(Nmt, BootUpFrameOnStartThenPreOperational) {
   DriveConfig c = Bench::make_config(7);
   Drive d(c);
-  FrameVector out;
+  can::FrameVector out;
   d.handle(make_frame(0x607, {0x40, 0x00, 0x10, 0, 0, 0, 0, 0}), 0, out);
   EXPECT_TRUE(out.frames.empty()) << "a drive that is not powered must not answer";
   d.start(1000, out);

@@ -65,7 +65,7 @@ TEST(SetpointRecord, CapacityIsReservedAndOverflowCounted) {
 
 TEST(SetpointRecord, NetworkMergesByTimeAndWritesCsv) {
   Network net({bench_config(1), bench_config(2)});
-  FrameVector out;
+  can::FrameVector out;
   net.start(0, out);
   net.handle(make_frame(0x000, {0x01, 0x00}), 0, out);
   for (int i = 1; i <= 3; ++i) {
@@ -98,7 +98,7 @@ TEST(SetpointRecord, NetworkMergesByTimeAndWritesCsv) {
 
 TEST(Network, EveryDriveSeesEveryFrameAndAnswersOnlyForItself) {
   Network net({bench_config(1), bench_config(2), bench_config(3)});
-  FrameVector out;
+  can::FrameVector out;
   net.start(0, out);
   EXPECT_EQ(out.frames.size(), 3u) << "three boot-up frames";
   out.frames.clear();

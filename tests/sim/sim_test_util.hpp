@@ -142,7 +142,7 @@ class Bench {
 
   std::int64_t now = 0;
   Drive drive;
-  FrameVector out;
+  can::FrameVector out;
 };
 
 }  // namespace gantry::sim::test

@@ -113,7 +113,7 @@ int run(const Args& a) {
   }
 
   gantry::canopen::Master master(config);
-  gantry::canopen::BusSink sink(bus);
+  gantry::can::BusSink sink(bus);
   const std::size_t drives = master.drive_count();
   std::vector<std::int32_t> targets(drives, 0);
   std::vector<std::int32_t> base(drives, 0);

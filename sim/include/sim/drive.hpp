@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "can/frame.hpp"
+#include "can/frame_sink.hpp"
 #include "canopen/cia301.hpp"
 #include "canopen/cia402.hpp"
 #include "canopen/nmt.hpp"
@@ -20,20 +21,6 @@
 #include "sim/setpoint_record.hpp"
 
 namespace gantry::sim {
-
-// Receives the frames a drive sends.
-class FrameSink {
- public:
-  virtual ~FrameSink() = default;
-  virtual void emit(const can::Frame& frame) = 0;
-};
-
-// A sink that keeps the frames (tests, and the program's per-iteration batch).
-class FrameVector : public FrameSink {
- public:
-  void emit(const can::Frame& frame) override { frames.push_back(frame); }
-  std::vector<can::Frame> frames;
-};
 
 // The states and codes of CiA 301 / 402, by the names the master uses (drivers/canopen); the
 // behaviour behind them is the simulator's own, an independent check of the master's.
@@ -72,14 +59,14 @@ class Drive {
   explicit Drive(const DriveConfig& config);
 
   // Power on: initialisation, boot-up frame, pre-operational. Frames before start() are ignored.
-  void start(std::int64_t now_ns, FrameSink& out);
+  void start(std::int64_t now_ns, can::FrameSink& out);
 
   // One received frame. Brings the model up to now_ns first, so SYNC samples the state at now.
-  void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
 
   // Integrates the axis to now_ns and runs every timer (heartbeat production, master heartbeat
   // watch, following error timeout, delayed SDO replies, fault reaction).
-  void advance(std::int64_t now_ns, FrameSink& out);
+  void advance(std::int64_t now_ns, can::FrameSink& out);
 
   // The latest time by which advance() should be called again for the timers and the supervision
   // to act on time (the program sleeps until then when no frame arrives). Frames may come sooner.
@@ -94,7 +81,7 @@ class Drive {
   void set_position_offset(std::int32_t counts) { faults_.position_offset = counts; }
   void clear_injected_faults() { faults_ = FaultInjection{}; }
   // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
-  void inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  void inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
   const FaultInjection& injected_faults() const { return faults_; }
 
   // --- observation ---
@@ -142,51 +129,51 @@ class Drive {
   };
 
   void build_dictionary();
-  void boot(std::int64_t now_ns, FrameSink& out);
-  void send(const can::Frame& frame, FrameSink& out);
-  void send_emcy(std::uint16_t code, FrameSink& out);
+  void boot(std::int64_t now_ns, can::FrameSink& out);
+  void send(const can::Frame& frame, can::FrameSink& out);
+  void send_emcy(std::uint16_t code, can::FrameSink& out);
 
-  void on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void on_sdo(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void on_sdo(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
-  bool on_rpdo(const can::Frame& frame, FrameSink& out);
+  bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
   // SDO server pieces; each returns the reply.
-  can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
-  can::Frame sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
+  can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out);
+  can::Frame sdo_download_segment(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out);
   can::Frame sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size, std::uint32_t raw,
-                        std::int64_t now_ns, FrameSink& out);
+                        std::int64_t now_ns, can::FrameSink& out);
   can::Frame sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const;
   can::Frame sdo_upload(const can::Frame& req);
   can::Frame sdo_upload_segment(const can::Frame& req);
   can::Frame sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const;
-  void sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& out);
+  void sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out);
 
   // Object-specific write rules (PDO parameters, state-dependent objects); 0 or an abort code.
   std::uint32_t validate_write(const Entry& entry, std::int64_t value) const;
   std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
   // Stores a value written from the bus (SDO or RPDO) and runs its side effects.
-  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out);
+  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out);
 
   void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                  FrameSink& out);
+                  can::FrameSink& out);
   can::Frame build_tpdo(int n) const;
-  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out);
-  void event_tpdos(std::int64_t t_ns, FrameSink& out);
+  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out);
+  void event_tpdos(std::int64_t t_ns, can::FrameSink& out);
   bool event_tpdo_enabled() const;
   bool pdo_enabled(std::uint16_t comm_index) const;
 
   // CiA 402.
-  void on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out);
+  void on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out);
   void enter(Cia402State next, std::int64_t now_ns);
-  void raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  void raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
   void begin_quick_stop(std::int64_t now_ns);
-  void on_master_lost(std::int64_t now_ns, FrameSink& out);
+  void on_master_lost(std::int64_t now_ns, can::FrameSink& out);
   bool following() const;  // operation enabled, CSP, not halted
   void update_feedback();  // 0x6041, 0x6064, 0x60F4 from the state and the model
-  void substep(std::int64_t t_ns, FrameSink& out);
+  void substep(std::int64_t t_ns, can::FrameSink& out);
   double counts_to_mm(std::int64_t counts) const;
 
   DriveConfig config_;

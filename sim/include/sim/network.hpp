@@ -16,9 +16,9 @@ class Network {
  public:
   explicit Network(const std::vector<DriveConfig>& configs);
 
-  void start(std::int64_t now_ns, FrameSink& out);
-  void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void advance(std::int64_t now_ns, FrameSink& out);
+  void start(std::int64_t now_ns, can::FrameSink& out);
+  void handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void advance(std::int64_t now_ns, can::FrameSink& out);
 
   // Earliest next_deadline_ns() of the drives.
   std::int64_t next_deadline_ns() const;
@@ -40,6 +40,6 @@ bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, st
 // One line of the control channel (see docs/canopen.md, "gantry-sim"), applied to the network.
 // Returns the reply: "ok ..." or "error: ...".
 std::string run_control_command(Network& network, std::string_view line, std::int64_t now_ns,
-                                FrameSink& out);
+                                can::FrameSink& out);
 
 }  // namespace gantry::sim

@@ -1,17 +1,19 @@
 #pragma once
-// Where the protocol logic puts the frames it wants sent. The caller decides what a "send" is: a
-// fixed buffer it drains into a SocketCAN socket after the cycle, the in-process bus, or a test's
-// recorder. Nothing here allocates, so the cyclic path can push frames freely.
+// Where pure protocol logic (the CANopen master, the simulated drives) puts the frames it wants
+// sent. The caller decides what a "send" is: a fixed buffer it drains into a SocketCAN socket after
+// the cycle, the bus itself, or a test's recorder. Only FrameVector allocates; the cyclic path uses
+// the others and pushes frames freely.
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "can/bus.hpp"
 #include "can/frame.hpp"
 
-namespace gantry::canopen {
+namespace gantry::can {
 
 class FrameSink {
  public:
@@ -59,4 +61,11 @@ class BusSink final : public FrameSink {
   std::uint64_t dropped_ = 0;
 };
 
-}  // namespace gantry::canopen
+// Keeps every frame, growing as needed: tests, and gantry-sim's per-iteration batch.
+class FrameVector final : public FrameSink {
+ public:
+  void push(const can::Frame& frame) override { frames.push_back(frame); }
+  std::vector<can::Frame> frames;
+};
+
+}  // namespace gantry::can
