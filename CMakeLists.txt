@@ -26,6 +26,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+# Header-only: boost::lockfree for the RT loop's queues (daemon/runtime).
+find_package(Boost 1.74 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(drivers)

@@ -23,4 +23,24 @@ add_library(gantry_core STATIC
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads)
 gantry_warnings(gantry_core)
-include(${CMAKE_CURRENT_SOURCE_DIR}/planning.cmake OPTIONAL)
+# The time-optimal timing (planner.hpp, timing.hpp).
+# src/planner.cpp is the entry point; src/planning/ holds its parts (request validation, the
+# search phases, the job-level orchestration, cyclic jobs).
+target_sources(gantry_core PRIVATE
+  src/timing.cpp
+  src/planner.cpp
+  src/planning/request.cpp
+  src/planning/limits.cpp
+  src/planning/virtual_points.cpp
+  src/planning/optimiser.cpp
+  src/planning/equalise.cpp
+  src/planning/smoothed_search.cpp
+  src/planning/slsqp.cpp
+  src/planning/feasible_shift.cpp
+  src/planning/plan_job.cpp
+  src/planning/cyclic.cpp
+  src/planning/windowed_problem.cpp
+  src/planning/windowed.cpp
+  src/planning/one_cycle.cpp
+)
+target_link_libraries(gantry_core PRIVATE NLopt::nlopt)

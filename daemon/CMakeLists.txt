@@ -1,4 +1,27 @@
-include(${CMAKE_CURRENT_SOURCE_DIR}/pure.cmake)
+# gantryd_pure: the daemon's pure logic (job protocol, configuration, motion state machine,
+# controlled stop). No sockets, threads or clocks, so all of it is tested in-process.
+add_library(gantryd_pure STATIC
+  protocol/protocol_error.cpp
+  protocol/units.cpp
+  protocol/command.cpp
+  protocol/reply.cpp
+  protocol/reply_text.cpp
+  protocol/bus_access.cpp
+  protocol/control_message.cpp
+  protocol/job_caps.cpp
+  protocol/machine_envelope.cpp
+  protocol/job_encoder.cpp
+  protocol/job_assembler.cpp
+  motion/axis_group.cpp
+  motion/controlled_stop.cpp
+  config/config_file.cpp
+  config/bus_load.cpp
+  config/file_permissions.cpp
+)
+target_include_directories(gantryd_pure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gantryd_pure PUBLIC gantry_core gantry_canopen tomlplusplus::tomlplusplus)
+gantry_warnings(gantryd_pure)
+
 # gantryctl (the command-line client) and gantryd (the daemon).
 add_subdirectory(gantryctl)
 
@@ -14,7 +37,8 @@ add_library(gantryd_runtime STATIC
   runtime/system.cpp
 )
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_drivers gantry_sim gantryd_pure spdlog::spdlog Threads::Threads)
+target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_canopen gantry_socketcan gantry_unix_socket
+                      gantry_sim gantryd_pure spdlog::spdlog Boost::headers Threads::Threads)
 gantry_warnings(gantryd_runtime)
 
 # gantryd, the daemon.

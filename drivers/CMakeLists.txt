@@ -1,10 +1,10 @@
-# gantry_drivers: the CAN medium (can/, socketcan/), the CANopen protocol logic (canopen/) and the
-# Unix socket files of the local control sockets (unix_socket/).
-add_library(gantry_drivers STATIC can/frame_text.cpp)
-target_include_directories(gantry_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantry_drivers PUBLIC Threads::Threads)
-gantry_warnings(gantry_drivers)
+# The drivers, one library per layer, so that the link line says what may use what:
+#   gantry_can          the CAN medium: frames, the Bus interface, frame sinks, the in-process bus
+#   gantry_socketcan    SocketCAN (Linux sockets); links gantry_can
+#   gantry_canopen      pure CANopen protocol logic (no I/O, no clock); links gantry_can only
+#   gantry_unix_socket  the Unix socket files of the local control sockets
+# Headers are included as "can/...", "socketcan/...", "canopen/...", "unix_socket/...".
 add_subdirectory(can)
 add_subdirectory(socketcan)
-add_subdirectory(unix_socket)
 add_subdirectory(canopen)
+add_subdirectory(unix_socket)

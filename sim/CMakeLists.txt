@@ -8,16 +8,17 @@ add_library(gantry_sim STATIC
   src/network.cpp
   src/setpoint_record.cpp)
 target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_sim PUBLIC gantry_drivers)
+# The drives speak CANopen over the medium's types: no SocketCAN here (the program has it).
+target_link_libraries(gantry_sim PUBLIC gantry_canopen)
 gantry_warnings(gantry_sim)
 
 # The program's control socket (I/O, kept out of the pure library; tested in tests/sim).
 add_library(gantry_sim_control STATIC src/control_socket.cpp)
 target_include_directories(gantry_sim_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gantry_sim_control PUBLIC gantry_drivers)
+target_link_libraries(gantry_sim_control PUBLIC gantry_unix_socket)
 gantry_warnings(gantry_sim_control)
 
 add_executable(gantry-sim src/main.cpp)
-target_link_libraries(gantry-sim PRIVATE gantry_sim gantry_sim_control gantry_drivers)
+target_link_libraries(gantry-sim PRIVATE gantry_sim gantry_sim_control gantry_socketcan)
 gantry_warnings(gantry-sim)
 install(TARGETS gantry-sim RUNTIME DESTINATION bin)

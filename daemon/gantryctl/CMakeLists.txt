@@ -6,7 +6,7 @@ add_library(gantryctl_commands STATIC
   control_client.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_drivers PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_socketcan PRIVATE nlohmann_json::nlohmann_json)
 gantry_warnings(gantryctl_commands)
 
 add_executable(gantryctl main.cpp)

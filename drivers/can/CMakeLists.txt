@@ -1,3 +1,6 @@
-# sources of gantry_drivers for can/: the in-process medium (the shared frame and bus types are
-# header-only).
-target_sources(gantry_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/inprocess_bus.cpp)
+# gantry_can: the CAN medium. Frames, the Bus interface and the frame sinks are header-only; the
+# in-process bus (several nodes in one process) and the candump-style frame text are compiled.
+add_library(gantry_can STATIC frame_text.cpp inprocess_bus.cpp)
+target_include_directories(gantry_can PUBLIC ${PROJECT_SOURCE_DIR}/drivers)
+target_link_libraries(gantry_can PUBLIC Threads::Threads)
+gantry_warnings(gantry_can)

@@ -1,5 +1,5 @@
-# sources of gantry_drivers for canopen/: pure CANopen protocol logic (no I/O, no clock).
-target_sources(gantry_drivers PRIVATE
+# gantry_canopen: pure CANopen protocol logic (no I/O, no clock); it needs the medium's types only.
+add_library(gantry_canopen STATIC
   axis_scale.cpp
   bus_budget.cpp
   cia402.cpp
@@ -15,3 +15,5 @@ target_sources(gantry_drivers PRIVATE
   sdo_client.cpp
   sync.cpp
 )
+target_link_libraries(gantry_canopen PUBLIC gantry_can)
+gantry_warnings(gantry_canopen)

@@ -1,3 +1,4 @@
-# sources of gantry_drivers for socketcan/: the SocketCAN bus and error-frame decoding.
-target_sources(gantry_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/socketcan_bus.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/error_frame.cpp)
+# gantry_socketcan: the SocketCAN bus and the decoding of its error frames.
+add_library(gantry_socketcan STATIC socketcan_bus.cpp error_frame.cpp)
+target_link_libraries(gantry_socketcan PUBLIC gantry_can)
+gantry_warnings(gantry_socketcan)

@@ -1,2 +1,4 @@
-#sources of gantry_drivers for unix_socket / : a Unix socket file owned for a process's lifetime.
-target_sources(gantry_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} / socket_file.cpp)
+# gantry_unix_socket: a Unix socket file owned for a process's lifetime (the control sockets).
+add_library(gantry_unix_socket STATIC socket_file.cpp)
+target_include_directories(gantry_unix_socket PUBLIC ${PROJECT_SOURCE_DIR}/drivers)
+gantry_warnings(gantry_unix_socket)

@@ -10,9 +10,9 @@ gantry_test(canopen_test
   axis_scale_test.cpp
   bus_budget_test.cpp
 )
-target_link_libraries(canopen_test PRIVATE gantry_drivers)
+target_link_libraries(canopen_test PRIVATE gantry_canopen)
 
 # Own binary: it replaces the global operator new/delete to count allocations.
 gantry_test(canopen_no_alloc_test no_alloc_test.cpp)
 target_link_libraries(canopen_no_alloc_test PRIVATE gantry_alloc_counter)
-target_link_libraries(canopen_no_alloc_test PRIVATE gantry_drivers)
+target_link_libraries(canopen_no_alloc_test PRIVATE gantry_canopen)

@@ -3,7 +3,7 @@
 set(GANTRY_FUZZ_TARGETS job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz)
 set(job_file_fuzz_libs gantry_core)
 set(csv_fuzz_libs gantry_core)
-set(canopen_frames_fuzz_libs gantry_drivers)
+set(canopen_frames_fuzz_libs gantry_canopen)
 set(job_frames_fuzz_libs gantryd_pure)
 set(config_fuzz_libs gantryd_pure)
 foreach(t ${GANTRY_FUZZ_TARGETS})

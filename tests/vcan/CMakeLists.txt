@@ -3,12 +3,12 @@
 # user-mode Linux, and is the single ctest entry "vcan" (label vcan).
 
 add_executable(socketcan_vcan_test socketcan_vcan_test.cpp)
-target_link_libraries(socketcan_vcan_test PRIVATE gantry_drivers gantry_alloc_counter GTest::gtest GTest::gtest_main)
+target_link_libraries(socketcan_vcan_test PRIVATE gantry_socketcan gantry_alloc_counter GTest::gtest GTest::gtest_main)
 gantry_warnings(socketcan_vcan_test)
 
 # The CANopen master side of the end-to-end test (and its checker); gantry-sim plays the drives.
 add_executable(gantry_e2e_master e2e_master.cpp)
-target_link_libraries(gantry_e2e_master PRIVATE gantry_drivers)
+target_link_libraries(gantry_e2e_master PRIVATE gantry_canopen gantry_socketcan)
 gantry_warnings(gantry_e2e_master)
 
 # One line per test: NAME<TAB>COMMAND, run by vcan_inner.sh with vcan0 up.
