@@ -20,3 +20,5 @@ target_link_libraries(sampling_metrics_test PRIVATE gantry_core gantry_alloc_cou
 gantry_test(band_lu_test band_lu_test.cpp)
 target_link_libraries(band_lu_test PRIVATE gantry_core ${LAPACK_LIBRARIES})
 target_include_directories(band_lu_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+gantry_test(csv_test csv_test.cpp)
+target_link_libraries(csv_test PRIVATE gantry_core)
