@@ -4,6 +4,7 @@
 add_library(gantry_sim STATIC
   src/axis_model.cpp
   src/object_dictionary.cpp
+  src/sdo_server.cpp
   src/drive.cpp
   src/network.cpp
   src/setpoint_record.cpp)

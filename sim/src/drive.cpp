@@ -149,8 +149,7 @@ void Drive::start(std::int64_t now_ns, can::FrameSink& out) {
 
 void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
   nmt_ = NmtState::kBootUp;
-  upload_ = UploadTransfer{};
-  download_ = DownloadTransfer{};
+  sdo_.abort_transfers();
   rpdo_ = {};
   tpdo_sync_counter_ = {};
   tpdo_sent_once_ = {};
@@ -289,8 +288,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
       break;
     case NmtCommand::kStop:
       nmt_ = NmtState::kStopped;
-      upload_.active = false;
-      download_.active = false;
+      sdo_.abort_transfers();
       break;
     case NmtCommand::kEnterPreOperational:
       nmt_ = NmtState::kPreOperational;
@@ -504,18 +502,7 @@ void Drive::event_tpdos(std::int64_t t_ns, can::FrameSink& out) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// SDO server
-
-can::Frame Drive::sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const {
-  can::Frame f;
-  f.id = canopen::kCobSdoResponse + config_.node_id;
-  f.len = 8;
-  f.data[0] = sdo::kAbort;
-  can::put_u16(&f.data[1], index);
-  f.data[3] = sub;
-  can::put_u32(&f.data[4], code);
-  return f;
-}
+// SDO: the server answers, the drive sends (or holds back, fault injection) the reply
 
 void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out) {
   if (faults_.sdo_delay_ns > 0) {
@@ -526,181 +513,9 @@ void Drive::sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSi
 }
 
 void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out) {
-  if (req.len != 8) return;  // not a SDO request; a real server would not answer either
-  const std::uint8_t ccs = req.data[0] >> 5;
-  const std::uint16_t index = can::get_u16(&req.data[1]);
-  const std::uint8_t sub = req.data[3];
-  if (faults_.sdo_abort_code != 0 && ccs != 4) {
-    upload_.active = false;
-    download_.active = false;
-    sdo_reply(sdo_abort_frame(index, sub, faults_.sdo_abort_code), now_ns, out);
-    return;
+  if (const auto reply = sdo_.on_request(req, faults_.sdo_abort_code, now_ns, out)) {
+    sdo_reply(*reply, now_ns, out);
   }
-  switch (ccs) {
-    case 0:
-      upload_.active = false;
-      if (download_.active) {
-        sdo_reply(sdo_download_segment(req, now_ns, out), now_ns, out);
-      } else {
-        sdo_reply(sdo_abort_frame(0, 0, sdo_abort::kCommandUnknown), now_ns, out);
-      }
-      break;
-    case 1:
-      upload_.active = false;
-      download_.active = false;
-      sdo_reply(sdo_download(req, now_ns, out), now_ns, out);
-      break;
-    case 2:
-      upload_.active = false;
-      download_.active = false;
-      sdo_reply(sdo_upload(req), now_ns, out);
-      break;
-    case 3:
-      download_.active = false;
-      sdo_reply(sdo_upload_segment(req), now_ns, out);
-      break;
-    case 4:
-      upload_.active = false;  // the client aborted: no answer
-      download_.active = false;
-      break;
-    default:
-      // Block transfers and reserved specifiers.
-      upload_.active = false;
-      download_.active = false;
-      sdo_reply(sdo_abort_frame(index, sub, sdo_abort::kCommandUnknown), now_ns, out);
-      break;
-  }
-}
-
-can::Frame Drive::sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const {
-  can::Frame f;
-  f.id = canopen::kCobSdoResponse + config_.node_id;
-  f.len = 8;
-  f.data[0] = command;
-  can::put_u16(&f.data[1], index);
-  f.data[3] = sub;
-  return f;
-}
-
-// Checks and stores a value written by SDO (expedited, or the end of a segmented download).
-can::Frame Drive::sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size,
-                             std::uint32_t raw, std::int64_t now_ns, can::FrameSink& out) {
-  Entry* e = od_.find(index, sub);
-  const std::int64_t value = e ? ObjectDictionary::decode(e->type, raw) : 0;
-  std::uint32_t code = od_.check_write(index, sub, size, value);
-  if (code == 0) code = validate_write(*e, value);
-  if (code != 0) return sdo_abort_frame(index, sub, code);
-  store(*e, value, now_ns, out);
-  return sdo_response(sdo::kScsDownloadInitiate, index, sub);
-}
-
-can::Frame Drive::sdo_download(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out) {
-  const std::uint8_t cmd = req.data[0];
-  const std::uint16_t index = can::get_u16(&req.data[1]);
-  const std::uint8_t sub = req.data[3];
-  const bool expedited = cmd & sdo::kExpedited;
-  const bool size_indicated = cmd & sdo::kSizeIndicated;
-  if (expedited) {
-    const std::size_t size = size_indicated ? 4 - sdo::expedited_unused(cmd) : 0;
-    return sdo_commit(index, sub, size, can::get_u32(&req.data[4]), now_ns, out);
-  }
-  // Segmented download: what can be judged before the data comes is judged now.
-  const std::size_t size = size_indicated ? can::get_u32(&req.data[4]) : 0;
-  const Entry* e = od_.find(index, sub);
-  std::uint32_t code = od_.check_write(index, sub, size, e ? e->min : 0);
-  if (code != 0) return sdo_abort_frame(index, sub, code);
-  download_ = DownloadTransfer{true, index, sub, size, {}, 0, false};
-  return sdo_response(sdo::kScsDownloadInitiate, index, sub);
-}
-
-can::Frame Drive::sdo_download_segment(const can::Frame& req, std::int64_t now_ns,
-                                       can::FrameSink& out) {
-  const std::uint8_t cmd = req.data[0];
-  const bool toggle = cmd & sdo::kToggle;
-  if (toggle != download_.toggle) {
-    download_.active = false;
-    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kToggleBit);
-  }
-  const std::size_t n = 7 - sdo::segment_unused(cmd);
-  if (download_.received + n > download_.data.size()) {
-    // Longer than any object of this dictionary that can be written.
-    download_.active = false;
-    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kLengthMismatch);
-  }
-  std::copy_n(req.data.begin() + 1, n, download_.data.begin() + download_.received);
-  download_.received += n;
-  download_.toggle = !toggle;
-  const can::Frame ack = sdo_response(
-      static_cast<std::uint8_t>(sdo::kScsDownloadSegment | (toggle ? sdo::kToggle : 0)), 0, 0);
-  if ((cmd & sdo::kNoMoreSegments) == 0) return ack;
-  download_.active = false;
-  const Entry* e = od_.find(download_.index, download_.sub);
-  const std::size_t expected = e ? e->size() : 0;
-  if ((download_.size != 0 && download_.size != download_.received) ||
-      download_.received != expected) {
-    return sdo_abort_frame(download_.index, download_.sub, sdo_abort::kLengthMismatch);
-  }
-  std::uint32_t raw = 0;
-  for (std::size_t i = 0; i < download_.received && i < 4; ++i) {
-    raw |= static_cast<std::uint32_t>(download_.data[i]) << (8 * i);
-  }
-  const can::Frame r = sdo_commit(download_.index, download_.sub, 0, raw, now_ns, out);
-  return r.data[0] == sdo::kAbort ? r : ack;
-}
-
-can::Frame Drive::sdo_upload(const can::Frame& req) {
-  const std::uint16_t index = can::get_u16(&req.data[1]);
-  const std::uint8_t sub = req.data[3];
-  if (const std::uint32_t code = od_.check_read(index, sub); code != 0) {
-    return sdo_abort_frame(index, sub, code);
-  }
-  const Entry& e = *od_.find(index, sub);
-  can::Frame f;
-  f.id = canopen::kCobSdoResponse + config_.node_id;
-  f.len = 8;
-  can::put_u16(&f.data[1], index);
-  f.data[3] = sub;
-  if (e.type == DataType::kString && e.text.size() > 4) {
-    upload_ = UploadTransfer{true, index, sub, e.text, 0, false};
-    f.data[0] = sdo::kScsUploadInitiate | sdo::kSizeIndicated;
-    can::put_u32(&f.data[4], static_cast<std::uint32_t>(e.text.size()));
-    return f;
-  }
-  const std::size_t n = e.size();
-  f.data[0] =
-      static_cast<std::uint8_t>(sdo::kScsUploadInitiate | sdo::kExpedited | sdo::kSizeIndicated |
-                                sdo::expedited_unused_bits(static_cast<std::uint8_t>(4 - n)));
-  if (e.type == DataType::kString) {
-    std::copy(e.text.begin(), e.text.end(), f.data.begin() + 4);
-  } else {
-    can::put_u32(&f.data[4], ObjectDictionary::encode(e.type, e.value));
-  }
-  return f;
-}
-
-can::Frame Drive::sdo_upload_segment(const can::Frame& req) {
-  if (!upload_.active) return sdo_abort_frame(0, 0, sdo_abort::kCommandUnknown);
-  const bool toggle = req.data[0] & sdo::kToggle;
-  if (toggle != upload_.toggle) {
-    upload_.active = false;
-    return sdo_abort_frame(upload_.index, upload_.sub, sdo_abort::kToggleBit);
-  }
-  const std::size_t left = upload_.data.size() - upload_.offset;
-  const std::size_t chunk = std::min<std::size_t>(7, left);
-  const bool last = chunk == left;
-  can::Frame f;
-  f.id = canopen::kCobSdoResponse + config_.node_id;
-  f.len = 8;
-  f.data[0] =
-      static_cast<std::uint8_t>(sdo::kScsUploadSegment | (toggle ? sdo::kToggle : 0) |
-                                sdo::segment_unused_bits(static_cast<std::uint8_t>(7 - chunk)) |
-                                (last ? sdo::kNoMoreSegments : 0));
-  std::copy_n(upload_.data.begin() + static_cast<std::ptrdiff_t>(upload_.offset), chunk,
-              f.data.begin() + 1);
-  upload_.offset += chunk;
-  upload_.toggle = !toggle;
-  if (last) upload_.active = false;
-  return f;
 }
 
 std::uint32_t Drive::validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const {

@@ -18,6 +18,7 @@
 #include "canopen/nmt.hpp"
 #include "sim/axis_model.hpp"
 #include "sim/object_dictionary.hpp"
+#include "sim/sdo_server.hpp"
 #include "sim/setpoint_record.hpp"
 
 namespace gantry::sim {
@@ -54,9 +55,12 @@ struct DriveConfig {
   bool reset_comm_needed_after_heartbeat_loss = false;
 };
 
-class Drive {
+class Drive final : private SdoServer::WriteTarget {
  public:
   explicit Drive(const DriveConfig& config);
+  // The SDO server keeps references into the drive: it stays where it was made.
+  Drive(const Drive&) = delete;
+  Drive& operator=(const Drive&) = delete;
 
   // Power on: initialisation, boot-up frame, pre-operational. Frames before start() are ignored.
   void start(std::int64_t now_ns, can::FrameSink& out);
@@ -106,23 +110,6 @@ class Drive {
     std::int64_t due_ns;
     can::Frame frame;
   };
-  struct UploadTransfer {
-    bool active = false;
-    std::uint16_t index = 0;
-    std::uint8_t sub = 0;
-    std::string data;
-    std::size_t offset = 0;
-    bool toggle = false;
-  };
-  struct DownloadTransfer {
-    bool active = false;
-    std::uint16_t index = 0;
-    std::uint8_t sub = 0;
-    std::size_t size = 0;  // indicated by the client, 0 if not
-    std::array<std::uint8_t, 8> data{};
-    std::size_t received = 0;
-    bool toggle = false;
-  };
   struct RpdoBuffer {
     bool pending = false;
     std::array<std::uint8_t, 8> data{};
@@ -139,22 +126,14 @@ class Drive {
   void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
   bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
-  // SDO server pieces; each returns the reply.
-  can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out);
-  can::Frame sdo_download_segment(const can::Frame& req, std::int64_t now_ns, can::FrameSink& out);
-  can::Frame sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size, std::uint32_t raw,
-                        std::int64_t now_ns, can::FrameSink& out);
-  can::Frame sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const;
-  can::Frame sdo_upload(const can::Frame& req);
-  can::Frame sdo_upload_segment(const can::Frame& req);
-  can::Frame sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const;
+  // The SDO server's reply, held back while an SDO delay is injected.
   void sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out);
 
-  // Object-specific write rules (PDO parameters, state-dependent objects); 0 or an abort code.
-  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const;
+  // SdoServer::WriteTarget, also applied to RPDO data: the object-specific write rules and the
+  // side effects of a stored value.
+  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const override;
   std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
-  // Stores a value written from the bus (SDO or RPDO) and runs its side effects.
-  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out);
+  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) override;
 
   void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
                   can::FrameSink& out);
@@ -214,8 +193,7 @@ class Drive {
   std::array<bool, 4> tpdo_sent_once_{};
   std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
   std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
-  UploadTransfer upload_;
-  DownloadTransfer download_;
+  SdoServer sdo_{config_.node_id, od_, *this};
   std::vector<DelayedFrame> delayed_;
 };
 
