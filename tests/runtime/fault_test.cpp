@@ -211,7 +211,7 @@ TEST(Faults, HeartbeatLostMidJob) {
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
   g.sim().with_drives(
-      [](sim::Network& n, sim::FrameSink&) { n.find(2)->set_heartbeat_stopped(true); });
+      [](sim::Network& n, can::FrameSink&) { n.find(2)->set_heartbeat_stopped(true); });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   // Three missed heartbeats of 100 ms, plus up to one period of slack.
   EXPECT_LT(seconds_since(t0), 0.6);
@@ -232,7 +232,7 @@ TEST(Faults, DriveFaultWithEmcyMidJob) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);  // over current
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -249,7 +249,7 @@ TEST(Faults, FaultNamesTheAxisOfTheNodeAndTheEmcyCode) {
   // detail is that EMCY code (docs/job-protocol.md), not the statusword.
   Gantry g(config_on_nodes_4_to_6());
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(6)->inject_fault(0x8611, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -272,7 +272,7 @@ TEST(Faults, AResetWithNoFaultDoesNotMakeTheNextFaultCountTwice) {
   g.run_for(0.1);
   g.submit_example();
   ASSERT_TRUE(g.run_until([&] { return g.sys().shared().commanded.read().index > 1000; }, 10.0));
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -285,7 +285,7 @@ TEST(Faults, DriveFaultThenResetRecovers) {
   // for the reset to end, or it replaces it and fails on a drive still in fault.
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(3)->inject_fault(0x2310, monotonic_now_ns(), out);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
@@ -304,7 +304,7 @@ TEST(Faults, DriveQuickStopsByItselfMidJob) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     can::Frame w;  // SDO expedited download, 4 bytes: 0x1016:01 = master 0x7F, 1 ms
     w.id = 0x602;
     w.len = 8;
@@ -330,7 +330,7 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
   g.start_moving();
   std::size_t from[3];
   for (int d = 0; d < 3; ++d) from[d] = g.record_size(d);
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     can::Frame w;  // 0x1016:01 = master 0x7F, 1 ms: drive 2 loses the master and quick-stops
     w.id = 0x602;
     w.len = 8;
@@ -339,7 +339,7 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   ASSERT_TRUE(g.sys().shared().moving.load()) << "the stop ramp should still be running";
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     // Drive 2 back to the configured consumer time, then RESET and POWER on on the job id.
     can::Frame w;
     w.id = 0x602;
@@ -350,13 +350,13 @@ TEST(Faults, ResetDuringTheStopRampWaitsForItsEnd) {
     reset.id = 0x680;
     reset.len = 1;
     reset.data[0] = 0x44;
-    out.emit(reset);
+    out.push(reset);
     can::Frame power;
     power.id = 0x680;
     power.len = 2;
     power.data[0] = 0x46;
     power.data[1] = 0x01;
-    out.emit(power);
+    out.push(power);
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
       << "state " << proto::to_string(g.state());
@@ -383,7 +383,7 @@ TEST(Faults, TpdosStop) {
   g.start_moving();
   const std::size_t from = g.record_size(0);
   const auto t0 = Clock::now();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
+  g.sim().with_drives([](sim::Network& n, can::FrameSink&) { n.find(1)->set_tpdo_dropped(true); });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));
   EXPECT_LT(seconds_since(t0), 0.3);  // 100 silent cycles of 1 ms, plus scheduling slack
   EXPECT_EQ(static_cast<canopen::EventKind>(g.sys().shared().fault_kind.load()),
@@ -564,7 +564,7 @@ TEST(Faults, ADriveBackWithAnotherPositionIsNotEnabledUntilResetAgain) {
   // distance. A second RESET is the operator's word that the axes stand where they say.
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(2)->set_position_offset(50'000);  // counts: 50 mm
     n.find(2)->start(monotonic_now_ns(), out);
   });
@@ -608,12 +608,12 @@ TEST(Jobs, ACyclicJobAwayFromTheGantryMovesToItsFirstViaPointFirst) {
       [&] {
         const auto p = g.replies_of<proto::PlanResult>();
         return !g.replies_of<proto::Done>().empty() ||
-               (!p.empty() && p[0].result != proto::ErrorCode::kOk);
+               (!p.empty() && p[0].result != proto::ProtocolError::kOk);
       },
       30.0));
   const auto plans = g.replies_of<proto::PlanResult>();
   ASSERT_EQ(plans.size(), 1u);
-  EXPECT_EQ(plans[0].result, proto::ErrorCode::kOk) << proto::to_string(plans[0].result);
+  EXPECT_EQ(plans[0].result, proto::ProtocolError::kOk) << proto::to_string(plans[0].result);
   EXPECT_EQ(g.replies_of<proto::Done>()[0].outcome, proto::Outcome::kCompleted);
   // It ends on the cycle's point, and passed it on the way: the approach ended there.
   const auto end = g.sys().shared().commanded.read();
@@ -790,7 +790,7 @@ TEST(Faults, MasterGoneDrivesQuickStopOnTheirOwn) {
 TEST(Faults, DrivesRebootMidJobThenResetRecovers) {
   Gantry g(config_with({}));
   g.start_moving();
-  g.sim().with_drives([](sim::Network& n, sim::FrameSink& out) {
+  g.sim().with_drives([](sim::Network& n, can::FrameSink& out) {
     n.find(2)->start(monotonic_now_ns(), out);  // power cycle: boot-up, pre-operational
   });
   ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 2.0));

@@ -12,53 +12,22 @@
 #include <vector>
 
 #include "can/frame.hpp"
+#include "can/frame_sink.hpp"
+#include "canopen/cia301.hpp"
+#include "canopen/cia402.hpp"
+#include "canopen/nmt.hpp"
 #include "sim/axis_model.hpp"
 #include "sim/object_dictionary.hpp"
+#include "sim/sdo_server.hpp"
 #include "sim/setpoint_record.hpp"
 
 namespace gantry::sim {
 
-// Receives the frames a drive sends.
-class FrameSink {
- public:
-  virtual ~FrameSink() = default;
-  virtual void emit(const can::Frame& frame) = 0;
-};
-
-// A sink that keeps the frames (tests, and the program's per-iteration batch).
-class FrameVector : public FrameSink {
- public:
-  void emit(const can::Frame& frame) override { frames.push_back(frame); }
-  std::vector<can::Frame> frames;
-};
-
-enum class NmtState : std::uint8_t {
-  kInitialising = 0x00,
-  kStopped = 0x04,
-  kOperational = 0x05,
-  kPreOperational = 0x7F,
-};
-
-enum class Cia402State : std::uint8_t {
-  kNotReadyToSwitchOn,
-  kSwitchOnDisabled,
-  kReadyToSwitchOn,
-  kSwitchedOn,
-  kOperationEnabled,
-  kQuickStopActive,
-  kFaultReactionActive,
-  kFault,
-};
-const char* to_string(Cia402State state);
-const char* to_string(NmtState state);
-
-// EMCY error codes the drive raises by itself.
-namespace emcy {
-constexpr std::uint16_t kNoError = 0x0000;
-constexpr std::uint16_t kHeartbeat = 0x8130;       // life guard / heartbeat error
-constexpr std::uint16_t kPdoLength = 0x8210;       // PDO not processed: length error
-constexpr std::uint16_t kFollowingError = 0x8611;  // following error
-}  // namespace emcy
+// The states and codes of CiA 301 / 402, by the names the master uses (drivers/canopen); the
+// behaviour behind them is the simulator's own, an independent check of the master's.
+using canopen::Cia402State;
+using canopen::NmtState;
+namespace emcy = canopen::emcy;
 
 // Misbehaviour switched on at run time, per drive.
 struct FaultInjection {
@@ -86,19 +55,22 @@ struct DriveConfig {
   bool reset_comm_needed_after_heartbeat_loss = false;
 };
 
-class Drive {
+class Drive final : private SdoServer::WriteTarget {
  public:
   explicit Drive(const DriveConfig& config);
+  // The SDO server keeps references into the drive: it stays where it was made.
+  Drive(const Drive&) = delete;
+  Drive& operator=(const Drive&) = delete;
 
   // Power on: initialisation, boot-up frame, pre-operational. Frames before start() are ignored.
-  void start(std::int64_t now_ns, FrameSink& out);
+  void start(std::int64_t now_ns, can::FrameSink& out);
 
   // One received frame. Brings the model up to now_ns first, so SYNC samples the state at now.
-  void handle(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
 
   // Integrates the axis to now_ns and runs every timer (heartbeat production, master heartbeat
   // watch, following error timeout, delayed SDO replies, fault reaction).
-  void advance(std::int64_t now_ns, FrameSink& out);
+  void advance(std::int64_t now_ns, can::FrameSink& out);
 
   // The latest time by which advance() should be called again for the timers and the supervision
   // to act on time (the program sleeps until then when no frame arrives). Frames may come sooner.
@@ -113,7 +85,7 @@ class Drive {
   void set_position_offset(std::int32_t counts) { faults_.position_offset = counts; }
   void clear_injected_faults() { faults_ = FaultInjection{}; }
   // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
-  void inject_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  void inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
   const FaultInjection& injected_faults() const { return faults_; }
 
   // --- observation ---
@@ -138,74 +110,49 @@ class Drive {
     std::int64_t due_ns;
     can::Frame frame;
   };
-  struct UploadTransfer {
-    bool active = false;
-    std::uint16_t index = 0;
-    std::uint8_t sub = 0;
-    std::string data;
-    std::size_t offset = 0;
-    bool toggle = false;
-  };
-  struct DownloadTransfer {
-    bool active = false;
-    std::uint16_t index = 0;
-    std::uint8_t sub = 0;
-    std::size_t size = 0;  // indicated by the client, 0 if not
-    std::array<std::uint8_t, 8> data{};
-    std::size_t received = 0;
-    bool toggle = false;
-  };
   struct RpdoBuffer {
     bool pending = false;
     std::array<std::uint8_t, 8> data{};
   };
 
   void build_dictionary();
-  void boot(std::int64_t now_ns, FrameSink& out);
-  void send(const can::Frame& frame, FrameSink& out);
-  void send_emcy(std::uint16_t code, FrameSink& out);
+  void boot(std::int64_t now_ns, can::FrameSink& out);
+  void send(const can::Frame& frame, can::FrameSink& out);
+  void send_emcy(std::uint16_t code, can::FrameSink& out);
 
-  void on_nmt(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void on_sync(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void on_sdo(const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
+  void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void on_sdo(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
-  bool on_rpdo(const can::Frame& frame, FrameSink& out);
+  bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
-  // SDO server pieces; each returns the reply.
-  can::Frame sdo_download(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
-  can::Frame sdo_download_segment(const can::Frame& req, std::int64_t now_ns, FrameSink& out);
-  can::Frame sdo_commit(std::uint16_t index, std::uint8_t sub, std::size_t size, std::uint32_t raw,
-                        std::int64_t now_ns, FrameSink& out);
-  can::Frame sdo_response(std::uint8_t command, std::uint16_t index, std::uint8_t sub) const;
-  can::Frame sdo_upload(const can::Frame& req);
-  can::Frame sdo_upload_segment(const can::Frame& req);
-  can::Frame sdo_abort_frame(std::uint16_t index, std::uint8_t sub, std::uint32_t code) const;
-  void sdo_reply(const can::Frame& reply, std::int64_t now_ns, FrameSink& out);
+  // The SDO server's reply, held back while an SDO delay is injected.
+  void sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out);
 
-  // Object-specific write rules (PDO parameters, state-dependent objects); 0 or an abort code.
-  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const;
+  // SdoServer::WriteTarget, also applied to RPDO data: the object-specific write rules and the
+  // side effects of a stored value.
+  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const override;
   std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
-  // Stores a value written from the bus (SDO or RPDO) and runs its side effects.
-  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, FrameSink& out);
+  void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) override;
 
   void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                  FrameSink& out);
+                  can::FrameSink& out);
   can::Frame build_tpdo(int n) const;
-  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, FrameSink& out);
-  void send_tpdos(int sync_counter, std::int64_t now_ns, FrameSink& out);
-  void event_tpdos(std::int64_t t_ns, FrameSink& out);
+  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
+  void send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out);
+  void event_tpdos(std::int64_t t_ns, can::FrameSink& out);
   bool event_tpdo_enabled() const;
   bool pdo_enabled(std::uint16_t comm_index) const;
 
   // CiA 402.
-  void on_controlword(std::uint16_t cw, std::int64_t now_ns, FrameSink& out);
+  void on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out);
   void enter(Cia402State next, std::int64_t now_ns);
-  void raise_fault(std::uint16_t code, std::int64_t now_ns, FrameSink& out);
+  void raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
   void begin_quick_stop(std::int64_t now_ns);
-  void on_master_lost(std::int64_t now_ns, FrameSink& out);
+  void on_master_lost(std::int64_t now_ns, can::FrameSink& out);
   bool following() const;  // operation enabled, CSP, not halted
   void update_feedback();  // 0x6041, 0x6064, 0x60F4 from the state and the model
-  void substep(std::int64_t t_ns, FrameSink& out);
+  void substep(std::int64_t t_ns, can::FrameSink& out);
   double counts_to_mm(std::int64_t counts) const;
 
   DriveConfig config_;
@@ -215,7 +162,7 @@ class Drive {
   FaultInjection faults_;
 
   bool started_ = false;
-  NmtState nmt_ = NmtState::kInitialising;
+  NmtState nmt_ = NmtState::kBootUp;
   Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
   std::int64_t state_since_ns_ = 0;
   std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to
@@ -246,8 +193,7 @@ class Drive {
   std::array<bool, 4> tpdo_sent_once_{};
   std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
   std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
-  UploadTransfer upload_;
-  DownloadTransfer download_;
+  SdoServer sdo_{config_.node_id, od_, *this};
   std::vector<DelayedFrame> delayed_;
 };
 
