@@ -36,11 +36,7 @@ namespace gantry {
 namespace {
 
 PlanRequest task_request(const std::string& name, Method m) {
-  PlanRequest r;
-  r.method = m;
-  r.via_points = bench::read_task_csv(std::string(GANTRY_TASKS_DIR) + "/" + name + ".csv");
-  r.limits = Limits::symmetric(3, 225, 2400, 2400);
-  return r;
+  return bench::paper_task(GANTRY_TASKS_DIR, name, m);
 }
 
 // A reproducible job of n via points scattered over a 600 x 400 x 200 mm workspace.

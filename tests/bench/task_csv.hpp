@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "gantry/planner.hpp"
+
 namespace gantry::bench {
 
 inline Eigen::MatrixXd read_task_csv(const std::string& path) {
@@ -32,6 +34,16 @@ inline Eigen::MatrixXd read_task_csv(const std::string& path) {
     for (std::size_t j = 0; j < rows[i].size(); ++j) m(i, j) = rows[i][j];
   }
   return m;
+}
+
+// A task of docs/tasks planned as the paper's comparison plans it: Table 2's limits on every
+// axis. `dir` is the tasks folder (GANTRY_TASKS_DIR in the targets that use it).
+inline PlanRequest paper_task(const std::string& dir, const std::string& name, Method m) {
+  PlanRequest r;
+  r.method = m;
+  r.via_points = read_task_csv(dir + "/" + name + ".csv");
+  r.limits = Limits::symmetric(static_cast<int>(r.via_points.cols()), 225, 2400, 2400);
+  return r;
 }
 
 }  // namespace gantry::bench

@@ -266,6 +266,16 @@ int main(int argc, char** argv) {
                      sample_trajectory(p.value().trajectory, 3, period), points});
   };
   using W = PlanOptions::Windowing;
+  auto suppressed_label = [](double f) {
+    char label[64];
+    std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
+    return std::string(label);
+  };
+  // One plan per mode, each timed to suppress that mode alone.
+  auto plan_suppressed = [&](const std::string& task, const Eigen::MatrixXd& points) {
+    for (double f : modes)
+      plan(task, points, Method::k5455, W::kAuto, suppressed_label(f), {{f, damping, {}}});
+  };
   for (const char* task : {"pick_and_place", "triangle", "square", "circle"}) {
     const Eigen::MatrixXd points =
         bench::read_task_csv(std::string(GANTRY_TASKS_DIR) + "/" + task + ".csv");
@@ -274,11 +284,7 @@ int main(int argc, char** argv) {
     plan(task, points, Method::k545, W::kOff, "545");
     plan(task, points, Method::k5455, W::kOff, "5455");
     plan(task, points, Method::k5455, W::kAuto, "5455 default");
-    for (double f : modes) {
-      char label[64];
-      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
-      plan(task, points, Method::k5455, W::kAuto, label, {{f, damping, {}}});
-    }
+    plan_suppressed(task, points);
   }
   // Two rest-to-rest moves: a long diagonal one that reaches the velocity limit and a short one
   // that is all acceleration and jerk.
@@ -291,11 +297,7 @@ int main(int argc, char** argv) {
     points.row(1) = to.transpose();
     plan(name, points, Method::k434, W::kOff, "434");
     plan(name, points, Method::k5455, W::kAuto, "5455 default");
-    for (double f : modes) {
-      char label[64];
-      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
-      plan(name, points, Method::k5455, W::kAuto, label, {{f, damping, {}}});
-    }
+    plan_suppressed(name, points);
     Case c{name, "S-curve (jerk jumps)", 0.0,
            sample_s_curve(Eigen::Vector3d::Zero(), to, limits, period), points};
     c.total_s = jerk_limited_optimum(std::vector<double>{0, 0, 0},
@@ -338,20 +340,22 @@ int main(int argc, char** argv) {
       "\nRobustness: worst axis residual [um] of the plans that suppress F, with the "
       "model's mode at 0.9 F, F and 1.1 F.\n\n");
   std::printf("| task | plan | 0.9 F | F | 1.1 F |\n|---|---|---|---|---|\n");
+  // The worst axis's residual [um] of `sp` with the model's mode at 0.9 F, F and 1.1 F.
+  auto print_detuned = [&](const Setpoints& sp, double f) {
+    for (double factor : {0.9, 1.0, 1.1}) {
+      double worst = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        worst = std::max(
+            worst, 1e3 * residual(sp.p[static_cast<std::size_t>(a)], period, factor * f, damping));
+      }
+      std::printf(" %.1f |", worst);
+    }
+  };
   for (const Case& c : cases) {
     for (double f : modes) {
-      char label[64];
-      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
-      if (c.method != label) continue;
+      if (c.method != suppressed_label(f)) continue;
       std::printf("| %s | %s |", c.task.c_str(), c.method.c_str());
-      for (double factor : {0.9, 1.0, 1.1}) {
-        double worst = 0.0;
-        for (int a = 0; a < 3; ++a) {
-          worst = std::max(worst, 1e3 * residual(c.setpoints.p[static_cast<std::size_t>(a)], period,
-                                                 factor * f, damping));
-        }
-        std::printf(" %.1f |", worst);
-      }
+      print_detuned(c.setpoints, f);
       std::printf("\n");
     }
   }
@@ -374,14 +378,7 @@ int main(int argc, char** argv) {
   auto row = [&](const Case& c, double f, const std::string& label, const Setpoints& sp,
                  double total) {
     std::printf("| %s | %g | %s | %.4f |", c.task.c_str(), f, label.c_str(), total);
-    for (double factor : {0.9, 1.0, 1.1}) {
-      double worst = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        worst = std::max(
-            worst, 1e3 * residual(sp.p[static_cast<std::size_t>(a)], period, factor * f, damping));
-      }
-      std::printf(" %.1f |", worst);
-    }
+    print_detuned(sp, f);
     std::printf(" %.3f |\n", via_point_deviation(sp, c.via_points));
   };
   std::vector<std::string> tasks;
@@ -392,9 +389,7 @@ int main(int argc, char** argv) {
     const Case* base = find(task, "5455 default");
     if (base == nullptr) continue;
     for (double f : modes) {
-      char label[64];
-      std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
-      if (const Case* timed = find(task, label))
+      if (const Case* timed = find(task, suppressed_label(f)))
         row(*timed, f, "timed (suppress)", timed->setpoints, timed->total_s);
       for (const Shaper& sh : shapers(f, damping)) {
         row(*base, f, std::string("default + ") + sh.name, shape(base->setpoints, sh),

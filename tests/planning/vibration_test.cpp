@@ -17,11 +17,7 @@ namespace gantry {
 namespace {
 
 PlanRequest task(const std::string& name, Method m) {
-  PlanRequest r;
-  r.method = m;
-  r.via_points = bench::read_task_csv(std::string(GANTRY_TASKS_DIR) + "/" + name + ".csv");
-  r.limits = Limits::symmetric(static_cast<int>(r.via_points.cols()), 225, 2400, 2400);
-  return r;
+  return bench::paper_task(GANTRY_TASKS_DIR, name, m);
 }
 
 // The mode q'' + 2 zeta w q' + w^2 q = -a(t) integrated by RK4 on a fine grid along the

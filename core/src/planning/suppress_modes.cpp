@@ -105,11 +105,7 @@ class Retiming {
   static void limits(unsigned m, double* result, unsigned n, const double* x, double* grad,
                      void* data) {
     auto* self = static_cast<Retiming*>(data);
-    if (!self->at(x)) {
-      std::fill(result, result + m, 1.0);
-      if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
-      return;
-    }
+    if (!self->at(x)) return violated(m, result, n, grad);
     std::copy(self->g_.begin(), self->g_.end(), result);
     if (grad != nullptr) std::copy(self->jac_.begin(), self->jac_.end(), grad);
   }
@@ -117,11 +113,7 @@ class Retiming {
   static void vibration(unsigned m, double* result, unsigned n, const double* x, double* grad,
                         void* data) {
     auto* self = static_cast<Retiming*>(data);
-    if (!self->at(x)) {
-      std::fill(result, result + m, 1.0);
-      if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
-      return;
-    }
+    if (!self->at(x)) return violated(m, result, n, grad);
     for (unsigned j = 0; j < m; ++j) {
       result[j] = self->r_[j] / self->target_ - 1.0;
       if (grad != nullptr) {
@@ -131,6 +123,13 @@ class Retiming {
   }
 
  private:
+  // A point the interpolation refused: every constraint violated, so SLSQP steps back (the
+  // error itself is kept and returned after the run).
+  static void violated(unsigned m, double* result, unsigned n, double* grad) {
+    std::fill(result, result + m, 1.0);
+    if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
+  }
+
   TimingProblem& tp_;
   std::span<const VibrationMode> modes_;
   double target_, t0_;
