@@ -62,7 +62,9 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   s.post_plan(1, r);
   auto e = wait_event(s, StreamerEventKind::kPlanned);
   ASSERT_TRUE(e);
-  EXPECT_EQ(e->total_time, plan.duration());
+  // The streamed plan sums its durations, the laid-out one accumulates its knots: equal to the
+  // last bits or so, depending on how the compiler contracts the sums (ASan builds differ).
+  EXPECT_NEAR(e->total_time, plan.duration(), 1e-12 * plan.duration());
   const auto kept = s.plan_of(1);
   ASSERT_TRUE(kept);
   EXPECT_FALSE(kept->laid_out());  // the timing only
@@ -85,7 +87,7 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
     ASSERT_EQ(p.index, next);
     ASSERT_EQ(p.count, count);
     const double t = sample_time(next, plan.duration(), c.period_s);
-    ASSERT_EQ(p.t, t);
+    ASSERT_NEAR(p.t, t, 1e-12 * (1.0 + t));
     for (int a = 0; a < 3; ++a) {
       const AxisState want = plan.state(a, t);
       ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
