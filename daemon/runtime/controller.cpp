@@ -4,8 +4,8 @@
 
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
-#include "protocol/protocol_error.hpp"
 #include "protocol/job_caps.hpp"
+#include "protocol/protocol_error.hpp"
 #include "protocol/reply_text.hpp"
 
 namespace gantry::runtime {
@@ -117,6 +117,13 @@ std::int64_t Controller::moving_elapsed(std::int64_t now) const {
   if (shared_.jobs_started.load(std::memory_order_acquire) == starts_before_) return 0;
   if (shared_.started_job.load(std::memory_order_relaxed) != moving_job_) return 0;
   return std::max<std::int64_t>(0, now - shared_.job_start_ns.load(std::memory_order_relaxed));
+}
+
+std::int64_t Controller::trajectory_elapsed(std::int64_t now) const {
+  if (moving_elapsed(now) == 0) return 0;
+  const CommandedState::Snapshot c = shared_.commanded.read();
+  if (c.job_id != moving_job_) return 0;
+  return std::int64_t{c.index} * config_.cycle_period_ns;
 }
 
 void Controller::apply(const motion::Output& out) {
@@ -482,11 +489,11 @@ void Controller::watch_motion(std::int64_t now) {
     apply(group_.on_stop_done(elapsed));
   }
   if (now >= next_status_) {
-    // PROGRESS goes with STATUS on this timer, not on the job's start; its elapsed time counts
-    // from the job's first setpoint on the bus (0 until it went out, never the job before's).
+    // PROGRESS goes with STATUS on this timer, not on the job's start; its elapsed time is the
+    // job's own from its first setpoint on the bus (0 until it went out, never the job before's).
     next_status_ = now + config_.status_period_ns;
     send(proto::encode_reply(group_.status(), config_.group.ids.reply()));
-    if (auto p = group_.progress(moving_elapsed(now))) send(*p);
+    if (auto p = group_.progress(trajectory_elapsed(now))) send(*p);
   }
 }
 

@@ -78,6 +78,9 @@ class Controller {
   bool stop_in_progress() const;
   // How long the job started last has been on the bus: from its first setpoint, 0 until then.
   std::int64_t moving_elapsed(std::int64_t now) const;
+  // Where the moving job is on its own time axis: its last setpoint on the bus, index x period
+  // (the clock DONE completed uses, so PROGRESS never runs ahead of it when cycles come late).
+  std::int64_t trajectory_elapsed(std::int64_t now) const;
 
   ControllerConfig config_;
   can::Bus* job_bus_;
