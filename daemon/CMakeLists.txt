@@ -46,5 +46,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_executable(gantryd gantryd/main.cpp gantryd/app.cpp)
 target_link_libraries(gantryd PRIVATE gantryd_runtime PkgConfig::SYSTEMD)
+# Symbols bound at start-up: the first job's planning and the RT loop's first cycles do not pay
+# for lazy binding (docs/planning.md, "Planning time where the user meets it").
+target_link_options(gantryd PRIVATE -Wl,-z,now)
 gantry_warnings(gantryd)
 install(TARGETS gantryd RUNTIME DESTINATION bin)

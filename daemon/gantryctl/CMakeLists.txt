@@ -11,5 +11,9 @@ gantry_warnings(gantryctl_commands)
 
 add_executable(gantryctl main.cpp)
 target_link_libraries(gantryctl PRIVATE gantryctl_commands)
+# Every symbol bound at start-up, not at its first call: the planner's first calls into NLopt,
+# libm and the C++ runtime would otherwise resolve their symbols inside planning_ms
+# (docs/planning.md, "Planning time where the user meets it").
+target_link_options(gantryctl PRIVATE -Wl,-z,now)
 gantry_warnings(gantryctl)
 install(TARGETS gantryctl RUNTIME DESTINATION bin)

@@ -357,8 +357,16 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
     for (Method m : kAllMethods) {
       for (bool boundary : {false, true}) {
         PlanRequest r = task("pick_and_place", m);
-        r.options.max_evaluations = budget;
         if (boundary) r.start.velocity = {20, 10, 0};
+        // What the global plan needs with the default budget (kAuto plans below 200 globally
+        // only): a smaller budget must run out, below 60 (above, the budget lengthens
+        // equalisation, budget / 4 steps, and the plan may converge differently).
+        PlanRequest global = r;
+        global.options.windowing = PlanOptions::Windowing::kOff;
+        const auto unbounded = plan_time_optimal(global);
+        ASSERT_TRUE(unbounded.is_ok()) << unbounded.error().message;
+        const int needed = unbounded.value().evaluations;
+        r.options.max_evaluations = budget;
         const auto p = plan_time_optimal(r);
         if (!p.is_ok()) {
           EXPECT_EQ(p.error().code, ErrorCode::kBudgetExhausted) << p.error().message;
@@ -366,8 +374,9 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
         }
         EXPECT_LE(p.value().evaluations, budget) << to_string(m) << " " << boundary;
         EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9));
-        if (budget < 60) {
-          EXPECT_TRUE(p.value().budget_exhausted);
+        if (budget < std::min(60, needed)) {
+          EXPECT_TRUE(p.value().budget_exhausted)
+              << to_string(m) << " " << boundary << " " << budget << " of " << needed;
         }
       }
     }

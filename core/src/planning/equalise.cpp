@@ -11,8 +11,11 @@ namespace gantry::planning {
 // segment's, and keeps a proposal only if the scaled total time drops (halving the step
 // otherwise), so it can never make the plan worse. It works well for 434, whose cubic inner
 // segments are a stable spline; for the quartic C3 inner segments of 445 / 545 / 5455 it rarely
-// finds a descent (see docs/planning.md). One interpolation per step.
-std::vector<double> Optimiser::equalise(std::vector<double> x, int steps) {
+// finds a descent (see docs/planning.md). One interpolation per step. With `least_gain` > 0 it
+// stops after the first accepted step that shortens the scaled time by less than that fraction:
+// where SLSQP follows, the slow tail of equalisation (tens of steps of 1e-4 each on the global
+// 5455 of pick-and-place) is what SLSQP does in a few iterates.
+std::vector<double> Optimiser::equalise(std::vector<double> x, int steps, double least_gain) {
   const int n = p_.segments();
   if (!evaluate(x, nullptr)) return x;
   double f = p_.tight_scale() * p_.total_time(x);
@@ -38,8 +41,10 @@ std::vector<double> Optimiser::equalise(std::vector<double> x, int steps) {
       if (!evaluate(y, nullptr)) return x;
       const double fy = p_.tight_scale() * p_.total_time(y);
       if (fy < f) {
+        const bool small = f - fy < least_gain * f;
         f = fy;
         x = y;
+        if (small) return x;
         alpha = std::min(1.0, 1.5 * alpha);
         accepted = true;
         break;

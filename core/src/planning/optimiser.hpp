@@ -35,6 +35,14 @@ inline constexpr double kFeasibleMargin = 1e-10;
 // scale to pull it in at a negligible cost in time.
 inline constexpr double kNearFeasible = 1e-6;
 
+// Where SLSQP follows the equalisation of a 445 / 545 / 5455 job, equalisation stops at its
+// first accepted step that gains less than this fraction of the scaled time: on the quartic
+// chain its steps shrink geometrically (pick-and-place 5455: 60 steps from 7.06 s to 6.73 s)
+// while SLSQP takes the same ground in a few iterates. Measured on the paper's tasks (all 20
+// totals of paper_comparison equal or shorter, pick-and-place 5455 79 -> 17 evaluations) and 40
+// random jobs of 5-24 via points (the same plans but one); docs/planning.md.
+inline constexpr double kEqualiseLeastGain = 0.1;
+
 class Optimiser;
 
 // Where SLSQP's constraint Jacobian comes from. The planner's is exact (one evaluation per
@@ -94,8 +102,9 @@ class Optimiser {
   // The least violating point of the whole search.
   const std::vector<double>& least_violating() const { return least_x_; }
 
-  // Phase 1 (rest-to-rest jobs only), equalise.cpp.
-  std::vector<double> equalise(std::vector<double> x, int steps);
+  // Phase 1 (rest-to-rest jobs only), equalise.cpp; stops early once a step gains less than
+  // `least_gain` (relative).
+  std::vector<double> equalise(std::vector<double> x, int steps, double least_gain = 0.0);
   // Phase 2 for long rest-to-rest jobs, smoothed_search.cpp.
   std::vector<double> smooth_descent(std::vector<double> x, int max_evaluations);
   // Smallest common shift of the log-durations that makes x feasible, feasible_shift.cpp.

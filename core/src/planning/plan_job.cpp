@@ -118,7 +118,12 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
     }
     x = opt.best().x;
   }
-  if (problem.scalable()) x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
+  // 434 keeps its full equalisation: on the stable cubic chain it converges, and its plan is the
+  // windowed mode's estimate, which the windowed smoothed search is sensitive to.
+  if (problem.scalable()) {
+    x = opt.equalise(x, std::clamp(budget / 4, 1, 60),
+                     can_refine && method != Method::k434 ? kEqualiseLeastGain : 0.0);
+  }
   if (problem.scalable() && !can_refine && options.max_large_job_evaluations > 0) {
     const LongJobSearch search =
         variants.long_job_search != nullptr ? variants.long_job_search : &smoothed_search;

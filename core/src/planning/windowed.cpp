@@ -138,7 +138,7 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
                    "boundary states"};
     }
   } else {
-    x = opt.equalise(x, std::clamp(budget / 4, 1, 60));
+    x = opt.equalise(x, std::clamp(budget / 4, 1, 60), can_refine ? kEqualiseLeastGain : 0.0);
   }
   if (opt.error().is_ok() && opt.best().found()) {
     x = opt.best().x;
