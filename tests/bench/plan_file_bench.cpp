@@ -2,16 +2,20 @@
 // one markdown row: via points, planning time (wall and CPU of this thread and the pool's),
 // evaluations, windows, the plan's total time. For long jobs beyond `gantryctl plan`'s job caps
 // (65535 via points at most); run it under `/usr/bin/time -v` for the peak resident memory.
+// With --repeat N it plans the job N more times in the same process and appends the median wall
+// and CPU ms of those warm plans: the first plan's figures against them are the cold-start cost.
 //
 //   plan_file_bench P.csv [--method 5455] [--windowed on|off|auto] [--threads N]
-//                         [--limits V,A,J]
+//                         [--limits V,A,J] [--repeat N]
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <string>
+#include <vector>
 
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
@@ -31,13 +35,13 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: plan_file_bench P.csv [--method M] [--windowed on|off|auto] "
-                 "[--threads N] [--limits V,A,J]\n");
+                 "[--threads N] [--limits V,A,J] [--repeat N]\n");
     return 2;
   }
   gantry::PlanRequest r;
   r.via_points = gantry::bench::read_task_csv(argv[1]);
   double v = 225, a = 2400, j = 2400;
-  int threads = 1;
+  int threads = 1, repeat = 0;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
     if (key == "--method") {
@@ -51,6 +55,8 @@ int main(int argc, char** argv) {
                                              : gantry::PlanOptions::Windowing::kAuto;
     } else if (key == "--threads") {
       threads = std::atoi(value.c_str());
+    } else if (key == "--repeat") {
+      repeat = std::max(0, std::atoi(value.c_str()));
     } else if (key == "--limits") {
       if (std::sscanf(value.c_str(), "%lf,%lf,%lf", &v, &a, &j) != 3) return 2;
     } else {
@@ -71,7 +77,22 @@ int main(int argc, char** argv) {
     std::printf("refused: %s\n", p.error().message.c_str());
     return 1;
   }
-  std::printf("| %d | %.1f | %.1f | %d | %d | %.6f |\n", static_cast<int>(r.via_points.rows()),
-              wall, cpu, p.value().evaluations, p.value().windows, p.value().metrics.duration);
+  std::printf("| %d | %.1f | %.1f | %d | %d | %.6f |", static_cast<int>(r.via_points.rows()), wall,
+              cpu, p.value().evaluations, p.value().windows, p.value().metrics.duration);
+  if (repeat > 0) {
+    std::vector<double> walls, cpus;
+    for (int k = 0; k < repeat; ++k) {
+      const double c0 = process_cpu_ms();
+      const auto w0 = std::chrono::steady_clock::now();
+      (void)gantry::plan_time_optimal(r);
+      walls.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count());
+      cpus.push_back(process_cpu_ms() - c0);
+    }
+    std::sort(walls.begin(), walls.end());
+    std::sort(cpus.begin(), cpus.end());
+    std::printf(" %.3f | %.3f |", walls[walls.size() / 2], cpus[cpus.size() / 2]);
+  }
+  std::printf("\n");
   return 0;
 }
