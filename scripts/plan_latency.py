@@ -4,7 +4,10 @@ one cold process per plan, for random rest-to-rest point-to-point moves (random 
 asymmetric limits in job files) and for the 8-point pick-and-place task. Prints markdown
 (docs/planning.md).
 
-    python3 scripts/plan_latency.py --moves 200 --repeats 30 [--fifo 50]
+    python3 scripts/plan_latency.py --moves 200 --repeats 30 [--fifo 50] [--before OTHER_GANTRYCTL]
+
+With --before, every plan is run by both binaries in turn (the other one first, then this
+tree's), so that both columns see the same load: side by side in one run.
 
 The planner's own work for a point-to-point move is about 15 us; the rest of a cold process's
 figure is first-touch cost (page faults, cold caches), so the figure depends on the machine more
@@ -56,43 +59,68 @@ def stats_row(name, xs, extra=""):
             f"{xs[0]:.3f} |{extra}")
 
 
+PICK_JOBS = (
+    ("pick-and-place (8 points), 5455, Table 2 limits, --windowed auto (default)",
+     ["--points", "{task}", "--method", "5455", "--limits", "225,2400,2400"]),
+    ("pick-and-place (8 points), 5455, Table 2 limits, --windowed off",
+     ["--points", "{task}", "--method", "5455", "--limits", "225,2400,2400", "--windowed", "off"]),
+    ("examples/pick-and-place.toml (default)", ["--job", "{example}"]),
+)
+
+
 def main():
     ap = argparse.ArgumentParser()
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--gantryctl", default=os.path.join(here, "..", "build", "daemon", "gantryctl",
                                                         "gantryctl"))
+    ap.add_argument("--before", default="", help="another gantryctl, run alternately with this one")
     ap.add_argument("--moves", type=int, default=200)
-    ap.add_argument("--repeats", type=int, default=30, help="runs of the pick-and-place task")
+    ap.add_argument("--repeats", type=int, default=30, help="runs of each pick-and-place job")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority for gantryctl (0: off)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     task = os.path.join(here, "..", "docs", "tasks", "pick_and_place.csv")
+    example = os.path.join(here, "..", "examples", "pick-and-place.toml")
+    binaries = ([a.before] if a.before else []) + [a.gantryctl]
     load = os.getloadavg()
+    rows = []  # (name, [planning_ms per binary], [evaluations / total per binary])
     with tempfile.TemporaryDirectory() as tmp:
         summary = os.path.join(tmp, "s.json")
         job = os.path.join(tmp, "job.toml")
-        p2p, ratios = [], []
+        p2p = [[] for _ in binaries]
+        ratios = []
         for _ in range(a.moves):
             move_job(rng, job)
-            s = plan(a.gantryctl, ["--job", job], summary, a.fifo)
-            if s.get("planner") != "point_to_point":
-                sys.exit(f"expected the point-to-point planner, got {s.get('planner')}")
-            p2p.append(s["planning_ms"])
-            ratios.append(s["optimum_ratio"])
-        pick = []
-        for _ in range(a.repeats):
-            s = plan(a.gantryctl, ["--points", task, "--method", "5455", "--limits",
-                                   "225,2400,2400"], summary, a.fifo)
-            pick.append(s["planning_ms"])
+            for b, binary in enumerate(binaries):
+                s = plan(binary, ["--job", job], summary, a.fifo)
+                if s.get("planner") != "point_to_point":
+                    sys.exit(f"expected the point-to-point planner, got {s.get('planner')}")
+                p2p[b].append(s["planning_ms"])
+                if b == len(binaries) - 1:
+                    ratios.append(s["optimum_ratio"])
+        rows.append(("random point-to-point moves, 5455, per-axis asymmetric limits", p2p, None))
+        for name, args in PICK_JOBS:
+            args = [x.format(task=task, example=example) for x in args]
+            ms = [[] for _ in binaries]
+            plans = [None for _ in binaries]
+            for _ in range(a.repeats):
+                for b, binary in enumerate(binaries):
+                    s = plan(binary, args, summary, a.fifo)
+                    ms[b].append(s["planning_ms"])
+                    plans[b] = f"{s['evaluations']} evaluations, {s['total_time']:.6f} s, {s['mode']}"
+            rows.append((name, ms, plans))
     after = os.getloadavg()
     print(f"load average before {load[0]:.2f}, after {after[0]:.2f}"
           f"{f'; gantryctl at SCHED_FIFO {a.fifo}' if a.fifo else ''}")
     print()
-    print("| job | cold processes | planning_ms median | p99 | max | min |")
-    print("|---|---|---|---|---|---|")
-    print(stats_row("random point-to-point moves, 5455, per-axis asymmetric limits", p2p))
-    print(stats_row("pick-and-place (8 points), 5455, Table 2 limits", pick))
+    print("| job | gantryctl | cold processes | planning_ms median | p99 | max | min | plan |")
+    print("|---|---|---|---|---|---|---|---|")
+    labels = ["before", "now"] if a.before else ["this tree"]
+    for name, ms, plans in rows:
+        for b, label in enumerate(labels):
+            extra = f" {plans[b]} |" if plans else " |"
+            print(stats_row(f"{name} | {label}", ms[b], extra))
     print()
     print(f"point-to-point ratio to the jerk-limited optimum: median {statistics.median(ratios):.4f}, "
           f"worst {max(ratios):.4f}")
