@@ -5,9 +5,12 @@
 // plan has, each within one count, no SYNC gap), no wait timed out, and the daemon's resident
 // memory (less the drives' growing setpoint records) grew by at most --rss-growth-kib. Results:
 // docs/benchmarks.md; ctest runs a short one (soak_short, 10^5 cycles at 500 us).
+// With --buffered P each job is, with probability P, followed by one committed while it moves
+// (PLCopen "buffered"); the soak then reports the idle cycles between the last setpoint of a
+// job and the first of the buffered one after it, as the controller counts them.
 //
 //   soak_bench [--cycles N (default $GANTRY_SOAK_CYCLES or 1000000)] [--seed 1]
-//              [--period-us 1000] [--rss-growth-kib 4096]
+//              [--period-us 1000] [--rss-growth-kib 4096] [--buffered 0]
 
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -18,6 +21,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -56,6 +60,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   std::uint32_t period_us = 1000;
   long rss_growth_kib = 4096;
+  double buffered = 0.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     if (k == "--cycles") {
@@ -64,6 +69,8 @@ int main(int argc, char** argv) {
       seed = static_cast<unsigned>(std::stoul(argv[i + 1]));
     } else if (k == "--period-us") {
       period_us = static_cast<std::uint32_t>(std::stoul(argv[i + 1]));
+    } else if (k == "--buffered") {
+      buffered = std::stod(argv[i + 1]);
     } else if (k == "--rss-growth-kib") {
       rss_growth_kib = std::stol(argv[i + 1]);
     } else {
@@ -121,7 +128,8 @@ int main(int argc, char** argv) {
   const std::uint64_t cycles_start = g.shared().cycles.load();
   const auto t_start = std::chrono::steady_clock::now();
   std::uint8_t next_id = 1;
-  while (g.shared().cycles.load() - cycles_start < cycles) {
+  std::uniform_real_distribution<double> coin(0.0, 1.0);
+  const auto random_job = [&] {
     proto::BusJob bj;
     bj.id = next_id;
     next_id = static_cast<std::uint8_t>(next_id % 255 + 1);
@@ -131,8 +139,24 @@ int main(int argc, char** argv) {
     bj.request.via_points.resize(n, 3);
     for (int i = 0; i < n; ++i) bj.request.via_points.row(i) << ux(rng), uy(rng), uz(rng);
     bj.request.limits = config.machine().limits;
-    const std::uint32_t finished_before = g.shared().finished_count.load();
-    g.controller().submit_job(bj);
+    return bj;
+  };
+  // The job committed while the one ahead moved, if any: the next round waits for it instead of
+  // submitting one.
+  std::optional<proto::BusJob> pending;
+  std::uint32_t finished_before = g.shared().finished_count.load();
+  int buffered_submitted = 0;
+  while (g.shared().cycles.load() - cycles_start < cycles) {
+    proto::BusJob bj;
+    if (pending) {
+      bj = std::move(*pending);
+      pending.reset();
+    } else {
+      bj = random_job();
+      finished_before = g.shared().finished_count.load();
+      g.controller().submit_job(bj);
+    }
+    const bool buffer_next = buffered > 0.0 && coin(rng) < buffered;
     // Until the job ends one way or another: done, or refused (then back in Standstill at once).
     bool started = false;
     JobRecord rec;
@@ -151,9 +175,23 @@ int main(int argc, char** argv) {
         started = true;
         rec.start_ns = g.shared().job_start_ns.load();
         if (auto t = g.streamer().last_started()) rec.plan = *t;
+        if (buffer_next && g.shared().cycles.load() - cycles_start < cycles) {
+          // Committed while this one moves: planned from where it ends, started in the cycle
+          // after its last setpoint.
+          pending = random_job();
+          g.controller().submit_job(*pending);
+          ++buffered_submitted;
+        }
       }
       const bool idle = g.controller().state() == daemon::motion::State::kStandstill &&
                         !g.shared().moving.load() && !g.streamer().streaming();
+      // With a job buffered behind it the machine is never idle in between: this job is done
+      // when the count of finished jobs moves.
+      if (started && pending && g.shared().finished_count.load() != finished_before) {
+        finished_before = g.shared().finished_count.load();
+        rec.completed = true;
+        break;
+      }
       if (g.shared().finished_count.load() != finished_before && idle) {
         rec.completed = true;
         break;
@@ -178,6 +216,7 @@ int main(int argc, char** argv) {
       fault_causes.push_back(
           std::string(proto::to_string(static_cast<proto::FaultCode>(st.last_fault))) +
           " on node " + std::to_string(g.shared().fault_node.load()));
+      pending.reset();  // a fault ends what was queued behind the job too
       pump(0.5);
       g.controller().command(proto::Reset{});
       pump(0.5);
@@ -268,6 +307,18 @@ int main(int argc, char** argv) {
   std::printf(
       "\nrecorded setpoints hold %ld KiB; RSS less the record: start %ld KiB, end %ld KiB\n",
       record_kib, rss_start, rss_end - record_kib);
+  // Idle cycles between a job's last setpoint and the first of the one buffered behind it.
+  const std::vector<std::int64_t>& idle_cycles = g.controller().buffered_idle_cycles();
+  std::map<std::int64_t, int> idle_histogram;
+  for (std::int64_t c : idle_cycles) ++idle_histogram[c];
+  if (buffered > 0.0) {
+    std::printf("\nbuffered jobs: %d committed while the one ahead moved, %zu followed it;",
+                buffered_submitted, idle_cycles.size());
+    std::printf(" idle cycles between them:");
+    for (const auto& [c, n] : idle_histogram)
+      std::printf(" %lld x %d", static_cast<long long>(c), n);
+    std::printf("\n");
+  }
   for (const auto& c : fault_causes) std::printf("error stop (reset, went on): %s\n", c.c_str());
   for (const auto& [why, n] : refusals)
     std::printf("refused at planning: %d x %s\n", n, why.c_str());
