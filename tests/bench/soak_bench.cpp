@@ -146,7 +146,8 @@ int main(int argc, char** argv) {
   std::optional<proto::BusJob> pending;
   std::uint32_t finished_before = g.shared().finished_count.load();
   int buffered_submitted = 0;
-  while (g.shared().cycles.load() - cycles_start < cycles) {
+  // A job buffered behind the last one is waited for too, past the cycle count.
+  while (pending || g.shared().cycles.load() - cycles_start < cycles) {
     proto::BusJob bj;
     if (pending) {
       bj = std::move(*pending);
