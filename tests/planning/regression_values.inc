@@ -2,7 +2,7 @@
 // (PlanOptions::Windowing::kAuto), the faster of the global and the windowed plan.
     {"pick_and_place", Method::k434, 4.4459838},
     {"pick_and_place", Method::k445, 4.8717885},
-    {"pick_and_place", Method::k545, 4.8269628},
+    {"pick_and_place", Method::k545, 4.8268695},
     {"pick_and_place", Method::k5455, 5.2374473},
     {"triangle", Method::k434, 7.7416906},
     {"triangle", Method::k445, 9.1501306},
