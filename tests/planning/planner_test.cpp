@@ -336,6 +336,27 @@ TEST(Planner, RegressionTotalTimes) {
   }
 }
 
+TEST(Planner, EqualisationHandsOverToSlsqp) {
+  // On the quartic chain equalisation creeps (pick-and-place 5455: 60 accepted steps, 79
+  // evaluations in all before it stopped early); SLSQP reaches the same plan from its first
+  // small step. The global plans of 445 / 545 / 5455 keep their totals (RegressionTotalTimes
+  // has the defaults) in a fraction of the evaluations.
+  const struct {
+    Method m;
+    double total;
+  } cases[] = {{Method::k445, 4.8717885}, {Method::k545, 5.2669180}, {Method::k5455, 5.6553329}};
+  for (const auto& c : cases) {
+    PlanRequest r = task("pick_and_place", c.m);
+    r.options.windowing = PlanOptions::Windowing::kOff;
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << p.error().message;
+    EXPECT_NEAR(p.value().metrics.duration, c.total, 1e-6 * c.total) << to_string(c.m);
+    EXPECT_LE(p.value().evaluations, 30) << to_string(c.m);
+    EXPECT_FALSE(p.value().budget_exhausted) << to_string(c.m);
+    EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9)) << to_string(c.m);
+  }
+}
+
 TEST(Planner, BudgetExhaustedStillFeasible) {
   // With exact gradients SLSQP reaches the circle's optimum in about 40 of its 84
   // evaluations (the rest confirm convergence), so the budget here is well below that.

@@ -13,8 +13,8 @@ namespace gantry::planning {
 // segments are a stable spline; for the quartic C3 inner segments of 445 / 545 / 5455 it rarely
 // finds a descent (see docs/planning.md). One interpolation per step. With `least_gain` > 0 it
 // stops after the first accepted step that shortens the scaled time by less than that fraction:
-// where SLSQP follows, the slow tail of equalisation (tens of steps of 1e-4 each on the global
-// 5455 of pick-and-place) is what SLSQP does in a few iterates.
+// where SLSQP follows, the slow tail of equalisation (on the global 5455 of pick-and-place, 60
+// steps each gaining less than the one before) is what SLSQP does in a few iterates.
 std::vector<double> Optimiser::equalise(std::vector<double> x, int steps, double least_gain) {
   const int n = p_.segments();
   if (!evaluate(x, nullptr)) return x;

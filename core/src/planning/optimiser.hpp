@@ -40,7 +40,8 @@ inline constexpr double kNearFeasible = 1e-6;
 // chain its steps shrink geometrically (pick-and-place 5455: 60 steps from 7.06 s to 6.73 s)
 // while SLSQP takes the same ground in a few iterates. Measured on the paper's tasks (all 20
 // totals of paper_comparison equal or shorter, pick-and-place 5455 79 -> 17 evaluations) and 40
-// random jobs of 5-24 via points (the same plans but one); docs/planning.md.
+// random jobs of 5-24 via points (the same plans but a few, within 2e-4 either way);
+// docs/planning.md.
 inline constexpr double kEqualiseLeastGain = 0.1;
 
 class Optimiser;
