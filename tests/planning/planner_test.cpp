@@ -336,6 +336,27 @@ TEST(Planner, RegressionTotalTimes) {
   }
 }
 
+TEST(Planner, EqualisationHandsOverToSlsqp) {
+  // On the quartic chain equalisation creeps (pick-and-place 5455: 60 accepted steps, 79
+  // evaluations in all before it stopped early); SLSQP reaches the same plan from its first
+  // small step. The global plans of 445 / 545 / 5455 keep their totals (RegressionTotalTimes
+  // has the defaults) in a fraction of the evaluations.
+  const struct {
+    Method m;
+    double total;
+  } cases[] = {{Method::k445, 4.8717885}, {Method::k545, 5.2669180}, {Method::k5455, 5.6553329}};
+  for (const auto& c : cases) {
+    PlanRequest r = task("pick_and_place", c.m);
+    r.options.windowing = PlanOptions::Windowing::kOff;
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << p.error().message;
+    EXPECT_NEAR(p.value().metrics.duration, c.total, 1e-6 * c.total) << to_string(c.m);
+    EXPECT_LE(p.value().evaluations, 30) << to_string(c.m);
+    EXPECT_FALSE(p.value().budget_exhausted) << to_string(c.m);
+    EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9)) << to_string(c.m);
+  }
+}
+
 TEST(Planner, BudgetExhaustedStillFeasible) {
   // With exact gradients SLSQP reaches the circle's optimum in about 40 of its 84
   // evaluations (the rest confirm convergence), so the budget here is well below that.
@@ -357,8 +378,16 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
     for (Method m : kAllMethods) {
       for (bool boundary : {false, true}) {
         PlanRequest r = task("pick_and_place", m);
-        r.options.max_evaluations = budget;
         if (boundary) r.start.velocity = {20, 10, 0};
+        // What the global plan needs with the default budget (kAuto plans below 200 globally
+        // only): a smaller budget must run out, below 60 (above, the budget lengthens
+        // equalisation, budget / 4 steps, and the plan may converge differently).
+        PlanRequest global = r;
+        global.options.windowing = PlanOptions::Windowing::kOff;
+        const auto unbounded = plan_time_optimal(global);
+        ASSERT_TRUE(unbounded.is_ok()) << unbounded.error().message;
+        const int needed = unbounded.value().evaluations;
+        r.options.max_evaluations = budget;
         const auto p = plan_time_optimal(r);
         if (!p.is_ok()) {
           EXPECT_EQ(p.error().code, ErrorCode::kBudgetExhausted) << p.error().message;
@@ -366,8 +395,9 @@ TEST(Planner, NeverSpendsMoreThanItsBudget) {
         }
         EXPECT_LE(p.value().evaluations, budget) << to_string(m) << " " << boundary;
         EXPECT_TRUE(within_limits(p.value().trajectory, r.limits, 1e-9));
-        if (budget < 60) {
-          EXPECT_TRUE(p.value().budget_exhausted);
+        if (budget < std::min(60, needed)) {
+          EXPECT_TRUE(p.value().budget_exhausted)
+              << to_string(m) << " " << boundary << " " << budget << " of " << needed;
         }
       }
     }
