@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev liblapack-dev
-  libspdlog-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev
+  libspdlog-dev libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libinih-dev
   libboost-dev libsystemd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev clang-format clang-tidy

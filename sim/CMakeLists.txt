@@ -7,7 +7,8 @@ add_library(gantry_sim STATIC
   src/sdo_server.cpp
   src/drive.cpp
   src/network.cpp
-  src/setpoint_record.cpp)
+  src/setpoint_record.cpp
+  src/eds_export.cpp)
 target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The drives speak CANopen over the medium's types: no SocketCAN here (the program has it).
 target_link_libraries(gantry_sim PUBLIC gantry_canopen)

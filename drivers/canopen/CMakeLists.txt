@@ -3,6 +3,8 @@ add_library(gantry_canopen STATIC
   axis_scale.cpp
   bus_budget.cpp
   cia402.cpp
+  eds.cpp
+  eds_check.cpp
   emcy.cpp
   event.cpp
   heartbeat_consumer.cpp
@@ -15,5 +17,8 @@ add_library(gantry_canopen STATIC
   sdo_client.cpp
   sync.cpp
 )
-target_link_libraries(gantry_canopen PUBLIC gantry_can)
+# libinih (Debian's libinih-dev) reads the INI form of an EDS (eds.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+target_link_libraries(gantry_canopen PUBLIC gantry_can PRIVATE PkgConfig::INIH)
 gantry_warnings(gantry_canopen)

@@ -42,6 +42,12 @@ std::string validate(const MasterConfig& c) {
       return "node " + std::to_string(d.node_id) +
              ": drive heartbeat period (0x1017) must be > 0 and below the master's timeout";
     }
+    for (const auto& v : d.vendor_writes) {
+      if (v.size != 1 && v.size != 2 && v.size != 4) {
+        return "node " + std::to_string(d.node_id) + ": a vendor write has size " +
+               std::to_string(v.size) + " (1, 2 or 4 bytes)";
+      }
+    }
   }
   return {};
 }

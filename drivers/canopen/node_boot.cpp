@@ -139,6 +139,11 @@ std::vector<BootStep> NodeBoot::plan(const DriveSetup& c, std::string* error) {
     write("following error timeout", od::kFollowingErrorTimeout, 0, *c.following_error_timeout_ms,
           2);
   }
+  for (const VendorWrite& v : c.vendor_writes) {
+    char name[32];
+    std::snprintf(name, sizeof name, "vendor write 0x%04X:%02X", v.index, v.subindex);
+    write(name, v.index, v.subindex, v.value, v.size);
+  }
   nmt("start", NmtCommand::kStart);
   return s;
 }

@@ -3,7 +3,8 @@
 // confirm the node answers (0x1000, 0x1018), put it in pre-operational, map RPDO1/TPDO1 for cyclic
 // synchronous position, disable the other PDOs, select CSP and confirm it, set the interpolation
 // period, the heartbeats and the reaction to a lost master, then start the node. Every value comes
-// from DriveSetup; the sequence itself holds no numbers of its own.
+// from DriveSetup; the sequence itself holds no numbers of its own. The vendor's own writes
+// (DriveSetup::vendor_writes) come last, before the start.
 
 #include <cstdint>
 #include <optional>
@@ -16,6 +17,15 @@
 #include "canopen/sdo_client.hpp"
 
 namespace gantry::canopen {
+
+// A write the drive's vendor asks for (e.g. a motor parameter in 0x2000..0x5FFF), made after the
+// master's own objects and before NMT start: the configuration's [[drives.<node>.sdo]].
+struct VendorWrite {
+  std::uint16_t index = 0;
+  std::uint8_t subindex = 0;
+  std::uint32_t value = 0;  // as sent: the low `size` bytes
+  std::uint8_t size = 4;    // 1, 2 or 4
+};
 
 struct DriveSetup {
   std::uint8_t node_id = 1;
@@ -36,6 +46,7 @@ struct DriveSetup {
   // The master's guard for this drive: largest change of its target between two cycles (counts);
   // 0 = MasterConfig::max_target_step_counts. Not written to the drive.
   std::int32_t max_target_step_counts = 0;
+  std::vector<VendorWrite> vendor_writes;  // in this order, just before NMT start
 };
 
 // 0x60C2 as (units, power of ten): e.g. 1000 µs -> (1, -3), 500 µs -> (5, -4). nullopt when the

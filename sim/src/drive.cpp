@@ -135,6 +135,29 @@ void Drive::build_dictionary() {
          "following error");
   od.add(od::kSupportedDriveModes, 0, DT::kU32, A::kConst, 1u << 7, 0, kU32Max, kNoPdo,
          "supported drive modes");
+
+  // A manufacturer object, as real drives have for their motor and tuning: nothing here reads
+  // it, but a master's vendor writes ([[drives.<node>.sdo]]) land in it and can be checked.
+  od.add(kVendorParameters, 0, DT::kU8, A::kConst, 3, 0, 0xFF, kNoPdo,
+         "vendor parameters: entries");
+  od.add(kVendorParameters, 1, DT::kU8, A::kReadWrite, 4, 1, 64, kNoPdo, "motor pole pairs");
+  od.add(kVendorParameters, 2, DT::kU32, A::kReadWrite, 3000, 0, 20000, kNoPdo,
+         "motor current limit (mA)");
+  od.add(kVendorParameters, 3, DT::kI16, A::kReadWrite, 0, -3600, 3600, kNoPdo,
+         "commutation offset (0.1 deg)");
+
+  // Names of the objects with sub-entries, for the EDS (sim/eds_export.hpp).
+  od.name_object(od::kConsumerHeartbeatTime, "Consumer heartbeat time");
+  od.name_object(od::kIdentity, "Identity object");
+  for (std::uint16_t n = 0; n < 4; ++n) {
+    const std::string pdo = std::to_string(n + 1);
+    od.name_object(kRpdoComm + n, "RPDO" + pdo + " communication parameter");
+    od.name_object(kRpdoMap + n, "RPDO" + pdo + " mapping parameter");
+    od.name_object(kTpdoComm + n, "TPDO" + pdo + " communication parameter");
+    od.name_object(kTpdoMap + n, "TPDO" + pdo + " mapping parameter");
+  }
+  od.name_object(od::kInterpolationPeriod, "Interpolation time period");
+  od.name_object(kVendorParameters, "Vendor parameters");
 }
 
 // ---------------------------------------------------------------------------------------------

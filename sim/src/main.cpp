@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "control_socket.hpp"
+#include "sim/eds_export.hpp"
 #include "sim/network.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
@@ -70,6 +71,9 @@ options:
   --reset-comm-after-heartbeat-loss
                            quirk of some drives: after losing the master's heartbeat, accept a
                            fault reset only after an NMT reset communication
+  --export-eds FILE        write the object dictionary of a drive (the first of --nodes, with
+                           --device-name) as an EDS (CiA 306) to FILE, "-" for stdout, and exit;
+                           needs no --interface
   --quiet                  no log lines on stderr except errors
   --help                   this text
 
@@ -98,6 +102,7 @@ struct Options {
   DriveConfig drive;                          // common to every node
   std::vector<gantry::sim::AxisParams> axes;  // per node, in the order of `nodes`
   bool quiet = false;
+  std::string export_eds;  // --export-eds FILE
 };
 
 // An axis option takes one value for every node or a comma-separated list, one per node (the
@@ -197,7 +202,8 @@ int parse_options(int argc, char** argv, Options* o) {
                                              "--initial-position-mm",
                                              "--device-name",
                                              "--control",
-                                             "--receive-buffer"};
+                                             "--receive-buffer",
+                                             "--export-eds"};
     bool known = false;
     for (const char* k : kWithValue) known = known || arg == k;
     if (!known) return fail("unknown option '" + arg + "'");
@@ -217,6 +223,9 @@ int parse_options(int argc, char** argv, Options* o) {
     } else if (arg == "--record") {
       if (value.empty()) return fail("--record needs a path");
       o->record_path = value;
+    } else if (arg == "--export-eds") {
+      if (value.empty()) return fail("--export-eds needs a file name (or - for stdout)");
+      o->export_eds = value;
     } else if (arg == "--control") {
       if (value.empty() || value.size() >= sizeof(sockaddr_un::sun_path)) {
         return fail("--control needs a socket path shorter than 108 bytes");
@@ -249,7 +258,7 @@ int parse_options(int argc, char** argv, Options* o) {
       o->drive.device_name = value;
     }
   }
-  if (o->interface.empty()) return fail("--interface is required");
+  if (o->interface.empty() && o->export_eds.empty()) return fail("--interface is required");
   o->axes.assign(o->nodes.size(), o->drive.axis);
   for (const AxisOption& ao : axis_options) {
     if (ao.values.empty()) continue;
@@ -322,11 +331,34 @@ class ControlChannel {
   std::string line_;
 };
 
+// --export-eds: the dictionary of the first node as an EDS; 0, or 1 if the file cannot be written.
+int export_eds(const Options& opt) {
+  DriveConfig config = opt.drive;
+  config.node_id = opt.nodes.front();
+  config.record_capacity = 0;
+  const gantry::sim::Drive drive(config);
+  const std::string text = gantry::sim::export_eds(drive, config);
+  if (opt.export_eds == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return std::fflush(stdout) == 0 ? 0 : 1;
+  }
+  std::FILE* f = std::fopen(opt.export_eds.c_str(), "w");
+  const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (f && std::fclose(f) != 0) return 1;
+  if (!ok) {
+    std::fprintf(stderr, "gantry-sim: --export-eds %s: %s\n", opt.export_eds.c_str(),
+                 std::strerror(errno));
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Options opt;
   if (const int rc = parse_options(argc, argv, &opt); rc != 0) return rc == 1 ? 0 : rc;
+  if (!opt.export_eds.empty()) return export_eds(opt);
 
   // Signals are blocked except inside ppoll, so a SIGTERM cannot slip in between the check of
   // g_stop and the wait.

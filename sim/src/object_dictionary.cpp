@@ -101,6 +101,11 @@ void ObjectDictionary::restore_defaults(std::uint16_t first, std::uint16_t last)
   }
 }
 
+std::string ObjectDictionary::object_name(std::uint16_t index) const {
+  const auto it = object_names_.find(index);
+  return it == object_names_.end() ? std::string() : it->second;
+}
+
 std::uint32_t ObjectDictionary::check_read(std::uint16_t index, std::uint8_t sub) const {
   if (!has_index(index)) return sdo_abort::kObjectDoesNotExist;
   if (find(index, sub) == nullptr) return sdo_abort::kSubindexDoesNotExist;

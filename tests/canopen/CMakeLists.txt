@@ -9,6 +9,7 @@ gantry_test(canopen_test
   master_test.cpp
   axis_scale_test.cpp
   bus_budget_test.cpp
+  eds_test.cpp
 )
 target_link_libraries(canopen_test PRIVATE gantry_canopen)
 

@@ -143,8 +143,8 @@ TEST(SdoServer, ClientAbortEndsTheTransferWithoutReply) {
 TEST(SdoServer, AbortCodes) {
   Bench b;
   // Object does not exist, for read and write.
-  EXPECT_EQ(b.read(0x2000, 0).abort, sdo_abort::kObjectDoesNotExist);
-  EXPECT_EQ(b.write(0x2000, 0, 1, 1), sdo_abort::kObjectDoesNotExist);
+  EXPECT_EQ(b.read(0x3000, 0).abort, sdo_abort::kObjectDoesNotExist);
+  EXPECT_EQ(b.write(0x3000, 0, 1, 1), sdo_abort::kObjectDoesNotExist);
   // Subindex does not exist.
   EXPECT_EQ(b.read(0x1018, 5).abort, sdo_abort::kSubindexDoesNotExist);
   EXPECT_EQ(b.write(0x6040, 1, 1, 2), sdo_abort::kSubindexDoesNotExist);

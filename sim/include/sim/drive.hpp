@@ -41,6 +41,10 @@ struct FaultInjection {
   std::int32_t position_offset = 0;
 };
 
+// The simulated drive's manufacturer object (sub 1 motor pole pairs U8, sub 2 current limit mA
+// U32, sub 3 commutation offset I16): a place for a master's vendor-specific boot writes.
+inline constexpr std::uint16_t kVendorParameters = 0x2000;
+
 struct DriveConfig {
   std::uint8_t node_id = 1;
   AxisParams axis;

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,13 @@ class ObjectDictionary {
 
   const std::vector<Entry>& entries() const { return entries_; }
 
+  // The name of a whole object with sub-entries (an EDS's ParameterName of [1018]); entries keep
+  // their own names. Empty if none was given.
+  void name_object(std::uint16_t index, std::string name) {
+    object_names_[index] = std::move(name);
+  }
+  std::string object_name(std::uint16_t index) const;
+
   // Little-endian wire form of a numeric value (low size_of(type) bytes are significant).
   static std::uint32_t encode(DataType type, std::int64_t value);
   // Value of the low size_of(type) bytes of raw, sign-extended for signed types.
@@ -83,6 +91,7 @@ class ObjectDictionary {
 
  private:
   std::vector<Entry> entries_;  // sorted by (index, sub)
+  std::map<std::uint16_t, std::string> object_names_;
 };
 
 }  // namespace gantry::sim
