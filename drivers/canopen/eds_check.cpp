@@ -56,7 +56,8 @@ class Checker {
   }
   // The object a step or a mapping entry names; refuses once per missing object.
   const eds::Object* need(std::uint16_t index, std::uint8_t sub, const std::string& user);
-  void step(const BootStep& s);
+  // check_range false: the limit was judged already (a mapping count).
+  void step(const BootStep& s, bool check_range);
   void mapping_entry(const BootStep& s);
   void mapping_count(const BootStep& s);
 
@@ -85,7 +86,7 @@ const eds::Object* Checker::need(std::uint16_t index, std::uint8_t sub, const st
   return nullptr;
 }
 
-void Checker::step(const BootStep& s) {
+void Checker::step(const BootStep& s, bool check_range) {
   const bool write = s.kind == BootStepKind::kWrite;
   const std::string user =
       std::string("boot step '") + s.name + "' " + (write ? "writes" : "reads") + " it";
@@ -108,7 +109,7 @@ void Checker::step(const BootStep& s) {
            std::to_string(s.size) + " bytes");
     return;
   }
-  if (!write || size == 0) return;
+  if (!write || size == 0 || !check_range) return;
   const std::int64_t v = typed_value(s.value, size, eds::data_type_signed(o->data_type));
   const bool below = o->low_limit && !o->low_limit->plus_node_id && v < o->low_limit->value;
   const bool above =
@@ -182,11 +183,11 @@ std::vector<std::string> Checker::run() {
   }
   for (const BootStep& s : steps) {
     if (s.kind == BootStepKind::kNmt) continue;
-    if (s.kind == BootStepKind::kWrite && (is_rpdo_mapping(s.index) || is_tpdo_mapping(s.index))) {
-      if (s.subindex == 0) mapping_count(s);
-      if (s.subindex != 0 && s.value != 0) mapping_entry(s);
-    }
-    step(s);
+    const bool mapping =
+        s.kind == BootStepKind::kWrite && (is_rpdo_mapping(s.index) || is_tpdo_mapping(s.index));
+    if (mapping && s.subindex == 0) mapping_count(s);
+    if (mapping && s.subindex != 0 && s.value != 0) mapping_entry(s);
+    step(s, !(mapping && s.subindex == 0));
   }
   return refusals_;
 }

@@ -25,3 +25,8 @@ set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS
 # The program's control socket (a Unix datagram socket in a scratch folder).
 gantry_test(sim_control_socket_test ${CMAKE_CURRENT_SOURCE_DIR}/control_socket_test.cpp)
 target_link_libraries(sim_control_socket_test PRIVATE gantry_sim_control)
+
+# The boot of the master held against the EDS gantry-sim writes (examples/gantry-sim.eds).
+gantry_test(sim_eds_check_test ${CMAKE_CURRENT_SOURCE_DIR}/eds_check_test.cpp)
+target_link_libraries(sim_eds_check_test PRIVATE gantry_sim)
+target_compile_definitions(sim_eds_check_test PRIVATE GANTRY_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
