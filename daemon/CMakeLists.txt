@@ -17,6 +17,8 @@ add_library(gantryd_pure STATIC
   config/config_file.cpp
   config/bus_load.cpp
   config/file_permissions.cpp
+  config/drive_setup.cpp
+  config/drive_eds.cpp
 )
 target_include_directories(gantryd_pure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryd_pure PUBLIC gantry_core gantry_canopen tomlplusplus::tomlplusplus)

@@ -27,6 +27,23 @@ struct AxisConfig {
   AxisLimits limits;  // machine limits: the ceiling for every job
 };
 
+// [[drives.<node>.sdo]]: a vendor-specific write of the drive's boot, before NMT start.
+struct VendorWriteConfig {
+  std::uint16_t index = 0;
+  std::uint8_t subindex = 0;
+  std::int64_t value = 0;  // as written in the file; signed types may be negative
+  std::uint8_t size = 0;   // 1, 2 or 4; 0 = the data type's size in the drive's EDS
+  int line = 0;            // of its table, for messages
+};
+
+// [drives.<node>]: what the file says about one drive beyond its axis.
+struct DriveFileConfig {
+  std::uint8_t node_id = 0;
+  std::string eds;  // path of its EDS (relative paths resolved against the file's folder); or ""
+  std::vector<VendorWriteConfig> sdo;
+  int line = 0;
+};
+
 struct Config {
   std::string source;  // the file it came from
 
@@ -71,12 +88,16 @@ struct Config {
   std::string control_group = "gantryd";  // the group its peers may belong to
   // [axes.x], [axes.y], [axes.z]
   std::vector<AxisConfig> axes;
+  // [drives.<node>], by node id; nodes without a table have no EDS and no vendor writes.
+  std::vector<DriveFileConfig> drives;
 
   bool inprocess() const { return interface == kInProcessBus; }
   // The workspace and machine limits, for the job check.
   protocol::MachineEnvelope machine() const;
   // 0x6065 following error window of one axis in drive counts (rounded up).
   std::uint32_t following_error_counts(int axis) const;
+  // The [drives.<node>] table of a node, nullptr if it has none.
+  const DriveFileConfig* drive(std::uint8_t node_id) const;
 };
 
 struct Loaded {

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <set>
 
 #include "canopen/node_boot.hpp"
@@ -195,7 +197,119 @@ Status read_access(const Reader& rd, const toml::table& root, Config& c) {
   return {};
 }
 
+// The value of a vendor write as the drive receives it: `size` bytes, two's complement when
+// negative. nullopt when it does not fit.
+bool fits(std::int64_t value, int size) {
+  const std::int64_t span = std::int64_t{1} << (8 * size);
+  return value >= -span / 2 && value < span;
+}
+
+// Objects gantryd's own boot or cycle writes: a vendor write must not change them behind the
+// master's back (e.g. a controlword that enables the drive before the master does).
+bool written_by_gantryd(std::uint16_t index) {
+  return (index >= 0x1000 && index <= 0x1FFF) || index == 0x6040 || index == 0x607A ||
+         index == 0x6060 || index == 0x60C2 || index == 0x6007 || index == 0x6065 ||
+         index == 0x6066;
+}
+
+Status read_vendor_write(const Reader& rd, const toml::node& n, const std::string& prefix,
+                         VendorWriteConfig& w) {
+  const toml::table* t = n.as_table();
+  if (!t) return rd.error_at(&n, prefix, "must be a table ([[" + prefix + "]])");
+  GANTRY_TRY(rd.check_keys(*t, prefix + ".", {"index", "subindex", "value", "size"}));
+  for (const char* required : {"index", "subindex", "value"}) {
+    if (!t->contains(required)) return rd.error_at(t, prefix + "." + required, "missing");
+  }
+  w.line = static_cast<int>(t->source().begin.line);
+  GANTRY_TRY(rd.integer(t, prefix + ".", "index", w.index, 0x2000, 0x9FFF));
+  GANTRY_TRY(rd.integer(t, prefix + ".", "subindex", w.subindex, 0, 255));
+  if (written_by_gantryd(w.index)) {
+    char buf[8];
+    std::snprintf(buf, sizeof buf, "0x%04X", w.index);
+    return rd.error_at(t->get("index"), prefix + ".index",
+                       std::string(buf) +
+                           " is written by gantryd itself (boot or cycle); a vendor write may "
+                           "not change it");
+  }
+  GANTRY_TRY(rd.integer(t, prefix + ".", "value", w.value, INT32_MIN, UINT32_MAX));
+  GANTRY_TRY(rd.integer(t, prefix + ".", "size", w.size, 1, 4));
+  if (t->contains("size") && w.size == 3) {
+    return rd.error_at(t->get("size"), prefix + ".size", "must be 1, 2 or 4 (bytes)");
+  }
+  if (w.size != 0 && !fits(w.value, w.size)) {
+    return rd.error_at(
+        t->get("value"), prefix + ".value",
+        std::to_string(w.value) + " does not fit " + std::to_string(w.size) + " byte(s)");
+  }
+  return {};
+}
+
+// [drives.<node>]: the drive's EDS and its vendor writes. The node must be one of the axes'.
+Status read_drives(const Reader& rd, const toml::table& root, Config& c) {
+  const toml::node* n = root.get("drives");
+  if (!n) return {};
+  const toml::table* drives = n->as_table();
+  if (!drives) return rd.error_at(n, "drives", "must be a table ([drives.<node id>])");
+  for (const auto& [k, v] : *drives) {
+    const std::string key(k.str());
+    const std::string prefix = "drives." + key;
+    DriveFileConfig d;
+    char* end = nullptr;
+    const long id = std::strtol(key.c_str(), &end, 10);
+    if (key.empty() || *end != '\0' || id < 1 || id > 127 || key[0] == '0') {
+      return rd.error_at(&v, prefix, "the key must be a node id 1..127 (e.g. [drives.2])");
+    }
+    d.node_id = static_cast<std::uint8_t>(id);
+    std::string axes;
+    bool known = false;
+    for (const auto& a : c.axes) {
+      known = known || a.node_id == d.node_id;
+      axes += (axes.empty() ? "" : ", ") + std::to_string(a.node_id) + " (" + a.name + ")";
+    }
+    if (!known) {
+      return rd.error_at(&v, prefix, "node " + key + " is none of the axes' node ids: " + axes);
+    }
+    const toml::table* t = v.as_table();
+    if (!t) return rd.error_at(&v, prefix, "must be a table");
+    d.line = static_cast<int>(t->source().begin.line);
+    GANTRY_TRY(rd.check_keys(*t, prefix + ".", {"eds", "sdo"}));
+    GANTRY_TRY(rd.string(t, prefix + ".", "eds", d.eds));
+    if (t->contains("eds")) {
+      if (d.eds.empty()) return rd.error_at(t->get("eds"), prefix + ".eds", "must be a path");
+      const std::filesystem::path p(d.eds);
+      if (p.is_relative()) {
+        d.eds = (std::filesystem::path(c.source).parent_path() / p).lexically_normal().string();
+      }
+    }
+    if (const toml::node* sdo = t->get("sdo")) {
+      const toml::array* list = sdo->as_array();
+      if (!list)
+        return rd.error_at(sdo, prefix + ".sdo",
+                           "must be a list of tables ([[" + prefix + ".sdo]])");
+      for (const toml::node& item : *list) {
+        VendorWriteConfig w;
+        GANTRY_TRY(read_vendor_write(rd, item, prefix + ".sdo", w));
+        if (w.size == 0 && d.eds.empty()) {
+          return rd.error_at(
+              &item, prefix + ".sdo.size",
+              "missing: node " + key + " has no EDS (" + prefix + ".eds) to take the size from");
+        }
+        d.sdo.push_back(w);
+      }
+    }
+    c.drives.push_back(std::move(d));
+  }
+  return {};
+}
+
 }  // namespace
+
+const DriveFileConfig* Config::drive(std::uint8_t node_id) const {
+  for (const auto& d : drives) {
+    if (d.node_id == node_id) return &d;
+  }
+  return nullptr;
+}
 
 protocol::MachineEnvelope Config::machine() const {
   protocol::MachineEnvelope m;
@@ -241,7 +355,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   Reader rd(source);
   GANTRY_TRY(rd.check_keys(root, "",
                            {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision",
-                            "planning", "axes", "access"}));
+                            "planning", "axes", "access", "drives"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -368,6 +482,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
     }
     c.axes.push_back(std::move(a).value());
   }
+
+  GANTRY_TRY(read_drives(rd, root, c));
 
   BusLoadInput in;
   in.drives = static_cast<int>(c.axes.size());

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "config/config.hpp"
+#include "config/drive_eds.hpp"
 #include "config/file_permissions.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/job_file.hpp"
@@ -95,8 +96,15 @@ int run(const AppOptions& o) {
     log->error("{}", loaded.error().message);
     return 2;
   }
-  const cfg::Config config = loaded.value().config;
   for (const auto& w : loaded.value().warnings) log->warn("{}", w);
+  // Every drive with an EDS is held against the boot it will get, before anything opens the bus
+  // (docs/configuration.md, [drives.<node>]); vendor writes without a size take it from there.
+  const std::vector<std::string> eds_refusals = cfg::check_drive_eds(
+      loaded.value().config,
+      [](const std::string& path) { return cfg::read_trusted_file(path, "the EDS"); });
+  for (const auto& r : eds_refusals) log->error("{}: refusing to start: {}", o.config_path, r);
+  if (!eds_refusals.empty()) return 2;
+  const cfg::Config config = loaded.value().config;
   if (auto bad = canopen::validate(master_config(config)); !bad.empty()) {
     log->error("{}: {}", o.config_path, bad);
     return 2;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 
+#include "config/drive_setup.hpp"
 #include "motion/controlled_stop.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
@@ -22,21 +23,7 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
   mc.drive_heartbeat_timeout_ns = std::int64_t{c.drive_producer_heartbeat_ms} * 3'000'000;
   mc.max_missed_tpdo = c.tpdo_silence_cycles;
   for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
-    canopen::DriveSetup d;
-    d.node_id = c.axes[a].node_id;
-    d.master_node_id = c.master_node_id;
-    d.cycle_period_us = c.cycle_period_us;
-    d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
-    d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
-    d.following_error_window = c.following_error_counts(a);
-    // The last line of defence against a jump: no target may step by more than the axis moves in
-    // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
-    const AxisLimits& l = c.axes[a].limits;
-    const double step = std::max(-l.v_min, l.v_max) * c.cycle_period_us * 1e-6 * 1.5 *
-                            c.axes[a].scale.counts_per_mm +
-                        2.0;
-    d.max_target_step_counts = static_cast<std::int32_t>(std::min(std::ceil(step), 2.0e9));
-    mc.drives.push_back(d);
+    mc.drives.push_back(cfg::drive_setup(c, a));
   }
   return mc;
 }

@@ -23,3 +23,11 @@ target_compile_definitions(control_socket_test PRIVATE GANTRY_SOURCE_DIR="${PROJ
 gantry_test(streaming_test streaming_test.cpp)
 target_link_libraries(streaming_test PRIVATE gantryd_runtime gantry_alloc_counter)
 target_include_directories(streaming_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+
+# [[drives.<node>.sdo]] vendor writes from the configuration to the simulated drive (the whole
+# stack in one process: the RT lock like fault_test).
+add_executable(vendor_write_test vendor_write_test.cpp)
+target_link_libraries(vendor_write_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main)
+target_compile_definitions(vendor_write_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(vendor_write_test)
+gtest_discover_tests(vendor_write_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)

@@ -1,0 +1,15 @@
+#pragma once
+// What the configuration tells the CANopen master about one drive: the boot's values
+// (canopen::DriveSetup) of an axis, its vendor writes included. One place, so that gantryd's boot
+// and `gantryctl check-eds` check the same sequence.
+
+#include "canopen/node_boot.hpp"
+#include "config/config.hpp"
+
+namespace gantry::daemon::config {
+
+// The setup of axis `axis` (an index into config.axes). Vendor writes whose size is still 0
+// (to be taken from the EDS, see drive_eds.hpp) are passed on with size 0.
+canopen::DriveSetup drive_setup(const Config& config, int axis);
+
+}  // namespace gantry::daemon::config
