@@ -1686,6 +1686,28 @@ std::vector<ConfigCase> config_cases() {
       {"top level", "", "debug = true", "debug"},
       {"an unknown table", "[supervision]", "[supervisor]", "supervisor"},
       {"an unknown axis", "[axes.z]", "[axes.w]", "axes.w"},
+      {"[drives.<node>]", "", "[drives.9]\neds = \"drive.eds\"", "drives.9", false},
+      {"[drives.<node>]", "", "[drives.two]\neds = \"drive.eds\"", "drives.two", false},
+      {"[drives.<node>]", "", "[drives.2]\neds = 5", "drives.2.eds", false},
+      {"[drives.<node>]", "", "[drives.2]\neds = \"\"", "drives.2.eds", false},
+      {"[drives.<node>]", "", "[drives.2]\nedsfile = \"drive.eds\"", "drives.2.edsfile", false},
+      {"[drives.<node>]", "", "[drives.2]\nsdo = 5", "drives.2.sdo", false},
+      {"[[drives.<node>.sdo]]", "", "[[drives.2.sdo]]\nindex = 0x2000\nsubindex = 1\nvalue = 5",
+       "drives.2.sdo.size", false},
+      {"[[drives.<node>.sdo]]", "",
+       "[[drives.2.sdo]]\nindex = 0x2000\nsubindex = 1\nvalue = 300\nsize = 1",
+       "drives.2.sdo.value", false},
+      {"[[drives.<node>.sdo]]", "",
+       "[[drives.2.sdo]]\nindex = 0x2000\nsubindex = 1\nvalue = 5\nsize = 3", "drives.2.sdo.size",
+       false},
+      {"[[drives.<node>.sdo]]", "",
+       "[[drives.2.sdo]]\nindex = 0x6040\nsubindex = 0\nvalue = 15\nsize = 2", "drives.2.sdo.index",
+       false},
+      {"[[drives.<node>.sdo]]", "",
+       "[[drives.2.sdo]]\nindex = 0x1017\nsubindex = 0\nvalue = 0\nsize = 2", "drives.2.sdo.index",
+       false},
+      {"[[drives.<node>.sdo]]", "", "[[drives.2.sdo]]\nindex = 0x2000\nsubindex = 1\nsize = 1",
+       "drives.2.sdo.value", false},
       {"a syntax error:", "interface", "interface = \"can0", "", true},
       {"a syntax error:", "bitrate", "bitrate =", "", true},
       {"a syntax error:", "bitrate", "bitrate = 1000000\nbitrate = 500000", "", false},
@@ -1817,7 +1839,39 @@ Rows startup_rows() {
     std::string big = edit(kJobFile, "points", many_points(1000), 6).text;
     put("big.toml", big + "[cycle]\nrepetitions = 100000\n", 0644);
   }
+  {  // A drive's EDS that refuses the boot, one that is broken, one that is missing.
+    const std::string sim_eds = read_text(GANTRY_SOURCE_DIR "/examples/gantry-sim.eds");
+    const std::string at = "\n[607A]\n";
+    std::string ro = sim_eds;
+    const std::size_t access = ro.find("AccessType=rw", ro.find(at));
+    ro.replace(access, 13, "AccessType=ro");
+    put("ro-target.eds", ro, 0644);
+    put("no-parent.eds",
+        sim_eds + "\n[3000sub1]\nParameterName=orphan\nDataType=0x0005\nAccessType=rw\n", 0644);
+    put("sim.eds", sim_eds, 0644);
+    auto with_eds = [&](const std::string& eds, const std::string& extra = "") {
+      return good + "\n[drives.2]\neds = \"" + eds + "\"\n" + extra;
+    };
+    put("eds-ro.toml", with_eds("ro-target.eds"), 0644);
+    put("eds-broken.toml", with_eds("no-parent.eds"), 0644);
+    put("eds-missing.toml", with_eds("missing.eds"), 0644);
+    put("eds-vendor.toml",
+        with_eds("sim.eds", "\n[[drives.2.sdo]]\nindex = 0x2000\nsubindex = 1\nvalue = 300\n"),
+        0644);
+  }
   const std::vector<Case> cases = {
+      {"[drives.2] `eds` whose 0x607A is ro (the boot maps it into RPDO1)", "--config eds-ro.toml",
+       2,
+       "error eds-ro.toml: refusing to start: node 2: 0x607A:00 'target position' is ro in the "
+       "EDS, the boot maps it into RPDO1 (needs rw, wo or rww) (EDS ro-target.eds)"},
+      {"[drives.2] `eds` with a sub-object without its object", "--config eds-broken.toml", 2,
+       "error eds-broken.toml: refusing to start: node 2 (axis y): EDS: no-parent.eds:1352: "
+       "[3000sub1] sub-object without its object: there is no section [3000]"},
+      {"[drives.2] `eds` names a file that does not exist", "--config eds-missing.toml", 2,
+       "error eds-missing.toml: refusing to start: node 2 (axis y): EDS: missing.eds: cannot open "
+       "the EDS (No such file or directory)"},
+      {"[[drives.2.sdo]] 0x2000:01 = 300 (UNSIGNED8 in the EDS)", "--config eds-vendor.toml", 2,
+       ""},
       {"`--config` names a file that does not exist", "--config missing.toml", 2,
        "error missing.toml: cannot open the configuration (No such file or directory)"},
       {"`--config` names a symbolic link (to gantryd.toml)", "--config link.toml", 2,
