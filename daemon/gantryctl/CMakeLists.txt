@@ -1,5 +1,7 @@
 add_library(gantryctl_commands STATIC
   arguments.cpp
+  input_file.cpp
+  eds_command.cpp
   plan_command.cpp
   plan_output.cpp
   bus_commands.cpp

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "bus_commands.hpp"
+#include "eds_command.hpp"
 #include "plan_command.hpp"
 
 namespace {
@@ -18,7 +19,8 @@ const char* kHelp =
     "  stop      controlled stop of the moving job\n"
     "  abort     controlled stop, and drop every queued job\n"
     "  reset     leave ErrorStop after a fault\n"
-    "  power     on | off: enable or disable the drives\n\n"
+    "  power     on | off: enable or disable the drives\n"
+    "  check-eds check a drive's EDS against the boot gantryd runs on it (offline)\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -32,6 +34,7 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
+  if (command == "check-eds") return run_check_eds(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
   for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);

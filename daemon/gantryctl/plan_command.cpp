@@ -15,6 +15,7 @@
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
+#include "input_file.hpp"
 #include "plan_output.hpp"
 #include "protocol/job_caps.hpp"
 
@@ -58,14 +59,6 @@ const char* kUsage =
     "                      [--sample-period S --out traj.csv] [--summary summary.json]\n\n"
     "Plans a trajectory through the via points. With --durations the segment durations are\n"
     "taken as given; otherwise they are chosen time-optimally under the limits.";
-
-Result<std::string> read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Error{ErrorCode::kBadInput, path + ": cannot open file"};
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 Result<Eigen::MatrixXd> read_points(const std::string& path) {
   auto text = read_file(path);

@@ -10,3 +10,7 @@ add_test(NAME gantryctl_plan_example
 set_tests_properties(gantryctl_plan_example PROPERTIES LABELS cli)
 add_test(NAME gantryctl_plan_missing_file COMMAND gantryctl plan --points /nonexistent.csv --durations 1)
 set_tests_properties(gantryctl_plan_missing_file PROPERTIES WILL_FAIL TRUE LABELS cli)
+
+gantry_test(eds_command_test eds_command_test.cpp)
+target_link_libraries(eds_command_test PRIVATE gantryctl_commands)
+target_compile_definitions(eds_command_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

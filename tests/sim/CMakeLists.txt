@@ -13,7 +13,8 @@ target_link_libraries(sim_tests PRIVATE gantry_sim)
 
 # The program's command line (runs the binary; needs no CAN interface).
 gantry_test(sim_program_test ${CMAKE_CURRENT_SOURCE_DIR}/program_test.cpp)
-target_compile_definitions(sim_program_test PRIVATE GANTRY_SIM_BIN="$<TARGET_FILE:gantry-sim>")
+target_compile_definitions(sim_program_test PRIVATE GANTRY_SIM_BIN="$<TARGET_FILE:gantry-sim>"
+                           GANTRY_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 add_dependencies(sim_program_test gantry-sim)
 
 # gantry-sim on vcan0 (cansend/candump/control socket/SIGTERM), through the vcan harness of

@@ -76,3 +76,23 @@ TEST(GantrySimProgram, PerNodeAxisValuesAreAccepted) {
 }
 
 }  // namespace
+
+// The shipped examples/gantry-sim.eds is what the program writes: regenerate it with
+// `gantry-sim --export-eds examples/gantry-sim.eds` when the dictionary changes.
+TEST(GantrySimProgram, ExportsItsDictionaryAsTheShippedEds) {
+  const ProgramRun r = run_sim("--export-eds -");
+  EXPECT_EQ(r.status, 0);
+  std::string shipped;
+  if (FILE* f = std::fopen(GANTRY_EXAMPLES_DIR "/gantry-sim.eds", "r")) {
+    std::array<char, 512> buf{};
+    while (fgets(buf.data(), buf.size(), f) != nullptr) shipped += buf.data();
+    std::fclose(f);
+  }
+  ASSERT_FALSE(shipped.empty());
+  EXPECT_TRUE(r.output == shipped) << "examples/gantry-sim.eds is stale: regenerate it with "
+                                      "gantry-sim --export-eds examples/gantry-sim.eds";
+  const ProgramRun bad = run_sim("--export-eds /nonexistent/dir/x.eds");
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.output.find("--export-eds /nonexistent/dir/x.eds: No such file"), std::string::npos)
+      << bad.output;
+}
