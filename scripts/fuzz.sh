@@ -10,7 +10,7 @@ seconds="${1:-20}"
 build="${GANTRY_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DGANTRY_FUZZERS=ON -DGANTRY_SANITIZE_ADDRESS=ON -DGANTRY_BENCHMARKS=OFF >/dev/null
-targets=(job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz)
+targets=(job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz eds_fuzz)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 mkdir -p "$build/crashes"
 status=0

@@ -1,11 +1,13 @@
 # Fuzz targets. With GANTRY_FUZZERS=ON (clang) they link libFuzzer; otherwise each becomes a corpus
 # replay program run by ctest, so the checked-in corpus is exercised on every build.
-set(GANTRY_FUZZ_TARGETS job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz)
+set(GANTRY_FUZZ_TARGETS job_file_fuzz csv_fuzz canopen_frames_fuzz job_frames_fuzz config_fuzz
+    eds_fuzz)
 set(job_file_fuzz_libs gantry_core)
 set(csv_fuzz_libs gantry_core)
 set(canopen_frames_fuzz_libs gantry_canopen)
 set(job_frames_fuzz_libs gantryd_pure)
 set(config_fuzz_libs gantryd_pure)
+set(eds_fuzz_libs gantry_canopen)
 foreach(t ${GANTRY_FUZZ_TARGETS})
   string(REPLACE "_fuzz" "" corpus ${t})
   if(GANTRY_FUZZERS)
