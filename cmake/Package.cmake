@@ -27,7 +27,7 @@ install(FILES docs/configuration.md docs/job-protocol.md docs/job-file.md docs/o
               docs/faults.md docs/security.md docs/canopen.md docs/gantryd.dbc
               packaging/deb/copyright
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(FILES examples/demo.toml examples/pick-and-place.toml
+install(FILES examples/demo.toml examples/pick-and-place.toml examples/gantry-sim.eds
         DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 
 # Debian wants the changelog and the manual pages compressed with gzip -9, without the name and

@@ -110,8 +110,12 @@ int run(const AppOptions& o) {
     return 2;
   }
   if (o.check_only) {
-    log->info("{}: configuration is usable ({} axes, {} us cycle, {})", o.config_path,
-              config.axes.size(), config.cycle_period_us, config.interface);
+    std::size_t with_eds = 0;
+    for (const auto& d : config.drives) with_eds += !d.eds.empty();
+    log->info(
+        "{}: configuration is usable ({} axes, {} us cycle, {}, {} drive(s) checked against "
+        "their EDS)",
+        o.config_path, config.axes.size(), config.cycle_period_us, config.interface, with_eds);
     return 0;
   }
 

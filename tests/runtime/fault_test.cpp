@@ -54,6 +54,10 @@ cfg::Config config_on_nodes_4_to_6() {
     const auto at = text.find("node_id = ", text.find(std::string("[axes.") + axis + "]"));
     text.replace(at, 11, std::string("node_id = ") + char('4' + (axis[0] - 'x')));
   }
+  for (char n = '1'; n <= '3'; ++n) {  // the drives' tables follow their nodes
+    const auto at = text.find(std::string("[drives.") + n + "]");
+    if (at != std::string::npos) text[at + 8] = static_cast<char>(n + 3);
+  }
   auto c = cfg::parse_config(text, "fault_test.toml");
   EXPECT_TRUE(c) << (c ? "" : c.error().message);
   return c.value().config;

@@ -1,5 +1,5 @@
-// Vendor-specific boot writes end to end, in-process: the demo configuration with
-// [drives.2] eds = examples/gantry-sim.eds and [[drives.2.sdo]] writes is checked against the EDS
+// Vendor-specific boot writes end to end, in-process: the demo configuration (its drives
+// described by examples/gantry-sim.eds) with [[drives.2.sdo]] writes is checked against the EDS
 // (sizes taken from it), gantryd's System boots the simulated drives, and the values are in the
 // drive's manufacturer object 0x2000 afterwards; the other drives keep their defaults.
 
@@ -31,11 +31,9 @@ Result<std::string> read(const std::string& path) {
 
 TEST(VendorWrites, ReachTheSimulatedDrive) {
   std::string text = read(GANTRY_SOURCE_DIR "/examples/demo.toml").value();
-  // The configuration lives in the examples folder: its eds path is relative to it.
+  // The demo's [drives.2] names gantry-sim.eds, relative to the examples folder.
+  ASSERT_NE(text.find("[drives.2]\neds = \"gantry-sim.eds\""), std::string::npos);
   text += R"(
-[drives.2]
-eds = "gantry-sim.eds"
-
 [[drives.2.sdo]]
 index = 0x2000
 subindex = 1
@@ -49,11 +47,12 @@ value = -25
   auto parsed = cfg::parse_config(text, GANTRY_SOURCE_DIR "/examples/demo-vendor.toml");
   ASSERT_TRUE(parsed) << parsed.error().message;
   cfg::Config config = parsed.value().config;
-  ASSERT_EQ(config.drives.size(), 1u);
-  EXPECT_EQ(config.drives[0].sdo[0].size, 0);  // not given: the EDS has it
+  ASSERT_NE(config.drive(2), nullptr);
+  ASSERT_EQ(config.drive(2)->sdo.size(), 2u);
+  EXPECT_EQ(config.drive(2)->sdo[0].size, 0);  // not given: the EDS has it
   EXPECT_EQ(cfg::check_drive_eds(config, read), std::vector<std::string>{});
-  EXPECT_EQ(config.drives[0].sdo[0].size, 1);  // UNSIGNED8
-  EXPECT_EQ(config.drives[0].sdo[1].size, 2);  // INTEGER16
+  EXPECT_EQ(config.drive(2)->sdo[0].size, 1);  // UNSIGNED8
+  EXPECT_EQ(config.drive(2)->sdo[1].size, 2);  // INTEGER16
 
   auto created = System::create(config, spdlog::create<spdlog::sinks::null_sink_mt>("vendor"), {});
   ASSERT_TRUE(created) << created.error().message;
