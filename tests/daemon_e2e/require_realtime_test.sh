@@ -8,6 +8,8 @@ GANTRYD=$1
 SRC=$2
 OUT=$3
 rm -rf "$OUT" && mkdir -p "$OUT"
+# Copies of the demo configuration name the simulated drives' EDS beside them.
+cp "$SRC/examples/gantry-sim.eds" "$OUT/"
 fail() { echo "FAIL: $*"; tail -n 20 "$OUT/gantryd.log"; exit 1; }
 
 sed -e 's/^require_realtime = .*/require_realtime = true/' -e 's/^rt_cpu = .*/rt_cpu = 1023/' \

@@ -10,6 +10,8 @@ GANTRYD=$1
 SRC=$2
 OUT=$3
 rm -rf "$OUT" && mkdir -p "$OUT"
+# Copies of the demo configuration name the simulated drives' EDS beside them.
+cp "$SRC/examples/gantry-sim.eds" "$OUT/"
 fail() { echo "FAIL: $*"; tail -n 30 "$OUT/gantryd.log"; exit 1; }
 
 # Starts gantryd on CONFIG with the demo job; returns once its first setpoint is on the bus.
