@@ -27,16 +27,14 @@ std::vector<std::string> resolve_vendor_writes(DriveFileConfig& d, const canopen
       w.size = size;
     }
     if (w.size != size) continue;  // the boot check names the size mismatch
-    const bool is_signed = canopen::eds::data_type_signed(o->data_type);
-    const int bits = 8 * w.size;
-    const std::int64_t lo = is_signed ? -(std::int64_t{1} << (bits - 1)) : 0;
-    const std::int64_t hi =
-        is_signed ? (std::int64_t{1} << (bits - 1)) - 1 : (std::int64_t{1} << bits) - 1;
-    if (w.value < lo || w.value > hi) {
+    if (!canopen::eds::data_type_holds(o->data_type, 0)) {
+      refusals.push_back(std::string(head) + " '" + o->parameter_name + "' is " +
+                         canopen::eds::data_type_name(o->data_type) +
+                         ": a vendor write sends an integer");
+    } else if (!canopen::eds::data_type_holds(o->data_type, w.value)) {
       refusals.push_back(std::string(head) + " '" + o->parameter_name + "': value " +
                          std::to_string(w.value) + " is outside " +
-                         canopen::eds::data_type_name(o->data_type) + " (" + std::to_string(lo) +
-                         ".." + std::to_string(hi) + ")");
+                         canopen::eds::data_type_name(o->data_type));
     }
   }
   return refusals;

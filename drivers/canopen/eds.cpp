@@ -594,6 +594,11 @@ bool data_type_signed(std::uint16_t data_type) {
 
 bool data_type_known(std::uint16_t data_type) { return type_info(data_type) != nullptr; }
 
+bool data_type_holds(std::uint16_t data_type, std::int64_t value) {
+  const TypeInfo* t = type_info(data_type);
+  return t && t->is_integer && t->size <= 4 && in_range(*t, value);
+}
+
 const Object* Eds::find_object(std::uint16_t index) const {
   const auto it = std::lower_bound(objects.begin(), objects.end(), index,
                                    [](const Object& o, std::uint16_t i) { return o.index < i; });

@@ -43,6 +43,9 @@ std::uint8_t data_type_size(std::uint16_t data_type);
 std::string data_type_name(std::uint16_t data_type);
 bool data_type_signed(std::uint16_t data_type);
 bool data_type_known(std::uint16_t data_type);
+// Whether an integer type (BOOLEAN, INTEGERn, UNSIGNEDn up to 4 bytes) holds `value`; false for
+// other types.
+bool data_type_holds(std::uint16_t data_type, std::int64_t value);
 
 // A number of DefaultValue / LowLimit / HighLimit: a literal, or "$NODEID+literal" (the node id
 // added when the drive applies it).

@@ -198,6 +198,22 @@ TEST(NodeBootPlan, FollowingErrorTimeoutOnlyWhenConfigured) {
   EXPECT_EQ(describe(with.back()), "NMT start");
 }
 
+TEST(NodeBootPlan, VendorWritesComeLastBeforeTheStart) {
+  DriveSetup s = setup_for(1);
+  const auto without = NodeBoot::plan(s);
+  s.vendor_writes = {{0x2000, 1, 7, 1}, {0x2000, 3, 0xFFE7, 2}};
+  const auto with = NodeBoot::plan(s);
+  ASSERT_EQ(with.size(), without.size() + 2);
+  for (std::size_t i = 0; i + 1 < without.size(); ++i) EXPECT_EQ(with[i].name, without[i].name);
+  const BootStep& a = with[with.size() - 3];
+  EXPECT_EQ(a.name, "vendor write 0x2000:01");
+  EXPECT_EQ(describe(a), "write 0x2000:01 = 0x07");
+  const BootStep& b = with[with.size() - 2];
+  EXPECT_EQ(b.name, "vendor write 0x2000:03");
+  EXPECT_EQ(describe(b), "write 0x2000:03 = 0xFFE7");
+  EXPECT_EQ(with.back().kind, BootStepKind::kNmt);
+}
+
 TEST(NodeBootPlan, UnrepresentablePeriodFailsAtStart) {
   DriveSetup s = setup_for(1);
   s.cycle_period_us = 1001;

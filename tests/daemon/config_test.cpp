@@ -202,6 +202,31 @@ TEST(Config, ErrorsNameFileLineAndKey) {
             std::string::npos);
 }
 
+TEST(Config, DrivesTablesGiveTheEdsAndTheVendorWrites) {
+  const std::string text = example() +
+                           "\n[drives.3]\neds = \"drives/z.eds\"\n"
+                           "[[drives.3.sdo]]\nindex = 0x2000\nsubindex = 3\nvalue = -25\n"
+                           "[[drives.3.sdo]]\nindex = 0x2001\nsubindex = 0\nvalue = 0xFFFF\n"
+                           "size = 2\n"
+                           "[drives.1]\neds = \"/opt/eds/x.eds\"\n";
+  auto r = parse_config(text, "/etc/gantryd/gantryd.toml");
+  ASSERT_TRUE(r) << r.error().message;
+  const Config& c = r.value().config;
+  ASSERT_EQ(c.drives.size(), 2u);
+  ASSERT_NE(c.drive(3), nullptr);
+  EXPECT_EQ(c.drive(3)->eds, "/etc/gantryd/drives/z.eds");  // relative to the file's folder
+  EXPECT_EQ(c.drive(1)->eds, "/opt/eds/x.eds");
+  EXPECT_EQ(c.drive(2), nullptr);
+  ASSERT_EQ(c.drive(3)->sdo.size(), 2u);
+  const VendorWriteConfig& a = c.drive(3)->sdo[0];
+  EXPECT_EQ(a.index, 0x2000);
+  EXPECT_EQ(a.subindex, 3);
+  EXPECT_EQ(a.value, -25);
+  EXPECT_EQ(a.size, 0);  // from the EDS
+  EXPECT_EQ(c.drive(3)->sdo[1].size, 2);
+  EXPECT_EQ(c.drive(3)->sdo[1].value, 0xFFFF);
+}
+
 TEST(BusLoad, WorstCaseFrameLengths) {
   EXPECT_EQ(worst_case_frame_bits(0), 55);   // SYNC
   EXPECT_EQ(worst_case_frame_bits(1), 65);   // heartbeat
