@@ -8,6 +8,7 @@ add_library(gantryd_pure STATIC
   protocol/reply_text.cpp
   protocol/bus_access.cpp
   protocol/control_message.cpp
+  protocol/trace_message.cpp
   protocol/job_caps.cpp
   protocol/machine_envelope.cpp
   protocol/job_encoder.cpp
@@ -34,6 +35,7 @@ add_library(gantryd_runtime STATIC
   runtime/controller.cpp
   runtime/log_limiter.cpp
   runtime/control_socket.cpp
+  runtime/trace_store.cpp
   runtime/system.cpp
 )
 target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -56,6 +56,9 @@ struct Config {
   std::uint16_t master_heartbeat_ms = 100;          // the master's producer period
   std::uint16_t drive_consumer_heartbeat_ms = 300;  // drives' timeout on the master (0x1016)
   std::uint16_t drive_producer_heartbeat_ms = 100;  // drives' own period (0x1017)
+  // [trace]: cycles of the last job kept for gantryctl trace (docs/trace.md), allocated at start
+  // (about 150 bytes each); `seconds` in the file is turned into cycles of this period.
+  std::uint32_t trace_cycles = 30'000;
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;

@@ -241,7 +241,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   Reader rd(source);
   GANTRY_TRY(rd.check_keys(root, "",
                            {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision",
-                            "planning", "axes", "access"}));
+                            "planning", "axes", "access", "trace"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -343,6 +343,26 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                         c.underrun_fault_cycles, 1, 100'000));
 
   GANTRY_TRY(read_access(rd, root, c));
+
+  // [trace]: its rows are allocated (and locked) at start, so the bound is the memory's.
+  auto trace = rd.section(root, "trace", {"cycles", "seconds"});
+  if (!trace) return trace.error();
+  if (trace.value() && trace.value()->get("cycles") && trace.value()->get("seconds")) {
+    return rd.error_at(trace.value()->get("seconds"), "trace.seconds",
+                       "give trace.cycles or trace.seconds, not both");
+  }
+  GANTRY_TRY(rd.integer(trace.value(), "trace.", "cycles", c.trace_cycles, 0, 2'000'000));
+  if (trace.value() && trace.value()->get("seconds")) {
+    double seconds = 0.0;
+    GANTRY_TRY(rd.number(trace.value(), "trace.", "seconds", seconds, false));
+    const double cycles = std::ceil(seconds / (c.cycle_period_us * 1e-6));
+    if (!(seconds >= 0.0) || cycles > 2'000'000) {
+      return rd.error_at(trace.value()->get("seconds"), "trace.seconds",
+                         "must be from 0 to what 2000000 cycles of cycle.period_us last (" +
+                             std::to_string(2'000'000 * (c.cycle_period_us * 1e-6)) + " s)");
+    }
+    c.trace_cycles = static_cast<std::uint32_t>(cycles);
+  }
 
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)

@@ -4,6 +4,7 @@ add_library(gantryctl_commands STATIC
   plan_output.cpp
   bus_commands.cpp
   control_client.cpp
+  trace_command.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_socketcan PRIVATE nlohmann_json::nlohmann_json)
@@ -13,3 +14,4 @@ add_executable(gantryctl main.cpp)
 target_link_libraries(gantryctl PRIVATE gantryctl_commands)
 gantry_warnings(gantryctl)
 install(TARGETS gantryctl RUNTIME DESTINATION bin)
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_run.py DESTINATION share/gantryd)

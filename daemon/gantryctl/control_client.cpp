@@ -40,8 +40,32 @@ ControlClient::~ControlClient() {
 }
 
 can::SendResult ControlClient::send(const can::Frame& frame) {
-  const auto bytes =
-      proto::encode_control(proto::frame_message(proto::ControlType::kCommand, frame));
+  if (!write_all(
+          proto::encode_control(proto::frame_message(proto::ControlType::kCommand, frame)))) {
+    ++counters_.dropped;
+    return can::SendResult::kDropped;
+  }
+  ++counters_.sent;
+  return can::SendResult::kSent;
+}
+
+bool ControlClient::send_message(const proto::ControlMessage& m) {
+  return write_all(proto::encode_control(m));
+}
+
+std::optional<proto::ControlMessage> ControlClient::next_message() {
+  if (others_.empty()) {
+    // Reading is receive()'s: the replies it reads meanwhile are not this caller's business.
+    while (receive()) {
+    }
+  }
+  if (others_.empty()) return std::nullopt;
+  proto::ControlMessage m = std::move(others_.front());
+  others_.pop_front();
+  return m;
+}
+
+bool ControlClient::write_all(const std::vector<std::uint8_t>& bytes) {
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
@@ -53,11 +77,9 @@ can::SendResult ControlClient::send(const can::Frame& frame) {
       pollfd p{fd_, POLLOUT, 0};
       if (::poll(&p, 1, 1000) > 0) continue;  // the daemon reads every pass: it will take it
     }
-    ++counters_.dropped;
-    return can::SendResult::kDropped;
+    return false;
   }
-  ++counters_.sent;
-  return can::SendResult::kSent;
+  return true;
 }
 
 std::optional<can::ReceivedFrame> ControlClient::receive() {
@@ -67,7 +89,10 @@ std::optional<can::ReceivedFrame> ControlClient::receive() {
         closed_ = std::string(m->payload.begin(), m->payload.end());
         continue;
       }
-      if (m->type != proto::ControlType::kReply) continue;  // nothing else is for this client
+      if (m->type != proto::ControlType::kReply) {
+        others_.push_back(std::move(*m));  // a trace's, for next_message()
+        continue;
+      }
       if (auto f = proto::message_frame(*m, reply_id_)) {
         ++counters_.received;
         return can::ReceivedFrame{*f, 0};

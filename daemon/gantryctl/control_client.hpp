@@ -3,6 +3,7 @@
 // frames out, its reply frames back, framed as protocol/control_message.hpp says. It is a
 // can::Bus, so every command of gantryctl runs over it as over SocketCAN.
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -27,6 +28,12 @@ class ControlClient : public can::Bus {
   can::BusCounters counters() const override { return counters_; }
   int fd() const override { return fd_; }
 
+  // A message of another kind than a command (a trace request), written whole; false if the
+  // connection is gone.
+  bool send_message(const daemon::protocol::ControlMessage& m);
+  // The next message that is not a reply (the trace's), read by receive() or here.
+  std::optional<daemon::protocol::ControlMessage> next_message();
+
   // Why the daemon closed the connection (its error message), once it has.
   const std::optional<std::string>& closed() const { return closed_; }
 
@@ -35,7 +42,10 @@ class ControlClient : public can::Bus {
 
   int fd_ = -1;
   std::uint32_t reply_id_;
+  bool write_all(const std::vector<std::uint8_t>& bytes);
+
   daemon::protocol::ControlDecoder in_;
+  std::deque<daemon::protocol::ControlMessage> others_;
   can::BusCounters counters_;
   std::optional<std::string> closed_;
 };

@@ -5,6 +5,7 @@
 
 #include "bus_commands.hpp"
 #include "plan_command.hpp"
+#include "trace_command.hpp"
 
 namespace {
 
@@ -18,7 +19,8 @@ const char* kHelp =
     "  stop      controlled stop of the moving job\n"
     "  abort     controlled stop, and drop every queued job\n"
     "  reset     leave ErrorStop after a fault\n"
-    "  power     on | off: enable or disable the drives\n\n"
+    "  power     on | off: enable or disable the drives\n"
+    "  trace     fetch the last job's trace (commanded vs actual per cycle) as CSV, and plot it\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
+  if (command == "trace") return run_trace(argc, argv, 2, std::cout, std::cerr);
   for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);
   }

@@ -8,8 +8,8 @@
 //   bytes 4-7  payload length, u32 little-endian (at most kMaxPayload)
 //
 // Types 1..3 carry the job protocol unchanged, so that a command through the socket gets the
-// same replies as on the bus; the length and the type leave room for bulk data later (a trace
-// of setpoints: a request, then chunks) without a second socket. Pure: bytes in, messages out.
+// same replies as on the bus; types 16..19 carry the job trace (a request, then a header, chunks
+// of rows and an end) on the same socket. Pure: bytes in, messages out.
 
 #include <cstddef>
 #include <cstdint>
@@ -29,7 +29,11 @@ enum class ControlType : std::uint8_t {
   kCommand = 1,  // client -> daemon: the data bytes of one command frame (0..8)
   kReply = 2,    // daemon -> client: the data bytes of one reply frame, as on base id + 1
   kError = 3,    // daemon -> client: one line of text; the daemon closes after it
-  // 16..31 kept for bulk transfers (e.g. a trace: request, chunk, end).
+  // 16..19: the job trace (protocol/trace_message.hpp, docs/trace.md); 20..31 kept for more.
+  kTraceRequest = 16,  // client -> daemon: send the trace (no payload)
+  kTraceHeader = 17,   // daemon -> client: what the trace holds, then its rows
+  kTraceRows = 18,     // daemon -> client: a chunk of rows
+  kTraceEnd = 19,      // daemon -> client: every row was sent
 };
 
 struct ControlMessage {

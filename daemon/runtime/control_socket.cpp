@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include "runtime/trace_store.hpp"
 #include "unix_socket/socket_file.hpp"
 
 namespace gantry::runtime {
@@ -18,6 +19,12 @@ namespace gantry::runtime {
 namespace proto = daemon::protocol;
 
 namespace {
+
+// A trace goes out in chunks of this many rows (about 35 kB for three axes), and only while
+// the client has less than kTraceBacklog bytes waiting: far below max_pending_bytes, so a client
+// that fetches a long trace is never taken for one that reads nothing.
+constexpr std::uint32_t kTraceChunkRows = 256;
+constexpr std::size_t kTraceBacklog = 64 * 1024;
 
 Error failure(const std::string& path, const std::string& what) {
   return Error{ErrorCode::kBadInput, "control socket " + path + ": " + what};
@@ -183,6 +190,11 @@ void ControlSocket::read_from(Client& c) {
     if (n < 0) break;
     c.in.feed(buf.data(), static_cast<std::size_t>(n));
     while (auto m = c.in.next()) {
+      if (m->type == proto::ControlType::kTraceRequest) {
+        start_trace(c);
+        if (c.closing) return;
+        continue;
+      }
       if (m->type != proto::ControlType::kCommand) {
         const std::string text =
             "unsupported message type " + std::to_string(static_cast<int>(m->type));
@@ -239,8 +251,69 @@ void ControlSocket::send(const can::Frame& reply) {
 }
 
 void ControlSocket::flush() {
-  for (auto& c : clients_) write_to(*c);
+  for (auto& c : clients_) {
+    if (c->tracing && !c->closing) send_trace(*c);
+    write_to(*c);
+  }
   drop_closed();
+}
+
+void ControlSocket::set_trace(const TraceStore* store, std::vector<proto::TraceAxis> axes,
+                              std::uint32_t period_us) {
+  trace_ = store;
+  trace_axes_ = std::move(axes);
+  trace_period_us_ = period_us;
+}
+
+void ControlSocket::start_trace(Client& c) {
+  if (!trace_ || trace_->capacity() == 0) {
+    refuse(c, "no trace: gantryd keeps none ([trace] cycles = 0)");
+    return;
+  }
+  if (c.tracing) {
+    refuse(c, "a trace is being sent on this connection already");
+    return;
+  }
+  proto::TraceHeader h;
+  h.period_us = trace_period_us_;
+  h.job_id = trace_->job_id();
+  h.rows = static_cast<std::uint32_t>(trace_->rows().size());
+  h.capacity = static_cast<std::uint32_t>(trace_->capacity());
+  h.dropped = static_cast<std::uint32_t>(std::min<std::uint64_t>(trace_->dropped(), UINT32_MAX));
+  h.lost = static_cast<std::uint32_t>(std::min<std::uint64_t>(trace_->lost(), UINT32_MAX));
+  h.complete = !trace_->recording();
+  h.axes = trace_axes_;
+  queue(c, proto::ControlMessage{proto::ControlType::kTraceHeader, proto::encode_trace_header(h)});
+  c.tracing = true;
+  c.trace_generation = trace_->generation();
+  c.trace_next = 0;
+  c.trace_rows = h.rows;
+  if (log_) {
+    log_->info("control socket: sending the trace of job {} ({} cycles) to pid {}", h.job_id,
+               h.rows, c.peer.pid);
+  }
+}
+
+void ControlSocket::send_trace(Client& c) {
+  const int axes = static_cast<int>(trace_axes_.size());
+  while (c.tracing && !c.closing && c.out.size() < kTraceBacklog) {
+    if (trace_->generation() != c.trace_generation) {
+      c.tracing = false;
+      refuse(c, "a new job started while its trace was being sent: the trace is gone, fetch again");
+      return;
+    }
+    if (c.trace_next == c.trace_rows) {
+      queue(c, proto::ControlMessage{proto::ControlType::kTraceEnd,
+                                     proto::encode_trace_end(c.trace_rows)});
+      c.tracing = false;
+      return;
+    }
+    const std::uint32_t n = std::min(kTraceChunkRows, c.trace_rows - c.trace_next);
+    const auto rows = trace_->rows().subspan(c.trace_next, n);
+    queue(c, proto::ControlMessage{proto::ControlType::kTraceRows,
+                                   proto::encode_trace_rows(c.trace_next, rows, axes)});
+    c.trace_next += n;
+  }
 }
 
 }  // namespace gantry::runtime

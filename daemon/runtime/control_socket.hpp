@@ -4,8 +4,9 @@
 // the control group; every peer is checked when it connects (SO_PEERCRED, SO_PEERGROUPS): root,
 // the user gantryd runs as, or a member of the control group. A command gets the same replies as
 // on the bus: every reply the daemon sends goes to the bus and to every connected client.
-// Messages are framed with a length and a type (protocol/control_message.hpp), so bulk data (a
-// trace) can share the socket later. Served by the housekeeping thread, never blocking.
+// Messages are framed with a length and a type (protocol/control_message.hpp); a client may also
+// ask for the job trace (docs/trace.md), sent in chunks as its socket takes them. Served by the
+// housekeeping thread, never blocking.
 
 #include <cstdint>
 #include <deque>
@@ -17,6 +18,7 @@
 #include "can/frame.hpp"
 #include "gantry/result.hpp"
 #include "protocol/control_message.hpp"
+#include "protocol/trace_message.hpp"
 #include "unix_socket/socket_file.hpp"
 
 namespace spdlog {
@@ -24,6 +26,8 @@ class logger;
 }
 
 namespace gantry::runtime {
+
+class TraceStore;
 
 struct PeerCredentials {
   std::int64_t pid = 0;
@@ -65,8 +69,12 @@ class ControlSocket {
   std::optional<can::Frame> receive(std::int64_t now_ns);
   // A reply frame to every client.
   void send(const can::Frame& reply);
-  // Writes what the clients' sockets did not take yet.
+  // Writes what the clients' sockets did not take yet, and the next chunks of the traces asked.
   void flush();
+  // The job trace a client may fetch (kTraceRequest); `axes` and `period_us` go into every
+  // header. Null (the default): a request is answered with an error.
+  void set_trace(const TraceStore* store, std::vector<daemon::protocol::TraceAxis> axes,
+                 std::uint32_t period_us);
 
   int clients() const { return static_cast<int>(clients_.size()); }
   std::uint32_t group() const { return gid_; }
@@ -79,6 +87,10 @@ class ControlSocket {
     daemon::protocol::ControlDecoder in;
     std::vector<std::uint8_t> out;
     bool closing = false;  // close once `out` is written
+    // A trace being sent: the store's generation when it was asked, the next row, the rows.
+    bool tracing = false;
+    std::uint64_t trace_generation = 0;
+    std::uint32_t trace_next = 0, trace_rows = 0;
   };
 
   ControlSocket(ControlSocketOptions options, std::shared_ptr<spdlog::logger> log);
@@ -88,6 +100,8 @@ class ControlSocket {
   void write_to(Client& c);
   void refuse(Client& c, const std::string& why);
   void drop_closed();
+  void start_trace(Client& c);
+  void send_trace(Client& c);
 
   ControlSocketOptions options_;
   std::shared_ptr<spdlog::logger> log_;
@@ -97,6 +111,9 @@ class ControlSocket {
   std::vector<std::unique_ptr<Client>> clients_;
   std::deque<can::Frame> commands_;
   std::int64_t next_accept_ns_ = 0;
+  const TraceStore* trace_ = nullptr;
+  std::vector<daemon::protocol::TraceAxis> trace_axes_;
+  std::uint32_t trace_period_us_ = 0;
 };
 
 }  // namespace gantry::runtime

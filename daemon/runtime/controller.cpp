@@ -534,6 +534,7 @@ bool Controller::stop_in_progress() const {
 
 void Controller::run_once(std::int64_t now) {
   now_ = now;
+  if (trace_queue_ && trace_) trace_->drain(*trace_queue_);
   if (late_cycles_ != late_logged_ && now >= next_late_log_) {
     log_->warn("RT loop: {} SYNC periods missed so far (late wake-ups)", late_cycles_);
     late_logged_ = late_cycles_;

@@ -20,6 +20,7 @@
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/streamer.hpp"
+#include "runtime/trace_store.hpp"
 
 namespace spdlog {
 class logger;
@@ -48,6 +49,11 @@ class Controller {
   // The local control socket (none by default): its commands are taken like the bus's, with
   // no [access] restriction, and every reply goes to its clients too.
   void set_local(ControlSocket* local) { local_ = local; }
+  // The job trace: every pass moves what the RT loop pushed into `queue` into `store`.
+  void set_trace(SetpointTrace* queue, TraceStore* store) {
+    trace_queue_ = queue;
+    trace_ = store;
+  }
 
   // A job from a job file, as if it had been committed on the bus.
   void submit_job(daemon::protocol::BusJob job);
@@ -85,6 +91,8 @@ class Controller {
   ControllerConfig config_;
   can::Bus* job_bus_;
   ControlSocket* local_ = nullptr;
+  SetpointTrace* trace_queue_ = nullptr;
+  TraceStore* trace_ = nullptr;
   RtShared& shared_;
   Streamer& streamer_;
   RtEventQueue& events_;

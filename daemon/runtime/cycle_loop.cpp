@@ -79,7 +79,8 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
     if (report.missed_periods > 0) {
       shared_.overruns.fetch_add(report.missed_periods, std::memory_order_relaxed);
     }
-    if (trace_) trace_cycle(report.sent);
+    if (report.sent) ++syncs_;
+    if (trace_ || job_trace_) trace_cycle(report.sent);
   }
   bus_.flush();
   forward_master_events();
@@ -445,8 +446,14 @@ void CycleLoop::trace_cycle(bool sent) {
     // position for it is then not what it is sent); while a stream moves, it follows it.
     e.followed[d] = sent && !st.lost && st.state == canopen::Cia402State::kOperationEnabled &&
                     !stopping && (was_enabled_ || moving_);
+    e.actual[d] = st.position_actual;
+    e.actual_age[d] = st.tpdo_age_cycles;
+    e.actual_valid[d] = st.feedback_fresh && !st.lost;
   }
-  trace_->push(e);
+  e.sync = syncs_;
+  e.moving = moving_ || ramping_;
+  if (trace_) trace_->push(e);
+  if (job_trace_) job_trace_->push(e);
 }
 
 void CycleLoop::forward_master_events() {

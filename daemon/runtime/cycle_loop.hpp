@@ -59,6 +59,15 @@ struct SentSetpoint {
   // stream's position (every drive enabled, or a stream moving), so it moved to this setpoint. A
   // drive in any other state is sent its own position and ignores the stream.
   std::array<bool, kMaxAxes> followed{};
+  // What the drives reported: each one's position actual value (0x6064, counts) of its last
+  // TPDO1, and how many SYNCs ago that TPDO answered (tpdo_age_cycles after this cycle's SYNC:
+  // 1 = it answered the previous SYNC, 0 = none since the drive's PDOs started). `sync` counts
+  // the cycles that went out (sent), so the TPDO answered SYNC `sync - actual_age`.
+  std::array<std::int32_t, kMaxAxes> actual{};
+  std::array<std::uint32_t, kMaxAxes> actual_age{};
+  std::array<bool, kMaxAxes> actual_valid{};  // fresh feedback from a drive that is not lost
+  std::uint64_t sync = 0;
+  bool moving = false;  // a job, a stop ramp or the loop's own ramp is moving the axes
 };
 using SetpointTrace = boost::lockfree::spsc_queue<SentSetpoint>;
 
@@ -74,6 +83,9 @@ class CycleLoop {
   // Every cycle that takes a setpoint also pushes what it commanded here (dropped when full). Set
   // it before the loop runs; null = no trace.
   void set_trace(SetpointTrace* trace) { trace_ = trace; }
+  // The same records into a second queue: the daemon's job trace (runtime/trace_store.hpp),
+  // filled by the housekeeping thread. Set it before the loop runs; null = none.
+  void set_job_trace(SetpointTrace* trace) { job_trace_ = trace; }
 
  private:
   void receive(std::int64_t now);
@@ -125,6 +137,8 @@ class CycleLoop {
   std::uint64_t discarded_ = 0;
   bool from_ring_ = false;
   SetpointTrace* trace_ = nullptr;
+  SetpointTrace* job_trace_ = nullptr;
+  std::uint64_t syncs_ = 0;          // cycles that went out
   std::int64_t passive_since_ = -1;  // the controller is error passive since then; -1 = it is not
   bool passive_reported_ = false;
   std::uint32_t overrun_run_ = 0;  // consecutive late cycles

@@ -43,6 +43,10 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
 
 namespace {
 
+// Records between the RT loop and the job trace: 2 s of 1 ms cycles, for housekeeping passes
+// that come late on a loaded machine.
+constexpr std::size_t kJobTraceQueue = 2048;
+
 std::vector<sim::DriveConfig> sim_drives(const cfg::Config& c) {
   std::vector<sim::DriveConfig> v;
   for (const auto& a : c.axes) {
@@ -191,6 +195,22 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
   if (s->control_) s->controller_->set_local(s->control_.get());
+  if (config.trace_cycles > 0) {
+    // Allocated here, once: the rows, and a queue that holds what the loop pushes between two
+    // housekeeping passes many times over (the loop drops a record when it is full, never waits).
+    TraceStoreOptions to;
+    to.capacity = config.trace_cycles;
+    to.axes = cc.axes;
+    s->job_trace_ = std::make_unique<TraceStore>(to);
+    s->job_trace_queue_ = std::make_unique<SetpointTrace>(kJobTraceQueue);
+    s->loop_->set_job_trace(s->job_trace_queue_.get());
+    s->controller_->set_trace(s->job_trace_queue_.get(), s->job_trace_.get());
+    if (s->control_) {
+      std::vector<proto::TraceAxis> names;
+      for (const auto& a : config.axes) names.push_back({a.name, a.scale.counts_per_mm});
+      s->control_->set_trace(s->job_trace_.get(), std::move(names), config.cycle_period_us);
+    }
+  }
   return s;
 }
 

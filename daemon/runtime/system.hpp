@@ -64,6 +64,8 @@ class System {
   // listen to the job protocol's replies on it.
   can::InProcessNetwork* network() { return network_.get(); }
   ControlSocket* control_socket() { return control_.get(); }
+  // The job trace ([trace] cycles; null when 0), filled by the housekeeping passes.
+  const TraceStore* job_trace() const { return job_trace_.get(); }
   // For diagnostics only: the master belongs to the RT thread while it runs.
   const canopen::Master& master() const { return *master_; }
   const daemon::config::Config& config() const { return config_; }
@@ -86,6 +88,9 @@ class System {
   RtShared shared_;
   std::unique_ptr<CycleLoop> loop_;
   std::unique_ptr<SetpointTrace> trace_;
+  // The RT loop's records for the job trace, and the trace (runtime/trace_store.hpp).
+  std::unique_ptr<SetpointTrace> job_trace_queue_;
+  std::unique_ptr<TraceStore> job_trace_;
   std::unique_ptr<Streamer> streamer_;
   std::unique_ptr<Controller> controller_;
   RtThread rt_;

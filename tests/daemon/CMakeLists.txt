@@ -64,3 +64,6 @@ target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure gantryd_r
 target_compile_definitions(daemon_bad_input_table_test PRIVATE
   GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GANTRY_GANTRYD="$<TARGET_FILE:gantryd>")
 add_dependencies(daemon_bad_input_table_test gantryd)
+
+gantry_test(daemon_trace_message_test trace_message_test.cpp)
+target_link_libraries(daemon_trace_message_test PRIVATE gantryd_pure)

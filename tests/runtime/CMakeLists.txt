@@ -23,3 +23,11 @@ target_compile_definitions(control_socket_test PRIVATE GANTRY_SOURCE_DIR="${PROJ
 gantry_test(streaming_test streaming_test.cpp)
 target_link_libraries(streaming_test PRIVATE gantryd_runtime gantry_alloc_counter)
 target_include_directories(streaming_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+
+gantry_test(trace_store_test trace_store_test.cpp)
+target_link_libraries(trace_store_test PRIVATE gantryd_runtime gantry_alloc_counter)
+
+# gantryd in-process with its control socket: the trace fetched as gantryctl trace does.
+gantry_test(trace_fetch_test trace_fetch_test.cpp)
+target_link_libraries(trace_fetch_test PRIVATE gantryd_runtime gantryctl_commands)
+target_compile_definitions(trace_fetch_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -37,6 +37,8 @@ struct Rig {
   RtEventQueue events{4096};
   RtShared shared;
   SetpointTrace trace{1 << 15};
+  SetpointTrace job_trace{
+      1 << 15};  // the daemon's job trace (nobody drains it: it fills and drops)
   std::unique_ptr<CycleLoop> loop;
   std::int64_t now = 1'000'000'000;
 
@@ -68,6 +70,7 @@ struct Rig {
     if (tweak) tweak(cc);
     loop = std::make_unique<CycleLoop>(cc, *bus, *master, ring, events, shared);
     loop->set_trace(&trace);
+    loop->set_job_trace(&job_trace);
     net.set_time(now);
     sim->start(now);
     loop->start(now);
