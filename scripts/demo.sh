@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job, for a newcomer: installs what is missing, builds, and runs gantryd with three
-# simulated CiA 402 drives on the in-process bus executing the example pick-and-place job. Writes
-# out/run.csv (planned vs executed per cycle) and out/run.png (position and jerk per axis).
+# simulated CiA 402 drives on the in-process bus executing the example pick-and-place job, and
+# fetches the job's trace through gantryd's control socket (gantryctl trace, docs/trace.md):
+# out/run.csv (commanded vs actual per cycle) and out/run.png (position and following error per
+# axis).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -16,7 +18,32 @@ echo "== the four methods on the same job =="
 "$build/daemon/gantryctl/gantryctl" plan --job "$root/examples/pick-and-place.toml" --method all
 echo
 echo "== gantryd + simulated drives running the job =="
-"$build/daemon/gantryd" --config "$root/examples/demo.toml" --job "$root/examples/pick-and-place.toml" \
-  --exit-when-done --record "$out"
-/usr/bin/python3 "$root/scripts/plot_run.py" "$out/run.csv" "$out/run.png"
+# The demo's configuration with a control socket in out/ (gantryctl trace reads through it).
+sock="$out/gantryd.sock"
+{
+  cat "$root/examples/demo.toml"
+  printf '\n[access]\ncontrol_socket = "%s"\ncontrol_group = "%s"\n' "$sock" "$(id -gn)"
+} > "$out/demo.toml"
+chmod 644 "$out/demo.toml"
+"$build/daemon/gantryd" --config "$out/demo.toml" --job "$root/examples/pick-and-place.toml" &
+daemon=$!
+trap 'kill -TERM "$daemon" 2>/dev/null || true' EXIT
+# The trace is complete once the job and its settling cycles are over.
+give_up=$(($(date +%s) + 120))
+while :; do
+  if [ -S "$sock" ] && "$build/daemon/gantryctl/gantryctl" trace --socket "$sock" \
+      --out "$out/run.csv" > /dev/null 2>&1 &&
+      head -n 1 "$out/run.csv" | grep -q "job 1," &&
+      ! head -n 1 "$out/run.csv" | grep -q "still running"; then
+    break
+  fi
+  kill -0 "$daemon" 2>/dev/null || { echo "gantryd ended before the job did" >&2; exit 1; }
+  [ "$(date +%s)" -gt "$give_up" ] && { echo "the job did not end within 120 s" >&2; exit 1; }
+  sleep 0.5
+done
+echo "== the job's trace (gantryctl trace) =="
+"$build/daemon/gantryctl/gantryctl" trace --socket "$sock" --out "$out/run.csv" --plot "$out/run.png"
+kill -TERM "$daemon"
+wait "$daemon"
+trap - EXIT
 echo "Wrote $out/run.csv and $out/run.png"

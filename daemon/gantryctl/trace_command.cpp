@@ -90,12 +90,11 @@ void write_trace_csv(const FetchedTrace& t, std::ostream& out) {
     out << format_number(static_cast<double>(r.sync - first) * period) << "," << r.job_id << ","
         << r.index << "," << int{r.flags};
     for (int a = 0; a < axes; ++a) {
-      const double cpm = h.axes[a].counts_per_mm;
       out << "," << format_number(r.p[a]) << "," << format_number(r.v[a]) << ","
           << format_number(r.a[a]) << "," << format_number(r.j[a]) << ","
-          << format_number(r.target[a] / cpm);
+          << format_number(h.axes[a].to_mm(r.target[a]));
       if (r.actual_valid[a]) {
-        const double actual = r.actual[a] / cpm;
+        const double actual = h.axes[a].to_mm(r.actual[a]);
         out << "," << format_number(actual) << "," << format_number(r.p[a] - actual);
       } else {
         out << ",,";

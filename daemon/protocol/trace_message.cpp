@@ -65,6 +65,8 @@ std::vector<std::uint8_t> encode_trace_header(const TraceHeader& h) {
   w.u8(h.complete ? 1 : 0);
   for (const TraceAxis& a : h.axes) {
     w.f64(a.counts_per_mm);
+    w.u32(static_cast<std::uint32_t>(a.offset_counts));
+    w.u8(a.sign < 0 ? 1 : 0);
     const std::size_t n = std::min<std::size_t>(a.name.size(), 255);
     w.u8(static_cast<std::uint8_t>(n));
     out.insert(out.end(), a.name.begin(), a.name.begin() + static_cast<std::ptrdiff_t>(n));
@@ -137,12 +139,14 @@ std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> pay
   h.lost = r.u32();
   h.complete = r.u8() != 0;
   for (int a = 0; a < axes; ++a) {
-    if (!r.ok(9)) {
+    if (!r.ok(14)) {
       *error = "trace header cut short in axis " + std::to_string(a);
       return std::nullopt;
     }
     TraceAxis ax;
     ax.counts_per_mm = r.f64();
+    ax.offset_counts = static_cast<std::int32_t>(r.u32());
+    ax.sign = r.u8() ? -1 : 1;
     const std::size_t n = r.u8();
     if (!r.ok(n)) {
       *error = "trace header cut short in axis " + std::to_string(a) + "'s name";

@@ -38,9 +38,15 @@ struct TraceRow {
   bool operator==(const TraceRow&) const = default;
 };
 
+// An axis's name and scale: counts = sign * mm * counts_per_mm + offset_counts.
 struct TraceAxis {
   std::string name;
   double counts_per_mm = 1.0;
+  int sign = 1;
+  std::int32_t offset_counts = 0;
+  double to_mm(std::int32_t counts) const {
+    return (static_cast<double>(counts) - offset_counts) / (sign * counts_per_mm);
+  }
   bool operator==(const TraceAxis&) const = default;
 };
 

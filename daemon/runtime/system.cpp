@@ -207,7 +207,8 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
     s->controller_->set_trace(s->job_trace_queue_.get(), s->job_trace_.get());
     if (s->control_) {
       std::vector<proto::TraceAxis> names;
-      for (const auto& a : config.axes) names.push_back({a.name, a.scale.counts_per_mm});
+      for (const auto& a : config.axes)
+        names.push_back({a.name, a.scale.counts_per_mm, a.scale.sign, a.scale.offset_counts});
       s->control_->set_trace(s->job_trace_.get(), std::move(names), config.cycle_period_us);
     }
   }

@@ -42,12 +42,13 @@ TEST(TraceMessage, AHeaderDecodesToWhatWasEncoded) {
   h.dropped = 17;
   h.lost = 3;
   h.complete = true;
-  h.axes = {{"x", 1000.0}, {"y", 4096.0 / 5.0}, {"z", 0.5}};
+  h.axes = {{"x", 1000.0, 1, 0}, {"y", 4096.0 / 5.0, -1, -123456}, {"z", 0.5, 1, 2'000'000'000}};
   std::string why;
   const auto bytes = encode_trace_header(h);
   const auto back = decode_trace_header(bytes, &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(*back, h);
+  EXPECT_DOUBLE_EQ(back->axes[1].to_mm(-123456 - 8192), 10.0);
 }
 
 TEST(TraceMessage, RowsDecodeBitForBitInChunks) {
@@ -84,7 +85,7 @@ TEST(TraceMessage, WhatIsNotATraceIsRefusedByName) {
   EXPECT_FALSE(decode_trace_header(std::vector<std::uint8_t>(5, 0), &why));
   EXPECT_EQ(why, "trace header of 5 bytes, too short");
   TraceHeader h;
-  h.axes = {{"x", 1000.0}};
+  h.axes = {{"x", 1000.0, 1, 0}};
   auto bytes = encode_trace_header(h);
   bytes[0] = 9;
   EXPECT_FALSE(decode_trace_header(bytes, &why));

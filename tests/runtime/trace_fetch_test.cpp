@@ -134,7 +134,7 @@ TEST_F(TraceFetch, TheTraceIsWhatTheLoopCommandedAndWhatTheDrivesTook) {
   EXPECT_EQ(t.header.capacity, 30000u);
   EXPECT_EQ(t.header.period_us, 1000u);
   ASSERT_EQ(t.header.axes.size(), 3u);
-  EXPECT_EQ(t.header.axes[1], (proto::TraceAxis{"y", 1000.0}));
+  EXPECT_EQ(t.header.axes[1], (proto::TraceAxis{"y", 1000.0, 1, 0}));
 
   // The job from its first setpoint to its last, then 50 cycles at rest; one row per SYNC.
   ASSERT_GT(t.rows.size(), 1000u);

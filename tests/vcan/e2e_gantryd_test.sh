@@ -4,7 +4,9 @@
 # `gantryctl submit`. Passes when: (a) and (b) report DONE completed; the setpoints the drives
 # received for (a) equal the plan sampled at the cycle within one count, with no SYNC gap and a
 # jerk (finite differences) that is continuous within what the plan's snap allows; DONE reports
-# the planned time; STATUS frames appear in candump; gantryd exits 0 on SIGTERM.
+# the planned time; STATUS frames appear in candump; `gantryctl trace` fetches job (b)'s trace
+# through the control socket, and its targets and actual positions are the drives' record;
+# gantryd exits 0 on SIGTERM.
 #
 # usage: e2e_gantryd_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
 set -u
@@ -115,6 +117,17 @@ cat "$OUT/status.log"
 cat "$OUT/status-socket.log"
 cmp -s "$OUT/status.log" "$OUT/status-socket.log" || fail "the socket's status differs from the bus's"
 [ "$(stat -c %a "$OUT/control")" = 660 ] || fail "control socket mode $(stat -c %a "$OUT/control"), not 660"
+# The trace of job (b) through the socket, once its settling cycles are over; checked against
+# the drives' record below (e2e_trace_check.py).
+give_up=$(($(date +%s) + 30))
+while :; do
+  "$GANTRYCTL" trace --socket "$OUT/control" --out "$OUT/trace.csv" --timeout 30 > "$OUT/trace.log" 2>&1 ||
+    fail "gantryctl trace failed: $(cat "$OUT/trace.log")"
+  head -n 1 "$OUT/trace.csv" | grep -q "still running" || break
+  [ "$(date +%s)" -gt "$give_up" ] && fail "the trace of job 9 never completed: $(head -n 1 "$OUT/trace.csv")"
+  sleep 0.5
+done
+cat "$OUT/trace.log"
 
 kill -TERM "$daemon_pid"
 wait "$daemon_pid"
@@ -146,4 +159,5 @@ TOML
 "$GANTRYCTL" plan --job "$OUT/four-point.toml" --sample-period 0.0$PERIOD_MS --out "$OUT/plan.csv" \
   --summary "$OUT/plan.json" --quiet || fail "gantryctl plan failed"
 $PY "$SRC/tests/vcan/e2e_gantryd_check.py" "$OUT" "0.0$PERIOD_MS" || fail "checks failed"
+$PY "$SRC/tests/vcan/e2e_trace_check.py" "$OUT" 9 || fail "trace checks failed"
 echo "PASS"
