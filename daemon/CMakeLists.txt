@@ -15,6 +15,7 @@ add_library(gantryd_pure STATIC
   protocol/job_assembler.cpp
   motion/axis_group.cpp
   motion/controlled_stop.cpp
+  motion/jog.cpp
   config/config_file.cpp
   config/bus_load.cpp
   config/file_permissions.cpp

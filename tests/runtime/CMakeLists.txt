@@ -31,3 +31,6 @@ target_link_libraries(trace_store_test PRIVATE gantryd_runtime gantry_alloc_coun
 gantry_test(trace_fetch_test trace_fetch_test.cpp)
 target_link_libraries(trace_fetch_test PRIVATE gantryd_runtime gantryctl_commands)
 target_compile_definitions(trace_fetch_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gantry_test(jog_test jog_test.cpp)
+target_link_libraries(jog_test PRIVATE gantryd_runtime)
