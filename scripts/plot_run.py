@@ -31,6 +31,15 @@ def number(text):
     return float(text) if text != "" else float("nan")
 
 
+def position_panel(ax, t, name, planned, planned_label, actual, actual_label):
+    """The left panel of an axis: planned (commanded) against actual position."""
+    ax.plot(t, planned, label=planned_label, lw=2)
+    ax.plot(t, actual, label=actual_label, lw=1)
+    ax.set_ylabel(f"{name} position [mm]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+
+
 def plot_trace(comments, rows, fig_title):
     t = [float(r["t"]) for r in rows]
     axes = [k[: -len("_following_error")] for k in rows[0] if k.endswith("_following_error")]
@@ -39,12 +48,8 @@ def plot_trace(comments, rows, fig_title):
         commanded = [float(r[a + "_p"]) for r in rows]
         actual = [number(r[a + "_actual"]) for r in rows]
         error = [number(r[a + "_following_error"]) for r in rows]
-        ax = grid[i][0]
-        ax.plot(t, commanded, label="commanded (planned)", lw=2)
-        ax.plot(t, actual, label="actual (drive, next SYNC)", lw=1)
-        ax.set_ylabel(f"{a} position [mm]")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
+        position_panel(grid[i][0], t, a, commanded, "commanded (planned)", actual,
+                       "actual (drive, next SYNC)")
         ax = grid[i][1]
         ax.plot(t, error, lw=0.8, color="tab:red")
         ax.set_ylabel(f"{a} following error [mm]")
@@ -64,12 +69,7 @@ def plot_record(rows, fig_title):
         target = [float(r[a + "_target"]) for r in rows]
         actual = [float(r[a + "_actual"]) for r in rows]
         jerk = [float(r[a + "_planned_jerk"]) for r in rows]
-        ax = grid[i][0]
-        ax.plot(t, planned, label="planned", lw=2)
-        ax.plot(t, actual, label="executed (drive actual)", lw=1)
-        ax.set_ylabel(f"{a} position [mm]")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
+        position_panel(grid[i][0], t, a, planned, "planned", actual, "executed (drive actual)")
         # Third difference over a stencil of H cycles: one count of quantisation then costs
         # (count / (H dt)^3) of jerk instead of (count / dt^3).
         H = 25

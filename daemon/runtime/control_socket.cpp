@@ -22,9 +22,12 @@ namespace {
 
 // A trace goes out in chunks of this many rows (about 35 kB for three axes), and only while
 // the client has less than kTraceBacklog bytes waiting: far below max_pending_bytes, so a client
-// that fetches a long trace is never taken for one that reads nothing.
+// that fetches a long trace is never taken for one that reads nothing. Each chunk is handed to
+// the socket at once, so a pass sends what the socket's buffer takes, up to kTraceChunksPerPass
+// chunks (a bounded copy: the housekeeping pass stays short).
 constexpr std::uint32_t kTraceChunkRows = 256;
 constexpr std::size_t kTraceBacklog = 64 * 1024;
+constexpr int kTraceChunksPerPass = 16;
 
 Error failure(const std::string& path, const std::string& what) {
   return Error{ErrorCode::kBadInput, "control socket " + path + ": " + what};
@@ -296,7 +299,9 @@ void ControlSocket::start_trace(Client& c) {
 
 void ControlSocket::send_trace(Client& c) {
   const int axes = static_cast<int>(trace_axes_.size());
-  while (c.tracing && !c.closing && c.out.size() < kTraceBacklog) {
+  for (int chunks = 0;
+       c.tracing && !c.closing && c.out.size() < kTraceBacklog && chunks < kTraceChunksPerPass;
+       ++chunks) {
     if (trace_->generation() != c.trace_generation) {
       c.tracing = false;
       refuse(c, "a new job started while its trace was being sent: the trace is gone, fetch again");
@@ -313,6 +318,7 @@ void ControlSocket::send_trace(Client& c) {
     queue(c, proto::ControlMessage{proto::ControlType::kTraceRows,
                                    proto::encode_trace_rows(c.trace_next, rows, axes)});
     c.trace_next += n;
+    write_to(c);
   }
 }
 
