@@ -10,6 +10,7 @@
 #include "canopen/node_boot.hpp"
 #include "config/bus_load.hpp"
 #include "config/config.hpp"
+#include "gantry/csv.hpp"
 #include "gantry/toml_reader.hpp"
 #include "protocol/ids.hpp"
 
@@ -358,8 +359,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
     const double cycles = std::ceil(seconds / (c.cycle_period_us * 1e-6));
     if (!(seconds >= 0.0) || cycles > 2'000'000) {
       return rd.error_at(trace.value()->get("seconds"), "trace.seconds",
-                         "must be from 0 to what 2000000 cycles of cycle.period_us last (" +
-                             std::to_string(2'000'000 * (c.cycle_period_us * 1e-6)) + " s)");
+                         "must be from 0 to " +
+                             format_number(2'000'000 * (c.cycle_period_us * 1e-6)) +
+                             " (2000000 cycles of cycle.period_us)");
     }
     c.trace_cycles = static_cast<std::uint32_t>(cycles);
   }
