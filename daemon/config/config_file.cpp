@@ -361,7 +361,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
       return rd.error_at(trace.value()->get("seconds"), "trace.seconds",
                          "must be from 0 to " +
                              format_number(2'000'000 * (c.cycle_period_us * 1e-6)) +
-                             " (2000000 cycles of cycle.period_us)");
+                             " s (2000000 cycles of cycle.period_us)");
     }
     c.trace_cycles = static_cast<std::uint32_t>(cycles);
   }

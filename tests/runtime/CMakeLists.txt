@@ -27,10 +27,14 @@ target_include_directories(streaming_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/be
 gantry_test(trace_store_test trace_store_test.cpp)
 target_link_libraries(trace_store_test PRIVATE gantryd_runtime gantry_alloc_counter)
 
-# gantryd in-process with its control socket: the trace fetched as gantryctl trace does.
-gantry_test(trace_fetch_test trace_fetch_test.cpp)
-target_link_libraries(trace_fetch_test PRIVATE gantryd_runtime gantryctl_commands)
+# gantryd in-process with its control socket: the trace fetched as gantryctl trace does. The
+# whole stack with a SCHED_FIFO loop, as fault_test: kept apart from it by the same lock.
+add_executable(trace_fetch_test trace_fetch_test.cpp)
+target_link_libraries(trace_fetch_test PRIVATE gantryd_runtime gantryctl_commands GTest::gtest
+                      GTest::gtest_main GTest::gmock)
 target_compile_definitions(trace_fetch_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(trace_fetch_test)
+gtest_discover_tests(trace_fetch_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
 
 gantry_test(jog_test jog_test.cpp)
 target_link_libraries(jog_test PRIVATE gantryd_runtime)

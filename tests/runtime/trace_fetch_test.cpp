@@ -59,8 +59,7 @@ class TraceFetch : public ::testing::Test {
     ASSERT_TRUE(config) << config.error().message;
     auto log = spdlog::get("trace_fetch_test");
     if (!log) log = spdlog::create<spdlog::sinks::null_sink_mt>("trace_fetch_test");
-    SystemOptions so;
-    so.realtime = false;
+    SystemOptions so;  // SCHED_FIFO as configured: a loaded machine must not starve the loop
     so.power_on = true;
     auto s = System::create(config.value().config, log, so);
     ASSERT_TRUE(s) << s.error().message;
@@ -100,7 +99,10 @@ class TraceFetch : public ::testing::Test {
           return sys_->controller().last_done_job() == id &&
                  sys_->controller().state() == motion::State::kStandstill;
         },
-        30.0));
+        30.0))
+        << "job " << int{id} << " not done: state " << static_cast<int>(sys_->controller().state())
+        << ", faults " << sys_->controller().faults_seen() << ", underruns "
+        << sys_->shared().underruns.load();
     ASSERT_TRUE(run_until([&] { return !sys_->job_trace()->recording(); }, 5.0));
     pass();
   }
