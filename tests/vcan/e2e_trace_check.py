@@ -44,6 +44,7 @@ for name, node in NODE.items():
         failures.append(f"axis {name}: the trace's {len(targets)} targets are no run of the record")
         continue
     with_actual = 0
+    mismatch = False
     for i, r in enumerate(rows):
         if r[f"{name}_actual"] == "":
             continue
@@ -52,13 +53,15 @@ for name, node in NODE.items():
         got = round(float(r[f"{name}_actual"]) * SCALE[name])
         if got != want:
             failures.append(f"axis {name} row {i}: actual {got} counts, the drive said {want}")
+            mismatch = True
             break
         fe = float(r[f"{name}_p"]) - float(r[f"{name}_actual"])
         if abs(fe - float(r[f"{name}_following_error"])) > 1e-9:
             failures.append(f"axis {name} row {i}: following error {r[f'{name}_following_error']}"
                             f" is not p - actual ({fe})")
+            mismatch = True
             break
-    if with_actual < len(rows) // 2:
+    if not mismatch and with_actual < len(rows) // 2:
         failures.append(f"axis {name}: only {with_actual} of {len(rows)} rows have an actual")
     print(f"axis {name}: {len(rows)} trace rows are the record from entry {start}; "
           f"{with_actual} actual positions match the next SYNC's")
