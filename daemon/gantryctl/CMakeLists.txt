@@ -6,6 +6,7 @@ add_library(gantryctl_commands STATIC
   plan_output.cpp
   bus_commands.cpp
   control_client.cpp
+  trace_command.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_socketcan PRIVATE nlohmann_json::nlohmann_json)
@@ -19,3 +20,4 @@ target_link_libraries(gantryctl PRIVATE gantryctl_commands)
 target_link_options(gantryctl PRIVATE -Wl,-z,now)
 gantry_warnings(gantryctl)
 install(TARGETS gantryctl RUNTIME DESTINATION bin)
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_run.py DESTINATION share/gantryd)

@@ -6,6 +6,7 @@
 #include "bus_commands.hpp"
 #include "eds_command.hpp"
 #include "plan_command.hpp"
+#include "trace_command.hpp"
 
 namespace {
 
@@ -20,7 +21,8 @@ const char* kHelp =
     "  abort     controlled stop, and drop every queued job\n"
     "  reset     leave ErrorStop after a fault\n"
     "  power     on | off: enable or disable the drives\n"
-    "  check-eds check a drive's EDS against the boot gantryd runs on it (offline)\n\n"
+    "  check-eds check a drive's EDS against the boot gantryd runs on it (offline)\n"
+    "  trace     fetch the last job's trace (commanded vs actual per cycle) as CSV, and plot it\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -36,6 +38,7 @@ int main(int argc, char** argv) {
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
   if (command == "check-eds") return run_check_eds(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
+  if (command == "trace") return run_trace(argc, argv, 2, std::cout, std::cerr);
   for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);
   }
