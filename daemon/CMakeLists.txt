@@ -14,6 +14,7 @@ add_library(gantryd_pure STATIC
   protocol/job_assembler.cpp
   motion/axis_group.cpp
   motion/controlled_stop.cpp
+  motion/feed_rate.cpp
   config/config_file.cpp
   config/bus_load.cpp
   config/file_permissions.cpp

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -305,18 +306,26 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
   const std::string cmd = argv[first - 1];
   auto specs = common_options();
   specs.push_back(
-      {"job", "N", "the job (start: required; stop/abort: default 0 = whatever moves)"});
+      {"job", "N",
+       "the job (start: required; stop/abort/hold: default 0 = whatever moves; resume: default 0 "
+       "= whatever is held)"});
   Arguments args;
   if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
     err << "gantryctl " << cmd << ": " << *e << "\n";
     return kExitUsage;
   }
   if (args.has("help")) {
-    out << format_help("usage: gantryctl " + cmd + (cmd == "power" ? " on|off" : "") +
+    const std::string operand = cmd == "power" ? " on|off" : cmd == "override" ? " PERCENT" : "";
+    out << format_help("usage: gantryctl " + cmd + operand +
                            " [--interface IF | --socket PATH] [--job N]\n\n"
                            "status: print the daemon's state. start: start a planned job.\n"
                            "stop: controlled stop. abort: controlled stop and drop every job.\n"
-                           "reset: leave ErrorStop. power on|off: enable / disable the drives.",
+                           "reset: leave ErrorStop. power on|off: enable / disable the drives.\n"
+                           "hold: bring the moving job to rest on its path, jerk-limited.\n"
+                           "resume: continue the held job on its path at the override in force.\n"
+                           "override PERCENT: feed override 0..150 for the moving job and later\n"
+                           "ones, clamped to what each job's headroom allows (the answer says\n"
+                           "the percent in force).",
                        specs);
     return kExitOk;
   }
@@ -351,6 +360,20 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
       return kExitUsage;
     }
     c = proto::Power{args.positional()[0] == "on"};
+  } else if (cmd == "hold") {
+    c = proto::Hold{job};
+  } else if (cmd == "resume") {
+    c = proto::Resume{job};
+  } else if (cmd == "override") {
+    const auto& p = args.positional();
+    char* end = nullptr;
+    const long v = p.size() == 1 ? std::strtol(p[0].c_str(), &end, 10) : -1;
+    if (p.size() != 1 || end == p[0].c_str() || *end != '\0' || v < 0 ||
+        v > proto::kMaxOverridePercent) {
+      err << "gantryctl override: give a percent 0..150\n";
+      return kExitUsage;
+    }
+    c = proto::Override{static_cast<std::uint8_t>(v)};
   } else {
     err << "gantryctl: unknown command '" << cmd << "'\n";
     return kExitUsage;
@@ -375,11 +398,15 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
           << int(s->queued) << ", last error " << proto::to_string(s->last_error) << ", last fault "
           << (s->last_fault ? proto::to_string(static_cast<proto::FaultCode>(s->last_fault))
                             : "none")
-          << "\n";
+          << ", override " << int(s->override_percent) << " %\n";
       return kExitOk;
     }
     if (auto* a = std::get_if<proto::Accepted>(&*r); a && a->command == byte) {
-      out << cmd << ": accepted\n";
+      if (cmd == "override") {
+        out << cmd << ": accepted, " << int(a->info) << " % in force\n";
+      } else {
+        out << cmd << ": accepted\n";
+      }
       return kExitOk;
     }
     if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == byte) {

@@ -18,7 +18,10 @@ const char* kHelp =
     "  stop      controlled stop of the moving job\n"
     "  abort     controlled stop, and drop every queued job\n"
     "  reset     leave ErrorStop after a fault\n"
-    "  power     on | off: enable or disable the drives\n\n"
+    "  power     on | off: enable or disable the drives\n"
+    "  hold      bring the moving job to rest along its path (MC_Halt)\n"
+    "  resume    continue the held job\n"
+    "  override  PERCENT: feed override 0..150 % for the moving and the later jobs\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -33,7 +36,8 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
-  for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
+  for (const char* c :
+       {"status", "start", "stop", "abort", "reset", "power", "hold", "resume", "override"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);
   }
   std::cerr << "gantryctl: unknown command '" << command << "' (see gantryctl --help)\n";

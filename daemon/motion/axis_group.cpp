@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "motion/feed_rate.hpp"
+
 namespace gantry::daemon::motion {
 
 using namespace protocol;
@@ -38,8 +40,26 @@ bool AxisGroup::id_in_use(std::uint8_t job) const {
 }
 
 bool AxisGroup::accepts_jobs() const {
-  return state_ == State::kStandstill || state_ == State::kPlanning ||
-         state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion;
+  return state_ == State::kStandstill || state_ == State::kPlanning || in_motion();
+}
+
+bool AxisGroup::in_motion() const {
+  return state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion ||
+         state_ == State::kHeld;
+}
+
+State AxisGroup::motion_state() const {
+  if (held_) return State::kHeld;
+  return current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
+}
+
+std::uint8_t AxisGroup::feed_percent(const FeedHeadroom& h) const {
+  const double rate = start_rate(override_ / 100.0, h.max_percent / 100.0);
+  return static_cast<std::uint8_t>(std::lround(rate * 100.0));
+}
+
+std::uint8_t AxisGroup::override_in_force() const {
+  return current_ && phase_ == Phase::kMoving ? in_force_ : override_;
 }
 
 Output AxisGroup::on_frame(const can::Frame& frame, Origin origin) {
@@ -70,6 +90,9 @@ Output AxisGroup::on_command(const Command& c) {
   if (const auto* a = std::get_if<Abort>(&c)) return on_abort(*a);
   if (const auto* r = std::get_if<Reset>(&c)) return on_reset(*r);
   if (const auto* p = std::get_if<Power>(&c)) return on_power(*p);
+  if (const auto* h = std::get_if<Hold>(&c)) return on_hold(*h);
+  if (const auto* r = std::get_if<Resume>(&c)) return on_resume(*r);
+  if (const auto* o = std::get_if<Override>(&c)) return on_override(*o);
   Output out;
   reply(out, status());  // StatusRequest
   return out;
@@ -207,6 +230,7 @@ void AxisGroup::begin_stop(Output& out, Outcome outcome) {
     next_.reset();
   }
   phase_ = Phase::kStopping;
+  held_ = false;  // STOP and ABORT end a held job too
   stop_outcome_ = outcome;
   state_ = State::kStopping;
   out.actions.push_back({ActionKind::kControlledStop, current_->id});
@@ -214,7 +238,9 @@ void AxisGroup::begin_stop(Output& out, Outcome outcome) {
 
 void AxisGroup::start_motion(Output& out) {
   phase_ = Phase::kMoving;
-  state_ = current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
+  held_ = false;
+  in_force_ = feed_percent(current_feed_);
+  state_ = motion_state();
   out.actions.push_back({ActionKind::kStartMotion, current_->id});
   plan_ahead(out);
 }
@@ -253,7 +279,7 @@ Output AxisGroup::on_stop(const Stop& c) {
   }
   accept(out, cmd, c.job);
   // STOP ends everything: the queue goes as well, as MC_Stop aborts every buffered command.
-  if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion) {
+  if (in_motion()) {
     begin_stop(out, Outcome::kStopped);
   } else if (state_ != State::kStopping) {
     drop_current(out, Outcome::kAborted, 0);
@@ -265,7 +291,7 @@ Output AxisGroup::on_stop(const Stop& c) {
 Output AxisGroup::on_abort(const Abort& c) {
   Output out;
   const Command cmd{c};
-  const bool moving = state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion;
+  const bool moving = in_motion();
   if (c.job == 0) {
     accept(out, cmd, 0);
     assembler_.abort();
@@ -359,8 +385,7 @@ Output AxisGroup::on_power(const Power& c) {
     }
     return out;
   }
-  if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion ||
-      state_ == State::kStopping) {
+  if (in_motion() || state_ == State::kStopping) {
     // Cutting power while moving would let the axes coast: stop first.
     refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
@@ -386,7 +411,7 @@ Output AxisGroup::on_drives_enabled() {
   return out;
 }
 
-Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
+Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o, const FeedHeadroom& feed) {
   Output out;
   const double ms = std::ceil(std::max(0.0, o.total_time_s) * 1000.0);
   PlanResult r{job, o.result, o.budget_exhausted,
@@ -404,6 +429,7 @@ Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
     }
     next_planned_ = next_started_ = true;
     next_total_ms_ = r.total_time_ms;
+    next_feed_ = feed;
     out.actions.push_back({ActionKind::kStartMotion, job});
     return out;
   }
@@ -418,6 +444,7 @@ Output AxisGroup::on_plan_done(std::uint8_t job, const PlanOutcome& o) {
   }
   phase_ = Phase::kPlanned;
   total_ms_ = r.total_time_ms;
+  current_feed_ = feed;
   if (current_->start_when_planned) start_motion(out);
   return out;
 }
@@ -434,18 +461,22 @@ Output AxisGroup::on_motion_done(std::uint8_t job, std::int64_t elapsed_ns) {
     current_ = std::move(next_);
     next_.reset();
     if (next_started_) {
+      // It started behind the other one under the same feed: held still if that one was held.
       phase_ = Phase::kMoving;
       total_ms_ = next_total_ms_;
-      state_ =
-          current_->request.repetitions > 1 ? State::kContinuousMotion : State::kDiscreteMotion;
+      current_feed_ = next_feed_;
+      in_force_ = feed_percent(current_feed_);
+      state_ = motion_state();
       plan_ahead(out);
     } else {
       phase_ = Phase::kPlanning;
       total_ms_ = 0;
+      held_ = false;
       state_ = State::kPlanning;
     }
     return out;
   }
+  held_ = false;
   plan_next(out);
   return out;
 }
@@ -477,23 +508,85 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
   }
   drop_queue(out);
   assembler_.abort();
+  held_ = false;
   state_ = State::kErrorStop;
   return out;
 }
 
-std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns) const {
+std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns,
+                                              std::int64_t trajectory_ns) const {
   if (!current_ || phase_ != Phase::kMoving) return std::nullopt;
   const std::uint32_t ms = to_ms(elapsed_ns);
-  const std::uint32_t percent = total_ms_ == 0 ? 100u
-                                               : static_cast<std::uint32_t>(std::min<std::uint64_t>(
-                                                     100, std::uint64_t{ms} * 100 / total_ms_));
+  if (trajectory_ns < 0) trajectory_ns = elapsed_ns;
+  const std::uint32_t percent =
+      total_ms_ == 0 ? 100u
+                     : static_cast<std::uint32_t>(std::min<std::uint64_t>(
+                           100, std::uint64_t{to_ms(trajectory_ns)} * 100 / total_ms_));
   return encode_reply(Progress{current_->id, state_, static_cast<std::uint8_t>(percent), ms},
                       settings_.ids.reply());
 }
 
 StatusReply AxisGroup::status() const {
-  return StatusReply{current_job(), state_, static_cast<std::uint8_t>(waiting()), last_error_,
-                last_fault_};
+  return StatusReply{
+      current_job(),       state_, static_cast<std::uint8_t>(waiting()), last_error_, last_fault_,
+      override_in_force(), 0};
+}
+
+}  // namespace gantry::daemon::motion
+
+namespace gantry::daemon::motion {
+
+Output AxisGroup::on_hold(const Hold& c) {
+  Output out;
+  const Command cmd{c};
+  if (!in_motion() || !current_) {
+    refuse(out, cmd, c.job, ProtocolError::kNotMoving, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+  } else if (c.job != 0 && c.job != current_->id) {
+    refuse(out, cmd, c.job, ProtocolError::kUnknownJob, 1, c.job);
+  } else if (held_) {
+    accept(out, cmd, current_->id);  // held already: nothing changes
+  } else if (in_force_ > current_feed_.max_percent) {
+    // Running at 100 % on a plan that uses a machine limit to the full: any slowing down along
+    // the path would take that limit beyond the machine's for a moment.
+    refuse(out, cmd, c.job, ProtocolError::kNoHeadroom, kWholeFrame,
+           static_cast<std::uint16_t>(current_feed_.bound << 8 | current_feed_.axis));
+  } else {
+    accept(out, cmd, current_->id);
+    held_ = true;
+    state_ = State::kHeld;
+    out.actions.push_back({ActionKind::kHold, current_->id});
+  }
+  return out;
+}
+
+Output AxisGroup::on_resume(const Resume& c) {
+  Output out;
+  const Command cmd{c};
+  if (state_ != State::kHeld || !current_) {
+    refuse(out, cmd, c.job, ProtocolError::kNotHeld, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+  } else if (c.job != 0 && c.job != current_->id) {
+    refuse(out, cmd, c.job, ProtocolError::kNotHeld, 1, c.job);
+  } else {
+    accept(out, cmd, current_->id, in_force_);
+    held_ = false;
+    state_ = motion_state();
+    out.actions.push_back({ActionKind::kResume, current_->id});
+  }
+  return out;
+}
+
+Output AxisGroup::on_override(const Override& c) {
+  Output out;
+  override_ = c.percent;
+  // A job running at 100 % without headroom keeps it; any other takes the new percent, clamped.
+  if (current_ && phase_ == Phase::kMoving && in_force_ <= current_feed_.max_percent) {
+    in_force_ = std::min(c.percent, current_feed_.max_percent);
+  }
+  accept(out, Command{c}, current_job(), override_in_force());
+  out.actions.push_back({ActionKind::kOverride, current_job(), 0, c.percent});
+  return out;
 }
 
 }  // namespace gantry::daemon::motion

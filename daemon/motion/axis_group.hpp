@@ -33,12 +33,17 @@ enum class ActionKind {
   kControlledStop,  // replace the rest of the motion by a controlled stop; answer on_stop_done
   kDiscardPlan,     // the plan (or the planning) of `job` is no longer wanted
   kResetFaults,     // fault-reset the drives (rising edge of controlword bit 7)
+  kOverride,        // the feed override is now `percent` (0..150): the moving job ramps to it
+                    // (clamped to its headroom) unless held, later jobs start at it
+  kHold,            // ramp the feed of the moving motion to 0 along its path (MC_Halt)
+  kResume,          // ramp the held motion back to the override in force
 };
 
 struct Action {
   ActionKind kind = ActionKind::kEnableDrives;
   std::uint8_t job = 0;
-  std::uint8_t after = 0;  // kPlan only: the moving job this one is planned to follow (0: none)
+  std::uint8_t after = 0;    // kPlan only: the moving job this one is planned to follow (0: none)
+  std::uint8_t percent = 0;  // kOverride only
   bool operator==(const Action&) const = default;
 };
 
@@ -58,6 +63,15 @@ struct AxisGroupSettings {
 // Where a command frame came from: the CAN bus (anyone; [access] decides what it may do) or the
 // local control socket (peers checked when they connect: everything).
 enum class Origin { kBus, kLocal };
+
+// How far the feed of a planned job may be raised (motion/feed_rate.hpp, FeedEnvelope): the
+// highest override its ramps may reach, and the axis and quantity (FeedBound) that set it.
+struct FeedHeadroom {
+  std::uint8_t max_percent = 150;
+  std::uint8_t axis = 0;
+  std::uint8_t bound = 0;
+  bool operator==(const FeedHeadroom&) const = default;
+};
 
 struct PlanOutcome {
   protocol::ProtocolError result = protocol::ProtocolError::kOk;
@@ -91,16 +105,23 @@ class AxisGroup {
 
   // Events from the runtime.
   Output on_drives_enabled();
-  Output on_plan_done(std::uint8_t job, const PlanOutcome& outcome);
+  // `feed`: how far the planned job's feed may be raised (its override clamp).
+  Output on_plan_done(std::uint8_t job, const PlanOutcome& outcome, const FeedHeadroom& feed = {});
   Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
   Output on_stop_done(std::int64_t elapsed_ns);
   // `elapsed_ns`: how long the moving job had been moving (its DONE faulted says so).
   Output on_fault(protocol::FaultCode code, std::uint8_t axis, std::uint32_t detail,
                   std::int64_t elapsed_ns = 0);
 
-  // The PROGRESS frame for the moving job, `elapsed_ns` after it started; nothing when no job
-  // moves. The runtime sends it every status period.
-  std::optional<can::Frame> progress(std::int64_t elapsed_ns) const;
+  // The PROGRESS frame for the moving job, `elapsed_ns` (real time) after it started, at
+  // `trajectory_ns` along its planned time (percent = path progress; the two differ under a feed
+  // override or a hold; -1: the same as elapsed_ns); nothing when no job moves. The runtime
+  // sends it every status period.
+  std::optional<can::Frame> progress(std::int64_t elapsed_ns,
+                                     std::int64_t trajectory_ns = -1) const;
+  // The feed override percent in force: the moving (or held) job's, clamped to its headroom;
+  // the commanded one when nothing moves.
+  std::uint8_t override_in_force() const;
   protocol::StatusReply status() const;
   // The STATUS reply frame, for the runtime's periodic status.
   can::Frame status_frame() const { return encode_reply(status(), settings_.ids.reply()); }
@@ -129,6 +150,14 @@ class AxisGroup {
   Output on_abort(const protocol::Abort& c);
   Output on_reset(const protocol::Reset& c);
   Output on_power(const protocol::Power& c);
+  Output on_hold(const protocol::Hold& c);
+  Output on_resume(const protocol::Resume& c);
+  Output on_override(const protocol::Override& c);
+  // Discrete/ContinuousMotion or Held: a job's setpoints are streaming.
+  bool in_motion() const;
+  State motion_state() const;
+  // The percent the current job runs at under override_ (its headroom's clamp).
+  std::uint8_t feed_percent(const FeedHeadroom& h) const;
   Output on_job_frame(const protocol::Command& c);
 
   AxisGroupSettings settings_;
@@ -146,6 +175,11 @@ class AxisGroup {
   bool next_planned_ = false;
   bool next_started_ = false;
   std::uint32_t next_total_ms_ = 0;
+  FeedHeadroom current_feed_, next_feed_;
+  // Feed override: the commanded percent, the one the moving job runs at (unless held), held.
+  std::uint8_t override_ = 100;
+  std::uint8_t in_force_ = 100;
+  bool held_ = false;
   protocol::ProtocolError last_error_ = protocol::ProtocolError::kOk;
   std::uint8_t last_fault_ = 0;
 };

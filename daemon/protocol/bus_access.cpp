@@ -19,7 +19,12 @@ std::optional<BusCommand> parse_bus_command(std::string_view name) {
 BusCommand bus_command_of(const Command& c) {
   if (is_job_frame(c)) return BusCommand::kJob;
   if (std::holds_alternative<Start>(c)) return BusCommand::kStart;
-  if (std::holds_alternative<Stop>(c)) return BusCommand::kStop;
+  // HOLD only brings motion to rest, like STOP; RESUME and OVERRIDE set the axes moving (faster),
+  // like START.
+  if (std::holds_alternative<Stop>(c) || std::holds_alternative<Hold>(c)) return BusCommand::kStop;
+  if (std::holds_alternative<Resume>(c) || std::holds_alternative<Override>(c)) {
+    return BusCommand::kStart;
+  }
   if (std::holds_alternative<Abort>(c)) return BusCommand::kAbort;
   if (std::holds_alternative<Reset>(c)) return BusCommand::kReset;
   if (std::holds_alternative<Power>(c)) return BusCommand::kPower;

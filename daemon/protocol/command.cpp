@@ -24,6 +24,9 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kStop:
     case CommandCode::kAbort:
     case CommandCode::kPower:
+    case CommandCode::kHold:
+    case CommandCode::kResume:
+    case CommandCode::kOverride:
       return 2;
     case CommandCode::kReset:
     case CommandCode::kStatusRequest:
@@ -44,7 +47,7 @@ bool names_a_job(CommandCode c) {
     case CommandCode::kStart:
       return true;
     default:
-      return false;  // STOP / ABORT take 0 as "any"; the others carry no job
+      return false;  // STOP / ABORT / HOLD / RESUME take 0 as "any"; the others carry no job
   }
 }
 
@@ -53,7 +56,8 @@ bool names_a_job(CommandCode c) {
 bool byte1_is_job(std::uint8_t cmd) {
   const auto c = static_cast<CommandCode>(cmd);
   return expected_length(cmd) != 0 &&
-         (names_a_job(c) || c == CommandCode::kStop || c == CommandCode::kAbort);
+         (names_a_job(c) || c == CommandCode::kStop || c == CommandCode::kAbort ||
+          c == CommandCode::kHold || c == CommandCode::kResume);
 }
 
 Rejection reject(const can::Frame& f, ProtocolError code, std::uint8_t field,
@@ -109,6 +113,9 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Reset>) return 0x44;
         if constexpr (std::is_same_v<T, StatusRequest>) return 0x45;
         if constexpr (std::is_same_v<T, Power>) return 0x46;
+        if constexpr (std::is_same_v<T, Hold>) return 0x47;
+        if constexpr (std::is_same_v<T, Resume>) return 0x48;
+        if constexpr (std::is_same_v<T, Override>) return 0x49;
       },
       c);
 }
@@ -187,6 +194,13 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kPower:
       if (d[1] > 1) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Power{d[1] == 1}};
+    case CommandCode::kHold:
+      return Command{Hold{d[1]}};
+    case CommandCode::kResume:
+      return Command{Resume{d[1]}};
+    case CommandCode::kOverride:
+      if (d[1] > kMaxOverridePercent) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      return Command{Override{d[1]}};
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
 }
@@ -228,12 +242,16 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
           can::put_u16(d + 2, v.points);
           can::put_u16(d + 4, v.checksum);
         } else if constexpr (std::is_same_v<T, Start> || std::is_same_v<T, Stop> ||
-                             std::is_same_v<T, Abort>) {
+                             std::is_same_v<T, Abort> || std::is_same_v<T, Hold> ||
+                             std::is_same_v<T, Resume>) {
           f.len = 2;
           d[1] = v.job;
         } else if constexpr (std::is_same_v<T, Power>) {
           f.len = 2;
           d[1] = v.on ? 1 : 0;
+        } else if constexpr (std::is_same_v<T, Override>) {
+          f.len = 2;
+          d[1] = v.percent;
         } else {
           f.len = 1;
         }

@@ -29,7 +29,12 @@ enum class CommandCode : std::uint8_t {
   kReset = 0x44,
   kStatusRequest = 0x45,
   kPower = 0x46,
+  kHold = 0x47,
+  kResume = 0x48,
+  kOverride = 0x49,
 };
+
+inline constexpr std::uint8_t kMaxOverridePercent = 150;
 
 enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
 
@@ -95,8 +100,21 @@ struct Power {
   bool operator==(const Power&) const = default;
 };
 
+struct Hold {  // MC_Halt along the path; job 0: whatever moves
+  std::uint8_t job = 0;
+  bool operator==(const Hold&) const = default;
+};
+struct Resume {  // continue a held job; job 0: whatever is held
+  std::uint8_t job = 0;
+  bool operator==(const Resume&) const = default;
+};
+struct Override {  // MC_SetOverride: feed 0..150 % for the moving job and the later ones
+  std::uint8_t percent = 100;
+  bool operator==(const Override&) const = default;
+};
+
 using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop, Abort, Reset,
-                             StatusRequest, Power>;
+                             StatusRequest, Power, Hold, Resume, Override>;
 
 // Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
 bool is_job_frame(const Command& c);

@@ -66,6 +66,12 @@ const char* to_string(ProtocolError code) {
       return "plan_infeasible";
     case ProtocolError::kPlanFailed:
       return "plan_failed";
+    case ProtocolError::kNotMoving:
+      return "not_moving";
+    case ProtocolError::kNotHeld:
+      return "not_held";
+    case ProtocolError::kNoHeadroom:
+      return "no_headroom";
   }
   return "unknown_error";
 }
@@ -134,6 +140,13 @@ const char* describe(ProtocolError code) {
       return "no timing meets the limits";
     case ProtocolError::kPlanFailed:
       return "the planner refused the job";
+    case ProtocolError::kNotMoving:
+      return "no job moves: nothing to hold";
+    case ProtocolError::kNotHeld:
+      return "no such job is held";
+    case ProtocolError::kNoHeadroom:
+      return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
+             "path (STOP ends it)";
   }
   return "unknown error code";
 }

@@ -47,6 +47,10 @@ enum class ProtocolError : std::uint8_t {
   // Planning (PLAN_RESULT).
   kPlanInfeasible = 40,  // no timing meets the limits
   kPlanFailed = 41,      // the planner refused the job for another reason (see the daemon log)
+  // Feed override and hold (docs/job-protocol.md, "Feed override, hold and resume").
+  kNotMoving = 45,   // HOLD while no job moves (index = state)
+  kNotHeld = 46,     // RESUME while no job is held, or of a job that is not the held one
+  kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.

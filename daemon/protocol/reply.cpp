@@ -37,12 +37,14 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
           d[3] = v.percent;
           can::put_u32(d + 4, v.elapsed_ms);
         } else if constexpr (std::is_same_v<T, StatusReply>) {
-          f.len = 6;
+          f.len = 8;
           d[0] = 0x84;
           d[2] = static_cast<std::uint8_t>(v.state);
           d[3] = v.queued;
           d[4] = static_cast<std::uint8_t>(v.last_error);
           d[5] = v.last_fault;
+          d[6] = v.override_percent;
+          d[7] = v.homed;
         } else if constexpr (std::is_same_v<T, Done>) {
           f.len = 8;
           d[0] = 0x85;
@@ -60,6 +62,10 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
   return f;
 }
 
+namespace {
+bool known_state(std::uint8_t s) { return s <= 6 || s == 8; }
+}  // namespace
+
 std::optional<Reply> decode_reply(const can::Frame& f) {
   if (f.rtr || f.len < 2) return std::nullopt;
   const std::uint8_t* d = f.data.data();
@@ -74,12 +80,13 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       if (f.len != 8 || d[3] > 1) return std::nullopt;
       return PlanResult{d[1], static_cast<ProtocolError>(d[2]), d[3] == 1, can::get_u32(d + 4)};
     case 0x83:
-      if (f.len != 8 || d[2] > 6 || d[3] > 100) return std::nullopt;
+      if (f.len != 8 || !known_state(d[2]) || d[3] > 100) return std::nullopt;
       return Progress{d[1], static_cast<StateCode>(d[2]), d[3], can::get_u32(d + 4)};
     case 0x84:
-      if (f.len != 6 || d[2] > 6) return std::nullopt;
-      return StatusReply{d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ProtocolError>(d[4]),
-                         d[5]};
+      if (f.len != 8 || !known_state(d[2]) || d[6] > 150) return std::nullopt;
+      return StatusReply{
+          d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ProtocolError>(d[4]), d[5], d[6],
+          d[7]};
     case 0x85:
       if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
       return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};
@@ -107,6 +114,8 @@ const char* to_string(StateCode s) {
       return "Stopping";
     case StateCode::kErrorStop:
       return "ErrorStop";
+    case StateCode::kHeld:
+      return "Held";
   }
   return "unknown";
 }

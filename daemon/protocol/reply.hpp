@@ -30,6 +30,7 @@ enum class StateCode : std::uint8_t {
   kContinuousMotion = 4,
   kStopping = 5,
   kErrorStop = 6,
+  kHeld = 8,  // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
 };
 
 enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
@@ -74,6 +75,8 @@ struct StatusReply {
   std::uint8_t queued = 0;  // jobs committed and waiting behind it
   ProtocolError last_error = ProtocolError::kOk;
   std::uint8_t last_fault = 0;  // FaultCode of the last fault, 0 = none since the last reset
+  std::uint8_t override_percent = 100;  // the feed override in force (0..150)
+  std::uint8_t homed = 0;               // byte 7: reserved (homed axes), 0 until then
   bool operator==(const StatusReply&) const = default;
 };
 struct Done {

@@ -66,9 +66,11 @@ std::string to_text(const Reply& reply) {
           std::snprintf(buf, sizeof buf, "job %u: %s %u %% after %.3f s", r.job, to_string(r.state),
                         r.percent, r.elapsed_ms / 1000.0);
         } else if constexpr (std::is_same_v<T, StatusReply>) {
-          std::snprintf(buf, sizeof buf,
-                        "STATUS %s, job %u, %u queued, last error %s, last fault %u",
-                        to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault);
+          std::snprintf(
+              buf, sizeof buf,
+              "STATUS %s, job %u, %u queued, last error %s, last fault %u, override %u %%",
+              to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault,
+              r.override_percent);
         } else if constexpr (std::is_same_v<T, Done>) {
           std::snprintf(buf, sizeof buf, "job %u: DONE %s after %.3f s", r.job,
                         to_string(r.outcome), r.elapsed_ms / 1000.0);

@@ -173,6 +173,18 @@ void Controller::apply(const motion::Output& out) {
         }
         streamer_.post_start(a.job);
         break;
+      case motion::ActionKind::kOverride:
+        log_->info("feed override {} %", a.percent);
+        streamer_.post_override(a.percent / 100.0);
+        break;
+      case motion::ActionKind::kHold:
+        log_->info("job {}: hold", a.job);
+        streamer_.post_hold();
+        break;
+      case motion::ActionKind::kResume:
+        log_->info("job {}: resume", a.job);
+        streamer_.post_resume();
+        break;
       case motion::ActionKind::kControlledStop:
         log_->info("controlled stop requested");
         stopping_ = true;
@@ -361,7 +373,16 @@ void Controller::drain_streamer() {
         }
         motion::PlanOutcome o;
         o.total_time_s = e->total_time;
-        apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
+        motion::FeedHeadroom feed;
+        feed.max_percent = static_cast<std::uint8_t>(
+            std::clamp(std::floor(e->feed.max_rate * 100.0 + 1e-9), 0.0, 150.0));
+        feed.axis = static_cast<std::uint8_t>(e->feed.axis);
+        feed.bound = static_cast<std::uint8_t>(e->feed.bound);
+        log_->info(
+            "job {}: feed override up to {} % (above, the machine's {} on axis {} would "
+            "leave no headroom for its ramps)",
+            e->job_id, feed.max_percent, motion::to_string(e->feed.bound), axis_name(e->feed.axis));
+        apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o, feed));
         break;
       }
       case StreamerEventKind::kPlanFailed: {
@@ -378,6 +399,14 @@ void Controller::drain_streamer() {
       case StreamerEventKind::kStreaming:
         break;
       case StreamerEventKind::kStreamed:
+        break;
+      case StreamerEventKind::kFeedChanged:
+        log_->info("job {}: {}: feed {:.0f} % -> {:.0f} % in {:.3f} s, from job time {:.3f} s",
+                   e->job_id, e->message, e->rate_from * 100.0, e->rate_to * 100.0, e->ramp_s,
+                   e->total_time);
+        break;
+      case StreamerEventKind::kFeedRefused:
+        log_->warn("job {}: {}", e->job_id, e->message);
         break;
       case StreamerEventKind::kStopRampQueued:
         log_->info("job {}: stop ramp of {:.3f} s queued", e->job_id, e->total_time);
@@ -493,7 +522,12 @@ void Controller::watch_motion(std::int64_t now) {
     // job's own from its first setpoint on the bus (0 until it went out, never the job before's).
     next_status_ = now + config_.status_period_ns;
     send(proto::encode_reply(group_.status(), config_.group.ids.reply()));
-    if (auto p = group_.progress(trajectory_elapsed(now))) send(*p);
+    // PROGRESS: real time since the first setpoint, percent along the planned time (the two
+    // differ under a feed override or a hold).
+    const std::int64_t real_ns = trajectory_elapsed(now);
+    const auto path_ns =
+        real_ns == 0 ? 0 : static_cast<std::int64_t>(shared_.commanded.read().t * 1e9);
+    if (auto p = group_.progress(real_ns, path_ns)) send(*p);
   }
 }
 

@@ -78,8 +78,9 @@ class Controller {
   bool stop_in_progress() const;
   // How long the job started last has been on the bus: from its first setpoint, 0 until then.
   std::int64_t moving_elapsed(std::int64_t now) const;
-  // Where the moving job is on its own time axis: its last setpoint on the bus, index x period
-  // (the clock DONE completed uses, so PROGRESS never runs ahead of it when cycles come late).
+  // How long the moving job has been on the bus by its own setpoints: the last one's index x
+  // period (the clock DONE completed uses, so PROGRESS never runs ahead of it when cycles come
+  // late). The index counts real cycles, so under a feed override or a hold this is real time.
   std::int64_t trajectory_elapsed(std::int64_t now) const;
 
   ControllerConfig config_;

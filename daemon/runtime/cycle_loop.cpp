@@ -492,6 +492,7 @@ void CycleLoop::publish() {
     }
     snap.job_id = last_.job_id;
     snap.index = last_.index;
+    snap.t = last_.t;
     shared_.commanded.publish(snap);
   }
 }

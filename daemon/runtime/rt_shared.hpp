@@ -19,7 +19,8 @@ class CommandedState {
     double velocity[kMaxAxes] = {};
     double acceleration[kMaxAxes] = {};
     std::uint32_t job_id = 0;
-    std::uint32_t index = 0;
+    std::uint32_t index = 0;  // real cycles since the job's first setpoint
+    double t = 0.0;           // job time of that setpoint (on the warped time base of a feed)
   };
   void publish(const Snapshot& s) {  // RT thread only
     const auto seq = seq_.load(std::memory_order_relaxed);
@@ -32,6 +33,7 @@ class CommandedState {
     }
     job_.store(s.job_id, std::memory_order_relaxed);
     index_.store(s.index, std::memory_order_relaxed);
+    t_.store(s.t, std::memory_order_relaxed);
     seq_.store(seq + 2, std::memory_order_release);
   }
   Snapshot read() const {
@@ -46,6 +48,7 @@ class CommandedState {
       }
       s.job_id = job_.load(std::memory_order_relaxed);
       s.index = index_.load(std::memory_order_relaxed);
+      s.t = t_.load(std::memory_order_relaxed);
       std::atomic_thread_fence(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == before) return s;
     }
@@ -53,7 +56,7 @@ class CommandedState {
 
  private:
   std::atomic<std::uint64_t> seq_{0};
-  std::atomic<double> p_[kMaxAxes], v_[kMaxAxes], acc_[kMaxAxes];
+  std::atomic<double> p_[kMaxAxes], v_[kMaxAxes], acc_[kMaxAxes], t_{0.0};
   std::atomic<std::uint32_t> job_{0}, index_{0};
 };
 

@@ -22,7 +22,8 @@ struct Setpoint {
   std::uint32_t index = 0;  // sample number within the job, from 0
   std::uint32_t count = 0;  // samples in the job (or stop ramp)
   std::uint8_t flags = 0;
-  double t = 0.0;                      // time since the start of the job [s]
+  double t = 0.0;                      // job time: where on the planned trajectory [s]
+  double rate = 1.0;                   // dt/d(real time): the feed (override, hold) in force
   double position[kMaxAxes] = {};      // [mm]
   double velocity[kMaxAxes] = {};      // [mm/s], kept for a controlled stop from this setpoint
   double acceleration[kMaxAxes] = {};  // [mm/s^2]

@@ -152,6 +152,17 @@ void Streamer::post_start(std::uint32_t id) {
   }
   wake_.notify_all();
 }
+void Streamer::post(Work w) {
+  {
+    std::lock_guard lock(mutex_);
+    work_.push_back(std::move(w));
+  }
+  wake_.notify_all();
+}
+void Streamer::post_override(double rate) { post({Op::kOverride, 0, {}, 0, 0, rate}); }
+void Streamer::post_hold() { post({Op::kHold, 0, {}, 0}); }
+void Streamer::post_resume() { post({Op::kResume, 0, {}, 0}); }
+
 void Streamer::post_stop() {
   {
     std::lock_guard lock(mutex_);
@@ -297,8 +308,21 @@ void Streamer::handle(Work& w) {
       if (pending_ && pending_->job_id == w.job_id) pending_.reset();
       std::lock_guard lock(mutex_);
       plans_.erase(w.job_id);
+      envelopes_.erase(w.job_id);
       break;
     }
+    case Op::kOverride:
+      override_rate_ = std::clamp(w.rate, 0.0, daemon::motion::kMaxOverride);
+      if (!held_) apply_feed("override");
+      break;
+    case Op::kHold:
+      held_ = true;
+      apply_feed("hold");
+      break;
+    case Op::kResume:
+      held_ = false;
+      apply_feed("resume");
+      break;
     case Op::kStall:
       std::this_thread::sleep_for(std::chrono::milliseconds(w.ms));
       break;
@@ -412,9 +436,11 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
   ev.total_time = plan_duration(result.value());
   ev.virtual_points = result.value().virtual_points;
   ev.evaluations = result.value().evaluations;
+  ev.feed = envelope_of(result.value());
   {
     std::lock_guard lock(mutex_);
     plans_[id] = std::move(result).value();
+    envelopes_[id] = ev.feed;
   }
   emit(std::move(ev));
 }
@@ -424,11 +450,16 @@ void Streamer::start_job(std::uint32_t id) {
   ev.job_id = id;
   ev.kind = StreamerEventKind::kStartRefused;
   std::optional<Plan> plan;
+  daemon::motion::FeedEnvelope envelope;
   {
     std::lock_guard lock(mutex_);
     if (auto it = plans_.find(id); it != plans_.end()) {
       plan = std::move(it->second);
       plans_.erase(it);
+    }
+    if (auto it = envelopes_.find(id); it != envelopes_.end()) {
+      envelope = it->second;
+      envelopes_.erase(it);
     }
   }
   if (!plan) {
@@ -460,6 +491,7 @@ void Streamer::start_job(std::uint32_t id) {
     }
   }
   Stream s = make_stream(id, std::move(*plan));
+  s.envelope = envelope;
   if (stream_) {
     // Buffered: its first setpoint goes into the ring right after the current job's last.
     pending_ = std::move(s);
@@ -487,6 +519,16 @@ Streamer::Stream Streamer::make_stream(std::uint32_t id, Plan&& plan) {
 
 void Streamer::begin_stream(Stream s) {
   stream_ = std::move(s);
+  // It starts from rest at the feed in force (a held motion's successor starts held): a rate
+  // step at rest steps no velocity or acceleration.
+  if (!config_.machine_limits.axes.empty()) {
+    const double rate =
+        held_ ? 0.0 : daemon::motion::start_rate(override_rate_, stream_->envelope.max_rate);
+    if (rate != 1.0) {
+      stream_->feed = daemon::motion::FeedProfile::constant(0.0, rate);
+      stream_->warped = true;
+    }
+  }
   {
     std::lock_guard lock(mutex_);
     streaming_ = true;
@@ -517,7 +559,18 @@ Setpoint Streamer::setpoint_at(Stream& s, std::size_t i) {
   p.job_id = s.job_id;
   p.index = static_cast<std::uint32_t>(i);
   p.count = static_cast<std::uint32_t>(s.count);
-  p.t = sample_time(i, s.duration, config_.period_s);
+  // Job time: the plain sample times, or the warped time base of a feed override or hold (the
+  // index still counts real cycles, so index x period is the real time since the first setpoint).
+  daemon::motion::FeedState feed;
+  bool last = i + 1 == s.count;
+  if (!s.warped || s.stop_ramp) {
+    p.t = sample_time(i, s.duration, config_.period_s);
+  } else {
+    feed = s.feed.at(static_cast<double>(i - s.feed_origin) * config_.period_s);
+    p.t = std::min(feed.tau, s.duration);
+    last = feed.tau >= s.duration;
+  }
+  p.rate = feed.r;
   // A timing-only plan: the window that holds the time, built once the stream reaches it (a
   // window of 4 segments takes microseconds, far less than the cycles it lasts). It was built
   // and checked at plan time, so it builds again.
@@ -527,15 +580,18 @@ Setpoint Streamer::setpoint_at(Stream& s, std::size_t i) {
     local = std::clamp(p.t - s.window_start, 0.0, s.trajectory.duration());
   }
   const int k = s.trajectory.segment_at(local);
+  // On the warped time base the drive sees v = p' r, a = p'' r^2 + p' r',
+  // j = p''' r^3 + 3 p'' r r' + p' r'' (docs/math.md, "Feed override").
+  const double r = feed.r, dr = feed.dr, ddr = feed.ddr;
   for (int a = 0; a < s.trajectory.axes() && a < kMaxAxes; ++a) {
     const AxisState st = s.trajectory.state_in(k, a, local);
     p.position[a] = st.p;
-    p.velocity[a] = st.v;
-    p.acceleration[a] = st.a;
-    p.jerk[a] = st.j;
+    p.velocity[a] = st.v * r;
+    p.acceleration[a] = st.a * r * r + st.v * dr;
+    p.jerk[a] = st.j * r * r * r + 3 * st.a * r * dr + st.v * ddr;
   }
   if (i == 0) p.flags |= kFirstOfJob;
-  if (i + 1 == s.count) p.flags |= kLastOfJob;
+  if (last) p.flags |= kLastOfJob;
   if (s.stop_ramp) p.flags |= kStopRamp;
   return p;
 }
@@ -545,7 +601,8 @@ void Streamer::fill_ring() {
     const Setpoint p = setpoint_at(*stream_, stream_->next);
     if (!ring_.push(p)) break;  // full: the RT loop has not caught up; try again next tick
     ++stream_->next;
-    if (stream_->next == stream_->count) {
+    if (p.flags & kLastOfJob) {
+      stream_->ended = true;
       if (!stream_->stop_ramp) last_end_ = p;
       StreamerEvent done;
       done.kind = StreamerEventKind::kStreamed;
@@ -612,6 +669,83 @@ void Streamer::stop_now() {
   ev.total_time = stream_->trajectory.duration();
   emit(std::move(ev));
   fill_ring();
+}
+
+}  // namespace gantry::runtime
+
+namespace gantry::runtime {
+
+daemon::motion::FeedEnvelope Streamer::envelope_of(const Plan& plan) const {
+  const int axes =
+      std::min<int>(static_cast<int>(plan.via_points.cols()), daemon::motion::kMaxFeedAxes);
+  std::vector<double> peak[3];
+  for (int d = 0; d < 3; ++d) peak[d].assign(axes, 0.0);
+  for (int a = 0; a < axes; ++a) {
+    for (int d = 0; d < 3; ++d) {
+      if (plan.laid_out()) {
+        // Exact, from the roots of the next derivative (an approach in front included).
+        const ValueRange r = trajectory_range(plan.trajectory, a, static_cast<Derivative>(d + 1));
+        peak[d][a] = std::max(std::fabs(r.min), std::fabs(r.max));
+      } else {
+        const std::vector<double>* m[3] = {
+            &plan.metrics.peak_velocity, &plan.metrics.peak_acceleration, &plan.metrics.peak_jerk};
+        peak[d][a] = a < static_cast<int>(m[d]->size()) ? (*m[d])[a] : 0.0;
+      }
+    }
+  }
+  return daemon::motion::feed_envelope(peak[0], peak[1], peak[2], config_.machine_limits);
+}
+
+double Streamer::feed_target(const Stream& s) const {
+  return held_ ? 0.0 : s.envelope.clamp(override_rate_);
+}
+
+void Streamer::apply_feed(const char* why) {
+  if (!stream_ || stream_->stop_ramp || stream_->ended) return;
+  Stream& s = *stream_;
+  StreamerEvent ev;
+  ev.job_id = s.job_id;
+  ev.kind = StreamerEventKind::kFeedRefused;
+  if (config_.machine_limits.axes.empty()) {
+    ev.message = std::string(why) + " refused: no machine limits configured";
+    emit(std::move(ev));
+    return;
+  }
+  const std::size_t i = s.next;
+  const double local = static_cast<double>(i - s.feed_origin) * config_.period_s;
+  daemon::motion::FeedState from;
+  from.tau = sample_time(i, s.duration, config_.period_s);
+  if (s.warped) from = s.feed.at(local);
+  const double target = feed_target(s);
+  if (from.r == target && from.dr == 0.0) return;
+  if (from.r > s.envelope.max_rate && from.dr == 0.0) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "%s refused: the plan reaches the machine's %s on axis %s at 100 %%; the job "
+                  "runs at 100 %% (plan it with lower limits to keep headroom)",
+                  why, daemon::motion::to_string(s.envelope.bound),
+                  axis_name(s.envelope.axis).c_str());
+    ev.message = buf;
+    emit(std::move(ev));
+    return;
+  }
+  daemon::motion::FeedProfile next;
+  const double brake = s.warped ? s.feed.bound_at(local) : 0.0;
+  if (!daemon::motion::FeedProfile::change(from, target, s.envelope, brake, next)) {
+    ev.message = std::string(why) + " refused: no headroom for the ramp";
+    emit(std::move(ev));
+    return;
+  }
+  s.feed = next;
+  s.feed_origin = i;
+  s.warped = true;
+  ev.kind = StreamerEventKind::kFeedChanged;
+  ev.rate_from = from.r;
+  ev.rate_to = target;
+  ev.ramp_s = next.duration();
+  ev.total_time = from.tau;
+  ev.message = why;
+  emit(std::move(ev));
 }
 
 }  // namespace gantry::runtime

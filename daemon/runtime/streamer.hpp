@@ -19,6 +19,7 @@
 
 #include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
+#include "motion/feed_rate.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
 
@@ -43,6 +44,9 @@ struct StreamerConfig {
   // Keep the trajectory of the job started last for records (last_started()); a timing-only plan
   // is laid out for it, which costs memory in proportion to the job.
   bool keep_started = true;
+  // The machine limits (the configuration's): the feed override's ramps keep every setpoint's
+  // v, a and j within them (motion/feed_rate.hpp). Empty = no override (rate 1 always).
+  Limits machine_limits;
 };
 
 enum class StreamerEventKind {
@@ -53,6 +57,8 @@ enum class StreamerEventKind {
   kStreamed,        // the last setpoint of the job was queued (done when the RT loop sends it)
   kStopRampQueued,  // a controlled stop ramp was queued in place of the rest of the job
   kStopFailed,      // no stop ramp could be planned (message); the ring runs dry -> hold
+  kFeedChanged,     // the feed ramps from rate_from to rate_to in ramp_s (total_time: job time)
+  kFeedRefused,     // a feed change could not be ramped (message): the rate stays
 };
 
 struct StreamerEvent {
@@ -64,6 +70,8 @@ struct StreamerEvent {
   int evaluations = 0;
   bool prepended_start = false;  // the commanded position was added as a first via point
   double approach_s = 0.0;  // a cyclic job's approach to its first via point (0 = none), in total
+  daemon::motion::FeedEnvelope feed;                    // kPlanned: how far its feed may be raised
+  double rate_from = 1.0, rate_to = 1.0, ramp_s = 0.0;  // kFeedChanged
   ErrorCode code = ErrorCode::kOk;
   std::string message;
 };
@@ -93,6 +101,13 @@ class Streamer {
   void post_stop();                        // controlled stop of the job streaming now, if any
   void post_forget(std::uint32_t job_id);  // drop a planned job (abort before start)
   void post_stall(int milliseconds);       // debug knob: the planner thread sleeps this long
+  // Feed override (rate 0..1.5; the streaming job ramps to it, clamped to its headroom, unless
+  // held; later jobs start at it), hold (ramp to rate 0 along the path) and resume (back to the
+  // override). Each takes effect at the next setpoint queued: at most `lead` cycles after it is
+  // posted (docs/job-protocol.md, "Feed override, hold and resume").
+  void post_override(double rate);
+  void post_hold();
+  void post_resume();
 
   std::optional<StreamerEvent> poll_event();
   bool streaming() const;
@@ -114,14 +129,22 @@ class Streamer {
     int window = -1;
     double window_start = 0.0;         // time of the first via point of `window` in the job
     std::optional<Trajectory> record;  // for last_started(), until the stream begins
+    // The warped time base: job time tau of setpoint i is feed.at((i - feed_origin) x period).
+    // Not warped (rate 1 from the start, never changed): the plain sample times, as planned.
+    daemon::motion::FeedEnvelope envelope;
+    daemon::motion::FeedProfile feed = daemon::motion::FeedProfile::constant(0.0, 1.0);
+    std::size_t feed_origin = 0;
+    bool warped = false;
+    bool ended = false;  // its last setpoint was queued
   };
-  enum class Op { kPlan, kStart, kStop, kForget, kStall };
+  enum class Op { kPlan, kStart, kStop, kForget, kStall, kOverride, kHold, kResume };
   struct Work {
     Op op;
     std::uint32_t job_id = 0;
     PlanRequest request;
     int ms = 0;
     std::uint32_t after = 0;
+    double rate = 1.0;
   };
 
   void run();
@@ -137,6 +160,12 @@ class Streamer {
   void fill_ring();
   void emit(StreamerEvent e);
   Setpoint setpoint_at(Stream& s, std::size_t i);
+  void post(Work w);
+  // The rate the streaming job should run at now (0 held, else the override clamped), and the
+  // ramp of the stream to it from the next setpoint to be queued.
+  double feed_target(const Stream& s) const;
+  void apply_feed(const char* why);
+  daemon::motion::FeedEnvelope envelope_of(const Plan& plan) const;
   // Makes `trajectory` the window of `s` that holds job time t (forward only, as the stream
   // goes); false if it could not be built (it was built and checked at plan time).
   bool reach(Stream& s, double t);
@@ -160,6 +189,7 @@ class Streamer {
   std::deque<Work> work_;
   std::deque<StreamerEvent> events_;
   std::map<std::uint32_t, Plan> plans_;
+  std::map<std::uint32_t, daemon::motion::FeedEnvelope> envelopes_;  // of plans_
   std::optional<Trajectory> last_started_;
   bool quit_ = false;
   std::thread thread_;
@@ -171,7 +201,9 @@ class Streamer {
   // The last setpoint queued that ended a job (not a stop ramp): where a job buffered behind it
   // starts while the ring still drains.
   std::optional<Setpoint> last_end_;
-  Interpolator solver_;  // builds the windows of timing-only plans
+  Interpolator solver_;         // builds the windows of timing-only plans
+  double override_rate_ = 1.0;  // the commanded feed override
+  bool held_ = false;
 };
 
 }  // namespace gantry::runtime

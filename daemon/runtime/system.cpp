@@ -141,6 +141,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   sc.workspace_min = config.machine().workspace_min;
   sc.workspace_max = config.machine().workspace_max;
   sc.warm_up_limits = config.machine().limits;
+  sc.machine_limits = config.machine().limits;
   sc.stream_windows = true;
   sc.keep_started = options.keep_started;
   // [cycle] lead_ms of motion queued ahead (250 ms): the longest a stop takes to begin, and the

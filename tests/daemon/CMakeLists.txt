@@ -31,6 +31,9 @@ target_link_libraries(daemon_job_caps_test PRIVATE gantryd_pure)
 gantry_test(daemon_controlled_stop_test controlled_stop_test.cpp)
 target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
 
+gantry_test(daemon_feed_rate_test feed_rate_test.cpp)
+target_link_libraries(daemon_feed_rate_test PRIVATE gantryd_pure)
+
 # systemd-analyze verify / security on systemd/gantryd.service. A missing systemd-analyze fails
 # the test; exit 77 (skipped) only with GANTRY_NO_SYSTEMD=1, for machines that cannot have it.
 set(gantryd_binary "")

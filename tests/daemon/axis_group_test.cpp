@@ -521,3 +521,104 @@ TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
 
 }  // namespace
 }  // namespace gantry::daemon::motion
+
+namespace gantry::daemon::motion {
+namespace {
+
+// Feed override, hold and resume: the replies, the state Held, the actions for the runtime, the
+// clamp to the job's headroom, and a job planned without headroom refusing HOLD.
+class Feed : public Group {
+ protected:
+  void moving(FeedHeadroom headroom) {
+    power_on();
+    submit(1);
+    PlanOutcome o;
+    o.total_time_s = 2.0;
+    m_.run(m_.group().on_plan_done(1, o, headroom));
+    send("680#41.01");
+    ASSERT_EQ(m_.group().state(), State::kDiscreteMotion);
+  }
+  std::uint8_t status_override() { return m_.group().status().override_percent; }
+};
+
+TEST_F(Feed, OverrideIsClampedToTheJobsHeadroomAndSaysThePercentInForce) {
+  EXPECT_EQ(status_override(), 100);
+  moving({120, 2, 3});         // 120 % at most: the jerk of z
+  auto r = send("680#49.96");  // 150 %
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]), (protocol::Accepted{1, 0x49, 120}));
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kOverride, 1, 0, 150}));
+  EXPECT_EQ(status_override(), 120);
+  r = send("680#49.32");  // 50 %
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]).info, 50);
+  EXPECT_EQ(status_override(), 50);
+  EXPECT_EQ(refused(send("680#49.97")), ProtocolError::kOutOfRange);  // 151 %
+  EXPECT_EQ(refused(send("680#49")), ProtocolError::kBadLength);
+  EXPECT_EQ(status_override(), 50);
+  // The job ends: nothing moves, STATUS says the commanded override again.
+  send("680#49.96");
+  m_.run(m_.group().on_motion_done(1, 2'000'000'000));
+  EXPECT_EQ(status_override(), 150);
+}
+
+TEST_F(Feed, HoldResumeAndStopWhileHeld) {
+  moving({150, 0, 1});
+  EXPECT_EQ(refused(send("680#48.00")), ProtocolError::kNotHeld);  // nothing held
+  EXPECT_EQ(refused(send("680#47.02")), ProtocolError::kUnknownJob);
+  auto r = send("680#47.00");
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]), (protocol::Accepted{1, 0x47, 0}));
+  EXPECT_EQ(m_.group().state(), State::kHeld);
+  EXPECT_EQ(last_action(), ActionKind::kHold);
+  EXPECT_EQ(m_.group().status().state, protocol::StateCode::kHeld);
+  // Held: PROGRESS goes on (real time, path percent), START is refused, COMMIT queues.
+  const auto p = protocol::decode_reply(*m_.group().progress(3'000'000'000, 1'000'000'000));
+  EXPECT_EQ(std::get<protocol::Progress>(*p),
+            (protocol::Progress{1, protocol::StateCode::kHeld, 50, 3000}));
+  EXPECT_EQ(refused(send("680#41.01")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#46.00")), ProtocolError::kWrongState);  // no power off either
+  // An override while held sets what RESUME ramps to; it does not move the axes.
+  r = send("680#49.50");
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]).info, 80);
+  EXPECT_EQ(m_.group().state(), State::kHeld);
+  EXPECT_EQ(refused(send("680#48.02")), ProtocolError::kNotHeld);  // not the held job
+  r = send("680#48.01");
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]), (protocol::Accepted{1, 0x48, 80}));
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  EXPECT_EQ(last_action(), ActionKind::kResume);
+  // Held again, then STOP: a controlled stop, DONE stopped.
+  send("680#47.01");
+  ASSERT_EQ(m_.group().state(), State::kHeld);
+  r = send("680#42.00");
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]).command, 0x42);
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  EXPECT_EQ(last_action(), ActionKind::kControlledStop);
+  r = decoded(m_.run(m_.group().on_stop_done(4'000'000'000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]), (protocol::Done{1, protocol::Outcome::kStopped, 4000}));
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  EXPECT_EQ(refused(send("680#47.00")), ProtocolError::kNotMoving);
+}
+
+TEST_F(Feed, AbortEndsAHeldJob) {
+  moving({150, 0, 1});
+  send("680#47.00");
+  send("680#43.01");
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  const auto r = decoded(m_.run(m_.group().on_stop_done(1'000'000'000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kAborted);
+}
+
+TEST_F(Feed, AJobPlannedWithoutHeadroomRunsAtFullFeedAndRefusesHold) {
+  moving({97, 1, 3});  // at 100 % its jerk on y leaves no headroom
+  const auto r = send("680#47.00");
+  ASSERT_EQ(r.size(), 1u);
+  const auto& no = std::get<protocol::Rejected>(r[0]);
+  EXPECT_EQ(no.code, ProtocolError::kNoHeadroom);
+  EXPECT_EQ(no.index, 3 << 8 | 1);  // jerk, axis y
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+  // The override is taken for later jobs; this one stays at 100 %.
+  EXPECT_EQ(std::get<protocol::Accepted>(send("680#49.32")[0]).info, 100);
+  EXPECT_EQ(status_override(), 100);
+}
+
+}  // namespace
+}  // namespace gantry::daemon::motion

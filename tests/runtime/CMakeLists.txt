@@ -10,6 +10,13 @@ target_compile_definitions(fault_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURC
 gantry_warnings(fault_test)
 gtest_discover_tests(fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
 
+# Feed override, hold and resume on the same whole stack (and the same lock).
+add_executable(feed_test feed_test.cpp)
+target_link_libraries(feed_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_compile_definitions(feed_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(feed_test)
+gtest_discover_tests(feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
+
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
 

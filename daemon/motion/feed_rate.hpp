@@ -1,0 +1,115 @@
+#pragma once
+// Feed override and hold (PLCopen MC_SetOverride, MC_Halt and continue): the planned trajectory
+// p(tau) is sampled on a warped time base tau(t) whose rate r = dtau/dt follows the commanded
+// override on a jerk-limited ramp (r, r' and r'' bounded). The drive then sees
+//   v = p' r,   a = p'' r^2 + p' r',   j = p''' r^3 + 3 p'' r r' + p' r''
+// and the bounds on r, r', r'' below, taken from the plan's per-axis peaks |p'|, |p''|, |p'''| and
+// the machine limits, keep v, a and j within the machine limits during and after every change
+// (the proof: docs/math.md, "Feed override"). The path never changes, only the pace along it.
+// Pure, closed form and fixed-size: the planner thread evaluates it once per setpoint.
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "gantry/planner.hpp"
+
+namespace gantry::daemon::motion {
+
+inline constexpr int kMaxFeedAxes = 8;
+inline constexpr double kMaxOverride = 1.5;  // 150 %
+// Ramps run only below this fraction of the largest steady rate (FeedEnvelope::steady_rate):
+// what is left over is the headroom r' and r'' are paid from, so every ramp takes a bounded time.
+inline constexpr double kFeedReserve = 0.95;
+
+// What limits the rate: the quantity and the axis whose machine limit the plan's peak would
+// reach first as the rate grows.
+enum class FeedBound : std::uint8_t { kNone = 0, kVelocity = 1, kAcceleration = 2, kJerk = 3 };
+const char* to_string(FeedBound b);
+
+struct FeedEnvelope {
+  int axes = 0;
+  // Per axis: the plan's peaks |p'|, |p''|, |p'''| and the machine's symmetric limits.
+  std::array<double, kMaxFeedAxes> peak_v{}, peak_a{}, peak_j{};
+  std::array<double, kMaxFeedAxes> limit_v{}, limit_a{}, limit_j{};
+  // The largest constant rate at which every axis stays within the machine limits (>= 1 for a
+  // plan within them), capped at kMaxOverride / kFeedReserve.
+  double steady_rate = 1.0;
+  // The highest rate a ramp may reach: min(kMaxOverride, kFeedReserve x steady_rate), rounded
+  // down to whole percent.
+  double max_rate = kMaxOverride;
+  int axis = 0;  // the axis and quantity that set steady_rate
+  FeedBound bound = FeedBound::kNone;
+
+  // Whether ramps may start from rate 1 (100 %): the plan leaves headroom at its own pace. A plan
+  // that uses the machine limits to the full runs at 100 % or not at all.
+  bool adjustable() const { return max_rate >= 1.0; }
+  // The highest rate at or below `rate` that a ramp may reach (0..max_rate).
+  double clamp(double rate) const;
+};
+
+// From the plan's per-axis peaks (one entry per axis, at most kMaxFeedAxes) and the machine's
+// limits (at least as many axes).
+FeedEnvelope feed_envelope(std::span<const double> peak_v, std::span<const double> peak_a,
+                           std::span<const double> peak_j, const Limits& machine);
+
+// |r'| <= d1, |r''| <= d2 for a ramp whose rate stays within [0, top_rate]; both 0 when
+// top_rate leaves no headroom (above max_rate).
+struct RampBounds {
+  double d1 = 0.0;
+  double d2 = 0.0;
+};
+RampBounds ramp_bounds(const FeedEnvelope& e, double top_rate);
+
+// The warped time base at one instant: tau and its first three derivatives in t.
+struct FeedState {
+  double tau = 0.0;
+  double r = 1.0;
+  double dr = 0.0;
+  double ddr = 0.0;
+};
+
+// tau(t) from t = 0: phases of constant r'' (a brake of r' when a change comes while a ramp is
+// under way, then the three phases of a jerk-limited S-ramp of r), then the target rate for
+// ever. Fixed-size: making or evaluating one never allocates.
+class FeedProfile {
+ public:
+  // tau = tau0 + rate t.
+  static FeedProfile constant(double tau0, double rate);
+  // From `from` (r'' ignored) to `target` with the envelope's bounds. The brake, when r' != 0,
+  // uses `brake_d2` (the r'' bound of the ramp under way: braking stays within that ramp's
+  // rates). false when the envelope leaves no headroom for the ramp (the caller keeps the old
+  // profile).
+  static bool change(const FeedState& from, double target, const FeedEnvelope& e, double brake_d2,
+                     FeedProfile& out);
+
+  FeedState at(double t) const;
+  double duration() const { return end_; }  // when the ramp is over (0 for a constant rate)
+  double target() const { return target_; }
+  // The r'' bound the phase in force at t follows (0 for a constant rate): what a change at t
+  // brakes r' with.
+  double bound_at(double t) const { return phases_[phase_at(t)].bound; }
+
+ private:
+  struct Phase {
+    double t0 = 0.0;     // start time
+    FeedState start;     // tau, r, r' at t0; ddr = this phase's constant r''
+    double bound = 0.0;  // the r'' bound of the ramp this phase belongs to
+  };
+  int phase_at(double t) const;
+  std::array<Phase, 5> phases_{};
+  int count_ = 0;
+  double end_ = 0.0;
+  double target_ = 1.0;
+};
+
+// The rate a job starts at (from rest: no ramp) under the override `commanded`, for a plan whose
+// ramps may reach `max_rate`: the override, clamped, except that a plan without headroom at its
+// own pace (max_rate < 1) runs at 1 when the override asks for 100 % or more.
+double start_rate(double commanded, double max_rate);
+
+// How long a ramp from rest in r' (from_rate) to `target` takes with `b`: 0 for no change,
+// infinite without headroom.
+double ramp_time(double from_rate, double target, const RampBounds& b);
+
+}  // namespace gantry::daemon::motion
