@@ -33,6 +33,12 @@ std::string command_name(std::uint8_t c) {
       return "STATUS_REQUEST";
     case 0x46:
       return "POWER";
+    case 0x47:
+      return "HOLD";
+    case 0x48:
+      return "RESUME";
+    case 0x49:
+      return "OVERRIDE";
     default: {
       char buf[8];
       std::snprintf(buf, sizeof buf, "0x%02X", c);
