@@ -316,6 +316,9 @@ void Streamer::handle(Work& w) {
       if (!held_) apply_feed("override");
       break;
     case Op::kHold:
+      // Too late when the job's last setpoint is queued already (it ends on its own; a job
+      // buffered behind it, streaming by now, is the one held).
+      if (!stream_ || stream_->stop_ramp) break;
       held_ = true;
       apply_feed("hold");
       break;
@@ -619,6 +622,8 @@ void Streamer::fill_ring() {
         begin_stream(std::move(next));
         continue;
       }
+      // The motion is over: a hold ends with it (the next job starts at the override).
+      held_ = false;
       std::lock_guard lock(mutex_);
       streaming_ = false;
     }
@@ -626,6 +631,7 @@ void Streamer::fill_ring() {
 }
 
 void Streamer::stop_now() {
+  held_ = false;                               // a stop ends a hold too
   pending_.reset();                            // a job buffered behind this one is dropped with it
   if (!stream_ || stream_->stop_ramp) return;  // at rest already, or already stopping
   last_end_.reset();                           // the motion now ends where the ramp does

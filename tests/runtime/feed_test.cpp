@@ -229,6 +229,23 @@ TEST_F(Feed, AbortWhileHoldingEndsTheJobAborted) {
   EXPECT_EQ(done(1)->outcome, proto::Outcome::kAborted);
 }
 
+// A HOLD within the ring's lead of the job's end comes too late to act (every setpoint is queued):
+// the job completes, and the hold ends with it, so the next job moves.
+TEST_F(Feed, AHoldTooLateForTheJobEndsWithItAndTheNextJobMoves) {
+  start();
+  ASSERT_TRUE(g_.run_until(
+      [&] { return g_.sys().shared().commanded.read().t > plan_.duration() - 0.1; }, 10.0));
+  command(proto::Hold{0});
+  ASSERT_TRUE(g_.run_until([&] { return done(1).has_value(); }, 5.0)) << "no DONE";
+  EXPECT_EQ(done(1)->outcome, proto::Outcome::kCompleted);
+  ASSERT_TRUE(g_.run_until([&] { return g_.state() == motion::State::kStandstill; }, 2.0));
+  proto::BusJob back = job_with_headroom(2);
+  back.request.via_points.colwise().reverseInPlace();
+  g_.sys().controller().submit_job(std::move(back));
+  ASSERT_TRUE(g_.run_until([&] { return done(2).has_value(); }, 20.0)) << "job 2 never ended";
+  EXPECT_EQ(done(2)->outcome, proto::Outcome::kCompleted);
+}
+
 // The example job is planned with the machine's own limits: no headroom at 100 %.
 TEST(FeedAtTheLimits, HoldIsRefusedForAPlanWithoutHeadroom) {
   Gantry g(config_with({}));
