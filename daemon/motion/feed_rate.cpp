@@ -104,6 +104,7 @@ RampBounds ramp_bounds(const FeedEnvelope& e, double top) {
 
 double start_rate(double commanded, double max_rate) {
   if (commanded >= 1.0 && max_rate < 1.0) return 1.0;
+  if (max_rate <= 0.0) return 1.0;  // nothing is known to be adjustable: as planned
   return std::clamp(commanded, 0.0, std::max(0.0, max_rate));
 }
 

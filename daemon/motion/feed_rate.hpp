@@ -105,7 +105,8 @@ class FeedProfile {
 
 // The rate a job starts at (from rest: no ramp) under the override `commanded`, for a plan whose
 // ramps may reach `max_rate`: the override, clamped, except that a plan without headroom at its
-// own pace (max_rate < 1) runs at 1 when the override asks for 100 % or more.
+// own pace (max_rate < 1) runs at 1 when the override asks for 100 % or more, and one with
+// max_rate 0 (no headroom known) always does.
 double start_rate(double commanded, double max_rate);
 
 // How long a ramp from rest in r' (from_rate) to `target` takes with `b`: 0 for no change,

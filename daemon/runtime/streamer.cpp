@@ -686,6 +686,16 @@ daemon::motion::FeedEnvelope Streamer::envelope_of(const Plan& plan) const {
       std::min<int>(static_cast<int>(plan.via_points.cols()), daemon::motion::kMaxFeedAxes);
   std::vector<double> peak[3];
   for (int d = 0; d < 3; ++d) peak[d].assign(axes, 0.0);
+  const std::size_t known =
+      std::min({plan.metrics.peak_velocity.size(), plan.metrics.peak_acceleration.size(),
+                plan.metrics.peak_jerk.size()});
+  if (!plan.laid_out() && known < static_cast<std::size_t>(axes)) {
+    // No peaks to bound the ramps with: the job runs as planned, no override, no hold.
+    daemon::motion::FeedEnvelope none;
+    none.steady_rate = 1.0;
+    none.max_rate = 0.0;
+    return none;
+  }
   for (int a = 0; a < axes; ++a) {
     for (int d = 0; d < 3; ++d) {
       if (plan.laid_out()) {

@@ -81,6 +81,7 @@ TEST(FeedRate, TheSteadyRateAndItsBoundAreThePeaksClosestToTheLimits) {
   EXPECT_EQ(start_rate(0.5, e.max_rate), 0.5);
   EXPECT_EQ(start_rate(0.99, e.max_rate), 0.98);
   EXPECT_EQ(start_rate(1.2, e.max_rate), 1.0);
+  EXPECT_EQ(start_rate(0.5, 0.0), 1.0);  // no headroom known: as planned
   // No ramp can start from rate 1 on it: the jerk of x has no headroom there.
   FeedProfile p;
   EXPECT_FALSE(FeedProfile::change({0.0, 1.0, 0.0, 0.0}, 0.0, e, 0.0, p));
