@@ -116,6 +116,45 @@ cat "$OUT/status-socket.log"
 cmp -s "$OUT/status.log" "$OUT/status-socket.log" || fail "the socket's status differs from the bus's"
 [ "$(stat -c %a "$OUT/control")" = 660 ] || fail "control socket mode $(stat -c %a "$OUT/control"), not 660"
 
+# (c) HOLD and RESUME (issue 14): a job with limits below the machine's, so that it has headroom
+# for a hold, held mid-way by gantryctl, at rest on its path (its PROGRESS percent stands still in
+# state Held, 8), resumed, and completed.
+cat > "$OUT/hold.toml" <<'TOML'
+name = "hold"
+method = "5455"
+points = [
+  [  0.0,   0.0,  0.0],
+  [ 60.0,  30.0,  5.0],
+  [150.0,  80.0, 10.0],
+  [250.0, 150.0, 20.0],
+  [300.0, 200.0,  0.0],
+]
+[limits]
+velocity = 100
+acceleration = 1000
+jerk = 1000
+TOML
+"$GANTRYCTL" submit "$OUT/hold.toml" --interface "$IF" --job-id 11 --timeout 30 \
+  > "$OUT/hold-submit.log" 2>&1 &
+hold_submit_pid=$!
+# PROGRESS (0x83) of job 11 (0x0B) in DiscreteMotion (3): it moves.
+wait_for "$IF 681#830B03" "job 11 never reported PROGRESS while moving" "" 30
+"$GANTRYCTL" hold --interface "$IF" > "$OUT/hold.log" 2>&1 || fail "gantryctl hold: $(cat "$OUT/hold.log")"
+cat "$OUT/hold.log"
+wait_for "$IF 681#830B08" "job 11 never reported PROGRESS in state Held" "" 10
+sleep 5  # the lead (lead_ms = 2000 here) and the hold ramp (about 1 s), then at rest
+"$GANTRYCTL" status --interface "$IF" > "$OUT/held-status.log" 2>&1 || fail "gantryctl status failed"
+grep -q "state Held, job 11" "$OUT/held-status.log" || fail "not held: $(cat "$OUT/held-status.log")"
+held_percent() { grep -o "681#830B08[0-9A-Fa-f]\{2\}" "$OUT/candump.log" | sort -u; }
+before=$(held_percent | tail -1)
+sleep 1
+[ "$(held_percent | tail -1)" = "$before" ] || fail "job 11 moved on while held ($before, then $(held_percent | tail -1))"
+"$GANTRYCTL" resume --interface "$IF" > "$OUT/resume.log" 2>&1 || fail "gantryctl resume: $(cat "$OUT/resume.log")"
+cat "$OUT/resume.log"
+wait "$hold_submit_pid" || fail "gantryctl submit of the held job exited $?: $(cat "$OUT/hold-submit.log")"
+grep -q "completed" "$OUT/hold-submit.log" || fail "the held job did not complete: $(cat "$OUT/hold-submit.log")"
+echo "hold and resume: held at ${before#*681#830B08} of the path, completed after RESUME"
+
 kill -TERM "$daemon_pid"
 wait "$daemon_pid"
 daemon_rc=$?
