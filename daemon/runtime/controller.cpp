@@ -380,8 +380,9 @@ void Controller::drain_streamer() {
         feed.bound = static_cast<std::uint8_t>(e->feed.bound);
         log_->info(
             "job {}: feed override up to {} % (above, the machine's {} on axis {} would "
-            "leave no headroom for its ramps)",
-            e->job_id, feed.max_percent, motion::to_string(e->feed.bound), axis_name(e->feed.axis));
+            "leave no headroom for its ramps){}",
+            e->job_id, feed.max_percent, motion::to_string(e->feed.bound), axis_name(e->feed.axis),
+            feed.max_percent < 100 ? "; at 100 % it runs as planned, and cannot be held" : "");
         apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o, feed));
         break;
       }
