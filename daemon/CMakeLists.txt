@@ -16,6 +16,7 @@ add_library(gantryd_pure STATIC
   motion/axis_group.cpp
   motion/controlled_stop.cpp
   motion/jog.cpp
+  motion/feed_rate.cpp
   config/config_file.cpp
   config/bus_load.cpp
   config/file_permissions.cpp

@@ -33,6 +33,12 @@ std::string command_name(std::uint8_t c) {
       return "STATUS_REQUEST";
     case 0x46:
       return "POWER";
+    case 0x47:
+      return "HOLD";
+    case 0x48:
+      return "RESUME";
+    case 0x49:
+      return "OVERRIDE";
     default: {
       char buf[8];
       std::snprintf(buf, sizeof buf, "0x%02X", c);
@@ -66,9 +72,11 @@ std::string to_text(const Reply& reply) {
           std::snprintf(buf, sizeof buf, "job %u: %s %u %% after %.3f s", r.job, to_string(r.state),
                         r.percent, r.elapsed_ms / 1000.0);
         } else if constexpr (std::is_same_v<T, StatusReply>) {
-          std::snprintf(buf, sizeof buf,
-                        "STATUS %s, job %u, %u queued, last error %s, last fault %u",
-                        to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault);
+          std::snprintf(
+              buf, sizeof buf,
+              "STATUS %s, job %u, %u queued, last error %s, last fault %u, override %u %%",
+              to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault,
+              r.override_percent);
         } else if constexpr (std::is_same_v<T, Done>) {
           std::snprintf(buf, sizeof buf, "job %u: DONE %s after %.3f s", r.job,
                         to_string(r.outcome), r.elapsed_ms / 1000.0);
