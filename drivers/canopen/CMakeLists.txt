@@ -7,6 +7,7 @@ add_library(gantry_canopen STATIC
   event.cpp
   heartbeat_consumer.cpp
   heartbeat_producer.cpp
+  homing.cpp
   master.cpp
   nmt.cpp
   node_boot.cpp

@@ -116,9 +116,9 @@ void Cia402Drive::on_feedback(const CspFeedback& fb, std::int64_t now, EventSink
     events.push(
         {EventKind::kDriveFault, node_, statusword_, static_cast<std::uint32_t>(previous), now});
   }
-  const bool following_error =
-      state_ == Cia402State::kOperationEnabled && (statusword_ & statusword::kFollowingError) != 0;
-  const bool had_following_error = previous == Cia402State::kOperationEnabled &&
+  const bool following_error = !outside_csp_ && state_ == Cia402State::kOperationEnabled &&
+                               (statusword_ & statusword::kFollowingError) != 0;
+  const bool had_following_error = !outside_csp_ && previous == Cia402State::kOperationEnabled &&
                                    (previous_sw & statusword::kFollowingError) != 0;
   if (following_error && !had_following_error) {
     events.push({EventKind::kFollowingError, node_, statusword_, 0, now});

@@ -28,6 +28,10 @@ inline constexpr std::uint16_t kFollowingErrorTimeout = 0x6066;  // ms
 inline constexpr std::uint16_t kTargetPosition = 0x607A;
 inline constexpr std::uint16_t kInterpolationPeriod = 0x60C2;  // sub 1 units, sub 2 exponent
 inline constexpr std::uint16_t kFollowingErrorActual = 0x60F4;
+inline constexpr std::uint16_t kHomeOffset = 0x607C;          // I32, counts
+inline constexpr std::uint16_t kHomingMethod = 0x6098;        // I8
+inline constexpr std::uint16_t kHomingSpeeds = 0x6099;        // sub 1 to the switch, 2 to zero
+inline constexpr std::uint16_t kHomingAcceleration = 0x609A;  // U32, counts/s^2
 inline constexpr std::uint16_t kSupportedDriveModes = 0x6502;
 }  // namespace od
 
@@ -35,6 +39,7 @@ inline constexpr std::uint16_t kSupportedDriveModes = 0x6502;
 inline constexpr std::uint32_t kCia402Profile = 402;
 // Modes of operation (0x6060 / 0x6061) this system uses.
 inline constexpr std::int8_t kModeNone = 0;
+inline constexpr std::int8_t kModeHoming = 6;
 inline constexpr std::int8_t kModeCyclicSynchronousPosition = 8;
 
 enum class Cia402State : std::uint8_t {
@@ -67,6 +72,8 @@ inline constexpr std::uint16_t kSwitchOn = 0x0007;
 inline constexpr std::uint16_t kEnableOperation = 0x000F;
 inline constexpr std::uint16_t kFaultReset = 0x0080;  // acts on the rising edge
 inline constexpr std::uint16_t kHalt = 0x0100;
+// Homing mode: 0 -> 1 starts the homing procedure, 1 -> 0 interrupts it.
+inline constexpr std::uint16_t kHomingStart = 0x0010;
 }  // namespace controlword
 
 namespace statusword {
@@ -82,6 +89,10 @@ inline constexpr std::uint16_t kWarning = 1u << 7;
 inline constexpr std::uint16_t kRemote = 1u << 9;
 inline constexpr std::uint16_t kFollowsTarget = 1u << 12;  // CSP: drive follows the target
 inline constexpr std::uint16_t kFollowingError = 1u << 13;
+// Homing mode gives bits 10, 12 and 13 their own meaning (CiA 402 homing status table).
+inline constexpr std::uint16_t kTargetReached = 1u << 10;
+inline constexpr std::uint16_t kHomingAttained = 1u << 12;
+inline constexpr std::uint16_t kHomingError = 1u << 13;
 }  // namespace statusword
 
 enum class Cia402Request : std::uint8_t { kNone, kEnable, kDisable, kQuickStop, kFaultReset };
@@ -129,6 +140,10 @@ class Cia402Drive {
   // enabling never makes it jump (a default zero target has made drives run to 0).
   std::int32_t hold_target() const { return hold_target_; }
   bool operation_enabled() const { return state_ == Cia402State::kOperationEnabled; }
+  // Whether the drive is (or may be) in another mode than CSP, e.g. homing: bit 13 then is not a
+  // following error, and no following error is reported from it.
+  void set_outside_csp(bool outside) { outside_csp_ = outside; }
+  bool outside_csp() const { return outside_csp_; }
   std::uint16_t controlword() const { return controlword_; }
 
   Cia402Request current_request() const { return request_; }
@@ -150,6 +165,7 @@ class Cia402Drive {
   std::int32_t position_actual_ = 0;
   std::int32_t hold_target_ = 0;
   std::uint16_t controlword_ = controlword::kDisableVoltage;
+  bool outside_csp_ = false;
 
   Cia402Request request_ = Cia402Request::kNone;
   RequestStatus status_ = RequestStatus::kIdle;

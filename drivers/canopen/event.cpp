@@ -42,6 +42,10 @@ const char* to_string(EventKind kind) {
       return "left operation enabled by itself";
     case EventKind::kBusOff:
       return "bus-off";
+    case EventKind::kHomingDone:
+      return "homing done";
+    case EventKind::kHomingFailed:
+      return "homing failed";
   }
   return "unknown event";
 }

@@ -35,6 +35,11 @@ enum class EventKind : std::uint8_t {
   // The CAN controller went bus-off: no frame got through, every drive counts as lost and the
   // cycle stays stopped until the drives are booted again (Master::on_bus_off); node 0.
   kBusOff,
+  // Homing (mode 6, Master::home) ended: done with code = the drive's actual position (counts, as
+  // int32 bits) at homing attained, back in CSP; or failed with code = Homing::failure_code()
+  // (the reason text: Master::homing(i).failure_reason()).
+  kHomingDone,
+  kHomingFailed,
 };
 
 const char* to_string(EventKind kind);

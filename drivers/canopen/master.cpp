@@ -60,6 +60,8 @@ Master::Drive::Drive(const DriveSetup& setup, const MasterConfig& config)
       heartbeat({setup.node_id, config.drive_heartbeat_timeout_ns, config.boot_timeout_ns}),
       emcy(setup.node_id),
       cia402(setup.node_id, config.cia402),
+      homing_setup(setup.homing),
+      homing(setup.node_id),
       max_step(setup.max_target_step_counts > 0 ? setup.max_target_step_counts
                                                 : config.max_target_step_counts) {}
 
@@ -93,6 +95,7 @@ void Master::start(std::int64_t now) {
 void Master::restart_drive(std::size_t i, std::int64_t now, can::FrameSink& out,
                            bool reset_communication) {
   Drive& d = *drives_[i];
+  cancel_homing(d, "the drive was restarted", now);
   sdo_.cancel(d.node, now, &out);
   d.pdo_active = false;
   d.silent = false;
@@ -114,6 +117,7 @@ void Master::on_bus_off(std::int64_t now) {
   if (!bus_off_) events_.push({EventKind::kBusOff, 0, 0, 0, now});
   bus_off_ = true;
   for (auto& d : drives_) {
+    cancel_homing(*d, "bus-off", now);
     d->pdo_active = false;
     d->lost = true;
     d->target_valid = false;
@@ -136,6 +140,7 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink&
     const auto fb = parse_tpdo1(frame, node);
     if (!fb || d.lost) return;
     d.cia402.on_feedback(*fb, now, events_);
+    d.homing.on_feedback();
     d.syncs_since_tpdo = 0;
     if (d.silent) {
       d.silent = false;
@@ -150,6 +155,7 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink&
       d.lost = true;
       d.target_valid = false;
       d.cia402.invalidate_feedback(now, events_);
+      cancel_homing(d, "the drive rebooted", now);
     }
   } else if (fc == kCobEmcy) {
     d.emcy.on_frame(frame, now, events_);
@@ -218,14 +224,18 @@ CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> target
     Drive& d = *drives_[i];
     d.heartbeat.poll(now, events_);
     supervise(d, now);
-    const std::uint16_t cw = d.cia402.step(now, events_);
+    const bool homing = step_homing(d, now);
+    const std::uint16_t cw = d.homing.controlword(d.cia402.step(now, events_));
     // Without a fresh actual position there is no safe target to send, so no RPDO at all.
     if (!d.pdo_active || !d.cia402.has_feedback()) continue;
-    if (!d.cia402.operation_enabled() || !d.target_valid) {
-      d.target = d.cia402.hold_target();
+    // Homing: the drive moves by itself and its position may be redefined (0x607C), so the target
+    // follows the actual position until the drive is back in CSP, and holds it in the cycle the
+    // homing ends in: the caller's target for it is older than the kHomingDone it has not seen.
+    if (!d.cia402.operation_enabled() || !d.target_valid || homing) {
+      d.target = homing ? d.cia402.position_actual() : d.cia402.hold_target();
       d.target_valid = true;
     }
-    if (d.cia402.operation_enabled() && i < targets.size()) {
+    if (d.cia402.operation_enabled() && i < targets.size() && !homing) {
       const std::int64_t step = std::int64_t{targets[i]} - d.target;
       if (d.max_step > 0 && std::llabs(step) > std::int64_t{d.max_step}) {
         events_.push(
@@ -253,6 +263,38 @@ CycleReport Master::cycle(std::int64_t now, std::span<const std::int32_t> target
   }
   heartbeat_.poll(now, out);
   return report;
+}
+
+void Master::cancel_homing(Drive& d, const char* why, std::int64_t now) {
+  d.homing.cancel(why, now);
+  report_homing(d, now);
+}
+
+bool Master::step_homing(Drive& d, std::int64_t now) {
+  const bool homing = d.homing.active() || d.homing.outside_csp();
+  d.homing.poll(d.cia402, now);
+  d.cia402.set_outside_csp(d.homing.outside_csp());
+  report_homing(d, now);
+  return homing || d.homing.outside_csp();
+}
+
+void Master::report_homing(Drive& d, std::int64_t now) {
+  if (d.homing_reported || d.homing.active()) return;
+  d.homing_reported = true;
+  if (d.homing.phase() == HomingPhase::kDone) {
+    events_.push({EventKind::kHomingDone, d.node,
+                  static_cast<std::uint32_t>(d.homing.home_position()), 0, now});
+  } else {
+    events_.push({EventKind::kHomingFailed, d.node, d.homing.failure_code(), 0, now});
+  }
+}
+
+void Master::home(std::size_t i, std::int64_t now) {
+  Drive& d = *drives_[i];
+  d.homing.start(d.homing_setup, d.cia402, now, sdo_);
+  d.cia402.set_outside_csp(d.homing.outside_csp());
+  d.homing_reported = false;
+  report_homing(d, now);  // refused at once (not enabled)
 }
 
 void Master::enable(std::int64_t now) {
@@ -291,6 +333,7 @@ DriveStatus Master::status(std::size_t i) const {
   s.lost = d.lost;
   s.request = d.cia402.current_request();
   s.request_status = d.cia402.request_status();
+  s.homing = d.homing.phase();
   return s;
 }
 

@@ -75,6 +75,7 @@ struct DriveStatus {
   bool lost = false;  // needs a new boot (reboot, bus-off, ...)
   Cia402Request request = Cia402Request::kNone;
   RequestStatus request_status = RequestStatus::kIdle;
+  HomingPhase homing = HomingPhase::kIdle;
 };
 
 class Master {
@@ -121,6 +122,11 @@ class Master {
   void quick_stop(std::int64_t now);
   void fault_reset(std::int64_t now);
   bool all_enabled() const;
+  // Homing of one drive in its own homing mode with DriveSetup::homing (homing.hpp); it progresses
+  // inside cycle() and ends with kHomingDone or kHomingFailed. While it runs the drive is sent its
+  // actual position (targets[] is ignored for it), and after it that is the drive's target.
+  void home(std::size_t drive, std::int64_t now);
+  const Homing& homing(std::size_t i) const { return drives_[i]->homing; }
 
   DriveStatus status(std::size_t drive) const;
   Cia402Drive& drive(std::size_t i) { return drives_[i]->cia402; }
@@ -142,7 +148,10 @@ class Master {
     HeartbeatConsumer heartbeat;
     EmcyConsumer emcy;
     Cia402Drive cia402;
-    bool pdo_active = false;  // booted and started: TPDO1 is expected every SYNC
+    HomingSetup homing_setup;
+    Homing homing;
+    bool homing_reported = true;  // kHomingDone / kHomingFailed pushed for the last home()
+    bool pdo_active = false;      // booted and started: TPDO1 is expected every SYNC
     bool lost = false;
     bool silent = false;
     bool boot_reported = false;
@@ -153,6 +162,11 @@ class Master {
   };
 
   void supervise(Drive& d, std::int64_t now);
+  // Advances the drive's homing; true if it was homing when the cycle began (or is still out of
+  // CSP): then it is sent its actual position.
+  bool step_homing(Drive& d, std::int64_t now);
+  void cancel_homing(Drive& d, const char* why, std::int64_t now);
+  void report_homing(Drive& d, std::int64_t now);
 
   MasterConfig config_;
   SdoClient sdo_;

@@ -12,6 +12,7 @@
 
 #include "can/frame_sink.hpp"
 #include "canopen/cia402.hpp"
+#include "canopen/homing.hpp"
 #include "canopen/nmt.hpp"
 #include "canopen/sdo_client.hpp"
 
@@ -36,6 +37,8 @@ struct DriveSetup {
   // The master's guard for this drive: largest change of its target between two cycles (counts);
   // 0 = MasterConfig::max_target_step_counts. Not written to the drive.
   std::int32_t max_target_step_counts = 0;
+  // What Master::home() writes and waits for (not part of the boot sequence).
+  HomingSetup homing;
 };
 
 // 0x60C2 as (units, power of ten): e.g. 1000 µs -> (1, -3), 500 µs -> (5, -4). nullopt when the

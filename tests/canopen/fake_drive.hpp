@@ -57,6 +57,16 @@ class FakeDrive {
   bool refuse_mode = false;      // 0x6061 keeps showing 0 whatever 0x6060 says
   bool stuck = false;            // CiA 402 state never changes
   bool answer_sdo_only = false;  // no PDO traffic at all
+  // Homing (mode 6): SYNCs from the bit 4 edge to homing attained, moving homing_step counts a
+  // SYNC, then the position becomes the home offset (0x607C); or bit 13 instead; or never done.
+  int homing_syncs = 5;
+  std::int32_t homing_step = 100;
+  bool homing_error = false;
+  bool homing_never = false;
+  std::uint16_t mode_display() const {
+    auto it = od_.find({0x6061, 0});
+    return it == od_.end() ? 0 : static_cast<std::uint16_t>(it->second.value);
+  }
 
   void inject_fault(can::FrameSink& out) {
     sw_state_ = kFault;
@@ -180,14 +190,49 @@ class FakeDrive {
   void on_sync(can::FrameSink& out) {
     ++syncs_;
     apply_controlword();
-    if (sw_state_ == kEnabled) actual_ = target_;  // an ideal axis
+    if (sw_state_ == kEnabled && mode_display() == 6) {
+      step_homing();
+    } else if (sw_state_ == kEnabled) {
+      actual_ = target_;  // an ideal axis
+    }
+    if (sw_state_ != kEnabled) homing_ = 0;
     if (mute_tpdo) return;
     can::Frame t;
     t.id = 0x180 + node_;
     t.len = 6;
-    can::put_u16(&t.data[0], sw_state_);
+    can::put_u16(&t.data[0], reported_statusword());
     can::put_i32(&t.data[2], actual_);
     out.push(t);
+  }
+
+  // Homing status bits (CiA 402): 0 not started (10), 1 in progress (-), 2 attained (12 + 10),
+  // 3 error (13 + 10).
+  std::uint16_t reported_statusword() const {
+    if (sw_state_ != kEnabled || mode_display() != 6) return sw_state_;
+    static constexpr std::uint16_t bits[] = {0x0400, 0x0000, 0x1400, 0x2400};
+    return static_cast<std::uint16_t>((sw_state_ & ~0x1000) | bits[homing_]);
+  }
+
+  void step_homing() {
+    const bool start = (cw_ & 0x10) && !(homing_cw_ & 0x10);
+    homing_cw_ = cw_;
+    if (start) {
+      homing_ = 1;
+      homing_count_ = 0;
+    }
+    if (!(cw_ & 0x10)) {
+      if (homing_ == 1) homing_ = 0;  // interrupted
+      return;
+    }
+    if (homing_ != 1) return;
+    actual_ += homing_step;
+    if (homing_never || ++homing_count_ < homing_syncs) return;
+    if (homing_error) {
+      homing_ = 3;
+      return;
+    }
+    homing_ = 2;
+    actual_ = static_cast<std::int32_t>(od_[{0x607C, 0}].value);
   }
 
   void reply(can::FrameSink& out, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub,
@@ -281,6 +326,9 @@ class FakeDrive {
   std::uint16_t last_sync_cw_ = 0;
   std::int32_t actual_ = 0;
   std::int32_t target_ = 0;
+  int homing_ = 0;
+  int homing_count_ = 0;
+  std::uint16_t homing_cw_ = 0;
   std::int32_t target_at_enable_ = 0;
   std::int32_t actual_at_enable_ = 0;
   int enables_ = 0;
