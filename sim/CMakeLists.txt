@@ -6,6 +6,7 @@ add_library(gantry_sim STATIC
   src/object_dictionary.cpp
   src/sdo_server.cpp
   src/drive.cpp
+  src/homing.cpp
   src/network.cpp
   src/setpoint_record.cpp)
 target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -29,6 +29,7 @@ constexpr std::uint16_t kTpdoMap = od::kTpdoMapping;
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 
 constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
+constexpr std::int8_t kModeHoming = canopen::kModeHoming;
 
 bool is_sync_type(std::int64_t type) { return canopen::is_synchronous_transmission(type); }
 
@@ -133,8 +134,20 @@ void Drive::build_dictionary() {
          "interpolation period index");
   od.add(od::kFollowingErrorActual, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo,
          "following error");
-  od.add(od::kSupportedDriveModes, 0, DT::kU32, A::kConst, 1u << 7, 0, kU32Max, kNoPdo,
-         "supported drive modes");
+  // CSP (bit 7) and homing (bit 5).
+  od.add(od::kSupportedDriveModes, 0, DT::kU32, A::kConst, (1u << 7) | (1u << 5), 0, kU32Max,
+         kNoPdo, "supported drive modes");
+  // Homing (mode 6): method 0 = none chosen (homing then ends in a homing error).
+  od.add(od::kHomeOffset, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kNoPdo,
+         "home offset");
+  od.add(od::kHomingMethod, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kNoPdo, "homing method");
+  od.add(od::kHomingSpeeds, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "homing speeds: entries");
+  od.add(od::kHomingSpeeds, 1, DT::kU32, A::kReadWrite, 20000, 0, kU32Max, kNoPdo,
+         "homing speed to switch");
+  od.add(od::kHomingSpeeds, 2, DT::kU32, A::kReadWrite, 2000, 0, kU32Max, kNoPdo,
+         "homing speed to zero");
+  od.add(od::kHomingAcceleration, 0, DT::kU32, A::kReadWrite, 200000, 0, kU32Max, kNoPdo,
+         "homing acceleration");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -226,7 +239,8 @@ std::int64_t Drive::next_deadline_ns() const {
   if (state_ == Cia402State::kFaultReactionActive) {
     t = std::min(t, state_since_ns_ + config_.fault_reaction_ns);
   }
-  if (state_ == Cia402State::kQuickStopActive || axis_.ramping() || fe_outside_) {
+  if (state_ == Cia402State::kQuickStopActive || axis_.ramping() || fe_outside_ ||
+      (homing_mode() && !(homing_.at_rest() && axis_.at_rest()))) {
     // A stop ramp ending or a following error timing out: watched at the model's own step.
     t = std::min(t, model_time_ns_ + step);
   } else if (state_ == Cia402State::kOperationEnabled || event_tpdo_enabled()) {
@@ -300,6 +314,8 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
       // where it is and the drive comes back in switch on disabled.
       od_.restore_defaults(0x0000, 0xFFFF);
       axis_.hold();
+      home_shift_ = 0;  // the application restarts: the homing is gone
+      homing_.reset();
       state_ = Cia402State::kNotReadyToSwitchOn;
       boot(now_ns, out);
       break;
@@ -569,8 +585,15 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
     return validate_mapping_entry(index, value);
   }
   if (index == od::kSyncCounterOverflow && value == 1) return sdo_abort::kValueRange;
-  if (index == od::kModesOfOperation && value != 0 && value != kModeCsp)
+  if (index == od::kModesOfOperation && value != 0 && value != kModeCsp && value != kModeHoming)
     return sdo_abort::kValueRange;
+  if (index == od::kHomingMethod && value != 0 && !homing_method_supported(static_cast<int>(value)))
+    return sdo_abort::kValueRange;
+  // The homing objects do not change while the drive homes.
+  if ((index == od::kHomingMethod || index == od::kHomingSpeeds ||
+       index == od::kHomingAcceleration || index == od::kHomeOffset) &&
+      homing_mode() && homing_.status() == HomingStatus::kInProgress)
+    return sdo_abort::kWrongDeviceState;
   if (index == od::kQuickStopOption && value == 4) return sdo_abort::kValueRange;
   return 0;
 }
@@ -587,7 +610,15 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::Fr
       if (state_ == Cia402State::kOperationEnabled && (od_.get(od::kControlword, 0) & cw::kHalt)) {
         mode_change_pending_ = true;
       } else {
+        const std::int64_t was = od_.get(od::kModesDisplay, 0);
         od_.set(od::kModesDisplay, 0, value);
+        if (was != value && value == kModeHoming) homing_.reset();
+        if (was == kModeHoming && value != kModeHoming) homing_.interrupt();
+        if (was != value && value == kModeCsp) {
+          // Into CSP where the axis stands: the next SYNC moves the demand to 0x607A from here.
+          interp_from_mm_ = interp_to_mm_ = axis_.demand();
+          interp_start_ns_ = now_ns;
+        }
       }
       break;
     case od::kTargetPosition:
@@ -614,6 +645,49 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::Fr
 // ---------------------------------------------------------------------------------------------
 // CiA 402 state machine and the axis
 
+bool Drive::homing_mode() const {
+  return state_ == Cia402State::kOperationEnabled && od_.get(od::kModesDisplay, 0) == kModeHoming;
+}
+
+void Drive::start_homing() {
+  const double cpm = config_.axis.counts_per_mm;
+  HomingSpeeds speeds;
+  speeds.to_switch_mm_s = static_cast<double>(od_.get(od::kHomingSpeeds, 1)) / cpm;
+  speeds.to_zero_mm_s = static_cast<double>(od_.get(od::kHomingSpeeds, 2)) / cpm;
+  speeds.acceleration_mm_s2 = static_cast<double>(od_.get(od::kHomingAcceleration, 0)) / cpm;
+  axis_.cancel_ramp();
+  axis_.hold();
+  homing_.start(static_cast<int>(od_.get(od::kHomingMethod, 0)), speeds, config_.sensors,
+                axis_.rigid_position());
+  take_home();  // 35 / 37: at once
+}
+
+void Drive::take_home() {
+  if (homing_.status() != HomingStatus::kAttained) return;
+  // The position is redefined: the home position found reads as the home offset.
+  home_shift_ =
+      od_.get(od::kHomeOffset, 0) -
+      static_cast<std::int64_t>(std::llround(homing_.home_mm() * config_.axis.counts_per_mm));
+}
+
+std::uint16_t Drive::homing_bits() const {
+  // Target reached: the procedure's motion is over and the axis has settled on its demand.
+  const std::uint16_t rest = homing_.at_rest() && axis_.at_rest() ? sw::kTargetReached : 0;
+  switch (homing_.status()) {
+    case HomingStatus::kNotStarted:
+      return rest;
+    case HomingStatus::kInProgress:
+      return 0;
+    case HomingStatus::kInterrupted:
+      return rest;
+    case HomingStatus::kAttained:
+      return static_cast<std::uint16_t>(sw::kHomingAttained | rest);
+    case HomingStatus::kError:
+      return static_cast<std::uint16_t>(sw::kHomingError | rest);
+  }
+  return 0;
+}
+
 bool Drive::following() const {
   return state_ == Cia402State::kOperationEnabled && od_.get(od::kModesDisplay, 0) == kModeCsp &&
          (od_.get(od::kControlword, 0) & cw::kHalt) == 0;
@@ -623,6 +697,7 @@ void Drive::enter(Cia402State next, std::int64_t now_ns) {
   if (next == Cia402State::kOperationEnabled) {
     // Start from where the axis is; the first SYNC then moves the demand to 0x607A.
     axis_.cancel_ramp();
+    homing_.reset();
     interp_from_mm_ = interp_to_mm_ = axis_.demand();
     interp_start_ns_ = now_ns;
   } else if (next != Cia402State::kQuickStopActive && next != Cia402State::kFaultReactionActive &&
@@ -664,7 +739,17 @@ void Drive::raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink&
 void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out) {
   const bool reset_edge = (cw & cw::kFaultReset) && !(last_controlword_ & cw::kFaultReset);
   const bool halt_edge = (cw & cw::kHalt) != (last_controlword_ & cw::kHalt);
+  const bool start_edge = (cw & cw::kHomingStart) && !(last_controlword_ & cw::kHomingStart);
+  const bool start_fell = !(cw & cw::kHomingStart) && (last_controlword_ & cw::kHomingStart);
   last_controlword_ = cw;
+  if (homing_mode() && (cw & cw::kCommandBits) == cw::kEnableOperation) {
+    // Homing mode: bit 4 rising starts the procedure, falling or halt interrupts it.
+    if ((cw & cw::kHalt) || start_fell) {
+      homing_.interrupt();
+    } else if (start_edge) {
+      start_homing();
+    }
+  }
   if (mode_change_pending_ && (!(cw & cw::kHalt) || state_ != Cia402State::kOperationEnabled)) {
     mode_change_pending_ = false;
     od_.set(od::kModesDisplay, 0, od_.get(od::kModesOfOperation, 0));
@@ -747,7 +832,8 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink
 }
 
 double Drive::counts_to_mm(std::int64_t counts) const {
-  return static_cast<double>(counts - faults_.position_offset) / config_.axis.counts_per_mm;
+  return static_cast<double>(counts - faults_.position_offset - home_shift_) /
+         config_.axis.counts_per_mm;
 }
 
 std::int32_t Drive::actual_position() const {
@@ -797,14 +883,15 @@ std::uint16_t Drive::statusword() const {
       break;
   }
   bits |= sw::kRemote;  // the drive obeys the controlword
+  if (homing_mode()) return static_cast<std::uint16_t>(bits | homing_bits());
   if (following()) bits |= sw::kFollowsTarget;
   if (fe_outside_) bits |= sw::kFollowingError;
   return bits;
 }
 
 void Drive::update_feedback() {
-  const double counts =
-      std::round(axis_.measured_position() * config_.axis.counts_per_mm) + faults_.position_offset;
+  const double counts = std::round(axis_.measured_position() * config_.axis.counts_per_mm) +
+                        static_cast<double>(faults_.position_offset + home_shift_);
   const double lim = std::numeric_limits<std::int32_t>::max();
   const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
   od_.set(od::kPositionActual, 0, actual);
@@ -812,7 +899,7 @@ void Drive::update_feedback() {
       following()
           ? od_.get(od::kTargetPosition, 0)
           : static_cast<std::int64_t>(std::round(axis_.demand() * config_.axis.counts_per_mm)) +
-                faults_.position_offset;
+                faults_.position_offset + home_shift_;
   od_.set(od::kFollowingErrorActual, 0,
           std::clamp<std::int64_t>(reference - actual, INT32_MIN, INT32_MAX));
   od_.set(od::kStatusword, 0, statusword());
@@ -827,6 +914,11 @@ void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
     const double elapsed = static_cast<double>(t_ns - interp_start_ns_) * 1e-9;
     const double frac = period > 0 ? std::clamp(elapsed / period, 0.0, 1.0) : 1.0;
     axis_.set_demand(interp_from_mm_ + (interp_to_mm_ - interp_from_mm_) * frac);
+  }
+  if (homing_mode() && !(homing_.status() != HomingStatus::kInProgress && homing_.at_rest())) {
+    const HomingStatus before = homing_.status();
+    axis_.set_demand(homing_.step(axis_.rigid_position(), dt));
+    if (before == HomingStatus::kInProgress) take_home();
   }
   axis_.step(dt);
 

@@ -61,6 +61,12 @@ options:
   --quick-stop-decel X     quick stop deceleration, mm/s^2 (default 2000)
   --substep-us N           integration step, microseconds (default 100)
   --initial-position-mm X  where every axis stands at power on (default 0)
+  homing (mode 6; positions in mm, in the axis's power-on coordinate):
+  --negative-limit-mm X    negative limit switch, active at and below X (default -1000)
+  --positive-limit-mm X    positive limit switch, active at and above X (default 1000)
+  --home-switch-mm X       the home switch's edge (default 0)
+  --index-pitch-mm X       one index pulse every X mm, 0 = none (default 5)
+  --index-phase-mm X       where an index pulse sits (default 0)
   --device-name TEXT       0x1008 of every node (default "gantry-sim CiA 402 drive")
   --control PATH           also accept control commands on a Unix datagram socket at PATH
                            (mode 0600; only root and gantry-sim's own user are answered)
@@ -94,9 +100,10 @@ struct Options {
   std::string record_path;
   std::string control_path;
   std::size_t record_capacity = 1u << 20;
-  int receive_buffer = 0;                     // bytes; 0 = the kernel default
-  DriveConfig drive;                          // common to every node
-  std::vector<gantry::sim::AxisParams> axes;  // per node, in the order of `nodes`
+  int receive_buffer = 0;                           // bytes; 0 = the kernel default
+  DriveConfig drive;                                // common to every node
+  std::vector<gantry::sim::AxisParams> axes;        // per node, in the order of `nodes`
+  std::vector<gantry::sim::HomingSensors> sensors;  // per node, likewise
   bool quiet = false;
 };
 
@@ -107,6 +114,7 @@ struct AxisOption {
   double lo, hi;
   double gantry::sim::AxisParams::*field;
   std::vector<double> values;
+  double gantry::sim::HomingSensors::*sensor = nullptr;  // instead of field: a homing sensor
 };
 
 bool parse_double(const std::string& s, double lo, double hi, double* out) {
@@ -150,7 +158,8 @@ int parse_options(int argc, char** argv, Options* o) {
     return 2;
   };
   using gantry::sim::AxisParams;
-  // field == nullptr: the loop order, an integer.
+  using gantry::sim::HomingSensors;
+  // field and sensor both nullptr: the loop order, an integer.
   std::vector<AxisOption> axis_options = {
       {"--counts-per-mm", 1e-6, 1e9, &AxisParams::counts_per_mm, {}},
       {"--loop-order", 1, 2, nullptr, {}},
@@ -160,6 +169,11 @@ int parse_options(int argc, char** argv, Options* o) {
       {"--mode-damping", 0, 10, &AxisParams::mode_damping, {}},
       {"--quick-stop-decel", 1e-3, 1e7, &AxisParams::quick_stop_decel_mm_s2, {}},
       {"--initial-position-mm", -1e6, 1e6, &AxisParams::initial_position_mm, {}},
+      {"--negative-limit-mm", -1e6, 1e6, nullptr, {}, &HomingSensors::negative_limit_mm},
+      {"--positive-limit-mm", -1e6, 1e6, nullptr, {}, &HomingSensors::positive_limit_mm},
+      {"--home-switch-mm", -1e6, 1e6, nullptr, {}, &HomingSensors::home_switch_mm},
+      {"--index-pitch-mm", 0, 1e6, nullptr, {}, &HomingSensors::index_pitch_mm},
+      {"--index-phase-mm", -1e6, 1e6, nullptr, {}, &HomingSensors::index_phase_mm},
   };
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
@@ -195,6 +209,11 @@ int parse_options(int argc, char** argv, Options* o) {
                                              "--quick-stop-decel",
                                              "--substep-us",
                                              "--initial-position-mm",
+                                             "--negative-limit-mm",
+                                             "--positive-limit-mm",
+                                             "--home-switch-mm",
+                                             "--index-pitch-mm",
+                                             "--index-phase-mm",
                                              "--device-name",
                                              "--control",
                                              "--receive-buffer"};
@@ -251,6 +270,7 @@ int parse_options(int argc, char** argv, Options* o) {
   }
   if (o->interface.empty()) return fail("--interface is required");
   o->axes.assign(o->nodes.size(), o->drive.axis);
+  o->sensors.assign(o->nodes.size(), o->drive.sensors);
   for (const AxisOption& ao : axis_options) {
     if (ao.values.empty()) continue;
     if (ao.values.size() != 1 && ao.values.size() != o->nodes.size()) {
@@ -259,7 +279,9 @@ int parse_options(int argc, char** argv, Options* o) {
     }
     for (std::size_t i = 0; i < o->axes.size(); ++i) {
       const double v = ao.values.size() == 1 ? ao.values[0] : ao.values[i];
-      if (ao.field == nullptr) {
+      if (ao.sensor != nullptr) {
+        o->sensors[i].*ao.sensor = v;
+      } else if (ao.field == nullptr) {
         o->axes[i].loop_order = static_cast<int>(v);
       } else {
         o->axes[i].*ao.field = v;
@@ -385,6 +407,7 @@ int main(int argc, char** argv) {
     DriveConfig c = opt.drive;
     c.node_id = id;
     c.axis = opt.axes[i];
+    c.sensors = opt.sensors[i];
     c.record_capacity = opt.record_capacity;
     configs.push_back(c);
   }

@@ -17,6 +17,7 @@
 #include "canopen/cia402.hpp"
 #include "canopen/nmt.hpp"
 #include "sim/axis_model.hpp"
+#include "sim/homing.hpp"
 #include "sim/object_dictionary.hpp"
 #include "sim/sdo_server.hpp"
 #include "sim/setpoint_record.hpp"
@@ -53,6 +54,8 @@ struct DriveConfig {
   // Quirk of some real drives, for testing masters: once the master's heartbeat was lost, a fault
   // reset is ignored until an NMT reset communication (or reset node).
   bool reset_comm_needed_after_heartbeat_loss = false;
+  // The switches and index pulse homing (mode 6) looks for.
+  HomingSensors sensors;
 };
 
 class Drive final : private SdoServer::WriteTarget {
@@ -99,6 +102,9 @@ class Drive final : private SdoServer::WriteTarget {
   std::uint16_t error_code() const;      // 0x603F
   std::uint64_t sync_count() const { return sync_count_; }
   const AxisModel& axis() const { return axis_; }
+  const HomingMotion& homing() const { return homing_; }
+  // Counts added to the position since the last homing (0x607C at the home position found).
+  std::int64_t home_shift_counts() const { return home_shift_; }
   ObjectDictionary& dictionary() { return od_; }
   const ObjectDictionary& dictionary() const { return od_; }
   SetpointRecord& record() { return record_; }
@@ -150,14 +156,20 @@ class Drive final : private SdoServer::WriteTarget {
   void raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
   void begin_quick_stop(std::int64_t now_ns);
   void on_master_lost(std::int64_t now_ns, can::FrameSink& out);
-  bool following() const;  // operation enabled, CSP, not halted
-  void update_feedback();  // 0x6041, 0x6064, 0x60F4 from the state and the model
+  bool following() const;    // operation enabled, CSP, not halted
+  bool homing_mode() const;  // operation enabled, mode 6 displayed
+  void start_homing();
+  void take_home();                   // on homing attained: the home position found reads as 0x607C
+  std::uint16_t homing_bits() const;  // statusword bits 10, 12, 13 in mode 6
+  void update_feedback();             // 0x6041, 0x6064, 0x60F4 from the state and the model
   void substep(std::int64_t t_ns, can::FrameSink& out);
   double counts_to_mm(std::int64_t counts) const;
 
   DriveConfig config_;
   ObjectDictionary od_;
   AxisModel axis_;
+  HomingMotion homing_;
+  std::int64_t home_shift_ = 0;
   SetpointRecord record_;
   FaultInjection faults_;
 
