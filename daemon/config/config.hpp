@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "canopen/axis_scale.hpp"
+#include "canopen/homing.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/result.hpp"
 #include "motion/axis_group.hpp"
@@ -18,6 +19,17 @@ namespace gantry::daemon::config {
 
 inline constexpr const char* kInProcessBus = "inprocess";
 
+// Homing of one axis by its drive (CiA 402 homing mode 6; docs/configuration.md, [axes.*]).
+struct AxisHoming {
+  int method = 35;                     // 0x6098; 35 = the current position is home
+  double speed_to_switch_mm_s = 10.0;  // 0x6099:1 (at most the axis's velocity limit)
+  double speed_to_zero_mm_s = 1.0;     // 0x6099:2 (at most speed_to_switch)
+  double acceleration_mm_s2 = 100.0;   // 0x609A (at most the axis's acceleration limit)
+  double home_offset_mm = 0.0;         // the home position found reads as this (0x607C)
+  double timeout_s = 60.0;             // HOME done or failed within this
+  bool required = false;               // jobs refused (not_homed) until the axis is homed
+};
+
 struct AxisConfig {
   std::string name;  // "x", "y", "z"
   std::uint8_t node_id = 0;
@@ -25,6 +37,7 @@ struct AxisConfig {
   double min_mm = 0.0;  // workspace soft limits
   double max_mm = 0.0;
   AxisLimits limits;  // machine limits: the ceiling for every job
+  AxisHoming homing;
 };
 
 struct Config {
@@ -77,6 +90,11 @@ struct Config {
   protocol::MachineEnvelope machine() const;
   // 0x6065 following error window of one axis in drive counts (rounded up).
   std::uint32_t following_error_counts(int axis) const;
+  // What the master writes for homing one axis (0x6098, 0x6099, 0x609A, 0x607C in counts) and
+  // its timeout.
+  canopen::HomingSetup homing_setup(int axis) const;
+  // Axes with require_homing, as a mask (bit a = axis a).
+  std::uint8_t homing_required_mask() const;
 };
 
 struct Loaded {

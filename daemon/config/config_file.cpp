@@ -3,6 +3,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <set>
@@ -10,6 +11,7 @@
 #include "canopen/node_boot.hpp"
 #include "config/bus_load.hpp"
 #include "config/config.hpp"
+#include "gantry/csv.hpp"
 #include "gantry/toml_reader.hpp"
 #include "protocol/ids.hpp"
 
@@ -116,6 +118,59 @@ class Reader : public TomlReader {
     }                              \
   } while (false)
 
+// The homing keys of one axis: what the drive is told (in counts) must fit its objects, and the
+// drive's own motion stays within the axis's machine limits.
+Status read_homing(const Reader& rd, const toml::table& t, const std::string& prefix,
+                   AxisConfig& a) {
+  AxisHoming& h = a.homing;
+  const double v_max = std::min(-a.limits.v_min, a.limits.v_max);
+  const double a_max = std::min(-a.limits.a_min, a.limits.a_max);
+  h.speed_to_switch_mm_s = std::min(h.speed_to_switch_mm_s, v_max);
+  h.acceleration_mm_s2 = std::min(h.acceleration_mm_s2, a_max);
+  GANTRY_TRY(rd.integer(&t, prefix, "homing_method", h.method, 1, 37));
+  if (!canopen::valid_homing_method(h.method)) {
+    return rd.error_at(t.get("homing_method"), prefix + "homing_method",
+                       "must be a CiA 402 homing method, 1..35 or 37 (36 is reserved)");
+  }
+  GANTRY_TRY(rd.number(&t, prefix, "homing_speed_to_switch", h.speed_to_switch_mm_s, true));
+  h.speed_to_zero_mm_s = std::min(h.speed_to_zero_mm_s, h.speed_to_switch_mm_s);
+  GANTRY_TRY(rd.number(&t, prefix, "homing_speed_to_zero", h.speed_to_zero_mm_s, true));
+  GANTRY_TRY(rd.number(&t, prefix, "homing_acceleration", h.acceleration_mm_s2, true));
+  GANTRY_TRY(rd.number(&t, prefix, "home_offset_mm", h.home_offset_mm, false));
+  GANTRY_TRY(rd.number(&t, prefix, "homing_timeout_s", h.timeout_s, true));
+  GANTRY_TRY(rd.boolean(&t, prefix, "require_homing", h.required));
+  const auto at = [&](const char* key) { return t.get(key) ? t.get(key) : &t; };
+  if (h.speed_to_switch_mm_s > v_max) {
+    return rd.error_at(
+        at("homing_speed_to_switch"), prefix + "homing_speed_to_switch",
+        "must not exceed the axis's velocity limit (" + format_number(v_max) + " mm/s)");
+  }
+  if (h.speed_to_zero_mm_s > h.speed_to_switch_mm_s) {
+    return rd.error_at(at("homing_speed_to_zero"), prefix + "homing_speed_to_zero",
+                       "must not exceed homing_speed_to_switch (" +
+                           format_number(h.speed_to_switch_mm_s) + " mm/s)");
+  }
+  if (h.acceleration_mm_s2 > a_max) {
+    return rd.error_at(
+        at("homing_acceleration"), prefix + "homing_acceleration",
+        "must not exceed the axis's acceleration limit (" + format_number(a_max) + " mm/s^2)");
+  }
+  const double cpm = a.scale.counts_per_mm;
+  if (h.speed_to_switch_mm_s * cpm > 4294967295.0 || h.acceleration_mm_s2 * cpm > 4294967295.0) {
+    return rd.error_at(&t, prefix + "homing_speed_to_switch/homing_acceleration",
+                       "do not fit the drive's 32-bit objects (0x6099, 0x609A) with this scale");
+  }
+  if (!a.scale.to_counts(h.home_offset_mm)) {
+    return rd.error_at(at("home_offset_mm"), prefix + "home_offset_mm",
+                       "does not fit the drive's 32-bit home offset (0x607C) with this scale");
+  }
+  if (h.timeout_s > 3600.0) {
+    return rd.error_at(at("homing_timeout_s"), prefix + "homing_timeout_s",
+                       "must be at most 3600 s");
+  }
+  return {};
+}
+
 Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const char* name) {
   const std::string prefix = std::string("axes.") + name + ".";
   const toml::node* n = axes.get(name);
@@ -124,9 +179,11 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
                        "missing: every axis x, y, z needs a table");
   const toml::table* t = n->as_table();
   if (!t) return rd.error_at(n, std::string("axes.") + name, "must be a table");
-  GANTRY_TRY(rd.check_keys(*t, prefix,
-                           {"node_id", "counts_per_mm", "sign", "offset_counts", "min_mm", "max_mm",
-                            "velocity", "acceleration", "jerk"}));
+  GANTRY_TRY(rd.check_keys(
+      *t, prefix,
+      {"node_id", "counts_per_mm", "sign", "offset_counts", "min_mm", "max_mm", "velocity",
+       "acceleration", "jerk", "homing_method", "homing_speed_to_switch", "homing_speed_to_zero",
+       "homing_acceleration", "home_offset_mm", "homing_timeout_s", "require_homing"}));
   for (const char* required : {"node_id", "counts_per_mm", "min_mm", "max_mm"}) {
     if (!t->contains(required)) return rd.error_at(t, prefix + required, "missing");
   }
@@ -150,6 +207,7 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
   GANTRY_TRY(rd.limit(*t, prefix, "velocity", a.limits.v_min, a.limits.v_max));
   GANTRY_TRY(rd.limit(*t, prefix, "acceleration", a.limits.a_min, a.limits.a_max));
   GANTRY_TRY(rd.limit(*t, prefix, "jerk", a.limits.j_min, a.limits.j_max));
+  GANTRY_TRY(read_homing(rd, *t, prefix, a));
   return a;
 }
 
@@ -207,6 +265,28 @@ protocol::MachineEnvelope Config::machine() const {
   m.caps.max_points = max_job_points;
   m.caps.max_segments = max_job_segments;
   m.caps.max_duration_s = max_job_duration_s;
+  return m;
+}
+
+canopen::HomingSetup Config::homing_setup(int axis) const {
+  const AxisConfig& a = axes[axis];
+  const AxisHoming& h = a.homing;
+  const double cpm = a.scale.counts_per_mm;
+  canopen::HomingSetup s;
+  s.method = static_cast<std::int8_t>(h.method);
+  s.speed_to_switch = static_cast<std::uint32_t>(std::llround(h.speed_to_switch_mm_s * cpm));
+  s.speed_to_zero = static_cast<std::uint32_t>(std::llround(h.speed_to_zero_mm_s * cpm));
+  s.acceleration = static_cast<std::uint32_t>(std::llround(h.acceleration_mm_s2 * cpm));
+  s.home_offset = a.scale.to_counts(h.home_offset_mm).value_or(0);
+  s.timeout_ns = static_cast<std::int64_t>(h.timeout_s * 1e9);
+  return s;
+}
+
+std::uint8_t Config::homing_required_mask() const {
+  std::uint8_t m = 0;
+  for (std::size_t i = 0; i < axes.size() && i < 8; ++i) {
+    if (axes[i].homing.required) m = static_cast<std::uint8_t>(m | (1u << i));
+  }
   return m;
 }
 

@@ -29,6 +29,7 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
     d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
     d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
     d.following_error_window = c.following_error_counts(a);
+    d.homing = c.homing_setup(a);
     // The last line of defence against a jump: no target may step by more than the axis moves in
     // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
     const AxisLimits& l = c.axes[a].limits;

@@ -202,6 +202,62 @@ TEST(Config, ErrorsNameFileLineAndKey) {
             std::string::npos);
 }
 
+// The homing keys of [axes.x] after its jerk line.
+std::string with_homing(const std::string& keys) {
+  return with("jerk = 2400           # mm/s^3", "jerk = 2400\n" + keys);
+}
+
+TEST(Config, HomingKeysBecomeTheDriveObjectsInCounts) {
+  auto r = parse_config(with_homing("homing_method = 19\nhoming_speed_to_switch = 20\n"
+                                    "homing_speed_to_zero = 2.5\nhoming_acceleration = 500\n"
+                                    "home_offset_mm = -1.5\nhoming_timeout_s = 12\n"
+                                    "require_homing = true"),
+                        "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  const Config& c = r.value().config;
+  const canopen::HomingSetup h = c.homing_setup(0);
+  EXPECT_EQ(h.method, 19);
+  EXPECT_EQ(h.speed_to_switch, 20'000u);  // 1000 counts/mm
+  EXPECT_EQ(h.speed_to_zero, 2'500u);
+  EXPECT_EQ(h.acceleration, 500'000u);
+  EXPECT_EQ(h.home_offset, -1500);
+  EXPECT_EQ(h.timeout_ns, 12'000'000'000);
+  EXPECT_EQ(c.homing_required_mask(), 0x01);
+  // Left out: method 35 (the current position), not required, speeds within the limits.
+  const canopen::HomingSetup y = c.homing_setup(1);
+  EXPECT_EQ(y.method, 35);
+  EXPECT_FALSE(c.axes[1].homing.required);
+  EXPECT_LE(c.axes[1].homing.speed_to_zero_mm_s, c.axes[1].homing.speed_to_switch_mm_s);
+}
+
+TEST(Config, HomingKeysAreChecked) {
+  EXPECT_NE(error_of(with_homing("homing_method = 36"))
+                .find("axes.x.homing_method: must be a CiA 402 homing method, 1..35 or 37"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_method = 0")).find("axes.x.homing_method: must be from 1"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_speed_to_switch = 300"))
+                .find("axes.x.homing_speed_to_switch: must not exceed the axis's velocity limit "
+                      "(225 mm/s)"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_speed_to_switch = 5\nhoming_speed_to_zero = 6"))
+                .find("axes.x.homing_speed_to_zero: must not exceed homing_speed_to_switch (5"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_acceleration = 3000"))
+                .find("axes.x.homing_acceleration: must not exceed the axis's acceleration limit "
+                      "(2400 mm/s^2)"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_acceleration = 0")).find("must be positive"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_timeout_s = 0")).find("axes.x.homing_timeout_s"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("homing_timeout_s = 5000")).find("at most 3600 s"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_homing("home_offset_mm = 1e7")).find("0x607C"), std::string::npos);
+  EXPECT_NE(error_of(with_homing("require_homing = 1")).find("axes.x.require_homing: must be true"),
+            std::string::npos);
+}
+
 TEST(BusLoad, WorstCaseFrameLengths) {
   EXPECT_EQ(worst_case_frame_bits(0), 55);   // SYNC
   EXPECT_EQ(worst_case_frame_bits(1), 65);   // heartbeat
