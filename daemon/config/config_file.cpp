@@ -306,6 +306,7 @@ motion::AxisGroupSettings axis_group_settings(const Config& c) {
   s.assembler.machine = c.machine();
   s.assembler.jerk_ramp = c.jerk_ramp;
   s.queue_length = c.job_queue;
+  s.homing_required = c.homing_required_mask();
   return s;
 }
 

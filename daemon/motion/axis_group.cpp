@@ -70,6 +70,7 @@ Output AxisGroup::on_command(const Command& c) {
   if (const auto* a = std::get_if<Abort>(&c)) return on_abort(*a);
   if (const auto* r = std::get_if<Reset>(&c)) return on_reset(*r);
   if (const auto* p = std::get_if<Power>(&c)) return on_power(*p);
+  if (const auto* h = std::get_if<Home>(&c)) return on_home(*h);
   Output out;
   reply(out, status());  // StatusRequest
   return out;
@@ -102,6 +103,7 @@ Output AxisGroup::on_job_frame(const Command& c) {
              static_cast<std::uint16_t>(settings_.queue_length));
       return out;
     }
+    if (refuse_unhomed(out, c, job)) return out;
   }
   AssemblyStep step = assembler_.accept(c);
   if (step.reply) {
@@ -126,6 +128,7 @@ Output AxisGroup::submit(BusJob job) {
   } else if (current_ && waiting() >= settings_.queue_length) {
     refuse(out, commit, job.id, ProtocolError::kQueueFull, kWholeFrame,
            static_cast<std::uint16_t>(settings_.queue_length));
+  } else if (refuse_unhomed(out, commit, job.id)) {
   } else if (auto v = check_job(job.request, settings_.assembler.machine)) {
     refuse(out, commit, job.id, v->code, rejection_field(*v), rejection_index(*v));
   } else {
@@ -232,10 +235,50 @@ Output AxisGroup::on_start(const Start& c) {
     const bool queued = id_in_use(c.job);
     refuse(out, cmd, c.job, queued ? ProtocolError::kNotPlanned : ProtocolError::kUnknownJob, 1,
            c.job);
-  } else {
+  } else if (!refuse_unhomed(out, cmd, c.job)) {
     accept(out, cmd, c.job);
     start_motion(out);
   }
+  return out;
+}
+
+bool AxisGroup::refuse_unhomed(Output& out, const Command& c, std::uint8_t job) {
+  const std::uint8_t missing = settings_.homing_required & static_cast<std::uint8_t>(~homed_);
+  if (missing == 0) return false;
+  refuse(out, c, job, ProtocolError::kNotHomed, kWholeFrame, missing);
+  return true;
+}
+
+Output AxisGroup::on_home(const Home& c) {
+  Output out;
+  const Command cmd{c};
+  // Only at rest with nothing planned: homing moves the axes and redefines their positions, which
+  // a planned job would start from.
+  if (state_ != State::kStandstill || current_ || !queue_.empty()) {
+    refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+           static_cast<std::uint16_t>(state_));
+    return out;
+  }
+  accept(out, cmd, 0);
+  home_axis_ = c.axis;
+  homing_outcome_ = Outcome::kCompleted;
+  state_ = State::kHoming;
+  const auto axes =
+      static_cast<std::uint8_t>(c.axis == kAllAxes ? (1u << kAxes) - 1 : 1u << c.axis);
+  out.actions.push_back({ActionKind::kHome, 0, 0, axes});
+  return out;
+}
+
+void AxisGroup::end_homing(Output& out, Outcome outcome, std::uint32_t elapsed_ms) {
+  reply(out, Done{0, outcome, elapsed_ms, home_axis_});
+}
+
+Output AxisGroup::on_homing_done(std::int64_t elapsed_ns) {
+  Output out;
+  if (state_ != State::kHoming) return out;  // a failure: on_fault ended it
+  end_homing(out, homing_outcome_, to_ms(elapsed_ns));
+  state_ = State::kStandstill;
+  plan_next(out);
   return out;
 }
 
@@ -252,6 +295,12 @@ Output AxisGroup::on_stop(const Stop& c) {
     return out;
   }
   accept(out, cmd, c.job);
+  if (state_ == State::kHoming) {
+    // The drives stop homing by themselves (bit 4 falls); DONE stopped when every one is over.
+    homing_outcome_ = Outcome::kStopped;
+    out.actions.push_back({ActionKind::kStopHoming, 0});
+    return out;
+  }
   // STOP ends everything: the queue goes as well, as MC_Stop aborts every buffered command.
   if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion) {
     begin_stop(out, Outcome::kStopped);
@@ -269,6 +318,10 @@ Output AxisGroup::on_abort(const Abort& c) {
   if (c.job == 0) {
     accept(out, cmd, 0);
     assembler_.abort();
+    if (state_ == State::kHoming) {
+      homing_outcome_ = Outcome::kAborted;
+      out.actions.push_back({ActionKind::kStopHoming, 0});
+    }
     if (current_ && moving) {
       begin_stop(out, Outcome::kAborted);
     } else if (current_ && phase_ != Phase::kStopping) {
@@ -360,7 +413,7 @@ Output AxisGroup::on_power(const Power& c) {
     return out;
   }
   if (state_ == State::kDiscreteMotion || state_ == State::kContinuousMotion ||
-      state_ == State::kStopping) {
+      state_ == State::kStopping || state_ == State::kHoming) {
     // Cutting power while moving would let the axes coast: stop first.
     refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
@@ -465,6 +518,11 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
   Output out;
   reply(out, Fault{current_job(), code, axis, detail});
   last_fault_ = static_cast<std::uint8_t>(code);
+  if (state_ == State::kHoming) {
+    // The other drives stop homing too; the HOME is over, faulted.
+    out.actions.push_back({ActionKind::kStopHoming, 0});
+    end_homing(out, Outcome::kFaulted, to_ms(elapsed_ns));
+  }
   if (current_) {
     if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
       // Bring the axes that still follow to rest; the faulty drive runs its own fault reaction.
@@ -492,8 +550,9 @@ std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns) const {
 }
 
 StatusReply AxisGroup::status() const {
-  return StatusReply{current_job(), state_, static_cast<std::uint8_t>(waiting()), last_error_,
-                last_fault_};
+  return StatusReply{current_job(), state_,      static_cast<std::uint8_t>(waiting()),
+                     last_error_,   last_fault_, 100,
+                     homed_};
 }
 
 }  // namespace gantry::daemon::motion

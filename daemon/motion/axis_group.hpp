@@ -1,9 +1,10 @@
 #pragma once
 // The daemon's motion state machine, after the PLCopen axis-group diagram: Disabled, Standstill,
-// Planning, DiscreteMotion / ContinuousMotion, Stopping, ErrorStop. Pure: commands (decoded job
-// protocol frames) and events from the runtime (drives enabled, plan done, motion done, fault) go
-// in; the new state, reply frames and actions for the runtime come out. It owns the job assembler
-// and a bounded queue of committed jobs. Transition table: docs/architecture.md, "State machine".
+// Planning, DiscreteMotion / ContinuousMotion, Stopping, ErrorStop, Homing. Pure: commands (decoded
+// job protocol frames) and events from the runtime (drives enabled, plan done, motion done, fault)
+// go in; the new state, reply frames and actions for the runtime come out. It owns the job
+// assembler and a bounded queue of committed jobs. Transition table: docs/architecture.md, "State
+// machine".
 
 #include <cstdint>
 #include <deque>
@@ -33,12 +34,15 @@ enum class ActionKind {
   kControlledStop,  // replace the rest of the motion by a controlled stop; answer on_stop_done
   kDiscardPlan,     // the plan (or the planning) of `job` is no longer wanted
   kResetFaults,     // fault-reset the drives (rising edge of controlword bit 7)
+  kHome,            // home the drives of `axes` (CiA 402 mode 6); answer with on_homing_done
+  kStopHoming,      // interrupt every homing drive; it ends with on_homing_done too
 };
 
 struct Action {
   ActionKind kind = ActionKind::kEnableDrives;
   std::uint8_t job = 0;
   std::uint8_t after = 0;  // kPlan only: the moving job this one is planned to follow (0: none)
+  std::uint8_t axes = 0;   // kHome only: bit a = axis a
   bool operator==(const Action&) const = default;
 };
 
@@ -51,8 +55,9 @@ struct Output {
 struct AxisGroupSettings {
   protocol::ProtocolIds ids;
   protocol::AssemblerSettings assembler;
-  int queue_length = 4;            // committed jobs waiting behind the current one
-  protocol::BusAccess bus_access;  // what frames from the bus may do
+  int queue_length = 4;              // committed jobs waiting behind the current one
+  protocol::BusAccess bus_access;    // what frames from the bus may do
+  std::uint8_t homing_required = 0;  // axes with require_homing (bit a = axis a)
 };
 
 // Where a command frame came from: the CAN bus (anyone; [access] decides what it may do) or the
@@ -92,6 +97,11 @@ class AxisGroup {
   // Events from the runtime.
   Output on_drives_enabled();
   Output on_plan_done(std::uint8_t job, const PlanOutcome& outcome);
+  // Every drive of the HOME is done or failed (a failure also comes as on_fault, first).
+  Output on_homing_done(std::int64_t elapsed_ns);
+  // The runtime's homed flags (bit a = axis a homed), as they change.
+  void set_homed(std::uint8_t mask) { homed_ = mask; }
+  std::uint8_t homed() const { return homed_; }
   Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
   Output on_stop_done(std::int64_t elapsed_ns);
   // `elapsed_ns`: how long the moving job had been moving (its DONE faulted says so).
@@ -129,6 +139,10 @@ class AxisGroup {
   Output on_abort(const protocol::Abort& c);
   Output on_reset(const protocol::Reset& c);
   Output on_power(const protocol::Power& c);
+  Output on_home(const protocol::Home& c);
+  // not_homed: the refusal of a job while an axis that must be homed is not (else false).
+  bool refuse_unhomed(Output& out, const protocol::Command& c, std::uint8_t job);
+  void end_homing(Output& out, protocol::Outcome outcome, std::uint32_t elapsed_ms);
   Output on_job_frame(const protocol::Command& c);
 
   AxisGroupSettings settings_;
@@ -148,6 +162,9 @@ class AxisGroup {
   std::uint32_t next_total_ms_ = 0;
   protocol::ProtocolError last_error_ = protocol::ProtocolError::kOk;
   std::uint8_t last_fault_ = 0;
+  std::uint8_t homed_ = 0;
+  std::uint8_t home_axis_ = protocol::kAllAxes;  // the HOME being served (its axis byte)
+  protocol::Outcome homing_outcome_ = protocol::Outcome::kCompleted;  // STOP / ABORT change it
 };
 
 }  // namespace gantry::daemon::motion

@@ -18,7 +18,10 @@ std::optional<BusCommand> parse_bus_command(std::string_view name) {
 
 BusCommand bus_command_of(const Command& c) {
   if (is_job_frame(c)) return BusCommand::kJob;
-  if (std::holds_alternative<Start>(c)) return BusCommand::kStart;
+  // HOME sets the axes moving as START does: the allow list's "start" covers both.
+  if (std::holds_alternative<Start>(c) || std::holds_alternative<Home>(c)) {
+    return BusCommand::kStart;
+  }
   if (std::holds_alternative<Stop>(c)) return BusCommand::kStop;
   if (std::holds_alternative<Abort>(c)) return BusCommand::kAbort;
   if (std::holds_alternative<Reset>(c)) return BusCommand::kReset;

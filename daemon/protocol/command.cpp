@@ -24,6 +24,7 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kStop:
     case CommandCode::kAbort:
     case CommandCode::kPower:
+    case CommandCode::kHome:
       return 2;
     case CommandCode::kReset:
     case CommandCode::kStatusRequest:
@@ -109,6 +110,7 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Reset>) return 0x44;
         if constexpr (std::is_same_v<T, StatusRequest>) return 0x45;
         if constexpr (std::is_same_v<T, Power>) return 0x46;
+        if constexpr (std::is_same_v<T, Home>) return 0x52;
       },
       c);
 }
@@ -187,6 +189,9 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kPower:
       if (d[1] > 1) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Power{d[1] == 1}};
+    case CommandCode::kHome:
+      if (d[1] >= kAxes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      return Command{Home{d[1]}};
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
 }
@@ -234,6 +239,9 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
         } else if constexpr (std::is_same_v<T, Power>) {
           f.len = 2;
           d[1] = v.on ? 1 : 0;
+        } else if constexpr (std::is_same_v<T, Home>) {
+          f.len = 2;
+          d[1] = v.axis;
         } else {
           f.len = 1;
         }

@@ -29,7 +29,11 @@ enum class CommandCode : std::uint8_t {
   kReset = 0x44,
   kStatusRequest = 0x45,
   kPower = 0x46,
+  kHome = 0x52,
 };
+
+// HOME's axis byte for every axis.
+inline constexpr std::uint8_t kAllAxes = 0xFF;
 
 enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
 
@@ -95,8 +99,13 @@ struct Power {
   bool operator==(const Power&) const = default;
 };
 
+struct Home {  // homing by the drives (CiA 402 mode 6) of one axis, or all (kAllAxes)
+  std::uint8_t axis = kAllAxes;
+  bool operator==(const Home&) const = default;
+};
+
 using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop, Abort, Reset,
-                             StatusRequest, Power>;
+                             StatusRequest, Power, Home>;
 
 // Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
 bool is_job_frame(const Command& c);

@@ -62,6 +62,8 @@ const char* to_string(ProtocolError code) {
       return "not_planned";
     case ProtocolError::kNotAllowed:
       return "not_allowed";
+    case ProtocolError::kNotHomed:
+      return "not_homed";
     case ProtocolError::kPlanInfeasible:
       return "plan_infeasible";
     case ProtocolError::kPlanFailed:
@@ -130,6 +132,8 @@ const char* describe(ProtocolError code) {
       return "the job's plan is not ready";
     case ProtocolError::kNotAllowed:
       return "the configuration does not allow this command from the bus";
+    case ProtocolError::kNotHomed:
+      return "an axis that must be homed first (require_homing) is not homed";
     case ProtocolError::kPlanInfeasible:
       return "no timing meets the limits";
     case ProtocolError::kPlanFailed:

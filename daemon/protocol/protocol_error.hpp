@@ -44,6 +44,8 @@ enum class ProtocolError : std::uint8_t {
   kNotPlanned = 33,  // START for a job whose plan is not ready yet
   // Access (docs/security.md).
   kNotAllowed = 34,  // the configuration does not allow this command from the bus
+  // Homing.
+  kNotHomed = 35,  // a job while an axis with require_homing is not homed (index = unhomed mask)
   // Planning (PLAN_RESULT).
   kPlanInfeasible = 40,  // no timing meets the limits
   kPlanFailed = 41,      // the planner refused the job for another reason (see the daemon log)

@@ -37,16 +37,19 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
           d[3] = v.percent;
           can::put_u32(d + 4, v.elapsed_ms);
         } else if constexpr (std::is_same_v<T, StatusReply>) {
-          f.len = 6;
+          f.len = 8;
           d[0] = 0x84;
           d[2] = static_cast<std::uint8_t>(v.state);
           d[3] = v.queued;
           d[4] = static_cast<std::uint8_t>(v.last_error);
           d[5] = v.last_fault;
+          d[6] = v.override_percent;
+          d[7] = v.homed;
         } else if constexpr (std::is_same_v<T, Done>) {
           f.len = 8;
           d[0] = 0x85;
           d[2] = static_cast<std::uint8_t>(v.outcome);
+          d[3] = v.job == 0 ? v.home_axis : 0;
           can::put_u32(d + 4, v.elapsed_ms);
         } else if constexpr (std::is_same_v<T, Fault>) {
           f.len = 8;
@@ -74,17 +77,23 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       if (f.len != 8 || d[3] > 1) return std::nullopt;
       return PlanResult{d[1], static_cast<ProtocolError>(d[2]), d[3] == 1, can::get_u32(d + 4)};
     case 0x83:
-      if (f.len != 8 || d[2] > 6 || d[3] > 100) return std::nullopt;
+      if (f.len != 8 || d[2] > 7 || d[3] > 100) return std::nullopt;
       return Progress{d[1], static_cast<StateCode>(d[2]), d[3], can::get_u32(d + 4)};
     case 0x84:
-      if (f.len != 6 || d[2] > 6) return std::nullopt;
-      return StatusReply{d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ProtocolError>(d[4]),
-                         d[5]};
+      // 6 bytes: a daemon from before bytes 6 (override) and 7 (homed mask).
+      if ((f.len != 6 && f.len != 8) || d[2] > 7) return std::nullopt;
+      return StatusReply{d[1],
+                         static_cast<StateCode>(d[2]),
+                         d[3],
+                         static_cast<ProtocolError>(d[4]),
+                         d[5],
+                         static_cast<std::uint8_t>(f.len == 8 ? d[6] : 100),
+                         static_cast<std::uint8_t>(f.len == 8 ? d[7] : 0)};
     case 0x85:
-      if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
-      return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};
+      if (f.len != 8 || d[2] > 3 || (d[1] != 0 && d[3] != 0)) return std::nullopt;
+      return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4), d[3]};
     case 0x86:
-      if (f.len != 8 || d[2] == 0 || d[2] > 10) return std::nullopt;
+      if (f.len != 8 || d[2] == 0 || d[2] > 11) return std::nullopt;
       return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
     default:
       return std::nullopt;
@@ -107,6 +116,8 @@ const char* to_string(StateCode s) {
       return "Stopping";
     case StateCode::kErrorStop:
       return "ErrorStop";
+    case StateCode::kHoming:
+      return "Homing";
   }
   return "unknown";
 }
@@ -147,6 +158,8 @@ const char* to_string(FaultCode f) {
       return "stop_failed";
     case FaultCode::kImplausiblePosition:
       return "implausible_position";
+    case FaultCode::kHomingFailed:
+      return "homing_failed";
   }
   return "unknown";
 }

@@ -30,6 +30,7 @@ enum class StateCode : std::uint8_t {
   kContinuousMotion = 4,
   kStopping = 5,
   kErrorStop = 6,
+  kHoming = 7,  // the drives home (HOME), PLCopen's Homing
 };
 
 enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
@@ -45,6 +46,7 @@ enum class FaultCode : std::uint8_t {
   kCycleOverrun = 8,          // the RT loop ran late: consecutive overruns, or one wake-up too late
   kStopFailed = 9,            // no controlled stop ramp: the drives were told to quick-stop
   kImplausiblePosition = 10,  // a drive's position jumped beyond what the axis can move
+  kHomingFailed = 11,         // a drive's homing failed or timed out (axis set; detail = the cause)
 };
 
 struct Accepted {
@@ -74,12 +76,16 @@ struct StatusReply {
   std::uint8_t queued = 0;  // jobs committed and waiting behind it
   ProtocolError last_error = ProtocolError::kOk;
   std::uint8_t last_fault = 0;  // FaultCode of the last fault, 0 = none since the last reset
+  std::uint8_t override_percent = 100;  // byte 6: the feed override (100 until it is set)
+  std::uint8_t homed = 0;               // byte 7: bit a = axis a is homed
   bool operator==(const StatusReply&) const = default;
 };
 struct Done {
   std::uint8_t job = 0;
   Outcome outcome = Outcome::kCompleted;
   std::uint32_t elapsed_ms = 0;
+  // Job 0 is the end of a HOME (no job has id 0): byte 3 = the HOME's axis byte (0..2, FF).
+  std::uint8_t home_axis = 0;
   bool operator==(const Done&) const = default;
 };
 struct Fault {

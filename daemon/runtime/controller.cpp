@@ -4,6 +4,7 @@
 
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
+#include "canopen/homing.hpp"
 #include "protocol/job_caps.hpp"
 #include "protocol/protocol_error.hpp"
 #include "protocol/reply_text.hpp"
@@ -47,6 +48,8 @@ std::optional<proto::FaultCode> fault_code(canopen::EventKind k) {
       return proto::FaultCode::kBusOff;
     case K::kTargetRejected:
       return proto::FaultCode::kImplausiblePosition;
+    case K::kHomingFailed:
+      return proto::FaultCode::kHomingFailed;
     default:
       return std::nullopt;
   }
@@ -73,6 +76,29 @@ FaultName fault_name(FaultSource source, std::uint32_t kind) {
   }
   const auto k = static_cast<canopen::EventKind>(kind);
   return {fault_code(k).value_or(proto::FaultCode::kDriveFault), canopen::to_string(k)};
+}
+
+// Why a drive's homing failed (canopen::Homing::failure_code, the FAULT's detail).
+const char* homing_failure_text(std::uint32_t code) {
+  using H = canopen::Homing;
+  switch (code) {
+    case H::kSdoFailed:
+      return "an SDO transfer of the homing objects or 0x6060/0x6061 failed";
+    case H::kHomingErrorBit:
+      return "the drive reported a homing error (statusword bit 13), e.g. no switch found";
+    case H::kTimedOut:
+      return "not attained within homing_timeout_s";
+    case H::kLeftOperationEnabled:
+      return "the drive was not, or no longer, in operation enabled";
+    case H::kModeNotConfirmed:
+      return "the drive did not confirm the mode in 0x6061";
+    case H::kCancelled:
+      return "the drive was lost";
+    case H::kStopped:
+      return "stopped";
+    default:
+      return "unknown";
+  }
 }
 
 }  // namespace
@@ -186,6 +212,18 @@ void Controller::apply(const motion::Output& out) {
         }
         buffered_.erase(a.job);
         streamer_.post_forget(a.job);
+        break;
+      case motion::ActionKind::kHome:
+        log_->info("homing axes 0x{:X} (CiA 402 mode 6, by the drives)", a.axes);
+        homing_pending_ = true;
+        homing_since_ = now_;
+        homing_expected_ = shared_.homings_ended.load(std::memory_order_acquire) + 1;
+        shared_.home_mask.store(a.axes, std::memory_order_release);
+        shared_.home.post();
+        break;
+      case motion::ActionKind::kStopHoming:
+        log_->info("homing stopped");
+        shared_.stop_homing.post();
         break;
       case motion::ActionKind::kResetFaults:
         log_->info("fault reset");
@@ -431,7 +469,11 @@ void Controller::watch_motion(std::int64_t now) {
       if (node != 0 && config_.axis_nodes[a] == node) axis = static_cast<std::uint8_t>(a);
     }
     const std::uint32_t detail = shared_.fault_detail.load();
-    if (node == 0) {
+    if (name.code == proto::FaultCode::kHomingFailed) {
+      log_->error("fault: homing failed on node {} (axis {}): {} (detail {}): ErrorStop", node,
+                  axis == 0xFF ? std::string("?") : axis_name(axis), homing_failure_text(detail),
+                  detail);
+    } else if (node == 0) {
       log_->error("fault: {} (code 0x{:X}, detail 0x{:X}): ErrorStop", name.text,
                   shared_.fault_code.load(), detail);
     } else {
@@ -440,6 +482,14 @@ void Controller::watch_motion(std::int64_t now) {
                   shared_.fault_code.load(), detail);
     }
     apply(group_.on_fault(name.code, axis, detail, moving_elapsed(now)));
+  }
+  group_.set_homed(static_cast<std::uint8_t>(shared_.homed.load(std::memory_order_relaxed)));
+  if (homing_pending_ &&
+      shared_.homings_ended.load(std::memory_order_acquire) >= homing_expected_) {
+    homing_pending_ = false;
+    log_->info("homing over after {:.3f} s: homed axes 0x{:X}", (now - homing_since_) * 1e-9,
+               shared_.homed.load());
+    apply(group_.on_homing_done(now - homing_since_));
   }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);

@@ -95,6 +95,10 @@ class Controller {
   bool enabled_seen_ = false;
   bool fault_seen_ = false;
   std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
+  // A HOME handed to the RT loop: over when homings_ended reaches homing_expected_.
+  bool homing_pending_ = false;
+  std::uint32_t homing_expected_ = 0;
+  std::int64_t homing_since_ = 0;
   std::uint8_t moving_job_ = 0;
   std::uint32_t starts_before_ = 0;  // jobs_started when moving_job_ was started
   // The job started to follow moving_job_ (buffered), and jobs_started when it was.

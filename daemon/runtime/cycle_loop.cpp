@@ -21,6 +21,9 @@ bool is_fault(const canopen::Event& e) {
     case K::kBusOff:
     case K::kTargetRejected:  // the master's last line of defence caught a step: a fault
       return true;
+    case K::kHomingFailed:
+      // STOP ends a homing on purpose; a lost drive is a fault of its own.
+      return e.code != canopen::Homing::kStopped && e.code != canopen::Homing::kCancelled;
     case K::kStateMachineFailed:
       // A drive that did not enable stops the group (FAULT enable_failed) rather than leaving it
       // Disabled with POWER on accepted and nothing said. Failed disables and quick stops are
@@ -81,6 +84,7 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
     }
     if (trace_) trace_cycle(report.sent);
   }
+  watch_homing();
   bus_.flush();
   forward_master_events();
   watch_error_passive(now);
@@ -157,8 +161,9 @@ void CycleLoop::serve_requests(std::int64_t now) {
   // Fault reset first: it may start a new boot of lost drives, and an enable posted with it must
   // wait for that boot to finish.
   Request* requests[] = {&shared_.fault_reset, &shared_.clear_fault, &shared_.enable,
-                         &shared_.disable, &shared_.quick_stop};
-  for (int i = 0; i < 5; ++i) {
+                         &shared_.disable,     &shared_.quick_stop,  &shared_.home,
+                         &shared_.stop_homing};
+  for (int i = 0; i < 7; ++i) {
     const std::uint32_t posted = requests[i]->posted.load(std::memory_order_acquire);
     if (posted == served_[i]) continue;
     // Served once booted, and once the fault resets posted with it are over.
@@ -210,6 +215,20 @@ void CycleLoop::serve_requests(std::int64_t now) {
       master_.enable(now);
     } else if (requests[i] == &shared_.disable) {
       master_.disable(now);
+    } else if (requests[i] == &shared_.home) {
+      const std::uint32_t mask = shared_.home_mask.load(std::memory_order_acquire);
+      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+        if (!(mask & (1u << d))) continue;
+        homed_ &= ~(1u << d);  // homed anew, or not at all
+        homing_ |= 1u << d;
+        master_.home(d, now);
+      }
+      watch_homing();  // a drive refused at once (not enabled)
+    } else if (requests[i] == &shared_.stop_homing) {
+      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+        if (homing_ & (1u << d)) master_.stop_homing(d, now);
+      }
+      watch_homing();
     } else {
       // The drives stop by themselves: the stream is over (what is still queued is dropped).
       master_.quick_stop(now);
@@ -222,6 +241,7 @@ void CycleLoop::track_positions(std::int64_t now) {
   for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
     const canopen::DriveStatus st = master_.status(d);
     const bool on = st.state == canopen::Cia402State::kOperationEnabled;
+    if (st.lost) homed_ &= ~(1u << d);  // rebooted, bus-off: its reference may be gone
     if (st.lost) {
       known_lost_[d] = true;
     } else if (on && !drive_on_[d]) {
@@ -265,6 +285,14 @@ void CycleLoop::take_setpoint(std::int64_t now) {
   for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
     const canopen::DriveStatus st = master_.status(d);
     if (st.state != canopen::Cia402State::kOperationEnabled) targets_[d] = st.position_actual;
+    if (master_.homing_busy(d) && st.feedback_fresh) {
+      // The drive moves by itself and may redefine its position: the commanded state follows
+      // its actual position, so that CSP resumes exactly where it stands (no jump) and the next
+      // job is planned from there.
+      targets_[d] = st.position_actual;
+      last_.position[d] = config_.scales[d].to_mm(st.position_actual);
+      last_.velocity[d] = last_.acceleration[d] = last_.jerk[d] = 0.0;
+    }
   }
   const bool enabled = master_.all_enabled();
   if (enabled && !was_enabled_) {
@@ -443,10 +471,24 @@ void CycleLoop::trace_cycle(bool sent) {
                           st.request_status == canopen::RequestStatus::kRunning;
     // A drive enabled before the others is held where it stands until all are (the stream's
     // position for it is then not what it is sent); while a stream moves, it follows it.
+    // A homing drive moves by itself and is sent its own position.
     e.followed[d] = sent && !st.lost && st.state == canopen::Cia402State::kOperationEnabled &&
-                    !stopping && (was_enabled_ || moving_);
+                    !stopping && !master_.homing_busy(d) && (was_enabled_ || moving_);
   }
   trace_->push(e);
+}
+
+void CycleLoop::watch_homing() {
+  const bool was = homing_ != 0;
+  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    const std::uint32_t bit = 1u << d;
+    if (!(homing_ & bit) || master_.homing(d).active()) continue;
+    homing_ &= ~bit;
+    if (master_.homing(d).phase() == canopen::HomingPhase::kDone) homed_ |= bit;
+  }
+  shared_.homed.store(homed_, std::memory_order_relaxed);
+  shared_.homing.store(homing_, std::memory_order_relaxed);
+  if (was && homing_ == 0) shared_.homings_ended.fetch_add(1, std::memory_order_release);
 }
 
 void CycleLoop::forward_master_events() {

@@ -89,6 +89,8 @@ class CycleLoop {
   // The drives were told to stop by themselves: nothing more of the stream is sent.
   void abandon_motion();
   void forward_master_events();
+  // Ends of homing: homed flags, and the end of a HOME once every drive of it is over.
+  void watch_homing();
   void publish();
   void watch_error_passive(std::int64_t now);
   void watch_timing(const CycleTiming& timing, std::int64_t now);
@@ -133,7 +135,9 @@ class CycleLoop {
   std::array<std::int32_t, kMaxAxes> known_{};
   std::array<std::int64_t, kMaxAxes> known_at_{};
   std::array<bool, kMaxAxes> known_valid_{}, known_lost_{}, drive_on_{};
-  std::uint32_t served_[5] = {};
+  std::uint32_t served_[7] = {};
+  std::uint32_t homing_ = 0;  // drives homing (bit d), until each is done or failed
+  std::uint32_t homed_ = 0;
   std::int64_t now_ = 0;
 };
 

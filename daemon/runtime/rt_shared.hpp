@@ -119,8 +119,17 @@ struct RtShared {
   std::atomic<std::uint64_t> rx_overflow{0};  // frames lost before the loop read them
   std::atomic<std::uint64_t> master_events_dropped{0};  // the master's event queue was full
 
-  // Posted by the other threads.
-  Request enable, disable, quick_stop, fault_reset, clear_fault;
+  // Homing (HOME, CiA 402 mode 6): bit d = drive d. Homed until the drive is lost or homed anew;
+  // homing now; and how many `home` requests the loop has seen end (every drive of one done or
+  // failed).
+  std::atomic<std::uint32_t> homed{0};
+  std::atomic<std::uint32_t> homing{0};
+  std::atomic<std::uint32_t> homings_ended{0};
+
+  // Posted by the other threads. `home` homes the drives of home_mask (set before posting);
+  // stop_homing interrupts every homing drive.
+  Request enable, disable, quick_stop, fault_reset, clear_fault, home, stop_homing;
+  std::atomic<std::uint32_t> home_mask{0};
 };
 
 }  // namespace gantry::runtime

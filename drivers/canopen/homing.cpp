@@ -106,6 +106,13 @@ void Homing::cancel(const char* why, std::int64_t now) {
   fail(kCancelled, why);
 }
 
+void Homing::stop(std::int64_t now) {
+  (void)now;
+  if (!active()) return;
+  ++epoch_;
+  fail(kStopped, "stopped on request");
+}
+
 void Homing::fail(std::uint32_t code, const char* what) {
   const HomingPhase at = phase_;
   phase_ = HomingPhase::kFailed;

@@ -53,8 +53,12 @@ class Homing {
 
   // Starts the procedure; the drive must be in operation enabled (else it fails at once).
   void start(const HomingSetup& setup, const Cia402Drive& drive, std::int64_t now, SdoClient& sdo);
-  // Drops a running procedure (the drive was lost, a stop was asked for); bit 4 goes low.
+  // Drops a running procedure because the drive is gone (restart, reboot, bus-off): bit 4 goes
+  // low, nothing more is written (the next boot writes 0x6060 anew).
   void cancel(const char* why, std::int64_t now);
+  // Ends a running procedure on request (STOP): bit 4 goes low, so the drive stops by itself, and
+  // 0x6060 = 8 is written.
+  void stop(std::int64_t now);
   // Advances the SDO part and the timeout; call every cycle with the drive's latest feedback.
   void poll(const Cia402Drive& drive, std::int64_t now);
   // The controlword to send this cycle, from the CiA 402 state machine's: bit 4 while running.
@@ -73,7 +77,7 @@ class Homing {
   // Why it failed (empty unless kFailed): names the node, the phase and the cause.
   const char* failure_reason() const { return reason_.data(); }
   // What failed, for the fault record: 1 SDO, 2 statusword bit 13, 3 timeout, 4 drive left
-  // operation enabled, 5 mode not confirmed, 6 cancelled.
+  // operation enabled, 5 mode not confirmed, 6 cancelled (drive lost), 7 stopped on request.
   std::uint32_t failure_code() const { return failure_code_; }
   std::int32_t home_position() const { return home_position_; }  // actual at attained
   std::int64_t started_at() const { return started_at_; }
@@ -85,6 +89,7 @@ class Homing {
     kLeftOperationEnabled = 4,
     kModeNotConfirmed = 5,
     kCancelled = 6,
+    kStopped = 7,
   };
 
  private:

@@ -289,6 +289,13 @@ void Master::report_homing(Drive& d, std::int64_t now) {
   }
 }
 
+void Master::stop_homing(std::size_t i, std::int64_t now) {
+  Drive& d = *drives_[i];
+  if (!d.homing.active()) return;
+  d.homing.stop(now);
+  report_homing(d, now);
+}
+
 void Master::home(std::size_t i, std::int64_t now) {
   Drive& d = *drives_[i];
   d.homing.start(d.homing_setup, d.cia402, now, sdo_);

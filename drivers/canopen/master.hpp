@@ -127,6 +127,13 @@ class Master {
   // actual position (targets[] is ignored for it), and after it that is the drive's target.
   void home(std::size_t drive, std::int64_t now);
   const Homing& homing(std::size_t i) const { return drives_[i]->homing; }
+  // Interrupts a running homing (bit 4 falls, the drive stops on its own; back to CSP): it ends
+  // with kHomingFailed, code Homing::kStopped.
+  void stop_homing(std::size_t drive, std::int64_t now);
+  // Homing runs or the drive is not back in CSP yet: it is sent its actual position.
+  bool homing_busy(std::size_t i) const {
+    return drives_[i]->homing.active() || drives_[i]->homing.outside_csp();
+  }
 
   DriveStatus status(std::size_t drive) const;
   Cia402Drive& drive(std::size_t i) { return drives_[i]->cia402; }

@@ -149,6 +149,9 @@ TEST_F(ProtocolSession, PlanTimeIsThePlanners) {
         if (r && std::holds_alternative<protocol::PlanResult>(*r)) {
           doc_ms = std::get<protocol::PlanResult>(*r).total_time_ms;
         }
+        // The end of the HOME comes from the runtime: without it the group stays in Homing.
+        const auto* done = r ? std::get_if<protocol::Done>(&*r) : nullptr;
+        if (done && done->job == 0) m.runtime_event_for(parse_candump_line(line));
       }
     }
   }

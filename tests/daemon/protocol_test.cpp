@@ -110,14 +110,15 @@ TEST(Replies, RoundTrip) {
 }
 
 TEST(Replies, EveryFaultCodeIsDecodedAndNamed) {
-  for (int code = 1; code <= 10; ++code) {
+  for (int code = 1; code <= 11; ++code) {
     const Fault f{3, static_cast<FaultCode>(code), 0xFF, 7};
     const auto back = decode_reply(encode_reply(f, 0x681));
     ASSERT_TRUE(back.has_value()) << "fault " << code;
     EXPECT_EQ(std::get<Fault>(*back), f);
     EXPECT_STRNE(to_string(f.code), "unknown") << "fault " << code;
   }
-  EXPECT_FALSE(decode_reply(frame("681#86.03.0B.FF.07000000")).has_value());
+  EXPECT_FALSE(decode_reply(frame("681#86.03.0C.FF.07000000")).has_value());
+  EXPECT_STREQ(to_string(FaultCode::kHomingFailed), "homing_failed");
   EXPECT_STREQ(to_string(FaultCode::kStopFailed), "stop_failed");
 }
 

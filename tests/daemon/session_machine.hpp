@@ -52,6 +52,13 @@ class SessionMachine {
       return {*f};
     }
     if (const auto* d = std::get_if<protocol::Done>(&*reply)) {
+      if (d->job == 0) {
+        // The end of a HOME: what the runtime reports once the drives are homed.
+        if (d->outcome == protocol::Outcome::kCompleted) {
+          group_.set_homed(d->home_axis == protocol::kAllAxes ? 0x07 : 1u << d->home_axis);
+        }
+        return run(group_.on_homing_done(std::int64_t{d->elapsed_ms} * 1000000));
+      }
       if (d->outcome == protocol::Outcome::kCompleted) {
         return run(group_.on_motion_done(d->job, std::int64_t{d->elapsed_ms} * 1000000));
       }
