@@ -371,11 +371,15 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
       return kExitTimeout;
     }
     if (auto* s = std::get_if<proto::StatusReply>(&*r); s && cmd == "status") {
+      std::string homed;
+      for (int a = 0; a < proto::kAxes; ++a) {
+        if (s->homed & (1u << a)) homed += std::string(homed.empty() ? "" : ",") + "xyz"[a];
+      }
       out << "state " << proto::to_string(s->state) << ", job " << int(s->job) << ", queued "
           << int(s->queued) << ", last error " << proto::to_string(s->last_error) << ", last fault "
           << (s->last_fault ? proto::to_string(static_cast<proto::FaultCode>(s->last_fault))
                             : "none")
-          << "\n";
+          << ", homed " << (homed.empty() ? "none" : homed) << "\n";
       return kExitOk;
     }
     if (auto* a = std::get_if<proto::Accepted>(&*r); a && a->command == byte) {
@@ -385,6 +389,81 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
     if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == byte) {
       err << "gantryctl " << cmd << ": " << describe_rejection(*j) << "\n";
       return kExitRefused;
+    }
+  }
+}
+
+int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  auto specs = common_options();
+  specs.push_back({"wait", "S", "how long to wait for the end of the homing (default 300 s)"});
+  Arguments args;
+  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
+    err << "gantryctl home: " << *e << "\n";
+    return kExitUsage;
+  }
+  if (args.has("help")) {
+    out << format_help(
+        "usage: gantryctl home [x|y|z|all] [--interface IF | --socket PATH] [--wait S]\n\n"
+        "Homes one axis, or every axis (all, the default), by its drive's own homing (CiA 402 "
+        "mode 6, with the [axes.*] homing keys of gantryd's configuration), and waits until it "
+        "is over: DONE (exit 0), refused (the drives must be enabled and at rest with no job "
+        "planned), or FAULT homing_failed with the axis and the cause.",
+        specs);
+    return kExitOk;
+  }
+  std::uint8_t axis = proto::kAllAxes;
+  if (args.positional().size() > 1) {
+    err << "gantryctl home: give one axis (x, y, z) or all\n";
+    return kExitUsage;
+  }
+  if (!args.positional().empty()) {
+    const std::string& a = args.positional()[0];
+    if (a == "x" || a == "y" || a == "z") {
+      axis = static_cast<std::uint8_t>(a[0] - 'x');
+    } else if (a != "all") {
+      err << "gantryctl home: unknown axis '" << a << "' (x, y, z or all)\n";
+      return kExitUsage;
+    }
+  }
+  double wait_s = 300.0;
+  if (auto w = args.get("wait")) {
+    char* end = nullptr;
+    wait_s = std::strtod(w->c_str(), &end);
+    if (end == w->c_str() || *end != '\0' || !(wait_s > 0)) {
+      err << "gantryctl home: --wait must be a positive number of seconds\n";
+      return kExitUsage;
+    }
+  }
+  Link link;
+  if (int rc = open_link(args, link, err, "home")) return rc;
+  const proto::Command c = proto::Home{axis};
+  if (!send_all(link, {proto::encode_command(c, link.ids.command())}, err)) {
+    return closed_by_daemon(link, err, "home") ? kExitRefused : kExitTimeout;
+  }
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(wait_s));
+  for (;;) {
+    auto r = next_reply(link, deadline);
+    if (!r && closed_by_daemon(link, err, "home")) return kExitRefused;
+    if (!r) {
+      err << "gantryctl home: no end of the homing within " << wait_s << " s\n";
+      return kExitTimeout;
+    }
+    if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == 0x52) {
+      err << "gantryctl home: " << describe_rejection(*j) << "\n";
+      return kExitRefused;
+    }
+    if (auto* a = std::get_if<proto::Accepted>(&*r); a && a->command == 0x52) {
+      out << "home: accepted\n";
+    } else if (auto* d = std::get_if<proto::Done>(&*r); d && d->job == 0) {
+      out << "home: " << proto::to_string(d->outcome) << " after " << d->elapsed_ms / 1000.0
+          << " s\n";
+      return d->outcome == proto::Outcome::kCompleted ? kExitOk : kExitFault;
+    } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
+      err << "gantryctl home: fault: " << proto::to_string(fl->code) << " (axis "
+          << (fl->axis == 0xFF ? std::string("-") : std::string(1, "xyz"[fl->axis % 3]))
+          << ", detail " << fl->detail << "; the daemon log says why)\n";
+      return kExitFault;
     }
   }
 }

@@ -1,6 +1,6 @@
 #pragma once
 // gantryctl's commands that talk to a running gantryd over the CAN bus (docs/job-protocol.md):
-// submit, status, start, stop, abort, reset, power.
+// submit, status, start, stop, abort, reset, power, home.
 
 #include <ostream>
 
@@ -9,5 +9,7 @@ namespace gantry::cli {
 int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
 // status | start | stop | abort | reset | power: argv[first - 1] names the command.
 int run_control(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
+// home [x|y|z|all]: sends HOME and follows it until its DONE (or FAULT).
+int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
 
 }  // namespace gantry::cli

@@ -18,7 +18,8 @@ const char* kHelp =
     "  stop      controlled stop of the moving job\n"
     "  abort     controlled stop, and drop every queued job\n"
     "  reset     leave ErrorStop after a fault\n"
-    "  power     on | off: enable or disable the drives\n\n"
+    "  power     on | off: enable or disable the drives\n"
+    "  home      x | y | z | all: home axes by their drives (CiA 402 homing mode)\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "plan") return run_plan(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
+  if (command == "home") return run_home(argc, argv, 2, std::cout, std::cerr);
   for (const char* c : {"status", "start", "stop", "abort", "reset", "power"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);
   }
