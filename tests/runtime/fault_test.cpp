@@ -812,5 +812,96 @@ TEST(Faults, DrivesRebootMidJobThenResetRecovers) {
   }
 }
 
+// --- Homing (HOME, CiA 402 mode 6 in the simulated drives) ---------------------------------
+
+// The demo configuration with homing keys for [axes.x] and require_homing on every axis.
+cfg::Config config_homing(const std::string& x_keys) {
+  std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/demo.toml");
+  for (const char* axis : {"x", "y", "z"}) {
+    const std::string table = std::string("[axes.") + axis + "]\n";
+    const auto at = text.find(table) + table.size();
+    text.insert(at, std::string("require_homing = true\n") + (axis[0] == 'x' ? x_keys : ""));
+  }
+  auto c = cfg::parse_config(text, "fault_test.toml");
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  return c.value().config;
+}
+
+std::vector<proto::Done> homing_dones(const Gantry& g) {
+  std::vector<proto::Done> out;
+  for (const auto& d : g.replies_of<proto::Done>()) {
+    if (d.job == 0) out.push_back(d);
+  }
+  return out;
+}
+
+TEST(Homing, JobsRefusedUntilHomedThenHomeAllThenAJobWithoutAJump) {
+  // x homes on its home switch (the simulated drive's is at 0 mm, where it stands), the home
+  // position reading as 5 mm; y and z take their current position (35).
+  Gantry g(
+      config_homing("homing_method = 19\nhoming_speed_to_switch = 20\nhoming_speed_to_zero = 2\n"
+                    "homing_acceleration = 200\nhome_offset_mm = 5\nhoming_timeout_s = 10\n"));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.submit_short_move(2);
+  g.run_for(0.05);
+  const auto refused = g.replies_of<proto::Rejected>();
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].code, proto::ProtocolError::kNotHomed);
+  EXPECT_EQ(refused[0].index, 0x07);  // every axis still to home
+
+  const auto t0 = Clock::now();
+  g.sys().controller().command(proto::Home{proto::kAllAxes});
+  ASSERT_TRUE(g.run_until([&] { return !homing_dones(g).empty(); }, 10.0)) << "HOME never ended";
+  EXPECT_LT(seconds_since(t0), 10.0);  // within homing_timeout_s
+  EXPECT_EQ(homing_dones(g)[0].outcome, proto::Outcome::kCompleted);
+  EXPECT_EQ(homing_dones(g)[0].home_axis, 0xFF);
+  EXPECT_EQ(g.sys().controller().state(), motion::State::kStandstill);
+  EXPECT_EQ(g.sys().shared().homed.load(), 0x07u);
+  // The commanded state is the drives' new positions: x stopped just past its switch edge, which
+  // now reads 5 mm (the final approach's stop overshoots by some 0.04 mm).
+  const CommandedState::Snapshot c = g.sys().shared().commanded.read();
+  EXPECT_NEAR(c.position[0], 5.0, 0.1);
+
+  // A job now runs from there, no jump: the destructor checks every setpoint, and the targets
+  // the x drive received from here on step by no more than the velocity limit allows.
+  const std::size_t from = g.record_size(0);
+  g.submit_short_move(3);
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        for (const auto& d : g.replies_of<proto::Done>()) {
+          if (d.job == 3) return true;
+        }
+        return false;
+      },
+      15.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+  EXPECT_LE(g.targets_after(0, from).first, kMaxStepMm);
+}
+
+TEST(Homing, NotAttainedInTimeIsAFaultNamingTheAxisAndTheCause) {
+  // The negative limit switch of the simulated x drive is 1000 mm away: 0.3 s are not enough.
+  Gantry g(
+      config_homing("homing_method = 17\nhoming_speed_to_switch = 20\nhoming_timeout_s = 0.3\n"));
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  const auto t0 = Clock::now();
+  g.sys().controller().command(proto::Home{0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kErrorStop; }, 3.0));
+  EXPECT_LT(seconds_since(t0), 0.3 + 0.3);  // the timeout, plus a status period of slack
+  const auto faults = g.replies_of<proto::Fault>();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].code, proto::FaultCode::kHomingFailed);
+  EXPECT_EQ(faults[0].axis, 0);
+  EXPECT_EQ(faults[0].detail, canopen::Homing::kTimedOut);
+  ASSERT_EQ(homing_dones(g).size(), 1u);
+  EXPECT_EQ(homing_dones(g)[0].outcome, proto::Outcome::kFaulted);
+  EXPECT_EQ(g.sys().shared().homed.load() & 1u, 0u);
+  // The drive is back in CSP, holding where it stopped.
+  g.run_for(0.5);
+  std::lock_guard lock(g.sim().mutex());
+  const sim::Drive& x = *g.sim().network().drives()[0];
+  EXPECT_EQ(x.dictionary().get(canopen::od::kModesDisplay, 0), 8);
+  EXPECT_EQ(x.dictionary().get(canopen::od::kControlword, 0) & 0x0010, 0);  // bit 4 low
+}
+
 }  // namespace
 }  // namespace gantry::runtime
