@@ -116,25 +116,39 @@ void Homing::stop(std::int64_t now) {
 void Homing::fail(std::uint32_t code, const char* what) {
   const HomingPhase at = phase_;
   phase_ = HomingPhase::kFailed;
+  failed_at_ = -1;  // taken at the next poll(): fail() has no clock
   failure_code_ = code;
   if (what != nullptr) {
     std::snprintf(reason_.data(), reason_.size(), "node %u homing (%s): %s", node_, to_string(at),
                   what);
   }
-  // Back to CSP at once (bit 4 is already low: controlword() sets it only while running), so the
-  // drive follows the master again once it is re-enabled. A failure of this write shows at the
-  // next boot, which writes 0x6060 anew.
-  if (outside_csp_ && sdo_ != nullptr && code != kCancelled) {
-    const unsigned epoch = epoch_;
-    sdo_->download(node_, od::kModesOfOperation, 0,
-                   static_cast<std::uint8_t>(kModeCyclicSynchronousPosition), 1,
-                   [this, epoch](const SdoResult& r) {
-                     if (epoch == epoch_ && r.ok()) outside_csp_ = false;
-                   });
+  // Back to CSP (bit 4 is already low: controlword() sets it only while running) once the drive
+  // has come to rest on its own homing deceleration (poll()), so it follows the master again. A
+  // failure of that write shows at the next boot, which writes 0x6060 anew.
+  back_to_csp_ = outside_csp_ && sdo_ != nullptr && code != kCancelled;
+}
+
+void Homing::return_to_csp(const Cia402Drive& drive, std::int64_t now) {
+  // At rest (bit 10 in mode 6 after an interruption or an error), out of operation enabled (the
+  // drive stopped anyway), or after a bounded wait.
+  const bool at_rest = (drive.statusword() & statusword::kTargetReached) != 0;
+  if (!back_to_csp_ || (drive.operation_enabled() && !at_rest && now - failed_at_ < kRestWaitNs)) {
+    return;
   }
+  back_to_csp_ = false;
+  const unsigned epoch = epoch_;
+  sdo_->download(node_, od::kModesOfOperation, 0,
+                 static_cast<std::uint8_t>(kModeCyclicSynchronousPosition), 1,
+                 [this, epoch](const SdoResult& r) {
+                   if (epoch == epoch_ && r.ok()) outside_csp_ = false;
+                 });
 }
 
 void Homing::poll(const Cia402Drive& drive, std::int64_t now) {
+  if (phase_ == HomingPhase::kFailed) {
+    if (failed_at_ < 0) failed_at_ = now;
+    return_to_csp(drive, now);
+  }
   if (!active()) return;
   if (!drive.has_feedback()) {
     fail(kLeftOperationEnabled, "the drive's feedback went stale");

@@ -59,7 +59,8 @@ class Homing {
   // Ends a running procedure on request (STOP): bit 4 goes low, so the drive stops by itself, and
   // 0x6060 = 8 is written.
   void stop(std::int64_t now);
-  // Advances the SDO part and the timeout; call every cycle with the drive's latest feedback.
+  // Advances the SDO part and the timeout, and after a failure the return to CSP once the drive
+  // is at rest (at most 5 s later); call every cycle with the drive's latest feedback.
   void poll(const Cia402Drive& drive, std::int64_t now);
   // The controlword to send this cycle, from the CiA 402 state machine's: bit 4 while running.
   std::uint16_t controlword(std::uint16_t base) const;
@@ -97,6 +98,7 @@ class Homing {
   void write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size);
   void request_mode(std::int8_t mode);
   void confirm_mode();
+  void return_to_csp(const Cia402Drive& drive, std::int64_t now);
 
   std::uint8_t node_;
   HomingSetup setup_;
@@ -114,6 +116,10 @@ class Homing {
   std::int32_t home_position_ = 0;
   std::uint32_t failure_code_ = 0;
   std::array<char, 192> reason_{};
+  // After a failure (not a lost drive): 0x6060 = 8 still to write, once the drive is at rest.
+  bool back_to_csp_ = false;
+  std::int64_t failed_at_ = -1;
+  static constexpr std::int64_t kRestWaitNs = 5'000'000'000;
 };
 
 }  // namespace gantry::canopen

@@ -895,8 +895,9 @@ TEST(Homing, NotAttainedInTimeIsAFaultNamingTheAxisAndTheCause) {
   ASSERT_EQ(homing_dones(g).size(), 1u);
   EXPECT_EQ(homing_dones(g)[0].outcome, proto::Outcome::kFaulted);
   EXPECT_EQ(g.sys().shared().homed.load() & 1u, 0u);
-  // The drive is back in CSP, holding where it stopped.
-  g.run_for(0.5);
+  // The drive is back in CSP once it has stopped on its homing deceleration (0.2 s from 20 mm/s),
+  // holding where it stopped.
+  g.run_for(1.0);
   std::lock_guard lock(g.sim().mutex());
   const sim::Drive& x = *g.sim().network().drives()[0];
   EXPECT_EQ(x.dictionary().get(canopen::od::kModesDisplay, 0), 8);
