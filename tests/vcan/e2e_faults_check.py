@@ -22,7 +22,7 @@ STATE = {0: "Disabled", 1: "Standstill", 2: "Planning", 3: "DiscreteMotion",
          4: "ContinuousMotion", 5: "Stopping", 6: "ErrorStop"}
 FAULT = {1: "following_error", 2: "tpdo_silence", 3: "heartbeat_lost", 4: "drive_fault",
          5: "bus_off", 6: "setpoint_underrun", 7: "enable_failed", 8: "cycle_overrun",
-         9: "stop_failed", 10: "implausible_position"}
+         9: "stop_failed", 10: "implausible_position", 11: "homing_failed"}
 OUTCOME = ["completed", "stopped", "aborted", "faulted"]
 failures = []
 
