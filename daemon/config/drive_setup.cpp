@@ -13,6 +13,7 @@ canopen::DriveSetup drive_setup(const Config& c, int axis) {
   d.master_heartbeat_timeout_ms = c.drive_consumer_heartbeat_ms;
   d.producer_heartbeat_ms = c.drive_producer_heartbeat_ms;
   d.following_error_window = c.following_error_counts(axis);
+  d.homing = c.homing_setup(axis);
   // The last line of defence against a jump: no target may step by more than the axis moves in
   // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
   const AxisLimits& l = c.axes[axis].limits;

@@ -27,6 +27,7 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kHold:
     case CommandCode::kResume:
     case CommandCode::kOverride:
+    case CommandCode::kHome:
       return 2;
     case CommandCode::kReset:
     case CommandCode::kStatusRequest:
@@ -116,6 +117,7 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Hold>) return 0x47;
         if constexpr (std::is_same_v<T, Resume>) return 0x48;
         if constexpr (std::is_same_v<T, Override>) return 0x49;
+        if constexpr (std::is_same_v<T, Home>) return 0x52;
       },
       c);
 }
@@ -201,6 +203,9 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kOverride:
       if (d[1] > kMaxOverridePercent) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Override{d[1]}};
+    case CommandCode::kHome:
+      if (d[1] >= kAxes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      return Command{Home{d[1]}};
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
 }
@@ -252,6 +257,9 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
         } else if constexpr (std::is_same_v<T, Override>) {
           f.len = 2;
           d[1] = v.percent;
+        } else if constexpr (std::is_same_v<T, Home>) {
+          f.len = 2;
+          d[1] = v.axis;
         } else {
           f.len = 1;
         }

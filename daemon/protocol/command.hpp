@@ -32,9 +32,12 @@ enum class CommandCode : std::uint8_t {
   kHold = 0x47,
   kResume = 0x48,
   kOverride = 0x49,
+  kHome = 0x52,
 };
 
 inline constexpr std::uint8_t kMaxOverridePercent = 150;
+// HOME's axis byte for every axis.
+inline constexpr std::uint8_t kAllAxes = 0xFF;
 
 enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
 
@@ -112,9 +115,13 @@ struct Override {  // MC_SetOverride: feed 0..150 % for the moving job and the l
   std::uint8_t percent = 100;
   bool operator==(const Override&) const = default;
 };
+struct Home {  // homing by the drives (CiA 402 mode 6) of one axis, or all (kAllAxes)
+  std::uint8_t axis = kAllAxes;
+  bool operator==(const Home&) const = default;
+};
 
 using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop, Abort, Reset,
-                             StatusRequest, Power, Hold, Resume, Override>;
+                             StatusRequest, Power, Hold, Resume, Override, Home>;
 
 // Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
 bool is_job_frame(const Command& c);

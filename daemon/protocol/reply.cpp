@@ -49,6 +49,7 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
           f.len = 8;
           d[0] = 0x85;
           d[2] = static_cast<std::uint8_t>(v.outcome);
+          d[3] = v.job == 0 ? v.home_axis : 0;
           can::put_u32(d + 4, v.elapsed_ms);
         } else if constexpr (std::is_same_v<T, Fault>) {
           f.len = 8;
@@ -63,7 +64,7 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
 }
 
 namespace {
-bool known_state(std::uint8_t s) { return s <= 6 || s == 8; }
+bool known_state(std::uint8_t s) { return s <= 8; }
 }  // namespace
 
 std::optional<Reply> decode_reply(const can::Frame& f) {
@@ -83,15 +84,21 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       if (f.len != 8 || !known_state(d[2]) || d[3] > 100) return std::nullopt;
       return Progress{d[1], static_cast<StateCode>(d[2]), d[3], can::get_u32(d + 4)};
     case 0x84:
-      if (f.len != 8 || !known_state(d[2]) || d[6] > 150) return std::nullopt;
-      return StatusReply{
-          d[1], static_cast<StateCode>(d[2]), d[3], static_cast<ProtocolError>(d[4]), d[5], d[6],
-          d[7]};
+      // 6 bytes: a daemon from before bytes 6 (override) and 7 (homed mask).
+      if ((f.len != 6 && f.len != 8) || !known_state(d[2])) return std::nullopt;
+      if (f.len == 8 && d[6] > 150) return std::nullopt;  // above command.hpp kMaxOverridePercent
+      return StatusReply{d[1],
+                         static_cast<StateCode>(d[2]),
+                         d[3],
+                         static_cast<ProtocolError>(d[4]),
+                         d[5],
+                         static_cast<std::uint8_t>(f.len == 8 ? d[6] : 100),
+                         static_cast<std::uint8_t>(f.len == 8 ? d[7] : 0)};
     case 0x85:
-      if (f.len != 8 || d[2] > 3 || d[3] != 0) return std::nullopt;
-      return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4)};
+      if (f.len != 8 || d[2] > 3 || (d[1] != 0 && d[3] != 0)) return std::nullopt;
+      return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4), d[3]};
     case 0x86:
-      if (f.len != 8 || d[2] == 0 || d[2] > 10) return std::nullopt;
+      if (f.len != 8 || d[2] == 0 || d[2] > 11) return std::nullopt;
       return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
     default:
       return std::nullopt;
@@ -116,6 +123,8 @@ const char* to_string(StateCode s) {
       return "ErrorStop";
     case StateCode::kHeld:
       return "Held";
+    case StateCode::kHoming:
+      return "Homing";
   }
   return "unknown";
 }
@@ -156,6 +165,8 @@ const char* to_string(FaultCode f) {
       return "stop_failed";
     case FaultCode::kImplausiblePosition:
       return "implausible_position";
+    case FaultCode::kHomingFailed:
+      return "homing_failed";
   }
   return "unknown";
 }

@@ -13,6 +13,7 @@
 
 #include "can/frame_sink.hpp"
 #include "canopen/cia402.hpp"
+#include "canopen/homing.hpp"
 #include "canopen/nmt.hpp"
 #include "canopen/sdo_client.hpp"
 
@@ -47,6 +48,8 @@ struct DriveSetup {
   // 0 = MasterConfig::max_target_step_counts. Not written to the drive.
   std::int32_t max_target_step_counts = 0;
   std::vector<VendorWrite> vendor_writes;  // in this order, just before NMT start
+  // What Master::home() writes and waits for (not part of the boot sequence).
+  HomingSetup homing;
 };
 
 // 0x60C2 as (units, power of ten): e.g. 1000 µs -> (1, -3), 500 µs -> (5, -4). nullopt when the

@@ -563,6 +563,7 @@ std::vector<BusCase> bus_cases() {
        "680#46.01.00",
        {0, 0x46, E::kBadLength, FF, 3},
        Ctx::kDisabled},
+      {"HOME without its axis byte", kDecoder, "680#52", {0, 0x52, E::kBadLength, FF, 1}},
       {"BEGIN with job id 0", kDecoder, "680#01.00.03.00.0400.0100", {0, 0x01, E::kBadJobId, 1, 0}},
       {"POINT_X with job id 0",
        kDecoder,
@@ -683,6 +684,11 @@ std::vector<BusCase> bus_cases() {
       {"RESUME with 3 bytes", kDecoder, "680#48.01.00", {1, 0x48, E::kBadLength, FF, 3}},
       {"OVERRIDE without its percent", kDecoder, "680#49", {0, 0x49, E::kBadLength, FF, 1}},
       {"OVERRIDE 151 % (0..150)", kDecoder, "680#49.97", {0, 0x49, E::kOutOfRange, 1, 151}},
+      {"HOME axis 3 (0..2, FF = all)",
+       kDecoder,
+       "680#52.03",
+       {0, 0x52, E::kOutOfRange, 1, 3},
+       Ctx::kStandstill},
 
       // --- the assembler: the sequence of one job's frames ---
       {"POINT_X with no BEGIN",
@@ -1154,6 +1160,26 @@ std::vector<BusCase> bus_cases() {
        {0, 0x46, E::kWrongState, FF, 8},
        Ctx::kMoving,
        {"680#47.01"}},
+      {"HOME with the drives off (POWER on first)",
+       kStateMachine,
+       "680#52.FF",
+       {0, 0x52, E::kWrongState, FF, 0},
+       Ctx::kDisabled},
+      {"HOME while a job is planned",
+       kStateMachine,
+       "680#52.FF",
+       {0, 0x52, E::kWrongState, FF, 2},
+       Ctx::kPlanning},
+      {"HOME while a job moves",
+       kStateMachine,
+       "680#52.00",
+       {0, 0x52, E::kWrongState, FF, 3},
+       Ctx::kMoving},
+      {"HOME in ErrorStop (RESET first)",
+       kStateMachine,
+       "680#52.FF",
+       {0, 0x52, E::kWrongState, FF, 6},
+       Ctx::kErrorStop},
   };
 }
 
@@ -1713,6 +1739,14 @@ std::vector<ConfigCase> config_cases() {
       {"[axes.x]", jx, "jerk = -5", "axes.x.jerk"},
       {"[axes.x]", jx, "jerk = true", "axes.x.jerk"},
       {"[axes.x]", vx, "velocty = 225", "axes.x.velocty"},
+      {"[axes.x]", jx, "homing_method = 36\njerk = 2400", "axes.x.homing_method"},
+      {"[axes.x]", jx, "homing_speed_to_switch = 300\njerk = 2400",
+       "axes.x.homing_speed_to_switch"},
+      {"[axes.x]", jx, "homing_speed_to_zero = 20\njerk = 2400", "axes.x.homing_speed_to_zero"},
+      {"[axes.x]", jx, "homing_acceleration = 5000\njerk = 2400", "axes.x.homing_acceleration"},
+      {"[axes.x]", jx, "home_offset_mm = 1e7\njerk = 2400", "axes.x.home_offset_mm"},
+      {"[axes.x]", jx, "homing_timeout_s = 0\njerk = 2400", "axes.x.homing_timeout_s"},
+      {"[axes.x]", jx, "require_homing = 1\njerk = 2400", "axes.x.require_homing"},
       {"[axes.x] without", "node_id = 1", "", "axes.x.node_id", false},
       {"[axes.x] without", "counts_per_mm", "", "axes.x.counts_per_mm", false},
       {"[axes.x] without", "min_mm", "", "axes.x.min_mm", false},
@@ -1906,7 +1940,7 @@ Rows startup_rows() {
        "error eds-ro.toml: refusing to start: node 2: 0x607A:00 'target position' is ro in the "
        "EDS, the boot maps it into RPDO1 (needs rw, wo or rww) (EDS ro-target.eds)"},
       {"[drives.2] `eds` with a sub-object without its object", "--config eds-broken.toml", 2,
-       "error eds-broken.toml: refusing to start: node 2 (axis y): EDS: no-parent.eds:1352: "
+       "error eds-broken.toml: refusing to start: node 2 (axis y): EDS: no-parent.eds:1409: "
        "[3000sub1] sub-object without its object: there is no section [3000]"},
       {"[drives.2] `eds` names a file that does not exist", "--config eds-missing.toml", 2,
        "error eds-missing.toml: refusing to start: node 2 (axis y): EDS: missing.eds: cannot open "
