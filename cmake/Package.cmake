@@ -79,8 +79,12 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-# The postinst runs systemd-sysusers, which these provide (with or without systemd as PID 1).
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd | systemd-standalone-sysusers | systemd-sysusers")
+# The postinst runs systemd-sysusers, which the first three provide (with or without systemd as
+# PID 1); python3 runs the plot script below.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd | systemd-standalone-sysusers | systemd-sysusers, python3")
+# gantryctl trace --plot runs /usr/share/gantryd/plot_run.py, which draws with matplotlib; the
+# CSV needs neither, so matplotlib is only recommended.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib")
 # The programs go in stripped, their symbols in gantryd-dbgsym_<version>_<arch>.ddeb under
 # /usr/lib/debug/.build-id (gdb finds them by the programs' build ids). It needs a build with -g
 # (RelWithDebInfo, the default). cpack's .ddeb is mended after packing (cmake/PackageDbgsym.cmake).
