@@ -25,6 +25,8 @@ sock="$out/gantryd.sock"
   printf '\n[access]\ncontrol_socket = "%s"\ncontrol_group = "%s"\n' "$sock" "$(id -gn)"
 } > "$out/demo.toml"
 chmod 644 "$out/demo.toml"
+# Its drives' EDS goes with it: the configuration names it relative to its own folder.
+cp "$root/examples/gantry-sim.eds" "$out/gantry-sim.eds"
 "$build/daemon/gantryd" --config "$out/demo.toml" --job "$root/examples/pick-and-place.toml" &
 daemon=$!
 trap 'kill -TERM "$daemon" 2>/dev/null || true' EXIT
