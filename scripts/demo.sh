@@ -6,10 +6,14 @@
 # axis).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bash "$root/scripts/setup.sh"
-bash "$root/scripts/build.sh"
+# GANTRY_DEMO_SKIP_BUILD=1 runs it on a tree built already (the test gantry_demo does so, with
+# GANTRY_BUILD_DIR and GANTRY_DEMO_OUT), so that what the README promises is tested.
+if [ "${GANTRY_DEMO_SKIP_BUILD:-0}" != 1 ]; then
+  bash "$root/scripts/setup.sh"
+  bash "$root/scripts/build.sh"
+fi
 build="${GANTRY_BUILD_DIR:-$root/build}"
-out="$root/out"
+out="${GANTRY_DEMO_OUT:-$root/out}"
 mkdir -p "$out"
 echo "== the plan (gantryctl plan) =="
 "$build/daemon/gantryctl/gantryctl" plan --job "$root/examples/pick-and-place.toml"

@@ -17,3 +17,8 @@ add_test(NAME gantryd_require_realtime
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/require_realtime_test.sh $<TARGET_FILE:gantryd>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/require_realtime)
 set_tests_properties(gantryd_require_realtime PROPERTIES LABELS integration TIMEOUT 60)
+
+# The README's demo (scripts/demo.sh) on this build: plan, run, trace fetched and plotted.
+add_test(NAME gantry_demo COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${PROJECT_SOURCE_DIR}
+                                  ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/demo)
+set_tests_properties(gantry_demo PROPERTIES LABELS integration TIMEOUT 240 RESOURCE_LOCK gantry_rt)
