@@ -3,19 +3,22 @@ target_link_libraries(cycle_loop_test PRIVATE gantryd_runtime gantry_alloc_count
 
 # The whole stack in one process, with a SCHED_FIFO RT loop and simulated drives: two such tests at
 # once on a 2-core machine starve each other's normal-priority planner thread, and a setpoint
-# ring that runs dry ends the job (FAULT setpoint_underrun). The lock gantry_rt keeps them apart.
+# ring that runs dry ends the job (FAULT setpoint_underrun). The lock gantry_rt keeps them apart,
+# and RUN_SERIAL keeps every other test off the machine meanwhile: under a sanitizer, planning
+# sweeps beside them starved the simulated drives' thread and the drives' records showed the late
+# frames as steps (a target that came after its SYNC), which the tests rightly count.
 add_executable(fault_test fault_test.cpp)
 target_link_libraries(fault_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
 target_compile_definitions(fault_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(fault_test)
-gtest_discover_tests(fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
+gtest_discover_tests(fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
 # Feed override, hold and resume on the same whole stack (and the same lock).
 add_executable(feed_test feed_test.cpp)
 target_link_libraries(feed_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
 target_compile_definitions(feed_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(feed_test)
-gtest_discover_tests(feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
+gtest_discover_tests(feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
@@ -37,7 +40,7 @@ add_executable(vendor_write_test vendor_write_test.cpp)
 target_link_libraries(vendor_write_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main)
 target_compile_definitions(vendor_write_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(vendor_write_test)
-gtest_discover_tests(vendor_write_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
+gtest_discover_tests(vendor_write_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
 gantry_test(trace_store_test trace_store_test.cpp)
 target_link_libraries(trace_store_test PRIVATE gantryd_runtime gantry_alloc_counter)
@@ -49,7 +52,7 @@ target_link_libraries(trace_fetch_test PRIVATE gantryd_runtime gantryctl_command
                       GTest::gtest_main GTest::gmock)
 target_compile_definitions(trace_fetch_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(trace_fetch_test)
-gtest_discover_tests(trace_fetch_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt)
+gtest_discover_tests(trace_fetch_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
 gantry_test(jog_test jog_test.cpp)
 target_link_libraries(jog_test PRIVATE gantryd_runtime)
