@@ -4,9 +4,10 @@ target_link_libraries(cycle_loop_test PRIVATE gantryd_runtime gantry_alloc_count
 # The whole stack in one process, with a SCHED_FIFO RT loop and simulated drives: two such tests at
 # once on a 2-core machine starve each other's normal-priority planner thread, and a setpoint
 # ring that runs dry ends the job (FAULT setpoint_underrun). The lock gantry_rt keeps them apart,
-# and RUN_SERIAL keeps every other test off the machine meanwhile: under a sanitizer, planning
-# sweeps beside them starved the simulated drives' thread and the drives' records showed the late
-# frames as steps (a target that came after its SYNC), which the tests rightly count.
+# and RUN_SERIAL keeps every other test off the machine meanwhile: under ASan with planning sweeps
+# beside them, one simulated drive's record showed a target step of 1.4x the largest allowed while
+# every setpoint the loop commanded was within the limits (most likely a target that reached the
+# starved simulator after its SYNC; not yet confirmed), which the tests rightly count as a jump.
 add_executable(fault_test fault_test.cpp)
 target_link_libraries(fault_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
 target_compile_definitions(fault_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
