@@ -44,6 +44,7 @@ for name, node in NODE.items():
         failures.append(f"axis {name}: the trace's {len(targets)} targets are no run of the record")
         continue
     with_actual = 0
+    one_off = 0
     mismatch = False
     for i, r in enumerate(rows):
         if r[f"{name}_actual"] == "":
@@ -52,6 +53,13 @@ for name, node in NODE.items():
         want = rec[start + i + 1][2]
         got = round(float(r[f"{name}_actual"]) * SCALE[name])
         if got != want:
+            # A TPDO carries no SYNC number: one that reaches the master over vcan after its next
+            # cycle began is taken for the SYNC after (docs/trace.md). One SYNC off is counted and
+            # bounded; anything else is a failure.
+            near = [rec[j][2] for j in (start + i, start + i + 2) if 0 <= j < len(rec)]
+            if got in near:
+                one_off += 1
+                continue
             failures.append(f"axis {name} row {i}: actual {got} counts, the drive said {want}")
             mismatch = True
             break
@@ -63,8 +71,11 @@ for name, node in NODE.items():
             break
     if not mismatch and with_actual < len(rows) // 2:
         failures.append(f"axis {name}: only {with_actual} of {len(rows)} rows have an actual")
+    if not mismatch and one_off * 20 > max(with_actual, 1):
+        failures.append(f"axis {name}: {one_off} of {with_actual} actual positions are one SYNC off "
+                        "(more than 5 %)")
     print(f"axis {name}: {len(rows)} trace rows are the record from entry {start}; "
-          f"{with_actual} actual positions match the next SYNC's")
+          f"{with_actual - one_off} actual positions match the next SYNC's, {one_off} one SYNC off")
 
 for f in failures:
     print("FAIL:", f)
