@@ -197,11 +197,37 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
     }
     return built ? sensed : built;
   }
+  for_segment_shares([&](int first, int last) { evaluate_segments(first, last, g, jacobian); });
+  // The largest ratio in segment order, as the serial loop took it.
+  double worst = -1e300;
+  for (int k = 0; k < segments_; ++k) worst = std::max(worst, segment_ratio_[k]);
+  tight_scale_ = worst;
+  evaluated_ = true;
+  return {};
+}
+
+template <class Task>
+void TimingProblem::for_segment_shares(Task&& task) {
+  const int shares = executor_ != nullptr && segments_ >= kParallelFromSegments
+                         ? std::max(1, executor_->concurrency())
+                         : 1;
+  if (shares == 1) {
+    task(0, segments_);
+    return;
+  }
+  executor_->parallel_for(shares, [&](int c) {
+    const int first = static_cast<int>(static_cast<long long>(segments_) * c / shares);
+    const int last = static_cast<int>(static_cast<long long>(segments_) * (c + 1) / shares);
+    task(first, last);
+  });
+}
+
+void TimingProblem::evaluate_segments(int first, int last, double* g, double* jacobian) {
   const int nv = variables();
   const int N = solver_.unknowns();
-  double worst = -1e300;
-  int gi = 0;
-  for (int k = 0; k < segments_; ++k) {
+  const int boundary_first = variables() - boundary_variables_;
+  int gi = first * axes_ * 6;
+  for (int k = first; k < last; ++k) {
     double seg_worst = -1e300;
     const double inv = 1.0 / dur_work_[k];
     const double inv_pow[4] = {1.0, inv, inv * inv, inv * inv * inv};
@@ -290,11 +316,7 @@ Status TimingProblem::evaluate(std::span<const double> x, double* g, double* jac
       }
     }
     segment_ratio_[k] = seg_worst;
-    worst = std::max(worst, seg_worst);
   }
-  tight_scale_ = worst;
-  evaluated_ = true;
-  return {};
 }
 
 Status TimingProblem::weighted_gradient(std::span<const double> weights,
@@ -304,9 +326,30 @@ Status TimingProblem::weighted_gradient(std::span<const double> weights,
   adjoint_.assign(static_cast<std::size_t>(N) * axes_, 0.0);
   std::fill(gradient.begin(), gradient.end(), 0.0);
   // d phi / d c of phi = sum_i w_i g_i, and the direct part of d phi / d log T_k (the T_k^-r of
-  // every peak of segment k), as in the Jacobian of evaluate().
-  int gi = 0;
-  for (int k = 0; k < segments_; ++k) {
+  // every peak of segment k), as in the Jacobian of evaluate(): each segment its own.
+  for_segment_shares([&](int first, int last) { weigh_segments(first, last, weights, gradient); });
+  d_log_duration_.resize(segments_);
+  d_position_.resize(virtual_rows_.size() * axes_);
+  d_boundary_.resize(boundary_variables_);
+  if (Status s = solver_.adjoint_gradient(adjoint_, virtual_rows_, d_log_duration_, d_position_,
+                                          d_boundary_);
+      !s) {
+    return s;
+  }
+  for (int m = 0; m < segments_; ++m) gradient[m] += d_log_duration_[m];
+  for (std::size_t i = 0; i < d_position_.size(); ++i) {
+    gradient[segments_ + static_cast<int>(i)] += l_ref_ * d_position_[i];
+  }
+  const int boundary_first = variables() - boundary_variables_;
+  for (int i = 0; i < boundary_variables_; ++i) gradient[boundary_first + i] += d_boundary_[i];
+  return {};
+}
+
+void TimingProblem::weigh_segments(int first, int last, std::span<const double> weights,
+                                   std::span<double> gradient) {
+  const int N = solver_.unknowns();
+  int gi = first * axes_ * 6;
+  for (int k = first; k < last; ++k) {
     const double inv = 1.0 / dur_work_[k];
     const double inv_pow[4] = {1.0, inv, inv * inv, inv * inv * inv};
     const int off = solver_.offset(k);
@@ -336,21 +379,6 @@ Status TimingProblem::weighted_gradient(std::span<const double> weights,
       }
     }
   }
-  d_log_duration_.resize(segments_);
-  d_position_.resize(virtual_rows_.size() * axes_);
-  d_boundary_.resize(boundary_variables_);
-  if (Status s = solver_.adjoint_gradient(adjoint_, virtual_rows_, d_log_duration_, d_position_,
-                                          d_boundary_);
-      !s) {
-    return s;
-  }
-  for (int m = 0; m < segments_; ++m) gradient[m] += d_log_duration_[m];
-  for (std::size_t i = 0; i < d_position_.size(); ++i) {
-    gradient[segments_ + static_cast<int>(i)] += l_ref_ * d_position_[i];
-  }
-  const int boundary_first = variables() - boundary_variables_;
-  for (int i = 0; i < boundary_variables_; ++i) gradient[boundary_first + i] += d_boundary_[i];
-  return {};
 }
 
 }  // namespace gantry

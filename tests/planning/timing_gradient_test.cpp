@@ -242,6 +242,50 @@ TEST(TimingGradient, SingleSegmentAndTwoSegmentJobs) {
   check_case({Method::k545, 3, true, {1}}, rng, "545, 3 points, virtual middle");
 }
 
+// The per-segment work spread over an executor (TimingProblem::set_executor) changes no bit:
+// constraints, segment ratios, tight scale and the weighted gradient of a long random job, with
+// every method, against the same problem evaluated serially, at several points.
+TEST(TimingGradient, AnExecutorChangesNoBit) {
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), dur(0.05, 0.6);
+  ThreadPool pool(2);
+  const int segments = TimingProblem::kParallelFromSegments + 37;
+  for (Method method : {Method::k434, Method::k445, Method::k545, Method::k5455}) {
+    Eigen::MatrixXd via(segments + 1, 3);
+    for (int i = 0; i <= segments; ++i) {
+      for (int a = 0; a < 3; ++a) via(i, a) = 100.0 * unit(rng);
+    }
+    std::vector<double> T(segments);
+    for (double& t : T) t = dur(rng);
+    const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+    TimingProblem serial, parallel;
+    ASSERT_TRUE(serial.setup(method, via, {}, {}, {}, limits, T));
+    ASSERT_TRUE(parallel.setup(method, via, {}, {}, {}, limits, T));
+    parallel.set_executor(&pool);
+    const int m = serial.constraints(), nv = serial.variables();
+    for (int trial = 0; trial < 3; ++trial) {
+      std::vector<double> x = serial.initial_variables();
+      for (double& v : x) v += 0.3 * unit(rng);
+      std::vector<double> g1(m), g2(m), w(m), grad1(nv), grad2(nv);
+      ASSERT_TRUE(serial.evaluate(x, g1.data()));
+      ASSERT_TRUE(parallel.evaluate(x, g2.data()));
+      EXPECT_EQ(g1, g2) << to_string(method);
+      EXPECT_EQ(serial.tight_scale(), parallel.tight_scale()) << to_string(method);
+      for (int k = 0; k < segments; ++k) {
+        ASSERT_EQ(serial.segment_ratio(k), parallel.segment_ratio(k)) << to_string(method);
+      }
+      for (double& v : w) v = unit(rng) > 0.0 ? std::exp(3.0 * unit(rng)) : 0.0;
+      ASSERT_TRUE(serial.weighted_gradient(w, grad1));
+      ASSERT_TRUE(parallel.weighted_gradient(w, grad2));
+      EXPECT_EQ(grad1, grad2) << to_string(method);
+      // The gradient is not trivially equal: it is not zero.
+      double largest = 0.0;
+      for (double v : grad1) largest = std::max(largest, std::fabs(v));
+      EXPECT_GT(largest, 0.0);
+    }
+  }
+}
+
 TEST(TimingGradient, SensitivitiesNeedABuild) {
   Interpolator solver;
   std::vector<double> d, p;

@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include "gantry/executor.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/method.hpp"
 #include "gantry/planner.hpp"
@@ -79,6 +80,14 @@ class TimingProblem final : public TimingModel {
   void free_boundary_values();
   int boundary_variables() const { return boundary_variables_; }
 
+  // Spreads the per-segment work of an evaluation (the exact extrema and the constraints) and
+  // of weighted_gradient() (the adjoint's right-hand side) over `executor` from
+  // kParallelFromSegments segments on; the band solves stay on the calling thread. Every
+  // segment writes only its own results, so the results are the same, bit for bit, with any
+  // executor or none (null: serial, the default).
+  void set_executor(Executor* executor) { executor_ = executor; }
+  static constexpr int kParallelFromSegments = 64;
+
   int segments() const override { return segments_; }
   int axes() const { return axes_; }
   int variables() const override {
@@ -127,6 +136,17 @@ class TimingProblem final : public TimingModel {
   int evaluations() const override { return evaluations_; }
 
  private:
+  // The constraints (and Jacobian rows) of segments [first, last) at the interpolated point.
+  void evaluate_segments(int first, int last, double* g, double* jacobian);
+  // The adjoint's right-hand side and the direct gradient terms of segments [first, last).
+  void weigh_segments(int first, int last, std::span<const double> weights,
+                      std::span<double> gradient);
+  // Runs task(first, last) over contiguous shares of the segments (one share without an
+  // executor or below kParallelFromSegments).
+  template <class Task>
+  void for_segment_shares(Task&& task);
+
+  Executor* executor_ = nullptr;
   Method method_ = Method::k5455;
   int segments_ = 0, axes_ = 0;
   Eigen::MatrixXd via_init_;

@@ -51,6 +51,7 @@ Result<JobPlan> plan_job(Method method, const Eigen::MatrixXd& via,
   budget -= rest_evaluations;
   TimingProblem problem;
   if (Status s = problem.setup(method, via0, virtual_rows, start, end, limits, T0); !s) return s;
+  problem.set_executor(options.executor);  // the same plan with any executor
   // One evaluation is kept back for rebuilding the best plan at the end.
   Optimiser opt(problem, budget - 1,
                 variants.jacobian != nullptr ? *variants.jacobian : exact_jacobian());
