@@ -185,14 +185,11 @@ double WindowedProblem::junction_state(std::span<const double> x, int j, int r, 
   return x[state_index(j, r, a)] * state_factor(x, j, r, a);
 }
 
-// d (window w's local variables) / d x, applied to one row of derivatives by the local
-// variables: a log-duration is the global one shifted; a junction value is u * factor, with
-// d / d u = factor and d / d x on either side of the junction = -r / 2 * value.
-void WindowedProblem::add_chain(std::span<const double> x, int w, const double* local,
-                                double* out) const {
-  const int b0 = bounds_[w], len = bounds_[w + 1] - b0, W = windows();
+void WindowedProblem::chain_terms(std::span<const double> x, int w,
+                                  std::vector<ChainTerm>& terms) const {
+  const int len = bounds_[w + 1] - bounds_[w], W = windows();
   const Method m = window_method(w);
-  for (int k = 0; k < len; ++k) out[b0 + k] += local[k];
+  terms.clear();
   int li = len;
   for (int side = 0; side < 2; ++side) {
     const int j = w + side;
@@ -200,15 +197,27 @@ void WindowedProblem::add_chain(std::span<const double> x, int w, const double* 
     const bool inner = j > 0 && j < W;
     for (int r = 1; r <= orders; ++r) {
       for (int a = 0; a < axes_; ++a, ++li) {
-        if (!inner || local[li] == 0.0) continue;
+        if (!inner) continue;
         const std::size_t u = state_index(j, r, a);
-        const double factor = state_factor(x, j, r, a);
-        out[u] += local[li] * factor;
-        const double d = local[li] * 0.5 * r * x[u] * factor;
-        out[bounds_[j] - 1] -= d;
-        out[bounds_[j]] -= d;
+        terms.push_back({li, r, u, bounds_[j], x[u], state_factor(x, j, r, a)});
       }
     }
+  }
+}
+
+// d (window w's local variables) / d x, applied to one row of derivatives by the local
+// variables: a log-duration is the global one shifted; a junction value is u * factor, with
+// d / d u = factor and d / d x on either side of the junction = -r / 2 * value.
+void WindowedProblem::add_chain(int w, std::span<const ChainTerm> terms, const double* local,
+                                double* out) const {
+  const int b0 = bounds_[w], len = bounds_[w + 1] - b0;
+  for (int k = 0; k < len; ++k) out[b0 + k] += local[k];
+  for (const ChainTerm& t : terms) {
+    if (local[t.local] == 0.0) continue;
+    out[t.u] += local[t.local] * t.factor;
+    const double d = local[t.local] * 0.5 * t.order * t.x_u * t.factor;
+    out[t.junction - 1] -= d;
+    out[t.junction] -= d;
   }
 }
 
@@ -287,10 +296,13 @@ Status WindowedProblem::evaluate(std::span<const double> x, double* g, double* j
         jacobian == nullptr) {
       return;
     }
-    // The window's rows of the job's Jacobian are its own: written here, in any share.
+    // The window's rows of the job's Jacobian are its own: written here, in any share. The
+    // chain's factors are the same for every row: taken once.
     const int rows = ws.problem.constraints(), cols = ws.problem.variables();
+    chain_terms(x, w, ws.chain);
     for (int i = 0; i < rows; ++i) {
-      add_chain(x, w, &ws.jacobian[static_cast<std::size_t>(i) * cols], jacobian + (row0 + i) * nv);
+      add_chain(w, ws.chain, &ws.jacobian[static_cast<std::size_t>(i) * cols],
+                jacobian + (row0 + i) * nv);
     }
   });
   return finish_evaluation(x, g, jacobian);
@@ -340,7 +352,8 @@ Status WindowedProblem::evaluate_smoothed(std::span<const double> x, double beta
     const std::size_t first = local_first_[w], count = local_first_[w + 1] - first;
     chain_.resize(count);
     for (std::size_t i = 0; i < count; ++i) chain_[i] = factor * local_gradient_[first + i];
-    add_chain(x, w, chain_.data(), gradient.data());
+    chain_terms(x, w, terms_);
+    add_chain(w, terms_, chain_.data(), gradient.data());
   }
   return {};
 }
@@ -373,7 +386,8 @@ Status WindowedProblem::weighted_gradient(std::span<const double> weights,
   // The chain rule, window by window in order (the same sums whatever ran where).
   std::fill(gradient.begin(), gradient.end(), 0.0);
   for (int w = 0; w < W; ++w) {
-    add_chain(last_x_, w, local_gradient_.data() + local_first_[w], gradient.data());
+    chain_terms(last_x_, w, terms_);
+    add_chain(w, terms_, local_gradient_.data() + local_first_[w], gradient.data());
   }
   return {};
 }

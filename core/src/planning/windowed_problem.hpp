@@ -86,8 +86,19 @@ class WindowedProblem final : public TimingModel {
   double state_factor(std::span<const double> x, int j, int r, int a) const;
   std::size_t state_index(int j, int r, int a) const;
   double state_scale(int r, int a) const;
-  // Adds one row of derivatives by window w's local variables, carried to x, to `out`.
-  void add_chain(std::span<const double> x, int w, const double* local, double* out) const;
+  // How one of window w's boundary values at an inner junction depends on x at a point: its
+  // index among the window's local variables, its order, where its u sits in x, the junction's
+  // via point, u itself and state_factor().
+  struct ChainTerm {
+    int local, order;
+    std::size_t u;
+    int junction;
+    double x_u, factor;
+  };
+  void chain_terms(std::span<const double> x, int w, std::vector<ChainTerm>& terms) const;
+  // Adds one row of derivatives by window w's local variables, carried to x (described by
+  // chain_terms at x), to `out`.
+  void add_chain(int w, std::span<const ChainTerm> terms, const double* local, double* out) const;
 
   Method method_ = Method::k5455;
   int segments_ = 0, axes_ = 0;
@@ -109,6 +120,7 @@ class WindowedProblem final : public TimingModel {
     TimingProblem problem;
     std::vector<double> x, g, jacobian, weights, gradient;
     BoundaryState start, end;
+    std::vector<ChainTerm> chain;
   };
   // Sets `ws` up for window w (its via points, initial durations and the shape of its
   // boundary values; the values themselves are variables).
@@ -129,7 +141,8 @@ class WindowedProblem final : public TimingModel {
   std::vector<double> window_sum_;        // per window: sum of exp(beta (g + 1 - scale))
   std::vector<double> segment_ratio_;     // per segment, at the last evaluation
   std::vector<Status> window_status_;
-  std::vector<double> chain_;  // one window's scaled local gradient
+  std::vector<double> chain_;     // one window's scaled local gradient
+  std::vector<ChainTerm> terms_;  // its chain terms (calling thread)
   double tight_scale_ = 1.0;
   int evaluations_ = 0;
   bool evaluated_ = false;
