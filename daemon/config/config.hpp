@@ -31,7 +31,7 @@ struct AxisHoming {
 };
 
 struct AxisConfig {
-  std::string name;  // "x", "y", "z"
+  std::string name;  // one of protocol::kAxisNames
   std::uint8_t node_id = 0;
   canopen::AxisScale scale;
   double min_mm = 0.0;  // workspace soft limits
@@ -87,7 +87,7 @@ struct Config {
   std::uint16_t drive_consumer_heartbeat_ms = 300;  // drives' timeout on the master (0x1016)
   std::uint16_t drive_producer_heartbeat_ms = 100;  // drives' own period (0x1017)
   // [trace]: cycles of the last job kept for gantryctl trace (docs/trace.md), allocated at start
-  // (about 150 bytes each); `seconds` in the file is turned into cycles of this period.
+  // (about 270 bytes each, sized for kMaxAxes); `seconds` in the file is turned into cycles.
   std::uint32_t trace_cycles = 30'000;
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
@@ -102,7 +102,7 @@ struct Config {
   protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
   std::string control_socket;             // path of the local control socket; empty: none
   std::string control_group = "gantryd";  // the group its peers may belong to
-  // [axes.x], [axes.y], [axes.z]
+  // [axes.<name>]: 1 to kMaxAxes axes, in the order x, y, z, a, b, c (protocol/axes.hpp)
   std::vector<AxisConfig> axes;
   // [drives.<node>], by node id; nodes without a table have no EDS and no vendor writes.
   std::vector<DriveFileConfig> drives;

@@ -15,6 +15,7 @@
 #include "config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/toml_reader.hpp"
+#include "protocol/axes.hpp"
 #include "protocol/ids.hpp"
 
 namespace gantry::daemon::config {
@@ -176,9 +177,7 @@ Status read_homing(const Reader& rd, const toml::table& t, const std::string& pr
 Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const char* name) {
   const std::string prefix = std::string("axes.") + name + ".";
   const toml::node* n = axes.get(name);
-  if (!n)
-    return rd.error_at(&axes, std::string("axes.") + name,
-                       "missing: every axis x, y, z needs a table");
+  if (!n) return rd.error_at(&axes, std::string("axes.") + name, "missing");
   const toml::table* t = n->as_table();
   if (!t) return rd.error_at(n, std::string("axes.") + name, "must be a table");
   GANTRY_TRY(rd.check_keys(
@@ -563,23 +562,35 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   const toml::node* axes_node = root.get("axes");
   if (!axes_node)
     return Error{gantry::ErrorCode::kBadInput,
-                 source + ": axes: missing ([axes.x], [axes.y], [axes.z])"};
+                 source + ": axes: missing (1 to " + std::to_string(protocol::kMaxAxes) +
+                     " tables [axes.<name>], name one of x, y, z, a, b, c)"};
   const toml::table* axes = axes_node->as_table();
   if (!axes) return rd.error_at(axes_node, "axes", "must be a table");
-  GANTRY_TRY(rd.check_keys(*axes, "axes.", {"x", "y", "z"}));
-  for (const char* name : {"x", "y", "z"}) {
-    auto a = read_axis(rd, *axes, name);
+  {
+    const std::set<std::string> names(protocol::kAxisNames.begin(), protocol::kAxisNames.end());
+    GANTRY_TRY(rd.check_keys(*axes, "axes.", names));
+  }
+  if (axes->empty()) {
+    return rd.error_at(axes_node, "axes",
+                       "no axis: give 1 to " + std::to_string(protocol::kMaxAxes) +
+                           " tables [axes.<name>], name one of x, y, z, a, b, c");
+  }
+  // The machine's axes in the order of kAxisNames, whatever the order of their tables: axis a
+  // of the job protocol, of a job file's columns and of STATUS's homed mask.
+  for (std::string_view view : protocol::kAxisNames) {
+    const std::string name(view);
+    if (!axes->contains(name)) continue;
+    auto a = read_axis(rd, *axes, name.c_str());
     if (!a) return a.error();
     for (const auto& other : c.axes) {
       if (other.node_id == a.value().node_id) {
         return rd.error_at(
-            axes->get(name)->as_table()->get("node_id"), std::string("axes.") + name + ".node_id",
+            axes->get(name)->as_table()->get("node_id"), "axes." + name + ".node_id",
             "node " + std::to_string(a.value().node_id) + " is already axis " + other.name);
       }
     }
     if (a.value().node_id == c.master_node_id) {
-      return rd.error_at(axes->get(name)->as_table()->get("node_id"),
-                         std::string("axes.") + name + ".node_id",
+      return rd.error_at(axes->get(name)->as_table()->get("node_id"), "axes." + name + ".node_id",
                          "is the master's node id (canopen.master_node_id)");
     }
     c.axes.push_back(std::move(a).value());

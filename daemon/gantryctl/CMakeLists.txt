@@ -5,6 +5,7 @@ add_library(gantryctl_commands STATIC
   plan_command.cpp
   plan_output.cpp
   bus_commands.cpp
+  machine_axes.cpp
   control_client.cpp
   trace_command.cpp
 )

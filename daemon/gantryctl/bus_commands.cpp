@@ -11,6 +11,7 @@
 #include "arguments.hpp"
 #include "control_client.hpp"
 #include "gantry/job_file.hpp"
+#include "machine_axes.hpp"
 #include "plan_command.hpp"
 #include "protocol/command.hpp"
 #include "protocol/ids.hpp"
@@ -168,6 +169,7 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   specs.push_back({"job-id", "N", "job id 1..255 (default 1)"});
   specs.push_back({"no-start", "", "plan only; start later with 'gantryctl start --job N'"});
   specs.push_back({"quiet", "", "print only the outcome"});
+  specs.push_back(config_option());
   Arguments args;
   if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
     err << "gantryctl submit: " << *e << "\n";
@@ -201,6 +203,11 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
     err << "gantryctl submit: " << job.error().message << "\n";
     return kExitUsage;
   }
+  auto names = machine_axis_names(args);
+  if (!names) {
+    err << "gantryctl submit: " << names.error().message << "\n";
+    return kExitUsage;
+  }
   Link link;
   if (int rc = open_link(args, link, err, "submit")) return rc;
   proto::EncodeOptions eo;
@@ -215,6 +222,9 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   }
   eo.start_when_planned = !args.has("no-start");
   eo.command_id = link.ids.command();
+  // The frames do not say how many axes a via point has: with the configuration, a job for
+  // another machine is refused here; without it, the daemon finds its POINT frames out of order.
+  eo.axes = names.value().empty() ? 0 : static_cast<int>(names.value().size());
   auto frames = proto::encode_job(job.value(), eo);
   if (!frames) {
     err << "gantryctl submit: " << path << ": " << frames.error().message << "\n";
@@ -309,6 +319,7 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
       {"job", "N",
        "the job (start: required; stop/abort/hold: default 0 = whatever moves; resume: default 0 "
        "= whatever is held)"});
+  if (cmd == "status") specs.push_back(config_option());
   Arguments args;
   if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
     err << "gantryctl " << cmd << ": " << *e << "\n";
@@ -337,6 +348,11 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
       return kExitUsage;
     }
     job = static_cast<std::uint8_t>(v);
+  }
+  auto names = machine_axis_names(args);
+  if (!names) {
+    err << "gantryctl " << cmd << ": " << names.error().message << "\n";
+    return kExitUsage;
   }
   proto::Command c;
   if (cmd == "status") {
@@ -395,8 +411,10 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
     }
     if (auto* s = std::get_if<proto::StatusReply>(&*r); s && cmd == "status") {
       std::string homed;
-      for (int a = 0; a < proto::kAxes; ++a) {
-        if (s->homed & (1u << a)) homed += std::string(homed.empty() ? "" : ",") + "xyz"[a];
+      for (int a = 0; a < proto::kMaxAxes; ++a) {
+        if (s->homed & (1u << a)) {
+          homed += (homed.empty() ? "" : ",") + axis_label(a, names.value());
+        }
       }
       out << "state " << proto::to_string(s->state) << ", job " << int(s->job) << ", queued "
           << int(s->queued) << ", last error " << proto::to_string(s->last_error) << ", last fault "
@@ -424,6 +442,7 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
 int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   auto specs = common_options();
   specs.push_back({"wait", "S", "how long to wait for the end of the homing (default 300 s)"});
+  specs.push_back(config_option());
   Arguments args;
   if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
     err << "gantryctl home: " << *e << "\n";
@@ -431,8 +450,10 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   }
   if (args.has("help")) {
     out << format_help(
-        "usage: gantryctl home [x|y|z|all] [--interface IF | --socket PATH] [--wait S]\n\n"
-        "Homes one axis, or every axis (all, the default), by its drive's own homing (CiA 402 "
+        "usage: gantryctl home [AXIS|all] [--interface IF | --socket PATH] [--wait S] "
+        "[--config FILE]\n\n"
+        "Homes one axis (its name, e.g. x, or its number 0..5), or every axis (all, the "
+        "default), by its drive's own homing (CiA 402 "
         "mode 6, with the [axes.*] homing keys of gantryd's configuration), and waits until it "
         "is over: DONE (exit 0), refused (the drives must be enabled and at rest with no job "
         "planned), or FAULT homing_failed with the axis and the cause.",
@@ -440,16 +461,26 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
     return kExitOk;
   }
   std::uint8_t axis = proto::kAllAxes;
+  auto names = machine_axis_names(args);
+  if (!names) {
+    err << "gantryctl home: " << names.error().message << "\n";
+    return kExitUsage;
+  }
   if (args.positional().size() > 1) {
-    err << "gantryctl home: give one axis (x, y, z) or all\n";
+    err << "gantryctl home: give one axis or all\n";
     return kExitUsage;
   }
   if (!args.positional().empty()) {
     const std::string& a = args.positional()[0];
-    if (a == "x" || a == "y" || a == "z") {
-      axis = static_cast<std::uint8_t>(a[0] - 'x');
+    if (auto n = parse_axis(a, names.value())) {
+      axis = static_cast<std::uint8_t>(*n);
     } else if (a != "all") {
-      err << "gantryctl home: unknown axis '" << a << "' (x, y, z or all)\n";
+      std::string known;
+      const int count =
+          names.value().empty() ? proto::kMaxAxes : static_cast<int>(names.value().size());
+      for (int k = 0; k < count; ++k) known += axis_label(k, names.value()) + ", ";
+      err << "gantryctl home: unknown axis '" << a << "' (" << known << "0.." << count - 1
+          << " or all)\n";
       return kExitUsage;
     }
   }
@@ -489,7 +520,7 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       return d->outcome == proto::Outcome::kCompleted ? kExitOk : kExitFault;
     } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
       err << "gantryctl home: fault: " << proto::to_string(fl->code) << " (axis "
-          << (fl->axis == 0xFF ? std::string("-") : std::string(1, "xyz"[fl->axis % 3]))
+          << (fl->axis == 0xFF ? std::string("-") : axis_label(fl->axis, names.value()))
           << ", detail " << fl->detail << "; the daemon log says why)\n";
       return kExitFault;
     }

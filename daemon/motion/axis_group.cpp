@@ -64,7 +64,7 @@ std::uint8_t AxisGroup::override_in_force() const {
 
 Output AxisGroup::on_frame(const can::Frame& frame, Origin origin) {
   if (frame.id != settings_.ids.command()) return {};
-  Decoded d = decode_command(frame);
+  Decoded d = decode_command(frame, assembler_.axes());
   if (const auto* r = std::get_if<Rejection>(&d)) {
     Output out;
     last_error_ = r->code;
@@ -278,6 +278,10 @@ bool AxisGroup::refuse_unhomed(Output& out, const Command& c, std::uint8_t job) 
 Output AxisGroup::on_home(const Home& c) {
   Output out;
   const Command cmd{c};
+  if (c.axis != kAllAxes && c.axis >= assembler_.axes()) {  // as the decoder refuses it
+    refuse(out, cmd, 0, ProtocolError::kOutOfRange, 1, c.axis);
+    return out;
+  }
   // Only at rest with nothing planned: homing moves the axes and redefines their positions, which
   // a planned job would start from.
   if (state_ != State::kStandstill || current_ || !queue_.empty()) {
@@ -290,7 +294,7 @@ Output AxisGroup::on_home(const Home& c) {
   homing_outcome_ = Outcome::kCompleted;
   state_ = State::kHoming;
   const auto axes =
-      static_cast<std::uint8_t>(c.axis == kAllAxes ? (1u << kAxes) - 1 : 1u << c.axis);
+      static_cast<std::uint8_t>(c.axis == kAllAxes ? (1u << assembler_.axes()) - 1 : 1u << c.axis);
   out.actions.push_back({ActionKind::kHome, 0, 0, 0, axes});
   return out;
 }

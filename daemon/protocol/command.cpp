@@ -8,6 +8,11 @@ namespace {
 
 constexpr Method kMethodByCode[] = {Method::k434, Method::k445, Method::k545, Method::k5455};
 
+bool is_point(std::uint8_t cmd) {
+  return cmd >= static_cast<std::uint8_t>(CommandCode::kPointX) &&
+         cmd < static_cast<std::uint8_t>(CommandCode::kPointX) + kMaxAxes;
+}
+
 // Expected data length of each command, 0 for an unknown command byte.
 int expected_length(std::uint8_t cmd) {
   switch (static_cast<CommandCode>(cmd)) {
@@ -15,6 +20,9 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kPointX:
     case CommandCode::kPointY:
     case CommandCode::kPointZ:
+    case CommandCode::kPointA:
+    case CommandCode::kPointB:
+    case CommandCode::kPointC:
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
       return 8;
@@ -42,6 +50,9 @@ bool names_a_job(CommandCode c) {
     case CommandCode::kPointX:
     case CommandCode::kPointY:
     case CommandCode::kPointZ:
+    case CommandCode::kPointA:
+    case CommandCode::kPointB:
+    case CommandCode::kPointC:
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
     case CommandCode::kCommit:
@@ -122,10 +133,16 @@ std::uint8_t command_byte(const Command& c) {
       c);
 }
 
-Decoded decode_command(const can::Frame& f) {
+Decoded decode_command(const can::Frame& f, int axes) {
   if (f.rtr || f.len == 0) return reject(f, ProtocolError::kUnknownCommand, 0);
   const std::uint8_t cmd = f.data[0];
   const int want = expected_length(cmd);
+  // POINT of an axis the machine does not have: as unknown as any other unused command byte.
+  if (is_point(cmd) && cmd - 0x10 >= axes) {
+    Rejection r = reject(f, ProtocolError::kUnknownCommand, 0);
+    r.job = 0;  // an unknown command has no known layout
+    return r;
+  }
   if (want == 0) return reject(f, ProtocolError::kUnknownCommand, 0);
   if (f.len != want) return reject(f, ProtocolError::kBadLength, kWholeFrame, f.len);
   const auto code = static_cast<CommandCode>(cmd);
@@ -148,7 +165,10 @@ Decoded decode_command(const can::Frame& f) {
     }
     case CommandCode::kPointX:
     case CommandCode::kPointY:
-    case CommandCode::kPointZ: {
+    case CommandCode::kPointZ:
+    case CommandCode::kPointA:
+    case CommandCode::kPointB:
+    case CommandCode::kPointC: {
       Point p;
       p.job = d[1];
       p.axis = static_cast<std::uint8_t>(cmd - 0x10);
@@ -159,7 +179,7 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kLimit: {
       Limit l;
       l.job = d[1];
-      if (d[2] >= kAxes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
+      if (d[2] >= axes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
       l.axis = d[2];
       if (d[3] > 2) return reject(f, ProtocolError::kOutOfRange, 3, d[2]);
       l.quantity = static_cast<Quantity>(d[3]);
@@ -170,7 +190,7 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kCycleJerk: {
       CycleJerk c;
       c.job = d[1];
-      if (d[2] >= kAxes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
+      if (d[2] >= axes) return reject(f, ProtocolError::kOutOfRange, 2, d[2]);
       c.axis = d[2];
       if (d[3] != 0) return reject(f, ProtocolError::kReservedNotZero, 3, d[2]);
       c.value = can::get_i32(d + 4);
@@ -204,7 +224,7 @@ Decoded decode_command(const can::Frame& f) {
       if (d[1] > kMaxOverridePercent) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Override{d[1]}};
     case CommandCode::kHome:
-      if (d[1] >= kAxes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      if (d[1] >= axes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Home{d[1]}};
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);

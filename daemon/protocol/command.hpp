@@ -9,17 +9,19 @@
 
 #include "can/frame.hpp"
 #include "gantry/method.hpp"
+#include "protocol/axes.hpp"
 #include "protocol/rejection.hpp"
 
 namespace gantry::daemon::protocol {
-
-inline constexpr int kAxes = 3;  // x, y, z: the wire format is made for the 3-axis gantry
 
 enum class CommandCode : std::uint8_t {
   kBegin = 0x01,
   kPointX = 0x10,  // 0x10 + axis
   kPointY = 0x11,
   kPointZ = 0x12,
+  kPointA = 0x13,  // axes 3..5 of a machine with more than three (protocol/axes.hpp)
+  kPointB = 0x14,
+  kPointC = 0x15,
   kLimit = 0x20,
   kCycleJerk = 0x30,
   kCommit = 0x40,
@@ -133,8 +135,15 @@ std::uint8_t command_byte(const Command& c);
 using Decoded = std::variant<Command, Rejection>;
 
 // Decodes a frame received on the command id: checks the command byte, the length, every field
-// range and every reserved bit. Knows nothing of the job being assembled.
-Decoded decode_command(const can::Frame& frame);
+// range and every reserved bit. Knows nothing of the job being assembled; knows the machine's
+// axis count (1..kMaxAxes): a POINT frame of an axis the machine does not have is an unknown
+// command, an axis byte beyond it (LIMIT, CYCLE_JERK, HOME) is out of range, exactly as the
+// 3-axis gantry's frames 0x13.. and axis bytes 3.. always were.
+Decoded decode_command(const can::Frame& frame, int axes);
+// For the 3-axis gantry (kGantryAxes).
+inline Decoded decode_command(const can::Frame& frame) {
+  return decode_command(frame, kGantryAxes);
+}
 
 // The frame of a command, sent to `id` (ProtocolIds::command()).
 can::Frame encode_command(const Command& c, std::uint32_t id);

@@ -18,7 +18,11 @@ AssemblyStep refused(const Rejection& r) {
 }
 }  // namespace
 
-JobAssembler::JobAssembler(AssemblerSettings settings) : settings_(std::move(settings)) {}
+JobAssembler::JobAssembler(AssemblerSettings settings)
+    : settings_(std::move(settings)),
+      axes_(settings_.machine.axes() >= 1 && settings_.machine.axes() <= kMaxAxes
+                ? settings_.machine.axes()
+                : kGantryAxes) {}
 
 void JobAssembler::abort() {
   begin_.reset();
@@ -36,6 +40,16 @@ AssemblyStep JobAssembler::two_senders(const Command& c, std::uint8_t job, std::
 }
 
 AssemblyStep JobAssembler::accept(const Command& c) {
+  // An axis the machine does not have, refused as the decoder refuses it (decode_command).
+  if (const auto* p = std::get_if<Point>(&c); p && p->axis >= axes_) {
+    return refused(c, 0, ProtocolError::kUnknownCommand, 0);
+  }
+  if (const auto* l = std::get_if<Limit>(&c); l && l->axis >= axes_) {
+    return refused(c, l->job, ProtocolError::kOutOfRange, 2, l->axis);
+  }
+  if (const auto* j = std::get_if<CycleJerk>(&c); j && j->axis >= axes_) {
+    return refused(c, j->job, ProtocolError::kOutOfRange, 2, j->axis);
+  }
   if (const auto* b = std::get_if<Begin>(&c)) return on_begin(*b);
   if (const auto* p = std::get_if<Point>(&c)) return on_point(*p);
   if (const auto* l = std::get_if<Limit>(&c)) return on_limit(*l);
@@ -76,7 +90,7 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
   abort();  // BEGIN with the open job's id starts it over
   cut_off_ = cut;
   begin_ = b;
-  positions_.assign(static_cast<std::size_t>(b.points) * kAxes, 0);
+  positions_.assign(static_cast<std::size_t>(b.points) * axes_, 0);
   take(c);
   AssemblyStep s;
   s.reply = Accepted{b.job, command_byte(c), 0};
@@ -86,7 +100,7 @@ AssemblyStep JobAssembler::on_begin(const Begin& b) {
 AssemblyStep JobAssembler::on_point(const Point& p) {
   const Command c{p};
   if (auto r = check_open(c, p.job)) return refused(*r);
-  const std::size_t slot = static_cast<std::size_t>(p.index) * kAxes + p.axis;
+  const std::size_t slot = static_cast<std::size_t>(p.index) * axes_ + p.axis;
   if (cut_off_) {
     // A sender that begins again starts with point 0 x: the frame the cut-off sequence expected
     // next, or another value for one already held, comes from someone else.
@@ -98,7 +112,7 @@ AssemblyStep JobAssembler::on_point(const Point& p) {
   if (p.index >= begin_->points) {
     return refused(c, p.job, ProtocolError::kTooManyPoints, 2, begin_->points);
   }
-  const auto expected_point = static_cast<std::uint16_t>(next_ / kAxes);
+  const auto expected_point = static_cast<std::uint16_t>(next_ / axes_);
   if (slot < next_)
     return refused(c, p.job, ProtocolError::kDuplicate, p.index == expected_point ? 0 : 2, p.index);
   if (slot > next_) {
@@ -146,7 +160,7 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
       m.checksum != checksum_.value()) {
     return two_senders(c, m.job, 0);
   }
-  const auto complete = static_cast<std::uint16_t>(next_ / kAxes);
+  const auto complete = static_cast<std::uint16_t>(next_ / axes_);
   if (m.points != begin_->points || next_ != positions_.size()) {
     return refused(c, m.job, ProtocolError::kMissingPoints, 2, complete);
   }
@@ -162,15 +176,15 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
   r.method = begin_->method;
   r.repetitions = begin_->repetitions;
   r.options.jerk_ramp = settings_.jerk_ramp;
-  r.via_points.resize(begin_->points, kAxes);
+  r.via_points.resize(begin_->points, axes_);
   for (int i = 0; i < begin_->points; ++i) {
-    for (int a = 0; a < kAxes; ++a) {
-      r.via_points(i, a) = position_to_mm(positions_[static_cast<std::size_t>(i) * kAxes + a]);
+    for (int a = 0; a < axes_; ++a) {
+      r.via_points(i, a) = position_to_mm(positions_[static_cast<std::size_t>(i) * axes_ + a]);
     }
   }
   r.limits = settings_.machine.limits;
-  r.limits.axes.resize(kAxes);
-  for (int a = 0; a < kAxes; ++a) {
+  r.limits.axes.resize(axes_);
+  for (int a = 0; a < axes_; ++a) {
     AxisLimits& l = r.limits.axes[a];
     double* lo[] = {&l.v_min, &l.a_min, &l.j_min};
     double* hi[] = {&l.v_max, &l.a_max, &l.j_max};
@@ -181,8 +195,8 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
     }
   }
   if (r.repetitions > 1) {
-    r.cycle_jerk.assign(kAxes, 0.0);
-    for (int a = 0; a < kAxes; ++a) {
+    r.cycle_jerk.assign(axes_, 0.0);
+    for (int a = 0; a < axes_; ++a) {
       if (cycle_jerk_[a]) r.cycle_jerk[a] = jerk_to_si(*cycle_jerk_[a]);
     }
   }

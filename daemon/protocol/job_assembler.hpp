@@ -45,6 +45,8 @@ class JobAssembler {
   std::uint8_t job() const { return begin_ ? begin_->job : 0; }
   void abort();
   const AssemblerSettings& settings() const { return settings_; }
+  // The machine's axis count (settings().machine.axes(); kGantryAxes when it gives none).
+  int axes() const { return axes_; }
 
  private:
   AssemblyStep on_begin(const Begin& b);
@@ -65,10 +67,11 @@ class JobAssembler {
 
   AssemblerSettings settings_;
   std::optional<Begin> begin_;
-  std::size_t next_ = 0;  // point * kAxes + axis of the next POINT expected
+  int axes_ = kGantryAxes;  // the machine's (settings_.machine.axes())
+  std::size_t next_ = 0;    // point * axes_ + axis of the next POINT expected
   std::vector<std::int32_t> positions_;
-  std::array<std::array<std::uint32_t, 3>, kAxes> limits_{};  // 0 = not given
-  std::array<std::optional<std::int32_t>, kAxes> cycle_jerk_{};
+  std::array<std::array<std::uint32_t, 3>, kMaxAxes> limits_{};  // 0 = not given
+  std::array<std::optional<std::int32_t>, kMaxAxes> cycle_jerk_{};
   JobChecksum checksum_;
   std::optional<CutOff> cut_off_;  // set while the job runs after a restart
 };

@@ -24,9 +24,14 @@ bool all_zero(const std::vector<double>& v) {
 Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& o) {
   const PlanRequest& r = job.request;
   if (o.job_id == 0) return refuse("job id 0 is reserved");
-  if (r.via_points.cols() != kAxes) {
-    return refuse("the job protocol carries 3 axes, the job has " +
-                  std::to_string(r.via_points.cols()));
+  const int axes = static_cast<int>(r.via_points.cols());
+  if (axes < 1 || axes > kMaxAxes) {
+    return refuse("the job protocol carries 1.." + std::to_string(kMaxAxes) +
+                  " axes, the job has " + std::to_string(axes));
+  }
+  if (o.axes != 0 && axes != o.axes) {
+    return refuse("the machine has " + std::to_string(o.axes) + " axes, the job has " +
+                  std::to_string(axes));
   }
   if (r.via_points.rows() < 1 || r.via_points.rows() > 0xFFFF) {
     return refuse("the job protocol carries 1..65535 via points");
@@ -60,8 +65,10 @@ Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& 
   frames.push_back(encode_command(b, o.command_id));
 
   if (job.has_limits) {
-    if (static_cast<int>(r.limits.axes.size()) != kAxes) return refuse("limits need 3 axes");
-    for (int a = 0; a < kAxes; ++a) {
+    if (static_cast<int>(r.limits.axes.size()) != axes) {
+      return refuse("limits need " + std::to_string(axes) + " axes");
+    }
+    for (int a = 0; a < axes; ++a) {
       const AxisLimits& l = r.limits.axes[a];
       const double lo[] = {l.v_min, l.a_min, l.j_min};
       const double hi[] = {l.v_max, l.a_max, l.j_max};
@@ -98,7 +105,7 @@ Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& 
     }
   }
   for (int i = 0; i < r.via_points.rows(); ++i) {
-    for (int a = 0; a < kAxes; ++a) {
+    for (int a = 0; a < axes; ++a) {
       auto um = position_from_mm(r.via_points(i, a));
       if (!um) {
         return refuse("via point " + std::to_string(i) + " " + axis_name(a) +

@@ -16,6 +16,9 @@ struct EncodeOptions {
   std::uint8_t job_id = 1;  // 1..255
   bool start_when_planned = false;
   std::uint32_t command_id = 0x680;  // ProtocolIds::command()
+  // The machine's axis count: a job with another is refused (the frames do not say how many
+  // axes a via point has). 0: any (1..kMaxAxes), for a sender that does not know the machine.
+  int axes = 3;
 };
 
 Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& options);

@@ -13,10 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "protocol/axes.hpp"
+
 namespace gantry::daemon::protocol {
 
 inline constexpr std::uint8_t kTraceFormat = 1;
-inline constexpr int kTraceMaxAxes = 3;
+inline constexpr int kTraceMaxAxes = kMaxAxes;
 
 // One cycle that went to the drives (or was due to: `sent` false during a bus-off).
 struct TraceRow {

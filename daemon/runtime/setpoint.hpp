@@ -5,10 +5,13 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "protocol/axes.hpp"
+
 namespace gantry::runtime {
 
-// The RT path is sized for the gantry; the planning core handles any number of axes.
-inline constexpr int kMaxAxes = 3;
+// The RT path is sized for the largest machine (protocol/axes.hpp); the planning core handles any
+// number of axes. Axes beyond the machine's stay 0.
+using daemon::protocol::kMaxAxes;
 
 enum SetpointFlags : std::uint8_t {
   kFirstOfJob = 1,    // the first setpoint of a job (or of a stop ramp)

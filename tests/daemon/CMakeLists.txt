@@ -70,3 +70,8 @@ add_dependencies(daemon_bad_input_table_test gantryd)
 
 gantry_test(daemon_trace_message_test trace_message_test.cpp)
 target_link_libraries(daemon_trace_message_test PRIVATE gantryd_pure)
+
+# Machines of 1 to 6 axes: configuration, decoder, assembler, encoder (docs/configuration.md).
+gantry_test(daemon_axes_test axes_test.cpp)
+target_link_libraries(daemon_axes_test PRIVATE gantryd_pure)
+target_compile_definitions(daemon_axes_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1754,7 +1754,7 @@ std::vector<ConfigCase> config_cases() {
       {"[axes.x] without", vx, "", "axes.x.velocity", false},
       {"[axes.x] without", ax, "", "axes.x.acceleration", false},
       {"[axes.x] without", jx, "", "axes.x.jerk", false},
-      {"without the table", "[axes.z]", "", "axes.z", false, -1},
+      {"an [axes] table without an axis", "# One table per axis", "[axes]", "axes", true, -1},
       {"without any axis table", "# One table per axis", "", "axes", false, -1},
       {"instead of the axis tables:", "[axes.x]", "[axes]\nx = 5", "axes.x", false, -1},
       {"a section that is not a table", "[can]", "can = 5", "can", true, 3},

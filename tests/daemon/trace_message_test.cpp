@@ -91,9 +91,9 @@ TEST(TraceMessage, WhatIsNotATraceIsRefusedByName) {
   EXPECT_FALSE(decode_trace_header(bytes, &why));
   EXPECT_EQ(why, "trace format 9, expected 1");
   bytes = encode_trace_header(h);
-  bytes[1] = 4;
+  bytes[1] = 7;
   EXPECT_FALSE(decode_trace_header(bytes, &why));
-  EXPECT_EQ(why, "trace of 4 axes (1..3)");
+  EXPECT_EQ(why, "trace of 7 axes (1..6)");
   bytes = encode_trace_header(h);
   bytes.pop_back();
   EXPECT_FALSE(decode_trace_header(bytes, &why));

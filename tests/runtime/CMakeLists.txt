@@ -57,3 +57,10 @@ gtest_discover_tests(trace_fetch_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS uni
 
 gantry_test(jog_test jog_test.cpp)
 target_link_libraries(jog_test PRIVATE gantryd_runtime)
+
+# Machines of 1, 2, 4 and 6 axes, the whole stack in one process (RT lock as fault_test).
+add_executable(axes_run_test axes_run_test.cpp)
+target_link_libraries(axes_run_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_compile_definitions(axes_run_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(axes_run_test)
+gtest_discover_tests(axes_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)

@@ -94,7 +94,9 @@ class Gantry {
     drain();
     const double dt = sys_->period_s();
     EXPECT_GT(trace_log_.size(), 100u);
-    EXPECT_EQ(test::check_setpoints(trace_log_, dt, sys_->config().machine().limits), "")
+    EXPECT_EQ(test::check_setpoints(trace_log_, dt, sys_->config().machine().limits,
+                                    static_cast<int>(sys_->config().axes.size())),
+              "")
         << "a setpoint beyond the machine limits";
   }
   void drain() {
