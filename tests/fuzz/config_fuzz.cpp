@@ -2,12 +2,14 @@
 // that names the file, never a crash, a hang or a sanitizer report; and a configuration it
 // accepts keeps every range docs/configuration.md promises, so nothing downstream (the CANopen
 // master, the machine check, the bus-load check) is handed a value it was told cannot happen.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
 
 #include "config/bus_load.hpp"
 #include "config/config.hpp"
+#include "protocol/axes.hpp"
 #include "protocol/ids.hpp"
 #include "protocol/machine_envelope.hpp"
 
@@ -48,9 +50,14 @@ bool holds_the_documented_ranges(const Config& c) {
   }
   if (!(std::isfinite(c.following_error_mm) && c.following_error_mm > 0.0)) return false;
   if (!in(c.tpdo_silence_cycles, 1, 1000)) return false;
-  if (c.axes.size() != 3) return false;
+  if (c.axes.empty() || c.axes.size() > gantry::daemon::protocol::kMaxAxes) return false;
   for (std::size_t i = 0; i < c.axes.size(); ++i) {
     const auto& a = c.axes[i];
+    // Named from kAxisNames, in its order.
+    const auto& names = gantry::daemon::protocol::kAxisNames;
+    const auto at = std::find(names.begin(), names.end(), a.name);
+    if (at == names.end()) return false;
+    if (i > 0 && std::find(names.begin(), names.end(), c.axes[i - 1].name) >= at) return false;
     if (!in(a.node_id, 1, 127) || a.node_id == c.master_node_id) return false;
     for (std::size_t j = 0; j < i; ++j) {
       if (c.axes[j].node_id == a.node_id) return false;
@@ -65,7 +72,7 @@ bool holds_the_documented_ranges(const Config& c) {
     }
   }
   gantry::daemon::config::BusLoadInput b;
-  b.drives = 3;
+  b.drives = static_cast<int>(c.axes.size());
   b.bitrate = c.bitrate;
   b.cycle_period_us = c.cycle_period_us;
   b.master_heartbeat_ms = c.master_heartbeat_ms;
@@ -88,15 +95,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!holds_the_documented_ranges(c)) __builtin_trap();
   // What the daemon derives from it at start-up must be computable for any accepted file.
   const auto settings = cfg::axis_group_settings(c);
-  if (settings.assembler.machine.axes() != 3) __builtin_trap();
+  const int axes = static_cast<int>(c.axes.size());
+  if (settings.assembler.machine.axes() != axes) __builtin_trap();
   // The 0x6065 window: at least one count, and never 0xFFFFFFFF (which switches supervision off).
-  for (int a = 0; a < 3; ++a) {
+  for (int a = 0; a < axes; ++a) {
     const std::uint32_t w = c.following_error_counts(a);
     if (w == 0 || w == 0xFFFFFFFFu) __builtin_trap();
   }
   // The machine check runs against its envelope: the origin job is inside or cleanly refused.
   gantry::PlanRequest job;
-  job.via_points = Eigen::MatrixXd::Zero(2, 3);
+  job.via_points = Eigen::MatrixXd::Zero(2, axes);
   job.limits = settings.assembler.machine.limits;
   (void)gantry::daemon::protocol::check_job(job, settings.assembler.machine);
   return 0;

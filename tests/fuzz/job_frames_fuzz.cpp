@@ -84,6 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (int b = 0; b < f.len && i < size; ++b) f.data[b] = data[i++];
     const auto origin = (head & 0x80) ? motion::Origin::kLocal : motion::Origin::kBus;
     (void)protocol::decode_command(f);
+    (void)protocol::decode_command(f, protocol::kMaxAxes);  // POINT 0x13..0x15, axis bytes 3..5
     plan_jobs(g, g.on_frame(f, origin));
     // A started job ends, so that the queue moves on.
     if (g.state() == motion::State::kDiscreteMotion ||
