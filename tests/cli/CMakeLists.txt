@@ -14,3 +14,7 @@ set_tests_properties(gantryctl_plan_missing_file PROPERTIES WILL_FAIL TRUE LABEL
 gantry_test(eds_command_test eds_command_test.cpp)
 target_link_libraries(eds_command_test PRIVATE gantryctl_commands)
 target_compile_definitions(eds_command_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gantry_test(machine_axes_test machine_axes_test.cpp)
+target_link_libraries(machine_axes_test PRIVATE gantryctl_commands)
+target_compile_definitions(machine_axes_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
