@@ -46,6 +46,8 @@ const char* to_string(EventKind kind) {
       return "homing done";
     case EventKind::kHomingFailed:
       return "homing failed";
+    case EventKind::kNodeMissing:
+      return "node missing";
   }
   return "unknown event";
 }

@@ -40,6 +40,10 @@ enum class EventKind : std::uint8_t {
   // (the reason text: Master::homing(i).failure_reason()).
   kHomingDone,
   kHomingFailed,
+  // A drive is not there: its boot timed out (detail = index << 8 | subindex of the object the
+  // SDO timed out on) or its heartbeat stopped (detail = 0); code = ms until its boot is tried
+  // again. Raised once when the drive goes missing, not at every retry; kBootDone ends it.
+  kNodeMissing,
 };
 
 const char* to_string(EventKind kind);

@@ -22,6 +22,9 @@ std::string validate(const MasterConfig& c) {
   }
   if (c.heartbeat_period_ms == 0) return "master heartbeat period must be > 0";
   if (c.max_missed_tpdo < 1) return "max_missed_tpdo must be >= 1";
+  if (c.boot_retry_initial_ns < 0 || c.boot_retry_max_ns < c.boot_retry_initial_ns) {
+    return "boot retry: the first wait must be >= 0 and the longest at least the first";
+  }
   std::array<bool, 128> seen{};
   for (const auto& d : c.drives) {
     if (!is_valid_node_id(d.node_id)) return "drive node id must be 1..127";
@@ -95,6 +98,7 @@ void Master::start(std::int64_t now) {
     d->pdo_active = false;
     d->lost = false;
     d->boot_reported = false;
+    d->missing = false;
   }
 }
 
@@ -153,40 +157,94 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink&
       events_.push({EventKind::kTpdoRecovered, node, 0, 0, now});
     }
   } else if (fc == kCobHeartbeat) {
+    if (d.missing) {
+      // Heard again: its boot starts now rather than at the end of the back-off; a boot-up
+      // restarts one that is running (the drive has just forgotten what it was told).
+      const bool boot_up = frame.len >= 1 && (frame.data[0] & 0x7F) == 0;
+      if (d.boot.phase() != BootPhase::kRunning || boot_up) {
+        sdo_.cancel(d.node, now, &out);
+        retry_boot(d, now);
+      }
+    }
     d.heartbeat.on_frame(frame, now, events_);
     // A boot-up after the drive was configured means its configuration is gone (defaults again):
     // stop using it until restart_drive() has run the sequence again.
     if (d.heartbeat.state() == NmtState::kBootUp && d.boot.phase() == BootPhase::kDone) {
       d.pdo_active = false;
-      d.lost = true;
       d.target_valid = false;
       d.cia402.invalidate_feedback(now, events_);
       cancel_homing(d, "the drive rebooted", now);
+      if (retries()) {
+        // kNodeRebooted said it; booted again at once, without waiting for a RESET.
+        d.missing = true;
+        retry_boot(d, now);
+      } else {
+        d.lost = true;
+      }
     }
   } else if (fc == kCobEmcy) {
     d.emcy.on_frame(frame, now, events_);
   }
 }
 
+void Master::go_missing(Drive& d, std::int64_t now, can::FrameSink& out, std::uint32_t object) {
+  cancel_homing(d, "the drive is missing", now);
+  sdo_.cancel(d.node, now, &out);
+  d.pdo_active = false;
+  d.silent = false;
+  d.target_valid = false;
+  d.boot_reported = true;
+  d.cia402.invalidate_feedback(now, events_);
+  // Not watched while it is away: a heartbeat is news (on_frame), its absence is not.
+  d.heartbeat.stop();
+  if (!d.missing) {
+    d.missing = true;
+    d.retry_delay = config_.boot_retry_initial_ns;
+    events_.push({EventKind::kNodeMissing, d.node,
+                  static_cast<std::uint32_t>(d.retry_delay / 1'000'000), object, now});
+  } else {
+    d.retry_delay = std::min(2 * d.retry_delay, config_.boot_retry_max_ns);
+  }
+  d.retry_at = now + d.retry_delay;
+}
+
+void Master::retry_boot(Drive& d, std::int64_t now) {
+  d.heartbeat.start(now);
+  d.boot.start(now);
+  d.boot_reported = false;
+}
+
 void Master::poll(std::int64_t now, can::FrameSink& out) {
   for (auto& dp : drives_) {
     Drive& d = *dp;
+    if (d.missing && d.boot_reported && now >= d.retry_at) retry_boot(d, now);
     d.boot.poll(now, sdo_, out);
     if (!d.boot_reported) {
       if (d.boot.phase() == BootPhase::kDone) {
         d.boot_reported = true;
+        d.missing = false;
         d.pdo_active = true;
         d.silent = false;
         d.syncs_since_tpdo = 0;
         d.heartbeat.node_started();
         events_.push({EventKind::kBootDone, d.node, 0, 0, now});
       } else if (d.boot.phase() == BootPhase::kFailed) {
-        d.boot_reported = true;
-        events_.push({EventKind::kBootFailed, d.node, d.boot.failure_abort_code(),
-                      static_cast<std::uint32_t>(d.boot.step_index()), now});
+        if (retries() && d.boot.failure_abort_code() == sdo_abort::kTimeout) {
+          const BootStep& s = d.boot.steps()[d.boot.step_index()];
+          go_missing(d, now, out, (std::uint32_t{s.index} << 8) | s.subindex);
+        } else {
+          d.boot_reported = true;
+          events_.push({EventKind::kBootFailed, d.node, d.boot.failure_abort_code(),
+                        static_cast<std::uint32_t>(d.boot.step_index()), now});
+        }
       }
     }
     d.heartbeat.poll(now, events_);
+    // Configured, then silent: missing until it is heard again (kHeartbeatLost said it first).
+    if (retries() && !d.missing && d.boot.phase() == BootPhase::kDone && d.boot_reported &&
+        d.heartbeat.status() == HeartbeatStatus::kLost) {
+      go_missing(d, now, out, 0);
+    }
   }
   sdo_.poll(now, out);
   heartbeat_.poll(now, out);
@@ -194,14 +252,19 @@ void Master::poll(std::int64_t now, can::FrameSink& out) {
 
 bool Master::booted() const {
   for (const auto& d : drives_) {
-    if (d->boot.phase() != BootPhase::kDone || !d->boot_reported) return false;
+    if (d->boot.phase() != BootPhase::kDone || !d->boot_reported || d->missing) return false;
   }
   return !drives_.empty();
 }
 
+bool Master::configured(std::size_t i) const {
+  const Drive& d = *drives_[i];
+  return d.boot.phase() == BootPhase::kDone && d.boot_reported && !d.missing && !d.lost;
+}
+
 bool Master::boot_failed() const {
   for (const auto& d : drives_) {
-    if (d->boot.phase() == BootPhase::kFailed) return true;
+    if (d->boot.phase() == BootPhase::kFailed && !d->missing) return true;
   }
   return false;
 }
@@ -344,6 +407,7 @@ DriveStatus Master::status(std::size_t i) const {
   s.tpdo_age_cycles = d.syncs_since_tpdo;
   s.feedback_fresh = d.pdo_active && !d.silent && d.cia402.has_feedback();
   s.lost = d.lost;
+  s.missing = d.missing;
   s.request = d.cia402.current_request();
   s.request_status = d.cia402.request_status();
   s.homing = d.homing.phase();

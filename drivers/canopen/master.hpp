@@ -38,6 +38,12 @@ struct MasterConfig {
   // long it waits for the first one.
   std::int64_t drive_heartbeat_timeout_ns = 300'000'000;
   std::int64_t boot_timeout_ns = 10'000'000'000;
+  // A drive that does not answer its boot (SDO timeout: not powered yet, held by STO, cable) or
+  // whose heartbeat stops once it was configured is missing: its boot is tried again after
+  // boot_retry_initial_ns, the wait doubling up to boot_retry_max_ns, and at once when its boot-up
+  // or a heartbeat is heard. 0 = no retries: a boot that times out fails (kBootFailed).
+  std::int64_t boot_retry_initial_ns = 0;
+  std::int64_t boot_retry_max_ns = 0;
   int max_missed_tpdo = 3;  // cycles without TPDO1 before the drive's feedback counts as lost
   // Largest change of a drive's target between two cycles; larger steps are refused (the previous
   // target is sent again and kTargetRejected raised, detail = the step refused). 0 = no check.
@@ -73,6 +79,9 @@ struct DriveStatus {
   std::uint32_t tpdo_age_cycles = 0;  // SYNCs since the last TPDO1
   bool feedback_fresh = false;
   bool lost = false;  // needs a new boot (reboot, bus-off, ...)
+  // Not there (boot timed out, heartbeat stopped, rebooted): its boot is retried by the master
+  // (MasterConfig::boot_retry_initial_ns).
+  bool missing = false;
   Cia402Request request = Cia402Request::kNone;
   RequestStatus request_status = RequestStatus::kIdle;
   HomingPhase homing = HomingPhase::kIdle;
@@ -105,8 +114,12 @@ class Master {
   // Non-cyclic work: boot sequencing, SDO timeouts and retries, heartbeat supervision, the master
   // heartbeat. Call it often during boot; during the cycle calling it each cycle is fine.
   void poll(std::int64_t now, can::FrameSink& out);
-  bool booted() const;  // every drive finished its boot sequence
+  bool booted() const;  // every drive finished its boot sequence and none is missing
+  // A drive's boot failed for a reason a retry cannot mend (a refused write, not a CiA 402
+  // drive); a missing drive is not a failure.
   bool boot_failed() const;
+  // Booted, started and not lost or missing: the drive can be enabled.
+  bool configured(std::size_t drive) const;
 
   // One cycle: supervision, then RPDO1 for every drive (targets[i] for drive i while it is in
   // operation enabled, its own actual position otherwise), then SYNC. The first call puts the SYNC
@@ -162,6 +175,9 @@ class Master {
     bool lost = false;
     bool silent = false;
     bool boot_reported = false;
+    bool missing = false;          // see DriveStatus::missing
+    std::int64_t retry_at = 0;     // when the next boot of a missing drive starts
+    std::int64_t retry_delay = 0;  // the back-off in force
     std::uint32_t syncs_since_tpdo = 0;
     std::int32_t target = 0;
     bool target_valid = false;
@@ -169,6 +185,12 @@ class Master {
   };
 
   void supervise(Drive& d, std::int64_t now);
+  // The drive is not there: nothing of it is used until its boot, retried after the back-off
+  // (or at once when it is heard), has run again. `object` = index << 8 | subindex of the boot
+  // step that timed out, 0 when its heartbeat stopped.
+  void go_missing(Drive& d, std::int64_t now, can::FrameSink& out, std::uint32_t object);
+  void retry_boot(Drive& d, std::int64_t now);
+  bool retries() const { return config_.boot_retry_initial_ns > 0; }
   // Advances the drive's homing; true if it was homing when the cycle began (or is still out of
   // CSP): then it is sent its actual position.
   bool step_homing(Drive& d, std::int64_t now);

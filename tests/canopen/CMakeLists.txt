@@ -7,6 +7,7 @@ gantry_test(canopen_test
   cia402_test.cpp
   node_boot_test.cpp
   master_test.cpp
+  late_drive_test.cpp
   homing_test.cpp
   axis_scale_test.cpp
   bus_budget_test.cpp

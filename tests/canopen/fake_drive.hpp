@@ -57,6 +57,7 @@ class FakeDrive {
   bool refuse_mode = false;      // 0x6061 keeps showing 0 whatever 0x6060 says
   bool stuck = false;            // CiA 402 state never changes
   bool answer_sdo_only = false;  // no PDO traffic at all
+  bool off = false;              // not powered: hears and sends nothing (power_on() ends it)
   // Homing (mode 6): SYNCs from the bit 4 edge to homing attained, moving homing_step counts a
   // SYNC, then the position becomes the home offset (0x607C); or bit 13 instead; or never done.
   int homing_syncs = 5;
@@ -98,7 +99,13 @@ class FakeDrive {
     f.data[0] = nmt_;
     return f;
   }
+  // Powered (again): boot-up frame, pre-operational, as after a power cycle.
+  void power_on(can::FrameSink& out) {
+    off = false;
+    boot_up(out);
+  }
   void boot_up(can::FrameSink& out) {
+    if (off) return;
     nmt_ = 0x00;
     out.push(heartbeat());
     nmt_ = 0x7F;
@@ -106,6 +113,7 @@ class FakeDrive {
 
   // Produces the drive's heartbeat on its own 0x1017 period.
   void tick(std::int64_t now, can::FrameSink& out) {
+    if (off) return;
     const std::int64_t period = std::int64_t{od_[{0x1017, 0}].value} * 1'000'000;
     if (period <= 0) return;
     if (now >= next_heartbeat_) {
@@ -115,6 +123,7 @@ class FakeDrive {
   }
 
   void on_frame(const can::Frame& f, can::FrameSink& out) {
+    if (off) return;
     if (f.id == 0x000 && f.len == 2 && (f.data[1] == 0 || f.data[1] == node_)) {
       on_nmt(f.data[0], out);
     } else if (f.id == 0x600u + node_ && f.len == 8) {
