@@ -82,6 +82,11 @@ struct Config {
   int max_job_duration_s = 86'400;  // the longest one job may run
   // [canopen]
   std::uint8_t master_node_id = 0x7F;
+  // A drive that does not answer its boot, or goes silent, is booted again after boot_retry_ms,
+  // the wait doubling up to boot_retry_max_ms, and at once when it is heard (docs/operations.md,
+  // "Drives that come up late"). 0 = no retries: gantryd exits when a boot times out.
+  std::uint32_t boot_retry_ms = 500;
+  std::uint32_t boot_retry_max_ms = 5000;
   // [heartbeat]
   std::uint16_t master_heartbeat_ms = 100;          // the master's producer period
   std::uint16_t drive_consumer_heartbeat_ms = 300;  // drives' timeout on the master (0x1016)

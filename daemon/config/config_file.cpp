@@ -503,9 +503,18 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                        "must be within (0, 0.25] (a fraction of the jerk-limited optimum)");
   }
 
-  auto co = rd.section(root, "canopen", {"master_node_id"});
+  auto co = rd.section(root, "canopen", {"master_node_id", "boot_retry_ms", "boot_retry_max_ms"});
   if (!co) return co.error();
   GANTRY_TRY(rd.integer(co.value(), "canopen.", "master_node_id", c.master_node_id, 1, 127));
+  GANTRY_TRY(rd.integer(co.value(), "canopen.", "boot_retry_ms", c.boot_retry_ms, 0, 60'000));
+  if (c.boot_retry_max_ms < c.boot_retry_ms) c.boot_retry_max_ms = c.boot_retry_ms;
+  GANTRY_TRY(
+      rd.integer(co.value(), "canopen.", "boot_retry_max_ms", c.boot_retry_max_ms, 0, 600'000));
+  if (c.boot_retry_max_ms < c.boot_retry_ms) {
+    return rd.error_at(
+        co.value()->get("boot_retry_max_ms"), "canopen.boot_retry_max_ms",
+        "must be at least canopen.boot_retry_ms (" + std::to_string(c.boot_retry_ms) + ")");
+  }
 
   auto hb = rd.section(root, "heartbeat",
                        {"master_producer_ms", "drive_consumer_ms", "drive_producer_ms"});

@@ -77,6 +77,19 @@ void write_record(const std::string& dir, const Trajectory& plan, double period,
           "wrote {} ({} cycles of planned vs executed setpoints; the plan has {})", path, rows, n);
 }
 
+// sd_notify's STATUS= line: "waiting for drives: node 3 (z), node 1 (x)" or "ready: 3 drives".
+std::string drives_status(const cfg::Config& c, std::uint32_t missing) {
+  if (missing == 0) return "ready: " + std::to_string(c.axes.size()) + " drives";
+  std::string s = "waiting for drives:";
+  const char* sep = " ";
+  for (std::size_t a = 0; a < c.axes.size() && a < 32; ++a) {
+    if (!(missing & (1u << a))) continue;
+    s += sep + ("node " + std::to_string(c.axes[a].node_id) + " (" + c.axes[a].name + ")");
+    sep = ", ";
+  }
+  return s;
+}
+
 }  // namespace
 
 int run(const AppOptions& o) {
@@ -207,22 +220,46 @@ int run(const AppOptions& o) {
   int exit_code = 0;
   auto shutdown_deadline = std::chrono::steady_clock::now();
   const auto started = std::chrono::steady_clock::now();
+  const bool waits_for_drives = config.boot_retry_ms > 0;
+  std::uint32_t notified_missing = ~0u;  // nothing said yet
+  bool boot_failure_said = false;
 
   for (;;) {
     const std::int64_t now = monotonic_now_ns();
     controller.run_once(now);
 
-    if (!ready && shared.booted.load()) {
+    // With boot retries (the default) gantryd is ready once it serves and waits for its drives
+    // as long as it takes, saying which in STATUS=; without, the drives must boot within 30 s
+    // (docs/operations.md, "Drives that come up late").
+    const std::uint32_t missing = shared.drives_missing.load();
+    if (waits_for_drives && missing != notified_missing) {
+      notified_missing = missing;
+      const std::string status = drives_status(config, missing);
+      sd_notify(0, ((ready ? "" : "READY=1\n") + std::string("STATUS=") + status).c_str());
+      if (!ready) log->info("serving; {}", status);
+      if (ready && missing == 0) log->info("{}", status);
+      ready = true;
+    }
+    if (!waits_for_drives && !ready && shared.booted.load()) {
       ready = true;
       sd_notify(0, "READY=1\nSTATUS=drives booted");
       log->info("drives booted and configured; ready");
     }
-    if (shared.boot_failed.load() && !ready) {
+    if (shared.boot_failed.load() && !waits_for_drives && !ready) {
       log->error("drive boot failed; see the canopen messages above");
       exit_code = 2;
       break;
     }
-    if (!ready && std::chrono::steady_clock::now() - started > std::chrono::seconds(30)) {
+    if (shared.boot_failed.load() && waits_for_drives && !boot_failure_said) {
+      // A drive that answered and refused its configuration: a retry would be refused the same
+      // way. It stays unconfigured (POWER refused); the other drives go on.
+      boot_failure_said = true;
+      log->error(
+          "a drive refused its boot (see the canopen messages above); it stays unconfigured and "
+          "POWER is refused until the cause is mended and gantryd restarted");
+    }
+    if (!waits_for_drives && !ready &&
+        std::chrono::steady_clock::now() - started > std::chrono::seconds(30)) {
       log->error("drives not booted after 30 s");
       exit_code = 2;
       break;

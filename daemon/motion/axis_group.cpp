@@ -261,11 +261,17 @@ Output AxisGroup::on_start(const Start& c) {
     const bool queued = id_in_use(c.job);
     refuse(out, cmd, c.job, queued ? ProtocolError::kNotPlanned : ProtocolError::kUnknownJob, 1,
            c.job);
-  } else if (!refuse_unhomed(out, cmd, c.job)) {
+  } else if (!refuse_missing(out, cmd, c.job) && !refuse_unhomed(out, cmd, c.job)) {
     accept(out, cmd, c.job);
     start_motion(out);
   }
   return out;
+}
+
+bool AxisGroup::refuse_missing(Output& out, const Command& c, std::uint8_t job) {
+  if (missing_ == 0) return false;
+  refuse(out, c, job, ProtocolError::kDrivesMissing, kWholeFrame, missing_);
+  return true;
 }
 
 bool AxisGroup::refuse_unhomed(Output& out, const Command& c, std::uint8_t job) {
@@ -285,6 +291,7 @@ Output AxisGroup::on_home(const Home& c) {
            static_cast<std::uint16_t>(state_));
     return out;
   }
+  if (refuse_missing(out, cmd, 0)) return out;
   accept(out, cmd, 0);
   home_axis_ = c.axis;
   homing_outcome_ = Outcome::kCompleted;
@@ -405,7 +412,9 @@ Output AxisGroup::on_reset(const Reset& c) {
     last_fault_ = 0;
     out.actions.push_back({ActionKind::kResetFaults, 0});
     // Reset leads to Disabled; with power requested the drives are enabled again and
-    // on_drives_enabled brings the group to Standstill.
+    // on_drives_enabled brings the group to Standstill. Not with a drive missing: power would
+    // come on later, by itself, when it returns; POWER again once it is there.
+    if (missing_ != 0) power_requested_ = false;
     if (power_requested_) out.actions.push_back({ActionKind::kEnableDrives, 0});
     state_ = State::kDisabled;
   } else if (state_ == State::kDisabled || (state_ == State::kStandstill && !current_)) {
@@ -431,6 +440,7 @@ Output AxisGroup::on_power(const Power& c) {
              static_cast<std::uint16_t>(state_));
       return out;
     }
+    if (state_ == State::kDisabled && refuse_missing(out, cmd, 0)) return out;
     accept(out, cmd, 0);
     if (state_ == State::kDisabled && !power_requested_) {
       power_requested_ = true;
@@ -585,6 +595,11 @@ std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns,
 }
 
 StatusReply AxisGroup::status() const {
+  if (state_ == State::kDisabled && missing_ != 0) {
+    // Nothing can be queued while Disabled: byte 3 names the drives waited for.
+    return StatusReply{current_job(), State::kWaitingForDrives, missing_, last_error_,
+                       last_fault_,   override_in_force(),      homed_};
+  }
   return StatusReply{current_job(), state_,      static_cast<std::uint8_t>(waiting()),
                      last_error_,   last_fault_, override_in_force(),
                      homed_};

@@ -116,6 +116,10 @@ class AxisGroup {
   Output on_homing_done(std::int64_t elapsed_ns);
   // The runtime's homed flags (bit a = axis a homed), as they change.
   void set_homed(std::uint8_t mask) { homed_ = mask; }
+  // The runtime's drives that are not configured (bit a = axis a): POWER on, START and HOME are
+  // refused (drives_missing) while any is, and STATUS says WaitingForDrives when Disabled.
+  void set_drives_missing(std::uint8_t mask) { missing_ = mask; }
+  std::uint8_t drives_missing() const { return missing_; }
   std::uint8_t homed() const { return homed_; }
   Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
   Output on_stop_done(std::int64_t elapsed_ns);
@@ -171,6 +175,8 @@ class AxisGroup {
   Output on_home(const protocol::Home& c);
   // not_homed: the refusal of a job while an axis that must be homed is not (else false).
   bool refuse_unhomed(Output& out, const protocol::Command& c, std::uint8_t job);
+  // drives_missing: the refusal of what would move or power the axes while a drive is missing.
+  bool refuse_missing(Output& out, const protocol::Command& c, std::uint8_t job);
   void end_homing(Output& out, protocol::Outcome outcome, std::uint32_t elapsed_ms);
   Output on_job_frame(const protocol::Command& c);
 
@@ -197,6 +203,7 @@ class AxisGroup {
   protocol::ProtocolError last_error_ = protocol::ProtocolError::kOk;
   std::uint8_t last_fault_ = 0;
   std::uint8_t homed_ = 0;
+  std::uint8_t missing_ = 0;
   std::uint8_t home_axis_ = protocol::kAllAxes;  // the HOME being served (its axis byte)
   protocol::Outcome homing_outcome_ = protocol::Outcome::kCompleted;  // STOP / ABORT change it
 };

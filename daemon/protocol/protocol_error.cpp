@@ -74,6 +74,8 @@ const char* to_string(ProtocolError code) {
       return "not_held";
     case ProtocolError::kNoHeadroom:
       return "no_headroom";
+    case ProtocolError::kDrivesMissing:
+      return "drives_missing";
   }
   return "unknown_error";
 }
@@ -151,6 +153,8 @@ const char* describe(ProtocolError code) {
     case ProtocolError::kNoHeadroom:
       return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
              "path (STOP ends it)";
+    case ProtocolError::kDrivesMissing:
+      return "a drive is not configured yet (not there, gone or booting): wait for it";
   }
   return "unknown error code";
 }

@@ -53,6 +53,8 @@ enum class ProtocolError : std::uint8_t {
   kNotMoving = 45,   // HOLD while no job moves (index = state)
   kNotHeld = 46,     // RESUME while no job is held, or of a job that is not the held one
   kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
+  // Drives that come up late (docs/operations.md).
+  kDrivesMissing = 50,  // POWER, START or HOME while a drive is not configured (index = axis mask)
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.

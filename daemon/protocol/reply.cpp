@@ -64,7 +64,9 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
 }
 
 namespace {
-bool known_state(std::uint8_t s) { return s <= 8; }
+bool known_state(std::uint8_t s) {
+  return s <= 8 || s == static_cast<std::uint8_t>(StateCode::kWaitingForDrives);
+}
 }  // namespace
 
 std::optional<Reply> decode_reply(const can::Frame& f) {
@@ -125,6 +127,8 @@ const char* to_string(StateCode s) {
       return "Held";
     case StateCode::kHoming:
       return "Homing";
+    case StateCode::kWaitingForDrives:
+      return "WaitingForDrives";
   }
   return "unknown";
 }

@@ -32,6 +32,9 @@ enum class StateCode : std::uint8_t {
   kErrorStop = 6,
   kHoming = 7,  // the drives home (HOME), PLCopen's Homing
   kHeld = 8,    // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
+  // Disabled, and some drive is not configured yet (booting, not there, gone): POWER is refused
+  // until every drive is. STATUS byte 3 is then the mask of those drives (bit a = axis a).
+  kWaitingForDrives = 10,
 };
 
 enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
@@ -74,7 +77,9 @@ struct Progress {
 struct StatusReply {
   std::uint8_t job = 0;  // job moving, planning or planned and waiting for START; 0 = none
   StateCode state = StateCode::kDisabled;
-  std::uint8_t queued = 0;  // jobs committed and waiting behind it
+  // Jobs committed and waiting behind it; in WaitingForDrives (no job can be queued) the axes
+  // whose drive is not configured, bit a = axis a.
+  std::uint8_t queued = 0;
   ProtocolError last_error = ProtocolError::kOk;
   std::uint8_t last_fault = 0;  // FaultCode of the last fault, 0 = none since the last reset
   std::uint8_t override_percent = 100;  // byte 6: the feed override (100 until it is set)

@@ -267,6 +267,22 @@ void Controller::drain_rt_events() {
           late_cycles_ += e.code;
           continue;
         }
+        if (e.canopen_kind == canopen::EventKind::kNodeMissing) {
+          // Once when the drive goes missing (the master's retries are not logged): what was
+          // seen, and when its boot is tried again (then at once when it is heard).
+          level = L::warn;
+          line =
+              e.detail == 0
+                  ? fmt::format("{}: gone (heartbeat lost); boot retried in {:g} s",
+                                node_name(e.node), e.code / 1000.0)
+                  : fmt::format("{}: not there (SDO timeout at 0x{:04X}:{:02X}); retry in {:g} s",
+                                node_name(e.node), e.detail >> 8, e.detail & 0xFF, e.code / 1000.0);
+          break;
+        }
+        if (e.canopen_kind == canopen::EventKind::kBootDone) {
+          line = fmt::format("{} booted", node_name(e.node));
+          break;
+        }
         level = fault_code(e.canopen_kind) ? L::warn : L::info;
         line = fmt::format("canopen: {} node {} code 0x{:X} detail 0x{:X}",
                            canopen::to_string(e.canopen_kind), e.node, e.code, e.detail);
@@ -466,6 +482,15 @@ void Controller::drain_streamer() {
   }
 }
 
+std::string Controller::node_name(std::uint8_t node) const {
+  for (std::size_t a = 0; a < config_.axis_nodes.size(); ++a) {
+    if (config_.axis_nodes[a] == node && a < config_.axis_names.size()) {
+      return fmt::format("node {} (axis {})", node, config_.axis_names[a]);
+    }
+  }
+  return fmt::format("node {}", node);
+}
+
 void Controller::watch_motion(std::int64_t now) {
   const bool enabled = shared_.enabled.load(std::memory_order_acquire);
   if (shared_.booted.load() && power_requested_ && !enabled_seen_ && !fault_seen_ &&
@@ -619,6 +644,9 @@ bool Controller::stop_in_progress() const {
 
 void Controller::run_once(std::int64_t now) {
   now_ = now;
+  // Before any command of this pass: POWER, START and HOME see which drives are there.
+  group_.set_drives_missing(
+      static_cast<std::uint8_t>(shared_.drives_missing.load(std::memory_order_acquire)));
   if (trace_queue_ && trace_) trace_->drain(*trace_queue_);
   if (late_cycles_ != late_logged_ && now >= next_late_log_) {
     log_->warn("RT loop: {} SYNC periods missed so far (late wake-ups)", late_cycles_);

@@ -36,6 +36,7 @@ struct ControllerConfig {
   std::int64_t status_period_ns = 250'000'000;
   bool power_on_at_start = false;        // demo: enable the drives once they are booted
   std::vector<std::uint8_t> axis_nodes;  // node id of each axis (0 = x): FAULT names the axis
+  std::vector<std::string> axis_names;   // the configuration's names, for the log
 };
 
 class Controller {
@@ -80,6 +81,8 @@ class Controller {
   void drain_streamer();
   void watch_motion(std::int64_t now);
   void log_bus_counters(std::int64_t now);
+  // "node 3 (axis z)"
+  std::string node_name(std::uint8_t node) const;
   // The controlled stop a fault or STOP started is still running (queued or on the bus).
   bool stop_in_progress() const;
   // How long the job started last has been on the bus: from its first setpoint, 0 until then.

@@ -7,13 +7,17 @@
 namespace gantry::runtime {
 
 namespace {
-bool is_fault(const canopen::Event& e) {
+// `energized`: some drive is enabled, being enabled, homing or moving. A drive that goes silent or
+// reboots then is a fault; with every drive off (and boot retries configured) it is only missing,
+// and the master boots it again when it returns.
+bool is_fault(const canopen::Event& e, bool energized) {
   using K = canopen::EventKind;
   switch (e.kind) {
     case K::kHeartbeatBootTimeout:
     case K::kHeartbeatLost:
     case K::kNodeRebooted:
     case K::kTpdoSilence:
+      return energized;
     case K::kDriveFault:
     case K::kFollowingError:
     case K::kBootFailed:
@@ -58,15 +62,26 @@ CycleLoop::CycleLoop(const CycleConfig& config, can::Bus& bus, canopen::Master& 
       shared_(shared),
       sink_(bus) {}
 
+void CycleLoop::publish_missing() {
+  std::uint32_t missing = 0;
+  for (std::size_t d = 0; d < master_.drive_count() && d < 32; ++d) {
+    if (!master_.configured(d)) missing |= 1u << d;
+  }
+  shared_.drives_missing.store(missing, std::memory_order_release);
+}
+
 void CycleLoop::start(std::int64_t now) {
   now_ = now;
   master_.start(now);
+  publish_missing();  // every drive, until booted
   master_.poll(now, sink_);
   bus_.flush();
 }
 
 void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   now_ = now;
+  // Taken before this cycle's frames: a drive that vanishes takes its own state with it.
+  was_energized_ = energized();
   watch_timing(timing, now);
   receive(now);
   track_positions(now);
@@ -75,7 +90,9 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   // A setpoint is taken only in a cycle in which the master will send it: one popped in a cycle
   // without SYNC would be lost to the drives.
   const bool due = !master_.cycle_running() || now >= master_.next_cycle_deadline();
-  if (master_.booted() && due) {
+  // Once running, the cycle goes on while a drive is missing or booted again: the others keep
+  // their SYNC (and a stop ramp its setpoints); it starts when every drive is booted.
+  if ((master_.booted() || master_.cycle_running()) && due) {
     take_setpoint(now);
     const auto report = master_.cycle(
         now, std::span<const std::int32_t>(targets_.data(), master_.drive_count()), sink_);
@@ -242,8 +259,9 @@ void CycleLoop::track_positions(std::int64_t now) {
   for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
     const canopen::DriveStatus st = master_.status(d);
     const bool on = st.state == canopen::Cia402State::kOperationEnabled;
-    if (st.lost) homed_ &= ~(1u << d);  // rebooted, bus-off: its reference may be gone
-    if (st.lost) {
+    const bool gone = st.lost || st.missing;
+    if (gone) homed_ &= ~(1u << d);  // rebooted, bus-off, away: its reference may be gone
+    if (gone) {
       known_lost_[d] = true;
     } else if (on && !drive_on_[d]) {
       plausible(d, st.position_actual, now);  // enabled just now: checked once more
@@ -498,10 +516,26 @@ void CycleLoop::watch_homing() {
   if (was && homing_ == 0) shared_.homings_ended.fetch_add(1, std::memory_order_release);
 }
 
+bool CycleLoop::energized() const {
+  if (master_.config().boot_retry_initial_ns <= 0) return true;  // no retries: every loss faults
+  if (moving_ || ramping_ || homing_ != 0) return true;
+  for (std::size_t d = 0; d < master_.drive_count(); ++d) {
+    const canopen::Cia402Drive& drive = master_.drive(d);
+    const canopen::Cia402State s = drive.state();
+    if (s == canopen::Cia402State::kOperationEnabled || s == canopen::Cia402State::kSwitchedOn ||
+        s == canopen::Cia402State::kQuickStopActive ||
+        (drive.current_request() == canopen::Cia402Request::kEnable &&
+         drive.request_status() == canopen::RequestStatus::kRunning)) {
+      return true;
+    }
+  }
+  return false;
+}
+
 void CycleLoop::forward_master_events() {
   using K = canopen::EventKind;
   while (auto e = master_.pop_event()) {
-    if (is_fault(*e)) {
+    if (is_fault(*e, was_energized_ || energized())) {
       // A drive's own fault is named by its EMCY code. An EMCY that comes after the statusword
       // still fills it in, as long as the housekeeping thread has not sent the FAULT yet.
       const bool drive_reported = e->kind == K::kDriveFault || e->kind == K::kFollowingError;
@@ -524,6 +558,7 @@ void CycleLoop::forward_master_events() {
 void CycleLoop::publish() {
   shared_.booted.store(master_.booted(), std::memory_order_release);
   shared_.boot_failed.store(master_.boot_failed(), std::memory_order_release);
+  publish_missing();
   // The bus counts every frame it lost, those its send() refused included (which the sink
   // counts as well): taking the bus's count alone counts each lost frame once.
   const can::BusCounters bc = bus_.counters();

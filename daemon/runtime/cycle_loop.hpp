@@ -100,6 +100,10 @@ class CycleLoop {
   void trace_cycle(bool sent);
   // The drives were told to stop by themselves: nothing more of the stream is sent.
   void abandon_motion();
+  // Some drive is powered or the axes move: a drive lost now is a fault (is_fault).
+  bool energized() const;
+  // RtShared::drives_missing from the master.
+  void publish_missing();
   void forward_master_events();
   // Ends of homing: homed flags, and the end of a HOME once every drive of it is over.
   void watch_homing();
@@ -149,6 +153,7 @@ class CycleLoop {
   std::array<std::int32_t, kMaxAxes> known_{};
   std::array<std::int64_t, kMaxAxes> known_at_{};
   std::array<bool, kMaxAxes> known_valid_{}, known_lost_{}, drive_on_{};
+  bool was_energized_ = true;  // energized() at the start of the cycle
   std::uint32_t served_[7] = {};
   std::uint32_t homing_ = 0;  // drives homing (bit d), until each is done or failed
   std::uint32_t homed_ = 0;

@@ -22,6 +22,8 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
   // Three missed heartbeats of a drive count as loss.
   mc.drive_heartbeat_timeout_ns = std::int64_t{c.drive_producer_heartbeat_ms} * 3'000'000;
   mc.max_missed_tpdo = c.tpdo_silence_cycles;
+  mc.boot_retry_initial_ns = std::int64_t{c.boot_retry_ms} * 1'000'000;
+  mc.boot_retry_max_ns = std::int64_t{c.boot_retry_max_ms} * 1'000'000;
   for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
     mc.drives.push_back(cfg::drive_setup(c, a));
   }
@@ -179,7 +181,10 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   ctl.cycle_period_ns = std::int64_t{config.cycle_period_us} * 1000;
   ctl.status_period_ns = std::int64_t{config.status_period_ms} * 1'000'000;
   ctl.power_on_at_start = options.power_on;
-  for (const auto& a : config.axes) ctl.axis_nodes.push_back(a.node_id);
+  for (const auto& a : config.axes) {
+    ctl.axis_nodes.push_back(a.node_id);
+    ctl.axis_names.push_back(a.name);
+  }
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);
   if (s->control_) s->controller_->set_local(s->control_.get());

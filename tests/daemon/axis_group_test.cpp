@@ -343,6 +343,71 @@ TEST_F(Group, FaultLeadsToErrorStopUntilReset) {
   EXPECT_EQ(std::get<protocol::StatusReply>(send("680#45")[0]).last_fault, 0);
 }
 
+TEST_F(Group, WaitsForMissingDrivesAndRefusesPowerUntilTheyAreThere) {
+  m_.group().set_drives_missing(0b100);  // axis z's drive is not configured
+  // STATUS: WaitingForDrives, byte 3 = the axes waited for; the frame stays 8 bytes.
+  auto st = std::get<protocol::StatusReply>(send("680#45")[0]);
+  EXPECT_EQ(st.state, protocol::StateCode::kWaitingForDrives);
+  EXPECT_EQ(st.queued, 0b100);
+  EXPECT_EQ(m_.group().status_frame().len, 8);
+  auto r = send("680#46.01");
+  ASSERT_EQ(r.size(), 1u);
+  const auto no = std::get<protocol::Rejected>(r[0]);
+  EXPECT_EQ(no.code, ProtocolError::kDrivesMissing);
+  EXPECT_EQ(no.index, 0b100);
+  EXPECT_EQ(no.command, 0x46);
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  EXPECT_TRUE(m_.actions().empty() || last_action() != ActionKind::kEnableDrives);
+  EXPECT_EQ(std::get<protocol::StatusReply>(send("680#45")[0]).last_error,
+            ProtocolError::kDrivesMissing);
+  send("680#46.00");  // POWER off is always taken
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+
+  m_.group().set_drives_missing(0);  // booted
+  st = std::get<protocol::StatusReply>(send("680#45")[0]);
+  EXPECT_EQ(st.state, protocol::StateCode::kDisabled);
+  EXPECT_EQ(st.queued, 0);
+  power_on();
+}
+
+TEST_F(Group, ADriveMissingInStandstillRefusesStartAndHome) {
+  power_on();
+  submit(1);
+  plan_done(1);
+  m_.group().set_drives_missing(0b001);
+  EXPECT_EQ(refused(send("680#41.01")), ProtocolError::kDrivesMissing);
+  m_.group().set_drives_missing(0);
+  auto r = send("680#41.01");
+  ASSERT_FALSE(r.empty());
+  EXPECT_TRUE(std::holds_alternative<protocol::Accepted>(r[0]));
+}
+
+TEST_F(Group, HomeIsRefusedWhileADriveIsMissing) {
+  power_on();
+  m_.group().set_drives_missing(0b010);
+  const auto no = send("680#52.FF");
+  ASSERT_EQ(no.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Rejected>(no[0]).code, ProtocolError::kDrivesMissing);
+  EXPECT_EQ(std::get<protocol::Rejected>(no[0]).index, 0b010);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+}
+
+TEST_F(Group, AResetWithADriveMissingDropsThePowerRequest) {
+  power_on();
+  m_.run(m_.group().on_fault(protocol::FaultCode::kHeartbeatLost, 2, 0));
+  ASSERT_EQ(m_.group().state(), State::kErrorStop);
+  m_.group().set_drives_missing(0b100);
+  send("680#44");
+  // Disabled, not enabled again: power must not come on by itself when the drive returns.
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  EXPECT_EQ(last_action(), ActionKind::kResetFaults);
+  EXPECT_EQ(std::get<protocol::StatusReply>(send("680#45")[0]).state,
+            protocol::StateCode::kWaitingForDrives);
+  m_.group().set_drives_missing(0);
+  EXPECT_EQ(m_.group().state(), State::kDisabled);
+  power_on();
+}
+
 TEST_F(Group, ResetRestartsTheDrivesFromEveryStateThatTakesIt) {
   // Lost drives (a bus-off, a reboot) whose restart did not complete at the first RESET are left
   // in Disabled or Standstill: a RESET there restarts them too, not only one in ErrorStop.
