@@ -8,6 +8,7 @@ add_library(gantry_sim STATIC
   src/drive.cpp
   src/homing.cpp
   src/network.cpp
+  src/power_schedule.cpp
   src/setpoint_record.cpp
   src/eds_export.cpp)
 target_include_directories(gantry_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -96,7 +96,9 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
     jo.name = "gantryd-jobs";
     jo.filters = {can::Filter::exact(ids.command())};
     s->job_bus_ = s->network_->attach(jo);
-    s->sim_ = std::make_unique<EmbeddedSim>(*s->network_, sim_drives(config));
+    std::vector<sim::DriveConfig> drives = sim_drives(config);
+    if (options.adjust_sim_drives) options.adjust_sim_drives(drives);
+    s->sim_ = std::make_unique<EmbeddedSim>(*s->network_, drives);
     log->info("in-process bus with {} simulated drives", config.axes.size());
   } else {
     can::SocketCanOptions so;

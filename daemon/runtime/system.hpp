@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 
@@ -33,6 +34,9 @@ struct SystemOptions {
   // tests, `gantryd --record`). Costs memory in proportion to the job; gantryd keeps it only
   // with --record, and streams long jobs window by window otherwise.
   bool keep_started = true;
+  // In-process only: changes the simulated drives before they are made (tests: a drive powered
+  // late or never, sim::DriveConfig::power_*).
+  std::function<void(std::vector<sim::DriveConfig>&)> adjust_sim_drives;
 };
 
 class System {

@@ -184,6 +184,12 @@ void Drive::start(std::int64_t now_ns, can::FrameSink& out) {
   boot(now_ns, out);
 }
 
+void Drive::power_on(std::int64_t now_ns, can::FrameSink& out) {
+  od_.restore_defaults(0x0000, 0xFFFF);
+  state_ = Cia402State::kNotReadyToSwitchOn;
+  start(now_ns, out);
+}
+
 void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
   nmt_ = NmtState::kBootUp;
   sdo_.abort_transfers();

@@ -25,6 +25,7 @@
 #include "control_socket.hpp"
 #include "sim/eds_export.hpp"
 #include "sim/network.hpp"
+#include "sim/power_schedule.hpp"
 #include "socketcan/socketcan_bus.hpp"
 
 namespace {
@@ -77,6 +78,11 @@ options:
   --reset-comm-after-heartbeat-loss
                            quirk of some drives: after losing the master's heartbeat, accept a
                            fault reset only after an NMT reset communication
+  --late NODE:SECONDS      power NODE on SECONDS after the start (boot-up frame then); repeatable
+  --absent NODE            never power NODE on (it never answers); repeatable
+  --vanish NODE:AT[:FOR]   cut NODE's power AT seconds after the start and power it on again FOR
+                           seconds later, a cold start with its defaults (without FOR: for
+                           good); repeatable
   --export-eds FILE        write the object dictionary of a drive (the first of --nodes, with
                            --device-name) as an EDS (CiA 306) to FILE, "-" for stdout, and exit;
                            needs no --interface
@@ -93,6 +99,8 @@ or back to the datagram's sender):
   <node|all> sdo-abort CODE|off  answer every SDO request with abort CODE
   <node|all> fault [CODE]        raise a drive fault with EMCY CODE (default 0x1000)
   <node|all> clear               end every injected misbehaviour
+  <node|all> power on|off        cut the supply (silent, deaf) / power on again (cold start:
+                                 defaults, boot-up frame)
 
 SIGINT / SIGTERM: write the record and exit 0.
 exit status: 0 done, 1 run-time error (interface, record file), 2 bad command line.
@@ -110,6 +118,8 @@ struct Options {
   std::vector<gantry::sim::HomingSensors> sensors;  // per node, likewise
   bool quiet = false;
   std::string export_eds;  // --export-eds FILE
+  // --late, --absent, --vanish (option, value), applied once the nodes are known.
+  std::vector<std::pair<std::string, std::string>> power;
 };
 
 // An axis option takes one value for every node or a comma-separated list, one per node (the
@@ -222,7 +232,10 @@ int parse_options(int argc, char** argv, Options* o) {
                                              "--device-name",
                                              "--control",
                                              "--receive-buffer",
-                                             "--export-eds"};
+                                             "--export-eds",
+                                             "--late",
+                                             "--absent",
+                                             "--vanish"};
     bool known = false;
     for (const char* k : kWithValue) known = known || arg == k;
     if (!known) return fail("unknown option '" + arg + "'");
@@ -275,6 +288,8 @@ int parse_options(int argc, char** argv, Options* o) {
       axis.substep_ns = l * 1000;
     } else if (arg == "--device-name") {
       o->drive.device_name = value;
+    } else if (arg == "--late" || arg == "--absent" || arg == "--vanish") {
+      o->power.emplace_back(arg, value);
     }
   }
   if (o->interface.empty() && o->export_eds.empty()) return fail("--interface is required");
@@ -442,6 +457,13 @@ int main(int argc, char** argv) {
     c.sensors = opt.sensors[i];
     c.record_capacity = opt.record_capacity;
     configs.push_back(c);
+  }
+  for (const auto& [option, value] : opt.power) {
+    std::string error;
+    if (!gantry::sim::apply_power_option(option, value, &configs, &error)) {
+      std::fprintf(stderr, "gantry-sim: %s (see --help)\n", error.c_str());
+      return 2;
+    }
   }
   Network net(configs);
   FrameVector out;

@@ -13,20 +13,63 @@ Network::Network(const std::vector<DriveConfig>& configs) {
 }
 
 void Network::start(std::int64_t now_ns, can::FrameSink& out) {
-  for (auto& d : drives_) d->start(now_ns, out);
+  start_ns_ = now_ns;
+  power_.assign(drives_.size(), {});
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    const DriveConfig& c = drives_[i]->config();
+    power_[i].on = c.power_on_ns > 0;
+    power_[i].off = c.power_off_ns >= 0;
+    power_[i].back = power_[i].off && c.power_off_for_ns >= 0;
+    if (c.power_on_ns == 0) drives_[i]->start(now_ns, out);
+  }
+  apply_power(now_ns, out);
+}
+
+std::int64_t Network::next_power_switch(std::size_t i) const {
+  std::int64_t t = std::numeric_limits<std::int64_t>::max();
+  if (i >= power_.size()) return t;
+  const DriveConfig& c = drives_[i]->config();
+  if (power_[i].on) t = std::min(t, start_ns_ + c.power_on_ns);
+  if (power_[i].off) t = std::min(t, start_ns_ + c.power_off_ns);
+  if (power_[i].back) t = std::min(t, start_ns_ + c.power_off_ns + c.power_off_for_ns);
+  return t;
+}
+
+void Network::apply_power(std::int64_t now_ns, can::FrameSink& out) {
+  for (std::size_t i = 0; i < power_.size(); ++i) {
+    const DriveConfig& c = drives_[i]->config();
+    const std::int64_t t = now_ns - start_ns_;
+    PowerPlan& p = power_[i];
+    if (p.on && t >= c.power_on_ns) {
+      p.on = false;
+      drives_[i]->power_on(now_ns, out);
+    }
+    if (p.off && t >= c.power_off_ns) {
+      p.off = false;
+      drives_[i]->power_off();
+    }
+    if (!p.off && p.back && t >= c.power_off_ns + c.power_off_for_ns) {
+      p.back = false;
+      drives_[i]->power_on(now_ns, out);
+    }
+  }
 }
 
 void Network::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
+  apply_power(now_ns, out);
   for (auto& d : drives_) d->handle(frame, now_ns, out);
 }
 
 void Network::advance(std::int64_t now_ns, can::FrameSink& out) {
+  apply_power(now_ns, out);
   for (auto& d : drives_) d->advance(now_ns, out);
 }
 
 std::int64_t Network::next_deadline_ns() const {
   std::int64_t t = std::numeric_limits<std::int64_t>::max();
-  for (const auto& d : drives_) t = std::min(t, d->next_deadline_ns());
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    t = std::min({t, drives_[i]->next_deadline_ns(), next_power_switch(i)});
+  }
   return t;
 }
 
@@ -116,6 +159,7 @@ std::string describe(const Drive& d) {
      << d.target_position() << ", actual " << d.actual_position() << ", syncs " << d.sync_count()
      << ", setpoints " << d.record().samples().size();
   if (d.error_code() != 0) os << ", error " << hex(d.error_code(), 4);
+  if (!d.powered()) os << ", power off";
   if (f.silent) os << ", silent";
   if (f.heartbeat_stopped) os << ", heartbeat stopped";
   if (f.tpdo_dropped) os << ", tpdo dropped";
@@ -127,7 +171,7 @@ std::string describe(const Drive& d) {
 constexpr const char* kHelp =
     "commands: status | help | <node|all> silent on|off | <node|all> heartbeat on|off | "
     "<node|all> tpdo on|off | <node|all> sdo-delay <ms> | <node|all> sdo-abort <code>|off | "
-    "<node|all> fault [emcy code] | <node|all> clear";
+    "<node|all> fault [emcy code] | <node|all> clear | <node|all> power on|off";
 
 }  // namespace
 
@@ -179,7 +223,16 @@ std::string run_control_command(Network& network, std::string_view line, std::in
   if (w.size() > 3 || (w.size() > 2 && cmd == "clear")) return "error: too many arguments";
   bool on = false;
   std::uint64_t v = 0;
-  if (cmd == "silent" || cmd == "heartbeat" || cmd == "tpdo") {
+  if (cmd == "power") {
+    if (!parse_on_off(arg, &on)) return "error: power needs on or off";
+    for (Drive* d : targets) {
+      if (!on) {
+        d->power_off();
+      } else if (!d->powered()) {
+        d->power_on(now_ns, out);
+      }
+    }
+  } else if (cmd == "silent" || cmd == "heartbeat" || cmd == "tpdo") {
     if (!parse_on_off(arg, &on)) return "error: " + std::string(cmd) + " needs on or off";
     for (Drive* d : targets) {
       if (cmd == "silent") d->set_silent(on);

@@ -21,6 +21,13 @@ target_compile_definitions(feed_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE
 gantry_warnings(feed_test)
 gtest_discover_tests(feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
+# Drives that come up late, never, or vanish and return, on the same whole stack (and lock).
+add_executable(late_drive_test late_drive_test.cpp)
+target_link_libraries(late_drive_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_compile_definitions(late_drive_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(late_drive_test)
+gtest_discover_tests(late_drive_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
+
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
 

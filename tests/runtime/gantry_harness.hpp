@@ -65,7 +65,8 @@ inline cfg::Config config_on_nodes_4_to_6() {
 class Gantry {
  public:
   explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {},
-                  std::shared_ptr<spdlog::logger> log = nullptr) {
+                  std::shared_ptr<spdlog::logger> log = nullptr,
+                  std::function<void(std::vector<sim::DriveConfig>&)> adjust_sim_drives = {}) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
     if (!log) log = spdlog::get("gantry_harness");
     if (!log) {
@@ -76,6 +77,7 @@ class Gantry {
     SystemOptions o;
     o.power_on = true;
     o.stop_planner = std::move(stop_planner);
+    o.adjust_sim_drives = std::move(adjust_sim_drives);
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
@@ -93,7 +95,9 @@ class Gantry {
     sys_->stop();
     drain();
     const double dt = sys_->period_s();
-    EXPECT_GT(trace_log_.size(), 100u);
+    if (expect_cycles) {
+      EXPECT_GT(trace_log_.size(), 100u);
+    }
     EXPECT_EQ(test::check_setpoints(trace_log_, dt, sys_->config().machine().limits), "")
         << "a setpoint beyond the machine limits";
   }
@@ -160,6 +164,8 @@ class Gantry {
     return out;
   }
   System& sys() { return *sys_; }
+  // False for a case in which the cycle never starts (a drive that never appears).
+  bool expect_cycles = true;
   const std::vector<SentSetpoint>& trace() const { return trace_log_; }
   EmbeddedSim& sim() { return *sys_->sim(); }
 

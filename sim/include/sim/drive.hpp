@@ -60,6 +60,12 @@ struct DriveConfig {
   bool reset_comm_needed_after_heartbeat_loss = false;
   // The switches and index pulse homing (mode 6) looks for.
   HomingSensors sensors;
+  // Its supply, in ns from Network::start (gantry-sim --late, --absent, --vanish): on at
+  // power_on_ns (< 0: never); off at power_off_ns (< 0: never) until power_off_ns +
+  // power_off_for_ns (power_off_for_ns < 0: for good). Drive::start ignores these.
+  std::int64_t power_on_ns = 0;
+  std::int64_t power_off_ns = -1;
+  std::int64_t power_off_for_ns = -1;
 };
 
 class Drive final : private SdoServer::WriteTarget {
@@ -72,6 +78,11 @@ class Drive final : private SdoServer::WriteTarget {
   // Power on: initialisation, boot-up frame, pre-operational. Frames before start() are ignored.
   void start(std::int64_t now_ns, can::FrameSink& out);
 
+  // Supply off: hears and sends nothing, keeps no timers. On again: a cold start, the dictionary
+  // back to its defaults and a boot-up frame, as when a real drive's supply returns.
+  void power_off() { started_ = false; }
+  void power_on(std::int64_t now_ns, can::FrameSink& out);
+  bool powered() const { return started_; }
   // One received frame. Brings the model up to now_ns first, so SYNC samples the state at now.
   void handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
 

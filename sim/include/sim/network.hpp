@@ -31,7 +31,17 @@ class Network {
   std::vector<SetpointSample> merged_record() const;
 
  private:
+  // Switches the drives' supplies as their DriveConfig power_* times say.
+  void apply_power(std::int64_t now_ns, can::FrameSink& out);
+  // The next power switch still to come, per drive (max when none).
+  std::int64_t next_power_switch(std::size_t i) const;
+
+  struct PowerPlan {
+    bool on = false, off = false, back = false;  // still to come
+  };
   std::vector<std::unique_ptr<Drive>> drives_;
+  std::vector<PowerPlan> power_;
+  std::int64_t start_ns_ = 0;
 };
 
 // Parses "1,2,3" into node ids (1..127, no duplicates). Returns false with *error on bad input.
