@@ -17,7 +17,8 @@ set(vcan_manifest_lines
     "candump_cansend\t${CMAKE_CURRENT_SOURCE_DIR}/candump_cansend_test.sh"
     "e2e_canopen\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_canopen_test.sh $<TARGET_FILE:gantry_e2e_master> $<TARGET_FILE:gantry-sim> --interface vcan0 --nodes 1,2,3 --record-capacity 100000"
     "e2e_gantryd\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_gantryd_test.sh $<TARGET_FILE:gantryd> $<TARGET_FILE:gantryctl> $<TARGET_FILE:gantry-sim> ${PROJECT_SOURCE_DIR}"
-    "e2e_faults\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_faults_test.sh $<TARGET_FILE:gantryd> $<TARGET_FILE:gantryctl> $<TARGET_FILE:gantry-sim> ${PROJECT_SOURCE_DIR}")
+    "e2e_faults\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_faults_test.sh $<TARGET_FILE:gantryd> $<TARGET_FILE:gantryctl> $<TARGET_FILE:gantry-sim> ${PROJECT_SOURCE_DIR}"
+    "e2e_late_drive\t${CMAKE_CURRENT_SOURCE_DIR}/e2e_late_drive_test.sh $<TARGET_FILE:gantryd> $<TARGET_FILE:gantryctl> $<TARGET_FILE:gantry-sim> ${PROJECT_SOURCE_DIR}")
 # Other areas can join this single UML boot instead of booting their own: before tests/vcan is
 # processed (their folder comes first in tests/CMakeLists.txt) they append lines with
 #   set_property(GLOBAL APPEND PROPERTY GANTRY_VCAN_TESTS "name\tcommand args")
