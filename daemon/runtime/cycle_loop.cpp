@@ -65,7 +65,8 @@ CycleLoop::CycleLoop(const CycleConfig& config, can::Bus& bus, canopen::Master& 
 void CycleLoop::publish_missing() {
   std::uint32_t missing = 0;
   for (std::size_t d = 0; d < master_.drive_count() && d < 32; ++d) {
-    if (!master_.configured(d)) missing |= 1u << d;
+    // Lost drives (bus-off, a reboot without retries) are booted by the RESET of their fault.
+    if (!master_.configured(d) && !master_.status(d).lost) missing |= 1u << d;
   }
   shared_.drives_missing.store(missing, std::memory_order_release);
 }

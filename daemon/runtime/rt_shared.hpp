@@ -93,8 +93,9 @@ struct RtShared {
   std::atomic<std::uint64_t> tx_dropped{0};  // frames the bus layer could not send
   std::atomic<bool> booted{false};           // every drive configured and started
   std::atomic<bool> boot_failed{false};
-  // Bit d = drive d is not configured (booting, not there yet, gone, rebooted): POWER waits for
-  // 0 (docs/operations.md, "Drives that come up late").
+  // Bit d = drive d is not configured (booting, not there yet, gone, rebooted) and no RESET is
+  // needed to boot it (lost drives are not counted): POWER waits for 0 (docs/operations.md,
+  // "Drives that come up late").
   std::atomic<std::uint32_t> drives_missing{0};
   std::atomic<bool> enabled{false};  // every drive in operation enabled
   std::atomic<bool> moving{false};   // a job's setpoints are being streamed
