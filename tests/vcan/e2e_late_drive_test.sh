@@ -1,10 +1,10 @@
 #!/bin/sh
-# Drives that come up late, on vcan: gantry-sim powers node 3 (axis z) 4 s after its start, and
-# gantryd starts at once with the shipped configuration (boot retries on). Passes when gantryd
-# stays up, says it waits for node 3 (STATUS state 10 WaitingForDrives with byte 3 = 0x04 on the
-# bus, "node 3 (axis z): not there" in its log, POWER refused drives_missing), boots node 3 when
-# it appears ("node 3 (axis z) booted"), powers on (--power-on) and a job then completes; and
-# gantryd exits 0 on SIGTERM.
+# Drives that come up late, on vcan: gantry-sim powers node 3 (axis z) 12 s after its start
+# (gantryd itself takes seconds to start in user-mode Linux), and gantryd starts at once with the
+# shipped configuration (boot retries on). Passes when gantryd stays up, says it waits for node 3
+# (STATUS state 10 WaitingForDrives with byte 3 = 0x04 on the bus, "node 3 (axis z): not there"
+# in its log, POWER refused drives_missing), boots node 3 when it appears ("node 3 (axis z)
+# booted"), powers on (--power-on) and a job then completes; and gantryd exits 0 on SIGTERM.
 #
 # usage: e2e_late_drive_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
 set -u
@@ -62,7 +62,7 @@ wait_for() {  # PATTERN WHAT [FRAME to send while waiting] [seconds, default 30]
 }
 wait_for "$IF 7E5#" "candump never saw the probe frame" "7E5#"
 
-"$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --late 3:4 \
+"$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --late 3:12 \
   > "$OUT/sim.log" 2>&1 &
 sim_pid=$!
 for node in 1 2; do wait_for "$IF 70$node#00" "no boot-up frame from simulated node $node"; done
@@ -82,7 +82,7 @@ if ! grep -q "$IF 681#840001" "$OUT/candump.log"; then
   wait_for "$IF 681#81004632FF0400" "POWER was not refused with drives_missing" "" 10
 fi
 
-# Node 3 is powered 4 s after the sim started: booted on its boot-up, then powered on.
+# Node 3 is powered 12 s after the sim started: booted on its boot-up, then powered on.
 wait_for "$IF 703#00" "node 3 never sent its boot-up" "" 30
 wait_for "$IF 681#840001" "gantryd never reported Standstill after node 3 came up" "" 60
 grep -q "node 3 (axis z) booted" "$OUT/gantryd.log" || fail "the log does not say node 3 booted"
