@@ -404,6 +404,14 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
                             : "none")
           << ", override " << int(s->override_percent) << " %, homed "
           << (homed.empty() ? "none" : homed) << "\n";
+      if (s->state == proto::StateCode::kWaitingForDrives) {
+        // Byte 3 is then the axes whose drive is not configured (docs/job-protocol.md).
+        out << "waiting for the drive of axis";
+        for (int a = 0; a < 8; ++a) {
+          if (s->queued & (1u << a)) out << " " << a;
+        }
+        out << " (not there yet, gone or booting): POWER is refused until it is configured\n";
+      }
       return kExitOk;
     }
     if (auto* a = std::get_if<proto::Accepted>(&*r); a && a->command == byte) {

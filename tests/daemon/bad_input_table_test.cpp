@@ -282,6 +282,7 @@ class Rig {
       EXPECT_FALSE(is_rejected(send("680#44", motion::Origin::kLocal).replies));
     }
     if (group_.state() == State::kDisabled) {
+      group_.set_drives_missing(0);  // the missing drive came: POWER goes through
       EXPECT_FALSE(is_rejected(send("680#46.01", motion::Origin::kLocal).replies));
     }
     ASSERT_NE(group_.state(), State::kDisabled);
@@ -338,16 +339,21 @@ class Rig {
 
 // Where the machine is when the bad frame comes.
 enum class Ctx {
-  kDisabled,    // drives off (no POWER yet)
-  kStandstill,  // powered, nothing queued
-  kPlanning,    // job 1 committed, its plan not ready
-  kMoving,      // job 1 moving (DiscreteMotion)
-  kQueueFull,   // job 1 moving, jobs 2..5 queued (job_queue = 4)
-  kErrorStop,   // a drive's heartbeat was lost
+  kDisabled,          // drives off (no POWER yet)
+  kStandstill,        // powered, nothing queued
+  kPlanning,          // job 1 committed, its plan not ready
+  kMoving,            // job 1 moving (DiscreteMotion)
+  kQueueFull,         // job 1 moving, jobs 2..5 queued (job_queue = 4)
+  kErrorStop,         // a drive's heartbeat was lost
+  kWaitingForDrives,  // drives off, axis z's drive not configured yet
 };
 
 void enter(Rig& r, Ctx c) {
   if (c == Ctx::kDisabled) return;
+  if (c == Ctx::kWaitingForDrives) {
+    r.group().set_drives_missing(0b100);
+    return;
+  }
   r.send("680#46.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kStandstill);
   if (c == Ctx::kStandstill) return;
@@ -1131,6 +1137,11 @@ std::vector<BusCase> bus_cases() {
        "680#46.01",
        {0, 0x46, E::kWrongState, FF, 6},
        Ctx::kErrorStop},
+      {"POWER on while a drive is not configured yet (STATUS WaitingForDrives, axis z)",
+       kStateMachine,
+       "680#46.01",
+       {0, 0x46, E::kDrivesMissing, FF, 4},
+       Ctx::kWaitingForDrives},
       {"HOLD while no job moves", kStateMachine, "680#47.00", {0, 0x47, E::kNotMoving, FF, 1}},
       {"HOLD of another job than the moving one",
        kStateMachine,
@@ -1661,6 +1672,9 @@ std::vector<ConfigCase> config_cases() {
       {"[canopen]", "master_node_id", "master_node_id = \"127\"", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = 1", "axes.x.node_id", false},
       {"[canopen]", "master_node_id", "node_id = 127", "canopen.node_id"},
+      {"[canopen]", "boot_retry_ms", "boot_retry_ms = -1", "canopen.boot_retry_ms"},
+      {"[canopen]", "boot_retry_ms", "boot_retry_ms = 60001", "canopen.boot_retry_ms"},
+      {"[canopen]", "boot_retry_max_ms", "boot_retry_max_ms = 100", "canopen.boot_retry_max_ms"},
       {"[heartbeat]", "master_producer_ms", "master_producer_ms = 9",
        "heartbeat.master_producer_ms"},
       {"[heartbeat]", "master_producer_ms", "master_producer_ms = 65536",

@@ -160,6 +160,27 @@ TEST(Config, DefaultsApplyToLeftOutSections) {
   EXPECT_NE(r.value().warnings[0].find("75 %"), std::string::npos) << r.value().warnings[0];
 }
 
+TEST(Config, BootRetriesHaveDefaultsAndAreChecked) {
+  auto r = parse_config(example(), "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  EXPECT_EQ(r.value().config.boot_retry_ms, 500u);
+  EXPECT_EQ(r.value().config.boot_retry_max_ms, 5000u);
+  // A first wait above the default longest raises the longest with it.
+  std::string text = with("boot_retry_max_ms", "# no longest wait given");
+  text.replace(text.find("boot_retry_ms = 500"), 19, "boot_retry_ms = 8000");
+  auto longer = parse_config(text, "gantryd.toml");
+  ASSERT_TRUE(longer.is_ok()) << longer.error().message;
+  EXPECT_EQ(longer.value().config.boot_retry_max_ms, 8000u);
+  auto off = parse_config(with("boot_retry_ms", "boot_retry_ms = 0"), "gantryd.toml");
+  ASSERT_TRUE(off.is_ok());
+  EXPECT_EQ(off.value().config.boot_retry_ms, 0u);
+  EXPECT_NE(error_of(with("boot_retry_max_ms", "boot_retry_max_ms = 100"))
+                .find("canopen.boot_retry_max_ms: must be at least canopen.boot_retry_ms (500)"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("boot_retry_ms", "boot_retry_ms = 60001")).find("canopen.boot_retry_ms"),
+            std::string::npos);
+}
+
 TEST(Config, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of(with("bitrate", "bitrat = 500000"))
                 .rfind("gantryd.toml:7: can.bitrat: unknown key", 0),
