@@ -159,9 +159,12 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink&
   } else if (fc == kCobHeartbeat) {
     if (d.missing) {
       // Heard again: its boot starts now rather than at the end of the back-off; a boot-up
-      // restarts one that is running (the drive has just forgotten what it was told).
+      // restarts one that is running (the drive has just forgotten what it was told). A drive
+      // that answered and refused its boot waits for the back-off, or its next boot-up.
       const bool boot_up = frame.len >= 1 && (frame.data[0] & 0x7F) == 0;
-      if (d.boot.phase() != BootPhase::kRunning || boot_up) {
+      const bool refused = d.boot.phase() == BootPhase::kFailed &&
+                           d.boot.failure_abort_code() != sdo_abort::kTimeout;
+      if ((d.boot.phase() != BootPhase::kRunning && !refused) || boot_up) {
         sdo_.cancel(d.node, now, &out);
         retry_boot(d, now);
       }
@@ -236,6 +239,11 @@ void Master::poll(std::int64_t now, can::FrameSink& out) {
           d.boot_reported = true;
           events_.push({EventKind::kBootFailed, d.node, d.boot.failure_abort_code(),
                         static_cast<std::uint32_t>(d.boot.step_index()), now});
+          if (d.missing) {
+            // It answered, then refused: tried again on the back-off, never back to back.
+            d.retry_delay = std::min(2 * d.retry_delay, config_.boot_retry_max_ns);
+            d.retry_at = now + d.retry_delay;
+          }
         }
       }
     }

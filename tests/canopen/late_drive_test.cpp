@@ -206,5 +206,24 @@ TEST(LateDrives, ARebootedDriveIsBootedAgainWithoutARequest) {
   EXPECT_EQ(count(run, EventKind::kNodeMissing, 3), 0u);
 }
 
+TEST(LateDrives, AReturningDriveThatRefusesItsBootIsRetriedOnTheBackOffOnly) {
+  Rig rig(with_retries());
+  rig.drive(2).off = true;
+  rig.start();
+  Record run;
+  run_until(rig, 1 * kS, run, 3);
+  rig.drive(2).refuse_mode = true;  // answers, but never shows CSP in 0x6061
+  rig.drive(2).power_on(rig.to_master());
+  rig.deliver();
+  const std::size_t before = run.boot_starts.size();
+  run_until(rig, 11 * kS, run, 3);
+  EXPECT_FALSE(rig.master.configured(2));
+  EXPECT_GE(count(run, EventKind::kBootFailed, 3), 1u) << "the refusal is reported";
+  // Not back to back: about every 4 s once the wait has doubled up (0.5 + 1 + 2 + 4 + 4).
+  const std::size_t boots = run.boot_starts.size() - before;
+  EXPECT_GE(boots, 2u);
+  EXPECT_LE(boots, 8u);
+}
+
 }  // namespace
 }  // namespace gantry::canopen
