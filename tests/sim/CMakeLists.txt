@@ -9,7 +9,8 @@ gantry_test(sim_tests
   ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/axis_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/record_test.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/homing_test.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/homing_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/power_schedule_test.cpp)
 target_link_libraries(sim_tests PRIVATE gantry_sim)
 
 # The program's command line (runs the binary; needs no CAN interface).
