@@ -322,12 +322,17 @@ void TimingProblem::evaluate_segments(int first, int last, double* g, double* ja
 Status TimingProblem::weighted_gradient(std::span<const double> weights,
                                         std::span<double> gradient) {
   if (Status s = check_gradient_request(evaluated_, weights, gradient); !s) return s;
+  return gradient_of_weighted_sum([&](int gi) { return weights[gi]; }, gradient);
+}
+
+template <class Weight>
+Status TimingProblem::gradient_of_weighted_sum(const Weight& weight, std::span<double> gradient) {
   const int N = solver_.unknowns();
   adjoint_.assign(static_cast<std::size_t>(N) * axes_, 0.0);
   std::fill(gradient.begin(), gradient.end(), 0.0);
   // d phi / d c of phi = sum_i w_i g_i, and the direct part of d phi / d log T_k (the T_k^-r of
   // every peak of segment k), as in the Jacobian of evaluate(): each segment its own.
-  for_segment_shares([&](int first, int last) { weigh_segments(first, last, weights, gradient); });
+  for_segment_shares([&](int first, int last) { weigh_segments(first, last, weight, gradient); });
   d_log_duration_.resize(segments_);
   d_position_.resize(virtual_rows_.size() * axes_);
   d_boundary_.resize(boundary_variables_);
@@ -345,7 +350,43 @@ Status TimingProblem::weighted_gradient(std::span<const double> weights,
   return {};
 }
 
-void TimingProblem::weigh_segments(int first, int last, std::span<const double> weights,
+double TimingProblem::constraint_value(int gi) const {
+  // gi = ((k * axes + a) * 3 + r - 1) * 2 + side, as evaluate_segments() counts.
+  const int side = gi % 2, r = (gi / 2) % 3 + 1, a = (gi / 6) % axes_;
+  const AxisLimits& L = limits_.axes[a];
+  const double lim_max[3] = {L.v_max, L.a_max, L.j_max};
+  const double lim_min[3] = {L.v_min, L.a_min, L.j_min};
+  const double ratio = peak_value_[gi] / (side == 0 ? lim_max[r - 1] : lim_min[r - 1]);
+  // smooth_root() needs the root only where it is not continued linearly.
+  const double root = r == 1 || ratio >= kLinearBelow ? signed_root(ratio, r) : 0.0;
+  return smooth_root(ratio, root, r) - 1.0;
+}
+
+Status TimingProblem::evaluate_smoothed(std::span<const double> x, double beta, double& smoothed,
+                                        std::span<double> gradient) {
+  if (!gradient.empty() && static_cast<int>(gradient.size()) != variables()) {
+    return {ErrorCode::kDimensionMismatch, "internal: wrong sizes in evaluate_smoothed()"};
+  }
+  if (Status s = evaluate(x, nullptr, nullptr); !s) return s;
+  const double lambda = tight_scale_;
+  if (!std::isfinite(lambda)) return {};
+  // The softmax term of constraint gi, 0 below e^-40 of the largest (as the search's own loop
+  // over evaluate()'s values); summed in constraint order, so the sum is that loop's.
+  const auto term = [&](int gi) {
+    const double e = beta * (constraint_value(gi) + 1.0 - lambda);
+    return e > -40.0 ? std::exp(e) : 0.0;
+  };
+  double sum = 0.0;
+  for (int gi = 0; gi < constraints(); ++gi) sum += term(gi);
+  smoothed = lambda + std::log(sum) / beta;
+  if (gradient.empty()) return {};
+  // d log S / d x = sum_i softmax_i d g_i / d x / S, the weights taken again term by term.
+  const double norm = sum * smoothed;
+  return gradient_of_weighted_sum([&](int gi) { return term(gi) / norm; }, gradient);
+}
+
+template <class Weight>
+void TimingProblem::weigh_segments(int first, int last, const Weight& weight,
                                    std::span<double> gradient) {
   const int N = solver_.unknowns();
   int gi = first * axes_ * 6;
@@ -361,7 +402,7 @@ void TimingProblem::weigh_segments(int first, int last, std::span<const double> 
       double* u = &adjoint_[static_cast<std::size_t>(a) * N + off];
       for (int r = 1; r <= 3; ++r) {
         for (int side = 0; side < 2; ++side, ++gi) {
-          const double w = weights[gi];
+          const double w = weight(gi);
           if (w == 0.0) continue;
           const double limit = side == 0 ? lim_max[r - 1] : lim_min[r - 1];
           const double value = peak_value_[gi];

@@ -286,6 +286,71 @@ TEST(TimingGradient, AnExecutorChangesNoBit) {
   }
 }
 
+// The fused smoothed evaluation keeps no per-constraint buffer; it must give, bit for bit, what
+// the smoothed search computed from evaluate()'s constraint values and weighted_gradient() with
+// the softmax weights (the plans of long jobs are unchanged by it), serially and on two
+// threads, for every beta of the search. A constraint value taken again differently (another
+// root, a wrong index) or another order of the sum fails it.
+TEST(TimingGradient, FusedSmoothedEvaluationIsTheBufferedOneBitForBit) {
+  std::mt19937 rng(20261218);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), dur(0.05, 0.6);
+  ThreadPool pool(2);
+  const int segments = TimingProblem::kParallelFromSegments + 29;
+  for (Method method : {Method::k434, Method::k5455}) {
+    Eigen::MatrixXd via(segments + 1, 3);
+    for (int i = 0; i <= segments; ++i) {
+      for (int a = 0; a < 3; ++a) via(i, a) = 100.0 * unit(rng);
+    }
+    std::vector<double> T(segments);
+    for (double& t : T) t = dur(rng);
+    const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+    for (Executor* executor : {static_cast<Executor*>(nullptr), static_cast<Executor*>(&pool)}) {
+      TimingProblem p;
+      ASSERT_TRUE(p.setup(method, via, {}, {}, {}, limits, T));
+      p.set_executor(executor);
+      ASSERT_TRUE(p.fuses_smoothed_gradient());
+      const int m = p.constraints(), nv = p.variables();
+      for (double beta : {25.0, 100.0, 500.0}) {
+        std::vector<double> x = p.initial_variables();
+        for (double& v : x) v += 0.3 * unit(rng);
+        // The buffered way, as Optimiser::smooth_cb does it for a model that does not fuse.
+        std::vector<double> g(m), grad(nv);
+        ASSERT_TRUE(p.evaluate(x, g.data()));
+        const double lambda = p.tight_scale();
+        double sum = 0.0;
+        int kept = 0;
+        for (double& v : g) {
+          const double e = beta * (v + 1.0 - lambda);
+          v = e > -40.0 ? std::exp(e) : 0.0;
+          sum += v;
+          kept += v > 0.0;
+        }
+        const double s = lambda + std::log(sum) / beta;
+        for (double& w : g) w /= sum * s;
+        ASSERT_TRUE(p.weighted_gradient(g, grad));
+        // The fused way.
+        double smoothed = 0.0;
+        std::vector<double> fused(nv, -1.0);
+        ASSERT_TRUE(p.evaluate_smoothed(x, beta, smoothed, fused));
+        EXPECT_EQ(p.tight_scale(), lambda) << to_string(method);
+        EXPECT_EQ(smoothed, s) << to_string(method) << " beta " << beta;
+        EXPECT_EQ(fused, grad) << to_string(method) << " beta " << beta;
+        // Not trivially equal: some terms count and the gradient is not zero.
+        EXPECT_GT(kept, 0);
+        double largest = 0.0;
+        for (double v : grad) largest = std::max(largest, std::fabs(v));
+        EXPECT_GT(largest, 0.0);
+        // Without a gradient only the smoothed value.
+        double alone = 0.0;
+        ASSERT_TRUE(p.evaluate_smoothed(x, beta, alone, {}));
+        EXPECT_EQ(alone, s);
+        std::vector<double> wrong(nv + 1);
+        EXPECT_FALSE(p.evaluate_smoothed(x, beta, alone, wrong));
+      }
+    }
+  }
+}
+
 TEST(TimingGradient, SensitivitiesNeedABuild) {
   Interpolator solver;
   std::vector<double> d, p;

@@ -124,6 +124,12 @@ class TimingProblem final : public TimingModel {
   // values into `gradient`), by one adjoint solve: O(segments), for optimisers of long jobs
   // that need the gradient of one smooth combination of the constraints, not all of them.
   Status weighted_gradient(std::span<const double> weights, std::span<double> gradient) override;
+  // The smoothed search's quantity and gradient without a buffer of 18 values per segment: the
+  // constraint values are taken again from the peaks the evaluation keeps, so the result is
+  // bit for bit that of evaluate() with g and weighted_gradient() with the softmax weights.
+  bool fuses_smoothed_gradient() const override { return true; }
+  Status evaluate_smoothed(std::span<const double> x, double beta, double& smoothed,
+                           std::span<double> gradient) override;
 
   // Exact factor by which all durations must be multiplied to make the last evaluated point
   // tight (only a true time scaling when scalable()).
@@ -139,8 +145,14 @@ class TimingProblem final : public TimingModel {
   // The constraints (and Jacobian rows) of segments [first, last) at the interpolated point.
   void evaluate_segments(int first, int last, double* g, double* jacobian);
   // The adjoint's right-hand side and the direct gradient terms of segments [first, last).
-  void weigh_segments(int first, int last, std::span<const double> weights,
-                      std::span<double> gradient);
+  // weight(gi) is the weight of constraint gi.
+  template <class Weight>
+  void weigh_segments(int first, int last, const Weight& weight, std::span<double> gradient);
+  // The adjoint solve and chain rule after weigh_segments filled adjoint_ and `gradient`.
+  template <class Weight>
+  Status gradient_of_weighted_sum(const Weight& weight, std::span<double> gradient);
+  // Constraint gi's value, as evaluate() writes it, from the kept peak.
+  double constraint_value(int gi) const;
   // Runs task(first, last) over contiguous shares of the segments (one share without an
   // executor or below kParallelFromSegments).
   template <class Task>
