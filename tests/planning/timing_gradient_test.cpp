@@ -242,21 +242,31 @@ TEST(TimingGradient, SingleSegmentAndTwoSegmentJobs) {
   check_case({Method::k545, 3, true, {1}}, rng, "545, 3 points, virtual middle");
 }
 
+// Via points in a 200 mm cube and durations of 0.05-0.6 s, for the tests of long jobs.
+struct RandomJob {
+  Eigen::MatrixXd via;
+  std::vector<double> T;
+};
+RandomJob random_job(std::mt19937& rng, int segments) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), dur(0.05, 0.6);
+  RandomJob job{Eigen::MatrixXd(segments + 1, 3), std::vector<double>(segments)};
+  for (int i = 0; i <= segments; ++i) {
+    for (int a = 0; a < 3; ++a) job.via(i, a) = 100.0 * unit(rng);
+  }
+  for (double& t : job.T) t = dur(rng);
+  return job;
+}
+
 // The per-segment work spread over an executor (TimingProblem::set_executor) changes no bit:
 // constraints, segment ratios, tight scale and the weighted gradient of a long random job, with
 // every method, against the same problem evaluated serially, at several points.
 TEST(TimingGradient, AnExecutorChangesNoBit) {
   std::mt19937 rng(20261217);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0), dur(0.05, 0.6);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   ThreadPool pool(2);
   const int segments = TimingProblem::kParallelFromSegments + 37;
   for (Method method : {Method::k434, Method::k445, Method::k545, Method::k5455}) {
-    Eigen::MatrixXd via(segments + 1, 3);
-    for (int i = 0; i <= segments; ++i) {
-      for (int a = 0; a < 3; ++a) via(i, a) = 100.0 * unit(rng);
-    }
-    std::vector<double> T(segments);
-    for (double& t : T) t = dur(rng);
+    const auto [via, T] = random_job(rng, segments);
     const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
     TimingProblem serial, parallel;
     ASSERT_TRUE(serial.setup(method, via, {}, {}, {}, limits, T));
@@ -293,16 +303,11 @@ TEST(TimingGradient, AnExecutorChangesNoBit) {
 // root, a wrong index) or another order of the sum fails it.
 TEST(TimingGradient, FusedSmoothedEvaluationIsTheBufferedOneBitForBit) {
   std::mt19937 rng(20261218);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0), dur(0.05, 0.6);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   ThreadPool pool(2);
   const int segments = TimingProblem::kParallelFromSegments + 29;
   for (Method method : {Method::k434, Method::k5455}) {
-    Eigen::MatrixXd via(segments + 1, 3);
-    for (int i = 0; i <= segments; ++i) {
-      for (int a = 0; a < 3; ++a) via(i, a) = 100.0 * unit(rng);
-    }
-    std::vector<double> T(segments);
-    for (double& t : T) t = dur(rng);
+    const auto [via, T] = random_job(rng, segments);
     const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
     for (Executor* executor : {static_cast<Executor*>(nullptr), static_cast<Executor*>(&pool)}) {
       TimingProblem p;
