@@ -89,6 +89,8 @@ struct Config {
   // [trace]: cycles of the last job kept for gantryctl trace (docs/trace.md), allocated at start
   // (about 150 bytes each); `seconds` in the file is turned into cycles of this period.
   std::uint32_t trace_cycles = 30'000;
+  // [jog]: a jog with no JOG frame for this long ramps to rest (the dead-man, docs/jog.md)
+  std::uint32_t jog_deadman_ms = 200;
   // [supervision]
   double following_error_mm = 1.0;  // 0x6065 window, converted per axis to counts
   int tpdo_silence_cycles = 3;

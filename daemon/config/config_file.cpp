@@ -436,7 +436,7 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   Reader rd(source);
   GANTRY_TRY(rd.check_keys(root, "",
                            {"can", "cycle", "protocol", "canopen", "heartbeat", "supervision",
-                            "planning", "axes", "access", "drives", "trace"}));
+                            "planning", "axes", "access", "drives", "trace", "jog"}));
   Loaded out;
   Config& c = out.config;
   c.source = source;
@@ -538,6 +538,17 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                         c.underrun_fault_cycles, 1, 100'000));
 
   GANTRY_TRY(read_access(rd, root, c));
+
+  // [jog]: the dead-man. Shorter than 20 ms would stop a jog between two refreshes that come in
+  // time; longer than 5 s lets an axis run on that long after its sender is gone.
+  auto jog = rd.section(root, "jog", {"deadman_ms"});
+  if (!jog) return jog.error();
+  GANTRY_TRY(rd.integer(jog.value(), "jog.", "deadman_ms", c.jog_deadman_ms, 20, 5'000));
+  if (c.jog_deadman_ms * 1000 < 2 * c.cycle_period_us) {
+    return rd.error_at(jog.value() ? jog.value()->get("deadman_ms") : nullptr, "jog.deadman_ms",
+                       "must be at least 2 cycles of cycle.period_us (" +
+                           std::to_string(c.cycle_period_us * 2 / 1000) + " ms)");
+  }
 
   // [trace]: its rows are allocated (and locked) at start, so the bound is the memory's.
   auto trace = rd.section(root, "trace", {"cycles", "seconds"});

@@ -1,6 +1,9 @@
 #include "bus_commands.hpp"
 
+#include <atomic>
 #include <chrono>
+#include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -494,6 +497,141 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
       return kExitFault;
     }
   }
+}
+
+namespace {
+// SIGINT / SIGTERM during a jog: the jog is ended with JOG 0 (its ramp to rest), not cut off.
+std::atomic<bool> g_jog_interrupted{false};
+extern "C" void on_jog_signal(int) { g_jog_interrupted.store(true); }
+}  // namespace
+
+int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
+  auto specs = common_options();
+  specs.push_back({"for", "S", "end the jog after S seconds (default: until Ctrl-C / SIGTERM)"});
+  Arguments args;
+  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
+    err << "gantryctl jog: " << *e << "\n";
+    return kExitUsage;
+  }
+  if (args.has("help")) {
+    out << format_help(
+        "usage: gantryctl jog x|y|z VELOCITY [--for S] [--interface IF | --socket PATH]\n\n"
+        "Jogs one axis at VELOCITY mm/s (signed) while it runs (MC_Jog): it sends JOG every "
+        "100 ms, which keeps gantryd's dead-man ([jog] deadman_ms) from stopping the axis. "
+        "Ctrl-C, SIGTERM or the end of --for send JOG 0: the axis ramps to rest, jerk-limited. "
+        "The axis stops by itself at its soft limit. Prints how the jog ended (at rest, "
+        "stopped by the dead-man, by STOP, at the soft limit, by a fault); exit 0 when it came "
+        "to rest as asked or at the soft limit. Refused unless the drives are enabled and at "
+        "rest with no job planned or queued, above the axis's machine velocity, outside the "
+        "soft limits, and for an axis with require_homing that is not homed.",
+        specs);
+    return kExitOk;
+  }
+  if (args.positional().size() != 2) {
+    err << "gantryctl jog: give the axis (x, y, z) and the velocity in mm/s\n";
+    return kExitUsage;
+  }
+  const std::string& a = args.positional()[0];
+  if (a.size() != 1 || a[0] < 'x' || a[0] > 'z') {
+    err << "gantryctl jog: unknown axis '" << a << "' (x, y or z)\n";
+    return kExitUsage;
+  }
+  const auto axis = static_cast<std::uint8_t>(a[0] - 'x');
+  const std::string& vtext = args.positional()[1];
+  char* end = nullptr;
+  const double v = std::strtod(vtext.c_str(), &end);
+  if (end == vtext.c_str() || *end != '\0' || !std::isfinite(v) ||
+      std::fabs(v) * 100.0 > proto::kMaxJogVelocity) {
+    err << "gantryctl jog: the velocity must be a number of mm/s within +-10000\n";
+    return kExitUsage;
+  }
+  double for_s = -1.0;
+  if (auto w = args.get("for")) {
+    for_s = std::strtod(w->c_str(), &end);
+    if (end == w->c_str() || *end != '\0' || !(for_s > 0)) {
+      err << "gantryctl jog: --for must be a positive number of seconds\n";
+      return kExitUsage;
+    }
+  }
+  Link link;
+  if (int rc = open_link(args, link, err, "jog")) return rc;
+  g_jog_interrupted.store(false);
+  struct sigaction sa {};
+  sa.sa_handler = on_jog_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {
+  }, old_term{};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  const auto velocity = static_cast<std::int32_t>(std::lround(v * 100.0));
+  auto send_jog = [&](std::int32_t vel) {
+    return send_all(link, {proto::encode_command(proto::Jog{axis, vel}, link.ids.command())}, err);
+  };
+  const auto started = Clock::now();
+  const auto refresh = std::chrono::milliseconds(100);
+  auto next_send = started;
+  bool accepted = false, ending = false;
+  Clock::time_point end_deadline{};
+  int rc = kExitTimeout;
+  for (;;) {
+    const auto now = Clock::now();
+    const bool over = g_jog_interrupted.load() ||
+                      (for_s > 0 && now - started >= std::chrono::duration<double>(for_s));
+    if (over && !ending) {
+      // JOG 0: the ramp to rest; its DONE says where it ended.
+      ending = true;
+      end_deadline = now + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(link.timeout_s));
+      if (!send_jog(0)) break;
+    } else if (!ending && now >= next_send) {
+      if (!send_jog(velocity)) break;
+      next_send = now + refresh;
+    }
+    if (ending && now > end_deadline) {
+      err << "gantryctl jog: no end of the jog within " << link.timeout_s << " s\n";
+      break;
+    }
+    if (!accepted && !ending && now - started > std::chrono::duration<double>(link.timeout_s)) {
+      err << "gantryctl jog: no answer from gantryd within " << link.timeout_s << " s\n";
+      break;
+    }
+    auto r = next_reply(link, Clock::now() + std::chrono::milliseconds(10));
+    if (!r) {
+      if (closed_by_daemon(link, err, "jog")) {
+        rc = kExitRefused;
+        break;
+      }
+      continue;
+    }
+    if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == 0x50) {
+      err << "gantryctl jog: " << describe_rejection(*j) << "\n";
+      rc = kExitRefused;
+      break;
+    }
+    if (auto* ac = std::get_if<proto::Accepted>(&*r); ac && ac->command == 0x50 && !accepted) {
+      accepted = true;
+      out << "jog: " << a << " at " << v << " mm/s: accepted\n";
+      if (velocity == 0) {
+        rc = kExitOk;
+        break;
+      }
+    } else if (auto* d = std::get_if<proto::Done>(&*r)) {
+      const auto jog = proto::jog_ended(*d);
+      if (!jog || jog->axis != axis) continue;
+      out << "jog: " << a << " " << proto::to_string(jog->why) << " after "
+          << d->elapsed_ms / 1000.0 << " s\n";
+      rc = jog->why == proto::JogEnd::kAtRest || jog->why == proto::JogEnd::kSoftLimit
+               ? kExitOk
+               : (jog->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);
+      break;
+    } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
+      err << "gantryctl jog: fault: " << proto::to_string(fl->code)
+          << " (the daemon log says why)\n";
+    }
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  return rc;
 }
 
 }  // namespace gantry::cli

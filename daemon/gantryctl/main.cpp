@@ -26,7 +26,8 @@ const char* kHelp =
     "  hold      bring the moving job to rest along its path (MC_Halt)\n"
     "  resume    continue the held job\n"
     "  override  PERCENT: feed override 0..150 % for the moving and the later jobs\n"
-    "  home      x | y | z | all: home axes by their drives (CiA 402 homing mode)\n\n"
+    "  home      x | y | z | all: home axes by their drives (CiA 402 homing mode)\n"
+    "  jog       x | y | z VELOCITY: move one axis while it runs (MC_Jog, with a dead-man)\n\n"
     "Run 'gantryctl COMMAND --help' for the options of a command.\n";
 
 }  // namespace
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
   if (command == "trace") return run_trace(argc, argv, 2, std::cout, std::cerr);
   if (command == "home") return run_home(argc, argv, 2, std::cout, std::cerr);
+  if (command == "jog") return run_jog(argc, argv, 2, std::cout, std::cerr);
   for (const char* c :
        {"status", "start", "stop", "abort", "reset", "power", "hold", "resume", "override"}) {
     if (command == c) return run_control(argc, argv, 2, std::cout, std::cerr);

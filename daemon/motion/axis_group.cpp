@@ -94,6 +94,7 @@ Output AxisGroup::on_command(const Command& c) {
   if (const auto* r = std::get_if<Resume>(&c)) return on_resume(*r);
   if (const auto* o = std::get_if<Override>(&c)) return on_override(*o);
   if (const auto* h = std::get_if<Home>(&c)) return on_home(*h);
+  if (const auto* j = std::get_if<Jog>(&c)) return on_jog(*j);
   Output out;
   reply(out, status());  // StatusRequest
   return out;
@@ -321,6 +322,11 @@ Output AxisGroup::on_stop(const Stop& c) {
     return out;
   }
   accept(out, cmd, c.job);
+  if (jogging_) {
+    if (!jog_stop_asked_) stop_jog(out, Outcome::kStopped, JogEnd::kStop);
+    drop_queue(out);
+    return out;
+  }
   if (state_ == State::kHoming) {
     // The drives stop homing by themselves (bit 4 falls); DONE stopped when every one is over.
     homing_outcome_ = Outcome::kStopped;
@@ -348,6 +354,7 @@ Output AxisGroup::on_abort(const Abort& c) {
       homing_outcome_ = Outcome::kAborted;
       out.actions.push_back({ActionKind::kStopHoming, 0});
     }
+    if (jogging_ && !jog_stop_asked_) stop_jog(out, Outcome::kAborted, JogEnd::kStop);
     if (current_ && moving) {
       begin_stop(out, Outcome::kAborted);
     } else if (current_ && phase_ != Phase::kStopping) {
@@ -438,7 +445,8 @@ Output AxisGroup::on_power(const Power& c) {
     }
     return out;
   }
-  if (in_motion() || state_ == State::kStopping || state_ == State::kHoming) {
+  if (in_motion() || state_ == State::kStopping || state_ == State::kHoming ||
+      state_ == State::kJogging) {
     // Cutting power while moving would let the axes coast: stop first.
     refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
            static_cast<std::uint16_t>(state_));
@@ -554,6 +562,12 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
     out.actions.push_back({ActionKind::kStopHoming, 0});
     end_homing(out, Outcome::kFaulted, to_ms(elapsed_ns));
   }
+  if (jogging_) {
+    // The jogging axis, if its drive still follows, comes to rest on the jog's stop ramp.
+    if (!jog_stop_asked_) out.actions.push_back({ActionKind::kJogStop, 0});
+    reply(out, Done{0, Outcome::kFaulted, 0, jog_end_byte(jog_axis_, JogEnd::kFault)});
+    jogging_ = false;
+  }
   if (current_) {
     if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
       // Bring the axes that still follow to rest; the faulty drive runs its own fault reaction.
@@ -573,6 +587,10 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
 
 std::optional<can::Frame> AxisGroup::progress(std::int64_t elapsed_ns,
                                               std::int64_t trajectory_ns) const {
+  if (jogging_) {
+    // A jog has no planned end: percent 0, the time since it started.
+    return encode_reply(Progress{0, state_, 0, to_ms(elapsed_ns)}, settings_.ids.reply());
+  }
   if (!current_ || phase_ != Phase::kMoving) return std::nullopt;
   const std::uint32_t ms = to_ms(elapsed_ns);
   if (trajectory_ns < 0) trajectory_ns = elapsed_ns;
@@ -644,6 +662,99 @@ Output AxisGroup::on_override(const Override& c) {
   }
   accept(out, Command{c}, current_job(), override_in_force());
   out.actions.push_back({ActionKind::kOverride, current_job(), 0, c.percent});
+  return out;
+}
+
+}  // namespace gantry::daemon::motion
+
+namespace gantry::daemon::motion {
+
+bool AxisGroup::refuse_jog_start(Output& out, const Jog& c) {
+  const Command cmd{c};
+  const auto state = static_cast<std::uint16_t>(state_);
+  // Only at rest with nothing planned or queued: a job planned from where the axes stand would
+  // start elsewhere after the jog.
+  if (state_ != State::kStandstill || current_ || !queue_.empty()) {
+    refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame, state);
+    return true;
+  }
+  const auto bit = static_cast<std::uint8_t>(1u << c.axis);
+  if (settings_.homing_required & bit & static_cast<std::uint8_t>(~homed_)) {
+    // Its soft limits mean nothing until the axis is referenced.
+    refuse(out, cmd, 0, ProtocolError::kNotHomed, kWholeFrame, bit);
+    return true;
+  }
+  const protocol::MachineEnvelope& m = settings_.assembler.machine;
+  if (c.axis < m.axes() && c.axis < static_cast<int>(m.limits.axes.size())) {
+    const double p = positions_[c.axis];
+    const double lo = m.workspace_min[c.axis], hi = m.workspace_max[c.axis];
+    // 1 um: a jog stopped by the limit stands within a cycle's travel of it, not on it.
+    constexpr double kAtLimit = 1e-3;
+    if (p < lo || p > hi || (c.velocity > 0 && p >= hi - kAtLimit) ||
+        (c.velocity < 0 && p <= lo + kAtLimit)) {
+      refuse(out, cmd, 0, ProtocolError::kOutsideSoftLimits, 1, c.axis);
+      return true;
+    }
+  }
+  return false;
+}
+
+Output AxisGroup::on_jog(const Jog& c) {
+  Output out;
+  const Command cmd{c};
+  const protocol::MachineEnvelope& m = settings_.assembler.machine;
+  if (c.axis < static_cast<int>(m.limits.axes.size())) {
+    const AxisLimits& l = m.limits.axes[c.axis];
+    const double v = c.velocity * 0.01;
+    if (v > l.v_max || v < l.v_min) {
+      refuse(out, cmd, 0, ProtocolError::kAboveMachineLimit, 3, c.axis);
+      return out;
+    }
+  }
+  if (jogging_) {
+    if (state_ != State::kJogging) {  // on the stop ramp of a STOP / ABORT
+      refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+             static_cast<std::uint16_t>(state_));
+    } else if (c.axis != jog_axis_) {
+      refuse(out, cmd, 0, ProtocolError::kOtherAxisJogging, 1, jog_axis_);
+    } else {
+      accept(out, cmd, 0);
+      out.actions.push_back({ActionKind::kJog, 0, 0, 0, 0, c.axis, c.velocity});
+    }
+    return out;
+  }
+  if (refuse_jog_start(out, c)) return out;
+  accept(out, cmd, 0);
+  if (c.velocity == 0) return out;  // at rest already: nothing to ramp down
+  jogging_ = true;
+  jog_axis_ = c.axis;
+  jog_stop_asked_ = false;
+  state_ = State::kJogging;
+  out.actions.push_back({ActionKind::kJogStart, 0, 0, 0, 0, c.axis, c.velocity});
+  return out;
+}
+
+void AxisGroup::stop_jog(Output& out, Outcome outcome, JogEnd why) {
+  jog_stop_asked_ = true;
+  jog_outcome_ = outcome;
+  jog_why_ = why;
+  state_ = State::kStopping;
+  out.actions.push_back({ActionKind::kJogStop, 0});
+}
+
+Output AxisGroup::on_jog_done(JogEnd why, std::int64_t elapsed_ns) {
+  Output out;
+  if (!jogging_) return out;  // a fault ended it already
+  Outcome outcome = why == JogEnd::kAtRest ? Outcome::kCompleted : Outcome::kStopped;
+  if (jog_stop_asked_) {
+    outcome = jog_outcome_;
+    why = jog_why_;
+  }
+  reply(out, Done{0, outcome, to_ms(elapsed_ns), jog_end_byte(jog_axis_, why)});
+  jogging_ = false;
+  jog_stop_asked_ = false;
+  state_ = State::kStandstill;
+  plan_next(out);
   return out;
 }
 

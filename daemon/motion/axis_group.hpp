@@ -6,6 +6,7 @@
 // assembler and a bounded queue of committed jobs. Transition table: docs/architecture.md, "State
 // machine".
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -40,14 +41,20 @@ enum class ActionKind {
   kResume,          // ramp the held motion back to the override in force
   kHome,            // home the drives of `axes` (CiA 402 mode 6); answer with on_homing_done
   kStopHoming,      // interrupt every homing drive; it ends with on_homing_done too
+  kJogStart,        // a new jog of `axis` from rest at `velocity`, in the RT loop; it ends with
+                    // on_jog_done
+  kJog,             // the jog's new commanded `velocity` (also the dead-man's refresh)
+  kJogStop,         // the jog's stop ramp (STOP, ABORT, a fault); it ends with on_jog_done too
 };
 
 struct Action {
   ActionKind kind = ActionKind::kEnableDrives;
   std::uint8_t job = 0;
-  std::uint8_t after = 0;    // kPlan only: the moving job this one is planned to follow (0: none)
-  std::uint8_t percent = 0;  // kOverride only
-  std::uint8_t axes = 0;     // kHome only: bit a = axis a
+  std::uint8_t after = 0;     // kPlan only: the moving job this one is planned to follow (0: none)
+  std::uint8_t percent = 0;   // kOverride only
+  std::uint8_t axes = 0;      // kHome only: bit a = axis a
+  std::uint8_t axis = 0;      // kJogStart, kJog: the jogging axis
+  std::int32_t velocity = 0;  // kJogStart, kJog: 0.01 mm/s, signed
   bool operator==(const Action&) const = default;
 };
 
@@ -116,6 +123,15 @@ class AxisGroup {
   Output on_homing_done(std::int64_t elapsed_ns);
   // The runtime's homed flags (bit a = axis a homed), as they change.
   void set_homed(std::uint8_t mask) { homed_ = mask; }
+  // The runtime's commanded position of every axis [mm], as it changes: a JOG is refused when
+  // its axis stands outside its soft limits (or at one, jogging outwards).
+  void set_positions(const std::array<double, protocol::kAxes>& mm) { positions_ = mm; }
+  // The RT loop's jog is over, the axis at rest; `why` as the loop saw it (kAtRest, kDeadman,
+  // kSoftLimit; a STOP, ABORT or fault the group asked for is known here already).
+  Output on_jog_done(protocol::JogEnd why, std::int64_t elapsed_ns);
+  // Jogging, or on the stop ramp that ends a jog.
+  bool jogging() const { return jogging_; }
+  std::uint8_t jog_axis() const { return jog_axis_; }
   std::uint8_t homed() const { return homed_; }
   Output on_motion_done(std::uint8_t job, std::int64_t elapsed_ns);
   Output on_stop_done(std::int64_t elapsed_ns);
@@ -169,6 +185,11 @@ class AxisGroup {
   // The percent the current job runs at under override_ (its headroom's clamp).
   std::uint8_t feed_percent(const FeedHeadroom& h) const;
   Output on_home(const protocol::Home& c);
+  Output on_jog(const protocol::Jog& c);
+  // The JOG refusal of a jog that may not start (else false).
+  bool refuse_jog_start(Output& out, const protocol::Jog& c);
+  // STOP / ABORT / a fault while jogging: the stop ramp, and how the jog will be reported.
+  void stop_jog(Output& out, protocol::Outcome outcome, protocol::JogEnd why);
   // not_homed: the refusal of a job while an axis that must be homed is not (else false).
   bool refuse_unhomed(Output& out, const protocol::Command& c, std::uint8_t job);
   void end_homing(Output& out, protocol::Outcome outcome, std::uint32_t elapsed_ms);
@@ -199,6 +220,13 @@ class AxisGroup {
   std::uint8_t homed_ = 0;
   std::uint8_t home_axis_ = protocol::kAllAxes;  // the HOME being served (its axis byte)
   protocol::Outcome homing_outcome_ = protocol::Outcome::kCompleted;  // STOP / ABORT change it
+  std::array<double, protocol::kAxes> positions_{};
+  // The jog: its axis; whether the group asked for its stop (STOP / ABORT), and how it then ends.
+  bool jogging_ = false;
+  std::uint8_t jog_axis_ = 0;
+  bool jog_stop_asked_ = false;
+  protocol::Outcome jog_outcome_ = protocol::Outcome::kStopped;
+  protocol::JogEnd jog_why_ = protocol::JogEnd::kStop;
 };
 
 }  // namespace gantry::daemon::motion

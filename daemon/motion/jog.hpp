@@ -58,6 +58,8 @@ class JogGenerator {
   bool at_rest() const { return mode_ != Mode::kMoving && t_ >= ramp_.duration(); }
   // stop() was called, or the soft limit made the jog stop: it takes no more commands.
   bool stopped() const { return mode_ == Mode::kStopped; }
+  // Told to move (a velocity other than 0), not ramping to rest.
+  bool moving() const { return mode_ == Mode::kMoving; }
   // The soft limit made the jog stop early.
   bool limited() const { return limited_; }
   AxisState state() const { return state_; }

@@ -27,6 +27,10 @@ BusCommand bus_command_of(const Command& c) {
   if (std::holds_alternative<Resume>(c) || std::holds_alternative<Override>(c)) {
     return BusCommand::kStart;
   }
+  // JOG sets an axis moving like START; a JOG of velocity 0 only brings it to rest, like STOP.
+  if (const auto* j = std::get_if<Jog>(&c)) {
+    return j->velocity == 0 ? BusCommand::kStop : BusCommand::kStart;
+  }
   if (std::holds_alternative<Abort>(c)) return BusCommand::kAbort;
   if (std::holds_alternative<Reset>(c)) return BusCommand::kReset;
   if (std::holds_alternative<Power>(c)) return BusCommand::kPower;

@@ -17,6 +17,7 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kPointZ:
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
+    case CommandCode::kJog:
       return 8;
     case CommandCode::kCommit:
       return 6;
@@ -118,6 +119,7 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Resume>) return 0x48;
         if constexpr (std::is_same_v<T, Override>) return 0x49;
         if constexpr (std::is_same_v<T, Home>) return 0x52;
+        if constexpr (std::is_same_v<T, Jog>) return 0x50;
       },
       c);
 }
@@ -206,6 +208,17 @@ Decoded decode_command(const can::Frame& f) {
     case CommandCode::kHome:
       if (d[1] >= kAxes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Home{d[1]}};
+    case CommandCode::kJog: {
+      if (d[1] >= kAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      // Bit 0 (by distance) is planned but not implemented: refused like any reserved bit.
+      if (d[2] != 0) return reject(f, ProtocolError::kReservedNotZero, 2, d[1]);
+      const std::int32_t v = can::get_i32(d + 3);
+      if (v > kMaxJogVelocity || v < -kMaxJogVelocity) {
+        return reject(f, ProtocolError::kOutOfRange, 3, d[1]);
+      }
+      if (d[7] != 0) return reject(f, ProtocolError::kReservedNotZero, 7, d[1]);
+      return Command{Jog{d[1], v}};
+    }
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
 }
@@ -260,6 +273,12 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
         } else if constexpr (std::is_same_v<T, Home>) {
           f.len = 2;
           d[1] = v.axis;
+        } else if constexpr (std::is_same_v<T, Jog>) {
+          f.len = 8;
+          d[1] = v.axis;
+          d[2] = 0;
+          can::put_i32(d + 3, v.velocity);
+          d[7] = 0;
         } else {
           f.len = 1;
         }

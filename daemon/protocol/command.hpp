@@ -32,12 +32,19 @@ enum class CommandCode : std::uint8_t {
   kHold = 0x47,
   kResume = 0x48,
   kOverride = 0x49,
+  kJog = 0x50,
   kHome = 0x52,
 };
 
 inline constexpr std::uint8_t kMaxOverridePercent = 150;
 // HOME's axis byte for every axis.
 inline constexpr std::uint8_t kAllAxes = 0xFF;
+// JOG's flags byte: bit 0 would be a jog by distance, which is not implemented (refused as a
+// reserved bit, docs/jog.md); every other bit is reserved too.
+inline constexpr std::uint8_t kJogFlagByDistance = 0x01;
+// The largest |velocity| a JOG frame may carry before the machine limit is looked at:
+// 10 m/s in 0.01 mm/s.
+inline constexpr std::int32_t kMaxJogVelocity = 1'000'000;
 
 enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
 
@@ -120,8 +127,14 @@ struct Home {  // homing by the drives (CiA 402 mode 6) of one axis, or all (kAl
   bool operator==(const Home&) const = default;
 };
 
+struct Jog {  // MC_Jog: one axis at a signed velocity while JOG frames keep coming (the dead-man)
+  std::uint8_t axis = 0;
+  std::int32_t velocity = 0;  // 0.01 mm/s, signed; 0 = ramp to rest
+  bool operator==(const Jog&) const = default;
+};
+
 using Command = std::variant<Begin, Point, Limit, CycleJerk, Commit, Start, Stop, Abort, Reset,
-                             StatusRequest, Power, Hold, Resume, Override, Home>;
+                             StatusRequest, Power, Hold, Resume, Override, Home, Jog>;
 
 // Whether the command belongs to the assembly of a job (BEGIN .. COMMIT).
 bool is_job_frame(const Command& c);

@@ -74,6 +74,10 @@ const char* to_string(ProtocolError code) {
       return "not_held";
     case ProtocolError::kNoHeadroom:
       return "no_headroom";
+    case ProtocolError::kOtherAxisJogging:
+      return "other_axis_jogging";
+    case ProtocolError::kOutsideSoftLimits:
+      return "outside_soft_limits";
   }
   return "unknown_error";
 }
@@ -151,6 +155,10 @@ const char* describe(ProtocolError code) {
     case ProtocolError::kNoHeadroom:
       return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
              "path (STOP ends it)";
+    case ProtocolError::kOtherAxisJogging:
+      return "another axis is jogging: one axis jogs at a time";
+    case ProtocolError::kOutsideSoftLimits:
+      return "the axis stands outside its soft limits (min_mm / max_mm): a jog cannot keep them";
   }
   return "unknown error code";
 }

@@ -53,6 +53,9 @@ enum class ProtocolError : std::uint8_t {
   kNotMoving = 45,   // HOLD while no job moves (index = state)
   kNotHeld = 46,     // RESUME while no job is held, or of a job that is not the held one
   kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
+  // Jog (docs/jog.md).
+  kOtherAxisJogging = 48,   // JOG of one axis while another one jogs (index = the jogging axis)
+  kOutsideSoftLimits = 49,  // JOG of an axis that stands outside its soft limits (index = axis)
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.

@@ -64,7 +64,7 @@ can::Frame encode_reply(const Reply& r, std::uint32_t id) {
 }
 
 namespace {
-bool known_state(std::uint8_t s) { return s <= 8; }
+bool known_state(std::uint8_t s) { return s <= 9; }
 }  // namespace
 
 std::optional<Reply> decode_reply(const can::Frame& f) {
@@ -121,6 +121,8 @@ const char* to_string(StateCode s) {
       return "Stopping";
     case StateCode::kErrorStop:
       return "ErrorStop";
+    case StateCode::kJogging:
+      return "Jogging";
     case StateCode::kHeld:
       return "Held";
     case StateCode::kHoming:
@@ -167,6 +169,32 @@ const char* to_string(FaultCode f) {
       return "implausible_position";
     case FaultCode::kHomingFailed:
       return "homing_failed";
+  }
+  return "unknown";
+}
+
+std::uint8_t jog_end_byte(std::uint8_t axis, JogEnd why) {
+  return static_cast<std::uint8_t>(static_cast<std::uint8_t>(why) << 4 | (axis & 0x0F));
+}
+
+std::optional<JogEnded> jog_ended(const Done& d) {
+  const std::uint8_t why = d.home_axis >> 4;
+  if (d.job != 0 || why < 1 || why > 5 || (d.home_axis & 0x0F) >= 3) return std::nullopt;
+  return JogEnded{static_cast<std::uint8_t>(d.home_axis & 0x0F), static_cast<JogEnd>(why)};
+}
+
+const char* to_string(JogEnd why) {
+  switch (why) {
+    case JogEnd::kAtRest:
+      return "at rest (JOG velocity 0)";
+    case JogEnd::kDeadman:
+      return "stopped by the dead-man (no JOG frame for deadman_ms)";
+    case JogEnd::kStop:
+      return "stopped by STOP / ABORT";
+    case JogEnd::kSoftLimit:
+      return "stopped at the soft limit";
+    case JogEnd::kFault:
+      return "stopped by a fault";
   }
   return "unknown";
 }

@@ -30,8 +30,9 @@ enum class StateCode : std::uint8_t {
   kContinuousMotion = 4,
   kStopping = 5,
   kErrorStop = 6,
-  kHoming = 7,  // the drives home (HOME), PLCopen's Homing
-  kHeld = 8,    // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
+  kHoming = 7,   // the drives home (HOME), PLCopen's Homing
+  kHeld = 8,     // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
+  kJogging = 9,  // one axis jogs (JOG, PLCopen's MC_Jog in ContinuousMotion) until it is at rest
 };
 
 enum class Outcome : std::uint8_t { kCompleted = 0, kStopped = 1, kAborted = 2, kFaulted = 3 };
@@ -89,6 +90,24 @@ struct Done {
   std::uint8_t home_axis = 0;
   bool operator==(const Done&) const = default;
 };
+// Why a jog ended: DONE job 0 after a jog carries it in byte 3 (JogEnd << 4 | axis), which a HOME's
+// axis byte (0..2, FF) never equals.
+enum class JogEnd : std::uint8_t {
+  kAtRest = 1,     // JOG velocity 0 brought the axis to rest (outcome completed)
+  kDeadman = 2,    // no JOG frame for [jog] deadman_ms: the stop ramp (outcome stopped)
+  kStop = 3,       // STOP (outcome stopped) or ABORT (outcome aborted): the stop ramp
+  kSoftLimit = 4,  // the stop ramp that keeps the soft limit (outcome stopped)
+  kFault = 5,      // a fault: the stop ramp of the drives that follow (outcome faulted)
+};
+std::uint8_t jog_end_byte(std::uint8_t axis, JogEnd why);
+// The axis and the reason of a DONE that ends a jog; nothing for any other DONE.
+struct JogEnded {
+  std::uint8_t axis = 0;
+  JogEnd why = JogEnd::kAtRest;
+};
+std::optional<JogEnded> jog_ended(const Done& d);
+const char* to_string(JogEnd why);
+
 struct Fault {
   std::uint8_t job = 0;
   FaultCode code = FaultCode::kDriveFault;

@@ -39,6 +39,10 @@ std::string command_name(std::uint8_t c) {
       return "RESUME";
     case 0x49:
       return "OVERRIDE";
+    case 0x50:
+      return "JOG";
+    case 0x52:
+      return "HOME";
     default: {
       char buf[8];
       std::snprintf(buf, sizeof buf, "0x%02X", c);
@@ -78,8 +82,13 @@ std::string to_text(const Reply& reply) {
               to_string(r.state), r.job, r.queued, to_string(r.last_error), r.last_fault,
               r.override_percent);
         } else if constexpr (std::is_same_v<T, Done>) {
-          std::snprintf(buf, sizeof buf, "job %u: DONE %s after %.3f s", r.job,
-                        to_string(r.outcome), r.elapsed_ms / 1000.0);
+          if (const auto jog = jog_ended(r)) {
+            std::snprintf(buf, sizeof buf, "jog of axis %u: DONE %s, %s, after %.3f s", jog->axis,
+                          to_string(r.outcome), to_string(jog->why), r.elapsed_ms / 1000.0);
+          } else {
+            std::snprintf(buf, sizeof buf, "job %u: DONE %s after %.3f s", r.job,
+                          to_string(r.outcome), r.elapsed_ms / 1000.0);
+          }
         } else if constexpr (std::is_same_v<T, Fault>) {
           char axis[16];
           if (r.axis == 0xFF) {

@@ -237,6 +237,28 @@ void Controller::apply(const motion::Output& out) {
         log_->info("homing stopped");
         shared_.stop_homing.post();
         break;
+      case motion::ActionKind::kJogStart:
+        ++jog_session_;
+        jog_since_ = now_;
+        log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
+                   a.velocity * 0.01);
+        shared_.jog_axis.store(a.axis, std::memory_order_relaxed);
+        shared_.jog_session.store(jog_session_, std::memory_order_relaxed);
+        shared_.jog_velocity.store(a.velocity * 0.01, std::memory_order_relaxed);
+        shared_.jog.post();
+        break;
+      case motion::ActionKind::kJog:
+        if (a.velocity * 0.01 != shared_.jog_velocity.load(std::memory_order_relaxed)) {
+          log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
+                     a.velocity * 0.01);
+        }
+        shared_.jog_velocity.store(a.velocity * 0.01, std::memory_order_relaxed);
+        shared_.jog.post();
+        break;
+      case motion::ActionKind::kJogStop:
+        log_->info("jog {}: stop ramp", jog_session_);
+        shared_.jog_stop.post();
+        break;
       case motion::ActionKind::kResetFaults:
         log_->info("fault reset");
         // The latched fault stays "seen" until the RT loop has cleared it, so the stale flag is
@@ -521,6 +543,15 @@ void Controller::watch_motion(std::int64_t now) {
                shared_.homed.load());
     apply(group_.on_homing_done(now - homing_since_));
   }
+  if (group_.jogging() &&
+      shared_.jog_ended_session.load(std::memory_order_acquire) == jog_session_) {
+    const auto why = static_cast<proto::JogEnd>(shared_.jog_end.load(std::memory_order_relaxed));
+    const CommandedState::Snapshot at = shared_.commanded.read();
+    log_->info("jog {}: axis {} {} at {:.3f} mm after {:.3f} s", jog_session_,
+               axis_name(group_.jog_axis()), proto::to_string(why), at.position[group_.jog_axis()],
+               (now - jog_since_) * 1e-9);
+    apply(group_.on_jog_done(why, now - jog_since_));
+  }
   const std::uint32_t finished_count = shared_.finished_count.load(std::memory_order_acquire);
   const std::uint32_t finished = shared_.finished_job.load(std::memory_order_relaxed);
   const bool ramp_ended = (shared_.finished_flags.load(std::memory_order_relaxed) & kStopRamp) != 0;
@@ -578,7 +609,8 @@ void Controller::watch_motion(std::int64_t now) {
     const std::int64_t real_ns = trajectory_elapsed(now);
     const auto path_ns =
         real_ns == 0 ? 0 : static_cast<std::int64_t>(shared_.commanded.read().t * 1e9);
-    if (auto p = group_.progress(real_ns, path_ns)) send(*p);
+    const std::int64_t shown_ns = group_.jogging() ? now - jog_since_ : real_ns;
+    if (auto p = group_.progress(shown_ns, path_ns)) send(*p);
   }
 }
 
@@ -642,6 +674,9 @@ void Controller::run_once(std::int64_t now) {
       apply(group_.on_frame(*held_reset_, held_origin_));
       held_reset_.reset();
     }
+    // A JOG is refused when its axis stands outside its soft limits: where the axes are now.
+    const CommandedState::Snapshot here = shared_.commanded.read();
+    group_.set_positions({here.position[0], here.position[1], here.position[2]});
     // The bus's frames, then the control socket's, each in its order.
     while (!held_reset_) {
       motion::Origin origin = motion::Origin::kBus;

@@ -145,6 +145,9 @@ class Controller {
   std::int64_t accepted_ns_ = 0;  // when the job now planning was accepted
   std::uint32_t accepted_job_ = 0;
   double last_planning_ms_ = 0.0;
+  // The jog session handed to the RT loop last (RtShared::jog_session), and when it started.
+  std::uint32_t jog_session_ = 0;
+  std::int64_t jog_since_ = 0;
 };
 
 }  // namespace gantry::runtime

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <span>
 
+#include "protocol/reply.hpp"
+
 namespace gantry::runtime {
 
 namespace {
@@ -71,6 +73,7 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   receive(now);
   track_positions(now);
   serve_requests(now);
+  serve_jog(now);
   master_.poll(now, sink_);
   // A setpoint is taken only in a cycle in which the master will send it: one popped in a cycle
   // without SYNC would be lost to the drives.
@@ -311,6 +314,14 @@ void CycleLoop::take_setpoint(std::int64_t now) {
   was_enabled_ = enabled;
 
   from_ring_ = false;
+  if (jogging_) {
+    // Nothing is streamed while a jog runs (the state machine refuses jobs): the loop moves the
+    // axis itself.
+    follow_jog(now);
+    shared_.moving.store(moving_, std::memory_order_release);
+    shared_.enabled.store(enabled, std::memory_order_release);
+    return;
+  }
   Setpoint s;
   bool popped = ring_.pop(s);
   // After an underrun the job is over: the rest of it and the stop ramp the planner queues for it
@@ -445,12 +456,95 @@ void CycleLoop::follow_underrun_ramp(std::int64_t now) {
 }
 
 void CycleLoop::abandon_motion() {
+  if (jogging_) end_jog(static_cast<std::uint32_t>(daemon::protocol::JogEnd::kFault));
   if (!moving_ && !ramping_) return;
   moving_ = ramping_ = false;
   discarding_ = true;
   for (int a = 0; a < kMaxAxes; ++a) {
     last_.velocity[a] = last_.acceleration[a] = last_.jerk[a] = 0.0;
   }
+}
+
+void CycleLoop::serve_jog(std::int64_t now) {
+  using daemon::protocol::JogEnd;
+  const std::uint32_t posted = shared_.jog.posted.load(std::memory_order_acquire);
+  if (posted != jog_served_) {
+    jog_served_ = posted;
+    const std::uint32_t session = shared_.jog_session.load(std::memory_order_relaxed);
+    const auto axis = static_cast<int>(shared_.jog_axis.load(std::memory_order_relaxed));
+    const double v = shared_.jog_velocity.load(std::memory_order_relaxed);
+    if (jogging_ && session == jog_session_) {
+      jog_.command(v);
+      jog_refreshed_ = now;
+    } else if (!jogging_ && session != jog_session_) {
+      jog_session_ = session;
+      if (moving_ || ramping_ || !have_setpoint_ || axis < 0 || axis >= config_.axes ||
+          !master_.all_enabled()) {
+        // Cannot start from rest here (the state machine allows a jog only in Standstill, with
+        // the drives enabled): over at once, and said so.
+        jog_end_why_ = static_cast<std::uint32_t>(JogEnd::kFault);
+        jog_end_pending_ = true;
+      } else {
+        // From the commanded state, at rest: the jog starts where the last job or jog ended.
+        jog_ =
+            motion::JogGenerator(config_.jog_limits[axis], config_.period_s, last_.position[axis]);
+        jog_.command(v);
+        jog_axis_ = axis;
+        jogging_ = true;
+        jog_refreshed_ = now;
+        jog_why_ = 0;
+        jog_cycles_ = 0;
+        for (int a = 0; a < kMaxAxes; ++a) {
+          last_.velocity[a] = last_.acceleration[a] = last_.jerk[a] = 0.0;
+        }
+        last_.job_id = 0;
+        last_.index = 0;
+      }
+    }
+  }
+  const std::uint32_t stops = shared_.jog_stop.posted.load(std::memory_order_acquire);
+  if (stops != jog_stop_served_) {
+    jog_stop_served_ = stops;
+    if (jogging_ && !jog_.stopped()) {
+      jog_.stop();
+      jog_why_ = static_cast<std::uint32_t>(JogEnd::kStop);
+    }
+  }
+}
+
+void CycleLoop::follow_jog(std::int64_t now) {
+  using daemon::protocol::JogEnd;
+  // The dead-man guards motion: a jog told 0 is on its ramp to rest already.
+  if (jog_.moving() && now - jog_refreshed_ > config_.jog_deadman_ns) {
+    jog_.stop();
+    jog_why_ = static_cast<std::uint32_t>(JogEnd::kDeadman);
+  }
+  const AxisState st = jog_.next();
+  const int a = jog_axis_;
+  last_.position[a] = st.p;
+  last_.velocity[a] = st.v;
+  last_.acceleration[a] = st.a;
+  last_.jerk[a] = st.j;
+  if (const auto c = config_.scales[a].to_counts(st.p)) targets_[a] = *c;
+  last_.flags = kJogSetpoint | (jog_.stopped() ? kJogStopping : 0);
+  last_.index = ++jog_cycles_;
+  last_.t += config_.period_s;
+  moving_ = true;
+  if (jog_.at_rest()) {
+    end_jog(jog_.limited()  ? static_cast<std::uint32_t>(JogEnd::kSoftLimit)
+            : jog_why_ != 0 ? jog_why_
+                            : static_cast<std::uint32_t>(JogEnd::kAtRest));
+  }
+}
+
+void CycleLoop::end_jog(std::uint32_t why) {
+  jogging_ = false;
+  moving_ = false;
+  for (int a = 0; a < kMaxAxes; ++a) {
+    last_.velocity[a] = last_.acceleration[a] = last_.jerk[a] = 0.0;
+  }
+  jog_end_why_ = why;
+  jog_end_pending_ = true;  // published with the commanded state it ended at (publish())
 }
 
 void CycleLoop::trace_cycle(bool sent) {
@@ -543,6 +637,13 @@ void CycleLoop::publish() {
     snap.index = last_.index;
     snap.t = last_.t;
     shared_.commanded.publish(snap);
+  }
+  if (jog_end_pending_) {
+    // After the state it ended at and `moving` false: the next job is planned from there.
+    jog_end_pending_ = false;
+    shared_.moving.store(moving_, std::memory_order_release);
+    shared_.jog_end.store(jog_end_why_, std::memory_order_relaxed);
+    shared_.jog_ended_session.store(jog_session_, std::memory_order_release);
   }
 }
 

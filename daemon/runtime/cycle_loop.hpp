@@ -15,6 +15,7 @@
 #include "canopen/master.hpp"
 #include "gantry/planner.hpp"
 #include "motion/controlled_stop.hpp"
+#include "motion/jog.hpp"
 #include "runtime/cycle_timing.hpp"
 #include "runtime/rt_event.hpp"
 #include "runtime/rt_shared.hpp"
@@ -43,6 +44,10 @@ struct CycleConfig {
   // what the axis can have moved since at its velocity limit (x 1.5); a drive that was lost
   // (rebooted, bus-off) cannot have moved. The following error window is a fair choice.
   double position_tolerance_mm = 1.0;
+  // Jog: per axis its soft limits and (symmetric) machine limits; the dead-man: a jog that gets
+  // no JOG frame for this long ramps to rest.
+  std::array<motion::JogLimits, kMaxAxes> jog_limits{};
+  std::int64_t jog_deadman_ns = 200'000'000;
 };
 
 // What the loop commanded in one cycle in which it took a setpoint, for tests and records: the
@@ -96,6 +101,11 @@ class CycleLoop {
   void discard(const Setpoint& s, std::int64_t now);
   void start_underrun_ramp(std::int64_t now);
   void follow_underrun_ramp(std::int64_t now);
+  // Jog requests of the housekeeping thread: start, new velocity (the dead-man's refresh), stop.
+  void serve_jog(std::int64_t now);
+  // One cycle of the jog: the dead-man, the generator's next state for its axis, the others held.
+  void follow_jog(std::int64_t now);
+  void end_jog(std::uint32_t why);
   void finish_job(const Setpoint& s);
   void trace_cycle(bool sent);
   // The drives were told to stop by themselves: nothing more of the stream is sent.
@@ -152,6 +162,17 @@ class CycleLoop {
   std::uint32_t served_[7] = {};
   std::uint32_t homing_ = 0;  // drives homing (bit d), until each is done or failed
   std::uint32_t homed_ = 0;
+  // The jog the loop runs (JogGenerator: closed form, fixed-size).
+  motion::JogGenerator jog_{};
+  bool jogging_ = false;
+  int jog_axis_ = 0;
+  std::uint32_t jog_session_ = 0;  // the session running, or the last one ended
+  std::uint32_t jog_served_ = 0, jog_stop_served_ = 0;
+  std::int64_t jog_refreshed_ = 0;  // when the last JOG of the session was served
+  std::uint32_t jog_why_ = 0;       // protocol::JogEnd of a stop the loop was told or timed
+  std::uint32_t jog_cycles_ = 0;
+  bool jog_end_pending_ = false;  // ended this cycle: published after the commanded state
+  std::uint32_t jog_end_why_ = 0;
   std::int64_t now_ = 0;
 };
 

@@ -15,6 +15,8 @@ enum SetpointFlags : std::uint8_t {
   kLastOfJob = 2,     // the job (or stop ramp) ends here: the axes are at rest afterwards
   kStopRamp = 4,      // part of a controlled stop, not of the job's own trajectory
   kUnderrunRamp = 8,  // the RT loop's own stop ramp after the ring ran dry (never in the ring)
+  kJogSetpoint = 16,  // a jog, computed by the RT loop itself (never in the ring)
+  kJogStopping = 32,  // with kJogSetpoint: on the jog's stop ramp (dead-man, STOP, soft limit)
 };
 
 struct Setpoint {

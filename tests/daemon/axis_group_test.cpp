@@ -420,6 +420,100 @@ std::vector<can::Frame> random_job(std::mt19937& rng, std::uint8_t id) {
 // with random frames in between, and random runtime events: the state machine never throws,
 // answers every command frame with well-formed replies, keeps its queue within bounds, and
 // accepts enough jobs that the accepting paths were exercised, not only the refusals.
+// JOG: from Standstill only, one axis at a time, refused with a reason, its end reported as
+// DONE job 0 with why; jobs refused while it runs.
+TEST_F(Group, JogStartsRefreshesAndEnds) {
+  EXPECT_EQ(refused(send("680#50.00.00.E8030000.00")), ProtocolError::kWrongState);  // Disabled
+  power_on();
+  m_.group().set_positions({100.0, 100.0, 50.0});
+  auto r = send("680#50.00.00.E8030000.00");  // x at 10 mm/s
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]).command, 0x50);
+  EXPECT_EQ(m_.group().state(), State::kJogging);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kJogStart, 0, 0, 0, 0, 0, 1000}));
+  send("680#50.00.00.E8030000.00");  // the dead-man's refresh
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kJog);
+  EXPECT_EQ(m_.group().status().state, protocol::StateCode::kJogging);
+  const auto p = protocol::decode_reply(*m_.group().progress(1500'000'000));
+  EXPECT_EQ(std::get<protocol::Progress>(*p), (protocol::Progress{0, State::kJogging, 0, 1500}));
+  // One axis at a time; jobs, START, HOME, RESET and POWER off refused while jogging.
+  EXPECT_EQ(refused(send("680#50.01.00.E8030000.00")), ProtocolError::kOtherAxisJogging);
+  EXPECT_EQ(refused(send("680#41.03")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#52.FF")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#44")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#46.00")), ProtocolError::kWrongState);
+  r = submit(3);
+  EXPECT_EQ(std::get<protocol::Rejected>(r.back()).code, ProtocolError::kWrongState);
+  // The loop's dead-man stopped it: DONE job 0 stopped, why = dead-man, axis x.
+  r = decoded(m_.run(m_.group().on_jog_done(protocol::JogEnd::kDeadman, 2'345'000'000)));
+  ASSERT_EQ(r.size(), 1u);
+  const auto done = std::get<protocol::Done>(r[0]);
+  EXPECT_EQ(done.job, 0);
+  EXPECT_EQ(done.outcome, protocol::Outcome::kStopped);
+  EXPECT_EQ(done.elapsed_ms, 2345u);
+  EXPECT_EQ(protocol::jog_ended(done)->why, protocol::JogEnd::kDeadman);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+}
+
+TEST_F(Group, StopAndFaultEndAJog) {
+  power_on();
+  m_.group().set_positions({100.0, 100.0, 50.0});
+  send("680#50.02.00.18FCFFFF.00");  // z at -10 mm/s
+  auto r = send("680#42.00");
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kJogStop);
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  EXPECT_EQ(refused(send("680#50.02.00.18FCFFFF.00")), ProtocolError::kWrongState);
+  r = decoded(m_.run(m_.group().on_jog_done(protocol::JogEnd::kStop, 100'000'000)));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kStopped);
+  EXPECT_EQ(protocol::jog_ended(std::get<protocol::Done>(r[0]))->axis, 2);
+  // JOG 0 at rest changes nothing; a fault while jogging: the stop ramp, DONE faulted, ErrorStop.
+  EXPECT_EQ(send("680#50.01.00.00000000.00").size(), 1u);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+  send("680#50.01.00.64000000.00");
+  r = decoded(m_.run(m_.group().on_fault(protocol::FaultCode::kFollowingError, 1, 0)));
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kJogStop);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(std::get<protocol::Done>(r[1]).outcome, protocol::Outcome::kFaulted);
+  EXPECT_EQ(protocol::jog_ended(std::get<protocol::Done>(r[1]))->why, protocol::JogEnd::kFault);
+  EXPECT_EQ(m_.group().state(), State::kErrorStop);
+  EXPECT_TRUE(m_.run(m_.group().on_jog_done(protocol::JogEnd::kStop, 0)).empty());
+}
+
+TEST_F(Group, JogRefusals) {
+  power_on();
+  // Above the machine's 225 mm/s; outside the soft limits; at one, jogging outwards.
+  EXPECT_EQ(refused(send("680#50.00.00.E5570000.00")), ProtocolError::kAboveMachineLimit);
+  m_.group().set_positions({-1.0, 100.0, 50.0});
+  EXPECT_EQ(refused(send("680#50.00.00.64000000.00")), ProtocolError::kOutsideSoftLimits);
+  m_.group().set_positions({400.0, 100.0, 50.0});
+  EXPECT_EQ(refused(send("680#50.00.00.64000000.00")), ProtocolError::kOutsideSoftLimits);
+  send("680#50.00.00.9CFFFFFF.00");  // inwards from the limit: fine
+  EXPECT_EQ(m_.group().state(), State::kJogging);
+  m_.run(m_.group().on_jog_done(protocol::JogEnd::kAtRest, 0));
+  // Refused while a job is planned (waiting for START).
+  submit(3);
+  plan_done(3);
+  EXPECT_EQ(refused(send("680#50.00.00.9CFFFFFF.00")), ProtocolError::kWrongState);
+}
+
+TEST(GroupHoming, JogOfAnAxisThatMustBeHomed) {
+  auto s = test::SessionMachine::settings(test::example_machine(), 1000, 2);
+  s.homing_required = 0b010;
+  AxisGroup g(s);
+  g.on_frame(*can::parse_cansend("680#46.01"));
+  g.on_drives_enabled();
+  g.set_positions({100.0, 100.0, 50.0});
+  auto out = g.on_frame(*can::parse_cansend("680#50.01.00.64000000.00"));
+  ASSERT_EQ(out.frames.size(), 1u);
+  const auto r = std::get<protocol::Rejected>(*protocol::decode_reply(out.frames[0]));
+  EXPECT_EQ(r.code, ProtocolError::kNotHomed);
+  EXPECT_EQ(r.index, 0b010);
+  // Axis x needs no homing.
+  out = g.on_frame(*can::parse_cansend("680#50.00.00.64000000.00"));
+  EXPECT_EQ(g.state(), State::kJogging);
+}
+
 TEST(GroupFuzz, RandomTrafficKeepsTheInvariants) {
   test::SessionMachine m(test::example_machine(), 8, 2);
   std::mt19937 rng(7);

@@ -285,6 +285,10 @@ class Rig {
       EXPECT_FALSE(is_rejected(send("680#46.01", motion::Origin::kLocal).replies));
     }
     ASSERT_NE(group_.state(), State::kDisabled);
+    // A jog is let go (the RT loop brings the axis to rest), and the axes that must be are
+    // homed, as an operator would.
+    if (group_.jogging()) absorb(group_.on_jog_done(protocol::JogEnd::kDeadman, 1'000'000));
+    group_.set_homed(settings_.homing_required);
     if (group_.current_job() != 0 && group_.queued() >= queue_length_) {
       absorb(group_.on_motion_done(group_.current_job(), 1'000'000'000));  // a place comes free
     }
@@ -344,6 +348,7 @@ enum class Ctx {
   kMoving,      // job 1 moving (DiscreteMotion)
   kQueueFull,   // job 1 moving, jobs 2..5 queued (job_queue = 4)
   kErrorStop,   // a drive's heartbeat was lost
+  kJogging,     // powered, x jogging at +10 mm/s
 };
 
 void enter(Rig& r, Ctx c) {
@@ -351,6 +356,11 @@ void enter(Rig& r, Ctx c) {
   r.send("680#46.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kStandstill);
   if (c == Ctx::kStandstill) return;
+  if (c == Ctx::kJogging) {
+    r.send("680#50.00.00.E8030000.00", motion::Origin::kLocal);
+    ASSERT_EQ(r.group().state(), State::kJogging);
+    return;
+  }
   if (c == Ctx::kErrorStop) {
     r.absorb(r.group().on_fault(protocol::FaultCode::kHeartbeatLost, 1, 0));
     ASSERT_EQ(r.group().state(), State::kErrorStop);
@@ -1180,6 +1190,92 @@ std::vector<BusCase> bus_cases() {
        "680#52.FF",
        {0, 0x52, E::kWrongState, FF, 6},
        Ctx::kErrorStop},
+      {"COMMIT while x must be homed and is not",
+       kStateMachine,
+       "",
+       {7, 0x40, E::kNotHomed, FF, 1},
+       Ctx::kStandstill,
+       full7,
+       7,
+       "offset_counts = 0",
+       "require_homing = true"},
+      // --- jog (docs/jog.md) ---
+      {"JOG with 7 bytes", kDecoder, "680#50.00.00.E8030000", {0, 0x50, E::kBadLength, FF, 7}},
+      {"JOG of axis 3 (0..2)",
+       kDecoder,
+       "680#50.03.00.E8030000.00",
+       {0, 0x50, E::kOutOfRange, 1, 3}},
+      {"JOG by distance (flags bit 0: not implemented)",
+       kDecoder,
+       "680#50.00.01.E8030000.00",
+       {0, 0x50, E::kReservedNotZero, 2, 0}},
+      {"JOG with its reserved byte 7 set",
+       kDecoder,
+       "680#50.00.00.E8030000.01",
+       {0, 0x50, E::kReservedNotZero, 7, 0}},
+      {"JOG faster than 10 m/s (the frame's range)",
+       kDecoder,
+       "680#50.00.00.41420F00.00",
+       {0, 0x50, E::kOutOfRange, 3, 0}},
+      {"JOG with the drives off (POWER on first)",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kWrongState, FF, 0},
+       Ctx::kDisabled},
+      {"JOG while a job is planned",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kWrongState, FF, 2},
+       Ctx::kPlanning},
+      {"JOG while a job moves",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kWrongState, FF, 3},
+       Ctx::kMoving},
+      {"JOG in ErrorStop (RESET first)",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kWrongState, FF, 6},
+       Ctx::kErrorStop},
+      {"JOG at 226 mm/s, above x's machine velocity (225)",
+       kStateMachine,
+       "680#50.00.00.48580000.00",
+       {0, 0x50, E::kAboveMachineLimit, 3, 0}},
+      {"JOG of x at -10 mm/s while x stands at its min_mm (0)",
+       kStateMachine,
+       "680#50.00.00.18FCFFFF.00",
+       {0, 0x50, E::kOutsideSoftLimits, 1, 0}},
+      {"JOG of x while x must be homed and is not",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kNotHomed, FF, 1},
+       Ctx::kStandstill,
+       {},
+       0,
+       "offset_counts = 0",
+       "require_homing = true"},
+      {"JOG of y while x jogs",
+       kStateMachine,
+       "680#50.01.00.E8030000.00",
+       {0, 0x50, E::kOtherAxisJogging, 1, 0},
+       Ctx::kJogging},
+      {"COMMIT while an axis jogs",
+       kStateMachine,
+       "",
+       {7, 0x40, E::kWrongState, FF, 9},
+       Ctx::kJogging,
+       full7,
+       7},
+      {"START while an axis jogs",
+       kStateMachine,
+       "680#41.01",
+       {1, 0x41, E::kWrongState, FF, 9},
+       Ctx::kJogging},
+      {"HOME while an axis jogs",
+       kStateMachine,
+       "680#52.FF",
+       {0, 0x52, E::kWrongState, FF, 9},
+       Ctx::kJogging},
   };
 }
 
@@ -1656,6 +1752,10 @@ std::vector<ConfigCase> config_cases() {
       {"[trace]", "cycles = 30000", "seconds = \"30\"", "trace.seconds"},
       {"[trace]", "cycles = 30000", "cycles = 100\nseconds = 0.1", "trace.seconds", false, 1},
       {"[trace]", "cycles = 30000", "length = 100", "trace.length"},
+      {"[jog]", "deadman_ms = 200", "deadman_ms = 19", "jog.deadman_ms"},
+      {"[jog]", "deadman_ms = 200", "deadman_ms = 5001", "jog.deadman_ms"},
+      {"[jog]", "deadman_ms = 200", "deadman_ms = \"200\"", "jog.deadman_ms"},
+      {"[jog]", "deadman_ms = 200", "timeout_ms = 200", "jog.timeout_ms"},
       {"[canopen]", "master_node_id", "master_node_id = 0", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = 128", "canopen.master_node_id"},
       {"[canopen]", "master_node_id", "master_node_id = \"127\"", "canopen.master_node_id"},

@@ -86,6 +86,44 @@ TEST(Decoder, ChecksEveryField) {
   EXPECT_EQ(rejection("680#46.02").code, ProtocolError::kOutOfRange);
 }
 
+TEST(Decoder, Jog) {
+  // Axis 1 at -12.34 mm/s; velocity 0 ramps to rest.
+  EXPECT_EQ(std::get<Jog>(command("680#50.01.00.2EFBFFFF.00")), (Jog{1, -1234}));
+  EXPECT_EQ(std::get<Jog>(command("680#50.00.00.00000000.00")), (Jog{0, 0}));
+  EXPECT_EQ(can::to_cansend(encode_command(Jog{2, 500}, 0x680)), "680#500200F401000000");
+  EXPECT_EQ(rejection("680#50.01.00.2EFBFFFF"),
+            (Rejection{0, 0x50, ProtocolError::kBadLength, kWholeFrame, 7}));
+  EXPECT_EQ(rejection("680#50.03.00.64000000.00"),
+            (Rejection{0, 0x50, ProtocolError::kOutOfRange, 1, 3}));
+  // By distance (bit 0) is not implemented: a reserved bit like the others.
+  EXPECT_EQ(rejection("680#50.01.01.64000000.00"),
+            (Rejection{0, 0x50, ProtocolError::kReservedNotZero, 2, 1}));
+  EXPECT_EQ(rejection("680#50.01.80.64000000.00").code, ProtocolError::kReservedNotZero);
+  EXPECT_EQ(rejection("680#50.01.00.64000000.01"),
+            (Rejection{0, 0x50, ProtocolError::kReservedNotZero, 7, 1}));
+  // 10 m/s is the most a frame may carry; 10.00001 m/s is out of range.
+  EXPECT_TRUE(std::holds_alternative<Command>(decode_command(frame("680#50.00.00.40420F00.00"))));
+  EXPECT_EQ(rejection("680#50.00.00.41420F00.00").field, 3);
+  EXPECT_EQ(rejection("680#50.00.00.BFBDF0FF.00").field, 3);
+}
+
+TEST(Replies, JogDone) {
+  const Done d{0, Outcome::kStopped, 1500, jog_end_byte(2, JogEnd::kDeadman)};
+  const auto back = decode_reply(encode_reply(d, 0x681));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(std::get<Done>(*back), d);
+  const auto ended = jog_ended(d);
+  ASSERT_TRUE(ended.has_value());
+  EXPECT_EQ(ended->axis, 2);
+  EXPECT_EQ(ended->why, JogEnd::kDeadman);
+  // A HOME's DONE (axis byte 0..2 or FF) and a job's are no jog's.
+  EXPECT_FALSE(jog_ended(Done{0, Outcome::kCompleted, 10, 0xFF}).has_value());
+  EXPECT_FALSE(jog_ended(Done{0, Outcome::kCompleted, 10, 1}).has_value());
+  EXPECT_FALSE(jog_ended(Done{4, Outcome::kCompleted, 10, 0}).has_value());
+  EXPECT_STREQ(to_string(StateCode::kJogging), "Jogging");
+  EXPECT_TRUE(decode_reply(encode_reply(StatusReply{0, StateCode::kJogging}, 0x681)).has_value());
+}
+
 TEST(Replies, RoundTrip) {
   const Reply replies[] = {
       Accepted{7, 0x40, 2},

@@ -52,6 +52,10 @@ class SessionMachine {
       return {*f};
     }
     if (const auto* d = std::get_if<protocol::Done>(&*reply)) {
+      if (const auto jog = protocol::jog_ended(*d)) {
+        // The end of a jog: what the RT loop reports once the axis is at rest.
+        return run(group_.on_jog_done(jog->why, std::int64_t{d->elapsed_ms} * 1000000));
+      }
       if (d->job == 0) {
         // The end of a HOME: what the runtime reports once the drives are homed.
         if (d->outcome == protocol::Outcome::kCompleted) {

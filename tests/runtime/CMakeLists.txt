@@ -21,6 +21,13 @@ target_compile_definitions(feed_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE
 gantry_warnings(feed_test)
 gtest_discover_tests(feed_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
+# JOG end to end on the same whole stack (and the same lock): the loop runs the jog itself.
+add_executable(jog_daemon_test jog_daemon_test.cpp)
+target_link_libraries(jog_daemon_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_compile_definitions(jog_daemon_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(jog_daemon_test)
+gtest_discover_tests(jog_daemon_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
+
 gantry_test(log_limiter_test log_limiter_test.cpp)
 target_link_libraries(log_limiter_test PRIVATE gantryd_runtime)
 

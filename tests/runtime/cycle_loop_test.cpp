@@ -16,6 +16,7 @@
 #include "alloc_counter.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/sampling.hpp"
+#include "protocol/reply.hpp"
 #include "runtime/embedded_sim.hpp"
 #include "runtime/rt_thread.hpp"
 
@@ -254,6 +255,71 @@ TEST(CycleLoop, EmptyRingDuringAMoveStopsOnAJerkLimitedRampAndIsAFault) {
   ASSERT_FALSE(after.empty());
   EXPECT_TRUE(after.back().from_ring) << "the next job's setpoint was dropped";
   EXPECT_EQ(rig.shared.finished_job.load(), 10u);
+}
+
+// The loop runs a jog itself: started, refreshed, given a new velocity, stopped by its dead-man,
+// with no allocation in any cycle; every setpoint within the limits, the other axes held, the
+// end published with why after the commanded state it ended at.
+TEST(CycleLoop, RunsAJogWithoutAllocatingAndStopsItOnTheDeadman) {
+  Rig rig(3, 1, [](CycleConfig& cc) {
+    for (auto& l : cc.jog_limits) l = {-500.0, 500.0, 200.0, 2000.0, 40000.0};
+    cc.jog_deadman_ns = 50'000'000;
+  });
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000));
+  rig.drain_trace();
+  auto post_jog = [&](std::uint32_t session, double v) {
+    rig.shared.jog_axis.store(1);
+    rig.shared.jog_session.store(session);
+    rig.shared.jog_velocity.store(v);
+    rig.shared.jog.post();
+  };
+  long allocations = 0;
+  auto cycles = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      rig.now += kPeriod;
+      rig.net.set_time(rig.now);
+      gantry::test::start_counting_allocations();
+      rig.loop->run_once(rig.now);
+      allocations += gantry::test::stop_counting_allocations();
+      rig.sim->pump(rig.now + kPeriod / 2);
+    }
+  };
+  post_jog(1, 100.0);
+  for (int k = 0; k < 10; ++k) {  // refreshed every 30 ms: the dead-man (50 ms) holds
+    cycles(30);
+    post_jog(1, k < 5 ? 100.0 : -50.0);
+  }
+  EXPECT_TRUE(rig.shared.moving.load());
+  EXPECT_EQ(rig.shared.jog_ended_session.load(), 0u);
+  cycles(400);  // no refresh: the dead-man's stop, then at rest
+  EXPECT_EQ(allocations, 0) << "the RT loop body allocated during a jog";
+  EXPECT_EQ(rig.shared.jog_ended_session.load(), 1u);
+  EXPECT_EQ(rig.shared.jog_end.load(),
+            static_cast<std::uint32_t>(daemon::protocol::JogEnd::kDeadman));
+  EXPECT_FALSE(rig.shared.moving.load());
+  const auto trace = rig.drain_trace();
+  EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
+  const auto end = rig.shared.commanded.read();
+  EXPECT_EQ(end.position[1], trace.back().setpoint.position[1]);
+  EXPECT_EQ(end.velocity[1], 0.0);
+  for (const auto& e : trace) {
+    EXPECT_EQ(e.setpoint.position[0], trace.front().setpoint.position[0]);
+    EXPECT_EQ(e.setpoint.position[2], trace.front().setpoint.position[2]);
+  }
+  // A refresh of the session that ended does not start it again; a new session does.
+  post_jog(1, 100.0);
+  cycles(5);
+  EXPECT_FALSE(rig.shared.moving.load());
+  post_jog(2, 100.0);
+  cycles(5);
+  EXPECT_TRUE(rig.shared.moving.load());
+  rig.shared.jog_stop.post();
+  cycles(300);
+  EXPECT_EQ(rig.shared.jog_ended_session.load(), 2u);
+  EXPECT_EQ(rig.shared.jog_end.load(), static_cast<std::uint32_t>(daemon::protocol::JogEnd::kStop));
+  EXPECT_EQ(allocations, 0);
 }
 
 TEST(CycleLoop, RingRefilledDuringTheUnderrunRampIsTheFaultAtOnce) {

@@ -43,7 +43,7 @@ fail() {
 # processes stall for hundreds of ms under load; the test is about every setpoint arriving.
 sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = $((PERIOD_MS * 1000))/" \
     -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' -e 's/^max_late_us = .*/max_late_us = 0/' \
-    -e 's/^lead_ms = .*/lead_ms = 2000/' \
+    -e 's/^lead_ms = .*/lead_ms = 2000/' -e 's/^deadman_ms = .*/deadman_ms = 2000/' \
     -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
     -e 's/^drive_consumer_ms = .*/drive_consumer_ms = 5000/' \
     -e 's/^drive_producer_ms = .*/drive_producer_ms = 1000/' \
@@ -168,6 +168,16 @@ wait "$hold_submit_pid" || fail "gantryctl submit of the held job exited $?: $(c
 grep -q "completed" "$OUT/hold-submit.log" || fail "the held job did not complete: $(cat "$OUT/hold-submit.log")"
 echo "hold and resume: held at ${before#*681#830B08} of the path, completed after RESUME"
 
+# (d) JOG (issue 14): gantryctl jog moves x at +20 mm/s for 1 s (JOG every 100 ms, the dead-man's
+# refresh; deadman_ms = 2000 here, for user-mode Linux's stalls), then JOG 0: x ramps to rest and
+# DONE job 0 says so. The drive's record is checked below: x moved on from where job 11 left it.
+"$GANTRYCTL" jog x 20 --for 1 --interface "$IF" --timeout 10 > "$OUT/jog.log" 2>&1 ||
+  fail "gantryctl jog exited $?: $(cat "$OUT/jog.log")"
+cat "$OUT/jog.log"
+grep -q "x at rest (JOG velocity 0)" "$OUT/jog.log" || fail "the jog did not end at rest: $(cat "$OUT/jog.log")"
+# Jogging (9) was in STATUS or PROGRESS while it ran.
+grep -qi "681#8[34]0009" "$OUT/candump.log" || fail "no STATUS / PROGRESS said Jogging (9)"
+
 kill -TERM "$daemon_pid"
 wait "$daemon_pid"
 daemon_rc=$?
@@ -199,4 +209,19 @@ TOML
   --summary "$OUT/plan.json" --quiet || fail "gantryctl plan failed"
 $PY "$SRC/tests/vcan/e2e_gantryd_check.py" "$OUT" "0.0$PERIOD_MS" || fail "checks failed"
 $PY "$SRC/tests/vcan/e2e_trace_check.py" "$OUT" 9 || fail "trace checks failed"
+# The jog in the drive's record: x's targets from the last one at job 11's end (300 mm) on: forward
+# by 20 mm/s x (1 s + the ramps and the bus's latency), steps within 20 mm/s x the cycle, at rest.
+$PY - "$OUT/sim.csv" "0.0$PERIOD_MS" <<'PYEOF' || fail "jog record check failed"
+import csv, sys
+period = float(sys.argv[2])
+t = [int(r["target"]) for r in csv.DictReader(open(sys.argv[1])) if r["node"] == "1"]
+k = max(i for i, v in enumerate(t) if v == 300000)
+run = t[k:]
+moved = (run[-1] - run[0]) / 1000.0
+step = max(abs(run[i] - run[i - 1]) for i in range(1, len(run))) / 1000.0
+print(f"jog: x moved {moved:.3f} mm over {len(run)} cycles, largest step {step:.4f} mm")
+assert 10.0 <= moved <= 80.0, f"x moved {moved} mm"
+assert step <= 20.0 * period * 1.01 + 0.002, f"step {step} mm"
+assert len(set(run[-10:])) == 1, "x not at rest at the end"
+PYEOF
 echo "PASS"

@@ -1,0 +1,237 @@
+// JOG on the whole stack, in-process (gantry_harness.hpp): start, the dead-man's refresh and JOG 0;
+// the dead-man's stop at rest within the stop time computed from the state it began in (to the
+// cycle); a full-speed jog into a soft limit that never crosses it; JOG refused while a job runs
+// and a job refused while jogging; a job after a jog that starts where the jog ended. Every
+// setpoint the loop sent keeps the machine limits on p, v, a, j and the differences of the
+// positions (the harness checks it at the end of every case), and the other axes hold.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "gantry_harness.hpp"
+#include "motion/jog.hpp"
+
+namespace gantry::runtime {
+namespace {
+
+class JogDaemon : public ::testing::Test {
+ protected:
+  JogDaemon() : g_(config_with({})) {}
+
+  void ready() {
+    ASSERT_TRUE(g_.run_until([&] { return g_.state() == motion::State::kStandstill; }, 10.0))
+        << "not ready";
+  }
+  // Sends JOG as from the bus; the jog cycle (the commanded index) when it was taken.
+  std::uint32_t jog(std::uint8_t axis, double mm_s) {
+    const std::uint32_t at = g_.sys().shared().commanded.read().index;
+    g_.sys().controller().command(proto::Jog{axis, static_cast<std::int32_t>(mm_s * 100.0)});
+    return at;
+  }
+  // JOG every 50 ms (twice the dead-man's rate) for `seconds`; the cycle of the last one.
+  std::uint32_t keep_jogging(std::uint8_t axis, double mm_s, double seconds) {
+    std::uint32_t at = 0;
+    for (double t = 0.0; t < seconds; t += 0.05) {
+      at = jog(axis, mm_s);
+      g_.run_for(0.05);
+    }
+    return at;
+  }
+  std::optional<proto::Done> jog_done() {
+    for (const auto& d : g_.replies_of<proto::Done>()) {
+      if (proto::jog_ended(d)) return d;
+    }
+    return std::nullopt;
+  }
+  bool wait_jog_done(double seconds = 10.0) {
+    return g_.run_until([&] { return jog_done().has_value(); }, seconds);
+  }
+  std::optional<proto::Rejected> rejected(std::uint8_t command_byte) {
+    for (const auto& r : g_.replies_of<proto::Rejected>()) {
+      if (r.command == command_byte) return r;
+    }
+    return std::nullopt;
+  }
+  // The recorded setpoints of the jog, in order.
+  std::vector<SentSetpoint> jog_setpoints() const {
+    std::vector<SentSetpoint> out;
+    for (const auto& e : g_.trace()) {
+      if (e.setpoint.flags & kJogSetpoint) out.push_back(e);
+    }
+    return out;
+  }
+  // The other axes hold their positions through the whole jog.
+  void expect_others_hold(int axis) {
+    const auto js = jog_setpoints();
+    ASSERT_FALSE(js.empty());
+    for (int a = 0; a < 3; ++a) {
+      if (a == axis) continue;
+      for (const auto& e : js) {
+        ASSERT_EQ(e.setpoint.position[a], js.front().setpoint.position[a]) << "axis " << a;
+        ASSERT_EQ(e.setpoint.velocity[a], 0.0) << "axis " << a;
+        ASSERT_EQ(e.targets[a], js.front().targets[a]) << "axis " << a;
+      }
+    }
+  }
+  motion::JogLimits limits_of(int axis) {
+    const auto& ax = g_.sys().config().axes[axis];
+    return {ax.min_mm, ax.max_mm, ax.limits.v_max, ax.limits.a_max, ax.limits.j_max};
+  }
+
+  Gantry g_;
+};
+
+TEST_F(JogDaemon, StartRefreshAndVelocityZero) {
+  ready();
+  const double x0 = g_.sys().shared().commanded.read().position[0];
+  keep_jogging(0, 40.0, 0.6);
+  EXPECT_EQ(g_.state(), motion::State::kJogging);
+  // STATUS says Jogging; x moves at the commanded velocity by now (its ramp takes 0.1 s).
+  g_.drain();
+  EXPECT_EQ(g_.sys().controller().group().status().state, proto::StateCode::kJogging);
+  EXPECT_NEAR(g_.sys().shared().commanded.read().velocity[0], 40.0, 1e-9);
+  jog(0, 0.0);
+  ASSERT_TRUE(wait_jog_done());
+  const auto d = *jog_done();
+  EXPECT_EQ(d.outcome, proto::Outcome::kCompleted);
+  EXPECT_EQ(proto::jog_ended(d)->why, proto::JogEnd::kAtRest);
+  EXPECT_EQ(proto::jog_ended(d)->axis, 0);
+  EXPECT_EQ(g_.state(), motion::State::kStandstill);
+  const auto end = g_.sys().shared().commanded.read();
+  EXPECT_GT(end.position[0] - x0, 40.0 * 0.5);
+  EXPECT_EQ(end.velocity[0], 0.0);
+  expect_others_hold(0);
+  // The last jog setpoint is at rest, exactly.
+  const auto js = jog_setpoints();
+  EXPECT_EQ(js.back().setpoint.velocity[0], 0.0);
+  EXPECT_EQ(js.back().setpoint.acceleration[0], 0.0);
+  // PROGRESS during the jog said Jogging, job 0.
+  bool progress = false;
+  for (const auto& p : g_.replies_of<proto::Progress>()) {
+    progress = progress || (p.job == 0 && p.state == proto::StateCode::kJogging);
+  }
+  EXPECT_TRUE(progress);
+}
+
+TEST_F(JogDaemon, DeadmanStopsWithinTheComputedStopTime) {
+  ready();
+  const std::uint32_t last = keep_jogging(1, 150.0, 0.5);
+  ASSERT_TRUE(wait_jog_done());
+  const auto d = *jog_done();
+  EXPECT_EQ(d.outcome, proto::Outcome::kStopped);
+  EXPECT_EQ(proto::jog_ended(d)->why, proto::JogEnd::kDeadman);
+  const auto js = jog_setpoints();
+  std::size_t first_stop = 0;
+  while (first_stop < js.size() && !(js[first_stop].setpoint.flags & kJogStopping)) ++first_stop;
+  ASSERT_GT(first_stop, 0u);
+  ASSERT_LT(first_stop, js.size());
+  // The dead-man expired deadman_ms (200 cycles) after the loop took the last JOG (the cycle
+  // after `last`, give or take the housekeeping pass that carried it).
+  const std::uint32_t expired = js[first_stop].setpoint.index;
+  const double deadman_cycles = g_.sys().config().jog_deadman_ms * 1e-3 / g_.sys().period_s();
+  EXPECT_GE(expired, last + deadman_cycles);
+  EXPECT_LE(expired, last + deadman_cycles + 10);
+  // At rest within the stop time of the state the stop began in, to the cycle.
+  const Setpoint& from = js[first_stop - 1].setpoint;
+  const motion::JogLimits l = limits_of(1);
+  const auto ramp = motion::plan_velocity_ramp(from.position[1], from.velocity[1],
+                                               from.acceleration[1], 0.0, l.a_max, l.j_max);
+  const auto cycles = static_cast<std::size_t>(std::ceil(ramp.duration() / g_.sys().period_s()));
+  EXPECT_LE(js.size() - first_stop, cycles + 1) << "stop time " << ramp.duration() << " s";
+  EXPECT_EQ(js.back().setpoint.velocity[1], 0.0);
+  EXPECT_NEAR(js.back().setpoint.position[1], ramp.state(ramp.duration()).p, 1e-6);
+  expect_others_hold(1);
+}
+
+TEST_F(JogDaemon, SoftLimitIsNeverCrossed) {
+  ready();
+  const double max_mm = g_.sys().config().axes[2].max_mm;
+  // z at its full velocity towards max_mm, the dead-man refreshed all the way.
+  for (int i = 0; i < 200 && !jog_done(); ++i) {
+    jog(2, 225.0);
+    g_.run_for(0.05);
+  }
+  ASSERT_TRUE(jog_done());
+  const auto d = *jog_done();
+  EXPECT_EQ(d.outcome, proto::Outcome::kStopped);
+  EXPECT_EQ(proto::jog_ended(d)->why, proto::JogEnd::kSoftLimit);
+  double highest = -1e9;
+  for (const auto& e : g_.trace()) highest = std::max(highest, e.setpoint.position[2]);
+  EXPECT_LE(highest, max_mm);
+  // It stops within about one cycle's travel of the limit (225 mm/s x 1 ms).
+  EXPECT_GT(g_.sys().shared().commanded.read().position[2], max_mm - 0.5);
+  // A JOG further on from there creeps closer and stops at the limit again, still inside it.
+  const double first = g_.sys().shared().commanded.read().position[2];
+  const std::size_t dones = g_.replies_of<proto::Done>().size();
+  for (int i = 0; i < 40 && g_.replies_of<proto::Done>().size() == dones; ++i) {
+    jog(2, 10.0);
+    g_.run_for(0.05);
+  }
+  ASSERT_EQ(g_.replies_of<proto::Done>().size(), dones + 1);
+  EXPECT_EQ(proto::jog_ended(g_.replies_of<proto::Done>().back())->why, proto::JogEnd::kSoftLimit);
+  const double second = g_.sys().shared().commanded.read().position[2];
+  EXPECT_GE(second, first);
+  EXPECT_LE(second, max_mm);
+  for (const auto& e : g_.trace()) EXPECT_LE(e.setpoint.position[2], max_mm);
+  // Back is fine.
+  jog(2, -10.0);
+  g_.run_for(0.02);
+  EXPECT_EQ(g_.state(), motion::State::kJogging);
+  expect_others_hold(2);
+}
+
+TEST_F(JogDaemon, RefusedWhileAJobRunsAndJobsRefusedWhileJogging) {
+  g_.start_moving();
+  jog(0, 10.0);
+  g_.run_for(0.02);
+  ASSERT_TRUE(rejected(0x50));
+  EXPECT_EQ(rejected(0x50)->code, proto::ProtocolError::kWrongState);
+  EXPECT_EQ(rejected(0x50)->index, static_cast<std::uint16_t>(proto::StateCode::kDiscreteMotion));
+  ASSERT_TRUE(g_.run_until([&] { return g_.state() == motion::State::kStandstill; }, 15.0));
+  jog(0, -10.0);
+  g_.run_for(0.05);
+  ASSERT_EQ(g_.state(), motion::State::kJogging);
+  g_.submit_short_move(2);
+  g_.run_for(0.02);
+  ASSERT_TRUE(rejected(0x40));
+  EXPECT_EQ(rejected(0x40)->code, proto::ProtocolError::kWrongState);
+  EXPECT_EQ(rejected(0x40)->index, static_cast<std::uint16_t>(proto::StateCode::kJogging));
+  g_.sys().controller().command(proto::Stop{0});
+  ASSERT_TRUE(wait_jog_done());
+  EXPECT_EQ(proto::jog_ended(*jog_done())->why, proto::JogEnd::kStop);
+  EXPECT_EQ(g_.state(), motion::State::kStandstill);
+}
+
+TEST_F(JogDaemon, AJobAfterAJogStartsWhereTheJogEnded) {
+  ready();
+  keep_jogging(0, 60.0, 0.4);
+  jog(0, 0.0);
+  ASSERT_TRUE(wait_jog_done());
+  const auto at = g_.sys().shared().commanded.read();
+  const std::size_t from = g_.record_size(0);
+  g_.submit_short_move(2);
+  ASSERT_TRUE(g_.run_until(
+      [&] {
+        for (const auto& d : g_.replies_of<proto::Done>()) {
+          if (d.job == 2) return true;
+        }
+        return false;
+      },
+      15.0));
+  EXPECT_EQ(g_.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+  g_.run_for(0.2);  // the drives' record settles at the job's end
+  // The job's first setpoint is one cycle's motion from where the jog left every axis.
+  for (const auto& e : g_.trace()) {
+    if (!e.from_ring || e.setpoint.job_id != 2) continue;
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(e.setpoint.position[a], at.position[a], 1e-3) << a;
+    break;
+  }
+  // And the drive saw no step (the harness checks every setpoint's differences as well).
+  const auto [step, rest] = g_.targets_after(0, from > 0 ? from - 1 : 0);
+  EXPECT_LE(step, 225.0 * g_.sys().period_s() * 1.01);
+  EXPECT_TRUE(rest);
+}
+
+}  // namespace
+}  // namespace gantry::runtime
