@@ -520,7 +520,8 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
         "100 ms, which keeps gantryd's dead-man ([jog] deadman_ms) from stopping the axis. "
         "Ctrl-C, SIGTERM or the end of --for send JOG 0: the axis ramps to rest, jerk-limited. "
         "The axis stops by itself at its soft limit. Prints how the jog ended (at rest, "
-        "stopped by the dead-man, by STOP, at the soft limit, by a fault); exit 0 when it came "
+        "stopped by the dead-man, by STOP, at the soft limit, by a fault), and after a stop "
+        "sends JOG 0, which gantryd needs before it starts another jog; exit 0 when it came "
         "to rest as asked or at the soft limit. Refused unless the drives are enabled and at "
         "rest with no job planned or queued, above the axis's machine velocity, outside the "
         "soft limits, and for an axis with require_homing that is not homed.",
@@ -620,6 +621,9 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       if (!jog || jog->axis != axis) continue;
       out << "jog: " << a << " " << proto::to_string(jog->why) << " after "
           << d->elapsed_ms / 1000.0 << " s\n";
+      // A stopped jog stays latched until a JOG 0: the refreshes still on their way are refused,
+      // and the next gantryctl jog may start.
+      if (jog->why != proto::JogEnd::kAtRest) send_jog(0);
       rc = jog->why == proto::JogEnd::kAtRest || jog->why == proto::JogEnd::kSoftLimit
                ? kExitOk
                : (jog->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);

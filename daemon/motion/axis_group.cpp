@@ -567,6 +567,8 @@ Output AxisGroup::on_fault(FaultCode code, std::uint8_t axis, std::uint32_t deta
     if (!jog_stop_asked_) out.actions.push_back({ActionKind::kJogStop, 0});
     reply(out, Done{0, Outcome::kFaulted, 0, jog_end_byte(jog_axis_, JogEnd::kFault)});
     jogging_ = false;
+    jog_latched_ = true;
+    jog_latch_why_ = JogEnd::kFault;
   }
   if (current_) {
     if (phase_ == Phase::kMoving || phase_ == Phase::kStopping) {
@@ -716,16 +718,29 @@ Output AxisGroup::on_jog(const Jog& c) {
       refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
              static_cast<std::uint16_t>(state_));
     } else if (c.axis != jog_axis_) {
-      refuse(out, cmd, 0, ProtocolError::kOtherAxisJogging, 1, jog_axis_);
+      // One axis at a time.
+      refuse(out, cmd, 0, ProtocolError::kWrongState, 1, static_cast<std::uint16_t>(state_));
     } else {
       accept(out, cmd, 0);
       out.actions.push_back({ActionKind::kJog, 0, 0, 0, 0, c.axis, c.velocity});
     }
     return out;
   }
+  if (c.velocity == 0) {
+    // At rest already: nothing to ramp down; it releases a jog that was stopped.
+    jog_latched_ = false;
+    accept(out, cmd, 0);
+    return out;
+  }
+  if (jog_latched_) {
+    // A stopped jog is not started again by a JOG that was on its way when it stopped: like a
+    // jog button, it must be let go (JOG 0) first.
+    refuse(out, cmd, 0, ProtocolError::kJogNotReleased, kWholeFrame,
+           static_cast<std::uint16_t>(jog_latch_why_));
+    return out;
+  }
   if (refuse_jog_start(out, c)) return out;
   accept(out, cmd, 0);
-  if (c.velocity == 0) return out;  // at rest already: nothing to ramp down
   jogging_ = true;
   jog_axis_ = c.axis;
   jog_stop_asked_ = false;
@@ -751,6 +766,10 @@ Output AxisGroup::on_jog_done(JogEnd why, std::int64_t elapsed_ns) {
     why = jog_why_;
   }
   reply(out, Done{0, outcome, to_ms(elapsed_ns), jog_end_byte(jog_axis_, why)});
+  if (why != JogEnd::kAtRest) {
+    jog_latched_ = true;
+    jog_latch_why_ = why;
+  }
   jogging_ = false;
   jog_stop_asked_ = false;
   state_ = State::kStandstill;

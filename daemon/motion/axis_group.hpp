@@ -227,6 +227,9 @@ class AxisGroup {
   bool jog_stop_asked_ = false;
   protocol::Outcome jog_outcome_ = protocol::Outcome::kStopped;
   protocol::JogEnd jog_why_ = protocol::JogEnd::kStop;
+  // A jog that ended other than by JOG 0: a JOG other than 0 is refused until a JOG 0.
+  bool jog_latched_ = false;
+  protocol::JogEnd jog_latch_why_ = protocol::JogEnd::kStop;
 };
 
 }  // namespace gantry::daemon::motion

@@ -74,8 +74,8 @@ const char* to_string(ProtocolError code) {
       return "not_held";
     case ProtocolError::kNoHeadroom:
       return "no_headroom";
-    case ProtocolError::kOtherAxisJogging:
-      return "other_axis_jogging";
+    case ProtocolError::kJogNotReleased:
+      return "jog_not_released";
     case ProtocolError::kOutsideSoftLimits:
       return "outside_soft_limits";
   }
@@ -155,8 +155,9 @@ const char* describe(ProtocolError code) {
     case ProtocolError::kNoHeadroom:
       return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
              "path (STOP ends it)";
-    case ProtocolError::kOtherAxisJogging:
-      return "another axis is jogging: one axis jogs at a time";
+    case ProtocolError::kJogNotReleased:
+      return "the last jog was stopped (dead-man, STOP, soft limit, fault): JOG 0 releases it "
+             "first";
     case ProtocolError::kOutsideSoftLimits:
       return "the axis stands outside its soft limits (min_mm / max_mm): a jog cannot keep them";
   }

@@ -54,7 +54,9 @@ enum class ProtocolError : std::uint8_t {
   kNotHeld = 46,     // RESUME while no job is held, or of a job that is not the held one
   kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
   // Jog (docs/jog.md).
-  kOtherAxisJogging = 48,   // JOG of one axis while another one jogs (index = the jogging axis)
+  // JOG after a jog that did not end by JOG 0 (dead-man, STOP, ABORT, soft limit, fault), before
+  // a JOG 0 released it (index = the JogEnd of that jog)
+  kJogNotReleased = 48,
   kOutsideSoftLimits = 49,  // JOG of an axis that stands outside its soft limits (index = axis)
 };
 

@@ -322,6 +322,8 @@ void CycleLoop::take_setpoint(std::int64_t now) {
     shared_.enabled.store(enabled, std::memory_order_release);
     return;
   }
+  // The jog's last setpoint (at rest) was the cycle before: the cycles held after it are no jog's.
+  last_.flags &= static_cast<std::uint8_t>(~(kJogSetpoint | kJogStopping));
   Setpoint s;
   bool popped = ring_.pop(s);
   // After an underrun the job is over: the rest of it and the stop ramp the planner queues for it

@@ -45,7 +45,9 @@ void TraceStore::add(const SentSetpoint& e) {
     ++generation_;
     recording_ = true;
     settle_left_ = options_.settle_cycles + 1;
-  } else if (!recording_) {
+  } else if (!recording_ || (s.flags & kJogSetpoint)) {
+    // A jog is no job: it ends the job's trace, settle cycles or not (docs/jog.md).
+    recording_ = false;
     take_actuals(e);  // the last rows' answers come a SYNC or two after the trace ended
     return;
   } else if (e.sync > last_sync_ + 1) {

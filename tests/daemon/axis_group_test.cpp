@@ -437,7 +437,7 @@ TEST_F(Group, JogStartsRefreshesAndEnds) {
   const auto p = protocol::decode_reply(*m_.group().progress(1500'000'000));
   EXPECT_EQ(std::get<protocol::Progress>(*p), (protocol::Progress{0, State::kJogging, 0, 1500}));
   // One axis at a time; jobs, START, HOME, RESET and POWER off refused while jogging.
-  EXPECT_EQ(refused(send("680#50.01.00.E8030000.00")), ProtocolError::kOtherAxisJogging);
+  EXPECT_EQ(refused(send("680#50.01.00.E8030000.00")), ProtocolError::kWrongState);
   EXPECT_EQ(refused(send("680#41.03")), ProtocolError::kWrongState);
   EXPECT_EQ(refused(send("680#52.FF")), ProtocolError::kWrongState);
   EXPECT_EQ(refused(send("680#44")), ProtocolError::kWrongState);
@@ -453,6 +453,15 @@ TEST_F(Group, JogStartsRefreshesAndEnds) {
   EXPECT_EQ(done.elapsed_ms, 2345u);
   EXPECT_EQ(protocol::jog_ended(done)->why, protocol::JogEnd::kDeadman);
   EXPECT_EQ(m_.group().state(), State::kStandstill);
+  // A refresh that was on its way does not start it again: JOG 0 releases it first.
+  r = send("680#50.00.00.E8030000.00");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[0]).code, ProtocolError::kJogNotReleased);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[0]).index,
+            static_cast<std::uint16_t>(protocol::JogEnd::kDeadman));
+  send("680#50.00.00.00000000.00");
+  send("680#50.00.00.E8030000.00");
+  EXPECT_EQ(m_.group().state(), State::kJogging);
 }
 
 TEST_F(Group, StopAndFaultEndAJog) {
@@ -467,7 +476,9 @@ TEST_F(Group, StopAndFaultEndAJog) {
   ASSERT_EQ(r.size(), 1u);
   EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kStopped);
   EXPECT_EQ(protocol::jog_ended(std::get<protocol::Done>(r[0]))->axis, 2);
-  // JOG 0 at rest changes nothing; a fault while jogging: the stop ramp, DONE faulted, ErrorStop.
+  EXPECT_EQ(refused(send("680#50.01.00.64000000.00")), ProtocolError::kJogNotReleased);
+  // JOG 0 at rest releases it and changes nothing else; a fault while jogging: the stop ramp, DONE
+  // faulted, ErrorStop.
   EXPECT_EQ(send("680#50.01.00.00000000.00").size(), 1u);
   EXPECT_EQ(m_.group().state(), State::kStandstill);
   send("680#50.01.00.64000000.00");

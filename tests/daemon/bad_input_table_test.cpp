@@ -349,6 +349,7 @@ enum class Ctx {
   kQueueFull,   // job 1 moving, jobs 2..5 queued (job_queue = 4)
   kErrorStop,   // a drive's heartbeat was lost
   kJogging,     // powered, x jogging at +10 mm/s
+  kJogStopped,  // powered, x's jog stopped by the dead-man, no JOG 0 since
 };
 
 void enter(Rig& r, Ctx c) {
@@ -356,9 +357,13 @@ void enter(Rig& r, Ctx c) {
   r.send("680#46.01", motion::Origin::kLocal);
   ASSERT_EQ(r.group().state(), State::kStandstill);
   if (c == Ctx::kStandstill) return;
-  if (c == Ctx::kJogging) {
+  if (c == Ctx::kJogging || c == Ctx::kJogStopped) {
     r.send("680#50.00.00.E8030000.00", motion::Origin::kLocal);
     ASSERT_EQ(r.group().state(), State::kJogging);
+    if (c == Ctx::kJogStopped) {
+      r.absorb(r.group().on_jog_done(protocol::JogEnd::kDeadman, 300'000'000));
+      ASSERT_EQ(r.group().state(), State::kStandstill);
+    }
     return;
   }
   if (c == Ctx::kErrorStop) {
@@ -1257,8 +1262,13 @@ std::vector<BusCase> bus_cases() {
       {"JOG of y while x jogs",
        kStateMachine,
        "680#50.01.00.E8030000.00",
-       {0, 0x50, E::kOtherAxisJogging, 1, 0},
+       {0, 0x50, E::kWrongState, 1, 9},
        Ctx::kJogging},
+      {"JOG after a jog the dead-man stopped, before a JOG 0",
+       kStateMachine,
+       "680#50.00.00.E8030000.00",
+       {0, 0x50, E::kJogNotReleased, FF, 2},
+       Ctx::kJogStopped},
       {"COMMIT while an axis jogs",
        kStateMachine,
        "",

@@ -12,6 +12,13 @@ add_test(NAME gantryd_signals
 set_tests_properties(gantryd_signals PROPERTIES LABELS integration TIMEOUT 120
                      RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
+# gantryctl jog through the control socket: --for, SIGINT, the soft limit, a refusal.
+add_test(NAME gantryctl_jog
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/jog_cli_test.sh $<TARGET_FILE:gantryd>
+                 $<TARGET_FILE:gantryctl> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/jog_cli)
+set_tests_properties(gantryctl_jog PROPERTIES LABELS integration TIMEOUT 60
+                     RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
+
 # [cycle] require_realtime: refuse to start (exit 4) without what real time needs.
 add_test(NAME gantryd_require_realtime
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/require_realtime_test.sh $<TARGET_FILE:gantryd>

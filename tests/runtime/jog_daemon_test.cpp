@@ -137,6 +137,8 @@ TEST_F(JogDaemon, DeadmanStopsWithinTheComputedStopTime) {
   const motion::JogLimits l = limits_of(1);
   const auto ramp = motion::plan_velocity_ramp(from.position[1], from.velocity[1],
                                                from.acceleration[1], 0.0, l.a_max, l.j_max);
+  // The generator counts its time on the ramp as a sum of periods, which may land just below a
+  // whole number of cycles: one cycle more than ceil(stop time / cycle) at most.
   const auto cycles = static_cast<std::size_t>(std::ceil(ramp.duration() / g_.sys().period_s()));
   EXPECT_LE(js.size() - first_stop, cycles + 1) << "stop time " << ramp.duration() << " s";
   EXPECT_EQ(js.back().setpoint.velocity[1], 0.0);
@@ -161,6 +163,12 @@ TEST_F(JogDaemon, SoftLimitIsNeverCrossed) {
   EXPECT_LE(highest, max_mm);
   // It stops within about one cycle's travel of the limit (225 mm/s x 1 ms).
   EXPECT_GT(g_.sys().shared().commanded.read().position[2], max_mm - 0.5);
+  // Stopped by the limit, the jog must be let go (JOG 0) before another one starts.
+  jog(2, 10.0);
+  g_.run_for(0.02);
+  ASSERT_TRUE(rejected(0x50));
+  EXPECT_EQ(rejected(0x50)->code, proto::ProtocolError::kJogNotReleased);
+  jog(2, 0.0);
   // A JOG further on from there creeps closer and stops at the limit again, still inside it.
   const double first = g_.sys().shared().commanded.read().position[2];
   const std::size_t dones = g_.replies_of<proto::Done>().size();
@@ -174,7 +182,8 @@ TEST_F(JogDaemon, SoftLimitIsNeverCrossed) {
   EXPECT_GE(second, first);
   EXPECT_LE(second, max_mm);
   for (const auto& e : g_.trace()) EXPECT_LE(e.setpoint.position[2], max_mm);
-  // Back is fine.
+  // Back is fine, once let go.
+  jog(2, 0.0);
   jog(2, -10.0);
   g_.run_for(0.02);
   EXPECT_EQ(g_.state(), motion::State::kJogging);

@@ -48,6 +48,25 @@ void feed_job(TraceStore& store, std::uint64_t from, std::uint32_t job, std::uin
   for (std::uint32_t i = 0; i < rest; ++i) store.add(record(from + n + i, job, n - 1, 0, false));
 }
 
+// A jog right after a job (within its settling cycles) ends the job's trace: a jog is no job.
+TEST(TraceStore, AJogEndsTheTraceAndIsNotRecorded) {
+  TraceStoreOptions o;
+  o.capacity = 1000;
+  o.settle_cycles = 10;
+  TraceStore store(o);
+  feed_job(store, 1, 4, 50, 3);  // 3 of its 10 settling cycles
+  ASSERT_TRUE(store.recording());
+  for (std::uint64_t s = 54; s < 80; ++s) {
+    SentSetpoint e = record(s, 0, static_cast<std::uint32_t>(s - 53), kJogSetpoint, true);
+    e.from_ring = false;
+    store.add(e);
+  }
+  EXPECT_FALSE(store.recording());
+  EXPECT_EQ(store.job_id(), 4u);
+  ASSERT_EQ(store.rows().size(), 53u);
+  for (const auto& r : store.rows()) EXPECT_FALSE(r.flags & kJogSetpoint);
+}
+
 TEST(TraceStore, EveryRowIsTheCycleAndTheDrivesAnswerToIt) {
   TraceStoreOptions o;
   o.capacity = 1000;
