@@ -25,6 +25,7 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kPointC:
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
+    case CommandCode::kJog:
       return 8;
     case CommandCode::kCommit:
       return 6;
@@ -129,6 +130,7 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Resume>) return 0x48;
         if constexpr (std::is_same_v<T, Override>) return 0x49;
         if constexpr (std::is_same_v<T, Home>) return 0x52;
+        if constexpr (std::is_same_v<T, Jog>) return 0x50;
       },
       c);
 }
@@ -226,6 +228,17 @@ Decoded decode_command(const can::Frame& f, int axes) {
     case CommandCode::kHome:
       if (d[1] >= axes && d[1] != kAllAxes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
       return Command{Home{d[1]}};
+    case CommandCode::kJog: {
+      if (d[1] >= axes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      // Bit 0 (by distance) is planned but not implemented: refused like any reserved bit.
+      if (d[2] != 0) return reject(f, ProtocolError::kReservedNotZero, 2, d[1]);
+      const std::int32_t v = can::get_i32(d + 3);
+      if (v > kMaxJogVelocity || v < -kMaxJogVelocity) {
+        return reject(f, ProtocolError::kOutOfRange, 3, d[1]);
+      }
+      if (d[7] != 0) return reject(f, ProtocolError::kReservedNotZero, 7, d[1]);
+      return Command{Jog{d[1], v}};
+    }
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
 }
@@ -280,6 +293,12 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
         } else if constexpr (std::is_same_v<T, Home>) {
           f.len = 2;
           d[1] = v.axis;
+        } else if constexpr (std::is_same_v<T, Jog>) {
+          f.len = 8;
+          d[1] = v.axis;
+          d[2] = 0;
+          can::put_i32(d + 3, v.velocity);
+          d[7] = 0;
         } else {
           f.len = 1;
         }

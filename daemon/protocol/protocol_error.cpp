@@ -76,6 +76,10 @@ const char* to_string(ProtocolError code) {
       return "no_headroom";
     case ProtocolError::kDrivesMissing:
       return "drives_missing";
+    case ProtocolError::kJogNotReleased:
+      return "jog_not_released";
+    case ProtocolError::kOutsideSoftLimits:
+      return "outside_soft_limits";
   }
   return "unknown_error";
 }
@@ -155,6 +159,11 @@ const char* describe(ProtocolError code) {
              "path (STOP ends it)";
     case ProtocolError::kDrivesMissing:
       return "a drive is not configured yet (not there, gone or booting): wait for it";
+    case ProtocolError::kJogNotReleased:
+      return "the last jog was stopped (dead-man, STOP, soft limit, fault): JOG 0 releases it "
+             "first";
+    case ProtocolError::kOutsideSoftLimits:
+      return "the axis stands outside its soft limits (min_mm / max_mm): a jog cannot keep them";
   }
   return "unknown error code";
 }

@@ -55,6 +55,11 @@ enum class ProtocolError : std::uint8_t {
   kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
   // Drives that come up late (docs/operations.md).
   kDrivesMissing = 50,  // POWER, START or HOME while a drive is not configured (index = axis mask)
+  // Jog (docs/jog.md).
+  // JOG after a jog that did not end by JOG 0 (dead-man, STOP, ABORT, soft limit, fault), before
+  // a JOG 0 released it (index = the JogEnd of that jog)
+  kJogNotReleased = 48,
+  kOutsideSoftLimits = 49,  // JOG of an axis that stands outside its soft limits (index = axis)
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.
