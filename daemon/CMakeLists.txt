@@ -17,6 +17,7 @@ add_library(gantryd_pure STATIC
   motion/controlled_stop.cpp
   motion/jog.cpp
   motion/feed_rate.cpp
+  motion/local_headroom.cpp
   config/config_file.cpp
   config/bus_load.cpp
   config/file_permissions.cpp

@@ -604,12 +604,10 @@ Output AxisGroup::on_hold(const Hold& c) {
     refuse(out, cmd, c.job, ProtocolError::kUnknownJob, 1, c.job);
   } else if (held_) {
     accept(out, cmd, current_->id);  // held already: nothing changes
-  } else if (in_force_ > current_feed_.max_percent) {
-    // Running at 100 % on a plan that uses a machine limit to the full: any slowing down along
-    // the path would take that limit beyond the machine's for a moment.
-    refuse(out, cmd, c.job, ProtocolError::kNoHeadroom, kWholeFrame,
-           static_cast<std::uint16_t>(current_feed_.bound << 8 | current_feed_.axis));
   } else {
+    // Also at 100 % on a plan that uses a machine limit to the full: the planner thread starts
+    // the ramp where the path ahead leaves headroom, or the job comes to rest at its own end
+    // (motion/local_headroom.hpp). No moving job is refused a hold.
     accept(out, cmd, current_->id);
     held_ = true;
     state_ = State::kHeld;

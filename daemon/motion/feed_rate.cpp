@@ -79,7 +79,12 @@ FeedEnvelope feed_envelope(std::span<const double> peak_v, std::span<const doubl
 }
 
 RampBounds ramp_bounds(const FeedEnvelope& e, double top) {
-  if (!(top <= e.max_rate * (1 + 1e-12)) || top < 0) return {};
+  if (!(top <= e.max_rate * (1 + 1e-12))) return {};
+  return headroom_bounds(e, top);
+}
+
+RampBounds headroom_bounds(const FeedEnvelope& e, double top) {
+  if (!(top >= 0)) return {};
   RampBounds b{kUnbounded, kUnbounded};
   // During the ramp 0 <= r <= top. |a| <= peak_a top^2 + peak_v |r'|: r' takes what the
   // acceleration leaves, and at most half of what the jerk leaves (|j| <= peak_j top^3
@@ -124,44 +129,67 @@ FeedProfile FeedProfile::constant(double tau0, double rate) {
   return p;
 }
 
-bool FeedProfile::change(const FeedState& from, double target, const FeedEnvelope& e,
-                         double brake_d2, FeedProfile& out) {
-  FeedProfile p;
-  FeedState s{from.tau, from.r, from.dr, 0.0};
-  double t = 0.0;
-  auto push = [&](double ddr, double dt, double bound) {
-    s.ddr = ddr;
-    p.phases_[p.count_++] = {t, s, bound};
-    s = advance(s, dt);
-    t += dt;
-  };
-  // A ramp under way: first r' to 0 at that ramp's r'' bound. Braking at the full bound changes
-  // r the least, so r stays between where the ramp began and its target: within its bounds.
-  if (std::fabs(s.dr) > kNoSlope) {
-    if (!(brake_d2 > 0)) return false;
-    push(s.dr > 0 ? -brake_d2 : brake_d2, std::fabs(s.dr) / brake_d2, brake_d2);
-  }
-  s.dr = 0.0;
+void FeedProfile::push(FeedState& s, double& t, double ddr, double dt, double bound) {
+  s.ddr = ddr;
+  phases_[count_++] = {t, s, bound};
+  s = advance(s, dt);
+  t += dt;
+}
+
+void FeedProfile::push_s_ramp(FeedState& s, double& t, double target, const RampBounds& b) {
   const double delta = target - s.r;
   if (delta != 0.0) {
-    const RampBounds b = ramp_bounds(e, std::max(s.r, target));
-    if (!(b.d1 > 0) || !(b.d2 > 0)) return false;
     // The jerk-limited S-ramp of r: r'' = +-d2 for t1, r' = +-d1 for t2 (if r' reaches d1), then
     // r'' = -+d2 for t1, ending with r' = 0 at the target.
     const double mag = std::fabs(delta), sign = delta > 0 ? 1.0 : -1.0;
     const bool cruise = mag >= b.d1 * b.d1 / b.d2;
     const double t1 = cruise ? b.d1 / b.d2 : std::sqrt(mag / b.d2);
     const double t2 = cruise ? mag / b.d1 - b.d1 / b.d2 : 0.0;
-    push(sign * b.d2, t1, b.d2);
-    if (t2 > 0) push(0.0, t2, b.d2);
-    push(-sign * b.d2, t1, b.d2);
+    push(s, t, sign * b.d2, t1, b.d2);
+    if (t2 > 0) push(s, t, 0.0, t2, b.d2);
+    push(s, t, -sign * b.d2, t1, b.d2);
   }
   // From here the target, exactly (the sums above carry rounding of ~1e-16).
   s.r = target;
   s.dr = 0.0;
-  push(0.0, 0.0, 0.0);
-  p.end_ = t;
-  p.target_ = target;
+  push(s, t, 0.0, 0.0, 0.0);
+  end_ = t;
+  target_ = target;
+}
+
+bool FeedProfile::change(const FeedState& from, double target, const FeedEnvelope& e,
+                         double brake_d2, FeedProfile& out) {
+  FeedProfile p;
+  FeedState s{from.tau, from.r, from.dr, 0.0};
+  double t = 0.0;
+  // A ramp under way: first r' to 0 at that ramp's r'' bound. Braking at the full bound changes
+  // r the least, so r stays between where the ramp began and its target: within its bounds.
+  if (std::fabs(s.dr) > kNoSlope) {
+    if (!(brake_d2 > 0)) return false;
+    p.push(s, t, s.dr > 0 ? -brake_d2 : brake_d2, std::fabs(s.dr) / brake_d2, brake_d2);
+  }
+  s.dr = 0.0;
+  RampBounds b;
+  if (target != s.r) {
+    b = ramp_bounds(e, std::max(s.r, target));
+    if (!(b.d1 > 0) || !(b.d2 > 0)) return false;
+  }
+  p.push_s_ramp(s, t, target, b);
+  out = p;
+  return true;
+}
+
+bool FeedProfile::ramp_after(const FeedState& from, double wait, double target,
+                             const RampBounds& b, FeedProfile& out) {
+  if (std::fabs(from.dr) > kNoSlope || !(wait >= 0)) return false;
+  if (target != from.r && (!(b.d1 > 0) || !(b.d2 > 0))) return false;
+  FeedProfile p;
+  FeedState s{from.tau, from.r, 0.0, 0.0};
+  double t = 0.0;
+  // The wait runs at the rate in force, as if nothing had changed (bound 0: a change during it
+  // needs no brake).
+  if (wait > 0) p.push(s, t, 0.0, wait, 0.0);
+  p.push_s_ramp(s, t, target, b);
   out = p;
   return true;
 }

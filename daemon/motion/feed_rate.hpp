@@ -60,6 +60,9 @@ struct RampBounds {
   double d2 = 0.0;
 };
 RampBounds ramp_bounds(const FeedEnvelope& e, double top_rate);
+// The same bounds without the max_rate check (no reserve): what the peaks leave at top_rate, both
+// 0 when a peak is at its limit there. For envelopes of a stretch of path (local_headroom.hpp).
+RampBounds headroom_bounds(const FeedEnvelope& e, double top_rate);
 
 // The warped time base at one instant: tau and its first three derivatives in t.
 struct FeedState {
@@ -83,6 +86,12 @@ class FeedProfile {
   static bool change(const FeedState& from, double target, const FeedEnvelope& e, double brake_d2,
                      FeedProfile& out);
 
+  // At `from` (r' must be 0), the rate in force for `wait` seconds, then the S-ramp to `target`
+  // with the bounds `b` (the caller's: e.g. the local headroom of the stretch of path the ramp
+  // covers). false when r' != 0 or the bounds are not positive.
+  static bool ramp_after(const FeedState& from, double wait, double target, const RampBounds& b,
+                         FeedProfile& out);
+
   FeedState at(double t) const;
   double duration() const { return end_; }  // when the ramp is over (0 for a constant rate)
   double target() const { return target_; }
@@ -97,6 +106,8 @@ class FeedProfile {
     double bound = 0.0;  // the r'' bound of the ramp this phase belongs to
   };
   int phase_at(double t) const;
+  void push(FeedState& s, double& t, double ddr, double dt, double bound);
+  void push_s_ramp(FeedState& s, double& t, double target, const RampBounds& b);
   std::array<Phase, 5> phases_{};
   int count_ = 0;
   double end_ = 0.0;

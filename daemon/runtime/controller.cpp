@@ -420,7 +420,9 @@ void Controller::drain_streamer() {
             "job {}: feed override up to {} % (above, the machine's {} on axis {} would "
             "leave no headroom for its ramps){}",
             e->job_id, feed.max_percent, motion::to_string(e->feed.bound), axis_name(e->feed.axis),
-            feed.max_percent < 100 ? "; at 100 % it runs as planned, and cannot be held" : "");
+            feed.max_percent < 100 ? "; at 100 % it runs as planned, and a hold waits for a "
+                                     "stretch of path with headroom"
+                                   : "");
         apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o, feed));
         break;
       }
@@ -440,9 +442,28 @@ void Controller::drain_streamer() {
       case StreamerEventKind::kStreamed:
         break;
       case StreamerEventKind::kFeedChanged:
-        log_->info("job {}: {}: feed {:.0f} % -> {:.0f} % in {:.3f} s, from job time {:.3f} s",
-                   e->job_id, e->message, e->rate_from * 100.0, e->rate_to * 100.0, e->ramp_s,
-                   e->total_time);
+        if (e->at_end) {
+          log_->info(
+              "job {}: {} from job time {:.3f} s, at rest after {:.3f} s: no stretch of its path "
+              "before the end leaves headroom for a ramp, so it comes to rest at its own end "
+              "(job time {:.3f} s)",
+              e->job_id, e->message, e->total_time, e->wait_s, e->ramp_from);
+        } else if (e->local) {
+          log_->info(
+              "job {}: {} from job time {:.3f} s, at {:.0f} % after {:.3f} s: on at {:.0f} % for "
+              "{:.3f} s to job time {:.3f} s, where the path ahead leaves headroom, then feed "
+              "{:.0f} % -> {:.0f} % in {:.3f} s",
+              e->job_id, e->message, e->total_time, e->rate_to * 100.0, e->wait_s + e->ramp_s,
+              e->rate_from * 100.0, e->wait_s, e->ramp_from, e->rate_from * 100.0,
+              e->rate_to * 100.0, e->ramp_s);
+        } else {
+          log_->info("job {}: {}: feed {:.0f} % -> {:.0f} % in {:.3f} s, from job time {:.3f} s{}",
+                     e->job_id, e->message, e->rate_from * 100.0, e->rate_to * 100.0, e->ramp_s,
+                     e->total_time,
+                     e->climb ? " (the plan's highest rate; on to 100 % where the path ahead "
+                                "leaves headroom)"
+                              : "");
+        }
         break;
       case StreamerEventKind::kFeedRefused:
         log_->warn("job {}: {}", e->job_id, e->message);

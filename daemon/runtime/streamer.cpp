@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <new>
+#include <span>
 
 #include "gantry/extrema.hpp"
 #include "gantry/sampling.hpp"
+#include "motion/local_headroom.hpp"
 
 namespace gantry::runtime {
 
@@ -38,14 +40,14 @@ double plan_duration(const Plan& plan) {
   return plan.laid_out() ? plan.trajectory.duration() : plan.metrics.duration;
 }
 
-// A timing-only plan laid out in full from its windows (for records only).
-Trajectory lay_out_whole(const Plan& plan, Interpolator& solver) {
-  if (plan.laid_out()) return plan.trajectory;
+// Windows [first, last] of a timing-only plan laid out as one trajectory, time 0 at the start of
+// window `first` (for records: all of them; for a hold's search: the ones ahead).
+Trajectory lay_out_windows(const Plan& plan, int first, int last, Interpolator& solver) {
   std::vector<int> degrees;
   std::vector<double> coefficients;
   Trajectory window;
   int axes = static_cast<int>(plan.via_points.cols());
-  for (int w = 0; w < plan.windows; ++w) {
+  for (int w = first; w <= last; ++w) {
     if (!build_window(plan, w, solver, window)) return {};
     for (int k = 0; k < window.segments(); ++k) {
       degrees.push_back(window.degree(k));
@@ -55,10 +57,19 @@ Trajectory lay_out_whole(const Plan& plan, Interpolator& solver) {
       }
     }
   }
+  const std::size_t from =
+      first == 0 ? 0 : static_cast<std::size_t>(plan.window_first_segment[first]);
+  const std::span<const double> durations(plan.durations.data() + from, degrees.size());
   Trajectory t;
-  t.reset(axes, plan.durations, degrees);
+  t.reset(axes, durations, degrees);
   std::copy(coefficients.begin(), coefficients.end(), t.coefficients(0, 0));
   return t;
+}
+
+// A timing-only plan laid out in full from its windows (for records only).
+Trajectory lay_out_whole(const Plan& plan, Interpolator& solver) {
+  if (plan.laid_out()) return plan.trajectory;
+  return lay_out_windows(plan, 0, plan.windows - 1, solver);
 }
 
 }  // namespace
@@ -214,7 +225,8 @@ std::optional<Plan> Streamer::plan_of(std::uint32_t id) const {
 
 std::optional<Trajectory> Streamer::last_started() const {
   std::lock_guard lock(mutex_);
-  return last_started_;
+  if (!last_started_) return std::nullopt;
+  return *last_started_;
 }
 
 void Streamer::emit(StreamerEvent e) {
@@ -320,11 +332,11 @@ void Streamer::handle(Work& w) {
       // buffered behind it, streaming by now, is the one held).
       if (!stream_ || stream_->stop_ramp) break;
       held_ = true;
-      apply_feed("hold");
+      apply_feed("hold", true);
       break;
     case Op::kResume:
       held_ = false;
-      apply_feed("resume");
+      apply_feed("resume", true);
       break;
     case Op::kStall:
       std::this_thread::sleep_for(std::chrono::milliseconds(w.ms));
@@ -509,7 +521,9 @@ Streamer::Stream Streamer::make_stream(std::uint32_t id, Plan&& plan) {
   s.job_id = id;
   // The copy kept for records is made before anything is queued: running out of memory here
   // refuses the start instead of leaving a job half queued.
-  if (config_.keep_started) s.record = lay_out_whole(plan, solver_);
+  if (config_.keep_started) {
+    s.record = std::make_shared<const Trajectory>(lay_out_whole(plan, solver_));
+  }
   s.duration = plan_duration(plan);
   if (plan.laid_out()) {
     s.trajectory = std::move(plan.trajectory);
@@ -535,8 +549,9 @@ void Streamer::begin_stream(Stream s) {
   {
     std::lock_guard lock(mutex_);
     streaming_ = true;
-    if (stream_->record) last_started_ = std::move(stream_->record);
-    stream_->record.reset();
+    if (stream_->record) last_started_ = stream_->record;
+    // A laid-out plan streams its own trajectory: the record is not needed beside it.
+    if (!stream_->timing) stream_->record.reset();
   }
   StreamerEvent started;
   started.kind = StreamerEventKind::kStreaming;
@@ -601,6 +616,14 @@ Setpoint Streamer::setpoint_at(Stream& s, std::size_t i) {
 
 void Streamer::fill_ring() {
   while (stream_ && ring_.queued() < config_.lead) {
+    if (stream_->retry_feed) {
+      // A change waiting for the ramp under way to end, or for the next window.
+      Stream& s = *stream_;
+      const double t_local = static_cast<double>(s.next - s.feed_origin) * config_.period_s;
+      if (t_local >= s.feed.duration() && (s.retry_window < 0 || s.window != s.retry_window)) {
+        apply_feed(s.retry_why, true);
+      }
+    }
     const Setpoint p = setpoint_at(*stream_, stream_->next);
     if (!ring_.push(p)) break;  // full: the RT loop has not caught up; try again next tick
     ++stream_->next;
@@ -713,12 +736,15 @@ daemon::motion::FeedEnvelope Streamer::envelope_of(const Plan& plan) const {
 }
 
 double Streamer::feed_target(const Stream& s) const {
-  return held_ ? 0.0 : s.envelope.clamp(override_rate_);
+  // Unheld: the rate the job started at under the override (a plan without headroom at 100 %
+  // runs at 100 % when the override asks for that much or more).
+  return held_ ? 0.0 : daemon::motion::start_rate(override_rate_, s.envelope.max_rate);
 }
 
-void Streamer::apply_feed(const char* why) {
+void Streamer::apply_feed(const char* why, bool local) {
   if (!stream_ || stream_->stop_ramp || stream_->ended) return;
   Stream& s = *stream_;
+  s.retry_feed = false;
   StreamerEvent ev;
   ev.job_id = s.job_id;
   ev.kind = StreamerEventKind::kFeedRefused;
@@ -728,13 +754,38 @@ void Streamer::apply_feed(const char* why) {
     return;
   }
   const std::size_t i = s.next;
-  const double local = static_cast<double>(i - s.feed_origin) * config_.period_s;
+  const double t_local = static_cast<double>(i - s.feed_origin) * config_.period_s;
   daemon::motion::FeedState from;
   from.tau = sample_time(i, s.duration, config_.period_s);
-  if (s.warped) from = s.feed.at(local);
+  if (s.warped) from = s.feed.at(t_local);
   const double target = feed_target(s);
-  if (from.r == target && from.dr == 0.0) return;
-  if (from.r > s.envelope.max_rate && from.dr == 0.0) {
+  if (from.r == target && from.dr == 0.0) {
+    if (s.warped && s.feed.target() != target) {
+      // A ramp announced but not begun (the wait of a local one): it is called off.
+      s.feed = daemon::motion::FeedProfile::constant(from.tau, target);
+      s.feed_origin = i;
+      ev.kind = StreamerEventKind::kFeedChanged;
+      ev.rate_from = ev.rate_to = target;
+      ev.total_time = from.tau;
+      ev.message = why;
+      emit(std::move(ev));
+    }
+    return;
+  }
+  const double top = s.envelope.max_rate * (1 + 1e-12);
+  if (local && (from.r > top || target > top)) {
+    if (from.dr != 0.0) {
+      // A climb under way (the only ramp above the plan's highest rate): the change follows when
+      // it is over, at rate 100 %.
+      s.retry_feed = true;
+      s.retry_window = -1;
+      s.retry_why = why;
+      return;
+    }
+    apply_local_feed(s, from, target, why);
+    return;
+  }
+  if (from.r > top && from.dr == 0.0) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "%s refused: the plan reaches the machine's %s on axis %s at 100 %%; the job "
@@ -746,8 +797,9 @@ void Streamer::apply_feed(const char* why) {
     return;
   }
   daemon::motion::FeedProfile next;
-  const double brake = s.warped ? s.feed.bound_at(local) : 0.0;
-  if (!daemon::motion::FeedProfile::change(from, target, s.envelope, brake, next)) {
+  const double brake = s.warped ? s.feed.bound_at(t_local) : 0.0;
+  const double reach = std::min(target, s.envelope.max_rate);
+  if (!daemon::motion::FeedProfile::change(from, reach, s.envelope, brake, next)) {
     ev.message = std::string(why) + " refused: no headroom for the ramp";
     emit(std::move(ev));
     return;
@@ -757,10 +809,104 @@ void Streamer::apply_feed(const char* why) {
   s.warped = true;
   ev.kind = StreamerEventKind::kFeedChanged;
   ev.rate_from = from.r;
-  ev.rate_to = target;
+  ev.rate_to = reach;
   ev.ramp_s = next.duration();
   ev.total_time = from.tau;
   ev.message = why;
+  emit(std::move(ev));
+}
+
+void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from, double target,
+                                const char* why) {
+  namespace dm = daemon::motion;
+  StreamerEvent ev;
+  ev.job_id = s.job_id;
+  ev.kind = StreamerEventKind::kFeedChanged;
+  ev.local = true;
+  ev.rate_from = from.r;
+  ev.total_time = from.tau;
+  ev.message = why;
+  // The stretch of path the search may use: the whole plan (a timing-only one laid out for the
+  // record), or else the window streaming now of a timing-only plan (its later windows are
+  // searched when the stream reaches them).
+  const bool whole = !s.timing || (s.record && s.record->segments() > 0);
+  const Trajectory* path = !s.timing ? &s.trajectory : whole ? s.record.get() : nullptr;
+  double offset = 0.0, end = s.duration;
+  bool more_windows = false;
+  if (!path) {
+    // No laid-out copy of a timing-only plan (memory stays bounded): the window streaming now and
+    // the next few, laid out for the search (memory for kSearchWindows windows, at a hold or a
+    // resume only); later windows are searched when the stream reaches them.
+    constexpr int kSearchWindows = 8;
+    const int last = std::min(s.window + kSearchWindows - 1, s.timing->windows - 1);
+    search_path_ = lay_out_windows(*s.timing, std::max(0, s.window), last, solver_);
+    path = &search_path_;
+    offset = s.window_start;
+    end = std::min(s.duration, offset + search_path_.duration());
+    more_windows = last < s.timing->windows - 1;
+  }
+  // Candidates every 2 ms of job time (or one cycle at the rate in force, if longer): fine
+  // enough that a hold waits at most that much past the first point where it fits.
+  const double step = std::max(0.002, config_.period_s * from.r);
+  dm::FeedProfile next;
+  const dm::LocalRamp found =
+      dm::find_local_ramp(*path, offset, end, from, target, config_.machine_limits, step, next);
+  const std::size_t i = s.next;
+  if (found.found) {
+    s.feed = next;
+    s.feed_origin = i;
+    s.warped = true;
+    ev.rate_to = target;
+    ev.ramp_s = found.ramp_s;
+    ev.wait_s = found.wait_s;
+    ev.ramp_from = found.tau0;
+    emit(std::move(ev));
+    return;
+  }
+  if (target > from.r && from.r < s.envelope.max_rate && s.envelope.max_rate > 0) {
+    // From rest where the path ahead leaves no headroom at 100 %: up to the plan's highest rate
+    // (its global headroom allows that everywhere), and on to 100 % where the path allows.
+    dm::FeedProfile up;
+    if (dm::FeedProfile::change(from, s.envelope.max_rate, s.envelope, 0.0, up)) {
+      s.feed = up;
+      s.feed_origin = i;
+      s.warped = true;
+      s.retry_feed = true;
+      s.retry_window = -1;
+      s.retry_why = "climb";
+      ev.local = false;
+      ev.climb = true;
+      ev.rate_to = s.envelope.max_rate;
+      ev.ramp_s = up.duration();
+      emit(std::move(ev));
+      return;
+    }
+  }
+  if (more_windows) {
+    // Not in this window: the search goes on in the next one.
+    s.retry_feed = true;
+    s.retry_window = s.window;
+    s.retry_why = why;
+    return;
+  }
+  if (target < from.r) {
+    // No stretch of path before the end leaves headroom for the ramp (a short move at a limit
+    // throughout): the job comes to rest at its own end, which is the hold's end.
+    ev.at_end = true;
+    ev.rate_to = 0.0;
+    ev.ramp_s = 0.0;
+    ev.wait_s = from.r > 0 ? (s.duration - from.tau) / from.r : 0.0;
+    ev.ramp_from = s.duration;
+    emit(std::move(ev));
+    return;
+  }
+  // A climb that found no headroom before the end: the job ends at the rate it runs at.
+  ev.kind = StreamerEventKind::kFeedRefused;
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "%s: the path ahead leaves no headroom to reach %.0f %%; the job ends at %.0f %%",
+                why, target * 100.0, from.r * 100.0);
+  ev.message = buf;
   emit(std::move(ev));
 }
 

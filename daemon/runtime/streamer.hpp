@@ -72,6 +72,13 @@ struct StreamerEvent {
   double approach_s = 0.0;  // a cyclic job's approach to its first via point (0 = none), in total
   daemon::motion::FeedEnvelope feed;                    // kPlanned: how far its feed may be raised
   double rate_from = 1.0, rate_to = 1.0, ramp_s = 0.0;  // kFeedChanged
+  // kFeedChanged of a ramp bounded by the local headroom (motion/local_headroom.hpp): the job
+  // runs on at its rate for wait_s before the ramp starts at job time ramp_from; at_end: no
+  // stretch of path before the end left headroom, the job comes to rest at its own end, in
+  // wait_s (ramp_s 0). climb: the ramp goes to the plan's highest rate first and on to rate_to
+  // where the path ahead leaves headroom.
+  double wait_s = 0.0, ramp_from = 0.0;
+  bool local = false, at_end = false, climb = false;
   ErrorCode code = ErrorCode::kOk;
   std::string message;
 };
@@ -128,7 +135,9 @@ class Streamer {
     std::shared_ptr<const Plan> timing;
     int window = -1;
     double window_start = 0.0;         // time of the first via point of `window` in the job
-    std::optional<Trajectory> record;  // for last_started(), until the stream begins
+    // For last_started() (shared with it once the stream begins) and, for a timing-only plan,
+    // the whole path a hold may search for headroom on (motion/local_headroom.hpp).
+    std::shared_ptr<const Trajectory> record;
     // The warped time base: job time tau of setpoint i is feed.at((i - feed_origin) x period).
     // Not warped (rate 1 from the start, never changed): the plain sample times, as planned.
     daemon::motion::FeedEnvelope envelope;
@@ -136,6 +145,12 @@ class Streamer {
     std::size_t feed_origin = 0;
     bool warped = false;
     bool ended = false;  // its last setpoint was queued
+    // A feed change that waits: for the ramp under way to end (a hold during a climb), for the
+    // plan's highest rate to be reached before the climb to 100 %, or (a timing-only plan) for
+    // the next window, whose path may leave headroom where this one did not.
+    bool retry_feed = false;
+    int retry_window = -1;  // the window the search covered (-1: retry when the ramp ends)
+    const char* retry_why = "";
   };
   enum class Op { kPlan, kStart, kStop, kForget, kStall, kOverride, kHold, kResume };
   struct Work {
@@ -164,7 +179,12 @@ class Streamer {
   // The rate the streaming job should run at now (0 held, else the override clamped), and the
   // ramp of the stream to it from the next setpoint to be queued.
   double feed_target(const Stream& s) const;
-  void apply_feed(const char* why);
+  // `local`: a hold, resume or climb, which may use the local headroom of the path ahead (an
+  // override uses the plan's global headroom only).
+  void apply_feed(const char* why, bool local = false);
+  // The ramp of `s` from `from` to `target` bounded by the local headroom; emits what it did.
+  void apply_local_feed(Stream& s, const daemon::motion::FeedState& from, double target,
+                        const char* why);
   daemon::motion::FeedEnvelope envelope_of(const Plan& plan) const;
   // Makes `trajectory` the window of `s` that holds job time t (forward only, as the stream
   // goes); false if it could not be built (it was built and checked at plan time).
@@ -190,7 +210,7 @@ class Streamer {
   std::deque<StreamerEvent> events_;
   std::map<std::uint32_t, Plan> plans_;
   std::map<std::uint32_t, daemon::motion::FeedEnvelope> envelopes_;  // of plans_
-  std::optional<Trajectory> last_started_;
+  std::shared_ptr<const Trajectory> last_started_;
   bool quit_ = false;
   std::thread thread_;
 
@@ -202,6 +222,7 @@ class Streamer {
   // starts while the ring still drains.
   std::optional<Setpoint> last_end_;
   Interpolator solver_;         // builds the windows of timing-only plans
+  Trajectory search_path_;      // windows ahead laid out for a hold's search (timing-only plans)
   double override_rate_ = 1.0;  // the commanded feed override
   bool held_ = false;
 };

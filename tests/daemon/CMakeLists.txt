@@ -34,6 +34,9 @@ target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
 gantry_test(daemon_feed_rate_test feed_rate_test.cpp)
 target_link_libraries(daemon_feed_rate_test PRIVATE gantryd_pure)
 
+gantry_test(daemon_local_headroom_test local_headroom_test.cpp)
+target_link_libraries(daemon_local_headroom_test PRIVATE gantryd_pure)
+
 # systemd-analyze verify / security on systemd/gantryd.service. A missing systemd-analyze fails
 # the test; exit 77 (skipped) only with GANTRY_NO_SYSTEMD=1, for machines that cannot have it.
 set(gantryd_binary "")

@@ -607,17 +607,20 @@ TEST_F(Feed, AbortEndsAHeldJob) {
   EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kAborted);
 }
 
-TEST_F(Feed, AJobPlannedWithoutHeadroomRunsAtFullFeedAndRefusesHold) {
-  moving({97, 1, 3});  // at 100 % its jerk on y leaves no headroom
-  const auto r = send("680#47.00");
-  ASSERT_EQ(r.size(), 1u);
-  const auto& no = std::get<protocol::Rejected>(r[0]);
-  EXPECT_EQ(no.code, ProtocolError::kNoHeadroom);
-  EXPECT_EQ(no.index, 3 << 8 | 1);  // jerk, axis y
-  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
+TEST_F(Feed, AJobPlannedWithoutHeadroomRunsAtFullFeedAndCanBeHeld) {
+  moving({97, 1, 3});  // at 100 % its jerk on y leaves no global headroom
   // The override is taken for later jobs; this one stays at 100 %.
   EXPECT_EQ(std::get<protocol::Accepted>(send("680#49.32")[0]).info, 100);
   EXPECT_EQ(status_override(), 100);
+  // HOLD is accepted all the same: the planner thread ramps where the path leaves headroom.
+  const auto r = send("680#47.00");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_TRUE(std::holds_alternative<protocol::Accepted>(r[0]));
+  EXPECT_EQ(m_.group().state(), State::kHeld);
+  const auto resumed = send("680#48.00");
+  ASSERT_EQ(resumed.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Accepted>(resumed[0]).info, 100);
+  EXPECT_EQ(m_.group().state(), State::kDiscreteMotion);
 }
 
 }  // namespace

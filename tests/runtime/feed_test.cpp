@@ -1,13 +1,15 @@
 // Feed override, hold and resume on the whole stack, in-process (gantry_harness.hpp): the override
 // changed mid-job (down, up to 150 % and clamped), HOLD at rest within the computed ramp time,
-// RESUME on the same path, STOP and ABORT of a held job, HOLD refused for a plan without headroom.
+// RESUME on the same path, STOP and ABORT of a held job, HOLD of the demo job (a plan without global headroom).
 // Every setpoint the loop sent keeps the machine limits on p, v, a, j and the differences of the
 // positions (the harness checks it at the end of every case); here the stream is also checked to
 // be the plan at the warped times, and the reaction time of a change to be the ring's lead.
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "gantry/extrema.hpp"
 #include "gantry_harness.hpp"
@@ -246,20 +248,111 @@ TEST_F(Feed, AHoldTooLateForTheJobEndsWithItAndTheNextJobMoves) {
   EXPECT_EQ(done(2)->outcome, proto::Outcome::kCompleted);
 }
 
-// The example job is planned with the machine's own limits: no headroom at 100 %.
-TEST(FeedAtTheLimits, HoldIsRefusedForAPlanWithoutHeadroom) {
-  Gantry g(config_with({}));
+// The example job (the demo's, examples/pick-and-place.toml) is planned with the machine's own
+// limits: no global headroom at 100 %. HOLD is accepted all the same, the log announces when the
+// axes are at rest, they are at rest on the path by then, and RESUME completes the job. Every
+// setpoint keeps the machine limits (the harness checks p, v, a, j and the differences).
+TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompletesIt) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
+  auto log = std::make_shared<spdlog::logger>("feed_at_the_limits", sink);
+  Gantry g(config_with({}), {}, log);
   g.start_moving();
-  g.sys().controller().command(proto::Hold{0});
-  g.run_for(0.05);
-  std::optional<proto::Rejected> no;
-  for (const auto& r : g.replies_of<proto::Rejected>()) {
-    if (r.command == 0x47) no = r;
+  const auto plan = g.sys().streamer().last_started();
+  ASSERT_TRUE(plan);
+  std::vector<double> peak[3];
+  for (int d = 0; d < 3; ++d) {
+    for (int a = 0; a < 3; ++a) {
+      const ValueRange r = trajectory_range(*plan, a, static_cast<Derivative>(d + 1));
+      peak[d].push_back(std::max(std::fabs(r.min), std::fabs(r.max)));
+    }
   }
-  ASSERT_TRUE(no) << "HOLD was not refused";
-  EXPECT_EQ(no->code, proto::ProtocolError::kNoHeadroom);
-  EXPECT_TRUE(g.state() == motion::State::kDiscreteMotion);
-  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  const auto global =
+      motion::feed_envelope(peak[0], peak[1], peak[2], g.sys().config().machine().limits);
+  ASSERT_LT(global.max_rate, 1.0) << "the example job should use a machine limit to the full";
+  const std::uint32_t hold_at = g.sys().shared().commanded.read().index;
+  g.sys().controller().command(proto::Hold{0});
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kHeld; }, 1.0));
+  bool accepted = false;
+  for (const auto& r : g.replies_of<proto::Accepted>()) accepted = accepted || r.command == 0x47;
+  for (const auto& r : g.replies_of<proto::Rejected>()) EXPECT_NE(r.command, 0x47) << "refused";
+  ASSERT_TRUE(accepted);
+  // The announcement: "job 1: hold from job time X s, at 0 % after Y s: ...".
+  double announced = -1.0, from_t = -1.0;
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        for (const auto& line : sink->last_formatted()) {
+          const auto at = line.find("job 1: hold from job time ");
+          if (at == std::string::npos) continue;
+          if (std::sscanf(line.c_str() + at, "job 1: hold from job time %lf s, at 0 %% after %lf s",
+                          &from_t, &announced) == 2) {
+            return true;
+          }
+        }
+        return false;
+      },
+      2.0))
+      << "no announcement of the hold in the log";
+  ASSERT_GT(announced, 0.0);
+  std::printf("demo job held from job time %.3f s, at rest after %.3f s (global max rate %.2f)\n",
+              from_t, announced, global.max_rate);
+  const double dt = g.sys().period_s();
+  const std::size_t lead = static_cast<std::size_t>(g.sys().config().lead_ms * 1e-3 / dt);
+  g.run_for(announced + lead * dt + 0.5);
+  ASSERT_EQ(g.state(), motion::State::kHeld);
+  std::vector<Setpoint> s;
+  for (const auto& e : g.trace()) {
+    if (e.from_ring && e.setpoint.job_id == 1) s.push_back(e.setpoint);
+  }
+  // At rest: rate 0 and no acceleration or jerk left. The first such setpoint is at most the
+  // announced time after the setpoint the hold was computed for, which is at most the lead
+  // (plus the wake-up slack) after the command.
+  std::size_t i1 = 0;
+  while (i1 < s.size() && !(s[i1].index >= hold_at && s[i1].rate == 0.0 &&
+                            s[i1].acceleration[0] == 0.0 && s[i1].jerk[0] == 0.0 &&
+                            s[i1].acceleration[1] == 0.0 && s[i1].jerk[1] == 0.0 &&
+                            s[i1].acceleration[2] == 0.0 && s[i1].jerk[2] == 0.0)) {
+    ++i1;
+  }
+  ASSERT_LT(i1, s.size()) << "never at rest";
+  const double took = (s[i1].index - hold_at) * dt;
+  EXPECT_LE(took, announced + (lead + 50 + 2) * dt) << [&] {
+    std::string all;
+    for (const auto& line : sink->last_formatted()) all += line;
+    return all;
+  }();
+  // The computed time is honest: the rest setpoint is the cycle at or after it, counted from the
+  // setpoint the hold was computed for (the one at the announced job time; the log has ms).
+  std::size_t i0 = 0;
+  while (i0 < i1 && std::fabs(s[i0].t - from_t) > 0.6e-3) ++i0;
+  ASSERT_LT(i0, i1) << "no setpoint at the announced job time " << from_t;
+  EXPECT_NEAR((s[i1].index - s[i0].index) * dt, announced, 2 * dt);
+  for (std::size_t i = i1; i < s.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_EQ(s[i].position[a], s[i1].position[a]) << "moved while held";
+      ASSERT_EQ(s[i].velocity[a], 0.0);
+    }
+  }
+  // On the path: every setpoint is the plan at its job time.
+  for (const auto& p : s) {
+    for (int a = 0; a < 3; ++a) ASSERT_NEAR(p.position[a], plan->state(a, p.t).p, 1e-9);
+  }
+  EXPECT_LT(s[i1].t, plan->duration());
+  g.sys().controller().command(proto::Resume{0});
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        for (const auto& d : g.replies_of<proto::Done>()) {
+          if (d.job == 1) return true;
+        }
+        return false;
+      },
+      20.0))
+      << "no DONE after RESUME";
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+  s.clear();
+  for (const auto& e : g.trace()) {
+    if (e.from_ring && e.setpoint.job_id == 1) s.push_back(e.setpoint);
+  }
+  EXPECT_NEAR(s.back().t, plan->duration(), 1e-9);  // the whole path, to its end
 }
 
 }  // namespace
