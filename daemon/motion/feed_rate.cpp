@@ -145,6 +145,7 @@ void FeedProfile::push_s_ramp(FeedState& s, double& t, double target, const Ramp
     const bool cruise = mag >= b.d1 * b.d1 / b.d2;
     const double t1 = cruise ? b.d1 / b.d2 : std::sqrt(mag / b.d2);
     const double t2 = cruise ? mag / b.d1 - b.d1 / b.d2 : 0.0;
+    d1_ = std::max(d1_, b.d1);
     push(s, t, sign * b.d2, t1, b.d2);
     if (t2 > 0) push(s, t, 0.0, t2, b.d2);
     push(s, t, -sign * b.d2, t1, b.d2);
@@ -179,8 +180,8 @@ bool FeedProfile::change(const FeedState& from, double target, const FeedEnvelop
   return true;
 }
 
-bool FeedProfile::ramp_after(const FeedState& from, double wait, double target,
-                             const RampBounds& b, FeedProfile& out) {
+bool FeedProfile::ramp_after(const FeedState& from, double wait, double target, const RampBounds& b,
+                             FeedProfile& out) {
   if (std::fabs(from.dr) > kNoSlope || !(wait >= 0)) return false;
   if (target != from.r && (!(b.d1 > 0) || !(b.d2 > 0))) return false;
   FeedProfile p;
@@ -198,6 +199,16 @@ int FeedProfile::phase_at(double t) const {
   int k = 0;
   while (k + 1 < count_ && phases_[k + 1].t0 <= t) ++k;
   return k;
+}
+
+Interval FeedProfile::ddr_range(double t0, double t1) const {
+  const int first = phase_at(t0);
+  Interval out{phases_[first].start.ddr, phases_[first].start.ddr};
+  for (int k = first + 1; k < count_ && phases_[k].t0 <= t1; ++k) {
+    out.lo = std::min(out.lo, phases_[k].start.ddr);
+    out.hi = std::max(out.hi, phases_[k].start.ddr);
+  }
+  return out;
 }
 
 FeedState FeedProfile::at(double t) const {

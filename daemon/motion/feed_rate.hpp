@@ -64,6 +64,11 @@ RampBounds ramp_bounds(const FeedEnvelope& e, double top_rate);
 // 0 when a peak is at its limit there. For envelopes of a stretch of path (local_headroom.hpp).
 RampBounds headroom_bounds(const FeedEnvelope& e, double top_rate);
 
+// A closed range of values.
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
+
 // The warped time base at one instant: tau and its first three derivatives in t.
 struct FeedState {
   double tau = 0.0;
@@ -98,6 +103,10 @@ class FeedProfile {
   // The r'' bound the phase in force at t follows (0 for a constant rate): what a change at t
   // brakes r' with.
   double bound_at(double t) const { return phases_[phase_at(t)].bound; }
+  // The range of r'' over [t0, t1]: the hull of the constant r'' of every phase in force there.
+  Interval ddr_range(double t0, double t1) const;
+  // The r' bound of the ramp (no |r'| in it is larger; 0 for a constant rate).
+  double bound_d1() const { return d1_; }
 
  private:
   struct Phase {
@@ -112,6 +121,7 @@ class FeedProfile {
   int count_ = 0;
   double end_ = 0.0;
   double target_ = 1.0;
+  double d1_ = 0.0;
 };
 
 // The rate a job starts at (from rest: no ramp) under the override `commanded`, for a plan whose

@@ -30,12 +30,18 @@ constexpr double kTinyWindow = 1e-12;
 
 }  // namespace
 
-WindowPeaks window_peaks(const Trajectory& traj, double t0, double t1) {
-  WindowPeaks out;
+double WindowRanges::peak(int order, int axis) const {
+  const Interval& r = d[order - 1][axis];
+  return std::max(std::fabs(r.lo), std::fabs(r.hi));
+}
+
+WindowRanges window_ranges(const Trajectory& traj, double t0, double t1) {
+  WindowRanges out;
   out.axes = std::min(traj.axes(), kMaxFeedAxes);
   if (traj.segments() == 0) return out;
   t0 = std::clamp(t0, 0.0, traj.duration());
   t1 = std::clamp(t1, t0, traj.duration());
+  bool first = true;
   for (int k = traj.segment_at(t0); k < traj.segments(); ++k) {
     const double start = traj.knot(k), T = traj.segment_duration(k);
     if (k > 0 && start > t1) break;
@@ -47,89 +53,172 @@ WindowPeaks window_peaks(const Trajectory& traj, double t0, double t1) {
       double q[poly::kCoefficients] = {};
       const int deg = traj.degree(k);
       restrict_to(traj.coefficients(k, a), deg, u0, w, q);
-      // Derivatives in x are w T times those in time, per order: the peaks of the piece are
+      // Derivatives in x are w T times those in time, per order: the ranges of the piece are
       // those of the restricted polynomial divided by (w T)^r. A piece of no length is the value
       // at one instant, taken from the segment itself.
-      double peak[3];
+      Interval piece[3];
       if (w * T > kTinyWindow) {
         poly::Range r[3];
         poly::derivative_ranges(q, deg, r);
         double scale = 1.0;
         for (int d = 0; d < 3; ++d) {
           scale /= w * T;
-          peak[d] = std::max(std::fabs(r[d].min), std::fabs(r[d].max)) * scale;
+          piece[d] = {r[d].min * scale, r[d].max * scale};
         }
       } else {
         const AxisState s = traj.state_in(k, a, start + u0 * T);
-        peak[0] = std::fabs(s.v);
-        peak[1] = std::fabs(s.a);
-        peak[2] = std::fabs(s.j);
+        piece[0] = {s.v, s.v};
+        piece[1] = {s.a, s.a};
+        piece[2] = {s.j, s.j};
       }
-      out.v[a] = std::max(out.v[a], peak[0]);
-      out.a[a] = std::max(out.a[a], peak[1]);
-      out.j[a] = std::max(out.j[a], peak[2]);
+      for (int d = 0; d < 3; ++d) {
+        Interval& o = out.d[d][a];
+        o.lo = first ? piece[d].lo : std::min(o.lo, piece[d].lo);
+        o.hi = first ? piece[d].hi : std::max(o.hi, piece[d].hi);
+      }
     }
+    first = false;
     if (start + T >= t1) break;
   }
   return out;
 }
 
-LocalRamp find_local_ramp(const Trajectory& traj, double offset, double tau_end,
-                          const FeedState& from, double target, const Limits& machine, double step,
-                          FeedProfile& out, int max_evaluations) {
+namespace {
+
+double symmetric(double lo, double hi) { return std::min(std::fabs(lo), std::fabs(hi)); }
+
+}  // namespace
+
+HeadroomSearch::HeadroomSearch() : bins_(new WindowRanges[kBins]) {}
+
+void HeadroomSearch::ranges(double t0, double t1, WindowRanges& out) {
+  const int b0 = std::clamp(static_cast<int>(std::floor((t0 - start_) / width_)), 0, kBins - 1);
+  const int b1 = std::clamp(static_cast<int>(std::floor((t1 - start_) / width_)), b0, kBins - 1);
+  for (; known_ <= b1; ++known_) {
+    const double from = start_ + known_ * width_ - offset_;
+    bins_[known_] = window_ranges(*traj_, from, from + width_);
+  }
+  out = bins_[b0];
+  for (int b = b0 + 1; b <= b1; ++b) {
+    for (int d = 0; d < 3; ++d) {
+      for (int i = 0; i < axes_; ++i) {
+        out.d[d][i].lo = std::min(out.d[d][i].lo, bins_[b].d[d][i].lo);
+        out.d[d][i].hi = std::max(out.d[d][i].hi, bins_[b].d[d][i].hi);
+      }
+    }
+  }
+}
+
+namespace {
+
+// Interval arithmetic: every product of a value in x and one in y lies in the result.
+Interval times(Interval x, Interval y) {
+  const double c[4] = {x.lo * y.lo, x.lo * y.hi, x.hi * y.lo, x.hi * y.hi};
+  return {std::min({c[0], c[1], c[2], c[3]}), std::max({c[0], c[1], c[2], c[3]})};
+}
+Interval plus(Interval x, Interval y) { return {x.lo + y.lo, x.hi + y.hi}; }
+Interval scaled(double k, Interval x) { return {k * x.lo, k * x.hi}; }  // k >= 0
+bool within(Interval x, double lo, double hi) { return x.lo >= lo && x.hi <= hi; }
+
+}  // namespace
+
+bool HeadroomSearch::passes(const FeedProfile& p, const Limits& machine) {
+  const double T = p.duration(), h = T / kPieces;
+  const double d1 = p.bound_d1(), d2 = p.bound_at(0.0);
+  FeedState fa = p.at(0.0);
+  WindowRanges w;
+  for (int m = 0; m < kPieces; ++m) {
+    const double ta = h * m, tb = h * (m + 1);
+    const FeedState fb = p.at(tb);
+    // The rate on this piece: r is monotone on an S-ramp (between its ends); r' changes by at
+    // most d2 per second, so it lies within (r'(ta) + r'(tb) -+ d2 h) / 2 (and within +-d1);
+    // r'' takes the values of the phases in force.
+    const Interval r{std::min(fa.r, fb.r), std::max(fa.r, fb.r)};
+    const Interval dr{std::max(-d1, (fa.dr + fb.dr - d2 * h) / 2),
+                      std::min(d1, (fa.dr + fb.dr + d2 * h) / 2)};
+    const Interval ddr = p.ddr_range(ta, tb);
+    const Interval r2 = times(r, r), r3 = times(r2, r);
+    ranges(fa.tau, fb.tau, w);
+    // v = p' r, a = p'' r^2 + p' r', j = p''' r^3 + 3 p'' r r' + p' r'': each term's interval,
+    // summed, holds every value the drive can see on the piece.
+    for (int i = 0; i < axes_; ++i) {
+      const AxisLimits& l = machine.axes[i];
+      const Interval& v = w.d[0][i];
+      const Interval& a = w.d[1][i];
+      const Interval& j = w.d[2][i];
+      if (!within(times(v, r), l.v_min, l.v_max)) return false;
+      if (!within(plus(times(a, r2), times(v, dr)), l.a_min, l.a_max)) return false;
+      const Interval jerk =
+          plus(plus(times(j, r3), scaled(3.0, times(times(a, r), dr))), times(v, ddr));
+      if (!within(jerk, l.j_min, l.j_max)) return false;
+    }
+    fa = fb;
+  }
+  return true;
+}
+
+LocalRamp HeadroomSearch::find(const Trajectory& traj, double offset, double tau_end,
+                               const FeedState& from, double target, const Limits& machine,
+                               FeedProfile& out) {
   LocalRamp best;
   const double r0 = from.r;
-  const double top = std::max(r0, target);
-  if (std::fabs(from.dr) > 0 || !(r0 >= 0) || !(target >= 0) || traj.segments() == 0) return best;
+  if (std::fabs(from.dr) > 0 || !(r0 >= 0) || !(target >= 0) || traj.segments() == 0 ||
+      target == r0) {
+    return best;
+  }
   tau_end = std::min(tau_end, offset + traj.duration());
-  step = std::max(step, 1e-6);
-  // The first window tried is one step long; it grows to the ramp's own span until the ramp
-  // ends inside it (the span grows with the window's peaks, so this is a fixed-point search
-  // from below, inflated to end in a few rounds).
-  double span = step;
-  for (double tau0 = from.tau; tau0 < tau_end && best.evaluations < max_evaluations;) {
-    bool blocked = false;
-    for (int round = 0; round < 12 && best.evaluations < max_evaluations; ++round) {
-      const double tau1 = std::min(tau0 + span, tau_end);
-      const WindowPeaks w = window_peaks(traj, tau0 - offset, tau1 - offset);
-      ++best.evaluations;
-      const FeedEnvelope e = feed_envelope(std::span(w.v.data(), w.axes),
-                                           std::span(w.a.data(), w.axes),
-                                           std::span(w.j.data(), w.axes), machine);
-      const RampBounds b = headroom_bounds(e, top);
-      if (top > e.steady_rate || !(b.d1 > 0) || !(b.d2 > 0)) {
-        // A peak in this window is at its limit at the ramp's top rate: no ramp over it.
-        best.bound = e.bound;
-        best.axis = e.axis;
-        blocked = true;
-        break;
-      }
-      FeedState start = from;
-      start.tau = tau0;
-      FeedProfile p;
-      const double wait = r0 > 0 ? (tau0 - from.tau) / r0 : 0.0;
-      if (!FeedProfile::ramp_after(start, 0.0, target, b, p)) return best;
-      const double ramp_end = p.at(p.duration()).tau;
-      if (ramp_end <= tau1 + 1e-12) {
-        // The window holds the whole ramp, so its peaks bound every instant of it.
-        start.tau = from.tau;
-        if (!FeedProfile::ramp_after(start, wait, target, b, out)) return best;
+  if (!(tau_end > from.tau)) return best;
+  traj_ = &traj;
+  offset_ = offset;
+  start_ = from.tau;
+  width_ = std::max(kBinS, (tau_end - start_) / (kBins - 1));
+  known_ = 0;
+  axes_ = std::min({traj.axes(), kMaxFeedAxes, static_cast<int>(machine.axes.size())});
+  // The ladder of r' and r'' bounds: from twice what an axis at the machine's velocity limit
+  // allows (a_i / v_i, j_i / v_i; a plan's velocity is mostly below it) down by 0.6 a step.
+  // Faster ramps come first, so the first that passes is the shortest of the ladder there.
+  double d1 = 1e9, d2 = 1e9;
+  for (int i = 0; i < axes_; ++i) {
+    const AxisLimits& l = machine.axes[i];
+    const double v = symmetric(l.v_min, l.v_max);
+    d1 = std::min(d1, 2 * symmetric(l.a_min, l.a_max) / v);
+    d2 = std::min(d2, 2 * symmetric(l.j_min, l.j_max) / v);
+  }
+  // Starts every two bins of job time; from rest only here (a rate of 0 never gets anywhere).
+  const double step = 2 * width_;
+  for (double tau0 = from.tau; tau0 < tau_end; tau0 += step) {
+    ++best.candidates;
+    FeedState start = from;
+    start.tau = tau0;
+    // r' and r'' bounds on two ladders (the r'' bound sets the jerk step at the ramp's start,
+    // V r'', the r' bound the acceleration's, V r'), fastest first along each.
+    bool late = true;
+    double s1 = 1.0;
+    for (int k1 = 0; k1 < kScales; ++k1, s1 *= 0.5) {
+      double s2 = 1.0;
+      for (int k2 = 0; k2 < kScales; ++k2, s2 *= 0.5) {
+        const RampBounds b{d1 * s1, d2 * s2};
+        FeedProfile p;
+        if (!FeedProfile::ramp_after(start, 0.0, target, b, p)) return best;
+        const double tau1 = p.at(p.duration()).tau;
+        if (tau1 > tau_end) break;  // slower ramps sweep more: none of them ends in time
+        late = false;
+        if (!passes(p, machine)) continue;
+        const double wait = r0 > 0 ? (tau0 - from.tau) / r0 : 0.0;
+        if (!FeedProfile::ramp_after(from, wait, target, b, out)) return best;
         best.found = true;
         best.wait_s = wait;
         best.ramp_s = p.duration();
         best.tau0 = tau0;
-        best.tau1 = ramp_end;
+        best.tau1 = tau1;
+        best.bins = known_;
         return best;
       }
-      if (tau1 >= tau_end) break;  // it would not end before the window does
-      span = std::max(1.25 * (ramp_end - tau0), span * 1.25);
     }
-    if (r0 == 0) break;  // at rest the ramp can only start here
-    // The next candidate: a fraction of the ramp's span on (near a limit the span is long and
-    // the step coarse; where the ramp fits, the first candidate wins), at least `step`.
-    tau0 += std::max(step, blocked ? step : span / 8);
-    if (blocked) span = std::max(step, span / 2);
+    if (late) break;  // not even the fastest ramp ends before the end: no later start will
+    if (r0 == 0) break;
   }
+  best.bins = known_;
   return best;
 }
 

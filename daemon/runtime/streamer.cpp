@@ -845,12 +845,9 @@ void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from
     end = std::min(s.duration, offset + search_path_.duration());
     more_windows = last < s.timing->windows - 1;
   }
-  // Candidates every 2 ms of job time (or one cycle at the rate in force, if longer): fine
-  // enough that a hold waits at most that much past the first point where it fits.
-  const double step = std::max(0.002, config_.period_s * from.r);
   dm::FeedProfile next;
   const dm::LocalRamp found =
-      dm::find_local_ramp(*path, offset, end, from, target, config_.machine_limits, step, next);
+      headroom_.find(*path, offset, end, from, target, config_.machine_limits, next);
   const std::size_t i = s.next;
   if (found.found) {
     s.feed = next;

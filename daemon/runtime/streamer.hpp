@@ -20,6 +20,7 @@
 #include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
 #include "motion/feed_rate.hpp"
+#include "motion/local_headroom.hpp"
 #include "runtime/rt_shared.hpp"
 #include "runtime/setpoint_ring.hpp"
 
@@ -134,7 +135,7 @@ class Streamer {
     // A timing-only plan: its windows are built one after another into `trajectory`.
     std::shared_ptr<const Plan> timing;
     int window = -1;
-    double window_start = 0.0;         // time of the first via point of `window` in the job
+    double window_start = 0.0;  // time of the first via point of `window` in the job
     // For last_started() (shared with it once the stream begins) and, for a timing-only plan,
     // the whole path a hold may search for headroom on (motion/local_headroom.hpp).
     std::shared_ptr<const Trajectory> record;
@@ -221,9 +222,10 @@ class Streamer {
   // The last setpoint queued that ended a job (not a stop ramp): where a job buffered behind it
   // starts while the ring still drains.
   std::optional<Setpoint> last_end_;
-  Interpolator solver_;         // builds the windows of timing-only plans
-  Trajectory search_path_;      // windows ahead laid out for a hold's search (timing-only plans)
-  double override_rate_ = 1.0;  // the commanded feed override
+  Interpolator solver_;     // builds the windows of timing-only plans
+  Trajectory search_path_;  // windows ahead laid out for a hold's search (timing-only plans)
+  daemon::motion::HeadroomSearch headroom_;  // its bins are made once, here
+  double override_rate_ = 1.0;               // the commanded feed override
   bool held_ = false;
 };
 

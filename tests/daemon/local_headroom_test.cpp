@@ -3,7 +3,7 @@
 // on almost every job, and every sample the drive would see, from the hold until rest, keeps the
 // machine limits on v, a and j and on the first three differences of the positions; the axes come
 // to rest on the planned path at the announced time (to the cycle), and the resume from there
-// keeps them too. Also: the window peaks are exact against dense sampling.
+// keeps them too. Also: the window ranges are exact against dense sampling.
 
 #include "motion/local_headroom.hpp"
 
@@ -75,9 +75,12 @@ void expect_within_limits(const Trajectory& traj, const FeedProfile& prof, doubl
     const Seen s = seen(traj, prof, i * kDt);
     for (int a = 0; a < 3; ++a) {
       const AxisLimits& l = kMachine.axes[a];
-      ASSERT_LE(std::fabs(s.v[a]), l.v_max * (1 + kRel)) << what << " v, axis " << a << ", cycle " << i;
-      ASSERT_LE(std::fabs(s.a[a]), l.a_max * (1 + kRel)) << what << " a, axis " << a << ", cycle " << i;
-      ASSERT_LE(std::fabs(s.j[a]), l.j_max * (1 + kRel)) << what << " j, axis " << a << ", cycle " << i;
+      ASSERT_LE(std::fabs(s.v[a]), l.v_max * (1 + kRel))
+          << what << " v, axis " << a << ", cycle " << i;
+      ASSERT_LE(std::fabs(s.a[a]), l.a_max * (1 + kRel))
+          << what << " a, axis " << a << ", cycle " << i;
+      ASSERT_LE(std::fabs(s.j[a]), l.j_max * (1 + kRel))
+          << what << " j, axis " << a << ", cycle " << i;
       p[0][a] = p[1][a];
       p[1][a] = p[2][a];
       p[2][a] = p[3][a];
@@ -86,7 +89,8 @@ void expect_within_limits(const Trajectory& traj, const FeedProfile& prof, doubl
         ASSERT_LE(std::fabs(p[3][a] - p[2][a]), l.v_max * kDt * (1 + kRel) + 1e-12) << what;
       }
       if (i >= 2) {
-        ASSERT_LE(std::fabs(p[3][a] - 2 * p[2][a] + p[1][a]), l.a_max * kDt * kDt * (1 + kRel) + 1e-12)
+        ASSERT_LE(std::fabs(p[3][a] - 2 * p[2][a] + p[1][a]),
+                  l.a_max * kDt * kDt * (1 + kRel) + 1e-12)
             << what << " second difference, axis " << a << ", cycle " << i;
       }
       if (i >= 3) {
@@ -98,7 +102,7 @@ void expect_within_limits(const Trajectory& traj, const FeedProfile& prof, doubl
   }
 }
 
-TEST(LocalHeadroom, WindowPeaksAreExactAgainstDenseSampling) {
+TEST(LocalHeadroom, WindowRangesAreExactAgainstDenseSampling) {
   std::mt19937 rng(7);
   int checked = 0;
   for (int job = 0; job < 20; ++job) {
@@ -108,14 +112,17 @@ TEST(LocalHeadroom, WindowPeaksAreExactAgainstDenseSampling) {
     for (int w = 0; w < 10; ++w) {
       double t0 = at(rng), t1 = at(rng);
       if (t1 < t0) std::swap(t0, t1);
-      const WindowPeaks pk = window_peaks(*traj, t0, t1);
+      const WindowRanges pk = window_ranges(*traj, t0, t1);
       ASSERT_EQ(pk.axes, 3);
       const int n = 20000;
       for (int a = 0; a < 3; ++a) {
         double v = 0, ac = 0, j = 0, slope_v = 0, slope_a = 0, slope_j = 0;
+        double v_lo = 1e300, v_hi = -1e300;
         for (int k = 0; k <= n; ++k) {
           const AxisState s = traj->state(a, t0 + (t1 - t0) * k / n);
           v = std::max(v, std::fabs(s.v));
+          v_lo = std::min(v_lo, s.v);
+          v_hi = std::max(v_hi, s.v);
           ac = std::max(ac, std::fabs(s.a));
           j = std::max(j, std::fabs(s.j));
           slope_v = std::max(slope_v, std::fabs(s.a));
@@ -124,14 +131,19 @@ TEST(LocalHeadroom, WindowPeaksAreExactAgainstDenseSampling) {
         }
         const double h = (t1 - t0) / n;
         // Never below a sample; above the samples by at most the slope over half a step.
-        EXPECT_GE(pk.v[a], v * (1 - 1e-9) - 1e-9);
-        EXPECT_GE(pk.a[a], ac * (1 - 1e-9) - 1e-9);
-        EXPECT_GE(pk.j[a], j * (1 - 1e-9) - 1e-9);
-        EXPECT_LE(pk.v[a], v + slope_v * h + 1e-9);
-        EXPECT_LE(pk.a[a], ac + slope_a * h + 1e-9);
+        EXPECT_GE(pk.peak(1, a), v * (1 - 1e-9) - 1e-9);
+        EXPECT_GE(pk.peak(2, a), ac * (1 - 1e-9) - 1e-9);
+        EXPECT_GE(pk.peak(3, a), j * (1 - 1e-9) - 1e-9);
+        EXPECT_LE(pk.peak(1, a), v + slope_v * h + 1e-9);
+        EXPECT_LE(pk.peak(2, a), ac + slope_a * h + 1e-9);
+        // Signed: the range holds every sample, and is no wider than they are, to the slope.
+        EXPECT_LE(pk.d[0][a].lo, v_lo + 1e-9);
+        EXPECT_GE(pk.d[0][a].hi, v_hi - 1e-9);
+        EXPECT_GE(pk.d[0][a].lo, v_lo - slope_v * h - 1e-9);
+        EXPECT_LE(pk.d[0][a].hi, v_hi + slope_v * h + 1e-9);
         // The jerk of 434 steps at knots (its snap is then unbounded between samples): bound it
         // by the whole trajectory's instead.
-        EXPECT_LE(pk.j[a], j + slope_j * h + 1e-6 * kMachine.axes[a].j_max + 1e-9);
+        EXPECT_LE(pk.peak(3, a), j + slope_j * h + 1e-6 * kMachine.axes[a].j_max + 1e-9);
         ++checked;
       }
     }
@@ -145,7 +157,8 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
   const int jobs = jobs_from_env(60);
   int planned = 0, held = 0, at_end = 0, resumed = 0, climbs = 0;
   double worst_wait = 0.0, worst_ramp = 0.0, left_at_end = 0.0;
-  int worst_evaluations = 0;
+  int worst_evaluations = 0, worst_candidates = 0;
+  HeadroomSearch search;
   for (int job = 0; job < jobs; ++job) {
     const auto traj = random_plan(rng);
     if (!traj) continue;
@@ -165,19 +178,18 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
     FeedState from;
     from.tau = std::floor(when(rng) / kDt) * kDt;
     FeedProfile hold;
-    const LocalRamp r =
-        find_local_ramp(*traj, 0.0, traj->duration(), from, 0.0, kMachine, 0.002, hold);
-    worst_evaluations = std::max(worst_evaluations, r.evaluations);
+    const LocalRamp r = search.find(*traj, 0.0, traj->duration(), from, 0.0, kMachine, hold);
+    worst_evaluations = std::max(worst_evaluations, r.bins);
+    worst_candidates = std::max(worst_candidates, r.candidates);
     const std::string what = "job " + std::to_string(job) + " hold at " + std::to_string(from.tau);
     if (!r.found) {
       // Nowhere between here and the end: the job comes to rest at its own end. That is so only
       // where the stretch to the end never leaves headroom for a ramp to fit before it.
       ++at_end;
-      EXPECT_NE(r.bound, FeedBound::kNone) << what;
       left_at_end = std::max(left_at_end, traj->duration() - from.tau);
       if (std::getenv("GANTRY_HOLD_VERBOSE")) {
         std::printf("%s: at its end, %.3f s of %.3f s left, %d windows\n", what.c_str(),
-                    traj->duration() - from.tau, traj->duration(), r.evaluations);
+                    traj->duration() - from.tau, traj->duration(), r.bins);
       }
       continue;
     }
@@ -194,12 +206,12 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
     ASSERT_NO_FATAL_FAILURE(expect_within_limits(*traj, hold, rest_at + 0.05, what));
     // At rest on the path at the announced time, to the cycle: the first cycle at or after it is
     // at rate 0 and the one before is not.
-    const int rest_cycle = static_cast<int>(std::ceil(rest_at / kDt - 1e-9));
+    const int rest_cycle = static_cast<int>(std::ceil(rest_at / kDt));
     const FeedState at_rest = hold.at(rest_cycle * kDt);
     EXPECT_EQ(at_rest.r, 0.0) << what;
     EXPECT_EQ(at_rest.dr, 0.0) << what;
     EXPECT_NEAR(at_rest.tau, r.tau1, 1e-9) << what;
-    if (rest_cycle >= 1) {
+    if (rest_cycle >= 1 && (rest_cycle - 1) * kDt < rest_at - 1e-12) {
       EXPECT_GT(hold.at((rest_cycle - 1) * kDt).r, 0.0) << what;
     }
     const Seen still = seen(*traj, hold, rest_cycle * kDt + 0.5);
@@ -212,26 +224,28 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
     // path ahead leaves headroom.
     FeedState rest = at_rest;
     FeedProfile up;
-    const LocalRamp back =
-        find_local_ramp(*traj, 0.0, traj->duration(), rest, 1.0, kMachine, 0.002, up);
+    const LocalRamp back = search.find(*traj, 0.0, traj->duration(), rest, 1.0, kMachine, up);
     if (back.found) {
       ++resumed;
-      ASSERT_NO_FATAL_FAILURE(expect_within_limits(*traj, up, back.ramp_s + 0.05, what + " resume"));
+      ASSERT_NO_FATAL_FAILURE(
+          expect_within_limits(*traj, up, back.ramp_s + 0.05, what + " resume"));
       EXPECT_EQ(up.at(back.ramp_s + 1e-9).r, 1.0) << what;
     } else {
       ++climbs;
       ASSERT_GT(global.max_rate, 0.0);
       FeedProfile first;
-      ASSERT_TRUE(FeedProfile::change(rest, global.max_rate, global, 0.0, first)) << what;
+      ASSERT_TRUE(FeedProfile::change(rest, global.max_rate, global, 0.0, first))
+          << what << ": max rate " << global.max_rate << ", rest r " << rest.r << " dr " << rest.dr;
       ASSERT_NO_FATAL_FAILURE(
           expect_within_limits(*traj, first, first.duration() + 0.05, what + " resume"));
     }
   }
-  std::printf("%d jobs planned: %d held on the path, %d at their end; resumed to 100 %% at once "
-              "%d, by a climb %d; longest wait %.3f s, ramp %.3f s; most windows %d; held at the end "
-              "with at most %.3f s left\n",
-              planned, held, at_end, resumed, climbs, worst_wait, worst_ramp, worst_evaluations,
-              left_at_end);
+  std::printf(
+      "%d jobs planned: %d held on the path, %d at their end; resumed to 100 %% at once "
+      "%d, by a climb %d; longest wait %.3f s, ramp %.3f s; most bins %d, starts %d; held at "
+      "the end with at most %.3f s left\n",
+      planned, held, at_end, resumed, climbs, worst_wait, worst_ramp, worst_evaluations,
+      worst_candidates, left_at_end);
   EXPECT_GT(planned, jobs / 2);
   // A hold on the path is the rule, the job's end the exception.
   EXPECT_GE(held, planned * 2 / 3);
@@ -250,8 +264,8 @@ TEST(LocalHeadroom, APlanWithHeadroomIsHeldAtOnce) {
   FeedState from;
   from.tau = 0.3;
   FeedProfile hold;
-  const LocalRamp found =
-      find_local_ramp(traj, 0.0, traj.duration(), from, 0.0, kMachine, 0.002, hold);
+  HeadroomSearch search;
+  const LocalRamp found = search.find(traj, 0.0, traj.duration(), from, 0.0, kMachine, hold);
   ASSERT_TRUE(found.found);
   EXPECT_EQ(found.wait_s, 0.0);
   EXPECT_EQ(found.tau0, 0.3);

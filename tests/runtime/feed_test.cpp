@@ -1,9 +1,10 @@
 // Feed override, hold and resume on the whole stack, in-process (gantry_harness.hpp): the override
 // changed mid-job (down, up to 150 % and clamped), HOLD at rest within the computed ramp time,
-// RESUME on the same path, STOP and ABORT of a held job, HOLD of the demo job (a plan without global headroom).
-// Every setpoint the loop sent keeps the machine limits on p, v, a, j and the differences of the
-// positions (the harness checks it at the end of every case); here the stream is also checked to
-// be the plan at the warped times, and the reaction time of a change to be the ring's lead.
+// RESUME on the same path, STOP and ABORT of a held job, HOLD of the demo job (a plan without
+// global headroom). Every setpoint the loop sent keeps the machine limits on p, v, a, j and the
+// differences of the positions (the harness checks it at the end of every case); here the stream is
+// also checked to be the plan at the warped times, and the reaction time of a change to be the
+// ring's lead.
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ringbuffer_sink.h>
@@ -307,10 +308,10 @@ TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompl
   // announced time after the setpoint the hold was computed for, which is at most the lead
   // (plus the wake-up slack) after the command.
   std::size_t i1 = 0;
-  while (i1 < s.size() && !(s[i1].index >= hold_at && s[i1].rate == 0.0 &&
-                            s[i1].acceleration[0] == 0.0 && s[i1].jerk[0] == 0.0 &&
-                            s[i1].acceleration[1] == 0.0 && s[i1].jerk[1] == 0.0 &&
-                            s[i1].acceleration[2] == 0.0 && s[i1].jerk[2] == 0.0)) {
+  while (i1 < s.size() &&
+         !(s[i1].index >= hold_at && s[i1].rate == 0.0 && s[i1].acceleration[0] == 0.0 &&
+           s[i1].jerk[0] == 0.0 && s[i1].acceleration[1] == 0.0 && s[i1].jerk[1] == 0.0 &&
+           s[i1].acceleration[2] == 0.0 && s[i1].jerk[2] == 0.0)) {
     ++i1;
   }
   ASSERT_LT(i1, s.size()) << "never at rest";
