@@ -149,8 +149,7 @@ const char* describe(ProtocolError code) {
     case ProtocolError::kNotHeld:
       return "no such job is held";
     case ProtocolError::kNoHeadroom:
-      return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
-             "path (STOP ends it)";
+      return "retired: a hold is never refused for want of headroom (older gantryd only)";
   }
   return "unknown error code";
 }

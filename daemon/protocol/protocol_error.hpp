@@ -50,9 +50,12 @@ enum class ProtocolError : std::uint8_t {
   kPlanInfeasible = 40,  // no timing meets the limits
   kPlanFailed = 41,      // the planner refused the job for another reason (see the daemon log)
   // Feed override and hold (docs/job-protocol.md, "Feed override, hold and resume").
-  kNotMoving = 45,   // HOLD while no job moves (index = state)
-  kNotHeld = 46,     // RESUME while no job is held, or of a job that is not the held one
-  kNoHeadroom = 47,  // HOLD of a job planned at the machine limits (index = bound << 8 | axis)
+  kNotMoving = 45,  // HOLD while no job moves (index = state)
+  kNotHeld = 46,    // RESUME while no job is held, or of a job that is not the held one
+  // Retired, never sent: was the refusal of a HOLD at 100 % on a plan at the machine limits,
+  // which is now held with the local headroom of its path (motion/local_headroom.hpp). Kept so
+  // that old logs and the DBC still decode it.
+  kNoHeadroom = 47,
 };
 
 // Short stable name ("bad_checksum") and one sentence for people.

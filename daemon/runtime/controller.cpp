@@ -446,16 +446,16 @@ void Controller::drain_streamer() {
           log_->info(
               "job {}: {} from job time {:.3f} s, at rest after {:.3f} s: no stretch of its path "
               "before the end leaves headroom for a ramp, so it comes to rest at its own end "
-              "(job time {:.3f} s)",
-              e->job_id, e->message, e->total_time, e->wait_s, e->ramp_from);
+              "(job time {:.3f} s; searched in {:.2f} ms)",
+              e->job_id, e->message, e->total_time, e->wait_s, e->ramp_from, e->search_ms);
         } else if (e->local) {
           log_->info(
               "job {}: {} from job time {:.3f} s, at {:.0f} % after {:.3f} s: on at {:.0f} % for "
               "{:.3f} s to job time {:.3f} s, where the path ahead leaves headroom, then feed "
-              "{:.0f} % -> {:.0f} % in {:.3f} s",
+              "{:.0f} % -> {:.0f} % in {:.3f} s (searched in {:.2f} ms)",
               e->job_id, e->message, e->total_time, e->rate_to * 100.0, e->wait_s + e->ramp_s,
               e->rate_from * 100.0, e->wait_s, e->ramp_from, e->rate_from * 100.0,
-              e->rate_to * 100.0, e->ramp_s);
+              e->rate_to * 100.0, e->ramp_s, e->search_ms);
         } else {
           log_->info("job {}: {}: feed {:.0f} % -> {:.0f} % in {:.3f} s, from job time {:.3f} s{}",
                      e->job_id, e->message, e->rate_from * 100.0, e->rate_to * 100.0, e->ramp_s,

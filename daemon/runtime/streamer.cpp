@@ -846,8 +846,11 @@ void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from
     more_windows = last < s.timing->windows - 1;
   }
   dm::FeedProfile next;
+  const auto t0 = std::chrono::steady_clock::now();
   const dm::LocalRamp found =
       headroom_.find(*path, offset, end, from, target, config_.machine_limits, next);
+  ev.search_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::size_t i = s.next;
   if (found.found) {
     s.feed = next;

@@ -79,6 +79,7 @@ struct StreamerEvent {
   // wait_s (ramp_s 0). climb: the ramp goes to the plan's highest rate first and on to rate_to
   // where the path ahead leaves headroom.
   double wait_s = 0.0, ramp_from = 0.0;
+  double search_ms = 0.0;  // how long the search for the local headroom took
   bool local = false, at_end = false, climb = false;
   ErrorCode code = ErrorCode::kOk;
   std::string message;

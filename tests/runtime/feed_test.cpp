@@ -279,6 +279,7 @@ TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompl
   ASSERT_TRUE(accepted);
   // The announcement: "job 1: hold from job time X s, at 0 % after Y s: ...".
   double announced = -1.0, from_t = -1.0;
+  std::string announcement;
   ASSERT_TRUE(g.run_until(
       [&] {
         for (const auto& line : sink->last_formatted()) {
@@ -286,6 +287,7 @@ TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompl
           if (at == std::string::npos) continue;
           if (std::sscanf(line.c_str() + at, "job 1: hold from job time %lf s, at 0 %% after %lf s",
                           &from_t, &announced) == 2) {
+            announcement = line.substr(at);
             return true;
           }
         }
@@ -294,8 +296,7 @@ TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompl
       2.0))
       << "no announcement of the hold in the log";
   ASSERT_GT(announced, 0.0);
-  std::printf("demo job held from job time %.3f s, at rest after %.3f s (global max rate %.2f)\n",
-              from_t, announced, global.max_rate);
+  std::printf("the demo job (global max rate %.2f): %s", global.max_rate, announcement.c_str());
   const double dt = g.sys().period_s();
   const std::size_t lead = static_cast<std::size_t>(g.sys().config().lead_ms * 1e-3 / dt);
   g.run_for(announced + lead * dt + 0.5);
