@@ -253,12 +253,27 @@ TEST_F(Feed, AHoldTooLateForTheJobEndsWithItAndTheNextJobMoves) {
 // limits: no global headroom at 100 %. HOLD is accepted all the same, the log announces when the
 // axes are at rest, they are at rest on the path by then, and RESUME completes the job. Every
 // setpoint keeps the machine limits (the harness checks p, v, a, j and the differences).
-TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompletesIt) {
+class FeedAtTheLimits : public ::testing::TestWithParam<bool> {};
+
+TEST_P(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompletesIt) {
+  // true: the job's laid-out record is kept (the search runs on it); false: as gantryd runs
+  // without --record, the search lays out the windows ahead itself.
+  const bool keep = GetParam();
   auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256);
   auto log = std::make_shared<spdlog::logger>("feed_at_the_limits", sink);
-  Gantry g(config_with({}), {}, log);
+  Gantry g(config_with({}), {}, log, keep);
   g.start_moving();
-  const auto plan = g.sys().streamer().last_started();
+  // The plan, to check the stream against: the daemon's record, or the same job planned here.
+  std::optional<Trajectory> plan = g.sys().streamer().last_started();
+  if (!keep) {
+    ASSERT_FALSE(plan);
+    auto job = parse_job_file(
+        read(std::string(GANTRY_SOURCE_DIR) + "/examples/pick-and-place.toml"), "job");
+    ASSERT_TRUE(job);
+    auto p = plan_time_optimal(job.value().request);
+    ASSERT_TRUE(p) << p.error().message;
+    plan = p.value().trajectory;
+  }
   ASSERT_TRUE(plan);
   std::vector<double> peak[3];
   for (int d = 0; d < 3; ++d) {
@@ -356,6 +371,8 @@ TEST(FeedAtTheLimits, TheDemoJobIsHeldAtRestWithinTheAnnouncedTimeAndResumeCompl
   }
   EXPECT_NEAR(s.back().t, plan->duration(), 1e-9);  // the whole path, to its end
 }
+
+INSTANTIATE_TEST_SUITE_P(RecordKeptOrNot, FeedAtTheLimits, ::testing::Bool());
 
 }  // namespace
 }  // namespace gantry::runtime

@@ -64,8 +64,9 @@ inline cfg::Config config_on_nodes_4_to_6() {
 
 class Gantry {
  public:
+  // keep_started = false: as gantryd runs without --record (no laid-out copy of a windowed job).
   explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {},
-                  std::shared_ptr<spdlog::logger> log = nullptr) {
+                  std::shared_ptr<spdlog::logger> log = nullptr, bool keep_started = true) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
     if (!log) log = spdlog::get("gantry_harness");
     if (!log) {
@@ -76,6 +77,7 @@ class Gantry {
     SystemOptions o;
     o.power_on = true;
     o.stop_planner = std::move(stop_planner);
+    o.keep_started = keep_started;
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
