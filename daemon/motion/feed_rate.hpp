@@ -42,7 +42,8 @@ struct FeedEnvelope {
   FeedBound bound = FeedBound::kNone;
 
   // Whether ramps may start from rate 1 (100 %): the plan leaves headroom at its own pace. A plan
-  // that uses the machine limits to the full runs at 100 % or not at all.
+  // that uses the machine limits to the full keeps 100 % under any override; a hold then ramps
+  // where the path ahead leaves local headroom (local_headroom.hpp).
   bool adjustable() const { return max_rate >= 1.0; }
   // The highest rate at or below `rate` that a ramp may reach (0..max_rate).
   double clamp(double rate) const;

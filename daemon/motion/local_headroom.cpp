@@ -159,7 +159,7 @@ bool HeadroomSearch::passes(const FeedProfile& p, const Limits& machine) {
 
 LocalRamp HeadroomSearch::find(const Trajectory& traj, double offset, double tau_end,
                                const FeedState& from, double target, const Limits& machine,
-                               FeedProfile& out) {
+                               FeedProfile& out, double first_start, int max_starts) {
   LocalRamp best;
   const double r0 = from.r;
   if (std::fabs(from.dr) > 0 || !(r0 >= 0) || !(target >= 0) || traj.segments() == 0 ||
@@ -170,7 +170,7 @@ LocalRamp HeadroomSearch::find(const Trajectory& traj, double offset, double tau
   if (!(tau_end > from.tau)) return best;
   traj_ = &traj;
   offset_ = offset;
-  start_ = from.tau;
+  start_ = std::max(from.tau, first_start);
   width_ = std::max(kBinS, (tau_end - start_) / (kBins - 1));
   known_ = 0;
   axes_ = std::min({traj.axes(), kMaxFeedAxes, static_cast<int>(machine.axes.size())});
@@ -184,9 +184,18 @@ LocalRamp HeadroomSearch::find(const Trajectory& traj, double offset, double tau
     d1 = std::min(d1, 2 * symmetric(l.a_min, l.a_max) / v);
     d2 = std::min(d2, 2 * symmetric(l.j_min, l.j_max) / v);
   }
-  // Starts every two bins of job time; from rest only here (a rate of 0 never gets anywhere).
-  const double step = 2 * width_;
-  for (double tau0 = from.tau; tau0 < tau_end; tau0 += step) {
+  // Starts every two bins of job time for the first 0.25 s, then spaced out a tenth of the way
+  // already gone (a hold that must wait long waits at most ~10 % longer than it had to, and the
+  // search stays short); from rest only here (a rate of 0 never gets anywhere).
+  const double first = std::max(from.tau, first_start);
+  if (r0 == 0 && first > from.tau) return best;
+  for (double tau0 = first; tau0 < tau_end;
+       tau0 += std::max(2 * width_, 0.1 * (tau0 - from.tau - 0.25))) {
+    if (best.candidates == max_starts) {
+      best.unfinished = true;
+      best.next_start = tau0;
+      break;
+    }
     ++best.candidates;
     FeedState start = from;
     start.tau = tau0;

@@ -37,6 +37,10 @@ struct LocalRamp {
   double tau1 = 0.0;    // job time where it ends (at rest for a hold)
   int candidates = 0;   // starts tried
   int bins = 0;         // bins of path bounded (the search's main cost)
+  // The search stopped at its budget of starts: none passed before job time next_start; go on
+  // from there (the caller, between setpoints: the search never holds up the ring for long).
+  bool unfinished = false;
+  double next_start = 0.0;
 };
 
 // The search, with its bins: the path ahead cut into bins of job time whose exact ranges are
@@ -47,8 +51,8 @@ class HeadroomSearch {
   static constexpr int kBins = 2048;
   static constexpr double kBinS = 0.002;  // the finest bin [s of job time]
   static constexpr int kPieces = 16;      // pieces of a ramp checked one by one
-  static constexpr int kScales =
-      7;  // r' and r'' bounds tried per start: each ladder halves 7 times
+  // The r' and r'' bounds tried per start: each of the two ladders has this many rungs.
+  static constexpr int kScales = 6;
 
   HeadroomSearch();
 
@@ -58,8 +62,11 @@ class HeadroomSearch {
   // [offset, offset + traj.duration()] (the whole plan with offset 0, or some windows of a
   // timing-only plan). On success `out` is the profile from real time 0: the rate in force for
   // wait_s, then the S-ramp, then the target.
+  // The search starts at job time max(from.tau, first_start) and tries at most `max_starts`
+  // starts (then unfinished).
   LocalRamp find(const Trajectory& traj, double offset, double tau_end, const FeedState& from,
-                 double target, const Limits& machine, FeedProfile& out);
+                 double target, const Limits& machine, FeedProfile& out, double first_start = 0.0,
+                 int max_starts = 1 << 30);
 
  private:
   // The ranges over job times [t0, t1] from the bins (computing those not yet known).

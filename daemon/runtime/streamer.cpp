@@ -621,7 +621,7 @@ void Streamer::fill_ring() {
       Stream& s = *stream_;
       const double t_local = static_cast<double>(s.next - s.feed_origin) * config_.period_s;
       if (t_local >= s.feed.duration() && (s.retry_window < 0 || s.window != s.retry_window)) {
-        apply_feed(s.retry_why, true);
+        apply_feed(s.retry_why, true, s.search_next >= 0);
       }
     }
     const Setpoint p = setpoint_at(*stream_, stream_->next);
@@ -741,10 +741,14 @@ double Streamer::feed_target(const Stream& s) const {
   return held_ ? 0.0 : daemon::motion::start_rate(override_rate_, s.envelope.max_rate);
 }
 
-void Streamer::apply_feed(const char* why, bool local) {
+void Streamer::apply_feed(const char* why, bool local, bool continuing) {
   if (!stream_ || stream_->stop_ramp || stream_->ended) return;
   Stream& s = *stream_;
   s.retry_feed = false;
+  if (!continuing) {
+    s.search_next = -1.0;  // a new command: any search under way is for an older one
+    s.search_ms = 0.0;
+  }
   StreamerEvent ev;
   ev.job_id = s.job_id;
   ev.kind = StreamerEventKind::kFeedRefused;
@@ -847,10 +851,24 @@ void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from
   }
   dm::FeedProfile next;
   const auto t0 = std::chrono::steady_clock::now();
+  // In slices of kSearchStarts starts, one slice per setpoint queued: a long search never holds
+  // up the ring (each slice is short against the ring's lead), and the next setpoints still run
+  // at the rate in force meanwhile.
+  constexpr int kSearchStarts = 12;
   const dm::LocalRamp found =
-      headroom_.find(*path, offset, end, from, target, config_.machine_limits, next);
-  ev.search_ms =
+      headroom_.find(*path, offset, end, from, target, config_.machine_limits, next,
+                     std::max(0.0, s.search_next), kSearchStarts);
+  s.search_ms +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ev.search_ms = s.search_ms;
+  if (found.unfinished) {
+    s.search_next = found.next_start;
+    s.retry_feed = true;
+    s.retry_window = -1;
+    s.retry_why = why;
+    return;
+  }
+  s.search_next = -1.0;
   const std::size_t i = s.next;
   if (found.found) {
     s.feed = next;

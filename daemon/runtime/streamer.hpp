@@ -153,6 +153,10 @@ class Streamer {
     bool retry_feed = false;
     int retry_window = -1;  // the window the search covered (-1: retry when the ramp ends)
     const char* retry_why = "";
+    // A search for local headroom under way, in slices between setpoints: where it goes on
+    // (< 0: none under way) and the time spent so far.
+    double search_next = -1.0;
+    double search_ms = 0.0;
   };
   enum class Op { kPlan, kStart, kStop, kForget, kStall, kOverride, kHold, kResume };
   struct Work {
@@ -183,7 +187,7 @@ class Streamer {
   double feed_target(const Stream& s) const;
   // `local`: a hold, resume or climb, which may use the local headroom of the path ahead (an
   // override uses the plan's global headroom only).
-  void apply_feed(const char* why, bool local = false);
+  void apply_feed(const char* why, bool local = false, bool continuing = false);
   // The ramp of `s` from `from` to `target` bounded by the local headroom; emits what it did.
   void apply_local_feed(Stream& s, const daemon::motion::FeedState& from, double target,
                         const char* why);

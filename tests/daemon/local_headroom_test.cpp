@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <random>
@@ -156,7 +157,7 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
   std::mt19937 rng(14);
   const int jobs = jobs_from_env(60);
   int planned = 0, held = 0, at_end = 0, resumed = 0, climbs = 0;
-  double worst_wait = 0.0, worst_ramp = 0.0, left_at_end = 0.0;
+  double worst_wait = 0.0, worst_ramp = 0.0, left_at_end = 0.0, slowest_ms = 0.0;
   int worst_evaluations = 0, worst_candidates = 0;
   HeadroomSearch search;
   for (int job = 0; job < jobs; ++job) {
@@ -178,7 +179,12 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
     FeedState from;
     from.tau = std::floor(when(rng) / kDt) * kDt;
     FeedProfile hold;
+    const auto t0 = std::chrono::steady_clock::now();
     const LocalRamp r = search.find(*traj, 0.0, traj->duration(), from, 0.0, kMachine, hold);
+    // Reported, not asserted (a unit test is no benchmark): the figure the log line gives.
+    slowest_ms = std::max(
+        slowest_ms,
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     worst_evaluations = std::max(worst_evaluations, r.bins);
     worst_candidates = std::max(worst_candidates, r.candidates);
     const std::string what = "job " + std::to_string(job) + " hold at " + std::to_string(from.tau);
@@ -243,9 +249,9 @@ TEST(LocalHeadroom, HoldsOfPlansAtTheMachineLimitsKeepThemAndEndAtRestOnThePath)
   std::printf(
       "%d jobs planned: %d held on the path, %d at their end; resumed to 100 %% at once "
       "%d, by a climb %d; longest wait %.3f s, ramp %.3f s; most bins %d, starts %d; held at "
-      "the end with at most %.3f s left\n",
+      "the end with at most %.3f s left; slowest search %.2f ms\n",
       planned, held, at_end, resumed, climbs, worst_wait, worst_ramp, worst_evaluations,
-      worst_candidates, left_at_end);
+      worst_candidates, left_at_end, slowest_ms);
   EXPECT_GT(planned, jobs / 2);
   // A hold on the path is the rule, the job's end the exception.
   EXPECT_GE(held, planned * 2 / 3);
