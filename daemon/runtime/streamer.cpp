@@ -536,6 +536,7 @@ Streamer::Stream Streamer::make_stream(std::uint32_t id, Plan&& plan) {
 
 void Streamer::begin_stream(Stream s) {
   stream_ = std::move(s);
+  search_path_window_ = -2;
   // It starts from rest at the feed in force (a held motion's successor starts held): a rate
   // step at rest steps no velocity or acceleration.
   if (!config_.machine_limits.axes.empty()) {
@@ -843,7 +844,11 @@ void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from
     // resume only); later windows are searched when the stream reaches them.
     constexpr int kSearchWindows = 8;
     const int last = std::min(s.window + kSearchWindows - 1, s.timing->windows - 1);
-    search_path_ = lay_out_windows(*s.timing, std::max(0, s.window), last, solver_);
+    // Laid out once per window and job: the slices of one search reuse it.
+    if (search_path_window_ != s.window) {
+      search_path_ = lay_out_windows(*s.timing, std::max(0, s.window), last, solver_);
+      search_path_window_ = s.window;
+    }
     path = &search_path_;
     offset = s.window_start;
     end = std::min(s.duration, offset + search_path_.duration());

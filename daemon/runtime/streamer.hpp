@@ -229,6 +229,9 @@ class Streamer {
   std::optional<Setpoint> last_end_;
   Interpolator solver_;     // builds the windows of timing-only plans
   Trajectory search_path_;  // windows ahead laid out for a hold's search (timing-only plans)
+  // The window of the streaming job search_path_ was laid out from (-2: none; reset whenever a
+  // stream begins, so a later job with the same id never finds an old path).
+  int search_path_window_ = -2;
   daemon::motion::HeadroomSearch headroom_;  // its bins are made once, here
   double override_rate_ = 1.0;               // the commanded feed override
   bool held_ = false;
