@@ -42,7 +42,8 @@ struct FeedEnvelope {
   FeedBound bound = FeedBound::kNone;
 
   // Whether ramps may start from rate 1 (100 %): the plan leaves headroom at its own pace. A plan
-  // that uses the machine limits to the full runs at 100 % or not at all.
+  // that uses the machine limits to the full keeps 100 % under any override; a hold then ramps
+  // where the path ahead leaves local headroom (local_headroom.hpp).
   bool adjustable() const { return max_rate >= 1.0; }
   // The highest rate at or below `rate` that a ramp may reach (0..max_rate).
   double clamp(double rate) const;
@@ -60,6 +61,14 @@ struct RampBounds {
   double d2 = 0.0;
 };
 RampBounds ramp_bounds(const FeedEnvelope& e, double top_rate);
+// The same bounds without the max_rate check (no reserve): what the peaks leave at top_rate, both
+// 0 when a peak is at its limit there. For envelopes of a stretch of path (local_headroom.hpp).
+RampBounds headroom_bounds(const FeedEnvelope& e, double top_rate);
+
+// A closed range of values.
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
 
 // The warped time base at one instant: tau and its first three derivatives in t.
 struct FeedState {
@@ -83,12 +92,22 @@ class FeedProfile {
   static bool change(const FeedState& from, double target, const FeedEnvelope& e, double brake_d2,
                      FeedProfile& out);
 
+  // At `from` (r' must be 0), the rate in force for `wait` seconds, then the S-ramp to `target`
+  // with the bounds `b` (the caller's: e.g. the local headroom of the stretch of path the ramp
+  // covers). false when r' != 0 or the bounds are not positive.
+  static bool ramp_after(const FeedState& from, double wait, double target, const RampBounds& b,
+                         FeedProfile& out);
+
   FeedState at(double t) const;
   double duration() const { return end_; }  // when the ramp is over (0 for a constant rate)
   double target() const { return target_; }
   // The r'' bound the phase in force at t follows (0 for a constant rate): what a change at t
   // brakes r' with.
   double bound_at(double t) const { return phases_[phase_at(t)].bound; }
+  // The range of r'' over [t0, t1]: the hull of the constant r'' of every phase in force there.
+  Interval ddr_range(double t0, double t1) const;
+  // The r' bound of the ramp (no |r'| in it is larger; 0 for a constant rate).
+  double bound_d1() const { return d1_; }
 
  private:
   struct Phase {
@@ -97,10 +116,13 @@ class FeedProfile {
     double bound = 0.0;  // the r'' bound of the ramp this phase belongs to
   };
   int phase_at(double t) const;
+  void push(FeedState& s, double& t, double ddr, double dt, double bound);
+  void push_s_ramp(FeedState& s, double& t, double target, const RampBounds& b);
   std::array<Phase, 5> phases_{};
   int count_ = 0;
   double end_ = 0.0;
   double target_ = 1.0;
+  double d1_ = 0.0;
 };
 
 // The rate a job starts at (from rest: no ramp) under the override `commanded`, for a plan whose

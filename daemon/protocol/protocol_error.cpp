@@ -155,8 +155,7 @@ const char* describe(ProtocolError code) {
     case ProtocolError::kNotHeld:
       return "no such job is held";
     case ProtocolError::kNoHeadroom:
-      return "the job's plan uses a machine limit to the full: no headroom to slow it along its "
-             "path (STOP ends it)";
+      return "retired: a hold is never refused for want of headroom (older gantryd only)";
     case ProtocolError::kDrivesMissing:
       return "a drive is not configured yet (not there, gone or booting): wait for it";
     case ProtocolError::kJogNotReleased:

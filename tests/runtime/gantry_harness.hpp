@@ -64,9 +64,11 @@ inline cfg::Config config_on_nodes_4_to_6() {
 
 class Gantry {
  public:
+  // keep_started = false: as gantryd runs without --record (no laid-out copy of a windowed job).
   explicit Gantry(const cfg::Config& config, StopPlanner stop_planner = {},
                   std::shared_ptr<spdlog::logger> log = nullptr,
-                  std::function<void(std::vector<sim::DriveConfig>&)> adjust_sim_drives = {}) {
+                  std::function<void(std::vector<sim::DriveConfig>&)> adjust_sim_drives = {},
+                  bool keep_started = true) {
     // GANTRY_TEST_LOG=1 shows the daemon's log of a failing case.
     if (!log) log = spdlog::get("gantry_harness");
     if (!log) {
@@ -78,6 +80,7 @@ class Gantry {
     o.power_on = true;
     o.stop_planner = std::move(stop_planner);
     o.adjust_sim_drives = std::move(adjust_sim_drives);
+    o.keep_started = keep_started;
     auto s = System::create(config, log, o);
     EXPECT_TRUE(s);
     sys_ = std::move(s).value();
