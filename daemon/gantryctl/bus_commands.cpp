@@ -585,6 +585,7 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
     return kExitUsage;
   }
   const auto axis = static_cast<std::uint8_t>(*n);
+  const std::string a = axis_label(axis, names.value());
   const std::string& vtext = args.positional()[1];
   char* end = nullptr;
   const double v = std::strtod(vtext.c_str(), &end);

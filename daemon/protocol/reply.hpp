@@ -30,8 +30,8 @@ enum class StateCode : std::uint8_t {
   kContinuousMotion = 4,
   kStopping = 5,
   kErrorStop = 6,
-  kHoming = 7,  // the drives home (HOME), PLCopen's Homing
-  kHeld = 8,    // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
+  kHoming = 7,   // the drives home (HOME), PLCopen's Homing
+  kHeld = 8,     // a job held on its path (HOLD): ramping to rest, or at rest, until RESUME or STOP
   kJogging = 9,  // one axis jogs (JOG, PLCopen's MC_Jog in ContinuousMotion) until it is at rest
   // Disabled, and some drive is not configured yet (booting, not there, gone): POWER is refused
   // until every drive is. STATUS byte 3 is then the mask of those drives (bit a = axis a).

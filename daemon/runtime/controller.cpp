@@ -1,10 +1,10 @@
 #include "runtime/controller.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <array>
 #include <iterator>
-
-#include <spdlog/spdlog.h>
 
 #include "can/bus_event_text.hpp"
 #include "can/frame_text.hpp"
@@ -729,7 +729,7 @@ void Controller::run_once(std::int64_t now) {
     }
     // A JOG is refused when its axis stands outside its soft limits: where the axes are now.
     const CommandedState::Snapshot here = shared_.commanded.read();
-    std::array<double, protocol::kMaxAxes> positions{};
+    std::array<double, proto::kMaxAxes> positions{};
     std::copy(std::begin(here.position), std::end(here.position), positions.begin());
     group_.set_positions(positions);
     // The bus's frames, then the control socket's, each in its order.

@@ -343,14 +343,14 @@ class Rig {
 
 // Where the machine is when the bad frame comes.
 enum class Ctx {
-  kDisabled,    // drives off (no POWER yet)
-  kStandstill,  // powered, nothing queued
-  kPlanning,    // job 1 committed, its plan not ready
-  kMoving,      // job 1 moving (DiscreteMotion)
-  kQueueFull,   // job 1 moving, jobs 2..5 queued (job_queue = 4)
-  kErrorStop,   // a drive's heartbeat was lost
-  kJogging,     // powered, x jogging at +10 mm/s
-  kJogStopped,  // powered, x's jog stopped by the dead-man, no JOG 0 since
+  kDisabled,          // drives off (no POWER yet)
+  kStandstill,        // powered, nothing queued
+  kPlanning,          // job 1 committed, its plan not ready
+  kMoving,            // job 1 moving (DiscreteMotion)
+  kQueueFull,         // job 1 moving, jobs 2..5 queued (job_queue = 4)
+  kErrorStop,         // a drive's heartbeat was lost
+  kJogging,           // powered, x jogging at +10 mm/s
+  kJogStopped,        // powered, x's jog stopped by the dead-man, no JOG 0 since
   kWaitingForDrives,  // drives off, axis z's drive not configured yet
 };
 
