@@ -6,7 +6,11 @@ namespace gantry::runtime {
 
 TraceStore::TraceStore(const TraceStoreOptions& options) : options_(options) {
   options_.axes = std::clamp(options_.axes, 1, kMaxAxes);
-  rows_.reserve(options_.capacity);
+  // Filled once and emptied: every page of the store is touched here, at start, so the daemon's
+  // resident memory does not grow while the first jobs fill it (6 axes x 30 000 rows are ~8 MB)
+  // and no page fault comes later. clear() keeps the capacity.
+  rows_.resize(options_.capacity);
+  rows_.clear();
 }
 
 void TraceStore::drain(SetpointTrace& queue) {
