@@ -540,8 +540,13 @@ std::string Controller::node_name(std::uint8_t node) const {
 
 void Controller::watch_motion(std::int64_t now) {
   const bool enabled = shared_.enabled.load(std::memory_order_acquire);
-  if (shared_.booted.load() && power_requested_ && !enabled_seen_ && !fault_seen_ &&
-      group_.state() == motion::State::kDisabled) {
+  // The RT thread publishes `booted` and the missing mask at different points of its cycle: the
+  // own POWER waits until both say every drive is configured (else it would be refused with
+  // drives_missing and the request lost), and the group sees the mask of this very moment.
+  const auto missing = shared_.drives_missing.load(std::memory_order_acquire);
+  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ &&
+      !fault_seen_ && group_.state() == motion::State::kDisabled) {
+    group_.set_drives_missing(0);
     power_requested_ = false;
     own_command(proto::Power{true});
   }

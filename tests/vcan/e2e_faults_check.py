@@ -19,7 +19,8 @@ COUNTS = {1: 1000.0, 2: 1000.0, 3: 2000.0}  # counts per mm of nodes 1..3 (x, y,
 V_MAX, A_MAX = 225.0, 2400.0                # machine limits of systemd/gantryd.toml, every axis
 REPLY = 0x681
 STATE = {0: "Disabled", 1: "Standstill", 2: "Planning", 3: "DiscreteMotion",
-         4: "ContinuousMotion", 5: "Stopping", 6: "ErrorStop"}
+         4: "ContinuousMotion", 5: "Stopping", 6: "ErrorStop", 7: "Homing", 8: "Held",
+         9: "Jogging", 10: "WaitingForDrives"}
 FAULT = {1: "following_error", 2: "tpdo_silence", 3: "heartbeat_lost", 4: "drive_fault",
          5: "bus_off", 6: "setpoint_underrun", 7: "enable_failed", 8: "cycle_overrun",
          9: "stop_failed", 10: "implausible_position", 11: "homing_failed"}
@@ -291,8 +292,13 @@ info(f"from the restart to the refused job: {len(idle)} setpoints taken, none fo
 status = window(t3r, t_ref, REPLY, [0x84])
 states = sorted({f[2][2] for f in status})
 info(f"STATUS before POWER on: {len(status)} frames, states {[STATE.get(s, s) for s in states]}")
-if len(status) < 3 or states != [0]:
-    fail(f"the restarted gantryd reported states {states} (expected only Disabled, >= 3 frames)")
+# Right after the start the drives are being booted: STATUS may say WaitingForDrives (10) until
+# they are, then Disabled (0) and nothing else before POWER on.
+seq = [f[2][2] for f in status]
+settled = seq[seq.index(0):] if 0 in seq else []
+if len(status) < 3 or not set(seq) <= {0, 10} or not settled or set(settled) != {0}:
+    fail(f"the restarted gantryd reported states {seq} (expected WaitingForDrives while the "
+         f"drives boot, then only Disabled; >= 3 frames)")
 if window(t3, t3p, REPLY, [0x83]):
     fail("PROGRESS frames before POWER on after the restart")
 rej = first_of(t3r, REPLY, [0x81, 22], t_ref + 1)

@@ -214,7 +214,11 @@ $PY "$SRC/tests/vcan/e2e_trace_check.py" "$OUT" 9 || fail "trace checks failed"
 $PY - "$OUT/sim.csv" "0.0$PERIOD_MS" <<'PYEOF' || fail "jog record check failed"
 import csv, sys
 period = float(sys.argv[2])
-t = [int(r["target"]) for r in csv.DictReader(open(sys.argv[1])) if r["node"] == "1"]
+rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["node"] == "1"]
+# Up to the last target the drive followed: after gantryd's SIGTERM the drives are off and the
+# master sends each its own actual position (a few um of settling), which is no jog.
+last = max(i for i, r in enumerate(rows) if r["followed"] == "1")
+t = [int(r["target"]) for r in rows[: last + 1]]
 k = max(i for i, v in enumerate(t) if v == 300000)
 run = t[k:]
 moved = (run[-1] - run[0]) / 1000.0

@@ -73,8 +73,13 @@ daemon_pid=$!
 # STATUS: job 0, state 10 (0x0A) WaitingForDrives, byte 3 = 0x04 (axis z).
 wait_for "$IF 681#84000A04" "gantryd never reported WaitingForDrives for axis z" "" 30
 kill -0 "$daemon_pid" 2>/dev/null || fail "gantryd exited while node 3 was missing"
-grep -q "node 3 (axis z): not there (SDO timeout at 0x1000:00)" "$OUT/gantryd.log" ||
-  fail "the log does not say node 3 is not there"
+# STATUS says WaitingForDrives as soon as nodes 1 and 2 are booted, while node 3's first boot
+# still waits for its SDO timeout: the log line comes when that timeout expires.
+give_up=$(($(date +%s) + 10))
+until grep -q "node 3 (axis z): not there (SDO timeout at 0x1000:00)" "$OUT/gantryd.log"; do
+  [ "$(date +%s)" -gt "$give_up" ] && fail "the log does not say node 3 is not there"
+  sleep 0.1
+done
 # POWER on from the bus while node 3 is missing: REJECTED (0x81), command 0x46, drives_missing
 # (0x32), field FF, index 0x0004.
 if ! grep -q "$IF 681#840001" "$OUT/candump.log"; then
@@ -94,6 +99,7 @@ points = [
   [  0.0,  0.0, 0.0],
   [ 40.0, 20.0, 5.0],
   [ 80.0, 40.0, 0.0],
+  [120.0, 20.0, 5.0],
 ]
 TOML
 "$GANTRYCTL" submit "$OUT/job.toml" --interface "$IF" --job-id 5 --timeout 30 > "$OUT/submit.log" 2>&1
