@@ -116,8 +116,12 @@ TEST_F(JogDaemon, StartRefreshAndVelocityZero) {
 
 TEST_F(JogDaemon, DeadmanStopsWithinTheComputedStopTime) {
   ready();
+  const std::uint64_t missed_before = g_.sys().shared().overruns.load();
   const std::uint32_t last = keep_jogging(1, 150.0, 0.5);
   ASSERT_TRUE(wait_jog_done());
+  // The dead-man runs on the clock; a setpoint's index counts the cycles that ran. Periods the
+  // loop missed (late wake-ups under load) pass on the clock without an index of their own.
+  const auto missed = static_cast<double>(g_.sys().shared().overruns.load() - missed_before);
   const auto d = *jog_done();
   EXPECT_EQ(d.outcome, proto::Outcome::kStopped);
   EXPECT_EQ(proto::jog_ended(d)->why, proto::JogEnd::kDeadman);
@@ -130,7 +134,7 @@ TEST_F(JogDaemon, DeadmanStopsWithinTheComputedStopTime) {
   // after `last`, give or take the housekeeping pass that carried it).
   const std::uint32_t expired = js[first_stop].setpoint.index;
   const double deadman_cycles = g_.sys().config().jog_deadman_ms * 1e-3 / g_.sys().period_s();
-  EXPECT_GE(expired, last + deadman_cycles);
+  EXPECT_GE(expired, last + deadman_cycles - missed) << missed << " periods missed";
   EXPECT_LE(expired, last + deadman_cycles + 10);
   // At rest within the stop time of the state the stop began in, to the cycle.
   const Setpoint& from = js[first_stop - 1].setpoint;
