@@ -6,7 +6,7 @@
 // and CPU ms of those warm plans: the first plan's figures against them are the cold-start cost.
 //
 //   plan_file_bench P.csv [--method 5455] [--windowed on|off|auto] [--threads N]
-//                         [--limits V,A,J] [--repeat N]
+//                         [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS]
 
 #include <algorithm>
 #include <chrono>
@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: plan_file_bench P.csv [--method M] [--windowed on|off|auto] "
-                 "[--threads N] [--limits V,A,J] [--repeat N]\n");
+                 "[--threads N] [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS]\n");
     return 2;
   }
   gantry::PlanRequest r;
@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
                                              : gantry::PlanOptions::Windowing::kAuto;
     } else if (key == "--threads") {
       threads = std::atoi(value.c_str());
+    } else if (key == "--estimate-chunk") {
+      r.options.estimate_chunk_segments = std::atoi(value.c_str());
     } else if (key == "--repeat") {
       repeat = std::max(0, std::atoi(value.c_str()));
     } else if (key == "--limits") {

@@ -290,6 +290,43 @@ void windowed_table(int repeats) {
   }
 }
 
+// The windowed mode's estimate in chunks of `chunk` segments against one global 434 plan, side
+// by side on the contour set and random via points: the final windowed 5455 plan's total time
+// over the 434 plan's, and the planning time (one run each, wall clock).
+void chunked_estimate_table(int chunk) {
+  std::printf("\n## Windowed 5455, the 434 estimate global or in chunks of %d segments\n\n", chunk);
+  std::printf(
+      "| job | via points | 434 [s] | windowed, global estimate | planning [ms] | windowed, "
+      "chunked estimate | planning [ms] | chunked / global |\n|---|---|---|---|---|---|---|---|\n");
+  std::vector<bench::ContourJob> jobs = bench::contour_jobs();
+  for (int n : {2000, 5000}) {
+    jobs.push_back({"random " + std::to_string(n), bench::random_points(n, 7)});
+    jobs.push_back({"spiral " + std::to_string(n), bench::spiral(n)});
+  }
+  for (const bench::ContourJob& job : jobs) {
+    PlanRequest r;
+    r.via_points = job.via_points;
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k434;
+    Result<Plan> p434 = plan_time_optimal(r);
+    r.method = Method::k5455;
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    Result<Plan> global = Error{}, chunked = Error{};
+    const double mg = plan_ms(r, global, 1);
+    r.options.estimate_chunk_segments = chunk;
+    const double mc = plan_ms(r, chunked, 1);
+    if (!p434 || !global || !chunked) {
+      std::printf("| %s | refused |\n", job.name.c_str());
+      continue;
+    }
+    const double t = p434.value().metrics.duration, g = global.value().metrics.duration,
+                 c = chunked.value().metrics.duration;
+    std::printf("| %s | %d | %.2f | %.4fx | %.1f | %.4fx | %.1f | %.4f |\n", job.name.c_str(),
+                static_cast<int>(job.via_points.rows()), t, g / t, mg, c / t, mc, c / g);
+    std::fflush(stdout);
+  }
+}
+
 // Planning time of windowed 5455 on random via points, 8 ... GANTRY_GROWTH_MAX (default 1e5)
 // points, one run each (the larger ones take seconds), one and two threads.
 void growth_table() {
@@ -436,6 +473,9 @@ int main(int argc, char** argv) {
       return 0;
     } else if (std::strcmp(argv[i], "--short-jobs") == 0) {
       gantry::short_jobs_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 200);
+      return 0;
+    } else if (std::strcmp(argv[i], "--chunked-estimate") == 0) {
+      gantry::chunked_estimate_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 256);
       return 0;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();

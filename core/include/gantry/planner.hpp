@@ -72,6 +72,11 @@ struct PlanOptions {
   enum class Windowing { kOff, kOn, kAuto };
   Windowing windowing = Windowing::kAuto;
   int window_segments = 4;
+  // The windowed mode's estimate (the 434 plan of the same via points) of a job of more than
+  // twice this many segments is planned in overlapping chunks of about this many, each reaching
+  // past its core by an axis's stopping distance: memory O(chunk) instead of O(job). 0: one
+  // 434 plan of the whole job, whatever its length.
+  int estimate_chunk_segments = 0;
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;

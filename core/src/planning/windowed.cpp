@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "chunked_estimate.hpp"
 #include "windowed_problem.hpp"
 
 namespace gantry::planning {
@@ -18,27 +19,6 @@ bool rest_state(const BoundaryState& s) { return is_rest(s); }
 
 // Below this budget kAuto leaves a job to the global planner.
 constexpr int kLeastWindowedBudget = 200;
-
-// Without jerk: what a 434 plan of the same via points can be given.
-BoundaryState without_jerk(const BoundaryState& s) {
-  BoundaryState out = s;
-  out.jerk.clear();
-  return out;
-}
-
-// The state of `traj` at knot i: v and a (continuous there), and the mean of the jerks either
-// side (434's jerk jumps at via points; both windows then start from the same value).
-BoundaryState state_at_knot(const Trajectory& traj, int i) {
-  BoundaryState s;
-  const double t = traj.knot(i);
-  for (int a = 0; a < traj.axes(); ++a) {
-    const AxisState left = traj.state_in(i - 1, a, t), right = traj.state_in(i, a, t);
-    s.velocity.push_back(right.v);
-    s.acceleration.push_back(right.a);
-    s.jerk.push_back(0.5 * (left.j + right.j));
-  }
-  return s;
-}
 
 }  // namespace
 
@@ -281,7 +261,14 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
   int estimate_evaluations = 0;
   std::vector<double> T0;
   std::vector<BoundaryState> states(W + 1);
-  {
+  if (chunks_estimate(n, options)) {
+    // Long jobs: the same estimate from overlapping chunks, in O(chunk) memory.
+    auto e = chunked_estimate(via, start, end, limits, options, budget / 4, bounds);
+    if (!e) return e.status();
+    T0 = std::move(e.value().durations);
+    states = std::move(e.value().states);
+    estimate_evaluations = e.value().evaluations;
+  } else {
     Trajectory traj;
     const int share = budget / 4;
     auto r = share >= 8 ? plan_job(Method::k434, via, {}, without_jerk(start), without_jerk(end),
