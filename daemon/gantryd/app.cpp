@@ -199,6 +199,14 @@ int run(const AppOptions& o) {
   SystemOptions so;
   so.power_on = o.power_on || (file_job.has_value() && config.inprocess());
   so.keep_started = o.record.has_value();
+  if (!o.record) {
+    // Only --record reads the simulated drives' records: without it they keep nothing. Each
+    // reserves its capacity up front (2^20 setpoints, 42 MB), and mlockall makes all of it
+    // resident: 126 MB of the daemon's 171 MB with three drives.
+    so.adjust_sim_drives = [](std::vector<sim::DriveConfig>& drives) {
+      for (sim::DriveConfig& d : drives) d.record_capacity = 0;
+    };
+  }
   auto created = System::create(config, log, so);
   if (!created) {
     log->error("{}", created.error().message);
