@@ -18,6 +18,7 @@
 #include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
+#include "planning/chunked_estimate.hpp"
 #include "planning/windowed_problem.hpp"
 #include "random_limits.hpp"
 
@@ -161,6 +162,59 @@ TEST(Windowed, RandomLongJobsAreFeasibleContinuousAndDeterministic) {
     EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
     EXPECT_EQ(with_pool.value().evaluations, p.value().evaluations) << what;
   }
+}
+
+// The estimate in chunks (PlanOptions::estimate_chunk_segments): random long jobs of both
+// methods, random asymmetric limits, chunks of 16-32 segments (so 3-8 of them): the plan is as
+// sound as with the global estimate (feasible, continuous at every junction), deterministic and
+// the same with two threads, within the budget.
+TEST(Windowed, ChunkedEstimateIsFeasibleContinuousAndDeterministic) {
+  Generator gen(2612);
+  ThreadPool pool(2);
+  const int n = std::max(2, cases() / 6);
+  for (int c = 0; c < n; ++c) {
+    const Method m = c % 2 == 0 ? Method::k5455 : Method::k545;
+    const int axes = 1 + c % 3;
+    const int points = 100 + static_cast<int>(gen.uni(0, 60));
+    PlanRequest r = gen.make(m, axes, points);
+    r.options.window_segments = 3 + c % 3;
+    r.options.estimate_chunk_segments = 16 + 8 * (c % 3);
+    ASSERT_TRUE(planning::chunks_estimate(points - 1, r.options));
+    const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
+                             std::to_string(points) + " points, chunks of " +
+                             std::to_string(r.options.estimate_chunk_segments) + ")";
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
+    expect_sound(r, p.value(), what);
+    EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
+    PlanRequest threaded = r;
+    threaded.options.executor = &pool;
+    const auto again = plan_time_optimal(r), with_pool = plan_time_optimal(threaded);
+    ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
+    EXPECT_EQ(again.value().durations, p.value().durations) << what;
+    EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+  }
+}
+
+// A chunk reaches past its core by the stopping distance (S-curve braking from the velocity
+// limit), at least kLeastChunkOverlap segments, never past the job's ends.
+TEST(Windowed, ChunkOverlapIsTheStoppingDistance) {
+  Eigen::MatrixXd line(2001, 1);
+  for (int i = 0; i < line.rows(); ++i) line(i, 0) = 0.5 * i;  // 0.5 mm apart
+  // v 225, a 2400, j 2400: a = sqrt(v j) = 735 < 2400, so t = 2 sqrt(v / j) and the distance
+  // v sqrt(v / j) = 68.9 mm, 138 segments of 0.5 mm.
+  const Limits table2 = Limits::symmetric(1, 225, 2400, 2400);
+  EXPECT_EQ(planning::chunk_overlap(line, table2, 1000, +1), 138);
+  EXPECT_EQ(planning::chunk_overlap(line, table2, 1000, -1), 138);
+  EXPECT_EQ(planning::chunk_overlap(line, table2, 1950, +1), 50);  // the job ends first
+  EXPECT_EQ(planning::chunk_overlap(line, table2, 0, -1), 0);
+  // Slow axes stop within a segment: the least overlap.
+  EXPECT_EQ(planning::chunk_overlap(line, Limits::symmetric(1, 1, 2400, 2400), 1000, +1),
+            planning::kLeastChunkOverlap);
+  // With the acceleration at its limit: v / 2 (v / a + a / j) = 0.5 * 225 * (0.5 + 0.5) mm.
+  const Limits soft_a = Limits::symmetric(1, 225, 450, 2400);
+  EXPECT_EQ(planning::chunk_overlap(line, soft_a, 1000, +1),
+            static_cast<int>(std::ceil(0.5 * 225 * (225.0 / 450 + 450.0 / 2400) / 0.5)));
 }
 
 // The contour the issue reports (a spiral), long enough for the smoothed search, with the
