@@ -6,7 +6,7 @@
 // point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
 // for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
 // windowed 5455's growth table, --short-jobs [N] for kAuto's windowed estimate on N random short
-// jobs.
+// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase.
 
 #include <benchmark/benchmark.h>
 
@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "auto_phases.hpp"
 #include "contour_jobs.hpp"
 #include "exhaustive_search.hpp"
 #include "gantry/planner.hpp"
@@ -436,6 +437,10 @@ int main(int argc, char** argv) {
       return 0;
     } else if (std::strcmp(argv[i], "--short-jobs") == 0) {
       gantry::short_jobs_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 200);
+      return 0;
+    } else if (std::strcmp(argv[i], "--auto-phases") == 0) {
+      gantry::bench::auto_phases_table(GANTRY_TASKS_DIR,
+                                       i + 1 < argc ? std::atoi(argv[i + 1]) : 15);
       return 0;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();
