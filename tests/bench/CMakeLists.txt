@@ -28,6 +28,8 @@ if(GANTRY_BENCHMARKS)
   add_executable(planner_bench planner_bench.cpp auto_phases.cpp)
   target_link_libraries(planner_bench PRIVATE gantry_core gantry_search_alternatives benchmark::benchmark)
   target_compile_definitions(planner_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
+  # The phase table's phases are kAuto's (one run each, well under a second).
+  add_test(NAME planner_bench_auto_phases COMMAND planner_bench --auto-phases 1)
   gantry_warnings(planner_bench)
   add_executable(paper_comparison paper_comparison.cpp)
   target_link_libraries(paper_comparison PRIVATE gantry_core)

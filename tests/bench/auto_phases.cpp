@@ -75,7 +75,8 @@ Timing time_phase(const Phase& phase, int repeats) {
 
 }  // namespace
 
-void auto_phases_table(const std::string& tasks_dir, int repeats) {
+bool auto_phases_table(const std::string& tasks_dir, int repeats) {
+  bool consistent = true;
   std::printf(
       "\n## kAuto on the paper's short tasks, phase by phase (CPU time of this thread; cold = the "
       "first run of that phase in the process)\n\n| task | method | phase | evaluations | cold "
@@ -113,16 +114,28 @@ void auto_phases_table(const std::string& tasks_dir, int repeats) {
              return p ? p.value().evaluations : -1;
            }},
       };
+      std::vector<int> evaluations;
       for (const Phase& phase : phases) {
         const Timing t = time_phase(phase, repeats);
         if (&phase == &phases.front()) left -= std::max(0, t.evaluations);
+        evaluations.push_back(t.evaluations);
         std::printf("| %s | %s | %s | %d | %.3f | %.3f | %ld / %ld |\n", name, to_string(m),
                     phase.name.c_str(), t.evaluations, t.cold_ms, t.warm_ms, t.cold_faults,
                     t.warm_faults);
         std::fflush(stdout);
       }
+      // The phases are kAuto's only if its plan cost the global and the windowed search.
+      if (evaluations[0] < 0 || evaluations[2] < 0 ||
+          evaluations[3] != evaluations[0] + evaluations[2]) {
+        std::printf(
+            "| %s | %s | kAuto's %d evaluations are not the global %d + the windowed %d: "
+            "the phases above are not kAuto's |\n",
+            name, to_string(m), evaluations[3], evaluations[0], evaluations[2]);
+        consistent = false;
+      }
     }
   }
+  return consistent;
 }
 
 }  // namespace gantry::bench

@@ -439,9 +439,8 @@ int main(int argc, char** argv) {
       gantry::short_jobs_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 200);
       return 0;
     } else if (std::strcmp(argv[i], "--auto-phases") == 0) {
-      gantry::bench::auto_phases_table(GANTRY_TASKS_DIR,
-                                       i + 1 < argc ? std::atoi(argv[i + 1]) : 15);
-      return 0;
+      const int repeats = i + 1 < argc ? std::atoi(argv[i + 1]) : 15;
+      return gantry::bench::auto_phases_table(GANTRY_TASKS_DIR, repeats) ? 0 : 1;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();
       return 0;
