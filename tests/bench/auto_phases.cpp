@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <ctime>
 #include <functional>
 #include <string>
 #include <vector>
@@ -22,16 +21,11 @@
 #include "planning/plan_job.hpp"
 #include "planning/windowed.hpp"
 #include "task_csv.hpp"
+#include "thread_cpu_time.hpp"
 
 namespace gantry::bench {
 
 namespace {
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
 
 long minor_faults() {
   rusage u{};

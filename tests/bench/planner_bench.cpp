@@ -16,7 +16,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <limits>
 #include <nlopt.hpp>
 #include <random>
@@ -32,6 +31,7 @@
 #include "planning/windowed.hpp"
 #include "search_alternatives.hpp"
 #include "task_csv.hpp"
+#include "thread_cpu_time.hpp"
 
 namespace gantry {
 namespace {
@@ -328,11 +328,7 @@ void growth_table() {
   }
 }
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+using bench::thread_cpu_ms;
 
 // kAuto on short jobs (7-23 segments, where it plans a job both ways and keeps the faster
 // plan): the windowed search from the 434 estimate (kAuto's, "before") against the windowed
