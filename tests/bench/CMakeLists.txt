@@ -30,6 +30,7 @@ if(GANTRY_BENCHMARKS)
   target_compile_definitions(planner_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   # The phase table's phases are kAuto's (one run each, well under a second).
   add_test(NAME planner_bench_auto_phases COMMAND planner_bench --auto-phases 1)
+  set_tests_properties(planner_bench_auto_phases PROPERTIES LABELS unit TIMEOUT 120)
   gantry_warnings(planner_bench)
   add_executable(paper_comparison paper_comparison.cpp)
   target_link_libraries(paper_comparison PRIVATE gantry_core)
