@@ -6,7 +6,7 @@
 // point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
 // for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
 // windowed 5455's growth table, --short-jobs [N] for kAuto's windowed estimate on N random short
-// jobs.
+// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase.
 
 #include <benchmark/benchmark.h>
 
@@ -16,13 +16,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <limits>
 #include <nlopt.hpp>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "auto_phases.hpp"
 #include "contour_jobs.hpp"
 #include "exhaustive_search.hpp"
 #include "gantry/planner.hpp"
@@ -31,6 +31,7 @@
 #include "planning/windowed.hpp"
 #include "search_alternatives.hpp"
 #include "task_csv.hpp"
+#include "thread_cpu_time.hpp"
 
 namespace gantry {
 namespace {
@@ -364,11 +365,7 @@ void growth_table() {
   }
 }
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+using bench::thread_cpu_ms;
 
 // kAuto on short jobs (7-23 segments, where it plans a job both ways and keeps the faster
 // plan): the windowed search from the 434 estimate (kAuto's, "before") against the windowed
@@ -477,6 +474,9 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--chunked-estimate") == 0) {
       gantry::chunked_estimate_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 256);
       return 0;
+    } else if (std::strcmp(argv[i], "--auto-phases") == 0) {
+      const int repeats = i + 1 < argc ? std::atoi(argv[i + 1]) : 15;
+      return gantry::bench::auto_phases_table(GANTRY_TASKS_DIR, repeats) ? 0 : 1;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();
       return 0;
