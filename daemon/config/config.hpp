@@ -38,6 +38,10 @@ struct AxisConfig {
   double max_mm = 0.0;
   AxisLimits limits;  // machine limits: the ceiling for every job
   AxisHoming homing;
+  // [axes.<name>] modes: the axis's lightly damped structural modes (docs/vibration.md). Every
+  // one-cycle job is timed so that their residual after the motion stays within
+  // [planning] residual_tolerance. `axes` of each is {this axis's index}.
+  std::vector<VibrationMode> modes;
 };
 
 // [[drives.<node>.sdo]]: a vendor-specific write of the drive's boot, before NMT start.
@@ -105,6 +109,8 @@ struct Config {
   // The point-to-point construction's jerk-ramp width (PlanOptions::jerk_ramp) for every job
   // that does not give its own (a job file's [options] jerk_ramp): bus jobs always take it.
   double jerk_ramp = PlanOptions{}.jerk_ramp;
+  // The residual vibration allowed of the axes' modes after a job [mm] (PlanOptions).
+  double residual_tolerance = PlanOptions{}.residual_tolerance;
   // [access] (docs/security.md)
   protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
   std::string control_socket;             // path of the local control socket; empty: none
@@ -124,6 +130,9 @@ struct Config {
   // What the master writes for homing one axis (0x6098, 0x6099, 0x609A, 0x607C in counts) and
   // its timeout.
   canopen::HomingSetup homing_setup(int axis) const;
+  // Every axis's modes, each acting on its own axis, in the order of the axes: what a one-cycle
+  // job is timed against (PlanOptions::suppress_modes).
+  std::vector<VibrationMode> vibration_modes() const;
   // Axes with require_homing, as a mask (bit a = axis a).
   std::uint8_t homing_required_mask() const;
 };

@@ -184,7 +184,7 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
       *t, prefix,
       {"node_id", "counts_per_mm", "sign", "offset_counts", "min_mm", "max_mm", "velocity",
        "acceleration", "jerk", "homing_method", "homing_speed_to_switch", "homing_speed_to_zero",
-       "homing_acceleration", "home_offset_mm", "homing_timeout_s", "require_homing"}));
+       "homing_acceleration", "home_offset_mm", "homing_timeout_s", "require_homing", "modes"}));
   for (const char* required : {"node_id", "counts_per_mm", "min_mm", "max_mm"}) {
     if (!t->contains(required)) return rd.error_at(t, prefix + required, "missing");
   }
@@ -210,6 +210,56 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
   GANTRY_TRY(rd.limit(*t, prefix, "jerk", a.limits.j_min, a.limits.j_max));
   GANTRY_TRY(read_homing(rd, *t, prefix, a));
   return a;
+}
+
+// [axes.<name>] modes = [{frequency = .., damping = ..}, ...] (or [[axes.<name>.modes]] tables:
+// the same TOML): the axis's structural modes. A mode at or above half the cycle's frequency is
+// refused: the setpoints cannot shape the motion at that frequency, so the constraint would only
+// cost time.
+Status read_axis_modes(const Reader& rd, const toml::table& t, const std::string& prefix,
+                       std::uint32_t cycle_period_us, int axis, AxisConfig& a) {
+  const toml::node* n = t.get("modes");
+  if (!n) return {};
+  const std::string key = prefix + "modes";
+  const toml::array* arr = n->as_array();
+  if (!arr || !arr->is_array_of_tables()) {
+    return rd.error_at(n, key,
+                       "must be an array of tables: modes = [{frequency = 4.0, damping = 0.02}] "
+                       "or [[" +
+                           key + "]] tables");
+  }
+  const double nyquist_hz = 0.5e6 / cycle_period_us;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const toml::table& m = *(*arr)[i].as_table();
+    const std::string k = key + "[" + std::to_string(i) + "]";
+    GANTRY_TRY(rd.check_keys(m, k + ".", {"frequency", "damping"}));
+    for (const char* required : {"frequency", "damping"}) {
+      if (!m.contains(required)) {
+        return rd.error_at(&m, k + "." + required,
+                           std::string("missing (") +
+                               (required[0] == 'f' ? "the natural frequency [Hz]"
+                                                   : "the damping ratio, within [0, 1)") +
+                               ")");
+      }
+    }
+    VibrationMode mode;
+    mode.axes = {axis};
+    GANTRY_TRY(rd.number(&m, k + ".", "frequency", mode.frequency_hz, true));
+    if (!(mode.frequency_hz < nyquist_hz)) {
+      return rd.error_at(m.get("frequency"), k + ".frequency",
+                         "must be below half the cycle's frequency (" + format_number(nyquist_hz) +
+                             " Hz at cycle.period_us " + std::to_string(cycle_period_us) +
+                             "): the setpoints cannot shape the motion above it");
+    }
+    GANTRY_TRY(rd.number(&m, k + ".", "damping", mode.damping, false));
+    if (!(mode.damping >= 0.0 && mode.damping < 1.0)) {
+      return rd.error_at(
+          m.get("damping"), k + ".damping",
+          "must be a damping ratio within [0, 1), got " + format_number(mode.damping));
+    }
+    a.modes.push_back(std::move(mode));
+  }
+  return {};
 }
 
 // [access]: what the bus may do, and the local control socket (docs/security.md).
@@ -395,6 +445,12 @@ canopen::HomingSetup Config::homing_setup(int axis) const {
   return s;
 }
 
+std::vector<VibrationMode> Config::vibration_modes() const {
+  std::vector<VibrationMode> out;
+  for (const AxisConfig& a : axes) out.insert(out.end(), a.modes.begin(), a.modes.end());
+  return out;
+}
+
 std::uint8_t Config::homing_required_mask() const {
   std::uint8_t m = 0;
   for (std::size_t i = 0; i < axes.size() && i < 8; ++i) {
@@ -418,6 +474,8 @@ motion::AxisGroupSettings axis_group_settings(const Config& c) {
   s.bus_access.jobs = c.bus_jobs;
   s.assembler.machine = c.machine();
   s.assembler.jerk_ramp = c.jerk_ramp;
+  s.assembler.suppress_modes = c.vibration_modes();
+  s.assembler.residual_tolerance = c.residual_tolerance;
   s.queue_length = c.job_queue;
   s.homing_required = c.homing_required_mask();
   return s;
@@ -494,13 +552,15 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_duration_s", c.max_job_duration_s, 1,
                         1'000'000));
 
-  auto planning = rd.section(root, "planning", {"jerk_ramp"});
+  auto planning = rd.section(root, "planning", {"jerk_ramp", "residual_tolerance"});
   if (!planning) return planning.error();
   GANTRY_TRY(rd.number(planning.value(), "planning.", "jerk_ramp", c.jerk_ramp, true));
   if (c.jerk_ramp > 0.25) {
     return rd.error_at(planning.value()->get("jerk_ramp"), "planning.jerk_ramp",
                        "must be within (0, 0.25] (a fraction of the jerk-limited optimum)");
   }
+  GANTRY_TRY(
+      rd.number(planning.value(), "planning.", "residual_tolerance", c.residual_tolerance, true));
 
   auto co = rd.section(root, "canopen", {"master_node_id", "boot_retry_ms", "boot_retry_max_ms"});
   if (!co) return co.error();
@@ -602,6 +662,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
     if (!axes->contains(name)) continue;
     auto a = read_axis(rd, *axes, name.c_str());
     if (!a) return a.error();
+    GANTRY_TRY(read_axis_modes(rd, *axes->get(name)->as_table(), "axes." + name + ".",
+                               c.cycle_period_us, static_cast<int>(c.axes.size()), a.value()));
     for (const auto& other : c.axes) {
       if (other.node_id == a.value().node_id) {
         return rd.error_at(

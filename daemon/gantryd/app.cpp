@@ -156,6 +156,13 @@ int run(const AppOptions& o) {
     }
     if (!j.value().has_limits) j.value().request.limits = config.machine().limits;
     if (!j.value().has_jerk_ramp) j.value().request.options.jerk_ramp = config.jerk_ramp;
+    // A job file's own [[modes]] replace the configured ones (its [options] residual_tolerance
+    // goes with them); without, a one-cycle job is timed against the machine's, as a bus job is.
+    PlanOptions& po = j.value().request.options;
+    if (po.suppress_modes.empty() && j.value().request.repetitions <= 1) {
+      po.suppress_modes = config.vibration_modes();
+      po.residual_tolerance = config.residual_tolerance;
+    }
     if (auto v = proto::check_job(j.value().request, config.machine())) {
       log->error("{}: refused: {} ({})", *o.job, v->message, proto::to_string(v->code));
       return 1;

@@ -176,6 +176,10 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
   r.method = begin_->method;
   r.repetitions = begin_->repetitions;
   r.options.jerk_ramp = settings_.jerk_ramp;
+  if (r.repetitions <= 1) {
+    r.options.suppress_modes = settings_.suppress_modes;
+    r.options.residual_tolerance = settings_.residual_tolerance;
+  }
   r.via_points.resize(begin_->points, axes_);
   for (int i = 0; i < begin_->points; ++i) {
     for (int a = 0; a < axes_; ++a) {

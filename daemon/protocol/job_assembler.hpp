@@ -26,6 +26,10 @@ struct AssemblerSettings {
   // The point-to-point construction's jerk-ramp width of every job assembled ([planning]
   // jerk_ramp): the wire format has no field for it.
   double jerk_ramp = PlanOptions{}.jerk_ramp;
+  // The machine's structural modes ([axes.<name>] modes) and the residual allowed of them: every
+  // job of one cycle is timed against them (a cyclic job's cycles never rest, so it is not).
+  std::vector<VibrationMode> suppress_modes;
+  double residual_tolerance = PlanOptions{}.residual_tolerance;
 };
 
 struct AssemblyStep {

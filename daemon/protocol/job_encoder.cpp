@@ -39,8 +39,9 @@ Result<std::vector<can::Frame>> encode_job(const Job& job, const EncodeOptions& 
   if (!job.durations.empty()) return refuse("fixed segment durations cannot be sent over the bus");
   if (!r.options.suppress_modes.empty()) {
     return refuse(
-        "vibration modes ([[modes]]) cannot be sent over the bus: the daemon would time the job "
-        "without them; run the file with gantryd --job");
+        "vibration modes ([[modes]]) cannot be sent over the bus: the daemon times a bus job "
+        "against the modes of its own configuration ([axes.<name>] modes, "
+        "docs/configuration.md); put them there, or run the file with gantryd --job");
   }
   for (const BoundaryState* b : {&r.start, &r.end}) {
     if (!all_zero(b->velocity) || !all_zero(b->acceleration) || !all_zero(b->jerk)) {

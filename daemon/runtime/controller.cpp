@@ -105,6 +105,21 @@ const char* homing_failure_text(std::uint32_t code) {
   }
 }
 
+// The planner's prediction for a job timed against vibration modes, for the log: every mode on
+// its axis, and what the suppression cost against the time-optimal plan.
+std::string residual_line(const StreamerEvent& e, double tolerance_mm) {
+  std::string line;
+  for (const ModeResidual& r : e.residuals) {
+    line += fmt::format("{}{} {:g} Hz (damping {:g}) {:.2f} um", line.empty() ? "" : ", ",
+                        axis_name(r.axis), r.frequency_hz, r.damping, r.residual * 1e3);
+  }
+  line += fmt::format(" (tolerance {:g} um); ", tolerance_mm * 1e3);
+  line += e.time_optimal_s > 0.0 ? fmt::format("{:.4f}x the time-optimal plan's {:.4f} s",
+                                               e.total_time / e.time_optimal_s, e.time_optimal_s)
+                                 : std::string("the time-optimal plan already met it");
+  return line;
+}
+
 }  // namespace
 
 Controller::Controller(const ControllerConfig& config, can::Bus* job_bus, RtShared& shared,
@@ -445,6 +460,10 @@ void Controller::drain_streamer() {
         log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
                    e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
                    e->prepended_start ? " (starts from the current position)" : "");
+        if (!e->residuals.empty()) {
+          log_->info("job {}: residual vibration predicted: {}", e->job_id,
+                     residual_line(*e, config_.group.assembler.residual_tolerance));
+        }
         if (e->approach_s > 0.0) {
           log_->info(
               "job {}: cyclic, away from the gantry: it first moves to its first via point, an "
@@ -544,8 +563,8 @@ void Controller::watch_motion(std::int64_t now) {
   // own POWER waits until both say every drive is configured (else it would be refused with
   // drives_missing and the request lost), and the group sees the mask of this very moment.
   const auto missing = shared_.drives_missing.load(std::memory_order_acquire);
-  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ &&
-      !fault_seen_ && group_.state() == motion::State::kDisabled) {
+  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ && !fault_seen_ &&
+      group_.state() == motion::State::kDisabled) {
     group_.set_drives_missing(0);
     power_requested_ = false;
     own_command(proto::Power{true});

@@ -452,6 +452,8 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
   ev.virtual_points = result.value().virtual_points;
   ev.evaluations = result.value().evaluations;
   ev.feed = envelope_of(result.value());
+  ev.residuals = result.value().residuals;
+  ev.time_optimal_s = result.value().time_optimal_duration;
   {
     std::lock_guard lock(mutex_);
     plans_[id] = std::move(result).value();

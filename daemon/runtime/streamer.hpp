@@ -71,7 +71,11 @@ struct StreamerEvent {
   int evaluations = 0;
   bool prepended_start = false;  // the commanded position was added as a first via point
   double approach_s = 0.0;  // a cyclic job's approach to its first via point (0 = none), in total
-  daemon::motion::FeedEnvelope feed;                    // kPlanned: how far its feed may be raised
+  daemon::motion::FeedEnvelope feed;  // kPlanned: how far its feed may be raised
+  // kPlanned of a job timed against vibration modes: the predicted residual of each mode on its
+  // axis [mm], and the time of the time-optimal plan before the retiming (0: it needed none).
+  std::vector<ModeResidual> residuals;
+  double time_optimal_s = 0.0;
   double rate_from = 1.0, rate_to = 1.0, ramp_s = 0.0;  // kFeedChanged
   // kFeedChanged of a ramp bounded by the local headroom (motion/local_headroom.hpp): the job
   // runs on at its rate for wait_s before the ramp starts at job time ramp_from; at_end: no

@@ -118,6 +118,65 @@ TEST(Config, JerkRampReachesBusJobsAndJobFilesKeepTheirOwn) {
   EXPECT_FALSE(none.value().has_jerk_ramp);
 }
 
+// [axes.<name>] modes: inline tables or [[axes.<name>.modes]] (the same TOML), each acting on its
+// own axis; they and [planning] residual_tolerance reach the assembler, which gives them to every
+// one-cycle bus job.
+TEST(Config, VibrationModesPerAxisReachTheAssembler) {
+  std::string both = with("[axes.y]", "[axes.y]\nmodes = [{frequency = 4.0, damping = 0.02}]");
+  both.replace(both.find("jerk_ramp = "), 0, "residual_tolerance = 0.002\n");
+  both +=
+      "\n[[axes.z.modes]]\nfrequency = 8.5\ndamping = 0.05\n"
+      "[[axes.z.modes]]\nfrequency = 30\ndamping = 0\n";
+  // Both forms in one file.
+  auto r = parse_config(both, "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  const Config& c = r.value().config;
+  ASSERT_EQ(c.axes[1].modes.size(), 1u);
+  EXPECT_EQ(c.axes[1].modes[0].frequency_hz, 4.0);
+  EXPECT_EQ(c.axes[1].modes[0].damping, 0.02);
+  EXPECT_EQ(c.axes[1].modes[0].axes, std::vector<int>{1});
+  ASSERT_EQ(c.axes[2].modes.size(), 2u);
+  EXPECT_EQ(c.axes[2].modes[1].frequency_hz, 30.0);
+  EXPECT_EQ(c.axes[2].modes[1].axes, std::vector<int>{2});
+  EXPECT_TRUE(c.axes[0].modes.empty());
+  const auto s = axis_group_settings(c);
+  ASSERT_EQ(s.assembler.suppress_modes.size(), 3u);
+  EXPECT_EQ(s.assembler.suppress_modes[0].axes, std::vector<int>{1});
+  EXPECT_EQ(s.assembler.suppress_modes[1].frequency_hz, 8.5);
+  EXPECT_EQ(s.assembler.residual_tolerance, 0.002);
+  // Without the keys: no modes, the planner's default tolerance (1 um).
+  auto plain = parse_config(example(), "gantryd.toml");
+  ASSERT_TRUE(plain.is_ok());
+  EXPECT_TRUE(axis_group_settings(plain.value().config).assembler.suppress_modes.empty());
+  EXPECT_EQ(plain.value().config.residual_tolerance, 1e-3);
+}
+
+TEST(Config, VibrationModeErrorsNameTheKey) {
+  auto y = [](const std::string& modes) { return with("[axes.y]", "[axes.y]\nmodes = " + modes); };
+  EXPECT_EQ(error_of(y("4.0")),
+            "gantryd.toml:76: axes.y.modes: must be an array of tables: modes = [{frequency = "
+            "4.0, damping = 0.02}] or [[axes.y.modes]] tables");
+  EXPECT_EQ(error_of(y("[{frequency = 4.0}]")),
+            "gantryd.toml:76: axes.y.modes[0].damping: missing (the damping ratio, within [0, 1))");
+  EXPECT_EQ(error_of(y("[{damping = 0.1}]")),
+            "gantryd.toml:76: axes.y.modes[0].frequency: missing (the natural frequency [Hz])");
+  EXPECT_EQ(
+      error_of(y("[{frequency = 4.0, damping = 1.0}]")),
+      "gantryd.toml:76: axes.y.modes[0].damping: must be a damping ratio within [0, 1), got 1");
+  EXPECT_EQ(error_of(y("[{frequency = -4.0, damping = 0.1}]")),
+            "gantryd.toml:76: axes.y.modes[0].frequency: must be positive");
+  // The example's cycle is 2 ms: 250 Hz is the highest frequency its setpoints can shape.
+  EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1}, {frequency = 250, damping = 0.1}]")),
+            "gantryd.toml:76: axes.y.modes[1].frequency: must be below half the cycle's "
+            "frequency (250 Hz at cycle.period_us 2000): the setpoints cannot shape the motion "
+            "above it");
+  EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1, axes = [\"x\"]}]")),
+            "gantryd.toml:76: axes.y.modes[0].axes: unknown key (expected one of: damping, "
+            "frequency)");
+  EXPECT_EQ(error_of(with("jerk_ramp", "residual_tolerance = 0")),
+            "gantryd.toml:31: planning.residual_tolerance: must be positive");
+}
+
 TEST(Config, JobFilesAreCheckedAgainstTheMachine) {
   auto r = parse_config(example(), "gantryd.toml");
   ASSERT_TRUE(r.is_ok());

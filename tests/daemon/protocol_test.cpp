@@ -364,6 +364,42 @@ TEST(MachineCheck, AsymmetricMachineLimitsAndJobFiles) {
   EXPECT_EQ(check_job(r, m)->code, ProtocolError::kWrongAxisCount);
 }
 
+// The machine's modes ([axes.<name>] modes) reach every one-cycle job the assembler completes,
+// with the configured tolerance; a cyclic job, whose cycles never rest, is planned without them.
+TEST(Encoder, OneCycleBusJobsGetTheMachinesModes) {
+  AssemblerSettings s;
+  s.machine = test::example_machine();
+  s.suppress_modes = {{4.0, 0.02, {0}}, {8.0, 0.05, {2}}};
+  s.residual_tolerance = 0.0025;
+  for (int repetitions : {1, 3}) {
+    Job job;
+    job.request.method = Method::k5455;
+    job.request.via_points.resize(4, 3);
+    job.request.via_points << 0, 0, 0, 10, 20, 3, 100, 50, 7, 0, 0, 0;
+    job.request.repetitions = repetitions;
+    EncodeOptions o;
+    o.job_id = 9;
+    auto frames = encode_job(job, o);
+    ASSERT_TRUE(frames.is_ok()) << frames.error().message;
+    JobAssembler a(s);
+    std::optional<BusJob> got;
+    for (const auto& f : frames.value()) {
+      auto step = a.accept(std::get<Command>(decode_command(f)));
+      if (step.job) got = step.job;
+    }
+    ASSERT_TRUE(got) << repetitions;
+    const PlanOptions& po = got->request.options;
+    if (repetitions == 1) {
+      ASSERT_EQ(po.suppress_modes.size(), 2u);
+      EXPECT_EQ(po.suppress_modes[1].frequency_hz, 8.0);
+      EXPECT_EQ(po.suppress_modes[1].axes, std::vector<int>{2});
+      EXPECT_EQ(po.residual_tolerance, 0.0025);
+    } else {
+      EXPECT_TRUE(po.suppress_modes.empty());
+    }
+  }
+}
+
 TEST(Encoder, RoundTripsThroughTheAssembler) {
   Job job;
   job.request.method = Method::k5455;
