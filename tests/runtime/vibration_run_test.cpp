@@ -1,0 +1,146 @@
+// Residual vibration end to end: gantryd's System on the in-process bus with a simulated drive
+// whose axis carries a 4 Hz structural mode (damping 0.02). A short bus job, sent as frames, is
+// timed against the mode configured for its axis ([axes.x] modes): the drive's model, fed with
+// the targets the drive took, rings within the configured tolerance after the last one. The same
+// job without the configuration rings more than fifty times as much. The harness checks p, v, a and
+// j of every setpoint the RT loop commanded.
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <sstream>
+
+#include "../support/machine_axes.hpp"
+#include "gantry_harness.hpp"
+#include "protocol/job_encoder.hpp"
+#include "sim/axis_model.hpp"
+
+namespace gantry::runtime {
+namespace {
+
+constexpr double kModeHz = 4.0;
+constexpr double kModeDamping = 0.02;
+constexpr double kTarget = 15.0;  // mm, the end of a short move on x
+
+// A one-axis machine (x), its drive's mode at kModeHz; `modes` appended to its [axes.x] table.
+cfg::Config machine(const std::string& modes) {
+  auto c = cfg::parse_config(test::demo_config_with_axes({"x"}, modes), "vibration_run.toml");
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  return c.value().config;
+}
+
+// The drive's model fed with the targets it took, one per cycle at the nominal period, from rest
+// at 0; then five periods of the mode at rest on the last target: the peak of |measured position -
+// final| there. Replayed rather than sampled while the test runs, so that late wake-ups of a loaded
+// host (a SYNC missed holds a target for two periods) are not counted against the timing.
+double replay(const std::vector<std::int32_t>& targets, double period_s) {
+  sim::AxisParams p;
+  p.mode_hz = kModeHz;
+  p.mode_damping = kModeDamping;
+  sim::AxisModel axis(p);
+  const int substeps = static_cast<int>(std::lround(period_s * 1e9 / p.substep_ns));
+  const double dt = p.substep_ns * 1e-9;
+  for (std::int32_t t : targets) {
+    axis.set_demand(t / p.counts_per_mm);
+    for (int k = 0; k < substeps; ++k) axis.step(dt);
+  }
+  const double final_mm = targets.empty() ? 0.0 : targets.back() / p.counts_per_mm;
+  double peak = 0.0;
+  for (double t = 0.0; t < 5.0 / kModeHz; t += dt) {
+    axis.step(dt);
+    peak = std::max(peak, std::abs(axis.measured_position() - final_mm));
+  }
+  return peak;
+}
+
+struct MoveResult {
+  double residual_mm = 0.0;  // replay() of the drive's targets
+  std::string log;
+};
+
+// Sends the move 0 -> kTarget as bus frames, waits for DONE and replays what the drive took.
+MoveResult run_move(const cfg::Config& config) {
+  auto text = std::make_shared<std::ostringstream>();
+  auto log = std::make_shared<spdlog::logger>(
+      "vibration_run", std::make_shared<spdlog::sinks::ostream_sink_mt>(*text));
+  MoveResult out;
+  {
+    Gantry g(config, {}, log, [](std::vector<sim::DriveConfig>& drives) {
+      for (auto& d : drives) {
+        d.axis.mode_hz = kModeHz;
+        d.axis.mode_damping = kModeDamping;
+      }
+    });
+    EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0))
+        << "not ready";
+    Job job;
+    job.request.method = Method::k5455;
+    job.request.via_points.resize(4, 1);  // 5455 on the bus takes 4 via points at least
+    job.request.via_points << 0.0, 4.0, 10.0, kTarget;
+    proto::EncodeOptions o;
+    o.job_id = 3;
+    o.start_when_planned = true;
+    o.axes = 1;
+    auto frames = proto::encode_job(job, o);
+    EXPECT_TRUE(frames) << frames.error().message;
+    can::InProcessBusOptions send;
+    send.name = "vibration_run-sender";
+    auto sender = g.sys().network()->attach(send);
+    for (const auto& f : frames.value()) {
+      sender->send(f);
+      sender->flush();
+      g.run_for(0.002);
+    }
+    EXPECT_TRUE(g.run_until([&] { return !g.replies_of<proto::Done>().empty(); }, 20.0))
+        << "no DONE";
+    for (const auto& rej : g.replies_of<proto::Rejection>()) {
+      ADD_FAILURE() << "refused: command 0x" << std::hex << int(rej.command) << std::dec << ", "
+                    << proto::to_string(rej.code) << ", index " << rej.index;
+    }
+    const auto dones = g.replies_of<proto::Done>();
+    EXPECT_EQ(dones.size(), 1u);
+    if (!dones.empty()) {
+      EXPECT_EQ(dones[0].outcome, proto::Outcome::kCompleted);
+    }
+    // DONE comes when the RT loop has sent the last setpoint; the drive's record holds every
+    // target it took, one per SYNC.
+    g.run_for(0.05);
+    std::vector<std::int32_t> targets;
+    {
+      std::lock_guard lock(g.sim().mutex());
+      for (const auto& smp : g.sim().network().drives()[0]->record().samples())
+        targets.push_back(smp.target);
+    }
+    EXPECT_FALSE(targets.empty());
+    if (!targets.empty()) {
+      EXPECT_EQ(targets.back(), std::lround(kTarget * 1000.0));
+    }
+    out.residual_mm = replay(targets, g.sys().period_s());
+  }
+  log->flush();
+  out.log = text->str();
+  return out;
+}
+
+TEST(VibrationRun, ABusJobTimedAgainstTheConfiguredModeLeavesItAtRest) {
+  const cfg::Config c = machine("[[axes.x.modes]]\nfrequency = 4.0\ndamping = 0.02\n");
+  ASSERT_EQ(c.residual_tolerance, 1e-3);  // the default: 1 um
+  const MoveResult r = run_move(c);
+  EXPECT_LE(r.residual_mm, c.residual_tolerance) << r.log;
+  // The daemon's log says what the planner predicted, per mode and axis.
+  EXPECT_NE(r.log.find("job 3: residual vibration predicted: x 4 Hz (damping 0.02) "),
+            std::string::npos)
+      << r.log;
+  EXPECT_NE(r.log.find("(tolerance 1 um); "), std::string::npos) << r.log;
+}
+
+TEST(VibrationRun, WithoutTheModeTheSameJobRings) {
+  const cfg::Config c = machine("");
+  const MoveResult r = run_move(c);
+  // 90 um (0.62 um with the mode configured), deterministic: the targets do not depend on timing.
+  EXPECT_GT(r.residual_mm, 50.0 * c.residual_tolerance) << r.log;
+  EXPECT_EQ(r.log.find("residual vibration predicted"), std::string::npos) << r.log;
+}
+
+}  // namespace
+}  // namespace gantry::runtime
