@@ -98,6 +98,9 @@ struct Config {
   // [trace]: cycles of the last job kept for gantryctl trace (docs/trace.md), allocated at start
   // (about 270 bytes each, sized for kMaxAxes); `seconds` in the file is turned into cycles.
   std::uint32_t trace_cycles = 30'000;
+  // Cycles at rest kept after a job's last setpoint: the drives settle, and a mode's ringing
+  // shows for gantryctl identify (docs/vibration.md: a few periods of the mode).
+  std::uint32_t trace_settle_cycles = 50;
   // [jog]: a jog with no JOG frame for this long ramps to rest (the dead-man, docs/jog.md)
   std::uint32_t jog_deadman_ms = 200;
   // [supervision]

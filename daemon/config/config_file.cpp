@@ -619,13 +619,15 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
 
   // [trace]: its rows are allocated (and locked) at start, so the bound is the memory's.
-  auto trace = rd.section(root, "trace", {"cycles", "seconds"});
+  auto trace = rd.section(root, "trace", {"cycles", "seconds", "settle_cycles"});
   if (!trace) return trace.error();
   if (trace.value() && trace.value()->get("cycles") && trace.value()->get("seconds")) {
     return rd.error_at(trace.value()->get("seconds"), "trace.seconds",
                        "give trace.cycles or trace.seconds, not both");
   }
   GANTRY_TRY(rd.integer(trace.value(), "trace.", "cycles", c.trace_cycles, 0, 2'000'000));
+  GANTRY_TRY(rd.integer(trace.value(), "trace.", "settle_cycles", c.trace_settle_cycles, 0,
+                        100'000));
   if (trace.value() && trace.value()->get("seconds")) {
     double seconds = 0.0;
     GANTRY_TRY(rd.number(trace.value(), "trace.", "seconds", seconds, false));

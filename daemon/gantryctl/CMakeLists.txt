@@ -8,6 +8,8 @@ add_library(gantryctl_commands STATIC
   machine_axes.cpp
   control_client.cpp
   trace_command.cpp
+  mode_fit.cpp
+  identify_command.cpp
 )
 target_include_directories(gantryctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gantryctl_commands PUBLIC gantry_core gantryd_pure gantry_socketcan PRIVATE nlohmann_json::nlohmann_json)

@@ -5,6 +5,7 @@
 
 #include "bus_commands.hpp"
 #include "eds_command.hpp"
+#include "identify_command.hpp"
 #include "plan_command.hpp"
 #include "trace_command.hpp"
 
@@ -23,6 +24,7 @@ const char* kHelp =
     "  power     on | off: enable or disable the drives\n"
     "  check-eds check a drive's EDS against the boot gantryd runs on it (offline)\n"
     "  trace     fetch the last job's trace (commanded vs actual per cycle) as CSV, and plot it\n"
+    "  identify  fit an axis's structural mode (frequency, damping) to the last job's trace\n"
     "  hold      bring the moving job to rest along its path (MC_Halt)\n"
     "  resume    continue the held job\n"
     "  override  PERCENT: feed override 0..150 % for the moving and the later jobs\n"
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
   if (command == "check-eds") return run_check_eds(argc, argv, 2, std::cout, std::cerr);
   if (command == "submit") return run_submit(argc, argv, 2, std::cout, std::cerr);
   if (command == "trace") return run_trace(argc, argv, 2, std::cout, std::cerr);
+  if (command == "identify") return run_identify(argc, argv, 2, std::cout, std::cerr);
   if (command == "home") return run_home(argc, argv, 2, std::cout, std::cerr);
   if (command == "jog") return run_jog(argc, argv, 2, std::cout, std::cerr);
   for (const char* c :

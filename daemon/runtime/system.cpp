@@ -203,6 +203,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
     // housekeeping passes many times over (the loop drops a record when it is full, never waits).
     TraceStoreOptions to;
     to.capacity = config.trace_cycles;
+    to.settle_cycles = config.trace_settle_cycles;
     to.axes = cc.axes;
     s->job_trace_ = std::make_unique<TraceStore>(to);
     s->job_trace_queue_ = std::make_unique<SetpointTrace>(kJobTraceQueue);

@@ -78,10 +78,11 @@ target_compile_definitions(axes_run_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SO
 gantry_warnings(axes_run_test)
 gtest_discover_tests(axes_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
-# Residual vibration of a bus job against the modes of the configuration, on the whole stack with
-# a simulated structural mode (RT lock as fault_test).
+# Residual vibration of a bus job against the modes of the configuration, and gantryctl identify on
+# the job trace, on the whole stack with a simulated structural mode (RT lock as fault_test).
 add_executable(vibration_run_test vibration_run_test.cpp)
-target_link_libraries(vibration_run_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_link_libraries(vibration_run_test PRIVATE gantryd_runtime gantryctl_commands GTest::gtest
+                      GTest::gtest_main GTest::gmock)
 target_compile_definitions(vibration_run_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(vibration_run_test)
 gtest_discover_tests(vibration_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)

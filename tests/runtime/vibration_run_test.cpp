@@ -5,24 +5,33 @@
 // job without the configuration rings more than fifty times as much. The harness checks p, v, a and
 // j of every setpoint the RT loop commanded.
 
+#include <grp.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <iomanip>
 #include <sstream>
 
 #include "../support/machine_axes.hpp"
 #include "gantry_harness.hpp"
+#include "identify_command.hpp"
 #include "protocol/job_encoder.hpp"
 #include "sim/axis_model.hpp"
+#include "trace_command.hpp"
 
 namespace gantry::runtime {
 namespace {
 
-constexpr double kModeHz = 4.0;
-constexpr double kModeDamping = 0.02;
+// The structural mode of the simulated axis.
+struct SimMode {
+  double hz = 4.0;
+  double damping = 0.02;
+};
 constexpr double kTarget = 15.0;  // mm, the end of a short move on x
 
-// A one-axis machine (x), its drive's mode at kModeHz; `modes` appended to its [axes.x] table.
+// A one-axis machine (x); `modes` appended to its [axes.x] table.
 cfg::Config machine(const std::string& modes) {
   auto c = cfg::parse_config(test::demo_config_with_axes({"x"}, modes), "vibration_run.toml");
   EXPECT_TRUE(c) << (c ? "" : c.error().message);
@@ -33,10 +42,10 @@ cfg::Config machine(const std::string& modes) {
 // at 0; then five periods of the mode at rest on the last target: the peak of |measured position -
 // final| there. Replayed rather than sampled while the test runs, so that late wake-ups of a loaded
 // host (a SYNC missed holds a target for two periods) are not counted against the timing.
-double replay(const std::vector<std::int32_t>& targets, double period_s) {
+double replay(const std::vector<std::int32_t>& targets, double period_s, SimMode mode) {
   sim::AxisParams p;
-  p.mode_hz = kModeHz;
-  p.mode_damping = kModeDamping;
+  p.mode_hz = mode.hz;
+  p.mode_damping = mode.damping;
   sim::AxisModel axis(p);
   const int substeps = static_cast<int>(std::lround(period_s * 1e9 / p.substep_ns));
   const double dt = p.substep_ns * 1e-9;
@@ -46,7 +55,7 @@ double replay(const std::vector<std::int32_t>& targets, double period_s) {
   }
   const double final_mm = targets.empty() ? 0.0 : targets.back() / p.counts_per_mm;
   double peak = 0.0;
-  for (double t = 0.0; t < 5.0 / kModeHz; t += dt) {
+  for (double t = 0.0; t < 5.0 / mode.hz; t += dt) {
     axis.step(dt);
     peak = std::max(peak, std::abs(axis.measured_position() - final_mm));
   }
@@ -58,17 +67,19 @@ struct MoveResult {
   std::string log;
 };
 
-// Sends the move 0 -> kTarget as bus frames, waits for DONE and replays what the drive took.
-MoveResult run_move(const cfg::Config& config) {
+// Sends the move 0 -> kTarget as bus frames, waits for DONE and replays what the drive took;
+// then `after` (the trace's fetch) while the system still runs.
+MoveResult run_move(const cfg::Config& config, SimMode mode = {},
+                    const std::function<void(Gantry&)>& after = {}) {
   auto text = std::make_shared<std::ostringstream>();
   auto log = std::make_shared<spdlog::logger>(
       "vibration_run", std::make_shared<spdlog::sinks::ostream_sink_mt>(*text));
   MoveResult out;
   {
-    Gantry g(config, {}, log, [](std::vector<sim::DriveConfig>& drives) {
+    Gantry g(config, {}, log, [mode](std::vector<sim::DriveConfig>& drives) {
       for (auto& d : drives) {
-        d.axis.mode_hz = kModeHz;
-        d.axis.mode_damping = kModeDamping;
+        d.axis.mode_hz = mode.hz;
+        d.axis.mode_damping = mode.damping;
       }
     });
     EXPECT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0))
@@ -115,7 +126,8 @@ MoveResult run_move(const cfg::Config& config) {
     if (!targets.empty()) {
       EXPECT_EQ(targets.back(), std::lround(kTarget * 1000.0));
     }
-    out.residual_mm = replay(targets, g.sys().period_s());
+    out.residual_mm = replay(targets, g.sys().period_s(), mode);
+    if (after) after(g);
   }
   log->flush();
   out.log = text->str();
@@ -141,6 +153,63 @@ TEST(VibrationRun, WithoutTheModeTheSameJobRings) {
   EXPECT_GT(r.residual_mm, 50.0 * c.residual_tolerance) << r.log;
   EXPECT_EQ(r.log.find("residual vibration predicted"), std::string::npos) << r.log;
 }
+
+// gantryctl identify on the whole stack: the move above without suppression, the trace kept for
+// 2.5 s at rest and fetched through the control socket as gantryctl does; the fit finds the
+// simulated drive's mode (frequency within 3 %, damping within 30 %), and the configuration it
+// prints suppresses the residual to the tolerance.
+class Identify : public ::testing::TestWithParam<SimMode> {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/gantry-identify-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  // The machine with a control socket and a trace that keeps 2.5 s at rest.
+  std::string sections() const {
+    const group* grp = ::getgrgid(::getegid());
+    return "\n[access]\ncontrol_socket = \"" + dir_ + "/control\"\ncontrol_group = \"" +
+           std::string(grp ? grp->gr_name : "root") + "\"\n\n[trace]\nsettle_cycles = 2500\n";
+  }
+  std::string dir_;
+};
+
+TEST_P(Identify, FindsTheDrivesModeAndItsValuesSuppressTheResidual) {
+  const SimMode mode = GetParam();
+  std::string csv;
+  const MoveResult plain = run_move(machine(sections()), mode, [&](Gantry& g) {
+    ASSERT_TRUE(g.run_until([&] { return !g.sys().job_trace()->recording(); }, 10.0));
+    auto client = cli::ControlClient::connect(dir_ + "/control", 0x681);
+    ASSERT_TRUE(client) << client.error().message;
+    auto t = cli::fetch_trace(*client.value(), 5.0, [&] { g.run_for(0.001); });
+    ASSERT_TRUE(t) << t.error().message;
+    std::ostringstream ss;
+    cli::write_trace_csv(t.value(), ss);
+    csv = ss.str();
+  });
+  auto fit = cli::identify_from_trace_csv(csv, "trace", "x", 0.1, {});
+  ASSERT_TRUE(fit) << fit.error().message;
+  const cli::ModeFit& m = fit.value().mode;
+  EXPECT_NEAR(m.frequency_hz, mode.hz, 0.03 * mode.hz);
+  EXPECT_NEAR(m.damping, mode.damping, 0.3 * mode.damping);
+  EXPECT_GE(fit.value().window_s, 2.0);
+  // The lines gantryctl identify prints, as the configuration takes them.
+  std::ostringstream modes;
+  modes << std::setprecision(4) << "[[axes.x.modes]]\nfrequency = " << m.frequency_hz
+        << "\ndamping = " << std::setprecision(3) << m.damping << "\n";
+  const MoveResult suppressed = run_move(machine(modes.str()), mode);
+  EXPECT_LE(suppressed.residual_mm, 1e-3) << suppressed.log;
+  EXPECT_GT(plain.residual_mm, 2.0 * 1e-3);  // 90 um at 4 Hz, 3.6 um at 8 Hz (damping 0.05)
+  std::cout << "identified " << m.frequency_hz << " Hz, damping " << m.damping << "; residual "
+            << plain.residual_mm * 1e3 << " um without, " << suppressed.residual_mm * 1e3
+            << " um with\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, Identify, ::testing::Values(SimMode{4.0, 0.02}, SimMode{8.0, 0.05}),
+                         [](const ::testing::TestParamInfo<SimMode>& p) {
+                           return std::to_string(static_cast<int>(p.param.hz)) + "Hz";
+                         });
 
 }  // namespace
 }  // namespace gantry::runtime
