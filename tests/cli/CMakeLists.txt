@@ -18,3 +18,6 @@ target_compile_definitions(eds_command_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT
 gantry_test(machine_axes_test machine_axes_test.cpp)
 target_link_libraries(machine_axes_test PRIVATE gantryctl_commands)
 target_compile_definitions(machine_axes_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gantry_test(identify_command_test identify_command_test.cpp)
+target_link_libraries(identify_command_test PRIVATE gantryctl_commands gantry_sim)
