@@ -32,8 +32,15 @@ struct AxisHoming {
 
 struct AxisConfig {
   std::string name;  // one of protocol::kAxisNames
-  std::uint8_t node_id = 0;
+  std::uint8_t node_id = 0;  // its drive (the first of two on a dual-drive axis)
   canopen::AxisScale scale;
+  // A dual-drive (gantry) axis, `drives = [first, second]`: the second drive's node and scale
+  // ([drives.<node>] counts_per_mm, sign, offset_counts; the axis's where not given), and how far
+  // the two drives' actual positions (in mm, each by its own scale) may be apart before FAULT
+  // skew. second_node 0: the axis has one drive.
+  std::uint8_t second_node = 0;
+  canopen::AxisScale second_scale;
+  double skew_window_mm = 0.0;
   double min_mm = 0.0;  // workspace soft limits
   double max_mm = 0.0;
   AxisLimits limits;  // machine limits: the ceiling for every job
@@ -56,6 +63,20 @@ struct DriveFileConfig {
   std::vector<VendorWriteConfig> sdo;
   int line = 0;
 };
+
+// One drive on the bus, in the master's order: the axes' (first) drives in axis order, so that
+// drive a is axis a as on a machine with one drive per axis, then the second drives of the
+// dual-drive axes in axis order.
+struct BusDrive {
+  std::uint8_t node_id = 0;
+  int axis = 0;
+  canopen::AxisScale scale;
+  bool second = false;  // the second drive of a dual-drive axis
+};
+
+// Drives on the bus at most: the master's table (canopen::kMaxDrives), so 6 axes, 2 of them with
+// two drives.
+inline constexpr int kMaxBusDrives = 8;
 
 struct Config {
   std::string source;  // the file it came from
@@ -117,13 +138,18 @@ struct Config {
   bool inprocess() const { return interface == kInProcessBus; }
   // The workspace and machine limits, for the job check.
   protocol::MachineEnvelope machine() const;
-  // 0x6065 following error window of one axis in drive counts (rounded up).
+  // Every drive on the bus (BusDrive's order).
+  std::vector<BusDrive> bus_drives() const;
+  // 0x6065 following error window of one axis's (first) drive, or of a drive with this scale, in
+  // drive counts (rounded up).
   std::uint32_t following_error_counts(int axis) const;
+  std::uint32_t following_error_counts(const canopen::AxisScale& scale) const;
   // The [drives.<node>] table of a node, nullptr if it has none.
   const DriveFileConfig* drive(std::uint8_t node_id) const;
   // What the master writes for homing one axis (0x6098, 0x6099, 0x609A, 0x607C in counts) and
   // its timeout.
   canopen::HomingSetup homing_setup(int axis) const;
+  canopen::HomingSetup homing_setup(int axis, const canopen::AxisScale& scale) const;
   // Axes with require_homing, as a mask (bit a = axis a).
   std::uint8_t homing_required_mask() const;
 };

@@ -174,6 +174,55 @@ Status read_homing(const Reader& rd, const toml::table& t, const std::string& pr
   return {};
 }
 
+// `drives = [first, second]`: a dual-drive (gantry) axis, its two drives' node ids and the skew
+// window they are supervised against. One entry is the same as node_id; more than two is refused.
+Status read_axis_drives(const Reader& rd, const toml::table& t, const std::string& prefix,
+                        AxisConfig& a) {
+  const toml::node* n = t.get("drives");
+  if (!n) {
+    if (t.contains("skew_window_mm")) {
+      return rd.error_at(t.get("skew_window_mm"), prefix + "skew_window_mm",
+                         "only for a dual-drive axis (drives = [first, second])");
+    }
+    return {};
+  }
+  const toml::array* list = n->as_array();
+  if (!list || list->empty()) {
+    return rd.error_at(n, prefix + "drives", "must be a list of 1 or 2 node ids, e.g. [1, 4]");
+  }
+  if (list->size() > 2) {
+    return rd.error_at(n, prefix + "drives",
+                       "an axis has 1 or 2 drives, got " + std::to_string(list->size()));
+  }
+  std::uint8_t ids[2] = {0, 0};
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const toml::node& item = *list->get(i);
+    const auto v = item.value<std::int64_t>();
+    if (!item.is_integer() || !v || *v < 1 || *v > 127) {
+      return rd.error_at(&item, prefix + "drives", "must list node ids 1..127");
+    }
+    ids[i] = static_cast<std::uint8_t>(*v);
+  }
+  if (ids[0] == ids[1]) {
+    return rd.error_at(n, prefix + "drives",
+                       "node " + std::to_string(ids[0]) + " is listed twice");
+  }
+  a.node_id = ids[0];
+  a.second_node = ids[1];
+  if (a.second_node == 0) {
+    if (t.contains("skew_window_mm")) {
+      return rd.error_at(t.get("skew_window_mm"), prefix + "skew_window_mm",
+                         "only for a dual-drive axis (drives = [first, second])");
+    }
+    return {};
+  }
+  if (!t.contains("skew_window_mm")) {
+    return rd.error_at(n, prefix + "skew_window_mm",
+                       "missing: a dual-drive axis needs the skew its two drives may have (mm)");
+  }
+  return rd.number(&t, prefix, "skew_window_mm", a.skew_window_mm, true);
+}
+
 Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const char* name) {
   const std::string prefix = std::string("axes.") + name + ".";
   const toml::node* n = axes.get(name);
@@ -182,19 +231,30 @@ Result<AxisConfig> read_axis(const Reader& rd, const toml::table& axes, const ch
   if (!t) return rd.error_at(n, std::string("axes.") + name, "must be a table");
   GANTRY_TRY(rd.check_keys(
       *t, prefix,
-      {"node_id", "counts_per_mm", "sign", "offset_counts", "min_mm", "max_mm", "velocity",
-       "acceleration", "jerk", "homing_method", "homing_speed_to_switch", "homing_speed_to_zero",
-       "homing_acceleration", "home_offset_mm", "homing_timeout_s", "require_homing"}));
-  for (const char* required : {"node_id", "counts_per_mm", "min_mm", "max_mm"}) {
+      {"node_id", "drives", "skew_window_mm", "counts_per_mm", "sign", "offset_counts", "min_mm",
+       "max_mm", "velocity", "acceleration", "jerk", "homing_method", "homing_speed_to_switch",
+       "homing_speed_to_zero", "homing_acceleration", "home_offset_mm", "homing_timeout_s",
+       "require_homing"}));
+  if (t->contains("node_id") && t->contains("drives")) {
+    return rd.error_at(t->get("drives"), prefix + "drives",
+                       "give node_id (one drive) or drives = [first, second], not both");
+  }
+  if (!t->contains("node_id") && !t->contains("drives")) {
+    return rd.error_at(t, prefix + "node_id",
+                       "missing (node_id = N, or drives = [first, second] for a dual-drive axis)");
+  }
+  for (const char* required : {"counts_per_mm", "min_mm", "max_mm"}) {
     if (!t->contains(required)) return rd.error_at(t, prefix + required, "missing");
   }
   AxisConfig a;
   a.name = name;
   GANTRY_TRY(rd.integer(t, prefix, "node_id", a.node_id, 1, 127));
+  GANTRY_TRY(read_axis_drives(rd, *t, prefix, a));
   GANTRY_TRY(rd.number(t, prefix, "counts_per_mm", a.scale.counts_per_mm, true));
   GANTRY_TRY(rd.integer(t, prefix, "sign", a.scale.sign, -1, 1));
   if (a.scale.sign == 0) return rd.error_at(t->get("sign"), prefix + "sign", "must be 1 or -1");
   GANTRY_TRY(rd.integer(t, prefix, "offset_counts", a.scale.offset_counts, INT32_MIN, INT32_MAX));
+  a.second_scale = a.scale;  // until [drives.<second>] says otherwise
   GANTRY_TRY(rd.number(t, prefix, "min_mm", a.min_mm, false));
   GANTRY_TRY(rd.number(t, prefix, "max_mm", a.max_mm, false));
   if (!(a.min_mm < a.max_mm)) {
@@ -301,6 +361,50 @@ Status read_vendor_write(const Reader& rd, const toml::node& n, const std::strin
   return {};
 }
 
+// [drives.<node>] counts_per_mm, sign, offset_counts: the scale of the second drive of a
+// dual-drive axis (the first drive's is its axis's). Its workspace and homing must fit its
+// objects as the first drive's do.
+Status read_second_scale(const Reader& rd, const toml::table& t, const std::string& prefix,
+                         AxisConfig* axis) {
+  for (const char* key : {"counts_per_mm", "sign", "offset_counts"}) {
+    if (t.contains(key) && !axis) {
+      return rd.error_at(t.get(key), prefix + key,
+                         "only for the second drive of a dual-drive axis (the scale of an "
+                         "axis's first drive is [axes.<name>]'s)");
+    }
+  }
+  if (!axis) return {};
+  canopen::AxisScale& s = axis->second_scale;
+  GANTRY_TRY(rd.number(&t, prefix, "counts_per_mm", s.counts_per_mm, true));
+  GANTRY_TRY(rd.integer(&t, prefix, "sign", s.sign, -1, 1));
+  if (s.sign == 0) return rd.error_at(t.get("sign"), prefix + "sign", "must be 1 or -1");
+  GANTRY_TRY(rd.integer(&t, prefix, "offset_counts", s.offset_counts, INT32_MIN, INT32_MAX));
+  return {};
+}
+
+// The second drive's scale, whether from [drives.<node>] or the axis's: its workspace, homing
+// speeds and home offset must fit its 32-bit objects.
+Status check_second_scale(const Reader& rd, const toml::table& axes, const AxisConfig& a) {
+  const canopen::AxisScale& s = a.second_scale;
+  const toml::node* where = axes.get(a.name)->as_table()->get("drives");
+  const std::string key = "axes." + a.name + ".drives";
+  const std::string who = "node " + std::to_string(a.second_node) + " (the second drive): ";
+  if (!s.to_counts(a.min_mm) || !s.to_counts(a.max_mm)) {
+    return rd.error_at(where, key,
+                       who + "the workspace does not fit the drive's 32-bit position with its "
+                             "scale");
+  }
+  const AxisHoming& h = a.homing;
+  if (h.speed_to_switch_mm_s * s.counts_per_mm > 4294967295.0 ||
+      h.acceleration_mm_s2 * s.counts_per_mm > 4294967295.0 ||
+      !s.to_counts(h.home_offset_mm)) {
+    return rd.error_at(where, key,
+                       who + "the homing speeds, acceleration or home offset do not fit the "
+                             "drive's 32-bit objects (0x6099, 0x609A, 0x607C) with its scale");
+  }
+  return {};
+}
+
 // [drives.<node>]: the drive's EDS and its vendor writes. The node must be one of the axes'.
 Status read_drives(const Reader& rd, const toml::table& root, Config& c) {
   const toml::node* n = root.get("drives");
@@ -319,9 +423,14 @@ Status read_drives(const Reader& rd, const toml::table& root, Config& c) {
     d.node_id = static_cast<std::uint8_t>(id);
     std::string axes;
     bool known = false;
-    for (const auto& a : c.axes) {
-      known = known || a.node_id == d.node_id;
+    AxisConfig* second_of = nullptr;  // the axis this node is the second drive of
+    for (auto& a : c.axes) {
+      known = known || a.node_id == d.node_id || a.second_node == d.node_id;
+      if (a.second_node == d.node_id) second_of = &a;
       axes += (axes.empty() ? "" : ", ") + std::to_string(a.node_id) + " (" + a.name + ")";
+      if (a.second_node != 0) {
+        axes += ", " + std::to_string(a.second_node) + " (" + a.name + ")";
+      }
     }
     if (!known) {
       return rd.error_at(&v, prefix, "node " + key + " is none of the axes' node ids: " + axes);
@@ -329,7 +438,9 @@ Status read_drives(const Reader& rd, const toml::table& root, Config& c) {
     const toml::table* t = v.as_table();
     if (!t) return rd.error_at(&v, prefix, "must be a table");
     d.line = static_cast<int>(t->source().begin.line);
-    GANTRY_TRY(rd.check_keys(*t, prefix + ".", {"eds", "sdo"}));
+    GANTRY_TRY(rd.check_keys(*t, prefix + ".",
+                             {"eds", "sdo", "counts_per_mm", "sign", "offset_counts"}));
+    GANTRY_TRY(read_second_scale(rd, *t, prefix + ".", second_of));
     GANTRY_TRY(rd.string(t, prefix + ".", "eds", d.eds));
     if (t->contains("eds")) {
       if (d.eds.empty()) return rd.error_at(t->get("eds"), prefix + ".eds", "must be a path");
@@ -381,16 +492,31 @@ protocol::MachineEnvelope Config::machine() const {
   return m;
 }
 
+std::vector<BusDrive> Config::bus_drives() const {
+  std::vector<BusDrive> v;
+  for (int a = 0; a < static_cast<int>(axes.size()); ++a) {
+    v.push_back({axes[a].node_id, a, axes[a].scale, false});
+  }
+  for (int a = 0; a < static_cast<int>(axes.size()); ++a) {
+    if (axes[a].second_node != 0) v.push_back({axes[a].second_node, a, axes[a].second_scale, true});
+  }
+  return v;
+}
+
 canopen::HomingSetup Config::homing_setup(int axis) const {
+  return homing_setup(axis, axes[axis].scale);
+}
+
+canopen::HomingSetup Config::homing_setup(int axis, const canopen::AxisScale& scale) const {
   const AxisConfig& a = axes[axis];
   const AxisHoming& h = a.homing;
-  const double cpm = a.scale.counts_per_mm;
+  const double cpm = scale.counts_per_mm;
   canopen::HomingSetup s;
   s.method = static_cast<std::int8_t>(h.method);
   s.speed_to_switch = static_cast<std::uint32_t>(std::llround(h.speed_to_switch_mm_s * cpm));
   s.speed_to_zero = static_cast<std::uint32_t>(std::llround(h.speed_to_zero_mm_s * cpm));
   s.acceleration = static_cast<std::uint32_t>(std::llround(h.acceleration_mm_s2 * cpm));
-  s.home_offset = a.scale.to_counts(h.home_offset_mm).value_or(0);
+  s.home_offset = scale.to_counts(h.home_offset_mm).value_or(0);
   s.timeout_ns = static_cast<std::int64_t>(h.timeout_s * 1e9);
   return s;
 }
@@ -404,7 +530,11 @@ std::uint8_t Config::homing_required_mask() const {
 }
 
 std::uint32_t Config::following_error_counts(int axis) const {
-  const double c = std::ceil(following_error_mm * axes[axis].scale.counts_per_mm);
+  return following_error_counts(axes[axis].scale);
+}
+
+std::uint32_t Config::following_error_counts(const canopen::AxisScale& scale) const {
+  const double c = std::ceil(following_error_mm * scale.counts_per_mm);
   // Two tiny positive factors can underflow to 0, and a window of 0 counts would fault at the
   // first step; 0xFFFFFFFF in 0x6065 switches supervision off, which no window size may mean.
   if (!(c >= 1.0)) return 1;
@@ -602,24 +732,43 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
     if (!axes->contains(name)) continue;
     auto a = read_axis(rd, *axes, name.c_str());
     if (!a) return a.error();
-    for (const auto& other : c.axes) {
-      if (other.node_id == a.value().node_id) {
-        return rd.error_at(
-            axes->get(name)->as_table()->get("node_id"), "axes." + name + ".node_id",
-            "node " + std::to_string(a.value().node_id) + " is already axis " + other.name);
+    const toml::table* at = axes->get(name)->as_table();
+    const bool listed = at->contains("drives");
+    const toml::node* where = listed ? at->get("drives") : at->get("node_id");
+    const std::string key = "axes." + name + (listed ? ".drives" : ".node_id");
+    for (const std::uint8_t node : {a.value().node_id, a.value().second_node}) {
+      if (node == 0) continue;
+      for (const auto& other : c.axes) {
+        if (other.node_id == node || other.second_node == node) {
+          return rd.error_at(where, key,
+                             "node " + std::to_string(node) + " is already axis " + other.name);
+        }
       }
-    }
-    if (a.value().node_id == c.master_node_id) {
-      return rd.error_at(axes->get(name)->as_table()->get("node_id"), "axes." + name + ".node_id",
-                         "is the master's node id (canopen.master_node_id)");
+      if (node == c.master_node_id) {
+        return rd.error_at(where, key,
+                           (listed ? "node " + std::to_string(node) + " is" : std::string("is")) +
+                               " the master's node id (canopen.master_node_id)");
+      }
     }
     c.axes.push_back(std::move(a).value());
   }
+  {
+    std::size_t drives = 0;
+    for (const auto& a : c.axes) drives += a.second_node != 0 ? 2 : 1;
+    if (drives > static_cast<std::size_t>(kMaxBusDrives)) {
+      return rd.error_at(axes_node, "axes",
+                         std::to_string(drives) + " drives on the bus; gantryd drives at most " +
+                             std::to_string(kMaxBusDrives));
+    }
+  }
 
   GANTRY_TRY(read_drives(rd, root, c));
+  for (const auto& a : c.axes) {
+    if (a.second_node != 0) GANTRY_TRY(check_second_scale(rd, *axes, a));
+  }
 
   BusLoadInput in;
-  in.drives = static_cast<int>(c.axes.size());
+  in.drives = static_cast<int>(c.bus_drives().size());  // both drives of a dual-drive axis
   in.bitrate = c.bitrate;
   in.cycle_period_us = c.cycle_period_us;
   in.master_heartbeat_ms = c.master_heartbeat_ms;

@@ -42,14 +42,14 @@ std::vector<std::string> resolve_vendor_writes(DriveFileConfig& d, const canopen
 
 std::vector<std::string> check_drive_eds(Config& c, const FileReader& read) {
   std::vector<std::string> refusals;
-  for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
-    const std::uint8_t node = c.axes[a].node_id;
+  for (const BusDrive& bd : c.bus_drives()) {
+    const std::uint8_t node = bd.node_id;
     DriveFileConfig* d = nullptr;
     for (auto& f : c.drives) {
       if (f.node_id == node) d = &f;
     }
     if (!d || d->eds.empty()) continue;
-    const std::string who = "node " + std::to_string(node) + " (axis " + c.axes[a].name + "): ";
+    const std::string who = "node " + std::to_string(node) + " (axis " + c.axes[bd.axis].name + "): ";
     auto text = read(d->eds);
     if (!text) {
       refusals.push_back(who + "EDS: " + text.error().message);
@@ -61,7 +61,7 @@ std::vector<std::string> check_drive_eds(Config& c, const FileReader& read) {
       continue;
     }
     for (auto& r : resolve_vendor_writes(*d, parsed.eds, c.source)) refusals.push_back(r);
-    for (auto& r : canopen::check_boot_against_eds(parsed.eds, drive_setup(c, a))) {
+    for (auto& r : canopen::check_boot_against_eds(parsed.eds, drive_setup(c, bd))) {
       refusals.push_back(r + " (EDS " + d->eds + ")");
     }
   }

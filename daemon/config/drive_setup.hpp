@@ -11,5 +11,8 @@ namespace gantry::daemon::config {
 // The setup of axis `axis` (an index into config.axes). Vendor writes whose size is still 0
 // (to be taken from the EDS, see drive_eds.hpp) are passed on with size 0.
 canopen::DriveSetup drive_setup(const Config& config, int axis);
+// The same for any drive on the bus: the second drive of a dual-drive axis gets its axis's
+// limits and homing in its own counts.
+canopen::DriveSetup drive_setup(const Config& config, const BusDrive& drive);
 
 }  // namespace gantry::daemon::config

@@ -79,16 +79,16 @@ int run_check_eds(int argc, char** argv, int first, std::ostream& out, std::ostr
     }
     daemon::config::Config& c = loaded.value().config;
     bool found = false;
-    for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
-      if (node != 0 && c.axes[a].node_id != node) continue;
+    for (const daemon::config::BusDrive& bd : c.bus_drives()) {
+      if (node != 0 && bd.node_id != node) continue;
       found = true;
       for (auto& d : c.drives) {
-        if (d.node_id != c.axes[a].node_id) continue;
+        if (d.node_id != bd.node_id) continue;
         for (auto& r : daemon::config::resolve_vendor_writes(d, eds.eds, c.source)) {
           refusals.push_back(std::move(r));
         }
       }
-      for (auto& r : canopen::check_boot_against_eds(eds.eds, daemon::config::drive_setup(c, a))) {
+      for (auto& r : canopen::check_boot_against_eds(eds.eds, daemon::config::drive_setup(c, bd))) {
         refusals.push_back(std::move(r));
       }
     }

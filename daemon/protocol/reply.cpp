@@ -171,6 +171,8 @@ const char* to_string(FaultCode f) {
       return "implausible_position";
     case FaultCode::kHomingFailed:
       return "homing_failed";
+    case FaultCode::kSkew:
+      return "skew";
   }
   return "unknown";
 }

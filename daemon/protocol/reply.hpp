@@ -52,6 +52,7 @@ enum class FaultCode : std::uint8_t {
   kStopFailed = 9,            // no controlled stop ramp: the drives were told to quick-stop
   kImplausiblePosition = 10,  // a drive's position jumped beyond what the axis can move
   kHomingFailed = 11,         // a drive's homing failed or timed out (axis set; detail = the cause)
+  kSkew = 12,  // the two drives of a dual-drive axis apart beyond its skew window (detail: both)
 };
 
 struct Accepted {

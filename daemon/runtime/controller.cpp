@@ -75,6 +75,8 @@ FaultName fault_name(FaultSource source, std::uint32_t kind) {
         return {proto::FaultCode::kCycleOverrun, "RT loop late"};
       case LoopFault::kImplausiblePosition:
         return {proto::FaultCode::kImplausiblePosition, "implausible position at enable"};
+      case LoopFault::kSkew:
+        return {proto::FaultCode::kSkew, "skew of a dual-drive axis beyond its window"};
     }
     return {proto::FaultCode::kDriveFault, "unknown RT loop fault"};
   }
@@ -393,6 +395,13 @@ void Controller::drain_rt_events() {
             "have moved: not enabled (a fault); RESET takes the positions as they are",
             e.node, e.code / 1000.0);
         break;
+      case RtEventKind::kSkew:
+        level = L::err;
+        line = fmt::format(
+            "nodes {} and {}: {:.3f} mm apart, beyond the skew window of their dual-drive axis: "
+            "a fault",
+            e.detail >> 24, (e.detail >> 16) & 0xFF, e.code / 1000.0);
+        break;
       case RtEventKind::kBusErrorPassive:
         level = L::err;
         line = fmt::format("CAN controller error passive for {} ms: a fault", e.code);
@@ -531,7 +540,8 @@ void Controller::drain_streamer() {
 
 std::string Controller::node_name(std::uint8_t node) const {
   for (std::size_t a = 0; a < config_.axis_nodes.size(); ++a) {
-    if (config_.axis_nodes[a] == node && a < config_.axis_names.size()) {
+    const bool second = a < config_.second_nodes.size() && config_.second_nodes[a] == node;
+    if ((config_.axis_nodes[a] == node || second) && a < config_.axis_names.size()) {
       return fmt::format("node {} (axis {})", node, config_.axis_names[a]);
     }
   }
@@ -573,13 +583,21 @@ void Controller::watch_motion(std::int64_t now) {
     // The axis the configuration gives the node; FF when the fault names no drive (the bus).
     std::uint8_t axis = 0xFF;
     for (std::size_t a = 0; a < config_.axis_nodes.size(); ++a) {
-      if (node != 0 && config_.axis_nodes[a] == node) axis = static_cast<std::uint8_t>(a);
+      const bool second = a < config_.second_nodes.size() && config_.second_nodes[a] == node;
+      if (node != 0 && (config_.axis_nodes[a] == node || second)) {
+        axis = static_cast<std::uint8_t>(a);
+      }
     }
     const std::uint32_t detail = shared_.fault_detail.load();
     if (name.code == proto::FaultCode::kHomingFailed) {
       log_->error("fault: homing failed on node {} (axis {}): {} (detail {}): ErrorStop", node,
                   axis == 0xFF ? std::string("?") : axis_name(axis), homing_failure_text(detail),
                   detail);
+    } else if (name.code == proto::FaultCode::kSkew) {
+      log_->error("fault: skew on axis {}: nodes {} and {} {:.3f} mm apart, beyond its window: "
+                  "ErrorStop",
+                  axis == 0xFF ? std::string("?") : axis_name(axis), detail >> 24,
+                  (detail >> 16) & 0xFF, shared_.fault_code.load() / 1000.0);
     } else if (node == 0) {
       log_->error("fault: {} (code 0x{:X}, detail 0x{:X}): ErrorStop", name.text,
                   shared_.fault_code.load(), detail);

@@ -37,6 +37,8 @@ struct ControllerConfig {
   bool power_on_at_start = false;        // demo: enable the drives once they are booted
   std::vector<std::uint8_t> axis_nodes;  // node id of each axis (0 = x): FAULT names the axis
   std::vector<std::string> axis_names;   // the configuration's names, for the log
+  // Per axis: the node of its second drive (a dual-drive axis), 0 if it has one.
+  std::vector<std::uint8_t> second_nodes;
 };
 
 class Controller {

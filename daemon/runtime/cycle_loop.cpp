@@ -64,11 +64,42 @@ CycleLoop::CycleLoop(const CycleConfig& config, can::Bus& bus, canopen::Master& 
       shared_(shared),
       sink_(bus) {}
 
+std::size_t CycleLoop::drives() const {
+  return std::min<std::size_t>(master_.drive_count(), kMaxDrives);
+}
+
+bool CycleLoop::target_axis(int axis, double mm) {
+  bool ok = true;
+  for (std::size_t d = 0; d < drives(); ++d) {
+    if (config_.drive_axis[d] != axis) continue;
+    if (const auto c = config_.scales[d].to_counts(mm)) {
+      targets_[d] = *c;
+    } else {
+      ok = false;
+    }
+  }
+  return ok;
+}
+
+std::uint32_t CycleLoop::axes_of(std::uint32_t drive_bits) const {
+  std::uint32_t all = 0, missing = 0;
+  for (std::size_t d = 0; d < drives(); ++d) {
+    const int a = config_.drive_axis[d];
+    if (a < 0 || a >= 32) continue;
+    all |= 1u << a;
+    if (!(drive_bits & (1u << d))) missing |= 1u << a;
+  }
+  return all & ~missing;
+}
+
 void CycleLoop::publish_missing() {
+  // By axis (STATUS and POWER's drives_missing name axes): an axis is missing when one of its
+  // drives is.
   std::uint32_t missing = 0;
-  for (std::size_t d = 0; d < master_.drive_count() && d < 32; ++d) {
+  for (std::size_t d = 0; d < drives(); ++d) {
     // Lost drives (bus-off, a reboot without retries) are booted by the RESET of their fault.
-    if (!master_.configured(d) && !master_.status(d).lost) missing |= 1u << d;
+    const int a = config_.drive_axis[d];
+    if (!master_.configured(d) && !master_.status(d).lost && a < 32) missing |= 1u << a;
   }
   shared_.drives_missing.store(missing, std::memory_order_release);
 }
@@ -88,6 +119,7 @@ void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   watch_timing(timing, now);
   receive(now);
   track_positions(now);
+  watch_skew(now);
   serve_requests(now);
   serve_jog(now);
   master_.poll(now, sink_);
@@ -197,7 +229,7 @@ void CycleLoop::serve_requests(std::int64_t now) {
       // A drive whose position is implausible is not enabled: that position would become its
       // target and the frame every later job is planned in.
       bool ok = true;
-      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+      for (std::size_t d = 0; d < drives(); ++d) {
         const canopen::DriveStatus st = master_.status(d);
         if (st.feedback_fresh && !plausible(d, st.position_actual, now)) ok = false;
       }
@@ -238,16 +270,18 @@ void CycleLoop::serve_requests(std::int64_t now) {
     } else if (requests[i] == &shared_.disable) {
       master_.disable(now);
     } else if (requests[i] == &shared_.home) {
+      // An axis mask: both drives of a dual-drive axis home, each to its own switch.
       const std::uint32_t mask = shared_.home_mask.load(std::memory_order_acquire);
-      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
-        if (!(mask & (1u << d))) continue;
+      for (std::size_t d = 0; d < drives(); ++d) {
+        const int a = config_.drive_axis[d];
+        if (a >= 32 || !(mask & (1u << a))) continue;
         homed_ &= ~(1u << d);  // homed anew, or not at all
         homing_ |= 1u << d;
         master_.home(d, now);
       }
       watch_homing();  // a drive refused at once (not enabled)
     } else if (requests[i] == &shared_.stop_homing) {
-      for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+      for (std::size_t d = 0; d < drives(); ++d) {
         if (homing_ & (1u << d)) master_.stop_homing(d, now);
       }
       watch_homing();
@@ -260,7 +294,7 @@ void CycleLoop::serve_requests(std::int64_t now) {
 }
 
 void CycleLoop::track_positions(std::int64_t now) {
-  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+  for (std::size_t d = 0; d < drives(); ++d) {
     const canopen::DriveStatus st = master_.status(d);
     const bool on = st.state == canopen::Cia402State::kOperationEnabled;
     const bool gone = st.lost || st.missing;
@@ -283,8 +317,9 @@ bool CycleLoop::plausible(std::size_t d, std::int32_t actual, std::int64_t now) 
   const canopen::AxisScale& scale = config_.scales[d];
   const double dist_mm = std::fabs(scale.to_mm(actual) - scale.to_mm(known_[d]));
   double bound = config_.position_tolerance_mm;
-  if (!known_lost_[d] && d < config_.limits.axes.size()) {
-    const AxisLimits& l = config_.limits.axes[d];
+  const auto axis = static_cast<std::size_t>(config_.drive_axis[d]);
+  if (!known_lost_[d] && axis < config_.limits.axes.size()) {
+    const AxisLimits& l = config_.limits.axes[axis];
     bound += 1.5 * std::max(-l.v_min, l.v_max) * static_cast<double>(now - known_at_[d]) * 1e-9;
   }
   if (dist_mm <= bound) {
@@ -301,27 +336,68 @@ bool CycleLoop::plausible(std::size_t d, std::int32_t actual, std::int64_t now) 
   return false;
 }
 
+void CycleLoop::watch_skew(std::int64_t now) {
+  for (int a = 0; a < config_.axes && a < kMaxAxes; ++a) {
+    const int second = config_.second_drive[a];
+    if (second < 0 || static_cast<std::size_t>(second) >= drives()) continue;
+    const auto first = static_cast<std::size_t>(a);
+    const auto other = static_cast<std::size_t>(second);
+    const canopen::DriveStatus s1 = master_.status(first);
+    const canopen::DriveStatus s2 = master_.status(other);
+    // Only two positions that mean the same: fresh, in CSP under the stream (not homing, each to
+    // its own switch), both drives powered. Disabled, the beam is not held; at the enable the
+    // check runs again before any setpoint moves it.
+    const bool on = s1.state == canopen::Cia402State::kOperationEnabled &&
+                    s2.state == canopen::Cia402State::kOperationEnabled;
+    if (!on || !s1.feedback_fresh || !s2.feedback_fresh || s1.lost || s2.lost ||
+        master_.homing_busy(first) || master_.homing_busy(other)) {
+      continue;
+    }
+    const double skew_mm = std::fabs(config_.scales[first].to_mm(s1.position_actual) -
+                                     config_.scales[other].to_mm(s2.position_actual));
+    if (skew_mm <= config_.skew_window_mm[a]) {
+      skewed_[a] = false;
+      continue;
+    }
+    if (skewed_[a]) continue;
+    skewed_[a] = true;
+    const auto um = static_cast<std::uint32_t>(std::min(skew_mm * 1000.0, 4.0e9));
+    // detail: both nodes and the skew in um (saturated at 65535), as the FAULT frame carries it.
+    const std::uint32_t detail = std::uint32_t{s1.node} << 24 | std::uint32_t{s2.node} << 16 |
+                                 std::min<std::uint32_t>(um, 0xFFFF);
+    latch_fault(FaultSource::kLoop, static_cast<std::uint32_t>(LoopFault::kSkew), s1.node, um,
+                detail);
+    events_.push({RtEventKind::kSkew, canopen::EventKind::kEmcy, s1.node, um, detail, now});
+  }
+}
+
 void CycleLoop::take_setpoint(std::int64_t now) {
   // A drive that is not in operation enabled is sent its own actual position by the master; the
   // loop's target for it follows that, so the cycle in which the drive becomes enabled commands
   // where it is, never a target left over from before a fault or reboot.
-  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+  for (std::size_t d = 0; d < drives(); ++d) {
     const canopen::DriveStatus st = master_.status(d);
     if (st.state != canopen::Cia402State::kOperationEnabled) targets_[d] = st.position_actual;
     if (master_.homing_busy(d) && st.feedback_fresh) {
       // The drive moves by itself and may redefine its position: the commanded state follows
       // its actual position, so that CSP resumes exactly where it stands (no jump) and the next
-      // job is planned from there.
+      // job is planned from there. The axis's state is its first drive's.
       targets_[d] = st.position_actual;
-      last_.position[d] = config_.scales[d].to_mm(st.position_actual);
-      last_.velocity[d] = last_.acceleration[d] = last_.jerk[d] = 0.0;
+      if (config_.drive_axis[d] == static_cast<int>(d) && d < static_cast<std::size_t>(kMaxAxes)) {
+        last_.position[d] = config_.scales[d].to_mm(st.position_actual);
+        last_.velocity[d] = last_.acceleration[d] = last_.jerk[d] = 0.0;
+      }
     }
   }
   const bool enabled = master_.all_enabled();
   if (enabled && !was_enabled_) {
     // Operation enabled just now: the drives hold their actual positions, and so do we, from here.
-    for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+    // The axis stands where its first drive does; a second drive holds its own position until
+    // the first setpoint (within the skew window of the first's, or FAULT skew).
+    for (std::size_t d = 0; d < drives(); ++d) {
       targets_[d] = master_.status(d).position_actual;
+      if (config_.drive_axis[d] != static_cast<int>(d) || d >= static_cast<std::size_t>(kMaxAxes))
+        continue;
       last_.position[d] = config_.scales[d].to_mm(targets_[d]);
       last_.velocity[d] = last_.acceleration[d] = last_.jerk[d] = 0.0;
     }
@@ -368,14 +444,11 @@ void CycleLoop::use_setpoint(const Setpoint& s, std::int64_t now) {
   from_ring_ = true;
   underrun_run_ = 0;
   for (int a = 0; a < config_.axes; ++a) {
-    const auto c = config_.scales[a].to_counts(s.position[a]);
-    if (!c) {
+    if (!target_axis(a, s.position[a])) {
       // Cannot be represented on the drive: hold the previous target rather than wrap around.
       events_.push({RtEventKind::kTargetOutOfRange, canopen::EventKind::kEmcy, 0,
                     static_cast<std::uint32_t>(a), 0, now});
-      continue;
     }
-    targets_[a] = *c;
   }
   if ((s.flags & kFirstOfJob) && !(s.flags & kStopRamp)) {
     shared_.job_start_ns.store(now, std::memory_order_relaxed);
@@ -466,7 +539,7 @@ void CycleLoop::follow_underrun_ramp(std::int64_t now) {
     last_.velocity[a] = done ? 0.0 : st.v;
     last_.acceleration[a] = done ? 0.0 : st.a;
     last_.jerk[a] = done ? 0.0 : st.j;
-    if (const auto c = config_.scales[a].to_counts(st.p)) targets_[a] = *c;
+    target_axis(a, st.p);
   }
   last_.flags = kUnderrunRamp;
   last_.t += config_.period_s;
@@ -546,7 +619,7 @@ void CycleLoop::follow_jog(std::int64_t now) {
   last_.velocity[a] = st.v;
   last_.acceleration[a] = st.a;
   last_.jerk[a] = st.j;
-  if (const auto c = config_.scales[a].to_counts(st.p)) targets_[a] = *c;
+  target_axis(a, st.p);
   last_.flags = kJogSetpoint | (jog_.stopped() ? kJogStopping : 0);
   last_.index = ++jog_cycles_;
   last_.t += config_.period_s;
@@ -580,7 +653,7 @@ void CycleLoop::trace_cycle(bool sent) {
   e.enabled = was_enabled_;
   e.from_ring = from_ring_;
   e.sent = sent;
-  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+  for (std::size_t d = 0; d < drives(); ++d) {
     const canopen::DriveStatus st = master_.status(d);
     const bool stopping = (st.request == canopen::Cia402Request::kQuickStop ||
                            st.request == canopen::Cia402Request::kDisable) &&
@@ -602,14 +675,19 @@ void CycleLoop::trace_cycle(bool sent) {
 
 void CycleLoop::watch_homing() {
   const bool was = homing_ != 0;
-  for (std::size_t d = 0; d < master_.drive_count() && d < kMaxAxes; ++d) {
+  for (std::size_t d = 0; d < drives(); ++d) {
     const std::uint32_t bit = 1u << d;
     if (!(homing_ & bit) || master_.homing(d).active()) continue;
     homing_ &= ~bit;
     if (master_.homing(d).phase() == canopen::HomingPhase::kDone) homed_ |= bit;
   }
-  shared_.homed.store(homed_, std::memory_order_relaxed);
-  shared_.homing.store(homing_, std::memory_order_relaxed);
+  // By axis: a dual-drive axis is homed when both its drives are, homing while either is.
+  shared_.homed.store(axes_of(homed_), std::memory_order_relaxed);
+  std::uint32_t homing_axes = 0;
+  for (std::size_t d = 0; d < drives(); ++d) {
+    if ((homing_ & (1u << d)) && config_.drive_axis[d] < 32) homing_axes |= 1u << config_.drive_axis[d];
+  }
+  shared_.homing.store(homing_axes, std::memory_order_relaxed);
   if (was && homing_ == 0) shared_.homings_ended.fetch_add(1, std::memory_order_release);
 }
 

@@ -25,9 +25,21 @@ namespace gantry::runtime {
 
 namespace motion = daemon::motion;
 
+// Drives the loop can command: the master's table. A drive index is the master's (its
+// MasterConfig::drives order), not an axis: on a machine with a dual-drive axis the second drives
+// come after the axes' first ones (config::BusDrive).
+inline constexpr int kMaxDrives = static_cast<int>(canopen::kMaxDrives);
+static_assert(kMaxDrives >= kMaxAxes);
+
 struct CycleConfig {
   int axes = 3;
-  std::array<canopen::AxisScale, kMaxAxes> scales{};
+  // Per drive: its scale and the axis whose setpoint it is sent. By default drive d is axis d.
+  std::array<canopen::AxisScale, kMaxDrives> scales{};
+  std::array<int, kMaxDrives> drive_axis = {0, 1, 2, 3, 4, 5, 6, 7};
+  // Per axis: the second drive of a dual-drive axis (-1: one drive), and how far the two drives'
+  // actual positions (mm, each by its own scale) may be apart before FAULT skew.
+  std::array<int, kMaxAxes> second_drive = {-1, -1, -1, -1, -1, -1};
+  std::array<double, kMaxAxes> skew_window_mm{};
   // The CAN controller error passive for longer than this is a fault (FAULT bus_off); 0 = never.
   std::int64_t error_passive_limit_ns = 0;
   double period_s = 0.001;  // one setpoint per cycle
@@ -56,21 +68,21 @@ struct CycleConfig {
 // SYNC; not during a bus-off).
 struct SentSetpoint {
   Setpoint setpoint;
-  std::array<std::int32_t, kMaxAxes> targets{};
+  std::array<std::int32_t, kMaxDrives> targets{};  // per drive (CycleConfig's drive order)
   bool enabled = false;
   bool from_ring = false;  // taken from the ring this cycle (else held or the loop's own ramp)
   bool sent = false;
   // Per axis: the drive was in operation enabled, not being stopped or disabled, and sent the
   // stream's position (every drive enabled, or a stream moving), so it moved to this setpoint. A
   // drive in any other state is sent its own position and ignores the stream.
-  std::array<bool, kMaxAxes> followed{};
+  std::array<bool, kMaxDrives> followed{};
   // What the drives reported: each one's position actual value (0x6064, counts) of its last
   // TPDO1, and how many SYNCs ago that TPDO answered (tpdo_age_cycles after this cycle's SYNC:
   // 1 = it answered the previous SYNC, 0 = none since the drive's PDOs started). `sync` counts
   // the cycles that went out (sent), so the TPDO answered SYNC `sync - actual_age`.
-  std::array<std::int32_t, kMaxAxes> actual{};
-  std::array<std::uint32_t, kMaxAxes> actual_age{};
-  std::array<bool, kMaxAxes> actual_valid{};  // fresh feedback from a drive that is not lost
+  std::array<std::int32_t, kMaxDrives> actual{};
+  std::array<std::uint32_t, kMaxDrives> actual_age{};
+  std::array<bool, kMaxDrives> actual_valid{};  // fresh feedback from a drive that is not lost
   std::uint64_t sync = 0;
   bool moving = false;  // a job, a stop ramp or the loop's own ramp is moving the axes
 };
@@ -124,6 +136,16 @@ class CycleLoop {
   // the last known before or at its enable.
   void track_positions(std::int64_t now);
   bool plausible(std::size_t drive, std::int32_t actual, std::int64_t now);
+  // Both drives of each dual-drive axis in operation enabled (and neither homing): their actual
+  // positions in mm no farther apart than the axis's skew window, else FAULT skew.
+  void watch_skew(std::int64_t now);
+  // The drives the loop commands (the master's, at most kMaxDrives).
+  std::size_t drives() const;
+  // Axis a's position `mm` as every drive of it is sent it (each by its own scale); false if
+  // some drive cannot represent it (its previous target is kept).
+  bool target_axis(int axis, double mm);
+  // An axis mask of the drives' bits (bit d): an axis's bit when every drive of it has its bit.
+  std::uint32_t axes_of(std::uint32_t drive_bits) const;
   // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
   void latch_fault(FaultSource source, std::uint32_t kind, std::uint8_t node, std::uint32_t code,
                    std::uint32_t detail);
@@ -138,7 +160,7 @@ class CycleLoop {
   RtShared& shared_;
   can::BusSink sink_;  // the master's frames go straight to the bus; drops are counted
 
-  std::array<std::int32_t, kMaxAxes> targets_{};  // counts commanded this cycle
+  std::array<std::int32_t, kMaxDrives> targets_{};  // counts commanded this cycle, per drive
   Setpoint last_{};                               // the setpoint being held
   bool have_setpoint_ = false;
   bool moving_ = false;
@@ -160,13 +182,15 @@ class CycleLoop {
   std::uint32_t overrun_run_ = 0;  // consecutive late cycles
   // The last actual position of each drive known to be right, and when; a drive that was lost
   // keeps it until its position is checked at the next enable.
-  std::array<std::int32_t, kMaxAxes> known_{};
-  std::array<std::int64_t, kMaxAxes> known_at_{};
-  std::array<bool, kMaxAxes> known_valid_{}, known_lost_{}, drive_on_{};
+  std::array<std::int32_t, kMaxDrives> known_{};
+  std::array<std::int64_t, kMaxDrives> known_at_{};
+  std::array<bool, kMaxDrives> known_valid_{}, known_lost_{}, drive_on_{};
+  // Per axis: its two drives are beyond the skew window (the fault is raised once per excursion).
+  std::array<bool, kMaxAxes> skewed_{};
   bool was_energized_ = true;  // energized() at the start of the cycle
   std::uint32_t served_[7] = {};
   std::uint32_t homing_ = 0;  // drives homing (bit d), until each is done or failed
-  std::uint32_t homed_ = 0;
+  std::uint32_t homed_ = 0;   // drives homed (bit d); published by axis (both drives of one)
   // The jog the loop runs (JogGenerator: closed form, fixed-size).
   motion::JogGenerator jog_{};
   bool jogging_ = false;

@@ -28,6 +28,9 @@ enum class RtEventKind : std::uint8_t {
   kDiscarded,        // setpoints of a job an underrun ended, dropped; code = how many so far
   // A drive's position, before or at its enable, far from the last known: node, code = um.
   kImplausiblePosition,
+  // A dual-drive axis's drives apart beyond the skew window: node = the first, code = um,
+  // detail = LoopFault::kSkew's.
+  kSkew,
 };
 
 struct RtEvent {

@@ -79,6 +79,10 @@ enum class LoopFault : std::uint32_t {
   // A drive's actual position, right before or at its enable, is farther from the last one known
   // than the axis can have moved; node set, code = detail = the distance in um.
   kImplausiblePosition = 4,
+  // The two drives of a dual-drive axis are farther apart than its skew window: node = the
+  // first drive, code = the skew in um, detail = first node << 24 | second node << 16 | the
+  // skew in um up to 65535 (the FAULT frame's detail).
+  kSkew = 5,
 };
 
 // Where the latched fault came from: fault_kind is a canopen::EventKind or a LoopFault.

@@ -24,9 +24,7 @@ canopen::MasterConfig master_config(const cfg::Config& c) {
   mc.max_missed_tpdo = c.tpdo_silence_cycles;
   mc.boot_retry_initial_ns = std::int64_t{c.boot_retry_ms} * 1'000'000;
   mc.boot_retry_max_ns = std::int64_t{c.boot_retry_max_ms} * 1'000'000;
-  for (int a = 0; a < static_cast<int>(c.axes.size()); ++a) {
-    mc.drives.push_back(cfg::drive_setup(c, a));
-  }
+  for (const cfg::BusDrive& d : c.bus_drives()) mc.drives.push_back(cfg::drive_setup(c, d));
   return mc;
 }
 
@@ -38,10 +36,17 @@ constexpr std::size_t kJobTraceQueue = 2048;
 
 std::vector<sim::DriveConfig> sim_drives(const cfg::Config& c) {
   std::vector<sim::DriveConfig> v;
-  for (const auto& a : c.axes) {
+  for (const cfg::BusDrive& b : c.bus_drives()) {
     sim::DriveConfig d;
-    d.node_id = a.node_id;
-    d.axis.counts_per_mm = a.scale.counts_per_mm;
+    d.node_id = b.node_id;
+    d.axis.counts_per_mm = b.scale.counts_per_mm;
+    if (b.second) {
+      // The second drive of a dual-drive axis starts square with the first (which stands at 0
+      // counts): at the counts its own scale gives the first drive's axis position.
+      const cfg::AxisConfig& a = c.axes[b.axis];
+      const auto counts = b.scale.to_counts(a.scale.to_mm(0)).value_or(0);
+      d.axis.initial_position_mm = counts / b.scale.counts_per_mm;
+    }
     v.push_back(d);
   }
   return v;
@@ -99,7 +104,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
     std::vector<sim::DriveConfig> drives = sim_drives(config);
     if (options.adjust_sim_drives) options.adjust_sim_drives(drives);
     s->sim_ = std::make_unique<EmbeddedSim>(*s->network_, drives);
-    log->info("in-process bus with {} simulated drives", config.axes.size());
+    log->info("in-process bus with {} simulated drives", drives.size());
   } else {
     can::SocketCanOptions so;
     so.filters = canopen_filters();
@@ -118,7 +123,17 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   s->master_ = std::make_unique<canopen::Master>(mc);
   CycleConfig cc;
   cc.axes = static_cast<int>(config.axes.size());
-  for (int a = 0; a < cc.axes; ++a) cc.scales[a] = config.axes[a].scale;
+  {
+    const std::vector<cfg::BusDrive> drives = config.bus_drives();
+    for (std::size_t d = 0; d < drives.size() && d < cc.scales.size(); ++d) {
+      cc.scales[d] = drives[d].scale;
+      cc.drive_axis[d] = drives[d].axis;
+      if (drives[d].second && drives[d].axis < kMaxAxes) {
+        cc.second_drive[drives[d].axis] = static_cast<int>(d);
+        cc.skew_window_mm[drives[d].axis] = config.axes[drives[d].axis].skew_window_mm;
+      }
+    }
+  }
   cc.error_passive_limit_ns = std::int64_t{config.error_passive_ms} * 1'000'000;
   cc.period_s = config.cycle_period_us * 1e-6;
   cc.limits = config.machine().limits;
@@ -194,6 +209,7 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   for (const auto& a : config.axes) {
     ctl.axis_nodes.push_back(a.node_id);
     ctl.axis_names.push_back(a.name);
+    ctl.second_nodes.push_back(a.second_node);
   }
   s->controller_ = std::make_unique<Controller>(ctl, s->job_bus_.get(), s->shared_, *s->streamer_,
                                                 s->events_, log);

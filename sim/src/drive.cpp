@@ -920,7 +920,8 @@ std::uint16_t Drive::statusword() const {
 }
 
 void Drive::update_feedback() {
-  const double counts = std::round(axis_.measured_position() * config_.axis.counts_per_mm) +
+  const double counts =
+      std::round((axis_.measured_position() + slipped_mm_) * config_.axis.counts_per_mm) +
                         static_cast<double>(faults_.position_offset + home_shift_);
   const double lim = std::numeric_limits<std::int32_t>::max();
   const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
@@ -951,6 +952,7 @@ void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
     if (before == HomingStatus::kInProgress) take_home();
   }
   axis_.step(dt);
+  if (state_ == Cia402State::kOperationEnabled) slipped_mm_ += faults_.slip_mm_per_s * dt;
 
   if (state_ == Cia402State::kQuickStopActive && axis_.at_rest() &&
       od_.get(od::kQuickStopOption, 0) <= 4) {

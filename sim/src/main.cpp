@@ -98,6 +98,9 @@ or back to the datagram's sender):
   <node|all> sdo-delay MS        hold every SDO reply back MS milliseconds (0 = off)
   <node|all> sdo-abort CODE|off  answer every SDO request with abort CODE
   <node|all> fault [CODE]        raise a drive fault with EMCY CODE (default 0x1000)
+  <node|all> slip MM_PER_S       while enabled, the measured position drifts at MM_PER_S from
+                                 where the drive holds the axis (a slipping end of a gantry
+                                 beam: a skew); 0 stops it, what drifted stays
   <node|all> clear               end every injected misbehaviour
   <node|all> power on|off        cut the supply (silent, deaf) / power on again (cold start:
                                  defaults, boot-up frame)

@@ -1,6 +1,8 @@
 #include "sim/network.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <charconv>
 #include <limits>
 #include <sstream>
@@ -165,13 +167,15 @@ std::string describe(const Drive& d) {
   if (f.tpdo_dropped) os << ", tpdo dropped";
   if (f.sdo_delay_ns) os << ", sdo delay " << f.sdo_delay_ns / 1'000'000 << " ms";
   if (f.sdo_abort_code) os << ", sdo abort " << hex(f.sdo_abort_code, 8);
+  if (f.slip_mm_per_s != 0.0) os << ", slip " << f.slip_mm_per_s << " mm/s";
   return os.str();
 }
 
 constexpr const char* kHelp =
     "commands: status | help | <node|all> silent on|off | <node|all> heartbeat on|off | "
     "<node|all> tpdo on|off | <node|all> sdo-delay <ms> | <node|all> sdo-abort <code>|off | "
-    "<node|all> fault [emcy code] | <node|all> clear | <node|all> power on|off";
+    "<node|all> fault [emcy code] | <node|all> slip <mm/s> | <node|all> clear | "
+    "<node|all> power on|off";
 
 }  // namespace
 
@@ -255,6 +259,14 @@ std::string run_control_command(Network& network, std::string_view line, std::in
       return "error: fault needs a non-zero EMCY code (16 bits)";
     }
     for (Drive* d : targets) d->inject_fault(static_cast<std::uint16_t>(v), now_ns, out);
+  } else if (cmd == "slip") {
+    const std::string text(arg);
+    char* end = nullptr;
+    const double rate = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(rate) || std::fabs(rate) > 1000.0) {
+      return "error: slip needs mm/s (-1000..1000, 0 = off)";
+    }
+    for (Drive* d : targets) d->set_slip(rate);
   } else if (cmd == "clear") {
     for (Drive* d : targets) d->clear_injected_faults();
   } else {

@@ -40,6 +40,11 @@ struct FaultInjection {
   // Added to every position the drive reports and takes (0x6064, 0x607A): an encoder whose
   // reference moved, e.g. an incremental one back at 0 after a reboot. The axis does not move.
   std::int32_t position_offset = 0;
+  // Slip: while the drive is in operation enabled its measured position (0x6064) drifts from
+  // where its loop holds the axis at this rate, mm/s of the drive's own direction, as when a
+  // belt or pinion of one end of a gantry beam slips and its encoder on the load side sees it.
+  // What has drifted stays (the beam is racked) after the slip is switched off.
+  double slip_mm_per_s = 0.0;
 };
 
 // The simulated drive's manufacturer object (sub 1 motor pole pairs U8, sub 2 current limit mA
@@ -101,6 +106,8 @@ class Drive final : private SdoServer::WriteTarget {
   void set_sdo_delay_ms(std::uint32_t ms) { faults_.sdo_delay_ns = std::int64_t{ms} * 1'000'000; }
   void set_sdo_abort(std::uint32_t code) { faults_.sdo_abort_code = code; }
   void set_position_offset(std::int32_t counts) { faults_.position_offset = counts; }
+  void set_slip(double mm_per_s) { faults_.slip_mm_per_s = mm_per_s; }
+  double slipped_mm() const { return slipped_mm_; }
   void clear_injected_faults() { faults_ = FaultInjection{}; }
   // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
   void inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
@@ -185,6 +192,7 @@ class Drive final : private SdoServer::WriteTarget {
   AxisModel axis_;
   HomingMotion homing_;
   std::int64_t home_shift_ = 0;
+  double slipped_mm_ = 0.0;  // FaultInjection::slip_mm_per_s, integrated
   SetpointRecord record_;
   FaultInjection faults_;
 
