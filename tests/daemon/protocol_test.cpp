@@ -148,15 +148,16 @@ TEST(Replies, RoundTrip) {
 }
 
 TEST(Replies, EveryFaultCodeIsDecodedAndNamed) {
-  for (int code = 1; code <= 11; ++code) {
+  for (int code = 1; code <= 12; ++code) {
     const Fault f{3, static_cast<FaultCode>(code), 0xFF, 7};
     const auto back = decode_reply(encode_reply(f, 0x681));
     ASSERT_TRUE(back.has_value()) << "fault " << code;
     EXPECT_EQ(std::get<Fault>(*back), f);
     EXPECT_STRNE(to_string(f.code), "unknown") << "fault " << code;
   }
-  EXPECT_FALSE(decode_reply(frame("681#86.03.0C.FF.07000000")).has_value());
+  EXPECT_FALSE(decode_reply(frame("681#86.03.0D.FF.07000000")).has_value());
   EXPECT_STREQ(to_string(FaultCode::kHomingFailed), "homing_failed");
+  EXPECT_STREQ(to_string(FaultCode::kSkew), "skew");
   EXPECT_STREQ(to_string(FaultCode::kStopFailed), "stop_failed");
 }
 
@@ -171,6 +172,12 @@ TEST(Replies, ReadAsText) {
   EXPECT_EQ(to_text(Done{7, Outcome::kCompleted, 1990}), "job 7: DONE completed after 1.990 s");
   EXPECT_EQ(to_text(Fault{7, FaultCode::kDriveFault, 2, 0x8611}),
             "job 7: FAULT drive_fault (axis 2, detail 0x00008611)");
+  // Skew: detail = first node << 24 | second node << 16 | um; bytes 4..7 of the frame LE.
+  EXPECT_EQ(to_text(Fault{7, FaultCode::kSkew, 0, 0x010401F6}),
+            "job 7: FAULT skew (axis 0, nodes 1 and 4, 0.502 mm apart)");
+  const auto skew = decode_reply(frame("681#86.07.0C.00.F6010401"));
+  ASSERT_TRUE(skew.has_value());
+  EXPECT_EQ(std::get<Fault>(*skew), (Fault{7, FaultCode::kSkew, 0, 0x010401F6}));
   EXPECT_EQ(command_name(0x11), "POINT_Y");
   EXPECT_EQ(command_name(0x99), "0x99");
 }

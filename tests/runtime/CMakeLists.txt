@@ -77,3 +77,10 @@ target_link_libraries(axes_run_test PRIVATE gantryd_runtime GTest::gtest GTest::
 target_compile_definitions(axes_run_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gantry_warnings(axes_run_test)
 gtest_discover_tests(axes_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
+
+# A dual-drive (gantry) x axis, the whole stack in one process (RT lock as fault_test).
+add_executable(dual_drive_test dual_drive_test.cpp)
+target_link_libraries(dual_drive_test PRIVATE gantryd_runtime GTest::gtest GTest::gtest_main GTest::gmock)
+target_compile_definitions(dual_drive_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gantry_warnings(dual_drive_test)
+gtest_discover_tests(dual_drive_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)

@@ -7,6 +7,7 @@
 // stream; a drive that did not (not enabled, quick-stopping, lost) is sent its own position, and
 // where it follows again the stream commands where it stands.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -63,6 +64,47 @@ inline std::string check_setpoints(const std::vector<runtime::SentSetpoint>& tra
                         t[i - 1].setpoint.position[a]);
           return buf;
         }
+      }
+    }
+  }
+  return {};
+}
+
+// One drive as the trace shows it: its index in the record, its axis and its scale (a
+// dual-drive axis has two, each with its own sign, offset and counts per mm).
+struct TracedDrive {
+  int drive = 0;
+  int axis = 0;
+  canopen::AxisScale scale;
+};
+
+// Empty if, in every entry in which the drive followed the stream, its target is exactly the
+// axis's setpoint in its own counts (so what check_setpoints proves of the setpoint's p, v, a, j
+// holds for this drive), and between two followed entries the target never steps by more than
+// the axis's velocity limit x dt in its counts plus one count of rounding; else the first
+// violation.
+inline std::string check_drive_targets(const std::vector<runtime::SentSetpoint>& trace,
+                                       double dt, const Limits& limits, const TracedDrive& d) {
+  char buf[320];
+  const AxisLimits& l = limits.axes[d.axis];
+  const double max_step = std::max(-l.v_min, l.v_max) * dt * d.scale.counts_per_mm + 1.0;
+  for (std::size_t i = 0; i < trace.size(); ++i) {
+    if (!trace[i].followed[d.drive]) continue;
+    const auto want = d.scale.to_counts(trace[i].setpoint.position[d.axis]);
+    if (!want || *want != trace[i].targets[d.drive]) {
+      std::snprintf(buf, sizeof buf,
+                    "entry %zu drive %d: target %d counts, the axis's setpoint %.9f mm is %d",
+                    i, d.drive, trace[i].targets[d.drive], trace[i].setpoint.position[d.axis],
+                    want.value_or(0));
+      return buf;
+    }
+    if (i > 0 && trace[i - 1].followed[d.drive]) {
+      const double step =
+          std::fabs(static_cast<double>(trace[i].targets[d.drive]) - trace[i - 1].targets[d.drive]);
+      if (step > max_step) {
+        std::snprintf(buf, sizeof buf, "entry %zu drive %d: the target steps %.0f counts (max %.1f)",
+                      i, d.drive, step, max_step);
+        return buf;
       }
     }
   }
