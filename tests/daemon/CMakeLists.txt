@@ -78,3 +78,8 @@ target_link_libraries(daemon_trace_message_test PRIVATE gantryd_pure)
 gantry_test(daemon_axes_test axes_test.cpp)
 target_link_libraries(daemon_axes_test PRIVATE gantryd_pure)
 target_compile_definitions(daemon_axes_test PRIVATE GANTRY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gantry_test(daemon_dual_drive_config_test dual_drive_config_test.cpp)
+target_link_libraries(daemon_dual_drive_config_test PRIVATE gantryd_pure)
+target_compile_definitions(daemon_dual_drive_config_test PRIVATE
+  GANTRY_DUAL_EXAMPLE="${PROJECT_SOURCE_DIR}/examples/gantry-dual-x.toml")
