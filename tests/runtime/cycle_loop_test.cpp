@@ -43,18 +43,21 @@ struct Rig {
   std::unique_ptr<CycleLoop> loop;
   std::int64_t now = 1'000'000'000;
 
+  // dual_x: x is a dual-drive axis, its second drive node 4 (drive 3: sign -1, 5000 counts of
+  // offset, a 0.5 mm skew window).
   explicit Rig(int max_missed_tpdo = 3, std::uint32_t underrun_fault_cycles = 1,
-               const std::function<void(CycleConfig&)>& tweak = {}) {
+               const std::function<void(CycleConfig&)>& tweak = {}, bool dual_x = false) {
     can::InProcessBusOptions opt;
     opt.name = "master";
     opt.rx_capacity = 4096;
     opt.tx_queue_capacity = 1024;
     bus = net.attach(opt);
-    std::vector<sim::DriveConfig> drives(3);
+    const int n = dual_x ? 4 : 3;
+    std::vector<sim::DriveConfig> drives(n);
     canopen::MasterConfig mc;
     mc.cycle_period_us = 1000;
     mc.max_missed_tpdo = max_missed_tpdo;
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < n; ++i) {
       drives[i].node_id = static_cast<std::uint8_t>(i + 1);
       drives[i].axis.counts_per_mm = kCountsPerMm;
       canopen::DriveSetup d;
@@ -62,10 +65,17 @@ struct Rig {
       d.following_error_window = 1'000'000;
       mc.drives.push_back(d);
     }
+    if (dual_x) drives[3].axis.initial_position_mm = 5.0;  // 5000 counts: square with node 1
     sim = std::make_unique<EmbeddedSim>(net, drives);
     master = std::make_unique<canopen::Master>(mc);
     CycleConfig cc;
     for (auto& s : cc.scales) s.counts_per_mm = kCountsPerMm;
+    if (dual_x) {
+      cc.scales[3] = {kCountsPerMm, -1, 5000};
+      cc.drive_axis[3] = 0;
+      cc.second_drive[0] = 3;
+      cc.skew_window_mm[0] = 0.5;
+    }
     cc.limits = rig_limits();
     cc.underrun_fault_cycles = underrun_fault_cycles;
     if (tweak) tweak(cc);
@@ -186,6 +196,60 @@ TEST(CycleLoop, BootsEnablesAndStreamsEverySetpointInOrder) {
       }
     }
   }
+}
+
+// A dual-drive x (nodes 1 and 4): both drives are sent x's setpoint, each in its own counts,
+// with no allocation in the loop body; node 4 slipping is FAULT skew naming both nodes, still
+// without allocating.
+TEST(CycleLoop, DualDriveAxisSendsBothDrivesTheSetpointAndFaultsOnSkewWithoutAllocating) {
+  Rig rig(3, 1, {}, true);
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000)) << "boot";
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000)) << "enable";
+  for (int i = 0; i < 20; ++i) rig.step();
+  const auto sps = setpoints(planned_job(), 7);
+  for (const auto& s : sps) ASSERT_TRUE(rig.ring.push(s));
+  long allocations = 0;
+  auto counted_step = [&] {
+    rig.now += kPeriod;
+    rig.net.set_time(rig.now);
+    gantry::test::start_counting_allocations();
+    rig.loop->run_once(rig.now);
+    allocations += gantry::test::stop_counting_allocations();
+    rig.sim->pump(rig.now + kPeriod / 2);
+  };
+  for (std::size_t i = 0; i < sps.size() + 10; ++i) counted_step();
+  EXPECT_EQ(allocations, 0) << "the RT loop body allocated";
+  EXPECT_FALSE(rig.shared.fault.load()) << "two square drives on one setpoint";
+  const auto trace = rig.drain_trace();
+  EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
+  for (const auto& d : {gantry::test::TracedDrive{0, 0, {kCountsPerMm, 1, 0}},
+                        gantry::test::TracedDrive{3, 0, {kCountsPerMm, -1, 5000}}}) {
+    EXPECT_EQ(gantry::test::check_drive_targets(trace, 1e-3, rig_limits(), d), "");
+  }
+  std::size_t both = 0;
+  for (const auto& e : trace) {
+    if (!(e.followed[0] && e.followed[3])) continue;
+    ++both;
+    ASSERT_EQ(e.targets[3], 5000 - e.targets[0]);
+  }
+  EXPECT_GE(both, sps.size());
+  {
+    std::lock_guard lock(rig.sim->mutex());
+    rig.sim->network().find(4)->set_slip(10.0);  // 0.5 mm in about 50 ms
+  }
+  for (int i = 0; i < 200 && !rig.shared.fault.load(); ++i) counted_step();
+  EXPECT_EQ(allocations, 0) << "the skew check allocated";
+  ASSERT_TRUE(rig.shared.fault.load());
+  EXPECT_EQ(rig.shared.fault_source.load(), static_cast<std::uint32_t>(FaultSource::kLoop));
+  EXPECT_EQ(rig.shared.fault_kind.load(), static_cast<std::uint32_t>(LoopFault::kSkew));
+  EXPECT_EQ(rig.shared.fault_node.load(), 1u);
+  const std::uint32_t detail = rig.shared.fault_detail.load();
+  EXPECT_EQ(detail >> 24, 1u);
+  EXPECT_EQ((detail >> 16) & 0xFF, 4u);
+  EXPECT_GT(detail & 0xFFFF, 500u);
+  EXPECT_LT(detail & 0xFFFF, 600u);
+  EXPECT_EQ(rig.shared.fault_code.load(), detail & 0xFFFF);
 }
 
 TEST(CycleLoop, EmptyRingDuringAMoveStopsOnAJerkLimitedRampAndIsAFault) {
