@@ -31,7 +31,7 @@ struct AxisHoming {
 };
 
 struct AxisConfig {
-  std::string name;  // one of protocol::kAxisNames
+  std::string name;          // one of protocol::kAxisNames
   std::uint8_t node_id = 0;  // its drive (the first of two on a dual-drive axis)
   canopen::AxisScale scale;
   // A dual-drive (gantry) axis, `drives = [first, second]`: the second drive's node and scale

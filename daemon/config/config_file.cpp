@@ -204,8 +204,7 @@ Status read_axis_drives(const Reader& rd, const toml::table& t, const std::strin
     ids[i] = static_cast<std::uint8_t>(*v);
   }
   if (ids[0] == ids[1]) {
-    return rd.error_at(n, prefix + "drives",
-                       "node " + std::to_string(ids[0]) + " is listed twice");
+    return rd.error_at(n, prefix + "drives", "node " + std::to_string(ids[0]) + " is listed twice");
   }
   a.node_id = ids[0];
   a.second_node = ids[1];
@@ -391,16 +390,17 @@ Status check_second_scale(const Reader& rd, const toml::table& axes, const AxisC
   const std::string who = "node " + std::to_string(a.second_node) + " (the second drive): ";
   if (!s.to_counts(a.min_mm) || !s.to_counts(a.max_mm)) {
     return rd.error_at(where, key,
-                       who + "the workspace does not fit the drive's 32-bit position with its "
-                             "scale");
+                       who +
+                           "the workspace does not fit the drive's 32-bit position with its "
+                           "scale");
   }
   const AxisHoming& h = a.homing;
   if (h.speed_to_switch_mm_s * s.counts_per_mm > 4294967295.0 ||
-      h.acceleration_mm_s2 * s.counts_per_mm > 4294967295.0 ||
-      !s.to_counts(h.home_offset_mm)) {
+      h.acceleration_mm_s2 * s.counts_per_mm > 4294967295.0 || !s.to_counts(h.home_offset_mm)) {
     return rd.error_at(where, key,
-                       who + "the homing speeds, acceleration or home offset do not fit the "
-                             "drive's 32-bit objects (0x6099, 0x609A, 0x607C) with its scale");
+                       who +
+                           "the homing speeds, acceleration or home offset do not fit the "
+                           "drive's 32-bit objects (0x6099, 0x609A, 0x607C) with its scale");
   }
   return {};
 }
@@ -438,8 +438,8 @@ Status read_drives(const Reader& rd, const toml::table& root, Config& c) {
     const toml::table* t = v.as_table();
     if (!t) return rd.error_at(&v, prefix, "must be a table");
     d.line = static_cast<int>(t->source().begin.line);
-    GANTRY_TRY(rd.check_keys(*t, prefix + ".",
-                             {"eds", "sdo", "counts_per_mm", "sign", "offset_counts"}));
+    GANTRY_TRY(
+        rd.check_keys(*t, prefix + ".", {"eds", "sdo", "counts_per_mm", "sign", "offset_counts"}));
     GANTRY_TRY(read_second_scale(rd, *t, prefix + ".", second_of));
     GANTRY_TRY(rd.string(t, prefix + ".", "eds", d.eds));
     if (t->contains("eds")) {

@@ -49,7 +49,8 @@ std::vector<std::string> check_drive_eds(Config& c, const FileReader& read) {
       if (f.node_id == node) d = &f;
     }
     if (!d || d->eds.empty()) continue;
-    const std::string who = "node " + std::to_string(node) + " (axis " + c.axes[bd.axis].name + "): ";
+    const std::string who =
+        "node " + std::to_string(node) + " (axis " + c.axes[bd.axis].name + "): ";
     auto text = read(d->eds);
     if (!text) {
       refusals.push_back(who + "EDS: " + text.error().message);

@@ -22,9 +22,9 @@ canopen::DriveSetup drive_setup(const Config& c, const BusDrive& drive) {
   // The last line of defence against a jump: no target may step by more than the axis moves in
   // a cycle at its velocity limit, x 1.5, plus two counts of rounding.
   const AxisLimits& l = c.axes[axis].limits;
-  const double step = std::max(-l.v_min, l.v_max) * c.cycle_period_us * 1e-6 * 1.5 *
-                          drive.scale.counts_per_mm +
-                      2.0;
+  const double step =
+      std::max(-l.v_min, l.v_max) * c.cycle_period_us * 1e-6 * 1.5 * drive.scale.counts_per_mm +
+      2.0;
   d.max_target_step_counts = static_cast<std::int32_t>(std::min(std::ceil(step), 2.0e9));
   if (const DriveFileConfig* f = c.drive(d.node_id)) {
     for (const VendorWriteConfig& w : f->sdo) {

@@ -98,7 +98,8 @@ std::optional<Reply> decode_reply(const can::Frame& f) {
       if (f.len != 8 || d[2] > 3 || (d[1] != 0 && d[3] != 0)) return std::nullopt;
       return Done{d[1], static_cast<Outcome>(d[2]), can::get_u32(d + 4), d[3]};
     case 0x86:
-      if (f.len != 8 || d[2] == 0 || d[2] > static_cast<std::uint8_t>(FaultCode::kSkew)) return std::nullopt;
+      if (f.len != 8 || d[2] == 0 || d[2] > static_cast<std::uint8_t>(FaultCode::kSkew))
+        return std::nullopt;
       return Fault{d[1], static_cast<FaultCode>(d[2]), d[3], can::get_u32(d + 4)};
     default:
       return std::nullopt;

@@ -98,11 +98,11 @@ std::string to_text(const Reply& reply) {
           }
           if (r.code == FaultCode::kSkew) {
             // The detail holds both nodes and the skew (docs/job-protocol.md).
-            std::snprintf(buf, sizeof buf,
-                          "job %u: FAULT %s (%s, nodes %u and %u, %.3f mm apart%s)", r.job,
-                          to_string(r.code), axis, static_cast<unsigned>(r.detail >> 24),
-                          static_cast<unsigned>((r.detail >> 16) & 0xFF),
-                          (r.detail & 0xFFFF) / 1000.0, (r.detail & 0xFFFF) == 0xFFFF ? " or more" : "");
+            std::snprintf(
+                buf, sizeof buf, "job %u: FAULT %s (%s, nodes %u and %u, %.3f mm apart%s)", r.job,
+                to_string(r.code), axis, static_cast<unsigned>(r.detail >> 24),
+                static_cast<unsigned>((r.detail >> 16) & 0xFF), (r.detail & 0xFFFF) / 1000.0,
+                (r.detail & 0xFFFF) == 0xFFFF ? " or more" : "");
           } else {
             std::snprintf(buf, sizeof buf, "job %u: FAULT %s (%s, detail 0x%08X)", r.job,
                           to_string(r.code), axis, static_cast<unsigned>(r.detail));

@@ -554,8 +554,8 @@ void Controller::watch_motion(std::int64_t now) {
   // own POWER waits until both say every drive is configured (else it would be refused with
   // drives_missing and the request lost), and the group sees the mask of this very moment.
   const auto missing = shared_.drives_missing.load(std::memory_order_acquire);
-  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ &&
-      !fault_seen_ && group_.state() == motion::State::kDisabled) {
+  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ && !fault_seen_ &&
+      group_.state() == motion::State::kDisabled) {
     group_.set_drives_missing(0);
     power_requested_ = false;
     own_command(proto::Power{true});
@@ -594,10 +594,11 @@ void Controller::watch_motion(std::int64_t now) {
                   axis == 0xFF ? std::string("?") : axis_name(axis), homing_failure_text(detail),
                   detail);
     } else if (name.code == proto::FaultCode::kSkew) {
-      log_->error("fault: skew on axis {}: nodes {} and {} {:.3f} mm apart, beyond its window: "
-                  "ErrorStop",
-                  axis == 0xFF ? std::string("?") : axis_name(axis), detail >> 24,
-                  (detail >> 16) & 0xFF, shared_.fault_code.load() / 1000.0);
+      log_->error(
+          "fault: skew on axis {}: nodes {} and {} {:.3f} mm apart, beyond its window: "
+          "ErrorStop",
+          axis == 0xFF ? std::string("?") : axis_name(axis), detail >> 24, (detail >> 16) & 0xFF,
+          shared_.fault_code.load() / 1000.0);
     } else if (node == 0) {
       log_->error("fault: {} (code 0x{:X}, detail 0x{:X}): ErrorStop", name.text,
                   shared_.fault_code.load(), detail);

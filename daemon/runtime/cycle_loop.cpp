@@ -685,7 +685,8 @@ void CycleLoop::watch_homing() {
   shared_.homed.store(axes_of(homed_), std::memory_order_relaxed);
   std::uint32_t homing_axes = 0;
   for (std::size_t d = 0; d < drives(); ++d) {
-    if ((homing_ & (1u << d)) && config_.drive_axis[d] < 32) homing_axes |= 1u << config_.drive_axis[d];
+    if ((homing_ & (1u << d)) && config_.drive_axis[d] < 32)
+      homing_axes |= 1u << config_.drive_axis[d];
   }
   shared_.homing.store(homing_axes, std::memory_order_relaxed);
   if (was && homing_ == 0) shared_.homings_ended.fetch_add(1, std::memory_order_release);

@@ -161,7 +161,7 @@ class CycleLoop {
   can::BusSink sink_;  // the master's frames go straight to the bus; drops are counted
 
   std::array<std::int32_t, kMaxDrives> targets_{};  // counts commanded this cycle, per drive
-  Setpoint last_{};                               // the setpoint being held
+  Setpoint last_{};                                 // the setpoint being held
   bool have_setpoint_ = false;
   bool moving_ = false;
   bool was_enabled_ = false;

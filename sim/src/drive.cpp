@@ -922,7 +922,7 @@ std::uint16_t Drive::statusword() const {
 void Drive::update_feedback() {
   const double counts =
       std::round((axis_.measured_position() + slipped_mm_) * config_.axis.counts_per_mm) +
-                        static_cast<double>(faults_.position_offset + home_shift_);
+      static_cast<double>(faults_.position_offset + home_shift_);
   const double lim = std::numeric_limits<std::int32_t>::max();
   const std::int64_t actual = static_cast<std::int64_t>(std::clamp(counts, -lim, lim));
   od_.set(od::kPositionActual, 0, actual);

@@ -1,9 +1,9 @@
 #include "sim/network.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
-#include <charconv>
 #include <limits>
 #include <sstream>
 

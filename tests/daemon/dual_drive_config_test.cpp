@@ -60,7 +60,7 @@ TEST(DualDriveConfig, TheExampleGivesFourDrivesXTwice) {
 
 TEST(DualDriveConfig, TodaysSingleDriveAxesHaveNoSecondDrive) {
   auto text = with(example(), "drives = [1, 4]", "node_id = 1");
-  text = with(text, "skew_window_mm = 0.5 ", "");
+  text = with(text, "skew_window_mm = 0.3\n", "");
   text = text.substr(0, text.find("# The second drive of x"));
   auto r = parse_config(text, "dual.toml");
   ASSERT_TRUE(r.is_ok()) << r.error().message;
@@ -85,10 +85,10 @@ TEST(DualDriveConfig, WrongDrivesAreRefusedWithTheKeyAndTheReason) {
        "axes.x.drives: node 127 is the master's node id"},
       {with(ex, "drives = [1, 4]", "node_id = 1\ndrives = [1, 4]"),
        "axes.x.drives: give node_id (one drive) or drives = [first, second], not both"},
-      {with(ex, "skew_window_mm = 0.5 ", ""), "axes.x.skew_window_mm: missing"},
-      {with(ex, "skew_window_mm = 0.5 ", "skew_window_mm = 0 "),
+      {with(ex, "skew_window_mm = 0.3\n", ""), "axes.x.skew_window_mm: missing"},
+      {with(ex, "skew_window_mm = 0.3\n", "skew_window_mm = 0\n"),
        "axes.x.skew_window_mm: must be positive"},
-      {with(ex, "skew_window_mm = 0.5 ", "skew_window_mm = -1 "),
+      {with(ex, "skew_window_mm = 0.3\n", "skew_window_mm = -1\n"),
        "axes.x.skew_window_mm: must be positive"},
       {with(ex, "[axes.y]\nnode_id = 2", "[axes.y]\nnode_id = 2\nskew_window_mm = 1"),
        "axes.y.skew_window_mm: only for a dual-drive axis"},
@@ -111,7 +111,8 @@ TEST(DualDriveConfig, WrongDrivesAreRefusedWithTheKeyAndTheReason) {
 
 TEST(DualDriveConfig, AtMostEightDrivesOnTheBus) {
   // Six axes, three of them dual: nine drives.
-  std::string text = with(example(), "[axes.y]\nnode_id = 2", "[axes.y]\ndrives = [2, 5]\nskew_window_mm = 1");
+  std::string text =
+      with(example(), "[axes.y]\nnode_id = 2", "[axes.y]\ndrives = [2, 5]\nskew_window_mm = 1");
   text = with(text, "[axes.z]\nnode_id = 3", "[axes.z]\ndrives = [3, 6]\nskew_window_mm = 1");
   for (const char* axis : {"a", "b", "c"}) {
     const int node = 7 + (axis[0] - 'a');
@@ -136,11 +137,12 @@ TEST(DualDriveConfig, TheBusLoadCountsBothDrives) {
     if (three && bus_load(in).load > kBusLoadLimit) rate = b;
   }
   ASSERT_NE(rate, 0u);
-  const std::string text = with(example(), "bitrate = 1000000", "bitrate = " + std::to_string(rate));
+  const std::string text =
+      with(example(), "bitrate = 1000000", "bitrate = " + std::to_string(rate));
   EXPECT_NE(error_of(text).find("the bus cannot carry it"), std::string::npos);
   // The same machine with x on one drive fits.
   std::string single = with(text, "drives = [1, 4]", "node_id = 1");
-  single = with(single, "skew_window_mm = 0.5 ", "");
+  single = with(single, "skew_window_mm = 0.3\n", "");
   single = single.substr(0, single.find("# The second drive of x"));
   auto r = parse_config(single, "dual.toml");
   EXPECT_TRUE(r.is_ok()) << (r.is_ok() ? "" : r.error().message);

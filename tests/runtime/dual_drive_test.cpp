@@ -11,9 +11,9 @@
 namespace gantry::runtime {
 namespace {
 
-cfg::Config dual_x(double skew_window_mm = 0.5) {
+cfg::Config dual_x(double skew_window_mm = 0.3) {
   std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/gantry-dual-x.toml");
-  const std::string key = "skew_window_mm = 0.5";
+  const std::string key = "skew_window_mm = 0.3";
   const auto at = text.find(key);
   EXPECT_NE(at, std::string::npos);
   text.replace(at, key.size(), "skew_window_mm = " + std::to_string(skew_window_mm));
@@ -48,7 +48,7 @@ TEST(DualDrive, TheExampleConfiguresXOnNodes1And4EachWithItsOwnScale) {
   EXPECT_TRUE(drives[3].second);
   EXPECT_EQ(drives[3].scale.sign, -1);
   EXPECT_EQ(drives[3].scale.offset_counts, 5000);
-  EXPECT_EQ(c.axes[0].skew_window_mm, 0.5);
+  EXPECT_EQ(c.axes[0].skew_window_mm, 0.3);
 }
 
 TEST(DualDrive, BothDrivesOfXFollowTheSameSetpointEachInItsOwnCounts) {

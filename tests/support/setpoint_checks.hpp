@@ -83,8 +83,8 @@ struct TracedDrive {
 // holds for this drive), and between two followed entries the target never steps by more than
 // the axis's velocity limit x dt in its counts plus one count of rounding; else the first
 // violation.
-inline std::string check_drive_targets(const std::vector<runtime::SentSetpoint>& trace,
-                                       double dt, const Limits& limits, const TracedDrive& d) {
+inline std::string check_drive_targets(const std::vector<runtime::SentSetpoint>& trace, double dt,
+                                       const Limits& limits, const TracedDrive& d) {
   char buf[320];
   const AxisLimits& l = limits.axes[d.axis];
   const double max_step = std::max(-l.v_min, l.v_max) * dt * d.scale.counts_per_mm + 1.0;
@@ -93,8 +93,8 @@ inline std::string check_drive_targets(const std::vector<runtime::SentSetpoint>&
     const auto want = d.scale.to_counts(trace[i].setpoint.position[d.axis]);
     if (!want || *want != trace[i].targets[d.drive]) {
       std::snprintf(buf, sizeof buf,
-                    "entry %zu drive %d: target %d counts, the axis's setpoint %.9f mm is %d",
-                    i, d.drive, trace[i].targets[d.drive], trace[i].setpoint.position[d.axis],
+                    "entry %zu drive %d: target %d counts, the axis's setpoint %.9f mm is %d", i,
+                    d.drive, trace[i].targets[d.drive], trace[i].setpoint.position[d.axis],
                     want.value_or(0));
       return buf;
     }
@@ -102,8 +102,9 @@ inline std::string check_drive_targets(const std::vector<runtime::SentSetpoint>&
       const double step =
           std::fabs(static_cast<double>(trace[i].targets[d.drive]) - trace[i - 1].targets[d.drive]);
       if (step > max_step) {
-        std::snprintf(buf, sizeof buf, "entry %zu drive %d: the target steps %.0f counts (max %.1f)",
-                      i, d.drive, step, max_step);
+        std::snprintf(buf, sizeof buf,
+                      "entry %zu drive %d: the target steps %.0f counts (max %.1f)", i, d.drive,
+                      step, max_step);
         return buf;
       }
     }
