@@ -19,11 +19,11 @@
 #include "gantry/planner.hpp"
 #include "gantry/polynomial.hpp"
 #include "gantry/trajectory.hpp"
+#include "protocol/axes.hpp"
 
 namespace gantry::daemon::motion {
 
-inline constexpr int kMaxStopAxes = 8;
-inline constexpr int kMaxStopSegments = kMaxStopAxes + 2;
+inline constexpr int kMaxStopSegments = protocol::kMaxAxes + 2;
 
 struct AxisMotion {
   double p = 0.0;  // [mm]
@@ -36,7 +36,7 @@ struct ControlledStop {
   int segments = 0;  // shared knots, as a Trajectory: 0 when already at rest
   std::array<double, kMaxStopSegments> durations{};
   // Normalised coefficients (tau in [0, 1] per segment, lowest degree first) per segment, axis.
-  std::array<std::array<poly::Coefficients, kMaxStopAxes>, kMaxStopSegments> coefficients{};
+  std::array<std::array<poly::Coefficients, protocol::kMaxAxes>, kMaxStopSegments> coefficients{};
   double duration_s = 0.0;
   // Largest |peak| / limit over every axis, quantity and segment (exact, from the roots of the
   // derivatives). Above 1: the start state is one no jerk-limited motion can stop from inside
@@ -52,7 +52,7 @@ struct ControlledStop {
   Trajectory to_trajectory() const;
 };
 
-// `start` holds one entry per axis (at most kMaxStopAxes), `limits` at least as many axes.
+// `start` holds one entry per axis (at most protocol::kMaxAxes), `limits` at least as many axes.
 ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Limits& limits,
                                     double relative_tolerance = 1e-9);
 

@@ -50,7 +50,7 @@ FeedEnvelope feed_envelope(std::span<const double> peak_v, std::span<const doubl
                            std::span<const double> peak_j, const Limits& machine) {
   FeedEnvelope e;
   e.axes = static_cast<int>(std::min({peak_v.size(), peak_a.size(), peak_j.size(),
-                                      machine.axes.size(), std::size_t{kMaxFeedAxes}}));
+                                      machine.axes.size(), std::size_t{protocol::kMaxAxes}}));
   e.steady_rate = kMaxOverride / kFeedReserve;
   for (int i = 0; i < e.axes; ++i) {
     const AxisLimits& l = machine.axes[i];

@@ -13,10 +13,10 @@
 #include <span>
 
 #include "gantry/planner.hpp"
+#include "protocol/axes.hpp"
 
 namespace gantry::daemon::motion {
 
-inline constexpr int kMaxFeedAxes = 8;
 inline constexpr double kMaxOverride = 1.5;  // 150 %
 // Ramps run only below this fraction of the largest steady rate (FeedEnvelope::steady_rate):
 // what is left over is the headroom r' and r'' are paid from, so every ramp takes a bounded time.
@@ -30,8 +30,8 @@ const char* to_string(FeedBound b);
 struct FeedEnvelope {
   int axes = 0;
   // Per axis: the plan's peaks |p'|, |p''|, |p'''| and the machine's symmetric limits.
-  std::array<double, kMaxFeedAxes> peak_v{}, peak_a{}, peak_j{};
-  std::array<double, kMaxFeedAxes> limit_v{}, limit_a{}, limit_j{};
+  std::array<double, protocol::kMaxAxes> peak_v{}, peak_a{}, peak_j{};
+  std::array<double, protocol::kMaxAxes> limit_v{}, limit_a{}, limit_j{};
   // The largest constant rate at which every axis stays within the machine limits (>= 1 for a
   // plan within them), capped at kMaxOverride / kFeedReserve.
   double steady_rate = 1.0;
@@ -49,7 +49,7 @@ struct FeedEnvelope {
   double clamp(double rate) const;
 };
 
-// From the plan's per-axis peaks (one entry per axis, at most kMaxFeedAxes) and the machine's
+// From the plan's per-axis peaks (one entry per axis, at most protocol::kMaxAxes) and the machine's
 // limits (at least as many axes).
 FeedEnvelope feed_envelope(std::span<const double> peak_v, std::span<const double> peak_a,
                            std::span<const double> peak_j, const Limits& machine);

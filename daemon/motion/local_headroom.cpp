@@ -37,7 +37,7 @@ double WindowRanges::peak(int order, int axis) const {
 
 WindowRanges window_ranges(const Trajectory& traj, double t0, double t1) {
   WindowRanges out;
-  out.axes = std::min(traj.axes(), kMaxFeedAxes);
+  out.axes = std::min(traj.axes(), protocol::kMaxAxes);
   if (traj.segments() == 0) return out;
   t0 = std::clamp(t0, 0.0, traj.duration());
   t1 = std::clamp(t1, t0, traj.duration());
@@ -173,7 +173,7 @@ LocalRamp HeadroomSearch::find(const Trajectory& traj, double offset, double tau
   start_ = std::max(from.tau, first_start);
   width_ = std::max(kBinS, (tau_end - start_) / (kBins - 1));
   known_ = 0;
-  axes_ = std::min({traj.axes(), kMaxFeedAxes, static_cast<int>(machine.axes.size())});
+  axes_ = std::min({traj.axes(), protocol::kMaxAxes, static_cast<int>(machine.axes.size())});
   // The ladder of r' and r'' bounds: from twice what an axis at the machine's velocity limit
   // allows (a_i / v_i, j_i / v_i; a plan's velocity is mostly below it) down by 0.6 a step.
   // Faster ramps come first, so the first that passes is the shortest of the ladder there.

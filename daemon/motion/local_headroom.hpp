@@ -24,8 +24,9 @@ namespace gantry::daemon::motion {
 // roots of the next derivative on every piece of segment the interval covers.
 struct WindowRanges {
   int axes = 0;
-  std::array<std::array<Interval, kMaxFeedAxes>, 3> d{};  // d[0] = p', d[1] = p'', d[2] = p'''
-  double peak(int order, int axis) const;                 // max |.| of d[order - 1]
+  std::array<std::array<Interval, protocol::kMaxAxes>, 3>
+      d{};                                 // d[0] = p', d[1] = p'', d[2] = p'''
+  double peak(int order, int axis) const;  // max |.| of d[order - 1]
 };
 WindowRanges window_ranges(const Trajectory& traj, double t0, double t1);
 

@@ -124,9 +124,8 @@ std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> pay
     return std::nullopt;
   }
   const int axes = r.u8();
-  if (axes < 1 || axes > kTraceMaxAxes) {
-    *error =
-        "trace of " + std::to_string(axes) + " axes (1.." + std::to_string(kTraceMaxAxes) + ")";
+  if (axes < 1 || axes > kMaxAxes) {
+    *error = "trace of " + std::to_string(axes) + " axes (1.." + std::to_string(kMaxAxes) + ")";
     return std::nullopt;
   }
   r.at += 2;

@@ -18,7 +18,6 @@
 namespace gantry::daemon::protocol {
 
 inline constexpr std::uint8_t kTraceFormat = 1;
-inline constexpr int kTraceMaxAxes = kMaxAxes;
 
 // One cycle that went to the drives (or was due to: `sent` false during a bus-off).
 struct TraceRow {
@@ -31,12 +30,12 @@ struct TraceRow {
   bool moving = false;      // a job, a stop ramp or the loop's ramp moved the axes
   std::uint64_t sync = 0;   // the loop's count of cycles that went out
   // Per axis, commanded: position [mm], velocity, acceleration, jerk; the target [counts].
-  std::array<double, kTraceMaxAxes> p{}, v{}, a{}, j{};
-  std::array<std::int32_t, kTraceMaxAxes> target{};
+  std::array<double, kMaxAxes> p{}, v{}, a{}, j{};
+  std::array<std::int32_t, kMaxAxes> target{};
   // The drive's position actual value [counts] at the SYNC after the one that carried this
   // setpoint (where the axis got to with it), when its TPDO came; actual_valid says which did.
-  std::array<std::int32_t, kTraceMaxAxes> actual{};
-  std::array<bool, kTraceMaxAxes> actual_valid{};
+  std::array<std::int32_t, kMaxAxes> actual{};
+  std::array<bool, kMaxAxes> actual_valid{};
   bool operator==(const TraceRow&) const = default;
 };
 

@@ -707,7 +707,7 @@ namespace gantry::runtime {
 
 daemon::motion::FeedEnvelope Streamer::envelope_of(const Plan& plan) const {
   const int axes =
-      std::min<int>(static_cast<int>(plan.via_points.cols()), daemon::motion::kMaxFeedAxes);
+      std::min<int>(static_cast<int>(plan.via_points.cols()), daemon::protocol::kMaxAxes);
   std::vector<double> peak[3];
   for (int d = 0; d < 3; ++d) peak[d].assign(axes, 0.0);
   const std::size_t known =
