@@ -29,27 +29,27 @@ Error refusal(std::string message) { return Error{ErrorCode::kBadInput, std::mov
 
 }  // namespace
 
-std::optional<std::string> check_config_permissions(std::uint32_t mode, const std::string& path,
-                                                    const char* what) {
+Status check_config_permissions(std::uint32_t mode, const std::string& path, const char* what) {
   constexpr std::uint32_t kGroupWrite = 0020;
   constexpr std::uint32_t kOtherWrite = 0002;
-  if ((mode & (kGroupWrite | kOtherWrite)) == 0) return std::nullopt;
+  if ((mode & (kGroupWrite | kOtherWrite)) == 0) return Status::ok();
   char perms[8];
   std::snprintf(perms, sizeof perms, "%04o", static_cast<unsigned>(mode & 07777));
-  return path + ": mode " + perms + " lets " +
-         ((mode & kGroupWrite) && (mode & kOtherWrite) ? "group and others"
-          : (mode & kGroupWrite)                       ? "the group"
-                                                       : "others") +
-         " write " + what + "; refusing it (fix with: chmod go-w " + path + ")";
+  return refusal(path + ": mode " + perms + " lets " +
+                 ((mode & kGroupWrite) && (mode & kOtherWrite) ? "group and others"
+                  : (mode & kGroupWrite)                       ? "the group"
+                                                               : "others") +
+                 " write " + what + "; refusing it (fix with: chmod go-w " + path + ")");
 }
 
-std::optional<std::string> check_trusted_file(const FileFacts& f, const std::string& path,
-                                              std::uint32_t service_uid, const char* what) {
-  if (!S_ISREG(f.mode)) return path + ": is not a regular file";
+Status check_trusted_file(const FileFacts& f, const std::string& path, std::uint32_t service_uid,
+                          const char* what) {
+  if (!S_ISREG(f.mode)) return refusal(path + ": is not a regular file");
   if (f.owner != 0 && f.owner != service_uid) {
-    return path + ": owned by uid " + user_name(f.owner) + ", not by root or the user gantryd " +
-           "runs as (uid " + user_name(service_uid) + "), who alone may change " + what +
-           "; refusing it (fix with: chown root " + path + ")";
+    return refusal(path + ": owned by uid " + user_name(f.owner) +
+                   ", not by root or the user gantryd runs as (uid " + user_name(service_uid) +
+                   "), who alone may change " + what + "; refusing it (fix with: chown root " +
+                   path + ")");
   }
   return check_config_permissions(f.mode, path, what);
 }
@@ -75,9 +75,10 @@ Result<std::string> read_trusted_file(const std::string& path, const char* what)
   }
   const FileFacts facts{static_cast<std::uint32_t>(st.st_mode),
                         static_cast<std::uint32_t>(st.st_uid)};
-  if (auto bad = check_trusted_file(facts, path, static_cast<std::uint32_t>(::geteuid()), what)) {
+  if (Status ok = check_trusted_file(facts, path, static_cast<std::uint32_t>(::geteuid()), what);
+      !ok) {
     ::close(fd);
-    return refusal(*bad);
+    return ok.error();
   }
   // A job of 65535 via points is a few MB of TOML; anything far larger is not a file to plan.
   constexpr off_t kMaxBytes = 64 << 20;

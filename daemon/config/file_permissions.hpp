@@ -7,7 +7,6 @@
 // can write. check_* decide from the facts (pure); read_trusted_file does the I/O.
 
 #include <cstdint>
-#include <optional>
 #include <string>
 
 #include "gantry/result.hpp"
@@ -20,15 +19,15 @@ struct FileFacts {
   std::uint32_t owner = 0;  // st_uid
 };
 
-// An error message when `mode` (st_mode) lets group or others write the file, else nothing.
+// An error (kBadInput) when `mode` (st_mode) lets group or others write the file, else OK.
 // `what` names the file in the message ("the configuration", "the job file").
-std::optional<std::string> check_config_permissions(std::uint32_t mode, const std::string& path,
-                                                    const char* what = "the configuration");
+Status check_config_permissions(std::uint32_t mode, const std::string& path,
+                                const char* what = "the configuration");
 
 // The whole check of an opened file: its type, its owner (root or `service_uid`, the effective
-// user of gantryd) and its mode.
-std::optional<std::string> check_trusted_file(const FileFacts& facts, const std::string& path,
-                                              std::uint32_t service_uid, const char* what);
+// user of gantryd) and its mode; an error (kBadInput) names what is wrong and the fix.
+Status check_trusted_file(const FileFacts& facts, const std::string& path,
+                          std::uint32_t service_uid, const char* what);
 
 // Opens `path` (O_NOFOLLOW, non-blocking, so a FIFO cannot stall the daemon), checks the open
 // descriptor with check_trusted_file and reads the whole file through it.

@@ -64,14 +64,15 @@ PeerCredentials credentials(int fd) {
 
 }  // namespace
 
-std::optional<std::string> check_peer(const PeerCredentials& p, std::uint32_t service_uid,
-                                      std::uint32_t group, const std::string& group_name) {
-  if (p.uid == 0 || p.uid == service_uid || p.gid == group) return std::nullopt;
-  if (std::find(p.groups.begin(), p.groups.end(), group) != p.groups.end()) return std::nullopt;
-  return "refused: process " + std::to_string(p.pid) + " (uid " + std::to_string(p.uid) + ", gid " +
-         std::to_string(p.gid) + ") is not root, not gantryd's user (uid " +
-         std::to_string(service_uid) + ") and not in group " + group_name + " (gid " +
-         std::to_string(group) + ")";
+Status check_peer(const PeerCredentials& p, std::uint32_t service_uid, std::uint32_t group,
+                  const std::string& group_name) {
+  if (p.uid == 0 || p.uid == service_uid || p.gid == group) return Status::ok();
+  if (std::find(p.groups.begin(), p.groups.end(), group) != p.groups.end()) return Status::ok();
+  return {ErrorCode::kBadInput, "refused: process " + std::to_string(p.pid) + " (uid " +
+                                    std::to_string(p.uid) + ", gid " + std::to_string(p.gid) +
+                                    ") is not root, not gantryd's user (uid " +
+                                    std::to_string(service_uid) + ") and not in group " +
+                                    group_name + " (gid " + std::to_string(group) + ")"};
 }
 
 ControlSocket::ControlSocket(ControlSocketOptions options, std::shared_ptr<spdlog::logger> log)
@@ -135,9 +136,11 @@ void ControlSocket::accept_new() {
     c->fd = fd;
     c->peer = credentials(fd);
     const std::string group_name = options_.group;
-    if (auto why = check_peer(c->peer, static_cast<std::uint32_t>(::geteuid()), gid_, group_name)) {
-      if (log_) log_->warn("control socket: {}", *why);
-      refuse(*c, *why);
+    if (const Status may =
+            check_peer(c->peer, static_cast<std::uint32_t>(::geteuid()), gid_, group_name);
+        !may) {
+      if (log_) log_->warn("control socket: {}", may.message());
+      refuse(*c, may.message());
     } else if (clients_.size() >= options_.max_clients) {
       refuse(*c, "refused: " + std::to_string(options_.max_clients) + " clients are connected");
     } else if (log_) {

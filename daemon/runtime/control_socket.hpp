@@ -37,9 +37,9 @@ struct PeerCredentials {
 };
 
 // Who may connect: root, `service_uid` (gantryd's own user), or a member of `group` (primary
-// or supplementary). The refusal names the peer and the rule.
-std::optional<std::string> check_peer(const PeerCredentials& peer, std::uint32_t service_uid,
-                                      std::uint32_t group, const std::string& group_name);
+// or supplementary). The refusal (kBadInput) names the peer and the rule.
+Status check_peer(const PeerCredentials& peer, std::uint32_t service_uid, std::uint32_t group,
+                  const std::string& group_name);
 
 struct ControlSocketOptions {
   std::string path;

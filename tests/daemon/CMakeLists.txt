@@ -63,8 +63,10 @@ set_tests_properties(daemon_checksum_shell_line PROPERTIES LABELS unit)
 
 # docs/bad-input.md: every bad input tried on the code that refuses it (decoder, assembler, state
 # machine, machine check, job file and configuration parsers, gantryd's start-up), rendered as a
-# table and compared with the page; GANTRY_UPDATE_DOCS=1 rewrites the page's table.
-gantry_test(daemon_bad_input_table_test bad_input_table_test.cpp)
+# table and compared with the page; GANTRY_UPDATE_DOCS=1 rewrites the page's table. One file per
+# area of rows (bad_input_rows.hpp).
+gantry_test(daemon_bad_input_table_test bad_input_table_test.cpp bad_input_config.cpp
+            bad_input_startup.cpp)
 target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure gantryd_runtime
                       gantryctl_commands)
 target_compile_definitions(daemon_bad_input_table_test PRIVATE

@@ -325,15 +325,16 @@ TEST(BusLoad, RefusesACycleTheBusCannotCarry) {
 }
 
 TEST(Permissions, RefusesFilesOthersCanWrite) {
-  EXPECT_FALSE(check_config_permissions(0100644, "/etc/gantryd/gantryd.toml"));
-  EXPECT_FALSE(check_config_permissions(0100600, "/etc/gantryd/gantryd.toml"));
-  EXPECT_FALSE(check_config_permissions(0100444, "/etc/gantryd/gantryd.toml"));
+  EXPECT_TRUE(check_config_permissions(0100644, "/etc/gantryd/gantryd.toml"));
+  EXPECT_TRUE(check_config_permissions(0100600, "/etc/gantryd/gantryd.toml"));
+  EXPECT_TRUE(check_config_permissions(0100444, "/etc/gantryd/gantryd.toml"));
   auto e = check_config_permissions(0100664, "/etc/gantryd/gantryd.toml");
-  ASSERT_TRUE(e);
-  EXPECT_NE(e->find("mode 0664 lets the group write"), std::string::npos) << *e;
-  EXPECT_NE(e->find("chmod go-w"), std::string::npos);
-  EXPECT_NE(check_config_permissions(0100646, "f")->find("others"), std::string::npos);
-  EXPECT_NE(check_config_permissions(0100666, "f")->find("group and others"), std::string::npos);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.message().find("mode 0664 lets the group write"), std::string::npos) << e.message();
+  EXPECT_NE(e.message().find("chmod go-w"), std::string::npos);
+  EXPECT_NE(check_config_permissions(0100646, "f").message().find("others"), std::string::npos);
+  EXPECT_NE(check_config_permissions(0100666, "f").message().find("group and others"),
+            std::string::npos);
 }
 
 // read_trusted_file on real files in a scratch folder: it reads what the checks allow, refuses
@@ -398,13 +399,14 @@ TEST_F(TrustedFile, RefusesAFileTheGroupCanWrite) {
 
 TEST_F(TrustedFile, RefusesAFileOfAnotherUser) {
   // The decision from what fstat says, for any user running the test ...
-  EXPECT_FALSE(check_trusted_file({0100640, 0}, "f", 998, "the configuration"));
-  EXPECT_FALSE(check_trusted_file({0100640, 998}, "f", 998, "the configuration"));
+  EXPECT_TRUE(check_trusted_file({0100640, 0}, "f", 998, "the configuration"));
+  EXPECT_TRUE(check_trusted_file({0100640, 998}, "f", 998, "the configuration"));
   auto m = check_trusted_file({0100640, 4242}, "f", 998, "the configuration");
-  ASSERT_TRUE(m);
-  EXPECT_NE(m->find("f: owned by uid 4242, not by root or the user gantryd runs as (uid 998"),
-            std::string::npos)
-      << *m;
+  ASSERT_FALSE(m);
+  EXPECT_NE(
+      m.message().find("f: owned by uid 4242, not by root or the user gantryd runs as (uid 998"),
+      std::string::npos)
+      << m.message();
   // ... and on a real file, where the test may give one away (root; CI runs as root).
   if (::geteuid() != 0) GTEST_SKIP() << "chown to another user needs root";
   const auto p = put("a.toml", "x = 1\n", 0644);

@@ -115,13 +115,14 @@ TEST_F(ControlSocketFile, NeverRemovesAFileThatTookItsPlace) {
 
 TEST(ControlSocketPeer, RootTheServiceUserAndTheGroupMayConnect) {
   const std::uint32_t service = 998, group = 997;
-  EXPECT_FALSE(check_peer({1, 0, 0, {}}, service, group, "gantryd"));
-  EXPECT_FALSE(check_peer({1, service, 100, {}}, service, group, "gantryd"));
-  EXPECT_FALSE(check_peer({1, 1000, group, {}}, service, group, "gantryd"));
-  EXPECT_FALSE(check_peer({1, 1000, 1000, {27, group}}, service, group, "gantryd"));
+  EXPECT_TRUE(check_peer({1, 0, 0, {}}, service, group, "gantryd"));
+  EXPECT_TRUE(check_peer({1, service, 100, {}}, service, group, "gantryd"));
+  EXPECT_TRUE(check_peer({1, 1000, group, {}}, service, group, "gantryd"));
+  EXPECT_TRUE(check_peer({1, 1000, 1000, {27, group}}, service, group, "gantryd"));
   auto why = check_peer({4711, 1000, 1000, {27, 100}}, service, group, "gantryd");
-  ASSERT_TRUE(why);
-  EXPECT_EQ(*why,
+  ASSERT_FALSE(why);
+  EXPECT_EQ(why.code(), ErrorCode::kBadInput);
+  EXPECT_EQ(why.message(),
             "refused: process 4711 (uid 1000, gid 1000) is not root, not gantryd's user (uid "
             "998) and not in group gantryd (gid 997)");
 }
