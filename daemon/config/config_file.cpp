@@ -638,7 +638,9 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
                            "; the bus cannot carry it (lengthen the period or "
                            "raise can.bitrate)");
   }
-  if (load.load > kBusLoadWarning) {
+  // The warning is about a wire's headroom for SDO, EMCY and job frames: the in-process bus (the
+  // demo) has no wire and no such limit, so a newcomer's first run is not warned about it.
+  if (load.load > kBusLoadWarning && !c.inprocess()) {
     std::string w = source;
     if (where) w += ":" + std::to_string(where->source().begin.line);
     out.warnings.push_back(w + ": cycle.period_us: " + buf +

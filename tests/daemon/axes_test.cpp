@@ -121,9 +121,16 @@ TEST(Axes, EveryDriveCountsInTheBusLoad) {
   EXPECT_TRUE(config::parse_config(at(three, "1000"), "axes.toml").is_ok());
   EXPECT_NE(error_of(at(five, "1000")).find("the bus cannot carry it"), std::string::npos);
   EXPECT_NE(error_of(at(six, "1000")).find("the bus cannot carry it"), std::string::npos);
-  auto loaded = config::parse_config(at(six, "2000"), "axes.toml");
+  // 72 %: above the 70 % warning on a real bus, no warning on the in-process one (no wire).
+  auto quiet = config::parse_config(at(six, "2000"), "axes.toml");
+  ASSERT_TRUE(quiet.is_ok());
+  EXPECT_EQ(quiet.value().warnings.size(), 0u);
+  std::string on_can = at(six, "2000");
+  const std::string inprocess = "interface = \"inprocess\"";
+  on_can.replace(on_can.find(inprocess), inprocess.size(), "interface = \"can0\"");
+  auto loaded = config::parse_config(on_can, "axes.toml");
   ASSERT_TRUE(loaded.is_ok());
-  ASSERT_EQ(loaded.value().warnings.size(), 1u);  // 72 %: above the 70 % warning
+  ASSERT_EQ(loaded.value().warnings.size(), 1u);
   EXPECT_NE(loaded.value().warnings[0].find("72 % load"), std::string::npos)
       << loaded.value().warnings[0];
 }
