@@ -1,11 +1,5 @@
-# The searches the planner replaced (forward differences, coordinate descent), for the
-# side-by-side benchmarks and planning_test; they use the planner's internal headers.
-add_library(gantry_search_alternatives STATIC search_alternatives.cpp)
-target_include_directories(gantry_search_alternatives PUBLIC ${PROJECT_SOURCE_DIR}/core/src
-                                                             ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gantry_search_alternatives PUBLIC gantry_core NLopt::nlopt)
-gantry_warnings(gantry_search_alternatives)
-
+# The job sets, task-file reader and search alternatives the benchmarks share with the tests are
+# in tests/support (gantry_test_support, gantry_search_alternatives: tests/CMakeLists.txt).
 # Benchmarks (Google Benchmark) and bench binaries, built when GANTRY_BENCHMARKS is on.
 if(GANTRY_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -30,7 +24,7 @@ if(GANTRY_BENCHMARKS)
   target_compile_definitions(planner_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(planner_bench)
   add_executable(paper_comparison paper_comparison.cpp)
-  target_link_libraries(paper_comparison PRIVATE gantry_core)
+  target_link_libraries(paper_comparison PRIVATE gantry_core gantry_test_support)
   target_compile_definitions(paper_comparison PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(paper_comparison)
   add_executable(stop_ramp_bench stop_ramp_bench.cpp)
@@ -44,18 +38,18 @@ endif()
 if(GANTRY_BENCHMARKS)
   # The point-to-point tables of docs/planning.md (a bench binary printing markdown).
   add_executable(point_to_point_bench point_to_point_bench.cpp)
-  target_link_libraries(point_to_point_bench PRIVATE gantry_core NLopt::nlopt)
+  target_link_libraries(point_to_point_bench PRIVATE gantry_core gantry_test_support NLopt::nlopt)
   gantry_warnings(point_to_point_bench)
 endif()
 if(GANTRY_BENCHMARKS)
   # Residual vibration of every method on gantry-sim's axis model (docs/vibration.md).
   add_executable(vibration_bench vibration_bench.cpp)
-  target_link_libraries(vibration_bench PRIVATE gantry_core gantry_sim)
+  target_link_libraries(vibration_bench PRIVATE gantry_core gantry_sim gantry_test_support)
   target_compile_definitions(vibration_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(vibration_bench)
 
   # One job from a CSV planned in-process (long jobs beyond gantryctl's caps), docs/planning.md.
   add_executable(plan_file_bench plan_file_bench.cpp)
-  target_link_libraries(plan_file_bench PRIVATE gantry_core)
+  target_link_libraries(plan_file_bench PRIVATE gantry_core gantry_test_support)
   gantry_warnings(plan_file_bench)
 endif()
