@@ -8,59 +8,12 @@
 #
 # usage: e2e_late_drive_test.sh GANTRYD GANTRYCTL GANTRY_SIM SOURCE_DIR
 set -u
-GANTRYD=$1
-GANTRYCTL=$2
-SIM=$3
-SRC=$4
-IF=${GANTRY_VCAN:-vcan0}
-if [ -n "${GANTRY_VCAN_WORK:-}" ]; then
-  OUT=$GANTRY_VCAN_WORK/e2e_late_drive
-  rm -rf "$OUT" && mkdir -p "$OUT" || exit 1
-else
-  OUT=$(mktemp -d)
-fi
-sim_pid=""
-dump_pid=""
-daemon_pid=""
-cleanup() {
-  [ -n "$daemon_pid" ] && kill -KILL "$daemon_pid" 2>/dev/null
-  [ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null
-  [ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $1"
-  echo "--- gantryd log (last 40 lines)"; tail -n 40 "$OUT/gantryd.log" 2>/dev/null
-  exit 1
-}
+E2E_NAME=e2e_late_drive
+. "$(dirname "$0")/e2e_common.sh"
 
-# The shipped configuration on this bus, with the loose timing of e2e_gantryd_test.sh (user-mode
-# Linux's coarse timer and stalls): a 10 ms cycle, seconds of silence before a drive counts lost.
-sed -e "s/^interface = .*/interface = \"$IF\"/" -e "s/^period_us = .*/period_us = 10000/" \
-    -e 's/^overrun_fault_cycles = .*/overrun_fault_cycles = 0/' -e 's/^max_late_us = .*/max_late_us = 0/' \
-    -e 's/^lead_ms = .*/lead_ms = 2000/' \
-    -e 's/^rt_cpu = .*/rt_cpu = -1/' -e 's/^status_period_ms = .*/status_period_ms = 200/' \
-    -e 's/^drive_consumer_ms = .*/drive_consumer_ms = 5000/' \
-    -e 's/^drive_producer_ms = .*/drive_producer_ms = 1000/' \
-    -e 's/^tpdo_silence_cycles = .*/tpdo_silence_cycles = 300/' \
-    -e 's/^following_error_mm = .*/following_error_mm = 50.0/' \
-    -e 's/^min_mm = .*/min_mm = -50.0/' \
-    -e "s|^control_socket = .*|control_socket = \"$OUT/control\"|" \
-    "$SRC/systemd/gantryd.toml" > "$OUT/gantryd.toml"
-chmod 644 "$OUT/gantryd.toml"
+e2e_write_config
 grep -q "^boot_retry_ms = [1-9]" "$OUT/gantryd.toml" || fail "the shipped configuration has no boot retries"
-
-candump -L -d -r 4194304 "$IF" > "$OUT/candump.log" 2> "$OUT/candump.err" &
-dump_pid=$!
-wait_for() {  # PATTERN WHAT [FRAME to send while waiting] [seconds, default 30]
-  give_up=$(($(date +%s) + ${4:-30}))
-  while ! grep -q "$1" "$OUT/candump.log" 2>/dev/null; do
-    if [ "$(date +%s)" -gt "$give_up" ]; then fail "$2"; fi
-    [ -n "${3:-}" ] && cansend "$IF" "$3"
-    sleep 0.1
-  done
-}
-wait_for "$IF 7E5#" "candump never saw the probe frame" "7E5#"
+e2e_start_candump
 
 "$SIM" --interface "$IF" --nodes 1,2,3 --counts-per-mm 1000,1000,2000 --late 3:12 \
   > "$OUT/sim.log" 2>&1 &
@@ -102,16 +55,9 @@ points = [
   [120.0, 20.0, 5.0],
 ]
 TOML
-"$GANTRYCTL" submit "$OUT/job.toml" --interface "$IF" --job-id 5 --timeout 30 > "$OUT/submit.log" 2>&1
-submit_rc=$?
-cat "$OUT/submit.log"
-[ "$submit_rc" -eq 0 ] || fail "gantryctl submit exited $submit_rc"
+e2e_submit "$OUT/job.toml" 5
 grep -q "completed" "$OUT/submit.log" || fail "the job did not complete"
 
-kill -TERM "$daemon_pid"
-wait "$daemon_pid"
-daemon_rc=$?
-daemon_pid=""
-[ "$daemon_rc" -eq 0 ] || fail "gantryd exited $daemon_rc on SIGTERM"
+e2e_stop_daemon
 grep -E "not there|booted|ready:" "$OUT/gantryd.log"
 echo "PASS"
