@@ -42,9 +42,10 @@ struct PlanOptions {
   double feasibility_tolerance = 1e-9;  // relative slack allowed on every limit
   // Local refinement with SLSQP after the segment-equalising first phase, for jobs with at most
   // this many optimisation variables (durations and virtual via point coordinates) and
-  // segments. SLSQP's dense subproblem costs about constraints x variables^2 per iterate
-  // (5455, random via points: 26 ms for 24 via points, 190 ms for 40); the smoothed search
-  // below is within 0.1 % of it from 24 via points on. 0 turns refinement off.
+  // segments: SLSQP's dense subproblem costs about constraints x variables^2 per iterate, and
+  // above these sizes the smoothed search below gives nearly the same plan in far less time
+  // (the measurements: docs/planning.md, "Long jobs: which search above 23 segments"). 0 turns
+  // refinement off.
   int max_refined_variables = 40;
   int max_refined_segments = 23;
   // Larger rest-to-rest jobs instead get L-BFGS on a smoothed scaled total time (gradients by
