@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <span>
 
 #include "protocol/reply.hpp"
@@ -72,13 +73,28 @@ bool CycleLoop::target_axis(int axis, double mm) {
   bool ok = true;
   for (std::size_t d = 0; d < drives(); ++d) {
     if (config_.drive_axis[d] != axis) continue;
-    if (const auto c = config_.scales[d].to_counts(mm)) {
-      targets_[d] = *c;
+    const auto c = config_.scales[d].to_counts(mm);
+    const std::int64_t t = c ? std::int64_t{*c} + hold_offset_[d] : 0;
+    if (c && t >= std::numeric_limits<std::int32_t>::min() &&
+        t <= std::numeric_limits<std::int32_t>::max()) {
+      targets_[d] = static_cast<std::int32_t>(t);
     } else {
       ok = false;
     }
   }
   return ok;
+}
+
+void CycleLoop::take_hold_offset(std::size_t d) {
+  const int a = config_.drive_axis[d];
+  if (a < 0 || static_cast<std::size_t>(a) == d || static_cast<std::size_t>(a) >= drives()) return;
+  const auto first = static_cast<std::size_t>(a);
+  const double mm = config_.scales[first].to_mm(master_.status(first).position_actual);
+  const auto level = config_.scales[d].to_counts(mm);
+  const std::int64_t off =
+      level ? std::int64_t{master_.status(d).position_actual} - std::int64_t{*level} : 0;
+  hold_offset_[d] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+      off, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
 }
 
 std::uint32_t CycleLoop::axes_of(std::uint32_t drive_bits) const {
@@ -389,13 +405,24 @@ void CycleLoop::take_setpoint(std::int64_t now) {
       }
     }
   }
+  // While either drive of a dual-drive axis homes, both move by themselves: the second one's
+  // offset follows, so each stands where its homing left it when CSP resumes.
+  for (std::size_t d = 0; d < drives(); ++d) {
+    const int a = config_.drive_axis[d];
+    if (a < 0 || static_cast<std::size_t>(a) == d || static_cast<std::size_t>(a) >= drives())
+      continue;
+    if (master_.homing_busy(d) || master_.homing_busy(static_cast<std::size_t>(a))) {
+      take_hold_offset(d);
+    }
+  }
   const bool enabled = master_.all_enabled();
   if (enabled && !was_enabled_) {
     // Operation enabled just now: the drives hold their actual positions, and so do we, from here.
-    // The axis stands where its first drive does; a second drive holds its own position until
-    // the first setpoint (within the skew window of the first's, or FAULT skew).
+    // The axis stands where its first drive does; a second drive keeps the skew it has (within
+    // the window, or FAULT skew) as its hold offset, so the first setpoint moves it by no step.
     for (std::size_t d = 0; d < drives(); ++d) {
       targets_[d] = master_.status(d).position_actual;
+      take_hold_offset(d);
       if (config_.drive_axis[d] != static_cast<int>(d) || d >= static_cast<std::size_t>(kMaxAxes))
         continue;
       last_.position[d] = config_.scales[d].to_mm(targets_[d]);

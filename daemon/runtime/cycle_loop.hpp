@@ -144,6 +144,8 @@ class CycleLoop {
   // Axis a's position `mm` as every drive of it is sent it (each by its own scale); false if
   // some drive cannot represent it (its previous target is kept).
   bool target_axis(int axis, double mm);
+  // A second drive's hold_offset_ from both drives' actual positions now.
+  void take_hold_offset(std::size_t d);
   // An axis mask of the drives' bits (bit d): an axis's bit when every drive of it has its bit.
   std::uint32_t axes_of(std::uint32_t drive_bits) const;
   // Latches the first fault for the housekeeping thread; later ones only go to the event queue.
@@ -187,6 +189,10 @@ class CycleLoop {
   std::array<bool, kMaxDrives> known_valid_{}, known_lost_{}, drive_on_{};
   // Per axis: its two drives are beyond the skew window (the fault is raised once per excursion).
   std::array<bool, kMaxAxes> skewed_{};
+  // Per drive: the counts a second drive stands off its axis's position, taken while it stands
+  // (at the enable, while either drive of its axis homes) and kept in every target after, so no
+  // setpoint ever closes a skew by a step; 0 for first drives. Homing levels the beam.
+  std::array<std::int32_t, kMaxDrives> hold_offset_{};
   bool was_energized_ = true;  // energized() at the start of the cycle
   std::uint32_t served_[7] = {};
   std::uint32_t homing_ = 0;  // drives homing (bit d), until each is done or failed

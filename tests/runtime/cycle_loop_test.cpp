@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 
 #include "../support/setpoint_checks.hpp"
 #include "alloc_counter.hpp"
@@ -250,6 +251,59 @@ TEST(CycleLoop, DualDriveAxisSendsBothDrivesTheSetpointAndFaultsOnSkewWithoutAll
   EXPECT_GT(detail & 0xFFFF, 500u);
   EXPECT_LT(detail & 0xFFFF, 600u);
   EXPECT_EQ(rig.shared.fault_code.load(), detail & 0xFFFF);
+}
+
+// A beam racked within the window (node 4 slipped 0.2 mm, then disabled and enabled again) keeps
+// its skew: the first setpoint moves node 4 by no step, and it follows x at the same offset.
+TEST(CycleLoop, DualDriveAxisKeepsASkewWithinTheWindowInsteadOfClosingItByAStep) {
+  Rig rig(3, 1, {}, true);
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000)) << "boot";
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000)) << "enable";
+  {
+    std::lock_guard lock(rig.sim->mutex());
+    rig.sim->network().find(4)->set_slip(10.0);
+  }
+  for (int i = 0; i < 20; ++i) rig.step();  // about 0.2 mm
+  {
+    std::lock_guard lock(rig.sim->mutex());
+    rig.sim->network().find(4)->set_slip(0.0);
+  }
+  rig.shared.disable.post();
+  ASSERT_TRUE(rig.run_until([&] { return !rig.shared.enabled.load(); }, 2000)) << "disable";
+  rig.drain_trace();  // from here: the enable, the cycles held after it, the job
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000)) << "enable again";
+  for (int i = 0; i < 20; ++i) rig.step();
+  ASSERT_FALSE(rig.shared.fault.load()) << "0.2 mm is within the 0.5 mm window";
+  const auto sps = setpoints(planned_job(), 7);
+  for (const auto& s : sps) ASSERT_TRUE(rig.ring.push(s));
+  for (std::size_t i = 0; i < sps.size() + 10; ++i) rig.step();
+  EXPECT_FALSE(rig.shared.fault.load());
+  const auto trace = rig.drain_trace();
+  EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
+  std::optional<std::int32_t> skew;  // node 4's counts off 5000 - node 1's
+  std::vector<std::int32_t> node4;
+  std::size_t both = 0;
+  for (const auto& e : trace) {
+    if (!(e.followed[0] && e.followed[3])) continue;
+    ++both;
+    const std::int32_t off = e.targets[3] - (5000 - e.targets[0]);
+    if (!skew) skew = off;
+    ASSERT_EQ(off, *skew) << "node 4 keeps its offset, from the enable on";
+    node4.push_back(e.targets[3]);
+  }
+  // What node 4 was sent changes its speed by no more than x's acceleration limit allows in one
+  // cycle (the rig's 20000 mm/s^2), + rounding: no step at the enable or at the first setpoint.
+  for (std::size_t i = 2; i < node4.size(); ++i) {
+    const double dv = (node4[i] - node4[i - 1]) - (node4[i - 1] - node4[i - 2]);
+    ASSERT_LE(std::abs(dv), 20000.0 * 1e-6 * kCountsPerMm + 2) << "node 4 at " << i;
+  }
+  EXPECT_GE(both, sps.size());
+  ASSERT_TRUE(skew.has_value());
+  // The slip moved node 4's reading, the hold offset is in its own counts (sign -1).
+  EXPECT_GT(std::abs(*skew), 0.1 * kCountsPerMm);
+  EXPECT_LT(std::abs(*skew), 0.5 * kCountsPerMm);
 }
 
 TEST(CycleLoop, EmptyRingDuringAMoveStopsOnAJerkLimitedRampAndIsAFault) {
