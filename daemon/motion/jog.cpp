@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 namespace gantry::daemon::motion {
 
@@ -51,6 +52,62 @@ VelocityRamp plan_velocity_ramp(double p, double v, double a, double v1, double 
   return r;
 }
 
+namespace {
+
+// Integral of the position over [t0, t1] of the profile of `phases` from rest at 0, at rest at
+// `end` after its last phase (and at 0 before its start).
+double position_integral(std::span<const JerkPhase> phases, double end, double t0, double t1) {
+  t0 = std::max(t0, 0.0);
+  if (!(t1 > t0)) return 0.0;
+  AxisState s;
+  double integral = 0.0, t = 0.0;
+  auto advance = [&s](double h, double j) {
+    s.p += h * (s.v + h * (0.5 * s.a + h * j / 6.0));
+    s.v += h * (s.a + 0.5 * h * j);
+    s.a += h * j;
+  };
+  for (const JerkPhase& ph : phases) {
+    const double start = t, stop = t + ph.duration;
+    advance(std::clamp(std::min(stop, t0) - start, 0.0, ph.duration), ph.jerk);  // before t0
+    const double h = std::max(0.0, std::min(stop, t1) - std::max(start, t0));
+    integral += h * (s.p + h * (0.5 * s.v + h * (s.a / 6.0 + h * ph.jerk / 24.0)));
+    advance(h, ph.jerk);
+    t = stop;
+    if (t >= t1) return integral;
+  }
+  return integral + end * (t1 - std::max(t, t0));
+}
+
+}  // namespace
+
+AxisState RestToRest::state(double t) const {
+  if (t >= duration()) return AxisState{p0 + distance, 0.0, 0.0, 0.0, 0.0};
+  const std::span<const JerkPhase> phases(curve.phases);
+  AxisState hi = jerk_profile_state(phases, t);
+  if (!(window > 0.0)) {
+    hi.p += p0;
+    return hi;
+  }
+  // The mean over [t - window, t]: each derivative is the difference of the next lower one.
+  const AxisState lo = t > window ? jerk_profile_state(phases, t - window) : AxisState{};
+  AxisState s;
+  s.p = p0 + position_integral(phases, distance, t - window, t) / window;
+  s.v = (hi.p - lo.p) / window;
+  s.a = (hi.v - lo.v) / window;
+  s.j = (hi.a - lo.a) / window;
+  return s;
+}
+
+RestToRest plan_rest_to_rest(double p0, double distance, double velocity, const JogLimits& l) {
+  RestToRest m;
+  m.p0 = p0;
+  m.distance = distance;
+  const double v = std::min(std::abs(velocity), l.v_max);
+  m.curve = s_curve(distance, AxisLimits{-v, v, -l.a_max, l.a_max, -l.j_max, l.j_max});
+  m.window = std::max(0.0, l.jerk_ramp) * m.curve.duration();
+  return m;
+}
+
 JogGenerator::JogGenerator(const JogLimits& limits, double period_s, double p)
     : limits_(limits), period_(period_s) {
   state_ = AxisState{p, 0.0, 0.0, 0.0, 0.0};
@@ -62,8 +119,29 @@ void JogGenerator::replan(double v1) {
   t_ = 0.0;
 }
 
+bool JogGenerator::move_by(double distance, double velocity) {
+  const double target = state_.p + distance;
+  if (!at_rest() || mode_ == Mode::kStopped || !(distance != 0.0) || !(velocity != 0.0) ||
+      !(target >= limits_.min_mm && target <= limits_.max_mm)) {
+    return false;
+  }
+  move_ = plan_rest_to_rest(state_.p, distance, velocity, limits_);
+  mode_ = Mode::kDistance;
+  t_ = 0.0;
+  return true;
+}
+
 void JogGenerator::command(double velocity) {
   if (mode_ == Mode::kStopped) return;
+  if (mode_ == Mode::kDistance) {
+    // The move runs to its end; only a 0 (the jog button let go) ramps it to rest early.
+    if (velocity == 0.0) {
+      mode_ = Mode::kRampToRest;
+      commanded_ = 0.0;
+      replan(0.0);
+    }
+    return;
+  }
   const double v1 = std::clamp(velocity, -limits_.v_max, limits_.v_max);
   if (v1 == commanded_) return;  // the same command again (the dead-man's refresh)
   commanded_ = v1;
@@ -91,6 +169,12 @@ double JogGenerator::stop_time() const {
 }
 
 AxisState JogGenerator::next() {
+  if (mode_ == Mode::kDistance) {
+    // Inside the soft limits by construction: the move lies between its start and its target.
+    t_ += period_;
+    state_ = move_.state(t_);
+    return state_;
+  }
   AxisState n = ramp_.state(t_ + period_);
   if (mode_ == Mode::kMoving) {
     // Look one cycle ahead: the stop from there must end inside the soft limits.

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <random>
 
@@ -169,6 +170,114 @@ TEST(Jog, NoSequenceOfCommandsCrossesTheLimits) {
     ASSERT_GE(run.p_min, 0.0) << "case " << c;
     ASSERT_EQ(run.check(), "") << "case " << c;
   }
+}
+
+// A jog by distance: the S-curve averaged over jerk_ramp x its duration, from rest to rest.
+JogLimits distance_limits(double jerk_ramp) {
+  JogLimits l = limits(-500.0, 500.0);
+  l.jerk_ramp = jerk_ramp;
+  return l;
+}
+
+TEST(JogDistance, EndsExactlyAtTheTargetWithinItsDuration) {
+  struct Case {
+    double p0, d, v, ramp;
+  };
+  // Long (cruise at v), short (no cruise, v not reached), tiny, negative, plain S-curve.
+  for (const Case c : {Case{0.0, 300.0, 225.0, 0.005}, Case{12.345, -0.75, 100.0, 0.005},
+                       Case{-3.0, 0.001, 10.0, 0.005}, Case{100.0, -250.0, 50.0, 0.05},
+                       Case{1.0, 42.0, 225.0, 0.0}}) {
+    JogGenerator g(distance_limits(c.ramp), kDt, c.p0);
+    ASSERT_TRUE(g.move_by(c.d, c.v));
+    const RestToRest& m = g.move();
+    EXPECT_NEAR(m.duration(), m.curve.duration() * (1.0 + c.ramp), 1e-12);
+    JogRun run;
+    run.add(g.state());
+    int cycles = 0;
+    double peak_v = 0.0, step_j = 0.0, last_j = 0.0, last_p = c.p0;
+    while (!g.at_rest()) {
+      const AxisState s = g.next();
+      run.add(s);
+      ++cycles;
+      ASSERT_LT(cycles, 100000);
+      peak_v = std::max(peak_v, std::abs(s.v));
+      step_j = std::max(step_j, std::abs(s.j - last_j));
+      last_j = s.j;
+      // Monotone: the axis never goes back, nor beyond the target.
+      ASSERT_GE((s.p - last_p) * c.d, -1e-12) << cycles;
+      ASSERT_LE((s.p - (c.p0 + c.d)) * c.d, 1e-12) << cycles;
+      last_p = s.p;
+    }
+    EXPECT_EQ(cycles, static_cast<int>(std::ceil(m.duration() / kDt - 1e-9))) << c.d;
+    EXPECT_TRUE(g.reached());
+    EXPECT_EQ(g.state().p, c.p0 + c.d) << c.d;  // exactly, not to a tolerance
+    EXPECT_EQ(g.state().v, 0.0);
+    EXPECT_EQ(g.state().a, 0.0);
+    EXPECT_EQ(g.state().j, 0.0);
+    EXPECT_LE(peak_v, std::min(c.v, kV) * (1 + 1e-9)) << c.d;
+    if (c.ramp > 0.0) {
+      // Continuous jerk: from one cycle to the next it changes by at most 2 J / window per s.
+      EXPECT_LE(step_j, 2.0 * kJ * kDt / m.window * (1 + 1e-9) + 1e-9) << c.d;
+    }
+    EXPECT_EQ(run.check(), "") << c.d;
+  }
+}
+
+TEST(JogDistance, AStopMidMoveEndsShortOfTheTargetWithinItsStopTime) {
+  for (int at = 1; at < 1000; at += 37) {
+    JogGenerator g(distance_limits(0.005), kDt, 10.0);
+    ASSERT_TRUE(g.move_by(-200.0, 225.0));  // about 1.08 s
+    JogRun run;
+    for (int i = 0; i < at; ++i) run.add(g.next());
+    const double stop_at = g.stop_position(), stop_time = g.stop_time();
+    g.stop();
+    g.command(225.0);  // the dead-man's refresh after the stop: nothing
+    int cycles = 0;
+    while (!g.at_rest()) {
+      run.add(g.next());
+      ASSERT_LT(++cycles, 10000);
+    }
+    EXPECT_FALSE(g.reached());
+    EXPECT_LE(cycles * kDt, stop_time + kDt) << at;
+    EXPECT_NEAR(g.state().p, stop_at, 1e-9) << at;
+    EXPECT_GE(run.p_min, 10.0 - 200.0 - 1e-9) << at;  // never beyond the target
+    EXPECT_LE(run.p_max, 10.0) << at;
+    EXPECT_EQ(run.check(), "") << at;
+  }
+}
+
+TEST(JogDistance, ZeroRampsToRestAndTheRefreshChangesNothing) {
+  JogGenerator a(distance_limits(0.005), kDt, 0.0), b(distance_limits(0.005), kDt, 0.0);
+  ASSERT_TRUE(a.move_by(50.0, 100.0));
+  ASSERT_TRUE(b.move_by(50.0, 100.0));
+  for (int i = 0; i < 200; ++i) {
+    b.command(100.0);  // refreshed every cycle: the same move
+    EXPECT_EQ(a.next().p, b.next().p);
+  }
+  const double stop_at = b.stop_position();
+  b.command(0.0);
+  EXPECT_FALSE(b.moving());
+  JogRun run;
+  while (!b.at_rest()) run.add(b.next());
+  EXPECT_NEAR(b.state().p, stop_at, 1e-9);
+  EXPECT_LT(b.state().p, 50.0);
+  EXPECT_FALSE(b.stopped());  // let go, not stopped: no latch in the generator
+  EXPECT_EQ(run.check(), "");
+}
+
+TEST(JogDistance, RefusedBeyondTheSoftLimitsOrWhenNotAtRest) {
+  JogGenerator g(distance_limits(0.005), kDt, 0.0);
+  EXPECT_FALSE(g.move_by(500.001, 100.0));
+  EXPECT_FALSE(g.move_by(-500.001, 100.0));
+  EXPECT_FALSE(g.move_by(0.0, 100.0));
+  EXPECT_FALSE(g.move_by(10.0, 0.0));
+  EXPECT_TRUE(g.move_by(500.0, 100.0));  // onto the limit is inside
+  g.next();
+  EXPECT_FALSE(g.move_by(-10.0, 100.0));  // moving already
+  JogGenerator h(distance_limits(0.005), kDt, 0.0);
+  h.command(50.0);
+  h.next();
+  EXPECT_FALSE(h.move_by(10.0, 100.0));
 }
 
 }  // namespace
