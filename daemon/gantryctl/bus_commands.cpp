@@ -547,6 +547,8 @@ extern "C" void on_jog_signal(int) { g_jog_interrupted.store(true); }
 int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   auto specs = common_options();
   specs.push_back({"for", "S", "end the jog after S seconds (default: until Ctrl-C / SIGTERM)"});
+  specs.push_back(
+      {"distance", "MM", "move by MM (signed) at up to |VELOCITY| and stop there (JOG_DISTANCE)"});
   specs.push_back(config_option());
   Arguments args;
   if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
@@ -555,8 +557,8 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
   }
   if (args.has("help")) {
     out << format_help(
-        "usage: gantryctl jog AXIS VELOCITY [--for S] [--interface IF | --socket PATH] "
-        "[--config FILE]\n\n"
+        "usage: gantryctl jog AXIS VELOCITY [--for S | --distance MM] "
+        "[--interface IF | --socket PATH] [--config FILE]\n\n"
         "Jogs one axis (its name, e.g. x, or its number 0..5) at VELOCITY mm/s (signed) while "
         "it runs (MC_Jog): it sends JOG every "
         "100 ms, which keeps gantryd's dead-man ([jog] deadman_ms) from stopping the axis. "
@@ -566,7 +568,13 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
         "sends JOG 0, which gantryd needs before it starts another jog; exit 0 when it came "
         "to rest as asked or at the soft limit. Refused unless the drives are enabled and at "
         "rest with no job planned or queued, above the axis's machine velocity, outside the "
-        "soft limits, and for an axis with require_homing that is not homed.",
+        "soft limits, and for an axis with require_homing that is not homed. With --distance "
+        "the axis makes one jerk-limited move by MM (its sign gives the direction, VELOCITY's "
+        "is ignored) at up to |VELOCITY| (in 0.1 mm/s) and stops exactly there: JOG_DISTANCE "
+        "is sent every 100 ms until the move reports its end (the dead-man stops it short "
+        "otherwise); Ctrl-C or SIGTERM sends JOG 0, which ramps it to rest short of the "
+        "target. Refused, not shortened, when the target lies beyond a soft limit; exit 0 "
+        "when it reached the target.",
         specs);
     return kExitOk;
   }
@@ -602,6 +610,28 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       return kExitUsage;
     }
   }
+  std::int32_t distance_um = 0;
+  if (auto w = args.get("distance")) {
+    const double mm = std::strtod(w->c_str(), &end);
+    if (for_s > 0) {
+      err << "gantryctl jog: --distance and --for exclude each other\n";
+      return kExitUsage;
+    }
+    if (end == w->c_str() || *end != '\0' || !std::isfinite(mm) || std::fabs(mm) > 2.0e6 ||
+        std::lround(mm * 1000.0) == 0) {
+      err << "gantryctl jog: --distance must be a number of mm other than 0, within +-2000000 "
+             "(1 um steps)\n";
+      return kExitUsage;
+    }
+    if (std::lround(std::fabs(v) * 10.0) == 0 || std::fabs(v) * 10.0 > 65535.0) {
+      err << "gantryctl jog: with --distance the velocity must lie within 0.1 and 6553.5 "
+             "mm/s\n";
+      return kExitUsage;
+    }
+    distance_um = static_cast<std::int32_t>(std::lround(mm * 1000.0));
+  }
+  const bool by_distance = distance_um != 0;
+  const std::uint8_t jog_command = by_distance ? 0x51 : 0x50;
   Link link;
   if (int rc = open_link(args, link, err, "jog")) return rc;
   g_jog_interrupted.store(false);
@@ -612,9 +642,15 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
   }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
-  const auto velocity = static_cast<std::int32_t>(std::lround(v * 100.0));
+  // By distance: the velocity's magnitude in JOG_DISTANCE's 0.1 mm/s, the sign the distance's.
+  const auto velocity = by_distance
+                            ? static_cast<std::int32_t>(std::lround(std::fabs(v) * 10.0)) *
+                                  proto::kJogDistanceVelocityStep * (distance_um < 0 ? -1 : 1)
+                            : static_cast<std::int32_t>(std::lround(v * 100.0));
   auto send_jog = [&](std::int32_t vel) {
-    return send_all(link, {proto::encode_command(proto::Jog{axis, vel}, link.ids.command())}, err);
+    // JOG 0 is always the JOG frame: it lets go of a jog of either kind.
+    const proto::Jog j{axis, vel, vel == 0 ? 0 : distance_um};
+    return send_all(link, {proto::encode_command(j, link.ids.command())}, err);
   };
   const auto started = Clock::now();
   const auto refresh = std::chrono::milliseconds(100);
@@ -652,14 +688,21 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       }
       continue;
     }
-    if (auto* j = std::get_if<proto::Rejected>(&*r); j && j->command == 0x50) {
+    if (auto* j = std::get_if<proto::Rejected>(&*r);
+        j && j->command == jog_command && (!accepted || !by_distance)) {
       err << "gantryctl jog: " << describe_rejection(*j) << "\n";
       rc = kExitRefused;
       break;
     }
-    if (auto* ac = std::get_if<proto::Accepted>(&*r); ac && ac->command == 0x50 && !accepted) {
+    if (auto* ac = std::get_if<proto::Accepted>(&*r);
+        ac && ac->command == jog_command && !accepted) {
       accepted = true;
-      out << "jog: " << a << " at " << v << " mm/s: accepted\n";
+      if (by_distance) {
+        out << "jog: " << a << " by " << distance_um * 1e-3 << " mm at up to "
+            << std::abs(velocity) * 0.01 << " mm/s: accepted\n";
+      } else {
+        out << "jog: " << a << " at " << v << " mm/s: accepted\n";
+      }
       if (velocity == 0) {
         rc = kExitOk;
         break;
@@ -672,9 +715,11 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       // A stopped jog stays latched until a JOG 0: the refreshes still on their way are refused,
       // and the next gantryctl jog may start.
       if (jog->why != proto::JogEnd::kAtRest) send_jog(0);
-      rc = jog->why == proto::JogEnd::kAtRest || jog->why == proto::JogEnd::kSoftLimit
-               ? kExitOk
-               : (jog->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);
+      // By distance: only the target is what was asked (JOG 0 from Ctrl-C stopped it short).
+      const bool as_asked =
+          by_distance ? jog->why == proto::JogEnd::kDistanceReached
+                      : jog->why == proto::JogEnd::kAtRest || jog->why == proto::JogEnd::kSoftLimit;
+      rc = as_asked ? kExitOk : (jog->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);
       break;
     } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
       err << "gantryctl jog: fault: " << proto::to_string(fl->code)

@@ -714,6 +714,12 @@ bool AxisGroup::refuse_jog_start(Output& out, const Jog& c) {
       refuse(out, cmd, 0, ProtocolError::kOutsideSoftLimits, 1, c.axis);
       return true;
     }
+    // A jog by distance is refused, not shortened, when its end would leave them.
+    const double end = p + c.distance_um * 1e-3;
+    if (c.by_distance() && (end < lo || end > hi)) {
+      refuse(out, cmd, 0, ProtocolError::kOutsideSoftLimits, 2, c.axis);
+      return true;
+    }
   }
   return false;
 }
@@ -726,7 +732,7 @@ Output AxisGroup::on_jog(const Jog& c) {
     const AxisLimits& l = m.limits.axes[c.axis];
     const double v = c.velocity * 0.01;
     if (v > l.v_max || v < l.v_min) {
-      refuse(out, cmd, 0, ProtocolError::kAboveMachineLimit, 3, c.axis);
+      refuse(out, cmd, 0, ProtocolError::kAboveMachineLimit, c.by_distance() ? 6 : 3, c.axis);
       return out;
     }
   }
@@ -737,6 +743,16 @@ Output AxisGroup::on_jog(const Jog& c) {
     } else if (c.axis != jog_axis_) {
       // One axis at a time.
       refuse(out, cmd, 0, ProtocolError::kWrongState, 1, static_cast<std::uint16_t>(state_));
+    } else if (jog_distance_.by_distance() && c.velocity == 0) {
+      // JOG 0 lets go of a jog by distance: its stop ramp, short of the target, not latched.
+      accept(out, cmd, 0);
+      stop_jog(out, Outcome::kStopped, JogEnd::kAtRest);
+    } else if (jog_distance_.by_distance() != c.by_distance() ||
+               (c.by_distance() && !(c == jog_distance_))) {
+      // A jog by distance takes only its own frame again (the refresh) or JOG 0; a jog by
+      // velocity takes no JOG_DISTANCE.
+      refuse(out, cmd, 0, ProtocolError::kWrongState, kWholeFrame,
+             static_cast<std::uint16_t>(state_));
     } else {
       accept(out, cmd, 0);
       out.actions.push_back({ActionKind::kJog, 0, 0, 0, 0, c.axis, c.velocity});
@@ -760,9 +776,10 @@ Output AxisGroup::on_jog(const Jog& c) {
   accept(out, cmd, 0);
   jogging_ = true;
   jog_axis_ = c.axis;
+  jog_distance_ = c;
   jog_stop_asked_ = false;
   state_ = State::kJogging;
-  out.actions.push_back({ActionKind::kJogStart, 0, 0, 0, 0, c.axis, c.velocity});
+  out.actions.push_back({ActionKind::kJogStart, 0, 0, 0, 0, c.axis, c.velocity, c.distance_um});
   return out;
 }
 
@@ -777,12 +794,15 @@ void AxisGroup::stop_jog(Output& out, Outcome outcome, JogEnd why) {
 Output AxisGroup::on_jog_done(JogEnd why, std::int64_t elapsed_ns) {
   Output out;
   if (!jogging_) return out;  // a fault ended it already
-  Outcome outcome = why == JogEnd::kAtRest ? Outcome::kCompleted : Outcome::kStopped;
+  Outcome outcome = why == JogEnd::kAtRest || why == JogEnd::kDistanceReached ? Outcome::kCompleted
+                                                                              : Outcome::kStopped;
   if (jog_stop_asked_) {
     outcome = jog_outcome_;
     why = jog_why_;
   }
   reply(out, Done{0, outcome, to_ms(elapsed_ns), jog_end_byte(jog_axis_, why)});
+  // Latched as well when a jog by distance reached its target: a refresh still on its way
+  // would start the same move again from there.
   if (why != JogEnd::kAtRest) {
     jog_latched_ = true;
     jog_latch_why_ = why;

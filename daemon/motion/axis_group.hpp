@@ -41,8 +41,8 @@ enum class ActionKind {
   kResume,          // ramp the held motion back to the override in force
   kHome,            // home the drives of `axes` (CiA 402 mode 6); answer with on_homing_done
   kStopHoming,      // interrupt every homing drive; it ends with on_homing_done too
-  kJogStart,        // a new jog of `axis` from rest at `velocity`, in the RT loop; it ends with
-                    // on_jog_done
+  kJogStart,        // a new jog of `axis` from rest at `velocity` (by `distance_um` if not 0),
+                    // in the RT loop; it ends with on_jog_done
   kJog,             // the jog's new commanded `velocity` (also the dead-man's refresh)
   kJogStop,         // the jog's stop ramp (STOP, ABORT, a fault); it ends with on_jog_done too
 };
@@ -55,6 +55,7 @@ struct Action {
   std::uint8_t axes = 0;      // kHome only: bit a = axis a
   std::uint8_t axis = 0;      // kJogStart, kJog: the jogging axis
   std::int32_t velocity = 0;  // kJogStart, kJog: 0.01 mm/s, signed
+  std::int32_t distance_um = 0;  // kJogStart: a jog by distance [um], signed (0: by velocity)
   bool operator==(const Action&) const = default;
 };
 
@@ -231,6 +232,7 @@ class AxisGroup {
   // The jog: its axis; whether the group asked for its stop (STOP / ABORT), and how it then ends.
   bool jogging_ = false;
   std::uint8_t jog_axis_ = 0;
+  protocol::Jog jog_distance_;  // the JOG_DISTANCE that started the jog (by_distance() if so)
   bool jog_stop_asked_ = false;
   protocol::Outcome jog_outcome_ = protocol::Outcome::kStopped;
   protocol::JogEnd jog_why_ = protocol::JogEnd::kStop;

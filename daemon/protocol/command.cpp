@@ -1,5 +1,7 @@
 #include "protocol/command.hpp"
 
+#include <algorithm>
+#include <cstdlib>
 #include <type_traits>
 
 namespace gantry::daemon::protocol {
@@ -26,6 +28,7 @@ int expected_length(std::uint8_t cmd) {
     case CommandCode::kLimit:
     case CommandCode::kCycleJerk:
     case CommandCode::kJog:
+    case CommandCode::kJogDistance:
       return 8;
     case CommandCode::kCommit:
       return 6;
@@ -130,7 +133,7 @@ std::uint8_t command_byte(const Command& c) {
         if constexpr (std::is_same_v<T, Resume>) return 0x48;
         if constexpr (std::is_same_v<T, Override>) return 0x49;
         if constexpr (std::is_same_v<T, Home>) return 0x52;
-        if constexpr (std::is_same_v<T, Jog>) return 0x50;
+        if constexpr (std::is_same_v<T, Jog>) return v.by_distance() ? 0x51 : 0x50;
       },
       c);
 }
@@ -230,7 +233,7 @@ Decoded decode_command(const can::Frame& f, int axes) {
       return Command{Home{d[1]}};
     case CommandCode::kJog: {
       if (d[1] >= axes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
-      // Bit 0 (by distance) is planned but not implemented: refused like any reserved bit.
+      // Every flag is reserved (a jog by distance is JOG_DISTANCE).
       if (d[2] != 0) return reject(f, ProtocolError::kReservedNotZero, 2, d[1]);
       const std::int32_t v = can::get_i32(d + 3);
       if (v > kMaxJogVelocity || v < -kMaxJogVelocity) {
@@ -238,6 +241,15 @@ Decoded decode_command(const can::Frame& f, int axes) {
       }
       if (d[7] != 0) return reject(f, ProtocolError::kReservedNotZero, 7, d[1]);
       return Command{Jog{d[1], v}};
+    }
+    case CommandCode::kJogDistance: {
+      if (d[1] >= axes) return reject(f, ProtocolError::kOutOfRange, 1, d[1]);
+      const std::int32_t um = can::get_i32(d + 2);
+      if (um == 0) return reject(f, ProtocolError::kOutOfRange, 2, d[1]);
+      const auto speed = static_cast<std::int32_t>(can::get_u16(d + 6));
+      if (speed == 0) return reject(f, ProtocolError::kOutOfRange, 6, d[1]);
+      const std::int32_t v = (um < 0 ? -speed : speed) * kJogDistanceVelocityStep;
+      return Command{Jog{d[1], v, um}};
     }
   }
   return reject(f, ProtocolError::kUnknownCommand, 0);
@@ -296,9 +308,17 @@ can::Frame encode_command(const Command& c, std::uint32_t id) {
         } else if constexpr (std::is_same_v<T, Jog>) {
           f.len = 8;
           d[1] = v.axis;
-          d[2] = 0;
-          can::put_i32(d + 3, v.velocity);
-          d[7] = 0;
+          if (v.by_distance()) {
+            can::put_i32(d + 2, v.distance_um);
+            const auto speed = std::min<std::int64_t>(
+                65535, (std::abs(std::int64_t{v.velocity}) + kJogDistanceVelocityStep / 2) /
+                           kJogDistanceVelocityStep);
+            can::put_u16(d + 6, static_cast<std::uint16_t>(speed));
+          } else {
+            d[2] = 0;
+            can::put_i32(d + 3, v.velocity);
+            d[7] = 0;
+          }
         } else {
           f.len = 1;
         }

@@ -35,18 +35,22 @@ enum class CommandCode : std::uint8_t {
   kResume = 0x48,
   kOverride = 0x49,
   kJog = 0x50,
+  kJogDistance = 0x51,
   kHome = 0x52,
 };
 
 inline constexpr std::uint8_t kMaxOverridePercent = 150;
 // HOME's axis byte for every axis.
 inline constexpr std::uint8_t kAllAxes = 0xFF;
-// JOG's flags byte: bit 0 would be a jog by distance, which is not implemented (refused as a
-// reserved bit, docs/jog.md); every other bit is reserved too.
-inline constexpr std::uint8_t kJogFlagByDistance = 0x01;
+// JOG's flags byte: every bit is reserved (a jog by distance is its own frame, JOG_DISTANCE,
+// which carries the distance and the velocity: one 8-byte frame has no room for both beside
+// JOG's i32 velocity).
 // The largest |velocity| a JOG frame may carry before the machine limit is looked at:
 // 10 m/s in 0.01 mm/s.
 inline constexpr std::int32_t kMaxJogVelocity = 1'000'000;
+// JOG_DISTANCE carries its velocity as u16 in 0.1 mm/s (up to 6553.5 mm/s), and its distance as
+// i32 in um (up to +-2147 m); Jog holds the velocity in JOG's 0.01 mm/s.
+inline constexpr std::int32_t kJogDistanceVelocityStep = 10;
 
 enum class Quantity : std::uint8_t { kVelocity = 0, kAcceleration = 1, kJerk = 2 };
 
@@ -129,9 +133,14 @@ struct Home {  // homing by the drives (CiA 402 mode 6) of one axis, or all (kAl
   bool operator==(const Home&) const = default;
 };
 
-struct Jog {  // MC_Jog: one axis at a signed velocity while JOG frames keep coming (the dead-man)
+// MC_Jog: one axis at a signed velocity while JOG frames keep coming (the dead-man); with a
+// distance (JOG_DISTANCE), one rest-to-rest move by it at up to |velocity|, while
+// JOG_DISTANCE frames keep coming.
+struct Jog {
   std::uint8_t axis = 0;
-  std::int32_t velocity = 0;  // 0.01 mm/s, signed; 0 = ramp to rest
+  std::int32_t velocity = 0;     // 0.01 mm/s, signed (with a distance: its sign); 0 = to rest
+  std::int32_t distance_um = 0;  // JOG_DISTANCE: the move [um], signed; 0 = a JOG by velocity
+  bool by_distance() const { return distance_um != 0; }
   bool operator==(const Jog&) const = default;
 };
 

@@ -2,6 +2,8 @@
 
 #include <type_traits>
 
+#include "protocol/axes.hpp"
+
 namespace gantry::daemon::protocol {
 
 can::Frame encode_reply(const Reply& r, std::uint32_t id) {
@@ -181,7 +183,10 @@ std::uint8_t jog_end_byte(std::uint8_t axis, JogEnd why) {
 
 std::optional<JogEnded> jog_ended(const Done& d) {
   const std::uint8_t why = d.home_axis >> 4;
-  if (d.job != 0 || why < 1 || why > 5 || (d.home_axis & 0x0F) >= 3) return std::nullopt;
+  if (d.job != 0 || why < 1 || why > static_cast<std::uint8_t>(JogEnd::kDistanceReached) ||
+      (d.home_axis & 0x0F) >= kMaxAxes) {
+    return std::nullopt;
+  }
   return JogEnded{static_cast<std::uint8_t>(d.home_axis & 0x0F), static_cast<JogEnd>(why)};
 }
 
@@ -197,6 +202,8 @@ const char* to_string(JogEnd why) {
       return "stopped at the soft limit";
     case JogEnd::kFault:
       return "stopped by a fault";
+    case JogEnd::kDistanceReached:
+      return "at rest at the target (JOG_DISTANCE)";
   }
   return "unknown";
 }

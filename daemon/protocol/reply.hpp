@@ -98,11 +98,12 @@ struct Done {
 // Why a jog ended: DONE job 0 after a jog carries it in byte 3 (JogEnd << 4 | axis), which a HOME's
 // axis byte (0..2, FF) never equals.
 enum class JogEnd : std::uint8_t {
-  kAtRest = 1,     // JOG velocity 0 brought the axis to rest (outcome completed)
-  kDeadman = 2,    // no JOG frame for [jog] deadman_ms: the stop ramp (outcome stopped)
-  kStop = 3,       // STOP (outcome stopped) or ABORT (outcome aborted): the stop ramp
-  kSoftLimit = 4,  // the stop ramp that keeps the soft limit (outcome stopped)
-  kFault = 5,      // a fault: the stop ramp of the drives that follow (outcome faulted)
+  kAtRest = 1,           // JOG velocity 0 brought the axis to rest (outcome completed)
+  kDeadman = 2,          // no JOG frame for [jog] deadman_ms: the stop ramp (outcome stopped)
+  kStop = 3,             // STOP (outcome stopped) or ABORT (outcome aborted): the stop ramp
+  kSoftLimit = 4,        // the stop ramp that keeps the soft limit (outcome stopped)
+  kFault = 5,            // a fault: the stop ramp of the drives that follow (outcome faulted)
+  kDistanceReached = 6,  // a JOG_DISTANCE ended at rest at its target (outcome completed)
 };
 std::uint8_t jog_end_byte(std::uint8_t axis, JogEnd why);
 // The axis and the reason of a DONE that ends a jog; nothing for any other DONE.

@@ -41,6 +41,8 @@ std::string command_name(std::uint8_t c) {
       return "OVERRIDE";
     case 0x50:
       return "JOG";
+    case 0x51:
+      return "JOG_DISTANCE";
     case 0x52:
       return "HOME";
     default: {

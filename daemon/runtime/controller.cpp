@@ -244,8 +244,14 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kJogStart:
         ++jog_session_;
         jog_since_ = now_;
-        log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
-                   a.velocity * 0.01);
+        if (a.distance_um != 0) {
+          log_->info("jog {}: axis {} by {:.3f} mm at up to {:.1f} mm/s", jog_session_,
+                     axis_name(a.axis), a.distance_um * 1e-3, std::abs(a.velocity * 0.01));
+        } else {
+          log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
+                     a.velocity * 0.01);
+        }
+        shared_.jog_distance.store(a.distance_um * 1e-3, std::memory_order_relaxed);
         shared_.jog_axis.store(a.axis, std::memory_order_relaxed);
         shared_.jog_session.store(jog_session_, std::memory_order_relaxed);
         shared_.jog_velocity.store(a.velocity * 0.01, std::memory_order_relaxed);
@@ -544,8 +550,8 @@ void Controller::watch_motion(std::int64_t now) {
   // own POWER waits until both say every drive is configured (else it would be refused with
   // drives_missing and the request lost), and the group sees the mask of this very moment.
   const auto missing = shared_.drives_missing.load(std::memory_order_acquire);
-  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ &&
-      !fault_seen_ && group_.state() == motion::State::kDisabled) {
+  if (shared_.booted.load() && missing == 0 && power_requested_ && !enabled_seen_ && !fault_seen_ &&
+      group_.state() == motion::State::kDisabled) {
     group_.set_drives_missing(0);
     power_requested_ = false;
     own_command(proto::Power{true});

@@ -499,17 +499,23 @@ void CycleLoop::serve_jog(std::int64_t now) {
       jog_refreshed_ = now;
     } else if (!jogging_ && session != jog_session_) {
       jog_session_ = session;
+      const double distance = shared_.jog_distance.load(std::memory_order_relaxed);
       if (moving_ || ramping_ || !have_setpoint_ || axis < 0 || axis >= config_.axes ||
           !master_.all_enabled()) {
         // Cannot start from rest here (the state machine allows a jog only in Standstill, with
         // the drives enabled): over at once, and said so.
         jog_end_why_ = static_cast<std::uint32_t>(JogEnd::kFault);
         jog_end_pending_ = true;
+      } else if (jog_ = motion::JogGenerator(config_.jog_limits[axis], config_.period_s,
+                                             last_.position[axis]);
+                 distance != 0.0 && !jog_.move_by(distance, v)) {
+        // The state machine refuses a target beyond the soft limits already; the loop keeps
+        // them by its own commanded position too: over at once, nothing moved.
+        jog_end_why_ = static_cast<std::uint32_t>(JogEnd::kSoftLimit);
+        jog_end_pending_ = true;
       } else {
         // From the commanded state, at rest: the jog starts where the last job or jog ended.
-        jog_ =
-            motion::JogGenerator(config_.jog_limits[axis], config_.period_s, last_.position[axis]);
-        jog_.command(v);
+        if (distance == 0.0) jog_.command(v);
         jog_axis_ = axis;
         jogging_ = true;
         jog_refreshed_ = now;
@@ -552,9 +558,10 @@ void CycleLoop::follow_jog(std::int64_t now) {
   last_.t += config_.period_s;
   moving_ = true;
   if (jog_.at_rest()) {
-    end_jog(jog_.limited()  ? static_cast<std::uint32_t>(JogEnd::kSoftLimit)
-            : jog_why_ != 0 ? jog_why_
-                            : static_cast<std::uint32_t>(JogEnd::kAtRest));
+    end_jog(jog_.limited()   ? static_cast<std::uint32_t>(JogEnd::kSoftLimit)
+            : jog_.reached() ? static_cast<std::uint32_t>(JogEnd::kDistanceReached)
+            : jog_why_ != 0  ? jog_why_
+                             : static_cast<std::uint32_t>(JogEnd::kAtRest));
   }
 }
 

@@ -139,13 +139,15 @@ struct RtShared {
   std::atomic<std::uint32_t> home_mask{0};
 
   // Jog (JOG; the loop runs it itself, docs/jog.md). `jog` starts session jog_session of
-  // jog_axis at jog_velocity [mm/s], or gives the running one a new velocity (which also
-  // refreshes its dead-man): set the three before posting. A session the loop has ended is not
+  // jog_axis at jog_velocity [mm/s] (by jog_distance [mm] if it is not 0: JOG_DISTANCE), or
+  // gives the running one a new velocity (which also refreshes its dead-man): set them before
+  // posting. A session the loop has ended is not
   // started again by a refresh that came late. `jog_stop` ramps the running jog to rest.
   Request jog, jog_stop;
   std::atomic<std::uint32_t> jog_axis{0};
   std::atomic<std::uint32_t> jog_session{0};
   std::atomic<double> jog_velocity{0.0};
+  std::atomic<double> jog_distance{0.0};
   // Published by the loop when a jog is at rest again: its session and why it ended
   // (protocol::JogEnd), written before jog_ended_session.
   std::atomic<std::uint32_t> jog_end{0};

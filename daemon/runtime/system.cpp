@@ -129,9 +129,12 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   // A jog keeps the soft limits and, symmetric, the narrower side of each machine limit.
   for (int a = 0; a < cc.axes && a < kMaxAxes; ++a) {
     const cfg::AxisConfig& ax = config.axes[a];
-    cc.jog_limits[a] = {ax.min_mm, ax.max_mm, std::min(-ax.limits.v_min, ax.limits.v_max),
+    cc.jog_limits[a] = {ax.min_mm,
+                        ax.max_mm,
+                        std::min(-ax.limits.v_min, ax.limits.v_max),
                         std::min(-ax.limits.a_min, ax.limits.a_max),
-                        std::min(-ax.limits.j_min, ax.limits.j_max)};
+                        std::min(-ax.limits.j_min, ax.limits.j_max),
+                        config.jerk_ramp};
   }
   cc.jog_deadman_ns = std::int64_t{config.jog_deadman_ms} * 1'000'000;
   s->loop_ = std::make_unique<CycleLoop>(cc, *s->canopen_bus_, *s->master_, s->ring_, s->events_,
