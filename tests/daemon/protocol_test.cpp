@@ -95,7 +95,7 @@ TEST(Decoder, Jog) {
             (Rejection{0, 0x50, ProtocolError::kBadLength, kWholeFrame, 7}));
   EXPECT_EQ(rejection("680#50.03.00.64000000.00"),
             (Rejection{0, 0x50, ProtocolError::kOutOfRange, 1, 3}));
-  // By distance (bit 0) is not implemented: a reserved bit like the others.
+  // Every flag bit is reserved (a jog by distance is JOG_DISTANCE).
   EXPECT_EQ(rejection("680#50.01.01.64000000.00"),
             (Rejection{0, 0x50, ProtocolError::kReservedNotZero, 2, 1}));
   EXPECT_EQ(rejection("680#50.01.80.64000000.00").code, ProtocolError::kReservedNotZero);
@@ -105,6 +105,25 @@ TEST(Decoder, Jog) {
   EXPECT_TRUE(std::holds_alternative<Command>(decode_command(frame("680#50.00.00.40420F00.00"))));
   EXPECT_EQ(rejection("680#50.00.00.41420F00.00").field, 3);
   EXPECT_EQ(rejection("680#50.00.00.BFBDF0FF.00").field, 3);
+}
+
+TEST(Decoder, JogDistance) {
+  // Axis 2 by -25.000 mm at up to 50.0 mm/s: the velocity in 0.01 mm/s, with the distance's sign.
+  EXPECT_EQ(std::get<Jog>(command("680#51.02.589EFFFF.F401")), (Jog{2, -5000, -25000}));
+  EXPECT_EQ(std::get<Jog>(command("680#51.00.A8610000.0100")), (Jog{0, 10, 25000}));
+  // The most either field carries: +-2147 m, 6553.5 mm/s.
+  EXPECT_EQ(std::get<Jog>(command("680#51.01.FFFFFF7F.FFFF")), (Jog{1, 655350, 2147483647}));
+  EXPECT_EQ(can::to_cansend(encode_command(Jog{2, -5000, -25000}, 0x680)), "680#5102589EFFFFF401");
+  // Encoded: the velocity rounded to the frame's 0.1 mm/s.
+  EXPECT_EQ(can::to_cansend(encode_command(Jog{0, 1234, 1000}, 0x680)), "680#5100E80300007B00");
+  EXPECT_EQ(rejection("680#51.01.A8610000.F4"),
+            (Rejection{0, 0x51, ProtocolError::kBadLength, kWholeFrame, 7}));
+  EXPECT_EQ(rejection("680#51.03.A8610000.F401"),
+            (Rejection{0, 0x51, ProtocolError::kOutOfRange, 1, 3}));
+  EXPECT_EQ(rejection("680#51.01.00000000.F401"),
+            (Rejection{0, 0x51, ProtocolError::kOutOfRange, 2, 1}));
+  EXPECT_EQ(rejection("680#51.01.A8610000.0000"),
+            (Rejection{0, 0x51, ProtocolError::kOutOfRange, 6, 1}));
 }
 
 TEST(Replies, JogDone) {
@@ -120,6 +139,12 @@ TEST(Replies, JogDone) {
   EXPECT_FALSE(jog_ended(Done{0, Outcome::kCompleted, 10, 0xFF}).has_value());
   EXPECT_FALSE(jog_ended(Done{0, Outcome::kCompleted, 10, 1}).has_value());
   EXPECT_FALSE(jog_ended(Done{4, Outcome::kCompleted, 10, 0}).has_value());
+  // At the JOG_DISTANCE target (why 6), and on axis c (5) of a 6-axis machine.
+  const auto reached = jog_ended(Done{0, Outcome::kCompleted, 10, 0x65});
+  ASSERT_TRUE(reached.has_value());
+  EXPECT_EQ(reached->axis, 5);
+  EXPECT_EQ(reached->why, JogEnd::kDistanceReached);
+  EXPECT_FALSE(jog_ended(Done{0, Outcome::kCompleted, 10, 0x70}).has_value());
   EXPECT_STREQ(to_string(StateCode::kJogging), "Jogging");
   EXPECT_TRUE(decode_reply(encode_reply(StatusReply{0, StateCode::kJogging}, 0x681)).has_value());
 }
