@@ -691,6 +691,10 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
     if (auto* j = std::get_if<proto::Rejected>(&*r);
         j && j->command == jog_command && (!accepted || !by_distance)) {
       err << "gantryctl jog: " << describe_rejection(*j) << "\n";
+      if (by_distance && j->code == proto::ProtocolError::kOutsideSoftLimits && j->field == 2) {
+        err << "gantryctl jog: " << a << " by " << distance_um * 1e-3
+            << " mm would end beyond its soft limit (min_mm / max_mm)\n";
+      }
       rc = kExitRefused;
       break;
     }

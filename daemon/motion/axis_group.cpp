@@ -709,8 +709,9 @@ bool AxisGroup::refuse_jog_start(Output& out, const Jog& c) {
     const double lo = m.workspace_min[c.axis], hi = m.workspace_max[c.axis];
     // 1 um: a jog stopped by the limit stands within a cycle's travel of it, not on it.
     constexpr double kAtLimit = 1e-3;
-    if (p < lo || p > hi || (c.velocity > 0 && p >= hi - kAtLimit) ||
-        (c.velocity < 0 && p <= lo + kAtLimit)) {
+    const bool outwards = !c.by_distance() && ((c.velocity > 0 && p >= hi - kAtLimit) ||
+                                               (c.velocity < 0 && p <= lo + kAtLimit));
+    if (p < lo || p > hi || outwards) {
       refuse(out, cmd, 0, ProtocolError::kOutsideSoftLimits, 1, c.axis);
       return true;
     }

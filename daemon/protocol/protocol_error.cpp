@@ -162,7 +162,9 @@ const char* describe(ProtocolError code) {
       return "the last jog was stopped (dead-man, STOP, soft limit, fault): JOG 0 releases it "
              "first";
     case ProtocolError::kOutsideSoftLimits:
-      return "the axis stands outside its soft limits (min_mm / max_mm): a jog cannot keep them";
+      return "the axis stands outside its soft limits (min_mm / max_mm), or at one jogging "
+             "outwards, or the end of the JOG_DISTANCE (field 2) would leave them: refused, not "
+             "shortened";
   }
   return "unknown error code";
 }

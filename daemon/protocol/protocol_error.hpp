@@ -60,7 +60,9 @@ enum class ProtocolError : std::uint8_t {
   // JOG after a jog that did not end by JOG 0 (dead-man, STOP, ABORT, soft limit, fault), before
   // a JOG 0 released it (index = the JogEnd of that jog)
   kJogNotReleased = 48,
-  kOutsideSoftLimits = 49,  // JOG of an axis that stands outside its soft limits (index = axis)
+  // JOG of an axis that stands outside its soft limits (field 1), JOG_DISTANCE whose end would
+  // leave them (field 2); index = the axis
+  kOutsideSoftLimits = 49,
   // Drives that come up late (docs/operations.md).
   kDrivesMissing = 50,  // POWER, START or HOME while a drive is not configured (index = axis mask)
 };

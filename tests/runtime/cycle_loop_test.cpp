@@ -322,6 +322,47 @@ TEST(CycleLoop, RunsAJogWithoutAllocatingAndStopsItOnTheDeadman) {
   EXPECT_EQ(allocations, 0);
 }
 
+// A jog by distance in the loop: the move (planned in the loop when it starts: core's S-curve,
+// in closed form) and every cycle of it allocate nothing; it ends exactly at the target, why 6.
+TEST(CycleLoop, RunsAJogByDistanceWithoutAllocating) {
+  Rig rig(3, 1, [](CycleConfig& cc) {
+    for (auto& l : cc.jog_limits) l = {-500.0, 500.0, 200.0, 2000.0, 40000.0, 0.005};
+    cc.jog_deadman_ns = 50'000'000;
+  });
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.shared.enable.post();
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000));
+  rig.drain_trace();
+  const double z0 = rig.shared.commanded.read().position[2];
+  auto post_jog = [&] {
+    rig.shared.jog_axis.store(2);
+    rig.shared.jog_session.store(1);
+    rig.shared.jog_velocity.store(-150.0);
+    rig.shared.jog_distance.store(-42.125);
+    rig.shared.jog.post();
+  };
+  long allocations = 0;
+  int cycles_run = 0;
+  post_jog();
+  while (rig.shared.jog_ended_session.load() == 0 && cycles_run < 5000) {
+    rig.now += kPeriod;
+    rig.net.set_time(rig.now);
+    gantry::test::start_counting_allocations();
+    rig.loop->run_once(rig.now);
+    allocations += gantry::test::stop_counting_allocations();
+    rig.sim->pump(rig.now + kPeriod / 2);
+    if (++cycles_run % 30 == 0) post_jog();  // the dead-man's refresh
+  }
+  EXPECT_EQ(allocations, 0) << "the RT loop body allocated during a jog by distance";
+  ASSERT_EQ(rig.shared.jog_ended_session.load(), 1u);
+  EXPECT_EQ(rig.shared.jog_end.load(),
+            static_cast<std::uint32_t>(daemon::protocol::JogEnd::kDistanceReached));
+  const auto trace = rig.drain_trace();
+  EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
+  EXPECT_EQ(rig.shared.commanded.read().position[2], z0 - 42.125);
+  EXPECT_EQ(trace.back().setpoint.position[2], z0 - 42.125);
+}
+
 TEST(CycleLoop, RingRefilledDuringTheUnderrunRampIsTheFaultAtOnce) {
   // FAULT 6 only after 1000 empty cycles, but the ring refills 5 cycles into the ramp: the axes
   // have left the plan, so the job cannot resume; the fault comes at once and the ramp goes on.

@@ -177,6 +177,14 @@ cat "$OUT/jog.log"
 grep -q "x at rest (JOG velocity 0)" "$OUT/jog.log" || fail "the jog did not end at rest: $(cat "$OUT/jog.log")"
 # Jogging (9) was in STATUS or PROGRESS while it ran.
 grep -qi "681#8[34]0009" "$OUT/candump.log" || fail "no STATUS / PROGRESS said Jogging (9)"
+# Jog by distance: x back by 25 mm at up to 50 mm/s (JOG_DISTANCE every 100 ms until DONE says
+# it is at the target); the drive's record is checked below: it ends exactly 25000 counts back.
+"$GANTRYCTL" jog x 50 --distance -25 --interface "$IF" --timeout 10 > "$OUT/jog-distance.log" 2>&1 ||
+  fail "gantryctl jog --distance exited $?: $(cat "$OUT/jog-distance.log")"
+cat "$OUT/jog-distance.log"
+grep -q "x at rest at the target" "$OUT/jog-distance.log" ||
+  fail "the jog by distance did not end at its target: $(cat "$OUT/jog-distance.log")"
+grep -qi "681#85000060" "$OUT/candump.log" || fail "no DONE with why 6 (at the target) for x"
 
 kill -TERM "$daemon_pid"
 wait "$daemon_pid"
@@ -209,8 +217,9 @@ TOML
   --summary "$OUT/plan.json" --quiet || fail "gantryctl plan failed"
 $PY "$SRC/tests/vcan/e2e_gantryd_check.py" "$OUT" "0.0$PERIOD_MS" || fail "checks failed"
 $PY "$SRC/tests/vcan/e2e_trace_check.py" "$OUT" 9 || fail "trace checks failed"
-# The jog in the drive's record: x's targets from the last one at job 11's end (300 mm) on: forward
-# by 20 mm/s x (1 s + the ramps and the bus's latency), steps within 20 mm/s x the cycle, at rest.
+# The jogs in the drive's record: x's targets from the last one at job 11's end (300 mm) on: forward
+# by 20 mm/s x (1 s + the ramps and the bus's latency), at rest, then back by exactly 25 mm (to the
+# count) at up to 50 mm/s; steps within that velocity x the cycle, at rest at the end.
 $PY - "$OUT/sim.csv" "0.0$PERIOD_MS" <<'PYEOF' || fail "jog record check failed"
 import csv, sys
 period = float(sys.argv[2])
@@ -221,11 +230,22 @@ last = max(i for i, r in enumerate(rows) if r["followed"] == "1")
 t = [int(r["target"]) for r in rows[: last + 1]]
 k = max(i for i, v in enumerate(t) if v == 300000)
 run = t[k:]
-moved = (run[-1] - run[0]) / 1000.0
-step = max(abs(run[i] - run[i - 1]) for i in range(1, len(run))) / 1000.0
-print(f"jog: x moved {moved:.3f} mm over {len(run)} cycles, largest step {step:.4f} mm")
+# The velocity jog ends where x turns back: the highest target, held while the JOG 0, the release
+# and the next gantryctl go by.
+top = max(run)
+i_top = len(run) - 1 - run[::-1].index(top)
+forward, back = run[: i_top + 1], run[i_top:]
+moved = (top - run[0]) / 1000.0
+step = max(abs(forward[i] - forward[i - 1]) for i in range(1, len(forward))) / 1000.0
+print(f"jog: x moved {moved:.3f} mm over {len(forward)} cycles, largest step {step:.4f} mm")
 assert 10.0 <= moved <= 80.0, f"x moved {moved} mm"
 assert step <= 20.0 * period * 1.01 + 0.002, f"step {step} mm"
-assert len(set(run[-10:])) == 1, "x not at rest at the end"
+assert len(back) > 10 and len(set(back[:10])) == 1, "x not at rest before the jog by distance"
+back_step = max(abs(back[i] - back[i - 1]) for i in range(1, len(back))) / 1000.0
+print(f"jog by distance: x from {top} to {back[-1]} counts, largest step {back_step:.4f} mm")
+assert back[-1] == top - 25000, f"x ended at {back[-1]}, not {top - 25000}"
+assert min(back) == back[-1], "x went beyond the target"
+assert back_step <= 50.0 * period * 1.01 + 0.002, f"step {back_step} mm"
+assert len(set(back[-10:])) == 1, "x not at rest at the end"
 PYEOF
 echo "PASS"
