@@ -797,7 +797,9 @@ Output AxisGroup::on_jog_done(JogEnd why, std::int64_t elapsed_ns) {
   if (!jogging_) return out;  // a fault ended it already
   Outcome outcome = why == JogEnd::kAtRest || why == JogEnd::kDistanceReached ? Outcome::kCompleted
                                                                               : Outcome::kStopped;
-  if (jog_stop_asked_) {
+  // A jog by distance that reached its target before the stop asked for came to the loop says
+  // so: it is where it was sent.
+  if (jog_stop_asked_ && why != JogEnd::kDistanceReached) {
     outcome = jog_outcome_;
     why = jog_why_;
   }

@@ -556,6 +556,50 @@ TEST_F(Group, StopAndFaultEndAJog) {
   EXPECT_TRUE(m_.run(m_.group().on_jog_done(protocol::JogEnd::kStop, 0)).empty());
 }
 
+// JOG_DISTANCE: started with its distance, refreshed by the same frame only, let go by JOG 0,
+// ended at the target (why 6, latched), refused beyond a soft limit (field 2).
+TEST_F(Group, JogByDistance) {
+  power_on();
+  m_.group().set_positions({100.0, 100.0, 50.0});
+  // x by +25 mm at up to 50 mm/s.
+  auto r = send("680#51.00.A8610000.F401");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Accepted>(r[0]).command, 0x51);
+  EXPECT_EQ(m_.actions().back(), (Action{ActionKind::kJogStart, 0, 0, 0, 0, 0, 5000, 25000}));
+  send("680#51.00.A8610000.F401");  // the refresh
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kJog);
+  EXPECT_EQ(refused(send("680#51.00.A8610000.F501")), ProtocolError::kWrongState);
+  EXPECT_EQ(refused(send("680#50.00.00.E8030000.00")), ProtocolError::kWrongState);
+  r = decoded(m_.run(m_.group().on_jog_done(protocol::JogEnd::kDistanceReached, 793'000'000)));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kCompleted);
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).home_axis, 0x60);
+  EXPECT_EQ(refused(send("680#51.00.A8610000.F401")), ProtocolError::kJogNotReleased);
+  send("680#50.00.00.00000000.00");
+  // JOG 0 mid-move: the stop ramp; DONE stopped, why 1, not latched.
+  send("680#51.00.A8610000.F401");
+  send("680#50.00.00.00000000.00");
+  EXPECT_EQ(m_.actions().back().kind, ActionKind::kJogStop);
+  EXPECT_EQ(m_.group().state(), State::kStopping);
+  r = decoded(m_.run(m_.group().on_jog_done(protocol::JogEnd::kStop, 300'000'000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kStopped);
+  EXPECT_EQ(protocol::jog_ended(std::get<protocol::Done>(r[0]))->why, protocol::JogEnd::kAtRest);
+  // STOP that came when the move was at its target already: the DONE says it reached it.
+  send("680#51.00.A8610000.F401");
+  send("680#42.00");
+  r = decoded(m_.run(m_.group().on_jog_done(protocol::JogEnd::kDistanceReached, 793'000'000)));
+  EXPECT_EQ(std::get<protocol::Done>(r[0]).outcome, protocol::Outcome::kCompleted);
+  EXPECT_EQ(protocol::jog_ended(std::get<protocol::Done>(r[0]))->why,
+            protocol::JogEnd::kDistanceReached);
+  send("680#50.00.00.00000000.00");
+  // x stands at 100 (max 400 in this configuration's workspace): +300.001 mm is beyond it.
+  r = send("680#51.00.E1930400.F401");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[0]).code, ProtocolError::kOutsideSoftLimits);
+  EXPECT_EQ(std::get<protocol::Rejected>(r[0]).field, 2);
+  EXPECT_EQ(m_.group().state(), State::kStandstill);
+}
+
 TEST_F(Group, JogRefusals) {
   power_on();
   // Above the machine's 225 mm/s; outside the soft limits; at one, jogging outwards.
