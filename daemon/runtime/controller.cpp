@@ -261,8 +261,14 @@ void Controller::apply(const motion::Output& out) {
       case motion::ActionKind::kJogStart:
         ++jog_session_;
         jog_since_ = now_;
-        log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
-                   a.velocity * 0.01);
+        if (a.distance_um != 0) {
+          log_->info("jog {}: axis {} by {:.3f} mm at up to {:.1f} mm/s", jog_session_,
+                     axis_name(a.axis), a.distance_um * 1e-3, std::abs(a.velocity * 0.01));
+        } else {
+          log_->info("jog {}: axis {} at {:.2f} mm/s", jog_session_, axis_name(a.axis),
+                     a.velocity * 0.01);
+        }
+        shared_.jog_distance.store(a.distance_um * 1e-3, std::memory_order_relaxed);
         shared_.jog_axis.store(a.axis, std::memory_order_relaxed);
         shared_.jog_session.store(jog_session_, std::memory_order_relaxed);
         shared_.jog_velocity.store(a.velocity * 0.01, std::memory_order_relaxed);
