@@ -1,14 +1,12 @@
 #include "identify_command.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #include "arguments.hpp"
@@ -225,22 +223,14 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
     csv = ss.str();
     source = *file;
   } else {
-    const std::string path = args.get("socket").value_or("/run/gantryd/control");
-    auto client = ControlClient::connect(path, 0);
-    if (!client) {
-      err << "gantryctl identify: " << client.error().message << "\n";
-      return kExitUsage;
-    }
-    auto trace = fetch_trace(*client.value(), timeout_s,
-                             [] { std::this_thread::sleep_for(std::chrono::milliseconds(1)); });
-    if (!trace) {
-      err << "gantryctl identify: " << trace.error().message << "\n";
-      return trace.error().message == "no trace from gantryd in time" ? kExitTimeout : kExitRefused;
-    }
+    int code = kExitOk;
+    auto trace = fetch_trace_from(args.get("socket").value_or("/run/gantryd/control"), timeout_s,
+                                  "identify", err, &code);
+    if (!trace) return code;
     std::ostringstream ss;
-    write_trace_csv(trace.value(), ss);
+    write_trace_csv(*trace, ss);
     csv = ss.str();
-    source = "the trace of job " + std::to_string(trace.value().header.job_id);
+    source = "the trace of job " + std::to_string(trace->header.job_id);
   }
   auto fit = identify_from_trace_csv(csv, source, *axis, skip_s, fo);
   if (!fit) {

@@ -123,6 +123,26 @@ std::optional<std::string> plot_script() {
 
 }  // namespace
 
+std::optional<FetchedTrace> fetch_trace_from(const std::string& path, double timeout_s,
+                                             const char* command, std::ostream& err,
+                                             int* exit_code) {
+  auto client = ControlClient::connect(path, 0);
+  if (!client) {
+    err << "gantryctl " << command << ": " << client.error().message << "\n";
+    *exit_code = kExitUsage;
+    return std::nullopt;
+  }
+  auto trace = fetch_trace(*client.value(), timeout_s,
+                           [] { std::this_thread::sleep_for(std::chrono::milliseconds(1)); });
+  if (!trace) {
+    err << "gantryctl " << command << ": " << trace.error().message << "\n";
+    *exit_code =
+        trace.error().message == "no trace from gantryd in time" ? kExitTimeout : kExitRefused;
+    return std::nullopt;
+  }
+  return std::move(trace).value();
+}
+
 int run_trace(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   std::vector<OptionSpec> specs = {
       {"socket", "PATH", "gantryd's local control socket (default /run/gantryd/control)"},
@@ -166,18 +186,10 @@ int run_trace(int argc, char** argv, int first, std::ostream& out, std::ostream&
       return kExitUsage;
     }
   }
-  const std::string path = args.get("socket").value_or("/run/gantryd/control");
-  auto client = ControlClient::connect(path, 0);
-  if (!client) {
-    err << "gantryctl trace: " << client.error().message << "\n";
-    return kExitUsage;
-  }
-  auto trace = fetch_trace(*client.value(), timeout_s,
-                           [] { std::this_thread::sleep_for(std::chrono::milliseconds(1)); });
-  if (!trace) {
-    err << "gantryctl trace: " << trace.error().message << "\n";
-    return trace.error().message == "no trace from gantryd in time" ? kExitTimeout : kExitRefused;
-  }
+  int code = kExitOk;
+  auto trace = fetch_trace_from(args.get("socket").value_or("/run/gantryd/control"), timeout_s,
+                                "trace", err, &code);
+  if (!trace) return code;
   {
     std::ofstream f(*csv_path);
     if (f) write_trace_csv(trace.value(), f);

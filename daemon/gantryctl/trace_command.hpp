@@ -5,6 +5,8 @@
 
 #include <functional>
 #include <iosfwd>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "control_client.hpp"
@@ -27,6 +29,13 @@ Result<FetchedTrace> fetch_trace(ControlClient& client, double timeout_s,
 // The CSV of docs/trace.md: comment lines ('#') saying what the trace holds (and when it is
 // cut short), a header line, one line per cycle.
 void write_trace_csv(const FetchedTrace& trace, std::ostream& out);
+
+// The trace from the control socket at `path`, as gantryctl's commands fetch it (a millisecond's
+// sleep between reads). On failure, `err` gets "gantryctl <command>: " and the reason, and
+// *exit_code the exit code: usage (no socket), timeout or refused (no trace).
+std::optional<FetchedTrace> fetch_trace_from(const std::string& path, double timeout_s,
+                                             const char* command, std::ostream& err,
+                                             int* exit_code);
 
 int run_trace(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
 

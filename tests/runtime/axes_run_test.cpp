@@ -86,14 +86,7 @@ TEST(AxesRunOnTheBus, ASixAxisJobSentAsFramesRuns) {
   o.axes = 6;
   auto frames = proto::encode_job(job, o);
   ASSERT_TRUE(frames) << frames.error().message;
-  can::InProcessBusOptions send;
-  send.name = "axes_run-sender";
-  auto sender = g.sys().network()->attach(send);
-  for (const auto& f : frames.value()) {
-    sender->send(f);
-    sender->flush();
-    g.run_for(0.002);  // as a sender on a real bus: one frame after the other
-  }
+  g.send_frames(frames.value());
   ASSERT_TRUE(g.run_until([&] { return !g.replies_of<proto::Done>().empty(); }, 20.0)) << "no DONE";
   EXPECT_TRUE(g.replies_of<proto::Rejection>().empty());
   expect_arrived(g, via_points(6), 6);

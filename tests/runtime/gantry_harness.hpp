@@ -149,6 +149,18 @@ class Gantry {
     bj.request.limits = sys_->config().machine().limits;
     sys_->controller().submit_job(std::move(bj));
   }
+  // Sends frames (a job's, encoded) on the bus as a sender there would: one after the other,
+  // the daemon running between two.
+  void send_frames(const std::vector<can::Frame>& frames) {
+    can::InProcessBusOptions send;
+    send.name = "gantry_harness-sender";
+    auto sender = sys_->network()->attach(send);
+    for (const auto& f : frames) {
+      sender->send(f);
+      sender->flush();
+      run_for(0.002);
+    }
+  }
   // Ready, then a job well into its motion (1.5 s of 5 s).
   void start_moving() {
     ASSERT_TRUE(run_until([&] { return state() == motion::State::kStandstill; }, 10.0))

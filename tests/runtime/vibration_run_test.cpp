@@ -94,14 +94,7 @@ MoveResult run_move(const cfg::Config& config, SimMode mode = {},
     o.axes = 1;
     auto frames = proto::encode_job(job, o);
     EXPECT_TRUE(frames) << frames.error().message;
-    can::InProcessBusOptions send;
-    send.name = "vibration_run-sender";
-    auto sender = g.sys().network()->attach(send);
-    for (const auto& f : frames.value()) {
-      sender->send(f);
-      sender->flush();
-      g.run_for(0.002);
-    }
+    g.send_frames(frames.value());
     EXPECT_TRUE(g.run_until([&] { return !g.replies_of<proto::Done>().empty(); }, 20.0))
         << "no DONE";
     for (const auto& rej : g.replies_of<proto::Rejection>()) {
