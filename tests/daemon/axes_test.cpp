@@ -208,7 +208,9 @@ TEST(Axes, ASixAxisJobRoundTripsAndItsChecksumCoversEveryFrame) {
 }
 
 TEST(Axes, TheAssemblerAndTheEncoderRefuseAnotherAxisCount) {
-  JobAssembler a(AssemblerSettings{machine(2), PlanOptions{}.jerk_ramp});
+  AssemblerSettings two;
+  two.machine = machine(2);
+  JobAssembler a(two);
   EXPECT_EQ(a.axes(), 2);
   ASSERT_FALSE(a.accept(Begin{3, Method::k445, 0, 2, 1}).reply->index());  // Accepted
   // Commands built elsewhere (the control socket decodes as the bus does; this is the check
