@@ -22,5 +22,4 @@ target_link_libraries(vibration_test PRIVATE gantry_core gantry_test_support)
 target_compile_definitions(vibration_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
 
 gantry_test(plan_memory_test plan_memory_test.cpp)
-target_link_libraries(plan_memory_test PRIVATE gantry_core)
-target_include_directories(plan_memory_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+target_link_libraries(plan_memory_test PRIVATE gantry_core gantry_test_support)
