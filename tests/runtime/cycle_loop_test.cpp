@@ -253,23 +253,23 @@ TEST(CycleLoop, DualDriveAxisSendsBothDrivesTheSetpointAndFaultsOnSkewWithoutAll
   EXPECT_EQ(rig.shared.fault_code.load(), detail & 0xFFFF);
 }
 
-// A beam racked within the window (node 4 slipped 0.2 mm, then disabled and enabled again) keeps
-// its skew: the first setpoint moves node 4 by no step, and it follows x at the same offset.
+// A beam racked within the window (node 4's encoder reads 0.2 mm off, seen at its next enable)
+// keeps its skew: no step at the enable or the first setpoint, node 4 follows x at that offset.
 TEST(CycleLoop, DualDriveAxisKeepsASkewWithinTheWindowInsteadOfClosingItByAStep) {
   Rig rig(3, 1, {}, true);
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000)) << "boot";
   rig.shared.enable.post();
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.enabled.load(); }, 2000)) << "enable";
-  {
-    std::lock_guard lock(rig.sim->mutex());
-    rig.sim->network().find(4)->set_slip(10.0);
-  }
-  for (int i = 0; i < 20; ++i) rig.step();  // about 0.2 mm
-  {
-    std::lock_guard lock(rig.sim->mutex());
-    rig.sim->network().find(4)->set_slip(0.0);
-  }
+  for (int i = 0; i < 20; ++i) rig.step();
   rig.shared.disable.post();
+  ASSERT_TRUE(rig.run_until([&] { return !rig.shared.enabled.load(); }, 2000)) << "disable";
+  {
+    // Its frame moves with its reading (the drive controls on what it reports), as a racked
+    // beam's end does.
+    std::lock_guard lock(rig.sim->mutex());
+    rig.sim->network().find(4)->set_position_offset(static_cast<std::int32_t>(0.2 * kCountsPerMm));
+  }
+  for (int i = 0; i < 5; ++i) rig.step();
   ASSERT_TRUE(rig.run_until([&] { return !rig.shared.enabled.load(); }, 2000)) << "disable";
   rig.drain_trace();  // from here: the enable, the cycles held after it, the job
   rig.shared.enable.post();
@@ -279,7 +279,10 @@ TEST(CycleLoop, DualDriveAxisKeepsASkewWithinTheWindowInsteadOfClosingItByAStep)
   const auto sps = setpoints(planned_job(), 7);
   for (const auto& s : sps) ASSERT_TRUE(rig.ring.push(s));
   for (std::size_t i = 0; i < sps.size() + 10; ++i) rig.step();
-  EXPECT_FALSE(rig.shared.fault.load());
+  EXPECT_FALSE(rig.shared.fault.load())
+      << "fault source " << rig.shared.fault_source.load() << " kind "
+      << rig.shared.fault_kind.load() << " node " << rig.shared.fault_node.load() << " detail "
+      << rig.shared.fault_detail.load();
   const auto trace = rig.drain_trace();
   EXPECT_EQ(gantry::test::check_setpoints(trace, 1e-3, rig_limits()), "");
   std::optional<std::int32_t> skew;  // node 4's counts off 5000 - node 1's
