@@ -118,6 +118,16 @@ wait "$hold_submit_pid" || fail "gantryctl submit of the held job exited $?: $(c
 grep -q "completed" "$OUT/hold-submit.log" || fail "the held job did not complete: $(cat "$OUT/hold-submit.log")"
 echo "hold and resume: held at ${before#*681#830B08} of the path, completed after RESUME"
 
+# The session's jog lines ran at user-mode Linux's pace, against job 7 still moving: a jog of y
+# may have been accepted after it, run out on the dead-man and stayed latched (jog_not_released).
+# Let go of it as an operator does: wait for Standstill, then JOG 0.
+for _ in $(seq 1 40); do
+  "$GANTRYCTL" status --interface "$IF" 2>/dev/null | grep -q '^state Standstill' && break
+  sleep 0.25
+done
+cansend "$IF" 680#50.00.00.00000000.00
+sleep 0.3
+
 # (d) JOG (issue 14): gantryctl jog moves x at +20 mm/s for 1 s (JOG every 100 ms, the dead-man's
 # refresh; deadman_ms = 2000 here, for user-mode Linux's stalls), then JOG 0: x ramps to rest and
 # DONE job 0 says so. The drive's record is checked below: x moved on from where job 11 left it.
