@@ -189,7 +189,7 @@ run = t[k:]
 # The velocity jog ends where x turns back: the highest target, held while the JOG 0, the release
 # and the next gantryctl go by.
 top = max(run)
-i_top = len(run) - 1 - run[::-1].index(top)
+i_top = run.index(top)  # where x came to rest: held there until the jog by distance starts
 forward, back = run[: i_top + 1], run[i_top:]
 moved = (top - run[0]) / 1000.0
 step = max(abs(forward[i] - forward[i - 1]) for i in range(1, len(forward))) / 1000.0
