@@ -258,6 +258,8 @@ void CycleLoop::serve_requests(std::int64_t now) {
         }
       }
     } else if (requests[i] == &shared_.clear_fault) {
+      // A skew that outlasts its RESET is a fault again at once, not only after it came back.
+      skewed_.fill(false);
       shared_.fault_node.store(0, std::memory_order_relaxed);
       shared_.fault_kind.store(0, std::memory_order_relaxed);
       shared_.fault_code.store(0, std::memory_order_relaxed);

@@ -250,6 +250,12 @@ TEST(CycleLoop, DualDriveAxisSendsBothDrivesTheSetpointAndFaultsOnSkewWithoutAll
   EXPECT_GT(detail & 0xFFFF, 500u);
   EXPECT_LT(detail & 0xFFFF, 600u);
   EXPECT_EQ(rig.shared.fault_code.load(), detail & 0xFFFF);
+  // A skew that outlasts the fault's clear (RESET) is the fault again at once.
+  rig.shared.clear_fault.post();
+  for (int i = 0; i < 3; ++i) counted_step();
+  EXPECT_TRUE(rig.shared.fault.load()) << "the beam is still skewed";
+  EXPECT_EQ(rig.shared.fault_kind.load(), static_cast<std::uint32_t>(LoopFault::kSkew));
+  EXPECT_EQ(rig.shared.faults_cleared.load(), 1u);
 }
 
 TEST(CycleLoop, EmptyRingDuringAMoveStopsOnAJerkLimitedRampAndIsAFault) {
