@@ -248,7 +248,7 @@ TEST(CycleLoop, DualDriveAxisSendsBothDrivesTheSetpointAndFaultsOnSkewWithoutAll
   const std::uint32_t detail = rig.shared.fault_detail.load();
   EXPECT_EQ(detail >> 24, 1u);
   EXPECT_EQ((detail >> 16) & 0xFF, 4u);
-  EXPECT_GT(detail & 0xFFFF, 500u);
+  EXPECT_GE(detail & 0xFFFF, 500u);  // beyond 0.5 mm, in whole um rounded down
   EXPECT_LT(detail & 0xFFFF, 600u);
   EXPECT_EQ(rig.shared.fault_code.load(), detail & 0xFFFF);
   // A skew that outlasts the fault's clear (RESET) is the fault again at once.

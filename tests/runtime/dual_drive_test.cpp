@@ -5,18 +5,21 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "../support/setpoint_checks.hpp"
 #include "gantry_harness.hpp"
 
 namespace gantry::runtime {
 namespace {
 
-cfg::Config dual_x(double skew_window_mm = 0.3) {
+cfg::Config dual_x(double skew_window_mm = 0.3, const std::string& x_keys = "") {
   std::string text = read(std::string(GANTRY_SOURCE_DIR) + "/examples/gantry-dual-x.toml");
   const std::string key = "skew_window_mm = 0.3";
   const auto at = text.find(key);
   EXPECT_NE(at, std::string::npos);
-  text.replace(at, key.size(), "skew_window_mm = " + std::to_string(skew_window_mm));
+  text.replace(at, key.size(),
+               "skew_window_mm = " + std::to_string(skew_window_mm) + "\n" + x_keys);
   auto c = cfg::parse_config(text, std::string(GANTRY_SOURCE_DIR) + "/examples/gantry-dual-x.toml");
   EXPECT_TRUE(c) << (c ? "" : c.error().message);
   return c.value().config;
@@ -115,7 +118,7 @@ TEST(DualDrive, ASlippingDriveIsASkewFaultNamingBothNodesAndBothStop) {
   EXPECT_EQ(faults[0].detail >> 24, 1u) << "the first drive's node";
   EXPECT_EQ((faults[0].detail >> 16) & 0xFF, 4u) << "the second drive's node";
   const std::uint32_t um = faults[0].detail & 0xFFFF;
-  EXPECT_GT(um, 500u) << "beyond the 0.5 mm window";
+  EXPECT_GE(um, 500u) << "beyond the 0.5 mm window (in whole um, rounded down)";
   EXPECT_LT(um, 700u) << "caught within a few cycles of crossing it";
   EXPECT_EQ(g.sys().shared().fault_node.load(), 1u);
   const auto dones = g.replies_of<proto::Done>();
@@ -125,6 +128,58 @@ TEST(DualDrive, ASlippingDriveIsASkewFaultNamingBothNodesAndBothStop) {
   ASSERT_TRUE(g.run_until([&] { return !g.sys().shared().moving.load(); }, 3.0)) << "moving";
   g.sim().with_drives([](sim::Network& n, can::FrameSink&) { n.find(4)->set_slip(0.0); });
   g.run_for(0.2);
+  for (const auto& [d, from] : {std::pair<int, std::size_t>{0, from1}, {3, from4}}) {
+    const auto [step, rest] = g.targets_after(d, from);
+    EXPECT_LE(step, 0.225 * 1.01 + 0.001) << "drive " << d << " target jumped";
+    EXPECT_TRUE(rest) << "drive " << d << " not at rest";
+  }
+  g.drain();
+  for (const auto& d : traced(c)) {
+    EXPECT_EQ(test::check_drive_targets(g.trace(), g.sys().period_s(), c.machine().limits, d), "")
+        << "drive " << d.drive;
+  }
+}
+
+// HOME of a dual-drive x homes both drives, each on its own (method 35: where it stands, which
+// then reads as the home offset); x is homed once both are, both read the same millimetres, and
+// a job after it moves both without a step.
+TEST(DualDrive, HomeHomesBothDrivesOfXAndAJobFollowsWithoutAStep) {
+  const cfg::Config c =
+      dual_x(0.3, "homing_method = 35\nhome_offset_mm = 5\nhoming_timeout_s = 5\n");
+  Gantry g(c);
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0));
+  g.sys().controller().command(proto::Home{0});
+  auto homing_done = [&]() -> std::optional<proto::Done> {
+    for (const auto& d : g.replies_of<proto::Done>()) {
+      if (d.job == 0) return d;
+    }
+    return std::nullopt;
+  };
+  ASSERT_TRUE(g.run_until([&] { return homing_done().has_value(); }, 10.0)) << "HOME never ended";
+  EXPECT_EQ(homing_done()->outcome, proto::Outcome::kCompleted);
+  EXPECT_EQ(homing_done()->home_axis, 0);
+  EXPECT_EQ(g.sys().shared().homed.load() & 1u, 1u) << "x homed: both its drives";
+  g.run_for(0.05);
+  {
+    std::lock_guard lock(g.sim().mutex());
+    const auto n1 = g.sim().network().find(1)->dictionary().get(canopen::od::kPositionActual, 0);
+    const auto n4 = g.sim().network().find(4)->dictionary().get(canopen::od::kPositionActual, 0);
+    EXPECT_NEAR(c.axes[0].scale.to_mm(static_cast<std::int32_t>(n1)), 5.0, 0.01);
+    EXPECT_NEAR(c.axes[0].second_scale.to_mm(static_cast<std::int32_t>(n4)), 5.0, 0.01);
+  }
+  const std::size_t from1 = g.record_size(0), from4 = g.record_size(3);
+  g.submit_short_move(3);
+  ASSERT_TRUE(g.run_until(
+      [&] {
+        for (const auto& d : g.replies_of<proto::Done>()) {
+          if (d.job == 3) return true;
+        }
+        return false;
+      },
+      15.0));
+  EXPECT_EQ(g.replies_of<proto::Done>().back().outcome, proto::Outcome::kCompleted);
+  EXPECT_TRUE(g.replies_of<proto::Fault>().empty());
+  g.run_for(0.2);  // held at the end
   for (const auto& [d, from] : {std::pair<int, std::size_t>{0, from1}, {3, from4}}) {
     const auto [step, rest] = g.targets_after(d, from);
     EXPECT_LE(step, 0.225 * 1.01 + 0.001) << "drive " << d << " target jumped";
