@@ -368,7 +368,10 @@ void CycleLoop::watch_skew(std::int64_t now) {
     const bool on = s1.state == canopen::Cia402State::kOperationEnabled &&
                     s2.state == canopen::Cia402State::kOperationEnabled;
     if (!on || !s1.feedback_fresh || !s2.feedback_fresh || s1.lost || s2.lost ||
-        master_.homing_busy(first) || master_.homing_busy(other)) {
+        master_.homing_busy(first) || master_.homing_busy(other) ||
+        s1.tpdo_age_cycles != s2.tpdo_age_cycles) {
+      // Two positions sampled at different SYNCs differ by the motion in between (0.2 mm per
+      // cycle at speed), not by a skew: a late TPDO is TPDO silence's to judge.
       continue;
     }
     const double skew_mm = std::fabs(config_.scales[first].to_mm(s1.position_actual) -

@@ -81,7 +81,7 @@ TEST(DualDrive, BothDrivesOfXFollowTheSameSetpointEachInItsOwnCounts) {
       if (!(e.followed[0] && e.followed[3])) continue;
       EXPECT_EQ(e.targets[3], 5000 - e.targets[0]);
       max_x = std::max(max_x, std::abs(e.setpoint.position[0]));
-      if (e.actual_valid[0] && e.actual_valid[3]) {
+      if (e.actual_valid[0] && e.actual_valid[3] && e.actual_age[0] == e.actual_age[3]) {
         max_skew_mm = std::max(max_skew_mm, std::abs(c.axes[0].scale.to_mm(e.actual[0]) -
                                                      c.axes[0].second_scale.to_mm(e.actual[3])));
       }
