@@ -24,7 +24,8 @@ add_library(gantryd_pure STATIC
   config/drive_setup.cpp
   config/drive_eds.cpp
 )
-target_include_directories(gantryd_pure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(gantryd_pure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol/include
+                           ${CMAKE_CURRENT_SOURCE_DIR}/motion/include ${CMAKE_CURRENT_SOURCE_DIR}/config/include)
 target_link_libraries(gantryd_pure PUBLIC gantry_core gantry_canopen tomlplusplus::tomlplusplus)
 gantry_warnings(gantryd_pure)
 
@@ -43,7 +44,7 @@ add_library(gantryd_runtime STATIC
   runtime/trace_store.cpp
   runtime/system.cpp
 )
-target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(gantryd_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
 target_link_libraries(gantryd_runtime PUBLIC gantry_core gantry_canopen gantry_socketcan gantry_unix_socket
                       gantry_sim gantryd_pure spdlog::spdlog Boost::headers Threads::Threads)
 gantry_warnings(gantryd_runtime)

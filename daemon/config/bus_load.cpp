@@ -1,4 +1,4 @@
-#include "config/bus_load.hpp"
+#include "gantry/config/bus_load.hpp"
 
 namespace gantry::daemon::config {
 

@@ -10,13 +10,13 @@
 #include <filesystem>
 #include <set>
 
-#include "canopen/node_boot.hpp"
-#include "config/bus_load.hpp"
-#include "config/config.hpp"
+#include "gantry/canopen/node_boot.hpp"
+#include "gantry/config/bus_load.hpp"
+#include "gantry/config/config.hpp"
 #include "gantry/csv.hpp"
+#include "gantry/protocol/axes.hpp"
+#include "gantry/protocol/ids.hpp"
 #include "gantry/toml_reader.hpp"
-#include "protocol/axes.hpp"
-#include "protocol/ids.hpp"
 
 namespace gantry::daemon::config {
 

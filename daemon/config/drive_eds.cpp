@@ -1,9 +1,9 @@
-#include "config/drive_eds.hpp"
+#include "gantry/config/drive_eds.hpp"
 
 #include <cstdio>
 
-#include "canopen/eds_check.hpp"
-#include "config/drive_setup.hpp"
+#include "gantry/canopen/eds_check.hpp"
+#include "gantry/config/drive_setup.hpp"
 
 namespace gantry::daemon::config {
 

@@ -1,4 +1,4 @@
-#include "config/drive_setup.hpp"
+#include "gantry/config/drive_setup.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "config/file_permissions.hpp"
+#include "gantry/config/file_permissions.hpp"
 
 #include <fcntl.h>
 #include <pwd.h>

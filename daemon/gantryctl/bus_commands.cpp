@@ -14,14 +14,14 @@
 #include "arguments.hpp"
 #include "control_client.hpp"
 #include "gantry/job_file.hpp"
+#include "gantry/protocol/command.hpp"
+#include "gantry/protocol/ids.hpp"
+#include "gantry/protocol/job_encoder.hpp"
+#include "gantry/protocol/protocol_error.hpp"
+#include "gantry/protocol/reply.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 #include "machine_axes.hpp"
 #include "plan_command.hpp"
-#include "protocol/command.hpp"
-#include "protocol/ids.hpp"
-#include "protocol/job_encoder.hpp"
-#include "protocol/protocol_error.hpp"
-#include "protocol/reply.hpp"
-#include "socketcan/socketcan_bus.hpp"
 
 namespace gantry::cli {
 

@@ -8,9 +8,9 @@
 #include <optional>
 #include <string>
 
-#include "can/bus.hpp"
+#include "gantry/can/bus.hpp"
+#include "gantry/protocol/control_message.hpp"
 #include "gantry/result.hpp"
-#include "protocol/control_message.hpp"
 
 namespace gantry::cli {
 

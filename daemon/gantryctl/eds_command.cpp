@@ -1,10 +1,10 @@
 #include "eds_command.hpp"
 
 #include "arguments.hpp"
-#include "canopen/eds_check.hpp"
-#include "config/config.hpp"
-#include "config/drive_eds.hpp"
-#include "config/drive_setup.hpp"
+#include "gantry/canopen/eds_check.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/config/drive_eds.hpp"
+#include "gantry/config/drive_setup.hpp"
 #include "input_file.hpp"
 #include "plan_command.hpp"
 

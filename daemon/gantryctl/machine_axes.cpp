@@ -1,8 +1,8 @@
 #include "machine_axes.hpp"
 
-#include "config/config.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/protocol/axes.hpp"
 #include "input_file.hpp"
-#include "protocol/axes.hpp"
 
 namespace gantry::cli {
 

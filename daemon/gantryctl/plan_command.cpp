@@ -9,15 +9,15 @@
 #include <sstream>
 
 #include "arguments.hpp"
-#include "config/config.hpp"
+#include "gantry/config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/protocol/job_caps.hpp"
 #include "gantry/thread_pool.hpp"
 #include "input_file.hpp"
 #include "plan_output.hpp"
-#include "protocol/job_caps.hpp"
 
 namespace gantry::cli {
 

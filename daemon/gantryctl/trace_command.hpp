@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "control_client.hpp"
+#include "gantry/protocol/trace_message.hpp"
 #include "gantry/result.hpp"
-#include "protocol/trace_message.hpp"
 
 namespace gantry::cli {
 

@@ -12,14 +12,14 @@
 #include <fstream>
 #include <thread>
 
-#include "config/config.hpp"
-#include "config/drive_eds.hpp"
-#include "config/file_permissions.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/config/drive_eds.hpp"
+#include "gantry/config/file_permissions.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/job_file.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
+#include "gantry/runtime/system.hpp"
 #include "gantry/sampling.hpp"
-#include "protocol/machine_envelope.hpp"
-#include "runtime/system.hpp"
 
 namespace gantry::gantryd {
 

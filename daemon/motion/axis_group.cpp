@@ -1,9 +1,9 @@
-#include "motion/axis_group.hpp"
+#include "gantry/motion/axis_group.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "motion/feed_rate.hpp"
+#include "gantry/motion/feed_rate.hpp"
 
 namespace gantry::daemon::motion {
 

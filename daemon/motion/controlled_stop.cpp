@@ -1,4 +1,4 @@
-#include "motion/controlled_stop.hpp"
+#include "gantry/motion/controlled_stop.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "motion/feed_rate.hpp"
+#include "gantry/motion/feed_rate.hpp"
 
 #include <algorithm>
 #include <cmath>

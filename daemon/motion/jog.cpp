@@ -1,4 +1,4 @@
-#include "motion/jog.hpp"
+#include "gantry/motion/jog.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "motion/local_headroom.hpp"
+#include "gantry/motion/local_headroom.hpp"
 
 #include <algorithm>
 #include <cmath>

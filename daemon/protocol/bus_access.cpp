@@ -1,4 +1,4 @@
-#include "protocol/bus_access.hpp"
+#include "gantry/protocol/bus_access.hpp"
 
 namespace gantry::daemon::protocol {
 

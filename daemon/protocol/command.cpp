@@ -1,4 +1,4 @@
-#include "protocol/command.hpp"
+#include "gantry/protocol/command.hpp"
 
 #include <algorithm>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "protocol/control_message.hpp"
+#include "gantry/protocol/control_message.hpp"
 
 #include <algorithm>
 

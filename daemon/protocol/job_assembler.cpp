@@ -1,6 +1,6 @@
-#include "protocol/job_assembler.hpp"
+#include "gantry/protocol/job_assembler.hpp"
 
-#include "protocol/units.hpp"
+#include "gantry/protocol/units.hpp"
 
 namespace gantry::daemon::protocol {
 

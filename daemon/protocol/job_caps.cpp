@@ -1,4 +1,4 @@
-#include "protocol/job_caps.hpp"
+#include "gantry/protocol/job_caps.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,12 +1,12 @@
-#include "protocol/job_encoder.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 
 #include <cmath>
 #include <cstdio>
 
 #include "gantry/interpolation.hpp"
-#include "protocol/checksum.hpp"
-#include "protocol/command.hpp"
-#include "protocol/units.hpp"
+#include "gantry/protocol/checksum.hpp"
+#include "gantry/protocol/command.hpp"
+#include "gantry/protocol/units.hpp"
 
 namespace gantry::daemon::protocol {
 

@@ -1,10 +1,10 @@
-#include "protocol/machine_envelope.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
 
 #include <cmath>
 #include <cstdio>
 
 #include "gantry/interpolation.hpp"
-#include "protocol/rejection.hpp"
+#include "gantry/protocol/rejection.hpp"
 
 namespace gantry::daemon::protocol {
 

@@ -1,4 +1,4 @@
-#include "protocol/protocol_error.hpp"
+#include "gantry/protocol/protocol_error.hpp"
 
 namespace gantry::daemon::protocol {
 

@@ -1,8 +1,8 @@
-#include "protocol/reply.hpp"
+#include "gantry/protocol/reply.hpp"
 
 #include <type_traits>
 
-#include "protocol/axes.hpp"
+#include "gantry/protocol/axes.hpp"
 
 namespace gantry::daemon::protocol {
 

@@ -1,4 +1,4 @@
-#include "protocol/reply_text.hpp"
+#include "gantry/protocol/reply_text.hpp"
 
 #include <cstdio>
 #include <type_traits>

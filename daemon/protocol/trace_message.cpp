@@ -1,4 +1,4 @@
-#include "protocol/trace_message.hpp"
+#include "gantry/protocol/trace_message.hpp"
 
 #include <bit>
 #include <cstring>

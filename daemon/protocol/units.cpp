@@ -1,4 +1,4 @@
-#include "protocol/units.hpp"
+#include "gantry/protocol/units.hpp"
 
 #include <limits>
 

@@ -1,4 +1,4 @@
-#include "runtime/control_socket.hpp"
+#include "gantry/runtime/control_socket.hpp"
 
 #include <fcntl.h>
 #include <grp.h>
@@ -11,8 +11,8 @@
 #include <cerrno>
 #include <cstring>
 
-#include "runtime/trace_store.hpp"
-#include "unix_socket/socket_file.hpp"
+#include "gantry/runtime/trace_store.hpp"
+#include "gantry/unix_socket/socket_file.hpp"
 
 namespace gantry::runtime {
 

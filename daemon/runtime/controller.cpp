@@ -1,4 +1,4 @@
-#include "runtime/controller.hpp"
+#include "gantry/runtime/controller.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -6,12 +6,12 @@
 #include <array>
 #include <iterator>
 
-#include "can/bus_event_text.hpp"
-#include "can/frame_text.hpp"
-#include "canopen/homing.hpp"
-#include "protocol/job_caps.hpp"
-#include "protocol/protocol_error.hpp"
-#include "protocol/reply_text.hpp"
+#include "gantry/can/bus_event_text.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/canopen/homing.hpp"
+#include "gantry/protocol/job_caps.hpp"
+#include "gantry/protocol/protocol_error.hpp"
+#include "gantry/protocol/reply_text.hpp"
 
 namespace gantry::runtime {
 

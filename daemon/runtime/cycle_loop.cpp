@@ -1,11 +1,11 @@
-#include "runtime/cycle_loop.hpp"
+#include "gantry/runtime/cycle_loop.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <span>
 
-#include "protocol/reply.hpp"
+#include "gantry/protocol/reply.hpp"
 
 namespace gantry::runtime {
 

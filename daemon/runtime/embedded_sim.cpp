@@ -1,11 +1,11 @@
-#include "runtime/embedded_sim.hpp"
+#include "gantry/runtime/embedded_sim.hpp"
 
 #include <pthread.h>
 #include <sched.h>
 
 #include <chrono>
 
-#include "runtime/rt_thread.hpp"
+#include "gantry/runtime/rt_thread.hpp"
 
 namespace gantry::runtime {
 

@@ -1,4 +1,4 @@
-#include "runtime/log_limiter.hpp"
+#include "gantry/runtime/log_limiter.hpp"
 
 namespace gantry::runtime {
 

@@ -1,4 +1,4 @@
-#include "runtime/rt_thread.hpp"
+#include "gantry/runtime/rt_thread.hpp"
 
 #include <malloc.h>
 #include <pthread.h>

@@ -1,4 +1,4 @@
-#include "runtime/streamer.hpp"
+#include "gantry/runtime/streamer.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <span>
 
 #include "gantry/extrema.hpp"
+#include "gantry/motion/local_headroom.hpp"
 #include "gantry/sampling.hpp"
-#include "motion/local_headroom.hpp"
 
 namespace gantry::runtime {
 

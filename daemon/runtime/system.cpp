@@ -1,13 +1,13 @@
-#include "runtime/system.hpp"
+#include "gantry/runtime/system.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <array>
 #include <cmath>
 
-#include "config/drive_setup.hpp"
-#include "motion/controlled_stop.hpp"
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/config/drive_setup.hpp"
+#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace gantry::runtime {
 

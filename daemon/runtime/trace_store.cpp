@@ -1,4 +1,4 @@
-#include "runtime/trace_store.hpp"
+#include "gantry/runtime/trace_store.hpp"
 
 #include <algorithm>
 

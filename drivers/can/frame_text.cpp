@@ -1,4 +1,4 @@
-#include "can/frame_text.hpp"
+#include "gantry/can/frame_text.hpp"
 
 #include <cstdio>
 

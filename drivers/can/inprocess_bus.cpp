@@ -1,4 +1,4 @@
-#include "can/inprocess_bus.hpp"
+#include "gantry/can/inprocess_bus.hpp"
 
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <mutex>
 
-#include "can/pi_mutex.hpp"
+#include "gantry/can/pi_mutex.hpp"
 #include <utility>
 
-#include "can/fixed_queue.hpp"
+#include "gantry/can/fixed_queue.hpp"
 
 namespace gantry::can {
 

@@ -1,4 +1,4 @@
-#include "canopen/axis_scale.hpp"
+#include "gantry/canopen/axis_scale.hpp"
 
 #include <cmath>
 #include <limits>

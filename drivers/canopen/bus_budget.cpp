@@ -1,4 +1,4 @@
-#include "canopen/bus_budget.hpp"
+#include "gantry/canopen/bus_budget.hpp"
 
 namespace gantry::canopen {
 

@@ -1,4 +1,4 @@
-#include "canopen/cia402.hpp"
+#include "gantry/canopen/cia402.hpp"
 
 #include <cstdio>
 

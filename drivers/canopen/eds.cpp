@@ -1,4 +1,4 @@
-#include "canopen/eds.hpp"
+#include "gantry/canopen/eds.hpp"
 
 #include <ini.h>
 

@@ -1,9 +1,9 @@
-#include "canopen/eds_check.hpp"
+#include "gantry/canopen/eds_check.hpp"
 
 #include <cstdio>
 #include <set>
 
-#include "canopen/cia301.hpp"
+#include "gantry/canopen/cia301.hpp"
 
 namespace gantry::canopen {
 

@@ -1,8 +1,8 @@
-#include "canopen/emcy.hpp"
+#include "gantry/canopen/emcy.hpp"
 
 #include <cstdio>
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::canopen {
 

@@ -1,4 +1,4 @@
-#include "canopen/event.hpp"
+#include "gantry/canopen/event.hpp"
 
 namespace gantry::canopen {
 

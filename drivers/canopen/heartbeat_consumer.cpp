@@ -1,6 +1,6 @@
-#include "canopen/heartbeat_consumer.hpp"
+#include "gantry/canopen/heartbeat_consumer.hpp"
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::canopen {
 

@@ -1,6 +1,6 @@
-#include "canopen/heartbeat_producer.hpp"
+#include "gantry/canopen/heartbeat_producer.hpp"
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::canopen {
 

@@ -1,4 +1,4 @@
-#include "canopen/homing.hpp"
+#include "gantry/canopen/homing.hpp"
 
 #include <cstdio>
 

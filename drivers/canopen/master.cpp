@@ -1,10 +1,10 @@
-#include "canopen/master.hpp"
+#include "gantry/canopen/master.hpp"
 
 #include <algorithm>
 #include <cstdlib>
 
-#include "canopen/cob_id.hpp"
-#include "canopen/pdo.hpp"
+#include "gantry/canopen/cob_id.hpp"
+#include "gantry/canopen/pdo.hpp"
 
 namespace gantry::canopen {
 

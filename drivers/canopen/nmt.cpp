@@ -1,6 +1,6 @@
-#include "canopen/nmt.hpp"
+#include "gantry/canopen/nmt.hpp"
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::canopen {
 

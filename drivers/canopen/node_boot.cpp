@@ -1,11 +1,11 @@
-#include "canopen/node_boot.hpp"
+#include "gantry/canopen/node_boot.hpp"
 
 #include <cstdio>
 #include <utility>
 
-#include "canopen/cia301.hpp"
-#include "canopen/cia402.hpp"
-#include "canopen/pdo.hpp"
+#include "gantry/canopen/cia301.hpp"
+#include "gantry/canopen/cia402.hpp"
+#include "gantry/canopen/pdo.hpp"
 
 namespace gantry::canopen {
 

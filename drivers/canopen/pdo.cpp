@@ -1,4 +1,4 @@
-#include "canopen/pdo.hpp"
+#include "gantry/canopen/pdo.hpp"
 
 namespace gantry::canopen {
 

@@ -1,4 +1,4 @@
-#include "canopen/sdo_abort.hpp"
+#include "gantry/canopen/sdo_abort.hpp"
 
 namespace gantry::canopen {
 

@@ -1,11 +1,11 @@
-#include "canopen/sdo_client.hpp"
+#include "gantry/canopen/sdo_client.hpp"
 
 #include <cstdio>
 #include <utility>
 
-#include "canopen/cia301.hpp"
-#include "canopen/cob_id.hpp"
-#include "canopen/sdo_abort.hpp"
+#include "gantry/canopen/cia301.hpp"
+#include "gantry/canopen/cob_id.hpp"
+#include "gantry/canopen/sdo_abort.hpp"
 
 namespace gantry::canopen {
 

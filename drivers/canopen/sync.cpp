@@ -1,6 +1,6 @@
-#include "canopen/sync.hpp"
+#include "gantry/canopen/sync.hpp"
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::canopen {
 

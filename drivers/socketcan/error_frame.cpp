@@ -1,4 +1,4 @@
-#include "socketcan/error_frame.hpp"
+#include "gantry/socketcan/error_frame.hpp"
 
 #include <linux/can.h>
 #include <linux/can/error.h>

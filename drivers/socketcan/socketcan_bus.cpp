@@ -1,4 +1,4 @@
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 #include <errno.h>
 #include <linux/can.h>
@@ -16,7 +16,7 @@
 #include <limits>
 #include <utility>
 
-#include "socketcan/error_frame.hpp"
+#include "gantry/socketcan/error_frame.hpp"
 
 namespace gantry::can {
 

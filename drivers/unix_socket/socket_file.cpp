@@ -1,4 +1,4 @@
-#include "unix_socket/socket_file.hpp"
+#include "gantry/unix_socket/socket_file.hpp"
 
 #include <sys/socket.h>
 #include <sys/stat.h>

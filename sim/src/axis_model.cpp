@@ -1,4 +1,4 @@
-#include "sim/axis_model.hpp"
+#include "gantry/sim/axis_model.hpp"
 
 #include <cmath>
 #include <numbers>

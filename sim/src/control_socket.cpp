@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "unix_socket/socket_file.hpp"
+#include "gantry/unix_socket/socket_file.hpp"
 
 namespace gantry::sim {
 

@@ -14,7 +14,7 @@
 #include <optional>
 #include <string>
 
-#include "unix_socket/socket_file.hpp"
+#include "gantry/unix_socket/socket_file.hpp"
 
 namespace gantry::sim {
 

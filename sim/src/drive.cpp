@@ -1,4 +1,4 @@
-#include "sim/drive.hpp"
+#include "gantry/sim/drive.hpp"
 
 #include <algorithm>
 #include <cmath>

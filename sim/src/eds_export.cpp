@@ -1,4 +1,4 @@
-#include "sim/eds_export.hpp"
+#include "gantry/sim/eds_export.hpp"
 
 #include <cstdio>
 #include <limits>

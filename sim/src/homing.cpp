@@ -1,4 +1,4 @@
-#include "sim/homing.hpp"
+#include "gantry/sim/homing.hpp"
 
 #include <algorithm>
 #include <cmath>

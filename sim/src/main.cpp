@@ -23,10 +23,10 @@
 #include <vector>
 
 #include "control_socket.hpp"
-#include "sim/eds_export.hpp"
-#include "sim/network.hpp"
-#include "sim/power_schedule.hpp"
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/sim/eds_export.hpp"
+#include "gantry/sim/network.hpp"
+#include "gantry/sim/power_schedule.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "sim/network.hpp"
+#include "gantry/sim/network.hpp"
 
 #include <algorithm>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "sim/object_dictionary.hpp"
+#include "gantry/sim/object_dictionary.hpp"
 
 #include <algorithm>
 #include <cassert>

@@ -1,4 +1,4 @@
-#include "sim/power_schedule.hpp"
+#include "gantry/sim/power_schedule.hpp"
 
 #include <charconv>
 #include <cmath>

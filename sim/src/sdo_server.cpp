@@ -1,8 +1,8 @@
-#include "sim/sdo_server.hpp"
+#include "gantry/sim/sdo_server.hpp"
 
 #include <algorithm>
 
-#include "canopen/cob_id.hpp"
+#include "gantry/canopen/cob_id.hpp"
 
 namespace gantry::sim {
 

@@ -1,4 +1,4 @@
-#include "sim/setpoint_record.hpp"
+#include "gantry/sim/setpoint_record.hpp"
 
 #include <cerrno>
 #include <cstdio>

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "can/frame_sink.hpp"
-#include "canopen/master.hpp"
-#include "canopen/pdo.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/canopen/master.hpp"
+#include "gantry/canopen/pdo.hpp"
 #include "rig.hpp"
 
 namespace {

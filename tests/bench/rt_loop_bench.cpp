@@ -15,10 +15,10 @@
 #include <string>
 #include <thread>
 
-#include "runtime/cycle_loop.hpp"
-#include "runtime/embedded_sim.hpp"
-#include "runtime/rt_thread.hpp"
-#include "runtime/trace_store.hpp"
+#include "gantry/runtime/cycle_loop.hpp"
+#include "gantry/runtime/embedded_sim.hpp"
+#include "gantry/runtime/rt_thread.hpp"
+#include "gantry/runtime/trace_store.hpp"
 
 using namespace gantry;
 using namespace gantry::runtime;

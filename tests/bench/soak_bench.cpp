@@ -27,8 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "gantry/runtime/system.hpp"
 #include "gantry/sampling.hpp"
-#include "runtime/system.hpp"
 
 using namespace gantry;
 using namespace gantry::runtime;

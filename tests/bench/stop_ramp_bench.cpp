@@ -6,7 +6,7 @@
 
 #include <array>
 
-#include "motion/controlled_stop.hpp"
+#include "gantry/motion/controlled_stop.hpp"
 
 namespace {
 

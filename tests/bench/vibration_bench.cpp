@@ -27,8 +27,8 @@
 #include "gantry/planner.hpp"
 #include "gantry/s_curve.hpp"
 #include "gantry/sampling.hpp"
+#include "gantry/sim/axis_model.hpp"
 #include "gantry/vibration.hpp"
-#include "sim/axis_model.hpp"
 #include "task_csv.hpp"
 
 namespace {

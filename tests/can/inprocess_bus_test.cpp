@@ -1,4 +1,4 @@
-#include "can/inprocess_bus.hpp"
+#include "gantry/can/inprocess_bus.hpp"
 
 #include <gtest/gtest.h>
 #include <poll.h>

@@ -1,5 +1,5 @@
 // mm <-> counts per axis: scale, sign, offset, rounding, int32 range.
-#include "canopen/axis_scale.hpp"
+#include "gantry/canopen/axis_scale.hpp"
 
 #include <gtest/gtest.h>
 

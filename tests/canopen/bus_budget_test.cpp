@@ -1,5 +1,5 @@
 // Bits per frame and the cyclic load of the bus, against the numbers of CANOPEN.md.
-#include "canopen/bus_budget.hpp"
+#include "gantry/canopen/bus_budget.hpp"
 
 #include <gtest/gtest.h>
 

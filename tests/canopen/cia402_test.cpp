@@ -1,6 +1,6 @@
 // CiA 402 statusword decoding and the master-side state machine: enable sequence with the target
 // seeded from the actual position, disable, quick stop, fault reset edge, timeouts with reasons.
-#include "canopen/cia402.hpp"
+#include "gantry/canopen/cia402.hpp"
 
 #include <gtest/gtest.h>
 

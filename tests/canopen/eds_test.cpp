@@ -1,6 +1,6 @@
-// The EDS reader (drivers/canopen/eds.hpp) on small hand-written files: what a good file gives,
-// and the line, section, key and reason of every kind of broken one.
-#include "canopen/eds.hpp"
+// The EDS reader (drivers/canopen/include/gantry/canopen/eds.hpp) on small hand-written files: what
+// a good file gives, and the line, section, key and reason of every kind of broken one.
+#include "gantry/canopen/eds.hpp"
 
 #include <gtest/gtest.h>
 

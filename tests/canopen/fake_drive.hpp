@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "can/frame.hpp"
-#include "can/frame_sink.hpp"
+#include "gantry/can/frame.hpp"
+#include "gantry/can/frame_sink.hpp"
 
 namespace gantry::canopen::testing {
 

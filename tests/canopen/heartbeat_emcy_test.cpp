@@ -3,8 +3,8 @@
 
 #include <string>
 
-#include "canopen/emcy.hpp"
-#include "canopen/heartbeat_consumer.hpp"
+#include "gantry/canopen/emcy.hpp"
+#include "gantry/canopen/heartbeat_consumer.hpp"
 
 namespace gantry::canopen {
 namespace {

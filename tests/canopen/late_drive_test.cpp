@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "canopen/cia301.hpp"
+#include "gantry/canopen/cia301.hpp"
 #include "rig.hpp"
 
 namespace gantry::canopen {

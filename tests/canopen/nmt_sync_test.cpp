@@ -1,10 +1,10 @@
 // NMT frames, the SYNC producer's absolute deadlines and counter, the master heartbeat producer.
 #include <gtest/gtest.h>
 
-#include "can/frame_sink.hpp"
-#include "canopen/heartbeat_producer.hpp"
-#include "canopen/nmt.hpp"
-#include "canopen/sync.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/canopen/heartbeat_producer.hpp"
+#include "gantry/canopen/nmt.hpp"
+#include "gantry/canopen/sync.hpp"
 
 namespace gantry::canopen {
 namespace {

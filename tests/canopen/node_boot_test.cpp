@@ -1,15 +1,15 @@
 // Boot/configuration sequence of one drive against the scripted fake drive: the exact SDO writes in
 // order, the NMT frames around them, and failures that name step, object and abort text.
-#include "canopen/node_boot.hpp"
+#include "gantry/canopen/node_boot.hpp"
 
 #include <gtest/gtest.h>
 
 #include <string>
 #include <vector>
 
-#include "can/frame_sink.hpp"
-#include "canopen/sdo_client.hpp"
 #include "fake_drive.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/canopen/sdo_client.hpp"
 
 namespace gantry::canopen {
 namespace {

@@ -1,5 +1,5 @@
 // RPDO1 packing and TPDO1 parsing, byte for byte, and the mapping entries.
-#include "canopen/pdo.hpp"
+#include "gantry/canopen/pdo.hpp"
 
 #include <gtest/gtest.h>
 

@@ -7,9 +7,9 @@
 #include <span>
 #include <vector>
 
-#include "can/frame_sink.hpp"
-#include "canopen/master.hpp"
 #include "fake_drive.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/canopen/master.hpp"
 
 namespace gantry::canopen::testing {
 

@@ -1,5 +1,5 @@
 // SDO client: golden vectors of CANOPEN.md, sizes, segmented upload, aborts, timeouts, queueing.
-#include "canopen/sdo_client.hpp"
+#include "gantry/canopen/sdo_client.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "can/frame_sink.hpp"
-#include "canopen/sdo_abort.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/canopen/sdo_abort.hpp"
 
 namespace gantry::canopen {
 namespace {

@@ -10,8 +10,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "gantry/sim/axis_model.hpp"
 #include "mode_fit.hpp"
-#include "sim/axis_model.hpp"
 
 namespace gantry::cli {
 namespace {

@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "../support/machine_axes.hpp"
-#include "can/frame_text.hpp"
-#include "config/config.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/config/config.hpp"
 #include "gantry/job_file.hpp"
-#include "protocol/command.hpp"
-#include "protocol/job_assembler.hpp"
-#include "protocol/job_encoder.hpp"
+#include "gantry/protocol/command.hpp"
+#include "gantry/protocol/job_assembler.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon {

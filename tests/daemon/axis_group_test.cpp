@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "can/frame_text.hpp"
-#include "protocol/job_encoder.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::motion {

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "config/config.hpp"
+#include "gantry/config/config.hpp"
 
 namespace gantry::daemon::bad_input {
 

@@ -31,19 +31,19 @@
 #include <vector>
 
 #include "bad_input_rows.hpp"
-#include "can/frame_text.hpp"
-#include "config/config.hpp"
-#include "config/file_permissions.hpp"
 #include "control_client.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/config/file_permissions.hpp"
 #include "gantry/job_file.hpp"
+#include "gantry/motion/axis_group.hpp"
 #include "gantry/planner.hpp"
-#include "motion/axis_group.hpp"
-#include "protocol/checksum.hpp"
-#include "protocol/job_encoder.hpp"
-#include "protocol/machine_envelope.hpp"
-#include "protocol/reply_text.hpp"
-#include "runtime/control_socket.hpp"
-#include "runtime/rt_thread.hpp"
+#include "gantry/protocol/checksum.hpp"
+#include "gantry/protocol/job_encoder.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
+#include "gantry/protocol/reply_text.hpp"
+#include "gantry/runtime/control_socket.hpp"
+#include "gantry/runtime/rt_thread.hpp"
 
 namespace gantry::daemon {
 namespace {

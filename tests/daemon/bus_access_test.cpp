@@ -1,13 +1,13 @@
 // What the bus may do: [access] bus_commands and [protocol] bus_jobs, applied to frames from
 // the bus and not to the local control socket; STOP and STATUS_REQUEST always pass.
 
-#include "protocol/bus_access.hpp"
+#include "gantry/protocol/bus_access.hpp"
 
 #include <gtest/gtest.h>
 
-#include "can/frame_text.hpp"
-#include "config/config.hpp"
-#include "motion/axis_group.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/motion/axis_group.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon {

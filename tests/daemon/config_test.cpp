@@ -1,7 +1,7 @@
 // The configuration: the shipped example parses to the documented values; every error names the
 // file, the line and the key; the bus-load check refuses and warns; the permission check.
 
-#include "config/config.hpp"
+#include "gantry/config/config.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -11,8 +11,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "config/bus_load.hpp"
-#include "config/file_permissions.hpp"
+#include "gantry/config/bus_load.hpp"
+#include "gantry/config/file_permissions.hpp"
 #include "gantry/job_file.hpp"
 #include "session_machine.hpp"
 

@@ -2,7 +2,7 @@
 // core's exact check_limits), starts continuous with the state it stops from, and all axes share
 // its duration.
 
-#include "motion/controlled_stop.hpp"
+#include "gantry/motion/controlled_stop.hpp"
 
 #include <gtest/gtest.h>
 

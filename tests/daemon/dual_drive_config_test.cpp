@@ -7,9 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "config/bus_load.hpp"
-#include "config/config.hpp"
-#include "config/drive_setup.hpp"
+#include "gantry/config/bus_load.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/config/drive_setup.hpp"
 
 namespace gantry::daemon::config {
 namespace {

@@ -4,7 +4,7 @@
 // v, a, j the drive would see (the chain rule on the plan's derivatives) stay within the machine
 // limits while the positions stay on the planned path.
 
-#include "motion/feed_rate.hpp"
+#include "gantry/motion/feed_rate.hpp"
 
 #include <gtest/gtest.h>
 

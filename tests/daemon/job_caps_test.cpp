@@ -2,16 +2,16 @@
 // COMMIT, for job files handed to the state machine (gantryd --job), the lower bound of the
 // duration against the planner's own plans, and the planned-duration check.
 
-#include "protocol/job_caps.hpp"
+#include "gantry/protocol/job_caps.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "can/frame_text.hpp"
-#include "motion/axis_group.hpp"
-#include "protocol/job_assembler.hpp"
-#include "protocol/machine_envelope.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/motion/axis_group.hpp"
+#include "gantry/protocol/job_assembler.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::protocol {

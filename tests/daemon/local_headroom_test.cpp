@@ -5,7 +5,7 @@
 // to rest on the planned path at the announced time (to the cycle), and the resume from there
 // keeps them too. Also: the window ranges are exact against dense sampling.
 
-#include "motion/local_headroom.hpp"
+#include "gantry/motion/local_headroom.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "can/frame_text.hpp"
+#include "gantry/can/frame_text.hpp"
 #include "gantry/job_file.hpp"
-#include "motion/axis_group.hpp"
-#include "protocol/job_encoder.hpp"
+#include "gantry/motion/axis_group.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon {

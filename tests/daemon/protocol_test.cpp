@@ -4,12 +4,12 @@
 
 #include <gtest/gtest.h>
 
-#include "can/frame_text.hpp"
-#include "protocol/command.hpp"
-#include "protocol/job_assembler.hpp"
-#include "protocol/job_encoder.hpp"
-#include "protocol/reply.hpp"
-#include "protocol/reply_text.hpp"
+#include "gantry/can/frame_text.hpp"
+#include "gantry/protocol/command.hpp"
+#include "gantry/protocol/job_assembler.hpp"
+#include "gantry/protocol/job_encoder.hpp"
+#include "gantry/protocol/reply.hpp"
+#include "gantry/protocol/reply_text.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::protocol {

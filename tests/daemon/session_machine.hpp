@@ -5,7 +5,7 @@
 #include <optional>
 #include <vector>
 
-#include "motion/axis_group.hpp"
+#include "gantry/motion/axis_group.hpp"
 
 namespace gantry::daemon::test {
 

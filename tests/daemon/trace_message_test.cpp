@@ -1,7 +1,7 @@
 // The job trace's wire format (protocol/trace_message.hpp): what is encoded decodes to the very
 // same values (doubles bit for bit), and a payload that is not what it says is refused by name.
 
-#include "protocol/trace_message.hpp"
+#include "gantry/protocol/trace_message.hpp"
 
 #include <gtest/gtest.h>
 

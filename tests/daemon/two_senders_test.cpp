@@ -5,8 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include "protocol/job_assembler.hpp"
-#include "protocol/job_encoder.hpp"
+#include "gantry/protocol/job_assembler.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 #include "session_machine.hpp"
 
 namespace gantry::daemon::protocol {

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "canopen/master.hpp"
+#include "gantry/canopen/master.hpp"
 
 namespace {
 class Discard final : public gantry::can::FrameSink {

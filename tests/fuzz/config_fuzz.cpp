@@ -7,11 +7,11 @@
 #include <cstdint>
 #include <string_view>
 
-#include "config/bus_load.hpp"
-#include "config/config.hpp"
-#include "protocol/axes.hpp"
-#include "protocol/ids.hpp"
-#include "protocol/machine_envelope.hpp"
+#include "gantry/config/bus_load.hpp"
+#include "gantry/config/config.hpp"
+#include "gantry/protocol/axes.hpp"
+#include "gantry/protocol/ids.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
 
 namespace {
 

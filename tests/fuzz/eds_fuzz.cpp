@@ -7,8 +7,8 @@
 #include <string>
 #include <string_view>
 
-#include "canopen/eds.hpp"
-#include "canopen/eds_check.hpp"
+#include "gantry/canopen/eds.hpp"
+#include "gantry/canopen/eds_check.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace eds = gantry::canopen::eds;

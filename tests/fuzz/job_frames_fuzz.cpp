@@ -10,9 +10,9 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "gantry/motion/axis_group.hpp"
 #include "gantry/planner.hpp"
-#include "motion/axis_group.hpp"
-#include "protocol/machine_envelope.hpp"
+#include "gantry/protocol/machine_envelope.hpp"
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "../support/machine_axes.hpp"
+#include "gantry/protocol/job_encoder.hpp"
 #include "gantry_harness.hpp"
-#include "protocol/job_encoder.hpp"
 
 namespace gantry::runtime {
 namespace {

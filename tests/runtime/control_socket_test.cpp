@@ -2,7 +2,7 @@
 // check, the framing, and gantryd taking every command through it while the bus may only ask
 // for the status and stop (gantryctl's client against the daemon's System, in-process).
 
-#include "runtime/control_socket.hpp"
+#include "gantry/runtime/control_socket.hpp"
 
 #include <grp.h>
 #include <gtest/gtest.h>
@@ -23,10 +23,10 @@
 
 #include "control_client.hpp"
 #include "gantry/job_file.hpp"
-#include "protocol/job_encoder.hpp"
-#include "protocol/reply.hpp"
-#include "runtime/rt_thread.hpp"
-#include "runtime/system.hpp"
+#include "gantry/protocol/job_encoder.hpp"
+#include "gantry/protocol/reply.hpp"
+#include "gantry/runtime/rt_thread.hpp"
+#include "gantry/runtime/system.hpp"
 
 namespace gantry::runtime {
 namespace {

@@ -4,7 +4,7 @@
 // move ends the job on the loop's own jerk-limited ramp (every setpoint's p, v, a, j checked) and
 // is a fault, and what comes for the job afterwards is dropped.
 
-#include "runtime/cycle_loop.hpp"
+#include "gantry/runtime/cycle_loop.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,10 +16,10 @@
 #include "../support/setpoint_checks.hpp"
 #include "alloc_counter.hpp"
 #include "gantry/interpolation.hpp"
+#include "gantry/protocol/reply.hpp"
+#include "gantry/runtime/embedded_sim.hpp"
+#include "gantry/runtime/rt_thread.hpp"
 #include "gantry/sampling.hpp"
-#include "protocol/reply.hpp"
-#include "runtime/embedded_sim.hpp"
-#include "runtime/rt_thread.hpp"
 
 namespace gantry::runtime {
 namespace {

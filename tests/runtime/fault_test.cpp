@@ -16,9 +16,9 @@
 
 #include "../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
+#include "gantry/runtime/system.hpp"
 #include "gantry/sampling.hpp"
 #include "gantry_harness.hpp"
-#include "runtime/system.hpp"
 
 namespace gantry::runtime {
 namespace {

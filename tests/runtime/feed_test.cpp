@@ -13,8 +13,8 @@
 #include <cstdio>
 
 #include "gantry/extrema.hpp"
+#include "gantry/motion/feed_rate.hpp"
 #include "gantry_harness.hpp"
-#include "motion/feed_rate.hpp"
 
 namespace gantry::runtime {
 namespace {

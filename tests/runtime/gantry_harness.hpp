@@ -17,7 +17,7 @@
 
 #include "../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
-#include "runtime/system.hpp"
+#include "gantry/runtime/system.hpp"
 
 namespace gantry::runtime {
 

@@ -9,8 +9,8 @@
 
 #include <cmath>
 
+#include "gantry/motion/jog.hpp"
 #include "gantry_harness.hpp"
-#include "motion/jog.hpp"
 
 namespace gantry::runtime {
 namespace {

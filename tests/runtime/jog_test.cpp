@@ -3,7 +3,7 @@
 // state it gives is checked on p, v, a and j (tests/support/setpoint_checks.hpp: each within the
 // limits, and the finite differences of the positions the drive would be sent).
 
-#include "motion/jog.hpp"
+#include "gantry/motion/jog.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The log rate limit: at most `burst` lines of a kind per window, the rest counted and told with
 // the next line let through or in the summary after the window; kinds do not hold each other.
 
-#include "runtime/log_limiter.hpp"
+#include "gantry/runtime/log_limiter.hpp"
 
 #include <gtest/gtest.h>
 

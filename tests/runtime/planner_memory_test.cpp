@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "alloc_counter.hpp"
-#include "runtime/streamer.hpp"
+#include "gantry/runtime/streamer.hpp"
 
 namespace gantry::runtime {
 namespace {

@@ -14,8 +14,8 @@
 
 #include "alloc_counter.hpp"
 #include "contour_jobs.hpp"
+#include "gantry/runtime/streamer.hpp"
 #include "gantry/sampling.hpp"
-#include "runtime/streamer.hpp"
 
 namespace gantry::runtime {
 namespace {

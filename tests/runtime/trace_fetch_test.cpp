@@ -17,10 +17,10 @@
 #include <sstream>
 
 #include "../support/setpoint_checks.hpp"
-#include "config/config.hpp"
+#include "gantry/config/config.hpp"
 #include "gantry/csv.hpp"
-#include "runtime/rt_thread.hpp"
-#include "runtime/system.hpp"
+#include "gantry/runtime/rt_thread.hpp"
+#include "gantry/runtime/system.hpp"
 #include "trace_command.hpp"
 
 namespace gantry::runtime {

@@ -3,7 +3,7 @@
 // next SYNC, the length is bounded (the rest counted, never allocated), and the trace ends once
 // the axes have rested for the settling cycles.
 
-#include "runtime/trace_store.hpp"
+#include "gantry/runtime/trace_store.hpp"
 
 #include <gtest/gtest.h>
 

@@ -13,8 +13,8 @@
 #include <sstream>
 #include <thread>
 
-#include "config/drive_eds.hpp"
-#include "runtime/system.hpp"
+#include "gantry/config/drive_eds.hpp"
+#include "gantry/runtime/system.hpp"
 
 namespace gantry::runtime {
 namespace {

@@ -16,10 +16,10 @@
 #include <sstream>
 
 #include "../support/machine_axes.hpp"
+#include "gantry/protocol/job_encoder.hpp"
+#include "gantry/sim/axis_model.hpp"
 #include "gantry_harness.hpp"
 #include "identify_command.hpp"
-#include "protocol/job_encoder.hpp"
-#include "sim/axis_model.hpp"
 #include "trace_command.hpp"
 
 namespace gantry::runtime {

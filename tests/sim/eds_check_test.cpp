@@ -1,7 +1,8 @@
-// The boot-against-EDS check (drivers/canopen/eds_check.hpp) on the EDS that gantry-sim writes
-// (examples/gantry-sim.eds, made by `gantry-sim --export-eds`): the shipped file is current, the
-// boot of this master passes it, and edited copies are refused with the object and the reason.
-#include "canopen/eds_check.hpp"
+// The boot-against-EDS check (drivers/canopen/include/gantry/canopen/eds_check.hpp) on the EDS that
+// gantry-sim writes (examples/gantry-sim.eds, made by `gantry-sim --export-eds`): the shipped file
+// is current, the boot of this master passes it, and edited copies are refused with the object and
+// the reason.
+#include "gantry/canopen/eds_check.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +10,8 @@
 #include <sstream>
 #include <string>
 
-#include "canopen/eds.hpp"
-#include "sim/eds_export.hpp"
+#include "gantry/canopen/eds.hpp"
+#include "gantry/sim/eds_export.hpp"
 
 namespace gantry::canopen {
 namespace {

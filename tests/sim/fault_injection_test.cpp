@@ -1,5 +1,5 @@
 // Each injected fault has its effect, and the control channel's commands switch them.
-#include "sim/network.hpp"
+#include "gantry/sim/network.hpp"
 #include "sim_test_util.hpp"
 
 namespace gantry::sim::test {

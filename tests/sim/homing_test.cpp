@@ -2,7 +2,7 @@
 // switch edge or index pulse CiA 402 names; then the drive in mode 6 over SDO: speeds and
 // acceleration honoured, statusword bits 10 / 12 / 13, the position redefined by 0x607C, the
 // homing error when no switch lies within the travel, and CSP again from where it stands.
-#include "sim/homing.hpp"
+#include "gantry/sim/homing.hpp"
 
 #include <cmath>
 

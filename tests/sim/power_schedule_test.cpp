@@ -1,11 +1,11 @@
 // Drive supplies on a schedule (gantry-sim --late / --absent / --vanish): who sends a boot-up
 // when, that a node without power is deaf, and the options' refusals.
-#include "sim/power_schedule.hpp"
+#include "gantry/sim/power_schedule.hpp"
 
 #include <gtest/gtest.h>
 
-#include "can/frame_sink.hpp"
-#include "sim/network.hpp"
+#include "gantry/can/frame_sink.hpp"
+#include "gantry/sim/network.hpp"
 
 namespace gantry::sim {
 namespace {

@@ -2,7 +2,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "sim/network.hpp"
+#include "gantry/sim/network.hpp"
 #include "sim_test_util.hpp"
 
 namespace gantry::sim::test {

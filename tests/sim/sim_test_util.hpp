@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "sim/drive.hpp"
+#include "gantry/sim/drive.hpp"
 
 namespace gantry::sim::test {
 

@@ -11,9 +11,9 @@
 #include <array>
 #include <cerrno>
 
-#include "can/bus_event_text.hpp"
-#include "socketcan/error_frame.hpp"
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/can/bus_event_text.hpp"
+#include "gantry/socketcan/error_frame.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace gantry::can {
 namespace {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "gantry/planner.hpp"
-#include "runtime/cycle_loop.hpp"
+#include "gantry/runtime/cycle_loop.hpp"
 
 namespace gantry::test {
 

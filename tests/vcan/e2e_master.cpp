@@ -21,9 +21,9 @@
 #include <string>
 #include <vector>
 
-#include "can/bus_event_text.hpp"
-#include "canopen/master.hpp"
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/can/bus_event_text.hpp"
+#include "gantry/canopen/master.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace {
 

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "socketcan/socketcan_bus.hpp"
+#include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace gantry::can {
 namespace {
