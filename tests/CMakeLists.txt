@@ -45,8 +45,9 @@ gantry_warnings(gantry_search_alternatives)
 
 # Every area, listed: a folder that goes missing fails the configuration instead of silently
 # taking its tests away. tests/vcan last: the areas before it add to its single vcan run.
-set(gantry_test_areas core planning can socketcan canopen sim daemon runtime daemon_e2e cli bench fuzz
-    package vcan)
+set(gantry_test_areas core core/planning drivers/can drivers/socketcan drivers/canopen sim
+    daemon/protocol daemon/motion daemon/config daemon daemon/runtime daemon/gantryd daemon/gantryctl
+    systemd bench fuzz package vcan)
 foreach(area IN LISTS gantry_test_areas)
   add_subdirectory(${area})
 endforeach()

@@ -342,7 +342,7 @@ Rows control_socket_rows() {
     EXPECT_EQ(line, "a file someone keeps here");  // left alone
   }
   {  // A peer outside root, gantryd's user and the group (made-up ids: the page is the same for
-     // whoever runs it; tests/runtime/control_socket_test.cpp connects as another user).
+     // whoever runs it; tests/daemon/runtime/control_socket_test.cpp connects as another user).
     auto why = runtime::check_peer({4711, 4242, 4242, {27}}, 4243, 4244, "gantryd");
     EXPECT_FALSE(why);
     rows.push_back(

@@ -14,7 +14,7 @@
 #include <map>
 #include <sstream>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/runtime/system.hpp"
 #include "gantry/sampling.hpp"

@@ -2,7 +2,7 @@
 // (docs/operations.md, "Drives that come up late"): gantryd stays up, says which drive it waits
 // for (STATUS WaitingForDrives, byte 3), refuses POWER (drives_missing) until every drive is
 // configured, boots a drive when it appears, and then runs a job. Real time, a few seconds each;
-// the 30 s case runs in virtual time in tests/canopen/late_drive_test.cpp.
+// the 30 s case runs in virtual time in tests/drivers/canopen/late_drive_test.cpp.
 #include <gtest/gtest.h>
 
 #include "gantry_harness.hpp"

@@ -15,7 +15,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "../support/machine_axes.hpp"
+#include "../../support/machine_axes.hpp"
 #include "gantry/protocol/job_encoder.hpp"
 #include "gantry/sim/axis_model.hpp"
 #include "gantry_harness.hpp"

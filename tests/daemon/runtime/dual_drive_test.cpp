@@ -7,7 +7,7 @@
 
 #include <optional>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 #include "gantry_harness.hpp"
 
 namespace gantry::runtime {

@@ -15,7 +15,7 @@
 #include <functional>
 #include <sstream>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 #include "gantry/job_file.hpp"
 #include "gantry/runtime/system.hpp"
 

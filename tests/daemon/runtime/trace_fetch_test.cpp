@@ -16,7 +16,7 @@
 #include <map>
 #include <sstream>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 #include "gantry/config/config.hpp"
 #include "gantry/csv.hpp"
 #include "gantry/runtime/rt_thread.hpp"

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "../support/machine_axes.hpp"
+#include "../../support/machine_axes.hpp"
 #include "gantry/can/frame_text.hpp"
 #include "gantry/config/config.hpp"
 #include "gantry/job_file.hpp"

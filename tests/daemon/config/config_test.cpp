@@ -74,7 +74,7 @@ TEST(Config, TheExampleParses) {
   EXPECT_EQ(c.axes[1].scale.sign, -1);
   EXPECT_EQ(c.axes[2].scale.counts_per_mm, 2000.0);
   EXPECT_EQ(c.following_error_counts(2), 2000u);
-  // The protocol tests use the same machine (tests/daemon/session_machine.hpp).
+  // The protocol tests use the same machine (tests/support/session_machine.hpp).
   const auto m = c.machine();
   const auto t = test::example_machine();
   EXPECT_EQ(m.workspace_min, t.workspace_min);

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../support/alloc_counter.hpp"
+#include "../../support/alloc_counter.hpp"
 
 namespace gantry::runtime {
 namespace {

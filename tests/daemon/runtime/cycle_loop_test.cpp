@@ -13,7 +13,7 @@
 #include <cstdlib>
 #include <optional>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 #include "alloc_counter.hpp"
 #include "gantry/interpolation.hpp"
 #include "gantry/protocol/reply.hpp"

@@ -11,7 +11,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "../support/setpoint_checks.hpp"
+#include "../../support/setpoint_checks.hpp"
 
 namespace gantry::daemon::motion {
 namespace {

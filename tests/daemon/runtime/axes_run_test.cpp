@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../support/machine_axes.hpp"
+#include "../../support/machine_axes.hpp"
 #include "gantry/protocol/job_encoder.hpp"
 #include "gantry_harness.hpp"
 
