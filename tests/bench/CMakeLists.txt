@@ -19,7 +19,7 @@ if(GANTRY_BENCHMARKS)
   add_executable(interpolation_bench interpolation_bench.cpp)
   target_link_libraries(interpolation_bench PRIVATE gantry_core benchmark::benchmark)
   gantry_warnings(interpolation_bench)
-  add_executable(planner_bench planner_bench.cpp auto_phases.cpp)
+  add_executable(planner_bench planner_bench.cpp auto_phases.cpp windowed_budget.cpp)
   target_link_libraries(planner_bench PRIVATE gantry_core gantry_search_alternatives benchmark::benchmark)
   target_compile_definitions(planner_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   # The phase table's phases are kAuto's (one run each, well under a second).

@@ -6,7 +6,9 @@
 // point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
 // for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
 // windowed 5455's growth table, --short-jobs [N] for kAuto's windowed estimate on N random short
-// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase.
+// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase, --windowed-budget
+// [N] for an evaluation budget of kAuto's windowed search on pick-and-place and N random short
+// jobs.
 
 #include <benchmark/benchmark.h>
 
@@ -30,8 +32,10 @@
 #include "gantry/timing.hpp"
 #include "planning/windowed.hpp"
 #include "search_alternatives.hpp"
+#include "short_jobs.hpp"
 #include "task_csv.hpp"
 #include "thread_cpu_time.hpp"
+#include "windowed_budget.hpp"
 
 namespace gantry {
 namespace {
@@ -373,10 +377,7 @@ using bench::thread_cpu_ms;
 // random rest-to-rest jobs of 8-24 via points with random asymmetric limits, 5455 and 545, side
 // by side; and how often the windowed plan is the one kept. CPU time of this thread.
 void short_jobs_table(int jobs) {
-  std::mt19937 rng(20261216);
-  const auto uni = [&](double lo, double hi) {
-    return std::uniform_real_distribution<double>(lo, hi)(rng);
-  };
+  std::mt19937 rng(bench::kShortJobsSeed);
   std::printf(
       "\n## kAuto on short jobs: windowed from the 434 estimate (before, kAuto's) or from the "
       "global plan (now, the alternative)\n\n| method | jobs | now better / same / worse | kAuto "
@@ -388,18 +389,11 @@ void short_jobs_table(int jobs) {
     double log_sum = 0.0, best = 1e9, worst = 0.0;
     std::vector<double> ms_before, ms_now;
     for (int i = 0; i < jobs; ++i) {
-      const int points = 8 + static_cast<int>(rng() % 17);
-      const int axes = 1 + static_cast<int>(rng() % 3);
-      Eigen::MatrixXd via(points, axes);
-      for (int r = 0; r < points; ++r) {
-        for (int a = 0; a < axes; ++a) via(r, a) = uni(0, a == 0 ? 600 : (a == 1 ? 400 : 200));
-      }
-      Limits limits;
-      limits.axes.resize(axes);
-      for (AxisLimits& l : limits.axes) {
-        l = {-uni(50, 400),  uni(50, 400),     -uni(500, 5000),
-             uni(500, 5000), -uni(500, 20000), uni(500, 20000)};
-      }
+      const bench::ShortJob job = bench::random_short_job(rng);
+      const Eigen::MatrixXd& via = job.via;
+      const Limits& limits = job.limits;
+      const int points = static_cast<int>(via.rows());
+      const int axes = static_cast<int>(via.cols());
       PlanOptions options;
       const int segments = points - 1;
       if (!planning::windowing_pays(m, segments, {}, {}, options) ||
@@ -477,6 +471,10 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--auto-phases") == 0) {
       const int repeats = i + 1 < argc ? std::atoi(argv[i + 1]) : 15;
       return gantry::bench::auto_phases_table(GANTRY_TASKS_DIR, repeats) ? 0 : 1;
+    } else if (std::strcmp(argv[i], "--windowed-budget") == 0) {
+      const int jobs = i + 1 < argc ? std::atoi(argv[i + 1]) : 60;
+      gantry::bench::windowed_budget_table(GANTRY_TASKS_DIR, jobs, 7);
+      return 0;
     } else if (std::strcmp(argv[i], "--growth") == 0) {
       gantry::growth_table();
       return 0;

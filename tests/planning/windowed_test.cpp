@@ -317,6 +317,41 @@ TEST(Windowed, AutoKeepsTheFasterPlanOfShortJobs) {
   }
 }
 
+// A budget of the windowed search (PlanOptions::max_windowed_refine_evaluations) stops it early:
+// the plan is sound (every peak within its limit, continuous, the windows its own), says
+// budget_exhausted, costs fewer evaluations, and is never shorter than a larger budget's (the
+// search's path is the same up to where it stops, and its best point only improves). Zero means
+// no budget of its own; a negative budget is refused.
+TEST(Windowed, BudgetOfTheShortJobSearchStopsItFeasible) {
+  PlanRequest r;
+  r.via_points = bench::rounded_rectangle(12);
+  r.limits = Limits::symmetric(3, 225, 2400, 2400);
+  r.method = Method::k5455;
+  r.options.windowing = Windowing::kOn;
+  const auto converged = plan_time_optimal(r);
+  ASSERT_TRUE(converged.is_ok()) << converged.status().message();
+  EXPECT_FALSE(converged.value().budget_exhausted);
+  double previous = 0.0;
+  for (int budget : {40, 20, 10, 3}) {
+    r.options.max_windowed_refine_evaluations = budget;
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << budget << ": " << p.status().message();
+    expect_sound(r, p.value(), "budget " + std::to_string(budget));
+    EXPECT_TRUE(p.value().budget_exhausted) << budget;
+    EXPECT_LT(p.value().evaluations, converged.value().evaluations) << budget;
+    EXPECT_GE(p.value().metrics.duration, converged.value().metrics.duration) << budget;
+    EXPECT_GE(p.value().metrics.duration, previous) << budget;
+    previous = p.value().metrics.duration;
+  }
+  EXPECT_GT(previous, converged.value().metrics.duration * 1.001);
+  r.options.max_windowed_refine_evaluations = -1;
+  const auto refused = plan_time_optimal(r);
+  ASSERT_FALSE(refused.is_ok());
+  EXPECT_EQ(refused.status().code(), ErrorCode::kBadInput);
+  EXPECT_NE(refused.status().message().find("max_windowed_refine_evaluations"), std::string::npos)
+      << refused.status().message();
+}
+
 // Junction states far beyond what the limits allow make every window infeasible: the common
 // scale re-chooses them (velocity / lambda, acceleration / lambda^2, jerk / lambda^3 with the
 // durations times lambda) and makes the plan exactly tight, never infeasible.

@@ -89,6 +89,11 @@ Status validate_request(const PlanRequest& r, int axes) {
             "window_segments must be within 3..64 (a 5455 window needs 3), got " +
                 std::to_string(r.options.window_segments)};
   }
+  if (r.options.max_windowed_refine_evaluations < 0) {
+    return {ErrorCode::kBadInput,
+            "max_windowed_refine_evaluations must be at least 0 (0: no budget of its own), got " +
+                std::to_string(r.options.max_windowed_refine_evaluations)};
+  }
   if (r.repetitions < 1) {
     return {ErrorCode::kBadInput,
             "repetitions must be at least 1, got " + std::to_string(r.repetitions)};

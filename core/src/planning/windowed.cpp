@@ -102,14 +102,16 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
       !s) {
     return s;
   }
-  // One evaluation is kept back for the rebuild at the end.
-  Optimiser opt(problem, budget - 1);
-  std::vector<double> x = problem.initial_variables();
   // SLSQP within the same bounds as the global planner's (its dense subproblem grows with the
   // cube of the variables; the junction states count).
   const bool can_refine = options.max_refined_variables > 0 &&
                           problem.variables() <= options.max_refined_variables &&
                           problem.segments() <= options.max_refined_segments;
+  // One evaluation is kept back for the rebuild at the end. A short job's search may have a
+  // budget of its own (equalisation and SLSQP together).
+  const int cap = options.max_windowed_refine_evaluations;
+  Optimiser opt(problem, can_refine && cap > 0 ? std::min(budget, cap + 1) - 1 : budget - 1);
+  std::vector<double> x = problem.initial_variables();
   if (!problem.scalable()) {
     if (!opt.feasible_shift(x) && !opt.best().found()) {
       if (!opt.error().is_ok()) return opt.error();
