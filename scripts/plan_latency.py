@@ -65,7 +65,17 @@ PICK_JOBS = (
     ("pick-and-place (8 points), 5455, Table 2 limits, --windowed off",
      ["--points", "{task}", "--method", "5455", "--limits", "225,2400,2400", "--windowed", "off"]),
     ("examples/pick-and-place.toml (default)", ["--job", "{example}"]),
+    ("pick-and-place (8 points), 5455, Table 2 limits, --windowed-budget 20",
+     ["--points", "{task}", "--method", "5455", "--limits", "225,2400,2400",
+      "--windowed-budget", "20"]),
 )
+
+
+def supports(gantryctl, args):
+    """Whether `gantryctl plan` knows every option in args (a binary from before an option was
+    added gets n/a in its row instead of a refusal)."""
+    text = subprocess.run([gantryctl, "plan", "--help"], capture_output=True, text=True).stdout
+    return all(x in text for x in args if x.startswith("--"))
 
 
 def main():
@@ -104,8 +114,12 @@ def main():
             args = [x.format(task=task, example=example) for x in args]
             ms = [[] for _ in binaries]
             plans = [None for _ in binaries]
+            known = [supports(binary, args) for binary in binaries]
             for _ in range(a.repeats):
                 for b, binary in enumerate(binaries):
+                    if not known[b]:
+                        plans[b] = "n/a: this gantryctl has no such option"
+                        continue
                     s = plan(binary, args, summary, a.fifo)
                     ms[b].append(s["planning_ms"])
                     plans[b] = f"{s['evaluations']} evaluations, {s['total_time']:.6f} s, {s['mode']}"
@@ -120,6 +134,9 @@ def main():
     for name, ms, plans in rows:
         for b, label in enumerate(labels):
             extra = f" {plans[b]} |" if plans else " |"
+            if not ms[b]:
+                print(f"| {name} | {label} | 0 | | | | |{extra}")
+                continue
             print(stats_row(f"{name} | {label}", ms[b], extra))
     print()
     print(f"point-to-point ratio to the jerk-limited optimum: median {statistics.median(ratios):.4f}, "

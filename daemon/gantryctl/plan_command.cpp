@@ -41,6 +41,9 @@ const std::vector<OptionSpec> kOptions = {
     {"search", "", "plan 2-3 point moves by the search too (no S-curve construction)"},
     {"windowed", "on|off|auto",
      "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
+    {"windowed-budget", "N",
+     "stop the windowed search of a short job after N evaluations: faster planning, a longer "
+     "plan (default 0: until it converges)"},
     {"threads", "N", "threads for the windows of long jobs (default 1)"},
     {"suppress-mode", "F,ZETA",
      "keep the residual vibration of a mode of F Hz and damping ratio ZETA (every axis) within "
@@ -241,6 +244,15 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
       return kExitUsage;
     }
     job.request.options.windowing = *mode;
+  }
+  if (auto n = args.get("windowed-budget")) {
+    auto v = parse_number_list(*n, "--windowed-budget");
+    if (!v || v.value().size() != 1 || v.value()[0] < 0 || v.value()[0] > 1e6 ||
+        v.value()[0] != std::floor(v.value()[0])) {
+      err << "gantryctl plan: --windowed-budget expects a whole number from 0 to 1000000\n";
+      return kExitUsage;
+    }
+    job.request.options.max_windowed_refine_evaluations = static_cast<int>(v.value()[0]);
   }
   for (const std::string& text : args.get_all("suppress-mode")) {
     auto v = parse_number_list(text, "--suppress-mode");

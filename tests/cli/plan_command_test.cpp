@@ -164,6 +164,42 @@ TEST_F(PlanCommand, WindowedModeInSummary) {
   EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--threads", "0"}), kExitUsage);
 }
 
+// --windowed-budget N: kAuto's windowed search of a short job stops after N evaluations; the
+// summary says the budget ran out and the plan is within the limits, at least as long as the
+// converged one, for fewer evaluations; a negative or fractional N is a usage error.
+TEST_F(PlanCommand, WindowedBudgetInSummary) {
+  const auto p = write("P.csv", std::string("x,y,z\n") +
+                                    "0,0,0\n60,0,40\n120,40,40\n200,40,0\n260,120,0\n"
+                                    "320,120,60\n400,200,60\n460,200,0\n");
+  double times[2] = {0, 0};
+  int evaluations[2] = {0, 0};
+  int i = 0;
+  for (const char* budget : {"0", "10"}) {
+    ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed", "on",
+                   "--windowed-budget", budget, "--summary", path("s.json")}),
+              kExitOk)
+        << err_.str();
+    std::ifstream sj(path("s.json"));
+    const auto j = nlohmann::json::parse(sj);
+    EXPECT_EQ(j["mode"].get<std::string>(), "windowed");
+    EXPECT_EQ(j["budget_exhausted"].get<bool>(), std::string(budget) != "0") << budget;
+    for (double v : j["peak_velocity"]) EXPECT_LE(v, 225.0 * (1 + 1e-9));
+    for (double a : j["peak_acceleration"]) EXPECT_LE(a, 2400.0 * (1 + 1e-9));
+    for (double x : j["peak_jerk"]) EXPECT_LE(x, 2400.0 * (1 + 1e-9));
+    times[i] = j["total_time"].get<double>();
+    evaluations[i++] = j["evaluations"].get<int>();
+  }
+  EXPECT_GE(times[1], times[0]);
+  EXPECT_LT(evaluations[1], evaluations[0]);
+  for (const char* bad : {"-1", "2.5", "x"}) {
+    EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--windowed-budget", bad}),
+              kExitUsage)
+        << bad;
+    EXPECT_NE(err_.str().find("--windowed-budget expects a whole number"), std::string::npos)
+        << err_.str();
+  }
+}
+
 // --suppress-mode (repeatable) and a job file's [[modes]]: the summary gives every predicted
 // residual within the tolerance and the price against the time-optimal plan; a malformed value
 // is a usage error.
