@@ -1,8 +1,8 @@
-// An evaluation budget for the windowed search of short jobs, measured (docs/planning.md, "A
-// budget for the windowed search of short jobs"). kAuto plans a short 5455 / 545 job globally
-// and windowed; the windowed SLSQP is most of its time (pick-and-place 5455: 83 of 181
-// evaluations, about 85 % of the CPU time), and it gains most of its ground early. Every point
-// it evaluates is scaled to be exactly tight, so stopping it after B evaluations still gives a
+// An evaluation budget for the windowed search of short jobs, measured (docs/planning.md,
+// "Short jobs' windowed search"). kAuto plans a short 5455 / 545 job globally and windowed; the
+// windowed SLSQP is most of its time (pick-and-place 5455: about 80 of 181 evaluations and 80 %
+// of the CPU time), and on pick-and-place it gains most of its ground early. Every point it
+// evaluates is scaled to be exactly tight, so stopping it after B evaluations still gives a
 // feasible plan: this table puts the plan's lengthening beside the planning time saved, for
 // each B, against the converged search (B = 0, kAuto's default).
 

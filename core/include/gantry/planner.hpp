@@ -77,9 +77,9 @@ struct PlanOptions {
   // max_refined_variables / max_refined_segments: the short jobs kAuto plans both ways),
   // counted after the 434 estimate. Every point the search evaluates is scaled to be exactly
   // tight, so wherever it stops its best plan is feasible, only longer than the converged one
-  // (pick-and-place 5455: converged after 83, +0.47 % after 20; docs/planning.md, "A budget for
-  // the windowed search of short jobs"); the plan then says budget_exhausted. 0: until SLSQP
-  // converges (the default, so that no plan is longer than the converged search's).
+  // (pick-and-place 5455: converged after 79, +0.46 % after 20, but random short jobs up to 2x
+  // after 20; docs/planning.md, "Short jobs' windowed search"); the plan then says
+  // budget_exhausted. 0: until SLSQP converges (the default: no plan longer than today's).
   int max_windowed_refine_evaluations = 0;
   // The windowed mode's estimate (the 434 plan of the same via points) of a job of more than
   // twice this many segments is planned in overlapping chunks of about this many, each reaching
