@@ -43,6 +43,7 @@ target_sources(gantry_core PRIVATE
   src/planning/windowed_problem.cpp
   src/planning/windowed.cpp
   src/planning/chunked_estimate.cpp
+  src/planning/lookahead_estimate.cpp
   src/planning/one_cycle.cpp
   src/planning/suppress_modes.cpp
 )

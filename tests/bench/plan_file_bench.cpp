@@ -7,6 +7,7 @@
 //
 //   plan_file_bench P.csv [--method 5455] [--windowed on|off|auto] [--threads N]
 //                         [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS]
+//                         [--lookahead SEGMENTS]
 
 #include <algorithm>
 #include <chrono>
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: plan_file_bench P.csv [--method M] [--windowed on|off|auto] "
-                 "[--threads N] [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS]\n");
+                 "[--threads N] [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS] "
+                 "[--lookahead SEGMENTS]\n");
     return 2;
   }
   gantry::PlanRequest r;
@@ -57,6 +59,8 @@ int main(int argc, char** argv) {
       threads = std::atoi(value.c_str());
     } else if (key == "--estimate-chunk") {
       r.options.estimate_chunk_segments = std::atoi(value.c_str());
+    } else if (key == "--lookahead") {
+      r.options.lookahead_estimate_segments = std::atoi(value.c_str());
     } else if (key == "--repeat") {
       repeat = std::max(0, std::atoi(value.c_str()));
     } else if (key == "--limits") {

@@ -6,7 +6,8 @@
 // point-to-point moves by number of virtual via points (docs/planning.md) alone, --windowed [R]
 // for the windowed-planning table of contour jobs (median of R runs, default 3), --growth for
 // windowed 5455's growth table, --short-jobs [N] for kAuto's windowed estimate on N random short
-// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase.
+// jobs, --auto-phases [R] for kAuto's time on the short tasks phase by phase,
+// --lookahead-estimate for the windowed mode's two estimates side by side.
 
 #include <benchmark/benchmark.h>
 
@@ -328,6 +329,72 @@ void chunked_estimate_table(int chunk) {
   }
 }
 
+// The windowed mode's estimate, the 434 plan (kAuto's before) against the look-ahead one
+// (lookahead_estimate.hpp), side by side on the contour set and longer jobs: the windowed 5455
+// plan's total time over the 434 plan's, its evaluations (the estimate's included) and the CPU
+// time of the planning thread (one run each). The look-ahead plan is also made on two threads
+// and must be the same to the bit.
+void lookahead_estimate_table() {
+  ThreadPool pool(2);
+  std::printf("\n## Windowed 5455 from the 434 plan or from the look-ahead estimate\n\n");
+  std::printf(
+      "| job | via points | 434 [s] | from the 434 plan | evaluations | CPU [ms] | from the "
+      "look-ahead | evaluations | CPU [ms] | look-ahead / 434 plan |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n");
+  std::vector<bench::ContourJob> jobs = bench::contour_jobs();
+  for (int n : {2000, 5000}) {
+    jobs.push_back({"random " + std::to_string(n), bench::random_points(n, 7)});
+    jobs.push_back({"spiral " + std::to_string(n), bench::spiral(n)});
+  }
+  // The corner-heavy families longer (held out of the set).
+  jobs.push_back({"letters at 1 mm", bench::letters(1.0)});
+  jobs.push_back({"star at 1 mm", bench::star(1.0)});
+  jobs.push_back({"raster 40 x 50", bench::raster(40, 50)});
+  jobs.push_back({"rounded rectangle 2000", bench::rounded_rectangle(2000)});
+  double worst = 0.0, log_sum = 0.0;
+  int count = 0;
+  for (const bench::ContourJob& job : jobs) {
+    PlanRequest r;
+    r.via_points = job.via_points;
+    r.limits = Limits::symmetric(3, 225, 2400, 2400);
+    r.method = Method::k434;
+    Result<Plan> p434 = plan_time_optimal(r);
+    r.method = Method::k5455;
+    r.options.windowing = PlanOptions::Windowing::kOn;
+    r.options.lookahead_estimate_segments = 0;
+    double c0 = bench::thread_cpu_ms();
+    Result<Plan> before = plan_time_optimal(r);
+    const double cpu_before = bench::thread_cpu_ms() - c0;
+    r.options.lookahead_estimate_segments = 1;
+    c0 = bench::thread_cpu_ms();
+    Result<Plan> now = plan_time_optimal(r);
+    const double cpu_now = bench::thread_cpu_ms() - c0;
+    r.options.executor = &pool;
+    Result<Plan> threaded = plan_time_optimal(r);
+    if (!p434 || !before || !now || !threaded) {
+      std::printf("| %s | refused |\n", job.name.c_str());
+      continue;
+    }
+    const double t = p434.value().metrics.duration, b = before.value().metrics.duration,
+                 w = now.value().metrics.duration;
+    worst = std::max(worst, w / t);
+    log_sum += std::log(w / t);
+    ++count;
+    std::printf("| %s | %d | %.2f | %.4fx | %d | %.1f | **%.4fx** | %d | %.1f | %.4f |\n",
+                job.name.c_str(), static_cast<int>(job.via_points.rows()), t, b / t,
+                before.value().evaluations, cpu_before, w / t, now.value().evaluations, cpu_now,
+                w / b);
+    if (threaded.value().durations != now.value().durations) {
+      std::printf("  (the two-thread plan differs from the one-thread plan: a bug)\n");
+    }
+    std::fflush(stdout);
+  }
+  if (count > 0) {
+    std::printf("\nlook-ahead / 434: worst %.4fx, geometric mean %.4fx\n", worst,
+                std::exp(log_sum / count));
+  }
+}
+
 // Planning time of windowed 5455 on random via points, 8 ... GANTRY_GROWTH_MAX (default 1e5)
 // points, one run each (the larger ones take seconds), one and two threads.
 void growth_table() {
@@ -473,6 +540,9 @@ int main(int argc, char** argv) {
       return 0;
     } else if (std::strcmp(argv[i], "--chunked-estimate") == 0) {
       gantry::chunked_estimate_table(i + 1 < argc ? std::atoi(argv[i + 1]) : 256);
+      return 0;
+    } else if (std::strcmp(argv[i], "--lookahead-estimate") == 0) {
+      gantry::lookahead_estimate_table();
       return 0;
     } else if (std::strcmp(argv[i], "--auto-phases") == 0) {
       const int repeats = i + 1 < argc ? std::atoi(argv[i + 1]) : 15;

@@ -6,6 +6,8 @@
 //
 // GANTRY_WINDOWED_CASES sets the number of random jobs (default 24).
 
+#include "planning/windowed.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,6 +21,7 @@
 #include "gantry/planner.hpp"
 #include "gantry/thread_pool.hpp"
 #include "planning/chunked_estimate.hpp"
+#include "planning/lookahead_estimate.hpp"
 #include "planning/windowed_problem.hpp"
 #include "random_limits.hpp"
 
@@ -194,6 +197,105 @@ TEST(Windowed, ChunkedEstimateIsFeasibleContinuousAndDeterministic) {
     EXPECT_EQ(again.value().durations, p.value().durations) << what;
     EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
   }
+}
+
+// The look-ahead estimate (PlanOptions::lookahead_estimate_segments): random long jobs of both
+// methods, random asymmetric limits: the plan from it is as sound as from the 434 plan
+// (feasible, continuous at every junction), deterministic and the same with two threads.
+TEST(Windowed, LookaheadEstimateIsFeasibleContinuousAndDeterministic) {
+  Generator gen(1712);
+  ThreadPool pool(2);
+  const int n = std::max(2, cases() / 6);
+  for (int c = 0; c < n; ++c) {
+    const Method m = c % 2 == 0 ? Method::k5455 : Method::k545;
+    const int axes = 1 + c % 3;
+    const int points = 60 + static_cast<int>(gen.uni(0, 300));
+    PlanRequest r = gen.make(m, axes, points);
+    r.options.window_segments = 3 + c % 3;
+    r.options.lookahead_estimate_segments = 50;
+    ASSERT_TRUE(planning::lookahead_estimates(points - 1, r.options));
+    const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
+                             std::to_string(points) + " points, " + std::to_string(axes) +
+                             " axes, look-ahead estimate)";
+    const auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
+    expect_sound(r, p.value(), what);
+    EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
+    PlanRequest threaded = r;
+    threaded.options.executor = &pool;
+    const auto again = plan_time_optimal(r), with_pool = plan_time_optimal(threaded);
+    ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
+    EXPECT_EQ(again.value().durations, p.value().durations) << what;
+    EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+  }
+}
+
+// The chunked 434 fit of the look-ahead estimate: at every window bound, seams included, the
+// state of one 434 interpolation of the whole job at the same durations, to 1e-9 of the
+// largest value of its order, with chunks of 24 segments and the default overlap; a shorter
+// overlap moves the seams measurably (the test can fail).
+TEST(Windowed, ChunkedFitStatesAreTheWholeJobsAtEverySeam) {
+  Generator gen(908);
+  for (int c = 0; c < 4; ++c) {
+    const int axes = 1 + c % 3;
+    PlanRequest r = gen.make(Method::k5455, axes, 300 + 37 * c);
+    const int n = static_cast<int>(r.via_points.rows()) - 1;
+    const std::vector<int> bounds = planning::window_bounds(Method::k5455, n, 4);
+    const std::vector<double> T = planning::lookahead_durations(r.via_points, r.limits);
+    ASSERT_EQ(static_cast<int>(T.size()), n);
+    for (double t : T) ASSERT_TRUE(std::isfinite(t) && t > 0.0);
+    Interpolator solver;
+    Trajectory whole;
+    ASSERT_TRUE(solver.build(Method::k434, r.via_points, T, {}, {}, whole));
+    long long interpolated = 0;
+    const auto chunked = planning::chunked_fit_states(r.via_points, T, {}, {}, bounds, 24,
+                                                      planning::kFitOverlap, &interpolated);
+    ASSERT_TRUE(chunked.is_ok());
+    EXPECT_GT(interpolated, n);  // overlaps: more than one whole-job interpolation
+    const auto rough = planning::chunked_fit_states(r.via_points, T, {}, {}, bounds, 24, 2);
+    ASSERT_TRUE(rough.is_ok());
+    double worst = 0.0, worst_rough = 0.0;
+    for (int a = 0; a < axes; ++a) {
+      const double scale[3] = {largest(whole, a, 1), largest(whole, a, 2), largest(whole, a, 3)};
+      for (std::size_t j = 1; j + 1 < bounds.size(); ++j) {
+        const BoundaryState exact = planning::state_at_knot(whole, bounds[j]);
+        const BoundaryState& s = chunked.value()[j];
+        const BoundaryState& q = rough.value()[j];
+        const double e[3] = {exact.velocity[a], exact.acceleration[a], exact.jerk[a]};
+        const double got[3] = {s.velocity[a], s.acceleration[a], s.jerk[a]};
+        const double got_rough[3] = {q.velocity[a], q.acceleration[a], q.jerk[a]};
+        for (int d = 0; d < 3; ++d) {
+          worst = std::max(worst, std::fabs(got[d] - e[d]) / scale[d]);
+          worst_rough = std::max(worst_rough, std::fabs(got_rough[d] - e[d]) / scale[d]);
+        }
+      }
+    }
+    EXPECT_LE(worst, 1e-9) << "case " << c;
+    EXPECT_GT(worst_rough, 1e-6) << "case " << c;
+  }
+}
+
+// The look-ahead durations follow the geometry: a straight line is crossed at the velocity
+// limit in its middle, a 90 degree corner is slower than the straight run before it, and a
+// repeated via point gets time to turn around in.
+TEST(Windowed, LookaheadDurationsFollowTheGeometry) {
+  const Limits table2 = Limits::symmetric(2, 225, 2400, 2400);
+  Eigen::MatrixXd line(401, 2);
+  for (int i = 0; i < line.rows(); ++i) line.row(i) << 2.0 * i, 0.0;  // 2 mm apart
+  const std::vector<double> T = planning::lookahead_durations(line, table2);
+  EXPECT_NEAR(T[200], 2.0 / 225.0, 1e-12);
+  EXPECT_GT(T[0], 5.0 * T[200]);    // from rest
+  EXPECT_GT(T[399], 5.0 * T[200]);  // to rest
+  Eigen::MatrixXd corner(201, 2);
+  for (int i = 0; i <= 100; ++i) corner.row(i) << 2.0 * i, 0.0;
+  for (int i = 101; i <= 200; ++i) corner.row(i) << 200.0, 2.0 * (i - 100);
+  const std::vector<double> Tc = planning::lookahead_durations(corner, table2);
+  EXPECT_GT(Tc[99], 2.0 * Tc[60]);
+  EXPECT_GT(Tc[100], 2.0 * Tc[140]);
+  Eigen::MatrixXd repeated = line.topRows(21);
+  repeated.row(10) = repeated.row(9);
+  const std::vector<double> Tr = planning::lookahead_durations(repeated, table2);
+  for (double t : Tr) EXPECT_TRUE(std::isfinite(t) && t > 0.0);
 }
 
 // A chunk reaches past its core by the stopping distance (S-curve braking from the velocity

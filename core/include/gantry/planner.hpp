@@ -78,6 +78,12 @@ struct PlanOptions {
   // past its core by an axis's stopping distance: memory O(chunk) instead of O(job). 0: one
   // 434 plan of the whole job, whatever its length.
   int estimate_chunk_segments = 0;
+  // The windowed mode's estimate of a rest-to-rest job of at least this many segments is the
+  // look-ahead one instead of the 434 plan (docs/planning.md, "The look-ahead estimate"):
+  // durations from the chord lengths, the angles at the via points and the limits, the junction
+  // states of a 434 fit at those durations, time O(n) with no search, memory O(chunk). 0: the
+  // 434 plan whatever the length.
+  int lookahead_estimate_segments = 0;
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "chunked_estimate.hpp"
+#include "lookahead_estimate.hpp"
 #include "windowed_problem.hpp"
 
 namespace gantry::planning {
@@ -261,7 +262,14 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
   int estimate_evaluations = 0;
   std::vector<double> T0;
   std::vector<BoundaryState> states(W + 1);
-  if (chunks_estimate(n, options)) {
+  if (lookahead_estimates(n, options) && rest_state(start) && rest_state(end)) {
+    // Long jobs: no search for the estimate, the durations from the geometry.
+    auto e = lookahead_estimate(via, start, end, limits, bounds);
+    if (!e) return e.status();
+    T0 = std::move(e.value().durations);
+    states = std::move(e.value().states);
+    estimate_evaluations = e.value().evaluations;
+  } else if (chunks_estimate(n, options)) {
     // Long jobs: the same estimate from overlapping chunks, in O(chunk) memory.
     auto e = chunked_estimate(via, start, end, limits, options, budget / 4, bounds);
     if (!e) return e.status();
