@@ -351,6 +351,9 @@ void lookahead_estimate_table() {
   jobs.push_back({"star at 1 mm", bench::star(1.0)});
   jobs.push_back({"raster 40 x 50", bench::raster(40, 50)});
   jobs.push_back({"rounded rectangle 2000", bench::rounded_rectangle(2000)});
+  jobs.push_back({"letters at 0.25 mm", bench::letters(0.25)});
+  jobs.push_back({"raster 100 x 50", bench::raster(100, 50)});
+  jobs.push_back({"star at 0.25 mm", bench::star(0.25)});
   double worst = 0.0, log_sum = 0.0;
   int count = 0;
   for (const bench::ContourJob& job : jobs) {
