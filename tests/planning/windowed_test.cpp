@@ -167,6 +167,21 @@ TEST(Windowed, RandomLongJobsAreFeasibleContinuousAndDeterministic) {
   }
 }
 
+// Planned, sound (expect_sound), within the budget, and the same plan (bit for bit) again and
+// with `pool`.
+void expect_sound_and_repeatable(const PlanRequest& r, ThreadPool& pool, const std::string& what) {
+  const auto p = plan_time_optimal(r);
+  ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
+  expect_sound(r, p.value(), what);
+  EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
+  PlanRequest threaded = r;
+  threaded.options.executor = &pool;
+  const auto again = plan_time_optimal(r), with_pool = plan_time_optimal(threaded);
+  ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
+  EXPECT_EQ(again.value().durations, p.value().durations) << what;
+  EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+}
+
 // The estimate in chunks (PlanOptions::estimate_chunk_segments): random long jobs of both
 // methods, random asymmetric limits, chunks of 16-32 segments (so 3-8 of them): the plan is as
 // sound as with the global estimate (feasible, continuous at every junction), deterministic and
@@ -186,16 +201,7 @@ TEST(Windowed, ChunkedEstimateIsFeasibleContinuousAndDeterministic) {
     const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
                              std::to_string(points) + " points, chunks of " +
                              std::to_string(r.options.estimate_chunk_segments) + ")";
-    const auto p = plan_time_optimal(r);
-    ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
-    expect_sound(r, p.value(), what);
-    EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
-    PlanRequest threaded = r;
-    threaded.options.executor = &pool;
-    const auto again = plan_time_optimal(r), with_pool = plan_time_optimal(threaded);
-    ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
-    EXPECT_EQ(again.value().durations, p.value().durations) << what;
-    EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+    expect_sound_and_repeatable(r, pool, what);
   }
 }
 
@@ -217,16 +223,7 @@ TEST(Windowed, LookaheadEstimateIsFeasibleContinuousAndDeterministic) {
     const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
                              std::to_string(points) + " points, " + std::to_string(axes) +
                              " axes, look-ahead estimate)";
-    const auto p = plan_time_optimal(r);
-    ASSERT_TRUE(p.is_ok()) << what << ": " << p.error().message;
-    expect_sound(r, p.value(), what);
-    EXPECT_LE(p.value().evaluations, r.options.max_evaluations) << what;
-    PlanRequest threaded = r;
-    threaded.options.executor = &pool;
-    const auto again = plan_time_optimal(r), with_pool = plan_time_optimal(threaded);
-    ASSERT_TRUE(again.is_ok() && with_pool.is_ok()) << what;
-    EXPECT_EQ(again.value().durations, p.value().durations) << what;
-    EXPECT_EQ(with_pool.value().durations, p.value().durations) << what;
+    expect_sound_and_repeatable(r, pool, what);
   }
 }
 

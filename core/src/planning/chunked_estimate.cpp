@@ -55,14 +55,19 @@ std::vector<int> core_bounds(const std::vector<int>& bounds, int per_chunk) {
 
 }  // namespace
 
+double longest_stopping_distance(const Limits& limits) {
+  double out = 0.0;
+  for (const AxisLimits& l : limits.axes) out = std::max(out, stopping_distance(l));
+  return out;
+}
+
 bool chunks_estimate(int segments, const PlanOptions& options) {
   const int c = options.estimate_chunk_segments;
   return c > 0 && segments > 2 * c;
 }
 
 int chunk_overlap(const Eigen::MatrixXd& via, const Limits& limits, int knot, int direction) {
-  double needed = 0.0;
-  for (const AxisLimits& l : limits.axes) needed = std::max(needed, stopping_distance(l));
+  const double needed = longest_stopping_distance(limits);
   const int last = static_cast<int>(via.rows()) - 1;
   double covered = 0.0;
   int k = 0;

@@ -49,4 +49,8 @@ int chunk_overlap(const Eigen::MatrixXd& via, const Limits& limits, int knot, in
 
 inline constexpr int kLeastChunkOverlap = 8;
 
+// The distance the slowest-stopping axis needs to stop from its velocity limit with its
+// acceleration and jerk limits (the S-curve's braking distance).
+double longest_stopping_distance(const Limits& limits);
+
 }  // namespace gantry::planning

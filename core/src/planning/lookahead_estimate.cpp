@@ -131,18 +131,6 @@ void pass(const std::vector<double>& chord, const std::vector<PathBounds>& path,
   }
 }
 
-// The distance an axis needs to stop from its velocity limit with its acceleration and jerk
-// limits, the longest of all axes: the stretch over which the speed caps are evened out.
-double stretch(const std::vector<AxisBounds>& lim) {
-  double out = 0.0;
-  for (const AxisBounds& l : lim) {
-    const double d =
-        l.v * l.j >= l.a * l.a ? 0.5 * l.v * (l.v / l.a + l.a / l.j) : l.v * std::sqrt(l.v / l.j);
-    out = std::max(out, d);
-  }
-  return kStretchFactor * out;
-}
-
 // The speed cap of every segment replaced by the least cap of the segments whose midpoints lie
 // within `reach` of its own along the path: a sliding minimum (a deque of candidates), O(n).
 void smooth_speed_caps(const std::vector<double>& chord, double reach,
@@ -192,7 +180,7 @@ std::vector<double> lookahead_durations(const Eigen::MatrixXd& via, const Limits
   // the cap) would speed up and slow down along every arc, and that takes the acceleration and
   // jerk the arc itself needs (the 434 plan of a helix keeps its speed even). The cap of every
   // segment is the least of the caps within a stretch of path around it.
-  smooth_speed_caps(chord, stretch(lim), path);
+  smooth_speed_caps(chord, kStretchFactor * longest_stopping_distance(limits), path);
   // The turn at every via point as a curvature vector: the change of direction over the mean of
   // the two chords. At speed v an axis then needs the acceleration v^2 |c_a|, and the jerk
   // v^3 |dc_a / ds|, the change of curvature between neighbouring via points (an isolated corner
@@ -243,18 +231,8 @@ std::vector<double> lookahead_durations(const Eigen::MatrixXd& via, const Limits
   pass(chord, path, cap, -1, accel, back_speed, back_time);
   pass(chord, path, back_speed, +1, accel, fore_speed, fore_time);
   std::vector<double> T(n);
-  double sum = 0.0;
-  int moving = 0;
-  for (int k = 0; k < n; ++k) {
-    T[k] = std::max(back_time[k], fore_time[k]);
-    if (T[k] > 0.0) {
-      sum += T[k];
-      ++moving;
-    }
-  }
-  // A segment that does not move still needs time to turn around in (as initial_durations).
-  const double fill = moving > 0 ? 0.25 * sum / moving : 1.0;
-  for (double& t : T) t = std::max(t, fill);
+  for (int k = 0; k < n; ++k) T[k] = std::max(back_time[k], fore_time[k]);
+  fill_resting_segments(T);
   return T;
 }
 

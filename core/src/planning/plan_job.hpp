@@ -34,6 +34,9 @@ struct SearchVariants {
 // Per segment, the slowest axis's time for its distance alone under each limit taken by
 // itself: the initial shape (only the shape matters much; the scale is fixed afterwards).
 std::vector<double> initial_durations(const Eigen::MatrixXd& via, const Limits& limits);
+// Gives every segment of zero duration (a via point repeated) a quarter of the mean duration
+// of the others: time to turn around in.
+void fill_resting_segments(std::vector<double>& T);
 
 // Splits the longest segments of `via` by `count` virtual via points, evenly placed on the
 // chord; `virtual_rows` receives the rows that are virtual.

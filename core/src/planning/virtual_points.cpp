@@ -10,8 +10,6 @@ namespace gantry::planning {
 std::vector<double> initial_durations(const Eigen::MatrixXd& via, const Limits& limits) {
   const int n = static_cast<int>(via.rows()) - 1;
   std::vector<double> T(n, 0.0);
-  double sum = 0.0;
-  int moving = 0;
   for (int k = 0; k < n; ++k) {
     for (int a = 0; a < static_cast<int>(via.cols()); ++a) {
       const AxisLimits& l = limits.axes[a];
@@ -20,15 +18,23 @@ std::vector<double> initial_durations(const Eigen::MatrixXd& via, const Limits& 
                    j = std::min(l.j_max, -l.j_min);
       T[k] = std::max({T[k], d / v, 2.0 * std::sqrt(d / acc), 2.0 * std::cbrt(d / j)});
     }
-    if (T[k] > 0.0) {
-      sum += T[k];
+  }
+  fill_resting_segments(T);
+  return T;
+}
+
+void fill_resting_segments(std::vector<double>& T) {
+  double sum = 0.0;
+  int moving = 0;
+  for (double t : T) {
+    if (t > 0.0) {
+      sum += t;
       ++moving;
     }
   }
   // A segment that does not move still needs time to turn around in; give it a share.
   const double fill = moving > 0 ? 0.25 * sum / moving : 1.0;
   for (double& t : T) t = std::max(t, fill);
-  return T;
 }
 
 Eigen::MatrixXd insert_virtual_points(const Eigen::MatrixXd& via, int count,
