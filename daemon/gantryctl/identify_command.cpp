@@ -72,6 +72,7 @@ Result<TraceModeFit> identify_from_trace_csv(std::string_view csv, const std::st
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   };
   const int ct = column("t"), cf = column("flags"), ca = column(axis + "_actual");
+  const int cw = column("t_woke");  // absent in a trace of gantryd before format 2
   if (ct < 0 || cf < 0) {
     return Error{ErrorCode::kBadInput,
                  source + ": not a gantryctl trace CSV (no t and flags columns in its header)"};
@@ -86,20 +87,22 @@ Result<TraceModeFit> identify_from_trace_csv(std::string_view csv, const std::st
     return Error{ErrorCode::kBadInput,
                  source + ": no column " + axis + "_actual (its axes: " + axes + ")"};
   }
-  std::vector<double> t, actual;
+  std::vector<double> t, woke, actual;
   std::vector<unsigned> flags;
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line[0] == '#') continue;
     const auto cells = split(line);
-    double tv = 0.0, fv = 0.0, av = 0.0;
+    double tv = 0.0, fv = 0.0, av = 0.0, wv = 0.0;
     if (cells.size() != header.size() || !read_cell(cells[ct], tv) || std::isnan(tv) ||
-        !read_cell(cells[cf], fv) || std::isnan(fv) || !read_cell(cells[ca], av)) {
+        !read_cell(cells[cf], fv) || std::isnan(fv) || !read_cell(cells[ca], av) ||
+        (cw >= 0 && (!read_cell(cells[cw], wv) || std::isnan(wv)))) {
       return Error{ErrorCode::kBadInput, source + ":" + std::to_string(line_no) +
                                              ": not a row of " + std::to_string(header.size()) +
                                              " numbers"};
     }
     t.push_back(tv);
+    woke.push_back(cw >= 0 ? wv : tv);
     flags.push_back(static_cast<unsigned>(fv));
     actual.push_back(av);
   }
@@ -117,49 +120,48 @@ Result<TraceModeFit> identify_from_trace_csv(std::string_view csv, const std::st
                      "was fetched?): the mode is fitted once the axes rest"};
   }
   TraceModeFit out;
+  out.timed = cw >= 0;
   const double from = t[static_cast<std::size_t>(last)] + skip_s;
   std::size_t first = static_cast<std::size_t>(last);
   while (first < t.size() && t[first] < from - 1e-9) ++first;
-  std::vector<double> y(actual.begin() + static_cast<std::ptrdiff_t>(first), actual.end());
-  if (y.size() < 2) {
+  if (t.size() - first < 2) {
     std::ostringstream os;
     os << source << ": " << t.size() - static_cast<std::size_t>(last) - 1
        << " rows at rest after the last setpoint, none after the " << skip_s
        << " s skipped: keep more ([trace] settle_cycles in gantryd's configuration)";
     return Error{ErrorCode::kBadInput, os.str()};
   }
-  const double dt = (t.back() - t[first]) / static_cast<double>(y.size() - 1);
-  // Rows whose actual did not come in time: linear between their neighbours (ends: the nearest).
-  for (std::size_t i = 0; i < y.size(); ++i) {
-    if (!std::isnan(y[i])) continue;
-    ++out.filled;
-    std::size_t a = i, b = i;
-    while (a > 0 && std::isnan(y[a])) --a;
-    while (b + 1 < y.size() && std::isnan(y[b])) ++b;
-    if (std::isnan(y[a]) && std::isnan(y[b])) {
-      return Error{ErrorCode::kBadInput, source + ": no actual position of axis " + axis +
-                                             " after the last setpoint (the drive did not report)"};
+  // A row's actual is the drive's answer to the next SYNC (docs/trace.md): it was sampled when
+  // the loop woke for the next row. Without wake-up times (or after a gap in the rows) the
+  // next SYNC is taken one nominal period later; that is all an old trace can say.
+  double period = std::numeric_limits<double>::infinity();
+  for (std::size_t i = first + 1; i < t.size(); ++i) period = std::min(period, t[i] - t[i - 1]);
+  std::vector<double> when, y;
+  for (std::size_t i = first; i < t.size(); ++i) {
+    if (std::isnan(actual[i])) {
+      ++out.filled;
+      continue;
     }
-    if (std::isnan(y[a])) {
-      y[i] = y[b];
-    } else if (std::isnan(y[b])) {
-      y[i] = y[a];
-    } else {
-      y[i] = y[a] + (y[b] - y[a]) * static_cast<double>(i - a) / static_cast<double>(b - a);
-    }
+    const bool next_sync = i + 1 < t.size() && t[i + 1] - t[i] < 1.5 * period;
+    when.push_back(next_sync ? woke[i + 1] : woke[i] + period);
+    y.push_back(actual[i]);
   }
-  if (out.filled * 10 > static_cast<int>(y.size())) {
+  if (y.empty()) {
+    return Error{ErrorCode::kBadInput, source + ": no actual position of axis " + axis +
+                                           " after the last setpoint (the drive did not report)"};
+  }
+  if (out.filled * 10 > static_cast<int>(t.size() - first)) {
     return Error{ErrorCode::kBadInput,
                  source +
                      ": more than a tenth of the window's rows lack the actual position of "
                      "axis " +
                      axis};
   }
-  auto fit = fit_damped_mode(y, dt, options);
+  auto fit = fit_damped_mode(when, y, options);
   if (!fit) return Error{fit.error().code, source + ": axis " + axis + ": " + fit.error().message};
   out.mode = fit.value();
   out.window_start_s = t[first];
-  out.window_s = t.back() - t[first];
+  out.window_s = when.back() - when.front();
   return out;
 }
 
@@ -245,7 +247,8 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
       << std::setprecision(4) << "  fitted on " << m.samples << " samples, " << fit.value().window_s
       << " s from t = " << fit.value().window_start_s << " s: amplitude " << m.amplitude * 1e3
       << " um, rms misfit " << m.rms_misfit * 1e3 << " um";
-  if (fit.value().filled > 0) out << ", " << fit.value().filled << " missing actuals interpolated";
+  if (fit.value().filled > 0) out << ", " << fit.value().filled << " missing actuals left out";
+  if (!fit.value().timed) out << " (a trace without wake-up times: timed by SYNC count)";
   out << "\n\n"
       << "gantryctl plan ... --suppress-mode " << f.str() << "," << z.str() << "\n\n"
       << "gantryd's configuration (docs/configuration.md):\n"

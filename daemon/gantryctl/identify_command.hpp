@@ -18,7 +18,9 @@ struct TraceModeFit {
   ModeFit mode;
   double window_start_s = 0.0;  // trace time of its first sample
   double window_s = 0.0;
-  int filled = 0;  // samples without an actual position, interpolated from their neighbours
+  int filled = 0;  // rows without an actual position, left out of the fit
+  // Fitted against the loop's wake-up times (t_woke); else (an older trace) SYNCs x period.
+  bool timed = false;
 };
 
 // The fit on the trace CSV `csv` (gantryctl trace's format) for axis `axis` (its column

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <vector>
 
 namespace gantry::cli {
 
@@ -18,11 +19,12 @@ struct LinearFit {
   Eigen::VectorXd residual;
 };
 
-LinearFit solve_linear(const Eigen::VectorXd& y, double dt, double sigma, double w) {
+LinearFit solve_linear(const Eigen::VectorXd& y, const Eigen::VectorXd& times, double sigma,
+                       double w) {
   const Eigen::Index n = y.size();
   Eigen::MatrixXd m(n, 3);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const double t = static_cast<double>(i) * dt;
+    const double t = times[i];
     const double e = std::exp(-sigma * t);
     m(i, 0) = 1.0;
     m(i, 1) = e * std::cos(w * t);
@@ -38,13 +40,32 @@ LinearFit solve_linear(const Eigen::VectorXd& y, double dt, double sigma, double
 
 Result<ModeFit> fit_damped_mode(std::span<const double> samples, double dt,
                                 const ModeFitOptions& o) {
+  std::vector<double> times(samples.size());
+  for (std::size_t i = 0; i < times.size(); ++i) times[i] = static_cast<double>(i) * dt;
+  if (!(dt > 0.0)) times.clear();
+  return fit_damped_mode(times, samples, o);
+}
+
+Result<ModeFit> fit_damped_mode(std::span<const double> sample_times,
+                                std::span<const double> samples, const ModeFitOptions& o) {
   const auto n = static_cast<Eigen::Index>(samples.size());
-  if (!(dt > 0.0) || n < 16) {
+  if (sample_times.size() != samples.size() || n < 16) {
     return Error{ErrorCode::kBadInput,
                  "too few samples to fit a mode (" + std::to_string(n) + ", at least 16)"};
   }
+  for (std::size_t i = 1; i < sample_times.size(); ++i) {
+    if (!(sample_times[i] > sample_times[i - 1])) {
+      return Error{ErrorCode::kBadInput,
+                   "the sample times do not increase (sample " + std::to_string(i) + ")"};
+    }
+  }
   const Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(samples.data(), n);
-  const double window = static_cast<double>(n - 1) * dt;
+  // Times from the window's first sample: the amplitude is the one there.
+  const Eigen::VectorXd times =
+      Eigen::Map<const Eigen::VectorXd>(sample_times.data(), n).array() - sample_times.front();
+  const double window = times[n - 1];
+  // The grid's top: a quarter of the (mean) sample rate.
+  const double dt = window / static_cast<double>(n - 1);
   // The grid: a frequency step of an eighth of the window's resolution finds the cost's valley,
   // which is about 1 / window wide.
   const double lo = std::max(o.min_hz, 1.0 / window);
@@ -58,7 +79,7 @@ Result<ModeFit> fit_damped_mode(std::span<const double> samples, double dt,
   const double df = 0.125 / window;
   double best_w = kTwoPi * lo, best_cost = INFINITY;
   for (double f = lo; f <= hi; f += df) {
-    const double cost = solve_linear(y, dt, 0.0, kTwoPi * f).residual.squaredNorm();
+    const double cost = solve_linear(y, times, 0.0, kTwoPi * f).residual.squaredNorm();
     if (cost < best_cost) {
       best_cost = cost;
       best_w = kTwoPi * f;
@@ -66,7 +87,7 @@ Result<ModeFit> fit_damped_mode(std::span<const double> samples, double dt,
   }
   // Levenberg-Marquardt on (sigma, w), the Jacobian of the residual by central differences.
   Eigen::Vector2d p(0.0, best_w);
-  LinearFit fit = solve_linear(y, dt, p[0], p[1]);
+  LinearFit fit = solve_linear(y, times, p[0], p[1]);
   double cost = fit.residual.squaredNorm();
   double lambda = 1e-3;
   bool converged = false;
@@ -77,9 +98,9 @@ Result<ModeFit> fit_damped_mode(std::span<const double> samples, double dt,
       Eigen::Vector2d a = p, b = p;
       a[k] += h[k];
       b[k] -= h[k];
-      jac.col(k) =
-          (solve_linear(y, dt, a[0], a[1]).residual - solve_linear(y, dt, b[0], b[1]).residual) /
-          (2.0 * h[k]);
+      jac.col(k) = (solve_linear(y, times, a[0], a[1]).residual -
+                    solve_linear(y, times, b[0], b[1]).residual) /
+                   (2.0 * h[k]);
     }
     const Eigen::Matrix2d jtj = jac.transpose() * jac;
     const Eigen::Vector2d g = jac.transpose() * fit.residual;
@@ -93,7 +114,7 @@ Result<ModeFit> fit_damped_mode(std::span<const double> samples, double dt,
         lambda *= 10.0;
         continue;
       }
-      LinearFit next = solve_linear(y, dt, q[0], q[1]);
+      LinearFit next = solve_linear(y, times, q[0], q[1]);
       const double c = next.residual.squaredNorm();
       if (c < cost) {
         converged = cost - c <= 1e-12 * cost;

@@ -32,5 +32,9 @@ struct ModeFitOptions {
 // `y` sampled every `dt` seconds. Refuses (kBadInput, with the reason) a window shorter than two
 // periods of the mode found, an oscillation not clearly above the misfit, and a growing one.
 Result<ModeFit> fit_damped_mode(std::span<const double> y, double dt, const ModeFitOptions& o = {});
+// The same for samples taken at `t` [s] (increasing, as many as `y`): a trace whose loop woke
+// late or missed periods (docs/trace.md, t_woke).
+Result<ModeFit> fit_damped_mode(std::span<const double> t, std::span<const double> y,
+                                const ModeFitOptions& o = {});
 
 }  // namespace gantry::cli

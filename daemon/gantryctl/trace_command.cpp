@@ -78,7 +78,7 @@ void write_trace_csv(const FetchedTrace& t, std::ostream& out) {
         << " cycles are missing: the RT loop's queue to the trace was full (a late housekeeping "
            "thread)\n";
   }
-  out << "t,job,index,flags";
+  out << "t,t_woke,job,index,flags";
   for (const auto& a : h.axes) {
     for (const char* c : {"_p", "_v", "_a", "_j", "_target", "_actual", "_following_error"}) {
       out << "," << a.name << c;
@@ -88,8 +88,9 @@ void write_trace_csv(const FetchedTrace& t, std::ostream& out) {
   const double period = h.period_us * 1e-6;
   const std::uint64_t first = t.rows.empty() ? 0 : t.rows.front().sync;
   for (const proto::TraceRow& r : t.rows) {
-    out << format_number(static_cast<double>(r.sync - first) * period) << "," << r.job_id << ","
-        << r.index << "," << int{r.flags};
+    out << format_number(static_cast<double>(r.sync - first) * period) << ","
+        << format_number(static_cast<double>(r.time_us) * 1e-6) << "," << r.job_id << "," << r.index
+        << "," << int{r.flags};
     for (int a = 0; a < axes; ++a) {
       out << "," << format_number(r.p[a]) << "," << format_number(r.v[a]) << ","
           << format_number(r.a[a]) << "," << format_number(r.j[a]) << ","

@@ -9,7 +9,7 @@ namespace {
 
 // Status bits of a row.
 constexpr std::uint8_t kFromRing = 1, kEnabled = 2, kSent = 4, kMoving = 8;
-constexpr std::size_t kRowFixed = 4 + 4 + 1 + 1 + 1 + 1 + 8;
+constexpr std::size_t kRowFixed = 4 + 4 + 1 + 1 + 1 + 1 + 8 + 8;
 constexpr std::size_t kRowPerAxis = 4 * 8 + 4 + 4;
 constexpr std::size_t kHeaderFixed = 1 + 1 + 2 + 6 * 4 + 1;
 
@@ -92,6 +92,7 @@ std::vector<std::uint8_t> encode_trace_rows(std::uint32_t first, std::span<const
     w.u8(valid);
     w.u8(0);
     w.u64(r.sync);
+    w.u64(static_cast<std::uint64_t>(r.time_us));
     for (int a = 0; a < axes; ++a) {
       w.f64(r.p[a]);
       w.f64(r.v[a]);
@@ -195,6 +196,7 @@ bool decode_trace_rows(std::span<const std::uint8_t> payload, int axes, std::vec
     const std::uint8_t valid = r.u8();
     r.at += 1;
     row.sync = r.u64();
+    row.time_us = static_cast<std::int64_t>(r.u64());
     for (int a = 0; a < axes; ++a) {
       row.p[a] = r.f64();
       row.v[a] = r.f64();

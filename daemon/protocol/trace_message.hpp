@@ -17,7 +17,8 @@
 
 namespace gantry::daemon::protocol {
 
-inline constexpr std::uint8_t kTraceFormat = 1;
+// 2: rows carry the loop's wake-up time (time_us).
+inline constexpr std::uint8_t kTraceFormat = 2;
 
 // One cycle that went to the drives (or was due to: `sent` false during a bus-off).
 struct TraceRow {
@@ -29,6 +30,9 @@ struct TraceRow {
   bool sent = false;        // RPDOs and SYNC went out
   bool moving = false;      // a job, a stop ramp or the loop's ramp moved the axes
   std::uint64_t sync = 0;   // the loop's count of cycles that went out
+  // When the RT loop woke for this cycle, in us after it woke for the job's first setpoint
+  // (CLOCK_MONOTONIC): unlike sync x period, it counts the periods a late loop missed.
+  std::int64_t time_us = 0;
   // Per axis, commanded: position [mm], velocity, acceleration, jerk; the target [counts].
   std::array<double, kMaxAxes> p{}, v{}, a{}, j{};
   std::array<std::int32_t, kMaxAxes> target{};

@@ -130,6 +130,7 @@ void CycleLoop::start(std::int64_t now) {
 
 void CycleLoop::run_once(std::int64_t now, const CycleTiming& timing) {
   now_ = now;
+  woke_ = timing.woke_ns != 0 ? timing.woke_ns : now;
   // Taken before this cycle's frames: a drive that vanishes takes its own state with it.
   was_energized_ = energized();
   watch_timing(timing, now);
@@ -708,6 +709,7 @@ void CycleLoop::trace_cycle(bool sent) {
   }
   e.sync = syncs_;
   e.moving = moving_ || ramping_;
+  e.woke_ns = woke_;
   if (trace_) trace_->push(e);
   if (job_trace_) job_trace_->push(e);
 }

@@ -85,6 +85,8 @@ struct SentSetpoint {
   std::array<bool, kMaxDrives> actual_valid{};  // fresh feedback from a drive that is not lost
   std::uint64_t sync = 0;
   bool moving = false;  // a job, a stop ramp or the loop's own ramp is moving the axes
+  // When the loop woke for this cycle (CycleTiming::woke_ns, else the cycle's time), ns.
+  std::int64_t woke_ns = 0;
 };
 using SetpointTrace = boost::lockfree::spsc_queue<SentSetpoint>;
 
@@ -209,6 +211,7 @@ class CycleLoop {
   bool jog_end_pending_ = false;  // ended this cycle: published after the commanded state
   std::uint32_t jog_end_why_ = 0;
   std::int64_t now_ = 0;
+  std::int64_t woke_ = 0;  // this cycle's wake-up (CycleTiming::woke_ns, else now_)
 };
 
 }  // namespace gantry::runtime

@@ -12,6 +12,10 @@ struct CycleTiming {
   // Periods skipped since the previous cycle: a wake-up a period or more late, or a previous
   // cycle whose body ran past the next deadline. 0 = on time.
   std::uint64_t missed = 0;
+  // When the RT thread woke for this cycle (CLOCK_MONOTONIC, ns): the job trace's time stamp,
+  // which counts the periods a late loop missed where the SYNC count does not. 0 = not measured
+  // (tests that inject the time): the cycle's deadline stands for it.
+  std::int64_t woke_ns = 0;
 };
 
 }  // namespace gantry::runtime

@@ -165,6 +165,7 @@ void RtThread::run(RtThreadOptions options) {
     const std::int64_t woke = monotonic_now_ns();
     latency_.record(woke - next);
     timing_.late_ns = woke - next;
+    timing_.woke_ns = woke;
     // Woken a period or more late: the cycle runs with the last grid point that has passed.
     std::int64_t skipped = 0;
     next = cycle_deadline(next, woke, period, &skipped);

@@ -47,6 +47,7 @@ void TraceStore::add(const SentSetpoint& e) {
     job_id_ = s.job_id;
     dropped_ = lost_ = 0;
     ++generation_;
+    start_ns_ = e.woke_ns;
     recording_ = true;
     settle_left_ = options_.settle_cycles + 1;
   } else if (!recording_ || (s.flags & kJogSetpoint)) {
@@ -69,6 +70,7 @@ void TraceStore::add(const SentSetpoint& e) {
     r.sent = e.sent;
     r.moving = e.moving;
     r.sync = e.sync;
+    r.time_us = (e.woke_ns - start_ns_) / 1000;
     for (int a = 0; a < options_.axes; ++a) {
       r.p[a] = s.position[a];
       r.v[a] = s.velocity[a];

@@ -57,6 +57,7 @@ class TraceStore {
   std::uint32_t job_id_ = 0;
   std::uint64_t dropped_ = 0, lost_ = 0, generation_ = 0;
   std::uint64_t last_sync_ = 0;
+  std::int64_t start_ns_ = 0;  // the loop's wake-up for the job's first setpoint
   bool recording_ = false;
   std::size_t settle_left_ = 0;
 };

@@ -102,5 +102,36 @@ TEST(Identify, FitsTheRowsAfterTheLastSetpointOfATraceCsv) {
   EXPECT_NE(running.error().message.find("the trace has no last setpoint"), std::string::npos);
 }
 
+// A loop on a loaded host that woke a period late once every 40 cycles: the drive moved on for two
+// periods between those SYNCs. Fitted against the rows' wake-up times (t_woke; a row's actual is
+// the answer to the next SYNC, sampled when the loop woke for the next row) the mode is found to
+// 0.2 %; against the SYNC count alone it reads 2.5 % high, as a trace without time stamps did.
+TEST(Identify, FitsAgainstTheLoopsWakeUpTimesWhenItMissedPeriods) {
+  const auto y = ringing(6.0, 0.03, 0.0, 3.2);  // one sample per ms of real time
+  auto real_ms = [](int row) { return row + row / 40; };
+  const int rows = 3000;
+  ASSERT_LT(static_cast<std::size_t>(real_ms(rows)), y.size());
+  auto csv = [&](bool with_woke) {
+    std::ostringstream out;
+    out << "t," << (with_woke ? "t_woke," : "") << "job,index,flags,x_actual\n";
+    for (int r = 0; r < rows; ++r) {
+      out << r * 1e-3 << ",";
+      if (with_woke) out << real_ms(r) * 1e-3 << ",";
+      out << "7," << std::min(r, 10) << "," << (r < 10 ? 0 : 2) << ","
+          << y[static_cast<std::size_t>(real_ms(r + 1))] << "\n";
+    }
+    return out.str();
+  };
+  auto timed = identify_from_trace_csv(csv(true), "run.csv", "x", 0.1, {});
+  ASSERT_TRUE(timed) << timed.error().message;
+  EXPECT_TRUE(timed.value().timed);
+  EXPECT_NEAR(timed.value().mode.frequency_hz, 6.0, 0.002 * 6.0);
+  EXPECT_NEAR(timed.value().mode.damping, 0.03, 0.1 * 0.03);
+  auto counted = identify_from_trace_csv(csv(false), "run.csv", "x", 0.1, {});
+  ASSERT_TRUE(counted) << counted.error().message;
+  EXPECT_FALSE(counted.value().timed);
+  EXPECT_GT(counted.value().mode.frequency_hz, 1.02 * 6.0);
+}
+
 }  // namespace
 }  // namespace gantry::cli

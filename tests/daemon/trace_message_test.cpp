@@ -21,6 +21,7 @@ TraceRow row(std::uint32_t i) {
   r.sent = i % 5 != 0;
   r.moving = i % 7 != 0;
   r.sync = 1'000'000'000'000ull + i;
+  r.time_us = 4'000'000'000'000ll + 997 * static_cast<std::int64_t>(i);  // beyond 32 bits
   for (int a = 0; a < 3; ++a) {
     r.p[a] = 0.1 * i + a + 1e-17;
     r.v[a] = -std::nextafter(123.456, 0.0) * (a + 1);
@@ -89,7 +90,7 @@ TEST(TraceMessage, WhatIsNotATraceIsRefusedByName) {
   auto bytes = encode_trace_header(h);
   bytes[0] = 9;
   EXPECT_FALSE(decode_trace_header(bytes, &why));
-  EXPECT_EQ(why, "trace format 9, expected 1");
+  EXPECT_EQ(why, "trace format 9, expected 2");
   bytes = encode_trace_header(h);
   bytes[1] = 7;
   EXPECT_FALSE(decode_trace_header(bytes, &why));
@@ -107,7 +108,7 @@ TEST(TraceMessage, WhatIsNotATraceIsRefusedByName) {
   chunk = encode_trace_rows(0, std::span(&r, 1), 3);
   chunk.pop_back();
   EXPECT_FALSE(decode_trace_rows(chunk, 3, &got, &why));
-  EXPECT_EQ(why, "trace rows: 139 bytes for 1 rows of 140");
+  EXPECT_EQ(why, "trace rows: 147 bytes for 1 rows of 148");
   EXPECT_TRUE(got.empty());
   EXPECT_FALSE(decode_trace_end(std::vector<std::uint8_t>(3, 0)));
 }

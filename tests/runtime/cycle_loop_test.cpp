@@ -586,6 +586,25 @@ TEST(CycleLoop, LateCyclesInARowAndALateWakeUpAreFaults) {
   EXPECT_EQ(late.shared.fault_detail.load(), 1u);
 }
 
+// The trace's time stamp (docs/trace.md, t_woke): the RT thread's wake-up when it measured one,
+// the cycle's own time when a test injects it.
+TEST(CycleLoop, EachRecordCarriesTheWakeUpOfItsCycle) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));
+  rig.step();
+  rig.drain_trace();
+  rig.now += kPeriod;
+  rig.net.set_time(rig.now);
+  rig.loop->run_once(rig.now, {340'000, 0, rig.now + 340'000});
+  rig.sim->pump(rig.now + kPeriod / 2);
+  rig.step();
+  const auto records = rig.drain_trace();
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].woke_ns, rig.now - kPeriod + 340'000);
+  EXPECT_EQ(records[1].woke_ns, rig.now);
+  EXPECT_EQ(records[1].sync, records[0].sync + 1);
+}
+
 TEST(RtThreadTiming, ABodyThatRunsPastTheNextDeadlineIsReportedToTheNextCycle) {
   RtThread rt;
   RtThreadOptions o;
@@ -602,6 +621,11 @@ TEST(RtThreadTiming, ABodyThatRunsPastTheNextDeadlineIsReportedToTheNextCycle) {
   rt.stop();
   ASSERT_GE(seen.size(), 7u);
   EXPECT_GE(seen[6].missed, 4u) << "the body of cycle 5 ran 11 ms of a 2 ms period";
+  // The wake-up the thread measured: after the cycle's deadline, and later than the last one's.
+  for (std::size_t k = 1; k < seen.size(); ++k) {
+    EXPECT_GT(seen[k].woke_ns, seen[k - 1].woke_ns) << "cycle " << k;
+  }
+  EXPECT_GE(seen[6].woke_ns - seen[5].woke_ns, 11'000'000);
   EXPECT_GE(rt.overruns(), 4u);
 }
 

@@ -257,7 +257,9 @@ TEST_F(TraceFetch, AJobLongerThanTheTraceKeepsItsFirstCyclesAndSaysSo) {
   EXPECT_EQ(l2, "# the trace is full: the first 200 of " + std::to_string(count + 50) +
                     " cycles are kept ([trace] cycles = 200)");
   EXPECT_EQ(
-      l3.rfind("t,job,index,flags,x_p,x_v,x_a,x_j,x_target,x_actual,x_following_error,y_p", 0), 0u);
+      l3.rfind("t,t_woke,job,index,flags,x_p,x_v,x_a,x_j,x_target,x_actual,x_following_error,y_p",
+               0),
+      0u);
 }
 
 TEST_F(TraceFetch, TheCsvHasTheDocumentedColumns) {

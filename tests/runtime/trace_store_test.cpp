@@ -14,7 +14,13 @@ namespace {
 
 // A record of the loop's cycle `sync` for `job`: its setpoint `index`, a target of 10 x sync
 // counts on every axis, and the actual the drives last reported: that of SYNC `sync - 1`, whose
-// target had taken effect one SYNC before (so 10 x (sync - 2)).
+// target had taken effect one SYNC before (so 10 x (sync - 2)). The loop woke for it at
+// woke_ns(sync): 1 ms a cycle with up to 150 us of latency.
+std::int64_t woke_ns(std::uint64_t sync) {
+  return 7'000'000'000 + static_cast<std::int64_t>(sync) * 1'000'000 +
+         static_cast<std::int64_t>(sync % 4) * 50'000;
+}
+
 SentSetpoint record(std::uint64_t sync, std::uint32_t job, std::uint32_t index, std::uint8_t flags,
                     bool moving) {
   SentSetpoint e;
@@ -35,6 +41,7 @@ SentSetpoint record(std::uint64_t sync, std::uint32_t job, std::uint32_t index, 
   e.enabled = e.sent = true;
   e.sync = sync;
   e.moving = moving;
+  e.woke_ns = woke_ns(sync);
   return e;
 }
 
@@ -84,6 +91,7 @@ TEST(TraceStore, EveryRowIsTheCycleAndTheDrivesAnswerToIt) {
     const std::uint64_t sync = 20 + k;
     EXPECT_EQ(r.sync, sync);
     EXPECT_EQ(r.index, std::min<std::uint32_t>(k, 99));
+    EXPECT_EQ(r.time_us, (woke_ns(sync) - woke_ns(20)) / 1000) << "row " << k;
     for (int a = 0; a < 3; ++a) {
       EXPECT_EQ(r.p[a], 0.01 * static_cast<double>(sync) + a);
       EXPECT_EQ(r.target[a], static_cast<std::int32_t>(10 * sync));
@@ -94,6 +102,32 @@ TEST(TraceStore, EveryRowIsTheCycleAndTheDrivesAnswerToIt) {
   }
   EXPECT_EQ(store.dropped(), 0u);
   EXPECT_EQ(store.lost(), 0u);
+}
+
+// A loop that woke late and skipped periods sent one SYNC for them: the time stamp says how long
+// the cycle really was, the SYNC count does not.
+TEST(TraceStore, TheTimeStampCountsThePeriodsALateLoopMissed) {
+  TraceStoreOptions o;
+  o.capacity = 100;
+  o.settle_cycles = 5;
+  TraceStore store(o);
+  const std::int64_t late[] = {0, 0, 3'000'000, 3'000'000, 3'400'000, 3'400'000};
+  for (std::uint32_t i = 0; i < 6; ++i) {
+    SentSetpoint e = record(40 + i, 9, i, i == 0 ? kFirstOfJob : 0, true);
+    e.woke_ns += late[i];
+    store.add(e);
+  }
+  ASSERT_EQ(store.rows().size(), 6u);
+  const std::int64_t expected_us[] = {0, 1'050, 5'100, 6'150, 7'400, 8'450};
+  for (std::size_t k = 0; k < 6; ++k) {
+    EXPECT_EQ(store.rows()[k].time_us, expected_us[k]) << "row " << k;
+    EXPECT_EQ(store.rows()[k].sync, 40 + k);
+  }
+  // A new job starts its clock again.
+  feed_job(store, 200, 10, 3, 0);
+  ASSERT_FALSE(store.rows().empty());
+  EXPECT_EQ(store.rows().front().time_us, 0);
+  EXPECT_EQ(store.rows()[1].time_us, (woke_ns(201) - woke_ns(200)) / 1000);
 }
 
 TEST(TraceStore, AStaleOrMissingAnswerLeavesTheActualUnknown) {

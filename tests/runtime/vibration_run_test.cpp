@@ -195,20 +195,15 @@ TEST_P(Identify, FindsTheDrivesModeAndItsValuesSuppressTheResidual) {
   modes << std::setprecision(4) << "[[axes.x.modes]]\nfrequency = " << m.frequency_hz
         << "\ndamping = " << std::setprecision(3) << m.damping << "\n";
   const MoveResult suppressed = run_move(machine(modes.str()), mode);
-  // The trace's time is its SYNCs times the period: a period the loaded host's loop missed is
-  // not in it while the drive moved on, and the fit finds the frequency that much higher (3
-  // missed of 2500 rows: 4.006 Hz, 1.2 um left). With none missed the goal holds as planned; with
-  // a few, 3 um; with many (a sanitizer's build on two busy cores: 43 missed, 4.088 Hz, 10 um of
-  // 90) the identified values must still take away four fifths of the residual. The fix is a
-  // time stamp per trace row (docs/vibration.md).
-  const double goal = missed == 0    ? 1e-3
-                      : missed <= 10 ? 3e-3
-                                     : std::max(3e-3, 0.2 * plain.residual_mm);
-  EXPECT_LE(suppressed.residual_mm, goal) << missed << " periods missed; " << suppressed.log;
+  // The fit runs against the loop's wake-up times (the trace's t_woke): a period a loaded host's
+  // loop missed is in them, as it is in the drive's motion, so the goal holds however many were
+  // missed (with SYNCs x period as the time, 43 missed read 4.088 Hz and left 10 um of 90).
+  EXPECT_TRUE(fit.value().timed);
+  EXPECT_LE(suppressed.residual_mm, 1e-3) << missed << " periods missed; " << suppressed.log;
   EXPECT_GT(plain.residual_mm, 2.0 * 1e-3);  // 90 um at 4 Hz, 3.6 um at 8 Hz (damping 0.05)
-  std::cout << "identified " << m.frequency_hz << " Hz, damping " << m.damping << "; residual "
-            << plain.residual_mm * 1e3 << " um without, " << suppressed.residual_mm * 1e3
-            << " um with\n";
+  std::cout << "identified " << m.frequency_hz << " Hz, damping " << m.damping << " (" << missed
+            << " periods missed); residual " << plain.residual_mm * 1e3 << " um without, "
+            << suppressed.residual_mm * 1e3 << " um with\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, Identify, ::testing::Values(SimMode{4.0, 0.02}, SimMode{8.0, 0.05}),
