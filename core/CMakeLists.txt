@@ -45,5 +45,6 @@ target_sources(gantry_core PRIVATE
   src/planning/chunked_estimate.cpp
   src/planning/one_cycle.cpp
   src/planning/suppress_modes.cpp
+  src/planning/residual_constraints.cpp
 )
 target_link_libraries(gantry_core PRIVATE NLopt::nlopt)

@@ -30,14 +30,24 @@ Result<Plan> plan_time_optimal(const PlanRequest& request) {
   }
   if (!request.options.suppress_modes.empty()) {
     if (Status s = planning::check_suppression_request(request); !s) return s;
-    // The retiming works on one global interpolation (timing.hpp's problem): the time-optimal
-    // plan of that kind is its start.
-    PlanRequest global = request;
-    global.options.windowing = PlanOptions::Windowing::kOff;
-    global.options.point_to_point = false;
-    Result<Plan> base = plan_by_search(global);
+    // The retiming works on the search's timing problems (the point-to-point construction has
+    // none): a windowed plan is retimed in its last windows, a global one as a whole. Where the
+    // windows cannot be brought within the tolerance (and windowing is not forced), the global
+    // plan is retimed instead.
+    PlanRequest search = request;
+    search.options.point_to_point = false;
+    Result<Plan> base = plan_by_search(search);
     if (!base) return base;
-    return planning::suppress_modes(global, std::move(base).value());
+    if (base.value().windows == 1) return planning::suppress_modes(search, std::move(base).value());
+    Result<Plan> windowed = planning::suppress_modes(search, std::move(base).value());
+    if (windowed || windowed.error().code != ErrorCode::kInfeasible ||
+        request.options.windowing == PlanOptions::Windowing::kOn) {
+      return windowed;
+    }
+    search.options.windowing = PlanOptions::Windowing::kOff;
+    Result<Plan> global = plan_by_search(search);
+    if (!global) return global;
+    return planning::suppress_modes(search, std::move(global).value());
   }
   if (request.options.point_to_point && is_point_to_point(request)) {
     return plan_point_to_point(request);

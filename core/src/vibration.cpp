@@ -64,10 +64,22 @@ Status validate_modes(std::span<const VibrationMode> modes, int axes) {
   return {};
 }
 
+double damped_angular_frequency(double frequency_hz, double damping) {
+  return 2.0 * std::numbers::pi * frequency_hz * std::sqrt(1.0 - damping * damping);
+}
+
+Complex mode_pole(double frequency_hz, double damping) {
+  return {-damping * 2.0 * std::numbers::pi * frequency_hz,
+          damped_angular_frequency(frequency_hz, damping)};
+}
+
 double residual_amplitude(const Trajectory& traj, int axis, double frequency_hz, double damping) {
-  const double w = 2.0 * std::numbers::pi * frequency_hz;
-  const double wd = w * std::sqrt(1.0 - damping * damping);
-  const Complex lambda(-damping * w, wd);
+  return std::abs(residual_phasor(traj, axis, frequency_hz, damping)) /
+         damped_angular_frequency(frequency_hz, damping);
+}
+
+Complex residual_phasor(const Trajectory& traj, int axis, double frequency_hz, double damping) {
+  const Complex lambda = mode_pole(frequency_hz, damping);
   const double end = traj.duration();
   Complex z = 0.0;
   for (int k = 0; k < traj.segments(); ++k) {
@@ -95,7 +107,16 @@ double residual_amplitude(const Trajectory& traj, int axis, double frequency_hz,
     for (int n = 0; n < 4; ++n) share -= b[n] * moments[n];
     z += std::exp(lambda * (end - traj.knot(k + 1))) * d * share;
   }
-  return std::abs(z) / wd;
+  return z;
+}
+
+Complex residual_sensitivity(const Trajectory& traj, int axis, double frequency_hz,
+                             double damping) {
+  constexpr double h = 1e-4;  // relative: the phasor is smooth in f, 1e-8 left of the derivative
+  const double up = frequency_hz * (1.0 + h), down = frequency_hz * (1.0 - h);
+  return (residual_phasor(traj, axis, up, damping) / damped_angular_frequency(up, damping) -
+          residual_phasor(traj, axis, down, damping) / damped_angular_frequency(down, damping)) /
+         (std::log(up) - std::log(down));
 }
 
 std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
@@ -105,7 +126,9 @@ std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
     const VibrationMode& mode = modes[m];
     auto add = [&](int axis) {
       out.push_back({static_cast<int>(m), axis, mode.frequency_hz, mode.damping,
-                     residual_amplitude(traj, axis, mode.frequency_hz, mode.damping)});
+                     residual_amplitude(traj, axis, mode.frequency_hz, mode.damping),
+                     std::abs(residual_sensitivity(traj, axis, mode.frequency_hz, mode.damping)) *
+                         kRobustFrequencyError});
     };
     if (mode.axes.empty()) {
       for (int a = 0; a < traj.axes(); ++a) add(a);

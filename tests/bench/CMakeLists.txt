@@ -50,6 +50,11 @@ if(GANTRY_BENCHMARKS)
   target_link_libraries(vibration_bench PRIVATE gantry_core gantry_sim gantry_test_support)
   target_compile_definitions(vibration_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
   gantry_warnings(vibration_bench)
+  # Vibration-aware timing of windowed plans against the global retiming (docs/vibration.md).
+  add_executable(suppression_bench suppression_bench.cpp)
+  target_link_libraries(suppression_bench PRIVATE gantry_core gantry_test_support)
+  target_compile_definitions(suppression_bench PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
+  gantry_warnings(suppression_bench)
 
   # One job from a CSV planned in-process (long jobs beyond gantryctl's caps), docs/planning.md.
   add_executable(plan_file_bench plan_file_bench.cpp)

@@ -1,15 +1,18 @@
 // The residual vibration's closed form (vibration.hpp) against a numerical integration of the
-// mode, and the vibration-aware timing (PlanOptions::suppress_modes): residual within the
-// tolerance, limits and via points exact, refusals with their reason.
+// mode, and the vibration-aware timing (PlanOptions::suppress_modes) of global and windowed
+// plans: residual within the tolerance, limits and via points exact, refusals with their reason.
 
 #include "gantry/vibration.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <numbers>
 #include <string>
 
+#include "contour_jobs.hpp"
 #include "gantry/planner.hpp"
 #include "task_csv.hpp"
 
@@ -119,6 +122,109 @@ TEST(Vibration, SuppressedPlanMeetsTheToleranceWithinTheLimits) {
   const Result<Plan> again = plan_time_optimal(r);
   ASSERT_TRUE(again);
   EXPECT_EQ(again.value().durations, plan.durations);
+}
+
+// What windowed retiming rests on: the phasor of a motion is that of its pieces, each carried to
+// the end by e^{lambda T} of what follows (vibration.hpp).
+TEST(Vibration, PhasorsOfPiecesLaidEndToEndAddUp) {
+  PlanRequest r = task("circle", Method::k5455);
+  r.options.windowing = PlanOptions::Windowing::kOn;
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  ASSERT_GT(p.value().windows, 2);
+  for (int axis = 0; axis < 3; ++axis) {
+    std::complex<double> z = 0.0;
+    Interpolator solver;
+    Trajectory piece;
+    for (int w = 0; w < p.value().windows; ++w) {
+      ASSERT_TRUE(build_window(p.value(), w, solver, piece));
+      z = std::exp(mode_pole(4.0, 0.02) * piece.duration()) * z +
+          residual_phasor(piece, axis, 4.0, 0.02);
+    }
+    const std::complex<double> whole = residual_phasor(p.value().trajectory, axis, 4.0, 0.02);
+    EXPECT_NEAR(std::abs(z - whole), 0.0, 1e-9 * std::max(1.0, std::abs(whole))) << axis;
+    EXPECT_NEAR(std::abs(whole) / damped_angular_frequency(4.0, 0.02),
+                residual_amplitude(p.value().trajectory, axis, 4.0, 0.02), 1e-15);
+  }
+}
+
+// A job kAuto windows is retimed windowed (docs/vibration.md, "Windowed plans"): the residual
+// within the tolerance, the limits and the via points kept, and faster than the global
+// interpolation retimed (5.38 s against 5.83 s on the pick-and-place at 4 Hz); a plan kept as
+// its timing only (lay_out false) gets the same timing and the same predicted residuals.
+TEST(Vibration, AWindowedPlanIsRetimedInItsWindows) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  EXPECT_STREQ(planning_mode(plan), "windowed");
+  ASSERT_EQ(plan.residuals.size(), 3u);
+  for (const ModeResidual& m : plan.residuals) {
+    EXPECT_LE(m.residual, 1e-3) << "axis " << m.axis;
+    EXPECT_NEAR(m.residual, residual_amplitude(plan.trajectory, m.axis, 4.0, 0.02), 1e-12);
+  }
+  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
+  int row = 0;
+  for (int i = 0; i < plan.via_points.rows(); ++i) {
+    if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), i) !=
+        plan.virtual_rows.end()) {
+      continue;
+    }
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(plan.trajectory.state(a, plan.trajectory.knot(i)).p, r.via_points(row, a), 1e-9)
+          << "via point " << row << " axis " << a;
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, r.via_points.rows());
+  // The price against the time-optimal windowed plan, and against the global retiming.
+  EXPECT_LE(plan.metrics.duration, 1.05 * plan.time_optimal_duration);
+  PlanRequest global = r;
+  global.options.windowing = PlanOptions::Windowing::kOff;
+  const Result<Plan> g = plan_time_optimal(global);
+  ASSERT_TRUE(g) << g.error().message;
+  EXPECT_STREQ(planning_mode(g.value()), "global");
+  EXPECT_LT(plan.metrics.duration, g.value().metrics.duration);
+
+  PlanRequest timing_only = r;
+  timing_only.options.lay_out = false;
+  const Result<Plan> t = plan_time_optimal(timing_only);
+  ASSERT_TRUE(t) << t.error().message;
+  EXPECT_FALSE(t.value().laid_out());
+  EXPECT_EQ(t.value().durations, plan.durations);
+  ASSERT_EQ(t.value().residuals.size(), plan.residuals.size());
+  for (std::size_t k = 0; k < plan.residuals.size(); ++k) {
+    EXPECT_NEAR(t.value().residuals[k].residual, plan.residuals[k].residual, 1e-12);
+    EXPECT_NEAR(t.value().residuals[k].sensitivity, plan.residuals[k].sensitivity, 1e-9);
+  }
+}
+
+// A long windowed job is retimed in its last windows only: the head's timing is the plan's
+// without modes, to the bit.
+TEST(Vibration, ALongJobIsRetimedInItsTail) {
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.via_points = bench::rounded_rectangle(40);
+  r.limits = Limits::symmetric(3, 225, 2400, 2400);
+  const Result<Plan> plain = plan_time_optimal(r);
+  ASSERT_TRUE(plain) << plain.error().message;
+  ASSERT_STREQ(planning_mode(plain.value()), "windowed");
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  ASSERT_STREQ(planning_mode(plan), "windowed");
+  for (const ModeResidual& m : plan.residuals) EXPECT_LE(m.residual, 1e-3) << "axis " << m.axis;
+  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
+  ASSERT_EQ(plan.durations.size(), plain.value().durations.size());
+  const int changed_from = static_cast<int>(
+      std::mismatch(plan.durations.begin(), plan.durations.end(), plain.value().durations.begin())
+          .first -
+      plan.durations.begin());
+  EXPECT_GT(changed_from, static_cast<int>(plan.durations.size()) / 2);
+  EXPECT_LT(changed_from, static_cast<int>(plan.durations.size()));
+  EXPECT_LE(plan.metrics.duration, 1.05 * plain.value().metrics.duration);
 }
 
 TEST(Vibration, RefusalsSayWhy) {

@@ -10,6 +10,7 @@
 //
 // Pure computation, no allocation.
 
+#include <complex>
 #include <span>
 #include <string>
 #include <vector>
@@ -26,7 +27,14 @@ struct VibrationMode {
   double frequency_hz = 0.0;
   double damping = 0.0;
   std::vector<int> axes;
+  // The robust variant (docs/vibration.md): the residual's derivative by the log-frequency,
+  // times kRobustFrequencyError, is kept within the tolerance too (as ZVD zeroes it), so that a
+  // mode a few per cent off the given frequency is still left nearly at rest.
+  bool robust = false;
 };
+
+// The frequency error the robust variant's derivative constraint is sized for (relative).
+inline constexpr double kRobustFrequencyError = 0.1;
 
 // The predicted residual of one mode on one axis: the amplitude of the free oscillation left at
 // the end of the motion [mm].
@@ -36,6 +44,9 @@ struct ModeResidual {
   double frequency_hz = 0.0;
   double damping = 0.0;
   double residual = 0.0;
+  // |d(Z / w_d) / d ln f| x kRobustFrequencyError [mm]: to first order, the residual's change
+  // when the frequency is that far off.
+  double sensitivity = 0.0;
 };
 
 // Frequency finite and > 0, damping within [0, 1), axes within [0, axes) and not repeated.
@@ -43,6 +54,20 @@ Status validate_modes(std::span<const VibrationMode> modes, int axes);
 
 // |Z| / w_d of the mode driven by axis `axis` of `traj` (see above) [mm].
 double residual_amplitude(const Trajectory& traj, int axis, double frequency_hz, double damping);
+
+// Z itself (above), the mode's free oscillation at the end of `traj` as a complex number, and the
+// pole lambda: for a trajectory A followed by B, Z = e^{lambda T_B} Z_A + Z_B, so the Zs of
+// pieces laid end to end (the windows of a windowed plan) add up.
+std::complex<double> residual_phasor(const Trajectory& traj, int axis, double frequency_hz,
+                                     double damping);
+std::complex<double> mode_pole(double frequency_hz, double damping);
+// w_d = w sqrt(1 - zeta^2) [rad/s]: |Z| / w_d is the amplitude.
+double damped_angular_frequency(double frequency_hz, double damping);
+
+// d(Z / w_d) / d ln f (central differences in the frequency): how fast the residual phasor turns
+// with a frequency error.
+std::complex<double> residual_sensitivity(const Trajectory& traj, int axis, double frequency_hz,
+                                          double damping);
 
 // The residual of every mode on every axis it acts on, in the order of `modes` then axes.
 std::vector<ModeResidual> mode_residuals(const Trajectory& traj,

@@ -3,7 +3,10 @@
 // closed form of vibration.hpp), oscillating in it: a uniform slow-down moves it through zeros
 // and peaks, so the time-optimal plan is the start and SLSQP trades the timing of the segments
 // against each other, from a few starting scales, keeping the fastest plan that meets both the
-// limits and the tolerance.
+// limits and the tolerance. A global plan is retimed as one timing problem; a windowed plan in
+// its last windows (the whole job when it is short), the earlier ones kept: the residual of the
+// whole motion is the sum of the windows' phasors (vibration.hpp), so the tail's timing can
+// cancel what the head leaves.
 
 #include "suppress_modes.hpp"
 
@@ -16,6 +19,9 @@
 #include "gantry/metrics.hpp"
 #include "gantry/timing.hpp"
 #include "gantry/vibration.hpp"
+#include "residual_constraints.hpp"
+#include "windowed.hpp"
+#include "windowed_problem.hpp"
 
 namespace gantry::planning {
 
@@ -42,14 +48,147 @@ bool is_at_rest(const BoundaryState& s) {
   return true;
 }
 
-// The problem SLSQP sees: the total time over the timing problem's variables, under the
-// limits (exact Jacobian) and one residual constraint per mode and axis (forward differences).
+// The residual constraints' values at a point of the timing model being retimed, and their
+// gradient by forward differences (the residual is smooth and cheap).
+class ResidualSource {
+ public:
+  virtual ~ResidualSource() = default;
+  virtual int size() const = 0;
+  // The model was evaluated at x just before.
+  virtual Status values(std::span<const double> x, std::span<double> out) = 0;
+  // `at`: values(x). Row j of `gradient` (size() x x.size()) is constraint j's.
+  virtual Status gradient(std::span<const double> x, std::span<const double> at,
+                          std::span<double> gradient) = 0;
+};
+
+using Complex = std::complex<double>;
+
+// One global interpolation (timing.hpp's problem): its trajectory at every point.
+class GlobalResidual final : public ResidualSource {
+ public:
+  GlobalResidual(TimingProblem& tp, const ResidualConstraints& rc)
+      : tp_(tp), rc_(rc), z_(rc.probes()) {}
+  int size() const override { return rc_.size(); }
+  Status values(std::span<const double>, std::span<double> out) override {
+    rc_.phasors(tp_.trajectory(), z_);
+    rc_.values(z_, out);
+    return {};
+  }
+  Status gradient(std::span<const double> x, std::span<const double> at,
+                  std::span<double> grad) override {
+    const std::size_t n = x.size();
+    std::vector<double> xi(x.begin(), x.end()), vi(rc_.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      const double h = kStep * std::max(1.0, std::abs(x[i]));
+      xi[i] = x[i] + h;
+      if (Status s = tp_.evaluate(xi, nullptr); !s) return s;
+      if (Status s = values(xi, vi); !s) return s;
+      for (std::size_t j = 0; j < vi.size(); ++j) grad[j * n + i] = (vi[j] - at[j]) / h;
+      xi[i] = x[i];
+    }
+    return {};
+  }
+
+ private:
+  TimingProblem& tp_;
+  const ResidualConstraints& rc_;
+  std::vector<Complex> z_;
+};
+
+// The last windows of a windowed plan (a WindowedProblem of their own), after a head whose
+// phasors are fixed: every window is rebuilt from the decoded point, and a difference step
+// rebuilds only the windows whose durations or boundary states it changed.
+class TailResidual final : public ResidualSource {
+ public:
+  TailResidual(const WindowedProblem& problem, Method method, const Eigen::MatrixXd& via,
+               std::vector<Complex> head, const ResidualConstraints& rc)
+      : problem_(problem), method_(method), via_(via), head_(std::move(head)), rc_(rc) {}
+  int size() const override { return rc_.size(); }
+
+  Status values(std::span<const double> x, std::span<double> out) override {
+    problem_.decode(x, durations_, states_);
+    const int W = problem_.windows(), P = rc_.probes();
+    window_z_.assign(static_cast<std::size_t>(W) * P, Complex{});
+    for (int w = 0; w < W; ++w) {
+      if (Status s = window_phasors(durations_, states_, w, &window_z_[std::size_t(w) * P]); !s) {
+        return s;
+      }
+    }
+    compose(durations_, window_z_, out);
+    return {};
+  }
+
+  Status gradient(std::span<const double> x, std::span<const double> at,
+                  std::span<double> grad) override {
+    const std::size_t n = x.size();
+    const int W = problem_.windows(), P = rc_.probes();
+    const std::vector<int>& b = problem_.bounds();
+    std::vector<double> xi(x.begin(), x.end()), vi(rc_.size()), d;
+    std::vector<BoundaryState> st;
+    std::vector<Complex> z;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double h = kStep * std::max(1.0, std::abs(x[i]));
+      xi[i] = x[i] + h;
+      problem_.decode(xi, d, st);
+      z = window_z_;
+      for (int w = 0; w < W; ++w) {
+        bool changed = !same(st[w], states_[w]) || !same(st[w + 1], states_[w + 1]);
+        for (int k = b[w]; k < b[w + 1] && !changed; ++k) changed = d[k] != durations_[k];
+        if (!changed) continue;
+        if (Status s = window_phasors(d, st, w, &z[std::size_t(w) * P]); !s) return s;
+      }
+      compose(d, z, vi);
+      for (std::size_t j = 0; j < vi.size(); ++j) grad[j * n + i] = (vi[j] - at[j]) / h;
+      xi[i] = x[i];
+    }
+    return {};
+  }
+
+ private:
+  static bool same(const BoundaryState& a, const BoundaryState& b) {
+    return a.velocity == b.velocity && a.acceleration == b.acceleration && a.jerk == b.jerk;
+  }
+  Status window_phasors(const std::vector<double>& d, const std::vector<BoundaryState>& st, int w,
+                        Complex* out) {
+    if (Status s = build_window(method_, via_, d, problem_.bounds(), st, w, solver_, piece_); !s) {
+      return s;
+    }
+    rc_.phasors(piece_, std::span(out, rc_.probes()));
+    return {};
+  }
+  void compose(const std::vector<double>& d, const std::vector<Complex>& z,
+               std::span<double> out) const {
+    const int W = problem_.windows(), P = rc_.probes();
+    const std::vector<int>& b = problem_.bounds();
+    std::vector<Complex> acc = head_;
+    for (int w = 0; w < W; ++w) {
+      double T = 0.0;
+      for (int k = b[w]; k < b[w + 1]; ++k) T += d[k];
+      rc_.append(acc, std::span(&z[std::size_t(w) * P], P), T);
+    }
+    rc_.values(acc, out);
+  }
+
+  const WindowedProblem& problem_;
+  Method method_;
+  const Eigen::MatrixXd& via_;
+  std::vector<Complex> head_;
+  const ResidualConstraints& rc_;
+  Interpolator solver_;
+  Trajectory piece_;
+  std::vector<double> durations_;
+  std::vector<BoundaryState> states_;
+  std::vector<Complex> window_z_;  // per window, per probe, at the last values()
+};
+
+// The problem SLSQP sees: the total time over the timing model's variables, under the limits
+// (exact Jacobian) and the residual constraints (forward differences), each aimed at `target`.
 class Retiming {
  public:
-  Retiming(TimingProblem& tp, std::span<const VibrationMode> modes, double target, double t0)
-      : tp_(tp), modes_(modes), target_(target), t0_(t0) {}
+  Retiming(TimingModel& tp, ResidualSource& residuals, double target, double t0)
+      : tp_(tp), source_(residuals), target_(target), t0_(t0) {}
 
-  int residual_constraints() const { return static_cast<int>(r_.size()); }
+  int residual_constraints() const { return source_.size(); }
   const Status& error() const { return error_; }
 
   // Evaluates everything at x once (NLopt asks for the objective and the constraints at the
@@ -61,31 +200,21 @@ class Retiming {
     have_ = true;
     g_.resize(tp_.constraints());
     jac_.resize(static_cast<std::size_t>(tp_.constraints()) * n);
+    r_.resize(source_.size());
+    grad_.assign(r_.size() * n, 0.0);
     if (Status s = tp_.evaluate(x_, g_.data(), jac_.data()); !s) {
       error_ = s;
       return false;
     }
-    r_ = residuals();
-    grad_.assign(r_.size() * n, 0.0);
-    std::vector<double> xi = x_;
-    for (int i = 0; i < n; ++i) {
-      const double h = kStep * std::max(1.0, std::abs(x_[i]));
-      xi[i] = x_[i] + h;
-      if (Status s = tp_.evaluate(xi, nullptr); !s) {
-        error_ = s;
-        return false;
-      }
-      const std::vector<double> ri = residuals();
-      for (std::size_t j = 0; j < r_.size(); ++j) grad_[j * n + i] = (ri[j] - r_[j]) / h;
-      xi[i] = x_[i];
+    if (Status s = source_.values(x_, r_); !s) {
+      error_ = s;
+      return false;
+    }
+    if (Status s = source_.gradient(x_, r_, grad_); !s) {
+      error_ = s;
+      return false;
     }
     return true;
-  }
-
-  std::vector<double> residuals() const {
-    std::vector<double> r;
-    for (const ModeResidual& m : mode_residuals(tp_.trajectory(), modes_)) r.push_back(m.residual);
-    return r;
   }
 
   static double objective(unsigned n, const double* x, double* grad, void* data) {
@@ -130,18 +259,109 @@ class Retiming {
     if (grad != nullptr) std::fill(grad, grad + static_cast<std::size_t>(m) * n, 0.0);
   }
 
-  TimingProblem& tp_;
-  std::span<const VibrationMode> modes_;
+  TimingModel& tp_;
+  ResidualSource& source_;
   double target_, t0_;
   std::vector<double> x_, g_, jac_, r_, grad_;
   bool have_ = false;
   Status error_;
 };
 
-double largest(const std::vector<ModeResidual>& r) {
-  double worst = 0.0;
-  for (const ModeResidual& m : r) worst = std::max(worst, m.residual);
-  return worst;
+// The fastest point of `tp` SLSQP finds from each starting scale that meets the limits and
+// every residual constraint within the tolerance, or the least residual it reached.
+struct Retimed {
+  std::vector<double> x;  // empty: none met the tolerance
+  double closest = 0.0, closest_total = 0.0;
+};
+
+Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& source,
+               const PlanOptions& o, double t0, double start_residual, double good_enough,
+               int iterates, Status& error) {
+  const int n = tp.variables();
+  const double target = kTargetFraction * o.residual_tolerance;
+  const int budget = std::max(1, o.max_evaluations);
+  Retimed out;
+  out.closest = start_residual;
+  out.closest_total = t0;
+  double best_total = std::numeric_limits<double>::infinity();
+  std::vector<double> r(source.size());
+
+  // Checks x exactly (the limits to the feasibility tolerance, every residual to the
+  // tolerance), after the exact time scaling that makes a nearly feasible point tight.
+  auto accept = [&](std::vector<double> x) {
+    if (!tp.evaluate(x, nullptr)) return;
+    if (tp.scalable() && tp.tight_scale() > 1.0) {
+      const double shift = std::log(tp.tight_scale());
+      for (int k = 0; k < tp.segments(); ++k) x[k] += shift;
+      if (!tp.evaluate(x, nullptr)) return;
+    }
+    if (!tp.scalable()) {
+      // A tail from a state that is not at rest: a common slow-down is no exact scaling, but
+      // for the few 1e-7 SLSQP leaves above a limit it is close enough (and moves the residual
+      // by as little), so the durations are lengthened by a few times that until it holds.
+      const std::vector<double> from = x;
+      const double v = tp.max_violation();
+      if (v > o.feasibility_tolerance && !(v < 1e-4)) return;
+      for (int k = 0; k < 12 && tp.max_violation() > o.feasibility_tolerance; ++k) {
+        x = from;
+        const double shift = std::log1p(v * std::pow(2.0, k));
+        for (int s = 0; s < tp.segments(); ++s) x[s] += shift;
+        if (!tp.evaluate(x, nullptr)) return;
+      }
+    }
+    if (tp.max_violation() > o.feasibility_tolerance) return;
+    if (!source.values(x, r)) return;
+    const double worst = r.empty() ? 0.0 : *std::max_element(r.begin(), r.end());
+    const double total = tp.total_time(x);
+    if (worst < out.closest) {
+      out.closest = worst;
+      out.closest_total = total;
+    }
+    if (worst <= o.residual_tolerance && total < best_total) {
+      best_total = total;
+      out.x = std::move(x);
+    }
+  };
+
+  for (double scale : kStartScales) {
+    if (tp.evaluations() >= budget || best_total <= good_enough * t0) break;
+    std::vector<double> x(x0.begin(), x0.end());
+    for (int k = 0; k < tp.segments(); ++k) x[k] += std::log(scale);
+    Retiming problem(tp, source, target, t0);
+    if (!problem.at(x.data())) {
+      error = problem.error();
+      return out;
+    }
+    nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(n));
+    std::vector<double> lb(n), ub(n);
+    for (int i = 0; i < n; ++i) {
+      lb[i] = tp.lower_bound(i);
+      ub[i] = tp.upper_bound(i);
+    }
+    opt.set_lower_bounds(lb);
+    opt.set_upper_bounds(ub);
+    opt.set_min_objective(&Retiming::objective, &problem);
+    opt.add_inequality_mconstraint(&Retiming::limits, &problem,
+                                   std::vector<double>(tp.constraints(), 1e-12));
+    opt.add_inequality_mconstraint(&Retiming::vibration, &problem,
+                                   std::vector<double>(problem.residual_constraints(), 1e-9));
+    opt.set_ftol_rel(1e-9);
+    opt.set_xtol_rel(1e-9);
+    const int left = budget - tp.evaluations();
+    opt.set_maxeval(std::max(1, std::min(iterates, left / (n + 1))));
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const std::exception&) {
+      // A roundoff-limited or failed run still leaves its last point in x: checked below.
+    }
+    if (!problem.error().is_ok()) {
+      error = problem.error();
+      return out;
+    }
+    accept(x);
+  }
+  return out;
 }
 
 }  // namespace
@@ -171,91 +391,63 @@ Status check_suppression_request(const PlanRequest& request) {
   return {};
 }
 
-Result<Plan> suppress_modes(const PlanRequest& request, Plan base) {
-  const PlanOptions& o = request.options;
-  base.residuals = mode_residuals(base.trajectory, o.suppress_modes);
-  if (largest(base.residuals) <= o.residual_tolerance) return base;
+namespace {
 
+// Variables of the tail a windowed plan is retimed in: within these the SLSQP subproblem stays
+// small (a few times the planner's own max_refined_variables).
+constexpr int kMostTailVariables = 48;
+// The tail's starting scales stop at the first retiming within this of its time-optimal time
+// (its SLSQP runs cost more than the global one's: docs/vibration.md measures both).
+constexpr double kGoodEnough = 1.01;
+// NLopt evaluations of one tail run: a tail that does not start at rest cannot be made feasible
+// by a rescaling afterwards, so SLSQP must converge to the limits itself.
+constexpr int kTailIterates = 600;
+
+Error refusal(const PlanOptions& o, int evaluations, const Retimed& r, double t0) {
+  std::ostringstream os;
+  os << "no timing within the limits brings every residual below " << o.residual_tolerance
+     << " mm (" << evaluations << " evaluations): the least reached is " << r.closest << " mm at "
+     << r.closest_total / t0 << "x the time-optimal plan's time; raise the "
+     << "tolerance or the limits, or check the mode's frequency";
+  return Error{ErrorCode::kInfeasible, os.str()};
+}
+
+// The worst of the residual constraints of a plan's trajectory (laid out or window by window).
+double worst_constraint(const Plan& plan, const ResidualConstraints& rc) {
+  std::vector<Complex> acc(rc.probes()), z(rc.probes());
+  Interpolator solver;
+  Trajectory piece;
+  for (int w = 0; w < plan.windows; ++w) {
+    const Trajectory* t = &plan.trajectory;
+    if (plan.windows > 1 || !plan.laid_out()) {
+      if (!build_window(plan, w, solver, piece)) return std::numeric_limits<double>::infinity();
+      t = &piece;
+    }
+    rc.phasors(*t, z);
+    rc.append(acc, z, t->duration());
+  }
+  std::vector<double> v(rc.size());
+  rc.values(acc, v);
+  return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+}
+
+Result<Plan> retime_global(const PlanRequest& request, Plan base, const ResidualConstraints& rc,
+                           double start_worst) {
+  const PlanOptions& o = request.options;
   TimingProblem tp;
   if (Status s = tp.setup(request.method, base.via_points, base.virtual_rows, request.start,
                           request.end, request.limits, base.durations);
       !s) {
     return s;
   }
-  const int n = tp.variables();
   const double t0 = base.metrics.duration;
-  const double target = kTargetFraction * o.residual_tolerance;
-  const int budget = std::max(1, o.max_evaluations);
-
-  std::vector<double> best_x;
-  double best_total = std::numeric_limits<double>::infinity();
-  double closest = largest(base.residuals);  // the least worst residual seen, for the refusal
-  double closest_total = t0;
-
-  // Checks x exactly (the limits to the feasibility tolerance, every residual to the
-  // tolerance), after the exact time scaling that makes a nearly feasible point tight.
-  auto accept = [&](std::vector<double> x) {
-    if (!tp.evaluate(x, nullptr)) return;
-    if (tp.scalable() && tp.tight_scale() > 1.0) {
-      const double shift = std::log(tp.tight_scale());
-      for (int k = 0; k < tp.segments(); ++k) x[k] += shift;
-      if (!tp.evaluate(x, nullptr)) return;
-    }
-    if (tp.max_violation() > o.feasibility_tolerance) return;
-    const double worst = largest(mode_residuals(tp.trajectory(), o.suppress_modes));
-    const double total = tp.total_time(x);
-    if (worst < closest) {
-      closest = worst;
-      closest_total = total;
-    }
-    if (worst <= o.residual_tolerance && total < best_total) {
-      best_total = total;
-      best_x = std::move(x);
-    }
-  };
-
-  for (double scale : kStartScales) {
-    if (tp.evaluations() >= budget) break;
-    std::vector<double> x = tp.initial_variables();
-    for (int k = 0; k < tp.segments(); ++k) x[k] += std::log(scale);
-    Retiming problem(tp, o.suppress_modes, target, t0);
-    if (!problem.at(x.data())) return problem.error();
-    nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(n));
-    std::vector<double> lb(n), ub(n);
-    for (int i = 0; i < n; ++i) {
-      lb[i] = tp.lower_bound(i);
-      ub[i] = tp.upper_bound(i);
-    }
-    opt.set_lower_bounds(lb);
-    opt.set_upper_bounds(ub);
-    opt.set_min_objective(&Retiming::objective, &problem);
-    opt.add_inequality_mconstraint(&Retiming::limits, &problem,
-                                   std::vector<double>(tp.constraints(), 1e-12));
-    opt.add_inequality_mconstraint(&Retiming::vibration, &problem,
-                                   std::vector<double>(problem.residual_constraints(), 1e-9));
-    opt.set_ftol_rel(1e-9);
-    opt.set_xtol_rel(1e-9);
-    const int left = budget - tp.evaluations();
-    opt.set_maxeval(std::max(1, std::min(kIterates, left / (n + 1))));
-    double f = 0.0;
-    try {
-      opt.optimize(x, f);
-    } catch (const std::exception&) {
-      // A roundoff-limited or failed run still leaves its last point in x: checked below.
-    }
-    if (!problem.error().is_ok()) return problem.error();
-    accept(x);
-  }
-
-  if (best_x.empty()) {
-    std::ostringstream os;
-    os << "no timing within the limits brings every residual below " << o.residual_tolerance
-       << " mm (" << tp.evaluations() << " evaluations): the least reached is " << closest
-       << " mm at " << closest_total / t0 << "x the time-optimal plan's time; raise the "
-       << "tolerance or the limits, or check the mode's frequency";
-    return Error{ErrorCode::kInfeasible, os.str()};
-  }
-  if (Status s = tp.evaluate(best_x, nullptr); !s) return s;
+  GlobalResidual source(tp, rc);
+  Status error;
+  const Retimed r =
+      retime(tp, tp.initial_variables(), source, o, t0, start_worst, 0.0, kIterates, error);
+  if (!error) return error;
+  if (r.x.empty()) return refusal(o, tp.evaluations(), r, t0);
+  if (Status s = tp.evaluate(r.x, nullptr); !s) return s;
   if (Status s = check_limits(tp.trajectory(), request.limits, o.feasibility_tolerance); !s) {
     return s;
   }
@@ -265,8 +457,127 @@ Result<Plan> suppress_modes(const PlanRequest& request, Plan base) {
   plan.via_points = tp.via_points();
   plan.evaluations += tp.evaluations();
   plan.metrics = compute_metrics(plan.trajectory);
-  plan.residuals = mode_residuals(plan.trajectory, o.suppress_modes);
   plan.time_optimal_duration = t0;
+  return plan;
+}
+
+// The windowed plan retimed in its last windows (as many as kMostTailVariables allow, the whole
+// job when it is short): a WindowedProblem of the tail from the state at its first via point,
+// the head's phasors fixed.
+Result<Plan> retime_windowed(const PlanRequest& request, Plan base, const ResidualConstraints& rc,
+                             double start_worst) {
+  const PlanOptions& o = request.options;
+  const int W = base.windows, axes = static_cast<int>(base.via_points.cols());
+  const std::vector<int>& bounds = base.window_first_segment;
+  int first = W - 1;  // the tail's first window
+  while (first > 0 &&
+         (bounds[W] - bounds[first - 1]) + 3 * axes * (W - first) <= kMostTailVariables) {
+    --first;
+  }
+  const int b0 = bounds[first], segments = bounds[W] - b0;
+  std::vector<Complex> head(rc.probes()), z(rc.probes());
+  {
+    Interpolator solver;
+    Trajectory piece;
+    for (int w = 0; w < first; ++w) {
+      if (Status s = build_window(base, w, solver, piece); !s) return s;
+      rc.phasors(piece, z);
+      rc.append(head, z, piece.duration());
+    }
+  }
+  const Eigen::MatrixXd via = base.via_points.middleRows(b0, segments + 1);
+  std::vector<int> tail_bounds;
+  for (int w = first; w <= W; ++w) tail_bounds.push_back(bounds[w] - b0);
+  const std::vector<BoundaryState> junctions(base.window_states.begin() + first,
+                                             base.window_states.end());
+  const std::span<const double> tail_durations(base.durations.data() + b0,
+                                               static_cast<std::size_t>(segments));
+  WindowedProblem tp;
+  if (Status s =
+          tp.setup(request.method, via, tail_bounds, base.window_states[first],
+                   base.window_states[W], request.limits, tail_durations, junctions, o.executor);
+      !s) {
+    return s;
+  }
+  double tail_t0 = 0.0;
+  for (double d : tail_durations) tail_t0 += d;
+  const double t0 = base.metrics.duration;
+  TailResidual source(tp, request.method, via, head, rc);
+  Status error;
+  const Retimed r = retime(tp, tp.initial_variables(), source, o, tail_t0, start_worst, kGoodEnough,
+                           kTailIterates, error);
+  if (!error) return error;
+  if (r.x.empty()) {
+    Retimed whole = r;
+    whole.closest_total += t0 - tail_t0;
+    return refusal(o, tp.evaluations(), whole, t0);
+  }
+  std::vector<double> durations;
+  std::vector<BoundaryState> states;
+  tp.decode(r.x, durations, states);
+  Plan plan = std::move(base);
+  std::copy(durations.begin(), durations.end(), plan.durations.begin() + b0);
+  std::copy(states.begin(), states.end(), plan.window_states.begin() + first);
+  if (Status s = build_windows(plan.method, plan.via_points, plan.durations,
+                               plan.window_first_segment, plan.window_states, request.limits,
+                               o.feasibility_tolerance, o.lay_out, plan.trajectory, plan.metrics);
+      !s) {
+    return s;
+  }
+  if (plan.laid_out()) plan.metrics = compute_metrics(plan.trajectory);
+  plan.evaluations += tp.evaluations();
+  plan.time_optimal_duration = t0;
+  return plan;
+}
+
+// The residual of every mode on every axis of a plan, laid out or not.
+std::vector<ModeResidual> plan_residuals(const Plan& plan, std::span<const VibrationMode> modes) {
+  if (plan.laid_out()) return mode_residuals(plan.trajectory, modes);
+  // Window by window: every mode's residual and its sensitivity (a robust probe for all).
+  std::vector<VibrationMode> robust(modes.begin(), modes.end());
+  for (VibrationMode& m : robust) m.robust = true;
+  const int axes = static_cast<int>(plan.via_points.cols());
+  const ResidualConstraints rc(robust, axes);
+  std::vector<Complex> acc(rc.probes()), z(rc.probes());
+  Interpolator solver;
+  Trajectory piece;
+  for (int w = 0; w < plan.windows; ++w) {
+    if (!build_window(plan, w, solver, piece)) return {};
+    rc.phasors(piece, z);
+    rc.append(acc, z, piece.duration());
+  }
+  std::vector<double> v(rc.size());
+  rc.values(acc, v);
+  std::vector<ModeResidual> out;
+  std::size_t c = 0;
+  for (std::size_t m = 0; m < modes.size(); ++m) {
+    auto add = [&](int a) {
+      out.push_back(
+          {static_cast<int>(m), a, modes[m].frequency_hz, modes[m].damping, v[c], v[c + 1]});
+      c += 2;
+    };
+    if (modes[m].axes.empty()) {
+      for (int a = 0; a < axes; ++a) add(a);
+    } else {
+      for (int a : modes[m].axes) add(a);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<Plan> suppress_modes(const PlanRequest& request, Plan base) {
+  const PlanOptions& o = request.options;
+  const ResidualConstraints rc(o.suppress_modes, static_cast<int>(request.via_points.cols()));
+  const double start_worst = worst_constraint(base, rc);
+  if (start_worst <= o.residual_tolerance) {
+    base.residuals = plan_residuals(base, o.suppress_modes);
+    return base;
+  }
+  Result<Plan> plan = base.windows > 1 ? retime_windowed(request, std::move(base), rc, start_worst)
+                                       : retime_global(request, std::move(base), rc, start_worst);
+  if (plan) plan.value().residuals = plan_residuals(plan.value(), o.suppress_modes);
   return plan;
 }
 

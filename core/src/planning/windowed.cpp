@@ -53,6 +53,46 @@ Status build_window(Method method, const Eigen::MatrixXd& via, std::span<const d
                       out);
 }
 
+Status build_windows(Method method, const Eigen::MatrixXd& via, std::span<const double> durations,
+                     const std::vector<int>& bounds, const std::vector<BoundaryState>& states,
+                     const Limits& limits, double tolerance, bool lay_out, Trajectory& whole,
+                     Metrics& metrics) {
+  const int W = static_cast<int>(bounds.size()) - 1;
+  metrics = Metrics{};
+  Interpolator solver;
+  Trajectory piece;
+  std::vector<int> degrees;
+  std::vector<double> coefficients;  // per segment, per axis, poly::kCoefficients
+  for (int w = 0; w < W; ++w) {
+    if (Status s = build_window(method, via, durations, bounds, states, w, solver, piece); !s) {
+      return s;
+    }
+    if (Status s = check_limits(piece, limits, tolerance); !s) return s;
+    if (!lay_out) {
+      // Checked and measured, then dropped: the plan keeps its timing only.
+      metrics = merge_metrics(metrics, compute_metrics(piece));
+      continue;
+    }
+    for (int k = 0; k < piece.segments(); ++k) {
+      degrees.push_back(piece.degree(k));
+      for (int a = 0; a < piece.axes(); ++a) {
+        coefficients.insert(coefficients.end(), piece.coefficients(k, a),
+                            piece.coefficients(k, a) + poly::kCoefficients);
+      }
+    }
+  }
+  if (!lay_out) return {};
+  const int axes = static_cast<int>(via.cols());
+  whole.reset(axes, durations, degrees);
+  for (int k = 0; k < whole.segments(); ++k) {
+    for (int a = 0; a < axes; ++a) {
+      std::copy_n(&coefficients[(static_cast<std::size_t>(k) * axes + a) * poly::kCoefficients],
+                  poly::kCoefficients, whole.coefficients(k, a));
+    }
+  }
+  return {};
+}
+
 Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points) {
   const Method m = request.method;
   if (m != Method::k5455 && m != Method::k545) {
@@ -95,7 +135,6 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
                                        const std::vector<BoundaryState>& states,
                                        int estimate_evaluations) {
   const int n = static_cast<int>(via.rows()) - 1;
-  const int W = static_cast<int>(bounds.size()) - 1;
   WindowedProblem problem;
   if (Status s =
           problem.setup(method, via, bounds, start, end, limits, T0, states, options.executor);
@@ -147,45 +186,10 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
   for (int attempt = 0; attempt < 8; ++attempt) {
     ++attempts;
     problem.decode(xb, out.job.durations, out.states);
-    std::vector<int> degrees;
-    Trajectory whole;
-    Interpolator solver;
-    Trajectory piece;
-    verdict = {};
-    out.metrics = Metrics{};
-    std::vector<std::vector<double>> coefficients;
-    for (int w = 0; w < W && verdict.is_ok(); ++w) {
-      const int len = bounds[w + 1] - bounds[w];
-      verdict = build_window(method, via, out.job.durations, bounds, out.states, w, solver, piece);
-      if (!verdict) break;
-      verdict = check_limits(piece, limits, 0.25 * options.feasibility_tolerance);
-      if (!options.lay_out) {
-        // Checked and measured, then dropped: the plan keeps its timing only.
-        if (verdict.is_ok()) out.metrics = merge_metrics(out.metrics, compute_metrics(piece));
-        continue;
-      }
-      for (int k = 0; k < len && verdict.is_ok(); ++k) {
-        degrees.push_back(piece.degree(k));
-        std::vector<double> c;
-        for (int a = 0; a < piece.axes(); ++a) {
-          c.insert(c.end(), piece.coefficients(k, a),
-                   piece.coefficients(k, a) + poly::kCoefficients);
-        }
-        coefficients.push_back(std::move(c));
-      }
-    }
-    if (verdict.is_ok() && !options.lay_out) break;
-    if (verdict.is_ok()) {
-      whole.reset(static_cast<int>(via.cols()), out.job.durations, degrees);
-      for (int k = 0; k < n; ++k) {
-        for (int a = 0; a < whole.axes(); ++a) {
-          std::copy_n(&coefficients[k][static_cast<std::size_t>(a) * poly::kCoefficients],
-                      poly::kCoefficients, whole.coefficients(k, a));
-        }
-      }
-      out.job.trajectory = std::move(whole);
-      break;
-    }
+    verdict = build_windows(method, via, out.job.durations, bounds, out.states, limits,
+                            0.25 * options.feasibility_tolerance, options.lay_out,
+                            out.job.trajectory, out.metrics);
+    if (verdict.is_ok()) break;
     if (verdict.code() != ErrorCode::kInfeasible) return verdict;
     for (int k = 0; k < n; ++k) xb[k] += 1e-12 * std::pow(10.0, attempt);
   }

@@ -39,6 +39,14 @@ Status build_window(Method method, const Eigen::MatrixXd& via, std::span<const d
                     const std::vector<int>& bounds, const std::vector<BoundaryState>& states, int w,
                     Interpolator& solver, Trajectory& out);
 
+// Builds every window of a windowed timing and checks it against `limits` (relative
+// `tolerance`): laid out one after another into `whole` when `lay_out`, else measured into
+// `metrics` and dropped. The refusal of the first window that fails.
+Status build_windows(Method method, const Eigen::MatrixXd& via, std::span<const double> durations,
+                     const std::vector<int>& bounds, const std::vector<BoundaryState>& states,
+                     const Limits& limits, double tolerance, bool lay_out, Trajectory& whole,
+                     Metrics& metrics);
+
 // Why a job cannot be windowed when windowing is forced (PlanOptions::Windowing::kOn).
 Status check_windowing(const PlanRequest& request, int segments, std::size_t virtual_points);
 
