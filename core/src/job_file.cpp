@@ -230,17 +230,21 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
   if (auto n = root.get("options")) {
     const toml::table* t = n->as_table();
     if (!t) return rd.error_at(n, "options", "must be a table");
-    if (Status s = rd.check_keys(
-            *t, "options.",
-            {"max_evaluations", "virtual_points", "windowed", "jerk_ramp", "residual_tolerance"});
+    if (Status s = rd.check_keys(*t, "options.",
+                                 {"max_evaluations", "virtual_points", "windowed", "jerk_ramp",
+                                  "residual_tolerance", "sensitivity_tolerance"});
         !s)
       return s.error();
-    if (auto e = t->get("residual_tolerance")) {
-      auto v = rd.number(*e, "options.residual_tolerance");
+    for (auto [key, out] :
+         {std::pair{"residual_tolerance", &job.request.options.residual_tolerance},
+          std::pair{"sensitivity_tolerance", &job.request.options.sensitivity_tolerance}}) {
+      const toml::node* e = t->get(key);
+      if (!e) continue;
+      const std::string name = std::string("options.") + key;
+      auto v = rd.number(*e, name);
       if (!v) return v.error();
-      if (!(v.value() > 0.0))
-        return rd.error_at(e, "options.residual_tolerance", "must be a positive length [mm]");
-      job.request.options.residual_tolerance = v.value();
+      if (!(v.value() > 0.0)) return rd.error_at(e, name, "must be a positive length [mm]");
+      *out = v.value();
     }
     if (auto e = t->get("windowed")) {
       auto v = e->value<std::string>();
@@ -279,7 +283,7 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
     for (std::size_t i = 0; i < arr->size(); ++i) {
       const toml::table& t = *(*arr)[i].as_table();
       const std::string key = "modes[" + std::to_string(i) + "]";
-      if (Status s = rd.check_keys(t, key + ".", {"frequency", "damping", "axes"}); !s)
+      if (Status s = rd.check_keys(t, key + ".", {"frequency", "damping", "axes", "robust"}); !s)
         return s.error();
       VibrationMode mode;
       const toml::node* f = t.get("frequency");
@@ -295,6 +299,11 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
       if (!(dv.value() >= 0.0 && dv.value() < 1.0))
         return rd.error_at(d, key + ".damping", "must be a damping ratio within [0, 1)");
       mode.damping = dv.value();
+      if (const toml::node* r = t.get("robust")) {
+        auto b = r->value<bool>();
+        if (!r->is_boolean() || !b) return rd.error_at(r, key + ".robust", "must be true or false");
+        mode.robust = *b;
+      }
       if (const toml::node* a = t.get("axes")) {
         const toml::array* names = a->as_array();
         if (!names || names->empty())

@@ -40,8 +40,12 @@ Result<Plan> plan_time_optimal(const PlanRequest& request) {
     if (!base) return base;
     if (base.value().windows == 1) return planning::suppress_modes(search, std::move(base).value());
     Result<Plan> windowed = planning::suppress_modes(search, std::move(base).value());
+    // The global retiming differentiates the residual through every segment: on long jobs it
+    // takes minutes (55 s for a 120-point spiral), so only short jobs fall back to it.
+    const auto segments = static_cast<int>(request.via_points.rows()) - 1;
     if (windowed || windowed.error().code != ErrorCode::kInfeasible ||
-        request.options.windowing == PlanOptions::Windowing::kOn) {
+        request.options.windowing == PlanOptions::Windowing::kOn ||
+        segments > request.options.max_refined_segments) {
       return windowed;
     }
     search.options.windowing = PlanOptions::Windowing::kOff;

@@ -141,7 +141,7 @@ std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
 
 std::string describe(const VibrationMode& mode) {
   std::ostringstream os;
-  os << mode.frequency_hz << " Hz, damping " << mode.damping;
+  os << mode.frequency_hz << " Hz, damping " << mode.damping << (mode.robust ? ", robust" : "");
   return os.str();
 }
 

@@ -291,7 +291,7 @@ Status read_axis_modes(const Reader& rd, const toml::table& t, const std::string
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const toml::table& m = *(*arr)[i].as_table();
     const std::string k = key + "[" + std::to_string(i) + "]";
-    GANTRY_TRY(rd.check_keys(m, k + ".", {"frequency", "damping"}));
+    GANTRY_TRY(rd.check_keys(m, k + ".", {"frequency", "damping", "robust"}));
     for (const char* required : {"frequency", "damping"}) {
       if (!m.contains(required)) {
         return rd.error_at(&m, k + "." + required,
@@ -315,6 +315,10 @@ Status read_axis_modes(const Reader& rd, const toml::table& t, const std::string
       return rd.error_at(
           m.get("damping"), k + ".damping",
           "must be a damping ratio within [0, 1), got " + format_number(mode.damping));
+    }
+    if (const toml::node* r = m.get("robust")) {
+      if (!r->is_boolean()) return rd.error_at(r, k + ".robust", "must be true or false");
+      mode.robust = *r->value<bool>();
     }
     a.modes.push_back(std::move(mode));
   }

@@ -42,10 +42,14 @@ const std::vector<OptionSpec> kOptions = {
     {"windowed", "on|off|auto",
      "cut 5455 / 545 jobs into windows at via points (default auto: where it plans faster)"},
     {"threads", "N", "threads for the windows of long jobs (default 1)"},
-    {"suppress-mode", "F,ZETA",
+    {"suppress-mode", "F,ZETA[,robust]",
      "keep the residual vibration of a mode of F Hz and damping ratio ZETA (every axis) within "
-     "--residual-tol after the motion (repeatable; adds to the job file's [[modes]])"},
+     "--residual-tol after the motion (repeatable; adds to the job file's [[modes]]); robust: "
+     "also within it to first order when the frequency is 10 % off"},
     {"residual-tol", "MM", "residual vibration allowed with --suppress-mode [mm] (default 0.001)"},
+    {"sensitivity-tol", "MM",
+     "what a 10 % frequency error may add, to first order, to a robust mode's residual [mm] "
+     "(default 0.003)"},
     {"config", "gantryd.toml",
      "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
      "gantryd configuration instead of their defaults"},
@@ -243,19 +247,27 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
     job.request.options.windowing = *mode;
   }
   for (const std::string& text : args.get_all("suppress-mode")) {
-    auto v = parse_number_list(text, "--suppress-mode");
+    constexpr std::string_view kRobust = ",robust";
+    const bool robust = text.ends_with(kRobust);
+    const std::string numbers = robust ? text.substr(0, text.size() - kRobust.size()) : text;
+    auto v = parse_number_list(numbers, "--suppress-mode");
     if (!v || v.value().size() != 2) {
-      err << "gantryctl plan: --suppress-mode expects F,ZETA (frequency in Hz, damping ratio), "
-             "got '"
+      err << "gantryctl plan: --suppress-mode expects F,ZETA or F,ZETA,robust (frequency in Hz, "
+             "damping ratio), got '"
           << text << "'\n";
       return kExitUsage;
     }
-    job.request.options.suppress_modes.push_back({v.value()[0], v.value()[1], {}});
+    job.request.options.suppress_modes.push_back({v.value()[0], v.value()[1], {}, robust});
   }
   if (auto t = args.get("residual-tol")) {
     auto v = parse_positive(*t, "--residual-tol");
     if (!v) return refuse(err, v.error());
     job.request.options.residual_tolerance = v.value();
+  }
+  if (auto t = args.get("sensitivity-tol")) {
+    auto v = parse_positive(*t, "--sensitivity-tol");
+    if (!v) return refuse(err, v.error());
+    job.request.options.sensitivity_tolerance = v.value();
   }
   std::unique_ptr<ThreadPool> pool;
   if (auto n = args.get("threads")) {

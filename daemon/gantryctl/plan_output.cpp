@@ -70,15 +70,17 @@ nlohmann::json report_json(const PlanReport& r) {
   }
   j["mode"] = r.mode;
   j["windows"] = r.windows;
-  // Vibration-aware timing: the predicted residual per mode and axis [mm], and the price of
-  // the suppression (this plan's time over the time-optimal plan's).
+  // Vibration-aware timing: the predicted residual per mode and axis [mm], its sensitivity (to
+  // first order, its change with the frequency 10 % off [mm]), and the price of the suppression
+  // (this plan's time over the time-optimal plan's).
   j["residuals"] = nlohmann::json::array();
   for (const ModeResidual& m : r.residuals) {
     j["residuals"].push_back({{"mode", m.mode},
                               {"frequency_hz", m.frequency_hz},
                               {"damping", m.damping},
                               {"axis", axis_name(m.axis)},
-                              {"residual_mm", m.residual}});
+                              {"residual_mm", m.residual},
+                              {"sensitivity_mm", m.sensitivity}});
   }
   if (r.time_optimal_duration > 0.0) {
     j["time_optimal_duration"] = r.time_optimal_duration;

@@ -248,6 +248,7 @@ int main(int argc, char** argv) {
 
   const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
   std::vector<Case> cases;
+  std::vector<std::string> refused;
   auto plan = [&](const std::string& task, const Eigen::MatrixXd& points, Method m,
                   PlanOptions::Windowing w, const std::string& label,
                   std::vector<VibrationMode> suppress = {}) {
@@ -260,7 +261,10 @@ int main(int argc, char** argv) {
     Result<Plan> p = plan_time_optimal(r);
     if (!p) {
       std::fprintf(stderr, "%s %s: %s\n", task.c_str(), label.c_str(), p.error().message.c_str());
-      std::exit(1);
+      // A robust plan may be refused (the price of its constraint): its rows say so.
+      if (r.options.suppress_modes.empty() || !r.options.suppress_modes[0].robust) std::exit(1);
+      refused.push_back(task + " " + label);
+      return;
     }
     cases.push_back({task, label, p.value().metrics.duration,
                      sample_trajectory(p.value().trajectory, 3, period), points});
@@ -271,10 +275,17 @@ int main(int argc, char** argv) {
     std::snprintf(label, sizeof label, "5455 suppress %g Hz", f);
     return std::string(label);
   };
-  // One plan per mode, each timed to suppress that mode alone.
+  auto robust_label = [](double f) {
+    char label[64];
+    std::snprintf(label, sizeof label, "5455 robust %g Hz", f);
+    return std::string(label);
+  };
+  // One plan per mode, each timed to suppress that mode alone; then the robust variant.
   auto plan_suppressed = [&](const std::string& task, const Eigen::MatrixXd& points) {
     for (double f : modes)
       plan(task, points, Method::k5455, W::kAuto, suppressed_label(f), {{f, damping, {}}});
+    for (double f : modes)
+      plan(task, points, Method::k5455, W::kAuto, robust_label(f), {{f, damping, {}, true}});
   };
   for (const char* task : {"pick_and_place", "triangle", "square", "circle"}) {
     const Eigen::MatrixXd points =
@@ -333,16 +344,20 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::fclose(csv);
+  for (const std::string& r : refused)
+    std::printf("\n%s: refused (no timing meets both constraints)\n", r.c_str());
 
-  // Robustness: the plans that suppress a mode, played into a model whose mode is 10 % lower or
-  // higher than the one they were planned for (input shapers are judged by the same test).
+  // Robustness: the plans that suppress a mode, played into a model whose mode is 5 and 10 %
+  // lower or higher than the one they were planned for (input shapers are judged by the same
+  // test).
   std::printf(
       "\nRobustness: worst axis residual [um] of the plans that suppress F, with the "
-      "model's mode at 0.9 F, F and 1.1 F.\n\n");
-  std::printf("| task | plan | 0.9 F | F | 1.1 F |\n|---|---|---|---|---|\n");
-  // The worst axis's residual [um] of `sp` with the model's mode at 0.9 F, F and 1.1 F.
+      "model's mode at 0.9 F, 0.95 F, F, 1.05 F and 1.1 F.\n\n");
+  std::printf(
+      "| task | plan | 0.9 F | 0.95 F | F | 1.05 F | 1.1 F |\n|---|---|---|---|---|---|---|\n");
+  // The worst axis's residual [um] of `sp` with the model's mode at 0.9 F ... 1.1 F.
   auto print_detuned = [&](const Setpoints& sp, double f) {
-    for (double factor : {0.9, 1.0, 1.1}) {
+    for (double factor : {0.9, 0.95, 1.0, 1.05, 1.1}) {
       double worst = 0.0;
       for (int a = 0; a < 3; ++a) {
         worst = std::max(
@@ -353,7 +368,7 @@ int main(int argc, char** argv) {
   };
   for (const Case& c : cases) {
     for (double f : modes) {
-      if (c.method != suppressed_label(f)) continue;
+      if (c.method != suppressed_label(f) && c.method != robust_label(f)) continue;
       std::printf("| %s | %s |", c.task.c_str(), c.method.c_str());
       print_detuned(c.setpoints, f);
       std::printf("\n");
@@ -364,11 +379,11 @@ int main(int argc, char** argv) {
   // against the plan timed to suppress F; the time, the residual with the mode at 0.9 F, F and
   // 1.1 F, and how far the path passes from the job's inner via points.
   std::printf(
-      "\nAgainst input shaping: worst axis residual [um] with the model's mode at 0.9 F, F and "
-      "1.1 F; deviation = largest distance between an inner via point and the path [mm].\n\n");
+      "\nAgainst input shaping: worst axis residual [um] with the model's mode at 0.9 F ... 1.1 "
+      "F; deviation = largest distance between an inner via point and the path [mm].\n\n");
   std::printf(
-      "| task | F [Hz] | plan | total [s] | 0.9 F | F | 1.1 F | via point deviation [mm] "
-      "|\n|---|---|---|---|---|---|---|---|\n");
+      "| task | F [Hz] | plan | total [s] | 0.9 F | 0.95 F | F | 1.05 F | 1.1 F | via point "
+      "deviation [mm] |\n|---|---|---|---|---|---|---|---|---|---|\n");
   auto find = [&](const std::string& task, const std::string& method) -> const Case* {
     for (const Case& c : cases) {
       if (c.task == task && c.method == method) return &c;
@@ -391,6 +406,8 @@ int main(int argc, char** argv) {
     for (double f : modes) {
       if (const Case* timed = find(task, suppressed_label(f)))
         row(*timed, f, "timed (suppress)", timed->setpoints, timed->total_s);
+      if (const Case* timed = find(task, robust_label(f)))
+        row(*timed, f, "timed (robust)", timed->setpoints, timed->total_s);
       for (const Shaper& sh : shapers(f, damping)) {
         row(*base, f, std::string("default + ") + sh.name, shape(base->setpoints, sh),
             base->total_s + sh.delay.back());

@@ -227,6 +227,49 @@ TEST(Vibration, ALongJobIsRetimedInItsTail) {
   EXPECT_LE(plan.metrics.duration, 1.05 * plain.value().metrics.duration);
 }
 
+// The robust variant (docs/vibration.md): the residual's sensitivity to the frequency within its
+// tolerance too, so that a mode a little off the given frequency is left nearly at rest.
+TEST(Vibration, TheRobustVariantKeepsAFrequencyErrorSmall) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  const Result<Plan> plain = plan_time_optimal(r);
+  ASSERT_TRUE(plain) << plain.error().message;
+  r.options.suppress_modes = {{4.0, 0.02, {}, true}};
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
+  ASSERT_EQ(plan.residuals.size(), 3u);
+  for (const ModeResidual& m : plan.residuals) {
+    EXPECT_LE(m.residual, r.options.residual_tolerance) << "axis " << m.axis;
+    EXPECT_LE(m.sensitivity, r.options.sensitivity_tolerance) << "axis " << m.axis;
+    EXPECT_NEAR(m.sensitivity,
+                std::abs(residual_sensitivity(plan.trajectory, m.axis, 4.0, 0.02)) * 0.1, 1e-12);
+  }
+  // To first order a 2 % error would add at most 0.2 x the sensitivity (0.6 um), but the
+  // residual of a 5 s motion is far from linear in the frequency (the phase of its first
+  // accelerations turns by w T 0.02 = 3 rad): 4.5 um, against 17 um for the plain plan's notch
+  // (docs/vibration.md measures 5 and 10 %).
+  double worst_robust = 0.0, worst_plain = 0.0;
+  for (double factor : {0.98, 1.02}) {
+    for (int a = 0; a < 3; ++a) {
+      worst_robust =
+          std::max(worst_robust, residual_amplitude(plan.trajectory, a, factor * 4.0, 0.02));
+      worst_plain = std::max(worst_plain,
+                             residual_amplitude(plain.value().trajectory, a, factor * 4.0, 0.02));
+    }
+  }
+  EXPECT_LT(worst_robust, 0.5 * worst_plain);
+  // The price: more than the plain variant's, within 10 % of the time-optimal plan here.
+  EXPECT_GT(plan.metrics.duration, plain.value().metrics.duration);
+  EXPECT_LE(plan.metrics.duration, 1.1 * plan.time_optimal_duration);
+
+  r.options.sensitivity_tolerance = -1.0;
+  const Result<Plan> bad = plan_time_optimal(r);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("sensitivity tolerance"), std::string::npos);
+}
+
 TEST(Vibration, RefusalsSayWhy) {
   PlanRequest r = task("pick_and_place", Method::k5455);
   r.options.suppress_modes = {{0.0, 0.02, {}}};

@@ -89,10 +89,13 @@ struct PlanOptions {
   bool lay_out = true;
   // Vibration-aware timing (docs/vibration.md): structural modes whose residual after the
   // motion must stay within `residual_tolerance` [mm]. Empty: the time-optimal plan. Given: the
-  // job (one cycle, ending at rest) is planned as one global interpolation and retimed for the
-  // least total time that meets the tolerance within the same limits.
+  // job (one cycle, ending at rest) is planned as the search plans it and retimed (a windowed
+  // plan in its last windows, a global one as a whole) for the least total time that meets the
+  // tolerance within the same limits. A robust mode's sensitivity (ModeResidual) must also stay
+  // within `sensitivity_tolerance` [mm]: to first order, the residual a 10 % frequency error adds.
   std::vector<VibrationMode> suppress_modes;
   double residual_tolerance = 1e-3;
+  double sensitivity_tolerance = 3e-3;
 };
 
 struct PlanRequest {

@@ -12,18 +12,20 @@ constexpr double kFrequencyStep = 1e-4;
 
 }  // namespace
 
-ResidualConstraints::ResidualConstraints(std::span<const VibrationMode> modes, int axes) {
+ResidualConstraints::ResidualConstraints(std::span<const VibrationMode> modes, int axes,
+                                         double residual_tolerance, double sensitivity_tolerance) {
   auto probe = [&](int axis, double f, double zeta) {
     probes_.push_back({axis, f, zeta, mode_pole(f, zeta), damped_angular_frequency(f, zeta)});
     return static_cast<int>(probes_.size()) - 1;
   };
   auto add = [&](const VibrationMode& m, int axis) {
-    constraints_.push_back({probe(axis, m.frequency_hz, m.damping), -1, -1, 0.0});
+    constraints_.push_back(
+        {probe(axis, m.frequency_hz, m.damping), -1, -1, 0.0, residual_tolerance});
     if (m.robust) {
       const double up = m.frequency_hz * (1.0 + kFrequencyStep);
       const double down = m.frequency_hz * (1.0 - kFrequencyStep);
       constraints_.push_back({-1, probe(axis, up, m.damping), probe(axis, down, m.damping),
-                              std::log(up) - std::log(down)});
+                              std::log(up) - std::log(down), sensitivity_tolerance});
     }
   };
   for (const VibrationMode& m : modes) {
@@ -59,6 +61,11 @@ void ResidualConstraints::values(std::span<const Complex> z, std::span<double> o
       out[c] = std::abs(d) * kRobustFrequencyError;
     }
   }
+}
+
+void ResidualConstraints::ratios(std::span<const Complex> z, std::span<double> out) const {
+  values(z, out);
+  for (std::size_t c = 0; c < constraints_.size(); ++c) out[c] /= constraints_[c].bound;
 }
 
 }  // namespace gantry::planning

@@ -20,7 +20,9 @@ class ResidualConstraints {
  public:
   using Complex = std::complex<double>;
 
-  ResidualConstraints(std::span<const VibrationMode> modes, int axes);
+  // Residuals are bounded by `residual_tolerance`, sensitivities by `sensitivity_tolerance` [mm].
+  ResidualConstraints(std::span<const VibrationMode> modes, int axes, double residual_tolerance,
+                      double sensitivity_tolerance);
 
   int probes() const { return static_cast<int>(probes_.size()); }
   int size() const { return static_cast<int>(constraints_.size()); }
@@ -34,6 +36,8 @@ class ResidualConstraints {
   void append(std::span<Complex> acc, std::span<const Complex> then, double duration) const;
   // The constraints' values [mm] from the Zs of a whole motion, into out[0, size()).
   void values(std::span<const Complex> z, std::span<double> out) const;
+  // The same over each one's bound: within the tolerances where every one is <= 1.
+  void ratios(std::span<const Complex> z, std::span<double> out) const;
 
  private:
   struct Probe {
@@ -46,6 +50,7 @@ class ResidualConstraints {
   struct Constraint {
     int at = -1, plus = -1, minus = -1;
     double log_step = 0.0;
+    double bound = 0.0;
   };
   std::vector<Probe> probes_;
   std::vector<Constraint> constraints_;

@@ -38,6 +38,9 @@ constexpr int kIterates = 150;
 // Starting scales of the time-optimal timing: the residual is far from convex in the timing,
 // and a slightly slower start often lies in another, better basin.
 constexpr double kStartScales[] = {1.0, 1.02, 1.05, 1.1, 1.2};
+// Relative margin inside the limits for a retiming without an exact rescaling: SLSQP stops a
+// few 1e-6 outside its constraints.
+constexpr double kLimitMargin = 1e-5;
 
 bool is_at_rest(const BoundaryState& s) {
   for (const auto* v : {&s.velocity, &s.acceleration}) {
@@ -71,7 +74,7 @@ class GlobalResidual final : public ResidualSource {
   int size() const override { return rc_.size(); }
   Status values(std::span<const double>, std::span<double> out) override {
     rc_.phasors(tp_.trajectory(), z_);
-    rc_.values(z_, out);
+    rc_.ratios(z_, out);
     return {};
   }
   Status gradient(std::span<const double> x, std::span<const double> at,
@@ -166,7 +169,7 @@ class TailResidual final : public ResidualSource {
       for (int k = b[w]; k < b[w + 1]; ++k) T += d[k];
       rc_.append(acc, std::span(&z[std::size_t(w) * P], P), T);
     }
-    rc_.values(acc, out);
+    rc_.ratios(acc, out);
   }
 
   const WindowedProblem& problem_;
@@ -182,11 +185,12 @@ class TailResidual final : public ResidualSource {
 };
 
 // The problem SLSQP sees: the total time over the timing model's variables, under the limits
-// (exact Jacobian) and the residual constraints (forward differences), each aimed at `target`.
+// (exact Jacobian) and the residual constraints (forward differences; each a ratio to its bound),
+// each aimed at `target` (a fraction of 1).
 class Retiming {
  public:
-  Retiming(TimingModel& tp, ResidualSource& residuals, double target, double t0)
-      : tp_(tp), source_(residuals), target_(target), t0_(t0) {}
+  Retiming(TimingModel& tp, ResidualSource& residuals, double target, double t0, double margin)
+      : tp_(tp), source_(residuals), target_(target), t0_(t0), margin_(margin) {}
 
   int residual_constraints() const { return source_.size(); }
   const Status& error() const { return error_; }
@@ -235,7 +239,7 @@ class Retiming {
                      void* data) {
     auto* self = static_cast<Retiming*>(data);
     if (!self->at(x)) return violated(m, result, n, grad);
-    std::copy(self->g_.begin(), self->g_.end(), result);
+    for (unsigned j = 0; j < m; ++j) result[j] = self->g_[j] + self->margin_;
     if (grad != nullptr) std::copy(self->jac_.begin(), self->jac_.end(), grad);
   }
 
@@ -261,7 +265,7 @@ class Retiming {
 
   TimingModel& tp_;
   ResidualSource& source_;
-  double target_, t0_;
+  double target_, t0_, margin_;
   std::vector<double> x_, g_, jac_, r_, grad_;
   bool have_ = false;
   Status error_;
@@ -278,7 +282,7 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
                const PlanOptions& o, double t0, double start_residual, double good_enough,
                int iterates, Status& error) {
   const int n = tp.variables();
-  const double target = kTargetFraction * o.residual_tolerance;
+  const double target = kTargetFraction;
   const int budget = std::max(1, o.max_evaluations);
   Retimed out;
   out.closest = start_residual;
@@ -317,7 +321,7 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
       out.closest = worst;
       out.closest_total = total;
     }
-    if (worst <= o.residual_tolerance && total < best_total) {
+    if (worst <= 1.0 && total < best_total) {
       best_total = total;
       out.x = std::move(x);
     }
@@ -327,7 +331,9 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
     if (tp.evaluations() >= budget || best_total <= good_enough * t0) break;
     std::vector<double> x(x0.begin(), x0.end());
     for (int k = 0; k < tp.segments(); ++k) x[k] += std::log(scale);
-    Retiming problem(tp, source, target, t0);
+    // A problem that is no exact time scaling (a tail from a state not at rest) cannot be made
+    // tight by a rescaling afterwards: SLSQP aims inside the limits by kLimitMargin instead.
+    Retiming problem(tp, source, target, t0, tp.scalable() ? 0.0 : kLimitMargin);
     if (!problem.at(x.data())) {
       error = problem.error();
       return out;
@@ -378,6 +384,11 @@ Status check_suppression_request(const PlanRequest& request) {
     os << "the residual tolerance must be finite and > 0 mm, got " << o.residual_tolerance;
     return Error{ErrorCode::kBadInput, os.str()};
   }
+  if (!std::isfinite(o.sensitivity_tolerance) || o.sensitivity_tolerance <= 0.0) {
+    std::ostringstream os;
+    os << "the sensitivity tolerance must be finite and > 0 mm, got " << o.sensitivity_tolerance;
+    return Error{ErrorCode::kBadInput, os.str()};
+  }
   if (request.repetitions > 1) {
     return Error{ErrorCode::kBadInput,
                  "mode suppression applies to jobs of one cycle: the residual is what is left "
@@ -404,15 +415,20 @@ constexpr double kGoodEnough = 1.01;
 constexpr int kTailIterates = 600;
 
 Error refusal(const PlanOptions& o, int evaluations, const Retimed& r, double t0) {
+  const bool robust = std::any_of(o.suppress_modes.begin(), o.suppress_modes.end(),
+                                  [](const VibrationMode& m) { return m.robust; });
   std::ostringstream os;
-  os << "no timing within the limits brings every residual below " << o.residual_tolerance
-     << " mm (" << evaluations << " evaluations): the least reached is " << r.closest << " mm at "
-     << r.closest_total / t0 << "x the time-optimal plan's time; raise the "
+  os << "no timing within the limits brings every residual below " << o.residual_tolerance << " mm";
+  if (robust) os << " and every sensitivity below " << o.sensitivity_tolerance << " mm";
+  os << " (" << evaluations << " evaluations): the least reached is " << r.closest
+     << " times the tolerance at " << r.closest_total / t0
+     << "x the time-optimal plan's time; raise the "
      << "tolerance or the limits, or check the mode's frequency";
   return Error{ErrorCode::kInfeasible, os.str()};
 }
 
-// The worst of the residual constraints of a plan's trajectory (laid out or window by window).
+// The worst of the residual constraints of a plan's trajectory (laid out or window by window),
+// over its bound.
 double worst_constraint(const Plan& plan, const ResidualConstraints& rc) {
   std::vector<Complex> acc(rc.probes()), z(rc.probes());
   Interpolator solver;
@@ -427,7 +443,7 @@ double worst_constraint(const Plan& plan, const ResidualConstraints& rc) {
     rc.append(acc, z, t->duration());
   }
   std::vector<double> v(rc.size());
-  rc.values(acc, v);
+  rc.ratios(acc, v);
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
 }
 
@@ -537,7 +553,7 @@ std::vector<ModeResidual> plan_residuals(const Plan& plan, std::span<const Vibra
   std::vector<VibrationMode> robust(modes.begin(), modes.end());
   for (VibrationMode& m : robust) m.robust = true;
   const int axes = static_cast<int>(plan.via_points.cols());
-  const ResidualConstraints rc(robust, axes);
+  const ResidualConstraints rc(robust, axes, 1.0, 1.0);
   std::vector<Complex> acc(rc.probes()), z(rc.probes());
   Interpolator solver;
   Trajectory piece;
@@ -569,9 +585,10 @@ std::vector<ModeResidual> plan_residuals(const Plan& plan, std::span<const Vibra
 
 Result<Plan> suppress_modes(const PlanRequest& request, Plan base) {
   const PlanOptions& o = request.options;
-  const ResidualConstraints rc(o.suppress_modes, static_cast<int>(request.via_points.cols()));
+  const ResidualConstraints rc(o.suppress_modes, static_cast<int>(request.via_points.cols()),
+                               o.residual_tolerance, o.sensitivity_tolerance);
   const double start_worst = worst_constraint(base, rc);
-  if (start_worst <= o.residual_tolerance) {
+  if (start_worst <= 1.0) {
     base.residuals = plan_residuals(base, o.suppress_modes);
     return base;
   }
