@@ -207,6 +207,43 @@ TEST_F(PlanCommand, SuppressModeInSummary) {
       << err_.str();
 }
 
+// The robust variant: F,ZETA,robust on the command line, robust = true in [[modes]], and its
+// tolerance; every sensitivity within it in the summary.
+TEST_F(PlanCommand, RobustSuppressMode) {
+  const auto p = write("P.csv", kPoints);
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4,0.02,robust",
+                 "--sensitivity-tol", "0.005", "--summary", path("s.json")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  ASSERT_EQ(j["residuals"].size(), 3u);
+  for (const auto& r : j["residuals"]) {
+    EXPECT_LE(r["residual_mm"].get<double>(), 0.001);
+    EXPECT_LE(r["sensitivity_mm"].get<double>(), 0.005);
+  }
+  const auto job = write("job.toml",
+                         "points = [[0, 0, 0], [0, 0, 50], [120, 80, 90], [250, 160, 50]]\n"
+                         "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n"
+                         "[options]\nsensitivity_tolerance = 0.005\n"
+                         "[[modes]]\nfrequency = 5\ndamping = 0.03\nrobust = true\n");
+  ASSERT_EQ(run({"--job", job, "--summary", path("j.json")}), kExitOk) << err_.str();
+  std::ifstream jj(path("j.json"));
+  const auto k = nlohmann::json::parse(jj);
+  for (const auto& r : k["residuals"]) EXPECT_LE(r["sensitivity_mm"].get<double>(), 0.005);
+
+  EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4,0.02,sturdy"}),
+            kExitUsage);
+  EXPECT_NE(err_.str().find("--suppress-mode expects F,ZETA or F,ZETA,robust"), std::string::npos)
+      << err_.str();
+  const auto bad = write("bad.toml",
+                         "points = [[0, 0, 0], [0, 0, 50], [120, 80, 90], [250, 160, 50]]\n"
+                         "[[modes]]\nfrequency = 5\ndamping = 0.03\nrobust = \"yes\"\n");
+  EXPECT_NE(run({"--job", bad}), kExitOk);
+  EXPECT_NE(err_.str().find("modes[0].robust: must be true or false"), std::string::npos)
+      << err_.str();
+}
+
 // Bad input: one line naming the file, the line and the problem; a non-zero exit.
 void expect_one_line(const std::string& err, const std::string& fragment) {
   EXPECT_NE(err.find(fragment), std::string::npos) << err;

@@ -172,7 +172,16 @@ TEST(Config, VibrationModeErrorsNameTheKey) {
             "above it");
   EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1, axes = [\"x\"]}]")),
             "gantryd.toml:76: axes.y.modes[0].axes: unknown key (expected one of: damping, "
-            "frequency)");
+            "frequency, robust)");
+  EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1, robust = 1}]")),
+            "gantryd.toml:76: axes.y.modes[0].robust: must be true or false");
+  // The robust variant (docs/vibration.md) per mode.
+  auto robust =
+      parse_config(y("[{frequency = 4.0, damping = 0.1, robust = true}]"), "gantryd.toml");
+  ASSERT_TRUE(robust.is_ok()) << robust.error().message;
+  ASSERT_EQ(robust.value().config.axes[1].modes.size(), 1u);
+  EXPECT_TRUE(robust.value().config.axes[1].modes[0].robust);
+  EXPECT_TRUE(axis_group_settings(robust.value().config).assembler.suppress_modes[0].robust);
   EXPECT_EQ(error_of(with("jerk_ramp", "residual_tolerance = 0")),
             "gantryd.toml:31: planning.residual_tolerance: must be positive");
 }
