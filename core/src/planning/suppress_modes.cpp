@@ -289,6 +289,7 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
   out.closest_total = t0;
   double best_total = std::numeric_limits<double>::infinity();
   std::vector<double> r(source.size());
+  Status failure;
 
   // Checks x exactly (the limits to the feasibility tolerance, every residual to the
   // tolerance), after the exact time scaling that makes a nearly feasible point tight.
@@ -362,11 +363,14 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
       // A roundoff-limited or failed run still leaves its last point in x: checked below.
     }
     if (!problem.error().is_ok()) {
-      error = problem.error();
-      return out;
+      // SLSQP stepped where the interpolation fails (a singular system on a long job): this
+      // start is lost, the others may not be. The error is the answer only if none succeeds.
+      if (failure.is_ok()) failure = problem.error();
+      continue;
     }
     accept(x);
   }
+  if (out.x.empty() && !failure.is_ok()) error = failure;
   return out;
 }
 
