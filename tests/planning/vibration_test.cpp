@@ -88,21 +88,16 @@ TEST(Vibration, ClosedFormHoldsOnShortSegments) {
   }
 }
 
-TEST(Vibration, SuppressedPlanMeetsTheToleranceWithinTheLimits) {
-  PlanRequest r = task("pick_and_place", Method::k5455);
-  r.options.suppress_modes = {{4.0, 0.02, {}}};
-  r.options.residual_tolerance = 1e-3;
-  const Result<Plan> p = plan_time_optimal(r);
-  ASSERT_TRUE(p) << p.error().message;
-  const Plan& plan = p.value();
+// A plan of `r` that suppresses a 4 Hz mode (damping 0.02) on every axis: every predicted
+// residual within 1 um and the closed form of the returned trajectory, the limits kept, and
+// every given via point passed exactly, at a knot.
+void expect_suppressed_within_limits(const PlanRequest& r, const Plan& plan) {
   ASSERT_EQ(plan.residuals.size(), 3u);
   for (const ModeResidual& m : plan.residuals) {
     EXPECT_LE(m.residual, 1e-3) << "axis " << m.axis;
-    // The prediction is the closed form of the plan that is returned.
     EXPECT_NEAR(m.residual, residual_amplitude(plan.trajectory, m.axis, 4.0, 0.02), 1e-12);
   }
   EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
-  // Every given via point is passed exactly, at a knot.
   int row = 0;
   for (int i = 0; i < plan.via_points.rows(); ++i) {
     if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), i) !=
@@ -116,6 +111,16 @@ TEST(Vibration, SuppressedPlanMeetsTheToleranceWithinTheLimits) {
     ++row;
   }
   EXPECT_EQ(row, r.via_points.rows());
+}
+
+TEST(Vibration, SuppressedPlanMeetsTheToleranceWithinTheLimits) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{4.0, 0.02, {}}};
+  r.options.residual_tolerance = 1e-3;
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  expect_suppressed_within_limits(r, plan);
   EXPECT_GT(plan.time_optimal_duration, 0.0);
   EXPECT_NEAR(plan.metrics.duration, plan.trajectory.duration(), 1e-12);
   // The same request gives the same plan.
@@ -159,25 +164,7 @@ TEST(Vibration, AWindowedPlanIsRetimedInItsWindows) {
   ASSERT_TRUE(p) << p.error().message;
   const Plan& plan = p.value();
   EXPECT_STREQ(planning_mode(plan), "windowed");
-  ASSERT_EQ(plan.residuals.size(), 3u);
-  for (const ModeResidual& m : plan.residuals) {
-    EXPECT_LE(m.residual, 1e-3) << "axis " << m.axis;
-    EXPECT_NEAR(m.residual, residual_amplitude(plan.trajectory, m.axis, 4.0, 0.02), 1e-12);
-  }
-  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
-  int row = 0;
-  for (int i = 0; i < plan.via_points.rows(); ++i) {
-    if (std::find(plan.virtual_rows.begin(), plan.virtual_rows.end(), i) !=
-        plan.virtual_rows.end()) {
-      continue;
-    }
-    for (int a = 0; a < 3; ++a) {
-      EXPECT_NEAR(plan.trajectory.state(a, plan.trajectory.knot(i)).p, r.via_points(row, a), 1e-9)
-          << "via point " << row << " axis " << a;
-    }
-    ++row;
-  }
-  EXPECT_EQ(row, r.via_points.rows());
+  expect_suppressed_within_limits(r, plan);
   // The price against the time-optimal windowed plan, and against the global retiming.
   EXPECT_LE(plan.metrics.duration, 1.05 * plan.time_optimal_duration);
   PlanRequest global = r;
