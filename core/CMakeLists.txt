@@ -7,6 +7,7 @@ add_library(gantry_core STATIC
   src/plan_time_optimal.cpp
   src/point_to_point.cpp
   src/s_curve.cpp
+  src/controlled_stop.cpp
   src/extrema.cpp
   src/metrics.cpp
   src/trajectory.cpp

@@ -528,12 +528,12 @@ void CycleLoop::start_underrun_ramp(std::int64_t now) {
   // The planner fell behind: the job cannot go on from where the ring stopped, so the axes stop
   // from the last setpoint's state on a controlled, jerk-limited ramp within the machine limits
   // (never a hold from speed: that is an infinite jerk).
-  std::array<motion::AxisMotion, kMaxAxes> from{};
+  std::array<AxisMotion, kMaxAxes> from{};
   for (int a = 0; a < config_.axes; ++a) {
     from[a] = {last_.position[a], last_.velocity[a], last_.acceleration[a]};
   }
-  underrun_stop_ = motion::plan_controlled_stop(
-      std::span<const motion::AxisMotion>(from.data(), static_cast<std::size_t>(config_.axes)),
+  underrun_stop_ = plan_controlled_stop(
+      std::span<const AxisMotion>(from.data(), static_cast<std::size_t>(config_.axes)),
       config_.limits);
   discarding_ = true;
   if (!underrun_stop_.within_limits) {

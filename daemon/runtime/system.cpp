@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "gantry/config/drive_setup.hpp"
-#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/controlled_stop.hpp"
 #include "gantry/socketcan/socketcan_bus.hpp"
 
 namespace gantry::runtime {
@@ -180,11 +180,11 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
   if (!stop_planner) {
     stop_planner = [machine_limits,
                     axes](const CommandedState::Snapshot& st) -> Result<Trajectory> {
-      std::array<daemon::motion::AxisMotion, kMaxAxes> start{};
+      std::array<AxisMotion, kMaxAxes> start{};
       for (int a = 0; a < axes; ++a)
         start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
-      const auto stop = daemon::motion::plan_controlled_stop(
-          std::span<const daemon::motion::AxisMotion>(start.data(), axes), machine_limits);
+      const auto stop =
+          plan_controlled_stop(std::span<const AxisMotion>(start.data(), axes), machine_limits);
       if (!stop.within_limits) {
         return Error{ErrorCode::kInfeasible, "no stop ramp within the limits (peak ratio " +
                                                  std::to_string(stop.peak_ratio) + ")"};

@@ -6,11 +6,11 @@
 
 #include <array>
 
-#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/controlled_stop.hpp"
 
 namespace {
 
-using gantry::daemon::motion::AxisMotion;
+using gantry::AxisMotion;
 
 // Three axes mid-move, accelerating and braking, from a state a job within the paper's limits
 // (225, 2400, 2400) passes through: every axis can still stop within them.
@@ -19,12 +19,12 @@ constexpr std::array<AxisMotion, 3> kFrom = {
 
 void BM_UnderrunStopPlan(benchmark::State& state) {
   const gantry::Limits limits = gantry::Limits::symmetric(3, 225.0, 2400.0, 2400.0);
-  if (!gantry::daemon::motion::plan_controlled_stop(kFrom, limits).within_limits) {
+  if (!gantry::plan_controlled_stop(kFrom, limits).within_limits) {
     state.SkipWithError("the start state cannot stop within the limits");
     return;
   }
   for (auto _ : state) {
-    auto stop = gantry::daemon::motion::plan_controlled_stop(kFrom, limits);
+    auto stop = gantry::plan_controlled_stop(kFrom, limits);
     benchmark::DoNotOptimize(stop);
   }
 }
@@ -32,7 +32,7 @@ BENCHMARK(BM_UnderrunStopPlan);
 
 void BM_UnderrunStopThreeAxesOneCycle(benchmark::State& state) {
   const gantry::Limits limits = gantry::Limits::symmetric(3, 225.0, 2400.0, 2400.0);
-  const auto stop = gantry::daemon::motion::plan_controlled_stop(kFrom, limits);
+  const auto stop = gantry::plan_controlled_stop(kFrom, limits);
   double t = 0.0;
   for (auto _ : state) {
     for (int a = 0; a < 3; ++a) benchmark::DoNotOptimize(stop.state(a, t));

@@ -26,3 +26,6 @@ gantry_test(job_file_test job_file_test.cpp)
 target_link_libraries(job_file_test PRIVATE gantry_core)
 gantry_test(extrema_test extrema_test.cpp)
 target_link_libraries(extrema_test PRIVATE gantry_core)
+# The jerk-limited stop ramp (core/controlled_stop.hpp): the RT loop's underrun stop, the planner's.
+gantry_test(controlled_stop_test controlled_stop_test.cpp)
+target_link_libraries(controlled_stop_test PRIVATE gantry_core)

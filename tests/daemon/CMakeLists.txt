@@ -28,9 +28,6 @@ target_link_libraries(daemon_two_senders_test PRIVATE gantryd_pure)
 gantry_test(daemon_job_caps_test job_caps_test.cpp)
 target_link_libraries(daemon_job_caps_test PRIVATE gantryd_pure)
 
-gantry_test(daemon_controlled_stop_test controlled_stop_test.cpp)
-target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure)
-
 gantry_test(daemon_feed_rate_test feed_rate_test.cpp)
 target_link_libraries(daemon_feed_rate_test PRIVATE gantryd_pure)
 

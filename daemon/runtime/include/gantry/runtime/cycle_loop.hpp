@@ -13,7 +13,7 @@
 #include "gantry/can/frame_sink.hpp"
 #include "gantry/canopen/axis_scale.hpp"
 #include "gantry/canopen/master.hpp"
-#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/controlled_stop.hpp"
 #include "gantry/motion/jog.hpp"
 #include "gantry/planner.hpp"
 #include "gantry/runtime/cycle_timing.hpp"
@@ -30,6 +30,8 @@ namespace motion = daemon::motion;
 // come after the axes' first ones (config::BusDrive).
 inline constexpr int kMaxDrives = static_cast<int>(canopen::kMaxDrives);
 static_assert(kMaxDrives >= kMaxAxes);
+// The stop ramps are planned in fixed-size storage for this many axes.
+static_assert(kMaxStopAxes >= kMaxAxes);
 
 struct CycleConfig {
   int axes = 3;
@@ -170,7 +172,7 @@ class CycleLoop {
   std::uint64_t underrun_run_ = 0;
   // The loop's own stop when the ring ran dry during a move: a controlled stop from the last
   // setpoint's p, v, a (closed form, fixed-size, planned in the cycle it is needed).
-  motion::ControlledStop underrun_stop_{};
+  ControlledStop underrun_stop_{};
   bool ramping_ = false;  // following underrun_stop_
   std::uint32_t ramp_cycles_ = 0;
   bool discarding_ = false;  // the job an underrun ended is over: drop what comes for it

@@ -2,7 +2,7 @@
 // core's exact check_limits), starts continuous with the state it stops from, and all axes share
 // its duration.
 
-#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/controlled_stop.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include "gantry/extrema.hpp"
 #include "gantry/planner.hpp"
 
-namespace gantry::daemon::motion {
+namespace gantry {
 namespace {
 
 void expect_good_stop(const std::vector<AxisMotion>& s, const Limits& limits, const char* what) {
@@ -127,4 +127,4 @@ TEST(ControlledStop, FasterLimitsGiveShorterStops) {
 }
 
 }  // namespace
-}  // namespace gantry::daemon::motion
+}  // namespace gantry

@@ -1,9 +1,9 @@
-#include "gantry/motion/controlled_stop.hpp"
+#include "gantry/controlled_stop.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace gantry::daemon::motion {
+namespace gantry {
 
 namespace {
 
@@ -68,7 +68,7 @@ Trajectory ControlledStop::to_trajectory() const {
 ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Limits& limits,
                                     double relative_tolerance) {
   ControlledStop stop;
-  const int n = static_cast<int>(std::min<std::size_t>(start.size(), protocol::kMaxAxes));
+  const int n = static_cast<int>(std::min<std::size_t>(start.size(), kMaxStopAxes));
   stop.axes = n;
   if (static_cast<int>(limits.axes.size()) < n) return stop;  // within_limits = false
   for (int i = 0; i < n; ++i) stop.coefficients[0][i][0] = start[i].p;
@@ -79,7 +79,7 @@ ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Lim
   }
 
   // Phase 1: per axis, the time at full jerk (against the acceleration) to take a to zero.
-  std::array<double, protocol::kMaxAxes> t_zero{}, jerk{}, v1{};
+  std::array<double, kMaxStopAxes> t_zero{}, jerk{}, v1{};
   double T1 = 0.0;
   for (int i = 0; i < n; ++i) {
     const AxisLimits& l = limits.axes[i];
@@ -115,7 +115,7 @@ ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Lim
       knots.begin());
   int seg = 0;
   double t0 = 0.0;
-  std::array<AxisMotion, protocol::kMaxAxes> s{};
+  std::array<AxisMotion, kMaxStopAxes> s{};
   std::copy(start.begin(), start.begin() + n, s.begin());
   for (int k = 0; k < m; ++k) {
     const double h = knots[k] - t0;
@@ -170,4 +170,4 @@ ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Lim
   return stop;
 }
 
-}  // namespace gantry::daemon::motion
+}  // namespace gantry

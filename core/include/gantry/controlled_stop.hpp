@@ -18,12 +18,14 @@
 
 #include "gantry/planner.hpp"
 #include "gantry/polynomial.hpp"
-#include "gantry/protocol/axes.hpp"
 #include "gantry/trajectory.hpp"
 
-namespace gantry::daemon::motion {
+namespace gantry {
 
-inline constexpr int kMaxStopSegments = protocol::kMaxAxes + 2;
+// The most axes a stop plans for: fixed-size storage, so the RT loop can plan one without
+// allocating. The daemon's axis count (protocol::kMaxAxes) must not exceed it (checked there).
+inline constexpr int kMaxStopAxes = 6;
+inline constexpr int kMaxStopSegments = kMaxStopAxes + 2;
 
 struct AxisMotion {
   double p = 0.0;  // [mm]
@@ -36,7 +38,7 @@ struct ControlledStop {
   int segments = 0;  // shared knots, as a Trajectory: 0 when already at rest
   std::array<double, kMaxStopSegments> durations{};
   // Normalised coefficients (tau in [0, 1] per segment, lowest degree first) per segment, axis.
-  std::array<std::array<poly::Coefficients, protocol::kMaxAxes>, kMaxStopSegments> coefficients{};
+  std::array<std::array<poly::Coefficients, kMaxStopAxes>, kMaxStopSegments> coefficients{};
   double duration_s = 0.0;
   // Largest |peak| / limit over every axis, quantity and segment (exact, from the roots of the
   // derivatives). Above 1: the start state is one no jerk-limited motion can stop from inside
@@ -52,8 +54,8 @@ struct ControlledStop {
   Trajectory to_trajectory() const;
 };
 
-// `start` holds one entry per axis (at most protocol::kMaxAxes), `limits` at least as many axes.
+// `start` holds one entry per axis (at most kMaxStopAxes), `limits` at least as many axes.
 ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Limits& limits,
                                     double relative_tolerance = 1e-9);
 
-}  // namespace gantry::daemon::motion
+}  // namespace gantry
