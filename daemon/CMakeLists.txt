@@ -14,6 +14,7 @@ add_library(gantryd_pure STATIC
   protocol/job_encoder.cpp
   protocol/job_assembler.cpp
   motion/axis_group.cpp
+  motion/fault_reset.cpp
   motion/jog.cpp
   motion/feed_rate.cpp
   motion/local_headroom.cpp

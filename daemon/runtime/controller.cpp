@@ -290,7 +290,7 @@ void Controller::apply(const motion::Output& out) {
         log_->info("fault reset");
         // The latched fault stays "seen" until the RT loop has cleared it, so the stale flag is
         // not taken for a new fault.
-        clear_expected_ = shared_.faults_cleared.load() + 1;
+        reset_.posted(shared_.faults_cleared.load());
         shared_.fault_reset.post();
         shared_.clear_fault.post();
         break;
@@ -591,14 +591,8 @@ void Controller::watch_motion(std::int64_t now) {
     enabled_seen_ = true;
     apply(group_.on_drives_enabled());
   }
-  // The clear a RESET posted has been served: a fault latched after it is news. (A RESET with no
-  // fault to clear, in Disabled or Standstill, must not leave this pending for the next fault,
-  // which would then be taken as cleared and reported twice.)
-  if (clear_expected_ != 0 &&
-      shared_.faults_cleared.load(std::memory_order_acquire) >= clear_expected_) {
-    fault_seen_ = false;
-    clear_expected_ = 0;
-  }
+  // The clear a RESET posted has been served: a fault latched after it is news.
+  if (reset_.served(shared_.faults_cleared.load(std::memory_order_acquire))) fault_seen_ = false;
   if (shared_.fault.load(std::memory_order_acquire) && !fault_seen_) {
     fault_seen_ = true;
     ++faults_;
@@ -760,21 +754,14 @@ void Controller::run_once(std::int64_t now) {
     next_late_log_ = now + 1'000'000'000;
   }
   if (job_bus_) {
-    // RESET in ErrorStop enables the drives again when power is requested. While the controlled
-    // stop that the fault started is still running, a drive that stopped by itself (its fault
-    // reaction, its own quick stop) would be enabled into the rest of a stop ramp planned from
-    // where the axes were before the fault, and jump there. So such a RESET is held until the
-    // stop has ended; the frames after it wait in the socket meanwhile, so their order is kept.
-    // A stop that never reports its end (no ramp could be planned) does not hold it for ever.
-    constexpr std::int64_t kMaxHoldNs = 10'000'000'000;
-    if (held_reset_ && (!stop_in_progress() || now - held_since_ > kMaxHoldNs)) {
-      if (stop_in_progress()) {
+    // A RESET held while the fault's controlled stop ran (motion/fault_reset.hpp says why).
+    if (auto held = reset_.release(stop_in_progress(), now)) {
+      if (held->stop_still_running) {
         log_->warn("controlled stop still not over after 10 s: RESET taken anyway");
       } else {
         log_->info("controlled stop over: RESET taken");
       }
-      apply(group_.on_frame(*held_reset_, held_origin_));
-      held_reset_.reset();
+      apply(group_.on_frame(held->frame, held->origin));
     }
     // A JOG is refused when its axis stands outside its soft limits: where the axes are now.
     const CommandedState::Snapshot here = shared_.commanded.read();
@@ -782,7 +769,7 @@ void Controller::run_once(std::int64_t now) {
     std::copy(std::begin(here.position), std::end(here.position), positions.begin());
     group_.set_positions(positions);
     // The bus's frames, then the control socket's, each in its order.
-    while (!held_reset_) {
+    while (!reset_.holding()) {
       motion::Origin origin = motion::Origin::kBus;
       std::optional<can::Frame> frame;
       if (auto f = job_bus_->receive()) {
@@ -793,16 +780,10 @@ void Controller::run_once(std::int64_t now) {
       }
       if (!frame) break;
       if (frame->id != config_.group.ids.command()) continue;
-      if (group_.state() == motion::State::kErrorStop && stop_in_progress()) {
-        const auto d = proto::decode_command(*frame);
-        const auto* c = std::get_if<proto::Command>(&d);
-        if (c && std::holds_alternative<proto::Reset>(*c)) {
-          log_->info("RESET held until the controlled stop has ended");
-          held_reset_ = *frame;
-          held_origin_ = origin;
-          held_since_ = now;
-          break;
-        }
+      if (reset_.on_frame(*frame, origin, group_.state(), stop_in_progress(), now) ==
+          motion::FaultReset::Decision::kHold) {
+        log_->info("RESET held until the controlled stop has ended");
+        break;
       }
       apply(group_.on_frame(*frame, origin));
     }

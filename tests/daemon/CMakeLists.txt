@@ -14,6 +14,10 @@ target_link_libraries(daemon_protocol_test PRIVATE gantryd_pure)
 gantry_test(daemon_axis_group_test axis_group_test.cpp)
 target_link_libraries(daemon_axis_group_test PRIVATE gantryd_pure)
 
+# The held-RESET rule (motion/fault_reset.hpp), alone and with the state machine.
+gantry_test(daemon_fault_reset_test fault_reset_test.cpp)
+target_link_libraries(daemon_fault_reset_test PRIVATE gantryd_pure)
+
 gantry_test(daemon_config_test config_test.cpp)
 target_link_libraries(daemon_config_test PRIVATE gantryd_pure)
 target_compile_definitions(daemon_config_test PRIVATE

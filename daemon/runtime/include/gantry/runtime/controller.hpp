@@ -15,6 +15,7 @@
 
 #include "gantry/can/bus.hpp"
 #include "gantry/motion/axis_group.hpp"
+#include "gantry/motion/fault_reset.hpp"
 #include "gantry/runtime/control_socket.hpp"
 #include "gantry/runtime/log_limiter.hpp"
 #include "gantry/runtime/rt_event.hpp"
@@ -108,7 +109,6 @@ class Controller {
   bool power_requested_ = false;
   bool enabled_seen_ = false;
   bool fault_seen_ = false;
-  std::uint32_t clear_expected_ = 0;  // faults_cleared value that ends the current fault
   // A HOME handed to the RT loop: over when homings_ended reaches homing_expected_.
   bool homing_pending_ = false;
   std::uint32_t homing_expected_ = 0;
@@ -133,12 +133,8 @@ class Controller {
   std::uint64_t faults_ = 0;
   std::uint64_t late_cycles_ = 0, late_logged_ = 0;
   std::int64_t next_late_log_ = 0;
-  // A RESET frame that came in ErrorStop while the fault's controlled stop was still running; it
-  // is taken once that stop has ended (at the latest after 10 s), and the frames after it wait in
-  // the socket until then.
-  std::optional<can::Frame> held_reset_;
-  motion::Origin held_origin_ = motion::Origin::kBus;
-  std::int64_t held_since_ = 0;
+  // The held-RESET rule and whether the posted fault reset is done (motion/fault_reset.hpp).
+  motion::FaultReset reset_;
   // Bus counters last logged (CANopen socket: queued, ENOBUFS, dropped, RX overflow; then the
   // job socket's), and when they may be logged next.
   std::uint64_t bus_logged_[8] = {};
