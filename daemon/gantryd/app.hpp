@@ -18,10 +18,17 @@ struct AppOptions {
   std::string log_level = "info";
 };
 
-// Returns the process exit code: 0 clean, 1 the job failed or was refused, 2 configuration or
-// start-up error, 3 a fault stopped the machine (--exit-when-done), 4 real time required
-// ([cycle] require_realtime) but not granted.
-inline constexpr int kExitNotRealtime = 4;
-int run(const AppOptions& options);
+// gantryd's exit codes (packaging/man/gantryd.extra, "Exit status", says them to the user; the
+// numbers are an interface: systemd units and scripts test them).
+enum ExitCode : int {
+  kExitOk = 0,           // SIGTERM / SIGINT, --check-config usable, or the --job completed
+  kExitJobRefused = 1,   // the --job was refused (its durations, outside the machine's envelope)
+  kExitUsage = 2,        // bad command line, configuration, job file, bus, or drives not booted
+  kExitFault = 3,        // the --job ended in ErrorStop (--exit-when-done)
+  kExitNotRealtime = 4,  // [cycle] require_realtime = true, but real time was not granted
+};
+
+// Runs gantryd to its end; returns the process exit code.
+ExitCode run(const AppOptions& options);
 
 }  // namespace gantry::gantryd

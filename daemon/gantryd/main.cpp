@@ -29,13 +29,13 @@ int main(int argc, char** argv) {
     auto value = [&](std::string& out) {
       if (i + 1 >= argc) {
         std::cerr << "gantryd: " << a << " needs a value\n";
-        std::exit(2);
+        std::exit(gantry::gantryd::kExitUsage);
       }
       out = argv[++i];
     };
     if (a == "--help" || a == "-h") {
       std::cout << kHelp;
-      return 0;
+      return gantry::gantryd::kExitOk;
     } else if (a == "--config") {
       value(o.config_path);
     } else if (a == "--check-config") {
@@ -56,12 +56,12 @@ int main(int argc, char** argv) {
       value(o.log_level);
     } else {
       std::cerr << "gantryd: unknown option " << a << " (see --help)\n";
-      return 2;
+      return gantry::gantryd::kExitUsage;
     }
   }
   if (o.config_path.empty()) {
     std::cerr << "gantryd: --config FILE is required (see --help)\n";
-    return 2;
+    return gantry::gantryd::kExitUsage;
   }
   return gantry::gantryd::run(o);
 }
