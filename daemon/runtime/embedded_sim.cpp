@@ -41,6 +41,7 @@ void EmbeddedSim::run_thread(std::int64_t step_ns, int fifo_priority) {
   stop_thread();
   stop_ = false;
   thread_ = std::thread([this, step_ns, fifo_priority] {
+    pthread_setname_np(pthread_self(), "embedded_sim");
     if (fifo_priority > 0) {
       sched_param sp{};
       sp.sched_priority = fifo_priority;

@@ -71,7 +71,10 @@ void RtThread::start(const RtThreadOptions& options, Body body) {
   stop_ = false;
   running_ = true;
   started_ = false;
-  thread_ = std::thread([this, options] { run(options); });
+  thread_ = std::thread([this, options] {
+    pthread_setname_np(pthread_self(), "cycle_loop");  // after the class it runs
+    run(options);
+  });
   while (!started_.load()) std::this_thread::yield();  // realtime() is valid on return
 }
 

@@ -1,5 +1,7 @@
 #include "gantry/runtime/streamer.hpp"
 
+#include <pthread.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -137,7 +139,11 @@ void Streamer::start() {
   std::lock_guard lock(mutex_);
   if (thread_.joinable()) return;
   quit_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    // Threads are named after the classes that run them (docs/architecture.md, "The threads").
+    pthread_setname_np(pthread_self(), "streamer");
+    run();
+  });
 }
 
 void Streamer::stop() {
