@@ -10,6 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <thread>
 
 #include "alloc_counter.hpp"
@@ -36,6 +39,32 @@ std::optional<StreamerEvent> wait_event(Streamer& s, StreamerEventKind kind) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   return std::nullopt;
+}
+
+// The names `ps -L` shows (/proc/self/task/*/comm): one thread is named after its class.
+bool thread_named(const std::string& name) {
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string line;
+    if (std::getline(comm, line) && line == name) return true;
+  }
+  return false;
+}
+
+TEST(Streaming, ThePlannerThreadIsNamedAfterItsClass) {
+  SetpointRing ring(16);
+  RtShared shared;
+  Streamer s(StreamerConfig{}, ring, shared, nullptr);
+  EXPECT_FALSE(thread_named("streamer"));
+  s.start();
+  // The thread names itself first thing; give it a moment on a loaded machine.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!thread_named("streamer") && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(thread_named("streamer"));
+  s.stop();
+  EXPECT_FALSE(thread_named("streamer"));
 }
 
 TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
