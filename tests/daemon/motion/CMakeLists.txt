@@ -1,11 +1,12 @@
-# Tests of daemon/motion: the axis group's state machine, the controlled stop, the feed rate and the
+# Tests of daemon/motion: the axis group's state machine, the held RESET, the feed rate and the
 # local headroom (pure, in-process).
 
 gantry_test(daemon_axis_group_test axis_group_test.cpp)
 target_link_libraries(daemon_axis_group_test PRIVATE gantryd_pure gantry_test_support)
 
-gantry_test(daemon_controlled_stop_test controlled_stop_test.cpp)
-target_link_libraries(daemon_controlled_stop_test PRIVATE gantryd_pure gantry_test_support)
+# The held-RESET rule (motion/fault_reset.hpp), alone and with the state machine.
+gantry_test(daemon_fault_reset_test fault_reset_test.cpp)
+target_link_libraries(daemon_fault_reset_test PRIVATE gantryd_pure gantry_test_support)
 
 gantry_test(daemon_feed_rate_test feed_rate_test.cpp)
 target_link_libraries(daemon_feed_rate_test PRIVATE gantryd_pure gantry_test_support)
