@@ -29,6 +29,7 @@ find_package(Threads REQUIRED)
 # Header-only: boost::lockfree for the RT loop's queues (daemon/runtime).
 find_package(Boost 1.74 REQUIRED)
 
+add_subdirectory(common)
 add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(sim)

@@ -12,7 +12,6 @@ add_library(gantry_core STATIC
   src/trajectory.cpp
   src/polynomial.cpp
   src/method.cpp
-  src/result.cpp
   src/sampling.cpp
   src/band_lu.cpp
   src/interpolation.cpp
@@ -22,7 +21,7 @@ add_library(gantry_core STATIC
   src/vibration.cpp
 )
 target_include_directories(gantry_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads)
+target_link_libraries(gantry_core PUBLIC gantry_result Eigen3::Eigen tomlplusplus::tomlplusplus Threads::Threads)
 gantry_warnings(gantry_core)
 # The time-optimal timing (planner.hpp, timing.hpp).
 # src/planner.cpp is the entry point; src/planning/ holds its parts (request validation, the

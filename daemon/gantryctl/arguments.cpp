@@ -1,11 +1,14 @@
 #include "arguments.hpp"
 
 #include <sstream>
+#include <utility>
 
 namespace gantry::cli {
 
-std::optional<std::string> Arguments::parse(const std::vector<OptionSpec>& specs, int argc,
-                                            char** argv, int first, Arguments& out) {
+Result<Arguments> Arguments::parse(const std::vector<OptionSpec>& specs, int argc, char** argv,
+                                   int first) {
+  const auto refuse = [](std::string why) { return Error{ErrorCode::kBadInput, std::move(why)}; };
+  Arguments out;
   for (int i = first; i < argc; ++i) {
     std::string arg = argv[i];
     if (arg.rfind("--", 0) != 0 || arg == "--") {
@@ -23,20 +26,22 @@ std::optional<std::string> Arguments::parse(const std::vector<OptionSpec>& specs
     for (const auto& s : specs) {
       if (s.name == name) spec = &s;
     }
-    if (!spec) return "unknown option --" + name + " (see --help)";
+    if (!spec) return refuse("unknown option --" + name + " (see --help)");
     if (spec->value_name.empty()) {
-      if (inline_value) return "option --" + name + " takes no value";
+      if (inline_value) return refuse("option --" + name + " takes no value");
       out.values_[name] = "";
       continue;
     }
     if (!inline_value) {
-      if (i + 1 >= argc) return "option --" + name + " needs a value (" + spec->value_name + ")";
+      if (i + 1 >= argc) {
+        return refuse("option --" + name + " needs a value (" + spec->value_name + ")");
+      }
       value = argv[++i];
     }
     out.values_[name] = value;
     out.all_[name].push_back(value);
   }
-  return std::nullopt;
+  return out;
 }
 
 std::optional<std::string> Arguments::get(const std::string& name) const {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "gantry/result.hpp"
+
 namespace gantry::cli {
 
 struct OptionSpec {
@@ -17,9 +19,9 @@ struct OptionSpec {
 
 class Arguments {
  public:
-  // Parses argv[first..argc); on error returns a one-line message.
-  static std::optional<std::string> parse(const std::vector<OptionSpec>& specs, int argc,
-                                          char** argv, int first, Arguments& out);
+  // Parses argv[first..argc); on error kBadInput and a one-line message.
+  static Result<Arguments> parse(const std::vector<OptionSpec>& specs, int argc, char** argv,
+                                 int first);
   bool has(const std::string& name) const { return values_.count(name) != 0; }
   // The last value given (an option given twice takes the second).
   std::optional<std::string> get(const std::string& name) const;

@@ -98,8 +98,8 @@ int open_link(const Arguments& args, Link& link, std::ostream& err, const char* 
     err << "gantryctl " << who << ": " << bus.error().message << "\n";
     return kExitUsage;
   }
-  link.can = &bus.value();
-  link.bus = bus.take();
+  link.can = bus.value().get();
+  link.bus = std::move(bus).value();
   return kExitOk;
 }
 
@@ -173,11 +173,12 @@ int run_submit(int argc, char** argv, int first, std::ostream& out, std::ostream
   specs.push_back({"no-start", "", "plan only; start later with 'gantryctl start --job N'"});
   specs.push_back({"quiet", "", "print only the outcome"});
   specs.push_back(config_option());
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl submit: " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl submit: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
         "usage: gantryctl submit JOB.toml [--interface IF | --socket PATH] [--job-id N] "
@@ -323,11 +324,12 @@ int run_control(int argc, char** argv, int first, std::ostream& out, std::ostrea
        "the job (start: required; stop/abort/hold: default 0 = whatever moves; resume: default 0 "
        "= whatever is held)"});
   if (cmd == "status") specs.push_back(config_option());
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl " << cmd << ": " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl " << cmd << ": " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     const std::string operand = cmd == "power" ? " on|off" : cmd == "override" ? " PERCENT" : "";
     out << format_help("usage: gantryctl " + cmd + operand +
@@ -454,11 +456,12 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
   auto specs = common_options();
   specs.push_back({"wait", "S", "how long to wait for the end of the homing (default 300 s)"});
   specs.push_back(config_option());
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl home: " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl home: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
         "usage: gantryctl home [AXIS|all] [--interface IF | --socket PATH] [--wait S] "
@@ -550,11 +553,12 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
   specs.push_back(
       {"distance", "MM", "move by MM (signed) at up to |VELOCITY| and stop there (JOG_DISTANCE)"});
   specs.push_back(config_option());
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl jog: " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl jog: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
         "usage: gantryctl jog AXIS VELOCITY [--for S | --distance MM] "

@@ -98,8 +98,8 @@ std::optional<can::ReceivedFrame> ControlClient::receive() {
         return can::ReceivedFrame{*f, 0};
       }
     }
-    if (in_.error()) {
-      if (!closed_) closed_ = *in_.error();
+    if (!in_.status()) {
+      if (!closed_) closed_ = in_.status().message();
       return std::nullopt;
     }
     std::array<std::uint8_t, 4096> buf{};

@@ -30,11 +30,12 @@ const std::vector<OptionSpec> kOptions = {
 }  // namespace
 
 int run_check_eds(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
-  Arguments args;
-  if (auto bad = Arguments::parse(kOptions, argc, argv, first, args)) {
-    err << "gantryctl check-eds: " << *bad << "\n";
+  auto given = Arguments::parse(kOptions, argc, argv, first);
+  if (!given) {
+    err << "gantryctl check-eds: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(kUsage, kOptions);
     return kExitOk;

@@ -176,11 +176,12 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
       {"timeout", "S", "give up after S seconds without data from gantryd (default 5)"},
       {"help", "", "show this help"},
   };
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl identify: " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl identify: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
         "usage: gantryctl identify --axis NAME [--from-trace RUN.csv | --socket PATH]\n\n"

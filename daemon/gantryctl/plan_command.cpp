@@ -152,11 +152,12 @@ int run_plan(int argc, char** argv, int first, std::ostream& out, std::ostream& 
 namespace {
 
 int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
-  Arguments args;
-  if (auto e = Arguments::parse(kOptions, argc, argv, first, args)) {
-    err << "gantryctl plan: " << *e << "\n";
+  auto given = Arguments::parse(kOptions, argc, argv, first);
+  if (!given) {
+    err << "gantryctl plan: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(kUsage, kOptions);
     return kExitOk;

@@ -152,11 +152,12 @@ int run_trace(int argc, char** argv, int first, std::ostream& out, std::ostream&
       {"timeout", "S", "give up after S seconds without data (default 5)"},
       {"help", "", "show this help"},
   };
-  Arguments args;
-  if (auto e = Arguments::parse(specs, argc, argv, first, args)) {
-    err << "gantryctl trace: " << *e << "\n";
+  auto given = Arguments::parse(specs, argc, argv, first);
+  if (!given) {
+    err << "gantryctl trace: " << given.error().message << "\n";
     return kExitUsage;
   }
+  const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
         "usage: gantryctl trace --out RUN.csv [--plot RUN.png] [--socket PATH]\n\n"

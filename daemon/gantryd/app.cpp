@@ -118,8 +118,8 @@ int run(const AppOptions& o) {
   for (const auto& r : eds_refusals) log->error("{}: refusing to start: {}", o.config_path, r);
   if (!eds_refusals.empty()) return 2;
   const cfg::Config config = loaded.value().config;
-  if (auto bad = canopen::validate(master_config(config)); !bad.empty()) {
-    log->error("{}: {}", o.config_path, bad);
+  if (Status usable = canopen::validate(master_config(config)); !usable) {
+    log->error("{}: {}", o.config_path, usable.message());
     return 2;
   }
   if (o.check_only) {
@@ -185,13 +185,14 @@ int run(const AppOptions& o) {
   // Real time: memory locked, SCHED_FIFO and the CPU for the RT thread. A machine's configuration
   // requires them ([cycle] require_realtime): without, gantryd refuses to start, before anything
   // touches the bus; the demo runs without and says so.
-  std::string not_realtime = lock_process_memory();
+  std::string not_realtime = lock_process_memory().message();
   if (config.require_realtime) {
     RtThreadOptions ro;
     ro.priority = config.rt_priority;
     ro.cpu = config.rt_cpu;
-    const std::string probe = probe_realtime(ro);
-    if (!probe.empty()) not_realtime += (not_realtime.empty() ? "" : "; ") + probe;
+    if (const Status probe = probe_realtime(ro); !probe) {
+      not_realtime += (not_realtime.empty() ? "" : "; ") + probe.message();
+    }
     if (!not_realtime.empty()) {
       log->error(
           "{}: refusing to start: [cycle] require_realtime = true, but {} (set require_realtime "

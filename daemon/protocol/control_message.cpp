@@ -31,7 +31,7 @@ std::optional<can::Frame> message_frame(const ControlMessage& m, std::uint32_t i
 }
 
 void ControlDecoder::feed(const std::uint8_t* data, std::size_t size) {
-  if (error_) return;
+  if (!status_) return;
   // Drop what was read before, so the buffer holds at most one message and a header.
   if (read_ > 0) {
     buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(read_));
@@ -41,22 +41,22 @@ void ControlDecoder::feed(const std::uint8_t* data, std::size_t size) {
 }
 
 std::optional<ControlMessage> ControlDecoder::next() {
-  if (error_ || buffered() < kControlHeader) return std::nullopt;
+  if (!status_ || buffered() < kControlHeader) return std::nullopt;
   const std::uint8_t* h = buffer_.data() + read_;
   if (h[0] != kControlVersion) {
-    error_ = "control message version " + std::to_string(h[0]) + ", expected " +
-             std::to_string(kControlVersion);
+    status_ = {ErrorCode::kBadInput, "control message version " + std::to_string(h[0]) +
+                                         ", expected " + std::to_string(kControlVersion)};
     return std::nullopt;
   }
   if (h[2] != 0 || h[3] != 0) {
-    error_ = "control message header: reserved bytes are not 0";
+    status_ = {ErrorCode::kBadInput, "control message header: reserved bytes are not 0"};
     return std::nullopt;
   }
   const std::size_t n = std::size_t{h[4]} | std::size_t{h[5]} << 8 | std::size_t{h[6]} << 16 |
                         std::size_t{h[7]} << 24;
   if (n > kMaxPayload) {
-    error_ = "control message of " + std::to_string(n) + " bytes, more than " +
-             std::to_string(kMaxPayload);
+    status_ = {ErrorCode::kBadInput, "control message of " + std::to_string(n) +
+                                         " bytes, more than " + std::to_string(kMaxPayload)};
     return std::nullopt;
   }
   if (buffered() < kControlHeader + n) return std::nullopt;

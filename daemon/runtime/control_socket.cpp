@@ -216,8 +216,8 @@ void ControlSocket::read_from(Client& c) {
       }
       commands_.push_back(*f);
     }
-    if (c.in.error()) {
-      refuse(c, *c.in.error());
+    if (!c.in.status()) {
+      refuse(c, c.in.status().message());
       return;
     }
   }

@@ -52,16 +52,17 @@ LatencyHistogram::Summary LatencyHistogram::summary() const {
   return s;
 }
 
-std::string lock_process_memory() {
+Status lock_process_memory() {
   // Freed memory stays with the process and large blocks come from the heap, not from mmap:
   // otherwise a later allocation anywhere in the process could fault pages in.
   mallopt(M_TRIM_THRESHOLD, -1);
   mallopt(M_MMAP_MAX, 0);
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    return std::string("mlockall failed: ") + std::strerror(errno) +
-           " (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity); page faults may delay cycles";
+    return {ErrorCode::kSystem,
+            std::string("mlockall failed: ") + std::strerror(errno) +
+                " (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity); page faults may delay cycles"};
   }
-  return {};
+  return Status::ok();
 }
 
 void RtThread::start(const RtThreadOptions& options, Body body) {
@@ -114,7 +115,7 @@ int set_affinity(int cpu) {
 
 }  // namespace
 
-std::string probe_realtime(const RtThreadOptions& options) {
+Status probe_realtime(const RtThreadOptions& options) {
   std::string why;
   std::thread probe([&] {
     if (options.priority > 0) {
@@ -127,7 +128,8 @@ std::string probe_realtime(const RtThreadOptions& options) {
     }
   });
   probe.join();
-  return why;
+  if (why.empty()) return Status::ok();
+  return {ErrorCode::kSystem, why};
 }
 
 std::string RtThread::warning() const {

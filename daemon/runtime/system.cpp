@@ -70,8 +70,8 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
                                                std::shared_ptr<spdlog::logger> log,
                                                const SystemOptions& options) {
   const canopen::MasterConfig mc = master_config(config);
-  if (auto bad = canopen::validate(mc); !bad.empty()) {
-    return Error{ErrorCode::kBadInput, config.source + ": " + bad};
+  if (Status usable = canopen::validate(mc); !usable) {
+    return Error{usable.code(), config.source + ": " + usable.message()};
   }
   std::unique_ptr<System> s(new System(config, log, options));
   const proto::ProtocolIds ids{config.protocol_base_id};
@@ -110,13 +110,13 @@ Result<std::unique_ptr<System>> System::create(const cfg::Config& config,
     so.filters = canopen_filters();
     so.tx_queue_capacity = 256;
     auto b = can::SocketCanBus::open(config.interface, so);
-    if (!b) return Error{ErrorCode::kBadInput, b.error().message};
-    s->canopen_bus_ = b.take();
+    if (!b) return b.error();
+    s->canopen_bus_ = std::move(b).value();
     can::SocketCanOptions jo;
     jo.filters = {can::Filter::exact(ids.command())};
     auto j = can::SocketCanBus::open(config.interface, jo);
-    if (!j) return Error{ErrorCode::kBadInput, j.error().message};
-    s->job_bus_ = j.take();
+    if (!j) return j.error();
+    s->job_bus_ = std::move(j).value();
     log->info("CAN interface {} ({} bit/s)", config.interface, config.bitrate);
   }
 

@@ -22,5 +22,5 @@ add_library(gantry_canopen STATIC
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 target_include_directories(gantry_canopen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(gantry_canopen PUBLIC gantry_can PRIVATE PkgConfig::INIH)
+target_link_libraries(gantry_canopen PUBLIC gantry_can gantry_result PRIVATE PkgConfig::INIH)
 gantry_warnings(gantry_canopen)

@@ -2,57 +2,61 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <utility>
 
 #include "gantry/canopen/cob_id.hpp"
 #include "gantry/canopen/pdo.hpp"
 
 namespace gantry::canopen {
 
-std::string validate(const MasterConfig& c) {
-  if (!is_valid_node_id(c.node_id)) return "master node id must be 1..127";
-  if (c.drives.empty()) return "no drives configured";
-  if (c.drives.size() > kMaxDrives) return "more than " + std::to_string(kMaxDrives) + " drives";
-  if (c.cycle_period_us == 0) return "cycle period must be > 0";
+Status validate(const MasterConfig& c) {
+  const auto bad = [](std::string why) { return Status{ErrorCode::kBadInput, std::move(why)}; };
+  if (!is_valid_node_id(c.node_id)) return bad("master node id must be 1..127");
+  if (c.drives.empty()) return bad("no drives configured");
+  if (c.drives.size() > kMaxDrives) {
+    return bad("more than " + std::to_string(kMaxDrives) + " drives");
+  }
+  if (c.cycle_period_us == 0) return bad("cycle period must be > 0");
   if (!interpolation_period(c.cycle_period_us)) {
-    return "cycle period " + std::to_string(c.cycle_period_us) +
-           " us cannot be expressed in 0x60C2 (at most 255 units of a power of ten)";
+    return bad("cycle period " + std::to_string(c.cycle_period_us) +
+               " us cannot be expressed in 0x60C2 (at most 255 units of a power of ten)");
   }
   if (c.sync_counter_overflow == 1 || c.sync_counter_overflow > 240) {
-    return "SYNC counter overflow must be 0 or 2..240";
+    return bad("SYNC counter overflow must be 0 or 2..240");
   }
-  if (c.heartbeat_period_ms == 0) return "master heartbeat period must be > 0";
-  if (c.max_missed_tpdo < 1) return "max_missed_tpdo must be >= 1";
+  if (c.heartbeat_period_ms == 0) return bad("master heartbeat period must be > 0");
+  if (c.max_missed_tpdo < 1) return bad("max_missed_tpdo must be >= 1");
   if (c.boot_retry_initial_ns < 0 || c.boot_retry_max_ns < c.boot_retry_initial_ns) {
-    return "boot retry: the first wait must be >= 0 and the longest at least the first";
+    return bad("boot retry: the first wait must be >= 0 and the longest at least the first");
   }
   std::array<bool, 128> seen{};
   for (const auto& d : c.drives) {
-    if (!is_valid_node_id(d.node_id)) return "drive node id must be 1..127";
+    if (!is_valid_node_id(d.node_id)) return bad("drive node id must be 1..127");
     if (d.node_id == c.node_id) {
-      return "drive node id " + std::to_string(d.node_id) + " equals the master's";
+      return bad("drive node id " + std::to_string(d.node_id) + " equals the master's");
     }
-    if (seen[d.node_id]) return "drive node id " + std::to_string(d.node_id) + " used twice";
+    if (seen[d.node_id]) return bad("drive node id " + std::to_string(d.node_id) + " used twice");
     seen[d.node_id] = true;
     // The drive must not declare the master lost between two of its heartbeats.
     if (d.master_heartbeat_timeout_ms <= c.heartbeat_period_ms) {
-      return "node " + std::to_string(d.node_id) + ": master heartbeat timeout (0x1016) of " +
-             std::to_string(d.master_heartbeat_timeout_ms) +
-             " ms must exceed the master heartbeat period of " +
-             std::to_string(c.heartbeat_period_ms) + " ms";
+      return bad("node " + std::to_string(d.node_id) + ": master heartbeat timeout (0x1016) of " +
+                 std::to_string(d.master_heartbeat_timeout_ms) +
+                 " ms must exceed the master heartbeat period of " +
+                 std::to_string(c.heartbeat_period_ms) + " ms");
     }
     if (d.producer_heartbeat_ms == 0 ||
         std::int64_t{d.producer_heartbeat_ms} * 1'000'000 >= c.drive_heartbeat_timeout_ns) {
-      return "node " + std::to_string(d.node_id) +
-             ": drive heartbeat period (0x1017) must be > 0 and below the master's timeout";
+      return bad("node " + std::to_string(d.node_id) +
+                 ": drive heartbeat period (0x1017) must be > 0 and below the master's timeout");
     }
     for (const auto& v : d.vendor_writes) {
       if (v.size != 1 && v.size != 2 && v.size != 4) {
-        return "node " + std::to_string(d.node_id) + ": a vendor write has size " +
-               std::to_string(v.size) + " (1, 2 or 4 bytes)";
+        return bad("node " + std::to_string(d.node_id) + ": a vendor write has size " +
+                   std::to_string(v.size) + " (1, 2 or 4 bytes)");
       }
     }
   }
-  return {};
+  return Status::ok();
 }
 
 namespace {

@@ -53,10 +53,6 @@ std::int64_t measure_realtime_offset() {
 
 std::string errno_text(int err) { return std::string(std::strerror(err)); }
 
-OpenError make_error(OpenErrorCode code, int err, std::string message) {
-  return OpenError{code, err, std::move(message)};
-}
-
 // Closes the descriptor unless ownership was handed on.
 struct FdGuard {
   int fd;
@@ -68,54 +64,34 @@ struct FdGuard {
 
 }  // namespace
 
-const char* to_string(OpenErrorCode code) {
-  switch (code) {
-    case OpenErrorCode::kBadName:
-      return "bad_name";
-    case OpenErrorCode::kNoCanSupport:
-      return "no_can_support";
-    case OpenErrorCode::kNoSuchInterface:
-      return "no_such_interface";
-    case OpenErrorCode::kNotCanInterface:
-      return "not_can_interface";
-    case OpenErrorCode::kInterfaceDown:
-      return "interface_down";
-    case OpenErrorCode::kBadOption:
-      return "bad_option";
-    case OpenErrorCode::kSystem:
-      return "system";
-  }
-  return "system";
-}
-
-SocketCanOpenResult SocketCanBus::open(std::string_view interface,
-                                       const SocketCanOptions& options) {
+Result<std::unique_ptr<SocketCanBus>> SocketCanBus::open(std::string_view interface,
+                                                         const SocketCanOptions& options) {
   const std::string name(interface);
   if (name.empty() || name.size() >= IFNAMSIZ) {
-    return make_error(OpenErrorCode::kBadName, EINVAL,
-                      "CAN interface name '" + name + "' is empty or longer than " +
-                          std::to_string(IFNAMSIZ - 1) + " characters");
+    return Error{ErrorCode::kBadInput, "CAN interface name '" + name +
+                                           "' is empty or longer than " +
+                                           std::to_string(IFNAMSIZ - 1) + " characters"};
   }
 
   FdGuard sock{::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW)};
   if (sock.fd < 0) {
     const int err = errno;
     if (err == EAFNOSUPPORT) {
-      return make_error(
-          OpenErrorCode::kNoCanSupport, err,
+      return Error{
+          ErrorCode::kUnsupported,
           "cannot open CAN interface '" + name +
               "': this kernel has no CAN support (socket(AF_CAN) failed: " + errno_text(err) +
               "); load the 'can' module, or run the vcan tests in user-mode Linux "
-              "(see docs/vcan.md)");
+              "(see docs/vcan.md)"};
     }
     if (err == EPROTONOSUPPORT) {
-      return make_error(OpenErrorCode::kNoCanSupport, err,
-                        "cannot open CAN interface '" + name +
-                            "': the kernel has AF_CAN but no CAN_RAW protocol (" + errno_text(err) +
-                            "); load it with 'modprobe can-raw' (see docs/vcan.md)");
+      return Error{ErrorCode::kUnsupported,
+                   "cannot open CAN interface '" + name +
+                       "': the kernel has AF_CAN but no CAN_RAW protocol (" + errno_text(err) +
+                       "); load it with 'modprobe can-raw' (see docs/vcan.md)"};
     }
-    return make_error(OpenErrorCode::kSystem, err,
-                      "cannot open CAN interface '" + name + "': socket: " + errno_text(err));
+    return Error{ErrorCode::kSystem,
+                 "cannot open CAN interface '" + name + "': socket: " + errno_text(err)};
   }
 
   ifreq ifr{};
@@ -123,44 +99,42 @@ SocketCanOpenResult SocketCanBus::open(std::string_view interface,
   if (::ioctl(sock.fd, SIOCGIFINDEX, &ifr) < 0) {
     const int err = errno;
     if (err == ENODEV) {
-      return make_error(OpenErrorCode::kNoSuchInterface, err,
-                        "CAN interface '" + name +
-                            "' does not exist (for a virtual one: ip link add dev " + name +
-                            " type vcan && ip link set up " + name + ")");
+      return Error{ErrorCode::kNotFound,
+                   "CAN interface '" + name +
+                       "' does not exist (for a virtual one: ip link add dev " + name +
+                       " type vcan && ip link set up " + name + ")"};
     }
-    return make_error(OpenErrorCode::kSystem, err,
-                      "cannot look up interface '" + name + "': " + errno_text(err));
+    return Error{ErrorCode::kSystem, "cannot look up interface '" + name + "': " + errno_text(err)};
   }
   const int ifindex = ifr.ifr_ifindex;
 
   if (::ioctl(sock.fd, SIOCGIFHWADDR, &ifr) < 0) {
     const int err = errno;
-    return make_error(OpenErrorCode::kSystem, err,
-                      "cannot read the type of interface '" + name + "': " + errno_text(err));
+    return Error{ErrorCode::kSystem,
+                 "cannot read the type of interface '" + name + "': " + errno_text(err)};
   }
   if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
-    return make_error(OpenErrorCode::kNotCanInterface, ENODEV,
-                      "interface '" + name + "' is not a CAN interface (link type " +
-                          std::to_string(ifr.ifr_hwaddr.sa_family) + ")");
+    return Error{ErrorCode::kBadInput, "interface '" + name +
+                                           "' is not a CAN interface (link type " +
+                                           std::to_string(ifr.ifr_hwaddr.sa_family) + ")"};
   }
 
   if (::ioctl(sock.fd, SIOCGIFFLAGS, &ifr) < 0) {
     const int err = errno;
-    return make_error(OpenErrorCode::kSystem, err,
-                      "cannot read the flags of interface '" + name + "': " + errno_text(err));
+    return Error{ErrorCode::kSystem,
+                 "cannot read the flags of interface '" + name + "': " + errno_text(err)};
   }
   if (options.require_up && !(ifr.ifr_flags & IFF_UP)) {
-    return make_error(OpenErrorCode::kInterfaceDown, ENETDOWN,
-                      "CAN interface '" + name + "' is down (ip link set up " + name + ")");
+    return Error{ErrorCode::kUnavailable,
+                 "CAN interface '" + name + "' is down (ip link set up " + name + ")"};
   }
 
   auto set = [&](int level, int opt, const void* value, socklen_t len, const char* what,
-                 OpenErrorCode code) -> std::optional<OpenError> {
+                 ErrorCode code) -> std::optional<Error> {
     if (::setsockopt(sock.fd, level, opt, value, len) == 0) return std::nullopt;
     const int err = errno;
-    return make_error(
-        code, err,
-        "cannot set " + std::string(what) + " on CAN interface '" + name + "': " + errno_text(err));
+    return Error{code, "cannot set " + std::string(what) + " on CAN interface '" + name +
+                           "': " + errno_text(err)};
   };
 
   // Extended ids and CAN FD are never delivered: CAN_EFF_FLAG in every mask makes the kernel drop
@@ -170,10 +144,10 @@ SocketCanOpenResult SocketCanBus::open(std::string_view interface,
     filters.push_back({0, CAN_EFF_FLAG});
   } else {
     if (options.filters.size() > CAN_RAW_FILTER_MAX) {
-      return make_error(OpenErrorCode::kBadOption, EINVAL,
-                        "too many receive filters for '" + name + "' (" +
-                            std::to_string(options.filters.size()) + ", the kernel allows " +
-                            std::to_string(CAN_RAW_FILTER_MAX) + ")");
+      return Error{ErrorCode::kBadInput, "too many receive filters for '" + name + "' (" +
+                                             std::to_string(options.filters.size()) +
+                                             ", the kernel allows " +
+                                             std::to_string(CAN_RAW_FILTER_MAX) + ")"};
     }
     for (const Filter& f : options.filters) {
       filters.push_back({f.id & CAN_SFF_MASK, (f.mask & CAN_SFF_MASK) | CAN_EFF_FLAG});
@@ -181,46 +155,45 @@ SocketCanOpenResult SocketCanBus::open(std::string_view interface,
   }
   if (auto e = set(SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
                    static_cast<socklen_t>(filters.size() * sizeof(can_filter)), "receive filters",
-                   OpenErrorCode::kBadOption)) {
+                   ErrorCode::kBadInput)) {
     return *e;
   }
 
   const can_err_mask_t err_mask = options.error_mask & CAN_ERR_MASK;
   if (auto e = set(SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask,
-                   "the error frame filter", OpenErrorCode::kBadOption)) {
+                   "the error frame filter", ErrorCode::kBadInput)) {
     return *e;
   }
   const int loopback = options.loopback ? 1 : 0;
   if (auto e = set(SOL_CAN_RAW, CAN_RAW_LOOPBACK, &loopback, sizeof loopback, "CAN_RAW_LOOPBACK",
-                   OpenErrorCode::kBadOption)) {
+                   ErrorCode::kBadInput)) {
     return *e;
   }
   const int own = options.receive_own ? 1 : 0;
   if (auto e = set(SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own, "CAN_RAW_RECV_OWN_MSGS",
-                   OpenErrorCode::kBadOption)) {
+                   ErrorCode::kBadInput)) {
     return *e;
   }
   if (options.send_buffer_bytes > 0) {
     if (auto e = set(SOL_SOCKET, SO_SNDBUF, &options.send_buffer_bytes,
-                     sizeof options.send_buffer_bytes, "SO_SNDBUF", OpenErrorCode::kBadOption)) {
+                     sizeof options.send_buffer_bytes, "SO_SNDBUF", ErrorCode::kBadInput)) {
       return *e;
     }
   }
   if (options.receive_buffer_bytes > 0) {
     if (auto e = set(SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes,
-                     sizeof options.receive_buffer_bytes, "SO_RCVBUF", OpenErrorCode::kBadOption)) {
+                     sizeof options.receive_buffer_bytes, "SO_RCVBUF", ErrorCode::kBadInput)) {
       return *e;
     }
   }
   // Kernel software receive stamps (CLOCK_REALTIME; converted in read_one) and the socket's
   // receive-queue drop count, which is the only way to learn that the kernel discarded frames.
   const int on = 1;
-  if (auto e = set(SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on, "SO_TIMESTAMPNS",
-                   OpenErrorCode::kSystem)) {
+  if (auto e =
+          set(SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on, "SO_TIMESTAMPNS", ErrorCode::kSystem)) {
     return *e;
   }
-  if (auto e =
-          set(SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on, "SO_RXQ_OVFL", OpenErrorCode::kSystem)) {
+  if (auto e = set(SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on, "SO_RXQ_OVFL", ErrorCode::kSystem)) {
     return *e;
   }
 
@@ -229,8 +202,8 @@ SocketCanOpenResult SocketCanBus::open(std::string_view interface,
   addr.can_ifindex = ifindex;
   if (::bind(sock.fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
     const int err = errno;
-    return make_error(err == ENODEV ? OpenErrorCode::kNoSuchInterface : OpenErrorCode::kSystem, err,
-                      "cannot bind to CAN interface '" + name + "': " + errno_text(err));
+    return Error{err == ENODEV ? ErrorCode::kNotFound : ErrorCode::kSystem,
+                 "cannot bind to CAN interface '" + name + "': " + errno_text(err)};
   }
 
   return std::unique_ptr<SocketCanBus>(new SocketCanBus(sock.release(), name, ifindex, options));

@@ -422,7 +422,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "gantry-sim: %s\n", opened.error().message.c_str());
     return 1;
   }
-  std::unique_ptr<gantry::can::SocketCanBus> bus = opened.take();
+  std::unique_ptr<gantry::can::SocketCanBus> bus = std::move(opened).value();
   if (opt.receive_buffer > 0) {
     // FORCE lifts the net.core.rmem_max cap (CAP_NET_ADMIN); without it the capped size will do.
     if (::setsockopt(bus->fd(), SOL_SOCKET, SO_RCVBUFFORCE, &opt.receive_buffer,

@@ -8,10 +8,10 @@
 // --job-trace 1 also hands every cycle's record to the daemon's job trace (docs/trace.md): the
 // loop pushes it into the lock-free queue, a normal thread drains it into a TraceStore every ms.
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <atomic>
 #include <string>
 #include <thread>
 
@@ -43,8 +43,9 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const std::string mem = lock_process_memory();
-  if (!mem.empty()) std::fprintf(stderr, "warning: %s\n", mem.c_str());
+  if (const Status mem = lock_process_memory(); !mem) {
+    std::fprintf(stderr, "warning: %s\n", mem.message().c_str());
+  }
 
   can::InProcessNetwork net([] { return monotonic_now_ns(); });
   can::InProcessBusOptions opt;

@@ -46,22 +46,31 @@ struct MasterFixture : ::testing::Test {
 
 TEST(MasterConfigCheck, RejectsInconsistentConfigurations) {
   auto c = gantry_config();
-  EXPECT_EQ(validate(c), "");
+  const Status usable = validate(c);
+  EXPECT_TRUE(usable) << usable.message();
+  EXPECT_EQ(usable.message(), "");
+  // Every refusal is kBadInput with a message that says which value is wrong.
+  const auto refusal = [](const MasterConfig& bad) {
+    const Status s = validate(bad);
+    EXPECT_FALSE(s);
+    EXPECT_EQ(s.code(), ErrorCode::kBadInput);
+    return s.message();
+  };
   auto dup = c;
   dup.drives[1].node_id = 1;
-  EXPECT_NE(validate(dup).find("used twice"), std::string::npos);
+  EXPECT_EQ(refusal(dup), "drive node id 1 used twice");
   auto clash = c;
   clash.drives[0].node_id = 0x7F;
-  EXPECT_NE(validate(clash).find("master"), std::string::npos);
+  EXPECT_EQ(refusal(clash), "drive node id 127 equals the master's");
   auto period = c;
   period.cycle_period_us = 1001;
-  EXPECT_NE(validate(period).find("0x60C2"), std::string::npos);
+  EXPECT_NE(refusal(period).find("0x60C2"), std::string::npos);
   auto hb = c;
   hb.drives[2].master_heartbeat_timeout_ms = 100;  // equals the master heartbeat period
-  EXPECT_NE(validate(hb).find("0x1016"), std::string::npos);
+  EXPECT_NE(refusal(hb).find("0x1016"), std::string::npos);
   auto counter = c;
   counter.sync_counter_overflow = 1;
-  EXPECT_FALSE(validate(counter).empty());
+  EXPECT_EQ(refusal(counter), "SYNC counter overflow must be 0 or 2..240");
 }
 
 TEST_F(MasterFixture, BootStartsEveryDriveAndReportsIt) {

@@ -11,10 +11,9 @@ namespace {
 Arguments parsed(std::vector<std::string> words) {
   std::vector<char*> argv;
   for (auto& w : words) argv.push_back(w.data());
-  Arguments args;
-  EXPECT_FALSE(
-      Arguments::parse({config_option()}, static_cast<int>(argv.size()), argv.data(), 1, args));
-  return args;
+  auto args = Arguments::parse({config_option()}, static_cast<int>(argv.size()), argv.data(), 1);
+  EXPECT_TRUE(args) << args.error().message;
+  return args ? args.value() : Arguments{};
 }
 
 TEST(MachineAxes, NamesComeFromTheConfigurationElseTheDefaults) {

@@ -6,6 +6,7 @@
 
 #include "gantry/can/frame_text.hpp"
 #include "gantry/protocol/command.hpp"
+#include "gantry/protocol/control_message.hpp"
 #include "gantry/protocol/job_assembler.hpp"
 #include "gantry/protocol/job_encoder.hpp"
 #include "gantry/protocol/reply.hpp"
@@ -496,6 +497,39 @@ TEST(Encoder, RefusesWhatTheFramesCannotCarry) {
   EXPECT_FALSE(encode_job(j, o).is_ok());
   o.job_id = 0;
   EXPECT_FALSE(encode_job(job, o).is_ok());
+}
+
+// The control socket's framing: messages split across reads come out whole; a header that cannot
+// be right is a kBadInput that says why, and the stream gives nothing after it.
+TEST(ControlDecoder, SplitsTheStreamAndRefusesABadHeaderForGood) {
+  const ControlMessage command{ControlType::kCommand, {0x01, 0x02, 0x03}};
+  std::vector<std::uint8_t> bytes = encode_control(command);
+  const ControlMessage reply{ControlType::kReply, {}};
+  const std::vector<std::uint8_t> second = encode_control(reply);
+  bytes.insert(bytes.end(), second.begin(), second.end());
+  ControlDecoder in;
+  in.feed(bytes.data(), 5);
+  EXPECT_FALSE(in.next().has_value());
+  in.feed(bytes.data() + 5, bytes.size() - 5);
+  EXPECT_EQ(in.next(), command);
+  EXPECT_EQ(in.next(), reply);
+  EXPECT_TRUE(in.status()) << in.status().message();
+
+  const auto refusal = [](std::vector<std::uint8_t> header) {
+    ControlDecoder d;
+    d.feed(header.data(), header.size());
+    EXPECT_FALSE(d.next().has_value());
+    EXPECT_FALSE(d.status());
+    EXPECT_EQ(d.status().code(), ErrorCode::kBadInput);
+    const std::vector<std::uint8_t> good = encode_control(ControlMessage{});
+    d.feed(good.data(), good.size());
+    EXPECT_FALSE(d.next().has_value()) << "nothing after a bad header";
+    return d.status().message();
+  };
+  EXPECT_EQ(refusal({2, 1, 0, 0, 0, 0, 0, 0}), "control message version 2, expected 1");
+  EXPECT_EQ(refusal({1, 1, 0, 7, 0, 0, 0, 0}), "control message header: reserved bytes are not 0");
+  EXPECT_EQ(refusal({1, 1, 0, 0, 0x01, 0x00, 0x10, 0x00}),
+            "control message of 1048577 bytes, more than 1048576");
 }
 
 }  // namespace

@@ -617,6 +617,23 @@ TEST(RtThreadDeadline, ALateWakeUpRunsWithTheLastGridPointThatHasPassed) {
   EXPECT_EQ(missed, 450);
 }
 
+// What gantryd's require_realtime refuses on: a CPU that no process has is a system refusal with
+// errno's text, and nothing asked for is nothing refused.
+TEST(RtThreadProbe, ARefusedCpuIsASystemErrorThatNamesTheCpu) {
+  RtThreadOptions o;
+  o.priority = 0;
+  o.cpu = 1023;
+  const Status refused = probe_realtime(o);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.code(), ErrorCode::kSystem);
+  EXPECT_EQ(refused.message().rfind("CPU affinity to CPU 1023 refused: ", 0), 0u)
+      << refused.message();
+  EXPECT_NE(refused.message().find("[cycle] rt_cpu"), std::string::npos) << refused.message();
+  o.cpu = -1;
+  const Status nothing_asked = probe_realtime(o);
+  EXPECT_TRUE(nothing_asked) << nothing_asked.message();
+}
+
 TEST(CycleLoop, PublishesTheBusCountersAndCountsEachLostFrameOnce) {
   Rig rig;
   ASSERT_TRUE(rig.run_until([&] { return rig.shared.booted.load(); }, 5000));

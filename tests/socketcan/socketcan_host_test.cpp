@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cerrno>
+#include <cstring>
 
 #include "gantry/can/bus_event_text.hpp"
 #include "gantry/socketcan/error_frame.hpp"
@@ -54,10 +55,11 @@ TEST(ErrorFrame, MostSevereClassWinsAndDetailKeepsTheRawBits) {
 TEST(SocketCanBus, RejectsBadNames) {
   auto r = SocketCanBus::open("");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kBadName);
+  EXPECT_EQ(r.error().code, ErrorCode::kBadInput);
+  EXPECT_EQ(r.error().message, "CAN interface name '' is empty or longer than 15 characters");
   r = SocketCanBus::open("a_name_longer_than_ifnamsiz");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kBadName);
+  EXPECT_EQ(r.error().code, ErrorCode::kBadInput);
   EXPECT_NE(r.error().message.find("a_name_longer_than_ifnamsiz"), std::string::npos);
 }
 
@@ -70,14 +72,16 @@ TEST(SocketCanBus, MissingCanOrInterfaceIsAClearError) {
   const int probe_errno = errno;
   if (probe >= 0) ::close(probe);
   if (probe < 0 && probe_errno == EAFNOSUPPORT) {
-    EXPECT_EQ(r.error().code, OpenErrorCode::kNoCanSupport);
-    EXPECT_EQ(r.error().sys_errno, EAFNOSUPPORT);
+    EXPECT_EQ(r.error().code, ErrorCode::kUnsupported);
+    // errno's text is in the message (Error carries no errno of its own).
+    EXPECT_NE(r.error().message.find(std::strerror(EAFNOSUPPORT)), std::string::npos)
+        << r.error().message;
     EXPECT_NE(r.error().message.find("docs/vcan.md"), std::string::npos) << r.error().message;
   } else if (probe >= 0) {
-    EXPECT_EQ(r.error().code, OpenErrorCode::kNoSuchInterface) << r.error().message;
+    EXPECT_EQ(r.error().code, ErrorCode::kNotFound) << r.error().message;
   }
   EXPECT_NE(r.error().message.find("gantrynone0"), std::string::npos) << r.error().message;
-  EXPECT_STRNE(to_string(r.error().code), "");
+  EXPECT_STRNE(to_string(r.error().code), "unknown");
 }
 
 }  // namespace

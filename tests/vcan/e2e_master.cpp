@@ -91,7 +91,7 @@ int run(const Args& a) {
     std::fprintf(stderr, "e2e: %s\n", opened.error().message.c_str());
     return 2;
   }
-  gantry::can::SocketCanBus& bus = opened.value();
+  gantry::can::SocketCanBus& bus = *opened.value();
 
   gantry::canopen::MasterConfig config;
   config.cycle_period_us = static_cast<std::uint32_t>(a.period_us);
@@ -107,8 +107,8 @@ int run(const Args& a) {
     d.master_heartbeat_timeout_ms = 3000;
     config.drives.push_back(d);
   }
-  if (const std::string problem = gantry::canopen::validate(config); !problem.empty()) {
-    std::fprintf(stderr, "e2e: bad master configuration: %s\n", problem.c_str());
+  if (const gantry::Status usable = gantry::canopen::validate(config); !usable) {
+    std::fprintf(stderr, "e2e: bad master configuration: %s\n", usable.message().c_str());
     return 2;
   }
 

@@ -55,7 +55,7 @@ Frame make_frame(std::uint32_t id, std::uint8_t len = 2, std::uint8_t first = 0)
 std::unique_ptr<SocketCanBus> open_or_die(const SocketCanOptions& o = {}) {
   auto r = SocketCanBus::open(vcan(), o);
   if (!r) ADD_FAILURE() << r.error().message;
-  return r ? r.take() : nullptr;
+  return r ? std::move(r).value() : nullptr;
 }
 
 // Waits (up to timeout) for a frame, the way a poll loop on fd() would.
@@ -148,7 +148,7 @@ TEST_F(Vcan, OpenCloseDoesNotLeakDescriptors) {
 TEST_F(Vcan, MissingInterfaceIsReported) {
   auto r = SocketCanBus::open("vcan97");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kNoSuchInterface);
+  EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
   EXPECT_NE(r.error().message.find("vcan97"), std::string::npos);
   EXPECT_NE(r.error().message.find("ip link add"), std::string::npos) << r.error().message;
 }
@@ -156,24 +156,26 @@ TEST_F(Vcan, MissingInterfaceIsReported) {
 TEST_F(Vcan, NonCanInterfaceIsRefused) {
   auto r = SocketCanBus::open("lo");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kNotCanInterface) << r.error().message;
+  EXPECT_EQ(r.error().code, ErrorCode::kBadInput) << r.error().message;
+  EXPECT_NE(r.error().message.find("'lo' is not a CAN interface"), std::string::npos)
+      << r.error().message;
 }
 
 TEST_F(Vcan, DownInterfaceIsRefusedUnlessAllowed) {
   ASSERT_EQ(sh("ip link add dev gvcandown type vcan"), 0);
   auto r = SocketCanBus::open("gvcandown");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kInterfaceDown);
+  EXPECT_EQ(r.error().code, ErrorCode::kUnavailable);
   EXPECT_NE(r.error().message.find("ip link set up gvcandown"), std::string::npos);
   SocketCanOptions o;
   o.require_up = false;
   auto down = SocketCanBus::open("gvcandown", o);
   ASSERT_TRUE(down) << down.error().message;
   // Sending on a down interface fails at once with ENETDOWN: dropped and counted, never queued.
-  EXPECT_EQ(down.value().send(make_frame(0x1)), SendResult::kDropped);
-  EXPECT_EQ(down.value().stats().last_tx_errno, ENETDOWN);
-  EXPECT_EQ(down.value().tx_queue_size(), 0u);
-  down.take().reset();
+  EXPECT_EQ(down.value()->send(make_frame(0x1)), SendResult::kDropped);
+  EXPECT_EQ(down.value()->stats().last_tx_errno, ENETDOWN);
+  EXPECT_EQ(down.value()->tx_queue_size(), 0u);
+  down.value().reset();
   EXPECT_EQ(sh("ip link del dev gvcandown"), 0);
 }
 
@@ -251,7 +253,9 @@ TEST_F(Vcan, TooManyFiltersIsABadOption) {
   o.filters.assign(CAN_RAW_FILTER_MAX + 1, Filter::exact(1));
   auto r = SocketCanBus::open(vcan(), o);
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, OpenErrorCode::kBadOption);
+  EXPECT_EQ(r.error().code, ErrorCode::kBadInput);
+  EXPECT_NE(r.error().message.find("too many receive filters"), std::string::npos)
+      << r.error().message;
 }
 
 TEST_F(Vcan, TimestampsAreMonotonicAndIncrease) {

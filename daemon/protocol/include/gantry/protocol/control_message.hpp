@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "gantry/can/frame.hpp"
+#include "gantry/result.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -56,13 +57,14 @@ class ControlDecoder {
   void feed(const std::uint8_t* data, std::size_t size);
   // The next complete message, if any; after an error, nothing.
   std::optional<ControlMessage> next();
-  const std::optional<std::string>& error() const { return error_; }
+  // OK until a header cannot be right; from then on kBadInput and what was wrong with it.
+  const Status& status() const { return status_; }
   std::size_t buffered() const { return buffer_.size() - read_; }
 
  private:
   std::vector<std::uint8_t> buffer_;
   std::size_t read_ = 0;
-  std::optional<std::string> error_;
+  Status status_;
 };
 
 }  // namespace gantry::daemon::protocol

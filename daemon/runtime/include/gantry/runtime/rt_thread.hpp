@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "gantry/result.hpp"
 #include "gantry/runtime/cycle_timing.hpp"
 
 namespace gantry::runtime {
@@ -85,13 +86,14 @@ class RtThread {
 };
 
 // Locks the process's memory and keeps the allocator from returning or mmapping memory, so the
-// RT loop never page-faults. Returns an empty string on success, else the reason it could not.
-std::string lock_process_memory();
+// RT loop never page-faults. OK on success, else kSystem and why it could not (errno's text).
+Status lock_process_memory();
 
 // Tries, on a short-lived thread, what RtThread::start will ask for: SCHED_FIFO at the priority
-// and the CPU affinity. Empty when both are granted, else why not (every refusal, one sentence
-// each). Run it before anything touches the bus, to refuse to start rather than run without.
-std::string probe_realtime(const RtThreadOptions& options);
+// and the CPU affinity. OK when both are granted, else kSystem and why not (every refusal, one
+// sentence each, with errno's text). Run it before anything touches the bus, to refuse to start
+// rather than run without.
+Status probe_realtime(const RtThreadOptions& options);
 
 std::int64_t monotonic_now_ns();
 

@@ -23,6 +23,7 @@
 #include "gantry/canopen/node_boot.hpp"
 #include "gantry/canopen/sdo_client.hpp"
 #include "gantry/canopen/sync.hpp"
+#include "gantry/result.hpp"
 
 namespace gantry::canopen {
 
@@ -56,8 +57,8 @@ struct MasterConfig {
   std::vector<DriveSetup> drives;
 };
 
-// Empty when the configuration is usable, else what is wrong with it.
-std::string validate(const MasterConfig& config);
+// OK when the configuration is usable, else kBadInput and what is wrong with it.
+Status validate(const MasterConfig& config);
 
 struct CycleReport {
   bool sent = false;                 // RPDOs + SYNC went out

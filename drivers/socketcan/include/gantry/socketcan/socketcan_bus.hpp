@@ -23,6 +23,7 @@
 #include "gantry/can/filter.hpp"
 #include "gantry/can/fixed_queue.hpp"
 #include "gantry/can/frame.hpp"
+#include "gantry/result.hpp"
 
 namespace gantry::can {
 
@@ -44,42 +45,6 @@ struct SocketCanOptions {
   bool require_up = true;        // refuse an interface that is administratively down
 };
 
-enum class OpenErrorCode {
-  kBadName,          // empty, or longer than IFNAMSIZ - 1
-  kNoCanSupport,     // the kernel has no AF_CAN / CAN_RAW (see docs/vcan.md)
-  kNoSuchInterface,  // no network interface of that name
-  kNotCanInterface,  // the interface exists but is not a CAN device
-  kInterfaceDown,    // the interface is down (and require_up was set)
-  kBadOption,        // an option the kernel rejects (too many filters, ...)
-  kSystem,           // any other system call failure; errno in OpenError::sys_errno
-};
-
-struct OpenError {
-  OpenErrorCode code = OpenErrorCode::kSystem;
-  int sys_errno = 0;
-  std::string message;  // complete sentence for a log or a CLI, names the interface
-};
-
-const char* to_string(OpenErrorCode code);
-
-class SocketCanBus;
-
-// Either an open bus or the reason it could not be opened.
-class SocketCanOpenResult {
- public:
-  SocketCanOpenResult(std::unique_ptr<SocketCanBus> bus) : bus_(std::move(bus)) {}  // NOLINT
-  SocketCanOpenResult(OpenError error) : error_(std::move(error)) {}                // NOLINT
-  bool is_ok() const { return bus_ != nullptr; }
-  explicit operator bool() const { return is_ok(); }
-  SocketCanBus& value() { return *bus_; }
-  std::unique_ptr<SocketCanBus> take() { return std::move(bus_); }
-  const OpenError& error() const { return error_; }
-
- private:
-  std::unique_ptr<SocketCanBus> bus_;
-  OpenError error_;
-};
-
 // Counters beyond can::BusCounters that only a socket has.
 struct SocketCanStats {
   std::uint64_t eagain = 0;       // sends refused because the socket send buffer was full
@@ -92,7 +57,16 @@ struct SocketCanStats {
 
 class SocketCanBus final : public Bus {
  public:
-  static SocketCanOpenResult open(std::string_view interface, const SocketCanOptions& options = {});
+  // The bus on `interface`, or why it cannot be opened: the code, and a complete sentence for a
+  // log or a CLI that names the interface (with errno's text where a system call failed).
+  //   kBadInput     the name is empty or longer than IFNAMSIZ - 1; the interface is not a CAN
+  //                 device; an option the kernel rejects (too many filters, ...)
+  //   kUnsupported  the kernel has no AF_CAN / CAN_RAW (see docs/vcan.md)
+  //   kNotFound     no network interface of that name
+  //   kUnavailable  the interface is down (and require_up was set)
+  //   kSystem       any other system call failure
+  static Result<std::unique_ptr<SocketCanBus>> open(std::string_view interface,
+                                                    const SocketCanOptions& options = {});
 
   ~SocketCanBus() override;
   SocketCanBus(const SocketCanBus&) = delete;

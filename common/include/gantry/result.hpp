@@ -1,6 +1,8 @@
 #pragma once
-// Errors are values: every fallible call in core/ returns a Status or a Result<T> carrying a code
-// that a program can branch on and a message that a person can read.
+// Errors are values: every fallible call in the project (core/, drivers/, daemon/, sim/) returns a
+// Status or a Result<T> carrying a code that a program can branch on and a message that a person
+// can read. Header-only (target gantry_result), so that the drivers, which do not link core, use
+// the same vocabulary as the planner.
 
 #include <string>
 #include <utility>
@@ -22,10 +24,53 @@ enum class ErrorCode {
   kBudgetExhausted,       // the optimiser ran out of its budget before finding any feasible plan
   kOutsideWorkspace,      // the planned path leaves the workspace (soft limits)
   kBadInput,              // a malformed file, option or value outside the categories above
+  // What the operating system refused or lacks (drivers, the daemon's start):
+  kNotFound,     // a named resource does not exist (a network interface)
+  kUnsupported,  // the kernel or platform lacks what is asked for (no AF_CAN)
+  kUnavailable,  // it exists but cannot be used now (an interface that is down)
+  kSystem,       // a system call failed otherwise; the message carries errno's text
 };
 
 // Short stable name of a code, for logs and JSON ("too_few_via_points").
-const char* to_string(ErrorCode code);
+constexpr const char* to_string(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kOk:
+      return "ok";
+    case ErrorCode::kTooFewViaPoints:
+      return "too_few_via_points";
+    case ErrorCode::kBadDuration:
+      return "bad_duration";
+    case ErrorCode::kBadPosition:
+      return "bad_position";
+    case ErrorCode::kBadBoundary:
+      return "bad_boundary";
+    case ErrorCode::kBoundaryNotImposable:
+      return "boundary_not_imposable";
+    case ErrorCode::kDimensionMismatch:
+      return "dimension_mismatch";
+    case ErrorCode::kSingularSystem:
+      return "singular_system";
+    case ErrorCode::kBadLimits:
+      return "bad_limits";
+    case ErrorCode::kInfeasible:
+      return "infeasible";
+    case ErrorCode::kBudgetExhausted:
+      return "budget_exhausted";
+    case ErrorCode::kOutsideWorkspace:
+      return "outside_workspace";
+    case ErrorCode::kBadInput:
+      return "bad_input";
+    case ErrorCode::kNotFound:
+      return "not_found";
+    case ErrorCode::kUnsupported:
+      return "unsupported";
+    case ErrorCode::kUnavailable:
+      return "unavailable";
+    case ErrorCode::kSystem:
+      return "system";
+  }
+  return "unknown";
+}
 
 struct Error {
   ErrorCode code = ErrorCode::kOk;
