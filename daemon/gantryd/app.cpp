@@ -114,8 +114,8 @@ std::optional<cfg::Config> load_config(const std::string& path, spdlog::logger& 
       [](const std::string& eds) { return cfg::read_trusted_file(eds, "the EDS"); });
   for (const auto& r : eds_refusals) log.error("{}: refusing to start: {}", path, r);
   if (!eds_refusals.empty()) return std::nullopt;
-  if (auto bad = canopen::validate(master_config(loaded.value().config)); !bad.empty()) {
-    log.error("{}: {}", path, bad);
+  if (Status usable = canopen::validate(master_config(loaded.value().config)); !usable) {
+    log.error("{}: {}", path, usable.message());
     return std::nullopt;
   }
   return loaded.value().config;
@@ -187,13 +187,14 @@ sigset_t block_signals() {
 // requires them ([cycle] require_realtime): without, gantryd refuses to start, before anything
 // touches the bus; the demo runs without and says so. False: refused (logged).
 bool take_realtime(const cfg::Config& config, const std::string& path, spdlog::logger& log) {
-  std::string not_realtime = lock_process_memory();
+  std::string not_realtime = lock_process_memory().message();
   if (config.require_realtime) {
     RtThreadOptions ro;
     ro.priority = config.rt_priority;
     ro.cpu = config.rt_cpu;
-    const std::string probe = probe_realtime(ro);
-    if (!probe.empty()) not_realtime += (not_realtime.empty() ? "" : "; ") + probe;
+    if (const Status probe = probe_realtime(ro); !probe) {
+      not_realtime += (not_realtime.empty() ? "" : "; ") + probe.message();
+    }
     if (!not_realtime.empty()) {
       log.error(
           "{}: refusing to start: [cycle] require_realtime = true, but {} (set require_realtime "
