@@ -5,6 +5,7 @@ add_library(gantry_sim STATIC
   src/axis_model.cpp
   src/object_dictionary.cpp
   src/sdo_server.cpp
+  src/nmt_slave.cpp
   src/drive.cpp
   src/homing.cpp
   src/network.cpp

@@ -16,7 +16,6 @@ using A = Access;
 
 constexpr std::int64_t kMsNs = 1'000'000;
 using canopen::kPdoCobIdInvalid;
-using canopen::NmtCommand;
 namespace cw = canopen::controlword;
 namespace sw = canopen::statusword;
 namespace er = canopen::error_register;
@@ -191,26 +190,17 @@ void Drive::power_on(std::int64_t now_ns, can::FrameSink& out) {
 }
 
 void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
-  nmt_ = NmtState::kBootUp;
   sdo_.abort_transfers();
   rpdo_ = {};
   tpdo_sync_counter_ = {};
   tpdo_sent_once_ = {};
   tpdo_started_ = {};
   delayed_.clear();
-  consumer_armed_ = false;
   fe_outside_ = false;
   // The drive's own initialisation ends in switch on disabled (CiA 402 transitions 0 and 1).
   if (state_ == Cia402State::kNotReadyToSwitchOn) enter(Cia402State::kSwitchOnDisabled, now_ns);
   last_controlword_ = static_cast<std::uint16_t>(od_.get(od::kControlword, 0));
-  can::Frame f;
-  f.id = canopen::kCobHeartbeat + config_.node_id;
-  f.len = 1;
-  f.data[0] = static_cast<std::uint8_t>(NmtState::kBootUp);
-  send(f, out);
-  nmt_ = NmtState::kPreOperational;
-  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
-  next_heartbeat_ns_ = now_ns + period;
+  nmt_.boot(now_ns, wire(out));
   update_feedback();
 }
 
@@ -224,10 +214,10 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
   }
   if (canopen::function_code(id) == canopen::kCobHeartbeat && canopen::node_of(id) != 0) {
     // Error control works in every NMT state, stopped included.
-    on_heartbeat(canopen::node_of(id), now_ns);
+    nmt_.on_heartbeat(canopen::node_of(id), now_ns);
     return;
   }
-  if (nmt_ == NmtState::kStopped) {
+  if (nmt_.state() == NmtState::kStopped) {
     // Counted even here, so the record's SYNC numbers stay those of the bus.
     if (id == canopen::kCobSync) ++sync_count_;
     return;
@@ -261,10 +251,7 @@ std::int64_t Drive::next_deadline_ns() const {
   std::int64_t t = std::numeric_limits<std::int64_t>::max();
   if (!started_) return t;
   const std::int64_t step = config_.axis.substep_ns;
-  if (od_.get(od::kProducerHeartbeatTime, 0) > 0 && !faults_.heartbeat_stopped)
-    t = std::min(t, next_heartbeat_ns_);
-  const std::int64_t hb_ms = od_.get(od::kConsumerHeartbeatTime, 1) & 0xFFFF;
-  if (consumer_armed_ && hb_ms > 0) t = std::min(t, consumer_last_ns_ + hb_ms * kMsNs + step);
+  t = std::min(t, nmt_.next_deadline_ns(!faults_.heartbeat_stopped, step));
   for (const DelayedFrame& d : delayed_) t = std::min(t, d.due_ns);
   if (state_ == Cia402State::kFaultReactionActive) {
     t = std::min(t, state_since_ns_ + config_.fault_reaction_ns);
@@ -282,7 +269,7 @@ std::int64_t Drive::next_deadline_ns() const {
 }
 
 bool Drive::event_tpdo_enabled() const {
-  if (nmt_ != NmtState::kOperational) return false;
+  if (nmt_.state() != NmtState::kOperational) return false;
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
     if (pdo_enabled(comm) && !is_sync_type(od_.get(comm, 2))) return true;
@@ -298,14 +285,16 @@ void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink
 // ---------------------------------------------------------------------------------------------
 // Output
 
-void Drive::send(const can::Frame& frame, can::FrameSink& out) {
-  if (faults_.silent) return;
-  out.push(frame);
+can::FrameSink& Drive::wire(can::FrameSink& out) {
+  static NullSink nothing;
+  return faults_.silent ? nothing : out;
 }
+
+void Drive::send(const can::Frame& frame, can::FrameSink& out) { wire(out).push(frame); }
 
 void Drive::send_emcy(std::uint16_t code, can::FrameSink& out) {
   // EMCY is an object of pre-operational and operational only.
-  if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
+  if (nmt_.state() != NmtState::kPreOperational && nmt_.state() != NmtState::kOperational) return;
   can::Frame f;
   f.id = canopen::kCobEmcy + config_.node_id;
   f.len = 8;
@@ -318,24 +307,18 @@ void Drive::send_emcy(std::uint16_t code, can::FrameSink& out) {
 // NMT, heartbeat
 
 void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
-  if (frame.len < 2) return;
-  const std::uint8_t node = frame.data[1];
-  if (node != 0 && node != config_.node_id) return;
-  switch (static_cast<NmtCommand>(frame.data[0])) {
+  const std::optional<NmtCommand> command = nmt_.on_command(frame);
+  if (!command) return;
+  switch (*command) {
     case NmtCommand::kStart:
-      if (nmt_ != NmtState::kOperational) {
-        nmt_ = NmtState::kOperational;
-        tpdo_sync_counter_ = {};
-        tpdo_sent_once_ = {};
-        tpdo_started_ = {};
-      }
+      tpdo_sync_counter_ = {};
+      tpdo_sent_once_ = {};
+      tpdo_started_ = {};
       break;
     case NmtCommand::kStop:
-      nmt_ = NmtState::kStopped;
       sdo_.abort_transfers();
       break;
     case NmtCommand::kEnterPreOperational:
-      nmt_ = NmtState::kPreOperational;
       break;
     case NmtCommand::kResetNode:
       master_lost_latched_ = false;
@@ -354,17 +337,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
       od_.restore_defaults(0x1000, 0x1FFF);
       boot(now_ns, out);
       break;
-    default:
-      break;
   }
-}
-
-void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
-  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
-  const std::uint8_t watched = static_cast<std::uint8_t>((hb >> 16) & 0x7F);
-  if (watched == 0 || watched != node || (hb & 0xFFFF) == 0) return;
-  consumer_armed_ = true;
-  consumer_last_ns_ = now_ns;
 }
 
 void Drive::on_master_lost(std::int64_t now_ns, can::FrameSink& out) {
@@ -402,7 +375,7 @@ bool Drive::pdo_enabled(std::uint16_t comm_index) const {
 
 void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   ++sync_count_;
-  if (nmt_ != NmtState::kOperational) return;
+  if (nmt_.state() != NmtState::kOperational) return;
   // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
   // sees the effect of a controlword one cycle later, as with a real drive.
   update_feedback();
@@ -438,7 +411,7 @@ bool Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
   for (int n = 0; n < 4; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
     if (!pdo_enabled(comm) || (od_.get(comm, 1) & 0x7FF) != frame.id) continue;
-    if (nmt_ != NmtState::kOperational) return true;
+    if (nmt_.state() != NmtState::kOperational) return true;
     std::size_t bits = 0;
     const std::int64_t count = od_.get(kRpdoMap + n, 0);
     for (std::uint8_t i = 1; i <= count; ++i) bits += od_.get(kRpdoMap + n, i) & 0xFF;
@@ -600,7 +573,8 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
   }
   if (rpdo_map || tpdo_map) {
     const std::uint16_t comm = static_cast<std::uint16_t>(index - (kRpdoMap - kRpdoComm));
-    if (nmt_ == NmtState::kOperational || pdo_enabled(comm)) return sdo_abort::kWrongDeviceState;
+    if (nmt_.state() == NmtState::kOperational || pdo_enabled(comm))
+      return sdo_abort::kWrongDeviceState;
     if (entry.sub == 0) {
       std::int64_t bits = 0;
       for (std::uint8_t i = 1; i <= value; ++i) {
@@ -655,10 +629,10 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::Fr
       target_fresh_ = true;
       break;
     case od::kProducerHeartbeatTime:
-      next_heartbeat_ns_ = now_ns + value * kMsNs;
+      nmt_.producer_time_written(now_ns);
       break;
     case od::kConsumerHeartbeatTime:
-      consumer_armed_ = false;
+      nmt_.consumer_time_written();
       break;
     default:
       if (entry.index >= kTpdoComm && entry.index < kTpdoComm + 4) {
@@ -981,26 +955,10 @@ void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
     update_feedback();
   }
 
-  if (nmt_ == NmtState::kOperational) event_tpdos(t_ns, out);
+  if (nmt_.state() == NmtState::kOperational) event_tpdos(t_ns, out);
 
-  // Heartbeat producer, on absolute deadlines from boot.
-  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
-  if (period > 0 && nmt_ != NmtState::kBootUp && t_ns >= next_heartbeat_ns_) {
-    if (!faults_.heartbeat_stopped) {
-      can::Frame f;
-      f.id = canopen::kCobHeartbeat + config_.node_id;
-      f.len = 1;
-      f.data[0] = static_cast<std::uint8_t>(nmt_);
-      send(f, out);
-    }
-    next_heartbeat_ns_ += period;
-    if (next_heartbeat_ns_ <= t_ns) next_heartbeat_ns_ = t_ns + period;  // after a stall
-  }
-
-  // Heartbeat consumer: the master.
-  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
-  if (consumer_armed_ && (hb & 0xFFFF) != 0 && t_ns - consumer_last_ns_ > (hb & 0xFFFF) * kMsNs) {
-    consumer_armed_ = false;  // re-armed by the next heartbeat
+  nmt_.produce(t_ns, !faults_.heartbeat_stopped, wire(out));
+  if (nmt_.master_lost(t_ns)) {
     on_master_lost(t_ns, out);
     update_feedback();
   }

@@ -18,6 +18,7 @@
 #include "gantry/canopen/nmt.hpp"
 #include "gantry/sim/axis_model.hpp"
 #include "gantry/sim/homing.hpp"
+#include "gantry/sim/nmt_slave.hpp"
 #include "gantry/sim/object_dictionary.hpp"
 #include "gantry/sim/sdo_server.hpp"
 #include "gantry/sim/setpoint_record.hpp"
@@ -115,7 +116,7 @@ class Drive final : private SdoServer::WriteTarget {
 
   // --- observation ---
   std::uint8_t node_id() const { return config_.node_id; }
-  NmtState nmt_state() const { return nmt_; }
+  NmtState nmt_state() const { return nmt_.state(); }
   Cia402State state() const { return state_; }
   std::uint16_t statusword() const;
   std::int32_t actual_position() const;  // counts, as in 0x6064
@@ -138,6 +139,9 @@ class Drive final : private SdoServer::WriteTarget {
     std::int64_t due_ns;
     can::Frame frame;
   };
+  struct NullSink final : can::FrameSink {
+    void push(const can::Frame&) override {}
+  };
   struct RpdoBuffer {
     bool pending = false;
     std::array<std::uint8_t, 8> data{};
@@ -145,13 +149,14 @@ class Drive final : private SdoServer::WriteTarget {
 
   void build_dictionary();
   void boot(std::int64_t now_ns, can::FrameSink& out);
+  // Where the drive's frames go: `out`, or nowhere while it is silent (fault injection).
+  can::FrameSink& wire(can::FrameSink& out);
   void send(const can::Frame& frame, can::FrameSink& out);
   void send_emcy(std::uint16_t code, can::FrameSink& out);
 
   void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sdo(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
-  void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
   bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
   // The SDO server's reply, held back while an SDO delay is injected.
@@ -197,17 +202,11 @@ class Drive final : private SdoServer::WriteTarget {
   FaultInjection faults_;
 
   bool started_ = false;
-  NmtState nmt_ = NmtState::kBootUp;
+  NmtSlave nmt_{config_.node_id, od_};
   Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
   std::int64_t state_since_ns_ = 0;
   std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to
   std::uint64_t sync_count_ = 0;
-
-  // Heartbeat producer: next absolute deadline.
-  std::int64_t next_heartbeat_ns_ = 0;
-  // Heartbeat consumer (the master): armed by its first heartbeat.
-  bool consumer_armed_ = false;
-  std::int64_t consumer_last_ns_ = 0;
 
   // Following error supervision.
   bool fe_outside_ = false;
