@@ -6,6 +6,7 @@ add_library(gantry_sim STATIC
   src/object_dictionary.cpp
   src/sdo_server.cpp
   src/nmt_slave.cpp
+  src/pdo.cpp
   src/drive.cpp
   src/homing.cpp
   src/network.cpp

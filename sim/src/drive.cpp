@@ -15,22 +15,14 @@ using DT = DataType;
 using A = Access;
 
 constexpr std::int64_t kMsNs = 1'000'000;
-using canopen::kPdoCobIdInvalid;
 namespace cw = canopen::controlword;
 namespace sw = canopen::statusword;
 namespace er = canopen::error_register;
-
-constexpr std::uint16_t kRpdoComm = od::kRpdoCommunication;
-constexpr std::uint16_t kRpdoMap = od::kRpdoMapping;
-constexpr std::uint16_t kTpdoComm = od::kTpdoCommunication;
-constexpr std::uint16_t kTpdoMap = od::kTpdoMapping;
 
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 
 constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
 constexpr std::int8_t kModeHoming = canopen::kModeHoming;
-
-bool is_sync_type(std::int64_t type) { return canopen::is_synchronous_transmission(type); }
 
 // Error register (0x1001) bits for an error code: generic always, communication for 0x81xx/0x82xx,
 // device profile specific for the CiA 402 motion codes 0x86xx.
@@ -75,35 +67,7 @@ void Drive::build_dictionary() {
   od.add(od::kSyncCounterOverflow, 0, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo,
          "sync counter overflow");
 
-  // Defaults: RPDO1 = controlword + target, TPDO1 = statusword + actual position, both every
-  // SYNC; the others disabled and empty. A master is expected to map what it needs.
-  for (std::uint16_t n = 0; n < 4; ++n) {
-    const std::int64_t rcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobRpdo[n] + id);
-    const std::int64_t tcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobTpdo[n] + id);
-    od.add(kRpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "RPDO comm: entries");
-    od.add(kRpdoComm + n, 1, DT::kU32, A::kReadWrite, rcob, 0, kU32Max, kNoPdo, "RPDO COB-ID");
-    od.add(kRpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "RPDO transmission");
-    od.add(kTpdoComm + n, 0, DT::kU8, A::kConst, 6, 0, 0xFF, kNoPdo, "TPDO comm: entries");
-    od.add(kTpdoComm + n, 1, DT::kU32, A::kReadWrite, tcob, 0, kU32Max, kNoPdo, "TPDO COB-ID");
-    od.add(kTpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "TPDO transmission");
-    od.add(kTpdoComm + n, 3, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO inhibit time");
-    od.add(kTpdoComm + n, 5, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO event timer");
-    od.add(kTpdoComm + n, 6, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo, "TPDO SYNC start");
-    od.add(kRpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "RPDO map: n");
-    od.add(kTpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "TPDO map: n");
-    for (std::uint8_t s = 1; s <= 8; ++s) {
-      std::int64_t rmap = 0, tmap = 0;
-      if (n == 0 && s == 1) {
-        rmap = canopen::pdo_mapping_entry(od::kControlword, 0, 16);
-        tmap = canopen::pdo_mapping_entry(od::kStatusword, 0, 16);
-      } else if (n == 0 && s == 2) {
-        rmap = canopen::pdo_mapping_entry(od::kTargetPosition, 0, 32);
-        tmap = canopen::pdo_mapping_entry(od::kPositionActual, 0, 32);
-      }
-      od.add(kRpdoMap + n, s, DT::kU32, A::kReadWrite, rmap, 0, kU32Max, kNoPdo, "RPDO map");
-      od.add(kTpdoMap + n, s, DT::kU32, A::kReadWrite, tmap, 0, kU32Max, kNoPdo, "TPDO map");
-    }
-  }
+  Pdo::add_objects(od, config_.node_id);
 
   // Device profile (CiA 402).
   od.add(od::kErrorCode, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
@@ -161,13 +125,6 @@ void Drive::build_dictionary() {
   // Names of the objects with sub-entries, for the EDS (sim/eds_export.hpp).
   od.name_object(od::kConsumerHeartbeatTime, "Consumer heartbeat time");
   od.name_object(od::kIdentity, "Identity object");
-  for (std::uint16_t n = 0; n < 4; ++n) {
-    const std::string pdo = std::to_string(n + 1);
-    od.name_object(kRpdoComm + n, "RPDO" + pdo + " communication parameter");
-    od.name_object(kRpdoMap + n, "RPDO" + pdo + " mapping parameter");
-    od.name_object(kTpdoComm + n, "TPDO" + pdo + " communication parameter");
-    od.name_object(kTpdoMap + n, "TPDO" + pdo + " mapping parameter");
-  }
   od.name_object(od::kInterpolationPeriod, "Interpolation time period");
   od.name_object(kVendorParameters, "Vendor parameters");
   od.name_object(od::kHomingSpeeds, "Homing speeds");
@@ -191,10 +148,7 @@ void Drive::power_on(std::int64_t now_ns, can::FrameSink& out) {
 
 void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
   sdo_.abort_transfers();
-  rpdo_ = {};
-  tpdo_sync_counter_ = {};
-  tpdo_sent_once_ = {};
-  tpdo_started_ = {};
+  pdo_.reset();
   delayed_.clear();
   fe_outside_ = false;
   // The drive's own initialisation ends in switch on disabled (CiA 402 transitions 0 and 1).
@@ -228,13 +182,8 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
     on_sdo(frame, now_ns, out);
   } else {
     on_rpdo(frame, out);
-    // Event-driven RPDOs were applied on arrival; let their effects show at once.
-    for (int n = 0; n < 4; ++n) {
-      if (rpdo_[n].pending && !is_sync_type(od_.get(kRpdoComm + n, 2))) {
-        rpdo_[n].pending = false;
-        apply_rpdo(n, rpdo_[n].data, now_ns, out);
-      }
-    }
+    // Event-driven RPDOs act on arrival; let their effects show at once.
+    pdo_.apply_received(false, *this, now_ns, out);
   }
 }
 
@@ -260,21 +209,13 @@ std::int64_t Drive::next_deadline_ns() const {
       (homing_mode() && !(homing_.at_rest() && axis_.at_rest()))) {
     // A stop ramp ending or a following error timing out: watched at the model's own step.
     t = std::min(t, model_time_ns_ + step);
-  } else if (state_ == Cia402State::kOperationEnabled || event_tpdo_enabled()) {
+  } else if (state_ == Cia402State::kOperationEnabled ||
+             (nmt_.state() == NmtState::kOperational && pdo_.any_event_tpdo())) {
     // The axis may still be moving towards its last target, and event-driven TPDOs look for
     // changes every millisecond: supervise at 1 ms at least.
     t = std::min(t, model_time_ns_ + kMsNs);
   }
   return t;
-}
-
-bool Drive::event_tpdo_enabled() const {
-  if (nmt_.state() != NmtState::kOperational) return false;
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (pdo_enabled(comm) && !is_sync_type(od_.get(comm, 2))) return true;
-  }
-  return false;
 }
 
 void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out) {
@@ -285,9 +226,15 @@ void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink
 // ---------------------------------------------------------------------------------------------
 // Output
 
-can::FrameSink& Drive::wire(can::FrameSink& out) {
+can::FrameSink& Drive::nowhere() {
   static NullSink nothing;
-  return faults_.silent ? nothing : out;
+  return nothing;
+}
+
+can::FrameSink& Drive::wire(can::FrameSink& out) { return faults_.silent ? nowhere() : out; }
+
+can::FrameSink& Drive::tpdo_wire(can::FrameSink& out) {
+  return faults_.tpdo_dropped ? nowhere() : wire(out);
 }
 
 void Drive::send(const can::Frame& frame, can::FrameSink& out) { wire(out).push(frame); }
@@ -311,9 +258,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
   if (!command) return;
   switch (*command) {
     case NmtCommand::kStart:
-      tpdo_sync_counter_ = {};
-      tpdo_sent_once_ = {};
-      tpdo_started_ = {};
+      pdo_.restart_tpdos();
       break;
     case NmtCommand::kStop:
       sdo_.abort_transfers();
@@ -369,24 +314,15 @@ void Drive::on_master_lost(std::int64_t now_ns, can::FrameSink& out) {
 // ---------------------------------------------------------------------------------------------
 // SYNC and PDOs
 
-bool Drive::pdo_enabled(std::uint16_t comm_index) const {
-  return (od_.get(comm_index, 1) & kPdoCobIdInvalid) == 0;
-}
-
 void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   ++sync_count_;
   if (nmt_.state() != NmtState::kOperational) return;
   // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
   // sees the effect of a controlword one cycle later, as with a real drive.
   update_feedback();
-  send_tpdos(frame.len >= 1 ? frame.data[0] : 0, now_ns, out);
+  pdo_.transmit_sync(frame.len >= 1 ? frame.data[0] : 0, now_ns, tpdo_wire(out));
   const std::int32_t actual_at_sync = actual_position();
-  for (int n = 0; n < 4; ++n) {
-    if (rpdo_[n].pending) {
-      rpdo_[n].pending = false;
-      apply_rpdo(n, rpdo_[n].data, now_ns, out);
-    }
-  }
+  pdo_.apply_received(true, *this, now_ns, out);
   if (following()) {
     // CSP: the target takes effect now and the demand moves to it over the interpolation period.
     interp_from_mm_ = axis_.demand();
@@ -407,116 +343,9 @@ void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink
   update_feedback();
 }
 
-bool Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
-    if (!pdo_enabled(comm) || (od_.get(comm, 1) & 0x7FF) != frame.id) continue;
-    if (nmt_.state() != NmtState::kOperational) return true;
-    std::size_t bits = 0;
-    const std::int64_t count = od_.get(kRpdoMap + n, 0);
-    for (std::uint8_t i = 1; i <= count; ++i) bits += od_.get(kRpdoMap + n, i) & 0xFF;
-    if (frame.len * 8u < bits) {
-      // Too short for the mapping: not processed (CiA 301), and reported.
-      send_emcy(emcy::kPdoLength, out);
-      return true;
-    }
-    rpdo_[n].pending = true;
-    rpdo_[n].data = frame.data;
-    return true;
-  }
-  return false;
-}
-
-void Drive::apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                       can::FrameSink& out) {
-  const std::uint16_t map = static_cast<std::uint16_t>(kRpdoMap + n);
-  const std::int64_t count = od_.get(map, 0);
-  std::size_t byte = 0;
-  for (std::uint8_t i = 1; i <= count; ++i) {
-    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
-    const std::size_t bytes = (m & 0xFF) / 8;
-    std::uint32_t raw = 0;
-    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
-      raw |= static_cast<std::uint32_t>(data[byte + b]) << (8 * b);
-    }
-    byte += bytes;
-    Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-    if (e == nullptr) continue;
-    const std::int64_t value = ObjectDictionary::decode(e->type, raw);
-    // A value a SDO write would refuse is dropped here too (e.g. an unsupported mode).
-    if (value < e->min || value > e->max || validate_write(*e, value) != 0) continue;
-    store(*e, value, now_ns, out);
-  }
-}
-
-can::Frame Drive::build_tpdo(int n) const {
-  const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-  const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
-  can::Frame f;
-  f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & 0x7FF);
-  const std::int64_t count = od_.get(map, 0);
-  std::size_t byte = 0;
-  for (std::uint8_t i = 1; i <= count; ++i) {
-    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
-    const std::size_t bytes = (m & 0xFF) / 8;
-    const Entry* e =
-        od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-    const std::uint32_t raw = e ? ObjectDictionary::encode(e->type, e->value) : 0;
-    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
-      f.data[byte + b] = static_cast<std::uint8_t>(raw >> (8 * b));
-    }
-    byte += bytes;
-  }
-  f.len = static_cast<std::uint8_t>(byte);
-  return f;
-}
-
-void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, can::FrameSink& out) {
-  tpdo_last_[n] = f.data;
-  tpdo_sent_once_[n] = true;
-  tpdo_last_sent_ns_[n] = now_ns;
-  if (!faults_.tpdo_dropped) send(f, out);
-}
-
-void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out) {
-  const bool counter_on = od_.get(od::kSyncCounterOverflow, 0) != 0 && sync_counter > 0;
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (!pdo_enabled(comm)) continue;
-    const std::int64_t type = od_.get(comm, 2);
-    if (!is_sync_type(type)) continue;  // event-driven: see event_tpdos()
-    if (!tpdo_started_[n]) {
-      // SYNC start value (sub 6): with a SYNC counter, counting starts at that SYNC.
-      const std::int64_t start = od_.get(comm, 6);
-      if (counter_on && start != 0 && sync_counter != start) continue;
-      tpdo_started_[n] = true;
-    }
-    const can::Frame f = build_tpdo(n);
-    bool due = false;
-    if (type == 0) {
-      // Synchronous acyclic: at a SYNC, but only when the mapped data changed.
-      due = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
-    } else {
-      due = ++tpdo_sync_counter_[n] >= type;
-      if (due) tpdo_sync_counter_[n] = 0;
-    }
-    if (due) transmit_tpdo(n, f, now_ns, out);
-  }
-}
-
-void Drive::event_tpdos(std::int64_t t_ns, can::FrameSink& out) {
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (!pdo_enabled(comm) || is_sync_type(od_.get(comm, 2))) continue;
-    const std::int64_t since = t_ns - tpdo_last_sent_ns_[n];
-    // The drive looks for changes once per millisecond (its internal cycle) and never sends
-    // faster than the inhibit time (sub 3, 100 us units).
-    const std::int64_t min_gap = std::max<std::int64_t>(kMsNs, od_.get(comm, 3) * 100'000);
-    const std::int64_t timer = od_.get(comm, 5) * kMsNs;
-    if (tpdo_sent_once_[n] && since < min_gap) continue;
-    const can::Frame f = build_tpdo(n);
-    const bool changed = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
-    if (changed || (timer > 0 && since >= timer)) transmit_tpdo(n, f, t_ns, out);
+void Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
+  if (pdo_.receive(frame, nmt_.state() == NmtState::kOperational) == Pdo::Received::kTooShort) {
+    send_emcy(emcy::kPdoLength, out);  // too short for its mapping: not processed, and reported
   }
 }
 
@@ -537,56 +366,10 @@ void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, can::FrameSink& o
   }
 }
 
-std::uint32_t Drive::validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const {
-  if (value == 0) return 0;
-  const std::uint32_t m = static_cast<std::uint32_t>(value);
-  const Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-  if (e == nullptr || e->type == DataType::kString) return sdo_abort::kCannotBeMapped;
-  const std::uint8_t dir = map_index >= kTpdoMap ? kTpdo : kRpdo;
-  if ((e->pdo & dir) == 0) return sdo_abort::kCannotBeMapped;
-  if ((m & 0xFF) != e->size() * 8) return sdo_abort::kCannotBeMapped;
-  return 0;
-}
-
 std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) const {
   const std::uint16_t index = entry.index;
-  const bool rpdo_comm = index >= kRpdoComm && index < kRpdoComm + 4;
-  const bool tpdo_comm = index >= kTpdoComm && index < kTpdoComm + 4;
-  const bool rpdo_map = index >= kRpdoMap && index < kRpdoMap + 4;
-  const bool tpdo_map = index >= kTpdoMap && index < kTpdoMap + 4;
-  if ((rpdo_comm || tpdo_comm) && entry.sub == 1) {
-    const std::uint32_t v = static_cast<std::uint32_t>(value);
-    if ((v & canopen::kPdoCobIdExtended) || (v & 0x1FFFF800u) || (v & 0x7FF) == 0)
-      return sdo_abort::kValueRange;
-    const std::uint32_t cur = static_cast<std::uint32_t>(entry.value);
-    // The COB-ID of an existing (valid) PDO may not change; disable it first (CiA 301).
-    if (!(cur & kPdoCobIdInvalid) && !(v & kPdoCobIdInvalid) && (cur & 0x7FF) != (v & 0x7FF)) {
-      return sdo_abort::kValueRange;
-    }
-    return 0;
-  }
-  if (tpdo_comm && entry.sub == 3 && pdo_enabled(index)) {
-    return sdo_abort::kValueRange;  // the inhibit time of a valid PDO is fixed (CiA 301)
-  }
-  if ((rpdo_comm || tpdo_comm) && entry.sub == 2) {
-    return (value <= 240 || value >= 254) ? 0 : sdo_abort::kValueRange;
-  }
-  if (rpdo_map || tpdo_map) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(index - (kRpdoMap - kRpdoComm));
-    if (nmt_.state() == NmtState::kOperational || pdo_enabled(comm))
-      return sdo_abort::kWrongDeviceState;
-    if (entry.sub == 0) {
-      std::int64_t bits = 0;
-      for (std::uint8_t i = 1; i <= value; ++i) {
-        const std::int64_t m = od_.get(index, i);
-        if (m == 0 || validate_mapping_entry(index, m) != 0) return sdo_abort::kCannotBeMapped;
-        bits += m & 0xFF;
-      }
-      return bits > 64 ? sdo_abort::kPdoLengthExceeded : 0;
-    }
-    // Entries change only while the mapping is deactivated (sub 0 = 0).
-    if (od_.get(index, 0) != 0) return sdo_abort::kWrongDeviceState;
-    return validate_mapping_entry(index, value);
+  if (Pdo::is_pdo_object(index)) {
+    return pdo_.validate_write(entry, value, nmt_.state() == NmtState::kOperational);
   }
   if (index == od::kSyncCounterOverflow && value == 1) return sdo_abort::kValueRange;
   if (index == od::kModesOfOperation && value != 0 && value != kModeCsp && value != kModeHoming)
@@ -635,12 +418,7 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::Fr
       nmt_.consumer_time_written();
       break;
     default:
-      if (entry.index >= kTpdoComm && entry.index < kTpdoComm + 4) {
-        const int n = entry.index - kTpdoComm;
-        tpdo_sync_counter_[n] = 0;
-        tpdo_sent_once_[n] = false;
-        tpdo_started_[n] = false;
-      }
+      pdo_.stored(entry);
       break;
   }
   update_feedback();
@@ -955,7 +733,7 @@ void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
     update_feedback();
   }
 
-  if (nmt_.state() == NmtState::kOperational) event_tpdos(t_ns, out);
+  if (nmt_.state() == NmtState::kOperational) pdo_.transmit_events(t_ns, tpdo_wire(out));
 
   nmt_.produce(t_ns, !faults_.heartbeat_stopped, wire(out));
   if (nmt_.master_lost(t_ns)) {

@@ -20,6 +20,7 @@
 #include "gantry/sim/homing.hpp"
 #include "gantry/sim/nmt_slave.hpp"
 #include "gantry/sim/object_dictionary.hpp"
+#include "gantry/sim/pdo.hpp"
 #include "gantry/sim/sdo_server.hpp"
 #include "gantry/sim/setpoint_record.hpp"
 
@@ -142,22 +143,21 @@ class Drive final : private SdoServer::WriteTarget {
   struct NullSink final : can::FrameSink {
     void push(const can::Frame&) override {}
   };
-  struct RpdoBuffer {
-    bool pending = false;
-    std::array<std::uint8_t, 8> data{};
-  };
 
   void build_dictionary();
   void boot(std::int64_t now_ns, can::FrameSink& out);
-  // Where the drive's frames go: `out`, or nowhere while it is silent (fault injection).
+  // Where the drive's frames go: `out`, or nowhere while it is silent (fault injection); its
+  // TPDOs also go nowhere while they are dropped.
+  static can::FrameSink& nowhere();
   can::FrameSink& wire(can::FrameSink& out);
+  can::FrameSink& tpdo_wire(can::FrameSink& out);
   void send(const can::Frame& frame, can::FrameSink& out);
   void send_emcy(std::uint16_t code, can::FrameSink& out);
 
   void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sdo(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
-  bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
+  void on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
   // The SDO server's reply, held back while an SDO delay is injected.
   void sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out);
@@ -165,17 +165,7 @@ class Drive final : private SdoServer::WriteTarget {
   // SdoServer::WriteTarget, also applied to RPDO data: the object-specific write rules and the
   // side effects of a stored value.
   std::uint32_t validate_write(const Entry& entry, std::int64_t value) const override;
-  std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
   void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) override;
-
-  void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                  can::FrameSink& out);
-  can::Frame build_tpdo(int n) const;
-  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
-  void send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out);
-  void event_tpdos(std::int64_t t_ns, can::FrameSink& out);
-  bool event_tpdo_enabled() const;
-  bool pdo_enabled(std::uint16_t comm_index) const;
 
   // CiA 402.
   void on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out);
@@ -221,12 +211,7 @@ class Drive final : private SdoServer::WriteTarget {
   std::uint16_t last_controlword_ = 0;
   bool mode_change_pending_ = false;  // 0x6060 written while halted; 0x6061 follows on release
   bool master_lost_latched_ = false;  // for reset_comm_needed_after_heartbeat_loss
-  std::array<RpdoBuffer, 4> rpdo_{};
-  std::array<std::uint8_t, 4> tpdo_sync_counter_{};
-  std::array<std::array<std::uint8_t, 8>, 4> tpdo_last_{};
-  std::array<bool, 4> tpdo_sent_once_{};
-  std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
-  std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
+  Pdo pdo_{od_};
   SdoServer sdo_{config_.node_id, od_, *this};
   std::vector<DelayedFrame> delayed_;
 };
