@@ -7,6 +7,7 @@ add_library(gantry_sim STATIC
   src/sdo_server.cpp
   src/nmt_slave.cpp
   src/pdo.cpp
+  src/cia402_state_machine.cpp
   src/drive.cpp
   src/homing.cpp
   src/network.cpp

@@ -24,13 +24,28 @@ constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
 constexpr std::int8_t kModeHoming = canopen::kModeHoming;
 
-// Error register (0x1001) bits for an error code: generic always, communication for 0x81xx/0x82xx,
-// device profile specific for the CiA 402 motion codes 0x86xx.
+// 0x1000: CiA 402 (profile 0x0192), servo drive (type 0x02 in bits 16..23).
+constexpr std::int64_t kDeviceTypeServoDrive = 0x00020192;
+
+// The communication profile area of the dictionary: what an NMT reset communication restores.
+constexpr std::uint16_t kCommunicationFirst = 0x1000;
+constexpr std::uint16_t kCommunicationLast = 0x1FFF;
+
+// EMCY error code classes (the high byte, CiA 301 table 21): communication 0x81xx, protocol
+// 0x82xx, and CiA 402's monitoring of the motion 0x86xx.
+constexpr std::uint16_t kEmcyClassMask = 0xFF00;
+constexpr std::uint16_t kEmcyCommunication = 0x8100;
+constexpr std::uint16_t kEmcyProtocol = 0x8200;
+constexpr std::uint16_t kEmcyDeviceProfile = 0x8600;
+
+// Error register (0x1001) bits for an error code: generic always, communication for the
+// communication and protocol classes, device profile specific for CiA 402's motion codes.
 std::uint8_t error_register_for(std::uint16_t code) {
   if (code == 0) return 0;
   std::uint8_t reg = er::kGeneric;
-  if ((code & 0xFF00) == 0x8100 || (code & 0xFF00) == 0x8200) reg |= er::kCommunication;
-  if ((code & 0xFF00) == 0x8600) reg |= er::kDeviceProfile;
+  const std::uint16_t cls = code & kEmcyClassMask;
+  if (cls == kEmcyCommunication || cls == kEmcyProtocol) reg |= er::kCommunication;
+  if (cls == kEmcyDeviceProfile) reg |= er::kDeviceProfile;
   return reg;
 }
 
@@ -47,7 +62,8 @@ void Drive::build_dictionary() {
   const std::uint32_t id = config_.node_id;
   auto& od = od_;
   // Communication profile (CiA 301).
-  od.add(od::kDeviceType, 0, DT::kU32, A::kConst, 0x00020192, 0, kU32Max, kNoPdo, "device type");
+  od.add(od::kDeviceType, 0, DT::kU32, A::kConst, kDeviceTypeServoDrive, 0, kU32Max, kNoPdo,
+         "device type");
   od.add(od::kErrorRegister, 0, DT::kU8, A::kReadOnly, 0, 0, 0xFF, kTpdo, "error register");
   od.add_string(od::kManufacturerDeviceName, 0, config_.device_name, "manufacturer device name");
   od.add(od::kConsumerHeartbeatTime, 0, DT::kU8, A::kConst, 1, 0, 0xFF, kNoPdo,
@@ -279,7 +295,7 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
       break;
     case NmtCommand::kResetCommunication:
       master_lost_latched_ = false;
-      od_.restore_defaults(0x1000, 0x1FFF);
+      od_.restore_defaults(kCommunicationFirst, kCommunicationLast);
       boot(now_ns, out);
       break;
   }
@@ -552,64 +568,21 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink
     return;
   }
   if (cw & cw::kFaultReset) return;  // bit 7 outside fault: no command
-  const bool disable_voltage = (cw & cw::kBitEnableVoltage) == 0;
-  const bool quick_stop = (cw & (cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kQuickStop;
-  const bool shutdown =
-      (cw & (cw::kBitSwitchOn | cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kShutdown;
-  const bool switch_on = (cw & cw::kCommandBits) == cw::kSwitchOn;
-  const bool enable = (cw & cw::kCommandBits) == cw::kEnableOperation;
-  switch (state_) {
-    case Cia402State::kSwitchOnDisabled:
-      if (shutdown) enter(Cia402State::kReadyToSwitchOn, now_ns);
-      break;
-    case Cia402State::kReadyToSwitchOn:
-      if (switch_on) {
-        enter(Cia402State::kSwitchedOn, now_ns);
-      } else if (enable) {
-        // Transitions 3 and 4 at once, as most drives do for 0x0F.
-        enter(Cia402State::kSwitchedOn, now_ns);
-        enter(Cia402State::kOperationEnabled, now_ns);
-      } else if (disable_voltage || quick_stop) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      }
-      break;
-    case Cia402State::kSwitchedOn:
-      if (enable) {
-        enter(Cia402State::kOperationEnabled, now_ns);
-      } else if (shutdown) {
-        enter(Cia402State::kReadyToSwitchOn, now_ns);
-      } else if (disable_voltage || quick_stop) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      }
-      break;
-    case Cia402State::kOperationEnabled:
-      if (switch_on) {
-        enter(Cia402State::kSwitchedOn, now_ns);
-      } else if (shutdown) {
-        enter(Cia402State::kReadyToSwitchOn, now_ns);
-      } else if (disable_voltage) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      } else if (quick_stop) {
-        begin_quick_stop(now_ns);
-      } else if (halt_edge) {
-        if (cw & cw::kHalt) {
-          axis_.start_ramp_stop();
-        } else {
-          axis_.cancel_ramp();
-          interp_from_mm_ = interp_to_mm_ = axis_.demand();
-          interp_start_ns_ = now_ns;
-        }
-      }
-      break;
-    case Cia402State::kQuickStopActive:
-      if (disable_voltage) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      } else if (enable && od_.get(od::kQuickStopOption, 0) >= 5) {
-        enter(Cia402State::kOperationEnabled, now_ns);
-      }
-      break;
-    default:
-      break;
+  const DeviceCommand command = device_command(cw);
+  const Cia402State next = next_state(state_, command, od_.get(od::kQuickStopOption, 0));
+  if (next == Cia402State::kQuickStopActive && state_ == Cia402State::kOperationEnabled) {
+    begin_quick_stop(now_ns);
+  } else if (next != state_) {
+    enter(next, now_ns);
+  } else if (state_ == Cia402State::kOperationEnabled && halt_edge) {
+    // Halt (bit 8) in operation enabled: a stop ramp, and on release CSP from where it stopped.
+    if (cw & cw::kHalt) {
+      axis_.start_ramp_stop();
+    } else {
+      axis_.cancel_ramp();
+      interp_from_mm_ = interp_to_mm_ = axis_.demand();
+      interp_start_ns_ = now_ns;
+    }
   }
 }
 
@@ -632,38 +605,7 @@ std::uint16_t Drive::error_code() const {
 }
 
 std::uint16_t Drive::statusword() const {
-  // The state bits as CiA 402 lists them for each state (written out here, not taken from the
-  // master's decoder: the simulator is an independent check of it).
-  std::uint16_t bits = 0;
-  switch (state_) {
-    case Cia402State::kUnknown:  // never the drive's own state
-    case Cia402State::kNotReadyToSwitchOn:
-      bits = 0;
-      break;
-    case Cia402State::kSwitchOnDisabled:
-      bits = sw::kSwitchOnDisabled;
-      break;
-    case Cia402State::kReadyToSwitchOn:
-      bits = sw::kReadyToSwitchOn | sw::kVoltageEnabled | sw::kQuickStop;
-      break;
-    case Cia402State::kSwitchedOn:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kVoltageEnabled | sw::kQuickStop;
-      break;
-    case Cia402State::kOperationEnabled:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled |
-             sw::kQuickStop;
-      break;
-    case Cia402State::kQuickStopActive:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled;
-      break;
-    case Cia402State::kFaultReactionActive:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kFault |
-             sw::kVoltageEnabled;
-      break;
-    case Cia402State::kFault:
-      bits = sw::kFault;
-      break;
-  }
+  std::uint16_t bits = state_bits(state_);
   bits |= sw::kRemote;  // the drive obeys the controlword
   if (homing_mode()) return static_cast<std::uint16_t>(bits | homing_bits());
   if (following()) bits |= sw::kFollowsTarget;

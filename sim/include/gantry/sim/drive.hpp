@@ -17,6 +17,7 @@
 #include "gantry/canopen/cia402.hpp"
 #include "gantry/canopen/nmt.hpp"
 #include "gantry/sim/axis_model.hpp"
+#include "gantry/sim/cia402_state_machine.hpp"
 #include "gantry/sim/homing.hpp"
 #include "gantry/sim/nmt_slave.hpp"
 #include "gantry/sim/object_dictionary.hpp"
