@@ -15,31 +15,37 @@ using DT = DataType;
 using A = Access;
 
 constexpr std::int64_t kMsNs = 1'000'000;
-using canopen::kPdoCobIdInvalid;
-using canopen::NmtCommand;
 namespace cw = canopen::controlword;
 namespace sw = canopen::statusword;
 namespace er = canopen::error_register;
-
-constexpr std::uint16_t kRpdoComm = od::kRpdoCommunication;
-constexpr std::uint16_t kRpdoMap = od::kRpdoMapping;
-constexpr std::uint16_t kTpdoComm = od::kTpdoCommunication;
-constexpr std::uint16_t kTpdoMap = od::kTpdoMapping;
 
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 
 constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
 constexpr std::int8_t kModeHoming = canopen::kModeHoming;
 
-bool is_sync_type(std::int64_t type) { return canopen::is_synchronous_transmission(type); }
+// 0x1000: CiA 402 (profile 0x0192), servo drive (type 0x02 in bits 16..23).
+constexpr std::int64_t kDeviceTypeServoDrive = 0x00020192;
 
-// Error register (0x1001) bits for an error code: generic always, communication for 0x81xx/0x82xx,
-// device profile specific for the CiA 402 motion codes 0x86xx.
+// The communication profile area of the dictionary: what an NMT reset communication restores.
+constexpr std::uint16_t kCommunicationFirst = 0x1000;
+constexpr std::uint16_t kCommunicationLast = 0x1FFF;
+
+// EMCY error code classes (the high byte, CiA 301 table 21): communication 0x81xx, protocol
+// 0x82xx, and CiA 402's monitoring of the motion 0x86xx.
+constexpr std::uint16_t kEmcyClassMask = 0xFF00;
+constexpr std::uint16_t kEmcyCommunication = 0x8100;
+constexpr std::uint16_t kEmcyProtocol = 0x8200;
+constexpr std::uint16_t kEmcyDeviceProfile = 0x8600;
+
+// Error register (0x1001) bits for an error code: generic always, communication for the
+// communication and protocol classes, device profile specific for CiA 402's motion codes.
 std::uint8_t error_register_for(std::uint16_t code) {
   if (code == 0) return 0;
   std::uint8_t reg = er::kGeneric;
-  if ((code & 0xFF00) == 0x8100 || (code & 0xFF00) == 0x8200) reg |= er::kCommunication;
-  if ((code & 0xFF00) == 0x8600) reg |= er::kDeviceProfile;
+  const std::uint16_t cls = code & kEmcyClassMask;
+  if (cls == kEmcyCommunication || cls == kEmcyProtocol) reg |= er::kCommunication;
+  if (cls == kEmcyDeviceProfile) reg |= er::kDeviceProfile;
   return reg;
 }
 
@@ -56,7 +62,8 @@ void Drive::build_dictionary() {
   const std::uint32_t id = config_.node_id;
   auto& od = od_;
   // Communication profile (CiA 301).
-  od.add(od::kDeviceType, 0, DT::kU32, A::kConst, 0x00020192, 0, kU32Max, kNoPdo, "device type");
+  od.add(od::kDeviceType, 0, DT::kU32, A::kConst, kDeviceTypeServoDrive, 0, kU32Max, kNoPdo,
+         "device type");
   od.add(od::kErrorRegister, 0, DT::kU8, A::kReadOnly, 0, 0, 0xFF, kTpdo, "error register");
   od.add_string(od::kManufacturerDeviceName, 0, config_.device_name, "manufacturer device name");
   od.add(od::kConsumerHeartbeatTime, 0, DT::kU8, A::kConst, 1, 0, 0xFF, kNoPdo,
@@ -76,35 +83,7 @@ void Drive::build_dictionary() {
   od.add(od::kSyncCounterOverflow, 0, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo,
          "sync counter overflow");
 
-  // Defaults: RPDO1 = controlword + target, TPDO1 = statusword + actual position, both every
-  // SYNC; the others disabled and empty. A master is expected to map what it needs.
-  for (std::uint16_t n = 0; n < 4; ++n) {
-    const std::int64_t rcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobRpdo[n] + id);
-    const std::int64_t tcob = (n == 0 ? 0 : kPdoCobIdInvalid) | (canopen::kCobTpdo[n] + id);
-    od.add(kRpdoComm + n, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "RPDO comm: entries");
-    od.add(kRpdoComm + n, 1, DT::kU32, A::kReadWrite, rcob, 0, kU32Max, kNoPdo, "RPDO COB-ID");
-    od.add(kRpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "RPDO transmission");
-    od.add(kTpdoComm + n, 0, DT::kU8, A::kConst, 6, 0, 0xFF, kNoPdo, "TPDO comm: entries");
-    od.add(kTpdoComm + n, 1, DT::kU32, A::kReadWrite, tcob, 0, kU32Max, kNoPdo, "TPDO COB-ID");
-    od.add(kTpdoComm + n, 2, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo, "TPDO transmission");
-    od.add(kTpdoComm + n, 3, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO inhibit time");
-    od.add(kTpdoComm + n, 5, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kNoPdo, "TPDO event timer");
-    od.add(kTpdoComm + n, 6, DT::kU8, A::kReadWrite, 0, 0, 240, kNoPdo, "TPDO SYNC start");
-    od.add(kRpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "RPDO map: n");
-    od.add(kTpdoMap + n, 0, DT::kU8, A::kReadWrite, n == 0 ? 2 : 0, 0, 8, kNoPdo, "TPDO map: n");
-    for (std::uint8_t s = 1; s <= 8; ++s) {
-      std::int64_t rmap = 0, tmap = 0;
-      if (n == 0 && s == 1) {
-        rmap = canopen::pdo_mapping_entry(od::kControlword, 0, 16);
-        tmap = canopen::pdo_mapping_entry(od::kStatusword, 0, 16);
-      } else if (n == 0 && s == 2) {
-        rmap = canopen::pdo_mapping_entry(od::kTargetPosition, 0, 32);
-        tmap = canopen::pdo_mapping_entry(od::kPositionActual, 0, 32);
-      }
-      od.add(kRpdoMap + n, s, DT::kU32, A::kReadWrite, rmap, 0, kU32Max, kNoPdo, "RPDO map");
-      od.add(kTpdoMap + n, s, DT::kU32, A::kReadWrite, tmap, 0, kU32Max, kNoPdo, "TPDO map");
-    }
-  }
+  Pdo::add_objects(od, config_.node_id);
 
   // Device profile (CiA 402).
   od.add(od::kErrorCode, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
@@ -162,13 +141,6 @@ void Drive::build_dictionary() {
   // Names of the objects with sub-entries, for the EDS (sim/eds_export.hpp).
   od.name_object(od::kConsumerHeartbeatTime, "Consumer heartbeat time");
   od.name_object(od::kIdentity, "Identity object");
-  for (std::uint16_t n = 0; n < 4; ++n) {
-    const std::string pdo = std::to_string(n + 1);
-    od.name_object(kRpdoComm + n, "RPDO" + pdo + " communication parameter");
-    od.name_object(kRpdoMap + n, "RPDO" + pdo + " mapping parameter");
-    od.name_object(kTpdoComm + n, "TPDO" + pdo + " communication parameter");
-    od.name_object(kTpdoMap + n, "TPDO" + pdo + " mapping parameter");
-  }
   od.name_object(od::kInterpolationPeriod, "Interpolation time period");
   od.name_object(kVendorParameters, "Vendor parameters");
   od.name_object(od::kHomingSpeeds, "Homing speeds");
@@ -191,26 +163,14 @@ void Drive::power_on(std::int64_t now_ns, can::FrameSink& out) {
 }
 
 void Drive::boot(std::int64_t now_ns, can::FrameSink& out) {
-  nmt_ = NmtState::kBootUp;
   sdo_.abort_transfers();
-  rpdo_ = {};
-  tpdo_sync_counter_ = {};
-  tpdo_sent_once_ = {};
-  tpdo_started_ = {};
+  pdo_.reset();
   delayed_.clear();
-  consumer_armed_ = false;
   fe_outside_ = false;
   // The drive's own initialisation ends in switch on disabled (CiA 402 transitions 0 and 1).
   if (state_ == Cia402State::kNotReadyToSwitchOn) enter(Cia402State::kSwitchOnDisabled, now_ns);
   last_controlword_ = static_cast<std::uint16_t>(od_.get(od::kControlword, 0));
-  can::Frame f;
-  f.id = canopen::kCobHeartbeat + config_.node_id;
-  f.len = 1;
-  f.data[0] = static_cast<std::uint8_t>(NmtState::kBootUp);
-  send(f, out);
-  nmt_ = NmtState::kPreOperational;
-  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
-  next_heartbeat_ns_ = now_ns + period;
+  nmt_.boot(now_ns, wire(out));
   update_feedback();
 }
 
@@ -224,10 +184,10 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
   }
   if (canopen::function_code(id) == canopen::kCobHeartbeat && canopen::node_of(id) != 0) {
     // Error control works in every NMT state, stopped included.
-    on_heartbeat(canopen::node_of(id), now_ns);
+    nmt_.on_heartbeat(canopen::node_of(id), now_ns);
     return;
   }
-  if (nmt_ == NmtState::kStopped) {
+  if (nmt_.state() == NmtState::kStopped) {
     // Counted even here, so the record's SYNC numbers stay those of the bus.
     if (id == canopen::kCobSync) ++sync_count_;
     return;
@@ -238,13 +198,8 @@ void Drive::handle(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
     on_sdo(frame, now_ns, out);
   } else {
     on_rpdo(frame, out);
-    // Event-driven RPDOs were applied on arrival; let their effects show at once.
-    for (int n = 0; n < 4; ++n) {
-      if (rpdo_[n].pending && !is_sync_type(od_.get(kRpdoComm + n, 2))) {
-        rpdo_[n].pending = false;
-        apply_rpdo(n, rpdo_[n].data, now_ns, out);
-      }
-    }
+    // Event-driven RPDOs act on arrival; let their effects show at once.
+    pdo_.apply_received(false, *this, now_ns, out);
   }
 }
 
@@ -261,10 +216,7 @@ std::int64_t Drive::next_deadline_ns() const {
   std::int64_t t = std::numeric_limits<std::int64_t>::max();
   if (!started_) return t;
   const std::int64_t step = config_.axis.substep_ns;
-  if (od_.get(od::kProducerHeartbeatTime, 0) > 0 && !faults_.heartbeat_stopped)
-    t = std::min(t, next_heartbeat_ns_);
-  const std::int64_t hb_ms = od_.get(od::kConsumerHeartbeatTime, 1) & 0xFFFF;
-  if (consumer_armed_ && hb_ms > 0) t = std::min(t, consumer_last_ns_ + hb_ms * kMsNs + step);
+  t = std::min(t, nmt_.next_deadline_ns(!faults_.heartbeat_stopped, step));
   for (const DelayedFrame& d : delayed_) t = std::min(t, d.due_ns);
   if (state_ == Cia402State::kFaultReactionActive) {
     t = std::min(t, state_since_ns_ + config_.fault_reaction_ns);
@@ -273,21 +225,13 @@ std::int64_t Drive::next_deadline_ns() const {
       (homing_mode() && !(homing_.at_rest() && axis_.at_rest()))) {
     // A stop ramp ending or a following error timing out: watched at the model's own step.
     t = std::min(t, model_time_ns_ + step);
-  } else if (state_ == Cia402State::kOperationEnabled || event_tpdo_enabled()) {
+  } else if (state_ == Cia402State::kOperationEnabled ||
+             (nmt_.state() == NmtState::kOperational && pdo_.any_event_tpdo())) {
     // The axis may still be moving towards its last target, and event-driven TPDOs look for
     // changes every millisecond: supervise at 1 ms at least.
     t = std::min(t, model_time_ns_ + kMsNs);
   }
   return t;
-}
-
-bool Drive::event_tpdo_enabled() const {
-  if (nmt_ != NmtState::kOperational) return false;
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (pdo_enabled(comm) && !is_sync_type(od_.get(comm, 2))) return true;
-  }
-  return false;
 }
 
 void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out) {
@@ -298,14 +242,22 @@ void Drive::inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink
 // ---------------------------------------------------------------------------------------------
 // Output
 
-void Drive::send(const can::Frame& frame, can::FrameSink& out) {
-  if (faults_.silent) return;
-  out.push(frame);
+can::FrameSink& Drive::nowhere() {
+  static NullSink nothing;
+  return nothing;
 }
+
+can::FrameSink& Drive::wire(can::FrameSink& out) { return faults_.silent ? nowhere() : out; }
+
+can::FrameSink& Drive::tpdo_wire(can::FrameSink& out) {
+  return faults_.tpdo_dropped ? nowhere() : wire(out);
+}
+
+void Drive::send(const can::Frame& frame, can::FrameSink& out) { wire(out).push(frame); }
 
 void Drive::send_emcy(std::uint16_t code, can::FrameSink& out) {
   // EMCY is an object of pre-operational and operational only.
-  if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
+  if (nmt_.state() != NmtState::kPreOperational && nmt_.state() != NmtState::kOperational) return;
   can::Frame f;
   f.id = canopen::kCobEmcy + config_.node_id;
   f.len = 8;
@@ -318,24 +270,16 @@ void Drive::send_emcy(std::uint16_t code, can::FrameSink& out) {
 // NMT, heartbeat
 
 void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
-  if (frame.len < 2) return;
-  const std::uint8_t node = frame.data[1];
-  if (node != 0 && node != config_.node_id) return;
-  switch (static_cast<NmtCommand>(frame.data[0])) {
+  const std::optional<NmtCommand> command = nmt_.on_command(frame);
+  if (!command) return;
+  switch (*command) {
     case NmtCommand::kStart:
-      if (nmt_ != NmtState::kOperational) {
-        nmt_ = NmtState::kOperational;
-        tpdo_sync_counter_ = {};
-        tpdo_sent_once_ = {};
-        tpdo_started_ = {};
-      }
+      pdo_.restart_tpdos();
       break;
     case NmtCommand::kStop:
-      nmt_ = NmtState::kStopped;
       sdo_.abort_transfers();
       break;
     case NmtCommand::kEnterPreOperational:
-      nmt_ = NmtState::kPreOperational;
       break;
     case NmtCommand::kResetNode:
       master_lost_latched_ = false;
@@ -351,20 +295,10 @@ void Drive::on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink&
       break;
     case NmtCommand::kResetCommunication:
       master_lost_latched_ = false;
-      od_.restore_defaults(0x1000, 0x1FFF);
+      od_.restore_defaults(kCommunicationFirst, kCommunicationLast);
       boot(now_ns, out);
       break;
-    default:
-      break;
   }
-}
-
-void Drive::on_heartbeat(std::uint8_t node, std::int64_t now_ns) {
-  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
-  const std::uint8_t watched = static_cast<std::uint8_t>((hb >> 16) & 0x7F);
-  if (watched == 0 || watched != node || (hb & 0xFFFF) == 0) return;
-  consumer_armed_ = true;
-  consumer_last_ns_ = now_ns;
 }
 
 void Drive::on_master_lost(std::int64_t now_ns, can::FrameSink& out) {
@@ -396,24 +330,15 @@ void Drive::on_master_lost(std::int64_t now_ns, can::FrameSink& out) {
 // ---------------------------------------------------------------------------------------------
 // SYNC and PDOs
 
-bool Drive::pdo_enabled(std::uint16_t comm_index) const {
-  return (od_.get(comm_index, 1) & kPdoCobIdInvalid) == 0;
-}
-
 void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out) {
   ++sync_count_;
-  if (nmt_ != NmtState::kOperational) return;
+  if (nmt_.state() != NmtState::kOperational) return;
   // Inputs are sampled at the instant of the SYNC, before this cycle's outputs act: the master
   // sees the effect of a controlword one cycle later, as with a real drive.
   update_feedback();
-  send_tpdos(frame.len >= 1 ? frame.data[0] : 0, now_ns, out);
+  pdo_.transmit_sync(frame.len >= 1 ? frame.data[0] : 0, now_ns, tpdo_wire(out));
   const std::int32_t actual_at_sync = actual_position();
-  for (int n = 0; n < 4; ++n) {
-    if (rpdo_[n].pending) {
-      rpdo_[n].pending = false;
-      apply_rpdo(n, rpdo_[n].data, now_ns, out);
-    }
-  }
+  pdo_.apply_received(true, *this, now_ns, out);
   if (following()) {
     // CSP: the target takes effect now and the demand moves to it over the interpolation period.
     interp_from_mm_ = axis_.demand();
@@ -434,116 +359,9 @@ void Drive::on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink
   update_feedback();
 }
 
-bool Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
-    if (!pdo_enabled(comm) || (od_.get(comm, 1) & 0x7FF) != frame.id) continue;
-    if (nmt_ != NmtState::kOperational) return true;
-    std::size_t bits = 0;
-    const std::int64_t count = od_.get(kRpdoMap + n, 0);
-    for (std::uint8_t i = 1; i <= count; ++i) bits += od_.get(kRpdoMap + n, i) & 0xFF;
-    if (frame.len * 8u < bits) {
-      // Too short for the mapping: not processed (CiA 301), and reported.
-      send_emcy(emcy::kPdoLength, out);
-      return true;
-    }
-    rpdo_[n].pending = true;
-    rpdo_[n].data = frame.data;
-    return true;
-  }
-  return false;
-}
-
-void Drive::apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                       can::FrameSink& out) {
-  const std::uint16_t map = static_cast<std::uint16_t>(kRpdoMap + n);
-  const std::int64_t count = od_.get(map, 0);
-  std::size_t byte = 0;
-  for (std::uint8_t i = 1; i <= count; ++i) {
-    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
-    const std::size_t bytes = (m & 0xFF) / 8;
-    std::uint32_t raw = 0;
-    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
-      raw |= static_cast<std::uint32_t>(data[byte + b]) << (8 * b);
-    }
-    byte += bytes;
-    Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-    if (e == nullptr) continue;
-    const std::int64_t value = ObjectDictionary::decode(e->type, raw);
-    // A value a SDO write would refuse is dropped here too (e.g. an unsupported mode).
-    if (value < e->min || value > e->max || validate_write(*e, value) != 0) continue;
-    store(*e, value, now_ns, out);
-  }
-}
-
-can::Frame Drive::build_tpdo(int n) const {
-  const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-  const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
-  can::Frame f;
-  f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & 0x7FF);
-  const std::int64_t count = od_.get(map, 0);
-  std::size_t byte = 0;
-  for (std::uint8_t i = 1; i <= count; ++i) {
-    const std::uint32_t m = static_cast<std::uint32_t>(od_.get(map, i));
-    const std::size_t bytes = (m & 0xFF) / 8;
-    const Entry* e =
-        od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-    const std::uint32_t raw = e ? ObjectDictionary::encode(e->type, e->value) : 0;
-    for (std::size_t b = 0; b < bytes && byte + b < 8; ++b) {
-      f.data[byte + b] = static_cast<std::uint8_t>(raw >> (8 * b));
-    }
-    byte += bytes;
-  }
-  f.len = static_cast<std::uint8_t>(byte);
-  return f;
-}
-
-void Drive::transmit_tpdo(int n, const can::Frame& f, std::int64_t now_ns, can::FrameSink& out) {
-  tpdo_last_[n] = f.data;
-  tpdo_sent_once_[n] = true;
-  tpdo_last_sent_ns_[n] = now_ns;
-  if (!faults_.tpdo_dropped) send(f, out);
-}
-
-void Drive::send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out) {
-  const bool counter_on = od_.get(od::kSyncCounterOverflow, 0) != 0 && sync_counter > 0;
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (!pdo_enabled(comm)) continue;
-    const std::int64_t type = od_.get(comm, 2);
-    if (!is_sync_type(type)) continue;  // event-driven: see event_tpdos()
-    if (!tpdo_started_[n]) {
-      // SYNC start value (sub 6): with a SYNC counter, counting starts at that SYNC.
-      const std::int64_t start = od_.get(comm, 6);
-      if (counter_on && start != 0 && sync_counter != start) continue;
-      tpdo_started_[n] = true;
-    }
-    const can::Frame f = build_tpdo(n);
-    bool due = false;
-    if (type == 0) {
-      // Synchronous acyclic: at a SYNC, but only when the mapped data changed.
-      due = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
-    } else {
-      due = ++tpdo_sync_counter_[n] >= type;
-      if (due) tpdo_sync_counter_[n] = 0;
-    }
-    if (due) transmit_tpdo(n, f, now_ns, out);
-  }
-}
-
-void Drive::event_tpdos(std::int64_t t_ns, can::FrameSink& out) {
-  for (int n = 0; n < 4; ++n) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
-    if (!pdo_enabled(comm) || is_sync_type(od_.get(comm, 2))) continue;
-    const std::int64_t since = t_ns - tpdo_last_sent_ns_[n];
-    // The drive looks for changes once per millisecond (its internal cycle) and never sends
-    // faster than the inhibit time (sub 3, 100 us units).
-    const std::int64_t min_gap = std::max<std::int64_t>(kMsNs, od_.get(comm, 3) * 100'000);
-    const std::int64_t timer = od_.get(comm, 5) * kMsNs;
-    if (tpdo_sent_once_[n] && since < min_gap) continue;
-    const can::Frame f = build_tpdo(n);
-    const bool changed = !tpdo_sent_once_[n] || f.data != tpdo_last_[n];
-    if (changed || (timer > 0 && since >= timer)) transmit_tpdo(n, f, t_ns, out);
+void Drive::on_rpdo(const can::Frame& frame, can::FrameSink& out) {
+  if (pdo_.receive(frame, nmt_.state() == NmtState::kOperational) == Pdo::Received::kTooShort) {
+    send_emcy(emcy::kPdoLength, out);  // too short for its mapping: not processed, and reported
   }
 }
 
@@ -564,55 +382,10 @@ void Drive::on_sdo(const can::Frame& req, std::int64_t now_ns, can::FrameSink& o
   }
 }
 
-std::uint32_t Drive::validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const {
-  if (value == 0) return 0;
-  const std::uint32_t m = static_cast<std::uint32_t>(value);
-  const Entry* e = od_.find(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8));
-  if (e == nullptr || e->type == DataType::kString) return sdo_abort::kCannotBeMapped;
-  const std::uint8_t dir = map_index >= kTpdoMap ? kTpdo : kRpdo;
-  if ((e->pdo & dir) == 0) return sdo_abort::kCannotBeMapped;
-  if ((m & 0xFF) != e->size() * 8) return sdo_abort::kCannotBeMapped;
-  return 0;
-}
-
 std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) const {
   const std::uint16_t index = entry.index;
-  const bool rpdo_comm = index >= kRpdoComm && index < kRpdoComm + 4;
-  const bool tpdo_comm = index >= kTpdoComm && index < kTpdoComm + 4;
-  const bool rpdo_map = index >= kRpdoMap && index < kRpdoMap + 4;
-  const bool tpdo_map = index >= kTpdoMap && index < kTpdoMap + 4;
-  if ((rpdo_comm || tpdo_comm) && entry.sub == 1) {
-    const std::uint32_t v = static_cast<std::uint32_t>(value);
-    if ((v & canopen::kPdoCobIdExtended) || (v & 0x1FFFF800u) || (v & 0x7FF) == 0)
-      return sdo_abort::kValueRange;
-    const std::uint32_t cur = static_cast<std::uint32_t>(entry.value);
-    // The COB-ID of an existing (valid) PDO may not change; disable it first (CiA 301).
-    if (!(cur & kPdoCobIdInvalid) && !(v & kPdoCobIdInvalid) && (cur & 0x7FF) != (v & 0x7FF)) {
-      return sdo_abort::kValueRange;
-    }
-    return 0;
-  }
-  if (tpdo_comm && entry.sub == 3 && pdo_enabled(index)) {
-    return sdo_abort::kValueRange;  // the inhibit time of a valid PDO is fixed (CiA 301)
-  }
-  if ((rpdo_comm || tpdo_comm) && entry.sub == 2) {
-    return (value <= 240 || value >= 254) ? 0 : sdo_abort::kValueRange;
-  }
-  if (rpdo_map || tpdo_map) {
-    const std::uint16_t comm = static_cast<std::uint16_t>(index - (kRpdoMap - kRpdoComm));
-    if (nmt_ == NmtState::kOperational || pdo_enabled(comm)) return sdo_abort::kWrongDeviceState;
-    if (entry.sub == 0) {
-      std::int64_t bits = 0;
-      for (std::uint8_t i = 1; i <= value; ++i) {
-        const std::int64_t m = od_.get(index, i);
-        if (m == 0 || validate_mapping_entry(index, m) != 0) return sdo_abort::kCannotBeMapped;
-        bits += m & 0xFF;
-      }
-      return bits > 64 ? sdo_abort::kPdoLengthExceeded : 0;
-    }
-    // Entries change only while the mapping is deactivated (sub 0 = 0).
-    if (od_.get(index, 0) != 0) return sdo_abort::kWrongDeviceState;
-    return validate_mapping_entry(index, value);
+  if (Pdo::is_pdo_object(index)) {
+    return pdo_.validate_write(entry, value, nmt_.state() == NmtState::kOperational);
   }
   if (index == od::kSyncCounterOverflow && value == 1) return sdo_abort::kValueRange;
   if (index == od::kModesOfOperation && value != 0 && value != kModeCsp && value != kModeHoming)
@@ -655,18 +428,13 @@ void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::Fr
       target_fresh_ = true;
       break;
     case od::kProducerHeartbeatTime:
-      next_heartbeat_ns_ = now_ns + value * kMsNs;
+      nmt_.producer_time_written(now_ns);
       break;
     case od::kConsumerHeartbeatTime:
-      consumer_armed_ = false;
+      nmt_.consumer_time_written();
       break;
     default:
-      if (entry.index >= kTpdoComm && entry.index < kTpdoComm + 4) {
-        const int n = entry.index - kTpdoComm;
-        tpdo_sync_counter_[n] = 0;
-        tpdo_sent_once_[n] = false;
-        tpdo_started_[n] = false;
-      }
+      pdo_.stored(entry);
       break;
   }
   update_feedback();
@@ -800,64 +568,21 @@ void Drive::on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink
     return;
   }
   if (cw & cw::kFaultReset) return;  // bit 7 outside fault: no command
-  const bool disable_voltage = (cw & cw::kBitEnableVoltage) == 0;
-  const bool quick_stop = (cw & (cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kQuickStop;
-  const bool shutdown =
-      (cw & (cw::kBitSwitchOn | cw::kBitEnableVoltage | cw::kBitQuickStop)) == cw::kShutdown;
-  const bool switch_on = (cw & cw::kCommandBits) == cw::kSwitchOn;
-  const bool enable = (cw & cw::kCommandBits) == cw::kEnableOperation;
-  switch (state_) {
-    case Cia402State::kSwitchOnDisabled:
-      if (shutdown) enter(Cia402State::kReadyToSwitchOn, now_ns);
-      break;
-    case Cia402State::kReadyToSwitchOn:
-      if (switch_on) {
-        enter(Cia402State::kSwitchedOn, now_ns);
-      } else if (enable) {
-        // Transitions 3 and 4 at once, as most drives do for 0x0F.
-        enter(Cia402State::kSwitchedOn, now_ns);
-        enter(Cia402State::kOperationEnabled, now_ns);
-      } else if (disable_voltage || quick_stop) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      }
-      break;
-    case Cia402State::kSwitchedOn:
-      if (enable) {
-        enter(Cia402State::kOperationEnabled, now_ns);
-      } else if (shutdown) {
-        enter(Cia402State::kReadyToSwitchOn, now_ns);
-      } else if (disable_voltage || quick_stop) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      }
-      break;
-    case Cia402State::kOperationEnabled:
-      if (switch_on) {
-        enter(Cia402State::kSwitchedOn, now_ns);
-      } else if (shutdown) {
-        enter(Cia402State::kReadyToSwitchOn, now_ns);
-      } else if (disable_voltage) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      } else if (quick_stop) {
-        begin_quick_stop(now_ns);
-      } else if (halt_edge) {
-        if (cw & cw::kHalt) {
-          axis_.start_ramp_stop();
-        } else {
-          axis_.cancel_ramp();
-          interp_from_mm_ = interp_to_mm_ = axis_.demand();
-          interp_start_ns_ = now_ns;
-        }
-      }
-      break;
-    case Cia402State::kQuickStopActive:
-      if (disable_voltage) {
-        enter(Cia402State::kSwitchOnDisabled, now_ns);
-      } else if (enable && od_.get(od::kQuickStopOption, 0) >= 5) {
-        enter(Cia402State::kOperationEnabled, now_ns);
-      }
-      break;
-    default:
-      break;
+  const DeviceCommand command = device_command(cw);
+  const Cia402State next = next_state(state_, command, od_.get(od::kQuickStopOption, 0));
+  if (next == Cia402State::kQuickStopActive && state_ == Cia402State::kOperationEnabled) {
+    begin_quick_stop(now_ns);
+  } else if (next != state_) {
+    enter(next, now_ns);
+  } else if (state_ == Cia402State::kOperationEnabled && halt_edge) {
+    // Halt (bit 8) in operation enabled: a stop ramp, and on release CSP from where it stopped.
+    if (cw & cw::kHalt) {
+      axis_.start_ramp_stop();
+    } else {
+      axis_.cancel_ramp();
+      interp_from_mm_ = interp_to_mm_ = axis_.demand();
+      interp_start_ns_ = now_ns;
+    }
   }
 }
 
@@ -880,38 +605,7 @@ std::uint16_t Drive::error_code() const {
 }
 
 std::uint16_t Drive::statusword() const {
-  // The state bits as CiA 402 lists them for each state (written out here, not taken from the
-  // master's decoder: the simulator is an independent check of it).
-  std::uint16_t bits = 0;
-  switch (state_) {
-    case Cia402State::kUnknown:  // never the drive's own state
-    case Cia402State::kNotReadyToSwitchOn:
-      bits = 0;
-      break;
-    case Cia402State::kSwitchOnDisabled:
-      bits = sw::kSwitchOnDisabled;
-      break;
-    case Cia402State::kReadyToSwitchOn:
-      bits = sw::kReadyToSwitchOn | sw::kVoltageEnabled | sw::kQuickStop;
-      break;
-    case Cia402State::kSwitchedOn:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kVoltageEnabled | sw::kQuickStop;
-      break;
-    case Cia402State::kOperationEnabled:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled |
-             sw::kQuickStop;
-      break;
-    case Cia402State::kQuickStopActive:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kVoltageEnabled;
-      break;
-    case Cia402State::kFaultReactionActive:
-      bits = sw::kReadyToSwitchOn | sw::kSwitchedOn | sw::kOperationEnabled | sw::kFault |
-             sw::kVoltageEnabled;
-      break;
-    case Cia402State::kFault:
-      bits = sw::kFault;
-      break;
-  }
+  std::uint16_t bits = state_bits(state_);
   bits |= sw::kRemote;  // the drive obeys the controlword
   if (homing_mode()) return static_cast<std::uint16_t>(bits | homing_bits());
   if (following()) bits |= sw::kFollowsTarget;
@@ -981,26 +675,10 @@ void Drive::substep(std::int64_t t_ns, can::FrameSink& out) {
     update_feedback();
   }
 
-  if (nmt_ == NmtState::kOperational) event_tpdos(t_ns, out);
+  if (nmt_.state() == NmtState::kOperational) pdo_.transmit_events(t_ns, tpdo_wire(out));
 
-  // Heartbeat producer, on absolute deadlines from boot.
-  const std::int64_t period = od_.get(od::kProducerHeartbeatTime, 0) * kMsNs;
-  if (period > 0 && nmt_ != NmtState::kBootUp && t_ns >= next_heartbeat_ns_) {
-    if (!faults_.heartbeat_stopped) {
-      can::Frame f;
-      f.id = canopen::kCobHeartbeat + config_.node_id;
-      f.len = 1;
-      f.data[0] = static_cast<std::uint8_t>(nmt_);
-      send(f, out);
-    }
-    next_heartbeat_ns_ += period;
-    if (next_heartbeat_ns_ <= t_ns) next_heartbeat_ns_ = t_ns + period;  // after a stall
-  }
-
-  // Heartbeat consumer: the master.
-  const std::int64_t hb = od_.get(od::kConsumerHeartbeatTime, 1);
-  if (consumer_armed_ && (hb & 0xFFFF) != 0 && t_ns - consumer_last_ns_ > (hb & 0xFFFF) * kMsNs) {
-    consumer_armed_ = false;  // re-armed by the next heartbeat
+  nmt_.produce(t_ns, !faults_.heartbeat_stopped, wire(out));
+  if (nmt_.master_lost(t_ns)) {
     on_master_lost(t_ns, out);
     update_feedback();
   }

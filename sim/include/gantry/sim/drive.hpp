@@ -17,8 +17,11 @@
 #include "gantry/canopen/cia402.hpp"
 #include "gantry/canopen/nmt.hpp"
 #include "gantry/sim/axis_model.hpp"
+#include "gantry/sim/cia402_state_machine.hpp"
 #include "gantry/sim/homing.hpp"
+#include "gantry/sim/nmt_slave.hpp"
 #include "gantry/sim/object_dictionary.hpp"
+#include "gantry/sim/pdo.hpp"
 #include "gantry/sim/sdo_server.hpp"
 #include "gantry/sim/setpoint_record.hpp"
 
@@ -115,7 +118,7 @@ class Drive final : private SdoServer::WriteTarget {
 
   // --- observation ---
   std::uint8_t node_id() const { return config_.node_id; }
-  NmtState nmt_state() const { return nmt_; }
+  NmtState nmt_state() const { return nmt_.state(); }
   Cia402State state() const { return state_; }
   std::uint16_t statusword() const;
   std::int32_t actual_position() const;  // counts, as in 0x6064
@@ -138,21 +141,24 @@ class Drive final : private SdoServer::WriteTarget {
     std::int64_t due_ns;
     can::Frame frame;
   };
-  struct RpdoBuffer {
-    bool pending = false;
-    std::array<std::uint8_t, 8> data{};
+  struct NullSink final : can::FrameSink {
+    void push(const can::Frame&) override {}
   };
 
   void build_dictionary();
   void boot(std::int64_t now_ns, can::FrameSink& out);
+  // Where the drive's frames go: `out`, or nowhere while it is silent (fault injection); its
+  // TPDOs also go nowhere while they are dropped.
+  static can::FrameSink& nowhere();
+  can::FrameSink& wire(can::FrameSink& out);
+  can::FrameSink& tpdo_wire(can::FrameSink& out);
   void send(const can::Frame& frame, can::FrameSink& out);
   void send_emcy(std::uint16_t code, can::FrameSink& out);
 
   void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sdo(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
-  void on_heartbeat(std::uint8_t node, std::int64_t now_ns);
-  bool on_rpdo(const can::Frame& frame, can::FrameSink& out);
+  void on_rpdo(const can::Frame& frame, can::FrameSink& out);
 
   // The SDO server's reply, held back while an SDO delay is injected.
   void sdo_reply(const can::Frame& reply, std::int64_t now_ns, can::FrameSink& out);
@@ -160,17 +166,7 @@ class Drive final : private SdoServer::WriteTarget {
   // SdoServer::WriteTarget, also applied to RPDO data: the object-specific write rules and the
   // side effects of a stored value.
   std::uint32_t validate_write(const Entry& entry, std::int64_t value) const override;
-  std::uint32_t validate_mapping_entry(std::uint16_t map_index, std::int64_t value) const;
   void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) override;
-
-  void apply_rpdo(int n, const std::array<std::uint8_t, 8>& data, std::int64_t now_ns,
-                  can::FrameSink& out);
-  can::Frame build_tpdo(int n) const;
-  void transmit_tpdo(int n, const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
-  void send_tpdos(int sync_counter, std::int64_t now_ns, can::FrameSink& out);
-  void event_tpdos(std::int64_t t_ns, can::FrameSink& out);
-  bool event_tpdo_enabled() const;
-  bool pdo_enabled(std::uint16_t comm_index) const;
 
   // CiA 402.
   void on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out);
@@ -197,17 +193,11 @@ class Drive final : private SdoServer::WriteTarget {
   FaultInjection faults_;
 
   bool started_ = false;
-  NmtState nmt_ = NmtState::kBootUp;
+  NmtSlave nmt_{config_.node_id, od_};
   Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
   std::int64_t state_since_ns_ = 0;
   std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to
   std::uint64_t sync_count_ = 0;
-
-  // Heartbeat producer: next absolute deadline.
-  std::int64_t next_heartbeat_ns_ = 0;
-  // Heartbeat consumer (the master): armed by its first heartbeat.
-  bool consumer_armed_ = false;
-  std::int64_t consumer_last_ns_ = 0;
 
   // Following error supervision.
   bool fe_outside_ = false;
@@ -222,12 +212,7 @@ class Drive final : private SdoServer::WriteTarget {
   std::uint16_t last_controlword_ = 0;
   bool mode_change_pending_ = false;  // 0x6060 written while halted; 0x6061 follows on release
   bool master_lost_latched_ = false;  // for reset_comm_needed_after_heartbeat_loss
-  std::array<RpdoBuffer, 4> rpdo_{};
-  std::array<std::uint8_t, 4> tpdo_sync_counter_{};
-  std::array<std::array<std::uint8_t, 8>, 4> tpdo_last_{};
-  std::array<bool, 4> tpdo_sent_once_{};
-  std::array<bool, 4> tpdo_started_{};  // SYNC start value reached (or none set)
-  std::array<std::int64_t, 4> tpdo_last_sent_ns_{};
+  Pdo pdo_{od_};
   SdoServer sdo_{config_.node_id, od_, *this};
   std::vector<DelayedFrame> delayed_;
 };
