@@ -8,6 +8,7 @@ add_library(gantry_sim STATIC
   src/nmt_slave.cpp
   src/pdo.cpp
   src/cia402_state_machine.cpp
+  src/cia402_device.cpp
   src/drive.cpp
   src/homing.cpp
   src/network.cpp

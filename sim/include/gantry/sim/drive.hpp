@@ -17,7 +17,8 @@
 #include "gantry/canopen/cia402.hpp"
 #include "gantry/canopen/nmt.hpp"
 #include "gantry/sim/axis_model.hpp"
-#include "gantry/sim/cia402_state_machine.hpp"
+#include "gantry/sim/cia402_device.hpp"
+#include "gantry/sim/fault_injection.hpp"
 #include "gantry/sim/homing.hpp"
 #include "gantry/sim/nmt_slave.hpp"
 #include "gantry/sim/object_dictionary.hpp"
@@ -32,23 +33,6 @@ namespace gantry::sim {
 using canopen::Cia402State;
 using canopen::NmtState;
 namespace emcy = canopen::emcy;
-
-// Misbehaviour switched on at run time, per drive.
-struct FaultInjection {
-  bool silent = false;               // the drive sends nothing at all (it still listens)
-  bool heartbeat_stopped = false;    // no heartbeat frames, everything else normal
-  bool tpdo_dropped = false;         // TPDOs are sampled but not sent
-  std::int64_t sdo_delay_ns = 0;     // every SDO reply is held back this long
-  std::uint32_t sdo_abort_code = 0;  // non-zero: every SDO request is answered with this abort
-  // Added to every position the drive reports and takes (0x6064, 0x607A): an encoder whose
-  // reference moved, e.g. an incremental one back at 0 after a reboot. The axis does not move.
-  std::int32_t position_offset = 0;
-  // Slip: while the drive is in operation enabled its measured position (0x6064) drifts from
-  // where its loop holds the axis at this rate, mm/s of the drive's own direction, as when a
-  // belt or pinion of one end of a gantry beam slips and its encoder on the load side sees it.
-  // What has drifted stays (the beam is racked) after the slip is switched off.
-  double slip_mm_per_s = 0.0;
-};
 
 // The simulated drive's manufacturer object (sub 1 motor pole pairs U8, sub 2 current limit mA
 // U32, sub 3 commutation offset I16): a place for a master's vendor-specific boot writes.
@@ -76,7 +60,7 @@ struct DriveConfig {
   std::int64_t power_off_for_ns = -1;
 };
 
-class Drive final : private SdoServer::WriteTarget {
+class Drive final : private SdoServer::WriteTarget, private Cia402Device::Emcy {
  public:
   explicit Drive(const DriveConfig& config);
   // The SDO server keeps references into the drive: it stays where it was made.
@@ -110,7 +94,7 @@ class Drive final : private SdoServer::WriteTarget {
   void set_sdo_abort(std::uint32_t code) { faults_.sdo_abort_code = code; }
   void set_position_offset(std::int32_t counts) { faults_.position_offset = counts; }
   void set_slip(double mm_per_s) { faults_.slip_mm_per_s = mm_per_s; }
-  double slipped_mm() const { return slipped_mm_; }
+  double slipped_mm() const { return device_.slipped_mm(); }
   void clear_injected_faults() { faults_ = FaultInjection{}; }
   // Raises a drive fault now (fault reaction, then fault) and sends EMCY `code`.
   void inject_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
@@ -119,8 +103,8 @@ class Drive final : private SdoServer::WriteTarget {
   // --- observation ---
   std::uint8_t node_id() const { return config_.node_id; }
   NmtState nmt_state() const { return nmt_.state(); }
-  Cia402State state() const { return state_; }
-  std::uint16_t statusword() const;
+  Cia402State state() const { return device_.state(); }
+  std::uint16_t statusword() const { return device_.statusword(); }
   std::int32_t actual_position() const;  // counts, as in 0x6064
   std::int32_t target_position() const;  // counts, 0x607A
   std::int32_t following_error() const;  // counts, 0x60F4
@@ -129,7 +113,7 @@ class Drive final : private SdoServer::WriteTarget {
   const AxisModel& axis() const { return axis_; }
   const HomingMotion& homing() const { return homing_; }
   // Counts added to the position since the last homing (0x607C at the home position found).
-  std::int64_t home_shift_counts() const { return home_shift_; }
+  std::int64_t home_shift_counts() const { return device_.home_shift_counts(); }
   ObjectDictionary& dictionary() { return od_; }
   const ObjectDictionary& dictionary() const { return od_; }
   SetpointRecord& record() { return record_; }
@@ -153,7 +137,7 @@ class Drive final : private SdoServer::WriteTarget {
   can::FrameSink& wire(can::FrameSink& out);
   can::FrameSink& tpdo_wire(can::FrameSink& out);
   void send(const can::Frame& frame, can::FrameSink& out);
-  void send_emcy(std::uint16_t code, can::FrameSink& out);
+  void send_emcy(std::uint16_t code, can::FrameSink& out) override;
 
   void on_nmt(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
   void on_sync(const can::Frame& frame, std::int64_t now_ns, can::FrameSink& out);
@@ -168,50 +152,28 @@ class Drive final : private SdoServer::WriteTarget {
   std::uint32_t validate_write(const Entry& entry, std::int64_t value) const override;
   void store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) override;
 
-  // CiA 402.
-  void on_controlword(std::uint16_t cw, std::int64_t now_ns, can::FrameSink& out);
-  void enter(Cia402State next, std::int64_t now_ns);
-  void raise_fault(std::uint16_t code, std::int64_t now_ns, can::FrameSink& out);
-  void begin_quick_stop(std::int64_t now_ns);
-  void on_master_lost(std::int64_t now_ns, can::FrameSink& out);
-  bool following() const;    // operation enabled, CSP, not halted
-  bool homing_mode() const;  // operation enabled, mode 6 displayed
-  void start_homing();
-  void take_home();                   // on homing attained: the home position found reads as 0x607C
-  std::uint16_t homing_bits() const;  // statusword bits 10, 12, 13 in mode 6
-  void update_feedback();             // 0x6041, 0x6064, 0x60F4 from the state and the model
   void substep(std::int64_t t_ns, can::FrameSink& out);
-  double counts_to_mm(std::int64_t counts) const;
 
   DriveConfig config_;
   ObjectDictionary od_;
   AxisModel axis_;
   HomingMotion homing_;
-  std::int64_t home_shift_ = 0;
-  double slipped_mm_ = 0.0;  // FaultInjection::slip_mm_per_s, integrated
   SetpointRecord record_;
   FaultInjection faults_;
+  Cia402Device device_{Cia402DeviceConfig{config_.sensors, config_.fault_reaction_ns,
+                                          config_.reset_comm_needed_after_heartbeat_loss},
+                       od_,
+                       axis_,
+                       homing_,
+                       faults_,
+                       *this};
 
   bool started_ = false;
   NmtSlave nmt_{config_.node_id, od_};
-  Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
-  std::int64_t state_since_ns_ = 0;
   std::int64_t model_time_ns_ = 0;  // time the axis has been integrated to
   std::uint64_t sync_count_ = 0;
 
-  // Following error supervision.
-  bool fe_outside_ = false;
-  std::int64_t fe_since_ns_ = 0;
-
-  // CSP interpolation of the demand between SYNCs over the interpolation period 0x60C2.
-  double interp_from_mm_ = 0.0;
-  double interp_to_mm_ = 0.0;
-  std::int64_t interp_start_ns_ = 0;
   bool target_fresh_ = false;  // 0x607A written since the last SYNC
-
-  std::uint16_t last_controlword_ = 0;
-  bool mode_change_pending_ = false;  // 0x6060 written while halted; 0x6061 follows on release
-  bool master_lost_latched_ = false;  // for reset_comm_needed_after_heartbeat_loss
   Pdo pdo_{od_};
   SdoServer sdo_{config_.node_id, od_, *this};
   std::vector<DelayedFrame> delayed_;
