@@ -62,47 +62,7 @@ void Drive::build_dictionary() {
   Pdo::add_objects(od, config_.node_id);
 
   // Device profile (CiA 402).
-  od.add(od::kErrorCode, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "error code");
-  od.add(od::kAbortConnectionOption, 0, DT::kI16, A::kReadWrite, 1, 0, 3, kNoPdo,
-         "abort connection option code");
-  od.add(od::kControlword, 0, DT::kU16, A::kReadWrite, 0, 0, 0xFFFF, kRpdo, "controlword");
-  od.add(od::kStatusword, 0, DT::kU16, A::kReadOnly, 0, 0, 0xFFFF, kTpdo, "statusword");
-  od.add(od::kQuickStopOption, 0, DT::kI16, A::kReadWrite, 2, 0, 8, kNoPdo,
-         "quick stop option code");
-  od.add(od::kModesOfOperation, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kRpdo,
-         "modes of operation");
-  od.add(od::kModesDisplay, 0, DT::kI8, A::kReadOnly, 0, -128, 127, kTpdo,
-         "modes of operation display");
-  od.add(od::kPositionActual, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo,
-         "position actual");
-  od.add(od::kFollowingErrorWindow, 0, DT::kU32, A::kReadWrite, 10000, 0, kU32Max, kNoPdo,
-         "following error window");
-  od.add(od::kFollowingErrorTimeout, 0, DT::kU16, A::kReadWrite, 100, 0, 0xFFFF, kNoPdo,
-         "following error timeout");
-  od.add(od::kTargetPosition, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kAnyPdo,
-         "target position");
-  od.add(od::kInterpolationPeriod, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo,
-         "interpolation period: entries");
-  od.add(od::kInterpolationPeriod, 1, DT::kU8, A::kReadWrite, 1, 0, 0xFF, kNoPdo,
-         "interpolation period units");
-  od.add(od::kInterpolationPeriod, 2, DT::kI8, A::kReadWrite, -3, -6, 0, kNoPdo,
-         "interpolation period index");
-  od.add(od::kFollowingErrorActual, 0, DT::kI32, A::kReadOnly, 0, INT32_MIN, INT32_MAX, kTpdo,
-         "following error");
-  // CSP (bit 7) and homing (bit 5).
-  od.add(od::kSupportedDriveModes, 0, DT::kU32, A::kConst, (1u << 7) | (1u << 5), 0, kU32Max,
-         kNoPdo, "supported drive modes");
-  // Homing (mode 6): method 0 = none chosen (homing then ends in a homing error).
-  od.add(od::kHomeOffset, 0, DT::kI32, A::kReadWrite, 0, INT32_MIN, INT32_MAX, kNoPdo,
-         "home offset");
-  od.add(od::kHomingMethod, 0, DT::kI8, A::kReadWrite, 0, -128, 127, kNoPdo, "homing method");
-  od.add(od::kHomingSpeeds, 0, DT::kU8, A::kConst, 2, 0, 0xFF, kNoPdo, "homing speeds: entries");
-  od.add(od::kHomingSpeeds, 1, DT::kU32, A::kReadWrite, 20000, 0, kU32Max, kNoPdo,
-         "homing speed to switch");
-  od.add(od::kHomingSpeeds, 2, DT::kU32, A::kReadWrite, 2000, 0, kU32Max, kNoPdo,
-         "homing speed to zero");
-  od.add(od::kHomingAcceleration, 0, DT::kU32, A::kReadWrite, 200000, 0, kU32Max, kNoPdo,
-         "homing acceleration");
+  Cia402Device::add_objects(od);
 
   // A manufacturer object, as real drives have for their motor and tuning: nothing here reads
   // it, but a master's vendor writes ([[drives.<node>.sdo]]) land in it and can be checked.
@@ -117,9 +77,7 @@ void Drive::build_dictionary() {
   // Names of the objects with sub-entries, for the EDS (sim/eds_export.hpp).
   od.name_object(od::kConsumerHeartbeatTime, "Consumer heartbeat time");
   od.name_object(od::kIdentity, "Identity object");
-  od.name_object(od::kInterpolationPeriod, "Interpolation time period");
   od.name_object(kVendorParameters, "Vendor parameters");
-  od.name_object(od::kHomingSpeeds, "Homing speeds");
 }
 
 // ---------------------------------------------------------------------------------------------

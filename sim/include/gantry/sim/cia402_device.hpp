@@ -49,6 +49,10 @@ class Cia402Device {
                HomingMotion& homing, const FaultInjection& faults, Emcy& emcy)
       : config_(config), od_(od), axis_(axis), homing_(homing), faults_(faults), emcy_(emcy) {}
 
+  // Adds the CiA 402 objects (0x6007, 0x603F..0x60F4 with the homing ones) to a dictionary
+  // being built, at their defaults: CSP and homing supported, 1 ms interpolation period.
+  static void add_objects(ObjectDictionary& od);
+
   // --- life cycle ---
   // Power on: not ready to switch on until boot().
   void power_up() { state_ = Cia402State::kNotReadyToSwitchOn; }
