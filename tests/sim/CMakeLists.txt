@@ -8,6 +8,7 @@ gantry_test(sim_tests
   ${CMAKE_CURRENT_SOURCE_DIR}/pdo_part_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cia402_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cia402_state_machine_test.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/cia402_device_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/supervision_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/axis_test.cpp

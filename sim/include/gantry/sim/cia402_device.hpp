@@ -51,6 +51,7 @@ class Cia402Device {
 
   // Adds the CiA 402 objects (0x6007, 0x603F..0x60F4 with the homing ones) to a dictionary
   // being built, at their defaults: CSP and homing supported, 1 ms interpolation period.
+  // The error register 0x1001, which the device also sets, is the communication profile's.
   static void add_objects(ObjectDictionary& od);
 
   // --- life cycle ---
