@@ -85,6 +85,21 @@ void Cia402Device::add_objects(ObjectDictionary& od) {
   od.name_object(od::kHomingSpeeds, "Homing speeds");
 }
 
+std::uint32_t Cia402Device::validate_write(const Entry& entry, std::int64_t value) const {
+  const std::uint16_t index = entry.index;
+  if (index == od::kModesOfOperation && value != 0 && value != kModeCsp && value != kModeHoming)
+    return sdo_abort::kValueRange;
+  if (index == od::kHomingMethod && value != 0 && !homing_method_supported(static_cast<int>(value)))
+    return sdo_abort::kValueRange;
+  // The homing objects do not change while the drive homes.
+  if ((index == od::kHomingMethod || index == od::kHomingSpeeds ||
+       index == od::kHomingAcceleration || index == od::kHomeOffset) &&
+      homing_mode() && homing_.status() == HomingStatus::kInProgress)
+    return sdo_abort::kWrongDeviceState;
+  if (index == od::kQuickStopOption && value == 4) return sdo_abort::kValueRange;
+  return 0;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Life cycle
 

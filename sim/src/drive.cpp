@@ -15,9 +15,6 @@ using A = Access;
 
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
 
-constexpr std::int8_t kModeCsp = canopen::kModeCyclicSynchronousPosition;
-constexpr std::int8_t kModeHoming = canopen::kModeHoming;
-
 // 0x1000: CiA 402 (profile 0x0192), servo drive (type 0x02 in bits 16..23).
 constexpr std::int64_t kDeviceTypeServoDrive = 0x00020192;
 
@@ -274,17 +271,7 @@ std::uint32_t Drive::validate_write(const Entry& entry, std::int64_t value) cons
     return pdo_.validate_write(entry, value, nmt_.state() == NmtState::kOperational);
   }
   if (index == od::kSyncCounterOverflow && value == 1) return sdo_abort::kValueRange;
-  if (index == od::kModesOfOperation && value != 0 && value != kModeCsp && value != kModeHoming)
-    return sdo_abort::kValueRange;
-  if (index == od::kHomingMethod && value != 0 && !homing_method_supported(static_cast<int>(value)))
-    return sdo_abort::kValueRange;
-  // The homing objects do not change while the drive homes.
-  if ((index == od::kHomingMethod || index == od::kHomingSpeeds ||
-       index == od::kHomingAcceleration || index == od::kHomeOffset) &&
-      device_.homing_mode() && homing_.status() == HomingStatus::kInProgress)
-    return sdo_abort::kWrongDeviceState;
-  if (index == od::kQuickStopOption && value == 4) return sdo_abort::kValueRange;
-  return 0;
+  return device_.validate_write(entry, value);
 }
 
 void Drive::store(Entry& entry, std::int64_t value, std::int64_t now_ns, can::FrameSink& out) {

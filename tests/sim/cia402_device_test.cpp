@@ -215,5 +215,28 @@ TEST(Cia402Device, HomingOnTheCurrentPositionRedefinesItAtOnce) {
   EXPECT_FALSE(r.statusword() & sw::kHomingError);
 }
 
+TEST(Cia402Device, WriteRulesOfItsObjects) {
+  Rig r;
+  auto rule = [&r](std::uint16_t index, std::int64_t value) {
+    return r.device.validate_write(*r.od.find(index, 0), value);
+  };
+  EXPECT_EQ(rule(od::kModesOfOperation, canopen::kModeCyclicSynchronousPosition), 0u);
+  EXPECT_EQ(rule(od::kModesOfOperation, canopen::kModeHoming), 0u);
+  EXPECT_EQ(rule(od::kModesOfOperation, 1), sdo_abort::kValueRange);  // profile position: no
+  EXPECT_EQ(rule(od::kQuickStopOption, 4), sdo_abort::kValueRange);
+  EXPECT_EQ(rule(od::kQuickStopOption, 6), 0u);
+  EXPECT_EQ(rule(od::kHomingMethod, 35), 0u);
+  EXPECT_EQ(rule(od::kHomingMethod, 7), sdo_abort::kValueRange);
+  EXPECT_EQ(rule(od::kControlword, 0xFFFF), 0u);  // no rule of its own
+
+  // While homing, the homing objects are locked.
+  r.od.set(od::kHomingMethod, 0, 19);
+  r.enable(canopen::kModeHoming);
+  r.controlword(cw::kEnableOperation | cw::kHomingStart);
+  ASSERT_EQ(r.homing.status(), HomingStatus::kInProgress);
+  EXPECT_EQ(rule(od::kHomeOffset, 10), sdo_abort::kWrongDeviceState);
+  EXPECT_EQ(rule(od::kHomingMethod, 35), sdo_abort::kWrongDeviceState);
+}
+
 }  // namespace
 }  // namespace gantry::sim

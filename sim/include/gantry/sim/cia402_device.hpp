@@ -54,6 +54,11 @@ class Cia402Device {
   // The error register 0x1001, which the device also sets, is the communication profile's.
   static void add_objects(ObjectDictionary& od);
 
+  // The write rules of the CiA 402 objects (modes 0, 6 and 8 only, supported homing methods, no
+  // homing object while homing, quick stop option 4 reserved): 0 or an SDO abort code; 0 for any
+  // other object.
+  std::uint32_t validate_write(const Entry& entry, std::int64_t value) const;
+
   // --- life cycle ---
   // Power on: not ready to switch on until boot().
   void power_up() { state_ = Cia402State::kNotReadyToSwitchOn; }
