@@ -28,20 +28,37 @@ std::function<void(std::vector<sim::DriveConfig>&)> power(std::uint8_t node, std
   };
 }
 
-// The STATUS the daemon answers now.
+// The STATUS the daemon answers now. The periodic STATUS of a controller pass that began before
+// the request may arrive first, with the state of before; the second STATUS after the request is
+// the answer or a later periodic one, both built after the request was read.
 proto::StatusReply status(Gantry& g) {
   const std::size_t before = g.replies_of<proto::StatusReply>().size();
   g.sys().controller().command(proto::StatusRequest{});
-  EXPECT_TRUE(g.run_until([&] { return g.replies_of<proto::StatusReply>().size() > before; }, 1.0));
+  EXPECT_TRUE(
+      g.run_until([&] { return g.replies_of<proto::StatusReply>().size() > before + 1; }, 1.0));
   return g.replies_of<proto::StatusReply>().back();
 }
 
-// POWER on from the bus: the reply it got.
+// The first ACK or NAK among the replies from index `from` on: the answer to a command. The
+// periodic STATUS (every 250 ms) may come between the command and its answer, so the first reply
+// after the command is not necessarily the answer.
+const proto::Reply* answer_from(const Gantry& g, std::size_t from) {
+  for (std::size_t i = from; i < g.replies().size(); ++i) {
+    const proto::Reply& r = g.replies()[i];
+    if (std::holds_alternative<proto::Accepted>(r) || std::holds_alternative<proto::Rejected>(r)) {
+      return &r;
+    }
+  }
+  return nullptr;
+}
+
+// POWER on from the bus: the answer it got.
 proto::Reply power_on(Gantry& g) {
   const std::size_t before = g.replies().size();
   g.sys().controller().command(proto::Power{true});
-  EXPECT_TRUE(g.run_until([&] { return g.replies().size() > before; }, 1.0));
-  return g.replies()[before];
+  EXPECT_TRUE(g.run_until([&] { return answer_from(g, before) != nullptr; }, 1.0));
+  const proto::Reply* r = answer_from(g, before);
+  return r ? *r : proto::Reply{proto::StatusReply{}};
 }
 
 void expect_refused_for(const proto::Reply& r, std::uint16_t mask) {
