@@ -14,6 +14,7 @@ add_library(gantry_core STATIC
   src/polynomial.cpp
   src/method.cpp
   src/sampling.cpp
+  src/cycle_walk.cpp
   src/band_lu.cpp
   src/interpolation.cpp
   src/csv.cpp

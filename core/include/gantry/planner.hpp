@@ -99,7 +99,9 @@ struct PlanOptions {
   // a few numbers per via point) and leaves Plan::trajectory empty; every window is still built
   // and checked exactly, its metrics merged, and then dropped. A consumer builds the windows
   // again as it needs them (build_window), in memory that does not grow with the job. Plans
-  // that are one interpolation (global, cyclic, point-to-point) are laid out whatever this says.
+  // that are one interpolation (global, point-to-point) are laid out whatever this says. A
+  // cyclic plan keeps each kind of cycle (first, middle, last) laid out once instead of R cycles
+  // one after another (Plan::cycle_kinds): memory does not grow with the repetitions.
   bool lay_out = true;
   // Vibration-aware timing (docs/vibration.md): structural modes whose residual after the
   // motion must stay within `residual_tolerance` [mm]. Empty: the time-optimal plan. Given: the
@@ -141,8 +143,8 @@ const char* to_string(PlanSource source);  // "search", "point_to_point", "stop_
 
 struct Plan {
   Method method = Method::k5455;
-  // The whole move (all cycles of a cyclic job, one after another); empty for a windowed plan
-  // made with options.lay_out = false (laid_out() says which).
+  // The whole move (all cycles of a cyclic job, one after another); empty for a windowed or a
+  // cyclic plan made with options.lay_out = false (laid_out() says which).
   Trajectory trajectory;
   Eigen::MatrixXd via_points;     // the via points of the trajectory, virtual ones included
   std::vector<double> durations;  // one per segment of `trajectory`
@@ -151,8 +153,15 @@ struct Plan {
   int evaluations = 0;            // interpolations spent
   bool budget_exhausted = false;  // true: the budget ran out; this is the best feasible plan found
   Metrics metrics;
-  int cycles = 1;                        // repetitions laid out in `trajectory`
-  std::vector<int> cycle_first_segment;  // index of the first segment of every cycle
+  int cycles = 1;                        // repetitions of the via-point cycle
+  std::vector<int> cycle_first_segment;  // index of the first segment of every cycle (laid out)
+  // A cyclic plan made with options.lay_out = false: the kinds of cycle, each laid out once and
+  // checked on its own (first, middle, last; first and last for 2 cycles), and `trajectory`
+  // empty. Cycle c runs cycle_kinds[cycle_kind(c)] from time cycle_start(c); the kinds meet in
+  // the same state, so the cycles one after another are the laid-out plan. via_points,
+  // durations and virtual_rows are then those of one cycle (the first); cycle_first_segment is
+  // empty. Walk it with cycle_at() (gantry/cycle_walk.hpp).
+  std::vector<Trajectory> cycle_kinds;
   PlanSource source = PlanSource::kSearch;
   // Rest-to-rest jobs of 2 via points planned with options.point_to_point (and 3-point ones
   // through a middle point on the chord): the jerk-limited optimum (the slowest axis's S-curve,
@@ -170,6 +179,7 @@ struct Plan {
   std::vector<BoundaryState> window_states;
 
   bool laid_out() const { return trajectory.segments() > 0; }
+  bool compact_cycles() const { return !cycle_kinds.empty(); }
   // Plans with options.suppress_modes: the predicted residual of every mode on every axis it
   // acts on, and the total time of the time-optimal plan before the retiming (0 when it needed
   // none), so that the price of the suppression is metrics.duration / time_optimal_duration.

@@ -1,13 +1,45 @@
 // Cyclic jobs: every cycle boundary passes with the same state, so the first, middle and last
-// cycle differ only in their boundary jerk; each kind is planned once and laid out.
+// cycle differ only in their boundary jerk; each kind is planned once, then laid out R times
+// over or (lay_out false) kept once with R (Plan::cycle_kinds).
 
 #include "cyclic.hpp"
 
 #include <algorithm>
 
+#include "gantry/cycle_walk.hpp"
+#include "gantry/metrics.hpp"
 #include "plan_job.hpp"
 
 namespace gantry::planning {
+
+namespace {
+
+constexpr const char* kKindNames[] = {"first", "middle", "last"};
+
+// The compact plan (lay_out false): each kind once, the metrics of all R cycles from theirs
+// (the middle one's time and jerk integral R - 2 times over, peaks the largest).
+void keep_kinds(const PlanRequest& request, JobPlan* middle, JobPlan& first, JobPlan& last,
+                const std::vector<int>& virtual_rows, Plan& plan) {
+  const int R = request.repetitions;
+  plan.via_points = first.via_points;
+  plan.durations = first.durations;
+  plan.virtual_rows = virtual_rows;
+  plan.metrics = compute_metrics(first.trajectory);
+  if (middle) {
+    Metrics m = compute_metrics(middle->trajectory);
+    m.duration *= R - 2;
+    m.jerk_integral_total *= R - 2;
+    for (double& i : m.jerk_integral) i *= R - 2;
+    plan.metrics = merge_metrics(plan.metrics, m);
+  }
+  plan.metrics = merge_metrics(plan.metrics, compute_metrics(last.trajectory));
+  plan.cycle_kinds.push_back(std::move(first.trajectory));
+  if (middle) plan.cycle_kinds.push_back(std::move(middle->trajectory));
+  plan.cycle_kinds.push_back(std::move(last.trajectory));
+  plan.metrics.duration = cycles_duration(plan);
+}
+
+}  // namespace
 
 Status plan_cyclic(const PlanRequest& request, const Eigen::MatrixXd& via,
                    const std::vector<int>& virtual_rows, const JobEnds& ends, Plan& plan) {
@@ -29,6 +61,27 @@ Status plan_cyclic(const PlanRequest& request, const Eigen::MatrixXd& via,
   auto last = plan_job(m, via, virtual_rows, ends.boundary, ends.last_end, request.limits,
                        request.options, std::max(1, budget - share * (kinds - 1)));
   if (!last) return last.error();
+
+  plan.evaluations = first.value().evaluations + last.value().evaluations +
+                     (R > 2 ? middle.value().evaluations : 0);
+  plan.budget_exhausted =
+      first.value().exhausted || last.value().exhausted || (R > 2 && middle.value().exhausted);
+  if (!request.options.lay_out) {
+    keep_kinds(request, R > 2 ? &middle.value() : nullptr, first.value(), last.value(),
+               virtual_rows, plan);
+    for (std::size_t k = 0; k < plan.cycle_kinds.size(); ++k) {
+      if (Status s = check_limits(plan.cycle_kinds[k], request.limits,
+                                  request.options.feasibility_tolerance);
+          !s) {
+        return {ErrorCode::kInfeasible, std::string("internal: the cyclic plan's ") +
+                                            kKindNames[k == 0                             ? 0
+                                                       : k + 1 == plan.cycle_kinds.size() ? 2
+                                                                                          : 1] +
+                                            " cycle fails its final check: " + s.message()};
+      }
+    }
+    return {};
+  }
 
   std::vector<const JobPlan*> order;
   order.push_back(&first.value());
@@ -59,10 +112,6 @@ Status plan_cyclic(const PlanRequest& request, const Eigen::MatrixXd& via,
     }
   }
   plan.durations = std::move(durations);
-  plan.evaluations = first.value().evaluations + last.value().evaluations +
-                     (R > 2 ? middle.value().evaluations : 0);
-  plan.budget_exhausted =
-      first.value().exhausted || last.value().exhausted || (R > 2 && middle.value().exhausted);
   if (Status s =
           check_limits(plan.trajectory, request.limits, request.options.feasibility_tolerance);
       !s) {

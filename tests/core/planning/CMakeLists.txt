@@ -23,3 +23,7 @@ target_compile_definitions(vibration_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SO
 
 gantry_test(plan_memory_test plan_memory_test.cpp)
 target_link_libraries(plan_memory_test PRIVATE gantry_core gantry_test_support)
+
+gantry_test(cyclic_plan_test cyclic_plan_test.cpp)
+target_link_libraries(cyclic_plan_test PRIVATE gantry_core gantry_search_alternatives)
+target_compile_definitions(cyclic_plan_test PRIVATE GANTRY_TASKS_DIR="${PROJECT_SOURCE_DIR}/docs/tasks")
