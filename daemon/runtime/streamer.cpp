@@ -8,7 +8,9 @@
 #include <new>
 #include <span>
 
+#include "gantry/cycle_walk.hpp"
 #include "gantry/extrema.hpp"
+#include "gantry/metrics.hpp"
 #include "gantry/motion/local_headroom.hpp"
 #include "gantry/sampling.hpp"
 
@@ -37,8 +39,9 @@ Trajectory followed_by(const Trajectory& first, const Trajectory& second) {
   return t;
 }
 
-// The duration of a plan, laid out or timing only.
+// The duration of a plan, laid out, timing only or kept as its kinds of cycle.
 double plan_duration(const Plan& plan) {
+  if (plan.compact_cycles()) return cycles_duration(plan);
   return plan.laid_out() ? plan.trajectory.duration() : plan.metrics.duration;
 }
 
@@ -68,19 +71,25 @@ Trajectory lay_out_windows(const Plan& plan, int first, int last, Interpolator& 
   return t;
 }
 
-// A timing-only plan laid out in full from its windows (for records only).
+// A timing-only or compact cyclic plan laid out in full (for records only).
 Trajectory lay_out_whole(const Plan& plan, Interpolator& solver) {
   if (plan.laid_out()) return plan.trajectory;
+  if (plan.compact_cycles()) return lay_out_cycles(plan, 0, plan.cycles - 1);
   return lay_out_windows(plan, 0, plan.windows - 1, solver);
 }
 
 }  // namespace
 
 double Streamer::plan_start(const Plan& plan, int axis) {
+  if (plan.compact_cycles()) return plan.cycle_kinds.front().state(axis, 0.0).p;
   return plan.laid_out() ? plan.trajectory.state(axis, 0.0).p : plan.via_points(0, axis);
 }
 
 double Streamer::plan_end(const Plan& plan, int axis) {
+  if (plan.compact_cycles()) {
+    const Trajectory& last = plan.cycle_kinds.back();
+    return last.state(axis, last.duration()).p;
+  }
   return plan.laid_out() ? plan.trajectory.state(axis, plan.trajectory.duration()).p
                          : plan.via_points(plan.via_points.rows() - 1, axis);
 }
@@ -92,8 +101,17 @@ std::string Streamer::workspace_violation(const Plan& plan) {
   std::vector<ValueRange> range(axes);
   Trajectory window;
   double start = 0.0;
-  for (int w = 0; w < plan.windows; ++w) {
-    if (Status st = build_window(plan, w, solver_, window); !st) return st.message();
+  // A compact cyclic plan: every kind once, at the first cycle that runs it.
+  const int pieces =
+      plan.compact_cycles() ? static_cast<int>(plan.cycle_kinds.size()) : plan.windows;
+  for (int w = 0; w < pieces; ++w) {
+    if (plan.compact_cycles()) {
+      const int cycle = w == 0 ? 0 : w + 1 == pieces ? plan.cycles - 1 : 1;
+      start = cycle_start(plan, cycle);
+      window = plan.cycle_kinds[w];
+    } else if (Status st = build_window(plan, w, solver_, window); !st) {
+      return st.message();
+    }
     for (int a = 0; a < axes; ++a) {
       ValueRange r = trajectory_range(window, a, Derivative::kPosition);
       if (w == 0 || r.min < range[a].min) {
@@ -105,7 +123,7 @@ std::string Streamer::workspace_violation(const Plan& plan) {
         range[a].max_time = start + r.max_time;
       }
     }
-    start += window.duration();
+    if (!plan.compact_cycles()) start += window.duration();
   }
   return outside_workspace(range);
 }
@@ -432,7 +450,15 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
     emit(std::move(ev));
     return;
   }
-  if (approach) result.value().trajectory = followed_by(*approach, result.value().trajectory);
+  if (approach && result.value().compact_cycles()) {
+    // The approach runs once, in front of the first cycle: it becomes part of the first kind.
+    Plan& p = result.value();
+    p.cycle_kinds.front() = followed_by(*approach, p.cycle_kinds.front());
+    p.metrics = merge_metrics(compute_metrics(*approach), p.metrics);
+    p.metrics.duration = cycles_duration(p);
+  } else if (approach) {
+    result.value().trajectory = followed_by(*approach, result.value().trajectory);
+  }
   // The whole path, not only the via points, must stay inside the workspace.
   std::string outside;
   if (!result.value().laid_out()) {
@@ -602,16 +628,24 @@ Setpoint Streamer::setpoint_at(Stream& s, std::size_t i) {
   // window of 4 segments takes microseconds, far less than the cycles it lasts). It was built
   // and checked at plan time, so it builds again.
   double local = p.t;
-  if (s.timing) {
+  const Trajectory* path = &s.trajectory;
+  if (s.timing && s.timing->compact_cycles()) {
+    // A compact cyclic plan: the kind the cycle at this time runs, read in place.
+    const CyclePosition at = cycle_at(*s.timing, p.t);
+    s.window = at.cycle;
+    s.window_start = at.start;
+    path = at.trajectory;
+    local = at.local;
+  } else if (s.timing) {
     (void)reach(s, p.t);
     local = std::clamp(p.t - s.window_start, 0.0, s.trajectory.duration());
   }
-  const int k = s.trajectory.segment_at(local);
+  const int k = path->segment_at(local);
   // On the warped time base the drive sees v = p' r, a = p'' r^2 + p' r',
   // j = p''' r^3 + 3 p'' r r' + p' r'' (docs/math.md, "Feed override").
   const double r = feed.r, dr = feed.dr, ddr = feed.ddr;
-  for (int a = 0; a < s.trajectory.axes() && a < kMaxAxes; ++a) {
-    const AxisState st = s.trajectory.state_in(k, a, local);
+  for (int a = 0; a < path->axes() && a < kMaxAxes; ++a) {
+    const AxisState st = path->state_in(k, a, local);
     p.position[a] = st.p;
     p.velocity[a] = st.v * r;
     p.acceleration[a] = st.a * r * r + st.v * dr;
@@ -850,17 +884,29 @@ void Streamer::apply_local_feed(Stream& s, const daemon::motion::FeedState& from
     // No laid-out copy of a timing-only plan (memory stays bounded): the window streaming now and
     // the next few, laid out for the search (memory for kSearchWindows windows, at a hold or a
     // resume only); later windows are searched when the stream reaches them.
-    constexpr int kSearchWindows = 8;
-    const int last = std::min(s.window + kSearchWindows - 1, s.timing->windows - 1);
-    // Laid out once per window and job: the slices of one search reuse it.
-    if (search_path_window_ != s.window) {
-      search_path_ = lay_out_windows(*s.timing, std::max(0, s.window), last, solver_);
-      search_path_window_ = s.window;
+    // A compact cyclic plan: the cycle streaming now and the next ones, at least
+    // kSearchSegments segments of them.
+    constexpr int kSearchWindows = 8, kSearchSegments = 32;
+    const Plan& plan = *s.timing;
+    const bool cycles = plan.compact_cycles();
+    const int pieces = cycles ? plan.cycles : plan.windows;
+    const int ahead =
+        cycles ? std::max(2, kSearchSegments / std::max(1, plan.cycle_kinds.back().segments()))
+               : kSearchWindows;
+    // (a cycle: the one that holds the ramp's start, which may be past the setpoint queued last)
+    const int first = cycles ? cycle_at(plan, from.tau).cycle : std::max(0, s.window);
+    const int last = std::min(first + ahead - 1, pieces - 1);
+    // Laid out once per window (cycle) and job: the slices of one search reuse it.
+    const int key = cycles ? first : s.window;
+    if (search_path_window_ != key) {
+      search_path_ =
+          cycles ? lay_out_cycles(plan, first, last) : lay_out_windows(plan, first, last, solver_);
+      search_path_window_ = key;
     }
     path = &search_path_;
-    offset = s.window_start;
+    offset = cycles ? cycle_start(plan, first) : s.window_start;
     end = std::min(s.duration, offset + search_path_.duration());
-    more_windows = last < s.timing->windows - 1;
+    more_windows = last < pieces - 1;
   }
   dm::FeedProfile next;
   const auto t0 = std::chrono::steady_clock::now();

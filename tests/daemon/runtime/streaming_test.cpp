@@ -17,6 +17,8 @@
 
 #include "alloc_counter.hpp"
 #include "contour_jobs.hpp"
+#include "gantry/controlled_stop.hpp"
+#include "gantry/cycle_walk.hpp"
 #include "gantry/runtime/streamer.hpp"
 #include "gantry/sampling.hpp"
 
@@ -142,6 +144,175 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   EXPECT_EQ(next, count);
   EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
   EXPECT_TRUE(wait_event(s, StreamerEventKind::kStreamed));
+  s.stop();
+}
+
+// A cyclic job of a 5-point cycle, starting where the commanded position is (the origin).
+PlanRequest cyclic_job(int repetitions) {
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.via_points.resize(5, 3);
+  r.via_points << 0, 0, 0, 100, 0, 0, 100, 80, 0, 0, 80, 0, 0, 0, 0;
+  r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
+  r.repetitions = repetitions;
+  r.cycle_jerk = {600, -400, 0};
+  return r;
+}
+
+// Kept as its kinds of cycle (PlanOptions::lay_out = false), a cyclic job reaches the ring as
+// the laid-out plan, setpoint for setpoint in p, v, a and j, and the planner thread allocates
+// nothing while it streams, cycle after cycle.
+TEST(Streaming, ACyclicJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+  const PlanRequest r = cyclic_job(40);
+  const auto whole = plan_time_optimal(r);
+  ASSERT_TRUE(whole.is_ok()) << whole.error().message;
+  const Trajectory& plan = whole.value().trajectory;
+
+  SetpointRing ring(4096);
+  RtShared shared;
+  StreamerConfig c;
+  c.stream_windows = true;
+  c.keep_started = false;
+  c.lead = 200;
+  Streamer s(c, ring, shared, nullptr);
+  s.start();
+  s.post_plan(1, r);
+  auto e = wait_event(s, StreamerEventKind::kPlanned);
+  ASSERT_TRUE(e);
+  EXPECT_NEAR(e->total_time, plan.duration(), 1e-12 * plan.duration());
+  const auto kept = s.plan_of(1);
+  ASSERT_TRUE(kept);
+  EXPECT_FALSE(kept->laid_out());
+  ASSERT_TRUE(kept->compact_cycles());
+  EXPECT_EQ(kept->cycle_kinds.size(), 3u);
+  EXPECT_EQ(kept->cycles, 40);
+  s.post_start(1);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
+
+  const std::size_t count = sample_count(plan.duration(), c.period_s);
+  std::size_t next = 0;
+  bool counting = false;
+  long allocations = -1;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
+  while (next < count && std::chrono::steady_clock::now() < give_up) {
+    Setpoint p;
+    if (!ring.pop(p)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      continue;
+    }
+    ASSERT_EQ(p.index, next);
+    ASSERT_EQ(p.count, count);
+    const double t = sample_time(next, plan.duration(), c.period_s);
+    ASSERT_NEAR(p.t, t, 1e-12 * (1.0 + t));
+    for (int a = 0; a < 3; ++a) {
+      const AxisState want = plan.state(a, t);
+      ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
+      ASSERT_NEAR(p.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << next;
+      ASSERT_NEAR(p.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a))) << next;
+      ASSERT_NEAR(p.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << next;
+    }
+    ASSERT_EQ((p.flags & kLastOfJob) != 0, next + 1 == count);
+    ++next;
+    if (next == 500) {
+      test::start_counting_allocations();
+      counting = true;
+    }
+    if (counting && next + 2 * c.lead == count) {
+      allocations = test::stop_counting_allocations();
+      counting = false;
+    }
+  }
+  if (counting) allocations = test::stop_counting_allocations();
+  EXPECT_EQ(next, count);
+  EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
+  EXPECT_TRUE(wait_event(s, StreamerEventKind::kStreamed));
+  s.stop();
+}
+
+// A cyclic job of 1000 repetitions stopped in its third cycle ends at rest within the lead and
+// the stop ramp's time, and every setpoint the drive sees (p, v, a, j) stays within the limits,
+// with p, v and a following from one another across the cycle period.
+TEST(Streaming, ACyclicJobOfManyRepetitionsStopsMidCycleWithinTheLimits) {
+  const PlanRequest r = cyclic_job(1000);
+  const Limits limits = r.limits;
+  SetpointRing ring(4096);
+  RtShared shared;
+  StreamerConfig c;
+  c.stream_windows = true;
+  c.keep_started = false;
+  c.lead = 50;
+  auto stop_planner = [limits](const CommandedState::Snapshot& st) -> Result<Trajectory> {
+    std::array<AxisMotion, 3> start{};
+    for (int a = 0; a < 3; ++a) start[a] = {st.position[a], st.velocity[a], st.acceleration[a]};
+    const auto stop = plan_controlled_stop(start, limits);
+    if (!stop.within_limits) return Error{ErrorCode::kInfeasible, "no stop ramp"};
+    return stop.to_trajectory();
+  };
+  Streamer s(c, ring, shared, stop_planner);
+  s.start();
+  s.post_plan(1, r);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kPlanned));
+  const auto kept = s.plan_of(1);
+  ASSERT_TRUE(kept && kept->compact_cycles());
+  // Mid-way through the third cycle (a middle one), away from its via points.
+  const double stop_at = cycle_start(*kept, 2) + 0.37 * kept->cycle_kinds[1].duration();
+  s.post_start(1);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
+
+  std::vector<Setpoint> seen;
+  bool stopped = false;
+  double ramp_s = -1.0;
+  std::size_t stop_posted_at = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (auto ev = s.poll_event()) {
+      if (ev->kind == StreamerEventKind::kStopRampQueued) ramp_s = ev->total_time;
+    }
+    Setpoint p;
+    if (!ring.pop(p)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+      continue;
+    }
+    seen.push_back(p);
+    if (!stopped && p.t >= stop_at) {
+      s.post_stop();
+      stopped = true;
+      stop_posted_at = seen.size();
+    }
+    if (p.flags & kLastOfJob) break;
+  }
+  ASSERT_TRUE(stopped);
+  ASSERT_FALSE(seen.empty());
+  const Setpoint& end = seen.back();
+  ASSERT_TRUE(end.flags & kStopRamp) << "the job ran to its end instead of stopping";
+  while (ramp_s < 0) {
+    auto ev = wait_event(s, StreamerEventKind::kStopRampQueued);
+    ASSERT_TRUE(ev);
+    ramp_s = ev->total_time;
+  }
+  // Within the setpoints already queued (the lead, plus the one being made) and the ramp.
+  const double after_s = static_cast<double>(seen.size() - stop_posted_at) * c.period_s;
+  EXPECT_LE(after_s, (c.lead + 2) * c.period_s + ramp_s + c.period_s);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(end.velocity[a], 0.0, 1e-9);
+    EXPECT_NEAR(end.acceleration[a], 0.0, 1e-9);
+  }
+  const double dt = c.period_s;
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const AxisLimits& l = limits.axes[a];
+      const Setpoint& p = seen[i];
+      ASSERT_LE(std::fabs(p.velocity[a]), l.v_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.acceleration[a]), l.a_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.jerk[a]), l.j_max * (1 + 1e-9)) << i << " axis " << a;
+      if (i == 0) continue;
+      // From one setpoint to the next: no step in p, v or a beyond what v, a and j allow.
+      const Setpoint& q = seen[i - 1];
+      ASSERT_LE(std::fabs(p.position[a] - q.position[a]), l.v_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.velocity[a] - q.velocity[a]), l.a_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.acceleration[a] - q.acceleration[a]), l.j_max * dt * (1 + 1e-9)) << i;
+    }
+  }
   s.stop();
 }
 
