@@ -14,8 +14,6 @@ namespace gantry::planning {
 
 namespace {
 
-constexpr const char* kKindNames[] = {"first", "middle", "last"};
-
 // The compact plan (lay_out false): each kind once, the metrics of all R cycles from theirs
 // (the middle one's time and jerk integral R - 2 times over, peaks the largest).
 void keep_kinds(const PlanRequest& request, JobPlan* middle, JobPlan& first, JobPlan& last,
@@ -73,10 +71,8 @@ Status plan_cyclic(const PlanRequest& request, const Eigen::MatrixXd& via,
       if (Status s = check_limits(plan.cycle_kinds[k], request.limits,
                                   request.options.feasibility_tolerance);
           !s) {
-        return {ErrorCode::kInfeasible, std::string("internal: the cyclic plan's ") +
-                                            kKindNames[k == 0                             ? 0
-                                                       : k + 1 == plan.cycle_kinds.size() ? 2
-                                                                                          : 1] +
+        const char* kind = k == 0 ? "first" : k + 1 == plan.cycle_kinds.size() ? "last" : "middle";
+        return {ErrorCode::kInfeasible, std::string("internal: the cyclic plan's ") + kind +
                                             " cycle fails its final check: " + s.message()};
       }
     }

@@ -1,7 +1,8 @@
 // Streaming a windowed job window by window (StreamerConfig::stream_windows): the planner thread
 // keeps the timing only, builds each window as the stream reaches it, and what reaches the ring
 // is the laid-out plan's trajectory, setpoint for setpoint, in p, v, a and j. Once streaming, the
-// planner thread allocates nothing: its memory cannot grow with the job's length.
+// planner thread allocates nothing: its memory cannot grow with the job's length. A cyclic job
+// kept as its kinds of cycle streams the same way, cycle by cycle, and stops mid-cycle.
 //
 // GANTRY_STREAMING_POINTS sets the job's via points (default 400; 10^5 takes minutes).
 
@@ -51,6 +52,49 @@ bool thread_named(const std::string& name) {
     if (std::getline(comm, line) && line == name) return true;
   }
   return false;
+}
+
+// Pops the whole job from the ring and expects every setpoint to be `plan`'s, in p, v, a and j
+// at its sample time; the planner thread must allocate nothing from the 500th setpoint to two
+// leads before the end (the end, with its event, is left out: an event is a queue entry).
+void expect_the_ring_to_carry(const Trajectory& plan, SetpointRing& ring, const StreamerConfig& c) {
+  const std::size_t count = sample_count(plan.duration(), c.period_s);
+  std::size_t next = 0;
+  bool counting = false;
+  long allocations = -1;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
+  while (next < count && std::chrono::steady_clock::now() < give_up) {
+    Setpoint p;
+    if (!ring.pop(p)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      continue;
+    }
+    ASSERT_EQ(p.index, next);
+    ASSERT_EQ(p.count, count);
+    const double t = sample_time(next, plan.duration(), c.period_s);
+    ASSERT_NEAR(p.t, t, 1e-12 * (1.0 + t));
+    for (int a = 0; a < 3; ++a) {
+      const AxisState want = plan.state(a, t);
+      ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
+      ASSERT_NEAR(p.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << next;
+      ASSERT_NEAR(p.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a))) << next;
+      ASSERT_NEAR(p.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << next;
+    }
+    ASSERT_EQ((p.flags & kFirstOfJob) != 0, next == 0);
+    ASSERT_EQ((p.flags & kLastOfJob) != 0, next + 1 == count);
+    ++next;
+    if (next == 500) {
+      test::start_counting_allocations();
+      counting = true;
+    }
+    if (counting && next + 2 * c.lead == count) {
+      allocations = test::stop_counting_allocations();
+      counting = false;
+    }
+  }
+  if (counting) allocations = test::stop_counting_allocations();
+  EXPECT_EQ(next, count);
+  EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
 }
 
 TEST(Streaming, ThePlannerThreadIsNamedAfterItsClass) {
@@ -104,45 +148,7 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
   EXPECT_FALSE(s.last_started());  // no record kept
 
-  const std::size_t count = sample_count(plan.duration(), c.period_s);
-  std::size_t next = 0;
-  bool counting = false;
-  long allocations = -1;
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
-  while (next < count && std::chrono::steady_clock::now() < give_up) {
-    Setpoint p;
-    if (!ring.pop(p)) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-      continue;
-    }
-    ASSERT_EQ(p.index, next);
-    ASSERT_EQ(p.count, count);
-    const double t = sample_time(next, plan.duration(), c.period_s);
-    ASSERT_NEAR(p.t, t, 1e-12 * (1.0 + t));
-    for (int a = 0; a < 3; ++a) {
-      const AxisState want = plan.state(a, t);
-      ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
-      ASSERT_NEAR(p.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << next;
-      ASSERT_NEAR(p.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a))) << next;
-      ASSERT_NEAR(p.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << next;
-    }
-    ASSERT_EQ((p.flags & kFirstOfJob) != 0, next == 0);
-    ASSERT_EQ((p.flags & kLastOfJob) != 0, next + 1 == count);
-    ++next;
-    // Every window after the first few is built into storage the stream already has (the end,
-    // with its event, is left out: an event is a queue entry).
-    if (next == 500) {
-      test::start_counting_allocations();
-      counting = true;
-    }
-    if (counting && next + 2 * c.lead == count) {
-      allocations = test::stop_counting_allocations();
-      counting = false;
-    }
-  }
-  if (counting) allocations = test::stop_counting_allocations();
-  EXPECT_EQ(next, count);
-  EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
+  expect_the_ring_to_carry(plan, ring, c);
   EXPECT_TRUE(wait_event(s, StreamerEventKind::kStreamed));
   s.stop();
 }
@@ -189,42 +195,7 @@ TEST(Streaming, ACyclicJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   s.post_start(1);
   ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
 
-  const std::size_t count = sample_count(plan.duration(), c.period_s);
-  std::size_t next = 0;
-  bool counting = false;
-  long allocations = -1;
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(600);
-  while (next < count && std::chrono::steady_clock::now() < give_up) {
-    Setpoint p;
-    if (!ring.pop(p)) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-      continue;
-    }
-    ASSERT_EQ(p.index, next);
-    ASSERT_EQ(p.count, count);
-    const double t = sample_time(next, plan.duration(), c.period_s);
-    ASSERT_NEAR(p.t, t, 1e-12 * (1.0 + t));
-    for (int a = 0; a < 3; ++a) {
-      const AxisState want = plan.state(a, t);
-      ASSERT_NEAR(p.position[a], want.p, 1e-9 * (1.0 + std::abs(want.p))) << next;
-      ASSERT_NEAR(p.velocity[a], want.v, 1e-9 * (1.0 + std::abs(want.v))) << next;
-      ASSERT_NEAR(p.acceleration[a], want.a, 1e-9 * (1.0 + std::abs(want.a))) << next;
-      ASSERT_NEAR(p.jerk[a], want.j, 1e-9 * (1.0 + std::abs(want.j))) << next;
-    }
-    ASSERT_EQ((p.flags & kLastOfJob) != 0, next + 1 == count);
-    ++next;
-    if (next == 500) {
-      test::start_counting_allocations();
-      counting = true;
-    }
-    if (counting && next + 2 * c.lead == count) {
-      allocations = test::stop_counting_allocations();
-      counting = false;
-    }
-  }
-  if (counting) allocations = test::stop_counting_allocations();
-  EXPECT_EQ(next, count);
-  EXPECT_EQ(allocations, 0) << "the planner thread allocated while streaming";
+  expect_the_ring_to_carry(plan, ring, c);
   EXPECT_TRUE(wait_event(s, StreamerEventKind::kStreamed));
   s.stop();
 }
