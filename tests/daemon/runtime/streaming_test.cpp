@@ -287,5 +287,76 @@ TEST(Streaming, ACyclicJobOfManyRepetitionsStopsMidCycleWithinTheLimits) {
   s.stop();
 }
 
+// A hold in the middle of a cyclic job of many repetitions: the feed ramps to 0 along the path
+// (searching the cycles ahead for headroom, laid out from the kinds), the axes come to rest
+// and stay there, and every setpoint on the way is within the limits in v, a, j and its steps.
+TEST(Streaming, ACyclicJobOfManyRepetitionsHoldsMidCycleWithinTheLimits) {
+  const PlanRequest r = cyclic_job(1000);
+  const Limits limits = r.limits;
+  SetpointRing ring(4096);
+  RtShared shared;
+  StreamerConfig c;
+  c.stream_windows = true;
+  c.keep_started = false;
+  c.lead = 50;
+  c.machine_limits = limits;
+  Streamer s(c, ring, shared, nullptr);
+  s.start();
+  s.post_plan(1, r);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kPlanned));
+  const auto kept = s.plan_of(1);
+  ASSERT_TRUE(kept && kept->compact_cycles());
+  const double hold_at = cycle_start(*kept, 3) + 0.41 * kept->cycle_kinds[1].duration();
+  s.post_start(1);
+  ASSERT_TRUE(wait_event(s, StreamerEventKind::kStreaming));
+  std::vector<Setpoint> seen;
+  bool held = false;
+  std::size_t at_rest = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < give_up && at_rest < 200) {
+    Setpoint p;
+    if (!ring.pop(p)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+      continue;
+    }
+    ASSERT_FALSE(p.flags & kLastOfJob) << "the job ran to its end instead of holding";
+    seen.push_back(p);
+    if (!held && p.t >= hold_at) {
+      s.post_hold();
+      held = true;
+    }
+    const bool still =
+        p.rate == 0.0 &&
+        std::fabs(p.velocity[0]) + std::fabs(p.velocity[1]) + std::fabs(p.velocity[2]) == 0.0;
+    at_rest = still ? at_rest + 1 : 0;
+  }
+  ASSERT_TRUE(held);
+  ASSERT_EQ(at_rest, 200u) << "the hold did not bring the axes to rest";
+  // The plan is at the machine's velocity somewhere, so the hold was a local ramp: found on the
+  // cycles ahead of the one streaming.
+  bool local_ramp = false;
+  while (auto ev = s.poll_event()) {
+    if (ev->kind == StreamerEventKind::kFeedChanged && ev->rate_to == 0.0) local_ramp = ev->local;
+  }
+  EXPECT_TRUE(local_ramp);
+  EXPECT_GT(seen.back().t, hold_at);  // held in the cycle it was posted in or after
+  const double dt = c.period_s;
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const AxisLimits& l = limits.axes[a];
+      const Setpoint& p = seen[i];
+      ASSERT_LE(std::fabs(p.velocity[a]), l.v_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.acceleration[a]), l.a_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.jerk[a]), l.j_max * (1 + 1e-9)) << i << " axis " << a;
+      if (i == 0) continue;
+      const Setpoint& q = seen[i - 1];
+      ASSERT_LE(std::fabs(p.position[a] - q.position[a]), l.v_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.velocity[a] - q.velocity[a]), l.a_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.acceleration[a] - q.acceleration[a]), l.j_max * dt * (1 + 1e-9)) << i;
+    }
+  }
+  s.stop();
+}
+
 }  // namespace
 }  // namespace gantry::runtime
