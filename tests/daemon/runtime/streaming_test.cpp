@@ -153,6 +153,25 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   s.stop();
 }
 
+// Every setpoint the drive sees within the limits in v, a and j, and from one setpoint to the
+// next no step in p, v or a beyond what v, a and j allow in a period.
+void expect_within_the_limits(const std::vector<Setpoint>& seen, const Limits& limits, double dt) {
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const AxisLimits& l = limits.axes[a];
+      const Setpoint& p = seen[i];
+      ASSERT_LE(std::fabs(p.velocity[a]), l.v_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.acceleration[a]), l.a_max * (1 + 1e-9)) << i << " axis " << a;
+      ASSERT_LE(std::fabs(p.jerk[a]), l.j_max * (1 + 1e-9)) << i << " axis " << a;
+      if (i == 0) continue;
+      const Setpoint& q = seen[i - 1];
+      ASSERT_LE(std::fabs(p.position[a] - q.position[a]), l.v_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.velocity[a] - q.velocity[a]), l.a_max * dt * (1 + 1e-9)) << i;
+      ASSERT_LE(std::fabs(p.acceleration[a] - q.acceleration[a]), l.j_max * dt * (1 + 1e-9)) << i;
+    }
+  }
+}
+
 // A cyclic job of a 5-point cycle, starting where the commanded position is (the origin).
 PlanRequest cyclic_job(int repetitions) {
   PlanRequest r;
@@ -268,22 +287,7 @@ TEST(Streaming, ACyclicJobOfManyRepetitionsStopsMidCycleWithinTheLimits) {
     EXPECT_NEAR(end.velocity[a], 0.0, 1e-9);
     EXPECT_NEAR(end.acceleration[a], 0.0, 1e-9);
   }
-  const double dt = c.period_s;
-  for (std::size_t i = 0; i < seen.size(); ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const AxisLimits& l = limits.axes[a];
-      const Setpoint& p = seen[i];
-      ASSERT_LE(std::fabs(p.velocity[a]), l.v_max * (1 + 1e-9)) << i << " axis " << a;
-      ASSERT_LE(std::fabs(p.acceleration[a]), l.a_max * (1 + 1e-9)) << i << " axis " << a;
-      ASSERT_LE(std::fabs(p.jerk[a]), l.j_max * (1 + 1e-9)) << i << " axis " << a;
-      if (i == 0) continue;
-      // From one setpoint to the next: no step in p, v or a beyond what v, a and j allow.
-      const Setpoint& q = seen[i - 1];
-      ASSERT_LE(std::fabs(p.position[a] - q.position[a]), l.v_max * dt * (1 + 1e-9)) << i;
-      ASSERT_LE(std::fabs(p.velocity[a] - q.velocity[a]), l.a_max * dt * (1 + 1e-9)) << i;
-      ASSERT_LE(std::fabs(p.acceleration[a] - q.acceleration[a]), l.j_max * dt * (1 + 1e-9)) << i;
-    }
-  }
+  expect_within_the_limits(seen, limits, c.period_s);
   s.stop();
 }
 
@@ -340,21 +344,7 @@ TEST(Streaming, ACyclicJobOfManyRepetitionsHoldsMidCycleWithinTheLimits) {
   }
   EXPECT_TRUE(local_ramp);
   EXPECT_GT(seen.back().t, hold_at);  // held in the cycle it was posted in or after
-  const double dt = c.period_s;
-  for (std::size_t i = 0; i < seen.size(); ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const AxisLimits& l = limits.axes[a];
-      const Setpoint& p = seen[i];
-      ASSERT_LE(std::fabs(p.velocity[a]), l.v_max * (1 + 1e-9)) << i << " axis " << a;
-      ASSERT_LE(std::fabs(p.acceleration[a]), l.a_max * (1 + 1e-9)) << i << " axis " << a;
-      ASSERT_LE(std::fabs(p.jerk[a]), l.j_max * (1 + 1e-9)) << i << " axis " << a;
-      if (i == 0) continue;
-      const Setpoint& q = seen[i - 1];
-      ASSERT_LE(std::fabs(p.position[a] - q.position[a]), l.v_max * dt * (1 + 1e-9)) << i;
-      ASSERT_LE(std::fabs(p.velocity[a] - q.velocity[a]), l.a_max * dt * (1 + 1e-9)) << i;
-      ASSERT_LE(std::fabs(p.acceleration[a] - q.acceleration[a]), l.j_max * dt * (1 + 1e-9)) << i;
-    }
-  }
+  expect_within_the_limits(seen, limits, c.period_s);
   s.stop();
 }
 
