@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Planning time where the user meets it: `gantryctl plan`'s own planning_ms (its summary JSON),
-one cold process per plan, for random rest-to-rest point-to-point moves (random per-axis,
-asymmetric limits in job files) and for the 8-point pick-and-place task. Prints markdown
-(docs/planning.md).
+one cold process per plan, and that process's whole wall time (fork to exit), for random
+rest-to-rest point-to-point moves (random per-axis, asymmetric limits in job files) and for the
+8-point pick-and-place task. Prints markdown (docs/planning.md).
 
     python3 scripts/plan_latency.py --moves 200 --repeats 30 [--fifo 50] [--before OTHER_GANTRYCTL]
 
@@ -23,14 +23,21 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 
 
 def plan(gantryctl, args, summary, fifo):
+    """The summary of one cold `gantryctl plan`, with the whole process's wall time (fork to
+    exit, what the user waits for) added as wall_ms."""
     prefix = ["chrt", "-f", str(fifo)] if fifo else []
+    t0 = time.perf_counter()
     subprocess.run([*prefix, gantryctl, "plan", *args, "--summary", summary, "--quiet"],
                    check=True, stdout=subprocess.DEVNULL)
+    wall_ms = (time.perf_counter() - t0) * 1e3
     with open(summary) as f:
-        return json.load(f)
+        s = json.load(f)
+    s["wall_ms"] = wall_ms
+    return s
 
 
 def logu(rng, lo, hi):
@@ -52,11 +59,11 @@ def move_job(rng, path):
         f.write("\n".join(lines) + "\n")
 
 
-def stats_row(name, xs, extra=""):
+def stats_row(name, xs, wall, extra=""):
     xs = sorted(xs)
     p99 = xs[min(len(xs) - 1, int(round(0.99 * (len(xs) - 1))))]
     return (f"| {name} | {len(xs)} | {statistics.median(xs):.3f} | {p99:.3f} | {xs[-1]:.3f} | "
-            f"{xs[0]:.3f} |{extra}")
+            f"{xs[0]:.3f} | {statistics.median(wall):.2f} |{extra}")
 
 
 PICK_JOBS = (
@@ -99,6 +106,7 @@ def main():
         summary = os.path.join(tmp, "s.json")
         job = os.path.join(tmp, "job.toml")
         p2p = [[] for _ in binaries]
+        p2p_wall = [[] for _ in binaries]
         ratios = []
         for _ in range(a.moves):
             move_job(rng, job)
@@ -107,12 +115,15 @@ def main():
                 if s.get("planner") != "point_to_point":
                     sys.exit(f"expected the point-to-point planner, got {s.get('planner')}")
                 p2p[b].append(s["planning_ms"])
+                p2p_wall[b].append(s["wall_ms"])
                 if b == len(binaries) - 1:
                     ratios.append(s["optimum_ratio"])
-        rows.append(("random point-to-point moves, 5455, per-axis asymmetric limits", p2p, None))
+        rows.append(("random point-to-point moves, 5455, per-axis asymmetric limits", p2p,
+                     p2p_wall, None))
         for name, args in PICK_JOBS:
             args = [x.format(task=task, example=example) for x in args]
             ms = [[] for _ in binaries]
+            wall = [[] for _ in binaries]
             plans = [None for _ in binaries]
             known = [supports(binary, args) for binary in binaries]
             for _ in range(a.repeats):
@@ -122,22 +133,24 @@ def main():
                         continue
                     s = plan(binary, args, summary, a.fifo)
                     ms[b].append(s["planning_ms"])
+                    wall[b].append(s["wall_ms"])
                     plans[b] = f"{s['evaluations']} evaluations, {s['total_time']:.6f} s, {s['mode']}"
-            rows.append((name, ms, plans))
+            rows.append((name, ms, wall, plans))
     after = os.getloadavg()
     print(f"load average before {load[0]:.2f}, after {after[0]:.2f}"
           f"{f'; gantryctl at SCHED_FIFO {a.fifo}' if a.fifo else ''}")
     print()
-    print("| job | gantryctl | cold processes | planning_ms median | p99 | max | min | plan |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| job | gantryctl | cold processes | planning_ms median | p99 | max | min | "
+          "whole process wall median [ms] | plan |")
+    print("|---|---|---|---|---|---|---|---|---|")
     labels = ["before", "now"] if a.before else ["this tree"]
-    for name, ms, plans in rows:
+    for name, ms, wall, plans in rows:
         for b, label in enumerate(labels):
             extra = f" {plans[b]} |" if plans else " |"
             if not ms[b]:
-                print(f"| {name} | {label} | 0 | | | | |{extra}")
+                print(f"| {name} | {label} | 0 | | | | | |{extra}")
                 continue
-            print(stats_row(f"{name} | {label}", ms[b], extra))
+            print(stats_row(f"{name} | {label}", ms[b], wall[b], extra))
     print()
     print(f"point-to-point ratio to the jerk-limited optimum: median {statistics.median(ratios):.4f}, "
           f"worst {max(ratios):.4f}")

@@ -230,9 +230,10 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
   if (auto n = root.get("options")) {
     const toml::table* t = n->as_table();
     if (!t) return rd.error_at(n, "options", "must be a table");
-    if (Status s = rd.check_keys(*t, "options.",
-                                 {"max_evaluations", "virtual_points", "windowed", "jerk_ramp",
-                                  "residual_tolerance", "sensitivity_tolerance"});
+    if (Status s =
+            rd.check_keys(*t, "options.",
+                          {"max_evaluations", "virtual_points", "windowed", "windowed_budget",
+                           "jerk_ramp", "residual_tolerance", "sensitivity_tolerance"});
         !s)
       return s.error();
     for (auto [key, out] :
@@ -251,6 +252,16 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
       auto mode = v ? parse_windowing(*v) : std::nullopt;
       if (!mode) return rd.error_at(e, "options.windowed", "must be \"on\", \"off\" or \"auto\"");
       job.request.options.windowing = *mode;
+      job.has_windowing = true;
+    }
+    if (auto e = t->get("windowed_budget")) {
+      auto v = e->value<std::int64_t>();
+      if (!e->is_integer() || !v || *v < 0 || *v > kMaxWindowedBudget)
+        return rd.error_at(e, "options.windowed_budget",
+                           "must be a whole number from 0 (until the search converges) to " +
+                               std::to_string(kMaxWindowedBudget));
+      job.request.options.max_windowed_refine_evaluations = static_cast<int>(*v);
+      job.has_windowed_budget = true;
     }
     if (auto e = t->get("max_evaluations")) {
       auto v = e->value<std::int64_t>();

@@ -610,6 +610,8 @@ motion::AxisGroupSettings axis_group_settings(const Config& c) {
   s.assembler.jerk_ramp = c.jerk_ramp;
   s.assembler.suppress_modes = c.vibration_modes();
   s.assembler.residual_tolerance = c.residual_tolerance;
+  s.assembler.windowing = c.windowing;
+  s.assembler.windowed_budget = c.windowed_budget;
   s.queue_length = c.job_queue;
   s.homing_required = c.homing_required_mask();
   return s;
@@ -686,7 +688,8 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   GANTRY_TRY(rd.integer(proto.value(), "protocol.", "max_job_duration_s", c.max_job_duration_s, 1,
                         1'000'000));
 
-  auto planning = rd.section(root, "planning", {"jerk_ramp", "residual_tolerance"});
+  auto planning = rd.section(root, "planning",
+                             {"jerk_ramp", "residual_tolerance", "windowed", "windowed_budget"});
   if (!planning) return planning.error();
   GANTRY_TRY(rd.number(planning.value(), "planning.", "jerk_ramp", c.jerk_ramp, true));
   if (c.jerk_ramp > 0.25) {
@@ -695,6 +698,19 @@ Result<Loaded> parse_config(std::string_view text, const std::string& source) {
   }
   GANTRY_TRY(
       rd.number(planning.value(), "planning.", "residual_tolerance", c.residual_tolerance, true));
+  if (planning.value()) {
+    if (const toml::node* n = planning.value()->get("windowed")) {
+      // "on" would refuse every job it cannot window (a 2-point move, say): a job file's choice.
+      const auto v = n->value<std::string>();
+      const auto mode = v ? parse_windowing(*v) : std::nullopt;
+      if (!mode || *mode == PlanOptions::Windowing::kOn) {
+        return rd.error_at(n, "planning.windowed", "must be \"auto\" or \"off\"");
+      }
+      c.windowing = *mode;
+    }
+  }
+  GANTRY_TRY(rd.integer(planning.value(), "planning.", "windowed_budget", c.windowed_budget, 0,
+                        kMaxWindowedBudget));
 
   auto co = rd.section(root, "canopen", {"master_node_id", "boot_retry_ms", "boot_retry_max_ms"});
   if (!co) return co.error();

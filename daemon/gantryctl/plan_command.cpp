@@ -1,5 +1,7 @@
 #include "plan_command.hpp"
 
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -120,6 +122,15 @@ Result<double> parse_positive(const std::string& text, const std::string& what) 
     return Error{ErrorCode::kBadInput, what + ": expected one positive number, got '" + text + "'"};
   }
   return list.value()[0];
+}
+
+// Page faults of this process so far (minor and major): a page touched for the first time is
+// most of what a cold plan costs beyond a warm one (docs/planning.md, "Planning time where the
+// user meets it").
+long page_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt + u.ru_majflt;
 }
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
@@ -252,7 +263,7 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
   }
   if (auto n = args.get("windowed-budget")) {
     auto v = parse_number_list(*n, "--windowed-budget");
-    if (!v || v.value().size() != 1 || v.value()[0] < 0 || v.value()[0] > 1e6 ||
+    if (!v || v.value().size() != 1 || v.value()[0] < 0 || v.value()[0] > kMaxWindowedBudget ||
         v.value()[0] != std::floor(v.value()[0])) {
       err << "gantryctl plan: --windowed-budget expects a whole number from 0 to 1000000\n";
       return kExitUsage;
@@ -335,12 +346,14 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
     PlanReport r;
     r.method = m;
     r.via_points = static_cast<int>(job.request.via_points.rows());
+    const long faults0 = page_faults();
     const auto t0 = std::chrono::steady_clock::now();
     if (!job.durations.empty()) {
       InterpolationInput in{m, job.request.via_points, job.durations, job.request.start,
                             job.request.end};
       auto traj = interpolate(in);
       r.planning_ms = elapsed_ms(t0);
+      r.planning_page_faults = page_faults() - faults0;
       if (!traj) return refuse_job(traj.error());
       r.trajectory = std::move(traj).value();
       r.durations = job.durations;
@@ -356,6 +369,7 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
       req.method = m;
       auto plan = plan_time_optimal(req);
       r.planning_ms = elapsed_ms(t0);
+      r.planning_page_faults = page_faults() - faults0;
       if (!plan) return refuse_job(plan.error());
       r.trajectory = std::move(plan.value().trajectory);
       r.durations = plan.value().durations;

@@ -53,6 +53,7 @@ nlohmann::json report_json(const PlanReport& r) {
   j["jerk_integral"] = r.metrics.jerk_integral_total;
   j["jerk_integral_per_axis"] = r.metrics.jerk_integral;
   j["planning_ms"] = r.planning_ms;
+  j["planning_page_faults"] = r.planning_page_faults;
   j["via_points"] = r.via_points;
   j["segments"] = r.trajectory.segments();
   j["optimised"] = r.optimised;

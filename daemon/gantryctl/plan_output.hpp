@@ -19,8 +19,9 @@ struct PlanReport {
   Trajectory trajectory;
   std::vector<double> durations;
   Metrics metrics;
-  double planning_ms = 0.0;  // wall time of the interpolation or optimisation alone
-  bool optimised = false;    // durations chosen by the optimiser (else given by the user)
+  double planning_ms = 0.0;       // wall time of the interpolation or optimisation alone
+  long planning_page_faults = 0;  // the process's page faults in that time (getrusage)
+  bool optimised = false;         // durations chosen by the optimiser (else given by the user)
   int virtual_points = 0;
   int evaluations = 0;
   bool budget_exhausted = false;

@@ -152,6 +152,10 @@ FileJob load_job(const std::string& path, const cfg::Config& config, spdlog::log
   }
   if (!j.value().has_limits) j.value().request.limits = config.machine().limits;
   if (!j.value().has_jerk_ramp) j.value().request.options.jerk_ramp = config.jerk_ramp;
+  if (!j.value().has_windowing) j.value().request.options.windowing = config.windowing;
+  if (!j.value().has_windowed_budget) {
+    j.value().request.options.max_windowed_refine_evaluations = config.windowed_budget;
+  }
   // A job file's own [[modes]] replace the configured ones (its [options] residual_tolerance
   // goes with them); without, a one-cycle job is timed against the machine's, as a bus job is.
   PlanOptions& po = j.value().request.options;

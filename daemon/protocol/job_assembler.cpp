@@ -176,6 +176,8 @@ AssemblyStep JobAssembler::on_commit(const Commit& m) {
   r.method = begin_->method;
   r.repetitions = begin_->repetitions;
   r.options.jerk_ramp = settings_.jerk_ramp;
+  r.options.windowing = settings_.windowing;
+  r.options.max_windowed_refine_evaluations = settings_.windowed_budget;
   if (r.repetitions <= 1) {
     r.options.suppress_modes = settings_.suppress_modes;
     r.options.residual_tolerance = settings_.residual_tolerance;

@@ -122,6 +122,11 @@ std::string residual_line(const StreamerEvent& e, double tolerance_mm) {
   return line;
 }
 
+// The windowed search's budget for the planning log line: nothing where it had none.
+std::string budget_text(int windowed_budget) {
+  return windowed_budget > 0 ? fmt::format(", windowed budget {}", windowed_budget) : std::string();
+}
+
 }  // namespace
 
 Controller::Controller(const ControllerConfig& config, can::Bus* job_bus, RtShared& shared,
@@ -472,9 +477,11 @@ void Controller::drain_streamer() {
           apply(group_.on_plan_done(static_cast<std::uint8_t>(e->job_id), o));
           break;
         }
-        log_->info("job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}",
-                   e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
-                   e->prepended_start ? " (starts from the current position)" : "");
+        log_->info(
+            "job {}: planned, {:.4f} s, {} virtual via points, {} evaluations, {:.2f} ms{}{}{}",
+            e->job_id, e->total_time, e->virtual_points, e->evaluations, e->planning_ms,
+            budget_text(e->windowed_budget), e->budget_exhausted ? ", budget exhausted" : "",
+            e->prepended_start ? " (starts from the current position)" : "");
         if (!e->residuals.empty()) {
           log_->info("job {}: residual vibration predicted: {}", e->job_id,
                      residual_line(*e, config_.group.assembler.residual_tolerance));

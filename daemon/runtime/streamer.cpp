@@ -457,6 +457,8 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
   ev.total_time = plan_duration(result.value());
   ev.virtual_points = result.value().virtual_points;
   ev.evaluations = result.value().evaluations;
+  ev.windowed_budget = req.options.max_windowed_refine_evaluations;
+  ev.budget_exhausted = result.value().budget_exhausted;
   ev.feed = envelope_of(result.value());
   ev.residuals = result.value().residuals;
   ev.time_optimal_s = result.value().time_optimal_duration;

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "gantry/planner.hpp"
+
 namespace gantry {
 namespace {
 
@@ -99,6 +101,57 @@ TEST(JobFile, RefusalsNameTheFileTheLineAndTheKey) {
   EXPECT_NE(asym.message.find("min < 0 < max"), std::string::npos) << asym.message;
   const Error syntax = refusal("points = [[0, 0, 0]\n");
   EXPECT_NE(syntax.message.find("job.toml:"), std::string::npos) << syntax.message;
+}
+
+// [options] windowed_budget reaches the plan: the 8-point pick-and-place (5455, kAuto, the
+// paper's Table 2 limits) stops its windowed search after the budget's evaluations, says so, and
+// is never shorter than the converged plan; 0 is the default (until the search converges).
+TEST(JobFile, AWindowedBudgetBoundsThePlansEvaluations) {
+  const std::string pick =
+      "method = \"5455\"\n"
+      "points = [[50, 50, 20], [50, 50, 150], [120, 100, 190], [250, 180, 200],\n"
+      "          [380, 260, 200], [500, 330, 190], [550, 350, 150], [550, 350, 20]]\n"
+      "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n";
+  auto plan_with = [&](const std::string& options) {
+    auto job = parse_job_file(pick + options, "pick.toml");
+    EXPECT_TRUE(job.is_ok()) << job.error().message;
+    auto plan = plan_time_optimal(job.value().request);
+    EXPECT_TRUE(plan.is_ok()) << plan.error().message;
+    return plan.value();
+  };
+  auto none = parse_job_file(pick, "pick.toml");
+  ASSERT_TRUE(none.is_ok());
+  EXPECT_FALSE(none.value().has_windowed_budget);
+  EXPECT_EQ(none.value().request.options.max_windowed_refine_evaluations, 0);
+  auto own = parse_job_file(pick + "[options]\nwindowed_budget = 10\n", "pick.toml");
+  ASSERT_TRUE(own.is_ok());
+  EXPECT_TRUE(own.value().has_windowed_budget);
+  EXPECT_EQ(own.value().request.options.max_windowed_refine_evaluations, 10);
+
+  const Plan converged = plan_with("");
+  const Plan ten = plan_with("[options]\nwindowed_budget = 10\n");
+  const Plan twenty = plan_with("[options]\nwindowed_budget = 20\n");
+  EXPECT_FALSE(converged.budget_exhausted);
+  EXPECT_TRUE(ten.budget_exhausted);
+  EXPECT_TRUE(twenty.budget_exhausted);
+  EXPECT_EQ(planning_mode(twenty), "windowed");
+  // Everything before the windowed search is the same work, so the budget is the difference.
+  EXPECT_EQ(twenty.evaluations - ten.evaluations, 10);
+  EXPECT_LT(twenty.evaluations, converged.evaluations);
+  EXPECT_GE(twenty.metrics.duration, converged.metrics.duration * (1.0 - 1e-12));
+  EXPECT_GE(ten.metrics.duration, twenty.metrics.duration * (1.0 - 1e-12));
+}
+
+TEST(JobFile, AWindowedBudgetIsAWholeNumberOfEvaluations) {
+  const std::string pts = "points = [[0, 0, 0], [1, 1, 1]]\n[options]\n";
+  for (const char* bad : {"windowed_budget = -1\n", "windowed_budget = 20.0\n",
+                          "windowed_budget = 1000001\n", "windowed_budget = \"20\"\n"}) {
+    const Error e = refusal(pts + bad);
+    EXPECT_EQ(e.code, ErrorCode::kBadInput) << bad;
+    EXPECT_NE(e.message.find("job.toml:3: options.windowed_budget: must be a whole number from 0"),
+              std::string::npos)
+        << e.message;
+  }
 }
 
 }  // namespace

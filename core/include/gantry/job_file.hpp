@@ -17,7 +17,9 @@ struct Job {
   PlanRequest request;            // method, via points, boundary, limits, options, cycles
   std::vector<double> durations;  // fixed timing instead of time-optimal, when given
   bool has_limits = false;
-  bool has_jerk_ramp = false;  // [options] jerk_ramp given (else the caller's default stands)
+  bool has_jerk_ramp = false;        // [options] jerk_ramp given (else the caller's default stands)
+  bool has_windowing = false;        // [options] windowed given (likewise)
+  bool has_windowed_budget = false;  // [options] windowed_budget given (likewise)
 };
 
 Result<Job> parse_job_file(std::string_view text, const std::string& source);

@@ -36,6 +36,10 @@ struct Limits {
 // Checks the limits themselves (finite, min < 0 < max, one entry per axis).
 Status validate_limits(const Limits& limits, int axes);
 
+// The largest windowed budget the job file, gantryd's configuration and gantryctl take (far
+// above the evaluations any short job's windowed search spends).
+inline constexpr int kMaxWindowedBudget = 1'000'000;
+
 struct PlanOptions {
   int max_evaluations = 20000;          // interpolations the optimiser may spend, restarts included
   int extra_virtual_points = 0;         // virtual via points to insert on request (off by default)

@@ -118,6 +118,54 @@ TEST(Config, JerkRampReachesBusJobsAndJobFilesKeepTheirOwn) {
   EXPECT_FALSE(none.value().has_jerk_ramp);
 }
 
+// [planning] windowed_budget reaches every bus job through the assembler (and so the plan); a
+// job file's own [options] windowed_budget is marked so gantryd keeps it; bad values are refused
+// with the key and the range.
+TEST(Config, WindowedBudgetReachesBusJobsAndIsValidated) {
+  auto r = parse_config(with("jerk_ramp", "windowed_budget = 20"), "gantryd.toml");
+  ASSERT_TRUE(r.is_ok()) << r.error().message;
+  EXPECT_EQ(r.value().config.windowed_budget, 20);
+  EXPECT_EQ(axis_group_settings(r.value().config).assembler.windowed_budget, 20);
+  auto plain = parse_config(with("jerk_ramp", ""), "gantryd.toml");
+  ASSERT_TRUE(plain.is_ok()) << plain.error().message;
+  EXPECT_EQ(plain.value().config.windowed_budget, 0);
+  for (const char* bad : {"windowed_budget = -1", "windowed_budget = 1000001",
+                          "windowed_budget = 20.5", "windowed_budget = \"20\""}) {
+    auto e = parse_config(with("jerk_ramp", bad), "gantryd.toml");
+    ASSERT_FALSE(e.is_ok()) << bad;
+    EXPECT_NE(e.error().message.find("planning.windowed_budget: must be"), std::string::npos)
+        << e.error().message;
+  }
+}
+
+// [planning] windowed: "auto" (the default) or "off" reaches every bus job; "on" would refuse
+// every job it cannot window and is refused; a job file's own [options] windowed is marked.
+TEST(Config, WindowingReachesBusJobsAndOnlyAutoOrOffIsTaken) {
+  auto off = parse_config(with("jerk_ramp", "windowed = \"off\""), "gantryd.toml");
+  ASSERT_TRUE(off.is_ok()) << off.error().message;
+  EXPECT_EQ(off.value().config.windowing, PlanOptions::Windowing::kOff);
+  EXPECT_EQ(axis_group_settings(off.value().config).assembler.windowing,
+            PlanOptions::Windowing::kOff);
+  auto plain = parse_config(with("jerk_ramp", ""), "gantryd.toml");
+  ASSERT_TRUE(plain.is_ok()) << plain.error().message;
+  EXPECT_EQ(plain.value().config.windowing, PlanOptions::Windowing::kAuto);
+  for (const char* bad : {"windowed = \"on\"", "windowed = \"sometimes\"", "windowed = 1"}) {
+    auto e = parse_config(with("jerk_ramp", bad), "gantryd.toml");
+    ASSERT_FALSE(e.is_ok()) << bad;
+    EXPECT_NE(e.error().message.find("planning.windowed: must be \"auto\" or \"off\""),
+              std::string::npos)
+        << e.error().message;
+  }
+  const std::string pts = "points = [[0,0,0],[10,10,1]]\n";
+  auto own = parse_job_file(pts + "[options]\nwindowed = \"auto\"\n", "job.toml");
+  ASSERT_TRUE(own.is_ok()) << own.error().message;
+  EXPECT_TRUE(own.value().has_windowing);
+  auto none = parse_job_file(pts, "job.toml");
+  ASSERT_TRUE(none.is_ok()) << none.error().message;
+  EXPECT_FALSE(none.value().has_windowing);
+  EXPECT_FALSE(none.value().has_windowed_budget);
+}
+
 // [axes.<name>] modes: inline tables or [[axes.<name>.modes]] (the same TOML), each acting on its
 // own axis; they and [planning] residual_tolerance reach the assembler, which gives them to every
 // one-cycle bus job.

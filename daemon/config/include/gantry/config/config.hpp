@@ -135,6 +135,13 @@ struct Config {
   double jerk_ramp = PlanOptions{}.jerk_ramp;
   // The residual vibration allowed of the axes' modes after a job [mm] (PlanOptions).
   double residual_tolerance = PlanOptions{}.residual_tolerance;
+  // Windowed planning of 5455 / 545 jobs (PlanOptions::windowing: kAuto or kOff) for every job
+  // that does not choose (a job file's [options] windowed).
+  PlanOptions::Windowing windowing = PlanOptions{}.windowing;
+  // The evaluation budget of a short job's windowed search (PlanOptions::
+  // max_windowed_refine_evaluations) for every job that does not give its own (a job file's
+  // [options] windowed_budget); 0: until the search converges.
+  int windowed_budget = PlanOptions{}.max_windowed_refine_evaluations;
   // [access] (docs/security.md)
   protocol::BusAccess bus_access;         // bus_commands; bus_jobs is kept above and applied on top
   std::string control_socket;             // path of the local control socket; empty: none

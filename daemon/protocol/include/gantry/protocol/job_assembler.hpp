@@ -30,6 +30,10 @@ struct AssemblerSettings {
   // job of one cycle is timed against them (a cyclic job's cycles never rest, so it is not).
   std::vector<VibrationMode> suppress_modes;
   double residual_tolerance = PlanOptions{}.residual_tolerance;
+  // Windowed planning ([planning] windowed) and the evaluation budget of a short job's windowed
+  // search ([planning] windowed_budget).
+  PlanOptions::Windowing windowing = PlanOptions{}.windowing;
+  int windowed_budget = PlanOptions{}.max_windowed_refine_evaluations;
 };
 
 struct AssemblyStep {

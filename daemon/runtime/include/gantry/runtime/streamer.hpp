@@ -69,6 +69,10 @@ struct StreamerEvent {
   double planning_ms = 0.0;
   int virtual_points = 0;
   int evaluations = 0;
+  // kPlanned: the windowed search's evaluation budget the job was planned with (0: none) and
+  // whether a budget (that one, or max_evaluations) stopped the search before it converged.
+  int windowed_budget = 0;
+  bool budget_exhausted = false;
   bool prepended_start = false;  // the commanded position was added as a first via point
   double approach_s = 0.0;  // a cyclic job's approach to its first via point (0 = none), in total
   daemon::motion::FeedEnvelope feed;  // kPlanned: how far its feed may be raised
