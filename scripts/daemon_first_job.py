@@ -4,7 +4,7 @@
 in-process bus (examples/demo.toml, its workspace widened to hold the task), one fresh daemon per
 run. Prints markdown (docs/planning.md).
 
-    python3 scripts/daemon_first_job.py --runs 10 [--jobs 3] [--budget N] [--fifo 50]
+    python3 scripts/daemon_first_job.py --runs 10 [--jobs 3] [--budget N] [--windowed off] [--fifo 50]
                                         [--before OTHER_GANTRYD]
 
 The job is the 8-point pick-and-place of docs/tasks/pick_and_place.csv (5455, kAuto) within the
@@ -27,7 +27,7 @@ PLANNED = re.compile(r"job (\d+): planned, ([0-9.]+) s, \d+ virtual via points, 
                      r"([0-9.]+) ms")
 
 
-def config_text(demo, socket, budget):
+def config_text(demo, socket, budget, windowed):
     """The demo configuration with a workspace that holds the task and a control socket."""
     out = []
     for line in open(demo):
@@ -39,8 +39,13 @@ def config_text(demo, socket, budget):
             line = f'eds = "{os.path.join(os.path.dirname(os.path.abspath(demo)), name)}"\n'
         out.append(line)
     text = "".join(out)
+    if "[planning]" in text:
+        sys.exit("the demo configuration has a [planning] section: extend this script")
+    text += "\n[planning]\n"
     if budget is not None:
-        text += f"\n[planning]\nwindowed_budget = {budget}\n" if "[planning]" not in text else ""
+        text += f"windowed_budget = {budget}\n"
+    if windowed:
+        text += f'windowed = "{windowed}"\n'
     if "[access]" in text:
         sys.exit("the demo configuration has an [access] section: extend this script")
     return text + f'\n[access]\ncontrol_socket = "{socket}"\n'
@@ -57,11 +62,11 @@ def job_text(task):
     return f'method = "5455"\npoints = [{points}]\n'
 
 
-def one_run(gantryd, gantryctl, demo, job, jobs, budget, fifo, tmp):
+def one_run(gantryd, gantryctl, demo, job, jobs, budget, windowed, fifo, tmp):
     sock = os.path.join(tmp, "control")
     cfg = os.path.join(tmp, "gantryd.toml")
     with open(cfg, "w") as f:
-        f.write(config_text(demo, sock, budget))
+        f.write(config_text(demo, sock, budget, windowed))
     log_path = os.path.join(tmp, "gantryd.log")
     if os.path.exists(sock):
         os.unlink(sock)
@@ -109,6 +114,7 @@ def main():
     ap.add_argument("--runs", type=int, default=10, help="fresh daemons of each binary")
     ap.add_argument("--jobs", type=int, default=3, help="the same job this many times per daemon")
     ap.add_argument("--budget", type=int, default=None, help="[planning] windowed_budget")
+    ap.add_argument("--windowed", default="", help="[planning] windowed (auto, off)")
     ap.add_argument("--fifo", type=int, default=0,
                     help="start gantryd under chrt -f P (its planner thread then at SCHED_FIFO P)")
     a = ap.parse_args()
@@ -125,13 +131,15 @@ def main():
             f.write(job_text(task))
         for _ in range(a.runs):
             for b, binary in enumerate(binaries):
-                r = one_run(binary, a.gantryctl, demo, job, a.jobs, a.budget, a.fifo, tmp)
+                r = one_run(binary, a.gantryctl, demo, job, a.jobs, a.budget, a.windowed, a.fifo,
+                            tmp)
                 for k, (t, evaluations, total) in enumerate(r):
                     ms[b][k].append(t)
                 plans[b] = f"{r[0][1]} evaluations, {r[0][2]:.4f} s"
     after = os.getloadavg()
     print(f"load average before {load[0]:.2f}, after {after[0]:.2f}"
           f"{f'; [planning] windowed_budget = {a.budget}' if a.budget is not None else ''}"
+          f"{f'; [planning] windowed = {a.windowed}' if a.windowed else ''}"
           f"{f'; gantryd under chrt -f {a.fifo}' if a.fifo else ''}")
     print()
     print("| gantryd | job after start | daemons | planning_ms median | min | max | plan |")
