@@ -5,6 +5,13 @@ add_test(NAME gantryd_inprocess_run
 set_tests_properties(gantryd_inprocess_run PROPERTIES LABELS "integration;threaded" TIMEOUT 120
                      RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
 
+# [planning] windowed_budget reaches a job file's plan, and the planning line says so.
+add_test(NAME gantryd_windowed_budget_log
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/windowed_budget_log_test.sh $<TARGET_FILE:gantryd>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/windowed_budget)
+set_tests_properties(gantryd_windowed_budget_log PROPERTIES LABELS "integration;threaded"
+                     TIMEOUT 120 RESOURCE_LOCK gantry_rt RUN_SERIAL TRUE)
+
 # SIGHUP / SIGPIPE mid-job (the job completes) and a stopped process (a late wake-up: a fault).
 add_test(NAME gantryd_signals
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signals_test.sh $<TARGET_FILE:gantryd>
