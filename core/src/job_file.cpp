@@ -283,7 +283,9 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
     for (std::size_t i = 0; i < arr->size(); ++i) {
       const toml::table& t = *(*arr)[i].as_table();
       const std::string key = "modes[" + std::to_string(i) + "]";
-      if (Status s = rd.check_keys(t, key + ".", {"frequency", "damping", "axes", "robust"}); !s)
+      if (Status s =
+              rd.check_keys(t, key + ".", {"frequency", "damping", "axes", "robust", "band"});
+          !s)
         return s.error();
       VibrationMode mode;
       const toml::node* f = t.get("frequency");
@@ -303,6 +305,14 @@ Result<Job> parse_job_file(std::string_view text, const std::string& source) {
         auto b = r->value<bool>();
         if (!r->is_boolean() || !b) return rd.error_at(r, key + ".robust", "must be true or false");
         mode.robust = *b;
+      }
+      if (const toml::node* w = t.get("band")) {
+        auto wv = rd.number(*w, key + ".band");
+        if (!wv) return wv.error();
+        if (!(wv.value() > 0.0 && wv.value() < 0.5))
+          return rd.error_at(w, key + ".band",
+                             "must be a relative half-width within (0, 0.5): 0.1 is +-10 %");
+        mode.band = wv.value();
       }
       if (const toml::node* a = t.get("axes")) {
         const toml::array* names = a->as_array();

@@ -1,5 +1,6 @@
 #include "gantry/vibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -47,6 +48,11 @@ Status validate_modes(std::span<const VibrationMode> modes, int axes) {
       os << "the damping ratio must be within [0, 1) (an oscillating mode), got " << mode.damping;
       return Error{ErrorCode::kBadInput, os.str()};
     }
+    if (!std::isfinite(mode.band) || mode.band < 0.0 || mode.band >= 0.5) {
+      os << "the band must be within [0, 0.5) (a relative half-width: 0.1 is +-10 %), got "
+         << mode.band;
+      return Error{ErrorCode::kBadInput, os.str()};
+    }
     for (std::size_t i = 0; i < mode.axes.size(); ++i) {
       const int a = mode.axes[i];
       if (a < 0 || a >= axes) {
@@ -62,6 +68,15 @@ Status validate_modes(std::span<const VibrationMode> modes, int axes) {
     }
   }
   return {};
+}
+
+std::vector<double> band_frequencies(const VibrationMode& mode) {
+  std::vector<double> out;
+  if (!(mode.band > 0.0)) return out;
+  for (int k = -kBandProbesPerSide; k <= kBandProbesPerSide; ++k) {
+    if (k != 0) out.push_back(mode.frequency_hz * (1.0 + mode.band * k / kBandProbesPerSide));
+  }
+  return out;
 }
 
 double damped_angular_frequency(double frequency_hz, double damping) {
@@ -124,11 +139,16 @@ std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
   std::vector<ModeResidual> out;
   for (std::size_t m = 0; m < modes.size(); ++m) {
     const VibrationMode& mode = modes[m];
+    const std::vector<double> band = band_frequencies(mode);
     auto add = [&](int axis) {
+      double worst = 0.0;
+      for (double f : band)
+        worst = std::max(worst, residual_amplitude(traj, axis, f, mode.damping));
       out.push_back({static_cast<int>(m), axis, mode.frequency_hz, mode.damping,
                      residual_amplitude(traj, axis, mode.frequency_hz, mode.damping),
                      std::abs(residual_sensitivity(traj, axis, mode.frequency_hz, mode.damping)) *
-                         kRobustFrequencyError});
+                         kRobustFrequencyError,
+                     worst});
     };
     if (mode.axes.empty()) {
       for (int a = 0; a < traj.axes(); ++a) add(a);
@@ -142,6 +162,7 @@ std::vector<ModeResidual> mode_residuals(const Trajectory& traj,
 std::string describe(const VibrationMode& mode) {
   std::ostringstream os;
   os << mode.frequency_hz << " Hz, damping " << mode.damping << (mode.robust ? ", robust" : "");
+  if (mode.band > 0.0) os << ", band +-" << mode.band * 100.0 << " %";
   return os.str();
 }
 

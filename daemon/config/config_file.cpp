@@ -291,7 +291,7 @@ Status read_axis_modes(const Reader& rd, const toml::table& t, const std::string
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const toml::table& m = *(*arr)[i].as_table();
     const std::string k = key + "[" + std::to_string(i) + "]";
-    GANTRY_TRY(rd.check_keys(m, k + ".", {"frequency", "damping", "robust"}));
+    GANTRY_TRY(rd.check_keys(m, k + ".", {"frequency", "damping", "robust", "band"}));
     for (const char* required : {"frequency", "damping"}) {
       if (!m.contains(required)) {
         return rd.error_at(&m, k + "." + required,
@@ -319,6 +319,14 @@ Status read_axis_modes(const Reader& rd, const toml::table& t, const std::string
     if (const toml::node* r = m.get("robust")) {
       if (!r->is_boolean()) return rd.error_at(r, k + ".robust", "must be true or false");
       mode.robust = *r->value<bool>();
+    }
+    if (m.contains("band")) {
+      GANTRY_TRY(rd.number(&m, k + ".", "band", mode.band, true));
+      if (!(mode.band < 0.5)) {
+        return rd.error_at(m.get("band"), k + ".band",
+                           "must be a relative half-width within (0, 0.5): 0.1 is +-10 %, got " +
+                               format_number(mode.band));
+      }
     }
     a.modes.push_back(std::move(mode));
   }

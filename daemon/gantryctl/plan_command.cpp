@@ -45,14 +45,15 @@ const std::vector<OptionSpec> kOptions = {
      "stop the windowed search of a short job after N evaluations: faster planning, a longer "
      "plan (default 0: until it converges)"},
     {"threads", "N", "threads for the windows of long jobs (default 1)"},
-    {"suppress-mode", "F,ZETA[,robust]",
+    {"suppress-mode", "F,ZETA[,robust|,band=W]",
      "keep the residual vibration of a mode of F Hz and damping ratio ZETA (every axis) within "
      "--residual-tol after the motion (repeatable; adds to the job file's [[modes]]); robust: "
-     "also within it to first order when the frequency is 10 % off"},
+     "also within --sensitivity-tol to first order when the frequency is 10 % off; band=W: the "
+     "residual within --sensitivity-tol across F (1 - W) .. F (1 + W) too (0 < W < 0.5)"},
     {"residual-tol", "MM", "residual vibration allowed with --suppress-mode [mm] (default 0.001)"},
     {"sensitivity-tol", "MM",
-     "what a 10 % frequency error may add, to first order, to a robust mode's residual [mm] "
-     "(default 0.003)"},
+     "what a 10 % frequency error may add, to first order, to a robust mode's residual, and the "
+     "residual a band mode may leave across its band [mm] (default 0.003)"},
     {"config", "gantryd.toml",
      "take the job caps (max_job_points, max_job_segments, max_job_duration_s) from this "
      "gantryd configuration instead of their defaults"},
@@ -120,6 +121,32 @@ Result<double> parse_positive(const std::string& text, const std::string& what) 
     return Error{ErrorCode::kBadInput, what + ": expected one positive number, got '" + text + "'"};
   }
   return list.value()[0];
+}
+
+// --suppress-mode F,ZETA, F,ZETA,robust or F,ZETA,band=W (docs/vibration.md).
+Result<VibrationMode> parse_suppress_mode(const std::string& text) {
+  const Error usage{
+      ErrorCode::kBadInput,
+      "--suppress-mode expects F,ZETA or F,ZETA,robust or F,ZETA,band=W (frequency in "
+      "Hz, damping ratio, band a relative half-width within (0, 0.5)), got '" +
+          text + "'"};
+  VibrationMode mode;
+  std::string numbers = text;
+  constexpr std::string_view kRobust = ",robust", kBand = ",band=";
+  if (text.ends_with(kRobust)) {
+    mode.robust = true;
+    numbers = text.substr(0, text.size() - kRobust.size());
+  } else if (const auto at = text.find(kBand); at != std::string::npos) {
+    auto w = parse_number_list(text.substr(at + kBand.size()), "--suppress-mode band");
+    if (!w || w.value().size() != 1 || !(w.value()[0] > 0.0 && w.value()[0] < 0.5)) return usage;
+    mode.band = w.value()[0];
+    numbers = text.substr(0, at);
+  }
+  auto v = parse_number_list(numbers, "--suppress-mode");
+  if (!v || v.value().size() != 2) return usage;
+  mode.frequency_hz = v.value()[0];
+  mode.damping = v.value()[1];
+  return mode;
 }
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
@@ -260,17 +287,12 @@ int plan_within_memory(int argc, char** argv, int first, std::ostream& out, std:
     job.request.options.max_windowed_refine_evaluations = static_cast<int>(v.value()[0]);
   }
   for (const std::string& text : args.get_all("suppress-mode")) {
-    constexpr std::string_view kRobust = ",robust";
-    const bool robust = text.ends_with(kRobust);
-    const std::string numbers = robust ? text.substr(0, text.size() - kRobust.size()) : text;
-    auto v = parse_number_list(numbers, "--suppress-mode");
-    if (!v || v.value().size() != 2) {
-      err << "gantryctl plan: --suppress-mode expects F,ZETA or F,ZETA,robust (frequency in Hz, "
-             "damping ratio), got '"
-          << text << "'\n";
+    auto mode = parse_suppress_mode(text);
+    if (!mode) {
+      err << "gantryctl plan: " << mode.error().message << "\n";
       return kExitUsage;
     }
-    job.request.options.suppress_modes.push_back({v.value()[0], v.value()[1], {}, robust});
+    job.request.options.suppress_modes.push_back(std::move(mode.value()));
   }
   if (auto t = args.get("residual-tol")) {
     auto v = parse_positive(*t, "--residual-tol");

@@ -71,7 +71,8 @@ nlohmann::json report_json(const PlanReport& r) {
   j["mode"] = r.mode;
   j["windows"] = r.windows;
   // Vibration-aware timing: the predicted residual per mode and axis [mm], its sensitivity (to
-  // first order, its change with the frequency 10 % off [mm]), and the price of the suppression
+  // first order, its change with the frequency 10 % off [mm]), its largest residual across a band
+  // mode's band [mm] (0 without a band), and the price of the suppression
   // (this plan's time over the time-optimal plan's).
   j["residuals"] = nlohmann::json::array();
   for (const ModeResidual& m : r.residuals) {
@@ -80,7 +81,8 @@ nlohmann::json report_json(const PlanReport& r) {
                               {"damping", m.damping},
                               {"axis", axis_name(m.axis)},
                               {"residual_mm", m.residual},
-                              {"sensitivity_mm", m.sensitivity}});
+                              {"sensitivity_mm", m.sensitivity},
+                              {"band_residual_mm", m.band_residual}});
   }
   if (r.time_optimal_duration > 0.0) {
     j["time_optimal_duration"] = r.time_optimal_duration;

@@ -10,9 +10,10 @@
 // (first argument, default ./vibration_out) for scripts/plot_vibration.py.
 //
 // Options: --period-ms X (the cycle, default 1), --modes F1,F2,... (Hz, default 4,8),
-// --damping Z (default 0.02).
+// --damping Z (default 0.02), --band W (the band variant's half-width, default 0.1).
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -125,6 +126,7 @@ struct Case {
   double total_s = 0.0;
   Setpoints setpoints;
   Eigen::MatrixXd via_points;  // the job's own, to measure how far a shaped path passes them
+  double planning_ms = 0.0;    // plan_time_optimal's wall time, in-process (0: not planned)
 };
 
 // An input shaper: impulses of these amplitudes (summing to 1) at these delays [s]. The shaped
@@ -215,6 +217,7 @@ int main(int argc, char** argv) {
   double period = 0.001;
   std::vector<double> modes = {4.0, 8.0};
   double damping = 0.02;
+  double band = 0.1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {
@@ -230,18 +233,22 @@ int main(int argc, char** argv) {
       modes = parse_list(value());
     } else if (arg == "--damping") {
       damping = std::stod(value());
+    } else if (arg == "--band") {
+      band = std::stod(value());
     } else if (!arg.empty() && arg[0] == '-') {
       std::fprintf(stderr,
                    "usage: vibration_bench [OUT_DIR] [--period-ms X] [--modes F1,F2] "
-                   "[--damping Z]\n");
+                   "[--damping Z] [--band W]\n");
       return 2;
     } else {
       out = arg;
     }
   }
-  if (period <= 0.0 || modes.empty() || damping < 0.0 ||
+  if (period <= 0.0 || modes.empty() || damping < 0.0 || !(band > 0.0 && band < 0.5) ||
       std::any_of(modes.begin(), modes.end(), [](double f) { return !(f > 0.0); })) {
-    std::fprintf(stderr, "vibration_bench: the period and the modes must be > 0, damping >= 0\n");
+    std::fprintf(stderr,
+                 "vibration_bench: the period and the modes must be > 0, damping >= 0, "
+                 "the band within (0, 0.5)\n");
     return 2;
   }
   std::filesystem::create_directories(out);
@@ -258,16 +265,22 @@ int main(int argc, char** argv) {
     r.limits = limits;
     r.options.windowing = w;
     r.options.suppress_modes = std::move(suppress);
+    const auto t0 = std::chrono::steady_clock::now();
     Result<Plan> p = plan_time_optimal(r);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!p) {
       std::fprintf(stderr, "%s %s: %s\n", task.c_str(), label.c_str(), p.error().message.c_str());
-      // A robust plan may be refused (the price of its constraint): its rows say so.
-      if (r.options.suppress_modes.empty() || !r.options.suppress_modes[0].robust) std::exit(1);
+      // A robust or band plan may be refused (the price of its constraints): its rows say so.
+      if (r.options.suppress_modes.empty() ||
+          !(r.options.suppress_modes[0].robust || r.options.suppress_modes[0].band > 0.0)) {
+        std::exit(1);
+      }
       refused.push_back(task + " " + label);
       return;
     }
     cases.push_back({task, label, p.value().metrics.duration,
-                     sample_trajectory(p.value().trajectory, 3, period), points});
+                     sample_trajectory(p.value().trajectory, 3, period), points, ms});
   };
   using W = PlanOptions::Windowing;
   auto suppressed_label = [](double f) {
@@ -280,12 +293,20 @@ int main(int argc, char** argv) {
     std::snprintf(label, sizeof label, "5455 robust %g Hz", f);
     return std::string(label);
   };
-  // One plan per mode, each timed to suppress that mode alone; then the robust variant.
+  auto band_label = [](double f) {
+    char label[64];
+    std::snprintf(label, sizeof label, "5455 band %g Hz", f);
+    return std::string(label);
+  };
+  // One plan per mode, each timed to suppress that mode alone; then the robust variant and the
+  // band variant.
   auto plan_suppressed = [&](const std::string& task, const Eigen::MatrixXd& points) {
     for (double f : modes)
       plan(task, points, Method::k5455, W::kAuto, suppressed_label(f), {{f, damping, {}}});
     for (double f : modes)
       plan(task, points, Method::k5455, W::kAuto, robust_label(f), {{f, damping, {}, true}});
+    for (double f : modes)
+      plan(task, points, Method::k5455, W::kAuto, band_label(f), {{f, damping, {}, false, band}});
   };
   for (const char* task : {"pick_and_place", "triangle", "square", "circle"}) {
     const Eigen::MatrixXd points =
@@ -345,7 +366,7 @@ int main(int argc, char** argv) {
   }
   std::fclose(csv);
   for (const std::string& r : refused)
-    std::printf("\n%s: refused (no timing meets both constraints)\n", r.c_str());
+    std::printf("\n%s: refused (no timing meets every constraint)\n", r.c_str());
 
   // Robustness: the plans that suppress a mode, played into a model whose mode is 5 and 10 %
   // lower or higher than the one they were planned for (input shapers are judged by the same
@@ -368,7 +389,10 @@ int main(int argc, char** argv) {
   };
   for (const Case& c : cases) {
     for (double f : modes) {
-      if (c.method != suppressed_label(f) && c.method != robust_label(f)) continue;
+      if (c.method != suppressed_label(f) && c.method != robust_label(f) &&
+          c.method != band_label(f)) {
+        continue;
+      }
       std::printf("| %s | %s |", c.task.c_str(), c.method.c_str());
       print_detuned(c.setpoints, f);
       std::printf("\n");
@@ -382,8 +406,8 @@ int main(int argc, char** argv) {
       "\nAgainst input shaping: worst axis residual [um] with the model's mode at 0.9 F ... 1.1 "
       "F; deviation = largest distance between an inner via point and the path [mm].\n\n");
   std::printf(
-      "| task | F [Hz] | plan | total [s] | 0.9 F | 0.95 F | F | 1.05 F | 1.1 F | via point "
-      "deviation [mm] |\n|---|---|---|---|---|---|---|---|---|---|\n");
+      "| task | F [Hz] | plan | total [s] | planning [ms] | 0.9 F | 0.95 F | F | 1.05 F | 1.1 F "
+      "| via point deviation [mm] |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   auto find = [&](const std::string& task, const std::string& method) -> const Case* {
     for (const Case& c : cases) {
       if (c.task == task && c.method == method) return &c;
@@ -392,7 +416,9 @@ int main(int argc, char** argv) {
   };
   auto row = [&](const Case& c, double f, const std::string& label, const Setpoints& sp,
                  double total) {
-    std::printf("| %s | %g | %s | %.4f |", c.task.c_str(), f, label.c_str(), total);
+    // A shaped plan's planning time is its default plan's (the shaping itself is a convolution).
+    std::printf("| %s | %g | %s | %.4f | %.0f |", c.task.c_str(), f, label.c_str(), total,
+                c.planning_ms);
     print_detuned(sp, f);
     std::printf(" %.3f |\n", via_point_deviation(sp, c.via_points));
   };
@@ -408,6 +434,8 @@ int main(int argc, char** argv) {
         row(*timed, f, "timed (suppress)", timed->setpoints, timed->total_s);
       if (const Case* timed = find(task, robust_label(f)))
         row(*timed, f, "timed (robust)", timed->setpoints, timed->total_s);
+      if (const Case* timed = find(task, band_label(f)))
+        row(*timed, f, "timed (band)", timed->setpoints, timed->total_s);
       for (const Shaper& sh : shapers(f, damping)) {
         row(*base, f, std::string("default + ") + sh.name, shape(base->setpoints, sh),
             base->total_s + sh.delay.back());

@@ -31,10 +31,21 @@ struct VibrationMode {
   // times kRobustFrequencyError, is kept within the tolerance too (as ZVD zeroes it), so that a
   // mode a few per cent off the given frequency is still left nearly at rest.
   bool robust = false;
+  // The band variant (docs/vibration.md): the residual itself is kept within the sensitivity
+  // tolerance at frequencies across f (1 - band) .. f (1 + band) besides f, a notch as wide as
+  // the frequency's uncertainty (0: none; band < 0.5).
+  double band = 0.0;
 };
 
 // The frequency error the robust variant's derivative constraint is sized for (relative).
 inline constexpr double kRobustFrequencyError = 0.1;
+// Frequencies a band mode's residual is constrained at on each side of f, evenly spaced out to
+// the band's edge: 2 (f (1 +- band / 2) and the edges), docs/vibration.md measures 1 against 2.
+inline constexpr int kBandProbesPerSide = 2;
+
+// The frequencies [Hz] off the nominal one where a band mode's residual is constrained, lowest
+// first (empty without a band).
+std::vector<double> band_frequencies(const VibrationMode& mode);
 
 // The predicted residual of one mode on one axis: the amplitude of the free oscillation left at
 // the end of the motion [mm].
@@ -47,9 +58,12 @@ struct ModeResidual {
   // |d(Z / w_d) / d ln f| x kRobustFrequencyError [mm]: to first order, the residual's change
   // when the frequency is that far off.
   double sensitivity = 0.0;
+  // The largest residual over band_frequencies() [mm] (0 without a band).
+  double band_residual = 0.0;
 };
 
-// Frequency finite and > 0, damping within [0, 1), axes within [0, axes) and not repeated.
+// Frequency finite and > 0, damping within [0, 1), band within [0, 0.5), axes within [0, axes) and
+// not repeated.
 Status validate_modes(std::span<const VibrationMode> modes, int axes);
 
 // |Z| / w_d of the mode driven by axis `axis` of `traj` (see above) [mm].

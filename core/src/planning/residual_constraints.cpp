@@ -27,6 +27,11 @@ ResidualConstraints::ResidualConstraints(std::span<const VibrationMode> modes, i
       constraints_.push_back({-1, probe(axis, up, m.damping), probe(axis, down, m.damping),
                               std::log(up) - std::log(down), sensitivity_tolerance});
     }
+    // A band: the residual itself at every frequency across it, within what a frequency error
+    // may leave (the sensitivity tolerance), so the notch is as wide as the uncertainty.
+    for (double f : band_frequencies(m)) {
+      constraints_.push_back({probe(axis, f, m.damping), -1, -1, 0.0, sensitivity_tolerance});
+    }
   };
   for (const VibrationMode& m : modes) {
     if (m.axes.empty()) {

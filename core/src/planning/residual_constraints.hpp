@@ -1,7 +1,8 @@
 #pragma once
 // The residual constraints of the vibration-aware retiming (suppress_modes.hpp), internal to
-// core/src/planning: per mode and axis its residual |Z| / w_d and, for a robust mode, its
-// sensitivity to a frequency error (vibration.hpp). Both come from phasors Z at a few
+// core/src/planning: per mode and axis its residual |Z| / w_d, for a robust mode its
+// sensitivity to a frequency error, for a band mode its residual at the band's frequencies
+// (vibration.hpp), in that order. Both come from phasors Z at a few
 // frequencies ("probes"), and phasors add up over pieces laid end to end, so a windowed plan is
 // evaluated window by window and a change in one window costs that window only.
 //

@@ -199,26 +199,22 @@ class Retiming {
   // same point one after the other).
   bool at(const double* x) {
     const int n = tp_.variables();
-    if (have_ && std::equal(x, x + n, x_.begin())) return error_.is_ok();
+    if (have_ && std::equal(x, x + n, x_.begin())) return ok_;
     x_.assign(x, x + n);
     have_ = true;
     g_.resize(tp_.constraints());
     jac_.resize(static_cast<std::size_t>(tp_.constraints()) * n);
     r_.resize(source_.size());
     grad_.assign(r_.size() * n, 0.0);
-    if (Status s = tp_.evaluate(x_, g_.data(), jac_.data()); !s) {
-      error_ = s;
-      return false;
-    }
-    if (Status s = source_.values(x_, r_); !s) {
-      error_ = s;
-      return false;
-    }
-    if (Status s = source_.gradient(x_, r_, grad_); !s) {
-      error_ = s;
-      return false;
-    }
-    return true;
+    Status s = tp_.evaluate(x_, g_.data(), jac_.data());
+    if (s) s = source_.values(x_, r_);
+    if (s) s = source_.gradient(x_, r_, grad_);
+    // A trial point whose interpolation is singular is that point's problem, not the job's (as
+    // in the planner's own phases): it reads as violated and SLSQP's line search shortens the
+    // step. Any other error ends the run.
+    if (!s && s.code() != ErrorCode::kSingularSystem) error_ = s;
+    ok_ = s.is_ok();
+    return ok_;
   }
 
   static double objective(unsigned n, const double* x, double* grad, void* data) {
@@ -267,7 +263,7 @@ class Retiming {
   ResidualSource& source_;
   double target_, t0_, margin_;
   std::vector<double> x_, g_, jac_, r_, grad_;
-  bool have_ = false;
+  bool have_ = false, ok_ = false;
   Status error_;
 };
 
@@ -336,8 +332,11 @@ Retimed retime(TimingModel& tp, std::span<const double> x0, ResidualSource& sour
     // tight by a rescaling afterwards: SLSQP aims inside the limits by kLimitMargin instead.
     Retiming problem(tp, source, target, t0, tp.scalable() ? 0.0 : kLimitMargin);
     if (!problem.at(x.data())) {
-      error = problem.error();
-      return out;
+      if (!problem.error().is_ok()) {
+        error = problem.error();
+        return out;
+      }
+      continue;  // a singular start: the next scale may not be
     }
     nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(n));
     std::vector<double> lb(n), ub(n);
@@ -421,9 +420,12 @@ constexpr int kTailIterates = 600;
 Error refusal(const PlanOptions& o, int evaluations, const Retimed& r, double t0) {
   const bool robust = std::any_of(o.suppress_modes.begin(), o.suppress_modes.end(),
                                   [](const VibrationMode& m) { return m.robust; });
+  const bool band = std::any_of(o.suppress_modes.begin(), o.suppress_modes.end(),
+                                [](const VibrationMode& m) { return m.band > 0.0; });
   std::ostringstream os;
   os << "no timing within the limits brings every residual below " << o.residual_tolerance << " mm";
   if (robust) os << " and every sensitivity below " << o.sensitivity_tolerance << " mm";
+  if (band) os << " and every residual across the band below " << o.sensitivity_tolerance << " mm";
   os << " (" << evaluations << " evaluations): the least reached is " << r.closest
      << " times the tolerance at " << r.closest_total / t0
      << "x the time-optimal plan's time; raise the "
@@ -553,7 +555,8 @@ Result<Plan> retime_windowed(const PlanRequest& request, Plan base, const Residu
 // The residual of every mode on every axis of a plan, laid out or not.
 std::vector<ModeResidual> plan_residuals(const Plan& plan, std::span<const VibrationMode> modes) {
   if (plan.laid_out()) return mode_residuals(plan.trajectory, modes);
-  // Window by window: every mode's residual and its sensitivity (a robust probe for all).
+  // Window by window: every mode's residual, its sensitivity (a robust probe for all) and its
+  // band's residuals.
   std::vector<VibrationMode> robust(modes.begin(), modes.end());
   for (VibrationMode& m : robust) m.robust = true;
   const int axes = static_cast<int>(plan.via_points.cols());
@@ -571,10 +574,14 @@ std::vector<ModeResidual> plan_residuals(const Plan& plan, std::span<const Vibra
   std::vector<ModeResidual> out;
   std::size_t c = 0;
   for (std::size_t m = 0; m < modes.size(); ++m) {
+    // In ResidualConstraints' order: residual, sensitivity, then the band's residuals.
+    const std::size_t band = band_frequencies(modes[m]).size();
     auto add = [&](int a) {
+      double worst = 0.0;
+      for (std::size_t k = 0; k < band; ++k) worst = std::max(worst, v[c + 2 + k]);
       out.push_back(
-          {static_cast<int>(m), a, modes[m].frequency_hz, modes[m].damping, v[c], v[c + 1]});
-      c += 2;
+          {static_cast<int>(m), a, modes[m].frequency_hz, modes[m].damping, v[c], v[c + 1], worst});
+      c += 2 + band;
     };
     if (modes[m].axes.empty()) {
       for (int a = 0; a < axes; ++a) add(a);

@@ -257,6 +257,40 @@ TEST(Vibration, TheRobustVariantKeepsAFrequencyErrorSmall) {
   EXPECT_NE(bad.error().message.find("sensitivity tolerance"), std::string::npos);
 }
 
+// The band variant (docs/vibration.md): the residual itself within the sensitivity tolerance at
+// frequencies across f (1 +- band), the edges included, as well as within the residual
+// tolerance at f; checked on the plan's trajectory at the edges and between the probes.
+TEST(Vibration, TheBandVariantHoldsTheResidualAcrossTheBand) {
+  PlanRequest r = task("pick_and_place", Method::k5455);
+  r.options.suppress_modes = {{8.0, 0.02, {}, false, 0.1}};
+  const Result<Plan> p = plan_time_optimal(r);
+  ASSERT_TRUE(p) << p.error().message;
+  const Plan& plan = p.value();
+  EXPECT_TRUE(check_limits(plan.trajectory, r.limits, 1e-9));
+  ASSERT_EQ(plan.residuals.size(), 3u);
+  for (const ModeResidual& m : plan.residuals) {
+    EXPECT_LE(m.residual, r.options.residual_tolerance) << "axis " << m.axis;
+    EXPECT_LE(m.band_residual, r.options.sensitivity_tolerance) << "axis " << m.axis;
+    double worst = 0.0;
+    for (double factor : {0.9, 0.95, 1.05, 1.1}) {
+      const double at = residual_amplitude(plan.trajectory, m.axis, factor * 8.0, 0.02);
+      EXPECT_LE(at, r.options.sensitivity_tolerance) << "axis " << m.axis << " at " << factor;
+      worst = std::max(worst, at);
+    }
+    EXPECT_NEAR(m.band_residual, worst, 1e-9) << "axis " << m.axis;
+  }
+  const std::vector<double> band = band_frequencies(r.options.suppress_modes[0]);
+  const double expected[] = {7.2, 7.6, 8.4, 8.8};
+  ASSERT_EQ(band.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(band[k], expected[k], 1e-12);
+
+  r.options.suppress_modes[0].band = 0.5;
+  const Result<Plan> bad = plan_time_optimal(r);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("band must be within [0, 0.5)"), std::string::npos)
+      << bad.error().message;
+}
+
 TEST(Vibration, RefusalsSayWhy) {
   PlanRequest r = task("pick_and_place", Method::k5455);
   r.options.suppress_modes = {{0.0, 0.02, {}}};

@@ -243,6 +243,38 @@ TEST_F(PlanCommand, SuppressModeInSummary) {
       << err_.str();
 }
 
+// The band variant: F,ZETA,band=W on the command line, band = W in [[modes]]; the summary's
+// band_residual_mm within the sensitivity tolerance, and a band out of range refused.
+TEST_F(PlanCommand, BandSuppressMode) {
+  const auto p = write("P.csv", kPoints);
+  ASSERT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", "4,0.02,band=0.1",
+                 "--summary", path("s.json")}),
+            kExitOk)
+      << err_.str();
+  std::ifstream sj(path("s.json"));
+  const auto j = nlohmann::json::parse(sj);
+  ASSERT_EQ(j["residuals"].size(), 3u);
+  for (const auto& r : j["residuals"]) {
+    EXPECT_LE(r["residual_mm"].get<double>(), 0.001);
+    EXPECT_GT(r["band_residual_mm"].get<double>(), 0.0);
+    EXPECT_LE(r["band_residual_mm"].get<double>(), 0.003);
+  }
+  const auto job = write("job.toml",
+                         "points = [[0, 0, 0], [0, 0, 50], [120, 80, 90], [250, 160, 50]]\n"
+                         "[limits]\nvelocity = 225\nacceleration = 2400\njerk = 2400\n"
+                         "[[modes]]\nfrequency = 5\ndamping = 0.03\nband = 0.1\n");
+  ASSERT_EQ(run({"--job", job, "--summary", path("j.json")}), kExitOk) << err_.str();
+  std::ifstream jj(path("j.json"));
+  const auto k = nlohmann::json::parse(jj);
+  for (const auto& r : k["residuals"]) EXPECT_LE(r["band_residual_mm"].get<double>(), 0.003);
+
+  for (const char* bad : {"4,0.02,band=0.5", "4,0.02,band=0", "4,0.02,band=x", "4,0.02,band="}) {
+    EXPECT_EQ(run({"--points", p, "--limits", "225,2400,2400", "--suppress-mode", bad}), kExitUsage)
+        << bad;
+    EXPECT_NE(err_.str().find("F,ZETA,band=W"), std::string::npos) << err_.str();
+  }
+}
+
 // The robust variant: F,ZETA,robust on the command line, robust = true in [[modes]], and its
 // tolerance; every sensitivity within it in the summary.
 TEST_F(PlanCommand, RobustSuppressMode) {
