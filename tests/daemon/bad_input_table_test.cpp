@@ -1578,6 +1578,8 @@ Rows job_file_rows() {
        "options.residual_tolerance"},
       {"`[[modes]]` `robust = \"yes\"`", "$",
        "[[modes]]\nfrequency = 4\ndamping = 0.02\nrobust = \"yes\"", "modes[0].robust"},
+      {"`[[modes]]` `band = 0.5`", "$", "[[modes]]\nfrequency = 4\ndamping = 0.02\nband = 0.5",
+       "modes[0].band"},
       {"`[options]` `sensitivity_tolerance = 0`", "$", "[options]\nsensitivity_tolerance = 0",
        "options.sensitivity_tolerance"},
       {"point 3 z = 130 mm (z soft limits -20..120)", "  [200.0", "  [200.0, 100.0, 130.0],", "",

@@ -171,7 +171,7 @@ TEST(Config, VibrationModeErrorsNameTheKey) {
             "frequency (250 Hz at cycle.period_us 2000): the setpoints cannot shape the motion "
             "above it");
   EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1, axes = [\"x\"]}]")),
-            "gantryd.toml:76: axes.y.modes[0].axes: unknown key (expected one of: damping, "
+            "gantryd.toml:76: axes.y.modes[0].axes: unknown key (expected one of: band, damping, "
             "frequency, robust)");
   EXPECT_EQ(error_of(y("[{frequency = 4.0, damping = 0.1, robust = 1}]")),
             "gantryd.toml:76: axes.y.modes[0].robust: must be true or false");
