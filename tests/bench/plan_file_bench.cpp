@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: plan_file_bench P.csv [--method M] [--windowed on|off|auto] "
                  "[--threads N] [--limits V,A,J] [--repeat N] [--estimate-chunk SEGMENTS] "
-                 "[--lookahead SEGMENTS]\n");
+                 "[--lookahead SEGMENTS] [--search-chunk SEGMENTS]\n");
     return 2;
   }
   gantry::PlanRequest r;
@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
       threads = std::atoi(value.c_str());
     } else if (key == "--estimate-chunk") {
       r.options.estimate_chunk_segments = std::atoi(value.c_str());
+    } else if (key == "--search-chunk") {
+      r.options.search_chunk_segments = std::atoi(value.c_str());
     } else if (key == "--lookahead") {
       r.options.lookahead_estimate_segments = std::atoi(value.c_str());
     } else if (key == "--repeat") {

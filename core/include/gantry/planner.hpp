@@ -92,6 +92,13 @@ struct PlanOptions {
   // states of a 434 fit at those durations, time O(n) with no search, memory O(chunk). 0: the
   // 434 plan whatever the length.
   int lookahead_estimate_segments = 0;
+  // The windowed search of a rest-to-rest job of more than twice this many segments runs chunk
+  // by chunk: windows grouped into chunks of about this many segments, the states at the seams
+  // between chunks fixed from the estimate (scaled with their segments), each chunk searched
+  // alone with its own optimiser storage (memory O(chunk)), on the executor's threads, the
+  // whole plan then scaled to be exactly tight (docs/planning.md, "The search in chunks"). 0:
+  // one search over the whole job.
+  int search_chunk_segments = 0;
   // Runs the windows of long jobs on several threads (null: the calling thread only). The plan
   // is the same whatever the executor (docs/planning.md).
   Executor* executor = nullptr;

@@ -89,6 +89,12 @@ Status validate_request(const PlanRequest& r, int axes) {
             "window_segments must be within 3..64 (a 5455 window needs 3), got " +
                 std::to_string(r.options.window_segments)};
   }
+  if (r.options.search_chunk_segments < 0) {
+    return {ErrorCode::kBadInput,
+            "search_chunk_segments must be at least 0 (0: one windowed search of the whole job), "
+            "got " +
+                std::to_string(r.options.search_chunk_segments)};
+  }
   if (r.options.max_windowed_refine_evaluations < 0) {
     return {ErrorCode::kBadInput,
             "max_windowed_refine_evaluations must be at least 0 (0: no budget of its own), got " +

@@ -128,20 +128,11 @@ bool windowing_pays(Method method, int segments, const BoundaryState& start,
 
 namespace {
 
-// The search from an estimate: durations T0 and, at every junction j, states[j].
-Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via,
-                                       const BoundaryState& start, const BoundaryState& end,
-                                       const Limits& limits, const PlanOptions& options, int budget,
-                                       std::vector<int> bounds, const std::vector<double>& T0,
-                                       const std::vector<BoundaryState>& states,
-                                       int estimate_evaluations) {
-  const int n = static_cast<int>(via.rows()) - 1;
-  WindowedProblem problem;
-  if (Status s =
-          problem.setup(method, via, bounds, start, end, limits, T0, states, options.executor);
-      !s) {
-    return s;
-  }
+// The search of a set-up problem from its initial variables within `budget` evaluations:
+// equalisation, then SLSQP where the problem is small enough, else the smoothed search. Its
+// best point, or why there is none; `exhausted` says whether the budget stopped it.
+Result<std::vector<double>> search(WindowedProblem& problem, const PlanOptions& options, int budget,
+                                   bool& exhausted) {
   // SLSQP within the same bounds as the global planner's (its dense subproblem grows with the
   // cube of the variables; the junction states count).
   const bool can_refine = options.max_refined_variables > 0 &&
@@ -178,18 +169,25 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
                                                   ") ran out before any windowed plan met the "
                                                   "limits"};
   }
+  exhausted = opt.exhausted() || opt.capped();
+  return opt.best().x;
+}
 
-  // Rebuild every window of the best point and check it with the exact extrema; a plan scaled
-  // to tightness may sit a few ulps above a limit, which lengthening by that removes.
-  std::vector<double> xb = opt.best().x;
+// Rebuilds every window of the problem's point xb and checks it with the exact extrema; a
+// plan scaled to tightness may sit a few ulps above a limit, which lengthening by that removes.
+Result<WindowedJob> rebuild_and_verify(const WindowedProblem& problem, Method method,
+                                       const Eigen::MatrixXd& via, const Limits& limits,
+                                       const PlanOptions& options, std::vector<double> xb,
+                                       int evaluations, bool exhausted) {
+  const int n = static_cast<int>(via.rows()) - 1;
   WindowedJob out;
-  out.bounds = bounds;
+  out.bounds = problem.bounds();
   Status verdict;
   int attempts = 0;
   for (int attempt = 0; attempt < 8; ++attempt) {
     ++attempts;
     problem.decode(xb, out.job.durations, out.states);
-    verdict = build_windows(method, via, out.job.durations, bounds, out.states, limits,
+    verdict = build_windows(method, via, out.job.durations, out.bounds, out.states, limits,
                             0.25 * options.feasibility_tolerance, options.lay_out,
                             out.job.trajectory, out.metrics);
     if (verdict.is_ok()) break;
@@ -209,9 +207,139 @@ Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via
   out.duration = 0.0;
   for (double T : out.job.durations) out.duration += T;
   out.job.via_points = via;
-  out.job.evaluations = problem.evaluations() + estimate_evaluations + attempts;
-  out.job.exhausted = opt.exhausted() || opt.capped();
+  out.job.evaluations = evaluations + attempts;
+  out.job.exhausted = exhausted;
   return out;
+}
+
+// The search from an estimate: durations T0 and, at every junction j, states[j].
+Result<WindowedJob> plan_from_estimate(Method method, const Eigen::MatrixXd& via,
+                                       const BoundaryState& start, const BoundaryState& end,
+                                       const Limits& limits, const PlanOptions& options, int budget,
+                                       std::vector<int> bounds, const std::vector<double>& T0,
+                                       const std::vector<BoundaryState>& states,
+                                       int estimate_evaluations) {
+  WindowedProblem problem;
+  if (Status s =
+          problem.setup(method, via, bounds, start, end, limits, T0, states, options.executor);
+      !s) {
+    return s;
+  }
+  bool exhausted = false;
+  auto best = search(problem, options, budget, exhausted);
+  if (!best) return best.status();
+  return rebuild_and_verify(problem, method, via, limits, options, std::move(best.value()),
+                            problem.evaluations() + estimate_evaluations, exhausted);
+}
+
+// One chunk's share of the chunked search: its durations and the states at its inner window
+// bounds, written into the job's, and its evaluations.
+struct ChunkOutcome {
+  Status status;
+  int evaluations = 0;
+  bool exhausted = false;
+};
+
+// The search chunk by chunk (PlanOptions::search_chunk_segments): the job's windows grouped
+// into chunks of about that many segments, the state at every seam between two chunks fixed
+// from the estimate but following the seam's segment on either side (WindowedProblem::
+// follow_ends), so that each chunk is scalable and searched alone, with its own problem and
+// optimiser storage (memory O(chunk)), the chunks on the executor's threads. Afterwards every
+// seam takes the state of a junction at the two chunks' durations (the geometric mean of the
+// two chunks' own), and the whole job is scaled once to be exactly tight.
+Result<WindowedJob> plan_in_chunks(Method method, const Eigen::MatrixXd& via,
+                                   const BoundaryState& start, const BoundaryState& end,
+                                   const Limits& limits, const PlanOptions& options, int budget,
+                                   std::vector<int> bounds, std::vector<double> T,
+                                   std::vector<BoundaryState> states, int estimate_evaluations) {
+  const int n = static_cast<int>(via.rows()) - 1, W = static_cast<int>(bounds.size()) - 1;
+  const int per_chunk = std::max(2, options.search_chunk_segments / options.window_segments);
+  const int C = std::max(1, W / per_chunk);
+  const std::vector<double> T0 = T;
+  std::vector<ChunkOutcome> outcome(C);
+  PlanOptions chunk_options = options;
+  chunk_options.executor = nullptr;
+  const auto run_chunk = [&](int c) {
+    const int w0 = static_cast<int>(static_cast<long long>(W) * c / C);
+    const int w1 = static_cast<int>(static_cast<long long>(W) * (c + 1) / C);
+    const int k0 = bounds[w0], len = bounds[w1] - k0;
+    std::vector<int> sub(bounds.begin() + w0, bounds.begin() + w1 + 1);
+    for (int& b : sub) b -= k0;
+    WindowedProblem problem;
+    const Method m = w1 == W ? method : Method::k5455;
+    ChunkOutcome& o = outcome[c];
+    o.status = problem.setup(
+        m, via.middleRows(k0, len + 1), std::move(sub), w0 == 0 ? start : states[w0],
+        w1 == W ? end : states[w1], limits, std::span<const double>(T0).subspan(k0, len),
+        std::span<const BoundaryState>(states).subspan(w0, w1 - w0 + 1), nullptr);
+    if (!o.status) return;
+    problem.follow_ends(w0 > 0, w1 < W);
+    auto best = search(problem, chunk_options, budget, o.exhausted);
+    o.evaluations = problem.evaluations();
+    if (!best) {
+      o.status = best.status();
+      return;
+    }
+    std::vector<double> durations;
+    std::vector<BoundaryState> chunk_states;
+    problem.decode(best.value(), durations, chunk_states);
+    std::copy(durations.begin(), durations.end(), T.begin() + k0);
+    // Only the chunk's inner bounds: its seams are the two chunks' together (below).
+    for (int w = w0 + 1; w < w1; ++w) states[w] = std::move(chunk_states[w - w0]);
+  };
+  const int threads = options.executor != nullptr ? options.executor->concurrency() : 1;
+  const int shares = std::min(std::max(1, threads), C);
+  if (shares > 1) {
+    // Contiguous shares; each chunk writes only its own durations and states, so the plan is
+    // the same whatever ran where.
+    options.executor->parallel_for(shares, [&](int s) {
+      for (int c = C * s / shares; c < C * (s + 1) / shares; ++c) run_chunk(c);
+    });
+  } else {
+    for (int c = 0; c < C; ++c) run_chunk(c);
+  }
+  double chunk_evaluations = 0.0;
+  bool exhausted = false;
+  for (int c = 0; c < C; ++c) {
+    if (!outcome[c].status) return outcome[c].status;
+    const int w0 = static_cast<int>(static_cast<long long>(W) * c / C);
+    const int w1 = static_cast<int>(static_cast<long long>(W) * (c + 1) / C);
+    // A chunk's evaluation costs its share of one evaluation of the whole job.
+    chunk_evaluations +=
+        static_cast<double>(outcome[c].evaluations) * (bounds[w1] - bounds[w0]) / n;
+    exhausted = exhausted || outcome[c].exhausted;
+  }
+  // The seams: a junction's state at the durations either side, state0 (tau0 / tau)^r.
+  for (int c = 1; c < C; ++c) {
+    const int w = static_cast<int>(static_cast<long long>(W) * c / C);
+    const int k = bounds[w];
+    const double ratio = std::sqrt(T0[k - 1] * T0[k] / (T[k - 1] * T[k]));
+    BoundaryState& s = states[w];
+    for (std::vector<double>* v : {&s.velocity, &s.acceleration, &s.jerk}) {
+      const double f =
+          v == &s.velocity ? ratio : (v == &s.acceleration ? ratio * ratio : ratio * ratio * ratio);
+      for (double& x : *v) x *= f;
+    }
+  }
+  // One evaluation of the whole job at these durations and states gives its tight scale; the
+  // common shift of the log-durations by its log is an exact time scaling (the junctions'
+  // states scale with their segments).
+  WindowedProblem whole;
+  if (Status s = whole.setup(method, via, bounds, start, end, limits, T, states, options.executor);
+      !s) {
+    return s;
+  }
+  std::vector<double> x = whole.initial_variables();
+  if (Status s = whole.evaluate(x, nullptr, nullptr); !s) return s;
+  const double lambda = whole.tight_scale();
+  if (!(lambda > 0.0) || !std::isfinite(lambda)) {
+    return Error{ErrorCode::kInfeasible, "internal: the chunked windowed plan has no tight scale"};
+  }
+  for (int k = 0; k < n; ++k) x[k] += std::log(lambda);
+  return rebuild_and_verify(
+      whole, method, via, limits, options, std::move(x),
+      estimate_evaluations + static_cast<int>(std::ceil(chunk_evaluations)) + whole.evaluations(),
+      exhausted);
 }
 
 Result<std::vector<int>> bounds_of(Method method, int n, const PlanOptions& options) {
@@ -225,6 +353,12 @@ Result<std::vector<int>> bounds_of(Method method, int n, const PlanOptions& opti
 }
 
 }  // namespace
+
+bool searches_in_chunks(int segments, const BoundaryState& start, const BoundaryState& end,
+                        const PlanOptions& options) {
+  const int c = options.search_chunk_segments;
+  return c > 0 && segments > 2 * c && rest_state(start) && rest_state(end);
+}
 
 bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options) {
   const int windows =
@@ -302,6 +436,11 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
       }
     }
     for (int j = 1; j < W; ++j) states[j] = state_at_knot(traj, bounds[j]);
+  }
+  if (searches_in_chunks(n, start, end, options)) {
+    return plan_in_chunks(method, via, start, end, limits, options, budget - estimate_evaluations,
+                          std::move(bounds), std::move(T0), std::move(states),
+                          estimate_evaluations);
   }
   return plan_from_estimate(method, via, start, end, limits, options, budget - estimate_evaluations,
                             std::move(bounds), T0, states, estimate_evaluations);

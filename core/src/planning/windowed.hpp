@@ -63,6 +63,10 @@ Result<WindowedJob> plan_windowed(Method method, const Eigen::MatrixXd& via,
                                   const BoundaryState& start, const BoundaryState& end,
                                   const Limits& limits, const PlanOptions& options, int budget,
                                   const JobPlan& estimate);
+// Whether the windowed search of a job of `segments` segments runs chunk by chunk
+// (PlanOptions::search_chunk_segments; rest-to-rest jobs only).
+bool searches_in_chunks(int segments, const BoundaryState& start, const BoundaryState& end,
+                        const PlanOptions& options);
 // Whether the windowed search of such a job is SLSQP (within max_refined_segments and
 // max_refined_variables, the junction states counted), not the smoothed search.
 bool windowed_search_refines(Method method, int segments, int axes, const PlanOptions& options);

@@ -65,6 +65,7 @@ Status WindowedProblem::setup(Method method, const Eigen::MatrixXd& via_points,
     return {ErrorCode::kDimensionMismatch, "internal: inconsistent windows"};
   }
   scalable_ = rest(start) && rest(end);
+  follow_start_ = follow_end_ = false;
   durations0_.assign(durations.begin(), durations.end());
   double total = 0.0;
   for (double T : durations) total += T;
@@ -110,6 +111,12 @@ Status WindowedProblem::setup(Method method, const Eigen::MatrixXd& via_points,
   evaluated_ = false;
   tight_scale_ = 1.0;
   return {};
+}
+
+void WindowedProblem::follow_ends(bool start, bool end) {
+  follow_start_ = start;
+  follow_end_ = end;
+  scalable_ = (start || rest(start_)) && (end || rest(end_));
 }
 
 Status WindowedProblem::prepare(Workspace& ws, int w) const {
@@ -181,6 +188,19 @@ double WindowedProblem::state_factor(std::span<const double> x, int j, int r, in
   return state_scale(r, a) * f;
 }
 
+double WindowedProblem::end_factor(std::span<const double> x, int side, int r) const {
+  if (!(side == 0 ? follow_start_ : follow_end_)) return 1.0;
+  const int k = side == 0 ? 0 : segments_ - 1;
+  const double ratio = durations0_[k] / (t_ref_ * std::exp(x[k]));
+  double f = ratio;
+  for (int i = 1; i < r; ++i) f *= ratio;
+  return f;
+}
+
+double WindowedProblem::end_state(std::span<const double> x, int side, int r, int a) const {
+  return given(side == 0 ? start_ : end_, r, a) * end_factor(x, side, r);
+}
+
 double WindowedProblem::junction_state(std::span<const double> x, int j, int r, int a) const {
   return x[state_index(j, r, a)] * state_factor(x, j, r, a);
 }
@@ -197,9 +217,13 @@ void WindowedProblem::chain_terms(std::span<const double> x, int w,
     const bool inner = j > 0 && j < W;
     for (int r = 1; r <= orders; ++r) {
       for (int a = 0; a < axes_; ++a, ++li) {
-        if (!inner) continue;
-        const std::size_t u = state_index(j, r, a);
-        terms.push_back({li, r, u, bounds_[j], x[u], state_factor(x, j, r, a)});
+        if (inner) {
+          const std::size_t u = state_index(j, r, a);
+          terms.push_back({li, r, u, bounds_[j], x[u], state_factor(x, j, r, a)});
+        } else if (side == 0 ? follow_start_ : follow_end_) {
+          terms.push_back({li, r, 0, 0, given(side == 0 ? start_ : end_, r, a),
+                           end_factor(x, side, r), side == 0 ? 0 : segments_ - 1});
+        }
       }
     }
   }
@@ -207,13 +231,18 @@ void WindowedProblem::chain_terms(std::span<const double> x, int w,
 
 // d (window w's local variables) / d x, applied to one row of derivatives by the local
 // variables: a log-duration is the global one shifted; a junction value is u * factor, with
-// d / d u = factor and d / d x on either side of the junction = -r / 2 * value.
+// d / d u = factor and d / d x on either side of the junction = -r / 2 * value; a job's end
+// that follows its segment is given * factor, with d / d x of that segment = -r * value.
 void WindowedProblem::add_chain(int w, std::span<const ChainTerm> terms, const double* local,
                                 double* out) const {
   const int b0 = bounds_[w], len = bounds_[w + 1] - b0;
   for (int k = 0; k < len; ++k) out[b0 + k] += local[k];
   for (const ChainTerm& t : terms) {
     if (local[t.local] == 0.0) continue;
+    if (t.segment >= 0) {
+      out[t.segment] -= local[t.local] * t.order * t.x_u * t.factor;
+      continue;
+    }
     out[t.u] += local[t.local] * t.factor;
     const double d = local[t.local] * 0.5 * t.order * t.x_u * t.factor;
     out[t.junction - 1] -= d;
@@ -229,12 +258,12 @@ void WindowedProblem::local_variables(std::span<const double> x, int w,
   int i = len;
   for (int r = 1; r <= start_orders(m); ++r) {
     for (int a = 0; a < axes_; ++a) {
-      local[i++] = w == 0 ? given(start_, r, a) : junction_state(x, w, r, a);
+      local[i++] = w == 0 ? end_state(x, 0, r, a) : junction_state(x, w, r, a);
     }
   }
   for (int r = 1; r <= end_orders(m); ++r) {
     for (int a = 0; a < axes_; ++a) {
-      local[i++] = w + 1 == windows() ? given(end_, r, a) : junction_state(x, w + 1, r, a);
+      local[i++] = w + 1 == windows() ? end_state(x, 1, r, a) : junction_state(x, w + 1, r, a);
     }
   }
 }
@@ -400,6 +429,13 @@ void WindowedProblem::decode(std::span<const double> x, std::vector<double>& dur
   states.assign(W + 1, BoundaryState{});
   states[0] = start_;
   states[W] = end_;
+  for (int side = 0; side < 2; ++side) {
+    BoundaryState& s = states[side == 0 ? 0 : W];
+    for (int r = 1; r <= 3; ++r) {
+      std::vector<double>& v = r == 1 ? s.velocity : (r == 2 ? s.acceleration : s.jerk);
+      for (std::size_t a = 0; a < v.size(); ++a) v[a] *= end_factor(x, side, r);
+    }
+  }
   for (int j = 1; j < W; ++j) {
     for (int r = 1; r <= 3; ++r) {
       std::vector<double>& v =

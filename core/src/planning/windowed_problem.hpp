@@ -44,6 +44,13 @@ class WindowedProblem final : public TimingModel {
                std::span<const double> durations, std::span<const BoundaryState> junctions,
                Executor* executor);
 
+  // Makes the job's start (end) state follow its first (last) segment as a junction state
+  // follows its two: state = given * (T0 / T)^r, T0 that segment's duration at setup. A chunk
+  // of a longer job (its ends are seams between chunks) is then scalable like a rest-to-rest
+  // job, and its ends move with it under a time scaling (docs/planning.md, "The search in
+  // chunks").
+  void follow_ends(bool start, bool end);
+
   int windows() const { return static_cast<int>(bounds_.size()) - 1; }
   int segments() const override { return segments_; }
   int variables() const override { return segments_ + 3 * axes_ * (windows() - 1); }
@@ -86,14 +93,21 @@ class WindowedProblem final : public TimingModel {
   double state_factor(std::span<const double> x, int j, int r, int a) const;
   std::size_t state_index(int j, int r, int a) const;
   double state_scale(int r, int a) const;
+  // The job's start (side 0) or end (side 1) state of order r at x, and its factor (T0 / T)^r
+  // (1 unless follow_ends() made it follow its segment).
+  double end_state(std::span<const double> x, int side, int r, int a) const;
+  double end_factor(std::span<const double> x, int side, int r) const;
   // How one of window w's boundary values at an inner junction depends on x at a point: its
   // index among the window's local variables, its order, where its u sits in x, the junction's
-  // via point, u itself and state_factor().
+  // via point, u itself and state_factor(). A job's end that follows its segment: `segment`
+  // is that segment (-1 for a junction), x_u the given state and factor end_factor(); it has
+  // no u.
   struct ChainTerm {
     int local, order;
     std::size_t u;
     int junction;
     double x_u, factor;
+    int segment = -1;
   };
   void chain_terms(std::span<const double> x, int w, std::vector<ChainTerm>& terms) const;
   // Adds one row of derivatives by window w's local variables, carried to x (described by
@@ -107,6 +121,7 @@ class WindowedProblem final : public TimingModel {
   Limits limits_;
   double t_ref_ = 1.0;
   bool scalable_ = true;
+  bool follow_start_ = false, follow_end_ = false;
   Executor* executor_ = nullptr;
   std::vector<double> durations0_;  // the initial guess
   std::vector<double> tau0_;        // per window boundary (inner ones used)

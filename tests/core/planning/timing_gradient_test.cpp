@@ -233,6 +233,79 @@ TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
   }
 }
 
+// A chunk of the chunked windowed search: its start and end states are seams, fixed but
+// following their segment (WindowedProblem::follow_ends). The chain rule through that factor
+// matches central differences, the problem is scalable, and a common shift of the
+// log-durations is an exact time scaling of the chunk, its ends included.
+TEST(TimingGradient, WindowedChunkWithFollowingEndsMatchesCentralDifferences) {
+  std::mt19937 rng(1212);
+  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  for (Method method : {Method::k5455, Method::k545}) {
+    for (int rep = 0; rep < 4; ++rep) {
+      const int points = 11 + rep;
+      Eigen::MatrixXd via(points, 3);
+      for (int i = 0; i < points; ++i) {
+        for (int a = 0; a < 3; ++a) via(i, a) = pos(rng);
+      }
+      std::vector<double> T(points - 1);
+      for (double& t : T) t = dur(rng);
+      const std::vector<int> bounds = {0, 4, points - 1};
+      std::vector<BoundaryState> junctions(bounds.size());
+      for (BoundaryState& j : junctions) {
+        j.velocity = {60 * unit(rng), 60 * unit(rng), 60 * unit(rng)};
+        j.acceleration = {400 * unit(rng), 400 * unit(rng), 400 * unit(rng)};
+        j.jerk = {800 * unit(rng), 800 * unit(rng), 800 * unit(rng)};
+      }
+      BoundaryState start = junctions.front(), end = junctions.back();
+      if (method == Method::k545) end.jerk.clear();
+      const bool follow_start = rep != 1, follow_end = rep != 2;
+      if (!follow_start) start = BoundaryState{};
+      if (!follow_end) end = BoundaryState{};
+      const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
+      const std::string what = std::string(to_string(method)) + " chunk, #" + std::to_string(rep);
+      planning::WindowedProblem p;
+      ASSERT_TRUE(p.setup(method, via, bounds, start, end, limits, T, junctions, nullptr));
+      EXPECT_FALSE(p.scalable()) << what;
+      p.follow_ends(follow_start, follow_end);
+      EXPECT_TRUE(p.scalable()) << what;
+      std::vector<double> x = p.initial_variables();
+      // At the setup's durations the ends are the given states.
+      std::vector<double> d0;
+      std::vector<BoundaryState> s0;
+      p.decode(x, d0, s0);
+      if (follow_start) EXPECT_EQ(s0.front().jerk, start.jerk) << what;
+      for (int k = 0; k < p.segments(); ++k) x[k] += 0.1 * unit(rng);
+      const int m = p.constraints(), nv = p.variables();
+      std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
+      ASSERT_TRUE(p.evaluate(x, g.data(), jac.data())) << what;
+      const std::vector<double> num = numeric_jacobian(p, x, 1e-6);
+      EXPECT_EQ(jacobian_mismatches(jac, num, m, nv, 1e-6, what), 0) << what;
+      expect_adjoint_is_weighted_jacobian(p, x, jac, rng, what);
+      ASSERT_TRUE(p.evaluate(x, nullptr));
+      const double lambda = p.tight_scale();
+      std::vector<double> y = x;
+      for (int k = 0; k < p.segments(); ++k) y[k] += std::log(lambda);
+      ASSERT_TRUE(p.evaluate(y, nullptr));
+      EXPECT_NEAR(p.tight_scale(), 1.0, 1e-12) << what;
+      // The ends moved as a time scaling: order r by lambda^-r.
+      std::vector<double> dx, dy;
+      std::vector<BoundaryState> sx, sy;
+      p.decode(x, dx, sx);
+      p.decode(y, dy, sy);
+      if (follow_start) {
+        EXPECT_NEAR(sy.front().acceleration[1], sx.front().acceleration[1] / (lambda * lambda),
+                    1e-12 * std::fabs(sx.front().acceleration[1]))
+            << what;
+      }
+      if (follow_end) {
+        EXPECT_NEAR(sy.back().velocity[2], sx.back().velocity[2] / lambda,
+                    1e-12 * std::fabs(sx.back().velocity[2]))
+            << what;
+      }
+    }
+  }
+}
+
 TEST(TimingGradient, SingleSegmentAndTwoSegmentJobs) {
   std::mt19937 rng(7);
   // 445 interpolates two via points (one segment); 434 / 545 three.

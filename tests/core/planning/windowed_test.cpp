@@ -205,6 +205,46 @@ TEST(Windowed, ChunkedEstimateIsFeasibleContinuousAndDeterministic) {
   }
 }
 
+// The search in chunks (PlanOptions::search_chunk_segments): random long jobs of both methods,
+// random asymmetric limits, chunks of 24-40 segments (so 3-7 of them): the plan is feasible,
+// continuous at every junction, the chunks' seams included (expect_sound checks every knot),
+// deterministic and the same, bit for bit, with the chunks on two threads; and exactly tight
+// (scaled once after the chunks).
+TEST(Windowed, ChunkedSearchIsFeasibleContinuousAndDeterministic) {
+  Generator gen(4096);
+  ThreadPool pool(2);
+  const int n = std::max(2, cases() / 6);
+  for (int c = 0; c < n; ++c) {
+    const Method m = c % 2 == 0 ? Method::k5455 : Method::k545;
+    const int axes = 1 + c % 3;
+    const int points = 120 + static_cast<int>(gen.uni(0, 60));
+    PlanRequest r = gen.make(m, axes, points);
+    r.options.window_segments = 3 + c % 3;
+    r.options.search_chunk_segments = 24 + 8 * (c % 3);
+    BoundaryState rest;
+    ASSERT_TRUE(planning::searches_in_chunks(points - 1, rest, rest, r.options));
+    const std::string what = "case " + std::to_string(c) + " (" + to_string(m) + ", " +
+                             std::to_string(points) + " points, search chunks of " +
+                             std::to_string(r.options.search_chunk_segments) + ")";
+    expect_sound_and_repeatable(r, pool, what);
+    auto p = plan_time_optimal(r);
+    ASSERT_TRUE(p.is_ok()) << what;
+    // Tight: the largest (peak / limit)^(1/r) over axes and orders is 1.
+    double tight = 0.0;
+    const auto ex = extrema(p.value().trajectory);
+    for (int a = 0; a < axes; ++a) {
+      const AxisLimits& l = r.limits.axes[a];
+      const ValueRange* q[3] = {&ex[a].velocity, &ex[a].acceleration, &ex[a].jerk};
+      const double hi[3] = {l.v_max, l.a_max, l.j_max}, lo[3] = {l.v_min, l.a_min, l.j_min};
+      for (int d = 0; d < 3; ++d) {
+        const double ratio = std::max(q[d]->max / hi[d], q[d]->min / lo[d]);
+        tight = std::max(tight, std::pow(std::max(ratio, 0.0), 1.0 / (d + 1)));
+      }
+    }
+    EXPECT_NEAR(tight, 1.0, 1e-6) << what;
+  }
+}
+
 // The look-ahead estimate (PlanOptions::lookahead_estimate_segments): random long jobs of both
 // methods, random asymmetric limits: the plan from it is as sound as from the 434 plan
 // (feasible, continuous at every junction), deterministic and the same with two threads.
