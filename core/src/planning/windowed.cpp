@@ -309,17 +309,33 @@ Result<WindowedJob> plan_in_chunks(Method method, const Eigen::MatrixXd& via,
         static_cast<double>(outcome[c].evaluations) * (bounds[w1] - bounds[w0]) / n;
     exhausted = exhausted || outcome[c].exhausted;
   }
-  // The seams: a junction's state at the durations either side, state0 (tau0 / tau)^r.
-  for (int c = 1; c < C; ++c) {
-    const int w = static_cast<int>(static_cast<long long>(W) * c / C);
-    const int k = bounds[w];
-    const double ratio = std::sqrt(T0[k - 1] * T0[k] / (T[k - 1] * T[k]));
-    BoundaryState& s = states[w];
-    for (std::vector<double>* v : {&s.velocity, &s.acceleration, &s.jerk}) {
-      const double f =
-          v == &s.velocity ? ratio : (v == &s.acceleration ? ratio * ratio : ratio * ratio * ratio);
-      for (double& x : *v) x *= f;
-    }
+  // The seams. Chunk c saw the state at a seam as state0 / G_c^r, G_c its pace (the geometric
+  // mean of T / T0 over its segments), so two chunks' views differ; scaling chunk c in time by
+  // mu_c (its durations by mu_c, its states by mu_c^-r) makes its pace mu_c G_c, and all views
+  // agree, at every order and axis, when every chunk takes the slowest pace (mu >= 1: none is
+  // made faster than its search left it, so every chunk stays within the limits).
+  std::vector<double> pace(C, 1.0);
+  const auto first_window = [&](int c) {
+    return static_cast<int>(static_cast<long long>(W) * c / C);
+  };
+  for (int c = 0; c < C; ++c) {
+    const int k0 = bounds[first_window(c)], k1 = bounds[first_window(c + 1)];
+    double sum = 0.0;
+    for (int k = k0; k < k1; ++k) sum += std::log(T[k] / T0[k]);
+    pace[c] = std::exp(sum / (k1 - k0));
+  }
+  const double slowest = *std::max_element(pace.begin(), pace.end());
+  const auto scale_state = [](BoundaryState& s, double f) {
+    for (double& x : s.velocity) x *= f;
+    for (double& x : s.acceleration) x *= f * f;
+    for (double& x : s.jerk) x *= f * f * f;
+  };
+  for (int c = 0; c < C; ++c) {
+    const int w0 = first_window(c), w1 = first_window(c + 1);
+    const double mu = slowest / pace[c];
+    for (int k = bounds[w0]; k < bounds[w1]; ++k) T[k] *= mu;
+    for (int w = w0 + 1; w < w1; ++w) scale_state(states[w], 1.0 / mu);
+    if (c > 0) scale_state(states[w0], 1.0 / slowest);
   }
   // One evaluation of the whole job at these durations and states gives its tight scale; the
   // common shift of the log-durations by its log is an exact time scaling (the junctions'

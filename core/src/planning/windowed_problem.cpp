@@ -190,11 +190,11 @@ double WindowedProblem::state_factor(std::span<const double> x, int j, int r, in
 
 double WindowedProblem::end_factor(std::span<const double> x, int side, int r) const {
   if (!(side == 0 ? follow_start_ : follow_end_)) return 1.0;
-  const int k = side == 0 ? 0 : segments_ - 1;
-  const double ratio = durations0_[k] / (t_ref_ * std::exp(x[k]));
-  double f = ratio;
-  for (int i = 1; i < r; ++i) f *= ratio;
-  return f;
+  // 1 / G^r, G the geometric mean of T / T0 over the whole problem (not the end segment
+  // alone: the chunks' views of a seam then differ by one pace per chunk, see plan_in_chunks).
+  double sum = 0.0;
+  for (int k = 0; k < segments_; ++k) sum += std::log(t_ref_ * std::exp(x[k]) / durations0_[k]);
+  return std::exp(-r * sum / segments_);
 }
 
 double WindowedProblem::end_state(std::span<const double> x, int side, int r, int a) const {
@@ -232,7 +232,7 @@ void WindowedProblem::chain_terms(std::span<const double> x, int w,
 // d (window w's local variables) / d x, applied to one row of derivatives by the local
 // variables: a log-duration is the global one shifted; a junction value is u * factor, with
 // d / d u = factor and d / d x on either side of the junction = -r / 2 * value; a job's end
-// that follows its segment is given * factor, with d / d x of that segment = -r * value.
+// that follows the problem's pace is given * factor, with d / d x_k = -r / segments * value.
 void WindowedProblem::add_chain(int w, std::span<const ChainTerm> terms, const double* local,
                                 double* out) const {
   const int b0 = bounds_[w], len = bounds_[w + 1] - b0;
@@ -240,7 +240,8 @@ void WindowedProblem::add_chain(int w, std::span<const ChainTerm> terms, const d
   for (const ChainTerm& t : terms) {
     if (local[t.local] == 0.0) continue;
     if (t.segment >= 0) {
-      out[t.segment] -= local[t.local] * t.order * t.x_u * t.factor;
+      const double d = local[t.local] * t.order * t.x_u * t.factor / segments_;
+      for (int k = 0; k < segments_; ++k) out[k] -= d;
       continue;
     }
     out[t.u] += local[t.local] * t.factor;

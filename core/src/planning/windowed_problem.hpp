@@ -44,10 +44,11 @@ class WindowedProblem final : public TimingModel {
                std::span<const double> durations, std::span<const BoundaryState> junctions,
                Executor* executor);
 
-  // Makes the job's start (end) state follow its first (last) segment as a junction state
-  // follows its two: state = given * (T0 / T)^r, T0 that segment's duration at setup. A chunk
-  // of a longer job (its ends are seams between chunks) is then scalable like a rest-to-rest
-  // job, and its ends move with it under a time scaling (docs/planning.md, "The search in
+  // Makes the job's start (end) state follow the problem's pace: state = given / G^r, G the
+  // geometric mean of T / T0 over all segments (T0 the durations at setup). A chunk of a
+  // longer job (its ends are seams between chunks) is then scalable like a rest-to-rest job,
+  // its ends move with it under a time scaling, and two chunks' views of one seam differ by
+  // their paces alone (docs/planning.md, "The search in
   // chunks").
   void follow_ends(bool start, bool end);
 
@@ -94,14 +95,14 @@ class WindowedProblem final : public TimingModel {
   std::size_t state_index(int j, int r, int a) const;
   double state_scale(int r, int a) const;
   // The job's start (side 0) or end (side 1) state of order r at x, and its factor (T0 / T)^r
-  // (1 unless follow_ends() made it follow its segment).
+  // (1 unless follow_ends() made it follow the pace).
   double end_state(std::span<const double> x, int side, int r, int a) const;
   double end_factor(std::span<const double> x, int side, int r) const;
   // How one of window w's boundary values at an inner junction depends on x at a point: its
   // index among the window's local variables, its order, where its u sits in x, the junction's
-  // via point, u itself and state_factor(). A job's end that follows its segment: `segment`
-  // is that segment (-1 for a junction), x_u the given state and factor end_factor(); it has
-  // no u.
+  // via point, u itself and state_factor(). A job's end that follows the pace: `segment` is 0
+  // (-1 for a junction), x_u the given state and factor end_factor(); it has no u, and its
+  // derivative is spread over every segment.
   struct ChainTerm {
     int local, order;
     std::size_t u;

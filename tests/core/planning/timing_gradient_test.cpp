@@ -234,7 +234,7 @@ TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
 }
 
 // A chunk of the chunked windowed search: its start and end states are seams, fixed but
-// following their segment (WindowedProblem::follow_ends). The chain rule through that factor
+// following the chunk's pace (WindowedProblem::follow_ends). The chain rule through that factor
 // matches central differences, the problem is scalable, and a common shift of the
 // log-durations is an exact time scaling of the chunk, its ends included.
 TEST(TimingGradient, WindowedChunkWithFollowingEndsMatchesCentralDifferences) {
@@ -273,7 +273,11 @@ TEST(TimingGradient, WindowedChunkWithFollowingEndsMatchesCentralDifferences) {
       std::vector<double> d0;
       std::vector<BoundaryState> s0;
       p.decode(x, d0, s0);
-      if (follow_start) EXPECT_EQ(s0.front().jerk, start.jerk) << what;
+      if (follow_start) {
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_NEAR(s0.front().jerk[a], start.jerk[a], 1e-12 * std::fabs(start.jerk[a])) << what;
+        }
+      }
       for (int k = 0; k < p.segments(); ++k) x[k] += 0.1 * unit(rng);
       const int m = p.constraints(), nv = p.variables();
       std::vector<double> g(m), jac(static_cast<std::size_t>(m) * nv);
