@@ -178,30 +178,42 @@ TEST(TimingGradient, BoundaryValuesAsVariables) {
   }
 }
 
+// Random via points in a 400 mm cube, durations of 0.3-1.5 s and a random state (v, a, j on
+// three axes) at each of `bounds` window bounds: the cases of the windowed problem's tests.
+struct WindowedCase {
+  Eigen::MatrixXd via;
+  std::vector<double> T;
+  std::vector<BoundaryState> junctions;
+};
+WindowedCase random_windowed_case(std::mt19937& rng, int points, std::size_t bounds) {
+  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  WindowedCase c{Eigen::MatrixXd(points, 3), std::vector<double>(points - 1),
+                 std::vector<BoundaryState>(bounds)};
+  for (int i = 0; i < points; ++i) {
+    for (int a = 0; a < 3; ++a) c.via(i, a) = pos(rng);
+  }
+  for (double& t : c.T) t = dur(rng);
+  for (BoundaryState& j : c.junctions) {
+    j.velocity = {60 * unit(rng), 60 * unit(rng), 60 * unit(rng)};
+    j.acceleration = {400 * unit(rng), 400 * unit(rng), 400 * unit(rng)};
+    j.jerk = {800 * unit(rng), 800 * unit(rng), 800 * unit(rng)};
+  }
+  return c;
+}
+
 // The windowed problem: every window's Jacobian carried through the junction states (scaled,
 // normalised by the durations either side) to the job's variables, and the weighted gradient
 // by one adjoint per window; the same with a thread pool (the same numbers, bit for bit).
 TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
   std::mt19937 rng(77);
-  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   ThreadPool pool(2);
   for (Method method : {Method::k5455, Method::k545}) {
     for (int rep = 0; rep < 6; ++rep) {
       const int points = 11 + rep;
-      Eigen::MatrixXd via(points, 3);
-      for (int i = 0; i < points; ++i) {
-        for (int a = 0; a < 3; ++a) via(i, a) = pos(rng);
-      }
-      std::vector<double> T(points - 1);
-      for (double& t : T) t = dur(rng);
       std::vector<int> bounds = {0, 3, 7, points - 1};
       if (rep % 2 == 1) bounds = {0, 4, points - 1};
-      std::vector<BoundaryState> junctions(bounds.size());
-      for (BoundaryState& j : junctions) {
-        j.velocity = {60 * unit(rng), 60 * unit(rng), 60 * unit(rng)};
-        j.acceleration = {400 * unit(rng), 400 * unit(rng), 400 * unit(rng)};
-        j.jerk = {800 * unit(rng), 800 * unit(rng), 800 * unit(rng)};
-      }
+      const auto [via, T, junctions] = random_windowed_case(rng, points, bounds.size());
       BoundaryState start, end;
       if (rep >= 3) start.velocity = {10 * unit(rng), 0.0, 5.0};
       const Limits limits = Limits::symmetric(3, 225, 2400, 2400);
@@ -239,23 +251,12 @@ TEST(TimingGradient, WindowedProblemMatchesCentralDifferences) {
 // log-durations is an exact time scaling of the chunk, its ends included.
 TEST(TimingGradient, WindowedChunkWithFollowingEndsMatchesCentralDifferences) {
   std::mt19937 rng(1212);
-  std::uniform_real_distribution<double> pos(-200.0, 200.0), dur(0.3, 1.5), unit(-1.0, 1.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (Method method : {Method::k5455, Method::k545}) {
     for (int rep = 0; rep < 4; ++rep) {
       const int points = 11 + rep;
-      Eigen::MatrixXd via(points, 3);
-      for (int i = 0; i < points; ++i) {
-        for (int a = 0; a < 3; ++a) via(i, a) = pos(rng);
-      }
-      std::vector<double> T(points - 1);
-      for (double& t : T) t = dur(rng);
       const std::vector<int> bounds = {0, 4, points - 1};
-      std::vector<BoundaryState> junctions(bounds.size());
-      for (BoundaryState& j : junctions) {
-        j.velocity = {60 * unit(rng), 60 * unit(rng), 60 * unit(rng)};
-        j.acceleration = {400 * unit(rng), 400 * unit(rng), 400 * unit(rng)};
-        j.jerk = {800 * unit(rng), 800 * unit(rng), 800 * unit(rng)};
-      }
+      const auto [via, T, junctions] = random_windowed_case(rng, points, bounds.size());
       BoundaryState start = junctions.front(), end = junctions.back();
       if (method == Method::k545) end.jerk.clear();
       const bool follow_start = rep != 1, follow_end = rep != 2;
