@@ -20,6 +20,18 @@ double ratio(const poly::Coefficients& c, int r, double h, double lo, double hi)
   return q;
 }
 
+// Ascending insertion sort of the first m entries. At most kMaxStopAxes knots: std::sort's
+// introsort buys nothing here, and GCC's -Warray-bounds misreads its unrolled paths over a
+// fixed-size std::array as reaching past the end.
+void sort_knots(std::array<double, kMaxStopSegments>& knots, int m) {
+  for (int i = 1; i < m; ++i) {
+    const double x = knots[i];
+    int k = i;
+    for (; k > 0 && knots[k - 1] > x; --k) knots[k] = knots[k - 1];
+    knots[k] = x;
+  }
+}
+
 }  // namespace
 
 AxisState ControlledStop::state(int axis, double t) const {
@@ -108,7 +120,7 @@ ControlledStop plan_controlled_stop(std::span<const AxisMotion> start, const Lim
   for (int i = 0; i < n; ++i) {
     if (t_zero[i] > 0.0) knots[m++] = t_zero[i];
   }
-  std::sort(knots.begin(), knots.begin() + m);
+  sort_knots(knots, m);
   m = static_cast<int>(
       std::unique(knots.begin(), knots.begin() + m,
                   [](double x, double y) { return std::fabs(x - y) <= 1e-12 * y; }) -

@@ -118,6 +118,26 @@ TEST(ControlledStop, ReportsAStateNoStopCanMeet) {
   EXPECT_GT(stop.duration_s, 0.0);  // still a ramp, the least violating one
 }
 
+TEST(ControlledStop, KnotsComeOutSortedAndDistinct) {
+  // Six axes whose accelerations reach zero at 0.6, 0.1, 0.4, 0.1, 0.3 and 0.5 s (|a| / J): the
+  // shared knots are those times ascending, the repeated 0.1 once, then the braking segment.
+  const double jerk = 1000.0;
+  const double zero_at[] = {0.6, 0.1, 0.4, 0.1, 0.3, 0.5};
+  std::vector<AxisMotion> s;
+  for (double t : zero_at) s.push_back({0.0, 0.0, t * jerk});
+  const ControlledStop stop = plan_controlled_stop(s, Limits::symmetric(6, 1e4, 1e4, jerk));
+  const double expected[] = {0.1, 0.3, 0.4, 0.5, 0.6};
+  ASSERT_EQ(stop.segments, 6);
+  double knot = 0.0;
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_GT(stop.durations[k], 0.0) << k;
+    knot += stop.durations[k];
+    EXPECT_NEAR(knot, expected[k], 1e-12) << k;
+  }
+  EXPECT_GT(stop.durations[5], 0.0);  // the braking segment
+  EXPECT_NEAR(stop.duration_s, 0.6 + stop.durations[5], 1e-12);
+}
+
 TEST(ControlledStop, FasterLimitsGiveShorterStops) {
   const std::vector<AxisMotion> s = {{0.0, 100.0, 0.0}, {0.0, -50.0, 200.0}, {0.0, 0.0, 0.0}};
   const ControlledStop slow = plan_controlled_stop(s, Limits::symmetric(3, 225, 1000, 2000));
