@@ -23,7 +23,7 @@ gantry_warnings(gantry_sim)
 # The program's control socket (I/O, kept out of the pure library; tested in tests/sim).
 add_library(gantry_sim_control STATIC src/control_socket.cpp)
 target_include_directories(gantry_sim_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gantry_sim_control PUBLIC gantry_unix_socket)
+target_link_libraries(gantry_sim_control PUBLIC gantry_unix_socket gantry_result)
 gantry_warnings(gantry_sim_control)
 
 add_executable(gantry-sim src/main.cpp)

@@ -38,19 +38,17 @@ Result<FetchedTrace> fetch_trace(ControlClient& client, double timeout_s,
       continue;
     }
     deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-    std::string why;
     if (m->type == proto::ControlType::kTraceHeader) {
-      auto h = proto::decode_trace_header(m->payload, &why);
-      if (!h) return fail(why);
-      t.header = std::move(*h);
+      auto h = proto::decode_trace_header(m->payload);
+      if (!h) return fail(h.error().message);
+      t.header = std::move(h).value();
       t.rows.reserve(t.header.rows);
       have_header = true;
     } else if (m->type == proto::ControlType::kTraceRows) {
       if (!have_header) return fail("trace rows before the trace header");
-      if (!proto::decode_trace_rows(m->payload, static_cast<int>(t.header.axes.size()), &t.rows,
-                                    &why)) {
-        return fail(why);
-      }
+      const Status rows =
+          proto::decode_trace_rows(m->payload, static_cast<int>(t.header.axes.size()), &t.rows);
+      if (!rows) return fail(rows.message());
     } else if (m->type == proto::ControlType::kTraceEnd) {
       const auto n = proto::decode_trace_end(m->payload);
       if (!have_header || !n || *n != t.rows.size() || *n != t.header.rows) {

@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <cstring>
+#include <utility>
 
 namespace gantry::daemon::protocol {
 
@@ -12,6 +13,8 @@ constexpr std::uint8_t kFromRing = 1, kEnabled = 2, kSent = 4, kMoving = 8;
 constexpr std::size_t kRowFixed = 4 + 4 + 1 + 1 + 1 + 1 + 8 + 8;
 constexpr std::size_t kRowPerAxis = 4 * 8 + 4 + 4;
 constexpr std::size_t kHeaderFixed = 1 + 1 + 2 + 6 * 4 + 1;
+
+Error bad(std::string message) { return {ErrorCode::kBadInput, std::move(message)}; }
 
 struct Writer {
   std::vector<std::uint8_t>& out;
@@ -111,23 +114,19 @@ std::vector<std::uint8_t> encode_trace_end(std::uint32_t rows) {
   return out;
 }
 
-std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> payload,
-                                               std::string* error) {
+Result<TraceHeader> decode_trace_header(std::span<const std::uint8_t> payload) {
   Reader r{payload};
   if (!r.ok(kHeaderFixed)) {
-    *error = "trace header of " + std::to_string(payload.size()) + " bytes, too short";
-    return std::nullopt;
+    return bad("trace header of " + std::to_string(payload.size()) + " bytes, too short");
   }
   const std::uint8_t format = r.u8();
   if (format != kTraceFormat) {
-    *error =
-        "trace format " + std::to_string(format) + ", expected " + std::to_string(kTraceFormat);
-    return std::nullopt;
+    return bad("trace format " + std::to_string(format) + ", expected " +
+               std::to_string(kTraceFormat));
   }
   const int axes = r.u8();
   if (axes < 1 || axes > kMaxAxes) {
-    *error = "trace of " + std::to_string(axes) + " axes (1.." + std::to_string(kMaxAxes) + ")";
-    return std::nullopt;
+    return bad("trace of " + std::to_string(axes) + " axes (1.." + std::to_string(kMaxAxes) + ")");
   }
   r.at += 2;
   TraceHeader h;
@@ -140,8 +139,7 @@ std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> pay
   h.complete = r.u8() != 0;
   for (int a = 0; a < axes; ++a) {
     if (!r.ok(14)) {
-      *error = "trace header cut short in axis " + std::to_string(a);
-      return std::nullopt;
+      return bad("trace header cut short in axis " + std::to_string(a));
     }
     TraceAxis ax;
     ax.counts_per_mm = r.f64();
@@ -149,8 +147,7 @@ std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> pay
     ax.sign = r.u8() ? -1 : 1;
     const std::size_t n = r.u8();
     if (!r.ok(n)) {
-      *error = "trace header cut short in axis " + std::to_string(a) + "'s name";
-      return std::nullopt;
+      return bad("trace header cut short in axis " + std::to_string(a) + "'s name");
     }
     ax.name.assign(payload.begin() + static_cast<std::ptrdiff_t>(r.at),
                    payload.begin() + static_cast<std::ptrdiff_t>(r.at + n));
@@ -158,30 +155,26 @@ std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> pay
     h.axes.push_back(ax);
   }
   if (r.at != payload.size()) {
-    *error = "trace header: " + std::to_string(payload.size() - r.at) + " bytes too many";
-    return std::nullopt;
+    return bad("trace header: " + std::to_string(payload.size() - r.at) + " bytes too many");
   }
   return h;
 }
 
-bool decode_trace_rows(std::span<const std::uint8_t> payload, int axes, std::vector<TraceRow>* out,
-                       std::string* error) {
+Status decode_trace_rows(std::span<const std::uint8_t> payload, int axes,
+                         std::vector<TraceRow>* out) {
   Reader r{payload};
   if (!r.ok(8)) {
-    *error = "trace rows: chunk of " + std::to_string(payload.size()) + " bytes, too short";
-    return false;
+    return bad("trace rows: chunk of " + std::to_string(payload.size()) + " bytes, too short");
   }
   const std::uint32_t first = r.u32();
   const std::uint32_t n = r.u32();
   if (first != out->size()) {
-    *error = "trace rows: chunk starts at row " + std::to_string(first) + ", expected " +
-             std::to_string(out->size());
-    return false;
+    return bad("trace rows: chunk starts at row " + std::to_string(first) + ", expected " +
+               std::to_string(out->size()));
   }
   if (payload.size() - 8 != std::size_t{n} * trace_row_bytes(axes)) {
-    *error = "trace rows: " + std::to_string(payload.size() - 8) + " bytes for " +
-             std::to_string(n) + " rows of " + std::to_string(trace_row_bytes(axes));
-    return false;
+    return bad("trace rows: " + std::to_string(payload.size() - 8) + " bytes for " +
+               std::to_string(n) + " rows of " + std::to_string(trace_row_bytes(axes)));
   }
   for (std::uint32_t i = 0; i < n; ++i) {
     TraceRow row;
@@ -208,7 +201,7 @@ bool decode_trace_rows(std::span<const std::uint8_t> payload, int axes, std::vec
     }
     out->push_back(row);
   }
-  return true;
+  return Status::ok();
 }
 
 std::optional<std::uint32_t> decode_trace_end(std::span<const std::uint8_t> payload) {

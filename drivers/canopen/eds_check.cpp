@@ -175,13 +175,12 @@ std::vector<std::string> Checker::run() {
   for (std::uint16_t index : kRequiredObjects) {
     need(index, 0, "a CSP drive of this master needs it");
   }
-  std::string error;
-  const std::vector<BootStep> steps = NodeBoot::plan(setup_, &error);
-  if (steps.empty()) {
-    refuse(error);
+  const Result<std::vector<BootStep>> steps = NodeBoot::plan(setup_);
+  if (!steps) {
+    refuse(steps.error().message);
     return refusals_;
   }
-  for (const BootStep& s : steps) {
+  for (const BootStep& s : steps.value()) {
     if (s.kind == BootStepKind::kNmt) continue;
     const bool mapping =
         s.kind == BootStepKind::kWrite && (is_rpdo_mapping(s.index) || is_tpdo_mapping(s.index));

@@ -56,15 +56,13 @@ const char* to_string(BootPhase phase) {
   return "unknown";
 }
 
-std::vector<BootStep> NodeBoot::plan(const DriveSetup& c, std::string* error) {
+Result<std::vector<BootStep>> NodeBoot::plan(const DriveSetup& c) {
   std::vector<BootStep> s;
   const auto period = interpolation_period(c.cycle_period_us);
   if (!period) {
-    if (error) {
-      *error = "cycle period of " + std::to_string(c.cycle_period_us) +
-               " us cannot be written to 0x60C2 (units must fit one byte)";
-    }
-    return s;
+    return Error{ErrorCode::kBadInput,
+                 "cycle period of " + std::to_string(c.cycle_period_us) +
+                     " us cannot be written to 0x60C2 (units must fit one byte)"};
   }
   auto read = [&](std::string name, std::uint16_t index, std::uint8_t sub, BootCheck check) {
     s.push_back({std::move(name), BootStepKind::kRead, index, sub, 0, 0, check, {}});
@@ -148,7 +146,14 @@ std::vector<BootStep> NodeBoot::plan(const DriveSetup& c, std::string* error) {
   return s;
 }
 
-NodeBoot::NodeBoot(const DriveSetup& setup) : setup_(setup), steps_(plan(setup, &plan_error_)) {}
+NodeBoot::NodeBoot(const DriveSetup& setup) : setup_(setup) {
+  Result<std::vector<BootStep>> steps = plan(setup);
+  if (steps) {
+    steps_ = std::move(steps).value();
+  } else {
+    plan_error_ = steps.error().message;
+  }
+}
 
 void NodeBoot::start(std::int64_t) {
   ++epoch_;

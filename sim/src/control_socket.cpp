@@ -9,7 +9,7 @@
 
 namespace gantry::sim {
 
-std::unique_ptr<ControlSocket> ControlSocket::open(const std::string& path, std::string* error) {
+Result<std::unique_ptr<ControlSocket>> ControlSocket::open(const std::string& path) {
   // 0600 from the start: bound through a umask (the simulator is single-threaded here).
   auto bound = unix_socket::bind_socket_file(path, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0600);
   using F = unix_socket::BindFailure;
@@ -18,28 +18,23 @@ std::unique_ptr<ControlSocket> ControlSocket::open(const std::string& path, std:
     case F::kNone:
       break;
     case F::kBadPath:
-      *error = "control socket: the path must have 1..107 characters";
-      return nullptr;
+      return Error{ErrorCode::kBadInput, "control socket: the path must have 1..107 characters"};
     case F::kNotASocket:
-      *error = where + "exists and is not a socket; it is left alone";
-      return nullptr;
+      return Error{ErrorCode::kUnavailable, where + "exists and is not a socket; it is left alone"};
     case F::kInUse:
-      *error = where + "another process uses it (a second gantry-sim?)";
-      return nullptr;
+      return Error{ErrorCode::kUnavailable,
+                   where + "another process uses it (a second gantry-sim?)"};
     case F::kNoFolder:
-      *error = where + "its folder does not exist";
-      return nullptr;
+      return Error{ErrorCode::kNotFound, where + "its folder does not exist"};
     case F::kSystem:
-      *error = where + bound.detail;
-      return nullptr;
+      return Error{ErrorCode::kSystem, where + bound.detail};
   }
   std::unique_ptr<ControlSocket> s(new ControlSocket());
   s->file_ = bound.file;
   const int on = 1;
   // Every datagram then carries its sender's credentials, checked in receive().
   if (::setsockopt(s->file_.fd, SOL_SOCKET, SO_PASSCRED, &on, sizeof on) != 0) {
-    *error = where + "SO_PASSCRED: " + std::strerror(errno);
-    return nullptr;
+    return Error{ErrorCode::kSystem, where + "SO_PASSCRED: " + std::strerror(errno)};
   }
   return s;
 }

@@ -14,13 +14,16 @@
 #include <optional>
 #include <string>
 
+#include "gantry/result.hpp"
 #include "gantry/unix_socket/socket_file.hpp"
 
 namespace gantry::sim {
 
 class ControlSocket {
  public:
-  static std::unique_ptr<ControlSocket> open(const std::string& path, std::string* error);
+  // kBadInput for a path a socket cannot have, kUnavailable for a path in use or not a socket,
+  // kNotFound for a missing folder, kSystem for what else the kernel refuses.
+  static Result<std::unique_ptr<ControlSocket>> open(const std::string& path);
   ~ControlSocket();
   ControlSocket(const ControlSocket&) = delete;
   ControlSocket& operator=(const ControlSocket&) = delete;

@@ -253,8 +253,9 @@ int parse_options(int argc, char** argv, Options* o) {
       if (value.empty()) return fail("--interface needs a name");
       o->interface = value;
     } else if (arg == "--nodes") {
-      std::string error;
-      if (!gantry::sim::parse_node_list(value, &o->nodes, &error)) return fail("--nodes: " + error);
+      auto nodes = gantry::sim::parse_node_list(value);
+      if (!nodes) return fail("--nodes: " + nodes.error().message);
+      o->nodes = std::move(nodes).value();
     } else if (arg == "--record") {
       if (value.empty()) return fail("--record needs a path");
       o->record_path = value;
@@ -329,9 +330,11 @@ int parse_options(int argc, char** argv, Options* o) {
 // mode 0600, senders checked, only its own socket removed).
 class ControlChannel {
  public:
-  bool open_socket(const std::string& path, std::string* error) {
-    socket_ = gantry::sim::ControlSocket::open(path, error);
-    return socket_ != nullptr;
+  gantry::Status open_socket(const std::string& path) {
+    auto opened = gantry::sim::ControlSocket::open(path);
+    if (!opened) return opened.status();
+    socket_ = std::move(opened).value();
+    return gantry::Status::ok();
   }
 
   int socket_fd() const { return socket_ ? socket_->fd() : -1; }
@@ -436,17 +439,17 @@ int main(int argc, char** argv) {
 
   ControlChannel control;
   if (!opt.control_path.empty()) {
-    std::string error;
-    if (!control.open_socket(opt.control_path, &error)) {
-      std::fprintf(stderr, "gantry-sim: %s\n", error.c_str());
+    const gantry::Status socket = control.open_socket(opt.control_path);
+    if (!socket) {
+      std::fprintf(stderr, "gantry-sim: %s\n", socket.message().c_str());
       return 1;
     }
   }
   if (opt.record_path.size()) {
     // Fail now rather than after a long run: the record must be writable.
-    std::string error;
-    if (!gantry::sim::write_csv({}, opt.record_path, &error)) {
-      std::fprintf(stderr, "gantry-sim: --record: %s\n", error.c_str());
+    const gantry::Status writable = gantry::sim::write_csv({}, opt.record_path);
+    if (!writable) {
+      std::fprintf(stderr, "gantry-sim: --record: %s\n", writable.message().c_str());
       return 1;
     }
   }
@@ -462,9 +465,9 @@ int main(int argc, char** argv) {
     configs.push_back(c);
   }
   for (const auto& [option, value] : opt.power) {
-    std::string error;
-    if (!gantry::sim::apply_power_option(option, value, &configs, &error)) {
-      std::fprintf(stderr, "gantry-sim: %s (see --help)\n", error.c_str());
+    const gantry::Status applied = gantry::sim::apply_power_option(option, value, &configs);
+    if (!applied) {
+      std::fprintf(stderr, "gantry-sim: %s (see --help)\n", applied.message().c_str());
       return 2;
     }
   }
@@ -536,9 +539,9 @@ int main(int argc, char** argv) {
   int status = 0;
   const auto record = net.merged_record();
   if (!opt.record_path.empty()) {
-    std::string error;
-    if (!gantry::sim::write_csv(record, opt.record_path, &error)) {
-      std::fprintf(stderr, "gantry-sim: %s\n", error.c_str());
+    const gantry::Status written = gantry::sim::write_csv(record, opt.record_path);
+    if (!written) {
+      std::fprintf(stderr, "gantry-sim: %s\n", written.message().c_str());
       status = 1;
     }
   }

@@ -179,8 +179,8 @@ constexpr const char* kHelp =
 
 }  // namespace
 
-bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, std::string* error) {
-  nodes->clear();
+Result<std::vector<std::uint8_t>> parse_node_list(std::string_view text) {
+  std::vector<std::uint8_t> nodes;
   std::size_t i = 0;
   while (i <= text.size()) {
     std::size_t j = text.find(',', i);
@@ -188,17 +188,16 @@ bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, st
     const std::string_view item = text.substr(i, j - i);
     std::uint64_t v = 0;
     if (!parse_uint(item, 127, &v) || v == 0) {
-      *error = "bad node id '" + std::string(item) + "' (expected 1..127)";
-      return false;
+      return Error{ErrorCode::kBadInput,
+                   "bad node id '" + std::string(item) + "' (expected 1..127)"};
     }
-    if (std::find(nodes->begin(), nodes->end(), v) != nodes->end()) {
-      *error = "node id " + std::to_string(v) + " given twice";
-      return false;
+    if (std::find(nodes.begin(), nodes.end(), v) != nodes.end()) {
+      return Error{ErrorCode::kBadInput, "node id " + std::to_string(v) + " given twice"};
     }
-    nodes->push_back(static_cast<std::uint8_t>(v));
+    nodes.push_back(static_cast<std::uint8_t>(v));
     i = j + 1;
   }
-  return true;
+  return nodes;
 }
 
 std::string run_control_command(Network& network, std::string_view line, std::int64_t now_ns,

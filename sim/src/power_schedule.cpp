@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <utility>
 
 namespace gantry::sim {
 
@@ -35,40 +36,38 @@ bool parse_seconds(std::string_view s, std::int64_t* ns) {
   return true;
 }
 
+Error bad(std::string message) { return {ErrorCode::kBadInput, std::move(message)}; }
+
 }  // namespace
 
-bool apply_power_option(std::string_view option, std::string_view value,
-                        std::vector<DriveConfig>* drives, std::string* error) {
+Status apply_power_option(std::string_view option, std::string_view value,
+                          std::vector<DriveConfig>* drives) {
   const std::string name(option);
   const auto parts = split(value, ':');
   const bool late = option == "--late", absent = option == "--absent",
              vanish = option == "--vanish";
   const std::size_t want_min = absent ? 1 : 2, want_max = vanish ? 3 : want_min;
   if ((!late && !absent && !vanish) || parts.size() < want_min || parts.size() > want_max) {
-    *error = name + ": '" + std::string(value) + "' is not " +
-             (late     ? "NODE:SECONDS"
-              : absent ? "NODE"
-                       : "NODE:AT[:FOR]");
-    return false;
+    return bad(name + ": '" + std::string(value) + "' is not " +
+               (late     ? "NODE:SECONDS"
+                : absent ? "NODE"
+                         : "NODE:AT[:FOR]"));
   }
   unsigned node = 0;
   if (!parse_node(parts[0], &node)) {
-    *error = name + ": '" + std::string(parts[0]) + "' is not a node id (1..127)";
-    return false;
+    return bad(name + ": '" + std::string(parts[0]) + "' is not a node id (1..127)");
   }
   DriveConfig* d = nullptr;
   for (DriveConfig& c : *drives) {
     if (c.node_id == node) d = &c;
   }
   if (!d) {
-    *error = name + ": node " + std::to_string(node) + " is not simulated (see --nodes)";
-    return false;
+    return bad(name + ": node " + std::to_string(node) + " is not simulated (see --nodes)");
   }
   std::int64_t t[2] = {0, -1};
   for (std::size_t i = 1; i < parts.size(); ++i) {
     if (!parse_seconds(parts[i], &t[i - 1])) {
-      *error = name + ": '" + std::string(parts[i]) + "' is not a number of seconds (0..1e6)";
-      return false;
+      return bad(name + ": '" + std::string(parts[i]) + "' is not a number of seconds (0..1e6)");
     }
   }
   if (late) d->power_on_ns = t[0];
@@ -77,7 +76,7 @@ bool apply_power_option(std::string_view option, std::string_view value,
     d->power_off_ns = t[0];
     d->power_off_for_ns = parts.size() == 3 ? t[1] : -1;
   }
-  return true;
+  return Status::ok();
 }
 
 }  // namespace gantry::sim

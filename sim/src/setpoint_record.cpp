@@ -6,13 +6,10 @@
 
 namespace gantry::sim {
 
-bool write_csv(const std::vector<SetpointSample>& samples, const std::string& path,
-               std::string* error) {
+Status write_csv(const std::vector<SetpointSample>& samples, const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) {
-    *error = "cannot open " + path + ": " + std::strerror(errno);
-    return false;
-  }
+  if (f == nullptr)
+    return {ErrorCode::kSystem, "cannot open " + path + ": " + std::strerror(errno)};
   std::fputs("node,sync,time_ns,target,actual,followed\n", f);
   for (const SetpointSample& s : samples) {
     std::fprintf(f, "%u,%llu,%lld,%d,%d,%d\n", unsigned{s.node},
@@ -21,10 +18,9 @@ bool write_csv(const std::vector<SetpointSample>& samples, const std::string& pa
   }
   const bool ok = std::ferror(f) == 0;
   if (std::fclose(f) != 0 || !ok) {
-    *error = "cannot write " + path + ": " + std::strerror(errno);
-    return false;
+    return {ErrorCode::kSystem, "cannot write " + path + ": " + std::strerror(errno)};
   }
-  return true;
+  return Status::ok();
 }
 
 }  // namespace gantry::sim

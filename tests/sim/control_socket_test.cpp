@@ -60,9 +60,9 @@ class SimControlSocket : public ::testing::Test {
 };
 
 TEST_F(SimControlSocket, IsMode0600AndAnswersItsOwnUser) {
-  std::string error;
-  auto c = ControlSocket::open(path_, &error);
-  ASSERT_TRUE(c) << error;
+  auto opened = ControlSocket::open(path_);
+  ASSERT_TRUE(opened) << opened.error().message;
+  std::unique_ptr<ControlSocket> c = std::move(opened).value();
   struct stat st {};
   ASSERT_EQ(::lstat(path_.c_str(), &st), 0);
   EXPECT_TRUE(S_ISSOCK(st.st_mode));
@@ -84,17 +84,20 @@ TEST_F(SimControlSocket, IsMode0600AndAnswersItsOwnUser) {
 
 TEST_F(SimControlSocket, NeverRemovesWhatIsNotItsSocket) {
   std::ofstream(path_) << "keep me\n";
-  std::string error;
-  EXPECT_FALSE(ControlSocket::open(path_, &error));
-  EXPECT_EQ(error, "control socket " + path_ + ": exists and is not a socket; it is left alone");
+  const auto refused = ControlSocket::open(path_);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::kUnavailable);
+  EXPECT_EQ(refused.error().message,
+            "control socket " + path_ + ": exists and is not a socket; it is left alone");
   EXPECT_TRUE(fs::is_regular_file(path_));
   fs::remove(path_);
   {
-    auto c = ControlSocket::open(path_, &error);
-    ASSERT_TRUE(c) << error;
-    std::string second_error;
-    EXPECT_FALSE(ControlSocket::open(path_, &second_error));  // bound by `c`: not taken over
-    EXPECT_NE(second_error.find("another process uses it"), std::string::npos) << second_error;
+    const auto c = ControlSocket::open(path_);
+    ASSERT_TRUE(c) << c.error().message;
+    const auto second = ControlSocket::open(path_);  // bound by `c`: not taken over
+    ASSERT_FALSE(second);
+    EXPECT_NE(second.error().message.find("another process uses it"), std::string::npos)
+        << second.error().message;
     fs::remove(path_);
     std::ofstream(path_) << "placed later\n";
   }
@@ -109,15 +112,15 @@ TEST_F(SimControlSocket, ReplacesALeftOverSocket) {
   std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
   ASSERT_EQ(::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
   ::close(s);  // the file stays, nobody is bound
-  std::string error;
-  EXPECT_TRUE(ControlSocket::open(path_, &error)) << error;
+  const auto c = ControlSocket::open(path_);
+  EXPECT_TRUE(c) << c.error().message;
 }
 
 TEST_F(SimControlSocket, AnotherUserIsRefused) {
   if (::geteuid() != 0) GTEST_SKIP() << "needs root to send as another user (CI runs as root)";
-  std::string error;
-  auto c = ControlSocket::open(path_, &error);
-  ASSERT_TRUE(c);
+  auto opened = ControlSocket::open(path_);
+  ASSERT_TRUE(opened) << opened.error().message;
+  std::unique_ptr<ControlSocket> c = std::move(opened).value();
   ::chmod(dir_.c_str(), 0777);
   ::chmod(path_.c_str(), 0666);  // past the file mode: the sender check still refuses
   const pid_t child = ::fork();

@@ -145,16 +145,20 @@ TEST_F(Control, BadCommandsAreRefusedWithAReason) {
 }
 
 TEST(NodeList, ParsesAndRejects) {
-  std::vector<std::uint8_t> nodes;
-  std::string error;
-  ASSERT_TRUE(parse_node_list("1,2,3", &nodes, &error));
-  EXPECT_EQ(nodes, (std::vector<std::uint8_t>{1, 2, 3}));
-  ASSERT_TRUE(parse_node_list("0x10,127", &nodes, &error));
-  EXPECT_EQ(nodes, (std::vector<std::uint8_t>{16, 127}));
+  auto nodes = parse_node_list("1,2,3");
+  ASSERT_TRUE(nodes) << nodes.error().message;
+  EXPECT_EQ(nodes.value(), (std::vector<std::uint8_t>{1, 2, 3}));
+  nodes = parse_node_list("0x10,127");
+  ASSERT_TRUE(nodes) << nodes.error().message;
+  EXPECT_EQ(nodes.value(), (std::vector<std::uint8_t>{16, 127}));
   for (const char* bad : {"", "0", "128", "1,,2", "1,1", "a", "1,2,"}) {
-    EXPECT_FALSE(parse_node_list(bad, &nodes, &error)) << bad;
-    EXPECT_FALSE(error.empty());
+    nodes = parse_node_list(bad);
+    ASSERT_FALSE(nodes) << bad;
+    EXPECT_EQ(nodes.error().code, ErrorCode::kBadInput) << bad;
+    EXPECT_FALSE(nodes.error().message.empty());
   }
+  EXPECT_EQ(parse_node_list("1,1").error().message, "node id 1 given twice");
+  EXPECT_EQ(parse_node_list("1,128").error().message, "bad node id '128' (expected 1..127)");
 }
 
 }  // namespace

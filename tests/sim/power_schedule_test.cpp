@@ -29,9 +29,8 @@ std::vector<int> boot_ups(const can::FrameVector& out) {
 
 TEST(PowerSchedule, LateAbsentAndVanishingNodesBootWhenTheirSupplySaysSo) {
   auto drives = three();
-  std::string error;
-  ASSERT_TRUE(apply_power_option("--late", "3:1", &drives, &error)) << error;
-  ASSERT_TRUE(apply_power_option("--vanish", "2:0.5:1", &drives, &error)) << error;
+  ASSERT_TRUE(apply_power_option("--late", "3:1", &drives).is_ok());
+  ASSERT_TRUE(apply_power_option("--vanish", "2:0.5:1", &drives).is_ok());
   Network net(drives);
   can::FrameVector out;
   const std::int64_t t0 = 1000 * kMs;
@@ -70,8 +69,7 @@ TEST(PowerSchedule, LateAbsentAndVanishingNodesBootWhenTheirSupplySaysSo) {
 
 TEST(PowerSchedule, AnAbsentNodeNeverBoots) {
   auto drives = three();
-  std::string error;
-  ASSERT_TRUE(apply_power_option("--absent", "1", &drives, &error)) << error;
+  ASSERT_TRUE(apply_power_option("--absent", "1", &drives).is_ok());
   Network net(drives);
   can::FrameVector out;
   net.start(0, out);
@@ -82,15 +80,15 @@ TEST(PowerSchedule, AnAbsentNodeNeverBoots) {
 
 TEST(PowerSchedule, BadOptionsAreRefusedWithTheReason) {
   auto drives = three();
-  std::string error;
-  EXPECT_FALSE(apply_power_option("--late", "3", &drives, &error));
-  EXPECT_EQ(error, "--late: '3' is not NODE:SECONDS");
-  EXPECT_FALSE(apply_power_option("--late", "9:1", &drives, &error));
-  EXPECT_EQ(error, "--late: node 9 is not simulated (see --nodes)");
-  EXPECT_FALSE(apply_power_option("--vanish", "2:-1", &drives, &error));
-  EXPECT_EQ(error, "--vanish: '-1' is not a number of seconds (0..1e6)");
-  EXPECT_FALSE(apply_power_option("--absent", "0", &drives, &error));
-  EXPECT_EQ(error, "--absent: '0' is not a node id (1..127)");
+  auto refusal = [&](std::string_view option, std::string_view value) {
+    const Status st = apply_power_option(option, value, &drives);
+    EXPECT_EQ(st.code(), ErrorCode::kBadInput) << option << " " << value;
+    return st.message();
+  };
+  EXPECT_EQ(refusal("--late", "3"), "--late: '3' is not NODE:SECONDS");
+  EXPECT_EQ(refusal("--late", "9:1"), "--late: node 9 is not simulated (see --nodes)");
+  EXPECT_EQ(refusal("--vanish", "2:-1"), "--vanish: '-1' is not a number of seconds (0..1e6)");
+  EXPECT_EQ(refusal("--absent", "0"), "--absent: '0' is not a node id (1..127)");
 }
 
 }  // namespace

@@ -84,16 +84,17 @@ TEST(SetpointRecord, NetworkMergesByTimeAndWritesCsv) {
   EXPECT_EQ(merged[1].node, 2);
   EXPECT_EQ(merged[5].target, 302);
   const std::string path = ::testing::TempDir() + "/sim_record_test.csv";
-  std::string error;
-  ASSERT_TRUE(write_csv(merged, path, &error)) << error;
+  const Status written = write_csv(merged, path);
+  ASSERT_TRUE(written) << written.message();
   std::ifstream in(path);
   std::stringstream text;
   text << in.rdbuf();
   EXPECT_EQ(text.str().substr(0, text.str().find('\n')),
             "node,sync,time_ns,target,actual,followed");
   EXPECT_NE(text.str().find("\n1,1,1000000,101,0,0\n"), std::string::npos) << text.str();
-  EXPECT_FALSE(write_csv(merged, "/nonexistent-dir/x.csv", &error));
-  EXPECT_NE(error.find("/nonexistent-dir/x.csv"), std::string::npos);
+  const Status refused = write_csv(merged, "/nonexistent-dir/x.csv");
+  EXPECT_EQ(refused.code(), ErrorCode::kSystem);
+  EXPECT_NE(refused.message().find("/nonexistent-dir/x.csv"), std::string::npos);
 }
 
 TEST(Network, EveryDriveSeesEveryFrameAndAnswersOnlyForItself) {

@@ -44,24 +44,23 @@ TEST(TraceMessage, AHeaderDecodesToWhatWasEncoded) {
   h.lost = 3;
   h.complete = true;
   h.axes = {{"x", 1000.0, 1, 0}, {"y", 4096.0 / 5.0, -1, -123456}, {"z", 0.5, 1, 2'000'000'000}};
-  std::string why;
   const auto bytes = encode_trace_header(h);
-  const auto back = decode_trace_header(bytes, &why);
-  ASSERT_TRUE(back) << why;
-  EXPECT_EQ(*back, h);
-  EXPECT_DOUBLE_EQ(back->axes[1].to_mm(-123456 - 8192), 10.0);
+  const auto back = decode_trace_header(bytes);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back.value(), h);
+  EXPECT_DOUBLE_EQ(back.value().axes[1].to_mm(-123456 - 8192), 10.0);
 }
 
 TEST(TraceMessage, RowsDecodeBitForBitInChunks) {
   std::vector<TraceRow> rows;
   for (std::uint32_t i = 0; i < 300; ++i) rows.push_back(row(i));
   std::vector<TraceRow> got;
-  std::string why;
   for (std::uint32_t first = 0; first < rows.size(); first += 128) {
     const std::size_t n = std::min<std::size_t>(128, rows.size() - first);
     const auto bytes = encode_trace_rows(first, std::span(rows).subspan(first, n), 3);
     EXPECT_EQ(bytes.size(), 8 + n * trace_row_bytes(3));
-    ASSERT_TRUE(decode_trace_rows(bytes, 3, &got, &why)) << why;
+    const Status st = decode_trace_rows(bytes, 3, &got);
+    ASSERT_TRUE(st) << st.message();
   }
   ASSERT_EQ(got.size(), rows.size());
   for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(got[i], rows[i]) << "row " << i;
@@ -74,41 +73,46 @@ TEST(TraceMessage, TwoAxesCarryTwoAxes) {
   r.target[2] = r.actual[2] = 0;
   r.actual_valid[2] = false;
   std::vector<TraceRow> got;
-  std::string why;
   const auto bytes = encode_trace_rows(0, std::span(&r, 1), 2);
   EXPECT_EQ(bytes.size(), 8 + trace_row_bytes(2));
-  ASSERT_TRUE(decode_trace_rows(bytes, 2, &got, &why)) << why;
+  const Status st = decode_trace_rows(bytes, 2, &got);
+  ASSERT_TRUE(st) << st.message();
   EXPECT_EQ(got.at(0), r);
 }
 
 TEST(TraceMessage, WhatIsNotATraceIsRefusedByName) {
-  std::string why;
-  EXPECT_FALSE(decode_trace_header(std::vector<std::uint8_t>(5, 0), &why));
-  EXPECT_EQ(why, "trace header of 5 bytes, too short");
+  // The refusal of a header, or "" when it decodes.
+  auto header_error = [](std::span<const std::uint8_t> bytes) {
+    const auto h = decode_trace_header(bytes);
+    if (h) return std::string();
+    EXPECT_EQ(h.error().code, ErrorCode::kBadInput);
+    return h.error().message;
+  };
+  EXPECT_EQ(header_error(std::vector<std::uint8_t>(5, 0)), "trace header of 5 bytes, too short");
   TraceHeader h;
   h.axes = {{"x", 1000.0, 1, 0}};
   auto bytes = encode_trace_header(h);
   bytes[0] = 9;
-  EXPECT_FALSE(decode_trace_header(bytes, &why));
-  EXPECT_EQ(why, "trace format 9, expected 2");
+  EXPECT_EQ(header_error(bytes), "trace format 9, expected 2");
   bytes = encode_trace_header(h);
   bytes[1] = 7;
-  EXPECT_FALSE(decode_trace_header(bytes, &why));
-  EXPECT_EQ(why, "trace of 7 axes (1..6)");
+  EXPECT_EQ(header_error(bytes), "trace of 7 axes (1..6)");
   bytes = encode_trace_header(h);
   bytes.pop_back();
-  EXPECT_FALSE(decode_trace_header(bytes, &why));
-  EXPECT_EQ(why, "trace header cut short in axis 0's name");
+  EXPECT_EQ(header_error(bytes), "trace header cut short in axis 0's name");
 
   std::vector<TraceRow> got;
   const TraceRow r = row(1);
   auto chunk = encode_trace_rows(1, std::span(&r, 1), 3);
-  EXPECT_FALSE(decode_trace_rows(chunk, 3, &got, &why));
-  EXPECT_EQ(why, "trace rows: chunk starts at row 1, expected 0");
+  Status st = decode_trace_rows(chunk, 3, &got);
+  EXPECT_FALSE(st);
+  EXPECT_EQ(st.code(), ErrorCode::kBadInput);
+  EXPECT_EQ(st.message(), "trace rows: chunk starts at row 1, expected 0");
   chunk = encode_trace_rows(0, std::span(&r, 1), 3);
   chunk.pop_back();
-  EXPECT_FALSE(decode_trace_rows(chunk, 3, &got, &why));
-  EXPECT_EQ(why, "trace rows: 147 bytes for 1 rows of 148");
+  st = decode_trace_rows(chunk, 3, &got);
+  EXPECT_FALSE(st);
+  EXPECT_EQ(st.message(), "trace rows: 147 bytes for 1 rows of 148");
   EXPECT_TRUE(got.empty());
   EXPECT_FALSE(decode_trace_end(std::vector<std::uint8_t>(3, 0)));
 }

@@ -187,9 +187,9 @@ TEST_F(BootFixture, ProgressNamesTheCurrentStep) {
 
 TEST(NodeBootPlan, FollowingErrorTimeoutOnlyWhenConfigured) {
   DriveSetup s = setup_for(1);
-  const auto without = NodeBoot::plan(s);
+  const auto without = NodeBoot::plan(s).value();
   s.following_error_timeout_ms = 20;
-  const auto with = NodeBoot::plan(s);
+  const auto with = NodeBoot::plan(s).value();
   ASSERT_EQ(with.size(), without.size() + 1);
   const BootStep& extra = with[with.size() - 2];
   EXPECT_EQ(extra.index, 0x6066);
@@ -200,9 +200,9 @@ TEST(NodeBootPlan, FollowingErrorTimeoutOnlyWhenConfigured) {
 
 TEST(NodeBootPlan, VendorWritesComeLastBeforeTheStart) {
   DriveSetup s = setup_for(1);
-  const auto without = NodeBoot::plan(s);
+  const auto without = NodeBoot::plan(s).value();
   s.vendor_writes = {{0x2000, 1, 7, 1}, {0x2000, 3, 0xFFE7, 2}};
-  const auto with = NodeBoot::plan(s);
+  const auto with = NodeBoot::plan(s).value();
   ASSERT_EQ(with.size(), without.size() + 2);
   for (std::size_t i = 0; i + 1 < without.size(); ++i) EXPECT_EQ(with[i].name, without[i].name);
   const BootStep& a = with[with.size() - 3];
@@ -217,9 +217,10 @@ TEST(NodeBootPlan, VendorWritesComeLastBeforeTheStart) {
 TEST(NodeBootPlan, UnrepresentablePeriodFailsAtStart) {
   DriveSetup s = setup_for(1);
   s.cycle_period_us = 1001;
-  std::string error;
-  EXPECT_TRUE(NodeBoot::plan(s, &error).empty());
-  EXPECT_NE(error.find("0x60C2"), std::string::npos);
+  const auto steps = NodeBoot::plan(s);
+  ASSERT_FALSE(steps.is_ok());
+  EXPECT_EQ(steps.error().code, ErrorCode::kBadInput);
+  EXPECT_NE(steps.error().message.find("0x60C2"), std::string::npos);
   NodeBoot boot(s);
   boot.start(0);
   EXPECT_EQ(boot.phase(), BootPhase::kFailed);

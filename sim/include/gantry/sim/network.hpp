@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "gantry/result.hpp"
 #include "gantry/sim/drive.hpp"
 
 namespace gantry::sim {
@@ -44,8 +45,8 @@ class Network {
   std::int64_t start_ns_ = 0;
 };
 
-// Parses "1,2,3" into node ids (1..127, no duplicates). Returns false with *error on bad input.
-bool parse_node_list(std::string_view text, std::vector<std::uint8_t>* nodes, std::string* error);
+// Parses "1,2,3" into node ids (1..127, no duplicates); kBadInput naming the bad item.
+Result<std::vector<std::uint8_t>> parse_node_list(std::string_view text);
 
 // One line of the control channel (see docs/canopen.md, "gantry-sim"), applied to the network.
 // Returns the reply: "ok ..." or "error: ...".

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "gantry/result.hpp"
 #include "gantry/sim/drive.hpp"
 
 namespace gantry::sim {
@@ -16,8 +17,8 @@ namespace gantry::sim {
 //   --absent NODE                never powered
 //   --vanish NODE:AT[:FOR]       supply off AT seconds after the start, on again FOR seconds
 //                                later (without FOR: for good)
-// False with *error (naming the option) on bad input or a node that is not simulated.
-bool apply_power_option(std::string_view option, std::string_view value,
-                        std::vector<DriveConfig>* drives, std::string* error);
+// kBadInput (naming the option) on bad input or a node that is not simulated.
+Status apply_power_option(std::string_view option, std::string_view value,
+                          std::vector<DriveConfig>* drives);
 
 }  // namespace gantry::sim

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "gantry/result.hpp"
+
 namespace gantry::sim {
 
 struct SetpointSample {
@@ -44,9 +46,8 @@ class SetpointRecord {
   std::uint64_t overflow_ = 0;
 };
 
-// Writes samples as CSV (header: node,sync,time_ns,target,actual,followed). Returns false and sets
-// *error when the file cannot be written.
-bool write_csv(const std::vector<SetpointSample>& samples, const std::string& path,
-               std::string* error);
+// Writes samples as CSV (header: node,sync,time_ns,target,actual,followed); kSystem, with the
+// path and errno's text, when the file cannot be written.
+Status write_csv(const std::vector<SetpointSample>& samples, const std::string& path);
 
 }  // namespace gantry::sim

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gantry/protocol/axes.hpp"
+#include "gantry/result.hpp"
 
 namespace gantry::daemon::protocol {
 
@@ -78,12 +79,11 @@ std::vector<std::uint8_t> encode_trace_rows(std::uint32_t first, std::span<const
                                             int axes);
 std::vector<std::uint8_t> encode_trace_end(std::uint32_t rows);
 
-// Decoders: nothing (and *error set) for a payload that is not what it says.
-std::optional<TraceHeader> decode_trace_header(std::span<const std::uint8_t> payload,
-                                               std::string* error);
-// Appends the chunk's rows to `out`; `first` must be out->size().
-bool decode_trace_rows(std::span<const std::uint8_t> payload, int axes, std::vector<TraceRow>* out,
-                       std::string* error);
+// Decoders: kBadInput, with what is wrong, for a payload that is not what it says.
+Result<TraceHeader> decode_trace_header(std::span<const std::uint8_t> payload);
+// Appends the chunk's rows to `out`; `first` must be out->size(). On an error `out` is unchanged.
+Status decode_trace_rows(std::span<const std::uint8_t> payload, int axes,
+                         std::vector<TraceRow>* out);
 std::optional<std::uint32_t> decode_trace_end(std::span<const std::uint8_t> payload);
 
 }  // namespace gantry::daemon::protocol

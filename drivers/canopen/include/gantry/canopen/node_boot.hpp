@@ -16,6 +16,7 @@
 #include "gantry/canopen/homing.hpp"
 #include "gantry/canopen/nmt.hpp"
 #include "gantry/canopen/sdo_client.hpp"
+#include "gantry/result.hpp"
 
 namespace gantry::canopen {
 
@@ -101,9 +102,9 @@ class NodeBoot {
   NodeBoot(const NodeBoot&) = delete;  // SDO callbacks point at this object
   NodeBoot& operator=(const NodeBoot&) = delete;
 
-  // The sequence for a setup, in order. Empty with *error set if the setup cannot be written
-  // (e.g. a period 0x60C2 cannot express).
-  static std::vector<BootStep> plan(const DriveSetup& setup, std::string* error = nullptr);
+  // The sequence for a setup, in order; kBadInput if the setup cannot be written (e.g. a period
+  // 0x60C2 cannot express).
+  static Result<std::vector<BootStep>> plan(const DriveSetup& setup);
 
   void start(std::int64_t now);
   // Advances: evaluates an arrived SDO answer, issues the next step. NMT steps go straight to
@@ -127,7 +128,7 @@ class NodeBoot {
   void evaluate(const SdoResult& r);
 
   DriveSetup setup_;
-  std::string plan_error_;  // before steps_: the constructor fills it while planning
+  std::string plan_error_;  // why steps_ is empty, if plan() refused the setup
   std::vector<BootStep> steps_;
   BootPhase phase_ = BootPhase::kIdle;
   std::size_t index_ = 0;
