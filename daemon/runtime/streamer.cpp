@@ -85,7 +85,7 @@ double Streamer::plan_end(const Plan& plan, int axis) {
                          : plan.via_points(plan.via_points.rows() - 1, axis);
 }
 
-std::string Streamer::workspace_violation(const Plan& plan) {
+Status Streamer::workspace_violation(const Plan& plan) {
   const int axes = std::min<int>(static_cast<int>(plan.via_points.cols()),
                                  static_cast<int>(config_.workspace_min.size()));
   // The lowest and highest point of every axis, and when: over every window, one at a time.
@@ -93,7 +93,10 @@ std::string Streamer::workspace_violation(const Plan& plan) {
   Trajectory window;
   double start = 0.0;
   for (int w = 0; w < plan.windows; ++w) {
-    if (Status st = build_window(plan, w, solver_, window); !st) return st.message();
+    // A window that cannot be built was built at plan time: reported as the plan's infeasibility.
+    if (Status st = build_window(plan, w, solver_, window); !st) {
+      return {ErrorCode::kInfeasible, st.message()};
+    }
     for (int a = 0; a < axes; ++a) {
       ValueRange r = trajectory_range(window, a, Derivative::kPosition);
       if (w == 0 || r.min < range[a].min) {
@@ -110,7 +113,7 @@ std::string Streamer::workspace_violation(const Plan& plan) {
   return outside_workspace(range);
 }
 
-std::string Streamer::outside_workspace(const std::vector<ValueRange>& range) const {
+Status Streamer::outside_workspace(const std::vector<ValueRange>& range) const {
   for (int a = 0; a < static_cast<int>(range.size()); ++a) {
     const ValueRange& r = range[a];
     const double lo = config_.workspace_min[a], hi = config_.workspace_max[a];
@@ -123,10 +126,10 @@ std::string Streamer::outside_workspace(const std::vector<ValueRange>& range) co
                     "them: add a via point or move the job away from the limit)",
                     axis_name(a).c_str(), low ? r.min : r.max, low ? r.min_time : r.max_time,
                     low ? lo : hi);
-      return buf;
+      return {ErrorCode::kOutsideWorkspace, buf};
     }
   }
-  return {};
+  return Status::ok();
 }
 
 Streamer::Streamer(const StreamerConfig& config, SetpointRing& ring, RtShared& shared,
@@ -434,22 +437,21 @@ void Streamer::plan(std::uint32_t id, PlanRequest& req, std::uint32_t after) {
   }
   if (approach) result.value().trajectory = followed_by(*approach, result.value().trajectory);
   // The whole path, not only the via points, must stay inside the workspace.
-  std::string outside;
+  Status inside;
   if (!result.value().laid_out()) {
-    outside = workspace_violation(result.value());
+    inside = workspace_violation(result.value());
   } else {
     const Trajectory& traj = result.value().trajectory;
     std::vector<ValueRange> range;
     for (int a = 0; a < traj.axes() && a < static_cast<int>(config_.workspace_min.size()); ++a) {
       range.push_back(trajectory_range(traj, a, Derivative::kPosition));
     }
-    outside = outside_workspace(range);
+    inside = outside_workspace(range);
   }
-  if (!outside.empty()) {
+  if (!inside) {
     ev.kind = StreamerEventKind::kPlanFailed;
-    ev.code = outside.rfind("the planned path", 0) == 0 ? ErrorCode::kOutsideWorkspace
-                                                        : ErrorCode::kInfeasible;
-    ev.message = outside;
+    ev.code = inside.code();
+    ev.message = inside.message();
     emit(std::move(ev));
     return;
   }

@@ -145,5 +145,36 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
   s.stop();
 }
 
+// The path check at plan time, on a timing-only plan (window by window) and on a laid-out one:
+// a workspace 1 mm short of the job's largest x refuses it as outside the workspace, naming the
+// axis.
+TEST(Streaming, APathOutsideTheWorkspaceIsRefusedAsSuch) {
+  PlanRequest r;
+  r.method = Method::k5455;
+  r.via_points = bench::spiral(points());
+  r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
+  const Eigen::RowVectorXd origin = r.via_points.row(0);
+  r.via_points.rowwise() -= origin;
+  const double x_max = r.via_points.col(0).maxCoeff();
+  for (const bool windows : {true, false}) {
+    SetpointRing ring(64);
+    RtShared shared;
+    StreamerConfig c;
+    c.stream_windows = windows;
+    c.workspace_min = {-1e6, -1e6, -1e6};
+    c.workspace_max = {x_max - 1.0, 1e6, 1e6};
+    Streamer s(c, ring, shared, nullptr);
+    s.start();
+    s.post_plan(1, r);
+    const auto e = wait_event(s, StreamerEventKind::kPlanFailed);
+    ASSERT_TRUE(e) << "stream_windows " << windows;
+    EXPECT_EQ(e->code, ErrorCode::kOutsideWorkspace) << e->message;
+    EXPECT_EQ(e->message.rfind("the planned path leaves the workspace on axis x: ", 0), 0u)
+        << e->message;
+    EXPECT_FALSE(s.plan_of(1));  // nothing kept to start
+    s.stop();
+  }
+}
+
 }  // namespace
 }  // namespace gantry::runtime

@@ -21,6 +21,7 @@
 #include "gantry/motion/feed_rate.hpp"
 #include "gantry/motion/local_headroom.hpp"
 #include "gantry/planner.hpp"
+#include "gantry/result.hpp"
 #include "gantry/runtime/rt_shared.hpp"
 #include "gantry/runtime/setpoint_ring.hpp"
 
@@ -203,10 +204,12 @@ class Streamer {
   // The start and end position of a plan (laid out or timing only).
   static double plan_start(const Plan& plan, int axis);
   static double plan_end(const Plan& plan, int axis);
-  // The workspace check of a timing-only plan, window by window; empty = inside.
-  std::string workspace_violation(const Plan& plan);
-  // Whether the lowest and highest point of every axis are inside the workspace; empty = inside.
-  std::string outside_workspace(const std::vector<ValueRange>& range) const;
+  // The workspace check of a timing-only plan, window by window: ok when inside, else
+  // kOutsideWorkspace naming the axis and the point (kInfeasible if a window cannot be built).
+  Status workspace_violation(const Plan& plan);
+  // Whether the lowest and highest point of every axis are inside the workspace: ok, or
+  // kOutsideWorkspace naming the axis, the point, its time and the soft limit.
+  Status outside_workspace(const std::vector<ValueRange>& range) const;
 
   StreamerConfig config_;
   SetpointRing& ring_;
