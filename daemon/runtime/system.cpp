@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 
+#include "gantry/canopen/cob_id.hpp"
 #include "gantry/config/drive_setup.hpp"
 #include "gantry/controlled_stop.hpp"
 #include "gantry/socketcan/socketcan_bus.hpp"
@@ -54,8 +55,11 @@ std::vector<sim::DriveConfig> sim_drives(const cfg::Config& c) {
 
 // The frames the CANopen master listens to: EMCY, TPDO1, SDO responses, heartbeats.
 std::vector<can::Filter> canopen_filters() {
-  return {can::Filter::range(0x080, 0x780), can::Filter::range(0x180, 0x780),
-          can::Filter::range(0x580, 0x780), can::Filter::range(0x700, 0x780)};
+  constexpr std::uint32_t kBlock = canopen::kFunctionCodeMask;  // every node of a function code
+  return {can::Filter::range(canopen::kCobEmcy, kBlock),
+          can::Filter::range(canopen::kCobTpdo[0], kBlock),
+          can::Filter::range(canopen::kCobSdoResponse, kBlock),
+          can::Filter::range(canopen::kCobHeartbeat, kBlock)};
 }
 
 }  // namespace

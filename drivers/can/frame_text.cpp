@@ -35,7 +35,7 @@ std::optional<Frame> parse_cansend(std::string_view text) {
     if (v < 0) return std::nullopt;
     f.id = f.id * 16 + static_cast<std::uint32_t>(v);
   }
-  if (f.id > 0x7FF) return std::nullopt;
+  if (f.id > kStandardIdMask) return std::nullopt;
   std::string_view data = text.substr(hash + 1);
   if (data == "R" || data == "r") {
     f.rtr = true;

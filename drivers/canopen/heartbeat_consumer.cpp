@@ -36,7 +36,7 @@ bool HeartbeatConsumer::on_frame(const can::Frame& frame, std::int64_t now, Even
   const NmtState previous = state_;
   state_ = nmt_state_from_heartbeat(frame.data[0]);
   last_ = now;
-  const std::uint8_t byte = static_cast<std::uint8_t>(frame.data[0] & 0x7F);
+  const std::uint8_t byte = static_cast<std::uint8_t>(frame.data[0] & kHeartbeatStateMask);
 
   if (status_ == HeartbeatStatus::kLost) {
     events.push({EventKind::kHeartbeatRecovered, config_.node_id, byte, 0, now});

@@ -165,7 +165,7 @@ void Master::on_frame(const can::Frame& frame, std::int64_t now, can::FrameSink&
       // Heard again: its boot starts now rather than at the end of the back-off; a boot-up
       // restarts one that is running (the drive has just forgotten what it was told). A drive
       // that answered and refused its boot waits for the back-off, or its next boot-up.
-      const bool boot_up = frame.len >= 1 && (frame.data[0] & 0x7F) == 0;
+      const bool boot_up = frame.len >= 1 && (frame.data[0] & kHeartbeatStateMask) == 0;
       const bool refused = d.boot.phase() == BootPhase::kFailed &&
                            d.boot.failure_abort_code() != sdo_abort::kTimeout;
       if ((d.boot.phase() != BootPhase::kRunning && !refused) || boot_up) {

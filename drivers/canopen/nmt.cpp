@@ -14,7 +14,7 @@ can::Frame make_nmt_command(NmtCommand command, std::uint8_t node) {
 }
 
 NmtState nmt_state_from_heartbeat(std::uint8_t byte) {
-  switch (byte & 0x7F) {
+  switch (byte & kHeartbeatStateMask) {
     case 0x00:
       return NmtState::kBootUp;
     case 0x04:

@@ -5,6 +5,9 @@
 #include <map>
 #include <vector>
 
+#include "gantry/canopen/cia301.hpp"
+#include "gantry/canopen/cob_id.hpp"
+
 namespace gantry::sim {
 
 namespace {
@@ -60,8 +63,10 @@ std::string number(const Entry& e, std::int64_t v) {
 }
 
 bool is_pdo_cob_id(const Entry& e) {
-  return e.sub == 1 &&
-         ((e.index >= 0x1400 && e.index <= 0x15FF) || (e.index >= 0x1800 && e.index <= 0x19FF));
+  // The communication objects of all 512 RPDOs and TPDOs run up to their mapping objects.
+  namespace od = canopen::od;
+  return e.sub == 1 && ((e.index >= od::kRpdoCommunication && e.index < od::kRpdoMapping) ||
+                        (e.index >= od::kTpdoCommunication && e.index < od::kTpdoMapping));
 }
 
 void variable(std::string& out, const Entry& e, const std::string& name, std::uint8_t node) {
@@ -71,7 +76,8 @@ void variable(std::string& out, const Entry& e, const std::string& name, std::ui
   out += std::string("AccessType=") + access_type(e) + "\n";
   if (e.type == DataType::kString) {
     out += "DefaultValue=" + e.text + "\n";
-  } else if (is_pdo_cob_id(e) && (e.default_value & 0x7F) == node) {
+  } else if (is_pdo_cob_id(e) &&
+             canopen::node_of(static_cast<std::uint32_t>(e.default_value)) == node) {
     out += "DefaultValue=$NODEID+" + hex(e.default_value - node, 0) + "\n";
   } else {
     out += "DefaultValue=" + number(e, e.default_value) + "\n";

@@ -15,7 +15,7 @@ constexpr std::int64_t kMsNs = 1'000'000;
 
 // 0x1016 sub n: bits 16..22 the watched node, bits 0..15 the time in ms.
 constexpr std::uint8_t consumer_node(std::int64_t entry) {
-  return static_cast<std::uint8_t>((entry >> 16) & 0x7F);
+  return static_cast<std::uint8_t>((entry >> 16) & canopen::kNodeIdMask);
 }
 constexpr std::int64_t consumer_ms(std::int64_t entry) { return entry & 0xFFFF; }
 

@@ -14,7 +14,9 @@ namespace {
 namespace od = canopen::od;
 namespace sdo_abort = canopen::sdo_abort;
 using canopen::kPdoCobIdExtended;
+using canopen::kPdoCobIdIdentifier;
 using canopen::kPdoCobIdInvalid;
+using canopen::kPdoCobIdReserved;
 
 constexpr std::int64_t kMsNs = 1'000'000;
 constexpr std::int64_t kU32Max = 0xFFFFFFFFll;
@@ -23,11 +25,6 @@ constexpr std::uint16_t kRpdoComm = od::kRpdoCommunication;
 constexpr std::uint16_t kRpdoMap = od::kRpdoMapping;
 constexpr std::uint16_t kTpdoComm = od::kTpdoCommunication;
 constexpr std::uint16_t kTpdoMap = od::kTpdoMapping;
-
-// Sub 1 of a communication object: the 11-bit identifier, and the bits a 11-bit COB-ID must
-// leave clear (11..28; 29 is the extended-frame bit, 31 the invalid bit).
-constexpr std::uint32_t kCobIdMask = 0x7FF;
-constexpr std::uint32_t kCobIdReserved = 0x1FFFF800u;
 
 // A mapping entry: index << 16 | subindex << 8 | length in bits.
 constexpr std::uint16_t mapped_index(std::uint32_t m) {
@@ -139,12 +136,12 @@ std::uint32_t Pdo::validate_write(const Entry& entry, std::int64_t value, bool o
   const bool map = in_block(index, kRpdoMap) || in_block(index, kTpdoMap);
   if (comm && entry.sub == 1) {
     const std::uint32_t v = static_cast<std::uint32_t>(value);
-    if ((v & kPdoCobIdExtended) || (v & kCobIdReserved) || (v & kCobIdMask) == 0)
+    if ((v & kPdoCobIdExtended) || (v & kPdoCobIdReserved) || (v & kPdoCobIdIdentifier) == 0)
       return sdo_abort::kValueRange;
     const std::uint32_t cur = static_cast<std::uint32_t>(entry.value);
     // The COB-ID of an existing (valid) PDO may not change; disable it first (CiA 301).
     if (!(cur & kPdoCobIdInvalid) && !(v & kPdoCobIdInvalid) &&
-        (cur & kCobIdMask) != (v & kCobIdMask)) {
+        (cur & kPdoCobIdIdentifier) != (v & kPdoCobIdIdentifier)) {
       return sdo_abort::kValueRange;
     }
     return 0;
@@ -185,7 +182,7 @@ void Pdo::stored(const Entry& entry) {
 Pdo::Received Pdo::receive(const can::Frame& frame, bool operational) {
   for (int n = 0; n < kCount; ++n) {
     const std::uint16_t comm = static_cast<std::uint16_t>(kRpdoComm + n);
-    if (!enabled(comm) || (od_.get(comm, 1) & kCobIdMask) != frame.id) continue;
+    if (!enabled(comm) || (od_.get(comm, 1) & kPdoCobIdIdentifier) != frame.id) continue;
     if (!operational) return Received::kIgnored;
     std::size_t bits = 0;
     const std::int64_t count = od_.get(kRpdoMap + n, 0);
@@ -240,7 +237,7 @@ can::Frame Pdo::build_tpdo(int n) const {
   const std::uint16_t comm = static_cast<std::uint16_t>(kTpdoComm + n);
   const std::uint16_t map = static_cast<std::uint16_t>(kTpdoMap + n);
   can::Frame f;
-  f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & kCobIdMask);
+  f.id = static_cast<std::uint32_t>(od_.get(comm, 1) & kPdoCobIdIdentifier);
   const std::int64_t count = od_.get(map, 0);
   std::size_t byte = 0;
   for (std::uint8_t i = 1; i <= count; ++i) {

@@ -12,10 +12,10 @@ namespace gantry::can {
 
 struct Filter {
   std::uint32_t id = 0;
-  std::uint32_t mask = 0;  // 0x7FF: exactly this identifier; 0: every identifier
+  std::uint32_t mask = 0;  // kStandardIdMask: exactly this identifier; 0: every identifier
 
   // A filter for one identifier, and one for a block such as "all TPDO1" (0x180 with mask 0x780).
-  static constexpr Filter exact(std::uint32_t id) { return {id, 0x7FF}; }
+  static constexpr Filter exact(std::uint32_t id) { return {id, kStandardIdMask}; }
   static constexpr Filter range(std::uint32_t id, std::uint32_t mask) { return {id, mask}; }
 
   constexpr bool matches(std::uint32_t frame_id) const { return (frame_id & mask) == (id & mask); }

@@ -8,10 +8,14 @@
 
 namespace gantry::can {
 
+// The 11 bits of a standard (CAN 2.0A) identifier: the highest identifier, and the mask that
+// compares all of it.
+inline constexpr std::uint32_t kStandardIdMask = 0x7FF;
+
 struct Frame {
-  std::uint32_t id = 0;   // 11-bit identifier (extended ids are not used by the project)
-  std::uint8_t len = 0;   // data length code, 0..8
-  bool rtr = false;       // remote transmission request
+  std::uint32_t id = 0;  // 11-bit identifier (extended ids are not used by the project)
+  std::uint8_t len = 0;  // data length code, 0..8
+  bool rtr = false;      // remote transmission request
   std::array<std::uint8_t, 8> data{};
 
   bool operator==(const Frame& o) const {

@@ -44,6 +44,9 @@ constexpr std::uint16_t tpdo_mapping(int n) {
 // Bits of a PDO COB-ID entry (sub 1 of a communication parameter object).
 inline constexpr std::uint32_t kPdoCobIdInvalid = 0x80000000u;   // bit 31: PDO disabled
 inline constexpr std::uint32_t kPdoCobIdExtended = 0x20000000u;  // bit 29: 29-bit identifier
+// Bits 0..10: the 11-bit identifier; bits 11..28 must stay clear for an 11-bit COB-ID.
+inline constexpr std::uint32_t kPdoCobIdIdentifier = 0x7FF;
+inline constexpr std::uint32_t kPdoCobIdReserved = 0x1FFFF800u;
 // Transmission types (sub 2): 0 synchronous acyclic, 1..240 every n-th SYNC, 254/255 event-driven.
 inline constexpr std::uint8_t kTransmissionSynchronous = 1;  // act/send at every SYNC
 inline constexpr std::uint8_t kTransmissionLastSynchronous = 240;

@@ -17,12 +17,16 @@ inline constexpr std::uint32_t kCobHeartbeat = 0x700;    // + node
 
 inline constexpr std::uint8_t kMaxNodeId = 127;
 
+// An identifier of the predefined set is a 4-bit function code above a 7-bit node id.
+inline constexpr std::uint32_t kFunctionCodeMask = 0x780;
+inline constexpr std::uint32_t kNodeIdMask = 0x07F;
+
 constexpr bool is_valid_node_id(unsigned node) { return node >= 1 && node <= kMaxNodeId; }
 
 // Splits an identifier of the predefined set into its function code and node id.
-constexpr std::uint32_t function_code(std::uint32_t cob_id) { return cob_id & 0x780; }
+constexpr std::uint32_t function_code(std::uint32_t cob_id) { return cob_id & kFunctionCodeMask; }
 constexpr std::uint8_t node_of(std::uint32_t cob_id) {
-  return static_cast<std::uint8_t>(cob_id & 0x7F);
+  return static_cast<std::uint8_t>(cob_id & kNodeIdMask);
 }
 
 }  // namespace gantry::canopen

@@ -16,7 +16,8 @@ enum class NmtCommand : std::uint8_t {
   kResetCommunication = 0x82,
 };
 
-// Node state as carried in the heartbeat byte (after masking the toggle bit 7).
+// Node state as carried in the heartbeat byte, after masking the toggle bit 7 (bits 0..6).
+inline constexpr std::uint8_t kHeartbeatStateMask = 0x7F;
 enum class NmtState : std::uint8_t {
   kBootUp = 0x00,
   kStopped = 0x04,
