@@ -5,10 +5,11 @@
 
 namespace gantry::cli {
 
-// Exit codes of gantryctl, shared by every sub-command.
+// Exit codes of gantryctl, shared by every sub-command (packaging/man/gantryctl.extra, "Exit
+// status", says them to the user in the same words).
 enum ExitCode : int {
   kExitOk = 0,
-  kExitRefused = 1,  // the request was understood but cannot be done (infeasible, too few points)
+  kExitRefused = 1,  // understood but refused: infeasible, too few via points, refused by gantryd
   kExitUsage = 2,    // bad command line or unreadable / malformed input file
   kExitFault = 3,    // a fault stopped the job
   kExitTimeout = 4,  // the daemon did not answer in time

@@ -22,7 +22,7 @@ struct AppOptions {
 // numbers are an interface: systemd units and scripts test them).
 enum ExitCode : int {
   kExitOk = 0,           // SIGTERM / SIGINT, --check-config usable, or the --job completed
-  kExitJobRefused = 1,   // the --job was refused (its durations, outside the machine's envelope)
+  kExitJobRefused = 1,   // the --job was refused (outside the workspace or limits, too large)
   kExitUsage = 2,        // bad command line, configuration, job file, bus, or drives not booted
   kExitFault = 3,        // the --job ended in ErrorStop (--exit-when-done)
   kExitNotRealtime = 4,  // [cycle] require_realtime = true, but real time was not granted
