@@ -67,14 +67,20 @@ TEST(Streaming, ThePlannerThreadIsNamedAfterItsClass) {
   EXPECT_FALSE(thread_named("streamer"));
 }
 
-TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+// A spiral long enough to be planned in windows, starting where the (default) commanded position
+// is: nothing is put in front of it.
+PlanRequest spiral_job() {
   PlanRequest r;
   r.method = Method::k5455;
   r.via_points = bench::spiral(points());
   r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
-  // The job starts where the (default) commanded position is: nothing put in front.
   const Eigen::RowVectorXd origin = r.via_points.row(0);
   r.via_points.rowwise() -= origin;
+  return r;
+}
+
+TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+  const PlanRequest r = spiral_job();
   const auto whole = plan_time_optimal(r);
   ASSERT_TRUE(whole.is_ok()) << whole.error().message;
   ASSERT_EQ(std::string(planning_mode(whole.value())), "windowed");
@@ -149,12 +155,7 @@ TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
 // a workspace 1 mm short of the job's largest x refuses it as outside the workspace, naming the
 // axis.
 TEST(Streaming, APathOutsideTheWorkspaceIsRefusedAsSuch) {
-  PlanRequest r;
-  r.method = Method::k5455;
-  r.via_points = bench::spiral(points());
-  r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
-  const Eigen::RowVectorXd origin = r.via_points.row(0);
-  r.via_points.rowwise() -= origin;
+  const PlanRequest r = spiral_job();
   const double x_max = r.via_points.col(0).maxCoeff();
   for (const bool windows : {true, false}) {
     SetpointRing ring(64);
