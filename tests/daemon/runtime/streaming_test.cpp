@@ -113,14 +113,20 @@ TEST(Streaming, ThePlannerThreadIsNamedAfterItsClass) {
   EXPECT_FALSE(thread_named("streamer"));
 }
 
-TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+// A spiral long enough to be planned in windows, starting where the (default) commanded position
+// is: nothing is put in front of it.
+PlanRequest spiral_job() {
   PlanRequest r;
   r.method = Method::k5455;
   r.via_points = bench::spiral(points());
   r.limits = Limits::symmetric(3, 225.0, 2400.0, 2400.0);
-  // The job starts where the (default) commanded position is: nothing put in front.
   const Eigen::RowVectorXd origin = r.via_points.row(0);
   r.via_points.rowwise() -= origin;
+  return r;
+}
+
+TEST(Streaming, AWindowedJobStreamsAsItsLaidOutPlanWithoutAllocating) {
+  const PlanRequest r = spiral_job();
   const auto whole = plan_time_optimal(r);
   ASSERT_TRUE(whole.is_ok()) << whole.error().message;
   ASSERT_EQ(std::string(planning_mode(whole.value())), "windowed");
@@ -346,6 +352,32 @@ TEST(Streaming, ACyclicJobOfManyRepetitionsHoldsMidCycleWithinTheLimits) {
   EXPECT_GT(seen.back().t, hold_at);  // held in the cycle it was posted in or after
   expect_within_the_limits(seen, limits, c.period_s);
   s.stop();
+}
+
+// The path check at plan time, on a timing-only plan (window by window) and on a laid-out one:
+// a workspace 1 mm short of the job's largest x refuses it as outside the workspace, naming the
+// axis.
+TEST(Streaming, APathOutsideTheWorkspaceIsRefusedAsSuch) {
+  const PlanRequest r = spiral_job();
+  const double x_max = r.via_points.col(0).maxCoeff();
+  for (const bool windows : {true, false}) {
+    SetpointRing ring(64);
+    RtShared shared;
+    StreamerConfig c;
+    c.stream_windows = windows;
+    c.workspace_min = {-1e6, -1e6, -1e6};
+    c.workspace_max = {x_max - 1.0, 1e6, 1e6};
+    Streamer s(c, ring, shared, nullptr);
+    s.start();
+    s.post_plan(1, r);
+    const auto e = wait_event(s, StreamerEventKind::kPlanFailed);
+    ASSERT_TRUE(e) << "stream_windows " << windows;
+    EXPECT_EQ(e->code, ErrorCode::kOutsideWorkspace) << e->message;
+    EXPECT_EQ(e->message.rfind("the planned path leaves the workspace on axis x: ", 0), 0u)
+        << e->message;
+    EXPECT_FALSE(s.plan_of(1));  // nothing kept to start
+    s.stop();
+  }
 }
 
 }  // namespace
