@@ -545,6 +545,127 @@ namespace {
 // SIGINT / SIGTERM during a jog: the jog is ended with JOG 0 (its ramp to rest), not cut off.
 std::atomic<bool> g_jog_interrupted{false};
 extern "C" void on_jog_signal(int) { g_jog_interrupted.store(true); }
+
+// What one gantryctl jog sends and follows to its end.
+struct JogRequest {
+  std::uint8_t axis = 0;
+  std::string label;             // the axis's name, for the messages
+  double velocity = 0.0;         // mm/s; by distance its magnitude only
+  double for_s = -1.0;           // a velocity jog's length (else until a signal)
+  std::int32_t distance_um = 0;  // by distance (JOG_DISTANCE) when not 0
+};
+
+// Sends the jog over `link` every 100 ms (the dead-man's refresh) and follows it to its DONE;
+// the messages start with "gantryctl <who>: ". Returns the exit code.
+int follow_jog(Link& link, const JogRequest& jog, const char* who, std::ostream& out,
+               std::ostream& err) {
+  const std::uint8_t axis = jog.axis;
+  const std::string& a = jog.label;
+  const double v = jog.velocity, for_s = jog.for_s;
+  const std::int32_t distance_um = jog.distance_um;
+  const bool by_distance = distance_um != 0;
+  const std::uint8_t jog_command = by_distance ? 0x51 : 0x50;
+  g_jog_interrupted.store(false);
+  struct sigaction sa {};
+  sa.sa_handler = on_jog_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {
+  }, old_term{};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  // By distance: the velocity's magnitude in JOG_DISTANCE's 0.1 mm/s, the sign the distance's.
+  const auto velocity = by_distance
+                            ? static_cast<std::int32_t>(std::lround(std::fabs(v) * 10.0)) *
+                                  proto::kJogDistanceVelocityStep * (distance_um < 0 ? -1 : 1)
+                            : static_cast<std::int32_t>(std::lround(v * 100.0));
+  auto send_jog = [&](std::int32_t vel) {
+    // JOG 0 is always the JOG frame: it lets go of a jog of either kind.
+    const proto::Jog j{axis, vel, vel == 0 ? 0 : distance_um};
+    return send_all(link, {proto::encode_command(j, link.ids.command())}, err);
+  };
+  const auto started = Clock::now();
+  const auto refresh = std::chrono::milliseconds(100);
+  auto next_send = started;
+  bool accepted = false, ending = false;
+  Clock::time_point end_deadline{};
+  int rc = kExitTimeout;
+  for (;;) {
+    const auto now = Clock::now();
+    const bool over = g_jog_interrupted.load() ||
+                      (for_s > 0 && now - started >= std::chrono::duration<double>(for_s));
+    if (over && !ending) {
+      // JOG 0: the ramp to rest; its DONE says where it ended.
+      ending = true;
+      end_deadline = now + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(link.timeout_s));
+      if (!send_jog(0)) break;
+    } else if (!ending && now >= next_send) {
+      if (!send_jog(velocity)) break;
+      next_send = now + refresh;
+    }
+    if (ending && now > end_deadline) {
+      err << "gantryctl " << who << ": no end of the jog within " << link.timeout_s << " s\n";
+      break;
+    }
+    if (!accepted && !ending && now - started > std::chrono::duration<double>(link.timeout_s)) {
+      err << "gantryctl " << who << ": no answer from gantryd within " << link.timeout_s << " s\n";
+      break;
+    }
+    auto r = next_reply(link, Clock::now() + std::chrono::milliseconds(10));
+    if (!r) {
+      if (closed_by_daemon(link, err, who)) {
+        rc = kExitRefused;
+        break;
+      }
+      continue;
+    }
+    if (auto* j = std::get_if<proto::Rejected>(&*r);
+        j && j->command == jog_command && (!accepted || !by_distance)) {
+      err << "gantryctl " << who << ": " << describe_rejection(*j) << "\n";
+      if (by_distance && j->code == proto::ProtocolError::kOutsideSoftLimits && j->field == 2) {
+        err << "gantryctl " << who << ": " << a << " by " << distance_um * 1e-3
+            << " mm would end beyond its soft limit (min_mm / max_mm)\n";
+      }
+      rc = kExitRefused;
+      break;
+    }
+    if (auto* ac = std::get_if<proto::Accepted>(&*r);
+        ac && ac->command == jog_command && !accepted) {
+      accepted = true;
+      if (by_distance) {
+        out << "jog: " << a << " by " << distance_um * 1e-3 << " mm at up to "
+            << std::abs(velocity) * 0.01 << " mm/s: accepted\n";
+      } else {
+        out << "jog: " << a << " at " << v << " mm/s: accepted\n";
+      }
+      if (velocity == 0) {
+        rc = kExitOk;
+        break;
+      }
+    } else if (auto* d = std::get_if<proto::Done>(&*r)) {
+      const auto ended = proto::jog_ended(*d);
+      if (!ended || ended->axis != axis) continue;
+      out << "jog: " << a << " " << proto::to_string(ended->why) << " after "
+          << d->elapsed_ms / 1000.0 << " s\n";
+      // A stopped jog stays latched until a JOG 0: the refreshes still on their way are refused,
+      // and the next gantryctl jog may start.
+      if (ended->why != proto::JogEnd::kAtRest) send_jog(0);
+      // By distance: only the target is what was asked (JOG 0 from Ctrl-C stopped it short).
+      const bool as_asked = by_distance ? ended->why == proto::JogEnd::kDistanceReached
+                                        : ended->why == proto::JogEnd::kAtRest ||
+                                              ended->why == proto::JogEnd::kSoftLimit;
+      rc = as_asked ? kExitOk : (ended->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);
+      break;
+    } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
+      err << "gantryctl " << who << ": fault: " << proto::to_string(fl->code)
+          << " (the daemon log says why)\n";
+    }
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  return rc;
+}
+
 }  // namespace
 
 int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
@@ -621,122 +742,48 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       err << "gantryctl jog: --distance and --for exclude each other\n";
       return kExitUsage;
     }
-    if (end == w->c_str() || *end != '\0' || !std::isfinite(mm) || std::fabs(mm) > 2.0e6 ||
-        std::lround(mm * 1000.0) == 0) {
-      err << "gantryctl jog: --distance must be a number of mm other than 0, within +-2000000 "
-             "(1 um steps)\n";
+    if (end == w->c_str() || *end != '\0') {
+      err << "gantryctl jog: " << jog_distance_problem(std::nan(""), v) << "\n";
       return kExitUsage;
     }
-    if (std::lround(std::fabs(v) * 10.0) == 0 || std::fabs(v) * 10.0 > 65535.0) {
-      err << "gantryctl jog: with --distance the velocity must lie within 0.1 and 6553.5 "
-             "mm/s\n";
+    if (const std::string problem = jog_distance_problem(mm, v); !problem.empty()) {
+      err << "gantryctl jog: " << problem << "\n";
       return kExitUsage;
     }
     distance_um = static_cast<std::int32_t>(std::lround(mm * 1000.0));
   }
-  const bool by_distance = distance_um != 0;
-  const std::uint8_t jog_command = by_distance ? 0x51 : 0x50;
   Link link;
   if (int rc = open_link(args, link, err, "jog")) return rc;
-  g_jog_interrupted.store(false);
-  struct sigaction sa {};
-  sa.sa_handler = on_jog_signal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  // By distance: the velocity's magnitude in JOG_DISTANCE's 0.1 mm/s, the sign the distance's.
-  const auto velocity = by_distance
-                            ? static_cast<std::int32_t>(std::lround(std::fabs(v) * 10.0)) *
-                                  proto::kJogDistanceVelocityStep * (distance_um < 0 ? -1 : 1)
-                            : static_cast<std::int32_t>(std::lround(v * 100.0));
-  auto send_jog = [&](std::int32_t vel) {
-    // JOG 0 is always the JOG frame: it lets go of a jog of either kind.
-    const proto::Jog j{axis, vel, vel == 0 ? 0 : distance_um};
-    return send_all(link, {proto::encode_command(j, link.ids.command())}, err);
-  };
-  const auto started = Clock::now();
-  const auto refresh = std::chrono::milliseconds(100);
-  auto next_send = started;
-  bool accepted = false, ending = false;
-  Clock::time_point end_deadline{};
-  int rc = kExitTimeout;
-  for (;;) {
-    const auto now = Clock::now();
-    const bool over = g_jog_interrupted.load() ||
-                      (for_s > 0 && now - started >= std::chrono::duration<double>(for_s));
-    if (over && !ending) {
-      // JOG 0: the ramp to rest; its DONE says where it ended.
-      ending = true;
-      end_deadline = now + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(link.timeout_s));
-      if (!send_jog(0)) break;
-    } else if (!ending && now >= next_send) {
-      if (!send_jog(velocity)) break;
-      next_send = now + refresh;
-    }
-    if (ending && now > end_deadline) {
-      err << "gantryctl jog: no end of the jog within " << link.timeout_s << " s\n";
-      break;
-    }
-    if (!accepted && !ending && now - started > std::chrono::duration<double>(link.timeout_s)) {
-      err << "gantryctl jog: no answer from gantryd within " << link.timeout_s << " s\n";
-      break;
-    }
-    auto r = next_reply(link, Clock::now() + std::chrono::milliseconds(10));
-    if (!r) {
-      if (closed_by_daemon(link, err, "jog")) {
-        rc = kExitRefused;
-        break;
-      }
-      continue;
-    }
-    if (auto* j = std::get_if<proto::Rejected>(&*r);
-        j && j->command == jog_command && (!accepted || !by_distance)) {
-      err << "gantryctl jog: " << describe_rejection(*j) << "\n";
-      if (by_distance && j->code == proto::ProtocolError::kOutsideSoftLimits && j->field == 2) {
-        err << "gantryctl jog: " << a << " by " << distance_um * 1e-3
-            << " mm would end beyond its soft limit (min_mm / max_mm)\n";
-      }
-      rc = kExitRefused;
-      break;
-    }
-    if (auto* ac = std::get_if<proto::Accepted>(&*r);
-        ac && ac->command == jog_command && !accepted) {
-      accepted = true;
-      if (by_distance) {
-        out << "jog: " << a << " by " << distance_um * 1e-3 << " mm at up to "
-            << std::abs(velocity) * 0.01 << " mm/s: accepted\n";
-      } else {
-        out << "jog: " << a << " at " << v << " mm/s: accepted\n";
-      }
-      if (velocity == 0) {
-        rc = kExitOk;
-        break;
-      }
-    } else if (auto* d = std::get_if<proto::Done>(&*r)) {
-      const auto jog = proto::jog_ended(*d);
-      if (!jog || jog->axis != axis) continue;
-      out << "jog: " << a << " " << proto::to_string(jog->why) << " after "
-          << d->elapsed_ms / 1000.0 << " s\n";
-      // A stopped jog stays latched until a JOG 0: the refreshes still on their way are refused,
-      // and the next gantryctl jog may start.
-      if (jog->why != proto::JogEnd::kAtRest) send_jog(0);
-      // By distance: only the target is what was asked (JOG 0 from Ctrl-C stopped it short).
-      const bool as_asked =
-          by_distance ? jog->why == proto::JogEnd::kDistanceReached
-                      : jog->why == proto::JogEnd::kAtRest || jog->why == proto::JogEnd::kSoftLimit;
-      rc = as_asked ? kExitOk : (jog->why == proto::JogEnd::kFault ? kExitFault : kExitRefused);
-      break;
-    } else if (auto* fl = std::get_if<proto::Fault>(&*r)) {
-      err << "gantryctl jog: fault: " << proto::to_string(fl->code)
-          << " (the daemon log says why)\n";
-    }
+  return follow_jog(link, {axis, a, v, for_s, distance_um}, "jog", out, err);
+}
+
+std::string jog_distance_problem(double distance_mm, double velocity_mm_s) {
+  if (!std::isfinite(distance_mm) || std::fabs(distance_mm) > 2.0e6 ||
+      std::lround(distance_mm * 1000.0) == 0) {
+    return "--distance must be a number of mm other than 0, within +-2000000 (1 um steps)";
   }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
-  return rc;
+  if (!std::isfinite(velocity_mm_s) || std::lround(std::fabs(velocity_mm_s) * 10.0) == 0 ||
+      std::fabs(velocity_mm_s) * 10.0 > 65535.0) {
+    return "with --distance the velocity must lie within 0.1 and 6553.5 mm/s";
+  }
+  return {};
+}
+
+int jog_by_distance(const std::string& socket, double timeout_s, int axis, const std::string& label,
+                    double distance_mm, double velocity_mm_s, const char* who, std::ostream& out,
+                    std::ostream& err) {
+  Link link;
+  link.timeout_s = timeout_s;
+  auto c = ControlClient::connect(socket, link.ids.reply());
+  if (!c) {
+    err << "gantryctl " << who << ": " << c.error().message << "\n";
+    return kExitUsage;
+  }
+  link.local = c.value().get();
+  link.bus = std::move(c).value();
+  const JogRequest jog{static_cast<std::uint8_t>(axis), label, velocity_mm_s, -1.0,
+                       static_cast<std::int32_t>(std::lround(distance_mm * 1000.0))};
+  return follow_jog(link, jog, who, out, err);
 }
 
 }  // namespace gantry::cli

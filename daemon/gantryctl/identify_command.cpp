@@ -1,15 +1,21 @@
 #include "identify_command.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <optional>
 #include <sstream>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "arguments.hpp"
+#include "bus_commands.hpp"
+#include "machine_axes.hpp"
 #include "plan_command.hpp"
 #include "trace_command.hpp"
 
@@ -37,7 +43,46 @@ bool read_cell(const std::string& cell, double& out) {
   return end != cell.c_str() && *end == '\0' && std::isfinite(out);
 }
 
-constexpr unsigned kLastOfJob = 2;  // the trace's `flags`: the axes rest afterwards
+constexpr unsigned kLastOfJob = 2;       // the trace's `flags`: the axes rest afterwards
+constexpr unsigned kJogByDistance = 64;  // a row of a jog by distance (the excitation move)
+
+// The excitation's defaults (docs/vibration.md, "Identifying the mode"): a short move at the
+// axis's full jerk ends in jerk steps that ring every mode well below 1 / (2T), T = (D / 2J)^(1/3)
+// the length of its jerk phases; the velocity is only its cap, above what the move reaches.
+constexpr double kExciteDistanceMm = 1.0;
+constexpr double kExciteVelocity = 25.0;
+
+// Waits for the trace of the excitation move to end (the move and [trace] settle_cycles at rest)
+// and returns it; a trace that stops growing for `timeout_s` before then, or that a job replaced,
+// is an error on `err` and nothing.
+std::optional<FetchedTrace> excitation_trace(const std::string& socket, double timeout_s,
+                                             std::ostream& err, int* code) {
+  using Clock = std::chrono::steady_clock;
+  std::uint32_t rows = 0;
+  auto grown = Clock::now();
+  for (;;) {
+    auto trace = fetch_trace_from(socket, timeout_s, "identify", err, code);
+    if (!trace) return std::nullopt;
+    if (trace->header.job_id != 0 || trace->rows.empty() ||
+        !(trace->rows.front().flags & kJogByDistance)) {
+      err << "gantryctl identify: the trace is not the excitation move's (job "
+          << trace->header.job_id << " ran since): run identify --excite again\n";
+      *code = kExitRefused;
+      return std::nullopt;
+    }
+    if (trace->header.complete) return trace;
+    if (trace->header.rows > rows) {
+      rows = trace->header.rows;
+      grown = Clock::now();
+    } else if (Clock::now() - grown > std::chrono::duration<double>(timeout_s)) {
+      err << "gantryctl identify: the trace of the excitation move stopped at " << rows
+          << " cycles without its end within " << timeout_s << " s\n";
+      *code = kExitTimeout;
+      return std::nullopt;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+}
 
 bool parse_positive(const std::optional<std::string>& text, const char* what, double& out,
                     std::ostream& err) {
@@ -168,6 +213,13 @@ Result<TraceModeFit> identify_from_trace_csv(std::string_view csv, const std::st
 int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostream& err) {
   std::vector<OptionSpec> specs = {
       {"axis", "NAME", "the axis whose mode to fit (x, y, z, a, b, c; required)"},
+      {"excite", "",
+       "move the axis by --distance first (a jog by distance through --socket), then fit the "
+       "trace of that move"},
+      {"distance", "MM",
+       "with --excite: the move, signed, within the soft limits (default 1; 1 um steps)"},
+      {"velocity", "V",
+       "with --excite: its velocity cap in mm/s, at most the axis's velocity (default 25)"},
       {"from-trace", "FILE", "fit on a trace written by gantryctl trace (else fetch it)"},
       {"socket", "PATH", "gantryd's local control socket (default /run/gantryd/control)"},
       {"skip", "S",
@@ -176,6 +228,7 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
       {"max-hz", "F",
        "highest frequency searched (default 100, at most a quarter of the cycle rate)"},
       {"timeout", "S", "give up after S seconds without data from gantryd (default 5)"},
+      config_option(),
       {"help", "", "show this help"},
   };
   auto given = Arguments::parse(specs, argc, argv, first);
@@ -186,14 +239,19 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
   const Arguments& args = given.value();
   if (args.has("help")) {
     out << format_help(
-        "usage: gantryctl identify --axis NAME [--from-trace RUN.csv | --socket PATH]\n\n"
+        "usage: gantryctl identify --axis NAME [--excite [--distance MM] [--velocity V]]\n"
+        "                          [--from-trace RUN.csv | --socket PATH]\n\n"
         "Fits the frequency and damping of the lightly damped mode of one axis to the drive's\n"
         "actual positions after the last job came to rest (its trace: gantryctl trace, or\n"
         "fetched from gantryd), and prints them as --suppress-mode values and as the lines of\n"
         "gantryd's configuration (docs/vibration.md). Keep enough rows at rest for a few\n"
         "periods: [trace] settle_cycles.\n"
-        "Exit code: 0 fitted, 1 no trace or no mode found in it, 2 usage error or an\n"
-        "unreadable file, 4 no answer in time.",
+        "With --excite it makes the move itself: a jog by distance of the axis (as gantryctl\n"
+        "jog AXIS V --distance MM, at the axis's full jerk), refused as that is (drives not\n"
+        "enabled, axis not homed, a job planned or running, the end beyond a soft limit);\n"
+        "then it waits for the trace of the move to end and fits it.\n"
+        "Exit code: 0 fitted, 1 refused, no trace or no mode found in it, 2 usage error or an\n"
+        "unreadable file, 3 a fault during the move, 4 no answer in time.",
         specs);
     return kExitOk;
   }
@@ -214,8 +272,59 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
       !parse_positive(args.get("timeout"), "--timeout", timeout_s, err)) {
     return kExitUsage;
   }
+  const bool excite = args.has("excite");
+  if (!excite && (args.has("distance") || args.has("velocity"))) {
+    err << "gantryctl identify: --distance and --velocity shape the move of --excite\n";
+    return kExitUsage;
+  }
+  std::string column = *axis;  // the trace's columns are named by the axis
+  double distance_mm = kExciteDistanceMm, velocity = kExciteVelocity;
+  int axis_number = 0;
+  if (excite) {
+    if (args.has("from-trace")) {
+      err << "gantryctl identify: --excite fits the trace of its own move, not --from-trace\n";
+      return kExitUsage;
+    }
+    auto names = machine_axis_names(args);
+    if (!names) {
+      err << "gantryctl identify: " << names.error().message << "\n";
+      return kExitUsage;
+    }
+    const auto n = parse_axis(*axis, names.value());
+    if (!n) {
+      err << "gantryctl identify: unknown axis '" << *axis << "'\n";
+      return kExitUsage;
+    }
+    axis_number = *n;
+    column = axis_label(*n, names.value());
+    for (const auto& [name, value] :
+         {std::pair{"distance", &distance_mm}, {"velocity", &velocity}}) {
+      if (auto text = args.get(name)) {
+        char* end = nullptr;
+        *value = std::strtod(text->c_str(), &end);
+        if (end == text->c_str() || *end != '\0') *value = std::nan("");
+      }
+    }
+    if (const std::string problem = jog_distance_problem(distance_mm, velocity); !problem.empty()) {
+      err << "gantryctl identify: " << problem << "\n";
+      return kExitUsage;
+    }
+  }
   std::string csv, source;
-  if (auto file = args.get("from-trace")) {
+  if (excite) {
+    const std::string socket = args.get("socket").value_or("/run/gantryd/control");
+    if (int rc = jog_by_distance(socket, timeout_s, axis_number, column, distance_mm, velocity,
+                                 "identify", out, err)) {
+      return rc;
+    }
+    int code = kExitOk;
+    auto trace = excitation_trace(socket, timeout_s, err, &code);
+    if (!trace) return code;
+    std::ostringstream ss;
+    write_trace_csv(*trace, ss);
+    csv = ss.str();
+    source = "the trace of the excitation move";
+  } else if (auto file = args.get("from-trace")) {
     std::ifstream f(*file);
     if (!f) {
       err << "gantryctl identify: " << *file << ": cannot read the file\n";
@@ -235,16 +344,21 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
     csv = ss.str();
     source = "the trace of job " + std::to_string(trace->header.job_id);
   }
-  auto fit = identify_from_trace_csv(csv, source, *axis, skip_s, fo);
+  auto fit = identify_from_trace_csv(csv, source, column, skip_s, fo);
   if (!fit) {
     err << "gantryctl identify: " << fit.error().message << "\n";
+    if (excite && fit.error().message.find("did not excite") != std::string::npos) {
+      err << "gantryctl identify: a move rings no mode at the frequencies where its jerk steps "
+             "cancel: run again with another --distance (half of it, or twice), or from the "
+             "other end (docs/vibration.md)\n";
+    }
     return kExitRefused;
   }
   const ModeFit& m = fit.value().mode;
   std::ostringstream f, z;
   f << std::setprecision(4) << m.frequency_hz;
   z << std::setprecision(3) << m.damping;
-  out << "axis " << *axis << ": mode of " << f.str() << " Hz, damping ratio " << z.str() << "\n"
+  out << "axis " << column << ": mode of " << f.str() << " Hz, damping ratio " << z.str() << "\n"
       << std::setprecision(4) << "  fitted on " << m.samples << " samples, " << fit.value().window_s
       << " s from t = " << fit.value().window_start_s << " s: amplitude " << m.amplitude * 1e3
       << " um, rms misfit " << m.rms_misfit * 1e3 << " um";
@@ -253,7 +367,7 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
   out << "\n\n"
       << "gantryctl plan ... --suppress-mode " << f.str() << "," << z.str() << "\n\n"
       << "gantryd's configuration (docs/configuration.md):\n"
-      << "[axes." << *axis << "]\n"
+      << "[axes." << column << "]\n"
       << "modes = [{frequency = " << f.str() << ", damping = " << z.str() << "}]\n";
   return kExitOk;
 }

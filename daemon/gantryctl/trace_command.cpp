@@ -68,7 +68,10 @@ void write_trace_csv(const FetchedTrace& t, std::ostream& out) {
   const std::uint64_t total = h.rows + std::uint64_t{h.dropped};
   out << "# gantryd trace: job " << h.job_id << ", " << h.rows << " cycles of " << h.period_us
       << " us" << (h.complete ? "" : " (the job is still running)") << "\n";
-  if (h.job_id == 0) out << "# no job has run since gantryd started\n";
+  if (h.job_id == 0) {
+    out << (h.rows == 0 ? "# no job has run since gantryd started\n"
+                        : "# a jog by distance (job 0; flags 16 + 64 on its rows)\n");
+  }
   if (h.dropped > 0) {
     out << "# the trace is full: the first " << h.rows << " of " << total
         << " cycles are kept ([trace] cycles = " << h.capacity << ")\n";

@@ -451,7 +451,7 @@ void CycleLoop::take_setpoint(std::int64_t now) {
     return;
   }
   // The jog's last setpoint (at rest) was the cycle before: the cycles held after it are no jog's.
-  last_.flags &= static_cast<std::uint8_t>(~(kJogSetpoint | kJogStopping));
+  last_.flags &= static_cast<std::uint8_t>(~(kJogSetpoint | kJogStopping | kJogByDistance));
   Setpoint s;
   bool popped = ring_.pop(s);
   // After an underrun the job is over: the rest of it and the stop ramp the planner queues for it
@@ -624,6 +624,7 @@ void CycleLoop::serve_jog(std::int64_t now) {
         if (distance == 0.0) jog_.command(v);
         jog_axis_ = axis;
         jogging_ = true;
+        jog_by_distance_ = distance != 0.0;
         jog_refreshed_ = now;
         jog_why_ = 0;
         jog_cycles_ = 0;
@@ -659,7 +660,8 @@ void CycleLoop::follow_jog(std::int64_t now) {
   last_.acceleration[a] = st.a;
   last_.jerk[a] = st.j;
   target_axis(a, st.p);
-  last_.flags = kJogSetpoint | (jog_.stopped() ? kJogStopping : 0);
+  last_.flags = kJogSetpoint | (jog_.stopped() ? kJogStopping : 0) |
+                (jog_by_distance_ ? kJogByDistance | (jog_.at_rest() ? kLastOfJob : 0) : 0);
   last_.index = ++jog_cycles_;
   last_.t += config_.period_s;
   moving_ = true;

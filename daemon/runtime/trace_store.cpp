@@ -42,7 +42,10 @@ void TraceStore::take_actuals(const SentSetpoint& e) {
 void TraceStore::add(const SentSetpoint& e) {
   const Setpoint& s = e.setpoint;
   const bool job_start = e.from_ring && (s.flags & kFirstOfJob) && !(s.flags & kStopRamp);
-  if (job_start) {
+  // A jog by distance is one finite move, recorded as a job is (its job id 0): the trace of the
+  // excitation that gantryctl identify --excite fits. A velocity jog is not.
+  const bool by_distance = (s.flags & kJogSetpoint) && (s.flags & kJogByDistance);
+  if (job_start || (by_distance && s.index == 1)) {
     rows_.clear();  // keeps the capacity: no allocation
     job_id_ = s.job_id;
     dropped_ = lost_ = 0;
@@ -50,8 +53,8 @@ void TraceStore::add(const SentSetpoint& e) {
     start_ns_ = e.woke_ns;
     recording_ = true;
     settle_left_ = options_.settle_cycles + 1;
-  } else if (!recording_ || (s.flags & kJogSetpoint)) {
-    // A jog is no job: it ends the job's trace, settle cycles or not (docs/jog.md).
+  } else if (!recording_ || ((s.flags & kJogSetpoint) && !by_distance)) {
+    // A velocity jog is no job: it ends the job's trace, settle cycles or not (docs/jog.md).
     recording_ = false;
     take_actuals(e);  // the last rows' answers come a SYNC or two after the trace ended
     return;

@@ -55,7 +55,8 @@ void feed_job(TraceStore& store, std::uint64_t from, std::uint32_t job, std::uin
   for (std::uint32_t i = 0; i < rest; ++i) store.add(record(from + n + i, job, n - 1, 0, false));
 }
 
-// A jog right after a job (within its settling cycles) ends the job's trace: a jog is no job.
+// A velocity jog right after a job (within its settling cycles) ends the job's trace: it is no
+// job.
 TEST(TraceStore, AJogEndsTheTraceAndIsNotRecorded) {
   TraceStoreOptions o;
   o.capacity = 1000;
@@ -72,6 +73,38 @@ TEST(TraceStore, AJogEndsTheTraceAndIsNotRecorded) {
   EXPECT_EQ(store.job_id(), 4u);
   ASSERT_EQ(store.rows().size(), 53u);
   for (const auto& r : store.rows()) EXPECT_FALSE(r.flags & kJogSetpoint);
+}
+
+// A jog by distance is recorded as a job is: it replaces the last job's trace from its first
+// setpoint, its last one (at rest) is the trace's kLastOfJob and the settling cycles follow.
+TEST(TraceStore, AJogByDistanceIsRecordedAsAJob) {
+  TraceStoreOptions o;
+  o.capacity = 1000;
+  o.settle_cycles = 10;
+  TraceStore store(o);
+  feed_job(store, 1, 4, 50, 3);
+  const std::uint64_t generation = store.generation();
+  constexpr std::uint32_t kJog = 20;  // setpoints of the move, the last at rest
+  for (std::uint32_t i = 1; i <= kJog; ++i) {
+    const std::uint8_t flags =
+        kJogSetpoint | kJogByDistance | (i == kJog ? static_cast<std::uint8_t>(kLastOfJob) : 0);
+    SentSetpoint e = record(53 + i, 0, i, flags, i < kJog);
+    e.from_ring = false;
+    store.add(e);
+  }
+  EXPECT_TRUE(store.recording());
+  EXPECT_EQ(store.generation(), generation + 1);
+  EXPECT_EQ(store.job_id(), 0u);
+  for (std::uint64_t s = 54 + kJog; s < 54 + kJog + 20; ++s) {
+    SentSetpoint e = record(s, 0, kJog, kLastOfJob, false);  // held at rest, the jog bits gone
+    e.from_ring = false;
+    store.add(e);
+  }
+  EXPECT_FALSE(store.recording());
+  ASSERT_EQ(store.rows().size(), kJog + o.settle_cycles);
+  EXPECT_EQ(store.rows().front().index, 1u);
+  EXPECT_TRUE(store.rows()[kJog - 1].flags & kLastOfJob);
+  EXPECT_TRUE(store.rows()[kJog - 2].flags & kJogByDistance);
 }
 
 TEST(TraceStore, EveryRowIsTheCycleAndTheDrivesAnswerToIt) {

@@ -204,6 +204,7 @@ class CycleLoop {
   // The jog the loop runs (JogGenerator: closed form, fixed-size).
   motion::JogGenerator jog_{};
   bool jogging_ = false;
+  bool jog_by_distance_ = false;  // the jog running is one of JOG_DISTANCE
   int jog_axis_ = 0;
   std::uint32_t jog_session_ = 0;  // the session running, or the last one ended
   std::uint32_t jog_served_ = 0, jog_stop_served_ = 0;

@@ -20,6 +20,9 @@ enum SetpointFlags : std::uint8_t {
   kUnderrunRamp = 8,  // the RT loop's own stop ramp after the ring ran dry (never in the ring)
   kJogSetpoint = 16,  // a jog, computed by the RT loop itself (never in the ring)
   kJogStopping = 32,  // with kJogSetpoint: on the jog's stop ramp (dead-man, STOP, soft limit)
+  // With kJogSetpoint: a jog by distance (JOG_DISTANCE), which the job trace records as it does a
+  // job (gantryctl identify --excite fits the mode it rings); its last setpoint has kLastOfJob.
+  kJogByDistance = 64,
 };
 
 struct Setpoint {
