@@ -45,3 +45,5 @@ gantry_stack_test(axes_run_test gantryd_runtime)
 gantry_stack_test(vibration_run_test gantryd_runtime gantryctl_commands)
 # A dual-drive (gantry) x axis, the whole stack in one process.
 gantry_stack_test(dual_drive_test gantryd_runtime)
+# gantryctl identify --excite on the whole stack: its own move, the fit on its trace, the refusals.
+gantry_stack_test(identify_excite_test gantryd_runtime gantryctl_commands)
