@@ -743,10 +743,11 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
       return kExitUsage;
     }
     if (end == w->c_str() || *end != '\0') {
-      err << "gantryctl jog: " << jog_distance_problem(std::nan(""), v) << "\n";
+      err << "gantryctl jog: " << jog_distance_problem(std::nan(""), v, "") << "\n";
       return kExitUsage;
     }
-    if (const std::string problem = jog_distance_problem(mm, v); !problem.empty()) {
+    if (const std::string problem = jog_distance_problem(mm, v, "with --distance the velocity");
+        !problem.empty()) {
       err << "gantryctl jog: " << problem << "\n";
       return kExitUsage;
     }
@@ -757,14 +758,15 @@ int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& e
   return follow_jog(link, {axis, a, v, for_s, distance_um}, "jog", out, err);
 }
 
-std::string jog_distance_problem(double distance_mm, double velocity_mm_s) {
+std::string jog_distance_problem(double distance_mm, double velocity_mm_s,
+                                 const char* velocity_what) {
   if (!std::isfinite(distance_mm) || std::fabs(distance_mm) > 2.0e6 ||
       std::lround(distance_mm * 1000.0) == 0) {
     return "--distance must be a number of mm other than 0, within +-2000000 (1 um steps)";
   }
   if (!std::isfinite(velocity_mm_s) || std::lround(std::fabs(velocity_mm_s) * 10.0) == 0 ||
       std::fabs(velocity_mm_s) * 10.0 > 65535.0) {
-    return "with --distance the velocity must lie within 0.1 and 6553.5 mm/s";
+    return std::string(velocity_what) + " must lie within 0.1 and 6553.5 mm/s";
   }
   return {};
 }

@@ -18,8 +18,9 @@ int run_home(int argc, char** argv, int first, std::ostream& out, std::ostream& 
 int run_jog(int argc, char** argv, int first, std::ostream& out, std::ostream& err);
 
 // Why a jog by distance of `distance_mm` at up to `velocity_mm_s` does not fit JOG_DISTANCE's
-// fields (gantryctl jog's words), or empty when it does.
-std::string jog_distance_problem(double distance_mm, double velocity_mm_s);
+// fields, or empty when it does; `velocity_what` names the velocity in the caller's words.
+std::string jog_distance_problem(double distance_mm, double velocity_mm_s,
+                                 const char* velocity_what);
 
 // One jog by distance of axis `axis` (named `label` in the messages) through gantryd's control
 // socket at `socket`, as gantryctl jog --distance sends and follows it: its lines on `out`, a

@@ -305,7 +305,8 @@ int run_identify(int argc, char** argv, int first, std::ostream& out, std::ostre
         if (end == text->c_str() || *end != '\0') *value = std::nan("");
       }
     }
-    if (const std::string problem = jog_distance_problem(distance_mm, velocity); !problem.empty()) {
+    if (const std::string problem = jog_distance_problem(distance_mm, velocity, "--velocity");
+        !problem.empty()) {
       err << "gantryctl identify: " << problem << "\n";
       return kExitUsage;
     }

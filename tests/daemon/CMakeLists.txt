@@ -7,7 +7,7 @@
 # table and compared with the page; GANTRY_UPDATE_DOCS=1 rewrites the page's table. One file per
 # area of rows (bad_input_rows.hpp).
 gantry_test(daemon_bad_input_table_test bad_input_table_test.cpp bad_input_config.cpp
-            bad_input_startup.cpp)
+            bad_input_startup.cpp bad_input_gantryctl.cpp)
 target_link_libraries(daemon_bad_input_table_test PRIVATE gantryd_pure gantryd_runtime
                       gantryctl_commands)
 target_compile_definitions(daemon_bad_input_table_test PRIVATE

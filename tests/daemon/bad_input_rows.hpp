@@ -2,7 +2,8 @@
 // What the parts of the bad-input table (docs/bad-input.md) share: a row, the files they read and
 // write, and the configuration they edit line by line. Each area's rows are made in its own file
 // (bad_input_table_test.cpp: bus frames and job files; bad_input_config.cpp: the configuration;
-// bad_input_startup.cpp: gantryd's start-up, file owners and the control socket); the table test
+// bad_input_startup.cpp: gantryd's start-up, file owners and the control socket;
+// bad_input_gantryctl.cpp: gantryctl's own checks of its command line); the table test
 // puts them together in that order.
 
 #include <gtest/gtest.h>
@@ -104,5 +105,6 @@ Rows config_rows();
 Rows startup_rows();
 Rows owner_rows();
 Rows control_socket_rows();
+Rows gantryctl_rows();
 
 }  // namespace gantry::daemon::bad_input

@@ -1692,11 +1692,12 @@ TEST(BadInput, JobFiles) { EXPECT_GT(job_file_rows().size(), 10u); }
 TEST(BadInput, Configuration) { EXPECT_GT(config_rows().size(), 100u); }
 TEST(BadInput, GantrydStartup) { EXPECT_GT(startup_rows().size(), 5u); }
 TEST(BadInput, ControlSocket) { EXPECT_GT(control_socket_rows().size(), 5u); }
+TEST(BadInput, GantryctlCommandLine) { EXPECT_GT(gantryctl_rows().size(), 5u); }
 
 TEST(BadInput, TheTableInTheDocsIsCurrent) {
   Rows rows = bus_rows();
-  for (Rows more :
-       {job_file_rows(), config_rows(), startup_rows(), owner_rows(), control_socket_rows()}) {
+  for (Rows more : {job_file_rows(), config_rows(), startup_rows(), owner_rows(),
+                    control_socket_rows(), gantryctl_rows()}) {
     rows.insert(rows.end(), more.begin(), more.end());
   }
   const std::string table = render(rows);
