@@ -134,7 +134,7 @@ TEST(JobFile, AWindowedBudgetBoundsThePlansEvaluations) {
   EXPECT_FALSE(converged.budget_exhausted);
   EXPECT_TRUE(ten.budget_exhausted);
   EXPECT_TRUE(twenty.budget_exhausted);
-  EXPECT_EQ(planning_mode(twenty), "windowed");
+  EXPECT_STREQ(planning_mode(twenty), "windowed");
   // Everything before the windowed search is the same work, so the budget is the difference.
   EXPECT_EQ(twenty.evaluations - ten.evaluations, 10);
   EXPECT_LT(twenty.evaluations, converged.evaluations);
