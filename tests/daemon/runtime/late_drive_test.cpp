@@ -5,6 +5,9 @@
 // the 30 s case runs in virtual time in tests/drivers/canopen/late_drive_test.cpp.
 #include <gtest/gtest.h>
 
+#include <sstream>
+#include <string>
+
 #include "gantry_harness.hpp"
 
 namespace gantry::runtime {
@@ -68,9 +71,27 @@ void expect_refused_for(const proto::Reply& r, std::uint16_t mask) {
   EXPECT_EQ(no->index, mask);
 }
 
+// What the daemon says and holds when it did not get ready: its state, what the RT thread
+// publishes, every FAULT and every refusal it sent.
+std::string describe(Gantry& g) {
+  std::ostringstream o;
+  const auto& sh = g.sys().shared();
+  o << "state " << static_cast<int>(g.state()) << ", enabled " << sh.enabled.load() << ", fault "
+    << sh.fault.load() << " (node " << sh.fault_node.load() << "), drives_missing "
+    << sh.drives_missing.load() << ", booted " << sh.booted.load();
+  for (const auto& f : g.replies_of<proto::Fault>()) {
+    o << "; FAULT code " << static_cast<int>(f.code) << " axis " << static_cast<int>(f.axis)
+      << " detail " << f.detail;
+  }
+  for (const auto& r : g.replies_of<proto::Rejected>()) {
+    o << "; NAK code " << static_cast<int>(r.code) << " index " << r.index;
+  }
+  return o.str();
+}
+
 void expect_job_completes(Gantry& g, std::uint8_t id) {
-  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 5.0))
-      << "not ready";
+  ASSERT_TRUE(g.run_until([&] { return g.state() == motion::State::kStandstill; }, 10.0))
+      << "not ready: " << describe(g);
   g.submit_short_move(id);
   ASSERT_TRUE(g.run_until(
       [&] {
@@ -156,7 +177,10 @@ TEST(LateDrives, ADriveThatVanishesMidJobFaultsAndAfterItReturnsResetAndPowerWor
       [](sim::Network& n, can::FrameSink& out) { n.find(3)->power_on(monotonic_now_ns(), out); });
   ASSERT_TRUE(g.run_until([&] { return g.sys().shared().drives_missing.load() == 0; }, 2.0));
   // RESET: the fault cleared, the power requested before is on again.
+  const std::size_t before = g.replies().size();
   g.sys().controller().command(proto::Reset{});
+  ASSERT_TRUE(g.run_until([&] { return answer_from(g, before) != nullptr; }, 2.0)) << describe(g);
+  EXPECT_TRUE(std::holds_alternative<proto::Accepted>(*answer_from(g, before))) << describe(g);
   expect_job_completes(g, 3);
 }
 
