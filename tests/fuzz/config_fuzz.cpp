@@ -33,7 +33,7 @@ bool holds_the_documented_ranges(const Config& c) {
   if (!proto::valid_base_id(c.protocol_base_id) || !in(c.status_period_ms, 10, 60'000)) {
     return false;
   }
-  if (!in(c.max_job_points, 4, 65535) || !in(c.job_queue, 0, 255)) return false;
+  if (!in(c.max_job_points, 4, 1'000'000) || !in(c.job_queue, 0, 255)) return false;
   if (!in(c.max_job_segments, 1, 10'000'000) || c.max_job_segments < c.max_job_points - 1 ||
       !in(c.max_job_duration_s, 1, 1'000'000)) {
     return false;
